@@ -1,0 +1,244 @@
+"""Closed-loop kinematics: Gauss-Newton on the world-frame gaps of the loop cuts.
+
+Given the actuated joint angles, the passive joints are found so that every declared
+closure holds: the two frames of a ``point`` cut coincide (gap in the world frame, from
+``oMf`` after ``framesForwardKinematics``; Jacobian from ``getFrameJacobian`` in
+``LOCAL_WORLD_ALIGNED`` restricted to the passive columns), and every ``joint_coupling``
+row is satisfied. Nothing assumes ideal parallelograms.
+
+Continuation: each solve starts from a tangent predictor
+``q_p = q_p,prev + S (theta - theta_prev)`` with ``S = -J_p^+ J_a`` kept from the last
+Jacobian (exact for ideal parallelograms, where the passive angles are linear in the
+motor angles), corrects with chord/Newton steps, refreshes the Jacobian when the
+contraction is poor, and subdivides the step from the last solved pose if Newton fails.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import ClosureError, ModelError
+from .spec import ClosureSpec
+
+__all__ = ["ClosureSolver", "ClosureResult"]
+
+
+@dataclass(frozen=True)
+class ClosureResult:
+    """One closed pose.
+
+    Attributes:
+        q: Full configuration vector [rad for revolute joints].
+        residual_m: Largest closure gap left [m] (couplings in [rad]).
+        iterations: Newton/chord corrections used.
+    """
+
+    q: np.ndarray
+    residual_m: float
+    iterations: int
+
+
+class ClosureSolver:
+    """Solves the loops of one Pinocchio model.
+
+    Args:
+        model: The tree model (``pin.Model``).
+        closures: Loop cuts and couplings.
+        actuated_joints: Names of the joints whose angles are given.
+        tol_m: Convergence tolerance on the largest gap [m] (and coupling [rad]).
+        max_iter: Newton/chord corrections per attempt.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        closures: Sequence[ClosureSpec],
+        actuated_joints: Sequence[str],
+        tol_m: float = 1e-10,
+        max_iter: int = 25,
+    ) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.closures = tuple(closures)
+        self.tol_m = float(tol_m)
+        self.max_iter = int(max_iter)
+        self._direct = model.nq == model.nv
+        self.act_q = np.array([self._joint(name).idx_q for name in actuated_joints], dtype=int)
+        self.act_v = np.array([self._joint(name).idx_v for name in actuated_joints], dtype=int)
+        for name in actuated_joints:
+            if self._joint(name).nv != 1:
+                raise ModelError(f"actuated joint {name!r} must have one DOF, it has {self._joint(name).nv}")
+        self._pairs = []
+        self._couplings = []
+        for closure in self.closures:
+            if closure.type == "point":
+                self._pairs.append((self._frame(closure.frame1), self._frame(closure.frame2)))
+            else:
+                idx = np.array([self._joint(j).idx_q for j in (t[0] for t in closure.terms)], dtype=int)
+                coef = np.array([t[1] for t in closure.terms])
+                self._couplings.append((idx, coef, closure.offset_rad))
+        self._frame_ids = [f for pair in self._pairs for f in pair]
+        self.n_rows = 3 * len(self._pairs) + len(self._couplings)
+        self.passive_v = self._find_passive()
+        self._cache: tuple | None = None
+
+    # -- set-up --------------------------------------------------------------------------
+    def _joint(self, name: str):
+        if not self.model.existJointName(name):
+            names = [self.model.names[i] for i in range(1, self.model.njoints)]
+            raise ModelError(f"joint {name!r} is not in the model; joints are: {', '.join(names)}")
+        return self.model.joints[self.model.getJointId(name)]
+
+    def _frame(self, name: str) -> int:
+        if not self.model.existFrame(name):
+            names = sorted({f.name for f in self.model.frames})
+            raise ModelError(f"closure frame {name!r} is not in the model; frames are: {', '.join(names)}")
+        return self.model.getFrameId(name)
+
+    def _find_passive(self) -> np.ndarray:
+        """Non-actuated DOF that move some closure (the others keep their given value)."""
+        if self.n_rows == 0:
+            return np.zeros(0, dtype=int)
+        jac = self.jacobian(pin.neutral(self.model))
+        others = np.setdiff1d(np.arange(self.model.nv), self.act_v)
+        return others[np.abs(jac[:, others]).max(axis=0) > 0]
+
+    # -- residual and Jacobian ---------------------------------------------------------
+    def residual(self, q: np.ndarray) -> np.ndarray:
+        """Closure gaps at ``q``: 3 world-frame components [m] per point cut, then couplings [rad]."""
+        model, data = self.model, self.data
+        pin.forwardKinematics(model, data, q)
+        update = pin.updateFramePlacement
+        points = np.array([update(model, data, f).translation for f in self._frame_ids])
+        r = (points[0::2] - points[1::2]).ravel()
+        if self._couplings:
+            r = np.concatenate([r, [coef @ q[idx] - offset for idx, coef, offset in self._couplings]])
+        return r
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """d(residual)/dv at ``q`` (n_rows x nv)."""
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        jac = np.zeros((self.n_rows, model.nv))
+        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for k, (f1, f2) in enumerate(self._pairs):
+            jac[3 * k : 3 * k + 3] = (
+                pin.getFrameJacobian(model, data, f1, frame)[:3] - pin.getFrameJacobian(model, data, f2, frame)[:3]
+            )
+        row = 3 * len(self._pairs)
+        for k, (idx, coef, _) in enumerate(self._couplings):
+            for i, c in zip(idx, coef):
+                jac[row + k, self._v_of_q(i)] += c
+        return jac
+
+    def _v_of_q(self, iq: int) -> int:
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            if joint.idx_q == iq:
+                return joint.idx_v
+        raise ModelError(f"configuration index {iq} belongs to no one-DOF joint")
+
+    def _linearise(self, q: np.ndarray):
+        """Pseudo-inverse of the passive Jacobian and the tangent S = -J_p^+ J_a."""
+        jac = self.jacobian(q)
+        jp = jac[:, self.passive_v]
+        normal = jp.T @ jp
+        normal[np.diag_indices_from(normal)] += 1e-14 * max(1.0, np.trace(normal))
+        pinv = np.linalg.solve(normal, jp.T)
+        return pinv, -pinv @ jac[:, self.act_v]
+
+    def _step(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        if self._direct:
+            q[self.passive_v] += dv
+            return q
+        full = np.zeros(self.model.nv)
+        full[self.passive_v] = dv
+        return pin.integrate(self.model, q, full)
+
+    # -- solving -------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the continuation state (the next solve starts from its guess)."""
+        self._cache = None
+
+    def _newton(self, q: np.ndarray, pinv):
+        err_prev = np.inf
+        for it in range(self.max_iter + 1):
+            r = self.residual(q)
+            err = float(np.abs(r).max())
+            if not np.isfinite(err):
+                return q, err, it, pinv, False
+            # accept only well inside the tolerance, so that round-off cannot
+            # accumulate along a long sweep and joint angles are accurate too
+            if err <= 0.01 * self.tol_m:
+                return q, err, it, pinv, True
+            if it == self.max_iter:
+                return q, err, it, pinv, err <= self.tol_m
+            if pinv is None or err > 0.25 * err_prev:
+                pinv, _ = self._linearise(q)
+            q = self._step(q, -(pinv @ r))
+            err_prev = err
+        return q, err, self.max_iter, pinv, False  # pragma: no cover - loop always returns
+
+    def solve(self, theta: np.ndarray, q_guess: np.ndarray | None = None) -> ClosureResult:
+        """Close the loops for actuated angles ``theta`` [rad].
+
+        Args:
+            theta: Actuated joint angles in the order given at construction [rad].
+            q_guess: Starting configuration; default: continue from the last solve
+                (or the neutral configuration the first time).
+
+        Raises:
+            ClosureError: no convergence to ``tol_m`` even after subdividing the step.
+        """
+        theta = np.asarray(theta, dtype=float)
+        if q_guess is not None or self._cache is None:
+            start = pin.neutral(self.model) if q_guess is None else np.array(q_guess, dtype=float)
+            start_theta = start[self.act_q].copy()
+            # close the guess at its own motor angles first, then continue from it
+            self._attempt_from(start, start_theta, start_theta, None, None)
+        q_prev, theta_prev, pinv, tangent = self._cache
+        return self._attempt_from(q_prev, theta_prev, theta, pinv, tangent)
+
+    def _attempt_from(self, q0, theta0, theta, pinv, tangent) -> ClosureResult:
+        if self.n_rows == 0:
+            q = q0.copy()
+            q[self.act_q] = theta
+            return ClosureResult(q, 0.0, 0)
+        total_iterations = 0
+        depth_steps = 1
+        while depth_steps <= 256:
+            q_base, theta_base, pinv_base, tangent_base = q0.copy(), theta0.copy(), pinv, tangent
+            ok = True
+            for k in range(1, depth_steps + 1):
+                target = theta0 + (theta - theta0) * (k / depth_steps)
+                q = q_base.copy()
+                q[self.act_q] = target
+                if tangent_base is not None:
+                    q = self._step(q, tangent_base @ (target - theta_base))
+                q, err, it, pinv_new, ok = self._newton(q, pinv_base)
+                total_iterations += it
+                if not ok:
+                    break
+                if pinv_new is not pinv_base or tangent_base is None or it > 1:
+                    pinv_new, tangent_new = self._linearise(q)
+                else:
+                    tangent_new = tangent_base
+                q_base, theta_base, pinv_base, tangent_base = q, target, pinv_new, tangent_new
+            if ok:
+                self._cache = (q_base, theta_base, pinv_base, tangent_base)
+                return ClosureResult(q_base.copy(), err, total_iterations)
+            depth_steps *= 4
+        raise ClosureError(
+            f"closed-loop kinematics did not converge for actuated angles {np.round(theta, 12).tolist()} rad "
+            f"(deg: {np.round(np.degrees(theta), 6).tolist()}): largest closure gap {err:.3e} m > "
+            f"tolerance {self.tol_m:.1e} m after {total_iterations} iterations. The loops may not close for "
+            f"these parameters (a link too short/long) or the pose is past a parallelogram singularity; "
+            f"check the lengths or start from a nearby pose.",
+            residual_m=err,
+            theta_rad=theta,
+        )

@@ -1,0 +1,181 @@
+"""Model parameters: the registry of names, units and allowed ranges, and validation.
+
+The values live in one YAML file (``urdf/params/default.yaml``, SI units, angles in
+degrees); this module knows what each key means and checks a parameter set before it is
+compiled. Entries that are ``null`` in the file are *derived*: each parallelogram side
+defaults to the side the paper's eq. (1)-(4) make it equal to.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import yaml
+
+from urdf import DEFAULT_PARAMS_FILE
+
+from .errors import ParameterError
+
+__all__ = ["PARAMETERS", "ParameterSpec", "default_params", "load_params_file", "resolve_params"]
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """What one parameter is.
+
+    Attributes:
+        name: Key in the parameter file; its suffix gives the unit (``_m``, ``_deg``,
+            ``_kg``, ``_pa``, ``_kgm3``; none for ratios).
+        kind: ``"positive"`` (> 0), ``"nonnegative"`` (>= 0) or ``"real"`` (any finite).
+        doc: One-line meaning.
+    """
+
+    name: str
+    kind: str
+    doc: str
+
+
+def _specs() -> dict[str, ParameterSpec]:
+    table = [
+        ("pedestal_height_m", "positive", "floor to the yaw pair A1"),
+        ("column_height_m", "positive", "A1 to the shoulder A2 (vertical column)"),
+        ("shoulder_forward_m", "nonnegative", "horizontal offset of A2 from the yaw axis"),
+        ("big_arm_length_m", "positive", "L_A6A9 = L_A2A4 (big arm)"),
+        ("forearm_length_m", "positive", "L_A9A12 (forearm)"),
+        ("end_member_length_m", "positive", "L_A12A13 (end member, kept horizontal)"),
+        ("leveling_crank_m", "positive", "L_A2A3 = L_A4A7 = L_A12A11 (vertical members)"),
+        ("big_arm_zero_deg", "real", "angle of A6A9 to the horizontal at theta2 = 0"),
+        ("elbow_zero_deg", "real", "angle of A9A12 relative to A6A9 at host thetaA3 = 0"),
+        ("lev_rod1_length_m", "positive", "L_A8A10 (= L_A6A9 for an ideal parallelogram)"),
+        ("lev_rod2_length_m", "positive", "L_A10A11 (= L_A9A12 for an ideal parallelogram)"),
+        ("b_crank_length_m", "positive", "L_B1B2 = L_A9B3"),
+        ("b_lever_angle_deg", "real", "direction of A9B3 relative to A9->A12"),
+        ("b_pivot_offset_m", "real", "L_A6B2: B2 behind the shoulder along the big arm's zero direction"),
+        ("b_rod_length_m", "positive", "L_B1B3 = L_A6A9 + L_A6B2"),
+        ("c_crank_length_m", "positive", "L_C1C2 = L_A5A8"),
+        ("c_pivot_drop_m", "real", "C1 below A2 on the column"),
+        ("c_rod_length_m", "positive", "L_C2A5 = L_C1A8"),
+        ("d_crank_length_m", "positive", "L_D1D2 = L_ID3 = L_JD4"),
+        ("d_crank_zero_deg", "real", "angle of D1D2 to the horizontal at theta4 = 0"),
+        ("d_idler_angle_deg", "real", "angle between the idler arms ID3 and IH"),
+        ("d_bevel_ratio", "positive", "gripper angle per rad of crank J relative to the end member"),
+        ("d_rod1_length_m", "positive", "L_D2D3 (= L_A6A9)"),
+        ("d_rod2_length_m", "positive", "L_HD4 (= L_A9A12)"),
+        ("link_density_kgm3", "positive", "density of the links (6061-T6: 2700)"),
+        ("link_young_pa", "positive", "Young's modulus of the links"),
+        ("link_shear_pa", "positive", "shear modulus of the links"),
+        ("joint_density_kgm3", "positive", "density of the pins (bearing steel)"),
+        ("motor1_mass_kg", "positive", "motor + reducer 1 (base yaw)"),
+        ("motor2_mass_kg", "positive", "motor + reducer 2 (big arm)"),
+        ("motor3_mass_kg", "positive", "motor + reducer 3 (forearm)"),
+        ("motor4_mass_kg", "positive", "motor + reducer 4 (end member / gripper)"),
+        ("motor_radius_m", "positive", "radius of a motor + reducer cylinder"),
+        ("motor_length_m", "positive", "length of a motor + reducer cylinder"),
+        ("gripper_length_m", "positive", "gripper plate length"),
+    ]
+    for member in ("pedestal", "column", "big_arm", "forearm", "end_member", "rod", "crank", "gripper"):
+        table.append((f"{member}_b_m", "positive", f"{member} section width along the pin axis"))
+        table.append((f"{member}_h_m", "positive", f"{member} section height in the arm plane"))
+        if member != "gripper":
+            table.append((f"{member}_wall_m", "nonnegative", f"{member} tube wall (0 = solid)"))
+    return {name: ParameterSpec(name, kind, doc) for name, kind, doc in table}
+
+
+#: Every valid parameter, by name.
+PARAMETERS: dict[str, ParameterSpec] = _specs()
+
+_DERIVED = {
+    "lev_rod1_length_m": lambda p: p["big_arm_length_m"],
+    "lev_rod2_length_m": lambda p: p["forearm_length_m"],
+    "b_rod_length_m": lambda p: p["big_arm_length_m"] + p["b_pivot_offset_m"],
+    "c_rod_length_m": lambda p: p["leveling_crank_m"] + p["c_pivot_drop_m"],
+    "d_rod1_length_m": lambda p: p["big_arm_length_m"],
+    "d_rod2_length_m": lambda p: p["forearm_length_m"],
+}
+
+
+def load_params_file(path) -> dict[str, float | None]:
+    """Read a YAML parameter file (SI units, angles in deg) without resolving it.
+
+    Raises:
+        ParameterError: if the file cannot be read or is not a mapping of known names.
+    """
+    try:
+        with open(path, encoding="utf-8") as handle:
+            data = yaml.safe_load(handle)
+    except (OSError, yaml.YAMLError) as exc:
+        raise ParameterError(f"cannot read parameter file {str(path)!r}: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ParameterError(f"parameter file {str(path)!r} must hold a mapping name: value, got {type(data).__name__}")
+    _check_names(data, f"parameter file {str(path)!r}")
+    return data
+
+
+def default_params() -> dict[str, float | None]:
+    """The shipped default parameter set (unresolved: derived entries are ``None``)."""
+    return load_params_file(DEFAULT_PARAMS_FILE)
+
+
+def _check_names(values: Mapping, where: str) -> None:
+    unknown = sorted(set(values) - set(PARAMETERS))
+    if unknown:
+        raise ParameterError(
+            f"unknown parameter(s) {unknown} in {where}; valid names are: {', '.join(sorted(PARAMETERS))}"
+        )
+
+
+def resolve_params(overrides: Mapping[str, float] | None = None, base: Mapping | None = None) -> dict[str, float]:
+    """Merge overrides into a base set, derive the ``null`` entries and validate.
+
+    Args:
+        overrides: Parameter values to change (SI units, angles in deg).
+        base: Starting set; the shipped defaults when omitted.
+
+    Returns:
+        A complete parameter dict of floats.
+
+    Raises:
+        ParameterError: unknown name (lists the valid ones), non-numeric, NaN/inf,
+            non-positive length or mass, or a tube wall too thick for its section.
+    """
+    params = dict(default_params() if base is None else base)
+    overrides = dict(overrides or {})
+    _check_names(overrides, "the parameter overrides")
+    params.update(overrides)
+    missing = sorted(set(PARAMETERS) - set(params))
+    if missing:
+        raise ParameterError(f"parameter set lacks {missing}; start from cmrobot.params.default_params()")
+    for name, value in list(params.items()):
+        if value is None:
+            if name not in _DERIVED:
+                raise ParameterError(f"parameter {name!r} is null but has no derived default; give a number")
+            continue
+        params[name] = _check_value(name, value)
+    for name, rule in _DERIVED.items():
+        if params[name] is None:
+            params[name] = _check_value(name, rule(params))
+    for member in ("pedestal", "column", "big_arm", "forearm", "end_member", "rod", "crank"):
+        wall, b, h = params[f"{member}_wall_m"], params[f"{member}_b_m"], params[f"{member}_h_m"]
+        if wall > 0 and 2 * wall >= min(b, h):
+            raise ParameterError(
+                f"{member}_wall_m = {wall} m is too thick for a {b} x {h} m section: "
+                f"it must be < {min(b, h) / 2} m (or 0 for a solid section)"
+            )
+    return params
+
+
+def _check_value(name: str, value) -> float:
+    spec = PARAMETERS[name]
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"parameter {name!r} must be a number ({spec.doc}), got {value!r}") from exc
+    if not math.isfinite(number):
+        raise ParameterError(f"parameter {name!r} must be finite ({spec.doc}), got {number}")
+    if spec.kind == "positive" and number <= 0:
+        raise ParameterError(f"parameter {name!r} must be > 0 ({spec.doc}), got {number}; give a positive value")
+    if spec.kind == "nonnegative" and number < 0:
+        raise ParameterError(f"parameter {name!r} must be >= 0 ({spec.doc}), got {number}")
+    return number

@@ -1,0 +1,143 @@
+"""The robot object: a Pinocchio model with its loops, actuation and workspace."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .closure import ClosureSolver
+from .errors import ModelError
+from .spec import ClosureSpec, ModelSpec
+from .workspace import Workspace
+
+__all__ = ["Pose", "Robot"]
+
+#: Frame names that are named points of the paper (A1..A13, B*, C*, D*, H, I, J).
+POINT_NAME = re.compile(r"^(A\d{1,2}|B\d|C\d|D\d|H|I|J)$")
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A closed pose.
+
+    Attributes:
+        config: Configuration name.
+        theta_rad: This configuration's motor angles theta1..theta4 [rad].
+        host_theta_rad: The same pose in host (configuration A) angles [rad].
+        q: Full Pinocchio configuration [rad].
+        residual_m: Largest closure gap [m].
+        iterations: Newton corrections the solve needed.
+    """
+
+    config: str
+    theta_rad: np.ndarray
+    host_theta_rad: np.ndarray
+    q: np.ndarray = field(repr=False)
+    residual_m: float = 0.0
+    iterations: int = 0
+
+    def is_closed(self, tol_m: float = 1e-10) -> bool:
+        """True when every loop gap is within ``tol_m`` [m]."""
+        return self.residual_m <= tol_m
+
+
+class Robot:
+    """A (possibly closed-loop) robot loaded in Pinocchio.
+
+    Use :func:`cmrobot.load` or :func:`cmrobot.load_urdf` to make one.
+
+    Attributes:
+        config: ``"A"``-``"D"`` for the CM robot, else the URDF's robot name.
+        params: The resolved parameters (CM robot; empty for a generic URDF).
+        urdf: The URDF text the model was built from.
+        model, data: Pinocchio model and data.
+        spec: Declared closures, actuators and host map.
+        closures: The loop cuts and couplings (:class:`~cmrobot.spec.ClosureSpec`).
+        constraint_models: Pinocchio ``PointAnchorConstraintModel`` of every point cut.
+        actuated_joints: Joint names of theta1..thetaN, in order.
+        workspace: The configuration's :class:`~cmrobot.workspace.Workspace`.
+        solver: The closure solver (keeps the continuation state).
+    """
+
+    def __init__(self, urdf: str, model: pin.Model, spec: ModelSpec, workspace: Workspace, params: dict | None = None, tol_m: float = 1e-10):
+        self.urdf = urdf
+        self.model = model
+        self.data = model.createData()
+        self.spec = spec
+        self.config = spec.config or model.name
+        self.params = dict(params or {})
+        self.closures: tuple[ClosureSpec, ...] = spec.closures
+        self.actuated_joints = tuple(a.joint for a in spec.actuators)
+        self.workspace = workspace
+        self.solver = ClosureSolver(model, self.closures, self.actuated_joints, tol_m=tol_m)
+        self.constraint_models = [self._constraint_model(c) for c in self.closures if c.type == "point"]
+
+    def __repr__(self) -> str:
+        return f"Robot(config={self.config!r}, nq={self.model.nq}, closures={len(self.closures)}, actuated={self.actuated_joints})"
+
+    def _constraint_model(self, closure: ClosureSpec):
+        f1, f2 = (self.model.frames[self.model.getFrameId(n)] for n in (closure.frame1, closure.frame2))
+        cm = pin.PointAnchorConstraintModel(self.model, f1.parentJoint, f1.placement, f2.parentJoint, f2.placement)
+        cm.name = closure.name
+        return cm
+
+    # -- poses ----------------------------------------------------------------------------
+    def solve(self, theta_rad, host: bool = False, check_workspace: bool = True, q_guess=None) -> Pose:
+        """Close the loops at motor angles (or host angles with ``host=True``) [rad].
+
+        Raises:
+            WorkspaceError: angles outside the workspace or not finite.
+            ClosureError: the loops could not be closed.
+        """
+        theta = np.asarray(theta_rad, dtype=float).reshape(-1)
+        if check_workspace:
+            theta = self.workspace.check(theta, host=host)
+        elif host:
+            theta = self.workspace.from_host(theta)
+        result = self.solver.solve(theta, q_guess=q_guess)
+        return Pose(self.config, theta, self.workspace.to_host(theta), result.q, result.residual_m, result.iterations)
+
+    def joint_values(self, pose: Pose) -> dict[str, float]:
+        """Joint name -> angle [rad] for every one-DOF joint of the model."""
+        out = {}
+        for j in range(1, self.model.njoints):
+            joint = self.model.joints[j]
+            if joint.nq == 1:
+                out[self.model.names[j]] = float(pose.q[joint.idx_q])
+        return out
+
+    def point_names(self) -> list[str]:
+        """The paper's named points present in this model, sorted A, B, C, D, H, I, J."""
+        names = [f.name for f in self.model.frames if POINT_NAME.match(f.name)]
+        return sorted(set(names), key=lambda n: (n[0], int(n[1:]) if n[1:].isdigit() else 0))
+
+    def frame_positions(self, pose: Pose, names=None) -> dict[str, np.ndarray]:
+        """World positions [m] of frames ``names`` (default: the named points)."""
+        names = self.point_names() if names is None else list(names)
+        pin.framesForwardKinematics(self.model, self.data, pose.q)
+        out = {}
+        for name in names:
+            if not self.model.existFrame(name):
+                raise ModelError(f"frame {name!r} is not in the model; named points are: {', '.join(self.point_names())}")
+            out[name] = self.data.oMf[self.model.getFrameId(name)].translation.copy()
+        return out
+
+    def frame_placement(self, pose: Pose, name: str) -> pin.SE3:
+        """World placement of frame ``name`` at ``pose``."""
+        self.frame_positions(pose, [name])
+        return self.data.oMf[self.model.getFrameId(name)].copy()
+
+    def motor_positions(self, pose: Pose) -> dict[str, np.ndarray]:
+        """World positions [m] of the motor + reducer bodies at ``pose``."""
+        motors = [a.motor for a in self.spec.actuators if a.motor]
+        return self.frame_positions(pose, motors)
+
+    def end_effector(self, pose: Pose, frame: str = "A13") -> tuple[np.ndarray, float]:
+        """Position [m] of the end point and the gripper yaw about world z [rad]."""
+        position = self.frame_positions(pose, [frame])[frame]
+        grip = "gripper" if self.model.existFrame("gripper") else frame
+        rotation = self.data.oMf[self.model.getFrameId(grip)].rotation
+        return position, float(np.arctan2(rotation[1, 0], rotation[0, 0]))
