@@ -82,6 +82,7 @@ class ClosureSolver:
                 coef = np.array([t[1] for t in closure.terms])
                 self._couplings.append((idx, coef, closure.offset_rad))
         self._frame_ids = [f for pair in self._pairs for f in pair]
+        self._points = np.zeros((len(self._frame_ids), 3))
         self.n_rows = 3 * len(self._pairs) + len(self._couplings)
         self.passive_v = self._find_passive()
         self._cache: tuple | None = None
@@ -113,7 +114,9 @@ class ClosureSolver:
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, q)
         update = pin.updateFramePlacement
-        points = np.array([update(model, data, f).translation for f in self._frame_ids])
+        points = self._points
+        for k, f in enumerate(self._frame_ids):
+            points[k] = update(model, data, f).translation
         r = (points[0::2] - points[1::2]).ravel()
         if self._couplings:
             r = np.concatenate([r, [coef @ q[idx] - offset for idx, coef, offset in self._couplings]])
@@ -174,7 +177,7 @@ class ClosureSolver:
                 return q, err, it, pinv, False
             # accept only well inside the tolerance, so that round-off cannot
             # accumulate along a long sweep and joint angles are accurate too
-            if err <= 0.01 * self.tol_m:
+            if err <= (0.1 if it == 0 else 0.01) * self.tol_m:
                 return q, err, it, pinv, True
             if it == self.max_iter:
                 return q, err, it, pinv, err <= self.tol_m
@@ -196,6 +199,16 @@ class ClosureSolver:
             ClosureError: no convergence to ``tol_m`` even after subdividing the step.
         """
         theta = np.asarray(theta, dtype=float)
+        if q_guess is None and self._cache is not None and self._direct:
+            # fast path of a sweep: the tangent predictor is usually already closed
+            q_prev, theta_prev, pinv, tangent = self._cache
+            q = q_prev.copy()
+            q[self.act_q] = theta
+            q[self.passive_v] += tangent @ (theta - theta_prev)
+            err = float(np.abs(self.residual(q)).max())
+            if err <= 0.1 * self.tol_m:
+                self._cache = (q, theta, pinv, tangent)
+                return ClosureResult(q.copy(), err, 0)
         if q_guess is not None or self._cache is None:
             start = pin.neutral(self.model) if q_guess is None else np.array(q_guess, dtype=float)
             start_theta = start[self.act_q].copy()

@@ -35,12 +35,16 @@ def forward_kinematics(robot: Robot, theta_rad, host: bool = False, frame: str =
     return EndPoint(position, yaw, pose)
 
 
-def inverse_kinematics(robot: Robot, target_m, yaw_rad: float = 0.0, frame: str = "A13", tol_m: float = 1e-8) -> Pose:
+def inverse_kinematics(
+    robot: Robot, target_m, yaw_rad: float = 0.0, frame: str = "A13", tol_m: float = 1e-8, host_guess_rad=None
+) -> Pose:
     """Motor angles that put ``frame`` at ``target_m`` [m] with gripper yaw ``yaw_rad`` [rad].
 
     The end member of the CM robot is kept horizontal, so the end orientation is its
-    yaw only. Solved by bounded least squares over the host-angle box, from several
-    starts; the pose returned satisfies the closure tolerance.
+    yaw only. Solved by bounded least squares over the host-angle box, from
+    ``host_guess_rad`` [rad] first when given (a planar arm has an elbow-up and an
+    elbow-down solution: the guess picks the branch), then from several starts; the
+    pose returned satisfies the closure tolerance.
 
     Raises:
         KinematicsError: the target is not finite or not reachable within ``tol_m``
@@ -61,9 +65,12 @@ def inverse_kinematics(robot: Robot, target_m, yaw_rad: float = 0.0, frame: str 
         return np.concatenate([end.position_m - target, [0.1 * dyaw]])
 
     best = None
+    starts = [] if host_guess_rad is None else [np.clip(np.asarray(host_guess_rad, float), lower, upper)]
     for fraction in (0.5, 0.25, 0.75):
         start = lower + fraction * (upper - lower)
         start[0] = np.clip(np.arctan2(-target[0], target[1]), lower[0], upper[0])
+        starts.append(start)
+    for start in starts:
         fit = least_squares(residual, start, bounds=(lower, upper), xtol=1e-15, ftol=1e-15, gtol=1e-15)
         if best is None or fit.cost < best.cost:
             best = fit

@@ -78,6 +78,9 @@ class Workspace:
     host_map: np.ndarray
     joint_names: tuple[str, ...]
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_host_inverse_t", np.linalg.inv(self.host_map).T.copy())
+
     @property
     def size(self) -> int:
         """Number of actuated angles."""
@@ -85,7 +88,7 @@ class Workspace:
 
     def to_host(self, theta_rad) -> np.ndarray:
         """Host angles [rad] of motor angles ``theta_rad`` (last axis = theta index)."""
-        return np.asarray(theta_rad, float) @ np.linalg.inv(self.host_map).T
+        return np.asarray(theta_rad, float) @ self._host_inverse_t
 
     def from_host(self, host_rad) -> np.ndarray:
         """Motor angles [rad] of host angles ``host_rad`` (last axis = theta index)."""
