@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import cli_rigid
+from . import cli_inertia, cli_rigid
 from .errors import CMRobotError
 
 __all__ = ["get_argument_parser", "main"]
@@ -36,6 +36,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     cli_rigid.add_commands(sub, CONVENTIONS)
+    cli_inertia.add_commands(sub, CONVENTIONS)
     return parser
 
 

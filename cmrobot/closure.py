@@ -83,6 +83,8 @@ class ClosureSolver:
                 self._couplings.append((idx, coef, closure.offset_rad))
         self._frame_ids = [f for pair in self._pairs for f in pair]
         self._points = np.zeros((len(self._frame_ids), 3))
+        self.constraint_models = [self._anchor(c, f1, f2) for c, (f1, f2) in zip((c for c in self.closures if c.type == "point"), self._pairs)]
+        self._anchors = [(cm, cm.createData()) for cm in self.constraint_models]
         self.n_rows = 3 * len(self._pairs) + len(self._couplings)
         self.passive_v = self._find_passive()
         self._cache: tuple | None = None
@@ -100,6 +102,13 @@ class ClosureSolver:
             raise ModelError(f"closure frame {name!r} is not in the model; frames are: {', '.join(names)}")
         return self.model.getFrameId(name)
 
+    def _anchor(self, closure: ClosureSpec, f1: int, f2: int):
+        """Pinocchio PointAnchorConstraintModel of a point cut."""
+        a, b = self.model.frames[f1], self.model.frames[f2]
+        cm = pin.PointAnchorConstraintModel(self.model, a.parentJoint, a.placement, b.parentJoint, b.placement)
+        cm.name = closure.name
+        return cm
+
     def _find_passive(self) -> np.ndarray:
         """Non-actuated DOF that move some closure (the others keep their given value)."""
         if self.n_rows == 0:
@@ -109,10 +118,17 @@ class ClosureSolver:
         return others[np.abs(jac[:, others]).max(axis=0) > 0]
 
     # -- residual and Jacobian ---------------------------------------------------------
-    def residual(self, q: np.ndarray) -> np.ndarray:
-        """Closure gaps at ``q``: 3 world-frame components [m] per point cut, then couplings [rad]."""
+    def residual(self, q: np.ndarray, kinematics_done: bool = False) -> np.ndarray:
+        """Closure gaps at ``q``: 3 world-frame components [m] per point cut, then couplings [rad].
+
+        Args:
+            q: Configuration.
+            kinematics_done: ``data.oMi`` already holds the placements of ``q`` (e.g. after
+                ``crba`` with ``Convention.WORLD``); skip the forward kinematics.
+        """
         model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q)
+        if not kinematics_done:
+            pin.forwardKinematics(model, data, q)
         update = pin.updateFramePlacement
         points = self._points
         for k, f in enumerate(self._frame_ids):
@@ -121,6 +137,47 @@ class ClosureSolver:
         if self._couplings:
             r = np.concatenate([r, [coef @ q[idx] - offset for idx, coef, offset in self._couplings]])
         return r
+
+    def gap(self, q: np.ndarray, kinematics_done: bool = False) -> float:
+        """Largest closure gap at ``q``: Euclidean norm of each cut [m] from Pinocchio's
+        ``PointAnchorConstraintModel.calc`` (and |coupling| [rad]).
+
+        Args:
+            kinematics_done: ``data.oMi`` already holds the placements of ``q``.
+        """
+        model, data = self.model, self.data
+        if not kinematics_done:
+            pin.forwardKinematics(model, data, q)
+        worst = 0.0
+        for cm, cd in self._anchors:
+            cm.calc(model, data, cd)
+            e = cd.constraint_position_error
+            worst = max(worst, e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+        worst = worst**0.5
+        for idx, coef, offset in self._couplings:
+            worst = max(worst, abs(coef @ q[idx] - offset))
+        return float(worst)
+
+    def _max_gap(self, r: np.ndarray) -> float:
+        """Largest gap of a residual vector: per-cut Euclidean norm [m], couplings |.| [rad]."""
+        n = 3 * len(self._pairs)
+        worst = float(np.sqrt((r[:n].reshape(-1, 3) ** 2).sum(axis=1)).max()) if n else 0.0
+        return max(worst, float(np.abs(r[n:]).max())) if r.size > n else worst
+
+    def predict(self, theta: np.ndarray) -> np.ndarray | None:
+        """Tangent-predictor configuration for ``theta`` [rad] from the last solve (None if none)."""
+        if self._cache is None or not self._direct:
+            return None
+        q_prev, theta_prev, _, tangent = self._cache
+        q = q_prev.copy()
+        q[self.act_q] = theta
+        q[self.passive_v] += tangent @ (theta - theta_prev)
+        return q
+
+    def accept(self, q: np.ndarray, theta: np.ndarray) -> None:
+        """Record ``q`` (checked closed by the caller) as the last solution at ``theta``."""
+        _, _, pinv, tangent = self._cache
+        self._cache = (q, np.array(theta, dtype=float), pinv, tangent)
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """d(residual)/dv at ``q`` (n_rows x nv)."""
@@ -172,7 +229,7 @@ class ClosureSolver:
         err_prev = np.inf
         for it in range(self.max_iter + 1):
             r = self.residual(q)
-            err = float(np.abs(r).max())
+            err = self._max_gap(r)
             if not np.isfinite(err):
                 return q, err, it, pinv, False
             # accept only well inside the tolerance, so that round-off cannot
@@ -199,15 +256,11 @@ class ClosureSolver:
             ClosureError: no convergence to ``tol_m`` even after subdividing the step.
         """
         theta = np.asarray(theta, dtype=float)
-        if q_guess is None and self._cache is not None and self._direct:
-            # fast path of a sweep: the tangent predictor is usually already closed
-            q_prev, theta_prev, pinv, tangent = self._cache
-            q = q_prev.copy()
-            q[self.act_q] = theta
-            q[self.passive_v] += tangent @ (theta - theta_prev)
-            err = float(np.abs(self.residual(q)).max())
+        q = None if q_guess is not None else self.predict(theta)
+        if q is not None:  # fast path of a sweep: the tangent predictor is usually closed already
+            err = self.gap(q)
             if err <= 0.1 * self.tol_m:
-                self._cache = (q, theta, pinv, tangent)
+                self.accept(q, theta)
                 return ClosureResult(q.copy(), err, 0)
         if q_guess is not None or self._cache is None:
             start = pin.neutral(self.model) if q_guess is None else np.array(q_guess, dtype=float)
@@ -221,6 +274,7 @@ class ClosureSolver:
         if self.n_rows == 0:
             q = q0.copy()
             q[self.act_q] = theta
+            self._cache = (q.copy(), np.array(theta, dtype=float), None, np.zeros((0, len(theta))))
             return ClosureResult(q, 0.0, 0)
         total_iterations = 0
         depth_steps = 1

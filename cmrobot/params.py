@@ -18,7 +18,7 @@ from urdf import DEFAULT_PARAMS_FILE
 
 from .errors import ParameterError
 
-__all__ = ["PARAMETERS", "ParameterSpec", "default_params", "load_params_file", "resolve_params"]
+__all__ = ["PARAMETERS", "ParameterSpec", "default_params", "format_params_yaml", "load_params_file", "resolve_params"]
 
 
 @dataclass(frozen=True)
@@ -179,3 +179,16 @@ def _check_value(name: str, value) -> float:
     if spec.kind == "nonnegative" and number < 0:
         raise ParameterError(f"parameter {name!r} must be >= 0 ({spec.doc}), got {number}")
     return number
+
+
+def format_params_yaml(params: Mapping[str, float | None], header: str = "") -> str:
+    """A parameter file (YAML) with every key documented by a comment; ``None`` -> ``null``."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    lines += ["# cmrobot parameter file: SI units (m, kg, Pa, kg/m^3), angles in deg; null = derived."]
+    for name in PARAMETERS:
+        if name not in params:
+            continue
+        value = params[name]
+        text = "null" if value is None else repr(float(value))
+        lines.append(f"{name}: {text}  # {PARAMETERS[name].doc}")
+    return "\n".join(lines) + "\n"

@@ -73,16 +73,10 @@ class Robot:
         self.actuated_joints = tuple(a.joint for a in spec.actuators)
         self.workspace = workspace
         self.solver = ClosureSolver(model, self.closures, self.actuated_joints, tol_m=tol_m)
-        self.constraint_models = [self._constraint_model(c) for c in self.closures if c.type == "point"]
+        self.constraint_models = self.solver.constraint_models
 
     def __repr__(self) -> str:
         return f"Robot(config={self.config!r}, nq={self.model.nq}, closures={len(self.closures)}, actuated={self.actuated_joints})"
-
-    def _constraint_model(self, closure: ClosureSpec):
-        f1, f2 = (self.model.frames[self.model.getFrameId(n)] for n in (closure.frame1, closure.frame2))
-        cm = pin.PointAnchorConstraintModel(self.model, f1.parentJoint, f1.placement, f2.parentJoint, f2.placement)
-        cm.name = closure.name
-        return cm
 
     # -- poses ----------------------------------------------------------------------------
     def solve(self, theta_rad, host: bool = False, check_workspace: bool = True, q_guess=None) -> Pose:

@@ -1,0 +1,196 @@
+"""Sub-commands of the inertia layer: inertia, inertia-map, fit-inertia."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .cli_rigid import add_pose_arguments, parse_angles_deg, parse_config_list, solve_pose
+from .errors import InputError
+from .inertia import composite_inertia, parse_point
+from .io import ensure_directory, write_json, write_text
+from .loader import load, load_urdf
+from .maps import compare_maps, comparison_markdown, inertia_map
+
+__all__ = ["add_commands", "write_map_csv"]
+
+CSV_HEADER = ("theta2_deg", "theta3_host_deg", "theta3_deg", "Jx_kgm2", "Jz_kgm2")
+
+
+def _point(text: str) -> np.ndarray:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError as exc:
+        raise InputError(f"--about-point {text!r} must be x,y,z in m, e.g. 0,0,0") from exc
+    return parse_point(values)
+
+
+def write_map_csv(path, imap) -> None:
+    """One row per inside node: theta2_deg, theta3_host_deg, theta3_deg, Jx_kgm2, Jz_kgm2 (17 digits)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(CSV_HEADER)
+    for row in imap.csv_rows():
+        writer.writerow([repr(float(v)) for v in row])
+    write_text(path, buffer.getvalue())
+
+
+def _cmd_inertia(args) -> int:
+    robot, pose = solve_pose(args)
+    result = composite_inertia(robot, pose, about_point_m=_point(args.about_point), include_fixed=not args.exclude_fixed)
+    doc = result.to_dict()
+    doc["closure_residual_m"] = pose.residual_m
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return 0
+    print(f"configuration {doc['config']} at theta {np.round(doc['theta_deg'], 4).tolist()} deg "
+          f"(host {np.round(doc['host_theta_deg'], 4).tolist()} deg), fixed base {'included' if doc['include_fixed'] else 'excluded'}")
+    print(f"  axes through {doc['about_point_m']} m: Jx = {doc['Jx_kgm2']:.6f}, Jy = {doc['Jy_kgm2']:.6f}, Jz = {doc['Jz_kgm2']:.6f} kg m^2")
+    print(f"  mass {doc['mass_kg']:.6f} kg, centre of mass {np.round(doc['com_m'], 6).tolist()} m")
+    return 0
+
+
+def _generic_map(args, out: Path) -> int:
+    """Map Jx, Jz of any URDF over two of its joints (others at 0)."""
+    from .generic_map import joint_grid_map
+
+    joints = [j.strip() for j in (args.joints or "").split(",") if j.strip()]
+    if len(joints) != 2:
+        raise InputError(f"--joints {args.joints!r} must name two joints, e.g. shoulder_lift_joint,elbow_joint")
+    robot = load_urdf(args.urdf)
+    result = joint_grid_map(robot, joints, args.grid, about_point_m=_point(args.about_point), progress=not args.quiet)
+    stem = Path(args.urdf).stem
+    result.write(out, stem)
+    print(f"wrote {out}/inertia_{stem}.csv, inertia_{stem}.png, summary_{stem}.json", file=sys.stderr)
+    return 0
+
+
+def _cmd_inertia_map(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from viz import save_figure
+    from viz.inertia_plots import plot_comparison, plot_inertia_map, plot_inertia_overview
+
+    out = ensure_directory(args.out)
+    if args.urdf:
+        return _generic_map(args, out)
+    point = _point(args.about_point)
+    maps = {}
+    for config in parse_config_list(args.config):
+        robot = load(config)
+        imap = inertia_map(robot, args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1), theta4_rad=np.radians(args.theta4),
+                           about_point_m=point, include_fixed=not args.exclude_fixed, progress=not args.quiet)
+        maps[config] = imap
+        write_map_csv(out / f"inertia_{config}.csv", imap)
+        fig = plot_inertia_map(imap)
+        save_figure(fig, out / f"inertia_{config}.png")
+        plt.close(fig)
+        jx, jz = imap.stats("Jx"), imap.stats("Jz")
+        print(f"configuration {config}: Jx in [{jx.min:.2f}, {jx.max:.2f}], Jz in [{jz.min:.2f}, {jz.max:.2f}] kg m^2, "
+              f"max closure gap {imap.max_residual_m:.1e} m", file=sys.stderr)
+    baseline = "A" if "A" in maps else next(iter(maps))
+    comparison = compare_maps(maps, baseline=baseline)
+    summary = {
+        "grid": {"kind": args.kind, "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
+                 "note": "host grid: the same end-effector poses in every configuration" if args.kind == "host"
+                 else "motor grid: each configuration's motor-angle box, nodes outside A's workspace excluded"},
+        "about_point_m": point.tolist(),
+        "include_fixed": not args.exclude_fixed,
+        "units": {"J": "kg m^2", "angles": "deg", "change_percent": "100 (value - baseline) / baseline"},
+        **comparison,
+    }
+    write_json(out / "summary.json", summary)
+    write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
+    if len(maps) > 1:
+        fig = plot_inertia_overview(maps)
+        save_figure(fig, out / "overview.png")
+        plt.close(fig)
+    fig = plot_comparison(comparison)
+    save_figure(fig, out / "comparison.png")
+    plt.close(fig)
+    print(comparison_markdown(comparison))
+    return 0
+
+
+def _cmd_fit_inertia(args) -> int:
+    from .fit_inertia import fit_inertia
+    from .params import format_params_yaml, resolve_params
+
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=args.sobol + args.starts * args.max_evaluations, desc="fit-inertia", unit="model")
+
+    def progress(n, best):
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(cost=f"{best:.4g}")
+
+    report = fit_inertia(grid=args.grid, sobol_points=args.sobol, starts=args.starts, max_evaluations=args.max_evaluations,
+                         seed=args.seed, progress=progress)
+    if bar is not None:
+        bar.close()
+    fitted = resolve_params(report.params)
+    for name in ("lev_rod1_length_m", "lev_rod2_length_m", "b_rod_length_m", "c_rod_length_m", "d_rod1_length_m", "d_rod2_length_m"):
+        fitted[name] = None
+    header = (f"Fitted by `cmrobot fit-inertia --grid {args.grid} --sobol {args.sobol} --starts {args.starts} "
+              f"--max-evaluations {args.max_evaluations} --seed {args.seed}` (cost {report.cost:.6g}).\n"
+              "Free parameters and bounds: cmrobot/fit_inertia.py FIT_BOUNDS; report: docs/fit_inertia.md.")
+    write_text(args.output, format_params_yaml(fitted, header))
+    markdown = report.markdown()
+    if args.report:
+        write_text(args.report, markdown)
+        write_json(Path(args.report).with_suffix(".json"), {"params": report.params, "cost": report.cost, "start_cost": report.start_cost,
+                                                           "evaluations": report.evaluations, "grid": report.grid,
+                                                           "rows": [dict(zip(("figure", "paper", "model", "error"), r)) for r in report.rows()]})
+    print(markdown)
+    print(f"wrote {args.output}", file=sys.stderr)
+    return 0
+
+
+def add_commands(sub, conventions: str) -> None:
+    """Register the inertia sub-commands."""
+    fmt = argparse.RawDescriptionHelpFormatter
+    p = sub.add_parser("inertia", help="Jx, Jz, the inertia tensor, mass and centre of mass at a pose", epilog=conventions, formatter_class=fmt)
+    add_pose_arguments(p)
+    p.add_argument("--about-point", default="0,0,0", help="x,y,z [m] the axes pass through (paper eq. 5; default origin = eq. 6)")
+    p.add_argument("--exclude-fixed", action="store_true", help="leave out the bodies fixed to the universe (pedestal, motor 1); the paper includes them")
+    p.add_argument("--json", action="store_true", help="print JSON: Jx_kgm2, Jy_kgm2, Jz_kgm2, inertia_tensor_kgm2, mass_kg, com_m, ...")
+    p.set_defaults(handler=_cmd_inertia)
+
+    p = sub.add_parser("inertia-map", help="maps of Jx and Jz over the workspace: CSVs, figures, summary.json, comparison.md",
+                       epilog=conventions, formatter_class=fmt)
+    p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D (default all)")
+    p.add_argument("--grid", type=int, default=101, help="points per axis (default 101)")
+    p.add_argument("--kind", choices=("host", "motor"), default="host",
+                   help="host: grid of host angles (the same poses in every configuration, default); motor: each configuration's motor box, outside masked")
+    p.add_argument("--theta1", type=float, default=0.0, help="base yaw [deg] (default 0)")
+    p.add_argument("--theta4", type=float, default=0.0, help="host gripper angle [deg] (default 0)")
+    p.add_argument("--about-point", default="0,0,0", help="x,y,z [m] the axes pass through (default origin)")
+    p.add_argument("--exclude-fixed", action="store_true", help="leave out the bodies fixed to the universe")
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default ./results)")
+    p.add_argument("--urdf", help="map any URDF robot instead (with --joints J2,J3; other joints at 0)")
+    p.add_argument("--joints", help="the two joints of --urdf to sweep over their limits")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_cmd_inertia_map)
+
+    p = sub.add_parser("fit-inertia", help="fit motor masses, sections and lengths to the paper's inertia figures", epilog=conventions, formatter_class=fmt)
+    p.add_argument("-o", "--output", type=Path, default=Path("fitted_params.yaml"), help="fitted parameter file (YAML)")
+    p.add_argument("--report", type=Path, help="write the target-vs-achieved report (Markdown, plus .json beside it)")
+    p.add_argument("--grid", type=int, default=21, help="points per axis of the fit grid (default 21)")
+    p.add_argument("--sobol", type=int, default=64, help="Sobol (quasi-Monte-Carlo) sample size (default 64)")
+    p.add_argument("--starts", type=int, default=2, help="least-squares refinements from the best Sobol points (default 2)")
+    p.add_argument("--max-evaluations", type=int, default=150, help="model evaluations per refinement (default 150)")
+    p.add_argument("--seed", type=int, default=2021, help="Sobol scrambling seed (default 2021)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=_cmd_fit_inertia)

@@ -1,0 +1,108 @@
+"""Inertia map of any URDF robot over two of its joints (the others held at 0)."""
+
+from __future__ import annotations
+
+import csv
+import io
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError, ModelError
+from .inertia import fixed_inertia, inertia_about_point
+from .io import write_json, write_text
+from .robot import Robot
+
+__all__ = ["JointGridMap", "joint_grid_map"]
+
+
+@dataclass(frozen=True)
+class JointGridMap:
+    """Jx, Jz [kg m^2] of a robot over a grid of two joints' angles [rad]."""
+
+    robot_name: str
+    joints: tuple[str, str]
+    axis1_rad: np.ndarray
+    axis2_rad: np.ndarray
+    Jx_kgm2: np.ndarray
+    Jz_kgm2: np.ndarray
+    about_point_m: np.ndarray
+
+    def write(self, out: Path, stem: str) -> None:
+        """inertia_<stem>.csv, inertia_<stem>.png and summary_<stem>.json in ``out`` (atomic)."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from viz import save_figure
+
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        j1, j2 = self.joints
+        writer.writerow((f"{j1}_deg", f"{j2}_deg", "Jx_kgm2", "Jz_kgm2"))
+        for i, a in enumerate(np.degrees(self.axis1_rad)):
+            for j, b in enumerate(np.degrees(self.axis2_rad)):
+                writer.writerow([repr(float(v)) for v in (a, b, self.Jx_kgm2[i, j], self.Jz_kgm2[i, j])])
+        write_text(out / f"inertia_{stem}.csv", buffer.getvalue())
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+        x, y = np.degrees(self.axis1_rad), np.degrees(self.axis2_rad)
+        for ax, name, values in zip(axes, ("Jx", "Jz"), (self.Jx_kgm2, self.Jz_kgm2)):
+            filled = ax.contourf(x, y, values.T, 20, cmap="viridis")
+            ax.contour(x, y, values.T, filled.levels[::4], colors="k", linewidths=0.6)
+            fig.colorbar(filled, ax=ax, label=f"{name} [kg m$^2$]")
+            ax.set_xlabel(f"{j1} [deg]")
+            ax.set_ylabel(f"{j2} [deg]")
+            ax.set_title(f"{self.robot_name}: {name}")
+        save_figure(fig, out / f"inertia_{stem}.png")
+        plt.close(fig)
+        stats = {name: {"mean": float(v.mean()), "max": float(v.max()), "min": float(v.min())}
+                 for name, v in (("Jx", self.Jx_kgm2), ("Jz", self.Jz_kgm2))}
+        write_json(out / f"summary_{stem}.json", {"robot": self.robot_name, "joints": list(self.joints),
+                                                  "about_point_m": self.about_point_m.tolist(), "units": "kg m^2, deg", **stats})
+
+
+def joint_grid_map(robot: Robot, joints, n: int = 51, about_point_m=(0.0, 0.0, 0.0), progress: bool = False) -> JointGridMap:
+    """Sweep two joints of ``robot`` over their limits (n points each, other joints at 0).
+
+    Raises:
+        ModelError: unknown joint (lists the valid ones) or a joint without finite limits.
+        InputError: grid size < 2.
+    """
+    if not isinstance(n, int) or n < 2:
+        raise InputError(f"grid size {n!r} must be an integer >= 2")
+    model = robot.model
+    valid = [model.names[j] for j in range(1, model.njoints)]
+    idx = []
+    for name in joints:
+        if not model.existJointName(name):
+            raise ModelError(f"joint {name!r} is not in {robot.config}; joints are: {', '.join(valid)}")
+        joint = model.joints[model.getJointId(name)]
+        if joint.nq != 1:
+            raise ModelError(f"joint {name!r} has {joint.nq} coordinates; choose a revolute or prismatic joint")
+        idx.append(joint.idx_q)
+    lo, hi = model.lowerPositionLimit[idx], model.upperPositionLimit[idx]
+    if not np.all(np.isfinite(lo) & np.isfinite(hi)) or np.any(lo >= hi):
+        raise ModelError(f"joints {list(joints)} need finite limits to be swept, got {lo} .. {hi}")
+    ax1, ax2 = np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n)
+    point = np.asarray(about_point_m, float)
+    data = model.createData()
+    q = pin.neutral(model)
+    jx, jz = np.empty((n, n)), np.empty((n, n))
+    fixed = fixed_inertia(robot)
+    rows = range(n)
+    if progress:
+        from tqdm import tqdm
+
+        rows = tqdm(rows, desc=f"inertia map {robot.config}", unit="row", leave=False)
+    for i in rows:
+        q[idx[0]] = ax1[i]
+        for j in range(n):
+            q[idx[1]] = ax2[j]
+            pin.crba(model, data, q, pin.Convention.WORLD)
+            y = data.oYcrb[0] + fixed
+            tensor = inertia_about_point(y.mass, y.lever, y.inertia, point)
+            jx[i, j], jz[i, j] = tensor[0, 0], tensor[2, 2]
+    return JointGridMap(robot.config, tuple(joints), ax1, ax2, jx, jz, point)

@@ -1,0 +1,221 @@
+"""Inertia maps over the workspace, their statistics and the Table-5 comparison."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InputError
+from .inertia import fixed_inertia, inertia_about_point, parse_point
+from .robot import Robot
+from .workspace import WorkspaceGrid
+
+__all__ = ["InertiaMap", "MapStats", "compare_maps", "inertia_map"]
+
+UNITS = {"angles": "deg (arrays in rad where named _rad)", "Jx": "kg m^2", "Jz": "kg m^2", "about_point": "m"}
+
+
+@dataclass(frozen=True)
+class MapStats:
+    """Statistics of one quantity over the nodes inside the workspace.
+
+    Attributes:
+        quantity: ``"Jx"`` or ``"Jz"``; values in kg m^2.
+        mean, max, min, range: Over the inside nodes [kg m^2].
+        argmax_host_deg, argmin_host_deg: (theta2, host thetaA3) of the extremes [deg].
+        argmax_theta_deg, argmin_theta_deg: The same poses in this configuration's motor
+            angles (theta2, theta3) [deg].
+    """
+
+    quantity: str
+    mean: float
+    max: float
+    min: float
+    range: float
+    argmax_host_deg: tuple[float, float]
+    argmin_host_deg: tuple[float, float]
+    argmax_theta_deg: tuple[float, float]
+    argmin_theta_deg: tuple[float, float]
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (kg m^2, deg)."""
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+@dataclass(frozen=True)
+class InertiaMap:
+    """Jx and Jz of one configuration over a grid of the workspace.
+
+    Attributes:
+        config: Configuration name.
+        params: Parameters of the model (SI, deg).
+        grid: The grid (kind "host": every node inside; "motor": the paper's box in
+            this configuration's motor angles, nodes outside A's workspace masked).
+        Jx_kgm2, Jz_kgm2: Moments of inertia about the world x and z axes through
+            ``about_point_m`` [kg m^2], shape grid.shape, NaN outside.
+        about_point_m: Point the axes pass through [m].
+        include_fixed: Whether bodies fixed to the universe (pedestal, motor 1) count.
+        max_residual_m: Largest closure gap met during the sweep [m].
+        units: Units of the fields.
+    """
+
+    config: str
+    params: dict
+    grid: WorkspaceGrid
+    Jx_kgm2: np.ndarray
+    Jz_kgm2: np.ndarray
+    about_point_m: np.ndarray
+    include_fixed: bool
+    max_residual_m: float
+    units: dict = field(default_factory=lambda: dict(UNITS))
+
+    def stats(self, quantity: str) -> MapStats:
+        """:class:`MapStats` of ``"Jx"`` or ``"Jz"`` over the inside nodes."""
+        values = {"Jx": self.Jx_kgm2, "Jz": self.Jz_kgm2}.get(quantity)
+        if values is None:
+            raise InputError(f"quantity {quantity!r} must be 'Jx' or 'Jz'")
+        inside = self.grid.inside
+        masked = np.where(inside, values, np.nan)
+        imax = np.unravel_index(np.nanargmax(masked), masked.shape)
+        imin = np.unravel_index(np.nanargmin(masked), masked.shape)
+        host, theta = np.degrees(self.grid.host_theta_rad), np.degrees(self.grid.theta_rad)
+        vmax, vmin = float(masked[imax]), float(masked[imin])
+        return MapStats(
+            quantity, float(np.nanmean(masked)), vmax, vmin, vmax - vmin,
+            (float(host[imax][1]), float(host[imax][2])), (float(host[imin][1]), float(host[imin][2])),
+            (float(theta[imax][1]), float(theta[imax][2])), (float(theta[imin][1]), float(theta[imin][2])),
+        )
+
+    def csv_rows(self):
+        """(theta2_deg, theta3_host_deg, theta3_deg, Jx_kgm2, Jz_kgm2) of the inside nodes."""
+        host, theta = np.degrees(self.grid.host_theta_rad), np.degrees(self.grid.theta_rad)
+        for i, j in zip(*np.nonzero(self.grid.inside)):
+            yield host[i, j, 1], host[i, j, 2], theta[i, j, 2], self.Jx_kgm2[i, j], self.Jz_kgm2[i, j]
+
+
+def inertia_map(
+    robot: Robot,
+    grid: WorkspaceGrid | int = 101,
+    kind: str = "host",
+    theta1_rad: float = 0.0,
+    theta4_rad: float = 0.0,
+    about_point_m=(0.0, 0.0, 0.0),
+    include_fixed: bool = True,
+    progress: bool = False,
+) -> InertiaMap:
+    """Sweep the workspace with continuation and compute Jx, Jz at every inside node.
+
+    Memory is bounded by the output arrays: poses are solved and reduced to the
+    composite inertia one at a time (no per-pose model data is kept).
+
+    Args:
+        robot: A CM robot configuration.
+        grid: A :class:`WorkspaceGrid` or the number of points per axis.
+        kind: Grid kind when ``grid`` is a number (``"host"`` or ``"motor"``).
+        theta1_rad, theta4_rad: Fixed host base yaw and gripper angles [rad].
+        about_point_m: Point the x and z axes pass through [m].
+        include_fixed: Count the bodies fixed to the universe.
+        progress: Show a tqdm progress bar.
+    """
+    point = parse_point(about_point_m)
+    if not isinstance(grid, WorkspaceGrid):
+        grid = robot.workspace.grid(grid, kind=kind, theta1_rad=theta1_rad, theta4_rad=theta4_rad)
+    model, solver = robot.model, robot.solver
+    data = solver.data
+    order = grid.serpentine()
+    n = len(order)
+    mass = np.empty(n)
+    com = np.empty((n, 3))
+    inertia = np.empty((n, 3, 3))
+    worst = 0.0
+    tol = 0.1 * solver.tol_m
+    crba, world = pin.crba, pin.Convention.WORLD
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc=f"inertia map {robot.config}", unit="pose", leave=False)
+    solver.reset()
+    thetas = grid.theta_rad
+    for k, (i, j) in enumerate(order):
+        theta = thetas[i, j]
+        q = solver.predict(theta)
+        if q is not None:
+            crba(model, data, q, world)  # also updates data.oMi for the closure check
+            gap = solver.gap(q, kinematics_done=True)
+            if gap <= tol:
+                solver.accept(q, theta)
+            else:
+                q = None
+        if q is None:
+            result = solver.solve(theta)
+            gap = result.residual_m
+            crba(model, data, result.q, world)
+        worst = max(worst, gap)
+        y = data.oYcrb[0]
+        mass[k], com[k], inertia[k] = y.mass, y.lever, y.inertia
+        if bar is not None and k % 256 == 0:
+            bar.update(min(256, n - k))
+    if bar is not None:
+        bar.close()
+    if include_fixed:
+        fixed = fixed_inertia(robot)
+        total_mass = mass + fixed.mass
+        com_total = (com * mass[:, None] + fixed.mass * np.asarray(fixed.lever)) / total_mass[:, None]
+        tensor = inertia_about_point(mass, com, inertia, point) + inertia_about_point(fixed.mass, fixed.lever, fixed.inertia, point)
+        del total_mass, com_total
+    else:
+        tensor = inertia_about_point(mass, com, inertia, point)
+    jx = np.full(grid.shape, np.nan)
+    jz = np.full(grid.shape, np.nan)
+    rows, cols = np.array(order).T
+    jx[rows, cols] = tensor[:, 0, 0]
+    jz[rows, cols] = tensor[:, 2, 2]
+    return InertiaMap(robot.config, dict(robot.params), grid, jx, jz, point, include_fixed, worst)
+
+
+PERCENT_KEYS = ("mean", "max", "min")
+
+
+def compare_maps(maps: dict[str, InertiaMap], baseline: str = "A") -> dict:
+    """The paper's Table 5: mean/max/min of Jx, Jz per configuration and % change vs ``baseline``.
+
+    Returns:
+        ``{"baseline", "configs": {C: {"Jx": stats, "Jz": stats, "change_percent":
+        {"Jx": {"mean", "max", "min"}, "Jz": {...}}}}}``; change = 100 (v - v_base) / v_base.
+    """
+    if baseline not in maps:
+        raise InputError(f"baseline {baseline!r} is not among the maps {sorted(maps)}")
+    base = {q: maps[baseline].stats(q) for q in ("Jx", "Jz")}
+    out = {"baseline": baseline, "configs": {}}
+    for config, m in maps.items():
+        stats = {q: m.stats(q) for q in ("Jx", "Jz")}
+        change = {
+            q: {k: 100.0 * (getattr(stats[q], k) - getattr(base[q], k)) / getattr(base[q], k) for k in PERCENT_KEYS}
+            for q in ("Jx", "Jz")
+        }
+        out["configs"][config] = {"Jx": stats["Jx"].to_dict(), "Jz": stats["Jz"].to_dict(), "change_percent": change}
+    return out
+
+
+def comparison_markdown(comparison: dict, grid_note: str = "") -> str:
+    """Markdown table in the layout of the paper's Table 5."""
+    base = comparison["baseline"]
+    lines = [
+        f"Moment of inertia over the same end-effector workspace (host-angle grid{grid_note}); "
+        f"kg m^2; change relative to configuration {base}.",
+        "",
+        "| config | Jx mean | Jx max | Jx min | Jz mean | Jz max | Jz min |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for config, row in comparison["configs"].items():
+        cells = []
+        for q in ("Jx", "Jz"):
+            for k in PERCENT_KEYS:
+                value = row[q][k]
+                pct = row["change_percent"][q][k]
+                cells.append(f"{value:.2f}" if config == base else f"{value:.2f} ({pct:+.2f} %)")
+        lines.append(f"| {config} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
