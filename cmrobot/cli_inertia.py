@@ -78,7 +78,7 @@ def _cmd_inertia_map(args) -> int:
     import matplotlib.pyplot as plt
 
     from viz import save_figure
-    from viz.inertia_plots import plot_comparison, plot_inertia_map, plot_inertia_overview
+    from viz import plot_comparison, plot_inertia_map, plot_inertia_overview
 
     out = ensure_directory(args.out)
     if args.urdf:

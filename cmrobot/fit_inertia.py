@@ -184,7 +184,10 @@ def fit_inertia(
     costs = np.array([0.5 * float(np.sum(cost_vector(x) ** 2)) for x in sample])
     best = None
     for index in np.argsort(costs)[: max(1, starts)]:
-        fit = least_squares(cost_vector, sample[index], bounds=(lo, hi), x_scale=hi - lo, diff_step=1e-3, max_nfev=max_evaluations)
+        # scipy counts neither the finite-difference Jacobian's evaluations in max_nfev:
+        # budget iterations so that the model evaluations stay within max_evaluations
+        fit = least_squares(cost_vector, sample[index], bounds=(lo, hi), x_scale=hi - lo, diff_step=1e-3,
+                            max_nfev=max(1, max_evaluations // (len(names) + 1)))
         if best is None or fit.cost < best.cost:
             best = fit
     fitted = {n: float(v) for n, v in zip(names, best.x)}

@@ -107,8 +107,8 @@ def inertia_map(
 ) -> InertiaMap:
     """Sweep the workspace with continuation and compute Jx, Jz at every inside node.
 
-    Memory is bounded by the output arrays: poses are solved and reduced to the
-    composite inertia one at a time (no per-pose model data is kept).
+    Memory is bounded by the grid and output arrays: poses are solved and reduced to
+    the composite inertia one grid row at a time (no per-pose model data is kept).
 
     Args:
         robot: A CM robot configuration.
@@ -124,55 +124,50 @@ def inertia_map(
         grid = robot.workspace.grid(grid, kind=kind, theta1_rad=theta1_rad, theta4_rad=theta4_rad)
     model, solver = robot.model, robot.solver
     data = solver.data
-    order = grid.serpentine()
-    n = len(order)
-    mass = np.empty(n)
-    com = np.empty((n, 3))
-    inertia = np.empty((n, 3, 3))
+    n2, n3 = grid.shape
+    jx = np.full(grid.shape, np.nan)
+    jz = np.full(grid.shape, np.nan)
+    mass = np.empty(n3)
+    com = np.empty((n3, 3))
+    inertia = np.empty((n3, 3, 3))
+    fixed = fixed_inertia(robot) if include_fixed else None
     worst = 0.0
     tol = 0.1 * solver.tol_m
     crba, world = pin.crba, pin.Convention.WORLD
-    bar = None
+    rows = range(n2)
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=n, desc=f"inertia map {robot.config}", unit="pose", leave=False)
+        rows = tqdm(rows, desc=f"inertia map {robot.config}", unit="row", leave=False)
     solver.reset()
-    thetas = grid.theta_rad
-    for k, (i, j) in enumerate(order):
-        theta = thetas[i, j]
-        q = solver.predict(theta)
-        if q is not None:
-            crba(model, data, q, world)  # also updates data.oMi for the closure check
-            gap = solver.gap(q, kinematics_done=True)
-            if gap <= tol:
-                solver.accept(q, theta)
-            else:
-                q = None
-        if q is None:
-            result = solver.solve(theta)
-            gap = result.residual_m
-            crba(model, data, result.q, world)
-        worst = max(worst, gap)
-        y = data.oYcrb[0]
-        mass[k], com[k], inertia[k] = y.mass, y.lever, y.inertia
-        if bar is not None and k % 256 == 0:
-            bar.update(min(256, n - k))
-    if bar is not None:
-        bar.close()
-    if include_fixed:
-        fixed = fixed_inertia(robot)
-        total_mass = mass + fixed.mass
-        com_total = (com * mass[:, None] + fixed.mass * np.asarray(fixed.lever)) / total_mass[:, None]
-        tensor = inertia_about_point(mass, com, inertia, point) + inertia_about_point(fixed.mass, fixed.lever, fixed.inertia, point)
-        del total_mass, com_total
-    else:
-        tensor = inertia_about_point(mass, com, inertia, point)
-    jx = np.full(grid.shape, np.nan)
-    jz = np.full(grid.shape, np.nan)
-    rows, cols = np.array(order).T
-    jx[rows, cols] = tensor[:, 0, 0]
-    jz[rows, cols] = tensor[:, 2, 2]
+    thetas, inside = grid.theta_rad, grid.inside
+    for i in rows:  # one grid row at a time (bounded memory), boustrophedon order
+        cols = np.flatnonzero(inside[i])
+        if i % 2:
+            cols = cols[::-1]
+        for k, j in enumerate(cols):
+            theta = thetas[i, j]
+            q = solver.predict(theta)
+            if q is not None:
+                crba(model, data, q, world)  # also updates data.oMi for the closure check
+                gap = solver.gap(q, kinematics_done=True)
+                if gap <= tol:
+                    solver.accept(q, theta)
+                else:
+                    q = None
+            if q is None:
+                result = solver.solve(theta)
+                gap = result.residual_m
+                crba(model, data, result.q, world)
+            worst = max(worst, gap)
+            y = data.oYcrb[0]
+            mass[k], com[k], inertia[k] = y.mass, y.lever, y.inertia
+        n = len(cols)
+        tensor = inertia_about_point(mass[:n], com[:n], inertia[:n], point)
+        if fixed is not None:
+            tensor = tensor + inertia_about_point(fixed.mass, fixed.lever, fixed.inertia, point)
+        jx[i, cols] = tensor[:, 0, 0]
+        jz[i, cols] = tensor[:, 2, 2]
     return InertiaMap(robot.config, dict(robot.params), grid, jx, jz, point, include_fixed, worst)
 
 

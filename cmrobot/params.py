@@ -55,7 +55,7 @@ def _specs() -> dict[str, ParameterSpec]:
         ("b_pivot_offset_m", "real", "L_A6B2: B2 behind the shoulder along the big arm's zero direction"),
         ("b_rod_length_m", "positive", "L_B1B3 = L_A6A9 + L_A6B2"),
         ("c_crank_length_m", "positive", "L_C1C2 = L_A5A8"),
-        ("c_pivot_drop_m", "real", "C1 below A2 on the column"),
+        ("c_pivot_drop_m", "positive", "C1 below A2 on the column (length of the bracket A2C1)"),
         ("c_rod_length_m", "positive", "L_C2A5 = L_C1A8"),
         ("d_crank_length_m", "positive", "L_D1D2 = L_ID3 = L_JD4"),
         ("d_crank_zero_deg", "real", "angle of D1D2 to the horizontal at theta4 = 0"),

@@ -65,6 +65,9 @@
       L="${ys}" b="${p['crank_b_m']}" h="${p['crank_h_m']}" t="${p['crank_wall_m']}" rho="${rho}"/>
   <xacro:point name="A2" parent="turntable" xyz="0 ${ys} ${hc}"/>
   <xacro:point name="A3" parent="turntable" xyz="0 ${ys} ${hc + e1}"/>
+  <!-- vertical lug A2A3 of the turntable carrying the leveling rod pivot (phi1 = pi/2) -->
+  <xacro:extension name="shoulder_lug" parent="turntable" xyz="0 ${ys} ${hc}" angle="90"
+      L="${e1}" b="${p['crank_b_m']}" h="${p['crank_h_m']}" t="${p['crank_wall_m']}" rho="${rho}"/>
 
   <!-- big arm A6A9 (theta2 in A and B) -->
   <xacro:member name="big_arm" L="${L1}" b="${p['big_arm_b_m']}" h="${p['big_arm_h_m']}"
@@ -142,6 +145,10 @@
         rgba="0.2 0.7 0.3 1"/>
     <xacro:point name="A5" parent="c_tail" xyz="0 ${rC} 0"/>
     <xacro:point name="C1" parent="turntable" xyz="0 ${ys} ${hc - dC}"/>
+    <!-- bracket A2C1 of the turntable carrying the relocated big-arm motor -->
+    <xacro:extension name="c_bracket" parent="turntable" xyz="0 ${ys} ${hc}" angle="-90"
+        L="${dC}" b="${p['crank_b_m']}" h="${p['crank_h_m']}" t="${p['crank_wall_m']}" rho="${rho}"
+        rgba="0.2 0.7 0.3 1"/>
     <xacro:member name="c_crank" L="${rC}" b="${p['crank_b_m']}" h="${p['crank_h_m']}"
         t="${p['crank_wall_m']}" rho="${rho}" rgba="0.2 0.7 0.3 1"/>
     <xacro:pin name="J_c_crank" parent="turntable" child="c_crank" xyz="0 ${ys} ${hc - dC}" angle="${phiBA + 180}"/>

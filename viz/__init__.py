@@ -1,0 +1,58 @@
+"""Drawings of the CM robot: 2-D mechanism schematics (matplotlib), 3-D Meshcat views,
+and atomic figure / page output.
+
+Importing :mod:`viz` is cheap and has no side effects: the submodules (and matplotlib,
+meshcat, pinocchio's visualizer) are imported on first use of a name, and no Meshcat server
+is started until :func:`show_pose`, :func:`static_html`, :func:`export_static_html` or
+:func:`start_visualizer` is called. Every server listens on 127.0.0.1 only.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+__all__ = [
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "close_visualizer",
+    "export_static_html",
+    "plot_comparison",
+    "plot_inertia_map",
+    "plot_inertia_overview",
+    "plot_schematic",
+    "plot_schematics",
+    "save_figure",
+    "show_pose",
+    "start_visualizer",
+    "static_html",
+]
+
+#: Public name -> submodule that defines it.
+_LOCATION = {
+    "atomic_write_bytes": "files",
+    "atomic_write_text": "files",
+    "close_visualizer": "meshcat_view",
+    "export_static_html": "meshcat_view",
+    "plot_comparison": "inertia_plots",
+    "plot_inertia_map": "inertia_plots",
+    "plot_inertia_overview": "inertia_plots",
+    "plot_schematic": "schematic",
+    "plot_schematics": "schematic",
+    "save_figure": "files",
+    "show_pose": "meshcat_view",
+    "start_visualizer": "meshcat_view",
+    "static_html": "meshcat_view",
+}
+
+
+def __getattr__(name: str):
+    module = _LOCATION.get(name)
+    if module is None:
+        raise AttributeError(f"module 'viz' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
