@@ -1,0 +1,68 @@
+"""The command line, in-process."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yourdfpy
+
+import cmrobot
+from cmrobot.__main__ import get_argument_parser, main
+
+
+def test_help_explains_units_and_conventions(capsys):
+    with pytest.raises(SystemExit):
+        get_argument_parser().parse_args(["pose", "--help"])
+    text = capsys.readouterr().out
+    assert "degrees" in text and "thetaA3" in text and "--host" in text
+
+
+def test_urdf_command_writes_a_loadable_file(tmp_path):
+    out = tmp_path / "d.urdf"
+    assert main(["urdf", "--config", "D", "-o", str(out)]) == 0
+    text = out.read_text()
+    assert "<closure" in text and 'config="D"' in text
+    robot = yourdfpy.URDF.load(str(out), build_scene_graph=False, load_meshes=False)
+    assert "d_crank1" in robot.link_map
+
+
+def test_pose_json_matches_the_api(capsys):
+    assert main(["pose", "--config", "D", "--theta", "0,10,40,0", "--host", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) == {"config", "theta_deg", "host_theta_deg", "q", "points", "motors", "closure_residual_m"}
+    np.testing.assert_allclose(doc["theta_deg"], [0, 10, 50, 0], atol=1e-12)
+    np.testing.assert_allclose(doc["host_theta_deg"], [0, 10, 40, 0], atol=1e-12)
+    robot = cmrobot.load("D")
+    end = cmrobot.forward_kinematics(robot, np.radians([0, 10, 40, 0]), host=True)
+    np.testing.assert_allclose(doc["points"]["A13"], end.position_m, atol=1e-12)
+    np.testing.assert_allclose(doc["motors"]["motor4"], doc["points"]["D1"], atol=1e-12)
+    assert doc["closure_residual_m"] <= 1e-10
+
+
+def test_pose_text_and_errors(capsys):
+    assert main(["pose", "--config", "A", "--theta", "0,10,40,0"]) == 0
+    assert "A13" in capsys.readouterr().out
+    assert main(["pose", "--config", "A", "--theta", "0,10,80,0"]) == 2
+    assert "outside the workspace" in capsys.readouterr().err
+    assert main(["pose", "--config", "Q"]) == 2
+    assert "unknown configuration" in capsys.readouterr().err
+    assert main(["pose", "--theta", "a,b,c,d"]) == 2
+    assert "degrees" in capsys.readouterr().err
+
+
+def test_schematic_and_models_commands(tmp_path):
+    fig = tmp_path / "d.png"
+    assert main(["schematic", "--config", "D", "--theta", "0,10,40,0", "--host", "-o", str(fig)]) == 0
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["models", "--out", str(tmp_path / "m")]) == 0
+    names = sorted(p.name for p in (tmp_path / "m").iterdir())
+    assert names == sorted([f"cm_robot_{c}.urdf" for c in "ABCD"] + [f"schematic_{c}.png" for c in "ABCD"] + ["schematics.png"])
+
+
+def test_view_static_page(tmp_path):
+    page = tmp_path / "d.html"
+    assert main(["view", "--config", "D", "--theta", "0,10,40,0", "--host", "--static", str(page)]) == 0
+    text = page.read_text()
+    assert "<html" in text.lower() and len(text) > 10000
