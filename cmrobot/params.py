@@ -54,9 +54,9 @@ def _specs() -> dict[str, ParameterSpec]:
         ("b_lever_angle_deg", "real", "direction of A9B3 relative to A9->A12"),
         ("b_pivot_offset_m", "real", "L_A6B2: B2 behind the shoulder along the big arm's zero direction"),
         ("b_rod_length_m", "positive", "L_B1B3 = L_A6A9 + L_A6B2"),
-        ("c_crank_length_m", "positive", "L_C1C2 = L_A5A8"),
+        ("c_crank_length_m", "positive", "L_C1C2 = L_A6A5 (crank and big-arm tail)"),
         ("c_pivot_drop_m", "positive", "C1 below A2 on the column (length of the bracket A2C1)"),
-        ("c_rod_length_m", "positive", "L_C2A5 = L_C1A8"),
+        ("c_rod_length_m", "positive", "L_C2A5 = L_C1A6 (the coupler, vertical)"),
         ("d_crank_length_m", "positive", "L_D1D2 = L_ID3 = L_JD4"),
         ("d_crank_zero_deg", "real", "angle of D1D2 to the horizontal at theta4 = 0"),
         ("d_idler_angle_deg", "real", "angle between the idler arms ID3 and IH"),
@@ -72,6 +72,7 @@ def _specs() -> dict[str, ParameterSpec]:
         ("motor3_mass_kg", "positive", "motor + reducer 3 (forearm)"),
         ("motor4_mass_kg", "positive", "motor + reducer 4 (end member / gripper)"),
         ("motor_radius_m", "positive", "radius of a motor + reducer cylinder"),
+        ("reducer_stiffness_nm_per_rad", "positive", "torsional stiffness of a motor + reducer holding its joint (FEM)"),
         ("motor_length_m", "positive", "length of a motor + reducer cylinder"),
         ("gripper_length_m", "positive", "gripper plate length"),
     ]
@@ -90,7 +91,7 @@ _DERIVED = {
     "lev_rod1_length_m": lambda p: p["big_arm_length_m"],
     "lev_rod2_length_m": lambda p: p["forearm_length_m"],
     "b_rod_length_m": lambda p: p["big_arm_length_m"] + p["b_pivot_offset_m"],
-    "c_rod_length_m": lambda p: p["leveling_crank_m"] + p["c_pivot_drop_m"],
+    "c_rod_length_m": lambda p: p["c_pivot_drop_m"],
     "d_rod1_length_m": lambda p: p["big_arm_length_m"],
     "d_rod2_length_m": lambda p: p["forearm_length_m"],
 }

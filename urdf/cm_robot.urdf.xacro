@@ -2,7 +2,7 @@
 <!-- The CM palletizing robot, configurations A (host) to D, built hierarchically:
      A = serial arm + passive leveling chain A5A8A10A11 (end member A12A13 horizontal);
      B = A + chain B (forearm motor moved from A4 to B2, eq. 2);
-     C = B + chain C (big-arm motor moved from A2 to C1, eq. 3);
+     C = B + chain C (big-arm motor moved from A2 to C1, eq. 3; it drives the big arm's tail A6A5);
      D = C + chain D (end motor moved from A13 to D1, eq. 4).
      args: config (A|B|C|D), params (path of a YAML parameter file, see
      urdf/params/default.yaml; cmrobot.params resolves the derived "null" entries).
@@ -138,9 +138,10 @@
     <xacro:point name="B3" parent="b_lever" xyz="0 ${rB} 0"/>
   </xacro:if>
 
-  <!-- branch chain C: tail A8A5 of rod 1, crank C1C2 parallel to it, coupler C2A5 -->
+  <!-- branch chain C: tail A6A5 of the big arm, crank C1C2 parallel to it on the column,
+       coupler C2A5 parallel to C1A2 (vertical): the parallelogram C1-C2-A5-A6 -->
   <xacro:if value="${withC}">
-    <xacro:extension name="c_tail" parent="lev_rod1" xyz="0 0 0" angle="180"
+    <xacro:extension name="c_tail" parent="big_arm" xyz="0 0 0" angle="180"
         L="${rC}" b="${p['crank_b_m']}" h="${p['crank_h_m']}" t="${p['crank_wall_m']}" rho="${rho}"
         rgba="0.2 0.7 0.3 1"/>
     <xacro:point name="A5" parent="c_tail" xyz="0 ${rC} 0"/>

@@ -70,11 +70,12 @@ def test_paper_relations_hold_everywhere(any_robot):
             np.testing.assert_allclose(d("B1", "B2"), d("A9", "B3"), atol=1e-9)
             assert parallel(v("B1", "B3"), v("A6", "A9")) < 1e-9  # phi9 = phi2
             assert parallel(v("B2", "B1"), v("A9", "B3")) < 1e-9  # phi8: crank follows the forearm lever
-        if any_robot.config in "CD":  # eq. (3)
-            np.testing.assert_allclose(d("A5", "A8"), d("C1", "C2"), atol=1e-9)
-            np.testing.assert_allclose(d("C2", "A5"), d("C1", "A8"), atol=1e-9)
+        if any_robot.config in "CD":  # eq. (3), on the big arm's tail A6A5 (see docs/mechanism.md)
+            np.testing.assert_allclose(d("A5", "A6"), d("C1", "C2"), atol=1e-9)
+            np.testing.assert_allclose(d("C2", "A5"), d("C1", "A6"), atol=1e-9)
             assert parallel(v("C1", "C2"), v("A6", "A9")) < 1e-9  # phi12 = phi2
-            assert parallel(v("C2", "A5"), v("C1", "A8")) < 1e-9
+            assert parallel(v("C2", "A5"), v("C1", "A6")) < 1e-9
+            np.testing.assert_allclose(v("C2", "A5")[:2], 0.0, atol=1e-9)  # the coupler stays vertical
         if any_robot.config == "D":  # eq. (4)
             np.testing.assert_allclose(d("D1", "D2"), d("I", "D3"), atol=1e-9)
             np.testing.assert_allclose(d("D1", "D2"), d("J", "D4"), atol=1e-9)

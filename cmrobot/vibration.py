@@ -1,0 +1,222 @@
+"""Modes and residual vibration of a configuration at a pose (the paper's Sections IV, VI).
+
+The default excitation is the paper's: a -50 N force along world Z at the end point A13.
+The paper does not give its duration or shape; the default here is a rectangular pulse
+of 10 ms (an impulse of 0.5 N s), and a half-sine, a release from the static deflection
+and an arbitrary sampled series are available. Residual vibration is measured after the
+load ends. Damping is Rayleigh, C = alpha M + beta K; the default gives 2 % at 5 Hz and at
+60 Hz (the same coefficients for every configuration, as the paper reuses D's fit).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import fem
+
+from .beam_model import BeamModel, build_beam_model
+from .errors import InputError, MechanismError
+from .robot import Pose, Robot
+
+__all__ = ["DEFAULT_DAMPING", "Excitation", "ModesResult", "VibrationResult", "natural_frequencies", "simulate_vibration"]
+
+#: Rayleigh damping used unless given: 2 % at 5 Hz and 60 Hz.
+DEFAULT_DAMPING = fem.RayleighDamping.from_ratios(5.0, 0.02, 60.0, 0.02)
+EXCITATION_KINDS = ("rectangular", "half-sine", "release", "series")
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """A force at the end point A13.
+
+    Attributes:
+        kind: ``"rectangular"``, ``"half-sine"``, ``"release"`` (static deflection under
+            ``force_n``, released at t = 0) or ``"series"`` (``series_t_s``, ``series_f_n``).
+        force_n: Force amplitude [N] (the paper: -50 N).
+        duration_s: Pulse duration [s] (rectangular, half-sine).
+        direction: World axis of the force: ``"x"``, ``"y"`` or ``"z"``.
+        series_t_s, series_f_n: Sampled force history [s], [N] for ``"series"``.
+    """
+
+    kind: str = "rectangular"
+    force_n: float = -50.0
+    duration_s: float = 0.01
+    direction: str = "z"
+    series_t_s: tuple = ()
+    series_f_n: tuple = ()
+
+    def __post_init__(self) -> None:
+        if self.kind not in EXCITATION_KINDS:
+            raise InputError(f"excitation kind {self.kind!r} must be one of {', '.join(EXCITATION_KINDS)}")
+        if self.direction not in ("x", "y", "z"):
+            raise InputError(f"excitation direction {self.direction!r} must be x, y or z")
+        if not np.isfinite(self.force_n):
+            raise InputError(f"excitation force_n = {self.force_n!r} N must be finite")
+        if self.kind in ("rectangular", "half-sine") and not (np.isfinite(self.duration_s) and self.duration_s > 0):
+            raise InputError(f"pulse duration_s = {self.duration_s!r} s must be finite and > 0")
+
+    def loads(self, node: int) -> tuple[list, "fem.StaticRelease | None"]:
+        """fem loads and/or static release for the end node ``node``."""
+        dof = "u" + self.direction
+        if self.kind == "release":
+            return [], fem.StaticRelease(node=node, dof=dof, force_n=self.force_n)
+        if self.kind == "rectangular":
+            history = fem.RectangularPulse(self.force_n, self.duration_s)
+        elif self.kind == "half-sine":
+            history = fem.HalfSinePulse(self.force_n, self.duration_s)
+        else:
+            history = fem.SampledHistory(np.asarray(self.series_t_s, float), np.asarray(self.series_f_n, float))
+        return [fem.NodalLoad(history, node, dof)], None
+
+    def to_dict(self) -> dict:
+        """JSON-ready description (N, s)."""
+        doc = {"kind": self.kind, "force_n": self.force_n, "direction": self.direction, "node": "A13"}
+        if self.kind in ("rectangular", "half-sine"):
+            doc["duration_s"] = self.duration_s
+        return doc
+
+
+@dataclass(frozen=True)
+class ModesResult:
+    """Natural frequencies of the beam model at a pose.
+
+    Attributes:
+        config: Configuration name.
+        frequencies_hz: Lowest natural frequencies [Hz].
+        end_direction: Unit direction of the end point's motion in each mode (world), (n, 3).
+        n_elements: Beam elements in the model.
+        beam: The beam model.
+        modal: The fem modal result.
+    """
+
+    config: str
+    frequencies_hz: np.ndarray
+    end_direction: np.ndarray
+    n_elements: int
+    beam: BeamModel = field(repr=False)
+    modal: object = field(repr=False)
+
+    def first_in_plane_hz(self) -> float:
+        """Lowest frequency whose end-point motion lies mostly in the arm plane [Hz]."""
+        pose = self.beam.pose
+        yaw = pose.theta_rad[0]
+        normal = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+        in_plane = np.abs(self.end_direction @ normal) < 0.5
+        return float(self.frequencies_hz[np.argmax(in_plane)]) if in_plane.any() else float("nan")
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict."""
+        return {"config": self.config, "frequencies_hz": self.frequencies_hz.tolist(),
+                "end_direction": self.end_direction.round(6).tolist(), "first_in_plane_hz": self.first_in_plane_hz(),
+                "n_elements": self.n_elements}
+
+
+def _beam(robot, pose, factors, elements, locked, formulation):
+    stiffness = None if locked else robot.params["reducer_stiffness_nm_per_rad"]
+    return build_beam_model(robot, pose, elements=elements, factors=factors, formulation=formulation,
+                            joint_stiffness_nm_per_rad=stiffness)
+
+
+def _assemble(beam: BeamModel):
+    try:
+        return beam.frame.assemble()
+    except fem.MechanismError as exc:
+        raise MechanismError(f"configuration {beam.config}: {exc}") from exc
+
+
+def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, factors: Mapping[str, float] | None = None,
+                        elements: Mapping[str, int] | None = None, locked: bool = False, formulation: str = "timoshenko") -> ModesResult:
+    """Lowest ``n_modes`` natural frequencies [Hz] of the beam model at ``pose``.
+
+    Args:
+        locked: Actuated joints rigid; default: the motor + reducer torsional stiffness
+            ``reducer_stiffness_nm_per_rad`` of the parameters.
+    """
+    beam = _beam(robot, pose, factors, elements, locked, formulation)
+    system = _assemble(beam)
+    modal = fem.modal_analysis(system, n_modes)
+    end = modal.modes_full[6 * beam.end_node : 6 * beam.end_node + 3, :]
+    norms = np.linalg.norm(end, axis=0)
+    direction = (end / np.where(norms > 0, norms, 1.0)).T
+    return ModesResult(robot.config, np.asarray(modal.frequencies_hz), direction, beam.n_elements, beam, modal)
+
+
+@dataclass(frozen=True)
+class VibrationResult:
+    """Residual vibration of the end point A13.
+
+    Attributes:
+        config: Configuration name.
+        host_theta_deg: The pose, host angles [deg].
+        t_s: Sample times [s].
+        y_m, z_m: Displacement of A13 along world y and z [m].
+        metrics: ``{"y": fem.ResidualVibration, "z": ...}`` over the window after the load.
+        frequencies_hz: Lowest natural frequencies [Hz].
+        excitation: The load.
+        damping: Rayleigh coefficients (alpha [1/s], beta [s]).
+        factors: Section scale factors.
+        n_elements: Beam elements.
+        method: Time integration used.
+    """
+
+    config: str
+    host_theta_deg: list
+    t_s: np.ndarray
+    y_m: np.ndarray
+    z_m: np.ndarray
+    metrics: dict
+    frequencies_hz: np.ndarray
+    excitation: Excitation
+    damping: "fem.RayleighDamping"
+    factors: dict
+    n_elements: int
+    method: str
+
+    def metrics_dict(self) -> dict:
+        """JSON-ready metrics per direction (SI)."""
+        return {axis: {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in m.__dict__.items()}
+                for axis, m in self.metrics.items()}
+
+
+def simulate_vibration(
+    robot: Robot,
+    pose: Pose,
+    excitation: Excitation | None = None,
+    damping: "fem.RayleighDamping | None" = None,
+    dt_s: float = 1e-4,
+    t_end_s: float = 2.0,
+    factors: Mapping[str, float] | None = None,
+    elements: Mapping[str, int] | None = None,
+    locked: bool = False,
+    method: str = "modal-exact",
+    formulation: str = "timoshenko",
+    threshold_ratio: float = 0.05,
+) -> VibrationResult:
+    """Response of A13 to ``excitation`` and its residual-vibration metrics.
+
+    Args:
+        dt_s: Time step [s]; t_end_s: simulated time [s].
+        method: ``"modal-exact"`` (default: exact for Rayleigh damping), ``"modal-newmark"``
+            or ``"newmark"`` (full system, one factorisation).
+        threshold_ratio: Attenuation threshold relative to the maximum amplitude.
+    """
+    excitation = excitation or Excitation()
+    damping = DEFAULT_DAMPING if damping is None else damping
+    beam = _beam(robot, pose, factors, elements, locked, formulation)
+    system = _assemble(beam)
+    loads, release = excitation.loads(beam.end_node)
+    modal = fem.modal_analysis(system) if method.startswith("modal") else None
+    try:
+        result = fem.simulate(system, duration_s=t_end_s, dt_s=dt_s, outputs=[(beam.end_node, "uy"), (beam.end_node, "uz")],
+                              loads=loads, release=release, damping=damping, method=method, modal=modal)
+    except fem.FEMInputError as exc:
+        raise InputError(str(exc)) from exc
+    start = result.load_end_s
+    metrics = {axis: fem.residual_vibration(result.t_s, result.displacement[:, k], start_s=start, threshold_ratio=threshold_ratio, modal=modal)
+               for k, axis in enumerate(("y", "z"))}
+    freqs = np.asarray(modal.frequencies_hz[:10]) if modal is not None else np.asarray(fem.modal_analysis(system, 10).frequencies_hz)
+    return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, result.displacement[:, 0].copy(),
+                           result.displacement[:, 1].copy(), metrics, freqs, excitation, damping, dict(beam.factors), beam.n_elements, method)

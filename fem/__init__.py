@@ -1,0 +1,123 @@
+"""fem — a small 3-D Timoshenko space-frame finite-element library.
+
+numpy/scipy only.  Two-node 12-DOF beam elements (Timoshenko "exact"
+element, Euler–Bernoulli, and the paper's linear reduced-integration
+element), paper ``t = t2·t1`` or reference-vector orientation, concentrated
+masses, supports, hinges with torsional springs, sparse assembly with
+mechanism checks, modal analysis, Rayleigh damping, Newmark-β and exact
+modal transient analysis, residual-vibration metrics and a JSON-able model
+exchange format.
+
+Units are SI throughout: m, kg, s, N, Pa, rad.
+
+Modules: :mod:`fem.errors`, :mod:`fem.material`, :mod:`fem.sections`,
+:mod:`fem.orientation`, :mod:`fem.elements`, :mod:`fem.entities`,
+:mod:`fem.model` (the :class:`Frame` builder), :mod:`fem.assembly`,
+:mod:`fem.system`, :mod:`fem.modal`, :mod:`fem.damping`, :mod:`fem.loads`,
+:mod:`fem.transient` (with :mod:`fem.modal_integration` and
+:mod:`fem.newmark`), :mod:`fem.metrics`, :mod:`fem.serialize`.
+
+Typical use::
+
+    import fem
+    f = fem.Frame()
+    a = f.add_node(0.0, 0.0, 0.0)
+    b = f.add_node(0.5, 0.0, 0.0)
+    f.add_member(a, b, 8, fem.ALUMINIUM_6061_T6, fem.rectangle(0.03, 0.05),
+                 ref_vector=(0.0, 0.0, 1.0))
+    f.add_mass(b, 2.0, inertia_kgm2=(1e-3, 1e-3, 1e-3))
+    f.fix(a)
+    system = f.assemble()
+    modes = fem.modal_analysis(system)
+    damping = fem.RayleighDamping.from_ratios(modes.frequencies_hz[0], 0.02,
+                                              modes.frequencies_hz[3], 0.02)
+    res = fem.simulate(system, duration_s=2.0, dt_s=1e-4,
+                       outputs=[(b, "uy"), (b, "uz")], damping=damping,
+                       loads=[fem.NodalLoad(fem.RectangularPulse(-50.0, 0.005), b, "uy")],
+                       modal=modes)
+    metrics = fem.residual_vibration_metrics(res, modal=modes)
+"""
+
+from fem.damping import RayleighDamping, rayleigh_ratio
+from fem.elements import (
+    FORMULATIONS,
+    BeamProperties,
+    ElementMatrices,
+    element_matrices,
+    local_mass,
+    local_stiffness,
+)
+from fem.errors import FEMError, FEMInputError, MechanismError
+from fem.loads import (
+    HalfSinePulse,
+    NodalLoad,
+    RectangularPulse,
+    SampledHistory,
+    StaticRelease,
+    VectorLoad,
+)
+from fem.material import ALUMINIUM_6061_T6, BEARING_STEEL_52100, Material
+from fem.metrics import ResidualVibration, residual_vibration, residual_vibration_metrics
+from fem.modal import ModalResult, modal_analysis
+from fem.model import DOF_NAMES, AssembledSystem, Element, Frame, Hinge, Member, NodalMass, Node
+from fem.orientation import (
+    block_rotation,
+    paper_rotation,
+    reference_vector_rotation,
+    reference_vector_to_roll,
+    roll_to_reference_vector,
+)
+from fem.sections import Section, circle, hollow_rectangle, rectangle, tube
+from fem.serialize import frame_from_dict, frame_to_dict
+from fem.transient import METHODS, TransientResult, simulate
+
+__all__ = [
+    "ALUMINIUM_6061_T6",
+    "AssembledSystem",
+    "BEARING_STEEL_52100",
+    "BeamProperties",
+    "DOF_NAMES",
+    "Element",
+    "ElementMatrices",
+    "FEMError",
+    "FEMInputError",
+    "FORMULATIONS",
+    "Frame",
+    "HalfSinePulse",
+    "Hinge",
+    "METHODS",
+    "Material",
+    "MechanismError",
+    "Member",
+    "ModalResult",
+    "NodalLoad",
+    "NodalMass",
+    "Node",
+    "RayleighDamping",
+    "RectangularPulse",
+    "ResidualVibration",
+    "SampledHistory",
+    "Section",
+    "StaticRelease",
+    "TransientResult",
+    "VectorLoad",
+    "block_rotation",
+    "circle",
+    "element_matrices",
+    "frame_from_dict",
+    "frame_to_dict",
+    "hollow_rectangle",
+    "local_mass",
+    "local_stiffness",
+    "modal_analysis",
+    "paper_rotation",
+    "rayleigh_ratio",
+    "rectangle",
+    "reference_vector_rotation",
+    "reference_vector_to_roll",
+    "residual_vibration",
+    "residual_vibration_metrics",
+    "roll_to_reference_vector",
+    "simulate",
+    "tube",
+]

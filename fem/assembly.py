@@ -1,0 +1,189 @@
+"""Sparse assembly of a :class:`~fem.model.Frame` and the constraint transformation.
+
+Constraints are applied with a sparse transformation ``u_full = T q``
+(master–slave elimination):
+
+* a *support* removes the chosen DOFs of a node (u = 0);
+* a *hinge* joins a slave node to a master node at the same point: the slave
+  shares the master's three translations and its rotation vector is
+  ``θ_slave = θ_master + φ a`` with ``a`` the pin axis (world unit vector) and
+  φ (rad) one new generalised DOF.  A torsional spring ``k_rot`` (N·m/rad)
+  adds ``½ k_rot φ²``; a locked hinge drops φ (rigid joint).  Chains of
+  hinges (a master that is itself a slave) are resolved.
+
+The reduced matrices are ``K = Tᵀ K_full T + diag(springs)`` and
+``M = Tᵀ M_full T``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.sparse as sp
+
+from fem._threads import blas_threads
+from fem.entities import DOF_NAMES, dof_code, readonly
+from fem.errors import FEMInputError
+from fem.system import DENSE_CHECK_LIMIT, AssembledSystem
+
+if TYPE_CHECKING:  # pragma: no cover
+    from fem.model import Frame
+
+__all__ = ["assemble_frame", "constraint_transformation"]
+
+
+def assemble_frame(
+    frame: Frame, *, check: bool = True, allow_free_modes: bool = False, mechanism_rtol: float = 1e-10
+) -> AssembledSystem:
+    """Assemble sparse K and M, apply supports and hinges, run checks.
+
+    Args:
+        frame: The frame model.
+        check: Run the symmetry / semi-definiteness / mechanism / mass checks.
+        allow_free_modes: Accept zero-stiffness modes (e.g. a free–free
+            frame with six rigid-body modes) instead of raising.
+        mechanism_rtol: A mode of the diagonally scaled stiffness
+            ``D^-½ K D^-½`` with eigenvalue below ``mechanism_rtol × λ_max``
+            counts as zero-stiffness (mechanism) mode.
+
+    Returns:
+        The :class:`AssembledSystem`.
+
+    Raises:
+        FEMInputError: If the frame has no nodes or inconsistent constraints.
+        MechanismError: If zero-stiffness modes remain and
+            ``allow_free_modes`` is False.
+        FEMError: If M is not positive definite (names the DOF).
+    """
+    if not frame.nodes:
+        raise FEMInputError("the frame has no nodes; add nodes and elements before assembling.")
+    n_full = 6 * len(frame.nodes)
+    rows, cols, kv, mv = [], [], [], []
+    for e in frame.elements:
+        K, M = e.global_matrices()
+        dofs = np.r_[6 * e.node_i : 6 * e.node_i + 6, 6 * e.node_j : 6 * e.node_j + 6]
+        rr, cc = np.meshgrid(dofs, dofs, indexing="ij")
+        rows.append(rr.ravel())
+        cols.append(cc.ravel())
+        kv.append(K.ravel())
+        mv.append(M.ravel())
+    for m in frame.masses:
+        b = 6 * m.node
+        blk = np.zeros((6, 6))
+        blk[:3, :3] = m.mass_kg * np.eye(3)
+        blk[3:, 3:] = m.inertia_kgm2
+        dofs = np.arange(b, b + 6)
+        rr, cc = np.meshgrid(dofs, dofs, indexing="ij")
+        rows.append(rr.ravel())
+        cols.append(cc.ravel())
+        kv.append(np.zeros(36))
+        mv.append(blk.ravel())
+    if rows:
+        r = np.concatenate(rows)
+        c = np.concatenate(cols)
+        K_full = sp.csr_matrix((np.concatenate(kv), (r, c)), shape=(n_full, n_full))
+        M_full = sp.csr_matrix((np.concatenate(mv), (r, c)), shape=(n_full, n_full))
+    else:
+        K_full = sp.csr_matrix((n_full, n_full))
+        M_full = sp.csr_matrix((n_full, n_full))
+    T, labels, hinge_cols, springs = constraint_transformation(frame)
+    K = (T.T @ K_full @ T).tocsr()
+    if springs:
+        idx = np.array([c for c, _ in springs])
+        val = np.array([k for _, k in springs])
+        K = (K + sp.csr_matrix((val, (idx, idx)), shape=K.shape)).tocsr()
+    M = (T.T @ M_full @ T).tocsr()
+    K = (0.5 * (K + K.T)).tocsr()
+    M = (0.5 * (M + M.T)).tocsr()
+    system = AssembledSystem(
+        n_nodes=len(frame.nodes),
+        node_names=tuple(n.name for n in frame.nodes),
+        node_xyz_m=readonly(np.array([n.xyz_m for n in frame.nodes])),
+        stiffness_full=K_full,
+        mass_full=M_full,
+        transform=T,
+        stiffness=K,
+        mass=M,
+        dof_labels=tuple(labels),
+        hinge_dofs={h: c for h, c in hinge_cols.items()},
+        hinge_labels={h.index: (h.label(), h.master, h.slave, tuple(h.axis)) for h in frame.hinges},
+        char_length_m=frame.characteristic_length_m,
+    )
+    if check:
+        with blas_threads(1 if system.n_dof <= DENSE_CHECK_LIMIT else 1 << 16):
+            system.check(allow_free_modes=allow_free_modes, mechanism_rtol=mechanism_rtol)
+    return system
+
+
+def constraint_transformation(frame: Frame):
+    """Master–slave transformation of a frame.
+
+    Returns:
+        ``(T, labels, hinge_cols, springs)``: T (6n × n_red CSR) with
+        ``u_full = T q``, a label per reduced DOF, ``{hinge: reduced index of φ}``
+        and ``[(reduced index, k_rot in N·m/rad)]``.
+    """
+    n = len(frame.nodes)
+    supports = {nd: {dof_code(d) for d in dofs} for nd, dofs in frame.supports.items()}
+    slave_of = {h.slave: h for h in frame.hinges}
+    for nd in slave_of:
+        if nd in supports:
+            raise FEMInputError(
+                f"node {nd} is the slave of {slave_of[nd].label()} and cannot carry supports; "
+                f"fix the master node {slave_of[nd].master} instead."
+            )
+    labels: list[str] = []
+    colmap: dict[tuple[int, int], int] = {}
+    for nd in range(n):
+        if nd in slave_of:
+            continue
+        fixed = supports.get(nd, set())
+        for d in range(6):
+            if d not in fixed:
+                colmap[(nd, d)] = len(labels)
+                labels.append(f"{frame.nodes[nd].label()} {DOF_NAMES[d]}")
+    hinge_cols: dict[int, int] = {}
+    springs: list[tuple[int, float]] = []
+    for h in frame.hinges:
+        if not h.locked:
+            hinge_cols[h.index] = len(labels)
+            labels.append(f"{h.label()} phi about {np.round(h.axis, 6).tolist()}")
+            if h.stiffness_nm_per_rad > 0.0:
+                springs.append((len(labels) - 1, h.stiffness_nm_per_rad))
+    # rows of T as dicts {col: coef}
+    trows: dict[int, dict[int, float]] = {}
+    for nd in range(n):
+        if nd in slave_of:
+            continue
+        for d in range(6):
+            trows[6 * nd + d] = {colmap[(nd, d)]: 1.0} if (nd, d) in colmap else {}
+    pending = dict(slave_of)
+    while pending:
+        progressed = False
+        for s, h in list(pending.items()):
+            if h.master in pending:
+                continue
+            for d in range(6):
+                trows[6 * s + d] = dict(trows[6 * h.master + d])
+            if h.index in hinge_cols:
+                c = hinge_cols[h.index]
+                for r in range(3):
+                    if h.axis[r] != 0.0:
+                        row = trows[6 * s + 3 + r]
+                        row[c] = row.get(c, 0.0) + float(h.axis[r])
+            del pending[s]
+            progressed = True
+        if not progressed:
+            raise FEMInputError(
+                f"hinges form a closed loop of master/slave relations among nodes {sorted(pending)}; "
+                "break the loop."
+            )
+    ri, ci, vi = [], [], []
+    for r, row in trows.items():
+        for c, v in row.items():
+            ri.append(r)
+            ci.append(c)
+            vi.append(v)
+    T = sp.csr_matrix((vi, (ri, ci)), shape=(6 * n, len(labels)))
+    return T, labels, hinge_cols, springs

@@ -1,0 +1,151 @@
+"""Model entities of a frame: DOF naming, nodes, elements, masses, hinges.
+
+Global DOF numbering: node ``i`` owns full DOFs ``6 i + d`` with
+``d = 0..5`` ↔ ``("ux", "uy", "uz", "rx", "ry", "rz")`` (translations in m,
+rotations in rad, world axes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fem.elements import BeamProperties, local_mass, local_stiffness
+from fem.errors import FEMInputError
+from fem.orientation import block_rotation
+
+__all__ = ["DOF_NAMES", "Element", "Hinge", "Member", "NodalMass", "Node", "dof_code"]
+
+#: Names of the six DOFs of a node, in storage order.
+DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
+
+
+def dof_code(dof: str | int) -> int:
+    """Index 0..5 of a DOF given by name (``"ux"``..``"rz"``) or index.
+
+    Raises:
+        FEMInputError: If the DOF is unknown.
+    """
+    if isinstance(dof, (int, np.integer)) and not isinstance(dof, bool):
+        if 0 <= int(dof) < 6:
+            return int(dof)
+    elif isinstance(dof, str) and dof.lower() in DOF_NAMES:
+        return DOF_NAMES.index(dof.lower())
+    raise FEMInputError(f"unknown DOF {dof!r}; use one of {DOF_NAMES} or 0..5.")
+
+
+@dataclass(frozen=True, eq=False)
+class Node:
+    """A node: ``xyz_m`` coordinates (m, world) and an optional name."""
+
+    index: int
+    xyz_m: np.ndarray
+    name: str = ""
+
+    def label(self) -> str:
+        """Human-readable label ``node 3 ('tip')``."""
+        return f"node {self.index}" + (f" ({self.name!r})" if self.name else "")
+
+
+@dataclass(frozen=True, eq=False)
+class Element:
+    """A beam element between nodes ``node_i`` and ``node_j``.
+
+    Attributes:
+        index: Element index.
+        node_i: First node index.
+        node_j: Second node index.
+        properties: Material and section data (SI units).
+        formulation: ``"timoshenko"``, ``"euler-bernoulli"`` or ``"paper"``.
+        rotation: 3×3 t (rows: local x, y, z in world axes).
+        length_m: Length in m.
+        rotary_inertia: Bending rotary inertia included in the mass.
+        torsional_inertia: ``"polar"`` (ρ Ip) or ``"torsion_constant"`` (ρ J).
+        name: Label.
+    """
+
+    index: int
+    node_i: int
+    node_j: int
+    properties: BeamProperties
+    formulation: str
+    rotation: np.ndarray
+    length_m: float
+    rotary_inertia: bool = True
+    torsional_inertia: str = "polar"
+    name: str = ""
+
+    def label(self) -> str:
+        """Human-readable label ``element 2 ('upper arm')``."""
+        return f"element {self.index}" + (f" ({self.name!r})" if self.name else "")
+
+    def local_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """Local 12×12 (K, M) of this element."""
+        K = local_stiffness(self.properties, self.length_m, self.formulation)
+        M = local_mass(
+            self.properties,
+            self.length_m,
+            self.formulation,
+            rotary_inertia=self.rotary_inertia,
+            torsional_inertia=self.torsional_inertia,
+        )
+        return K, M
+
+    def global_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """Global 12×12 (K, M) = Rᵀ (K, M)_local R."""
+        K, M = self.local_matrices()
+        R = block_rotation(self.rotation)
+        return R.T @ K @ R, R.T @ M @ R
+
+
+@dataclass(frozen=True, eq=False)
+class NodalMass:
+    """Concentrated mass (kg) with rotary inertia tensor (kg·m², world axes)."""
+
+    node: int
+    mass_kg: float
+    inertia_kgm2: np.ndarray
+    name: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class Hinge:
+    """Pin joint between ``master`` and ``slave`` nodes at the same point.
+
+    Attributes:
+        index: Hinge index.
+        master: Master node index.
+        slave: Slave node index.
+        axis: Pin axis, unit vector in world axes.
+        stiffness_nm_per_rad: Torsional spring about the axis (N·m/rad), 0 = free.
+        locked: If True the hinge is rigid (φ eliminated).
+        name: Label.
+    """
+
+    index: int
+    master: int
+    slave: int
+    axis: np.ndarray
+    stiffness_nm_per_rad: float = 0.0
+    locked: bool = False
+    name: str = ""
+
+    def label(self) -> str:
+        """Human-readable label."""
+        return f"hinge {self.index}" + (f" ({self.name!r})" if self.name else "")
+
+
+@dataclass(frozen=True)
+class Member:
+    """Result of :meth:`Frame.add_member`: node and element indices in order."""
+
+    nodes: tuple[int, ...]
+    elements: tuple[int, ...]
+
+
+def readonly(a) -> np.ndarray:
+    """Float copy of ``a`` marked read-only."""
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a

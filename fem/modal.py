@@ -1,0 +1,207 @@
+"""Undamped modal analysis ``K φ = ω² M φ`` of an :class:`~fem.model.AssembledSystem`.
+
+Modes are mass-normalised (``Φᵀ M Φ = I``).  ``method="dense"`` uses
+``scipy.linalg.eigh`` on the inverted pencil (M, K − σM) of the reduced
+matrices (all or the lowest ``n_modes`` modes; see :func:`_dense_modes` for
+why the pencil is inverted), ``method="sparse"`` uses shift-invert
+``scipy.sparse.linalg.eigsh`` about ``sigma`` (rad²/s², default slightly
+negative so that rigid-body modes are found and K − σM is regular);
+``"auto"`` picks dense up to :data:`DENSE_LIMIT` DOFs or when more than a
+quarter of the modes are requested.  Tiny negative eigenvalues of
+rigid-body modes (round-off) are reported as-is in ``eigenvalues_rad2_s2``
+and clipped to 0 in ``omega_rad_s`` / ``frequencies_hz``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse.linalg as spla
+
+from fem._threads import blas_threads
+from fem.errors import FEMError, FEMInputError
+from fem.model import AssembledSystem
+
+__all__ = ["DENSE_LIMIT", "ModalResult", "modal_analysis"]
+
+#: ``method="auto"`` solves dense up to this many reduced DOFs.
+DENSE_LIMIT = 1500
+#: Dense solutions up to this size run with a single OpenBLAS thread (see fem._threads).
+SINGLE_THREAD_LIMIT = 3000
+
+
+@dataclass(frozen=True, eq=False)
+class ModalResult:
+    """Natural frequencies and mass-normalised mode shapes.
+
+    Attributes:
+        eigenvalues_rad2_s2: ω² of each mode (rad²/s²), ascending.
+        omega_rad_s: Circular frequencies ω = √max(ω², 0) in rad/s.
+        frequencies_hz: Natural frequencies f = ω/2π in Hz.
+        modes_reduced: (n_red × n_modes) mass-normalised shapes in reduced DOFs.
+        modes_full: (6 n_nodes × n_modes) shapes in full DOFs (m and rad per
+            unit modal coordinate, i.e. per √kg·m).
+        method: ``"dense"`` or ``"sparse"``.
+        system: The analysed system.
+    """
+
+    eigenvalues_rad2_s2: np.ndarray
+    omega_rad_s: np.ndarray
+    frequencies_hz: np.ndarray
+    modes_reduced: np.ndarray = field(repr=False)
+    modes_full: np.ndarray = field(repr=False)
+    method: str = "dense"
+    system: AssembledSystem = field(default=None, repr=False)
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modes computed."""
+        return int(self.omega_rad_s.size)
+
+    def orthonormality_residual(self) -> float:
+        """max |Φᵀ M Φ − I| (dimensionless)."""
+        P = self.modes_reduced
+        G = P.T @ (self.system.mass @ P)
+        return float(np.abs(G - np.eye(P.shape[1])).max())
+
+    def stiffness_residual(self) -> float:
+        """max |Φᵀ K Φ − diag(ω²)| / max(ω²) (dimensionless)."""
+        P = self.modes_reduced
+        G = P.T @ (self.system.stiffness @ P)
+        lam = self.eigenvalues_rad2_s2
+        return float(np.abs(G - np.diag(lam)).max() / max(float(np.abs(lam).max()), 1e-300))
+
+    def eigen_residual(self) -> float:
+        """max_i ‖K φ_i − ω_i² M φ_i‖ / ‖K φ_i‖ over elastic modes (dimensionless)."""
+        P = self.modes_reduced
+        KP = self.system.stiffness @ P
+        MP = self.system.mass @ P
+        r = KP - MP * self.eigenvalues_rad2_s2
+        nk = np.linalg.norm(KP, axis=0)
+        ok = nk > 1e-8 * nk.max()
+        return float((np.linalg.norm(r, axis=0)[ok] / nk[ok]).max()) if ok.any() else 0.0
+
+    def closest_mode(self, frequency_hz: float) -> tuple[int, float]:
+        """(index, frequency in Hz) of the mode closest to ``frequency_hz``."""
+        i = int(np.argmin(np.abs(self.frequencies_hz - frequency_hz)))
+        return i, float(self.frequencies_hz[i])
+
+    def n_rigid_body_modes(self, rtol: float = 1e-8) -> int:
+        """Modes with |ω²| < rtol × the largest computed ω²."""
+        lam = self.eigenvalues_rad2_s2
+        return int((np.abs(lam) < rtol * float(np.abs(lam).max())).sum())
+
+
+def _dense_modes(K: np.ndarray, M: np.ndarray, n_modes: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest modes from the inverted pencil (M, K − σM): μ = 1/(ω² − σ).
+
+    The dense solver works on the inverted pencil because LAPACK's error in
+    an eigenvalue is of order ε × (largest eigenvalue): solving (K, M)
+    directly gives the low modes — which dominate the response — a relative
+    error of order ε ω_max²/ω_i² (≈1e-8 for a typical frame), whereas on the
+    inverted pencil they are accurate to a few ε.  σ = 0 when K is positive
+    definite; otherwise (rigid-body modes) σ = −(lowest elastic ω²).
+    """
+    n = K.shape[0]
+    sub = None if n_modes is None else [n - int(n_modes), n - 1]
+    sigma = 0.0
+    try:
+        sla.cho_factor(K)
+        mu, Y = sla.eigh(M, K, subset_by_index=sub)
+        if not mu.min() > 0.0 or 1.0 / mu.max() < 1e-12 * (np.trace(K) / np.trace(M)):
+            raise np.linalg.LinAlgError("near-singular K")
+    except np.linalg.LinAlgError:
+        try:
+            lam0 = sla.eigvalsh(K, M)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise FEMError(f"dense eigen-solution failed: {exc}. Check that M is positive definite.") from None
+        elastic = lam0[lam0 > 1e-9 * lam0[-1]]
+        sigma = -float(elastic[0] if elastic.size else lam0[-1])
+        try:
+            mu, Y = sla.eigh(M, K - sigma * M, subset_by_index=sub)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            raise FEMError(f"dense eigen-solution failed: {exc}. Check that M is positive definite.") from None
+    o = np.argsort(-mu)
+    mu, Y = mu[o], Y[:, o]
+    lam = sigma + 1.0 / mu
+    P = Y / np.sqrt(mu)
+    # Re-establish M-orthonormality (the inverted pencil leaves the *high*
+    # modes orthonormal only to ~ε ω_max²/ω_1²).  Cholesky-based
+    # Gram–Schmidt in ascending frequency order keeps the accurate low modes
+    # and corrects the high ones.
+    try:
+        R = sla.cholesky(P.T @ M @ P)
+        P = sla.solve_triangular(R, P.T, trans="T").T
+    except np.linalg.LinAlgError:
+        pass
+    return lam, P
+
+
+def modal_analysis(
+    system: AssembledSystem,
+    n_modes: int | None = None,
+    *,
+    method: str = "auto",
+    sigma_rad2_s2: float | None = None,
+) -> ModalResult:
+    """Natural frequencies (Hz) and mass-normalised modes.
+
+    Args:
+        system: Assembled system.
+        n_modes: Number of lowest modes; ``None`` = all (dense only).
+        method: ``"auto"``, ``"dense"`` or ``"sparse"``.
+        sigma_rad2_s2: Shift for the sparse solver (rad²/s²); default
+            ``-1e-6 × mean(diag K)/mean(diag M)``.
+
+    Raises:
+        FEMInputError: On a bad ``n_modes`` or ``method``.
+        FEMError: If the eigen-solver fails.
+    """
+    n = system.n_dof
+    if method not in ("auto", "dense", "sparse"):
+        raise FEMInputError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}.")
+    if n_modes is not None:
+        if not isinstance(n_modes, (int, np.integer)) or not 1 <= n_modes <= n:
+            raise FEMInputError(f"n_modes must be an integer in 1..{n} (number of free DOFs), got {n_modes!r}.")
+    if method == "auto":
+        method = "dense" if (n <= DENSE_LIMIT or n_modes is None or n_modes > n // 4) else "sparse"
+    if method == "sparse" and (n_modes is None or n_modes >= n - 1):
+        raise FEMInputError(
+            f"method='sparse' needs n_modes < {n - 1} (got {n_modes!r}); use method='dense' for all modes."
+        )
+    if method == "dense":
+        with blas_threads(1 if n <= SINGLE_THREAD_LIMIT else 1 << 16):
+            lam, P = _dense_modes(system.stiffness_dense, system.mass_dense, n_modes)
+    else:
+        K = system.stiffness.tocsc()
+        M = system.mass.tocsc()
+        if sigma_rad2_s2 is None:
+            sigma_rad2_s2 = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
+        try:
+            lam, P = spla.eigsh(K, k=int(n_modes), M=M, sigma=sigma_rad2_s2, which="LM")
+        except Exception as exc:  # ARPACK errors are of several types
+            raise FEMError(f"sparse eigen-solution failed: {exc}. Try method='dense'.") from None
+        o = np.argsort(lam)
+        lam, P = lam[o], P[:, o]
+        # re-normalise to unit modal mass
+        mm = np.einsum("ij,ij->j", P, M @ P)
+        P = P / np.sqrt(mm)
+    # deterministic sign: largest component positive
+    k = np.argmax(np.abs(P), axis=0)
+    P = P * np.sign(P[k, np.arange(P.shape[1])])
+    omega = np.sqrt(np.clip(lam, 0.0, None))
+    P.flags.writeable = False
+    lam.flags.writeable = False
+    full = system.expand(P)
+    full.flags.writeable = False
+    return ModalResult(
+        eigenvalues_rad2_s2=lam,
+        omega_rad_s=omega,
+        frequencies_hz=omega / (2.0 * np.pi),
+        modes_reduced=P,
+        modes_full=full,
+        method=method,
+        system=system,
+    )

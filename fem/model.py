@@ -1,0 +1,407 @@
+"""Frame model builder: nodes, beam elements, nodal masses, supports, hinges.
+
+:class:`Frame` collects the model (all SI units, world axes) and
+:meth:`Frame.assemble` turns it into an :class:`~fem.system.AssembledSystem`
+(see :mod:`fem.assembly` for the constraint handling and :mod:`fem.system`
+for the checks).  The entity classes live in :mod:`fem.entities` and are
+re-exported here.
+"""
+
+from __future__ import annotations
+
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from fem._validate import finite_array, non_negative, unit_vector
+from fem.elements import FORMULATIONS, TORSIONAL_INERTIA_OPTIONS, BeamProperties
+from fem.entities import DOF_NAMES, Element, Hinge, Member, NodalMass, Node, dof_code
+from fem.entities import readonly as _readonly
+from fem.errors import FEMInputError
+from fem.material import Material
+from fem.orientation import paper_rotation, reference_vector_rotation
+from fem.sections import Section
+from fem.system import AssembledSystem
+
+__all__ = [
+    "DOF_NAMES",
+    "AssembledSystem",
+    "Element",
+    "Frame",
+    "Hinge",
+    "Member",
+    "NodalMass",
+    "Node",
+    "dof_code",
+]
+
+
+class Frame:
+    """Mutable builder of a 3-D frame model (all quantities SI, world axes).
+
+    Typical use::
+
+        f = Frame()
+        a = f.add_node(0, 0, 0); b = f.add_node(1, 0, 0)
+        f.add_element(a, b, ALUMINIUM_6061_T6, rectangle(0.02, 0.04))
+        f.fix(a)
+        system = f.assemble()
+    """
+
+    def __init__(self) -> None:
+        self._nodes: list[Node] = []
+        self._elements: list[Element] = []
+        self._masses: list[NodalMass] = []
+        self._hinges: list[Hinge] = []
+        self._supports: dict[int, set[int]] = {}
+
+    # ------------------------------------------------------------------ access
+    @property
+    def nodes(self) -> tuple[Node, ...]:
+        """Nodes in index order."""
+        return tuple(self._nodes)
+
+    @property
+    def elements(self) -> tuple[Element, ...]:
+        """Elements in index order."""
+        return tuple(self._elements)
+
+    @property
+    def masses(self) -> tuple[NodalMass, ...]:
+        """Concentrated masses."""
+        return tuple(self._masses)
+
+    @property
+    def hinges(self) -> tuple[Hinge, ...]:
+        """Hinges."""
+        return tuple(self._hinges)
+
+    @property
+    def supports(self) -> dict[int, tuple[str, ...]]:
+        """Fixed DOFs per node, ``{node: ("ux", ...)}``."""
+        return {n: tuple(DOF_NAMES[d] for d in sorted(s)) for n, s in sorted(self._supports.items())}
+
+    @property
+    def n_nodes(self) -> int:
+        """Number of nodes."""
+        return len(self._nodes)
+
+    def _node(self, node: int, what: str) -> Node:
+        if not isinstance(node, (int, np.integer)) or isinstance(node, bool) or not 0 <= node < len(self._nodes):
+            raise FEMInputError(
+                f"{what}: node {node!r} does not exist; valid node indices are 0..{len(self._nodes) - 1}."
+            )
+        return self._nodes[int(node)]
+
+    @property
+    def characteristic_length_m(self) -> float:
+        """Diagonal of the nodes' bounding box in m (>= 1e-9; 1 for an empty frame)."""
+        return self._char_length()
+
+    def _char_length(self) -> float:
+        if not self._nodes:
+            return 1.0
+        xyz = np.array([n.xyz_m for n in self._nodes])
+        return max(float(np.linalg.norm(xyz.max(0) - xyz.min(0))), 1e-9)
+
+    # ---------------------------------------------------------------- building
+    def add_node(self, x_m: float, y_m: float, z_m: float, *, name: str = "") -> int:
+        """Add a node at (x, y, z) in m (world); returns its index.
+
+        Raises:
+            FEMInputError: If a coordinate is not finite.
+        """
+        xyz = finite_array([x_m, y_m, z_m], "node coordinates", "m")
+        self._nodes.append(Node(len(self._nodes), _readonly(xyz), str(name)))
+        return len(self._nodes) - 1
+
+    def add_element(
+        self,
+        node_i: int,
+        node_j: int,
+        material: Material,
+        section: Section,
+        *,
+        formulation: str = "timoshenko",
+        ref_vector: Sequence[float] | None = None,
+        ref_axis: str = "z",
+        roll_rad: float | None = None,
+        local_axes: Sequence[Sequence[float]] | None = None,
+        rotary_inertia: bool = True,
+        torsional_inertia: str = "polar",
+        name: str = "",
+    ) -> int:
+        """Add a beam element; returns its index.
+
+        Orientation (at most one of): ``ref_vector`` (world vector giving the
+        local ``ref_axis`` direction after projection ⟂ axis; recommended),
+        ``roll_rad`` (paper t = t2·t1 roll angle α, rad), ``local_axes``
+        (explicit 3×3 rows local x, y, z in world axes; used by the JSON
+        import for an exact rebuild).  None given: paper frame with α = 0,
+        i.e. local z = projection of world Z, or local y = world Y for a
+        member parallel to Z — equal to ``ref_vector=(0, 0, 1)`` except at
+        the vertical, where it inherits the paper's discontinuity (see
+        :mod:`fem.orientation`); give ``ref_vector`` for members that can
+        pass through the vertical.
+
+        Args:
+            node_i: First node index.
+            node_j: Second node index.
+            material: Material (E, G in Pa, ρ in kg/m³).
+            section: Section (A in m², I, J in m⁴).
+            formulation: ``"timoshenko"`` | ``"euler-bernoulli"`` | ``"paper"``.
+            ref_vector: Reference vector (world), optional.
+            ref_axis: ``"z"`` or ``"y"``.
+            roll_rad: Roll angle α (rad), optional.
+            local_axes: Explicit rotation, optional.
+            rotary_inertia: Include bending rotary inertia (default True).
+            torsional_inertia: ``"polar"`` (ρIp, default) or ``"torsion_constant"`` (ρJ).
+            name: Label.
+
+        Raises:
+            FEMInputError: On unknown nodes, coincident/zero-length members
+                (naming the element and nodes), conflicting orientation
+                inputs or bad options.
+        """
+        idx = len(self._elements)
+        label = f"element {idx}" + (f" ({name!r})" if name else "")
+        ni = self._node(node_i, label)
+        nj = self._node(node_j, label)
+        if ni.index == nj.index:
+            raise FEMInputError(
+                f"{label} connects {ni.label()} to itself; an element needs two different nodes."
+            )
+        d = nj.xyz_m - ni.xyz_m
+        L = float(np.linalg.norm(d))
+        if L <= 1e-9 * self._char_length():
+            raise FEMInputError(
+                f"{label} has zero length ({L:g} m): {ni.label()} at {ni.xyz_m.tolist()} m and "
+                f"{nj.label()} at {nj.xyz_m.tolist()} m coincide. Use a hinge (add_hinge) to connect "
+                "coincident nodes, or move a node."
+            )
+        axis = d / L
+        if formulation not in FORMULATIONS:
+            raise FEMInputError(f"{label}: formulation must be one of {FORMULATIONS}, got {formulation!r}.")
+        if torsional_inertia not in TORSIONAL_INERTIA_OPTIONS:
+            raise FEMInputError(
+                f"{label}: torsional_inertia must be one of {TORSIONAL_INERTIA_OPTIONS}, got {torsional_inertia!r}."
+            )
+        given = [x is not None for x in (ref_vector, roll_rad, local_axes)]
+        if sum(given) > 1:
+            raise FEMInputError(f"{label}: give at most one of ref_vector, roll_rad, local_axes.")
+        try:
+            if ref_vector is not None:
+                t = reference_vector_rotation(axis, np.asarray(ref_vector, float), ref_axis)
+            elif local_axes is not None:
+                t = finite_array(local_axes, "local_axes", "dimensionless", (3, 3))
+                err = float(np.abs(t @ t.T - np.eye(3)).max())
+                if err > 1e-9 or np.linalg.det(t) < 0 or float(np.abs(t[0] - axis).max()) > 1e-9:
+                    raise FEMInputError(
+                        f"local_axes must be a right-handed orthonormal 3x3 matrix whose first row is the "
+                        f"member axis {axis.tolist()}; got {t.tolist()}."
+                    )
+            else:
+                t = paper_rotation(axis, 0.0 if roll_rad is None else roll_rad)
+        except FEMInputError as exc:
+            raise FEMInputError(f"{label}: {exc}") from None
+        props = BeamProperties.from_material_section(material, section)
+        self._elements.append(
+            Element(
+                index=idx,
+                node_i=ni.index,
+                node_j=nj.index,
+                properties=props,
+                formulation=formulation,
+                rotation=_readonly(t),
+                length_m=L,
+                rotary_inertia=bool(rotary_inertia),
+                torsional_inertia=torsional_inertia,
+                name=str(name),
+            )
+        )
+        return idx
+
+    def add_member(
+        self, node_i: int, node_j: int, n_elements: int, material: Material, section: Section, **kwargs
+    ) -> Member:
+        """Add a straight member subdivided into ``n_elements`` equal elements.
+
+        Intermediate nodes are created on the straight line between the end
+        nodes; ``kwargs`` are passed to :meth:`add_element` (same
+        orientation for every sub-element).
+
+        Raises:
+            FEMInputError: If ``n_elements`` < 1 or an element is invalid.
+        """
+        if not isinstance(n_elements, (int, np.integer)) or n_elements < 1:
+            raise FEMInputError(f"n_elements must be an integer >= 1, got {n_elements!r}.")
+        a = self._node(node_i, "add_member").xyz_m
+        b = self._node(node_j, "add_member").xyz_m
+        nodes = [int(node_i)]
+        for k in range(1, int(n_elements)):
+            p = a + (b - a) * (k / n_elements)
+            nodes.append(self.add_node(*p))
+        nodes.append(int(node_j))
+        elems = [self.add_element(nodes[k], nodes[k + 1], material, section, **kwargs) for k in range(n_elements)]
+        return Member(tuple(nodes), tuple(elems))
+
+    def add_mass(self, node: int, mass_kg: float, *, inertia_kgm2=None, name: str = "") -> int:
+        """Attach a concentrated mass (e.g. a motor) to a node.
+
+        Args:
+            node: Node index.
+            mass_kg: Mass in kg (>= 0).
+            inertia_kgm2: Rotary inertia about the node, kg·m², world axes:
+                ``None`` (point mass), 3 diagonal values (Ixx, Iyy, Izz) or a
+                symmetric positive semi-definite 3×3 tensor.
+            name: Label.
+
+        Returns:
+            Index of the mass entry.
+
+        Raises:
+            FEMInputError: On negative/NaN mass or an invalid inertia tensor.
+        """
+        self._node(node, "add_mass")
+        m = non_negative(mass_kg, "nodal mass_kg", "kg", "Masses must be >= 0.")
+        if inertia_kgm2 is None:
+            J = np.zeros((3, 3))
+        else:
+            arr = np.asarray(inertia_kgm2, dtype=float)
+            if arr.shape == (3,):
+                J = np.diag(finite_array(arr, "nodal inertia_kgm2", "kg·m²", (3,)))
+            else:
+                J = finite_array(arr, "nodal inertia_kgm2", "kg·m²", (3, 3))
+            if float(np.abs(J - J.T).max()) > 1e-12 * max(float(np.abs(J).max()), 1e-300):
+                raise FEMInputError(f"nodal inertia_kgm2 must be symmetric, got {J.tolist()} kg·m².")
+            w = np.linalg.eigvalsh(0.5 * (J + J.T))
+            if w.min() < -1e-12 * max(float(np.abs(w).max()), 1e-300):
+                raise FEMInputError(
+                    f"nodal inertia_kgm2 must be positive semi-definite; eigenvalues {w.tolist()} kg·m² "
+                    f"for {J.tolist()}."
+                )
+        self._masses.append(NodalMass(int(node), m, _readonly(J), str(name)))
+        return len(self._masses) - 1
+
+    def fix(self, node: int, dofs: Iterable[str | int] | str = DOF_NAMES) -> None:
+        """Fix (u = 0) the given DOFs of a node (default: all six, a clamp).
+
+        Args:
+            node: Node index.
+            dofs: DOF names/indices, e.g. ``("ux", "uy", "uz")``, or ``"all"``.
+
+        Raises:
+            FEMInputError: On an unknown node or DOF.
+        """
+        self._node(node, "fix")
+        if isinstance(dofs, str):
+            dofs = DOF_NAMES if dofs == "all" else (dofs,)
+        codes = {dof_code(d) for d in dofs}
+        self._supports.setdefault(int(node), set()).update(codes)
+
+    def add_hinge(
+        self,
+        master: int,
+        slave: int,
+        axis: Sequence[float],
+        *,
+        stiffness_nm_per_rad: float = 0.0,
+        locked: bool = False,
+        name: str = "",
+    ) -> int:
+        """Join two coincident nodes by a pin (revolute joint) about ``axis``.
+
+        Args:
+            master: Master node index.
+            slave: Slave node index (its DOFs are eliminated).
+            axis: Pin axis (world), normalised internally.
+            stiffness_nm_per_rad: Torsional spring about the axis, N·m/rad (>= 0).
+            locked: Rigid joint (φ eliminated) if True.
+            name: Label.
+
+        Returns:
+            Hinge index.
+
+        Raises:
+            FEMInputError: If the nodes are the same or not coincident, the
+                slave is already a slave, or the spring is negative/NaN.
+        """
+        label = f"hinge {len(self._hinges)}" + (f" ({name!r})" if name else "")
+        m = self._node(master, label)
+        s = self._node(slave, label)
+        if m.index == s.index:
+            raise FEMInputError(f"{label}: master and slave are the same node {m.index}.")
+        gap = float(np.linalg.norm(m.xyz_m - s.xyz_m))
+        if gap > 1e-9 * self._char_length() + 1e-12:
+            raise FEMInputError(
+                f"{label}: {m.label()} at {m.xyz_m.tolist()} m and {s.label()} at {s.xyz_m.tolist()} m "
+                f"are {gap:g} m apart; hinge nodes must coincide."
+            )
+        for h in self._hinges:
+            if h.slave == s.index:
+                raise FEMInputError(
+                    f"{label}: {s.label()} is already the slave of {h.label()}; use it as master instead."
+                )
+        k = non_negative(stiffness_nm_per_rad, f"{label} stiffness_nm_per_rad", "N·m/rad")
+        a = unit_vector(axis, f"{label} axis")
+        self._hinges.append(Hinge(len(self._hinges), m.index, s.index, _readonly(a), k, bool(locked), str(name)))
+        return len(self._hinges) - 1
+
+    def transformed(self, rotation, translation_m=(0.0, 0.0, 0.0)) -> "Frame":
+        """Copy of the frame moved rigidly: ``x' = R x + t``.
+
+        Element section axes, hinge axes and nodal inertia tensors are rotated
+        with the frame (``t' = t Rᵀ``, ``a' = R a``, ``J' = R J Rᵀ``).
+
+        Args:
+            rotation: 3×3 proper rotation matrix R.
+            translation_m: Translation t in m.
+
+        Raises:
+            FEMInputError: If R is not a proper rotation, or the frame has
+                partial supports (world-axis DOFs) and R is not the identity.
+        """
+        R = finite_array(rotation, "rotation", "dimensionless", (3, 3))
+        if float(np.abs(R @ R.T - np.eye(3)).max()) > 1e-12 or np.linalg.det(R) < 0:
+            raise FEMInputError(f"rotation must be a proper orthonormal 3x3 matrix, got {R.tolist()}.")
+        tr = finite_array(translation_m, "translation_m", "m", (3,))
+        if float(np.abs(R - np.eye(3)).max()) > 0.0:
+            for n, s in self._supports.items():
+                if len(s) != 6:
+                    raise FEMInputError(
+                        f"node {n} has partial supports {sorted(DOF_NAMES[d] for d in s)} defined in world axes; "
+                        "they are not invariant under rotation."
+                    )
+        f = Frame()
+        for n in self._nodes:
+            f._nodes.append(Node(n.index, _readonly(R @ n.xyz_m + tr), n.name))
+        for e in self._elements:
+            f._elements.append(
+                Element(
+                    e.index, e.node_i, e.node_j, e.properties, e.formulation, _readonly(e.rotation @ R.T),
+                    e.length_m, e.rotary_inertia, e.torsional_inertia, e.name,
+                )
+            )
+        for m in self._masses:
+            f._masses.append(NodalMass(m.node, m.mass_kg, _readonly(R @ m.inertia_kgm2 @ R.T), m.name))
+        for h in self._hinges:
+            f._hinges.append(
+                Hinge(h.index, h.master, h.slave, _readonly(R @ h.axis), h.stiffness_nm_per_rad, h.locked, h.name)
+            )
+        f._supports = {n: set(s) for n, s in self._supports.items()}
+        return f
+
+    # ---------------------------------------------------------------- assembly
+
+    def assemble(
+        self, *, check: bool = True, allow_free_modes: bool = False, mechanism_rtol: float = 1e-10
+    ) -> AssembledSystem:
+        """Assemble sparse K and M, apply supports and hinges, run checks.
+
+        See :func:`fem.assembly.assemble_frame` for the arguments.
+        """
+        from fem.assembly import assemble_frame
+
+        return assemble_frame(
+            self, check=check, allow_free_modes=allow_free_modes, mechanism_rtol=mechanism_rtol
+        )

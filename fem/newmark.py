@@ -1,0 +1,164 @@
+"""Newmark-β on the full reduced system (one factorisation of K_eff).
+
+``newmark_constants`` are the usual integration constants
+a0 = 1/(β dt²), a1 = γ/(β dt), a2 = 1/(β dt), a3 = 1/(2β) − 1,
+a4 = γ/β − 1, a5 = dt (γ/(2β) − 1) (dt in s).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.linalg.lapack import dpbtrs
+from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+from fem.errors import FEMError, FEMInputError
+
+__all__ = ["newmark_constants", "newmark_full"]
+
+
+def newmark_constants(dt: float, gamma: float, beta: float) -> tuple[float, ...]:
+    """Newmark constants (a0..a5) for step dt (s) and parameters γ, β."""
+    a0 = 1.0 / (beta * dt * dt)
+    a1 = gamma / (beta * dt)
+    a2 = 1.0 / (beta * dt)
+    a3 = 1.0 / (2.0 * beta) - 1.0
+    a4 = gamma / beta - 1.0
+    a5 = dt * (gamma / (2.0 * beta) - 1.0)
+    return a0, a1, a2, a3, a4, a5
+
+
+def _banded_cholesky(A: sp.spmatrix):
+    """RCM permutation, band width and upper banded Cholesky factor of SPD ``A``."""
+    A = sp.csr_matrix(A)
+    perm = reverse_cuthill_mckee(A, symmetric_mode=True)
+    Ap = A[perm][:, perm].tocoo()
+    up = Ap.row <= Ap.col
+    r, c, v = Ap.row[up], Ap.col[up], Ap.data[up]
+    bw = int((c - r).max()) if r.size else 0
+    ab = np.zeros((bw + 1, A.shape[0]))
+    np.add.at(ab, (bw + r - c, c), v)
+    try:
+        cb = sla.cholesky_banded(ab, lower=False, check_finite=False)
+    except np.linalg.LinAlgError as exc:
+        raise FEMError(f"effective stiffness is not positive definite ({exc}).") from None
+    return perm, bw, cb
+
+
+def newmark_full(system, damping, F, G, q0, v0, dt, gamma, beta, S, record_energy, solver):
+    """Newmark-β on the full reduced system; one factorisation of K_eff.
+
+    ``"dense"``: Cholesky, update matrices pre-multiplied by K_eff⁻¹.
+    ``"banded"``: RCM-permuted banded Cholesky (LAPACK dpbtrs per step).
+    ``"sparse"``: SuperLU.  For the banded/sparse solvers the step uses the
+    equivalent three-level form of Newmark's method (Hughes, *The Finite
+    Element Method*, §9.1) unless energies are recorded::
+
+        A1 u_{n+1} = −B1 u_n − B2 u_{n−1} + β f_{n+1} + (½ − 2β + γ) f_n + (½ + β − γ) f_{n−1}
+        A1 = M/dt² + γC/dt + βK,  B1 = −2M/dt² + (1 − 2γ)C/dt + (½ − 2β + γ)K,
+        B2 = M/dt² − (1 − γ)C/dt + (½ + β − γ)K,
+
+    started with one step of the (u, v, a) form.
+    """
+    n = system.n_dof
+    if solver == "auto":
+        solver = "dense" if n <= 100 else "banded"
+    if solver not in ("dense", "banded", "sparse"):
+        raise FEMInputError(f"newmark_solver must be 'auto', 'dense', 'banded' or 'sparse', got {solver!r}.")
+    a0, a1, a2, a3, a4, a5 = newmark_constants(dt, gamma, beta)
+    n_t = G.shape[1]
+    has_load = np.any(G != 0.0, axis=0) if G.shape[0] else np.zeros(n_t, bool)
+    Y = np.empty((n_t, S.shape[0]))
+    En = np.empty(n_t) if record_energy else None
+    Ks = system.stiffness
+    Ms = system.mass
+    Cs = damping.matrix(Ms, Ks)
+    P0 = F @ G[:, 0] if G.shape[0] else np.zeros(n)
+    acc = spla.splu(Ms.tocsc()).solve(P0 - Cs @ v0 - Ks @ q0)
+    u, v = q0.copy(), v0.copy()
+    c1, c2 = dt * (1.0 - gamma), dt * gamma
+
+    def energy(u, v, Ms=Ms, Ks=Ks):
+        return 0.5 * float(v @ (Ms @ v)) + 0.5 * float(u @ (Ks @ u))
+
+    Y[0] = S @ u
+    if record_energy:
+        En[0] = energy(u, v)
+    if solver == "dense":
+        K = system.stiffness_dense
+        M = system.mass_dense
+        C = damping.matrix(M, K)
+        cf = sla.cho_factor(K + a0 * M + a1 * C)
+        W = sla.cho_solve(cf, np.hstack([a0 * M + a1 * C, a2 * M + a4 * C, a3 * M + a5 * C]))
+        KF = sla.cho_solve(cf, F) if F.shape[1] else F
+        s = np.concatenate([u, v, acc])
+        su, sv, sa = s[:n], s[n : 2 * n], s[2 * n :]
+        for j in range(1, n_t):
+            u1 = W @ s
+            if has_load[j]:
+                u1 += KF @ G[:, j]
+            a_new = a0 * (u1 - su) - a2 * sv - a3 * sa
+            sv += c1 * sa + c2 * a_new
+            sa[:] = a_new
+            su[:] = u1
+            Y[j] = S @ su
+            if record_energy:
+                En[j] = energy(su, sv)
+        return Y, En
+    Keff = (Ks + a0 * Ms + a1 * Cs).tocsr()
+    if solver == "banded":
+        perm, _, cb = _banded_cholesky(Keff)
+
+        def solve(b, cb=cb):
+            x, info = dpbtrs(cb, b, lower=0)
+            return x
+    else:
+        perm = np.arange(n)
+        lu = spla.splu(Keff.tocsc())
+        solve = lu.solve
+    # work in the permuted ordering
+    Mp = Ms[perm][:, perm].tocsr()
+    Kp = Ks[perm][:, perm].tocsr()
+    Cp = Cs[perm][:, perm].tocsr()
+    Fp = F[perm]
+    Sp = S[:, perm]
+    u, v, acc = u[perm], v[perm], acc[perm]
+    if record_energy:
+        for j in range(1, n_t):
+            rhs = Mp @ (a0 * u + a2 * v + a3 * acc) + Cp @ (a1 * u + a4 * v + a5 * acc)
+            if has_load[j]:
+                rhs += Fp @ G[:, j]
+            u1 = solve(rhs)
+            a_new = a0 * (u1 - u) - a2 * v - a3 * acc
+            v = v + c1 * acc + c2 * a_new
+            acc = a_new
+            u = u1
+            Y[j] = Sp @ u
+            En[j] = energy(u, v, Mp, Kp)
+        return Y, En
+    if n_t < 2:
+        return Y, En
+    # first step with the (u, v, a) form
+    rhs = Mp @ (a0 * u + a2 * v + a3 * acc) + Cp @ (a1 * u + a4 * v + a5 * acc)
+    if has_load[1]:
+        rhs += Fp @ G[:, 1]
+    u_prev, u = u, solve(rhs)
+    Y[1] = Sp @ u
+    # three-level form, scaled by 1/beta so that the same factor (K_eff = A1/beta) is used
+    idt2 = 1.0 / (dt * dt)
+    cB1, cB2 = 0.5 - 2.0 * beta + gamma, 0.5 + beta - gamma
+    B1 = ((-2.0 * idt2) * Mp + ((1.0 - 2.0 * gamma) / dt) * Cp + cB1 * Kp) / (-beta)
+    B2 = (idt2 * Mp - ((1.0 - gamma) / dt) * Cp + cB2 * Kp) / (-beta)
+    B1, B2 = B1.tocsr(), B2.tocsr()
+    if G.shape[0]:
+        Gc = (G[:, 2:] + (cB1 / beta) * G[:, 1:-1] + (cB2 / beta) * G[:, :-2])
+        load_on = np.any(Gc != 0.0, axis=0)
+    for j in range(2, n_t):
+        rhs = B1 @ u + B2 @ u_prev
+        if G.shape[0] and load_on[j - 2]:
+            rhs += Fp @ Gc[:, j - 2]
+        u_prev, u = u, solve(rhs)
+        Y[j] = Sp @ u
+    return Y, En

@@ -1,0 +1,237 @@
+"""The assembled, constrained linear system and its sanity checks.
+
+:meth:`AssembledSystem.check` verifies symmetry, that K is positive
+semi-definite and free of mechanisms (:class:`~fem.errors.MechanismError`
+names the free hinge or the node/DOF with the largest motion of the zero
+mode; translations are measured relative to the model size so that they
+compare with rotations) and that M is positive definite.  Zero modes are
+eigenvalues of the diagonally scaled ``D^-½ K D^-½`` below
+``mechanism_rtol × λ_max`` (dense LAPACK up to :data:`DENSE_CHECK_LIMIT`
+DOFs, shift-invert ARPACK above).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Sequence
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from fem._validate import finite_array
+from fem.entities import DOF_NAMES, dof_code
+from fem.errors import FEMError, FEMInputError, MechanismError
+
+__all__ = ["DENSE_CHECK_LIMIT", "AssembledSystem"]
+
+#: Models with at most this many reduced DOFs are checked with dense LAPACK.
+DENSE_CHECK_LIMIT = 2500
+
+
+@dataclass(frozen=True, eq=False)
+class AssembledSystem:
+    """Assembled and reduced linear system ``M q̈ + C q̇ + K q = Tᵀ f``.
+
+    Attributes:
+        n_nodes: Number of nodes.
+        node_names: Node labels.
+        node_xyz_m: (n_nodes, 3) coordinates in m.
+        stiffness_full: Full K (6n × 6n, scipy CSR), elements only (hinge
+            springs act on hinge DOFs and appear only in ``stiffness``).
+        mass_full: Full M (6n × 6n, CSR), elements + nodal masses.
+        transform: T (6n × n_red, CSR) with ``u_full = T q``.
+        stiffness: Reduced K (n_red × n_red, CSR; N/m, N, N·m/rad entries).
+        mass: Reduced M (n_red × n_red, CSR; kg, kg·m, kg·m² entries).
+        dof_labels: Label of each reduced DOF.
+        hinge_dofs: ``{hinge index: reduced DOF index of φ}``.
+        hinge_labels: ``{hinge index: (label, master, slave, axis)}``.
+        char_length_m: Size of the model's bounding box (m).
+    """
+
+    n_nodes: int
+    node_names: tuple[str, ...] = field(repr=False)
+    node_xyz_m: np.ndarray = field(repr=False)
+    stiffness_full: sp.csr_matrix = field(repr=False)
+    mass_full: sp.csr_matrix = field(repr=False)
+    transform: sp.csr_matrix = field(repr=False)
+    stiffness: sp.csr_matrix = field(repr=False)
+    mass: sp.csr_matrix = field(repr=False)
+    dof_labels: tuple[str, ...] = field(repr=False)
+    hinge_dofs: dict = field(default_factory=dict, repr=False)
+    hinge_labels: dict = field(default_factory=dict, repr=False)
+    char_length_m: float = 1.0
+
+    def __repr__(self) -> str:
+        return f"AssembledSystem(n_nodes={self.n_nodes}, n_dof={self.n_dof}, hinges={len(self.hinge_labels)})"
+
+    @property
+    def n_dof(self) -> int:
+        """Number of reduced (free) DOFs."""
+        return self.stiffness.shape[0]
+
+    @property
+    def n_full_dof(self) -> int:
+        """Number of full DOFs (6 per node)."""
+        return 6 * self.n_nodes
+
+    @cached_property
+    def stiffness_dense(self) -> np.ndarray:
+        """Reduced K as a dense array (cached)."""
+        return self.stiffness.toarray()
+
+    @cached_property
+    def mass_dense(self) -> np.ndarray:
+        """Reduced M as a dense array (cached)."""
+        return self.mass.toarray()
+
+    def node_label(self, node: int) -> str:
+        """Label of a node, e.g. ``node 3 ('tip')``."""
+        name = self.node_names[node]
+        return f"node {node}" + (f" ({name!r})" if name else "")
+
+    def dof_index(self, node: int, dof: str | int) -> int:
+        """Full DOF index ``6 node + d`` of a node DOF.
+
+        Raises:
+            FEMInputError: On an unknown node or DOF.
+        """
+        if not isinstance(node, (int, np.integer)) or not 0 <= node < self.n_nodes:
+            raise FEMInputError(f"node {node!r} does not exist; valid node indices are 0..{self.n_nodes - 1}.")
+        return 6 * int(node) + dof_code(dof)
+
+    def output_matrix(self, dofs: Sequence[tuple[int, str | int]]) -> np.ndarray:
+        """Dense (n_out × n_red) matrix S with ``u[dofs] = S q``."""
+        rows = [self.dof_index(n, d) for n, d in dofs]
+        return self.transform[rows, :].toarray()
+
+    def force_vector(self, node: int, dof: str | int, value: float) -> np.ndarray:
+        """Full force vector (N or N·m) with ``value`` at one node DOF."""
+        f = np.zeros(self.n_full_dof)
+        f[self.dof_index(node, dof)] = value
+        return f
+
+    def reduce(self, f_full) -> np.ndarray:
+        """Reduced load ``Tᵀ f`` from a full force vector (N, N·m).
+
+        Raises:
+            FEMInputError: On wrong length or non-finite entries.
+        """
+        f = finite_array(f_full, "force vector", "N or N·m", (self.n_full_dof,))
+        return self.transform.T @ f
+
+    def expand(self, q) -> np.ndarray:
+        """Full displacement ``T q`` (m, rad) from reduced coordinates."""
+        return self.transform @ np.asarray(q, dtype=float)
+
+    def solve_static(self, f_full) -> np.ndarray:
+        """Static displacement (full DOF vector, m and rad) for a full force vector.
+
+        Raises:
+            FEMInputError: On a bad force vector.
+            FEMError: If K is singular.
+        """
+        b = self.reduce(f_full)
+        try:
+            lu = spla.splu(self.stiffness.tocsc())
+        except RuntimeError as exc:
+            raise FEMError(f"stiffness matrix is singular ({exc}); add supports.") from None
+        return self.expand(lu.solve(b))
+
+    # ------------------------------------------------------------------ checks
+    def _smallest_scaled(self, A: sp.csr_matrix, k: int):
+        """Smallest eigenpairs of D^-½ A D^-½ (D = diag A); returns (w, V, w_max, d)."""
+        d = A.diagonal()
+        n = A.shape[0]
+        s = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))  # zero diagonals (unconnected DOFs) left unscaled
+        As = sp.diags(s) @ A @ sp.diags(s)
+        if n <= DENSE_CHECK_LIMIT:
+            w, V = sla.eigh(As.toarray())
+            return w[: min(k, n)], V[:, : min(k, n)], float(w[-1]), s
+        w_max = float(spla.eigsh(As, k=1, which="LA", return_eigenvectors=False)[0])
+        w, V = spla.eigsh(As.tocsc(), k=min(k, n - 1), sigma=-1e-6 * w_max, which="LM")
+        o = np.argsort(w)
+        return w[o], V[:, o], w_max, s
+
+    def _zero_diag(self, A: sp.csr_matrix, what: str, fix: str) -> None:
+        d = A.diagonal()
+        bad = np.flatnonzero(~(d > 0.0))
+        if bad.size:
+            i = int(bad[0])
+            raise (MechanismError if what == "stiffness" else FEMError)(
+                f"{what} matrix has a zero diagonal at {self.dof_labels[i]} (value {d[i]!r}); {fix}"
+            )
+
+    def _largest_motion(self, q: np.ndarray) -> tuple[int, str, float]:
+        u = self.expand(q)
+        w = np.abs(u).reshape(-1, 6).copy()
+        w[:, :3] /= self.char_length_m
+        k = int(np.argmax(w))
+        return k // 6, DOF_NAMES[k % 6], float(w.flat[k])
+
+    def check(self, *, allow_free_modes: bool = False, mechanism_rtol: float = 1e-10) -> None:
+        """Check symmetry, K ⪰ 0, no mechanism, M ≻ 0.
+
+        Raises:
+            MechanismError: If zero-stiffness modes exist (unless allowed);
+                the message names the free hinge or the node/DOF with the
+                largest motion (translations measured relative to the model
+                size) in the mode.
+            FEMError: If K or M is not symmetric, K is indefinite or M is
+                singular.
+        """
+        if self.n_dof == 0:
+            raise FEMInputError("all DOFs are fixed; nothing to analyse.")
+        for A, what in ((self.stiffness, "stiffness"), (self.mass, "mass")):
+            scale = abs(A).max()
+            asym = abs(A - A.T).max() if A.nnz else 0.0
+            if asym > 1e-12 * scale:
+                raise FEMError(f"{what} matrix is not symmetric (max |A - Aᵀ| = {asym:g}).")
+        if not allow_free_modes:
+            self._zero_diag(
+                self.stiffness, "stiffness",
+                "the DOF is not connected to any element or spring; fix it or connect the node.",
+            )
+        self._zero_diag(
+            self.mass, "mass",
+            "add mass or rotary inertia at that node (e.g. rotary_inertia=True or add_mass(..., inertia_kgm2=...)).",
+        )
+        w, V, w_max, s = self._smallest_scaled(self.stiffness, 12)
+        if w[0] < -1e-8 * w_max:
+            raise FEMError(f"stiffness matrix is indefinite (scaled eigenvalue {w[0]:g}); check negative input values.")
+        zero = w < mechanism_rtol * w_max
+        nz = int(zero.sum())
+        if nz and not allow_free_modes:
+            Q = V[:, zero] * s[:, None]
+            Vz = V[:, zero]
+            for h, c in self.hinge_dofs.items():
+                if float(np.linalg.norm(Vz[c])) > 1e-6:
+                    label, master, slave, axis = self.hinge_labels[h]
+                    raise MechanismError(
+                        f"structure is a mechanism: {nz} zero-stiffness mode(s). {label} between "
+                        f"{self.node_label(master)} and {self.node_label(slave)} rotates freely about "
+                        f"{list(axis)}; give it a torsional spring (stiffness_nm_per_rad > 0), lock it, "
+                        "or support the parts it connects.",
+                        node=slave, dof=None, hinge=h, n_modes=nz,
+                    )
+            node, dof, _ = self._largest_motion(Q[:, 0])
+            raise MechanismError(
+                f"structure is a mechanism: {nz} zero-stiffness mode(s) remain after supports; the first "
+                f"one moves {self.node_label(node)} {dof} the most (free DOF). Fix more DOFs with "
+                "Frame.fix() or connect that node with elements.",
+                node=node, dof=dof, hinge=None, n_modes=nz,
+            )
+        wm, Vm, wm_max, sm = self._smallest_scaled(self.mass, 1)
+        if wm[0] < 1e-13 * wm_max:
+            node, dof, _ = self._largest_motion(Vm[:, 0] * sm)
+            raise FEMError(
+                f"mass matrix is singular (scaled eigenvalue {wm[0]:g}); the massless mode moves "
+                f"{self.node_label(node)} {dof} the most. Add mass or rotary inertia there."
+            )
+
+    def n_zero_stiffness_modes(self, rtol: float = 1e-10) -> int:
+        """Number of zero-stiffness modes (scaled eigenvalue < rtol·λ_max)."""
+        w, _, w_max, _ = self._smallest_scaled(self.stiffness, 12)
+        return int((w < rtol * w_max).sum())

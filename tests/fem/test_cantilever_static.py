@@ -1,0 +1,90 @@
+"""Static cantilever deflections against closed-form beam theory."""
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+import fem
+
+MAT = fem.Material(E_pa=70e9, G_pa=26e9, rho_kgm3=2700.0)
+SEC = fem.rectangle(0.03, 0.05)  # Iy != Iz
+L, P = 0.4, 120.0
+E, G, A, k = MAT.E_pa, MAT.G_pa, SEC.area_m2, SEC.shear_factor
+
+
+def flex(I, shear=True):
+    """Tip flexibility (m/N) of a cantilever under a tip load."""
+    return L**3 / (3 * E * I) + (L * k / (G * A) if shear else 0.0)
+
+
+def cantilever(n, form="timoshenko", axis=(1.0, 0.0, 0.0), **kw):
+    f = fem.Frame()
+    a = f.add_node(0, 0, 0)
+    b = f.add_node(*(L * np.asarray(axis) / np.linalg.norm(axis)))
+    f.add_member(a, b, n, MAT, SEC, formulation=form, **kw)
+    f.fix(a)
+    return f.assemble(), b
+
+
+@pytest.mark.parametrize("n", [1, 3, 8])
+def test_timoshenko_tip_deflection_exact_both_planes(n):
+    s, tip = cantilever(n)
+    uy = s.solve_static(s.force_vector(tip, "uy", P))
+    uz = s.solve_static(s.force_vector(tip, "uz", P))
+    assert_allclose(uy[6 * tip + 1], P * flex(SEC.iz_m4), rtol=1e-10)
+    assert_allclose(uz[6 * tip + 2], P * flex(SEC.iy_m4), rtol=1e-10)
+    # tip rotations: P L^2 / (2 E I), theta_z = +v', theta_y = -w'
+    assert_allclose(uy[6 * tip + 5], P * L**2 / (2 * E * SEC.iz_m4), rtol=1e-10)
+    assert_allclose(uz[6 * tip + 4], -P * L**2 / (2 * E * SEC.iy_m4), rtol=1e-10)
+
+
+@pytest.mark.parametrize("n", [1, 4])
+def test_euler_bernoulli_tip_deflection(n):
+    s, tip = cantilever(n, "euler-bernoulli")
+    u = s.solve_static(s.force_vector(tip, "uy", P))
+    assert_allclose(u[6 * tip + 1], P * flex(SEC.iz_m4, shear=False), rtol=1e-10)
+
+
+@pytest.mark.parametrize("n", [1, 2, 5])
+def test_paper_element_tip_deflection_closed_form(n):
+    # Linear reduced-integration element: PL^3/(3EI) (1 - 1/(4 n^2)) + P L k/(GA), exact for n elements.
+    s, tip = cantilever(n, "paper")
+    u = s.solve_static(s.force_vector(tip, "uz", P))
+    expected = P * (L**3 / (3 * E * SEC.iy_m4) * (1 - 1 / (4 * n * n)) + L * k / (G * A))
+    assert_allclose(u[6 * tip + 2], expected, rtol=1e-10)
+
+
+@pytest.mark.parametrize("alpha", [0.4, -1.1, 2.5])
+def test_rolled_section_couples_planes_as_theory(alpha):
+    s, tip = cantilever(3, roll_rad=alpha)
+    u = s.solve_static(s.force_vector(tip, "uy", P))
+    c, si = math.cos(alpha), math.sin(alpha)
+    fz, fy = flex(SEC.iz_m4), flex(SEC.iy_m4)
+    # local y' = (0, c, s), z' = (0, -s, c): global y = c^2 f_Iz + s^2 f_Iy, global z = c s (f_Iz - f_Iy)
+    assert_allclose(u[6 * tip + 1], P * (c * c * fz + si * si * fy), rtol=1e-10)
+    assert_allclose(u[6 * tip + 2], P * c * si * (fz - fy), rtol=1e-10, atol=1e-12 * P * fz)
+
+
+def test_oblique_member_with_reference_vector():
+    axis = np.array([0.3, -0.5, 0.8])
+    axis /= np.linalg.norm(axis)
+    ref = np.array([1.0, 1.0, 0.0])
+    s, tip = cantilever(4, axis=axis, ref_vector=ref)
+    ez = ref - (ref @ axis) * axis
+    ez /= np.linalg.norm(ez)
+    ey = np.cross(ez, axis)
+    for d, I in ((ey, SEC.iz_m4), (ez, SEC.iy_m4)):
+        f = np.zeros(s.n_full_dof)
+        f[6 * tip: 6 * tip + 3] = P * d
+        u = s.solve_static(f)[6 * tip: 6 * tip + 3]
+        assert_allclose(u, P * flex(I) * d, rtol=1e-10, atol=1e-10 * P * flex(I))
+    f = np.zeros(s.n_full_dof)
+    f[6 * tip: 6 * tip + 3] = P * axis
+    assert_allclose(s.solve_static(f)[6 * tip: 6 * tip + 3], P * L / (E * A) * axis, rtol=1e-10,
+                    atol=1e-10 * P * L / (E * A))
+    f = np.zeros(s.n_full_dof)
+    f[6 * tip + 3: 6 * tip + 6] = P * axis  # torque
+    assert_allclose(s.solve_static(f)[6 * tip + 3: 6 * tip + 6], P * L / (G * SEC.j_m4) * axis, rtol=1e-10,
+                    atol=1e-10 * P * L / (G * SEC.j_m4))
