@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import cli_inertia, cli_rigid
+from . import cli_fem, cli_inertia, cli_rigid
 from .errors import CMRobotError
 
 __all__ = ["get_argument_parser", "main"]
@@ -37,6 +37,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     sub.required = True
     cli_rigid.add_commands(sub, CONVENTIONS)
     cli_inertia.add_commands(sub, CONVENTIONS)
+    cli_fem.add_commands(sub, CONVENTIONS)
     return parser
 
 

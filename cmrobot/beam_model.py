@@ -94,6 +94,7 @@ def build_beam_model(
     factors: Mapping[str, float] | None = None,
     formulation: str = "timoshenko",
     joint_stiffness_nm_per_rad: float | None = None,
+    torsional_inertia: str = "polar",
 ) -> BeamModel:
     """Beam frame of ``robot`` at ``pose`` (see the module docstring).
 
@@ -104,6 +105,8 @@ def build_beam_model(
         factors: Section scale factors ``fA, fIy, fIz, fJ`` (paper's fitting factors; 1 = none).
         formulation: ``"timoshenko"`` (default), ``"paper"`` or ``"euler-bernoulli"``.
         joint_stiffness_nm_per_rad: None: actuated joints locked; else a torsional spring.
+        torsional_inertia: ``"polar"`` (rho Ip, default) or ``"torsion_constant"`` (rho J,
+            OpenSees' convention -- for peer comparisons).
 
     Raises:
         InputError: unknown member in ``elements`` or a bad factor.
@@ -154,7 +157,7 @@ def build_beam_model(
         section = section.scaled(fA=f["fA"], fIy=f["fIy"], fIz=f["fIz"], fJ=f["fJ"])
         i, j = node_on(body, start, f"{link}:0"), node_on(body, end, f"{link}:1")
         member = frame.add_member(i, j, counts.get(link, 1), material, section, formulation=formulation,
-                                  ref_vector=placement.rotation[:, 2], ref_axis="z", name=link)
+                                  ref_vector=placement.rotation[:, 2], ref_axis="z", torsional_inertia=torsional_inertia, name=link)
         member_elements[link] = list(member.elements)
     # pins: every one-DOF joint of the tree joins its parent body to its child body
     actuated = set(robot.actuated_joints)
@@ -164,7 +167,7 @@ def build_beam_model(
         if name == "J_yaw":
             continue  # the turntable is clamped at A1 instead
         oMj = data.oMi[j]
-        axis = oMj.rotation @ model.joints[j].extract().S.angular if False else _joint_axis(model, data, j)
+        axis = _joint_axis(model, data, j)
         parent = model.parents[j]
         xyz = oMj.translation.copy()
         if name == "J_gripper":

@@ -134,7 +134,8 @@ def circle_intersections(c1, r1, c2, r2):
 @pytest.mark.parametrize("delta_m", [0.01, -0.02, 0.05])
 def test_non_ideal_leveling_rod_matches_circle_intersection(delta_m):
     """A user lengthening rod A8A10: the solver gives the true four-bar solution."""
-    robot = cmrobot.load("A", lev_rod1_length_m=1.05 + delta_m)
+    length = cmrobot.resolve_params()["big_arm_length_m"] + delta_m
+    robot = cmrobot.load("A", lev_rod1_length_m=length)
     for host in host_samples(8):
         pose = robot.solve(host, host=True)
         assert pose.residual_m <= TOL_M
@@ -143,7 +144,7 @@ def test_non_ideal_leveling_rod_matches_circle_intersection(delta_m):
         R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
         full = robot.frame_positions(pose)
         plane = {k: np.array([(R.T @ v[:2])[1], v[2]]) for k, v in full.items()}
-        candidates = circle_intersections(plane["A3"], 1.05 + delta_m, plane["A9"], robot.params["leveling_crank_m"])
+        candidates = circle_intersections(plane["A3"], length, plane["A9"], robot.params["leveling_crank_m"])
         # the assembly branch is the one with A10 above the elbow
         expected = max(candidates, key=lambda c: c[1])
         np.testing.assert_allclose(plane["A10"], expected, atol=1e-9)
