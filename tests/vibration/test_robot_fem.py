@@ -1,0 +1,159 @@
+"""The beam model of the posed robot: geometry from Pinocchio, orientation, hinges,
+peer code, and the paper's qualitative results checked (not assumed)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import cmrobot
+import fem
+from cmrobot.__main__ import main
+from cmrobot.beam_model import build_beam_model
+from cmrobot.fit_vibration import Reference, fit_vibration, load_reference_csv
+from cmrobot.vibration import Excitation, natural_frequencies, simulate_vibration
+
+HOST = np.radians([0.0, 10.0, 40.0, 0.0])
+
+
+@pytest.fixture
+def posed(robots):
+    return {c: (r, r.solve(HOST, host=True)) for c, r in robots.items()}
+
+
+def test_nodes_are_the_pinocchio_points_and_sections_follow_the_link_frames(posed):
+    robot, pose = posed["D"]
+    beam = build_beam_model(robot, pose)
+    assert 50 <= beam.n_elements <= 70  # the paper's D has about 60
+    points = robot.frame_positions(pose)
+    for name, node in beam.point_nodes.items():
+        if name in points:
+            np.testing.assert_allclose(beam.frame.nodes[node].xyz_m, points[name], atol=1e-12)
+    model = robot.model
+    data = model.createData()
+    import pinocchio as pin
+
+    pin.framesForwardKinematics(model, data, pose.q)
+    for link, elements in beam.member_elements.items():
+        z_link = data.oMf[model.getFrameId(link)].rotation[:, 2]
+        for e in elements:
+            np.testing.assert_allclose(beam.frame.elements[e].rotation[2], z_link, atol=1e-12)  # section axis = link z
+
+
+def test_every_configuration_is_a_structure_at_the_workspace_corners(robots):
+    for robot in robots.values():
+        for host in np.radians([[0, -7.49, 18.03, 0], [0, 37.4, 70, 0], [40, -7.49, 70, 30], [-90, 37.4, 18.03, -60]]):
+            modes = natural_frequencies(robot, robot.solve(host, host=True), 3)
+            assert modes.frequencies_hz[0] > 1.0
+
+
+def test_free_actuated_joints_make_a_mechanism(posed):
+    robot, pose = posed["B"]
+    beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=0.0)
+    with pytest.raises(fem.MechanismError, match="node|hinge"):
+        beam.frame.assemble()
+
+
+def test_frame_export_rebuilds_the_same_model(posed, tmp_path):
+    out = tmp_path / "frame.json"
+    assert main(["frame", "--config", "D", "--theta", "0,10,40,0", "--host", "-o", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["schema"] == "fem-frame/1" and doc["cmrobot"]["excitation"]["point"] == "A13"
+    rebuilt = fem.frame_from_dict(doc)
+    robot, pose = posed["D"]
+    ours = natural_frequencies(robot, pose, 8).frequencies_hz
+    np.testing.assert_allclose(fem.modal_analysis(rebuilt.assemble(), 8).frequencies_hz, ours, rtol=1e-12)
+    element = doc["elements"][0]
+    assert {"E_pa", "G_pa", "rho_kgm3", "area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_factor", "ref_vector_z"} <= set(element)
+
+
+def test_opensees_agrees_on_the_robot_model(posed):
+    pytest.importorskip("openseespy.opensees", reason="OpenSeesPy (and the system BLAS) not installed", exc_type=ImportError)
+    from fem.opensees import opensees_frequencies_hz, opensees_newmark
+
+    robot, pose = posed["D"]
+    beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"], torsional_inertia="torsion_constant")
+    system = beam.frame.assemble()
+    np.testing.assert_allclose(fem.modal_analysis(system, 10).frequencies_hz, opensees_frequencies_hz(beam.frame, 10), rtol=1e-8)
+    dt, n = 1e-4, 3000
+    pulse = fem.HalfSinePulse(-50.0, 0.01)
+    damping = fem.RayleighDamping.from_ratios(5.0, 0.02, 60.0, 0.02)
+    outputs = [(beam.end_node, "uy"), (beam.end_node, "uz")]
+    theirs = opensees_newmark(beam.frame, beam.end_node, "uz", pulse.sample(dt * np.arange(n + 1), dt), dt, n, outputs, damping)
+    ours = fem.simulate(system, duration_s=n * dt, dt_s=dt, outputs=outputs, loads=[fem.NodalLoad(pulse, beam.end_node, "uz")],
+                        damping=damping, method="newmark")
+    np.testing.assert_allclose(ours.displacement, theirs, atol=1e-9 * np.abs(theirs).max())
+
+
+def test_paper_qualitative_results(posed):
+    """D's first in-plane frequency is above A's (the paper's companion study: 135.94 %),
+    Y amplitude < Z amplitude, and the Z amplitude falls from A to D."""
+    f1 = {c: natural_frequencies(r, p, 6).first_in_plane_hz() for c, (r, p) in posed.items()}
+    assert f1["D"] > f1["A"]
+    results = {c: simulate_vibration(r, p, t_end_s=1.0) for c, (r, p) in posed.items()}
+    for c, result in results.items():
+        assert result.metrics["y"].max_amplitude_m < result.metrics["z"].max_amplitude_m, c
+    assert results["D"].metrics["z"].max_amplitude_m < results["A"].metrics["z"].max_amplitude_m
+    assert results["D"].metrics["z"].dominant_period_s < results["A"].metrics["z"].dominant_period_s
+
+
+def test_excitation_shapes_and_methods_agree(posed):
+    robot, pose = posed["C"]
+    exact = simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4)
+    newmark = simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4, method="newmark")
+    # average-acceleration Newmark vs the exact modal solution: second order in dt
+    np.testing.assert_allclose(newmark.z_m, exact.z_m, atol=2e-2 * np.abs(exact.z_m).max())
+    release = simulate_vibration(robot, pose, Excitation("release", -50.0), t_end_s=0.3)
+    # the release starts at the static deflection under -50 N: K u0 = F
+    beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
+    system = beam.frame.assemble()
+    u0 = system.solve_static(system.force_vector(beam.end_node, "uz", -50.0))
+    np.testing.assert_allclose(release.z_m[0], u0[6 * beam.end_node + 2], rtol=1e-10)
+    t = np.linspace(0, 0.02, 41)
+    series = simulate_vibration(robot, pose, Excitation("series", series_t_s=tuple(t), series_f_n=tuple(-50.0 * np.sin(np.pi * t / 0.02))), t_end_s=0.3)
+    half = simulate_vibration(robot, pose, Excitation("half-sine", -50.0, 0.02), t_end_s=0.3)
+    np.testing.assert_allclose(series.z_m, half.z_m, atol=1e-3 * np.abs(half.z_m).max())
+
+
+def test_fit_recovers_known_factors_from_a_synthetic_response(posed):
+    robot, pose = posed["D"]
+    truth = {"fIy": 0.3, "fA": 1.5}
+    damping = fem.RayleighDamping(3.0, 2e-4)
+    ref = simulate_vibration(robot, pose, damping=damping, dt_s=5e-4, t_end_s=0.5, factors=truth)
+    fit = fit_vibration(robot, pose, Reference(ref.t_s, ref.y_m, ref.z_m),
+                        bounds={"fIy": (0.05, 2.0), "fA": (0.2, 5.0), "alpha": (0.0, 10.0), "beta": (0.0, 1e-3)},
+                        sobol_points=16, starts=1, max_evaluations=80)
+    assert fit.relative_error < 1e-6
+    np.testing.assert_allclose([fit.params["fIy"], fit.params["fA"], fit.params["alpha"], fit.params["beta"]], [0.3, 1.5, 3.0, 2e-4], rtol=1e-4)
+
+
+def test_bad_vibration_input(posed, tmp_path):
+    robot, pose = posed["A"]
+    with pytest.raises(cmrobot.InputError, match="dt"):
+        simulate_vibration(robot, pose, dt_s=0.0)
+    with pytest.raises(cmrobot.InputError, match="one step|duration"):
+        simulate_vibration(robot, pose, dt_s=1e-3, t_end_s=1e-4)
+    with pytest.raises(cmrobot.InputError, match="force_n"):
+        Excitation("rectangular", float("nan"))
+    bad = tmp_path / "ref.csv"
+    bad.write_text("t_s,y_m,z_m\n0,0,0\n0.001,1e-4,\n")
+    with pytest.raises(cmrobot.InputError, match="row 3"):
+        load_reference_csv(bad)
+    rows = "\n".join(f"{t},{0.0},{0.0}" for t in [0, 0.001, 0.002, 0.002, 0.003, 0.004, 0.005, 0.006, 0.007])
+    bad.write_text("t_s,y_m,z_m\n" + rows + "\n")
+    with pytest.raises(cmrobot.InputError, match="strictly increasing"):
+        load_reference_csv(bad)
+    bad.write_text("time,y\n0,0\n")
+    with pytest.raises(cmrobot.InputError, match="columns"):
+        load_reference_csv(bad)
+
+
+def test_modes_cli_json(capsys):
+    assert main(["modes", "--config", "D", "--theta", "0,10,40,0", "--host", "--n", "6", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    robot = cmrobot.load("D")
+    expected = natural_frequencies(robot, robot.solve(HOST, host=True), 6).frequencies_hz
+    np.testing.assert_allclose(doc["frequencies_hz"], expected, rtol=1e-12)
+    assert doc["n_elements"] >= 50
