@@ -13,7 +13,7 @@ import numpy as np
 
 import fem
 
-from .cli_rigid import add_pose_arguments, parse_config_list, solve_pose, parse_angles_deg
+from .cli_rigid import add_pose_arguments, parse_angles_deg, parse_config_list, solve_pose
 from .errors import InputError
 from .io import ensure_directory, write_json, write_text
 from .loader import load
@@ -24,8 +24,6 @@ __all__ = ["add_commands"]
 
 def _excitation(args) -> Excitation:
     if args.series:
-        from .fit_vibration import load_reference_csv  # noqa: F401 - same CSV checks below
-
         with open(args.series, newline="", encoding="utf-8") as handle:
             rows = list(csv.DictReader(handle))
         if not rows or "t_s" not in rows[0] or "f_n" not in rows[0]:
@@ -53,6 +51,13 @@ def _cmd_modes(args) -> int:
     modes = natural_frequencies(robot, pose, args.n, locked=args.locked)
     doc = {**modes.to_dict(), "theta_deg": np.degrees(pose.theta_rad).tolist(), "host_theta_deg": np.degrees(pose.host_theta_rad).tolist(),
            "joints": "locked" if args.locked else f"reducer stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad"}
+    if args.static:
+        from viz import export_beam_mode_html
+
+        if not 1 <= args.mode <= len(modes.frequencies_hz):
+            raise InputError(f"--mode {args.mode} must be in 1..{len(modes.frequencies_hz)}")
+        export_beam_mode_html(modes, args.static, mode_index=args.mode - 1, robot=robot)
+        print(f"wrote {args.static}: animation of mode {args.mode} ({modes.frequencies_hz[args.mode - 1]:.3f} Hz)", file=sys.stderr)
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0
@@ -76,7 +81,7 @@ def _cmd_vibration(args) -> int:
 
     matplotlib.use("Agg")
     from viz import save_figure
-    from viz.vibration_plots import metrics_table_markdown, plot_responses
+    from viz import metrics_table_markdown, plot_responses
 
     out = ensure_directory(args.out)
     excitation, damping = _excitation(args), _damping(args)
@@ -114,17 +119,28 @@ def _cmd_vibration(args) -> int:
 
 
 def _cmd_fit(args) -> int:
-    from .fit_vibration import fit_vibration, load_reference_csv, lowpass
+    from .fit_vibration import FIT_VIBRATION_BOUNDS, fit_vibration, load_reference_csv, lowpass
 
     robot, pose = solve_pose(args)
     reference = load_reference_csv(args.reference)
     if args.lowpass_hz:
         reference = lowpass(reference, args.lowpass_hz)
-    fit = fit_vibration(robot, pose, reference, _excitation(args), sobol_points=args.sobol, max_evaluations=args.max_evaluations,
-                        seed=args.seed, locked=args.locked)
+    free = [name.strip() for name in args.free.split(",") if name.strip()]
+    unknown = sorted(set(free) - set(FIT_VIBRATION_BOUNDS))
+    if unknown or not free:
+        raise InputError(f"--free {args.free!r}: choose among {', '.join(FIT_VIBRATION_BOUNDS)}")
+    fit = fit_vibration(robot, pose, reference, _excitation(args), bounds={n: FIT_VIBRATION_BOUNDS[n] for n in free},
+                        sobol_points=args.sobol, max_evaluations=args.max_evaluations, seed=args.seed, locked=args.locked)
     doc = {"config": robot.config, "reference": str(args.reference), "lowpass_hz": args.lowpass_hz, **fit.to_dict()}
     if args.output:
         write_json(args.output, doc)
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from viz import plot_reference_fit, save_figure
+
+        fig = plot_reference_fit(reference.t_s, reference.y_m, reference.z_m, fit.fitted_y_m, fit.fitted_z_m)
+        save_figure(fig, Path(args.output).with_suffix(".png"))
     print(json.dumps(doc, indent=2))
     return 0
 
@@ -170,6 +186,8 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--n", type=int, default=10, help="number of modes (default 10)")
     p.add_argument("--locked", action="store_true", help="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
     p.add_argument("--json", action="store_true", help="print JSON: frequencies_hz, end_direction, first_in_plane_hz, n_elements")
+    p.add_argument("--static", type=Path, help="write a self-contained HTML page animating a mode shape (Meshcat)")
+    p.add_argument("--mode", type=int, default=1, help="mode number to animate with --static (1 = lowest)")
     p.set_defaults(handler=_cmd_modes)
 
     p = sub.add_parser("vibration", help="residual vibration of A13 after the impulse: CSVs, plot, metrics.json, metrics.md",
@@ -193,10 +211,12 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--reference", required=True, type=Path, help="CSV with columns t_s, y_m, z_m (uniform time)")
     p.add_argument("--lowpass-hz", type=float, help="zero-phase Butterworth low-pass of the reference first [Hz]")
     _excitation_arguments(p)
+    p.add_argument("--free", default="fIy,fIz,fJ,fA,alpha,beta",
+                   help="parameters to fit (default all: section factors fIy,fIz,fJ,fA and Rayleigh alpha [1/s], beta [s])")
     p.add_argument("--sobol", type=int, default=32, help="Sobol sample size (default 32)")
     p.add_argument("--max-evaluations", type=int, default=150, help="simulations per refinement (default 150)")
     p.add_argument("--seed", type=int, default=7)
-    p.add_argument("-o", "--output", type=Path, help="write the fit report (JSON)")
+    p.add_argument("-o", "--output", type=Path, help="write the fit report (JSON) and a plot of reference vs fit beside it (.png)")
     p.set_defaults(handler=_cmd_fit)
 
     p = sub.add_parser("frame", help="export the beam model (fem-frame/1 JSON) so another FE code can rebuild it",

@@ -88,6 +88,7 @@ class ClosureSolver:
         self.n_rows = 3 * len(self._pairs) + len(self._couplings)
         self.passive_v = self._find_passive()
         self._cache: tuple | None = None
+        self._full_tangent: tuple = (None, None)
 
     # -- set-up --------------------------------------------------------------------------
     def _joint(self, name: str):
@@ -152,7 +153,7 @@ class ClosureSolver:
         for cm, cd in self._anchors:
             cm.calc(model, data, cd)
             e = cd.constraint_position_error
-            worst = max(worst, e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+            worst = max(worst, float(e @ e))
         worst = worst**0.5
         for idx, coef, offset in self._couplings:
             worst = max(worst, abs(coef @ q[idx] - offset))
@@ -169,15 +170,18 @@ class ClosureSolver:
         if self._cache is None or not self._direct:
             return None
         q_prev, theta_prev, _, tangent = self._cache
-        q = q_prev.copy()
-        q[self.act_q] = theta
-        q[self.passive_v] += tangent @ (theta - theta_prev)
-        return q
+        if self._full_tangent[0] is not tangent:  # dq/dtheta over all coordinates, one matmul per pose
+            full = np.zeros((self.model.nq, len(self.act_q)))
+            full[self.act_q, np.arange(len(self.act_q))] = 1.0
+            full[self.passive_v] = tangent
+            self._full_tangent = (tangent, full)
+        return q_prev + self._full_tangent[1] @ (theta - theta_prev)
 
     def accept(self, q: np.ndarray, theta: np.ndarray) -> None:
-        """Record ``q`` (checked closed by the caller) as the last solution at ``theta``."""
+        """Record ``q`` (checked closed by the caller) as the last solution at ``theta``
+        (a float array the caller does not modify afterwards)."""
         _, _, pinv, tangent = self._cache
-        self._cache = (q, np.array(theta, dtype=float), pinv, tangent)
+        self._cache = (q, theta, pinv, tangent)
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """d(residual)/dv at ``q`` (n_rows x nv)."""

@@ -157,3 +157,37 @@ def test_modes_cli_json(capsys):
     expected = natural_frequencies(robot, robot.solve(HOST, host=True), 6).frequencies_hz
     np.testing.assert_allclose(doc["frequencies_hz"], expected, rtol=1e-12)
     assert doc["n_elements"] >= 50
+
+
+def test_vibration_cli_outputs(tmp_path, capsys):
+    out = tmp_path / "vib"
+    assert main(["vibration", "--config", "A,D", "--theta", "0,10,40,0", "--t-end-s", "0.4", "--out", str(out)]) == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert set(doc["configs"]) == {"A", "D"} and doc["excitation"]["force_n"] == -50.0
+    for config in "AD":
+        rows = np.loadtxt(out / f"response_{config}.csv", delimiter=",", skiprows=1)
+        assert (out / f"response_{config}.csv").read_text().splitlines()[0] == "t_s,y_m,z_m"
+        np.testing.assert_allclose(np.abs(rows[rows[:, 0] >= 0.01 - 1e-12, 2]).max(), doc["configs"][config]["metrics"]["z"]["max_amplitude_m"], rtol=1e-12)
+    assert (out / "response.png").stat().st_size > 0 and "| D |" in (out / "metrics.md").read_text()
+    assert main(["vibration", "--config", "A", "--dt-s", "-1", "--out", str(out)]) == 2
+    assert "dt" in capsys.readouterr().err
+
+
+def test_fit_cli_on_a_synthetic_reference(tmp_path, posed):
+    robot, pose = posed["D"]
+    ref = simulate_vibration(robot, pose, damping=fem.RayleighDamping(2.0, 1e-4), dt_s=1e-3, t_end_s=0.3, factors={"fIy": 0.5})
+    path = tmp_path / "ref.csv"
+    path.write_text("t_s,y_m,z_m\n" + "\n".join(f"{float(t)!r},{float(y)!r},{float(z)!r}" for t, y, z in zip(ref.t_s, ref.y_m, ref.z_m)) + "\n")
+    report = tmp_path / "fit.json"
+    assert main(["fit", "--config", "D", "--theta", "0,10,40,0", "--host", "--reference", str(path), "--free", "fIy,alpha,beta",
+                 "--sobol", "8", "--max-evaluations", "60", "-o", str(report)]) == 0
+    doc = json.loads(report.read_text())
+    assert doc["relative_error"] < 1e-4
+    np.testing.assert_allclose([doc["params"]["fIy"], doc["params"]["alpha"], doc["params"]["beta"]], [0.5, 2.0, 1e-4], rtol=1e-3)
+    assert report.with_suffix(".png").stat().st_size > 0
+
+
+def test_modes_static_animation(tmp_path):
+    page = tmp_path / "mode.html"
+    assert main(["modes", "--config", "B", "--theta", "0,10,40,0", "--host", "--static", str(page), "--mode", "2"]) == 0
+    assert "mode 2" in page.read_text()

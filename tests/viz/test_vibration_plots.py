@@ -1,0 +1,145 @@
+"""Response figures and the metrics table: the drawn data and printed numbers are the results'."""
+
+from __future__ import annotations
+
+import re
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from cmrobot.vibration import Excitation, simulate_vibration  # noqa: E402
+from viz import vibration_plots as vp  # noqa: E402
+from viz.files import save_figure  # noqa: E402
+
+CONFIGS = ("A", "D")
+
+
+@pytest.fixture(scope="module")
+def results(robot_pose):
+    out = []
+    for config in CONFIGS:
+        robot, pose = robot_pose(config)
+        out.append(simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4))
+    return out
+
+
+@pytest.fixture(autouse=True)
+def no_show(monkeypatch):
+    """Fail if anything calls plt.show() / Figure.show(); close the figures afterwards."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("show() must not be called")
+
+    monkeypatch.setattr(plt, "show", refuse)
+    monkeypatch.setattr(matplotlib.figure.Figure, "show", refuse)
+    yield
+    plt.close("all")
+
+
+def _line(ax, label):
+    found = [line for line in ax.get_lines() if line.get_label() == label]
+    assert len(found) == 1, f"{len(found)} lines labelled {label!r}"
+    return found[0]
+
+
+def test_plot_responses_draws_the_results_in_mm(results, tmp_path):
+    fig = vp.plot_responses(results)
+    assert isinstance(fig, matplotlib.figure.Figure)
+    ax_y, ax_z = fig.axes[:2]
+    for ax, axis in ((ax_y, "y"), (ax_z, "z")):
+        for result in results:
+            line = _line(ax, result.config)
+            np.testing.assert_array_equal(line.get_xdata(), result.t_s)
+            np.testing.assert_allclose(line.get_ydata(), getattr(result, f"{axis}_m") * 1e3, rtol=1e-12)
+        load_end = _line(ax, vp.LOAD_END_LABEL)
+        t_end = results[0].metrics["z"].window_start_s
+        assert t_end == pytest.approx(results[0].excitation.duration_s)
+        np.testing.assert_allclose(load_end.get_xdata(), [t_end, t_end])
+        assert ax.get_ylabel() == f"{axis.upper()} displacement [mm]"
+        legend = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert legend == [*CONFIGS, vp.LOAD_END_LABEL]
+    assert ax_z.get_xlabel() == "time [s]"
+    # two different responses are overlaid, not one drawn twice
+    a, d = (np.abs(r.z_m).max() for r in results)
+    assert a != d
+    # given axes and a mapping: the figure of those axes, labels from the keys
+    fig2, axes = plt.subplots(1, 2)
+    assert vp.plot_responses({"host": results[0]}, axes=axes, title=False) is fig2
+    np.testing.assert_allclose(_line(axes[1], "host").get_ydata(), results[0].z_m * 1e3)
+    assert axes[0].get_xlabel() == axes[1].get_xlabel() == "time [s]"  # not shared: both labelled
+    path = save_figure(fig, tmp_path / "responses.png")
+    assert path.stat().st_size > 10_000
+    with pytest.raises(ValueError):
+        vp.plot_responses([])
+
+
+def test_plot_reference_fit(results):
+    r = results[1]
+    rng = np.random.default_rng(1)
+    ref_y = r.y_m + 2e-6 * rng.standard_normal(r.t_s.size)
+    ref_z = 1.1 * r.z_m
+    fig = vp.plot_reference_fit(r.t_s, ref_y, ref_z, r.y_m, r.z_m)
+    ax_y, ax_z = fig.axes[:2]
+    for ax, ref, fit, axis in ((ax_y, ref_y, r.y_m, "Y"), (ax_z, ref_z, r.z_m, "Z")):
+        np.testing.assert_allclose(_line(ax, "measured").get_ydata(), ref * 1e3)
+        np.testing.assert_allclose(_line(ax, "fitted model").get_ydata(), fit * 1e3)
+        np.testing.assert_array_equal(_line(ax, "fitted model").get_xdata(), r.t_s)
+        assert ax.get_ylabel() == f"{axis} displacement [mm]"
+        rms_mm = np.sqrt(np.mean((fit - ref) ** 2)) * 1e3
+        shown = float(re.search(r"RMS difference ([0-9.e+-]+) mm", ax.get_title()).group(1))
+        assert shown == pytest.approx(rms_mm, rel=5e-3)
+    assert ax_z.get_xlabel() == "time [s]"
+    with pytest.raises(ValueError, match="samples"):
+        vp.plot_reference_fit(r.t_s, ref_y[:-1], ref_z, r.y_m, r.z_m)
+
+
+def _cells(row: str) -> list[str]:
+    """Cells of a Markdown table row (escaped pipes \\| stay inside a cell)."""
+    return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", row.strip())[1:-1]]
+
+
+def _number(cell: str) -> float:
+    return float(re.match(r"[-+0-9.eE]+", cell).group(0))
+
+
+def test_metrics_table_matches_the_metrics(results, robot_pose):
+    # a third result that settles within its record: a release with strong damping
+    robot, pose = robot_pose("D")
+    import fem
+
+    settled = simulate_vibration(robot, pose, excitation=Excitation(kind="release"), t_end_s=0.4, dt_s=2e-4,
+                                 damping=fem.RayleighDamping.from_ratios(5.0, 0.15, 60.0, 0.15))
+    assert settled.metrics["z"].settled
+    table = vp.metrics_table_markdown({"A": results[0], "D": results[1], "D released": settled})
+    lines = table.strip().splitlines()
+    header = _cells(lines[0])
+    assert header == ["configuration", "max |Y| [mm]", "max |Z| [mm]", "Y period [s]", "Z period [s]",
+                      "Z attenuation time [s]", "Z damping ratio", "first matched mode [Hz]"]
+    assert set(lines[1].replace("|", "").replace(":", "")) == {"-"}
+    rows = {cells[0]: dict(zip(header, cells)) for cells in map(_cells, lines[2:5])}
+    assert list(rows) == ["A", "D", "D released"]
+    for label, result in (("A", results[0]), ("D", results[1]), ("D released", settled)):
+        row, my, mz = rows[label], result.metrics["y"], result.metrics["z"]
+        assert _number(row["max |Y| [mm]"]) == pytest.approx(my.max_amplitude_m * 1e3, abs=5e-4)
+        assert _number(row["max |Z| [mm]"]) == pytest.approx(mz.max_amplitude_m * 1e3, abs=5e-4)
+        assert _number(row["Y period [s]"]) == pytest.approx(my.dominant_period_s, abs=5e-4)
+        assert _number(row["Z period [s]"]) == pytest.approx(mz.dominant_period_s, abs=5e-4)
+        if mz.settled:
+            assert _number(row["Z attenuation time [s]"]) == pytest.approx(mz.attenuation_time_s, abs=5e-4)
+        else:
+            assert row["Z attenuation time [s]"] == "not settled"
+        assert _number(row["Z damping ratio"]) == pytest.approx(mz.damping_ratio, abs=5e-5)
+        matched = [(m.matched_mode_frequency_hz, m.matched_mode) for m in (my, mz) if m.matched_mode_frequency_hz is not None]
+        freq, mode = min(matched)
+        assert _number(row["first matched mode [Hz]"]) == pytest.approx(freq, abs=5e-3)
+        assert row["first matched mode [Hz]"].endswith(f"(mode {mode + 1})")
+        assert freq == pytest.approx(result.frequencies_hz[mode])
+    assert rows["A"]["Z attenuation time [s]"] == "not settled"  # 0.3 s with 2 % damping
+    assert lines[-1] == "Attenuation threshold: 5 % of the maximum amplitude in the window, measured after the load ends (t = 0, 0.01 s)."
+    # a sequence is labelled by config
+    assert _cells(vp.metrics_table_markdown(results).splitlines()[2])[0] == "A"
