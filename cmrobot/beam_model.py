@@ -24,7 +24,7 @@ import pinocchio as pin
 
 import fem
 
-from .errors import InputError, MechanismError
+from .errors import InputError, MechanismError, ModelError
 from .robot import Pose, Robot
 
 __all__ = ["DEFAULT_ELEMENTS", "BeamModel", "build_beam_model", "section_key"]
@@ -113,6 +113,11 @@ def build_beam_model(
         MechanismError: the frame is still a mechanism (names the free node and DOF).
     """
     p = robot.params
+    if "link_young_pa" not in p:
+        raise ModelError(
+            f"robot {robot.config!r} carries no material and section parameters (a plain URDF); "
+            "build the beam model from cmrobot.load(config, **params)"
+        )
     counts = dict(DEFAULT_ELEMENTS)
     members = _members(robot.urdf)
     for name, n in (elements or {}).items():

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli_rigid import add_pose_arguments, parse_angles_deg, parse_config_list, solve_pose
+from .cli_rigid import add_pose_arguments, parse_config_list, solve_pose
 from .errors import InputError
 from .inertia import composite_inertia, parse_point
 from .io import ensure_directory, write_json, write_text

@@ -89,6 +89,7 @@ class ClosureSolver:
         self.passive_v = self._find_passive()
         self._cache: tuple | None = None
         self._full_tangent: tuple = (None, None)
+        self._batch = None
 
     # -- set-up --------------------------------------------------------------------------
     def _joint(self, name: str):
@@ -176,6 +177,30 @@ class ClosureSolver:
             full[self.passive_v] = tangent
             self._full_tangent = (tangent, full)
         return q_prev + self._full_tangent[1] @ (theta - theta_prev)
+
+    def predict_many(self, thetas: np.ndarray) -> np.ndarray | None:
+        """Tangent-predictor configurations (k, nq) for motor angles ``thetas`` (k, n) [rad]."""
+        if self.predict(thetas[0]) is None:
+            return None
+        q_prev, theta_prev, _, _ = self._cache
+        return q_prev + (thetas - theta_prev) @ self._full_tangent[1].T
+
+    def gaps(self, qs: np.ndarray) -> np.ndarray | None:
+        """Largest closure gap [m] of each configuration in ``qs`` (k, nq), vectorised
+        (:class:`~cmrobot.batch.BatchFramePositions`); None if the model is not all-revolute."""
+        if self._batch is None:
+            from .batch import BatchFramePositions
+
+            self._batch = BatchFramePositions(self.model, self._frame_ids)
+        if not self._batch.supported:
+            return None
+        worst = np.zeros(len(qs))
+        if self._frame_ids:
+            points = self._batch.positions(qs)
+            worst = np.sqrt(((points[:, 0::2] - points[:, 1::2]) ** 2).sum(axis=2)).max(axis=1)
+        for idx, coef, offset in self._couplings:
+            worst = np.maximum(worst, np.abs(qs[:, idx] @ coef - offset))
+        return worst
 
     def accept(self, q: np.ndarray, theta: np.ndarray) -> None:
         """Record ``q`` (checked closed by the caller) as the last solution at ``theta``

@@ -108,7 +108,4 @@ def load_urdf(
         limits = np.radians(PAPER_HOST_LIMITS_DEG)
         lower, upper = limits[:, 0], limits[:, 1]
     workspace = Workspace(name, lower, upper, host_map, tuple(a.joint for a in actuators))
-    params = {}
-    if spec is not None and spec.config in ("A", "B", "C", "D"):
-        check_config(spec.config)
-    return Robot(text, model, ModelSpec(name, actuators, closure_list, host_map), workspace, params=params, tol_m=tol_m)
+    return Robot(text, model, ModelSpec(name, actuators, closure_list, host_map), workspace, tol_m=tol_m)

@@ -14,6 +14,9 @@ from .workspace import WorkspaceGrid
 
 __all__ = ["InertiaMap", "MapStats", "compare_maps", "inertia_map"]
 
+#: Grid nodes processed together (vectorised closure check), bounding the work memory.
+CHUNK_NODES = 20000
+
 UNITS = {"angles": "deg (arrays in rad where named _rad)", "Jx": "kg m^2", "Jz": "kg m^2", "about_point": "m"}
 
 
@@ -107,8 +110,10 @@ def inertia_map(
 ) -> InertiaMap:
     """Sweep the workspace with continuation and compute Jx, Jz at every inside node.
 
-    Memory is bounded by the grid and output arrays: poses are solved and reduced to
-    the composite inertia one grid row at a time (no per-pose model data is kept).
+    Each grid row is predicted from the closure solver's tangent, its loop closure
+    verified for every node in one vectorised pass (nodes that are not closed are solved
+    by Newton with continuation), then ``crba`` gives each node's composite inertia.
+    Memory is bounded by the grid and output arrays (one row of work at a time).
 
     Args:
         robot: A CM robot configuration.
@@ -127,48 +132,63 @@ def inertia_map(
     n2, n3 = grid.shape
     jx = np.full(grid.shape, np.nan)
     jz = np.full(grid.shape, np.nan)
-    mass = np.empty(n3)
-    com = np.empty((n3, 3))
-    inertia = np.empty((n3, 3, 3))
     fixed = fixed_inertia(robot) if include_fixed else None
     worst = 0.0
-    tol = 0.1 * solver.tol_m
     crba, world = pin.crba, pin.Convention.WORLD
-    rows = range(n2)
+    thetas, inside = grid.theta_rad, grid.inside
+    rows_per_chunk = max(1, CHUNK_NODES // max(1, n3))
+    chunks = range(0, n2, rows_per_chunk)
     if progress:
         from tqdm import tqdm
 
-        rows = tqdm(rows, desc=f"inertia map {robot.config}", unit="row", leave=False)
+        chunks = tqdm(chunks, desc=f"inertia map {robot.config}", unit="chunk", leave=False)
     solver.reset()
-    thetas, inside = grid.theta_rad, grid.inside
-    for i in rows:  # one grid row at a time (bounded memory), boustrophedon order
-        cols = np.flatnonzero(inside[i])
-        if i % 2:
-            cols = cols[::-1]
-        for k, j in enumerate(cols):
-            theta = thetas[i, j]
-            q = solver.predict(theta)
-            if q is not None:
-                crba(model, data, q, world)  # also updates data.oMi for the closure check
-                gap = solver.gap(q, kinematics_done=True)
-                if gap <= tol:
-                    solver.accept(q, theta)
-                else:
-                    q = None
-            if q is None:
-                result = solver.solve(theta)
-                gap = result.residual_m
-                crba(model, data, result.q, world)
-            worst = max(worst, gap)
-            y = data.oYcrb[0]
-            mass[k], com[k], inertia[k] = y.mass, y.lever, y.inertia
-        n = len(cols)
-        tensor = inertia_about_point(mass[:n], com[:n], inertia[:n], point)
+    for first_row in chunks:  # a block of grid rows at a time (bounded memory), boustrophedon order
+        row_cols = [(i, np.flatnonzero(inside[i])[:: 1 if i % 2 == 0 else -1]) for i in range(first_row, min(n2, first_row + rows_per_chunk))]
+        cols = np.concatenate([c for _, c in row_cols])
+        if cols.size == 0:
+            continue
+        rows = np.concatenate([np.full(c.size, i) for i, c in row_cols])
+        block = thetas[rows, cols]
+        nodes = range(cols.size)
+        # the whole block from the tangent predictor, its closure verified in one vectorised pass
+        if solver.predict(block[0]) is None:
+            solver.solve(block[0])  # no continuation state yet: close the first node by Newton
+        qs = solver.predict_many(block)
+        gaps = solver.gaps(qs) if qs is not None else None
+        # every prediction starts from the same closed node: no drift to guard against, so the
+        # nodes are accepted at the closure tolerance itself
+        closed = np.zeros(len(nodes), bool) if gaps is None else gaps <= solver.tol_m
+        first_open = int(np.argmin(closed)) if not closed.all() else len(nodes)
+        if first_open > 0:
+            solver.accept(qs[first_open - 1].copy(), block[first_open - 1])
+            worst = max(worst, float(gaps[:first_open].max()))
+        if qs is None:
+            qs = np.empty((len(nodes), model.nq))
+        for k in range(first_open, len(nodes)):  # from the first open node on: Newton, with continuation
+            result = solver.solve(block[k])
+            qs[k] = result.q
+            worst = max(worst, result.residual_m)
+        spatial = np.empty((len(nodes), 6, 6))
+        for k, q in enumerate(qs):
+            crba(model, data, q, world)
+            spatial[k] = data.oYcrb[0].matrix()  # 6x6 composite inertia at the world origin
+        tensor = _tensor_about(spatial, point)
         if fixed is not None:
             tensor = tensor + inertia_about_point(fixed.mass, fixed.lever, fixed.inertia, point)
-        jx[i, cols] = tensor[:, 0, 0]
-        jz[i, cols] = tensor[:, 2, 2]
+        jx[rows, cols] = tensor[:, 0, 0]
+        jz[rows, cols] = tensor[:, 2, 2]
     return InertiaMap(robot.config, dict(robot.params), grid, jx, jz, point, include_fixed, worst)
+
+
+def _tensor_about(spatial: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Rotational inertia about ``point`` [kg m^2] from spatial inertias (k, 6, 6) at the origin
+    (Pinocchio's layout: [[m I, -m [c]x], [m [c]x, I_origin]])."""
+    mass = spatial[:, 0, 0]
+    com = np.stack([spatial[:, 5, 1], spatial[:, 3, 2], spatial[:, 4, 0]], axis=1) / mass[:, None]
+    about_origin = spatial[:, 3:, 3:]
+    about_com = about_origin - inertia_about_point(mass, com, np.zeros((1, 3, 3)), np.zeros(3))
+    return inertia_about_point(mass, com, about_com, point)
 
 
 PERCENT_KEYS = ("mean", "max", "min")

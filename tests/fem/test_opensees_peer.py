@@ -57,34 +57,10 @@ def build_frame(*, hinge, torsional_inertia="torsion_constant"):
 
 
 def to_opensees(frame, damping=None):
-    """Rebuild ``frame`` in OpenSees (node/element tags = index + 1)."""
-    ops.wipe()
-    ops.model("basic", "-ndm", 3, "-ndf", 6)
-    for n in frame.nodes:
-        ops.node(n.index + 1, *map(float, n.xyz_m))
-    for nd, dofs in frame.supports.items():
-        ops.fix(nd + 1, *[int(d in dofs) for d in fem.DOF_NAMES])
-    for e in frame.elements:
-        p, tag = e.properties, e.index + 1
-        ops.geomTransf("Linear", tag, *map(float, e.rotation[2]))
-        a_s = p.area_m2 / p.shear_factor
-        ops.element("ElasticTimoshenkoBeam", tag, e.node_i + 1, e.node_j + 1, p.E_pa, p.G_pa, p.area_m2,
-                    p.j_m4, p.iy_m4, p.iz_m4, a_s, a_s, tag, "-mass", p.rho_kgm3 * p.area_m2, "-cMass")
-    for m in frame.masses:
-        J = m.inertia_kgm2
-        assert np.count_nonzero(J - np.diag(np.diag(J))) == 0  # OpenSees nodal mass is diagonal
-        ops.mass(m.node + 1, m.mass_kg, m.mass_kg, m.mass_kg, J[0, 0], J[1, 1], J[2, 2])
-    tag = len(frame.elements) + 1
-    for h in frame.hinges:
-        d = int(np.argmax(np.abs(h.axis)))
-        assert abs(abs(h.axis[d]) - 1.0) == 0.0  # axis-aligned pins only in this builder
-        ops.equalDOF(h.master + 1, h.slave + 1, *[k + 1 for k in range(6) if k != 3 + d])
-        ops.uniaxialMaterial("Elastic", h.index + 1, h.stiffness_nm_per_rad)
-        ops.element("zeroLength", tag, h.master + 1, h.slave + 1, "-mat", h.index + 1, "-dir", 4 + d,
-                    "-doRayleigh", 1)
-        tag += 1
-    if damping is not None:
-        ops.rayleigh(damping.alpha_per_s, damping.beta_s, 0.0, 0.0)
+    """Rebuild ``frame`` in OpenSees (node/element tags = index + 1) with the project's builder."""
+    from fem.opensees import build_opensees
+
+    build_opensees(frame, damping)
 
 
 def opensees_matrices(frame, system):

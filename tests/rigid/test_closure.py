@@ -220,3 +220,21 @@ def test_continuation_is_independent_of_the_path(any_robot):
     any_robot.solver.reset()
     cold = any_robot.solve(last.theta_rad)
     np.testing.assert_allclose(last.q, cold.q, atol=2e-9)
+
+
+def test_vectorised_frame_positions_match_pinocchio(any_robot):
+    from cmrobot.batch import BatchFramePositions
+
+    model = any_robot.model
+    frames = [model.getFrameId(n) for n in any_robot.point_names()]
+    batch = BatchFramePositions(model, frames)
+    assert batch.supported
+    qs = rng.uniform(-np.pi, np.pi, (25, model.nq))
+    positions = batch.positions(qs)
+    data = model.createData()
+    for q, got in zip(qs, positions):
+        pin.framesForwardKinematics(model, data, q)
+        np.testing.assert_allclose(got, [data.oMf[f].translation for f in frames], atol=1e-12)
+    # the vectorised closure gaps equal the per-pose Pinocchio ones
+    gaps = any_robot.solver.gaps(qs)
+    np.testing.assert_allclose(gaps, [any_robot.solver.gap(q) for q in qs], rtol=1e-9, atol=1e-15)

@@ -1,0 +1,69 @@
+"""Vectorised forward kinematics of selected frames over many configurations.
+
+Pinocchio evaluates one configuration per call; checking the loop closure of a whole
+workspace grid that way costs a dozen Python calls per pose. This module evaluates the
+world positions of chosen frames for N configurations at once with numpy (revolute joints
+only), so that the closure of every node of a map can be *verified* in one pass; the
+tests check it against Pinocchio's ``framesForwardKinematics`` to 1e-12 m.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ["BatchFramePositions"]
+
+_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
+
+
+class BatchFramePositions:
+    """World positions of ``frames`` for a batch of configurations.
+
+    Args:
+        model: A Pinocchio model whose joints are all one-DOF revolute
+            (``supported`` is False otherwise and callers must fall back).
+        frames: Frame indices.
+    """
+
+    def __init__(self, model: pin.Model, frames: Sequence[int]) -> None:
+        self.model = model
+        self.frames = list(frames)
+        self.supported = True
+        self._joints = []
+        for j in range(1, model.njoints):
+            joint = model.joints[j]
+            name = joint.shortname()
+            if name in _AXES:
+                axis = np.array(_AXES[name])
+            elif name == "JointModelRevoluteUnaligned":
+                axis = np.asarray(joint.extract().axis, float)
+            else:
+                self.supported = False
+                return
+            placement = model.jointPlacements[j]
+            k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            r = placement.rotation
+            # placement rotation times Rodrigues' formula: R_p (I + sin q K + (1 - cos q) K^2)
+            self._joints.append((j, model.parents[j], joint.idx_q, r.copy(), r @ k, r @ k @ k, placement.translation.copy()))
+        self._frame_data = [(model.frames[f].parentJoint, model.frames[f].placement.translation.copy()) for f in self.frames]
+
+    def positions(self, q: np.ndarray) -> np.ndarray:
+        """Frame positions [m], shape (N, len(frames), 3), for configurations ``q`` (N, nq)."""
+        q = np.atleast_2d(q)
+        n = q.shape[0]
+        rot = {0: np.broadcast_to(np.eye(3), (n, 3, 3))}
+        pos = {0: np.zeros((n, 3))}
+        for j, parent, iq, place_r, place_rk, place_rk2, place_p in self._joints:
+            s = np.sin(q[:, iq])[:, None, None]
+            versine = (1.0 - np.cos(q[:, iq]))[:, None, None]
+            local = place_r + s * place_rk + versine * place_rk2
+            parent_r = rot[parent]
+            rot[j] = np.matmul(parent_r, local)
+            pos[j] = pos[parent] + np.einsum("nij,j->ni", parent_r, place_p)
+        out = np.empty((n, len(self.frames), 3))
+        for k, (joint, local) in enumerate(self._frame_data):
+            out[:, k] = pos[joint] + np.einsum("nij,j->ni", rot[joint], local)
+        return out
