@@ -17,7 +17,7 @@ from .cli_rigid import add_pose_arguments, parse_angles_deg, parse_config_list, 
 from .errors import InputError
 from .io import ensure_directory, write_json, write_text
 from .loader import load
-from .vibration import DEFAULT_DAMPING, Excitation, natural_frequencies, simulate_vibration
+from .vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
 
 __all__ = ["add_commands"]
 
@@ -85,11 +85,13 @@ def _cmd_vibration(args) -> int:
 
     out = ensure_directory(args.out)
     excitation, damping = _excitation(args), _damping(args)
-    host = parse_angles_deg(args.theta)
+    angles = parse_angles_deg(args.theta)
+    configs = parse_config_list(args.config)
+    as_host = args.host or len(configs) > 1  # several configurations: the same poses (host angles)
     results = []
-    for config in parse_config_list(args.config):
+    for config in configs:
         robot = load(config)
-        pose = robot.solve(host, host=args.host or len(parse_config_list(args.config)) > 1)
+        pose = robot.solve(angles, host=as_host)
         result = simulate_vibration(robot, pose, excitation, damping, dt_s=args.dt_s, t_end_s=args.t_end_s, locked=args.locked, method=args.method)
         _write_response_csv(out / f"response_{config}.csv", result)
         results.append(result)
@@ -97,13 +99,13 @@ def _cmd_vibration(args) -> int:
         print(f"configuration {config}: max |Y| {m['y'].max_amplitude_m * 1e3:.4f} mm, max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, "
               f"Z period {m['z'].dominant_period_s:.4f} s", file=sys.stderr)
     doc = {
-        "pose": {"host_theta_deg": np.degrees(host).tolist() if (args.host or len(results) > 1) else None,
-                 "theta_deg": np.degrees(host).tolist()},
+        "pose": {"theta_deg": np.degrees(angles).tolist(), "angles_are": "host" if as_host else "motor"},
         "excitation": excitation.to_dict(),
         "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s},
         "dt_s": args.dt_s, "t_end_s": args.t_end_s, "method": args.method,
         "joints": "locked" if args.locked else "motor + reducer torsional stiffness (reducer_stiffness_nm_per_rad)",
-        "configs": {r.config: {"metrics": r.metrics_dict(), "frequencies_hz": r.frequencies_hz.tolist(), "n_elements": r.n_elements}
+        "configs": {r.config: {"host_theta_deg": r.host_theta_deg, "metrics": r.metrics_dict(),
+                               "frequencies_hz": r.frequencies_hz.tolist(), "n_elements": r.n_elements}
                     for r in results},
     }
     write_json(out / "metrics.json", doc)
@@ -146,10 +148,8 @@ def _cmd_fit(args) -> int:
 
 
 def _cmd_frame(args) -> int:
-    from .vibration import _beam
-
     robot, pose = solve_pose(args)
-    beam = _beam(robot, pose, None, None, args.locked, "timoshenko")
+    beam = beam_model_at(robot, pose, locked=args.locked)
     doc = {
         "cmrobot": {
             "config": robot.config,

@@ -266,12 +266,12 @@ class ClosureSolver:
             if err <= (0.1 if it == 0 else 0.01) * self.tol_m:
                 return q, err, it, pinv, True
             if it == self.max_iter:
-                return q, err, it, pinv, err <= self.tol_m
+                break
             if pinv is None or err > 0.25 * err_prev:
                 pinv, _ = self._linearise(q)
             q = self._step(q, -(pinv @ r))
             err_prev = err
-        return q, err, self.max_iter, pinv, False  # pragma: no cover - loop always returns
+        return q, err, self.max_iter, pinv, err <= self.tol_m
 
     def solve(self, theta: np.ndarray, q_guess: np.ndarray | None = None) -> ClosureResult:
         """Close the loops for actuated angles ``theta`` [rad].
@@ -284,7 +284,7 @@ class ClosureSolver:
         Raises:
             ClosureError: no convergence to ``tol_m`` even after subdividing the step.
         """
-        theta = np.asarray(theta, dtype=float)
+        theta = np.array(theta, dtype=float)  # a copy: it is kept as continuation state
         q = None if q_guess is not None else self.predict(theta)
         if q is not None:  # fast path of a sweep: the tangent predictor is usually closed already
             err = self.gap(q)

@@ -21,7 +21,7 @@ from .beam_model import BeamModel, build_beam_model
 from .errors import InputError, MechanismError
 from .robot import Pose, Robot
 
-__all__ = ["DEFAULT_DAMPING", "Excitation", "ModesResult", "VibrationResult", "natural_frequencies", "simulate_vibration"]
+__all__ = ["DEFAULT_DAMPING", "Excitation", "ModesResult", "VibrationResult", "beam_model_at", "natural_frequencies", "simulate_vibration"]
 
 #: Rayleigh damping used unless given: 2 % at 5 Hz and 60 Hz.
 DEFAULT_DAMPING = fem.RayleighDamping.from_ratios(5.0, 0.02, 60.0, 0.02)
@@ -114,7 +114,9 @@ class ModesResult:
                 "n_elements": self.n_elements}
 
 
-def _beam(robot, pose, factors, elements, locked, formulation):
+def beam_model_at(robot: Robot, pose: Pose, factors=None, elements=None, locked: bool = False, formulation: str = "timoshenko") -> BeamModel:
+    """The beam model used by :func:`natural_frequencies` and :func:`simulate_vibration`:
+    actuated joints held by ``reducer_stiffness_nm_per_rad`` unless ``locked``."""
     stiffness = None if locked else robot.params["reducer_stiffness_nm_per_rad"]
     return build_beam_model(robot, pose, elements=elements, factors=factors, formulation=formulation,
                             joint_stiffness_nm_per_rad=stiffness)
@@ -135,7 +137,7 @@ def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, factors: Ma
         locked: Actuated joints rigid; default: the motor + reducer torsional stiffness
             ``reducer_stiffness_nm_per_rad`` of the parameters.
     """
-    beam = _beam(robot, pose, factors, elements, locked, formulation)
+    beam = beam_model_at(robot, pose, factors, elements, locked, formulation)
     system = _assemble(beam)
     modal = fem.modal_analysis(system, n_modes)
     end = modal.modes_full[6 * beam.end_node : 6 * beam.end_node + 3, :]
@@ -205,7 +207,7 @@ def simulate_vibration(
     """
     excitation = excitation or Excitation()
     damping = DEFAULT_DAMPING if damping is None else damping
-    beam = _beam(robot, pose, factors, elements, locked, formulation)
+    beam = beam_model_at(robot, pose, factors, elements, locked, formulation)
     system = _assemble(beam)
     loads, release = excitation.loads(beam.end_node)
     modal = fem.modal_analysis(system) if method.startswith("modal") else None
