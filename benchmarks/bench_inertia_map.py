@@ -29,7 +29,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--grid", type=int, default=101)
     parser.add_argument("--repeat", type=int, default=3, help="best of N runs")
-    parser.add_argument("--big", action="store_true", help="also time a 1001 x 1001 map of D and measure its peak memory")
+    parser.add_argument("--big", action="store_true", help="also time a 1001 x 1001 map of D and measure its peak memory (a second, traced run)")
     args = parser.parse_args(argv)
     rows = []
     for config in cmrobot.CONFIGURATIONS:
@@ -58,10 +58,11 @@ def main(argv=None) -> int:
     if args.big:
         robot = cmrobot.load("D")
         grid = robot.workspace.grid(1001)
-        tracemalloc.start()
         start = time.perf_counter()
         imap = inertia_map(robot, grid)
         seconds = time.perf_counter() - start
+        tracemalloc.start()  # a second run for the memory (tracemalloc slows numpy down)
+        inertia_map(robot, grid)
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         grid_mb = (grid.theta_rad.nbytes + grid.host_theta_rad.nbytes + imap.Jx_kgm2.nbytes + imap.Jz_kgm2.nbytes) / 1e6

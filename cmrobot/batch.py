@@ -44,26 +44,32 @@ class BatchFramePositions:
                 self.supported = False
                 return
             placement = model.jointPlacements[j]
+            aligned = int(np.argmax(np.abs(axis))) if np.isclose(np.abs(axis).max(), 1.0, atol=0) else None
             k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-            r = placement.rotation
-            # placement rotation times Rodrigues' formula: R_p (I + sin q K + (1 - cos q) K^2)
-            self._joints.append((j, model.parents[j], joint.idx_q, r.copy(), r @ k, r @ k @ k, placement.translation.copy()))
+            self._joints.append((j, model.parents[j], joint.idx_q, placement.rotation.copy(), placement.translation.copy(), aligned, k, k @ k))
         self._frame_data = [(model.frames[f].parentJoint, model.frames[f].placement.translation.copy()) for f in self.frames]
 
     def positions(self, q: np.ndarray) -> np.ndarray:
         """Frame positions [m], shape (N, len(frames), 3), for configurations ``q`` (N, nq)."""
         q = np.atleast_2d(q)
         n = q.shape[0]
-        rot = {0: np.broadcast_to(np.eye(3), (n, 3, 3))}
+        rot = {0: np.tile(np.eye(3), (n, 1, 1))}
         pos = {0: np.zeros((n, 3))}
-        for j, parent, iq, place_r, place_rk, place_rk2, place_p in self._joints:
-            s = np.sin(q[:, iq])[:, None, None]
-            versine = (1.0 - np.cos(q[:, iq]))[:, None, None]
-            local = place_r + s * place_rk + versine * place_rk2
+        for j, parent, iq, place_r, place_p, aligned, k, k2 in self._joints:
+            c, s = np.cos(q[:, iq])[:, None], np.sin(q[:, iq])[:, None]
             parent_r = rot[parent]
-            rot[j] = np.matmul(parent_r, local)
-            pos[j] = pos[parent] + np.einsum("nij,j->ni", parent_r, place_p)
+            m = (parent_r.reshape(-1, 3) @ place_r).reshape(n, 3, 3)  # parent rotation x joint placement
+            if aligned is not None:  # rotation about a coordinate axis: mix two columns
+                a, b, d = aligned, (aligned + 1) % 3, (aligned + 2) % 3
+                r = np.empty_like(m)
+                r[:, :, a] = m[:, :, a]
+                r[:, :, b] = c * m[:, :, b] + s * m[:, :, d]
+                r[:, :, d] = c * m[:, :, d] - s * m[:, :, b]
+            else:  # Rodrigues: R = I + sin q K + (1 - cos q) K^2
+                r = m + s[:, :, None] * (m @ k) + (1 - c)[:, :, None] * (m @ k2)
+            rot[j] = r
+            pos[j] = pos[parent] + (parent_r.reshape(-1, 3) @ place_p).reshape(n, 3)
         out = np.empty((n, len(self.frames), 3))
         for k, (joint, local) in enumerate(self._frame_data):
-            out[:, k] = pos[joint] + np.einsum("nij,j->ni", rot[joint], local)
+            out[:, k] = pos[joint] + (rot[joint].reshape(-1, 3) @ local).reshape(n, 3)
         return out

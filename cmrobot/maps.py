@@ -15,7 +15,7 @@ from .workspace import WorkspaceGrid
 __all__ = ["InertiaMap", "MapStats", "compare_maps", "inertia_map"]
 
 #: Grid nodes processed together (vectorised closure check), bounding the work memory.
-CHUNK_NODES = 20000
+CHUNK_NODES = 4096
 
 UNITS = {"angles": "deg (arrays in rad where named _rad)", "Jx": "kg m^2", "Jz": "kg m^2", "about_point": "m"}
 
@@ -151,29 +151,39 @@ def inertia_map(
         rows = np.concatenate([np.full(c.size, i) for i, c in row_cols])
         block = thetas[rows, cols]
         nodes = range(cols.size)
-        # the whole block from the tangent predictor, its closure verified in one vectorised pass
-        if solver.predict(block[0]) is None:
-            solver.solve(block[0])  # no continuation state yet: close the first node by Newton
-        qs = solver.predict_many(block)
-        gaps = solver.gaps(qs) if qs is not None else None
-        # every prediction starts from the same closed node: no drift to guard against, so the
-        # nodes are accepted at the closure tolerance itself
-        closed = np.zeros(len(nodes), bool) if gaps is None else gaps <= solver.tol_m
-        first_open = int(np.argmin(closed)) if not closed.all() else len(nodes)
-        if first_open > 0:
-            solver.accept(qs[first_open - 1].copy(), block[first_open - 1])
-            worst = max(worst, float(gaps[:first_open].max()))
-        if qs is None:
-            qs = np.empty((len(nodes), model.nq))
-        for k in range(first_open, len(nodes)):  # from the first open node on: Newton, with continuation
-            result = solver.solve(block[k])
-            qs[k] = result.q
-            worst = max(worst, result.residual_m)
-        spatial = np.empty((len(nodes), 6, 6))
-        for k, q in enumerate(qs):
+        # the block from the tangent predictor, its closure verified in one vectorised pass;
+        # a node that is not closed is solved by Newton and the rest predicted again from it
+        qs = np.empty((len(nodes), model.nq))
+        done, window = 0, 1
+        while done < len(nodes):
+            if solver.predict(block[done]) is None:
+                solver.solve(block[done])  # no continuation state yet: close the first node by Newton
+            predicted = solver.predict_many(block[done:])
+            gaps = solver.gaps(predicted) if predicted is not None else None
+            # every prediction starts from the same closed node: no drift to guard against,
+            # so the nodes are accepted at the closure tolerance itself
+            closed = np.zeros(len(nodes) - done, bool) if gaps is None else gaps <= solver.tol_m
+            run = int(np.argmin(closed)) if not closed.all() else closed.size
+            if run > 0:
+                qs[done : done + run] = predicted[:run]
+                solver.accept(predicted[run - 1].copy(), block[done + run - 1])
+                worst = max(worst, float(gaps[:run].max()))
+                done += run
+            # Newton with continuation over a window that doubles while the predictor keeps
+            # failing (a non-ideal loop), so that the vectorised check is not repeated per node
+            window = 1 if run >= 64 else min(2 * window, 4096)
+            for _ in range(min(window, len(nodes) - done)):
+                result = solver.solve(block[done])
+                qs[done] = result.q
+                worst = max(worst, result.residual_m)
+                done += 1
+        composite = data.oYcrb  # after crba(WORLD): [0] is the composite inertia at the world origin
+        spatial = []
+        append = spatial.append
+        for q in qs:
             crba(model, data, q, world)
-            spatial[k] = data.oYcrb[0].matrix()  # 6x6 composite inertia at the world origin
-        tensor = _tensor_about(spatial, point)
+            append(composite[0].matrix())
+        tensor = _tensor_about(np.array(spatial), point)
         if fixed is not None:
             tensor = tensor + inertia_about_point(fixed.mass, fixed.lever, fixed.inertia, point)
         jx[rows, cols] = tensor[:, 0, 0]
