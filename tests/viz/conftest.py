@@ -1,8 +1,20 @@
-"""Fixtures of the viz tests: robots A-D (compiled once per session) and a pose of each."""
+"""Fixtures of the viz tests: robots A-D (compiled once per session) and a pose of each,
+headless-Chromium screenshots (``chromium``) and the /proc listening-socket check
+(``listening_sockets``).
+
+Test modules cannot ``import conftest`` reliably under ``--import-mode=importlib``, so the
+shared helpers reach them only as fixtures.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import os
+import re
+import shutil
+import socket
+import subprocess
 import sys
 from pathlib import Path
 
@@ -59,3 +71,100 @@ def robot_pose():
 def all_robot_poses(robot_pose):
     """[(robot, pose)] of A, B, C, D at :data:`HOST_DEG`."""
     return [robot_pose(c) for c in cmrobot.CONFIGURATIONS]
+
+
+# -- headless Chromium ----------------------------------------------------------------------
+CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if os.path.exists("/usr/bin/chromium") else None)
+CHROMIUM_MISSING = "chromium is not installed (CI installs the Debian package 'chromium')"
+WIDTH, HEIGHT = 800, 600
+BASE_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    f"--window-size={WIDTH},{HEIGHT}",
+    "--virtual-time-budget=10000",
+]
+#: WebGL without a GPU: SwiftShader through ANGLE, opted in explicitly (recent Chromium no
+#: longer falls back to it silently); the bare flags are the fallback for older builds.
+#: (--use-gl=swiftshader renders no WebGL at all with Chromium 156.)
+WEBGL_FLAGS = [["--use-angle=swiftshader", "--enable-unsafe-swiftshader"], []]
+
+
+@dataclasses.dataclass(frozen=True)
+class Chromium:
+    """A headless Chromium and the window size / flags its screenshots are taken with."""
+
+    executable: str
+    width: int = WIDTH
+    height: int = HEIGHT
+    base_flags: tuple = tuple(BASE_FLAGS)
+    #: flag sets to try in turn until WebGL draws something
+    webgl_flags: tuple = tuple(tuple(f) for f in WEBGL_FLAGS)
+
+    def render(self, html_path, png_path, profile, extra) -> np.ndarray:
+        """Screenshot of ``html_path`` as an (H, W, 3) float array in [0, 1]."""
+        from matplotlib.image import imread
+
+        cmd = [self.executable, *self.base_flags, *extra, f"--user-data-dir={profile}", f"--screenshot={png_path}", html_path.as_uri()]
+        result = subprocess.run(cmd, capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
+        assert result.returncode == 0 and png_path.exists(), f"chromium failed ({result.returncode}): {result.stderr[-2000:]}"
+        return np.asarray(imread(png_path)[..., :3], float)
+
+
+@pytest.fixture(scope="session")
+def chromium() -> Chromium:
+    """The :class:`Chromium` screenshot helper; skips the test when chromium is not installed.
+
+    Session-scoped, so it is set up (and skips) before any module-scoped fixture of the test.
+    """
+    if CHROMIUM is None:
+        pytest.skip(CHROMIUM_MISSING)
+    return Chromium(CHROMIUM)
+
+
+# -- listening sockets from /proc -----------------------------------------------------------
+TCP_LISTEN = "0A"  # state column of /proc/net/tcp{,6}
+
+
+def _hex_ip(text: str) -> str:
+    """Address of /proc/net/tcp{,6} (little-endian 32-bit words) as text."""
+    raw = bytes.fromhex(text)
+    words = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
+    return socket.inet_ntop(socket.AF_INET if len(words) == 4 else socket.AF_INET6, words)
+
+
+def _listening_sockets(pid: int) -> set[tuple[str, int]]:
+    """(address, port) of every TCP socket of process ``pid`` in the LISTEN state (from /proc)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        m = re.fullmatch(r"socket:\[(\d+)\]", target)
+        if m:
+            inodes.add(m.group(1))
+    out = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        if not os.path.exists(table):
+            continue
+        with open(table) as handle:
+            next(handle)
+            for row in handle:
+                fields = row.split()
+                local, state, inode = fields[1], fields[3], fields[9]
+                if state == TCP_LISTEN and inode in inodes:
+                    address, port = local.split(":")
+                    out.add((_hex_ip(address), int(port, 16)))
+    return out
+
+
+@pytest.fixture(scope="session")
+def listening_sockets():
+    """``listening_sockets(pid) -> {(address, port)}`` of the TCP sockets ``pid`` listens on."""
+    return _listening_sockets

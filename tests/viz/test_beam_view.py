@@ -4,8 +4,9 @@
 * The exported page of configuration D is written atomically, holds the animation (decoded
   from its msgpack commands) and the animation's keys equal the computed node positions.
 * The visualizer's server listens on 127.0.0.1 only (from /proc) and is gone afterwards.
-* Rendered in headless Chromium (flags as in test_viz_chromium.py) the page shows the
-  magenta beam tubes, which the same scene without the beam does not.
+* Rendered in headless Chromium (the ``chromium`` fixture of conftest.py, also used by
+  test_viz_chromium.py) the page shows the magenta beam tubes, which the same scene without
+  the beam does not.
 """
 
 from __future__ import annotations
@@ -13,9 +14,6 @@ from __future__ import annotations
 import base64
 import os
 import re
-import shutil
-import socket
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -25,22 +23,6 @@ import viz
 from viz import beam_view, meshcat_view
 from cmrobot.vibration import natural_frequencies
 
-CHROMIUM = shutil.which("chromium") or ("/usr/bin/chromium" if os.path.exists("/usr/bin/chromium") else None)
-WIDTH, HEIGHT = 800, 600
-BASE_FLAGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    f"--window-size={WIDTH},{HEIGHT}",
-    "--virtual-time-budget=10000",
-]
-WEBGL_FLAGS = [["--use-angle=swiftshader", "--enable-unsafe-swiftshader"], []]
-TCP_LISTEN = "0A"
 N_MODES = 4
 
 
@@ -50,37 +32,7 @@ def robot_modes(robot_pose):
     return robot, natural_frequencies(robot, pose, N_MODES)
 
 
-# -- helpers (same /proc pattern as test_viz_meshcat.py) ------------------------------------
-def _hex_ip(text: str) -> str:
-    raw = bytes.fromhex(text)
-    words = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
-    return socket.inet_ntop(socket.AF_INET if len(words) == 4 else socket.AF_INET6, words)
-
-
-def listening_sockets(pid: int) -> set[tuple[str, int]]:
-    """(address, port) of every TCP socket of process ``pid`` in the LISTEN state."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            m = re.fullmatch(r"socket:\[(\d+)\]", os.readlink(fd))
-        except OSError:
-            continue
-        if m:
-            inodes.add(m.group(1))
-    out = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        if not os.path.exists(table):
-            continue
-        with open(table) as handle:
-            next(handle)
-            for row in handle:
-                fields = row.split()
-                if fields[3] == TCP_LISTEN and fields[9] in inodes:
-                    address, port = fields[1].split(":")
-                    out.add((_hex_ip(address), int(port, 16)))
-    return out
-
-
+# -- helpers --------------------------------------------------------------------------------
 def _server_children() -> list[int]:
     """PIDs of live viz Meshcat server processes started by this process."""
     pids = []
@@ -220,7 +172,7 @@ def test_export_error_leaves_nothing(tmp_path, robot_modes):
     assert not meshcat_view._SERVERS and not _server_children()
 
 
-def test_live_visualizer_binds_loopback_only(robot_modes):
+def test_live_visualizer_binds_loopback_only(robot_modes, listening_sockets):
     _, modes = robot_modes
     vis = beam_view.show_beam_mode(modes)  # its own server; robot loaded from the config name
     try:
@@ -262,24 +214,14 @@ def test_response_animation_follows_the_history(robot_modes):
 
 
 # -- the pixels -----------------------------------------------------------------------------
-def render(html_path, png_path, profile, extra) -> np.ndarray:
-    """Screenshot of ``html_path`` as an (H, W, 3) float array in [0, 1]."""
-    from matplotlib.image import imread
-
-    cmd = [CHROMIUM, *BASE_FLAGS, *extra, f"--user-data-dir={profile}", f"--screenshot={png_path}", html_path.as_uri()]
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
-    assert result.returncode == 0 and png_path.exists(), f"chromium failed ({result.returncode}): {result.stderr[-2000:]}"
-    return np.asarray(imread(png_path)[..., :3], float)
-
-
 def magenta(img: np.ndarray) -> np.ndarray:
     """The beam tubes' colour (0.8, 0.1, 0.85), also seen through the translucent robot."""
     r, g, b = img[..., 0], img[..., 1], img[..., 2]
     return (r - g > 0.25) & (b - g > 0.25)
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed (CI installs the Debian package 'chromium')")
-def test_mode_page_draws_the_beam_in_chromium(tmp_path, robot_modes):
+def test_mode_page_draws_the_beam_in_chromium(chromium, tmp_path, robot_modes):
+    WIDTH, HEIGHT = chromium.width, chromium.height
     robot, modes = robot_modes
     page = beam_view.export_beam_mode_html(modes, tmp_path / "mode.html", 0, robot=robot, play=False)
     vis = viz.start_visualizer(quiet=True)  # the same scene without the beam
@@ -291,14 +233,14 @@ def test_mode_page_draws_the_beam_in_chromium(tmp_path, robot_modes):
         viz.close_visualizer(vis)
 
     attempts = []
-    for extra in WEBGL_FLAGS:
-        img = render(page, tmp_path / f"mode{len(attempts)}.png", tmp_path / f"profile{len(attempts)}", extra)
+    for extra in chromium.webgl_flags:
+        img = chromium.render(page, tmp_path / f"mode{len(attempts)}.png", tmp_path / f"profile{len(attempts)}", extra)
         attempts.append((extra, int(magenta(img).sum())))
         if attempts[-1][1] > 2000:
             break
     else:
         pytest.fail(f"no WebGL rendering of the beam with any flag set: {attempts}")
-    blank = render(empty, tmp_path / "empty.png", tmp_path / "profile_empty", extra)
+    blank = chromium.render(empty, tmp_path / "empty.png", tmp_path / "profile_empty", extra)
     beam_px, empty_px = int(magenta(img).sum()), int(magenta(blank).sum())
     print(f"flags {extra}: beam page {beam_px} magenta px, empty page {empty_px}")
     total = WIDTH * HEIGHT

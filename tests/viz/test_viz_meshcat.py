@@ -1,10 +1,13 @@
-"""The Meshcat server listens on 127.0.0.1 only, is stopped after use, and pages are atomic."""
+"""The Meshcat server listens on 127.0.0.1 only, is stopped after use, and pages are atomic.
+
+The listening sockets of a process are read from /proc by the ``listening_sockets`` fixture
+(conftest.py).
+"""
 
 from __future__ import annotations
 
 import os
 import re
-import socket
 from pathlib import Path
 
 import numpy as np
@@ -12,42 +15,6 @@ import pytest
 
 import viz
 from viz import meshcat_view
-
-TCP_LISTEN = "0A"
-
-
-def _hex_ip(text: str) -> str:
-    """Address of /proc/net/tcp{,6} (little-endian 32-bit words) as text."""
-    raw = bytes.fromhex(text)
-    words = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
-    return socket.inet_ntop(socket.AF_INET if len(words) == 4 else socket.AF_INET6, words)
-
-
-def listening_sockets(pid: int) -> set[tuple[str, int]]:
-    """(address, port) of every TCP socket of process ``pid`` in the LISTEN state (from /proc)."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        m = re.fullmatch(r"socket:\[(\d+)\]", target)
-        if m:
-            inodes.add(m.group(1))
-    out = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        if not os.path.exists(table):
-            continue
-        with open(table) as handle:
-            next(handle)
-            for row in handle:
-                fields = row.split()
-                local, state, inode = fields[1], fields[3], fields[9]
-                if state == TCP_LISTEN and inode in inodes:
-                    address, port = local.split(":")
-                    out.add((_hex_ip(address), int(port, 16)))
-    return out
-
 
 def _port(url: str) -> int:
     return int(re.search(r":(\d+)(/|$)", url).group(1))
@@ -78,7 +45,7 @@ def vis():
     viz.close_visualizer(v)
 
 
-def test_server_listens_on_loopback_only(vis):
+def test_server_listens_on_loopback_only(vis, listening_sockets):
     web_url, zmq_url = vis.url(), vis.window.zmq_url
     assert web_url.startswith("http://127.0.0.1:") and web_url.endswith("/static/")
     assert zmq_url.startswith("tcp://127.0.0.1:")
@@ -88,7 +55,7 @@ def test_server_listens_on_loopback_only(vis):
     assert {address for address, _ in sockets} == {"127.0.0.1"}, sockets  # no 0.0.0.0, no [::]
 
 
-def test_close_stops_the_server(robot_pose):
+def test_close_stops_the_server(robot_pose, listening_sockets):
     robot, pose = robot_pose("A")
     v = viz.show_pose(robot, pose)  # starts its own server
     proc = v.window.server_proc
