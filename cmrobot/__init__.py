@@ -14,6 +14,7 @@ from .errors import (
     MechanismError,
     ModelError,
     ParameterError,
+    ViewerError,
     WorkspaceError,
 )
 from .kinematics import forward_kinematics, inverse_kinematics
@@ -36,6 +37,7 @@ __all__ = [
     "ParameterError",
     "Pose",
     "Robot",
+    "ViewerError",
     "Workspace",
     "WorkspaceError",
     "WorkspaceGrid",

@@ -11,7 +11,8 @@ parsers, xacro or SciPy are re-raised as one of these, with the original chained
     ├── WorkspaceError     angles outside the configuration's workspace, NaN angles
     ├── KinematicsError    inverse kinematics target unreachable
     ├── InputError         other bad user input (grid sizes, file paths, options)
-    └── MechanismError     a beam frame that is still a mechanism (raised by the FEM bridge)
+    ├── MechanismError     a beam frame that is still a mechanism (raised by the FEM bridge)
+    └── ViewerError        the Meshcat server could not be started or misbehaved
 """
 
 from __future__ import annotations
@@ -57,3 +58,7 @@ class InputError(CMRobotError, ValueError):
 
 class MechanismError(CMRobotError):
     """A structural model has zero-stiffness modes (it is still a mechanism)."""
+
+
+class ViewerError(CMRobotError, RuntimeError):
+    """The Meshcat server could not be started, or reported an unexpected address."""

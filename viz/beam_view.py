@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cmrobot.errors import InputError
+
 from .files import atomic_write_text
 from .meshcat_view import (
     ROOT_NODE,
@@ -82,9 +84,9 @@ def _check_mode(modes, mode_index: int) -> np.ndarray:
     shapes = np.asarray(modes.modal.modes_full, dtype=float)
     n_nodes = len(modes.beam.frame.nodes)
     if shapes.ndim != 2 or shapes.shape[0] != 6 * n_nodes:
-        raise ValueError(f"modes_full has shape {shapes.shape}, expected (6 * {n_nodes}, n_modes)")
+        raise InputError(f"modes_full has shape {shapes.shape}, expected (6 * {n_nodes}, n_modes)")
     if isinstance(mode_index, bool) or not isinstance(mode_index, (int, np.integer)) or not 0 <= mode_index < shapes.shape[1]:
-        raise ValueError(f"mode_index = {mode_index!r} must be an integer in [0, {shapes.shape[1]})")
+        raise InputError(f"mode_index = {mode_index!r} must be an integer in [0, {shapes.shape[1]})")
     return shapes[:, int(mode_index)]
 
 
@@ -125,11 +127,11 @@ def mode_node_positions(modes, mode_index: int = 0, scale_m: float = 0.15, phase
         ValueError: bad ``mode_index`` / ``scale_m``, or a mode without any translation.
     """
     if not (np.isfinite(scale_m) and scale_m > 0):
-        raise ValueError(f"scale_m = {scale_m!r} m must be finite and > 0")
+        raise InputError(f"scale_m = {scale_m!r} m must be finite and > 0")
     u = mode_translations(modes, mode_index)
     peak = float(np.linalg.norm(u, axis=1).max(initial=0.0))
     if not peak > 0:
-        raise ValueError(f"mode {mode_index} has no nodal translation to draw")
+        raise InputError(f"mode {mode_index} has no nodal translation to draw")
     return _node_xyz(modes.beam) + (np.cos(phase_rad) * scale_m / peak) * u
 
 
@@ -310,9 +312,9 @@ def show_beam_mode(
         ValueError: bad ``mode_index``, ``scale_m``, ``frames`` or ``fps``.
     """
     if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 2:
-        raise ValueError(f"frames = {frames!r} must be an integer >= 2")
+        raise InputError(f"frames = {frames!r} must be an integer >= 2")
     if not (np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps = {fps!r} must be finite and > 0")
+        raise InputError(f"fps = {fps!r} must be finite and > 0")
     phases = 2.0 * np.pi * np.arange(frames + 1) / frames
     positions = np.stack([mode_node_positions(modes, mode_index, scale_m, ph) for ph in phases])
     beam = modes.beam
@@ -371,14 +373,14 @@ def show_beam_response(
     if u.ndim == 2 and u.shape == (t.size, 6 * n_nodes):
         u = u.reshape(t.size, n_nodes, 6)[:, :, :3]
     elif u.shape != (t.size, n_nodes, 3):
-        raise ValueError(f"displacements_m has shape {u.shape}; expected ({t.size}, {6 * n_nodes}) or ({t.size}, {n_nodes}, 3)")
+        raise InputError(f"displacements_m has shape {u.shape}; expected ({t.size}, {6 * n_nodes}) or ({t.size}, {n_nodes}, 3)")
     if t.size < 2 or not np.all(np.diff(t) > 0) or not np.all(np.isfinite(u)):
-        raise ValueError("t_s must hold >= 2 strictly increasing times and the displacements must be finite")
+        raise InputError("t_s must hold >= 2 strictly increasing times and the displacements must be finite")
     for name, value in (("magnification", magnification), ("fps", fps), ("slowdown", slowdown)):
         if not (np.isfinite(value) and value > 0):
-            raise ValueError(f"{name} = {value!r} must be finite and > 0")
+            raise InputError(f"{name} = {value!r} must be finite and > 0")
     if isinstance(max_frames, bool) or not isinstance(max_frames, (int, np.integer)) or max_frames < 2:
-        raise ValueError(f"max_frames = {max_frames!r} must be an integer >= 2")
+        raise InputError(f"max_frames = {max_frames!r} must be an integer >= 2")
     keys = np.unique(np.linspace(0, t.size - 1, min(t.size, int(max_frames))).round().astype(int))
     positions = _node_xyz(beam)[None] + magnification * u[keys]
     vis, started = _prepare(vis, beam, robot, show_robot, robot_opacity)
@@ -423,7 +425,7 @@ def beam_mode_html(modes, mode_index: int = 0, **show_kwargs) -> str:
         **show_kwargs: Passed to :func:`show_beam_mode` (not ``vis``).
     """
     if "vis" in show_kwargs or "open_browser" in show_kwargs:
-        raise TypeError("beam_mode_html starts its own server: do not pass vis= or open_browser=")
+        raise InputError("beam_mode_html starts its own server: do not pass vis= or open_browser=")
     vis = start_visualizer(quiet=True)
     try:
         show_beam_mode(modes, mode_index, vis=vis, **show_kwargs)

@@ -12,6 +12,8 @@ import os
 import tempfile
 from pathlib import Path
 
+from cmrobot.errors import InputError
+
 __all__ = ["atomic_write_bytes", "atomic_write_text", "save_figure"]
 
 
@@ -77,10 +79,10 @@ def save_figure(fig, path, dpi: float = 150, **savefig_kwargs) -> Path:
     path = Path(path)
     fmt = path.suffix[1:].lower()
     if not fmt:
-        raise ValueError(f"cannot tell the figure format of {str(path)!r}: give the file a suffix such as .png or .pdf")
+        raise InputError(f"cannot tell the figure format of {str(path)!r}: give the file a suffix such as .png or .pdf")
     supported = fig.canvas.get_supported_filetypes()
     if fmt not in supported:
-        raise ValueError(f"unknown figure format {fmt!r} of {str(path)!r}; matplotlib writes: {', '.join(sorted(supported))}")
+        raise InputError(f"unknown figure format {fmt!r} of {str(path)!r}; matplotlib writes: {', '.join(sorted(supported))}")
     if "format" in savefig_kwargs:
         raise TypeError("save_figure takes the format from the file suffix; do not pass format=")
     return _atomic_write(path, lambda handle: fig.savefig(handle, format=fmt, dpi=dpi, **savefig_kwargs))

@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cmrobot.errors import InputError, ViewerError
+
 from .files import atomic_write_text
 
 __all__ = [
@@ -150,18 +152,18 @@ def start_visualizer(timeout_s: float = 30.0, quiet: bool = False):
                 line = lines.get(timeout=timeout_s)
                 key, _, value = line.partition("=")
                 if key not in ("zmq_url", "web_url") or not value:
-                    raise RuntimeError(f"unexpected line from the meshcat server: {line!r}")
+                    raise ViewerError(f"unexpected line from the meshcat server: {line!r}")
                 urls[key] = value
         except (queue.Empty, RuntimeError) as exc:
             _stop_process(proc, timeout_s=1.0)
             stderr_file.seek(0)
             err = stderr_file.read().decode("utf-8", "replace").strip()
             reason = "did not report its URLs in time" if isinstance(exc, queue.Empty) else str(exc)
-            raise RuntimeError(f"the meshcat server {reason} (exit code {proc.returncode}); stderr:\n{err}") from None
+            raise ViewerError(f"the meshcat server {reason} (exit code {proc.returncode}); stderr:\n{err}") from None
     for key, value in urls.items():
         if "://127.0.0.1:" not in value:
             _stop_process(proc, timeout_s=1.0)
-            raise RuntimeError(f"the meshcat server reported {key}={value!r}, not a 127.0.0.1 address")
+            raise ViewerError(f"the meshcat server reported {key}={value!r}, not a 127.0.0.1 address")
     try:
         with contextlib.redirect_stdout(io.StringIO()) if quiet else contextlib.nullcontext():
             window = ViewerWindow(zmq_url=urls["zmq_url"], start_server=False, server_args=[])
@@ -259,7 +261,7 @@ def show_pose(
 
     q = np.asarray(getattr(pose, "q", pose), dtype=float)
     if q.shape != (robot.model.nq,):
-        raise ValueError(f"pose has {q.size} coordinates, the model needs nq = {robot.model.nq}")
+        raise InputError(f"pose has {q.size} coordinates, the model needs nq = {robot.model.nq}")
     if package_dirs is None:
         visual_model = pin.buildGeomFromUrdfString(robot.model, robot.urdf, pin.GeometryType.VISUAL)
     else:

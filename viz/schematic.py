@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cmrobot.errors import InputError
+
 __all__ = ["CHAIN_COLORS", "CHAIN_LABELS", "link_chain", "plot_schematic", "plot_schematics"]
 
 #: Member colour of each chain (host A, chains B, C, D) and of the motors.
@@ -468,7 +470,7 @@ def plot_schematics(robots_and_poses, fig=None, ncols: int | None = None, annota
 
     pairs = list(robots_and_poses.values() if hasattr(robots_and_poses, "values") else robots_and_poses)
     if not pairs:
-        raise ValueError("plot_schematics needs at least one (robot, pose) pair")
+        raise InputError("plot_schematics needs at least one (robot, pose) pair")
     n = len(pairs)
     ncols = ncols or (2 if n == 4 else n)
     nrows = -(-n // ncols)

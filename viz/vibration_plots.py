@@ -14,6 +14,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from cmrobot.errors import InputError
+
 __all__ = ["metrics_table_markdown", "plot_reference_fit", "plot_responses"]
 
 #: Line colour of each configuration (others: matplotlib's colour cycle).
@@ -32,7 +34,7 @@ def _labelled(results) -> list[tuple[str, object]]:
             results = [results]
         items = [(str(getattr(r, "config", f"#{i + 1}")), r) for i, r in enumerate(results)]
     if not items:
-        raise ValueError("no results to plot")
+        raise InputError("no results to plot")
     return items
 
 
@@ -75,7 +77,7 @@ def plot_responses(results, axes=None, title: bool = True):
     if axes is None:
         fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, constrained_layout=True)
     if len(axes) != 2:
-        raise ValueError(f"plot_responses needs two axes (Y, Z), got {len(axes)}")
+        raise InputError(f"plot_responses needs two axes (Y, Z), got {len(axes)}")
     fig = axes[0].figure
     cycle = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
     ends = sorted({round(t, 12) for t in (_load_end_s(r) for _, r in items) if np.isfinite(t)})
@@ -125,11 +127,11 @@ def plot_reference_fit(t_s, reference_y_m, reference_z_m, fitted_y_m, fitted_z_m
     t = np.asarray(t_s, float).reshape(-1)
     series = [np.asarray(v, float).reshape(-1) for v in (reference_y_m, reference_z_m, fitted_y_m, fitted_z_m)]
     if any(s.size != t.size for s in series):
-        raise ValueError(f"t_s has {t.size} samples; the series have {[s.size for s in series]}")
+        raise InputError(f"t_s has {t.size} samples; the series have {[s.size for s in series]}")
     if axes is None:
         fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, constrained_layout=True)
     if len(axes) != 2:
-        raise ValueError(f"plot_reference_fit needs two axes (Y, Z), got {len(axes)}")
+        raise InputError(f"plot_reference_fit needs two axes (Y, Z), got {len(axes)}")
     fig = axes[0].figure
     for ax, axis, ref, fit in zip(axes, ("Y", "Z"), series[:2], series[2:]):
         marker = "." if t.size <= 400 else None  # sample dots only while they stay apart
