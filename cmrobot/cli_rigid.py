@@ -86,7 +86,7 @@ def _cmd_pose(args) -> int:
 
 
 def _cmd_view(args) -> int:
-    from viz import export_static_html, show_pose
+    from viz import close_visualizer, export_static_html, show_pose
 
     robot, pose = solve_pose(args)
     if args.static:
@@ -94,11 +94,13 @@ def _cmd_view(args) -> int:
         print(f"wrote {args.static}", file=sys.stderr)
         return 0
     vis = show_pose(robot, pose)
-    print(f"Meshcat scene at {vis.url()} (127.0.0.1 only); press Ctrl-C to stop", file=sys.stderr)
+    print(f"Meshcat scene at {vis.url()} (127.0.0.1 only); press Enter (or Ctrl-C) to stop", file=sys.stderr)
     try:
         input()
     except (EOFError, KeyboardInterrupt):
         pass
+    finally:
+        close_visualizer(vis)
     return 0
 
 

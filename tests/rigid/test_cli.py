@@ -66,3 +66,15 @@ def test_view_static_page(tmp_path):
     assert main(["view", "--config", "D", "--theta", "0,10,40,0", "--host", "--static", str(page)]) == 0
     text = page.read_text()
     assert "<html" in text.lower() and len(text) > 10000
+
+
+def test_view_serves_until_enter_then_stops(monkeypatch, capsys):
+    seen = {}
+
+    def fake_input():
+        seen["url"] = capsys.readouterr().err
+        raise EOFError  # the user closes standard input
+
+    monkeypatch.setattr("builtins.input", fake_input)
+    assert main(["view", "--config", "A", "--theta", "0,10,40,0", "--host"]) == 0
+    assert "http://127.0.0.1:" in seen["url"]
