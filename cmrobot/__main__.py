@@ -8,6 +8,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from fem.errors import FEMError
+
 from . import cli_fem, cli_inertia, cli_rigid
 from .errors import CMRobotError
 
@@ -47,7 +49,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args) or 0)
-    except CMRobotError as exc:
+    except (CMRobotError, FEMError) as exc:  # the two layers' own errors (fem knows nothing of cmrobot)
         print(f"cmrobot {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -13,10 +13,9 @@ import numpy as np
 
 import fem
 
-from .cli_rigid import add_pose_arguments, parse_angles_deg, parse_config_list, solve_pose
+from .cli_rigid import add_model_arguments, add_pose_arguments, load_robot, parse_angles_deg, parse_config_list, solve_pose
 from .errors import InputError
 from .io import ensure_directory, write_json, write_text
-from .loader import load
 from .vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
 
 __all__ = ["add_commands"]
@@ -24,8 +23,11 @@ __all__ = ["add_commands"]
 
 def _excitation(args) -> Excitation:
     if args.series:
-        with open(args.series, newline="", encoding="utf-8") as handle:
-            rows = list(csv.DictReader(handle))
+        try:
+            with open(args.series, newline="", encoding="utf-8") as handle:
+                rows = list(csv.DictReader(handle))
+        except OSError as exc:
+            raise InputError(f"--series {args.series!r}: cannot read it ({exc.strerror})") from exc
         if not rows or "t_s" not in rows[0] or "f_n" not in rows[0]:
             raise InputError(f"--series {args.series!r} needs columns t_s,f_n")
         try:
@@ -90,7 +92,7 @@ def _cmd_vibration(args) -> int:
     as_host = args.host or len(configs) > 1  # several configurations: the same poses (host angles)
     results = []
     for config in configs:
-        robot = load(config)
+        robot = load_robot(args, config)
         pose = robot.solve(angles, host=as_host)
         result = simulate_vibration(robot, pose, excitation, damping, dt_s=args.dt_s, t_end_s=args.t_end_s, locked=args.locked, method=args.method)
         _write_response_csv(out / f"response_{config}.csv", result)
@@ -203,6 +205,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--method", choices=("modal-exact", "modal-newmark", "newmark"), default="modal-exact", help="time integration (default modal-exact)")
     p.add_argument("--out", type=Path, default=Path("vibration"), help="output folder (default ./vibration)")
     p.add_argument("--json", action="store_true", help="print metrics.json")
+    add_model_arguments(p)
     p.set_defaults(handler=_cmd_vibration)
 
     p = sub.add_parser("fit", help="fit section factors and Rayleigh damping to a reference response CSV (t_s,y_m,z_m)",

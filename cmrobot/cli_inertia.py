@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli_rigid import add_pose_arguments, parse_config_list, solve_pose
+from .cli_rigid import add_model_arguments, add_pose_arguments, load_robot, parse_config_list, solve_pose
 from .errors import InputError
 from .inertia import composite_inertia, parse_point
 from .io import ensure_directory, write_json, write_text
-from .loader import load, load_urdf
+from .loader import load_urdf
 from .maps import compare_maps, comparison_markdown, inertia_map
 
 __all__ = ["add_commands", "write_map_csv"]
@@ -86,7 +86,7 @@ def _cmd_inertia_map(args) -> int:
     point = _point(args.about_point)
     maps = {}
     for config in parse_config_list(args.config):
-        robot = load(config)
+        robot = load_robot(args, config)
         imap = inertia_map(robot, args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1), theta4_rad=np.radians(args.theta4),
                            about_point_m=point, include_fixed=not args.exclude_fixed, progress=not args.quiet)
         maps[config] = imap
@@ -182,6 +182,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--urdf", help="map any URDF robot instead (with --joints J2,J3; other joints at 0)")
     p.add_argument("--joints", help="the two joints of --urdf to sweep over their limits")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_model_arguments(p)
     p.set_defaults(handler=_cmd_inertia_map)
 
     p = sub.add_parser("fit-inertia", help="fit motor masses, sections and lengths to the paper's inertia figures", epilog=conventions, formatter_class=fmt)

@@ -13,8 +13,9 @@ from .build import CONFIGURATIONS, check_config, compile_urdf
 from .errors import InputError
 from .io import ensure_directory, write_text
 from .loader import load
+from .params import load_params_file
 
-__all__ = ["add_commands", "parse_angles_deg", "parse_config_list", "pose_report"]
+__all__ = ["add_commands", "add_model_arguments", "load_robot", "model_overrides", "parse_angles_deg", "parse_config_list", "pose_report"]
 
 
 def parse_angles_deg(text: str, count: int = 4) -> np.ndarray:
@@ -35,16 +36,43 @@ def parse_config_list(text: str) -> list[str]:
     return [check_config(c) for c in str(text).split(",")]
 
 
+def add_model_arguments(parser: argparse.ArgumentParser) -> None:
+    """--params FILE and --set NAME=VALUE (the model parameters, SI units, angles in deg)."""
+    parser.add_argument("--params", type=Path, help="YAML parameter file (e.g. the output of fit-inertia); default: the shipped set")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="override one parameter, e.g. --set big_arm_length_m=0.5 (repeatable; names: cmrobot.params.PARAMETERS)")
+
+
+def model_overrides(args) -> dict:
+    """Parameter overrides from ``--params`` and ``--set`` (InputError on a malformed --set)."""
+    overrides = dict(load_params_file(args.params)) if getattr(args, "params", None) else {}
+    for item in getattr(args, "set", []) or []:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise InputError(f"--set {item!r} must be NAME=VALUE, e.g. --set motor4_mass_kg=3.5")
+        try:
+            overrides[name.strip()] = float(value)
+        except ValueError as exc:
+            raise InputError(f"--set {item!r}: the value {value!r} is not a number") from exc
+    return overrides
+
+
+def load_robot(args, config: str | None = None):
+    """The robot of ``config`` (default ``args.config``) with the command's parameters."""
+    return load(config or args.config, **model_overrides(args))
+
+
 def add_pose_arguments(parser: argparse.ArgumentParser, default_theta: str = "0,10,40,0") -> None:
-    """--config, --theta, --host (shared by the pose-based commands)."""
+    """--config, --theta, --host and the model parameters (shared by the pose-based commands)."""
     parser.add_argument("--config", default="D", help="configuration A, B, C or D (default D)")
     parser.add_argument("--theta", default=default_theta, help=f"theta1..theta4 in degrees (default {default_theta})")
     parser.add_argument("--host", action="store_true", help="the angles given are host (configuration A) angles")
+    add_model_arguments(parser)
 
 
 def solve_pose(args):
     """Load the robot named by ``args`` and close the loops at ``args.theta``."""
-    robot = load(args.config)
+    robot = load_robot(args)
     return robot, robot.solve(parse_angles_deg(args.theta), host=args.host)
 
 
@@ -62,7 +90,7 @@ def pose_report(robot, pose) -> dict:
 
 
 def _cmd_urdf(args) -> int:
-    text = compile_urdf(args.config)
+    text = compile_urdf(args.config, model_overrides(args))
     if args.output:
         write_text(args.output, text)
         print(f"wrote {args.output}", file=sys.stderr)
@@ -134,7 +162,7 @@ def _cmd_models(args) -> int:
     pairs = []
     host = parse_angles_deg(args.theta)
     for config in parse_config_list(args.config):
-        robot = load(config)
+        robot = load_robot(args, config)
         write_text(out / f"cm_robot_{config}.urdf", robot.urdf)
         pose = robot.solve(host, host=True)
         fig, ax = plt.subplots(figsize=(7, 6))
@@ -156,6 +184,7 @@ def add_commands(sub, conventions: str) -> None:
     p = sub.add_parser("urdf", help="write the compiled URDF of a configuration", epilog=conventions, formatter_class=fmt)
     p.add_argument("--config", default="D", help="configuration A, B, C or D (default D)")
     p.add_argument("-o", "--output", type=Path, help="output file (default: standard output); written atomically")
+    add_model_arguments(p)
     p.set_defaults(handler=_cmd_urdf)
 
     p = sub.add_parser("pose", help="close the loops at a pose; print named points and motors", epilog=conventions, formatter_class=fmt)
@@ -177,4 +206,5 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D")
     p.add_argument("--theta", default="0,15,40,0", help="host angles theta1..theta4 [deg] of the schematics (default 0,15,40,0)")
     p.add_argument("--out", type=Path, default=Path("models"), help="output folder (default ./models)")
+    add_model_arguments(p)
     p.set_defaults(handler=_cmd_models)

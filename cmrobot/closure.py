@@ -294,8 +294,10 @@ class ClosureSolver:
         if q_guess is not None or self._cache is None:
             start = pin.neutral(self.model) if q_guess is None else np.array(q_guess, dtype=float)
             start_theta = start[self.act_q].copy()
-            # close the guess at its own motor angles first, then continue from it
-            self._attempt_from(start, start_theta, start_theta, None, None)
+            try:  # close the guess at its own motor angles first, then continue from it
+                self._attempt_from(start, start_theta, start_theta, None, None)
+            except ClosureError:  # the guess cannot be closed: Newton from it at the target itself
+                return self._attempt_from(start, theta, theta, None, None)
         q_prev, theta_prev, pinv, tangent = self._cache
         return self._attempt_from(q_prev, theta_prev, theta, pinv, tangent)
 

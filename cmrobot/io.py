@@ -42,11 +42,21 @@ def atomic_path(path):
     os.close(fd)
     try:
         yield Path(tmp)
+        with open(tmp, "rb+") as handle:  # on disk before the rename
+            os.fsync(handle.fileno())
+        os.chmod(tmp, (os.stat(path).st_mode & 0o7777) if path.exists() else _default_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _default_mode() -> int:
+    """Permissions of a new file under the current umask (mkstemp creates 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
 
 
 def write_text(path, text: str) -> Path:

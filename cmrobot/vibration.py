@@ -11,7 +11,7 @@ load ends. Damping is Rayleigh, C = alpha M + beta K; the default gives 2 % at 5
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -146,6 +146,23 @@ def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, factors: Ma
     return ModesResult(robot.config, np.asarray(modal.frequencies_hz), direction, beam.n_elements, beam, modal)
 
 
+def _match_mode(metric, modal, node: int, component: int, band: float = 0.05):
+    """The mode a residual vibration matches: among the modes within ``band`` (relative)
+    of its dominant frequency, the one that moves the end point most along the measured
+    direction (two modes of nearly equal frequency but different directions are told
+    apart); the closest frequency when none is that near."""
+    freqs = np.asarray(modal.frequencies_hz)
+    f = metric.dominant_frequency_hz
+    if not np.isfinite(f) or f <= 0:
+        return metric
+    near = np.flatnonzero(np.abs(freqs - f) <= band * f)
+    if near.size == 0:
+        near = np.array([int(np.argmin(np.abs(freqs - f)))])
+    motion = np.abs(modal.modes_full[6 * node + component, near])
+    k = int(near[np.argmax(motion)])
+    return replace(metric, matched_mode=k, matched_mode_frequency_hz=float(freqs[k]))
+
+
 @dataclass(frozen=True)
 class VibrationResult:
     """Residual vibration of the end point A13.
@@ -219,6 +236,8 @@ def simulate_vibration(
     start = result.load_end_s
     metrics = {axis: fem.residual_vibration(result.t_s, result.displacement[:, k], start_s=start, threshold_ratio=threshold_ratio, modal=modal)
                for k, axis in enumerate(("y", "z"))}
+    if modal is not None:
+        metrics = {axis: _match_mode(m, modal, beam.end_node, 1 + k) for k, (axis, m) in enumerate(metrics.items())}
     freqs = np.asarray(modal.frequencies_hz[:10]) if modal is not None else np.asarray(fem.modal_analysis(system, 10).frequencies_hz)
     return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, result.displacement[:, 0].copy(),
                            result.displacement[:, 1].copy(), metrics, freqs, excitation, damping, dict(beam.factors), beam.n_elements, method)

@@ -133,7 +133,7 @@ class Workspace:
             raise WorkspaceError(
                 f"configuration {self.config}: {kind} {np.round(np.degrees(theta), 6).tolist()} deg are outside "
                 f"the workspace ({lines}). For B-D the motor angle theta3 = thetaA3 + theta2 (absolute); "
-                f"pass host=True to give configuration A's angles."
+                f"give configuration A's angles with host=True (CLI: --host)."
             )
         return self.from_host(h) if host else theta
 

@@ -8,43 +8,21 @@ existing target is left as it was.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 from cmrobot.errors import InputError
+from cmrobot.io import atomic_path
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "save_figure"]
 
 
-def _default_mode() -> int:
-    """Permission bits a plain ``open(path, "w")`` would give a new file (0o666 & ~umask)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
 def _atomic_write(path, write) -> Path:
-    """Call ``write(binary_file)`` on a temporary file next to ``path``, then rename it to ``path``."""
+    """Call ``write(binary_file)`` on a temporary file next to ``path``, then rename it to
+    ``path`` (:func:`cmrobot.io.atomic_path`: nothing is left behind on error)."""
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise FileNotFoundError(f"cannot write {str(path)!r}: folder {str(folder)!r} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=path.suffix)
-    try:
-        with os.fdopen(fd, "wb") as handle:
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as handle:
             write(handle)
-            handle.flush()
-            os.fsync(handle.fileno())
-        mode = (os.stat(path).st_mode & 0o7777) if path.exists() else _default_mode()
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
     return path
 
 

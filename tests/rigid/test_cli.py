@@ -78,3 +78,21 @@ def test_view_serves_until_enter_then_stops(monkeypatch, capsys):
     monkeypatch.setattr("builtins.input", fake_input)
     assert main(["view", "--config", "A", "--theta", "0,10,40,0", "--host"]) == 0
     assert "http://127.0.0.1:" in seen["url"]
+
+
+def test_parameter_file_and_overrides_reach_every_command(tmp_path, capsys):
+    params = tmp_path / "p.yaml"
+    params.write_text("big_arm_length_m: 0.5\nmotor4_mass_kg: 3.0\n")
+    assert main(["pose", "--config", "A", "--theta", "0,10,40,0", "--params", str(params), "--set", "forearm_length_m=0.9", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    points = {k: np.array(v) for k, v in doc["points"].items()}
+    np.testing.assert_allclose(np.linalg.norm(points["A9"] - points["A6"]), 0.5, rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(points["A12"] - points["A9"]), 0.9, rtol=1e-12)
+    assert main(["inertia", "--config", "A", "--set", "motor4_mass_kg=3.0", "--json"]) == 0
+    light = json.loads(capsys.readouterr().out)
+    assert main(["inertia", "--config", "A", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["mass_kg"] - light["mass_kg"] == pytest.approx(cmrobot.resolve_params()["motor4_mass_kg"] - 3.0, rel=1e-12)
+    assert main(["pose", "--set", "bogus_m=1"]) == 2
+    assert "valid names" in capsys.readouterr().err
+    assert main(["modes", "--n", "0"]) == 2  # a FEM error reaches the user as a clean message
+    assert "n_modes" in capsys.readouterr().err

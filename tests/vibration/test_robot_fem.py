@@ -90,9 +90,13 @@ def test_opensees_agrees_on_the_robot_model(posed):
 def test_paper_qualitative_results(posed):
     """D's first in-plane frequency is above A's (the paper's companion study: 135.94 %),
     Y amplitude < Z amplitude, and the Z amplitude falls from A to D."""
-    f1 = {c: natural_frequencies(r, p, 6).first_in_plane_hz() for c, (r, p) in posed.items()}
-    assert f1["D"] > f1["A"]
+    modes = {c: natural_frequencies(r, p, 6) for c, (r, p) in posed.items()}
+    f1 = {c: m.first_in_plane_hz() for c, m in modes.items()}
+    assert f1["B"] > f1["A"] and f1["C"] > f1["A"] and f1["D"] > f1["A"]
     results = {c: simulate_vibration(r, p, t_end_s=1.0) for c, (r, p) in posed.items()}
+    for c, result in results.items():  # the Z response is matched to an in-plane mode, not a lateral one
+        k = result.metrics["z"].matched_mode
+        assert abs(modes[c].end_direction[k][0]) < 0.5, (c, k)
     for c, result in results.items():
         assert result.metrics["y"].max_amplitude_m < result.metrics["z"].max_amplitude_m, c
     assert results["D"].metrics["z"].max_amplitude_m < results["A"].metrics["z"].max_amplitude_m

@@ -8,6 +8,7 @@ import stat
 import pytest
 from matplotlib.figure import Figure
 
+import cmrobot
 import viz
 
 
@@ -68,7 +69,7 @@ def test_save_figure_error_while_writing_leaves_nothing_and_keeps_the_old_file(t
 
 
 def test_save_figure_missing_folder(tmp_path):
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(cmrobot.InputError, match="does not exist"):
         viz.save_figure(_figure(), tmp_path / "missing" / "fig.png")
     assert _entries(tmp_path) == []
 
