@@ -71,3 +71,17 @@ def test_fit_is_reproducible_and_improves_on_its_start():
     assert a.cost <= a.start_cost
     assert a.evaluations <= 4 + 9 + 1
     assert "| D vs A Jz mean [%] |" in a.markdown()
+
+
+def test_fit_inertia_cli_writes_a_loadable_parameter_file(tmp_path, capsys):
+    from cmrobot.__main__ import main
+
+    out, report = tmp_path / "fitted.yaml", tmp_path / "fit.md"
+    assert main(["fit-inertia", "--grid", "3", "--sobol", "2", "--starts", "1", "--max-evaluations", "2", "-o", str(out),
+                 "--report", str(report), "--quiet"]) == 0
+    fitted = cmrobot.params.load_params_file(out)
+    assert fitted["lev_rod1_length_m"] is None  # the parallelograms stay ideal (derived sides)
+    robot = cmrobot.load("D", **fitted)
+    assert robot.solve(np.radians([0, 10, 40, 0]), host=True).residual_m <= 1e-10
+    assert "| figure | paper | model |" in report.read_text() and report.with_suffix(".json").exists()
+    assert "| D vs A Jx min [%] |" in capsys.readouterr().out
