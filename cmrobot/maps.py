@@ -110,10 +110,11 @@ def inertia_map(
 ) -> InertiaMap:
     """Sweep the workspace with continuation and compute Jx, Jz at every inside node.
 
-    Each grid row is predicted from the closure solver's tangent, its loop closure
-    verified for every node in one vectorised pass (nodes that are not closed are solved
-    by Newton with continuation), then ``crba`` gives each node's composite inertia.
-    Memory is bounded by the grid and output arrays (one row of work at a time).
+    A block of grid rows (:data:`CHUNK_NODES` nodes, boustrophedon order) is predicted from
+    the closure solver's tangent and the loop closure of every node verified in one
+    vectorised pass (nodes that are not closed are solved by Newton with continuation),
+    then ``crba`` gives each node's composite inertia. Memory is bounded by the grid and
+    output arrays plus one block of work.
 
     Args:
         robot: A CM robot configuration.
@@ -150,19 +151,19 @@ def inertia_map(
             continue
         rows = np.concatenate([np.full(c.size, i) for i, c in row_cols])
         block = thetas[rows, cols]
-        nodes = range(cols.size)
+        n = cols.size
         # the block from the tangent predictor, its closure verified in one vectorised pass;
         # a node that is not closed is solved by Newton and the rest predicted again from it
-        qs = np.empty((len(nodes), model.nq))
+        qs = np.empty((n, model.nq))
         done, window = 0, 1
-        while done < len(nodes):
+        while done < n:
             if solver.predict(block[done]) is None:
                 solver.solve(block[done])  # no continuation state yet: close the first node by Newton
             predicted = solver.predict_many(block[done:])
             gaps = solver.gaps(predicted) if predicted is not None else None
             # every prediction starts from the same closed node: no drift to guard against,
             # so the nodes are accepted at the closure tolerance itself
-            closed = np.zeros(len(nodes) - done, bool) if gaps is None else gaps <= solver.tol_m
+            closed = np.zeros(n - done, bool) if gaps is None else gaps <= solver.tol_m
             run = int(np.argmin(closed)) if not closed.all() else closed.size
             if run > 0:
                 qs[done : done + run] = predicted[:run]
@@ -172,7 +173,7 @@ def inertia_map(
             # Newton with continuation over a window that doubles while the predictor keeps
             # failing (a non-ideal loop), so that the vectorised check is not repeated per node
             window = 1 if run >= 64 else min(2 * window, 4096)
-            for _ in range(min(window, len(nodes) - done)):
+            for _ in range(min(window, n - done)):
                 result = solver.solve(block[done])
                 qs[done] = result.q
                 worst = max(worst, result.residual_m)
