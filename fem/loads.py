@@ -38,8 +38,8 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class RectangularPulse:
-    """Constant force ``amplitude_n`` (N or N·m) on [start_s, start_s + duration_s).
+class _Pulse:
+    """A pulse of amplitude ``amplitude_n`` (N or N·m) from ``start_s`` for ``duration_s`` (s).
 
     Raises:
         FEMInputError: If the amplitude is not finite, the duration not > 0
@@ -60,6 +60,11 @@ class RectangularPulse:
         """Time (s) after which the load is zero."""
         return self.start_s + self.duration_s
 
+
+@dataclass(frozen=True)
+class RectangularPulse(_Pulse):
+    """Constant force ``amplitude_n`` (N or N·m) on [start_s, start_s + duration_s)."""
+
     def sample(self, t_s: np.ndarray, dt_s: float) -> np.ndarray:
         """Load values (N) at the sample times ``t_s`` (jump convention in module doc)."""
         t = np.asarray(t_s, dtype=float)
@@ -74,22 +79,8 @@ class RectangularPulse:
 
 
 @dataclass(frozen=True)
-class HalfSinePulse:
+class HalfSinePulse(_Pulse):
     """``amplitude_n · sin(π (t − start)/duration)`` on [start, start + duration], else 0 (N)."""
-
-    amplitude_n: float
-    duration_s: float
-    start_s: float = 0.0
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "amplitude_n", finite(self.amplitude_n, "pulse amplitude_n", "N"))
-        object.__setattr__(self, "duration_s", positive(self.duration_s, "pulse duration_s", "s"))
-        object.__setattr__(self, "start_s", non_negative(self.start_s, "pulse start_s", "s"))
-
-    @property
-    def end_s(self) -> float:
-        """Time (s) after which the load is zero."""
-        return self.start_s + self.duration_s
 
     def sample(self, t_s: np.ndarray, dt_s: float) -> np.ndarray:
         """Load values (N) at the sample times ``t_s``."""

@@ -168,3 +168,26 @@ def _listening_sockets(pid: int) -> set[tuple[str, int]]:
 def listening_sockets():
     """``listening_sockets(pid) -> {(address, port)}`` of the TCP sockets ``pid`` listens on."""
     return _listening_sockets
+
+
+def _server_children() -> list[int]:
+    """PIDs of live viz Meshcat server processes started by this process."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        state, ppid = stat.rsplit(")", 1)[1].split()[:2]
+        if int(ppid) == os.getpid() and "viz._meshcat_server" in cmdline and state != "Z":
+            pids.append(int(entry.name))
+    return pids
+
+
+@pytest.fixture(scope="session")
+def server_children():
+    """``server_children() -> [pid]`` of the live Meshcat servers this process started."""
+    return _server_children

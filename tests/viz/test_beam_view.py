@@ -12,9 +12,7 @@
 from __future__ import annotations
 
 import base64
-import os
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -33,21 +31,6 @@ def robot_modes(robot_pose):
 
 
 # -- helpers --------------------------------------------------------------------------------
-def _server_children() -> list[int]:
-    """PIDs of live viz Meshcat server processes started by this process."""
-    pids = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        rest = stat.rsplit(")", 1)[1].split()
-        if int(rest[1]) == os.getpid() and "viz._meshcat_server" in cmdline and rest[0] != "Z":
-            pids.append(int(entry.name))
-    return pids
 
 
 def page_commands(html: str) -> list[dict]:
@@ -105,10 +88,10 @@ def test_mode_node_positions_scale_the_mode_shape(robot_modes):
 
 
 # -- the page -------------------------------------------------------------------------------
-def test_export_writes_the_animated_mode_page(tmp_path, robot_modes):
+def test_export_writes_the_animated_mode_page(tmp_path, robot_modes, server_children):
     robot, modes = robot_modes
     beam = modes.beam
-    before = _server_children()
+    before = server_children()
     frames, fps, scale, mode = 12, 24, 0.1, 1
     path = beam_view.export_beam_mode_html(modes, tmp_path / "mode.html", mode, robot=robot, scale_m=scale, frames=frames, fps=fps)
     assert path == tmp_path / "mode.html"
@@ -119,7 +102,7 @@ def test_export_writes_the_animated_mode_page(tmp_path, robot_modes):
     freq = float(modes.modal.frequencies_hz[mode])
     assert f"<title>Configuration D, mode {mode + 1}: {freq:.2f} Hz</title>" in html
     assert f"mode {mode + 1}: {freq:.2f} Hz</div>" in html
-    assert _server_children() == before and not meshcat_view._SERVERS
+    assert server_children() == before and not meshcat_view._SERVERS
 
     tracks = animation_tracks(html)
     n_el = len(beam.frame.elements)
@@ -159,7 +142,7 @@ def test_export_writes_the_animated_mode_page(tmp_path, robot_modes):
     assert {c["path"] for c in colours} <= drawn  # the translucency is set on the visuals themselves
 
 
-def test_export_error_leaves_nothing(tmp_path, robot_modes):
+def test_export_error_leaves_nothing(tmp_path, robot_modes, server_children):
     robot, modes = robot_modes
     path = beam_view.export_beam_mode_html(modes, tmp_path / "mode.html", show_robot=False, frames=4)
     old = path.read_bytes()
@@ -169,10 +152,10 @@ def test_export_error_leaves_nothing(tmp_path, robot_modes):
         beam_view.export_beam_mode_html(modes, tmp_path / "other.html", frames=1, show_robot=False)
     assert path.read_bytes() == old
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mode.html"]
-    assert not meshcat_view._SERVERS and not _server_children()
+    assert not meshcat_view._SERVERS and not server_children()
 
 
-def test_live_visualizer_binds_loopback_only(robot_modes, listening_sockets):
+def test_live_visualizer_binds_loopback_only(robot_modes, listening_sockets, server_children):
     _, modes = robot_modes
     vis = beam_view.show_beam_mode(modes)  # its own server; robot loaded from the config name
     try:
@@ -188,7 +171,7 @@ def test_live_visualizer_binds_loopback_only(robot_modes, listening_sockets):
         assert any(c.get("type") == "set_object" and "/visuals/" in c.get("path", "") for c in page_commands(html))
     finally:
         viz.close_visualizer(vis)
-    assert proc.returncode == 0 and proc.pid not in _server_children()
+    assert proc.returncode == 0 and proc.pid not in server_children()
 
 
 def test_response_animation_follows_the_history(robot_modes):

@@ -20,24 +20,6 @@ def _port(url: str) -> int:
     return int(re.search(r":(\d+)(/|$)", url).group(1))
 
 
-def _server_children() -> list[int]:
-    """PIDs of live viz Meshcat server processes started by this process."""
-    pids = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        ppid = int(stat.rsplit(")", 1)[1].split()[1])
-        state = stat.rsplit(")", 1)[1].split()[0]
-        if ppid == os.getpid() and "viz._meshcat_server" in cmdline and state != "Z":
-            pids.append(int(entry.name))
-    return pids
-
-
 @pytest.fixture
 def vis():
     v = viz.start_visualizer()
@@ -55,7 +37,7 @@ def test_server_listens_on_loopback_only(vis, listening_sockets):
     assert {address for address, _ in sockets} == {"127.0.0.1"}, sockets  # no 0.0.0.0, no [::]
 
 
-def test_close_stops_the_server(robot_pose, listening_sockets):
+def test_close_stops_the_server(robot_pose, listening_sockets, server_children):
     robot, pose = robot_pose("A")
     v = viz.show_pose(robot, pose)  # starts its own server
     proc = v.window.server_proc
@@ -64,7 +46,7 @@ def test_close_stops_the_server(robot_pose, listening_sockets):
     viz.close_visualizer(v)
     assert proc.returncode == 0  # exited by itself when its stdin closed
     viz.close_visualizer(v)  # idempotent
-    assert proc.pid not in _server_children()
+    assert proc.pid not in server_children()
     assert proc.pid not in meshcat_view._SERVERS
 
 
@@ -77,18 +59,18 @@ def test_show_pose_fills_the_scene(vis, robot_pose):
         viz.show_pose(robot, np.zeros(3), vis=vis)
 
 
-def test_static_html_is_self_contained_and_leaves_no_server(robot_pose):
+def test_static_html_is_self_contained_and_leaves_no_server(robot_pose, server_children):
     robot, pose = robot_pose("D")
-    before = _server_children()
+    before = server_children()
     html = viz.static_html(robot, pose)
     assert html.lstrip().startswith("<!DOCTYPE html>")
     assert "MeshCat.Viewer" in html
     assert not re.search(r"<script[^>]+src=|<link[^>]+href=", html)  # everything inline
-    assert _server_children() == before
+    assert server_children() == before
     assert not meshcat_view._SERVERS
 
 
-def test_export_static_html_is_atomic(tmp_path, robot_pose):
+def test_export_static_html_is_atomic(tmp_path, robot_pose, server_children):
     robot, pose = robot_pose("D")
     path = viz.export_static_html(robot, pose, tmp_path / "pose.html")
     assert path == tmp_path / "pose.html"
@@ -101,7 +83,7 @@ def test_export_static_html_is_atomic(tmp_path, robot_pose):
     with pytest.raises(ValueError):
         viz.export_static_html(robot, np.zeros(2), tmp_path / "other.html")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pose.html"]
-    assert not meshcat_view._SERVERS and not _server_children()
+    assert not meshcat_view._SERVERS and not server_children()
 
 
 def test_server_exits_when_its_parent_dies():
