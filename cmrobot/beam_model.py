@@ -38,7 +38,6 @@ DEFAULT_ELEMENTS = {
 _SECTION = {"column": "column", "big_arm": "big_arm", "forearm": "forearm", "end_member": "end_member",
             "lev_rod1": "rod", "lev_rod2": "rod", "b_rod": "rod", "c_rod": "rod", "d_rod1": "rod", "d_rod2": "rod"}
 _LUMPED = ("gripper_plate",)
-_GROUND = ("pedestal",)
 
 
 def section_key(link: str) -> str:
@@ -148,17 +147,20 @@ def build_beam_model(
         return idx
 
     member_elements = {}
+    inertias = _link_inertias(model)
+    link_mass = {name: inertia.mass for name, _, inertia in inertias}
     for link, (b, length, h) in members.items():
-        if link in _GROUND or link in _LUMPED:
-            continue
         fid = model.getFrameId(link)
         placement = data.oMf[fid]
         body = model.frames[fid].parentJoint
+        if body == 0 or link in _LUMPED:
+            continue  # the fixed base (below the clamp) and the rigid gripper plate
         start = placement.translation.copy()
         end = placement.act(np.array([0.0, length, 0.0]))
         key = section_key(link)
         wall = p[f"{key}_wall_m"]
         section = fem.hollow_rectangle(b, h, wall) if wall > 0 else fem.rectangle(b, h)
+        _check_member_mass(link, link_mass.get(link, 0.0), p["link_density_kgm3"] * section.area_m2 * length, robot.config)
         section = section.scaled(fA=f["fA"], fIy=f["fIy"], fIz=f["fIz"], fJ=f["fJ"])
         i, j = node_on(body, start, f"{link}:0"), node_on(body, end, f"{link}:1")
         member = frame.add_member(i, j, counts.get(link, 1), material, section, formulation=formulation,
@@ -195,26 +197,25 @@ def build_beam_model(
         xyz = data.oMf[f1].translation.copy()
         a, c = _find_node(body_nodes, b2, xyz), _find_node(body_nodes, b1, xyz)
         frame.add_hinge(a, c, _joint_axis(model, data, b1), name=closure.name)
-    # concentrated masses: motors (+ reducers) and the gripper, with rotary inertia
-    lumped = [a.motor for a in robot.spec.actuators if a.motor] + [link for link in _LUMPED if model.existFrame(link)]
-    for name in lumped:
-        fid = model.getFrameId(name)
-        body = model.frames[fid].parentJoint
-        inertia = model.frames[fid].inertia
-        if body == 0:
-            continue  # motor 1 sits on the fixed base
-        placement = data.oMf[fid]
+    # every body that is not a beam member (motors + reducers, the gripper) is a rigid body
+    # on the node of its carrier nearest to its centre of mass, with its exact offset and
+    # rotary inertia, read from where Pinocchio keeps it (fixed-joint links are merged)
+    for name, joint, inertia in inertias:
+        if joint == 0 or inertia.mass <= 0.0:
+            continue  # the fixed base (pedestal, motor 1) is below the clamp
+        if name in member_elements:
+            continue  # carried by its beam elements
+        carrier = joint
+        while carrier not in body_nodes and carrier != 0:
+            carrier = model.parents[carrier]  # a body without members (the gripper) rides on its parent
+        if carrier == 0:
+            raise ModelError(f"link {name!r} of configuration {robot.config} has mass but no beam member to carry it")
+        placement = data.oMi[joint]
         com = placement.act(inertia.lever)
-        target = placement.translation if name.startswith("motor") else data.oMf[model.getFrameId("A13")].translation
-        carrier = body if name.startswith("motor") else model.frames[model.getFrameId("A13")].parentJoint
-        node = _find_node(body_nodes, carrier, target)
-        if node is None:
-            raise MechanismError(f"{name} at {np.round(target, 6).tolist()} m has no beam node to sit on in configuration {robot.config}")
+        node = min((idx for _, idx in body_nodes[carrier]), key=lambda k: np.linalg.norm(frame.nodes[k].xyz_m - com))
         rotation = placement.rotation
         tensor = rotation @ inertia.inertia @ rotation.T
-        d = com - frame.nodes[node].xyz_m
-        tensor = tensor + inertia.mass * (d @ d * np.eye(3) - np.outer(d, d))
-        frame.add_mass(node, inertia.mass, inertia_kgm2=0.5 * (tensor + tensor.T), name=name)
+        frame.add_mass(node, inertia.mass, inertia_kgm2=0.5 * (tensor + tensor.T), offset_m=com - frame.nodes[node].xyz_m, name=name)
         point_nodes[name] = node
     base = _find_node(body_nodes, model.getJointId("J_yaw"), data.oMi[model.getJointId("J_yaw")].translation)
     frame.fix(base, "all")
@@ -227,6 +228,41 @@ def build_beam_model(
     return BeamModel(robot.config, pose, frame, point_nodes, end, member_elements, f,
                      {"elements": {k: counts.get(k, 1) for k in member_elements}, "formulation": formulation,
                       "joint_stiffness_nm_per_rad": joint_stiffness_nm_per_rad})
+
+
+def _link_inertias(model: pin.Model) -> list[tuple[str, int, pin.Inertia]]:
+    """Every URDF link's inertia as Pinocchio keeps it: ``(link, joint, inertia in the joint frame)``.
+
+    Pinocchio's URDF parser merges a link attached by a fixed joint into its parent body:
+    its inertia is added to ``model.inertias[joint]`` and kept on the fixed-joint frame,
+    while the link's own (body) frame carries none. The link a joint moves gets what is
+    left of ``model.inertias[joint]`` once the merged links are taken out.
+    """
+    own = {j: model.inertias[j].copy() for j in range(model.njoints)}
+    merged, body_of = [], {}
+    for frame in model.frames:
+        if frame.type == pin.FrameType.BODY:
+            body_of[frame.parentFrame] = frame.name
+    for k, frame in enumerate(model.frames):
+        if frame.type == pin.FrameType.FIXED_JOINT and frame.inertia.mass > 0.0:
+            inertia = frame.placement.act(frame.inertia)
+            own[frame.parentJoint] = own[frame.parentJoint] - inertia
+            merged.append((body_of.get(k, frame.name), frame.parentJoint, inertia))
+    for k, frame in enumerate(model.frames):
+        j = frame.parentJoint
+        # what is left of a body without a link inertial of its own is round-off: drop it
+        if frame.type == pin.FrameType.JOINT and k in body_of and own[j].mass > 1e-12 * model.inertias[j].mass:
+            merged.append((body_of[k], j, own[j]))
+    return merged
+
+
+def _check_member_mass(link: str, mass_kg: float, beam_kg: float, config: str) -> None:
+    """The beam elements of a member carry exactly its link's mass (both are rho A L)."""
+    if not np.isclose(beam_kg, mass_kg, rtol=1e-9, atol=0.0):
+        raise ModelError(
+            f"member {link!r} of configuration {config}: its beam elements weigh {beam_kg:.9g} kg but its URDF link "
+            f"{mass_kg:.9g} kg; the section in the model and the link's inertial must agree"
+        )
 
 
 def _joint_axis(model: pin.Model, data: pin.Data, joint: int) -> np.ndarray:

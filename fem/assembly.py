@@ -70,9 +70,7 @@ def assemble_frame(
         mv.append(M.ravel())
     for m in frame.masses:
         b = 6 * m.node
-        blk = np.zeros((6, 6))
-        blk[:3, :3] = m.mass_kg * np.eye(3)
-        blk[3:, 3:] = m.inertia_kgm2
+        blk = m.block()
         dofs = np.arange(b, b + 6)
         rr, cc = np.meshgrid(dofs, dofs, indexing="ij")
         rows.append(rr.ravel())

@@ -7,7 +7,7 @@ rotations in rad, world axes).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -101,12 +101,36 @@ class Element:
 
 @dataclass(frozen=True, eq=False)
 class NodalMass:
-    """Concentrated mass (kg) with rotary inertia tensor (kg·m², world axes)."""
+    """A rigid body carried by a node: mass (kg), rotary inertia about its centre of mass
+    (kg·m², world axes) and the centre of mass's offset from the node (m, world axes).
+
+    With a zero offset this is a concentrated mass; with an offset it is an eccentric
+    rigid body whose 6×6 mass block (:meth:`block`) couples the node's translations and
+    rotations, so that any rigid motion of the node gives the body's exact kinetic energy.
+    """
 
     node: int
     mass_kg: float
     inertia_kgm2: np.ndarray
     name: str = ""
+    offset_m: np.ndarray = field(default_factory=lambda: readonly(np.zeros(3)))
+
+    def block(self) -> np.ndarray:
+        """6×6 mass matrix of the body at its node's DOFs (ux..rz), kg, kg·m, kg·m².
+
+        With d the offset and [d]× its cross-product matrix, the centre of mass moves
+        with ``v_c = v_n − [d]× ω``, so the block is
+        ``[[m I, −m [d]×], [m [d]×, I_c − m [d]×²]]``.
+        """
+        d = np.asarray(self.offset_m, dtype=float)
+        dx = np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
+        m = self.mass_kg
+        blk = np.zeros((6, 6))
+        blk[:3, :3] = m * np.eye(3)
+        blk[:3, 3:] = -m * dx
+        blk[3:, :3] = m * dx
+        blk[3:, 3:] = np.asarray(self.inertia_kgm2) - m * dx @ dx
+        return blk
 
 
 @dataclass(frozen=True, eq=False)

@@ -245,22 +245,27 @@ class Frame:
         elems = [self.add_element(nodes[k], nodes[k + 1], material, section, **kwargs) for k in range(n_elements)]
         return Member(tuple(nodes), tuple(elems))
 
-    def add_mass(self, node: int, mass_kg: float, *, inertia_kgm2=None, name: str = "") -> int:
-        """Attach a concentrated mass (e.g. a motor) to a node.
+    def add_mass(
+        self, node: int, mass_kg: float, *, inertia_kgm2=None, offset_m=None, name: str = ""
+    ) -> int:
+        """Attach a rigid body (e.g. a motor) to a node.
 
         Args:
             node: Node index.
             mass_kg: Mass in kg (>= 0).
-            inertia_kgm2: Rotary inertia about the node, kg·m², world axes:
-                ``None`` (point mass), 3 diagonal values (Ixx, Iyy, Izz) or a
+            inertia_kgm2: Rotary inertia about the body's centre of mass, kg·m², world
+                axes: ``None`` (point mass), 3 diagonal values (Ixx, Iyy, Izz) or a
                 symmetric positive semi-definite 3×3 tensor.
+            offset_m: Centre of mass relative to the node, m, world axes (default: at
+                the node). An offset body couples the node's translations and rotations
+                (:meth:`NodalMass.block`).
             name: Label.
 
         Returns:
             Index of the mass entry.
 
         Raises:
-            FEMInputError: On negative/NaN mass or an invalid inertia tensor.
+            FEMInputError: On negative/NaN mass, an invalid inertia tensor or offset.
         """
         self._node(node, "add_mass")
         m = non_negative(mass_kg, "nodal mass_kg", "kg", "Masses must be >= 0.")
@@ -280,7 +285,9 @@ class Frame:
                     f"nodal inertia_kgm2 must be positive semi-definite; eigenvalues {w.tolist()} kg·m² "
                     f"for {J.tolist()}."
                 )
-        self._masses.append(NodalMass(int(node), m, _readonly(J), str(name)))
+            J = 0.5 * (J + J.T)
+        d = np.zeros(3) if offset_m is None else finite_array(offset_m, "nodal mass offset_m", "m", (3,))
+        self._masses.append(NodalMass(int(node), m, _readonly(J), str(name), _readonly(d)))
         return len(self._masses) - 1
 
     def fix(self, node: int, dofs: Iterable[str | int] | str = DOF_NAMES) -> None:
@@ -383,7 +390,9 @@ class Frame:
                 )
             )
         for m in self._masses:
-            f._masses.append(NodalMass(m.node, m.mass_kg, _readonly(R @ m.inertia_kgm2 @ R.T), m.name))
+            f._masses.append(
+                NodalMass(m.node, m.mass_kg, _readonly(R @ m.inertia_kgm2 @ R.T), m.name, _readonly(R @ m.offset_m))
+            )
         for h in self._hinges:
             f._hinges.append(
                 Hinge(h.index, h.master, h.slave, _readonly(R @ h.axis), h.stiffness_nm_per_rad, h.locked, h.name)

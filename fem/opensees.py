@@ -2,7 +2,8 @@
 
 Every element becomes an ``ElasticTimoshenkoBeam`` with consistent mass (``-cMass``),
 shear areas A/k, and a ``Linear`` geometric transformation whose ``vecxz`` is the
-element's local z axis; nodal masses are diagonal (``ops.mass``); a hinge is an
+element's local z axis; nodal masses are diagonal (``ops.mass``), an eccentric one sits
+on its own node at its centre of mass joined by a ``rigidLink beam``; a hinge is an
 ``equalDOF`` of every DOF but the rotation about its (axis-aligned) pin, with a
 ``zeroLength`` spring of its stiffness (or all six DOF when locked).
 
@@ -50,12 +51,22 @@ def build_opensees(frame: Frame, damping=None):
         shear = p.area_m2 / p.shear_factor
         ops.element("ElasticTimoshenkoBeam", tag, e.node_i + 1, e.node_j + 1, p.E_pa, p.G_pa, p.area_m2,
                     p.j_m4, p.iy_m4, p.iz_m4, shear, shear, tag, "-mass", p.rho_kgm3 * p.area_m2, "-cMass")
+    extra = len(frame.nodes)
+    lumped: dict[int, np.ndarray] = {}  # ops.mass replaces a node's mass: sum per node first
     for m in frame.masses:
         inertia = np.asarray(m.inertia_kgm2)
         off = inertia - np.diag(np.diag(inertia))
         if np.abs(off).max() > 1e-12 * max(1.0, np.abs(inertia).max()):
             raise FEMError(f"nodal mass {m.name!r} has a non-diagonal inertia; OpenSees' ops.mass is diagonal")
-        ops.mass(m.node + 1, m.mass_kg, m.mass_kg, m.mass_kg, *map(float, np.diag(inertia)))
+        carrier = m.node + 1
+        if np.linalg.norm(m.offset_m) > 1e-12 * frame.characteristic_length_m:  # eccentric: own node, rigidly linked
+            extra += 1
+            ops.node(extra, *map(float, frame.nodes[m.node].xyz_m + m.offset_m))
+            ops.rigidLink("beam", m.node + 1, extra)
+            carrier = extra
+        lumped[carrier] = lumped.get(carrier, np.zeros(6)) + np.r_[[m.mass_kg] * 3, np.diag(inertia)]
+    for carrier, values in lumped.items():
+        ops.mass(carrier, *map(float, values))
     tag = len(frame.elements) + 1
     for h in frame.hinges:
         axis = int(np.argmax(np.abs(h.axis)))

@@ -20,7 +20,8 @@ the same K and M.  Schema ``"fem-frame/1"`` (all SI units; indices 0-based)::
           "local_axes": [[x...], [y...], [z...]],  # rows: local axes in world
           "ref_vector_z": [zx, zy, zz]       # = local_axes[2] (OpenSees vecxz)
       }, ...],
-      "masses": [{"node": n, "mass_kg": m, "inertia_kgm2": [[3x3]], "name": ""}],
+      "masses": [{"node": n, "mass_kg": m, "inertia_kgm2": [[3x3]] (about the centre of mass),
+                  "offset_m": [dx, dy, dz] (centre of mass from the node; optional), "name": ""}],
       "supports": [{"node": n, "dofs": ["ux", ...]}],
       "hinges": [{"index": h, "name": "", "master": a, "slave": b,
                   "axis": [ax, ay, az], "stiffness_nm_per_rad": k_rot,
@@ -84,7 +85,8 @@ def frame_to_dict(frame: Frame) -> dict[str, Any]:
         "nodes": [{"index": n.index, "name": n.name, "xyz_m": n.xyz_m.tolist()} for n in frame.nodes],
         "elements": elems,
         "masses": [
-            {"node": m.node, "mass_kg": m.mass_kg, "inertia_kgm2": m.inertia_kgm2.tolist(), "name": m.name}
+            {"node": m.node, "mass_kg": m.mass_kg, "inertia_kgm2": m.inertia_kgm2.tolist(),
+             "offset_m": m.offset_m.tolist(), "name": m.name}
             for m in frame.masses
         ],
         "supports": [{"node": n, "dofs": list(d)} for n, d in frame.supports.items()],
@@ -157,6 +159,7 @@ def frame_from_dict(data: dict[str, Any]) -> Frame:
             _get(m, "node", f"masses[{k}]"),
             _get(m, "mass_kg", f"masses[{k}]"),
             inertia_kgm2=m.get("inertia_kgm2"),
+            offset_m=m.get("offset_m"),
             name=m.get("name", ""),
         )
     for k, s in enumerate(data.get("supports", [])):

@@ -241,3 +241,26 @@ def test_mechanism_check_sparse_path(monkeypatch):
         f.assemble()
     f.fix(b, ("rx",))
     assert f.assemble().n_dof == 5 * 6 - 5 - 3
+
+
+def test_eccentric_mass_has_the_exact_rigid_body_kinetic_energy():
+    """A body offset by d from its node: for any rigid motion (v, w) of the node,
+    u^T M u equals twice the body's kinetic energy, m |v + w x d|^2 + w^T I_c w."""
+    rng = np.random.default_rng(7)
+    f = fem.Frame()
+    a = f.add_node(0.0, 0.0, 0.0)
+    d = np.array([0.12, -0.05, 0.3])
+    tensor = np.array([[2e-2, 1e-3, 0.0], [1e-3, 3e-2, -2e-3], [0.0, -2e-3, 1e-2]])
+    f.add_mass(a, 3.5, inertia_kgm2=tensor, offset_m=d)
+    block = f.masses[0].block()
+    for _ in range(5):
+        v, w = rng.normal(size=3), rng.normal(size=3)
+        expected = 3.5 * np.sum((v + np.cross(w, d)) ** 2) + w @ tensor @ w
+        np.testing.assert_allclose(np.r_[v, w] @ block @ np.r_[v, w], expected, rtol=1e-13)
+
+
+def test_eccentric_mass_offset_must_be_finite():
+    f = fem.Frame()
+    a = f.add_node(0.0, 0.0, 0.0)
+    with pytest.raises(fem.FEMInputError, match="offset_m"):
+        f.add_mass(a, 1.0, offset_m=(0.0, np.nan, 0.0))

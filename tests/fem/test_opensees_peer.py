@@ -159,3 +159,15 @@ def test_newmark_history_matches_opensees_with_hinge_and_rayleigh():
         r = fem.simulate(s, method=method, **kw)
         # achieved ~6e-12 of the peak value per output
         assert np.all(np.abs(r.displacement - Y) <= 1e-9 * scale), method
+
+
+def test_eccentric_mass_matches_opensees_rigid_link():
+    """An offset body (our coupled 6x6 block) against OpenSees' mass on its own node tied by a
+    ``rigidLink beam``: the same rigid-body kinematics, two implementations."""
+    from fem.opensees import opensees_frequencies_hz
+
+    frame, tip = build_frame(hinge=True)
+    frame.add_mass(tip, 2.5, inertia_kgm2=(4e-3, 2e-3, 3e-3), offset_m=(0.05, -0.02, -0.08))
+    ours = fem.modal_analysis(frame.assemble(), 12).frequencies_hz
+    # both solve the same generalised eigenproblem in double precision (LAPACK): 1e-9
+    assert_allclose(ours, opensees_frequencies_hz(frame, 12), rtol=1e-9)
