@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import ClosureError, ModelError
+from .errors import ClosureError, InputError, ModelError
 from .spec import ClosureSpec
 
 __all__ = ["ClosureSolver", "ClosureResult"]
@@ -64,6 +64,10 @@ class ClosureSolver:
         self.model = model
         self.data = model.createData()
         self.closures = tuple(closures)
+        if not (isinstance(tol_m, (int, float, np.floating)) and 0.0 < float(tol_m) <= 1e-3):
+            raise InputError(f"closure tolerance tol_m = {tol_m!r} m must be a number in (0, 1e-3] m (default 1e-10)")
+        if not (isinstance(max_iter, (int, np.integer)) and 1 <= max_iter <= 1000):
+            raise InputError(f"max_iter = {max_iter!r} must be an integer in [1, 1000]")
         self.tol_m = float(tol_m)
         self.max_iter = int(max_iter)
         self._direct = model.nq == model.nv
@@ -158,7 +162,8 @@ class ClosureSolver:
         worst = worst**0.5
         for idx, coef, offset in self._couplings:
             worst = max(worst, abs(coef @ q[idx] - offset))
-        return float(worst)
+        # max() drops a NaN that comes second: a configuration that is not finite is never closed
+        return float(worst) if np.isfinite(q).all() and np.isfinite(worst) else float("inf")
 
     def _max_gap(self, r: np.ndarray) -> float:
         """Largest gap of a residual vector: per-cut Euclidean norm [m], couplings |.| [rad]."""
@@ -284,7 +289,9 @@ class ClosureSolver:
         Raises:
             ClosureError: no convergence to ``tol_m`` even after subdividing the step.
         """
-        theta = np.array(theta, dtype=float)  # a copy: it is kept as continuation state
+        theta = self._checked(theta, "theta")  # a copy: it is kept as continuation state
+        if q_guess is not None:
+            q_guess = self._checked(q_guess, "q_guess", self.model.nq)
         q = None if q_guess is not None else self.predict(theta)
         if q is not None:  # fast path of a sweep: the tangent predictor is usually closed already
             err = self.gap(q)
@@ -300,6 +307,17 @@ class ClosureSolver:
                 return self._attempt_from(start, theta, theta, None, None)
         q_prev, theta_prev, pinv, tangent = self._cache
         return self._attempt_from(q_prev, theta_prev, theta, pinv, tangent)
+
+    def _checked(self, values, name: str, size: int | None = None) -> np.ndarray:
+        """A finite float vector of ``size`` entries (default: one per actuated joint)."""
+        size = len(self.act_q) if size is None else size
+        try:
+            out = np.array(values, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{name} = {values!r} must be {size} numbers [rad]") from exc
+        if out.size != size or not np.isfinite(out).all():
+            raise InputError(f"{name} = {np.asarray(values).tolist()!r} must be {size} finite numbers [rad]")
+        return out
 
     def _attempt_from(self, q0, theta0, theta, pinv, tangent) -> ClosureResult:
         if self.n_rows == 0:

@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from .closure import ClosureSolver
-from .errors import ModelError
+from .errors import ModelError, WorkspaceError
 from .spec import ClosureSpec, ModelSpec
 from .workspace import Workspace
 
@@ -86,7 +86,10 @@ class Robot:
             WorkspaceError: angles outside the workspace or not finite.
             ClosureError: the loops could not be closed.
         """
-        theta = np.asarray(theta_rad, dtype=float).reshape(-1)
+        try:
+            theta = np.asarray(theta_rad, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise WorkspaceError(f"angles {theta_rad!r} must be {len(self.actuated_joints)} numbers [rad]") from exc
         if check_workspace:
             theta = self.workspace.check(theta, host=host)
         elif host:

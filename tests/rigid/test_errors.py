@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import cmrobot
@@ -68,3 +69,32 @@ def test_atomic_write_leaves_nothing_on_failure(tmp_path):
     assert target.read_text() == "whole" and len(list(tmp_path.iterdir())) == 1
     with pytest.raises(cmrobot.InputError, match="does not exist"):
         write_text(tmp_path / "no" / "such" / "x.txt", "x")
+
+
+def test_a_nan_solve_is_refused_and_does_not_poison_later_solves():
+    robot = cmrobot.load("D")
+    good = robot.solve([0.0, 0.2, 0.7, 0.0])
+    with pytest.raises(cmrobot.InputError, match="finite"):
+        robot.solve([0.0, np.nan, 0.7, 0.0], check_workspace=False)
+    again = robot.solve([0.0, 0.2, 0.7, 0.0])
+    assert np.isfinite(again.q).all() and again.is_closed()
+    np.testing.assert_allclose(again.q, good.q, atol=1e-9)  # both closed to 1e-10 m on ~1 m links
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        (dict(theta_rad="abc"), cmrobot.WorkspaceError, "4 numbers"),
+        (dict(theta_rad=[0.0, 0.2, 0.7, 0.0], q_guess=[1.0, 2.0]), cmrobot.InputError, "q_guess"),
+        (dict(theta_rad=[0.0, 0.2, 0.7, 0.0], q_guess=[np.inf] * 17), cmrobot.InputError, "finite"),
+    ],
+)
+def test_malformed_angles_and_guesses_are_clear_errors(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        cmrobot.load("D").solve(**kwargs)
+
+
+@pytest.mark.parametrize("tol", [-1.0, 0.0, float("nan"), 1.0])
+def test_closure_tolerance_must_be_positive_and_small(tol):
+    with pytest.raises(cmrobot.InputError, match="tol_m"):
+        cmrobot.load("A", tol_m=tol)
