@@ -23,11 +23,15 @@ import numpy as np
 import pinocchio as pin
 
 import fem
+from fem.section_solver import warping_rectangle
 
 from .errors import InputError, MechanismError, ModelError
 from .robot import Pose, Robot
 
-__all__ = ["DEFAULT_ELEMENTS", "BeamModel", "build_beam_model", "section_key"]
+__all__ = ["DEFAULT_ELEMENTS", "SECTION_METHODS", "BeamModel", "build_beam_model", "section_key"]
+
+#: How member sections are computed (see :func:`build_beam_model`).
+SECTION_METHODS = ("warping", "hand")
 
 #: Elements per member (the paper's Table 1 is lost): D gets 58 elements.
 DEFAULT_ELEMENTS = {
@@ -94,6 +98,7 @@ def build_beam_model(
     formulation: str = "timoshenko",
     joint_stiffness_nm_per_rad: float | None = None,
     torsional_inertia: str = "polar",
+    section_method: str = "warping",
 ) -> BeamModel:
     """Beam frame of ``robot`` at ``pose`` (see the module docstring).
 
@@ -106,6 +111,10 @@ def build_beam_model(
         joint_stiffness_nm_per_rad: None: actuated joints locked; else a torsional spring.
         torsional_inertia: ``"polar"`` (rho Ip, default) or ``"torsion_constant"`` (rho J,
             OpenSees' convention -- for peer comparisons).
+        section_method: ``"warping"`` (default): A, I, J and both shear areas of every
+            member from the warping-function analysis (:mod:`fem.section_solver`);
+            ``"hand"``: the closed forms with k = 6/5 and Bredt's J (the paper's
+            assumption; thin boxes get shear areas 1.5-3 x too large).
 
     Raises:
         InputError: unknown member in ``elements`` or a bad factor.
@@ -132,7 +141,10 @@ def build_beam_model(
         if not np.isfinite(value) or value <= 0:
             raise InputError(f"section factor {key} = {value!r} must be finite and > 0")
         f[key] = float(value)
+    if section_method not in SECTION_METHODS:
+        raise InputError(f"section_method {section_method!r} must be one of {', '.join(SECTION_METHODS)}")
     material = fem.Material(p["link_young_pa"], p["link_shear_pa"], p["link_density_kgm3"], name="6061-T6")
+    poisson = min(max(material.E_pa / (2.0 * material.G_pa) - 1.0, 0.0), 0.499)
     model, data = robot.model, robot.model.createData()
     pin.framesForwardKinematics(model, data, pose.q)
     frame = fem.Frame()
@@ -159,7 +171,10 @@ def build_beam_model(
         end = placement.act(np.array([0.0, length, 0.0]))
         key = section_key(link)
         wall = p[f"{key}_wall_m"]
-        section = fem.hollow_rectangle(b, h, wall) if wall > 0 else fem.rectangle(b, h)
+        if section_method == "warping":
+            section = warping_rectangle(b, h, wall, poissons_ratio=poisson)
+        else:
+            section = fem.hollow_rectangle(b, h, wall) if wall > 0 else fem.rectangle(b, h)
         _check_member_mass(link, link_mass.get(link, 0.0), p["link_density_kgm3"] * section.area_m2 * length, robot.config)
         section = section.scaled(fA=f["fA"], fIy=f["fIy"], fIz=f["fIz"], fJ=f["fJ"])
         i, j = node_on(body, start, f"{link}:0"), node_on(body, end, f"{link}:1")
@@ -227,7 +242,7 @@ def build_beam_model(
     end = point_nodes["A13"]
     return BeamModel(robot.config, pose, frame, point_nodes, end, member_elements, f,
                      {"elements": {k: counts.get(k, 1) for k in member_elements}, "formulation": formulation,
-                      "joint_stiffness_nm_per_rad": joint_stiffness_nm_per_rad})
+                      "joint_stiffness_nm_per_rad": joint_stiffness_nm_per_rad, "section_method": section_method})
 
 
 def _link_inertias(model: pin.Model) -> list[tuple[str, int, pin.Inertia]]:

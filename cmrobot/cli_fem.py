@@ -222,7 +222,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("-o", "--output", type=Path, help="write the fit report (JSON) and a plot of reference vs fit beside it (.png)")
     p.set_defaults(handler=_cmd_fit)
 
-    p = sub.add_parser("frame", help="export the beam model (fem-frame/1 JSON) so another FE code can rebuild it",
+    p = sub.add_parser("frame", help="export the beam model (fem-frame/2 JSON) so another FE code can rebuild it",
                        epilog=conventions, formatter_class=fmt)
     add_pose_arguments(p)
     p.add_argument("--locked", action="store_true", help="actuated joints rigid")

@@ -90,7 +90,8 @@ class BeamProperties:
         iz_m4: Iz, m⁴.
         j_m4: Torsion constant, m⁴.
         ip_m4: Polar moment, m⁴.
-        shear_factor: k, dimensionless (shear area A/k).
+        shear_area_y_m2: Shear area for shear along local y (bending in x–y), m².
+        shear_area_z_m2: Shear area for shear along local z (bending in x–z), m².
     """
 
     E_pa: float
@@ -101,7 +102,8 @@ class BeamProperties:
     iz_m4: float
     j_m4: float
     ip_m4: float
-    shear_factor: float
+    shear_area_y_m2: float
+    shear_area_z_m2: float
 
     @classmethod
     def from_material_section(cls, material: Material, section: Section) -> "BeamProperties":
@@ -110,7 +112,7 @@ class BeamProperties:
             raise FEMInputError(f"material must be a fem.Material, got {material!r}.")
         if not isinstance(section, Section):
             raise FEMInputError(f"section must be a fem.Section, got {section!r}.")
-        assert section.ip_m4 is not None
+        assert section.ip_m4 is not None and section.shear_area_y_m2 is not None and section.shear_area_z_m2 is not None
         return cls(
             E_pa=material.E_pa,
             G_pa=material.G_pa,
@@ -120,16 +122,18 @@ class BeamProperties:
             iz_m4=section.iz_m4,
             j_m4=section.j_m4,
             ip_m4=section.ip_m4,
-            shear_factor=section.shear_factor,
+            shear_area_y_m2=section.shear_area_y_m2,
+            shear_area_z_m2=section.shear_area_z_m2,
         )
 
     def phi(self, length_m: float) -> tuple[float, float]:
-        """Shear parameters (Φ_y, Φ_z) = 12 E (Iz, Iy) k / (G A l²) (dimensionless).
+        """Shear parameters Φ_y = 12 E Iz / (G A_sy l²), Φ_z = 12 E Iy / (G A_sz l²) (dimensionless).
 
-        Φ_y belongs to bending in the x–y plane (uses Iz), Φ_z to the x–z plane.
+        Φ_y belongs to bending in the x–y plane (deflection along y: Iz and the shear
+        area along y), Φ_z to the x–z plane.
         """
-        c = 12.0 * self.E_pa * self.shear_factor / (self.G_pa * self.area_m2 * length_m**2)
-        return c * self.iz_m4, c * self.iy_m4
+        c = 12.0 * self.E_pa / (self.G_pa * length_m**2)
+        return c * self.iz_m4 / self.shear_area_y_m2, c * self.iy_m4 / self.shear_area_z_m2
 
 
 def _check_options(formulation: str, torsional_inertia: str = "polar") -> None:
@@ -196,9 +200,8 @@ def local_stiffness(props: BeamProperties, length_m: float, formulation: str = "
     _put(K, np.array([0, 6]), _bar(E * props.area_m2 / L))
     _put(K, np.array([3, 9]), _bar(G * props.j_m4 / L))
     if formulation == "paper":
-        GAk = G * props.area_m2 / props.shear_factor
-        kxy = _paper_bending_stiffness(E * props.iz_m4, GAk, L)
-        kxz = _paper_bending_stiffness(E * props.iy_m4, GAk, L)
+        kxy = _paper_bending_stiffness(E * props.iz_m4, G * props.shear_area_y_m2, L)
+        kxz = _paper_bending_stiffness(E * props.iy_m4, G * props.shear_area_z_m2, L)
     else:
         phi_y, phi_z = props.phi(L) if formulation == "timoshenko" else (0.0, 0.0)
         kxy = _hermite_stiffness(E * props.iz_m4, L, phi_y)

@@ -1,7 +1,7 @@
 """Peer code: rebuild a :class:`~fem.model.Frame` in OpenSeesPy (optional dependency).
 
 Every element becomes an ``ElasticTimoshenkoBeam`` with consistent mass (``-cMass``),
-shear areas A/k, and a ``Linear`` geometric transformation whose ``vecxz`` is the
+its two shear areas (Avy, Avz), and a ``Linear`` geometric transformation whose ``vecxz`` is the
 element's local z axis; nodal masses are diagonal (``ops.mass``), an eccentric one sits
 on its own node at its centre of mass joined by a ``rigidLink beam``; a hinge is an
 ``equalDOF`` of every DOF but the rotation about its (axis-aligned) pin, with a
@@ -48,9 +48,9 @@ def build_opensees(frame: Frame, damping=None):
     for e in frame.elements:
         p, tag = e.properties, e.index + 1
         ops.geomTransf("Linear", tag, *map(float, e.rotation[2]))
-        shear = p.area_m2 / p.shear_factor
         ops.element("ElasticTimoshenkoBeam", tag, e.node_i + 1, e.node_j + 1, p.E_pa, p.G_pa, p.area_m2,
-                    p.j_m4, p.iy_m4, p.iz_m4, shear, shear, tag, "-mass", p.rho_kgm3 * p.area_m2, "-cMass")
+                    p.j_m4, p.iy_m4, p.iz_m4, p.shear_area_y_m2, p.shear_area_z_m2, tag,
+                    "-mass", p.rho_kgm3 * p.area_m2, "-cMass")
     extra = len(frame.nodes)
     lumped: dict[int, np.ndarray] = {}  # ops.mass replaces a node's mass: sum per node first
     for m in frame.masses:

@@ -11,9 +11,11 @@ the member axis is local ``x``.  Conventions and units:
   *rotary inertia* ρ·Ip per unit length.  For non-circular sections J < Ip
   (for a 2:1 solid rectangle J/Ip ≈ 0.73); codes that use ρJ for the torsional
   inertia underestimate it.
-* ``shear_factor`` k (dimensionless): shear area A_s = A / k; default 6/5 as in
-  the paper (exact value for a rectangle in Timoshenko's sense; circles would
-  be 10/9, not applied automatically).
+* ``shear_area_y_m2``, ``shear_area_z_m2``: shear areas A_sy, A_sz (m²) for shear
+  along local y and local z (OpenSees' Avy, Avz). The hand formulas below set both to
+  A/k with the shear correction factor k (default 6/5, the paper's value, exact for a
+  solid rectangle); thin-walled boxes have very different, unequal shear areas —
+  :mod:`fem.section_solver` computes them from the warping function.
 
 Formulas:
 
@@ -61,7 +63,8 @@ class Section:
         iz_m4: Second moment of area about local z, Iz, in m⁴.
         j_m4: Saint-Venant torsion constant J in m⁴.
         ip_m4: Polar moment of area in m⁴ (``None`` → Iy + Iz).
-        shear_factor: Shear correction factor k (dimensionless, A_s = A/k).
+        shear_area_y_m2: Shear area for shear along local y, m² (``None`` → A/k, k = 6/5).
+        shear_area_z_m2: Shear area for shear along local z, m² (``None`` → A/k, k = 6/5).
         name: Free-text label.
 
     Raises:
@@ -73,7 +76,8 @@ class Section:
     iz_m4: float
     j_m4: float
     ip_m4: float | None = None
-    shear_factor: float = DEFAULT_SHEAR_FACTOR
+    shear_area_y_m2: float | None = None
+    shear_area_z_m2: float | None = None
     name: str = ""
 
     def __post_init__(self) -> None:
@@ -82,23 +86,28 @@ class Section:
             ("iy_m4", "m⁴"),
             ("iz_m4", "m⁴"),
             ("j_m4", "m⁴"),
-            ("shear_factor", "(dimensionless)"),
         ):
             object.__setattr__(self, attr, positive(getattr(self, attr), f"Section {attr}", unit))
+        for attr in ("shear_area_y_m2", "shear_area_z_m2"):
+            value = getattr(self, attr)
+            value = self.area_m2 / DEFAULT_SHEAR_FACTOR if value is None else positive(value, f"Section {attr}", "m²")
+            object.__setattr__(self, attr, value)
         if self.ip_m4 is None:
             object.__setattr__(self, "ip_m4", self.iy_m4 + self.iz_m4)
         else:
             object.__setattr__(self, "ip_m4", positive(self.ip_m4, "Section ip_m4", "m⁴"))
 
     @property
-    def shear_area_m2(self) -> float:
-        """Shear area A_s = A / k in m²."""
-        return self.area_m2 / self.shear_factor
+    def shear_factors(self) -> tuple[float, float]:
+        """Shear correction factors (k_y, k_z) = A / (A_sy, A_sz), dimensionless."""
+        assert self.shear_area_y_m2 is not None and self.shear_area_z_m2 is not None
+        return self.area_m2 / self.shear_area_y_m2, self.area_m2 / self.shear_area_z_m2
 
     def scaled(self, fA: float = 1.0, fIy: float = 1.0, fIz: float = 1.0, fJ: float = 1.0) -> "Section":
         """Return the section with fitting factors applied (paper notation).
 
-        ``A = fA·A'``, ``Iy = fIy·I'y``, ``Iz = fIz·I'z``, ``J = fJ·J'``.  The
+        ``A = fA·A'`` (and both shear areas, so k is kept), ``Iy = fIy·I'y``,
+        ``Iz = fIz·I'z``, ``J = fJ·J'``.  The
         polar moment used for torsional rotary inertia follows the scaled
         bending moments: ``Ip = fIy·I'y + fIz·I'z`` if the original Ip was
         Iy + Iz, otherwise ``Ip`` is scaled by ``(fIy + fIz)/2``.
@@ -116,7 +125,7 @@ class Section:
         fIy = positive(fIy, "fitting factor fIy", "(dimensionless)")
         fIz = positive(fIz, "fitting factor fIz", "(dimensionless)")
         fJ = positive(fJ, "fitting factor fJ", "(dimensionless)")
-        assert self.ip_m4 is not None
+        assert self.ip_m4 is not None and self.shear_area_y_m2 is not None and self.shear_area_z_m2 is not None
         if math.isclose(self.ip_m4, self.iy_m4 + self.iz_m4, rel_tol=1e-12):
             ip = fIy * self.iy_m4 + fIz * self.iz_m4
         else:
@@ -124,6 +133,8 @@ class Section:
         return replace(
             self,
             area_m2=fA * self.area_m2,
+            shear_area_y_m2=fA * self.shear_area_y_m2,
+            shear_area_z_m2=fA * self.shear_area_z_m2,
             iy_m4=fIy * self.iy_m4,
             iz_m4=fIz * self.iz_m4,
             j_m4=fJ * self.j_m4,
@@ -159,7 +170,7 @@ def rectangle(
     Args:
         width_y_m: Extent along local y in m.
         height_z_m: Extent along local z in m.
-        shear_factor: k (dimensionless), default 6/5.
+        shear_factor: k (dimensionless), default 6/5: both shear areas A/k.
         name: Label.
 
     Returns:
@@ -171,12 +182,14 @@ def rectangle(
     """
     b = positive(width_y_m, "rectangle width_y_m", "m")
     h = positive(height_z_m, "rectangle height_z_m", "m")
+    k = positive(shear_factor, "rectangle shear_factor", "(dimensionless)")
     return Section(
         area_m2=b * h,
         iy_m4=b * h**3 / 12.0,
         iz_m4=h * b**3 / 12.0,
         j_m4=rectangle_torsion_constant(b, h),
-        shear_factor=shear_factor,
+        shear_area_y_m2=b * h / k,
+        shear_area_z_m2=b * h / k,
         name=name or f"rectangle {b:g} x {h:g} m",
     )
 
@@ -195,7 +208,7 @@ def hollow_rectangle(
         width_y_m: Outer extent along local y in m.
         height_z_m: Outer extent along local z in m.
         wall_m: Wall thickness t in m, ``0 < t < min(width, height)/2``.
-        shear_factor: k (dimensionless), default 6/5.
+        shear_factor: k (dimensionless), default 6/5: both shear areas A/k.
         name: Label.
 
     Returns:
@@ -215,12 +228,14 @@ def hollow_rectangle(
             f"dimension ({0.5 * min(b, h):g} m). Use rectangle() for a solid section."
         )
     bi, hi = b - 2.0 * t, h - 2.0 * t
+    k = positive(shear_factor, "hollow_rectangle shear_factor", "(dimensionless)")
     return Section(
         area_m2=b * h - bi * hi,
         iy_m4=(b * h**3 - bi * hi**3) / 12.0,
         iz_m4=(h * b**3 - hi * bi**3) / 12.0,
         j_m4=2.0 * t * (b - t) ** 2 * (h - t) ** 2 / (b + h - 2.0 * t),
-        shear_factor=shear_factor,
+        shear_area_y_m2=(b * h - bi * hi) / k,
+        shear_area_z_m2=(b * h - bi * hi) / k,
         name=name or f"box {b:g} x {h:g} x {t:g} m",
     )
 
@@ -233,12 +248,14 @@ def circle(diameter_m: float, *, shear_factor: float = DEFAULT_SHEAR_FACTOR, nam
     """
     d = positive(diameter_m, "circle diameter_m", "m")
     i = math.pi * d**4 / 64.0
+    k = positive(shear_factor, "circle shear_factor", "(dimensionless)")
     return Section(
         area_m2=math.pi * d**2 / 4.0,
         iy_m4=i,
         iz_m4=i,
         j_m4=2.0 * i,
-        shear_factor=shear_factor,
+        shear_area_y_m2=math.pi * d**2 / 4.0 / k,
+        shear_area_z_m2=math.pi * d**2 / 4.0 / k,
         name=name or f"circle d={d:g} m",
     )
 
@@ -251,7 +268,7 @@ def tube(
     Args:
         outer_diameter_m: Outer diameter D in m.
         wall_m: Wall thickness in m, ``0 < wall < D/2``.
-        shear_factor: k (dimensionless), default 6/5.
+        shear_factor: k (dimensionless), default 6/5: both shear areas A/k.
         name: Label.
 
     Raises:
@@ -266,11 +283,13 @@ def tube(
         )
     d = D - 2.0 * t
     i = math.pi * (D**4 - d**4) / 64.0
+    k = positive(shear_factor, "tube shear_factor", "(dimensionless)")
     return Section(
         area_m2=math.pi * (D**2 - d**2) / 4.0,
         iy_m4=i,
         iz_m4=i,
         j_m4=2.0 * i,
-        shear_factor=shear_factor,
+        shear_area_y_m2=math.pi * (D**2 - d**2) / 4.0 / k,
+        shear_area_z_m2=math.pi * (D**2 - d**2) / 4.0 / k,
         name=name or f"tube D={D:g} t={t:g} m",
     )

@@ -1,10 +1,10 @@
 """Export/import of a :class:`~fem.model.Frame` to/from a JSON-able dict.
 
 The dict fully determines the model, so another FE code can rebuild exactly
-the same K and M.  Schema ``"fem-frame/1"`` (all SI units; indices 0-based)::
+the same K and M.  Schema ``"fem-frame/2"`` (all SI units; indices 0-based)::
 
     {
-      "schema": "fem-frame/1",
+      "schema": "fem-frame/2",
       "units": {"length": "m", "mass": "kg", "time": "s", "force": "N",
                 "angle": "rad", "stress": "Pa"},
       "dof_order": ["ux", "uy", "uz", "rx", "ry", "rz"],
@@ -14,7 +14,7 @@ the same K and M.  Schema ``"fem-frame/1"`` (all SI units; indices 0-based)::
           "formulation": "timoshenko" | "euler-bernoulli" | "paper",
           "E_pa": E, "G_pa": G, "rho_kgm3": rho,
           "area_m2": A, "iy_m4": Iy, "iz_m4": Iz, "j_m4": J, "ip_m4": Ip,
-          "shear_factor": k,                 # shear area A/k
+          "shear_area_y_m2": Asy, "shear_area_z_m2": Asz,  # shear along local y, z
           "rotary_inertia": true,            # bending rotary inertia rho*I
           "torsional_inertia": "polar" | "torsion_constant",   # rho*Ip | rho*J
           "local_axes": [[x...], [y...], [z...]],  # rows: local axes in world
@@ -49,7 +49,7 @@ from fem.sections import Section
 __all__ = ["SCHEMA", "frame_from_dict", "frame_to_dict"]
 
 #: Schema identifier written to and required from the dict.
-SCHEMA = "fem-frame/1"
+SCHEMA = "fem-frame/2"
 
 
 def frame_to_dict(frame: Frame) -> dict[str, Any]:
@@ -71,7 +71,8 @@ def frame_to_dict(frame: Frame) -> dict[str, Any]:
                 "iz_m4": p.iz_m4,
                 "j_m4": p.j_m4,
                 "ip_m4": p.ip_m4,
-                "shear_factor": p.shear_factor,
+                "shear_area_y_m2": p.shear_area_y_m2,
+                "shear_area_z_m2": p.shear_area_z_m2,
                 "rotary_inertia": e.rotary_inertia,
                 "torsional_inertia": e.torsional_inertia,
                 "local_axes": np.asarray(e.rotation).tolist(),
@@ -135,7 +136,8 @@ def frame_from_dict(data: dict[str, Any]) -> Frame:
             iz_m4=_get(e, "iz_m4", w),
             j_m4=_get(e, "j_m4", w),
             ip_m4=e.get("ip_m4"),
-            shear_factor=e.get("shear_factor", 1.2),
+            shear_area_y_m2=_get(e, "shear_area_y_m2", w),
+            shear_area_z_m2=_get(e, "shear_area_z_m2", w),
         )
         i, j = _get(e, "nodes", w)
         orient: dict[str, Any] = {}

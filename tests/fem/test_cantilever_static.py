@@ -9,14 +9,19 @@ from numpy.testing import assert_allclose
 import fem
 
 MAT = fem.Material(E_pa=70e9, G_pa=26e9, rho_kgm3=2700.0)
-SEC = fem.rectangle(0.03, 0.05)  # Iy != Iz
+# Iy != Iz and unequal shear areas (as a thin box has), so that each bending plane must
+# use its own shear area: plane x-z (Iy) the shear area along z, plane x-y (Iz) along y
+_RECT = fem.rectangle(0.03, 0.05)
+SEC = fem.Section(area_m2=_RECT.area_m2, iy_m4=_RECT.iy_m4, iz_m4=_RECT.iz_m4, j_m4=_RECT.j_m4,
+                  shear_area_y_m2=0.3 * _RECT.area_m2, shear_area_z_m2=0.7 * _RECT.area_m2)
 L, P = 0.4, 120.0
-E, G, A, k = MAT.E_pa, MAT.G_pa, SEC.area_m2, SEC.shear_factor
+E, G, A = MAT.E_pa, MAT.G_pa, SEC.area_m2
+SHEAR_AREA = {SEC.iz_m4: SEC.shear_area_y_m2, SEC.iy_m4: SEC.shear_area_z_m2}
 
 
 def flex(I, shear=True):
-    """Tip flexibility (m/N) of a cantilever under a tip load."""
-    return L**3 / (3 * E * I) + (L * k / (G * A) if shear else 0.0)
+    """Tip flexibility (m/N) of a cantilever under a tip load bending about the axis of I."""
+    return L**3 / (3 * E * I) + (L / (G * SHEAR_AREA[I]) if shear else 0.0)
 
 
 def cantilever(n, form="timoshenko", axis=(1.0, 0.0, 0.0), **kw):
@@ -49,10 +54,10 @@ def test_euler_bernoulli_tip_deflection(n):
 
 @pytest.mark.parametrize("n", [1, 2, 5])
 def test_paper_element_tip_deflection_closed_form(n):
-    # Linear reduced-integration element: PL^3/(3EI) (1 - 1/(4 n^2)) + P L k/(GA), exact for n elements.
+    # Linear reduced-integration element: PL^3/(3EI) (1 - 1/(4 n^2)) + P L/(G A_s), exact for n elements.
     s, tip = cantilever(n, "paper")
     u = s.solve_static(s.force_vector(tip, "uz", P))
-    expected = P * (L**3 / (3 * E * SEC.iy_m4) * (1 - 1 / (4 * n * n)) + L * k / (G * A))
+    expected = P * (L**3 / (3 * E * SEC.iy_m4) * (1 - 1 / (4 * n * n)) + L / (G * SEC.shear_area_z_m2))
     assert_allclose(u[6 * tip + 2], expected, rtol=1e-10)
 
 

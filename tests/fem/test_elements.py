@@ -9,7 +9,10 @@ import fem
 from fem.elements import BeamProperties, local_mass, local_stiffness
 
 MAT = fem.Material(E_pa=70e9, G_pa=26e9, rho_kgm3=2700.0)
-SEC = fem.rectangle(0.03, 0.05)
+_RECT = fem.rectangle(0.03, 0.05)
+# unequal shear areas (as a thin box has): each bending plane must use its own
+SEC = fem.Section(area_m2=_RECT.area_m2, iy_m4=_RECT.iy_m4, iz_m4=_RECT.iz_m4, j_m4=_RECT.j_m4,
+                  shear_area_y_m2=0.35 * _RECT.area_m2, shear_area_z_m2=0.75 * _RECT.area_m2)
 PROPS = BeamProperties.from_material_section(MAT, SEC)
 L = 0.12  # stocky element: Phi is O(1)
 XY = [1, 5, 7, 11]
@@ -81,15 +84,14 @@ def quadrature_bending(EI, GAk, rhoA, rhoI, L, phi):
 def test_timoshenko_element_equals_energy_quadrature_of_shape_functions():
     K = local_stiffness(PROPS, L, "timoshenko")
     M = local_mass(PROPS, L, "timoshenko")
-    GAk = MAT.G_pa * SEC.area_m2 / SEC.shear_factor
     phi_y, phi_z = PROPS.phi(L)
     assert phi_y > 0.1 and phi_z > 0.1  # shear really matters here
-    Kq, Mq = quadrature_bending(MAT.E_pa * SEC.iz_m4, GAk, MAT.rho_kgm3 * SEC.area_m2,
+    Kq, Mq = quadrature_bending(MAT.E_pa * SEC.iz_m4, MAT.G_pa * SEC.shear_area_y_m2, MAT.rho_kgm3 * SEC.area_m2,
                                 MAT.rho_kgm3 * SEC.iz_m4, L, phi_y)
     assert_allclose(K[np.ix_(XY, XY)], Kq, rtol=1e-12, atol=1e-12 * np.abs(Kq).max())
     assert_allclose(M[np.ix_(XY, XY)], Mq, rtol=1e-12, atol=1e-12 * np.abs(Mq).max())
     S = np.diag([1.0, -1.0, 1.0, -1.0])  # theta_y = -w'
-    Kq, Mq = quadrature_bending(MAT.E_pa * SEC.iy_m4, GAk, MAT.rho_kgm3 * SEC.area_m2,
+    Kq, Mq = quadrature_bending(MAT.E_pa * SEC.iy_m4, MAT.G_pa * SEC.shear_area_z_m2, MAT.rho_kgm3 * SEC.area_m2,
                                 MAT.rho_kgm3 * SEC.iy_m4, L, phi_z)
     assert_allclose(K[np.ix_(XZ, XZ)], S @ Kq @ S, rtol=1e-12, atol=1e-12 * np.abs(Kq).max())
     assert_allclose(M[np.ix_(XZ, XZ)], S @ Mq @ S, rtol=1e-12, atol=1e-12 * np.abs(Mq).max())
@@ -105,7 +107,7 @@ def test_euler_bernoulli_mass_is_textbook_420_matrix():
 
 def test_paper_element_equals_one_point_shear_integration():
     K = local_stiffness(PROPS, L, "paper")
-    EI, GAk = MAT.E_pa * SEC.iz_m4, MAT.G_pa * SEC.area_m2 / SEC.shear_factor
+    EI, GAk = MAT.E_pa * SEC.iz_m4, MAT.G_pa * SEC.shear_area_y_m2
     # linear v, theta: bending B_b = [0, -1/l, 0, 1/l]; shear at mid-point B_s = [-1/l, -1/2, 1/l, -1/2]
     Bb = np.array([0, -1 / L, 0, 1 / L])
     Bs = np.array([-1 / L, -0.5, 1 / L, -0.5])

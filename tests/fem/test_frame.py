@@ -149,7 +149,7 @@ def test_bar_on_torsional_spring_frequency_hand_formula():
     f.add_mass(tip, m_tip)
     m = fem.modal_analysis(f.assemble(), 1)
     EI, GA = light.E_pa * sec.iz_m4, light.G_pa * sec.area_m2
-    k_tip = 1.0 / (L**2 / k_rot + L**3 / (3 * EI) + L * sec.shear_factor / GA)
+    k_tip = 1.0 / (L**2 / k_rot + L**3 / (3 * EI) + L / (light.G_pa * sec.shear_area_y_m2))
     assert_allclose(m.omega_rad_s[0], math.sqrt(k_tip / m_tip), rtol=1e-7)
 
 

@@ -29,7 +29,7 @@ def eb_omegas(L, sec):
 
 
 def analytic(tcf, L, sec, n=3):
-    return tcf(MAT.E_pa, MAT.G_pa, MAT.rho_kgm3, sec.area_m2, sec.iy_m4, sec.shear_factor, L, n)
+    return tcf(MAT.E_pa, MAT.G_pa, MAT.rho_kgm3, sec.area_m2, sec.iy_m4, sec.shear_factors[1], L, n)
 
 
 def test_analytic_solution_reduces_to_euler_bernoulli(timoshenko_cf):

@@ -16,7 +16,7 @@ def test_rectangle_area_and_moments_exact():
     assert_allclose([s.area_m2, s.iy_m4, s.iz_m4, s.ip_m4],
                     [1e-3, 0.02 * 0.05**3 / 12, 0.05 * 0.02**3 / 12, 0.02 * 0.05**3 / 12 + 0.05 * 0.02**3 / 12],
                     rtol=1e-15)
-    assert s.shear_factor == pytest.approx(1.2, rel=1e-15)
+    assert_allclose(s.shear_factors, (1.2, 1.2), rtol=1e-15)
 
 
 @pytest.mark.parametrize("ratio,beta", [(1.0, 0.141), (1.5, 0.196), (2.0, 0.229), (3.0, 0.263),

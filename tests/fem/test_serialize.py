@@ -25,9 +25,9 @@ def test_round_trip_rebuilds_identical_matrices(make_frame):
 def test_schema_documents_properties(make_frame):
     frame, _ = make_frame()
     d = fem.frame_to_dict(frame)
-    assert d["schema"] == "fem-frame/1" and d["units"]["length"] == "m"
+    assert d["schema"] == "fem-frame/2" and d["units"]["length"] == "m"
     e = d["elements"][0]
-    for key in ("E_pa", "G_pa", "rho_kgm3", "area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_factor",
+    for key in ("E_pa", "G_pa", "rho_kgm3", "area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_area_y_m2", "shear_area_z_m2",
                 "formulation", "local_axes", "ref_vector_z", "torsional_inertia"):
         assert key in e
     el = frame.elements[0]
@@ -48,4 +48,4 @@ def test_bad_schema_rejected():
     with pytest.raises(fem.FEMInputError, match="fem-frame/0"):
         fem.frame_from_dict({"schema": "fem-frame/0"})
     with pytest.raises(fem.FEMInputError, match="nodes"):
-        fem.frame_from_dict({"schema": "fem-frame/1"})
+        fem.frame_from_dict({"schema": "fem-frame/2"})

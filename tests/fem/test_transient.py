@@ -144,7 +144,7 @@ def test_static_release_starts_from_static_deflection():
     f.add_member(a, b, 5, MAT, sec)
     f.fix(a)
     s = f.assemble()
-    delta = P * (L**3 / (3 * MAT.E_pa * sec.iz_m4) + L * sec.shear_factor / (MAT.G_pa * sec.area_m2))
+    delta = P * (L**3 / (3 * MAT.E_pa * sec.iz_m4) + L / (MAT.G_pa * sec.shear_area_y_m2))
     r = fem.simulate(s, duration_s=0.02, dt_s=1e-4, outputs=[(b, "uy")],
                      release=fem.StaticRelease(node=b, dof="uy", force_n=P), record_energy=True)
     assert_allclose(r.displacement[0, 0], delta, rtol=1e-10)

@@ -60,13 +60,13 @@ def test_frame_export_rebuilds_the_same_model(posed, tmp_path):
     out = tmp_path / "frame.json"
     assert main(["frame", "--config", "D", "--theta", "0,10,40,0", "--host", "-o", str(out)]) == 0
     doc = json.loads(out.read_text())
-    assert doc["schema"] == "fem-frame/1" and doc["cmrobot"]["excitation"]["point"] == "A13"
+    assert doc["schema"] == "fem-frame/2" and doc["cmrobot"]["excitation"]["point"] == "A13"
     rebuilt = fem.frame_from_dict(doc)
     robot, pose = posed["D"]
     ours = natural_frequencies(robot, pose, 8).frequencies_hz
     np.testing.assert_allclose(fem.modal_analysis(rebuilt.assemble(), 8).frequencies_hz, ours, rtol=1e-12)
     element = doc["elements"][0]
-    assert {"E_pa", "G_pa", "rho_kgm3", "area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_factor", "ref_vector_z"} <= set(element)
+    assert {"E_pa", "G_pa", "rho_kgm3", "area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_area_y_m2", "shear_area_z_m2", "ref_vector_z"} <= set(element)
 
 
 def test_opensees_agrees_on_the_robot_model(posed):
@@ -195,3 +195,24 @@ def test_modes_static_animation(tmp_path):
     page = tmp_path / "mode.html"
     assert main(["modes", "--config", "B", "--theta", "0,10,40,0", "--host", "--static", str(page), "--mode", "2"]) == 0
     assert "mode 2" in page.read_text()
+
+
+def test_member_sections_come_from_the_warping_analysis(posed):
+    """The big arm's box gets the two shear areas of the warping analysis (verified against
+    Cowper's thin-wall theory in tests/fem/test_section_solver.py), in-plane along the
+    link's z and lateral along the pin; the hand formulas (k = 6/5) remain as a check."""
+    from fem.section_solver import warping_rectangle
+
+    robot, pose = posed["D"]
+    p = robot.params
+    expected = warping_rectangle(p["big_arm_b_m"], p["big_arm_h_m"], p["big_arm_wall_m"],
+                                 poissons_ratio=p["link_young_pa"] / (2 * p["link_shear_pa"]) - 1)
+    props = next(e for e in build_beam_model(robot, pose).frame.elements if e.name.startswith("big_arm")).properties
+    assert (props.shear_area_y_m2, props.shear_area_z_m2, props.j_m4) == (
+        expected.shear_area_y_m2, expected.shear_area_z_m2, expected.j_m4)
+    assert props.shear_area_z_m2 > 1.9 * props.shear_area_y_m2  # in-plane webs are the tall ones
+    hand = next(e for e in build_beam_model(robot, pose, section_method="hand").frame.elements
+                if e.name.startswith("big_arm")).properties
+    # the mesh integrates the polygon's area exactly up to round-off of the wall coordinates
+    np.testing.assert_allclose(hand.area_m2, props.area_m2, rtol=1e-9)
+    np.testing.assert_allclose([hand.shear_area_y_m2, hand.shear_area_z_m2], [hand.area_m2 / 1.2] * 2, rtol=1e-12)

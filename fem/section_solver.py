@@ -1,0 +1,116 @@
+"""Section properties from a warping-function finite-element analysis (``sectionproperties``).
+
+Thin-walled boxes are where the hand formulas of :mod:`fem.sections` fail: with the
+paper's k = 6/5 a 0.10 × 0.16 m box of 2 mm wall gets a shear area of A/1.2 in both
+directions, while the warping solution gives 0.56 A in the plane of its height and
+0.28 A across it. This module meshes the section with ``sectionproperties`` (an optional
+dependency of :mod:`fem`, a required one of cmrobot) and returns a :class:`Section` with
+A, Iy, Iz, Ip, the Saint-Venant J and both shear areas from the warping function.
+Results are cached per section (the mesh analysis takes ~0.3 s).
+
+Accuracy: areas and second moments are integrated exactly on the polygon; J and the
+shear areas carry the discretisation error of the mesh, below 0.1 % with the default
+``elements_per_area`` of 400 (halving the element size changes them by < 0.1 %; the
+tests check the convergence and the exact solid-rectangle limits).
+
+Axes: local y is the width (``width_y_m``), local z the height (``height_z_m``), as in
+:func:`fem.sections.rectangle`; ``sectionproperties``' x is our y and its y our z.
+"""
+
+from __future__ import annotations
+
+import functools
+
+from fem._validate import positive
+from fem.errors import FEMError, FEMInputError
+from fem.sections import Section
+
+__all__ = ["DEFAULT_ELEMENTS_PER_AREA", "warping_rectangle"]
+
+#: Mesh density: the largest triangle is the section area divided by this.
+DEFAULT_ELEMENTS_PER_AREA = 400
+
+
+def warping_rectangle(
+    width_y_m: float,
+    height_z_m: float,
+    wall_m: float = 0.0,
+    *,
+    poissons_ratio: float = 0.0,
+    elements_per_area: int = DEFAULT_ELEMENTS_PER_AREA,
+) -> Section:
+    """Solid rectangle (``wall_m = 0``) or box of uniform wall, from the warping analysis.
+
+    Args:
+        width_y_m: Outer extent along local y, m.
+        height_z_m: Outer extent along local z, m.
+        wall_m: Wall thickness, m (0: solid; else ``0 < wall < min(width, height)/2``).
+        poissons_ratio: ν of the material, in [0, 0.5). The shear areas of a solid section
+            depend on it (Pilkey's energy definition; ν = 0 gives k = 6/5 for a rectangle,
+            ν = 0.33 gives 1.20 along the long side and 1.24 across it); a thin box's
+            barely (1e-5).
+        elements_per_area: Mesh density (largest triangle = area / this), 10..20000.
+
+    Returns:
+        A :class:`Section` whose ``name`` says it came from the warping analysis.
+
+    Raises:
+        FEMInputError: On a non-positive dimension, a wall too thick or a bad mesh density.
+        FEMError: If ``sectionproperties`` is not installed.
+    """
+    b = positive(width_y_m, "warping_rectangle width_y_m", "m")
+    h = positive(height_z_m, "warping_rectangle height_z_m", "m")
+    try:
+        t = float(wall_m)
+    except (TypeError, ValueError):
+        raise FEMInputError(f"warping_rectangle wall_m = {wall_m!r} must be a number >= 0 m") from None
+    if not (t == 0.0 or 0.0 < t < 0.5 * min(b, h)):
+        raise FEMInputError(
+            f"warping_rectangle wall_m = {wall_m!r} m must be 0 (solid) or in (0, {0.5 * min(b, h):g}) m "
+            "(less than half the smaller outer dimension)."
+        )
+    try:
+        nu = float(poissons_ratio)
+    except (TypeError, ValueError):
+        raise FEMInputError(f"poissons_ratio = {poissons_ratio!r} must be a number in [0, 0.5)") from None
+    if not 0.0 <= nu < 0.5:
+        raise FEMInputError(f"poissons_ratio = {poissons_ratio!r} must be in [0, 0.5)")
+    if not (isinstance(elements_per_area, int) and 10 <= elements_per_area <= 20000):
+        raise FEMInputError(f"elements_per_area = {elements_per_area!r} must be an integer in [10, 20000].")
+    return _solve(b, h, t, nu, elements_per_area)
+
+
+@functools.lru_cache(maxsize=256)
+def _solve(b: float, h: float, t: float, nu: float, elements_per_area: int) -> Section:
+    try:
+        from sectionproperties.analysis import Section as SPSection
+        from sectionproperties.pre import Material
+        from sectionproperties.pre.library import rectangular_hollow_section, rectangular_section
+    except ImportError as exc:
+        raise FEMError(
+            f"sectionproperties is not available ({exc}); install it with `pip install sectionproperties` "
+            "or use the hand formulas of fem.sections (k = 6/5)."
+        ) from exc
+    # unit modulus: the "modulus-weighted" results are the geometric ones, with nu applied
+    unit = Material("unit", elastic_modulus=1.0, poissons_ratio=nu, yield_strength=1.0, density=1.0, color="grey")
+    if t > 0.0:
+        geometry = rectangular_hollow_section(d=h, b=b, t=t, r_out=0.0, n_r=1, material=unit)
+    else:
+        geometry = rectangular_section(d=h, b=b, material=unit)
+    area = geometry.calculate_area()
+    geometry.create_mesh(mesh_sizes=[area / elements_per_area])
+    analysis = SPSection(geometry)
+    analysis.calculate_geometric_properties()
+    analysis.calculate_warping_properties()
+    i_about_sp_x, i_about_sp_y, _ = analysis.get_eic()
+    shear_sp_x, shear_sp_y = analysis.get_eas()
+    kind = f"box {b:g} x {h:g} x {t:g} m" if t > 0.0 else f"rectangle {b:g} x {h:g} m"
+    return Section(
+        area_m2=float(analysis.get_ea()),
+        iy_m4=float(i_about_sp_x),  # int z^2 dA: our z is sectionproperties' y
+        iz_m4=float(i_about_sp_y),
+        j_m4=float(analysis.get_ej()),
+        shear_area_y_m2=float(shear_sp_x),
+        shear_area_z_m2=float(shear_sp_y),
+        name=f"{kind} (warping analysis)",
+    )
