@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 import cmrobot
-from cmrobot.maps import inertia_map
+from cmrobot.inertia.maps import inertia_map
 
 
 def closed_configurations(robot, grid) -> np.ndarray:

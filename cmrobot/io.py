@@ -8,7 +8,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import InputError
+from cmrobot.errors import InputError
 
 __all__ = ["atomic_path", "ensure_directory", "write_json", "write_text"]
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 import cmrobot
-from cmrobot.inertia import composite_inertia
-from cmrobot.vibration import natural_frequencies, simulate_vibration
+from cmrobot.dynamics.vibration import natural_frequencies, simulate_vibration
+from cmrobot.inertia.composite import composite_inertia
 
 
 def tour(config: str = "D", host_deg=(0.0, 10.0, 40.0, 0.0)) -> dict:

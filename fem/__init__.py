@@ -19,7 +19,7 @@ Modules: :mod:`fem.errors`, :mod:`fem.material`, :mod:`fem.sections`,
 
 Typical use::
 
-    import fem
+    from cmrobot import fem
     f = fem.Frame()
     a = f.add_node(0.0, 0.0, 0.0)
     b = f.add_node(0.5, 0.0, 0.0)
@@ -38,8 +38,8 @@ Typical use::
     metrics = fem.residual_vibration_metrics(res, modal=modes)
 """
 
-from fem.damping import RayleighDamping, rayleigh_ratio
-from fem.elements import (
+from .damping import RayleighDamping, rayleigh_ratio
+from .elements import (
     FORMULATIONS,
     BeamProperties,
     ElementMatrices,
@@ -47,8 +47,8 @@ from fem.elements import (
     local_mass,
     local_stiffness,
 )
-from fem.errors import FEMError, FEMInputError, MechanismError
-from fem.loads import (
+from .errors import FEMError, FEMInputError, MechanismError
+from .loads import (
     HalfSinePulse,
     NodalLoad,
     RectangularPulse,
@@ -56,20 +56,29 @@ from fem.loads import (
     StaticRelease,
     VectorLoad,
 )
-from fem.material import ALUMINIUM_6061_T6, BEARING_STEEL_52100, Material
-from fem.metrics import ResidualVibration, residual_vibration, residual_vibration_metrics
-from fem.modal import ModalResult, modal_analysis
-from fem.model import DOF_NAMES, AssembledSystem, Element, Frame, Hinge, Member, NodalMass, Node
-from fem.orientation import (
+from .material import ALUMINIUM_6061_T6, BEARING_STEEL_52100, Material
+from .metrics import ResidualVibration, residual_vibration, residual_vibration_metrics
+from .modal import ModalResult, modal_analysis
+from .model import (
+    DOF_NAMES,
+    AssembledSystem,
+    Element,
+    Frame,
+    Hinge,
+    Member,
+    NodalMass,
+    Node,
+)
+from .orientation import (
     block_rotation,
     paper_rotation,
     reference_vector_rotation,
     reference_vector_to_roll,
     roll_to_reference_vector,
 )
-from fem.sections import Section, circle, hollow_rectangle, rectangle, tube
-from fem.serialize import frame_from_dict, frame_to_dict
-from fem.transient import METHODS, TransientResult, simulate
+from .sections import Section, circle, hollow_rectangle, rectangle, tube
+from .serialize import frame_from_dict, frame_to_dict
+from .transient import METHODS, TransientResult, simulate
 
 __all__ = [
     "ALUMINIUM_6061_T6",

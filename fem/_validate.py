@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from fem.errors import FEMInputError
+from .errors import FEMInputError
 
 
 def positive(value: Any, name: str, unit: str, hint: str = "") -> float:

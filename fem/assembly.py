@@ -22,13 +22,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
-from fem._threads import blas_threads
-from fem.entities import DOF_NAMES, dof_code, readonly
-from fem.errors import FEMInputError
-from fem.system import DENSE_CHECK_LIMIT, AssembledSystem
+from ._threads import blas_threads
+from .entities import DOF_NAMES, dof_code, readonly
+from .errors import FEMInputError
+from .system import DENSE_CHECK_LIMIT, AssembledSystem
 
 if TYPE_CHECKING:  # pragma: no cover
-    from fem.model import Frame
+    from .model import Frame
 
 __all__ = ["assemble_frame", "constraint_transformation"]
 

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from fem._validate import non_negative, positive
-from fem.errors import FEMInputError
+from ._validate import non_negative, positive
+from .errors import FEMInputError
 
 __all__ = ["RayleighDamping", "rayleigh_ratio"]
 

@@ -52,10 +52,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fem.errors import FEMInputError
-from fem.material import Material
-from fem.orientation import axis_and_length, block_rotation
-from fem.sections import Section
+from .errors import FEMInputError
+from .material import Material
+from .orientation import axis_and_length, block_rotation
+from .sections import Section
 
 __all__ = [
     "FORMULATIONS",
@@ -355,7 +355,7 @@ def element_matrices(
         FEMInputError: On zero length, both orientation inputs given, or bad
             options.
     """
-    from fem.orientation import paper_rotation, reference_vector_rotation
+    from .orientation import paper_rotation, reference_vector_rotation
 
     axis, L = axis_and_length(np.asarray(xi_m, float), np.asarray(xj_m, float))
     if ref_vector is not None and roll_rad is not None:

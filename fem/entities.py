@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fem.elements import BeamProperties, local_mass, local_stiffness
-from fem.errors import FEMInputError
-from fem.orientation import block_rotation
+from .elements import BeamProperties, local_mass, local_stiffness
+from .errors import FEMInputError
+from .orientation import block_rotation
 
 __all__ = ["DOF_NAMES", "Element", "Hinge", "Member", "NodalMass", "Node", "dof_code"]
 

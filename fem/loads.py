@@ -23,8 +23,8 @@ from typing import Union
 
 import numpy as np
 
-from fem._validate import finite, finite_array, non_negative, positive
-from fem.errors import FEMInputError
+from ._validate import finite, finite_array, non_negative, positive
+from .errors import FEMInputError
 
 __all__ = [
     "HalfSinePulse",

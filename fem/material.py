@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from fem._validate import finite, positive
-from fem.errors import FEMInputError
+from ._validate import finite, positive
+from .errors import FEMInputError
 
 __all__ = ["ALUMINIUM_6061_T6", "BEARING_STEEL_52100", "Material"]
 

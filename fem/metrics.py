@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal as ss
 
-from fem._validate import finite, finite_array, positive
-from fem.errors import FEMInputError
+from ._validate import finite, finite_array, positive
+from .errors import FEMInputError
 
 __all__ = ["ResidualVibration", "residual_vibration", "residual_vibration_metrics"]
 

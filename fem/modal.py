@@ -20,9 +20,9 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
-from fem._threads import blas_threads
-from fem.errors import FEMError, FEMInputError
-from fem.model import AssembledSystem
+from ._threads import blas_threads
+from .errors import FEMError, FEMInputError
+from .system import AssembledSystem
 
 __all__ = ["DENSE_LIMIT", "ModalResult", "modal_analysis"]
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.signal as ss
 
-from fem.errors import FEMInputError
-from fem.newmark import newmark_constants
+from .errors import FEMInputError
+from .newmark import newmark_constants
 
 __all__ = ["modal_response", "modal_step_matrices"]
 

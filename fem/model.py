@@ -13,15 +13,15 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from fem._validate import finite_array, non_negative, unit_vector
-from fem.elements import FORMULATIONS, TORSIONAL_INERTIA_OPTIONS, BeamProperties
-from fem.entities import DOF_NAMES, Element, Hinge, Member, NodalMass, Node, dof_code
-from fem.entities import readonly as _readonly
-from fem.errors import FEMInputError
-from fem.material import Material
-from fem.orientation import paper_rotation, reference_vector_rotation
-from fem.sections import Section
-from fem.system import AssembledSystem
+from ._validate import finite_array, non_negative, unit_vector
+from .elements import FORMULATIONS, TORSIONAL_INERTIA_OPTIONS, BeamProperties
+from .entities import DOF_NAMES, Element, Hinge, Member, NodalMass, Node, dof_code
+from .entities import readonly as _readonly
+from .errors import FEMInputError
+from .material import Material
+from .orientation import paper_rotation, reference_vector_rotation
+from .sections import Section
+from .system import AssembledSystem
 
 __all__ = [
     "DOF_NAMES",
@@ -409,7 +409,7 @@ class Frame:
 
         See :func:`fem.assembly.assemble_frame` for the arguments.
         """
-        from fem.assembly import assemble_frame
+        from .assembly import assemble_frame
 
         return assemble_frame(
             self, check=check, allow_free_modes=allow_free_modes, mechanism_rtol=mechanism_rtol

@@ -14,7 +14,7 @@ import scipy.sparse.linalg as spla
 from scipy.linalg.lapack import dpbtrs
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from fem.errors import FEMError, FEMInputError
+from .errors import FEMError, FEMInputError
 
 __all__ = ["newmark_constants", "newmark_full"]
 

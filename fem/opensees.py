@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from fem.errors import FEMError
-from fem.model import DOF_NAMES, Frame
+from .entities import DOF_NAMES
+from .errors import FEMError
+from .model import Frame
 
 __all__ = ["build_opensees", "opensees_frequencies_hz", "opensees_newmark", "require_opensees"]
 

@@ -45,8 +45,8 @@ import math
 
 import numpy as np
 
-from fem._validate import finite, finite_array
-from fem.errors import FEMInputError
+from ._validate import finite, finite_array
+from .errors import FEMInputError
 
 __all__ = [
     "VERTICAL_TOLERANCE",

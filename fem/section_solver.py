@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import functools
 
-from fem._validate import positive
-from fem.errors import FEMError, FEMInputError
-from fem.sections import Section
+from ._validate import positive
+from .errors import FEMError, FEMInputError
+from .sections import Section
 
 __all__ = ["DEFAULT_ELEMENTS_PER_AREA", "warping_rectangle"]
 
@@ -85,7 +85,10 @@ def _solve(b: float, h: float, t: float, nu: float, elements_per_area: int) -> S
     try:
         from sectionproperties.analysis import Section as SPSection
         from sectionproperties.pre import Material
-        from sectionproperties.pre.library import rectangular_hollow_section, rectangular_section
+        from sectionproperties.pre.library import (
+            rectangular_hollow_section,
+            rectangular_section,
+        )
     except ImportError as exc:
         raise FEMError(
             f"sectionproperties is not available ({exc}); install it with `pip install sectionproperties` "

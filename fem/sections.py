@@ -36,8 +36,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from fem._validate import positive
-from fem.errors import FEMInputError
+from ._validate import positive
+from .errors import FEMInputError
 
 __all__ = [
     "DEFAULT_SHEAR_FACTOR",

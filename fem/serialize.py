@@ -41,10 +41,11 @@ from typing import Any
 
 import numpy as np
 
-from fem.errors import FEMInputError
-from fem.material import Material
-from fem.model import DOF_NAMES, Frame
-from fem.sections import Section
+from .entities import DOF_NAMES
+from .errors import FEMInputError
+from .material import Material
+from .model import Frame
+from .sections import Section
 
 __all__ = ["SCHEMA", "frame_from_dict", "frame_to_dict"]
 

@@ -21,9 +21,9 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from fem._validate import finite_array
-from fem.entities import DOF_NAMES, dof_code
-from fem.errors import FEMError, FEMInputError, MechanismError
+from ._validate import finite_array
+from .entities import DOF_NAMES, dof_code
+from .errors import FEMError, FEMInputError, MechanismError
 
 __all__ = ["DENSE_CHECK_LIMIT", "AssembledSystem"]
 

@@ -41,15 +41,16 @@ from typing import Sequence
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from fem._threads import blas_threads
-from fem._validate import finite_array, positive
-from fem.damping import RayleighDamping
-from fem.errors import FEMError, FEMInputError
-from fem.loads import NodalLoad, StaticRelease, VectorLoad
-from fem.modal import ModalResult, modal_analysis
-from fem.modal_integration import modal_response, modal_step_matrices
-from fem.model import DOF_NAMES, AssembledSystem, dof_code
-from fem.newmark import newmark_full
+from ._threads import blas_threads
+from ._validate import finite_array, positive
+from .damping import RayleighDamping
+from .entities import DOF_NAMES, dof_code
+from .errors import FEMError, FEMInputError
+from .loads import NodalLoad, StaticRelease, VectorLoad
+from .modal import ModalResult, modal_analysis
+from .modal_integration import modal_response, modal_step_matrices
+from .newmark import newmark_full
+from .system import AssembledSystem
 
 __all__ = ["METHODS", "TransientResult", "modal_step_matrices", "simulate"]
 

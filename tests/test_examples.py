@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import cmrobot
-from cmrobot.inertia import composite_inertia
+from cmrobot.inertia.composite import composite_inertia
 
 
 def load_example(name: str):

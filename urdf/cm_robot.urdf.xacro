@@ -5,7 +5,7 @@
      C = B + chain C (big-arm motor moved from A2 to C1, eq. 3; it drives the big arm's tail A6A5);
      D = C + chain D (end motor moved from A13 to D1, eq. 4).
      args: config (A|B|C|D), params (path of a YAML parameter file, see
-     urdf/params/default.yaml; cmrobot.params resolves the derived "null" entries).
+     urdf/params/default.yaml; cmrobot.rigid.params resolves the derived "null" entries).
      The <cmrobot> element declares the actuated joints theta1..theta4, the loop cuts
      (pairs of frames + type), the joint couplings and the host-angle map. -->
 <robot name="cm_robot" xmlns:xacro="http://www.ros.org/wiki/xacro">

@@ -1,6 +1,6 @@
 """3-D views of the beam frame in Meshcat: animated mode shapes and responses.
 
-The beam frame of a :class:`cmrobot.beam_model.BeamModel` is drawn as one thin magenta
+The beam frame of a :class:`cmrobot.bridge.beam_model.BeamModel` is drawn as one thin magenta
 tube per element (node ``i`` to node ``j``) and a grey line drawing of the undeformed
 frame, optionally inside a translucent copy of the robot's URDF visuals at the same pose
 (:func:`viz.show_pose`). A mode shape is animated with ``meshcat.animation.Animation``:
@@ -94,7 +94,7 @@ def mode_translations(modes, mode_index: int = 0) -> np.ndarray:
     """Nodal translations of one mode shape, as stored (arbitrary normalisation).
 
     Args:
-        modes: A :class:`cmrobot.vibration.ModesResult`.
+        modes: A :class:`cmrobot.dynamics.vibration.ModesResult`.
         mode_index: Mode number, 0-based (0 = lowest frequency).
 
     Returns:
@@ -115,7 +115,7 @@ def mode_node_positions(modes, mode_index: int = 0, scale_m: float = 0.15, phase
     ``cos(phase_rad)``.
 
     Args:
-        modes: A :class:`cmrobot.vibration.ModesResult`.
+        modes: A :class:`cmrobot.dynamics.vibration.ModesResult`.
         mode_index: Mode number, 0-based.
         scale_m: Largest nodal translation [m] (at phase 0).
         phase_rad: Phase of the oscillation [rad].
@@ -288,7 +288,7 @@ def show_beam_mode(
     playing (and with ``play=False``) the frame shows phase 0, the largest deflection.
 
     Args:
-        modes: A :class:`cmrobot.vibration.ModesResult` (``modes.beam``, ``modes.modal``).
+        modes: A :class:`cmrobot.dynamics.vibration.ModesResult` (``modes.beam``, ``modes.modal``).
         mode_index: Mode number, 0-based (0 = lowest natural frequency).
         vis: An existing ``meshcat.Visualizer``; default: start one on 127.0.0.1 with
             :func:`viz.start_visualizer` (stop it with :func:`viz.close_visualizer`).
@@ -352,7 +352,7 @@ def show_beam_response(
     """Animate a nodal displacement history of the beam frame in Meshcat.
 
     Args:
-        beam: The :class:`cmrobot.beam_model.BeamModel` the history belongs to.
+        beam: The :class:`cmrobot.bridge.beam_model.BeamModel` the history belongs to.
         displacements_m: (n_t, 6 n_nodes) full DOF history (ux, uy, uz, rx, ry, rz per node,
             world axes; rotations ignored) or (n_t, n_nodes, 3) translations [m].
         t_s: (n_t,) increasing sample times [s].
@@ -420,7 +420,7 @@ def beam_mode_html(modes, mode_index: int = 0, **show_kwargs) -> str:
     its top left give the configuration, the mode number (1-based) and its frequency [Hz].
 
     Args:
-        modes: A :class:`cmrobot.vibration.ModesResult`.
+        modes: A :class:`cmrobot.dynamics.vibration.ModesResult`.
         mode_index: Mode number, 0-based.
         **show_kwargs: Passed to :func:`show_beam_mode` (not ``vis``).
     """

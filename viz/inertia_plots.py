@@ -37,7 +37,7 @@ def plot_inertia_map(imap, axes=None):
     """Two panels (Jx, Jz) of one configuration: filled contours with contour lines.
 
     Args:
-        imap: A :class:`cmrobot.maps.InertiaMap`.
+        imap: A :class:`cmrobot.inertia.maps.InertiaMap`.
         axes: Two matplotlib axes; a new 1 x 2 figure when omitted.
     """
     import matplotlib.pyplot as plt

@@ -61,7 +61,7 @@ def plot_responses(results, axes=None, title: bool = True):
     """Y and Z displacement of the end point A13 [mm] against time [s], configurations overlaid.
 
     Args:
-        results: :class:`cmrobot.vibration.VibrationResult` objects: a sequence (labelled
+        results: :class:`cmrobot.dynamics.vibration.VibrationResult` objects: a sequence (labelled
             by their ``config``) or a mapping label -> result.
         axes: Two matplotlib axes (Y, Z); a new 2 x 1 figure when omitted.
         title: Title each panel and the figure.
@@ -191,7 +191,7 @@ def metrics_table_markdown(results) -> str:
     number (1-based). A line after the table states the attenuation threshold.
 
     Args:
-        results: :class:`cmrobot.vibration.VibrationResult` objects: a sequence (rows
+        results: :class:`cmrobot.dynamics.vibration.VibrationResult` objects: a sequence (rows
             labelled by ``config``) or a mapping label -> result.
 
     Returns:

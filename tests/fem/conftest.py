@@ -1,7 +1,6 @@
 """Shared fixtures for the fem test-suite.
 
-Makes the repository root importable (so ``import fem`` works however
-pytest is configured) and provides:
+Provides:
 
 * ``timoshenko_cf`` — analytic natural frequencies of a clamped–free
   Timoshenko beam (shear + rotary inertia) from the 4×4 boundary-condition
@@ -14,18 +13,12 @@ pytest is configured) and provides:
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-import fem  # noqa: E402
+from cmrobot import fem
 
 
 def timoshenko_clamped_free_omegas(E, G, rho, A, I, shear_factor, L, n_roots=3):

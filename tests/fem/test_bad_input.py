@@ -2,7 +2,7 @@
 
 import pytest
 
-import fem
+from cmrobot import fem
 
 MAT = fem.ALUMINIUM_6061_T6
 SEC = fem.rectangle(0.02, 0.03)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-import fem
+from cmrobot import fem
 
 MAT = fem.Material(E_pa=70e9, G_pa=26e9, rho_kgm3=2700.0)
 # Iy != Iz and unequal shear areas (as a thin box has), so that each bending plane must

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-import fem
+from cmrobot import fem
 
 
 def test_rayleigh_targets_reproduced():

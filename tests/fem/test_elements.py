@@ -3,10 +3,10 @@
 
 import numpy as np
 import pytest
+from cmrobot.fem.elements import BeamProperties, local_mass, local_stiffness
 from numpy.testing import assert_allclose
 
-import fem
-from fem.elements import BeamProperties, local_mass, local_stiffness
+from cmrobot import fem
 
 MAT = fem.Material(E_pa=70e9, G_pa=26e9, rho_kgm3=2700.0)
 _RECT = fem.rectangle(0.03, 0.05)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-import fem
+from cmrobot import fem
 
 MAT = fem.ALUMINIUM_6061_T6
 
@@ -148,7 +148,7 @@ def test_bar_on_torsional_spring_frequency_hand_formula():
     f.add_member(s_, tip, 4, light, sec)
     f.add_mass(tip, m_tip)
     m = fem.modal_analysis(f.assemble(), 1)
-    EI, GA = light.E_pa * sec.iz_m4, light.G_pa * sec.area_m2
+    EI = light.E_pa * sec.iz_m4
     k_tip = 1.0 / (L**2 / k_rot + L**3 / (3 * EI) + L / (light.G_pa * sec.shear_area_y_m2))
     assert_allclose(m.omega_rad_s[0], math.sqrt(k_tip / m_tip), rtol=1e-7)
 
@@ -230,7 +230,7 @@ def test_chained_hinges_about_two_axes():
 
 
 def test_mechanism_check_sparse_path(monkeypatch):
-    import fem.system as system
+    import cmrobot.fem.system as system
     monkeypatch.setattr(system, "DENSE_CHECK_LIMIT", 5)
     f = fem.Frame()
     a, b = f.add_node(0, 0, 0), f.add_node(1.0, 0, 0)

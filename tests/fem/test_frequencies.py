@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-import fem
+from cmrobot import fem
 
 MAT = fem.ALUMINIUM_6061_T6
 EB_ROOTS = np.array([1.8751040687, 4.6940911330, 7.8547574382])  # beta_n L of a clamped-free EB beam

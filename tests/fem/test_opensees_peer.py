@@ -26,7 +26,7 @@ except Exception as exc:  # ImportError, or OSError when the system BLAS/LAPACK 
     pytest.skip(f"openseespy cannot be imported ({exc!r}); the peer comparison needs openseespy and a "
                 "system BLAS/LAPACK (libblas3, liblapack3)", allow_module_level=True)
 
-import fem
+from cmrobot import fem
 
 AL = fem.ALUMINIUM_6061_T6
 
@@ -58,7 +58,7 @@ def build_frame(*, hinge, torsional_inertia="torsion_constant"):
 
 def to_opensees(frame, damping=None):
     """Rebuild ``frame`` in OpenSees (node/element tags = index + 1) with the project's builder."""
-    from fem.opensees import build_opensees
+    from cmrobot.fem.opensees import build_opensees
 
     build_opensees(frame, damping)
 
@@ -164,7 +164,7 @@ def test_newmark_history_matches_opensees_with_hinge_and_rayleigh():
 def test_eccentric_mass_matches_opensees_rigid_link():
     """An offset body (our coupled 6x6 block) against OpenSees' mass on its own node tied by a
     ``rigidLink beam``: the same rigid-body kinematics, two implementations."""
-    from fem.opensees import opensees_frequencies_hz
+    from cmrobot.fem.opensees import opensees_frequencies_hz
 
     frame, tip = build_frame(hinge=True)
     frame.add_mass(tip, 2.5, inertia_kgm2=(4e-3, 2e-3, 3e-3), offset_m=(0.05, -0.02, -0.08))

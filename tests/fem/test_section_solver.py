@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import pytest
+from cmrobot.fem.sections import rectangle_torsion_constant
 from numpy.testing import assert_allclose
 
-import fem
-from fem.sections import rectangle_torsion_constant
+from cmrobot import fem
 
 pytest.importorskip("sectionproperties", reason="the warping-function solver needs sectionproperties")
 
-from fem.section_solver import warping_rectangle  # noqa: E402
+from cmrobot.fem.section_solver import warping_rectangle  # noqa: E402
 
 
 def cowper_thin_box_k(*, depth: float, width: float, nu: float = 0.0) -> float:

@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from cmrobot.fem.sections import rectangle_torsion_constant
 from numpy.testing import assert_allclose
 from scipy.special import zeta
 
-import fem
-from fem.sections import rectangle_torsion_constant
+from cmrobot import fem
 
 
 def test_rectangle_area_and_moments_exact():

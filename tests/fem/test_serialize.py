@@ -5,7 +5,7 @@ import json
 import pytest
 from numpy.testing import assert_allclose
 
-import fem
+from cmrobot import fem
 
 
 def test_round_trip_rebuilds_identical_matrices(make_frame):

@@ -8,7 +8,7 @@ import scipy.linalg as sla
 from numpy.testing import assert_allclose
 from scipy.integrate import trapezoid
 
-import fem
+from cmrobot import fem
 
 MAT = fem.ALUMINIUM_6061_T6
 
@@ -242,7 +242,7 @@ def test_other_bad_transient_input():
 
 
 def test_modal_step_matrices_match_scipy_expm_all_damping_regimes():
-    from fem.modal_integration import modal_step_matrices
+    from cmrobot.fem.modal_integration import modal_step_matrices
     dt = 1e-4
     w = np.array([0.0, 0.0, 3.0, 60.0, 800.0, 5e3, 2e4, 1e5, 1e6])   # rad/s; omega*dt up to 100
     for zeta in (0.0, 0.02, 1.0, 3.0):
@@ -258,7 +258,7 @@ def test_modal_step_matrices_match_scipy_expm_all_damping_regimes():
 
 
 def test_lfilter_evaluation_equals_direct_recursion():
-    from fem.modal_integration import _modal_histories, modal_step_matrices
+    from cmrobot.fem.modal_integration import _modal_histories, modal_step_matrices
     rng = np.random.default_rng(5)
     k = np.array([0.0, 4.0e2, 3.0e5, 2.0e9])
     c = np.array([0.5, 1.0, 30.0, 9.0e4])

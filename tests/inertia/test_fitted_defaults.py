@@ -10,8 +10,15 @@ import numpy as np
 from scipy.stats import spearmanr
 
 import cmrobot
-from cmrobot.fit_inertia import PAPER_RANGES_KGM2, PAPER_TABLE5_PERCENT, evaluate, fit_inertia, residuals
-from cmrobot.maps import inertia_map
+import cmrobot.rigid.params
+from cmrobot.inertia.fit import (
+    PAPER_RANGES_KGM2,
+    PAPER_TABLE5_PERCENT,
+    evaluate,
+    fit_inertia,
+    residuals,
+)
+from cmrobot.inertia.maps import inertia_map
 
 REPORT = Path(__file__).resolve().parents[2] / "docs" / "fit_inertia.json"
 #: Tolerances the fit reached (docs/fit_inertia.md): largest |model - paper|.
@@ -74,12 +81,12 @@ def test_fit_is_reproducible_and_improves_on_its_start():
 
 
 def test_fit_inertia_cli_writes_a_loadable_parameter_file(tmp_path, capsys):
-    from cmrobot.__main__ import main
+    from cmrobot.cli.main import main
 
     out, report = tmp_path / "fitted.yaml", tmp_path / "fit.md"
     assert main(["fit-inertia", "--grid", "3", "--sobol", "2", "--starts", "1", "--max-evaluations", "2", "-o", str(out),
                  "--report", str(report), "--quiet"]) == 0
-    fitted = cmrobot.params.load_params_file(out)
+    fitted = cmrobot.rigid.params.load_params_file(out)
     assert fitted["lev_rod1_length_m"] is None  # the parallelograms stay ideal (derived sides)
     robot = cmrobot.load("D", **fitted)
     assert robot.solve(np.radians([0, 10, 40, 0]), host=True).residual_m <= 1e-10

@@ -8,7 +8,7 @@ import pytest
 import yourdfpy
 
 import cmrobot
-from cmrobot.inertia import composite_inertia
+from cmrobot.inertia.composite import composite_inertia
 
 ROD_URDF = """<robot name="rod_and_mass">
   <link name="base"/>

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import cmrobot
-from cmrobot.__main__ import main
-from cmrobot.inertia import composite_inertia
-from cmrobot.maps import compare_maps, inertia_map
+from cmrobot.cli.main import main
+from cmrobot.inertia.composite import composite_inertia
+from cmrobot.inertia.maps import compare_maps, inertia_map
 
 
 def test_map_values_equal_single_pose_inertia(any_robot):

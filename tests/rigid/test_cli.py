@@ -9,7 +9,7 @@ import pytest
 import yourdfpy
 
 import cmrobot
-from cmrobot.__main__ import get_argument_parser, main
+from cmrobot.cli.main import get_argument_parser, main
 
 
 def test_help_explains_units_and_conventions(capsys):

@@ -10,6 +10,7 @@ import pinocchio as pin
 import pytest
 
 import cmrobot
+import cmrobot.rigid.workspace
 
 TOL_M = 1e-10
 rng = np.random.default_rng(20261213)
@@ -17,7 +18,7 @@ rng = np.random.default_rng(20261213)
 
 def host_samples(n: int = 40) -> np.ndarray:
     """Random host angles [rad] inside the workspace, plus the four corners."""
-    lim = np.radians(cmrobot.workspace.PAPER_HOST_LIMITS_DEG)
+    lim = np.radians(cmrobot.rigid.workspace.PAPER_HOST_LIMITS_DEG)
     random = lim[:, 0] + rng.random((n, 4)) * (lim[:, 1] - lim[:, 0])
     corners = np.array([[0.0, a, b, 0.0] for a in lim[1] for b in lim[2]])
     return np.vstack([random, corners])
@@ -223,7 +224,7 @@ def test_continuation_is_independent_of_the_path(any_robot):
 
 
 def test_vectorised_frame_positions_match_pinocchio(any_robot):
-    from cmrobot.batch import BatchFramePositions
+    from cmrobot.rigid.batch import BatchFramePositions
 
     model = any_robot.model
     frames = [model.getFrameId(n) for n in any_robot.point_names()]

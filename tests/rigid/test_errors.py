@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import cmrobot
+import cmrobot.io
 from cmrobot.io import write_text
 
 

@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import cmrobot
-from cmrobot.beam_model import build_beam_model
-from cmrobot.inertia import composite_inertia
-from cmrobot.vibration import natural_frequencies
+from cmrobot.bridge.beam_model import build_beam_model
+from cmrobot.dynamics.vibration import natural_frequencies
+from cmrobot.inertia.composite import composite_inertia
 
 #: Host poses [deg]: the pose of the paper's Section VI, workspace corners, a yawed pose.
 POSES_DEG = [(0, 10, 40, 0), (0, -7.49, 18.03, 0), (0, 37.4, 70, 0), (35, 20, 50, 25)]

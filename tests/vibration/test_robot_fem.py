@@ -9,11 +9,15 @@ import numpy as np
 import pytest
 
 import cmrobot
-import fem
-from cmrobot.__main__ import main
-from cmrobot.beam_model import build_beam_model
-from cmrobot.fit_vibration import Reference, fit_vibration, load_reference_csv
-from cmrobot.vibration import Excitation, natural_frequencies, simulate_vibration
+from cmrobot import fem
+from cmrobot.bridge.beam_model import build_beam_model
+from cmrobot.cli.main import main
+from cmrobot.dynamics.fit import Reference, fit_vibration, load_reference_csv
+from cmrobot.dynamics.vibration import (
+    Excitation,
+    natural_frequencies,
+    simulate_vibration,
+)
 
 HOST = np.radians([0.0, 10.0, 40.0, 0.0])
 
@@ -71,7 +75,7 @@ def test_frame_export_rebuilds_the_same_model(posed, tmp_path):
 
 def test_opensees_agrees_on_the_robot_model(posed):
     pytest.importorskip("openseespy.opensees", reason="OpenSeesPy (and the system BLAS) not installed", exc_type=ImportError)
-    from fem.opensees import opensees_frequencies_hz, opensees_newmark
+    from cmrobot.fem.opensees import opensees_frequencies_hz, opensees_newmark
 
     robot, pose = posed["D"]
     beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"], torsional_inertia="torsion_constant")
@@ -201,7 +205,7 @@ def test_member_sections_come_from_the_warping_analysis(posed):
     """The big arm's box gets the two shear areas of the warping analysis (verified against
     Cowper's thin-wall theory in tests/fem/test_section_solver.py), in-plane along the
     link's z and lateral along the pin; the hand formulas (k = 6/5) remain as a check."""
-    from fem.section_solver import warping_rectangle
+    from cmrobot.fem.section_solver import warping_rectangle
 
     robot, pose = posed["D"]
     p = robot.params

@@ -15,31 +15,12 @@ import re
 import shutil
 import socket
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import cmrobot
-
-# This folder is named "viz" and has no __init__.py. Under pytest's default "prepend"
-# import mode tests/ is put on sys.path (for tests/conftest.py), so a plain "import viz"
-# can find tests/viz as a *namespace* package and shadow the real one (an editable
-# install's finder runs after the path finder). The project uses --import-mode=importlib,
-# which leaves sys.path alone; for the other modes: a regular package anywhere on sys.path
-# wins over namespace portions, so the repository is appended to sys.path and a namespace
-# "viz" that may already have been imported is dropped.
-_REPO = str(Path(__file__).resolve().parents[2])
-if _REPO not in sys.path:
-    sys.path.append(_REPO)
-if "viz" in sys.modules and getattr(sys.modules["viz"], "__file__", None) is None:
-    for _name in [m for m in sys.modules if m == "viz" or m.startswith("viz.")]:
-        del sys.modules[_name]
-import viz  # noqa: E402
-
-_TESTS = Path(__file__).resolve().parent
-assert getattr(viz, "__file__", None) and Path(viz.__file__).resolve().parent != _TESTS, "tests/viz shadows the viz package"
 
 #: Host angles [deg] of the test pose (inside the workspace of every configuration).
 HOST_DEG = (0.0, 10.0, 40.0, 0.0)

@@ -16,10 +16,10 @@ import re
 
 import numpy as np
 import pytest
+from cmrobot.viz import beam_view, meshcat_view
 
-import viz
-from viz import beam_view, meshcat_view
-from cmrobot.vibration import natural_frequencies
+from cmrobot import viz
+from cmrobot.dynamics.vibration import natural_frequencies
 
 N_MODES = 4
 

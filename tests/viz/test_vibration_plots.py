@@ -11,10 +11,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from cmrobot.viz import vibration_plots as vp  # noqa: E402
+from cmrobot.viz.files import save_figure  # noqa: E402
 
-from cmrobot.vibration import Excitation, simulate_vibration  # noqa: E402
-from viz import vibration_plots as vp  # noqa: E402
-from viz.files import save_figure  # noqa: E402
+from cmrobot.dynamics.vibration import Excitation, simulate_vibration  # noqa: E402
 
 CONFIGS = ("A", "D")
 
@@ -110,7 +110,7 @@ def _number(cell: str) -> float:
 def test_metrics_table_matches_the_metrics(results, robot_pose):
     # a third result that settles within its record: a release with strong damping
     robot, pose = robot_pose("D")
-    import fem
+    from cmrobot import fem
 
     settled = simulate_vibration(robot, pose, excitation=Excitation(kind="release"), t_end_s=0.4, dt_s=2e-4,
                                  damping=fem.RayleighDamping.from_ratios(5.0, 0.15, 60.0, 0.15))

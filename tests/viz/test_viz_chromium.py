@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import viz
+from cmrobot import viz
 
 
 def colour_masks(img: np.ndarray) -> dict[str, np.ndarray]:

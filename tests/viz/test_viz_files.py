@@ -9,7 +9,7 @@ import pytest
 from matplotlib.figure import Figure
 
 import cmrobot
-import viz
+from cmrobot import viz
 
 
 def _figure():

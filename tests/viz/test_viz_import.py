@@ -5,11 +5,8 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from pathlib import Path
 
-import viz
-
-REPO = Path(__file__).resolve().parents[2]
+from cmrobot import viz
 
 
 def test_all_is_sorted_and_resolves():
@@ -28,14 +25,15 @@ def test_unknown_attribute_raises_attribute_error():
         raise AssertionError("viz.no_such_function did not raise")
 
 
-def test_import_has_no_side_effects():
+def test_import_has_no_side_effects(tmp_path):
     code = (
-        "import sys, json, viz\n"
-        "mods = [m for m in ('meshcat', 'zmq', 'matplotlib', 'matplotlib.pyplot', 'pinocchio.visualize', 'viz.meshcat_view', 'viz.schematic') if m in sys.modules]\n"
-        "import viz.meshcat_view\n"
-        "print(json.dumps({'loaded': mods, 'servers': len(viz.meshcat_view._SERVERS)}))\n"
+        "import sys, json\n"
+        "from cmrobot import viz\n"
+        "mods = [m for m in ('meshcat', 'zmq', 'matplotlib', 'matplotlib.pyplot', 'pinocchio', 'cmrobot.viz.meshcat_view', 'cmrobot.viz.schematic') if m in sys.modules]\n"
+        "import cmrobot.viz.meshcat_view\n"
+        "print(json.dumps({'loaded': mods, 'servers': len(cmrobot.viz.meshcat_view._SERVERS)}))\n"
     )
-    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=60, check=True)
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60, check=True)
     report = json.loads(out.stdout.strip().splitlines()[-1])
     assert report == {"loaded": [], "servers": 0}
     assert "visualizer" not in out.stdout.lower()  # no "You can open the visualizer" banner: no server

@@ -12,9 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cmrobot.viz import meshcat_view
 
-import viz
-from viz import meshcat_view
+from cmrobot import viz
+
 
 def _port(url: str) -> int:
     return int(re.search(r":(\d+)(/|$)", url).group(1))
@@ -86,15 +87,14 @@ def test_export_static_html_is_atomic(tmp_path, robot_pose, server_children):
     assert not meshcat_view._SERVERS and not server_children()
 
 
-def test_server_exits_when_its_parent_dies():
+def test_server_exits_when_its_parent_dies(tmp_path):
     """A parent killed without cleanup (os._exit skips atexit) does not leave the server running."""
     import subprocess
     import sys
     import time
 
-    code = "import os, viz\nv = viz.start_visualizer(quiet=True)\nprint(v.window.server_proc.pid, flush=True)\nos._exit(0)\n"
-    repo = Path(viz.__file__).resolve().parent.parent
-    out = subprocess.run([sys.executable, "-c", code], cwd=repo, capture_output=True, text=True, timeout=60, check=True)
+    code = "import os\nfrom cmrobot import viz\nv = viz.start_visualizer(quiet=True)\nprint(v.window.server_proc.pid, flush=True)\nos._exit(0)\n"
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60, check=True)
     pid = int(out.stdout.split()[-1])
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline:

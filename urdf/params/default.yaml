@@ -1,5 +1,5 @@
 # Fitted by `cmrobot fit-inertia --grid 21 --sobol 64 --starts 2 --max-evaluations 150 --seed 2021` (cost 0.14158).
-# Free parameters and bounds: cmrobot/fit_inertia.py FIT_BOUNDS; report: docs/fit_inertia.md.
+# Free parameters and bounds: cmrobot/inertia/fit.py FIT_BOUNDS; report: docs/fit_inertia.md.
 # cmrobot parameter file: SI units (m, kg, Pa, kg/m^3), angles in deg; null = derived.
 pedestal_height_m: 0.32216136972797926  # floor to the yaw pair A1
 column_height_m: 0.49607288866333477  # A1 to the shoulder A2 (vertical column)

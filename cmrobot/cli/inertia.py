@@ -11,12 +11,18 @@ from pathlib import Path
 
 import numpy as np
 
-from .cli_rigid import add_model_arguments, add_pose_arguments, load_robot, parse_config_list, solve_pose
-from .errors import InputError
-from .inertia import composite_inertia, parse_point
-from .io import ensure_directory, write_json, write_text
-from .loader import load_urdf
-from .maps import compare_maps, comparison_markdown, inertia_map
+from cmrobot.cli.common import (
+    add_model_arguments,
+    add_pose_arguments,
+    load_robot,
+    parse_config_list,
+    solve_pose,
+)
+from cmrobot.errors import InputError
+from cmrobot.inertia.composite import composite_inertia, parse_point
+from cmrobot.inertia.maps import compare_maps, comparison_markdown, inertia_map
+from cmrobot.io import ensure_directory, write_json, write_text
+from cmrobot.rigid.loader import load_urdf
 
 __all__ = ["add_commands", "write_map_csv"]
 
@@ -58,7 +64,7 @@ def _cmd_inertia(args) -> int:
 
 def _generic_map(args, out: Path) -> int:
     """Map Jx, Jz of any URDF over two of its joints (others at 0)."""
-    from .generic_map import joint_grid_map
+    from cmrobot.inertia.generic_map import joint_grid_map
 
     joints = [j.strip() for j in (args.joints or "").split(",") if j.strip()]
     if len(joints) != 2:
@@ -66,9 +72,43 @@ def _generic_map(args, out: Path) -> int:
     robot = load_urdf(args.urdf)
     result = joint_grid_map(robot, joints, args.grid, about_point_m=_point(args.about_point), progress=not args.quiet)
     stem = Path(args.urdf).stem
-    result.write(out, stem)
+    _write_joint_grid_map(result, out, stem)
     print(f"wrote {out}/inertia_{stem}.csv, inertia_{stem}.png, summary_{stem}.json", file=sys.stderr)
     return 0
+
+
+def _write_joint_grid_map(result, out: Path, stem: str) -> None:
+    """inertia_<stem>.csv, inertia_<stem>.png and summary_<stem>.json in ``out`` (atomic)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cmrobot.viz import save_figure
+
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    j1, j2 = result.joints
+    writer.writerow((f"{j1}_deg", f"{j2}_deg", "Jx_kgm2", "Jz_kgm2"))
+    for i, a in enumerate(np.degrees(result.axis1_rad)):
+        for j, b in enumerate(np.degrees(result.axis2_rad)):
+            writer.writerow([repr(float(v)) for v in (a, b, result.Jx_kgm2[i, j], result.Jz_kgm2[i, j])])
+    write_text(out / f"inertia_{stem}.csv", buffer.getvalue())
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    x, y = np.degrees(result.axis1_rad), np.degrees(result.axis2_rad)
+    for ax, name, values in zip(axes, ("Jx", "Jz"), (result.Jx_kgm2, result.Jz_kgm2)):
+        filled = ax.contourf(x, y, values.T, 20, cmap="viridis")
+        ax.contour(x, y, values.T, filled.levels[::4], colors="k", linewidths=0.6)
+        fig.colorbar(filled, ax=ax, label=f"{name} [kg m$^2$]")
+        ax.set_xlabel(f"{j1} [deg]")
+        ax.set_ylabel(f"{j2} [deg]")
+        ax.set_title(f"{result.robot_name}: {name}")
+    save_figure(fig, out / f"inertia_{stem}.png")
+    plt.close(fig)
+    stats = {name: {"mean": float(v.mean()), "max": float(v.max()), "min": float(v.min())}
+             for name, v in (("Jx", result.Jx_kgm2), ("Jz", result.Jz_kgm2))}
+    write_json(out / f"summary_{stem}.json", {"robot": result.robot_name, "joints": list(result.joints),
+                                              "about_point_m": result.about_point_m.tolist(), "units": "kg m^2, deg", **stats})
 
 
 def _cmd_inertia_map(args) -> int:
@@ -77,8 +117,12 @@ def _cmd_inertia_map(args) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from viz import save_figure
-    from viz import plot_comparison, plot_inertia_map, plot_inertia_overview
+    from cmrobot.viz import (
+        plot_comparison,
+        plot_inertia_map,
+        plot_inertia_overview,
+        save_figure,
+    )
 
     out = ensure_directory(args.out)
     if args.urdf:
@@ -122,8 +166,8 @@ def _cmd_inertia_map(args) -> int:
 
 
 def _cmd_fit_inertia(args) -> int:
-    from .fit_inertia import fit_inertia
-    from .params import format_params_yaml, resolve_params
+    from cmrobot.inertia.fit import fit_inertia
+    from cmrobot.rigid.params import format_params_yaml, resolve_params
 
     bar = None
     if not args.quiet:
@@ -145,7 +189,7 @@ def _cmd_fit_inertia(args) -> int:
         fitted[name] = None
     header = (f"Fitted by `cmrobot fit-inertia --grid {args.grid} --sobol {args.sobol} --starts {args.starts} "
               f"--max-evaluations {args.max_evaluations} --seed {args.seed}` (cost {report.cost:.6g}).\n"
-              "Free parameters and bounds: cmrobot/fit_inertia.py FIT_BOUNDS; report: docs/fit_inertia.md.")
+              "Free parameters and bounds: cmrobot/inertia/fit.py FIT_BOUNDS; report: docs/fit_inertia.md.")
     write_text(args.output, format_params_yaml(fitted, header))
     markdown = report.markdown()
     if args.report:

@@ -9,84 +9,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .build import CONFIGURATIONS, check_config, compile_urdf
-from .errors import InputError
-from .io import ensure_directory, write_text
-from .loader import load
-from .params import load_params_file
+from cmrobot.cli.common import (
+    add_model_arguments,
+    add_pose_arguments,
+    load_robot,
+    model_overrides,
+    parse_angles_deg,
+    parse_config_list,
+    pose_report,
+    solve_pose,
+)
+from cmrobot.io import ensure_directory, write_text
+from cmrobot.rigid.build import compile_urdf
 
-__all__ = ["add_commands", "add_model_arguments", "load_robot", "model_overrides", "parse_angles_deg", "parse_config_list", "pose_report"]
-
-
-def parse_angles_deg(text: str, count: int = 4) -> np.ndarray:
-    """``"0,10,40,0"`` -> angles [rad]; InputError names the bad text."""
-    try:
-        values = [float(v) for v in str(text).split(",")]
-    except ValueError as exc:
-        raise InputError(f"--theta {text!r} must be {count} comma-separated numbers in degrees, e.g. 0,10,40,0") from exc
-    if len(values) != count:
-        raise InputError(f"--theta {text!r} has {len(values)} values; give {count} (theta1..theta{count}) in degrees")
-    return np.radians(values)
-
-
-def parse_config_list(text: str) -> list[str]:
-    """``"all"`` or ``"A,C"`` -> list of configuration names."""
-    if str(text).strip().lower() == "all":
-        return list(CONFIGURATIONS)
-    return [check_config(c) for c in str(text).split(",")]
-
-
-def add_model_arguments(parser: argparse.ArgumentParser) -> None:
-    """--params FILE and --set NAME=VALUE (the model parameters, SI units, angles in deg)."""
-    parser.add_argument("--params", type=Path, help="YAML parameter file (e.g. the output of fit-inertia); default: the shipped set")
-    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                        help="override one parameter, e.g. --set big_arm_length_m=0.5 (repeatable; names: cmrobot.params.PARAMETERS)")
-
-
-def model_overrides(args) -> dict:
-    """Parameter overrides from ``--params`` and ``--set`` (InputError on a malformed --set)."""
-    overrides = dict(load_params_file(args.params)) if getattr(args, "params", None) else {}
-    for item in getattr(args, "set", []) or []:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise InputError(f"--set {item!r} must be NAME=VALUE, e.g. --set motor4_mass_kg=3.5")
-        try:
-            overrides[name.strip()] = float(value)
-        except ValueError as exc:
-            raise InputError(f"--set {item!r}: the value {value!r} is not a number") from exc
-    return overrides
-
-
-def load_robot(args, config: str | None = None):
-    """The robot of ``config`` (default ``args.config``) with the command's parameters."""
-    return load(config or args.config, **model_overrides(args))
-
-
-def add_pose_arguments(parser: argparse.ArgumentParser, default_theta: str = "0,10,40,0") -> None:
-    """--config, --theta, --host and the model parameters (shared by the pose-based commands)."""
-    parser.add_argument("--config", default="D", help="configuration A, B, C or D (default D)")
-    parser.add_argument("--theta", default=default_theta, help=f"theta1..theta4 in degrees (default {default_theta})")
-    parser.add_argument("--host", action="store_true", help="the angles given are host (configuration A) angles")
-    add_model_arguments(parser)
-
-
-def solve_pose(args):
-    """Load the robot named by ``args`` and close the loops at ``args.theta``."""
-    robot = load_robot(args)
-    return robot, robot.solve(parse_angles_deg(args.theta), host=args.host)
-
-
-def pose_report(robot, pose) -> dict:
-    """The JSON document of ``cmrobot pose``."""
-    return {
-        "config": robot.config,
-        "theta_deg": np.degrees(pose.theta_rad).tolist(),
-        "host_theta_deg": np.degrees(pose.host_theta_rad).tolist(),
-        "q": robot.joint_values(pose),
-        "points": {k: v.tolist() for k, v in robot.frame_positions(pose).items()},
-        "motors": {k: v.tolist() for k, v in robot.motor_positions(pose).items()},
-        "closure_residual_m": pose.residual_m,
-    }
+__all__ = ["add_commands"]
 
 
 def _cmd_urdf(args) -> int:
@@ -114,7 +50,7 @@ def _cmd_pose(args) -> int:
 
 
 def _cmd_view(args) -> int:
-    from viz import close_visualizer, export_static_html, show_pose
+    from cmrobot.viz import close_visualizer, export_static_html, show_pose
 
     robot, pose = solve_pose(args)
     if args.static:
@@ -138,7 +74,7 @@ def _cmd_schematic(args) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from viz import plot_schematic, save_figure
+    from cmrobot.viz import plot_schematic, save_figure
 
     robot, pose = solve_pose(args)
     fig, ax = plt.subplots(figsize=(7, 6))
@@ -156,7 +92,7 @@ def _cmd_models(args) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from viz import plot_schematic, plot_schematics, save_figure
+    from cmrobot.viz import plot_schematic, plot_schematics, save_figure
 
     out = ensure_directory(args.out)
     pairs = []

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ModelError
+from cmrobot.errors import ModelError
 
 __all__ = ["Actuator", "ClosureSpec", "ModelSpec", "parse_model_spec"]
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError, WorkspaceError
+from cmrobot.errors import InputError, WorkspaceError
 
 __all__ = ["PAPER_HOST_LIMITS_DEG", "Workspace", "WorkspaceGrid"]
 

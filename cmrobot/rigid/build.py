@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import tempfile
 from collections.abc import Mapping
+from importlib import resources
 from pathlib import Path
 
 import yaml
 
-from urdf import XACRO_FILE
-
-from .errors import ModelError
-from .params import resolve_params
+from cmrobot.errors import ModelError
+from cmrobot.rigid.params import resolve_params
 
 __all__ = ["CONFIGURATIONS", "compile_urdf", "compile_xacro_file"]
+
+#: The model files (package data of ``cmrobot.urdf``).
+MODEL_FILES = resources.files("cmrobot.urdf")
+#: The top-level Xacro file of configurations A-D.
+XACRO_NAME = "cm_robot.urdf.xacro"
 
 #: The four configurations, host first; each contains the previous one.
 CONFIGURATIONS: tuple[str, ...] = ("A", "B", "C", "D")
@@ -50,7 +54,7 @@ def compile_urdf(config: str = "A", params: Mapping[str, float] | None = None) -
     Args:
         config: ``"A"``, ``"B"``, ``"C"`` or ``"D"``.
         params: Overrides of the default parameters (SI units, angles in deg); see
-            :data:`cmrobot.params.PARAMETERS`.
+            :data:`cmrobot.rigid.params.PARAMETERS`.
 
     Returns:
         The URDF, with the loop cuts, couplings, actuation and host map declared in its
@@ -58,7 +62,7 @@ def compile_urdf(config: str = "A", params: Mapping[str, float] | None = None) -
     """
     config = check_config(config)
     resolved = resolve_params(params)
-    with tempfile.TemporaryDirectory(prefix="cmrobot-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="cmrobot-") as tmp, resources.as_file(MODEL_FILES / XACRO_NAME) as xacro:
         params_file = Path(tmp) / "params.yaml"
         params_file.write_text(yaml.safe_dump(resolved), encoding="utf-8")
-        return compile_xacro_file(XACRO_FILE, {"config": config, "params": str(params_file)})
+        return compile_xacro_file(xacro, {"config": config, "params": str(params_file)})

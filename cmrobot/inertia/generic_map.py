@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
-import csv
-import io
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import InputError, ModelError
-from .inertia import fixed_inertia, inertia_about_point
-from .io import write_json, write_text
-from .robot import Robot
+from cmrobot.errors import InputError, ModelError
+from cmrobot.inertia.composite import fixed_inertia, inertia_about_point
+from cmrobot.rigid.robot import Robot
 
 __all__ = ["JointGridMap", "joint_grid_map"]
 
@@ -29,39 +25,6 @@ class JointGridMap:
     Jx_kgm2: np.ndarray
     Jz_kgm2: np.ndarray
     about_point_m: np.ndarray
-
-    def write(self, out: Path, stem: str) -> None:
-        """inertia_<stem>.csv, inertia_<stem>.png and summary_<stem>.json in ``out`` (atomic)."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from viz import save_figure
-
-        buffer = io.StringIO()
-        writer = csv.writer(buffer, lineterminator="\n")
-        j1, j2 = self.joints
-        writer.writerow((f"{j1}_deg", f"{j2}_deg", "Jx_kgm2", "Jz_kgm2"))
-        for i, a in enumerate(np.degrees(self.axis1_rad)):
-            for j, b in enumerate(np.degrees(self.axis2_rad)):
-                writer.writerow([repr(float(v)) for v in (a, b, self.Jx_kgm2[i, j], self.Jz_kgm2[i, j])])
-        write_text(out / f"inertia_{stem}.csv", buffer.getvalue())
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
-        x, y = np.degrees(self.axis1_rad), np.degrees(self.axis2_rad)
-        for ax, name, values in zip(axes, ("Jx", "Jz"), (self.Jx_kgm2, self.Jz_kgm2)):
-            filled = ax.contourf(x, y, values.T, 20, cmap="viridis")
-            ax.contour(x, y, values.T, filled.levels[::4], colors="k", linewidths=0.6)
-            fig.colorbar(filled, ax=ax, label=f"{name} [kg m$^2$]")
-            ax.set_xlabel(f"{j1} [deg]")
-            ax.set_ylabel(f"{j2} [deg]")
-            ax.set_title(f"{self.robot_name}: {name}")
-        save_figure(fig, out / f"inertia_{stem}.png")
-        plt.close(fig)
-        stats = {name: {"mean": float(v.mean()), "max": float(v.max()), "min": float(v.min())}
-                 for name, v in (("Jx", self.Jx_kgm2), ("Jz", self.Jz_kgm2))}
-        write_json(out / f"summary_{stem}.json", {"robot": self.robot_name, "joints": list(self.joints),
-                                                  "about_point_m": self.about_point_m.tolist(), "units": "kg m^2, deg", **stats})
 
 
 def joint_grid_map(robot: Robot, joints, n: int = 51, about_point_m=(0.0, 0.0, 0.0), progress: bool = False) -> JointGridMap:

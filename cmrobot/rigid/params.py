@@ -11,12 +11,11 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from importlib import resources
 
 import yaml
 
-from urdf import DEFAULT_PARAMS_FILE
-
-from .errors import ParameterError
+from cmrobot.errors import ParameterError
 
 __all__ = ["PARAMETERS", "ParameterSpec", "default_params", "format_params_yaml", "load_params_file", "resolve_params"]
 
@@ -116,7 +115,8 @@ def load_params_file(path) -> dict[str, float | None]:
 
 def default_params() -> dict[str, float | None]:
     """The shipped default parameter set (unresolved: derived entries are ``None``)."""
-    return load_params_file(DEFAULT_PARAMS_FILE)
+    with resources.as_file(resources.files("cmrobot.urdf") / "params" / "default.yaml") as path:
+        return load_params_file(path)
 
 
 def _check_names(values: Mapping, where: str) -> None:
@@ -147,7 +147,7 @@ def resolve_params(overrides: Mapping[str, float] | None = None, base: Mapping |
     params.update(overrides)
     missing = sorted(set(PARAMETERS) - set(params))
     if missing:
-        raise ParameterError(f"parameter set lacks {missing}; start from cmrobot.params.default_params()")
+        raise ParameterError(f"parameter set lacks {missing}; start from cmrobot.rigid.params.default_params()")
     for name, value in list(params.items()):
         if value is None:
             if name not in _DERIVED:

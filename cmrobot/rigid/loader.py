@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .build import check_config, compile_urdf, compile_xacro_file
-from .errors import ModelError
-from .params import resolve_params
-from .robot import Robot
-from .spec import Actuator, ClosureSpec, ModelSpec, parse_model_spec
-from .workspace import PAPER_HOST_LIMITS_DEG, Workspace
+from cmrobot.errors import ModelError
+from cmrobot.rigid.build import check_config, compile_urdf, compile_xacro_file
+from cmrobot.rigid.params import resolve_params
+from cmrobot.rigid.robot import Robot
+from cmrobot.rigid.spec import Actuator, ClosureSpec, ModelSpec, parse_model_spec
+from cmrobot.rigid.workspace import PAPER_HOST_LIMITS_DEG, Workspace
 
 __all__ = ["build_pinocchio_model", "load", "load_urdf"]
 
@@ -33,10 +33,10 @@ def load(config: str = "A", tol_m: float = 1e-10, **params) -> Robot:
         config: ``"A"`` (host), ``"B"``, ``"C"`` or ``"D"``.
         tol_m: Closure tolerance [m].
         **params: Parameter overrides (SI units, angles in deg), see
-            :data:`cmrobot.params.PARAMETERS`.
+            :data:`cmrobot.rigid.params.PARAMETERS`.
 
     Returns:
-        A :class:`~cmrobot.robot.Robot` with its loops, theta1..theta4 and workspace.
+        A :class:`~cmrobot.rigid.robot.Robot` with its loops, theta1..theta4 and workspace.
     """
     config = check_config(config)
     resolved = resolve_params(params)

@@ -22,11 +22,11 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.stats import qmc
 
-from .build import CONFIGURATIONS
-from .errors import CMRobotError, InputError
-from .loader import load
-from .maps import compare_maps, inertia_map
-from .params import resolve_params
+from cmrobot.errors import CMRobotError, InputError
+from cmrobot.inertia.maps import compare_maps, inertia_map
+from cmrobot.rigid.build import CONFIGURATIONS
+from cmrobot.rigid.loader import load
+from cmrobot.rigid.params import resolve_params
 
 __all__ = ["FIT_BOUNDS", "PAPER_RANGES_KGM2", "PAPER_TABLE5_PERCENT", "FitReport", "evaluate", "fit_inertia"]
 

@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .errors import InputError
-from .inertia import fixed_inertia, inertia_about_point, parse_point
-from .robot import Robot
-from .workspace import WorkspaceGrid
+from cmrobot.errors import InputError
+from cmrobot.inertia.composite import fixed_inertia, inertia_about_point, parse_point
+from cmrobot.rigid.robot import Robot
+from cmrobot.rigid.workspace import WorkspaceGrid
 
 __all__ = ["InertiaMap", "MapStats", "compare_maps", "inertia_map"]
 

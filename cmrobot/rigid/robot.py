@@ -8,10 +8,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .closure import ClosureSolver
-from .errors import ModelError, WorkspaceError
-from .spec import ClosureSpec, ModelSpec
-from .workspace import Workspace
+from cmrobot.errors import ModelError, WorkspaceError
+from cmrobot.rigid.closure import ClosureSolver
+from cmrobot.rigid.spec import ClosureSpec, ModelSpec
+from cmrobot.rigid.workspace import Workspace
 
 __all__ = ["Pose", "Robot"]
 
@@ -55,10 +55,10 @@ class Robot:
         urdf: The URDF text the model was built from.
         model, data: Pinocchio model and data.
         spec: Declared closures, actuators and host map.
-        closures: The loop cuts and couplings (:class:`~cmrobot.spec.ClosureSpec`).
+        closures: The loop cuts and couplings (:class:`~cmrobot.rigid.spec.ClosureSpec`).
         constraint_models: Pinocchio ``PointAnchorConstraintModel`` of every point cut.
         actuated_joints: Joint names of theta1..thetaN, in order.
-        workspace: The configuration's :class:`~cmrobot.workspace.Workspace`.
+        workspace: The configuration's :class:`~cmrobot.rigid.workspace.Workspace`.
         solver: The closure solver (keeps the continuation state).
     """
 

@@ -23,11 +23,10 @@ from scipy.optimize import least_squares
 from scipy.signal import butter, sosfiltfilt
 from scipy.stats import qmc
 
-import fem
-
-from .errors import CMRobotError, InputError
-from .robot import Pose, Robot
-from .vibration import Excitation, simulate_vibration
+from cmrobot import fem
+from cmrobot.dynamics.vibration import Excitation, simulate_vibration
+from cmrobot.errors import CMRobotError, InputError
+from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = ["FIT_VIBRATION_BOUNDS", "Reference", "VibrationFit", "fit_vibration", "load_reference_csv", "lowpass"]
 

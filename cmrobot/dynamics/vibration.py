@@ -15,11 +15,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-import fem
-
-from .beam_model import BeamModel, build_beam_model
-from .errors import InputError, MechanismError
-from .robot import Pose, Robot
+from cmrobot import fem
+from cmrobot.bridge.beam_model import BeamModel, build_beam_model
+from cmrobot.errors import InputError, MechanismError
+from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = ["DEFAULT_DAMPING", "Excitation", "ModesResult", "VibrationResult", "beam_model_at", "natural_frequencies", "simulate_vibration"]
 

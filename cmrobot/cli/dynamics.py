@@ -11,12 +11,24 @@ from pathlib import Path
 
 import numpy as np
 
-import fem
-
-from .cli_rigid import add_model_arguments, add_pose_arguments, load_robot, parse_angles_deg, parse_config_list, solve_pose
-from .errors import InputError
-from .io import ensure_directory, write_json, write_text
-from .vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
+from cmrobot import fem
+from cmrobot.cli.common import (
+    add_model_arguments,
+    add_pose_arguments,
+    load_robot,
+    parse_angles_deg,
+    parse_config_list,
+    solve_pose,
+)
+from cmrobot.dynamics.vibration import (
+    DEFAULT_DAMPING,
+    Excitation,
+    beam_model_at,
+    natural_frequencies,
+    simulate_vibration,
+)
+from cmrobot.errors import InputError
+from cmrobot.io import ensure_directory, write_json, write_text
 
 __all__ = ["add_commands"]
 
@@ -54,7 +66,7 @@ def _cmd_modes(args) -> int:
     doc = {**modes.to_dict(), "theta_deg": np.degrees(pose.theta_rad).tolist(), "host_theta_deg": np.degrees(pose.host_theta_rad).tolist(),
            "joints": "locked" if args.locked else f"reducer stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad"}
     if args.static:
-        from viz import export_beam_mode_html
+        from cmrobot.viz import export_beam_mode_html
 
         if not 1 <= args.mode <= len(modes.frequencies_hz):
             raise InputError(f"--mode {args.mode} must be in 1..{len(modes.frequencies_hz)}")
@@ -82,8 +94,7 @@ def _cmd_vibration(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from viz import save_figure
-    from viz import metrics_table_markdown, plot_responses
+    from cmrobot.viz import metrics_table_markdown, plot_responses, save_figure
 
     out = ensure_directory(args.out)
     excitation, damping = _excitation(args), _damping(args)
@@ -123,7 +134,12 @@ def _cmd_vibration(args) -> int:
 
 
 def _cmd_fit(args) -> int:
-    from .fit_vibration import FIT_VIBRATION_BOUNDS, fit_vibration, load_reference_csv, lowpass
+    from cmrobot.dynamics.fit import (
+        FIT_VIBRATION_BOUNDS,
+        fit_vibration,
+        load_reference_csv,
+        lowpass,
+    )
 
     robot, pose = solve_pose(args)
     reference = load_reference_csv(args.reference)
@@ -141,7 +157,7 @@ def _cmd_fit(args) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        from viz import plot_reference_fit, save_figure
+        from cmrobot.viz import plot_reference_fit, save_figure
 
         fig = plot_reference_fit(reference.t_s, reference.y_m, reference.z_m, fit.fitted_y_m, fit.fitted_z_m)
         save_figure(fig, Path(args.output).with_suffix(".png"))

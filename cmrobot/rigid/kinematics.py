@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from .errors import CMRobotError, KinematicsError
-from .robot import Pose, Robot
+from cmrobot.errors import CMRobotError, KinematicsError
+from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = ["EndPoint", "forward_kinematics", "inverse_kinematics"]
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import ClosureError, InputError, ModelError
-from .spec import ClosureSpec
+from cmrobot.errors import ClosureError, InputError, ModelError
+from cmrobot.rigid.spec import ClosureSpec
 
 __all__ = ["ClosureSolver", "ClosureResult"]
 
@@ -192,9 +192,9 @@ class ClosureSolver:
 
     def gaps(self, qs: np.ndarray) -> np.ndarray | None:
         """Largest closure gap [m] of each configuration in ``qs`` (k, nq), vectorised
-        (:class:`~cmrobot.batch.BatchFramePositions`); None if the model is not all-revolute."""
+        (:class:`~cmrobot.rigid.batch.BatchFramePositions`); None if the model is not all-revolute."""
         if self._batch is None:
-            from .batch import BatchFramePositions
+            from cmrobot.rigid.batch import BatchFramePositions
 
             self._batch = BatchFramePositions(self.model, self._frame_ids)
         if not self._batch.supported:

@@ -22,11 +22,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-import fem
-from fem.section_solver import warping_rectangle
-
-from .errors import InputError, MechanismError, ModelError
-from .robot import Pose, Robot
+from cmrobot import fem
+from cmrobot.errors import InputError, ModelError
+from cmrobot.fem.section_solver import warping_rectangle
+from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = ["DEFAULT_ELEMENTS", "SECTION_METHODS", "BeamModel", "build_beam_model", "section_key"]
 

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import InputError
-from .robot import Pose, Robot
+from cmrobot.errors import InputError
+from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = ["InertiaResult", "composite_inertia", "inertia_about_point", "parse_point"]
 

@@ -1,0 +1,54 @@
+"""The ``cmrobot`` command line. Angles are given and printed in degrees; SI otherwise.
+
+Every sub-command is in-process testable: ``main(["pose", "--config", "D", ...])``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from cmrobot.cli import dynamics, inertia, rigid
+from cmrobot.errors import CMRobotError
+from cmrobot.fem.errors import FEMError
+
+__all__ = ["get_argument_parser", "main"]
+
+CONVENTIONS = """\
+conventions:
+  world frame z up, origin on the base yaw axis at floor level, arm plane YOZ at theta1 = 0,
+  reach along +y. theta = (theta1, theta2, theta3, theta4) are the configuration's own motor
+  angles in degrees: theta1 base yaw, theta2 big arm (0 = horizontal, up positive),
+  theta3 forearm (A: relative to the big arm; B-D: absolute, theta3 = thetaA3 + theta2),
+  theta4 gripper (D: motor angle = gripper angle / bevel ratio). --host gives configuration
+  A's angles instead. Workspace (host): theta2 in [-7.49, 37.40], thetaA3 in [18.03, 70],
+  theta1 in [-180, 180], thetaA4 in [-60, 60] deg. Lengths m, masses kg, inertia kg*m^2.
+"""
+
+
+def get_argument_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``cmrobot`` command."""
+    parser = argparse.ArgumentParser(
+        prog="cmrobot",
+        description="Rigid-flexible analysis of the controllable-mechanism (CM) palletizing robot, configurations A-D.",
+        epilog=CONVENTIONS,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    rigid.add_commands(sub, CONVENTIONS)
+    inertia.add_commands(sub, CONVENTIONS)
+    dynamics.add_commands(sub, CONVENTIONS)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status (0 ok, 2 bad input or failure)."""
+    parser = get_argument_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except (CMRobotError, FEMError) as exc:  # the two layers' own errors (fem knows nothing of cmrobot)
+        print(f"cmrobot {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
