@@ -11,11 +11,24 @@ parsers, xacro or SciPy are re-raised as one of these, with the original chained
     ├── WorkspaceError     angles outside the configuration's workspace, NaN angles
     ├── KinematicsError    inverse kinematics target unreachable
     ├── InputError         other bad user input (grid sizes, file paths, options)
-    ├── MechanismError     a beam frame that is still a mechanism (raised by the FEM bridge)
+    ├── MechanismError     a beam frame that is still a mechanism (also a cmrobot.fem.MechanismError)
+    ├── AnalysisError      the FEM layer failed for another reason (e.g. an eigen-solver)
     └── ViewerError        the Meshcat server could not be started or misbehaved
+
+The FEM layer knows nothing of cmrobot and raises its own tree (:mod:`cmrobot.fem.errors`);
+:func:`translate_fem_errors` is the one place where those become the errors above, with
+their attributes kept.
 """
 
 from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import TypeVar
+
+from cmrobot.fem import errors as fem_errors
+
+_F = TypeVar("_F", bound=Callable)
 
 
 class CMRobotError(Exception):
@@ -56,9 +69,39 @@ class InputError(CMRobotError, ValueError):
     """Any other invalid user input (grid size, output path, option value)."""
 
 
-class MechanismError(CMRobotError):
-    """A structural model has zero-stiffness modes (it is still a mechanism)."""
+class MechanismError(CMRobotError, fem_errors.MechanismError):
+    """A structural model has zero-stiffness modes (it is still a mechanism).
+
+    Attributes (as :class:`cmrobot.fem.errors.MechanismError`): ``node``, ``dof``,
+    ``hinge``, ``n_modes``.
+    """
+
+
+class AnalysisError(CMRobotError):
+    """The FEM layer failed for a reason other than bad input or a mechanism."""
 
 
 class ViewerError(CMRobotError, RuntimeError):
     """The Meshcat server could not be started, or reported an unexpected address."""
+
+
+def translate_fem_errors(function: _F) -> _F:
+    """Decorator of the public functions that call the FEM layer: its errors leave them as
+    cmrobot errors (``FEMInputError`` -> :class:`InputError`, ``MechanismError`` ->
+    :class:`MechanismError` with node/DOF/hinge kept, other ``FEMError`` ->
+    :class:`AnalysisError`), the original chained."""
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except CMRobotError:
+            raise
+        except fem_errors.MechanismError as exc:
+            raise MechanismError(str(exc), node=exc.node, dof=exc.dof, hinge=exc.hinge, n_modes=exc.n_modes) from exc
+        except fem_errors.FEMInputError as exc:
+            raise InputError(str(exc)) from exc
+        except fem_errors.FEMError as exc:
+            raise AnalysisError(str(exc)) from exc
+
+    return wrapper  # type: ignore[return-value]

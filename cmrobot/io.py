@@ -1,40 +1,110 @@
-"""Atomic file output: nothing half-written is ever left behind."""
+"""File output that is never half-written and never clobbers what the user did not name.
+
+* :func:`check_output_file` refuses, *before any work is done*, a target that is an
+  existing directory, a device or other non-regular file, a symbolic link, an empty name,
+  or one whose folder is missing or not writable.
+* :func:`atomic_path` / :func:`write_text` / :func:`write_bytes` / :func:`write_json` /
+  :func:`write_csv` write to a temporary file beside the target, fsync it and rename it
+  over the target: the file appears complete or not at all.
+* :class:`OutputDir` is a multi-file output (``--out DIR``): every file is written into a
+  temporary folder beside ``DIR`` and moved into place only when all of them succeeded;
+  a failed run leaves ``DIR`` as it was (and creates no empty folder).
+"""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
+import shutil
+import stat
 import tempfile
+from collections.abc import Iterable, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
 from cmrobot.errors import InputError
 
-__all__ = ["atomic_path", "ensure_directory", "write_json", "write_text"]
+__all__ = [
+    "OutputDir",
+    "atomic_path",
+    "check_output_dir",
+    "check_output_file",
+    "write_bytes",
+    "write_csv",
+    "write_json",
+    "write_text",
+]
 
 
-def ensure_directory(path) -> Path:
-    """Create ``path`` (and parents) or raise InputError saying why it cannot be written."""
-    path = Path(path)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create output directory {str(path)!r}: {exc.strerror}; choose a writable folder") from exc
-    if not os.access(path, os.W_OK):
-        raise InputError(f"output directory {str(path)!r} is not writable; choose a writable folder")
+def _as_path(path, what: str) -> Path:
+    if path is None or str(path).strip() == "":
+        raise InputError(f"{what}: an empty path was given; name a file or folder")
+    return Path(path)
+
+
+def check_output_file(path, *, what: str = "output file") -> Path:
+    """Return ``path`` if a regular file may be written there, else raise InputError.
+
+    Allowed: a new name in an existing writable folder, or an existing regular file
+    (it is replaced). Refused: a directory, a device, FIFO or socket, a symbolic link
+    (its target would be replaced), a missing or unwritable folder.
+    """
+    path = _as_path(path, what)
+    if path.is_symlink():
+        raise InputError(f"{what} {str(path)!r} is a symbolic link (to {os.readlink(path)!r}); "
+                         "give the real file's path")
+    if path.exists():
+        mode = path.stat().st_mode
+        if stat.S_ISDIR(mode):
+            raise InputError(f"{what} {str(path)!r} is a directory; give a file name inside it")
+        if not stat.S_ISREG(mode):
+            raise InputError(f"{what} {str(path)!r} is not a regular file (a device, FIFO or socket); "
+                             "give a file name")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"folder {str(folder)!r} of {what} {str(path)!r} does not exist; create it first")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"folder {str(folder)!r} of {what} {str(path)!r} is not writable; choose another location")
+    return path
+
+
+def check_output_dir(path, *, what: str = "output folder") -> Path:
+    """Return ``path`` if it is, or can become, a writable folder; else raise InputError.
+
+    Nothing is created: :class:`OutputDir` creates it when its files are committed.
+    """
+    path = _as_path(path, what)
+    if path.is_symlink() and not path.is_dir():
+        raise InputError(f"{what} {str(path)!r} is a symbolic link to {os.readlink(path)!r}, not a folder")
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{what} {str(path)!r} exists and is not a folder; give a folder name")
+    where = _existing_ancestor(path)
+    if not where.is_dir():
+        raise InputError(f"{what} {str(path)!r} cannot be created: {str(where)!r} is a file, not a folder")
+    if not os.access(where, os.W_OK | os.X_OK):
+        raise InputError(f"{what} {str(path)!r} cannot be written ({str(where)!r} is not writable)")
+    return path
+
+
+def _existing_ancestor(path: Path) -> Path:
+    """``path`` itself if it exists, else its nearest existing ancestor."""
+    path = Path(os.path.abspath(path))
+    while not path.exists():
+        path = path.parent
     return path
 
 
 @contextmanager
-def atomic_path(path):
+def atomic_path(path, *, what: str = "output file"):
     """Yield a temporary path beside ``path`` (same suffix); rename it over ``path`` on success.
 
-    On any exception the temporary file is removed and ``path`` is untouched.
+    The target is checked first (:func:`check_output_file`). On any exception the
+    temporary file is removed and ``path`` is untouched.
     """
-    path = Path(path)
+    path = check_output_file(path, what=what)
     folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise InputError(f"folder {str(folder)!r} of output file {str(path)!r} does not exist")
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=folder)
     except OSError as exc:
@@ -52,20 +122,101 @@ def atomic_path(path):
         raise
 
 
-def _default_mode() -> int:
-    """Permissions of a new file under the current umask (mkstemp creates 0600)."""
+def _umask() -> int:
     umask = os.umask(0)
     os.umask(umask)
-    return 0o666 & ~umask
+    return umask
+
+
+def _default_mode() -> int:
+    """Permissions of a new file under the current umask (mkstemp creates 0600)."""
+    return 0o666 & ~_umask()
+
+
+def write_bytes(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
 
 
 def write_text(path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically."""
-    with atomic_path(path) as tmp:
-        tmp.write_text(text, encoding="utf-8")
-    return Path(path)
+    return write_bytes(path, text.encode("utf-8"))
 
 
 def write_json(path, data) -> Path:
-    """Write ``data`` as indented JSON to ``path`` atomically."""
-    return write_text(path, json.dumps(data, indent=2, sort_keys=False) + "\n")
+    """Write ``data`` as indented JSON to ``path`` atomically (NaN/inf refused: not JSON)."""
+    try:
+        text = json.dumps(data, indent=2, allow_nan=False)
+    except ValueError as exc:
+        raise InputError(f"cannot write {str(path)!r}: a value is NaN or infinite ({exc})") from exc
+    return write_text(path, text + "\n")
+
+
+def write_csv(path, header: Sequence[str], rows: Iterable[Sequence]) -> Path:
+    """Write a CSV file atomically: ``header`` then ``rows`` (floats written with ``repr``,
+    so that they read back bit for bit)."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow([repr(float(v)) if isinstance(v, float) else v for v in row])
+    return write_text(path, buffer.getvalue())
+
+
+class OutputDir:
+    """A multi-file output committed all at once (use as a context manager).
+
+    Files are written under :attr:`path` -- a temporary folder beside the target -- and,
+    when the ``with`` block ends without an exception, moved into the target folder
+    (created if needed). On an exception the temporary folder is removed and the target
+    is left exactly as it was.
+
+    Example::
+
+        with OutputDir(args.out) as out:
+            write_csv(out.path / "a.csv", ...)
+            save_figure(fig, out.path / "a.png")
+        # out.final / "a.csv" now exists
+    """
+
+    def __init__(self, target, *, what: str = "output folder") -> None:
+        self.final = check_output_dir(target, what=what)
+        self.path: Path | None = None
+
+    def __enter__(self) -> OutputDir:
+        # staged in the nearest existing folder: a failed run creates no folder at all
+        where = _existing_ancestor(self.final if self.final.exists() else self.final.parent)
+        try:
+            self.path = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.partial-", dir=where))
+        except OSError as exc:
+            raise InputError(f"cannot write into {str(where)!r}: {exc.strerror}") from exc
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        assert self.path is not None
+        try:
+            if exc_type is None:
+                self._commit()
+        finally:
+            if self.path.exists():
+                shutil.rmtree(self.path, ignore_errors=True)
+
+    def _commit(self) -> None:
+        assert self.path is not None
+        if not self.final.exists():  # a new folder: one atomic rename
+            os.chmod(self.path, 0o777 & ~_umask())  # mkdtemp made it 0700
+            self.final.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(self.path, self.final)
+            return
+        for item in sorted(self.path.rglob("*")):
+            relative = item.relative_to(self.path)
+            target = self.final / relative
+            if item.is_dir():
+                target.mkdir(exist_ok=True)
+            else:
+                target.parent.mkdir(parents=True, exist_ok=True)
+                if target.is_symlink() or (target.exists() and not target.is_file()):
+                    raise InputError(f"{str(target)!r} exists and is not a regular file; it was not replaced")
+                os.replace(item, target)

@@ -12,8 +12,6 @@ from __future__ import annotations
 import importlib
 
 __all__ = [
-    "atomic_write_bytes",
-    "atomic_write_text",
     "beam_mode_html",
     "close_visualizer",
     "export_beam_mode_html",
@@ -36,8 +34,6 @@ __all__ = [
 
 #: Public name -> submodule that defines it.
 _LOCATION = {
-    "atomic_write_bytes": "files",
-    "atomic_write_text": "files",
     "beam_mode_html": "beam_view",
     "close_visualizer": "meshcat_view",
     "export_beam_mode_html": "beam_view",

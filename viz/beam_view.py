@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.errors import InputError
+from cmrobot.io import write_text
 
-from .files import atomic_write_text
 from .meshcat_view import (
     ROOT_NODE,
     _import_meshcat,
@@ -442,4 +442,4 @@ def export_beam_mode_html(modes, path, mode_index: int = 0, **show_kwargs) -> Pa
     folder that is renamed over ``path``: on error ``path`` is untouched and nothing is left.
     """
     page = beam_mode_html(modes, mode_index, **show_kwargs)
-    return atomic_write_text(path, page)
+    return write_text(path, page)

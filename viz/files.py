@@ -1,10 +1,5 @@
-"""Atomic file output: figures and text pages appear complete or not at all.
-
-Each writer puts the content in a temporary file in the *same* folder as the target
-(so the final ``os.replace`` is an atomic rename on one file system), flushes and fsyncs
-it, then renames it over the target. On any error the temporary file is removed and an
-existing target is left as it was.
-"""
+"""Figures written atomically (through :func:`cmrobot.io.atomic_path`): a figure file
+appears complete or not at all, and an existing one is left as it was on error."""
 
 from __future__ import annotations
 
@@ -13,28 +8,7 @@ from pathlib import Path
 from cmrobot.errors import InputError
 from cmrobot.io import atomic_path
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "save_figure"]
-
-
-def _atomic_write(path, write) -> Path:
-    """Call ``write(binary_file)`` on a temporary file next to ``path``, then rename it to
-    ``path`` (:func:`cmrobot.io.atomic_path`: nothing is left behind on error)."""
-    path = Path(path)
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as handle:
-            write(handle)
-    return path
-
-
-def atomic_write_bytes(path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns ``path`` as a :class:`~pathlib.Path`."""
-    return _atomic_write(path, lambda handle: handle.write(data))
-
-
-def atomic_write_text(path, text: str, encoding: str = "utf-8") -> Path:
-    """Write ``text`` to ``path`` atomically; returns ``path`` as a :class:`~pathlib.Path`."""
-    data = text.encode(encoding)
-    return _atomic_write(path, lambda handle: handle.write(data))
+__all__ = ["save_figure"]
 
 
 def save_figure(fig, path, dpi: float = 150, **savefig_kwargs) -> Path:
@@ -63,4 +37,7 @@ def save_figure(fig, path, dpi: float = 150, **savefig_kwargs) -> Path:
         raise InputError(f"unknown figure format {fmt!r} of {str(path)!r}; matplotlib writes: {', '.join(sorted(supported))}")
     if "format" in savefig_kwargs:
         raise TypeError("save_figure takes the format from the file suffix; do not pass format=")
-    return _atomic_write(path, lambda handle: fig.savefig(handle, format=fmt, dpi=dpi, **savefig_kwargs))
+    with atomic_path(path, what="figure file") as tmp:
+        with open(tmp, "wb") as handle:
+            fig.savefig(handle, format=fmt, dpi=dpi, **savefig_kwargs)
+    return path

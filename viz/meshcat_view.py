@@ -31,8 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.errors import InputError, ViewerError
-
-from .files import atomic_write_text
+from cmrobot.io import write_text
 
 __all__ = [
     "close_visualizer",
@@ -330,4 +329,4 @@ def export_static_html(robot, pose, path, package_dirs=None, **show_kwargs) -> P
     is left.
     """
     html = static_html(robot, pose, package_dirs=package_dirs, **show_kwargs)
-    return atomic_write_text(path, html)
+    return write_text(path, html)

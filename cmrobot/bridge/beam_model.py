@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from cmrobot import fem
-from cmrobot.errors import InputError, ModelError
+from cmrobot.errors import InputError, ModelError, translate_fem_errors
 from cmrobot.fem.section_solver import warping_rectangle
 from cmrobot.rigid.robot import Pose, Robot
 
@@ -89,6 +89,7 @@ def _members(urdf: str) -> dict[str, tuple[float, float, float]]:
     return out
 
 
+@translate_fem_errors
 def build_beam_model(
     robot: Robot,
     pose: Pose,

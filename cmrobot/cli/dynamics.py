@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import io
 import json
 import sys
 from pathlib import Path
@@ -27,8 +26,8 @@ from cmrobot.dynamics.vibration import (
     natural_frequencies,
     simulate_vibration,
 )
-from cmrobot.errors import InputError
-from cmrobot.io import ensure_directory, write_json, write_text
+from cmrobot.errors import InputError, translate_fem_errors
+from cmrobot.io import OutputDir, write_csv, write_json, write_text
 
 __all__ = ["add_commands"]
 
@@ -54,10 +53,7 @@ def _excitation(args) -> Excitation:
 def _damping(args) -> fem.RayleighDamping:
     if args.alpha is None and args.beta is None:
         return DEFAULT_DAMPING
-    try:
-        return fem.RayleighDamping(args.alpha or 0.0, args.beta or 0.0)
-    except fem.FEMInputError as exc:
-        raise InputError(str(exc)) from exc
+    return translate_fem_errors(fem.RayleighDamping)(args.alpha or 0.0, args.beta or 0.0)
 
 
 def _cmd_modes(args) -> int:
@@ -82,12 +78,7 @@ def _cmd_modes(args) -> int:
 
 
 def _write_response_csv(path, result) -> None:
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(("t_s", "y_m", "z_m"))
-    for row in zip(result.t_s, result.y_m, result.z_m):
-        writer.writerow([repr(float(v)) for v in row])
-    write_text(path, buffer.getvalue())
+    write_csv(path, ("t_s", "y_m", "z_m"), zip(map(float, result.t_s), map(float, result.y_m), map(float, result.z_m)))
 
 
 def _cmd_vibration(args) -> int:
@@ -96,41 +87,42 @@ def _cmd_vibration(args) -> int:
     matplotlib.use("Agg")
     from cmrobot.viz import metrics_table_markdown, plot_responses, save_figure
 
-    out = ensure_directory(args.out)
-    excitation, damping = _excitation(args), _damping(args)
-    angles = parse_angles_deg(args.theta)
-    configs = parse_config_list(args.config)
-    as_host = args.host or len(configs) > 1  # several configurations: the same poses (host angles)
-    results = []
-    for config in configs:
-        robot = load_robot(args, config)
-        pose = robot.solve(angles, host=as_host)
-        result = simulate_vibration(robot, pose, excitation, damping, dt_s=args.dt_s, t_end_s=args.t_end_s, locked=args.locked, method=args.method)
-        _write_response_csv(out / f"response_{config}.csv", result)
-        results.append(result)
-        m = result.metrics
-        print(f"configuration {config}: max |Y| {m['y'].max_amplitude_m * 1e3:.4f} mm, max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, "
-              f"Z period {m['z'].dominant_period_s:.4f} s", file=sys.stderr)
-    doc = {
-        "pose": {"theta_deg": np.degrees(angles).tolist(), "angles_are": "host" if as_host else "motor"},
-        "excitation": excitation.to_dict(),
-        "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s},
-        "dt_s": args.dt_s, "t_end_s": args.t_end_s, "method": args.method,
-        "joints": "locked" if args.locked else "motor + reducer torsional stiffness (reducer_stiffness_nm_per_rad)",
-        "configs": {r.config: {"host_theta_deg": r.host_theta_deg, "metrics": r.metrics_dict(),
-                               "frequencies_hz": r.frequencies_hz.tolist(), "n_elements": r.n_elements}
-                    for r in results},
-    }
-    write_json(out / "metrics.json", doc)
-    table = metrics_table_markdown(results)
-    write_text(out / "metrics.md", table)
-    fig = plot_responses(results)
-    save_figure(fig, out / "response.png")
-    if args.json:
-        print(json.dumps(doc, indent=2))
-    else:
-        print(table)
-    return 0
+    with OutputDir(args.out) as staging:
+        out = staging.path
+        excitation, damping = _excitation(args), _damping(args)
+        angles = parse_angles_deg(args.theta)
+        configs = parse_config_list(args.config)
+        as_host = args.host or len(configs) > 1  # several configurations: the same poses (host angles)
+        results = []
+        for config in configs:
+            robot = load_robot(args, config)
+            pose = robot.solve(angles, host=as_host)
+            result = simulate_vibration(robot, pose, excitation, damping, dt_s=args.dt_s, t_end_s=args.t_end_s, locked=args.locked, method=args.method)
+            _write_response_csv(out / f"response_{config}.csv", result)
+            results.append(result)
+            m = result.metrics
+            print(f"configuration {config}: max |Y| {m['y'].max_amplitude_m * 1e3:.4f} mm, max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, "
+                  f"Z period {m['z'].dominant_period_s:.4f} s", file=sys.stderr)
+        doc = {
+            "pose": {"theta_deg": np.degrees(angles).tolist(), "angles_are": "host" if as_host else "motor"},
+            "excitation": excitation.to_dict(),
+            "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s},
+            "dt_s": args.dt_s, "t_end_s": args.t_end_s, "method": args.method,
+            "joints": "locked" if args.locked else "motor + reducer torsional stiffness (reducer_stiffness_nm_per_rad)",
+            "configs": {r.config: {"host_theta_deg": r.host_theta_deg, "metrics": r.metrics_dict(),
+                                   "frequencies_hz": r.frequencies_hz.tolist(), "n_elements": r.n_elements}
+                        for r in results},
+        }
+        write_json(out / "metrics.json", doc)
+        table = metrics_table_markdown(results)
+        write_text(out / "metrics.md", table)
+        fig = plot_responses(results)
+        save_figure(fig, out / "response.png")
+        if args.json:
+            print(json.dumps(doc, indent=2))
+        else:
+            print(table)
+        return 0
 
 
 def _cmd_fit(args) -> int:

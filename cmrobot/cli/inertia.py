@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import sys
 from pathlib import Path
@@ -21,7 +19,7 @@ from cmrobot.cli.common import (
 from cmrobot.errors import InputError
 from cmrobot.inertia.composite import composite_inertia, parse_point
 from cmrobot.inertia.maps import compare_maps, comparison_markdown, inertia_map
-from cmrobot.io import ensure_directory, write_json, write_text
+from cmrobot.io import OutputDir, write_csv, write_json, write_text
 from cmrobot.rigid.loader import load_urdf
 
 __all__ = ["add_commands", "write_map_csv"]
@@ -39,12 +37,7 @@ def _point(text: str) -> np.ndarray:
 
 def write_map_csv(path, imap) -> None:
     """One row per inside node: theta2_deg, theta3_host_deg, theta3_deg, Jx_kgm2, Jz_kgm2 (17 digits)."""
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(CSV_HEADER)
-    for row in imap.csv_rows():
-        writer.writerow([repr(float(v)) for v in row])
-    write_text(path, buffer.getvalue())
+    write_csv(path, CSV_HEADER, ([float(v) for v in row] for row in imap.csv_rows()))
 
 
 def _cmd_inertia(args) -> int:
@@ -86,14 +79,10 @@ def _write_joint_grid_map(result, out: Path, stem: str) -> None:
 
     from cmrobot.viz import save_figure
 
-    buffer = io.StringIO()
-    writer = csv.writer(buffer, lineterminator="\n")
     j1, j2 = result.joints
-    writer.writerow((f"{j1}_deg", f"{j2}_deg", "Jx_kgm2", "Jz_kgm2"))
-    for i, a in enumerate(np.degrees(result.axis1_rad)):
-        for j, b in enumerate(np.degrees(result.axis2_rad)):
-            writer.writerow([repr(float(v)) for v in (a, b, result.Jx_kgm2[i, j], result.Jz_kgm2[i, j])])
-    write_text(out / f"inertia_{stem}.csv", buffer.getvalue())
+    rows = ([float(a), float(b), float(result.Jx_kgm2[i, j]), float(result.Jz_kgm2[i, j])]
+            for i, a in enumerate(np.degrees(result.axis1_rad)) for j, b in enumerate(np.degrees(result.axis2_rad)))
+    write_csv(out / f"inertia_{stem}.csv", (f"{j1}_deg", f"{j2}_deg", "Jx_kgm2", "Jz_kgm2"), rows)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
     x, y = np.degrees(result.axis1_rad), np.degrees(result.axis2_rad)
     for ax, name, values in zip(axes, ("Jx", "Jz"), (result.Jx_kgm2, result.Jz_kgm2)):
@@ -124,45 +113,46 @@ def _cmd_inertia_map(args) -> int:
         save_figure,
     )
 
-    out = ensure_directory(args.out)
-    if args.urdf:
-        return _generic_map(args, out)
-    point = _point(args.about_point)
-    maps = {}
-    for config in parse_config_list(args.config):
-        robot = load_robot(args, config)
-        imap = inertia_map(robot, args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1), theta4_rad=np.radians(args.theta4),
-                           about_point_m=point, include_fixed=not args.exclude_fixed, progress=not args.quiet)
-        maps[config] = imap
-        write_map_csv(out / f"inertia_{config}.csv", imap)
-        fig = plot_inertia_map(imap)
-        save_figure(fig, out / f"inertia_{config}.png")
+    with OutputDir(args.out) as staging:
+        out = staging.path
+        if args.urdf:
+            return _generic_map(args, out)
+        point = _point(args.about_point)
+        maps = {}
+        for config in parse_config_list(args.config):
+            robot = load_robot(args, config)
+            imap = inertia_map(robot, args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1), theta4_rad=np.radians(args.theta4),
+                               about_point_m=point, include_fixed=not args.exclude_fixed, progress=not args.quiet)
+            maps[config] = imap
+            write_map_csv(out / f"inertia_{config}.csv", imap)
+            fig = plot_inertia_map(imap)
+            save_figure(fig, out / f"inertia_{config}.png")
+            plt.close(fig)
+            jx, jz = imap.stats("Jx"), imap.stats("Jz")
+            print(f"configuration {config}: Jx in [{jx.min:.2f}, {jx.max:.2f}], Jz in [{jz.min:.2f}, {jz.max:.2f}] kg m^2, "
+                  f"max closure gap {imap.max_residual_m:.1e} m", file=sys.stderr)
+        baseline = "A" if "A" in maps else next(iter(maps))
+        comparison = compare_maps(maps, baseline=baseline)
+        summary = {
+            "grid": {"kind": args.kind, "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
+                     "note": "host grid: the same end-effector poses in every configuration" if args.kind == "host"
+                     else "motor grid: each configuration's motor-angle box, nodes outside A's workspace excluded"},
+            "about_point_m": point.tolist(),
+            "include_fixed": not args.exclude_fixed,
+            "units": {"J": "kg m^2", "angles": "deg", "change_percent": "100 (value - baseline) / baseline"},
+            **comparison,
+        }
+        write_json(out / "summary.json", summary)
+        write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
+        if len(maps) > 1:
+            fig = plot_inertia_overview(maps)
+            save_figure(fig, out / "overview.png")
+            plt.close(fig)
+        fig = plot_comparison(comparison)
+        save_figure(fig, out / "comparison.png")
         plt.close(fig)
-        jx, jz = imap.stats("Jx"), imap.stats("Jz")
-        print(f"configuration {config}: Jx in [{jx.min:.2f}, {jx.max:.2f}], Jz in [{jz.min:.2f}, {jz.max:.2f}] kg m^2, "
-              f"max closure gap {imap.max_residual_m:.1e} m", file=sys.stderr)
-    baseline = "A" if "A" in maps else next(iter(maps))
-    comparison = compare_maps(maps, baseline=baseline)
-    summary = {
-        "grid": {"kind": args.kind, "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
-                 "note": "host grid: the same end-effector poses in every configuration" if args.kind == "host"
-                 else "motor grid: each configuration's motor-angle box, nodes outside A's workspace excluded"},
-        "about_point_m": point.tolist(),
-        "include_fixed": not args.exclude_fixed,
-        "units": {"J": "kg m^2", "angles": "deg", "change_percent": "100 (value - baseline) / baseline"},
-        **comparison,
-    }
-    write_json(out / "summary.json", summary)
-    write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
-    if len(maps) > 1:
-        fig = plot_inertia_overview(maps)
-        save_figure(fig, out / "overview.png")
-        plt.close(fig)
-    fig = plot_comparison(comparison)
-    save_figure(fig, out / "comparison.png")
-    plt.close(fig)
-    print(comparison_markdown(comparison))
-    return 0
+        print(comparison_markdown(comparison))
+        return 0
 
 
 def _cmd_fit_inertia(args) -> int:

@@ -6,11 +6,12 @@ Every sub-command is in-process testable: ``main(["pose", "--config", "D", ...])
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from cmrobot.cli import dynamics, inertia, rigid
 from cmrobot.errors import CMRobotError
-from cmrobot.fem.errors import FEMError
+from cmrobot.io import check_output_dir, check_output_file
 
 __all__ = ["get_argument_parser", "main"]
 
@@ -42,13 +43,34 @@ def get_argument_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Options that name an output file or folder: checked before any work is done.
+_OUTPUT_FILES = ("output", "report", "static")
+_OUTPUT_DIRS = ("out",)
+
+
 def main(argv=None) -> int:
-    """Run the command line; returns the exit status (0 ok, 2 bad input or failure)."""
+    """Run the command line; returns the exit status (0 ok, 2 bad input or failure,
+    130 interrupted, 141 when the reader of standard output went away, as Unix tools)."""
     parser = get_argument_parser()
     args = parser.parse_args(argv)
     try:
+        for name in _OUTPUT_FILES:
+            if getattr(args, name, None) is not None:
+                check_output_file(getattr(args, name), what=f"--{name}")
+        for name in _OUTPUT_DIRS:
+            if getattr(args, name, None) is not None:
+                check_output_dir(getattr(args, name), what=f"--{name}")
         return int(args.handler(args) or 0)
-    except (CMRobotError, FEMError) as exc:  # the two layers' own errors (fem knows nothing of cmrobot)
+    except CMRobotError as exc:
         print(f"cmrobot {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"cmrobot {args.command}: interrupted; nothing was written", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # the reader of our output went away (e.g. `| head -1`): stop quietly, as Unix tools
+        # do, and keep Python from complaining again when it flushes stdout at exit
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 

@@ -19,7 +19,7 @@ from cmrobot.cli.common import (
     pose_report,
     solve_pose,
 )
-from cmrobot.io import ensure_directory, write_text
+from cmrobot.io import OutputDir, write_text
 from cmrobot.rigid.build import compile_urdf
 
 __all__ = ["add_commands"]
@@ -94,24 +94,25 @@ def _cmd_models(args) -> int:
 
     from cmrobot.viz import plot_schematic, plot_schematics, save_figure
 
-    out = ensure_directory(args.out)
-    pairs = []
-    host = parse_angles_deg(args.theta)
-    for config in parse_config_list(args.config):
-        robot = load_robot(args, config)
-        write_text(out / f"cm_robot_{config}.urdf", robot.urdf)
-        pose = robot.solve(host, host=True)
-        fig, ax = plt.subplots(figsize=(7, 6))
-        plot_schematic(robot, pose, ax=ax)
-        save_figure(fig, out / f"schematic_{config}.png")
-        plt.close(fig)
-        pairs.append((robot, pose))
-        print(f"configuration {config}: wrote cm_robot_{config}.urdf, schematic_{config}.png", file=sys.stderr)
-    if len(pairs) > 1:
-        fig = plot_schematics(pairs)
-        save_figure(fig, out / "schematics.png")
-        plt.close(fig)
-    return 0
+    with OutputDir(args.out) as staging:
+        out = staging.path
+        pairs = []
+        host = parse_angles_deg(args.theta)
+        for config in parse_config_list(args.config):
+            robot = load_robot(args, config)
+            write_text(out / f"cm_robot_{config}.urdf", robot.urdf)
+            pose = robot.solve(host, host=True)
+            fig, ax = plt.subplots(figsize=(7, 6))
+            plot_schematic(robot, pose, ax=ax)
+            save_figure(fig, out / f"schematic_{config}.png")
+            plt.close(fig)
+            pairs.append((robot, pose))
+            print(f"configuration {config}: wrote cm_robot_{config}.urdf, schematic_{config}.png", file=sys.stderr)
+        if len(pairs) > 1:
+            fig = plot_schematics(pairs)
+            save_figure(fig, out / "schematics.png")
+            plt.close(fig)
+        return 0
 
 
 def add_commands(sub, conventions: str) -> None:

@@ -25,7 +25,7 @@ from scipy.stats import qmc
 
 from cmrobot import fem
 from cmrobot.dynamics.vibration import Excitation, simulate_vibration
-from cmrobot.errors import CMRobotError, InputError
+from cmrobot.errors import CMRobotError, InputError, translate_fem_errors
 from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = ["FIT_VIBRATION_BOUNDS", "Reference", "VibrationFit", "fit_vibration", "load_reference_csv", "lowpass"]
@@ -138,6 +138,7 @@ def _metrics(t, y, z) -> dict:
     return out
 
 
+@translate_fem_errors
 def fit_vibration(
     robot: Robot,
     pose: Pose,

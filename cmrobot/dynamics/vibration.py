@@ -17,7 +17,7 @@ import numpy as np
 
 from cmrobot import fem
 from cmrobot.bridge.beam_model import BeamModel, build_beam_model
-from cmrobot.errors import InputError, MechanismError
+from cmrobot.errors import InputError, translate_fem_errors
 from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = ["DEFAULT_DAMPING", "Excitation", "ModesResult", "VibrationResult", "beam_model_at", "natural_frequencies", "simulate_vibration"]
@@ -113,6 +113,7 @@ class ModesResult:
                 "n_elements": self.n_elements}
 
 
+@translate_fem_errors
 def beam_model_at(robot: Robot, pose: Pose, factors=None, elements=None, locked: bool = False, formulation: str = "timoshenko") -> BeamModel:
     """The beam model used by :func:`natural_frequencies` and :func:`simulate_vibration`:
     actuated joints held by ``reducer_stiffness_nm_per_rad`` unless ``locked``."""
@@ -121,13 +122,7 @@ def beam_model_at(robot: Robot, pose: Pose, factors=None, elements=None, locked:
                             joint_stiffness_nm_per_rad=stiffness)
 
 
-def _assemble(beam: BeamModel):
-    try:
-        return beam.frame.assemble()
-    except fem.MechanismError as exc:
-        raise MechanismError(f"configuration {beam.config}: {exc}") from exc
-
-
+@translate_fem_errors
 def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, factors: Mapping[str, float] | None = None,
                         elements: Mapping[str, int] | None = None, locked: bool = False, formulation: str = "timoshenko") -> ModesResult:
     """Lowest ``n_modes`` natural frequencies [Hz] of the beam model at ``pose``.
@@ -137,7 +132,7 @@ def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, factors: Ma
             ``reducer_stiffness_nm_per_rad`` of the parameters.
     """
     beam = beam_model_at(robot, pose, factors, elements, locked, formulation)
-    system = _assemble(beam)
+    system = beam.frame.assemble()
     modal = fem.modal_analysis(system, n_modes)
     end = modal.modes_full[6 * beam.end_node : 6 * beam.end_node + 3, :]
     norms = np.linalg.norm(end, axis=0)
@@ -199,6 +194,7 @@ class VibrationResult:
                 for axis, m in self.metrics.items()}
 
 
+@translate_fem_errors
 def simulate_vibration(
     robot: Robot,
     pose: Pose,
@@ -224,14 +220,11 @@ def simulate_vibration(
     excitation = excitation or Excitation()
     damping = DEFAULT_DAMPING if damping is None else damping
     beam = beam_model_at(robot, pose, factors, elements, locked, formulation)
-    system = _assemble(beam)
+    system = beam.frame.assemble()
     loads, release = excitation.loads(beam.end_node)
     modal = fem.modal_analysis(system) if method.startswith("modal") else None
-    try:
-        result = fem.simulate(system, duration_s=t_end_s, dt_s=dt_s, outputs=[(beam.end_node, "uy"), (beam.end_node, "uz")],
-                              loads=loads, release=release, damping=damping, method=method, modal=modal)
-    except fem.FEMInputError as exc:
-        raise InputError(str(exc)) from exc
+    result = fem.simulate(system, duration_s=t_end_s, dt_s=dt_s, outputs=[(beam.end_node, "uy"), (beam.end_node, "uz")],
+                          loads=loads, release=release, damping=damping, method=method, modal=modal)
     start = result.load_end_s
     metrics = {axis: fem.residual_vibration(result.t_s, result.displacement[:, k], start_s=start, threshold_ratio=threshold_ratio, modal=modal)
                for k, axis in enumerate(("y", "z"))}

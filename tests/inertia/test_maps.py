@@ -94,7 +94,7 @@ def test_cli_bad_inputs(tmp_path, capsys):
     blocker = tmp_path / "file"
     blocker.write_text("x")
     assert main(["inertia-map", "--grid", "3", "--out", str(blocker / "sub"), "--quiet"]) == 2
-    assert "cannot create output directory" in capsys.readouterr().err
+    assert "is a file, not a folder" in capsys.readouterr().err
 
 
 def test_generic_urdf_map_over_two_joints(tmp_path):

@@ -96,3 +96,15 @@ def test_parameter_file_and_overrides_reach_every_command(tmp_path, capsys):
     assert "valid names" in capsys.readouterr().err
     assert main(["modes", "--n", "0"]) == 2  # a FEM error reaches the user as a clean message
     assert "n_modes" in capsys.readouterr().err
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly():
+    """``cmrobot urdf | head -1``: the pipe closes before the write, as Unix tools: no traceback."""
+    import shutil
+    import subprocess
+
+    proc = subprocess.Popen([shutil.which("cmrobot"), "urdf", "--config", "D"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()  # the reader is gone before anything is written
+    _, err = proc.communicate(timeout=120)
+    assert b"Traceback" not in err and b"BrokenPipe" not in err, err.decode()
+    assert proc.returncode == 141

@@ -19,6 +19,7 @@ import pytest
 from cmrobot.viz import beam_view, meshcat_view
 
 from cmrobot import viz
+from cmrobot.io import write_text
 from cmrobot.dynamics.vibration import natural_frequencies
 
 N_MODES = 4
@@ -211,7 +212,7 @@ def test_mode_page_draws_the_beam_in_chromium(chromium, tmp_path, robot_modes):
     try:
         beam_view.show_beam_mode(modes, 0, vis=vis, robot=robot, play=False)
         vis[beam_view.BEAM_NODE].delete()
-        empty = viz.atomic_write_text(tmp_path / "empty.html", vis.static_html())
+        empty = write_text(tmp_path / "empty.html", vis.static_html())
     finally:
         viz.close_visualizer(vis)
 

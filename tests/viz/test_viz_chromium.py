@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from cmrobot import viz
+from cmrobot.io import write_text
 
 
 def colour_masks(img: np.ndarray) -> dict[str, np.ndarray]:
@@ -35,7 +36,7 @@ def test_static_page_draws_the_robot(chromium, tmp_path, robot_pose):
     try:
         viz.show_pose(robot, pose, vis=vis)
         vis["cmrobot"].delete()
-        empty = viz.atomic_write_text(tmp_path / "empty.html", vis.static_html())
+        empty = write_text(tmp_path / "empty.html", vis.static_html())
     finally:
         viz.close_visualizer(vis)
 

@@ -72,12 +72,3 @@ def test_save_figure_missing_folder(tmp_path):
     with pytest.raises(cmrobot.InputError, match="does not exist"):
         viz.save_figure(_figure(), tmp_path / "missing" / "fig.png")
     assert _entries(tmp_path) == []
-
-
-def test_atomic_write_text_round_trip_and_failure(tmp_path):
-    path = viz.atomic_write_text(tmp_path / "page.html", "<p>é</p>")
-    assert path.read_text(encoding="utf-8") == "<p>é</p>"
-    with pytest.raises(UnicodeEncodeError):
-        viz.atomic_write_text(tmp_path / "page.html", "é", encoding="ascii")
-    assert path.read_text(encoding="utf-8") == "<p>é</p>"
-    assert _entries(tmp_path) == ["page.html"]
