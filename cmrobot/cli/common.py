@@ -13,8 +13,10 @@ from cmrobot.rigid.loader import load
 from cmrobot.rigid.params import load_params_file
 
 __all__ = [
+    "add_executor_arguments",
     "add_model_arguments",
     "add_pose_arguments",
+    "executor_from_args",
     "load_robot",
     "model_overrides",
     "parse_angles_deg",
@@ -93,3 +95,23 @@ def pose_report(robot, pose) -> dict:
         "motors": {k: v.tolist() for k, v in robot.motor_positions(pose).items()},
         "closure_residual_m": pose.residual_m,
     }
+
+
+def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
+    """--executor, --workers, --scheduler: where the blocks of a sweep run."""
+    from cmrobot.executors import EXECUTORS
+
+    group = parser.add_argument_group("where the work runs")
+    group.add_argument("--executor", choices=EXECUTORS, default="serial",
+                       help="serial (this process, default), processes (a local process pool) or dask "
+                            "(Dask distributed: --scheduler, or a LocalCluster on 127.0.0.1)")
+    group.add_argument("--workers", type=int, help="worker processes (processes, or a local Dask cluster; default: CPUs)")
+    group.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="address of a running Dask scheduler (implies --executor dask)")
+
+
+def executor_from_args(args):
+    """The :class:`~cmrobot.executors.Executor` named by ``--executor``/``--workers``/``--scheduler``."""
+    from cmrobot.executors import Executor
+
+    kind = "dask" if getattr(args, "scheduler", None) else getattr(args, "executor", "serial")
+    return Executor(kind, workers=getattr(args, "workers", None), scheduler=getattr(args, "scheduler", None))
