@@ -105,6 +105,9 @@ def test_paper_qualitative_results(posed):
         assert result.metrics["y"].max_amplitude_m < result.metrics["z"].max_amplitude_m, c
     assert results["D"].metrics["z"].max_amplitude_m < results["A"].metrics["z"].max_amplitude_m
     assert results["D"].metrics["z"].dominant_period_s < results["A"].metrics["z"].dominant_period_s
+    # attenuation to 5 %: ~1 % modal damping at 10-17 Hz needs 3-4 s, so a 6 s window
+    settle = {c: simulate_vibration(r, p, t_end_s=6.0).metrics["z"].attenuation_time_s for c, (r, p) in posed.items() if c in "AD"}
+    assert settle["D"] < settle["A"], settle
 
 
 def test_excitation_shapes_and_methods_agree(posed):
