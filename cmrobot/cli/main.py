@@ -35,6 +35,9 @@ def get_argument_parser() -> argparse.ArgumentParser:
         epilog=CONVENTIONS,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    from cmrobot import __version__
+
+    parser.add_argument("--version", action="version", version=f"cmrobot {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     rigid.add_commands(sub, CONVENTIONS)

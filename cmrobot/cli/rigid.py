@@ -115,6 +115,24 @@ def _cmd_models(args) -> int:
         return 0
 
 
+def _cmd_params(args) -> int:
+    """Every model parameter: value (after --params/--set), unit, allowed range, meaning."""
+    from cmrobot.rigid.params import PARAMETERS, resolve_params
+
+    values = resolve_params(model_overrides(args))
+    rows = [spec.to_dict(values[name]) for name, spec in PARAMETERS.items()]
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    width = max(len(r["name"]) for r in rows)
+    print(f"{'parameter':<{width}}  {'value':>14}  {'unit':<8} {'allowed':<22} description")
+    for r in rows:
+        low = "> 0" if r["kind"] == "positive" else f"{r['lower']:g}"
+        allowed = f"{low} .. {r['upper']:g}" if r["kind"] != "positive" else f"(0, {r['upper']:g}]"
+        print(f"{r['name']:<{width}}  {r['value']:>14.6g}  {r['unit']:<8} {allowed:<22} {r['description']}")
+    return 0
+
+
 def add_commands(sub, conventions: str) -> None:
     """Register the rigid-layer sub-commands."""
     fmt = argparse.RawDescriptionHelpFormatter
@@ -123,6 +141,12 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("-o", "--output", type=Path, help="output file (default: standard output); written atomically")
     add_model_arguments(p)
     p.set_defaults(handler=_cmd_urdf)
+
+    p = sub.add_parser("params", help="list every model parameter with its value, unit, allowed range and meaning",
+                       epilog=conventions, formatter_class=fmt)
+    p.add_argument("--json", action="store_true", help="print JSON: a list of {name, value, unit, lower, upper, kind, description}")
+    add_model_arguments(p)
+    p.set_defaults(handler=_cmd_params)
 
     p = sub.add_parser("pose", help="close the loops at a pose; print named points and motors", epilog=conventions, formatter_class=fmt)
     add_pose_arguments(p)

@@ -20,13 +20,21 @@ from cmrobot.errors import ParameterError
 __all__ = ["PARAMETERS", "ParameterSpec", "default_params", "format_params_yaml", "load_params_file", "resolve_params"]
 
 
+#: Unit of a parameter, by the suffix of its name.
+_UNITS = (("_nm_per_rad", "N m/rad"), ("_kgm3", "kg/m^3"), ("_pa", "Pa"), ("_kg", "kg"), ("_deg", "deg"), ("_m", "m"))
+
+#: Plausible magnitudes [in the parameter's unit]: beyond these a value is a typo (or an
+#: overflow waiting to happen: 1e300 m would become inf in the inertia), not a design.
+_MAGNITUDE = {"m": 10.0, "kg": 1.0e3, "deg": 360.0, "Pa": 1.0e13, "kg/m^3": 3.0e4, "N m/rad": 1.0e12, "": 100.0}
+
+
 @dataclass(frozen=True)
 class ParameterSpec:
     """What one parameter is.
 
     Attributes:
         name: Key in the parameter file; its suffix gives the unit (``_m``, ``_deg``,
-            ``_kg``, ``_pa``, ``_kgm3``; none for ratios).
+            ``_kg``, ``_pa``, ``_kgm3``, ``_nm_per_rad``; none for ratios).
         kind: ``"positive"`` (> 0), ``"nonnegative"`` (>= 0) or ``"real"`` (any finite).
         doc: One-line meaning.
     """
@@ -34,6 +42,25 @@ class ParameterSpec:
     name: str
     kind: str
     doc: str
+
+    @property
+    def unit(self) -> str:
+        """Unit of the value (``"m"``, ``"kg"``, ``"deg"``, ``"Pa"``, ``"kg/m^3"``,
+        ``"N m/rad"``; ``""`` for a ratio)."""
+        return next((unit for suffix, unit in _UNITS if self.name.endswith(suffix)), "")
+
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """Allowed closed range ``(lower, upper)`` in :attr:`unit` (a positive parameter
+        must also be != 0)."""
+        top = _MAGNITUDE[self.unit]
+        return (-top if self.kind == "real" else 0.0, top)
+
+    def to_dict(self, value: float | None = None) -> dict:
+        """JSON-ready description (name, value, unit, bounds, kind, description)."""
+        lower, upper = self.bounds
+        return {"name": self.name, "value": value, "unit": self.unit, "lower": lower, "upper": upper,
+                "kind": self.kind, "description": self.doc}
 
 
 def _specs() -> dict[str, ParameterSpec]:
@@ -179,6 +206,10 @@ def _check_value(name: str, value) -> float:
         raise ParameterError(f"parameter {name!r} must be > 0 ({spec.doc}), got {number}; give a positive value")
     if spec.kind == "nonnegative" and number < 0:
         raise ParameterError(f"parameter {name!r} must be >= 0 ({spec.doc}), got {number}")
+    lower, upper = spec.bounds
+    if not lower <= number <= upper:
+        raise ParameterError(f"parameter {name!r} = {number} {spec.unit} is outside its plausible range "
+                             f"[{lower:g}, {upper:g}] {spec.unit} ({spec.doc})")
     return number
 
 

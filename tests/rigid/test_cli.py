@@ -108,3 +108,33 @@ def test_a_reader_that_goes_away_ends_the_command_quietly():
     _, err = proc.communicate(timeout=120)
     assert b"Traceback" not in err and b"BrokenPipe" not in err, err.decode()
     assert proc.returncode == 141
+
+
+def test_version_is_the_installed_distributions(capsys):
+    import importlib.metadata
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0
+    assert capsys.readouterr().out.strip() == f"cmrobot {importlib.metadata.version('cmrobot')}"
+
+
+def test_params_lists_every_parameter_with_value_unit_and_range(capsys):
+    from cmrobot.rigid.params import PARAMETERS, resolve_params
+
+    assert main(["params", "--json", "--set", "motor3_mass_kg=12.5"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["name"] for r in rows] == list(PARAMETERS)
+    expected = resolve_params({"motor3_mass_kg": 12.5})
+    suffix_unit = {"_m": "m", "_kg": "kg", "_deg": "deg", "_pa": "Pa", "_kgm3": "kg/m^3", "_nm_per_rad": "N m/rad"}
+    for row in rows:
+        assert row["value"] == expected[row["name"]] and row["lower"] <= row["value"] <= row["upper"]
+        unit = next((u for s, u in sorted(suffix_unit.items(), key=lambda kv: -len(kv[0])) if row["name"].endswith(s)), "")
+        assert row["unit"] == unit, row
+        assert row["description"]
+
+
+@pytest.mark.parametrize("value", ["1e300", "-1e300", "inf"])
+def test_extreme_parameter_values_are_refused_before_they_overflow(value, capsys):
+    assert main(["params", "--set", f"big_arm_length_m={value}"]) == 2
+    assert "big_arm_length_m" in capsys.readouterr().err
