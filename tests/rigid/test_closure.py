@@ -13,12 +13,12 @@ import cmrobot
 import cmrobot.rigid.workspace
 
 TOL_M = 1e-10
-rng = np.random.default_rng(20261213)
 
 
-def host_samples(n: int = 40) -> np.ndarray:
-    """Random host angles [rad] inside the workspace, plus the four corners."""
+def host_samples(n: int = 40, seed: int = 20261213) -> np.ndarray:
+    """Random host angles [rad] inside the workspace (own seeded generator), plus the four corners."""
     lim = np.radians(cmrobot.rigid.workspace.PAPER_HOST_LIMITS_DEG)
+    rng = np.random.default_rng(seed)
     random = lim[:, 0] + rng.random((n, 4)) * (lim[:, 1] - lim[:, 0])
     corners = np.array([[0.0, a, b, 0.0] for a in lim[1] for b in lim[2]])
     return np.vstack([random, corners])
@@ -140,7 +140,6 @@ def test_non_ideal_leveling_rod_matches_circle_intersection(delta_m):
     for host in host_samples(8):
         pose = robot.solve(host, host=True)
         assert pose.residual_m <= TOL_M
-        P = {k: v[1:] for k, v in robot.frame_positions(pose).items()}  # (y, z) at theta1 = 0 up to yaw
         yaw = host[0]
         R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
         full = robot.frame_positions(pose)
@@ -149,7 +148,6 @@ def test_non_ideal_leveling_rod_matches_circle_intersection(delta_m):
         # the assembly branch is the one with A10 above the elbow
         expected = max(candidates, key=lambda c: c[1])
         np.testing.assert_allclose(plane["A10"], expected, atol=1e-9)
-        assert P  # the plane projection used all points
         # non-ideal: the plate is no longer vertical, unlike the mimic/ideal answer
         assert abs(plane["A10"][0] - plane["A9"][0]) > 1e-4
 
@@ -192,7 +190,7 @@ def test_pinocchio_constraint_models_agree(any_robot):
 
 
 def test_closure_jacobian_matches_finite_differences(any_robot):
-    q = pin.neutral(any_robot.model)
+    rng = np.random.default_rng(11)
     for _ in range(3):
         q = rng.uniform(-0.5, 0.5, any_robot.model.nq)
         jac = any_robot.solver.jacobian(q)
@@ -230,7 +228,7 @@ def test_vectorised_frame_positions_match_pinocchio(any_robot):
     frames = [model.getFrameId(n) for n in any_robot.point_names()]
     batch = BatchFramePositions(model, frames)
     assert batch.supported
-    qs = rng.uniform(-np.pi, np.pi, (25, model.nq))
+    qs = np.random.default_rng(12).uniform(-np.pi, np.pi, (25, model.nq))
     positions = batch.positions(qs)
     data = model.createData()
     for q, got in zip(qs, positions):

@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+import scipy.sparse.linalg
 
 import cmrobot
 from cmrobot import fem
@@ -46,11 +47,26 @@ def test_nodes_are_the_pinocchio_points_and_sections_follow_the_link_frames(pose
             np.testing.assert_allclose(beam.frame.elements[e].rotation[2], z_link, atol=1e-12)  # section axis = link z
 
 
-def test_every_configuration_is_a_structure_at_the_workspace_corners(robots):
+def test_first_frequency_at_the_workspace_corners_obeys_the_rayleigh_bound(robots):
+    """At the corners of the workspace every configuration is a structure (assembly checks
+    for mechanisms) and its first frequency lies below the Rayleigh quotient of any trial
+    shape (the minimum principle): here the static deflections under a load at A13 along
+    x, y and z. The eigen-pair itself satisfies K phi = lambda M phi."""
     for robot in robots.values():
         for host in np.radians([[0, -7.49, 18.03, 0], [0, 37.4, 70, 0], [40, -7.49, 70, 30], [-90, 37.4, 18.03, -60]]):
-            modes = natural_frequencies(robot, robot.solve(host, host=True), 3)
-            assert modes.frequencies_hz[0] > 1.0
+            pose = robot.solve(host, host=True)
+            modes = natural_frequencies(robot, pose, 3)
+            system = modes.beam.frame.assemble()
+            K, M = system.stiffness, system.mass
+            bound = np.inf
+            for dof in ("ux", "uy", "uz"):
+                q = scipy.sparse.linalg.spsolve(K.tocsc(), system.reduce(system.force_vector(modes.beam.end_node, dof, 1.0)))
+                bound = min(bound, float(q @ (K @ q)) / float(q @ (M @ q)))
+            lam = (2 * np.pi * modes.frequencies_hz[0]) ** 2
+            assert 0 < lam <= bound * (1 + 1e-9), (robot.config, np.degrees(host), lam, bound)
+            phi = modes.modal.modes_reduced[:, 0]
+            # residual of the eigen-equation relative to |K phi|: the solver's accuracy, 1e-8
+            assert np.linalg.norm(K @ phi - lam * (M @ phi)) <= 1e-8 * np.linalg.norm(K @ phi)
 
 
 def test_free_actuated_joints_make_a_mechanism(posed):
