@@ -191,10 +191,9 @@ def _prepare(vis, beam, robot, show_robot: bool, robot_opacity: float):
     try:
         vis[BEAM_NODE].delete()
         if show_robot:
-            if robot is None:
-                import cmrobot
-
-                robot = cmrobot.load(beam.config)  # default parameters: pass robot= if overridden
+            if robot is None:  # loading it again from the configuration name would drop its parameters
+                raise InputError(f"show_robot=True needs robot=, the robot (configuration {beam.config}) the modes were "
+                                 "computed for; or pass show_robot=False")
             show_pose(robot, beam.pose, vis=vis, points=False, motors=False, camera=False, background=False)
             if robot_opacity < 1.0:
                 _ghost_robot(vis, robot, robot_opacity)
@@ -298,8 +297,8 @@ def show_beam_mode(
         show_robot: Also draw the robot's URDF visuals at the pose (translucent), under
             ``/meshcat/cmrobot`` as :func:`viz.show_pose` does (without its point and motor
             markers). False leaves whatever is there alone.
-        robot: The :class:`cmrobot.Robot` the modes were computed for; default
-            ``cmrobot.load(modes.beam.config)`` (default parameters).
+        robot: The :class:`cmrobot.Robot` the modes were computed for (required with
+            ``show_robot=True``: the beam model does not carry the robot).
         robot_opacity: Opacity of the robot visuals (1 = as in the URDF).
         play: Start playing at once.
         loop: Repeat the period (else it plays once).

@@ -68,7 +68,10 @@ def plot_inertia_overview(maps: dict, fig=None):
         for col, config in enumerate(configs):
             filled = _panel(axes[row, col], maps[config], quantity, levels=levels)
         fig.colorbar(filled, ax=list(axes[row]), label=_LABEL[quantity])
-    fig.suptitle("Jx and Jz of configurations A-D over the same end-effector workspace (host-angle grid)", fontsize=10)
+    kinds = {m.grid.kind for m in maps.values()}
+    grid = ("host-angle grid: the same end-effector poses in every configuration" if kinds == {"host"}
+            else "motor-angle grids: each configuration's own motor angles, outside A's workspace masked")
+    fig.suptitle(f"Jx and Jz of configurations {', '.join(configs)} ({grid})", fontsize=10)
     return fig
 
 
@@ -97,5 +100,9 @@ def plot_comparison(comparison: dict, axes=None):
         ax.set_xticks(np.arange(len(stats)), stats)
         ax.set_ylabel(_LABEL[quantity])
         ax.set_title(f"{quantity}: change relative to {comparison['baseline']} annotated")
-        ax.legend(title="configuration")
+        top = max(comparison["configs"][c][quantity]["max"] for c in configs)
+        ax.set_ylim(0.0, 1.35 * top)  # head-room for the rotated labels above the bars
+        # the legend in a row above the axes, where it cannot hide a bar or its label
+        ax.legend(title="configuration", loc="lower center", bbox_to_anchor=(0.5, 1.08), ncol=len(configs),
+                  fontsize=8, title_fontsize=8, frameon=False)
     return fig

@@ -18,9 +18,10 @@ import numpy as np
 import pytest
 from cmrobot.viz import beam_view, meshcat_view
 
+import cmrobot
 from cmrobot import viz
-from cmrobot.io import write_text
 from cmrobot.dynamics.vibration import natural_frequencies
+from cmrobot.io import write_text
 
 N_MODES = 4
 
@@ -157,8 +158,10 @@ def test_export_error_leaves_nothing(tmp_path, robot_modes, server_children):
 
 
 def test_live_visualizer_binds_loopback_only(robot_modes, listening_sockets, server_children):
-    _, modes = robot_modes
-    vis = beam_view.show_beam_mode(modes)  # its own server; robot loaded from the config name
+    robot, modes = robot_modes
+    with pytest.raises(cmrobot.InputError, match="needs robot="):  # not reloaded from the name (its parameters would be lost)
+        beam_view.show_beam_mode(modes)
+    vis = beam_view.show_beam_mode(modes, robot=robot)  # its own server
     try:
         proc = vis.window.server_proc
         web_url, zmq_url = vis.url(), vis.window.zmq_url
