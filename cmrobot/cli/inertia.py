@@ -60,8 +60,8 @@ def _generic_map(args, out: Path) -> int:
     from cmrobot.inertia.generic_map import joint_grid_map
 
     joints = [j.strip() for j in (args.joints or "").split(",") if j.strip()]
-    if len(joints) != 2:
-        raise InputError(f"--joints {args.joints!r} must name two joints, e.g. shoulder_lift_joint,elbow_joint")
+    if len(joints) != 2 or joints[0] == joints[1]:
+        raise InputError(f"--joints {args.joints!r} must name two different joints, e.g. shoulder_lift_joint,elbow_joint")
     robot = load_urdf(args.urdf)
     result = joint_grid_map(robot, joints, args.grid, about_point_m=_point(args.about_point), progress=not args.quiet)
     stem = Path(args.urdf).stem
@@ -101,6 +101,9 @@ def _write_joint_grid_map(result, out: Path, stem: str) -> None:
 
 
 def _cmd_inertia_map(args) -> int:
+    if args.joints and not args.urdf:
+        raise InputError(f"--joints {args.joints!r} needs --urdf PATH (the CM configurations are mapped over "
+                         "their workspace; --joints names two joints of another robot's URDF)")
     import matplotlib
 
     matplotlib.use("Agg")

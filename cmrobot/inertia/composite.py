@@ -88,6 +88,11 @@ class InertiaResult:
         }
 
 
+#: Farthest axis point accepted [m]: at 1e4 m the parallel-axis term m d^2 is 1e10 times
+#: the robot's own ~10 kg m^2, beyond which double precision keeps nothing of the latter.
+MAX_AXIS_DISTANCE_M = 1.0e4
+
+
 def parse_point(point) -> np.ndarray:
     """A finite 3-vector [m] or InputError naming the value."""
     try:
@@ -96,6 +101,10 @@ def parse_point(point) -> np.ndarray:
         raise InputError(f"axis point {point!r} must be three numbers x,y,z in m") from exc
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise InputError(f"axis point {point!r} must be three finite numbers x,y,z in m (no NaN/inf)")
+    if np.abs(p).max() > MAX_AXIS_DISTANCE_M:
+        raise InputError(f"axis point {p.tolist()} m is more than {MAX_AXIS_DISTANCE_M:g} m from the origin; "
+                         "a moment of inertia about so distant an axis loses every digit of the robot's own (and "
+                         "overflows beyond ~1e150 m): give a point near the robot")
     return p
 
 

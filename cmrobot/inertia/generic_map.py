@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from cmrobot.errors import InputError, ModelError
+from cmrobot.rigid.workspace import MAX_GRID_POINTS
 from cmrobot.inertia.composite import fixed_inertia, inertia_about_point
 from cmrobot.rigid.robot import Robot
 
@@ -34,8 +35,14 @@ def joint_grid_map(robot: Robot, joints, n: int = 51, about_point_m=(0.0, 0.0, 0
         ModelError: unknown joint (lists the valid ones) or a joint without finite limits.
         InputError: grid size < 2.
     """
-    if not isinstance(n, int) or n < 2:
+    if not isinstance(n, int) or isinstance(n, bool) or n < 2:
         raise InputError(f"grid size {n!r} must be an integer >= 2")
+    if n > MAX_GRID_POINTS:
+        raise InputError(f"grid size {n} exceeds {MAX_GRID_POINTS} points per axis ({n * n} crba calls, "
+                         f"{3 * n * n * 8 / 1e9:.1f} GB of output); use a smaller grid")
+    joints = list(joints)
+    if len(joints) != 2 or len(set(joints)) != 2:
+        raise InputError(f"joints {joints} must be two different joints (one per axis of the map)")
     model = robot.model
     valid = [model.names[j] for j in range(1, model.njoints)]
     idx = []

@@ -107,3 +107,25 @@ def test_generic_urdf_map_over_two_joints(tmp_path):
     table = read_csv(tmp_path / "inertia_ur5_robot.csv")
     assert table["Jx_kgm2"].size == 25 and np.all(table["Jx_kgm2"] > 0)
     assert main(["inertia-map", "--urdf", str(ur5), "--joints", "shoulder_lift_joint,nope", "--out", str(tmp_path)]) == 2
+
+
+def test_generic_map_refuses_what_it_would_silently_get_wrong(tmp_path, capsys):
+    import importlib.metadata
+
+    share = importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")
+    ur5 = share / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf"
+    cases = [
+        (["--urdf", str(ur5), "--joints", "elbow_joint,elbow_joint"], "two different joints"),
+        (["--joints", "elbow_joint,wrist_1_joint"], "needs --urdf"),
+        (["--urdf", str(ur5), "--joints", "shoulder_lift_joint,elbow_joint", "--grid", "100000"], "exceeds"),
+    ]
+    for extra, match in cases:
+        assert main(["inertia-map", "--out", str(tmp_path / "out"), "--quiet", *extra]) == 2
+        assert match in capsys.readouterr().err
+        assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("point", ["1e300,0,0", "0,-2e4,0"])
+def test_a_distant_axis_point_is_refused_not_turned_into_inf(point, capsys):
+    assert main(["inertia", "--about-point", point]) == 2
+    assert "from the origin" in capsys.readouterr().err
