@@ -1,0 +1,33 @@
+"""The layering the tree shows is the layering the imports have (import-linter)."""
+
+from __future__ import annotations
+
+import importlib.util
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _installed_tree(target: Path) -> Path:
+    """A copy of the package as installed (cmrobot with fem/, viz/ mapped inside it),
+    wherever this environment has it (an editable install maps folders from the repo)."""
+    root = target / "cmrobot"
+    base = Path(importlib.util.find_spec("cmrobot").submodule_search_locations[0])
+    shutil.copytree(base, root, ignore=shutil.ignore_patterns("__pycache__"))
+    for sub in ("fem", "viz", "urdf"):
+        where = Path(importlib.util.find_spec(f"cmrobot.{sub}").submodule_search_locations[0])
+        if not (root / sub).exists():
+            shutil.copytree(where, root / sub, ignore=shutil.ignore_patterns("__pycache__"))
+    return target
+
+
+def test_imports_respect_the_layers(tmp_path):
+    tree = _installed_tree(tmp_path / "site")
+    lint = Path(sys.executable).with_name("lint-imports")
+    out = subprocess.run([str(lint), "--no-cache", str(REPO / "pyproject.toml")], cwd=tree, capture_output=True, text=True,
+                         timeout=120, env={"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"})
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "1 kept, 0 broken" in out.stdout, out.stdout
