@@ -92,7 +92,11 @@ def _cmd_vibration(args) -> int:
         excitation, damping = _excitation(args), _damping(args)
         angles = parse_angles_deg(args.theta)
         configs = parse_config_list(args.config)
-        as_host = args.host or len(configs) > 1  # several configurations: the same poses (host angles)
+        if len(configs) > 1 and not args.host:
+            raise InputError(f"--config {args.config} compares {len(configs)} configurations at the same end-effector pose: "
+                             "give that pose in host (configuration A) angles and add --host (--theta alone is each "
+                             "configuration's own motor angles)")
+        as_host = args.host
         results = []
         for config in configs:
             robot = load_robot(args, config)
@@ -202,9 +206,11 @@ def add_commands(sub, conventions: str) -> None:
 
     p = sub.add_parser("vibration", help="residual vibration of A13 after the impulse: CSVs, plot, metrics.json, metrics.md",
                        epilog=conventions, formatter_class=fmt)
-    p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D (default all; several = host angles)")
-    p.add_argument("--theta", default="0,10,40,0", help="angles [deg] (default 0,10,40,0)")
-    p.add_argument("--host", action="store_true", help="the angles are host angles (implied for several configurations)")
+    p.add_argument("--config", default="D", help="'all' or a comma list of A, B, C, D (default D; several need --host)")
+    p.add_argument("--theta", default="0,10,40,0", help="theta1..theta4 [deg]: the configuration's motor angles, "
+                                                         "or host angles with --host (default 0,10,40,0)")
+    p.add_argument("--host", action="store_true", help="the angles are host (configuration A) angles: the same pose in "
+                                                       "every configuration (required with several configurations)")
     _excitation_arguments(p)
     p.add_argument("--dt-s", type=float, default=1e-4, help="time step [s] (default 1e-4)")
     p.add_argument("--t-end-s", type=float, default=2.0, help="simulated time [s] (default 2)")

@@ -97,7 +97,7 @@ def _cmd_models(args) -> int:
     with OutputDir(args.out) as staging:
         out = staging.path
         pairs = []
-        host = parse_angles_deg(args.theta)
+        host = parse_angles_deg(args.host_theta)
         for config in parse_config_list(args.config):
             robot = load_robot(args, config)
             write_text(out / f"cm_robot_{config}.urdf", robot.urdf)
@@ -165,7 +165,9 @@ def add_commands(sub, conventions: str) -> None:
 
     p = sub.add_parser("models", help="compile configurations and write their URDFs and schematics to a folder", epilog=conventions, formatter_class=fmt)
     p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D")
-    p.add_argument("--theta", default="0,15,40,0", help="host angles theta1..theta4 [deg] of the schematics (default 0,15,40,0)")
+    p.add_argument("--host-theta", default="0,15,40,0",
+                   help="host (configuration A) angles theta1..theta4 [deg] of the schematics, the same pose in every "
+                        "configuration (default 0,15,40,0)")
     p.add_argument("--out", type=Path, default=Path("models"), help="output folder (default ./models)")
     add_model_arguments(p)
     p.set_defaults(handler=_cmd_models)

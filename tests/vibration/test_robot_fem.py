@@ -188,7 +188,9 @@ def test_modes_cli_json(capsys):
 
 def test_vibration_cli_outputs(tmp_path, capsys):
     out = tmp_path / "vib"
-    assert main(["vibration", "--config", "A,D", "--theta", "0,10,40,0", "--t-end-s", "0.4", "--out", str(out)]) == 0
+    assert main(["vibration", "--config", "A,D", "--theta", "0,10,40,0", "--t-end-s", "0.4", "--out", str(out)]) == 2  # needs --host
+    assert "--host" in capsys.readouterr().err and not out.exists()
+    assert main(["vibration", "--config", "A,D", "--theta", "0,10,40,0", "--host", "--t-end-s", "0.4", "--out", str(out)]) == 0
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc["configs"]) == {"A", "D"} and doc["excitation"]["force_n"] == -50.0
     for config in "AD":
