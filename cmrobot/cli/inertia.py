@@ -63,7 +63,7 @@ def _generic_map(args, out: Path) -> int:
     if len(joints) != 2 or joints[0] == joints[1]:
         raise InputError(f"--joints {args.joints!r} must name two different joints, e.g. shoulder_lift_joint,elbow_joint")
     robot = load_urdf(args.urdf)
-    result = joint_grid_map(robot, joints, args.grid, about_point_m=_point(args.about_point), progress=not args.quiet)
+    result = joint_grid_map(robot, joints, args.grid, about_point_m=_point(args.about_point), progress=False if args.quiet else None)
     stem = Path(args.urdf).stem
     _write_joint_grid_map(result, out, stem)
     print(f"wrote {out}/inertia_{stem}.csv, inertia_{stem}.png, summary_{stem}.json", file=sys.stderr)

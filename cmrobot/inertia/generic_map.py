@@ -8,8 +8,9 @@ import numpy as np
 import pinocchio as pin
 
 from cmrobot.errors import InputError, ModelError
+from cmrobot.progress import progress_bar
 from cmrobot.rigid.workspace import MAX_GRID_POINTS
-from cmrobot.inertia.composite import fixed_inertia, inertia_about_point
+from cmrobot.inertia.composite import fixed_inertia, inertia_about_point, parse_point
 from cmrobot.rigid.robot import Robot
 
 __all__ = ["JointGridMap", "joint_grid_map"]
@@ -28,7 +29,7 @@ class JointGridMap:
     about_point_m: np.ndarray
 
 
-def joint_grid_map(robot: Robot, joints, n: int = 51, about_point_m=(0.0, 0.0, 0.0), progress: bool = False) -> JointGridMap:
+def joint_grid_map(robot: Robot, joints, n: int = 51, *, about_point_m=(0.0, 0.0, 0.0), progress: bool | None = None) -> JointGridMap:
     """Sweep two joints of ``robot`` over their limits (n points each, other joints at 0).
 
     Raises:
@@ -57,22 +58,19 @@ def joint_grid_map(robot: Robot, joints, n: int = 51, about_point_m=(0.0, 0.0, 0
     if not np.all(np.isfinite(lo) & np.isfinite(hi)) or np.any(lo >= hi):
         raise ModelError(f"joints {list(joints)} need finite limits to be swept, got {lo} .. {hi}")
     ax1, ax2 = np.linspace(lo[0], hi[0], n), np.linspace(lo[1], hi[1], n)
-    point = np.asarray(about_point_m, float)
+    point = parse_point(about_point_m)
     data = model.createData()
     q = pin.neutral(model)
     jx, jz = np.empty((n, n)), np.empty((n, n))
     fixed = fixed_inertia(robot)
-    rows = range(n)
-    if progress:
-        from tqdm import tqdm
-
-        rows = tqdm(rows, desc=f"inertia map {robot.config}", unit="row", leave=False)
-    for i in rows:
-        q[idx[0]] = ax1[i]
-        for j in range(n):
-            q[idx[1]] = ax2[j]
-            pin.crba(model, data, q, pin.Convention.WORLD)
-            y = data.oYcrb[0] + fixed
-            tensor = inertia_about_point(y.mass, y.lever, y.inertia, point)
-            jx[i, j], jz[i, j] = tensor[0, 0], tensor[2, 2]
+    with progress_bar(total=n, desc=f"inertia map {robot.config}", unit="row", enabled=progress) as bar:
+        for i in range(n):
+            q[idx[0]] = ax1[i]
+            for j in range(n):
+                q[idx[1]] = ax2[j]
+                pin.crba(model, data, q, pin.Convention.WORLD)
+                y = data.oYcrb[0] + fixed
+                tensor = inertia_about_point(y.mass, y.lever, y.inertia, point)
+                jx[i, j], jz[i, j] = tensor[0, 0], tensor[2, 2]
+            bar.update(1)
     return JointGridMap(robot.config, tuple(joints), ax1, ax2, jx, jz, point)
