@@ -48,8 +48,10 @@ _LAZY = {
     "MechanismError": "cmrobot.errors",
     "ModelError": "cmrobot.errors",
     "ParameterError": "cmrobot.errors",
+    "SweepError": "cmrobot.errors",
     "ViewerError": "cmrobot.errors",
     "WorkspaceError": "cmrobot.errors",
+    "Executor": "cmrobot.executors",
 }
 
 __all__ = ["__version__", *sorted(_LAZY)]

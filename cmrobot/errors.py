@@ -13,6 +13,7 @@ parsers, xacro or SciPy are re-raised as one of these, with the original chained
     ├── InputError         other bad user input (grid sizes, file paths, options)
     ├── MechanismError     a beam frame that is still a mechanism (also a cmrobot.fem.MechanismError)
     ├── AnalysisError      the FEM layer failed for another reason (e.g. an eigen-solver)
+    ├── SweepError         a block of a sweep failed on every attempt (names the block)
     └── ViewerError        the Meshcat server could not be started or misbehaved
 
 The FEM layer knows nothing of cmrobot and raises its own tree (:mod:`cmrobot.fem.errors`);
@@ -79,6 +80,22 @@ class MechanismError(CMRobotError, fem_errors.MechanismError):
 
 class AnalysisError(CMRobotError):
     """The FEM layer failed for a reason other than bad input or a mechanism."""
+
+
+class SweepError(CMRobotError):
+    """A block of a sweep (a map, a fit's evaluations) failed on every attempt.
+
+    Attributes:
+        block_index: Position of the block in the sweep (from 0).
+        block_label: What the block covers (e.g. its grid rows and angles).
+        attempts: How many times the block was run.
+    """
+
+    def __init__(self, message: str, block_index: int, block_label: str, attempts: int) -> None:
+        super().__init__(message)
+        self.block_index = int(block_index)
+        self.block_label = str(block_label)
+        self.attempts = int(attempts)
 
 
 class ViewerError(CMRobotError, RuntimeError):

@@ -5,22 +5,69 @@ A sweep (an inertia or dynamics map, the evaluations of a fit) is split into *bl
 and returns the results in the order of the blocks, whatever order they finish in, so the
 numbers do not depend on the executor. ``function`` and the blocks must be picklable for
 ``processes`` and ``dask`` (a module-level function; blocks of plain data: configuration
-names, parameter dicts, angle arrays -- workers rebuild and cache their own robots).
+names, parameter dicts, angle arrays -- workers rebuild and cache their own robots, see
+:func:`cmrobot.rigid.cache.robot_for`).
+
+Blocks name themselves: a block with a ``label`` attribute (str) is quoted by that label
+when it fails (say what it covers, e.g. ``"D: grid rows 40-79 of 101, theta2 10.5 to
+27.9 deg"``); other blocks by a short ``repr``. A block that raises is run again up to
+``retries`` times, then the sweep stops with a :class:`~cmrobot.errors.SweepError` naming
+it (nothing is returned, so a caller writing through :class:`cmrobot.io.OutputDir`
+commits nothing).
+
+``processes`` starts worker processes with *spawn*, not fork: a fork of a parent that
+holds OpenBLAS / OpenMP thread pools (numpy, Pinocchio), a tqdm monitor thread or a Dask
+client can deadlock in the child; spawned workers start clean and import cmrobot
+themselves (about a second each, once per :meth:`Executor.session`). Each worker is
+limited to one BLAS / OpenMP thread (threadpoolctl for the libraries already loaded,
+environment variables for those loaded later): the parallelism is the processes. Dask
+workers started by a nanny (``dask worker``, ``LocalCluster``) get the same limits from
+Dask's ``distributed.nanny.pre-spawn-environ``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import logging
+import os
+import pickle
+import reprlib
+import signal
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
+from urllib.parse import urlsplit
 
-from cmrobot.errors import InputError
+from cmrobot.errors import CMRobotError, InputError, SweepError
 from cmrobot.progress import progress_bar
 
-__all__ = ["EXECUTORS", "Executor"]
+__all__ = ["CONNECT_TIMEOUT_S", "EXECUTORS", "WORKERS_TIMEOUT_S", "Executor", "Session", "describe_block"]
 
 #: The executor kinds.
 EXECUTORS = ("serial", "processes", "dask")
+
+#: How long to try to reach a Dask scheduler before giving up [s].
+CONNECT_TIMEOUT_S = 5.0
+
+#: How long a Dask cluster may have no worker (at the start or during a sweep) [s].
+WORKERS_TIMEOUT_S = 10.0
+
+#: Environment of a worker process: one BLAS / OpenMP thread each.
+ONE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def describe_block(block: Any) -> str:
+    """What a block covers: its ``label`` attribute, else a short ``repr``."""
+    label = getattr(block, "label", None)
+    return str(label) if label else reprlib.repr(block)
+
+
+def _cpu_count() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
 
 
 @dataclass(frozen=True)
@@ -49,6 +96,11 @@ class Executor:
             raise InputError(f"workers = {self.workers!r} must be an integer in [1, 256]")
         if self.scheduler is not None and self.kind != "dask":
             raise InputError(f"a scheduler address ({self.scheduler!r}) needs executor 'dask', not {self.kind!r}")
+        if self.scheduler is not None:
+            _check_address(self.scheduler)
+        if self.scheduler is not None and self.workers is not None:
+            raise InputError(f"workers = {self.workers} applies to a local cluster; the workers of the scheduler "
+                             f"{self.scheduler} are the ones started there with `dask worker`")
         if not (isinstance(self.retries, int) and 0 <= self.retries <= 10):
             raise InputError(f"retries = {self.retries!r} must be an integer in [0, 10]")
 
@@ -56,22 +108,276 @@ class Executor:
             progress: bool | None = None) -> list:
         """``[function(block) for block in blocks]``, run on this executor.
 
+        Starts the workers (a process pool, a Dask client and perhaps a local cluster)
+        and stops them again; use :meth:`session` to keep them for several sweeps.
+
         Args:
             function: Called once per block (picklable for processes / dask).
             blocks: The blocks, in order.
-            desc: Label of the progress bar.
+            desc: Label of the progress bar and of the errors.
             progress: Show a progress bar (None: only on a terminal).
+
+        Raises:
+            SweepError: a block failed on every attempt (the error names it).
         """
-        blocks = list(blocks)
+        with self.session() as session:
+            return session.map(function, blocks, desc=desc, progress=progress)
+
+    @contextmanager
+    def session(self) -> Iterator[Session]:
+        """The executor's workers, started once for several sweeps (e.g. a fit's evaluations).
+
+        Yields:
+            A :class:`Session`: ``session.map(function, blocks, desc=, progress=)`` as
+            :meth:`map`, on workers that stay up (and keep their cached robots) until the
+            ``with`` block ends.
+
+        Raises:
+            InputError: the Dask scheduler cannot be reached within
+                :data:`CONNECT_TIMEOUT_S`, or has no worker within :data:`WORKERS_TIMEOUT_S`.
+        """
         if self.kind == "serial":
-            return _serial(function, blocks, desc, progress, self.retries)
-        raise InputError(f"executor {self.kind!r} is not available yet")
+            session: Session = _SerialSession(self.retries)
+        elif self.kind == "processes":
+            session = _ProcessSession(self.workers or _cpu_count(), self.retries)
+        else:
+            session = _DaskSession(self.workers or _cpu_count(), self.scheduler, self.retries)
+        try:
+            yield session
+        finally:
+            session.close()
 
 
-def _serial(function, blocks: list, desc: str, progress: bool | None, retries: int) -> list:
-    out = []
-    with progress_bar(total=len(blocks), desc=desc, unit="block", enabled=progress) as bar:
-        for block in blocks:
-            out.append(function(block))
-            bar.update(1)
-    return out
+def _check_address(address: str) -> None:
+    """InputError unless ``address`` is ``tcp://HOST:PORT``."""
+    hint = "e.g. tcp://192.168.1.20:8786 (the address `dask scheduler` prints)"
+    try:
+        parts = urlsplit(str(address))
+        port = parts.port
+    except ValueError as exc:
+        raise InputError(f"scheduler address {address!r} has a bad port; give tcp://HOST:PORT, {hint}") from exc
+    if parts.scheme != "tcp" or not parts.hostname or port is None or parts.path not in ("", "/"):
+        raise InputError(f"scheduler address {address!r} must be tcp://HOST:PORT, {hint}")
+
+
+def _failure(desc: str, index: int, total: int, block: Any, attempts: int, exc: BaseException) -> SweepError:
+    label = describe_block(block)
+    return SweepError(
+        f"{desc or 'sweep'}: block {index + 1} of {total} failed on every attempt ({attempts}): {label}. "
+        f"Last error: {type(exc).__name__}: {exc}",
+        block_index=index, block_label=label, attempts=attempts,
+    )
+
+
+class Session:
+    """Started workers of an :class:`Executor` (from :meth:`Executor.session`).
+
+    Attributes:
+        kind: The executor kind.
+        retries: Reruns of a failed block.
+    """
+
+    kind = ""
+
+    def __init__(self, retries: int) -> None:
+        self.retries = retries
+
+    def map(self, function: Callable[[Any], Any], blocks: Sequence[Any], *, desc: str = "",
+            progress: bool | None = None) -> list:
+        """``[function(block) for block in blocks]`` on these workers (see :meth:`Executor.map`)."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Stop the workers (the ``with`` block of :meth:`Executor.session` does it)."""
+
+
+class _SerialSession(Session):
+    kind = "serial"
+
+    def map(self, function, blocks, *, desc="", progress=None) -> list:
+        blocks = list(blocks)
+        out = []
+        with progress_bar(total=len(blocks), desc=desc, unit="block", enabled=progress) as bar:
+            for index, block in enumerate(blocks):
+                for attempt in range(1, self.retries + 2):
+                    try:
+                        out.append(function(block))
+                        break
+                    except Exception as exc:
+                        if attempt > self.retries:
+                            raise _failure(desc, index, len(blocks), block, attempt, exc) from exc
+                bar.update(1)
+        return out
+
+
+def _init_worker_process() -> None:
+    """Start of a pool worker: Ctrl-C is the parent's, one BLAS / OpenMP thread."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent cancels the pool on Ctrl-C
+    os.environ.update(ONE_THREAD_ENV)  # libraries loaded later read these
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)  # libraries already loaded (numpy's OpenBLAS, Pinocchio's OpenMP)
+
+
+class _WorkerDied(Exception):
+    """Stand-in cause of a block lost with its worker process."""
+
+
+class _ProcessSession(Session):
+    kind = "processes"
+
+    def __init__(self, workers: int, retries: int) -> None:
+        super().__init__(retries)
+        self.workers = workers
+        self._pool = None
+
+    def _start_pool(self):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.close()
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_init_worker_process)
+        return self._pool
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def map(self, function, blocks, *, desc="", progress=None) -> list:
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        blocks = list(blocks)
+        try:
+            pickle.dumps(function)
+        except Exception as exc:
+            raise InputError(f"{desc or 'sweep'}: the function {function!r} cannot be sent to worker processes ({exc}); "
+                             f"use a module-level function of plain-data blocks, or executor 'serial'") from exc
+        n = len(blocks)
+        results: list = [None] * n
+        attempts = [0] * n
+        running: dict = {}
+        pool = self._pool or self._start_pool()
+
+        def submit(index: int) -> None:
+            attempts[index] += 1
+            running[pool.submit(function, blocks[index])] = index
+
+        def retry_or_fail(index: int, exc: BaseException) -> None:
+            if attempts[index] > self.retries:
+                raise _failure(desc, index, n, blocks[index], attempts[index], exc) from exc
+            submit(index)
+
+        with progress_bar(total=n, desc=desc, unit="block", enabled=progress) as bar:
+            for index in range(n):
+                submit(index)
+            while running:
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                lost = []
+                for future in done:
+                    index = running.pop(future)
+                    try:
+                        results[index] = future.result()
+                    except BrokenProcessPool:
+                        lost.append(index)
+                        continue
+                    except Exception as exc:
+                        retry_or_fail(index, exc)
+                        continue
+                    bar.update(1)
+                if lost:  # a worker died (killed, out of memory): the pool is unusable, the unfinished blocks move to a new one
+                    lost += running.values()
+                    running.clear()
+                    pool = self._start_pool()
+                    for index in sorted(set(lost)):
+                        retry_or_fail(index, _WorkerDied("a worker process died while the block was pending or running "
+                                                         "(killed, or out of memory)"))
+        return results
+
+
+class _DaskSession(Session):
+    kind = "dask"
+
+    def __init__(self, workers: int, scheduler: str | None, retries: int) -> None:
+        from distributed import Client, LocalCluster
+        from distributed import TimeoutError as DaskTimeout
+
+        super().__init__(retries)
+        self.cluster = None
+        self.address = scheduler
+        if scheduler is not None:
+            try:
+                self.client = Client(scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+            except (OSError, DaskTimeout) as exc:
+                raise InputError(
+                    f"cannot reach the Dask scheduler at {scheduler} within {CONNECT_TIMEOUT_S:g} s ({exc}). Start one "
+                    f"with `dask scheduler` (it prints its tcp://HOST:PORT) and workers with `dask worker tcp://HOST:PORT`, "
+                    f"or leave out --scheduler to run a local cluster"
+                ) from exc
+        else:
+            try:
+                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                            dashboard_address=None, silence_logs=logging.ERROR)
+            except Exception as exc:
+                raise CMRobotError(f"could not start a local Dask cluster of {workers} workers on 127.0.0.1: {exc}") from exc
+            self.client = Client(self.cluster, set_as_default=False)
+            self.address = self.cluster.scheduler_address
+        try:
+            self.client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
+        except DaskTimeout as exc:
+            self.close()
+            raise InputError(f"the Dask scheduler at {self.address} has no worker after {WORKERS_TIMEOUT_S:g} s; start some "
+                             f"with `dask worker {self.address}`") from exc
+
+    def close(self) -> None:
+        self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def _worker_count(self) -> int:
+        try:
+            return len(self.client.nthreads())
+        except OSError as exc:
+            raise CMRobotError(f"lost the connection to the Dask scheduler at {self.address}: {exc}") from exc
+
+    def map(self, function, blocks, *, desc="", progress=None) -> list:
+        from distributed import TimeoutError as DaskTimeout
+        from distributed import wait
+
+        blocks = list(blocks)
+        n = len(blocks)
+        futures = [self.client.submit(function, block, retries=self.retries, pure=False) for block in blocks]
+        position = {future.key: index for index, future in enumerate(futures)}
+        results: list = [None] * n
+        pending = set(futures)
+        workerless_since = None
+        try:
+            with progress_bar(total=n, desc=desc, unit="block", enabled=progress) as bar:
+                while pending:
+                    try:  # the completed futures as they come, with a look at the workers every second
+                        done, pending = wait(pending, timeout=1.0, return_when="FIRST_COMPLETED")
+                    except DaskTimeout:
+                        done = set()
+                    except Exception as exc:  # futures cancelled: the scheduler went away, or someone cancelled them
+                        raise CMRobotError(f"{desc or 'sweep'}: Dask cancelled blocks of the sweep ({exc}); "
+                                           f"is the scheduler at {self.address} still running?") from exc
+                    for future in done:
+                        index = position[future.key]
+                        try:
+                            results[index] = future.result()
+                        except Exception as exc:
+                            raise _failure(desc, index, n, blocks[index], self.retries + 1, exc) from exc
+                        bar.update(1)
+                    if done or self._worker_count():
+                        workerless_since = None
+                    elif workerless_since is None:
+                        workerless_since = time.monotonic()
+                    elif time.monotonic() - workerless_since > WORKERS_TIMEOUT_S:
+                        raise CMRobotError(f"{desc or 'sweep'}: the Dask scheduler at {self.address} has had no worker for "
+                                           f"{WORKERS_TIMEOUT_S:g} s with {len(pending)} of {n} blocks left; start workers "
+                                           f"with `dask worker {self.address}` and run again")
+        finally:
+            self.client.cancel(list(pending))
+        return results

@@ -2,20 +2,25 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from cmrobot.errors import InputError
+from cmrobot.executors import Executor, Session
 from cmrobot.inertia.composite import fixed_inertia, inertia_about_point, parse_point
+from cmrobot.rigid.build import CONFIGURATIONS
+from cmrobot.rigid.cache import robot_for, urdf_sha256
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
 
-__all__ = ["InertiaMap", "MapStats", "compare_maps", "inertia_map"]
+__all__ = ["BLOCK_NODES", "InertiaMap", "MapBlock", "MapStats", "compare_maps", "inertia_map", "solve_map_block"]
 
-#: Grid nodes processed together (vectorised closure check), bounding the work memory.
-CHUNK_NODES = 4096
+#: Grid nodes per block at most (whole rows; at least one row): the unit of work of an
+#: executor, solved in one vectorised closure check, bounding the work memory.
+BLOCK_NODES = 4096
 
 UNITS = {"angles": "deg (arrays in rad where named _rad)", "Jx": "kg m^2", "Jz": "kg m^2", "about_point": "m"}
 
@@ -106,90 +111,178 @@ def inertia_map(
     theta4_rad: float = 0.0,
     about_point_m=(0.0, 0.0, 0.0),
     include_fixed: bool = True,
-    progress: bool = False,
+    progress: bool | None = False,
+    *,
+    executor: Executor | Session | None = None,
+    rows_per_block: int | None = None,
 ) -> InertiaMap:
     """Sweep the workspace with continuation and compute Jx, Jz at every inside node.
 
-    A block of grid rows (:data:`CHUNK_NODES` nodes, boustrophedon order) is predicted from
-    the closure solver's tangent and the loop closure of every node verified in one
+    The grid is cut into blocks of whole rows (:class:`MapBlock`), solved by
+    :func:`solve_map_block` on ``executor``. Each block starts cold (a Newton solve of its
+    first node) and continues along its rows in boustrophedon order: its nodes are
+    predicted from the closure solver's tangent and their closure verified in one
     vectorised pass (nodes that are not closed are solved by Newton with continuation),
-    then ``crba`` gives each node's composite inertia. Memory is bounded by the grid and
-    output arrays plus one block of work.
+    then ``crba`` gives each node's composite inertia. The decomposition depends on the
+    grid only, so the numbers are the same whatever the executor. Memory: the grid and
+    output arrays, the blocks' results (16 B per node) and one block of work.
 
     Args:
-        robot: A CM robot configuration.
+        robot: A CM robot configuration (from :func:`cmrobot.load`; a robot from
+            ``load_urdf`` maps with the serial executor only).
         grid: A :class:`WorkspaceGrid` or the number of points per axis.
         kind: Grid kind when ``grid`` is a number (``"host"`` or ``"motor"``).
         theta1_rad, theta4_rad: Fixed host base yaw and gripper angles [rad].
         about_point_m: Point the x and z axes pass through [m].
         include_fixed: Count the bodies fixed to the universe.
-        progress: Show a tqdm progress bar.
+        progress: Show a progress bar of the blocks (None: only on a terminal).
+        executor: Where the blocks run (:class:`~cmrobot.executors.Executor` or an open
+            :class:`~cmrobot.executors.Session`); default serial, in this process.
+        rows_per_block: Grid rows per block; default: as many as fit in
+            :data:`BLOCK_NODES` nodes.
+
+    Raises:
+        SweepError: a block failed on every attempt (e.g. its loops do not close).
     """
     point = parse_point(about_point_m)
     if not isinstance(grid, WorkspaceGrid):
         grid = robot.workspace.grid(grid, kind=kind, theta1_rad=theta1_rad, theta4_rad=theta4_rad)
-    model, solver = robot.model, robot.solver
-    data = solver.data
+    executor = Executor() if executor is None else executor
     n2, n3 = grid.shape
+    if rows_per_block is None:
+        rows_per_block = max(1, BLOCK_NODES // n3)
+    if not (isinstance(rows_per_block, (int, np.integer)) and rows_per_block >= 1):
+        raise InputError(f"rows_per_block = {rows_per_block!r} must be an integer >= 1 (grid rows per block)")
+    if executor.kind != "serial" and robot.config not in CONFIGURATIONS:
+        raise InputError(f"robot {robot.config!r} is not a configuration A-D loaded by cmrobot.load: workers cannot rebuild "
+                         f"it; map it with executor 'serial'")
+    blocks = _blocks(robot, grid, int(rows_per_block), point, include_fixed)
+    # serial: the caller's robot itself; elsewhere each worker rebuilds (and checks) it
+    function = functools.partial(_solve_block, robot) if executor.kind == "serial" else solve_map_block
+    results = executor.map(function, blocks, desc=f"inertia map {robot.config}", progress=progress)
     jx = np.full(grid.shape, np.nan)
     jz = np.full(grid.shape, np.nan)
-    fixed = fixed_inertia(robot) if include_fixed else None
     worst = 0.0
-    crba, world = pin.crba, pin.Convention.WORLD
-    thetas, inside = grid.theta_rad, grid.inside
-    rows_per_chunk = max(1, CHUNK_NODES // max(1, n3))
-    chunks = range(0, n2, rows_per_chunk)
-    if progress:
-        from tqdm import tqdm
-
-        chunks = tqdm(chunks, desc=f"inertia map {robot.config}", unit="chunk", leave=False)
-    solver.reset()
-    for first_row in chunks:  # a block of grid rows at a time (bounded memory), boustrophedon order
-        row_cols = [(i, np.flatnonzero(inside[i])[:: 1 if i % 2 == 0 else -1]) for i in range(first_row, min(n2, first_row + rows_per_chunk))]
-        cols = np.concatenate([c for _, c in row_cols])
-        if cols.size == 0:
-            continue
-        rows = np.concatenate([np.full(c.size, i) for i, c in row_cols])
-        block = thetas[rows, cols]
-        n = cols.size
-        # the block from the tangent predictor, its closure verified in one vectorised pass;
-        # a node that is not closed is solved by Newton and the rest predicted again from it
-        qs = np.empty((n, model.nq))
-        done, window = 0, 1
-        while done < n:
-            if solver.predict(block[done]) is None:
-                solver.solve(block[done])  # no continuation state yet: close the first node by Newton
-            predicted = solver.predict_many(block[done:])
-            gaps = solver.gaps(predicted) if predicted is not None else None
-            # every prediction starts from the same closed node: no drift to guard against,
-            # so the nodes are accepted at the closure tolerance itself
-            closed = np.zeros(n - done, bool) if gaps is None else gaps <= solver.tol_m
-            run = int(np.argmin(closed)) if not closed.all() else closed.size
-            if run > 0:
-                qs[done : done + run] = predicted[:run]
-                solver.accept(predicted[run - 1].copy(), block[done + run - 1])
-                worst = max(worst, float(gaps[:run].max()))
-                done += run
-            # Newton with continuation over a window that doubles while the predictor keeps
-            # failing (a non-ideal loop), so that the vectorised check is not repeated per node
-            window = 1 if run >= 64 else min(2 * window, 4096)
-            for _ in range(min(window, n - done)):
-                result = solver.solve(block[done])
-                qs[done] = result.q
-                worst = max(worst, result.residual_m)
-                done += 1
-        composite = data.oYcrb  # after crba(WORLD): [0] is the composite inertia at the world origin
-        spatial = []
-        append = spatial.append
-        for q in qs:
-            crba(model, data, q, world)
-            append(composite[0].matrix())
-        tensor = _tensor_about(np.array(spatial), point)
-        if fixed is not None:
-            tensor = tensor + inertia_about_point(fixed.mass, fixed.lever, fixed.inertia, point)
-        jx[rows, cols] = tensor[:, 0, 0]
-        jz[rows, cols] = tensor[:, 2, 2]
+    for block, (block_jx, block_jz, block_worst) in zip(blocks, results):
+        rows = slice(block.first_row, block.first_row + block.inside.shape[0])
+        jx[rows], jz[rows] = block_jx, block_jz
+        worst = max(worst, block_worst)
     return InertiaMap(robot.config, dict(robot.params), grid, jx, jz, point, include_fixed, worst)
+
+
+@dataclass(frozen=True)
+class MapBlock:
+    """Whole grid rows of an inertia map, as plain data (what a worker receives).
+
+    Attributes:
+        config, params, tol_m: The robot (rebuilt by a worker with
+            :func:`~cmrobot.rigid.cache.robot_for`); closure tolerance [m].
+        urdf_sha256: Digest of the caller's URDF, checked against the rebuilt robot.
+        first_row: Index of the block's first grid row.
+        theta_rad: Motor angles of the block's rows [rad], shape (rows, n3, 4).
+        inside: Nodes in the workspace, shape (rows, n3).
+        about_point_m: Point the x and z axes pass through [m].
+        include_fixed: Count the bodies fixed to the universe.
+        label: The block and its poses, in words (quoted when it fails).
+    """
+
+    config: str
+    params: dict
+    tol_m: float
+    urdf_sha256: str
+    first_row: int
+    theta_rad: np.ndarray
+    inside: np.ndarray
+    about_point_m: np.ndarray
+    include_fixed: bool
+    label: str
+
+
+def _blocks(robot: Robot, grid: WorkspaceGrid, rows_per_block: int, point: np.ndarray, include_fixed: bool) -> list[MapBlock]:
+    """The blocks of rows that hold inside nodes (views of the grid's arrays)."""
+    n2 = grid.shape[0]
+    digest = urdf_sha256(robot)
+    params = dict(robot.params)
+    degrees = np.degrees
+    blocks = []
+    for first in range(0, n2, rows_per_block):
+        rows = slice(first, min(n2, first + rows_per_block))
+        inside = grid.inside[rows]
+        count = int(np.count_nonzero(inside))
+        if count == 0:
+            continue
+        host = degrees(grid.host_theta_rad[rows][inside])
+        theta3 = degrees(grid.theta_rad[rows][inside][:, 2])
+        label = (f"configuration {robot.config}, grid rows {first}-{rows.stop - 1} of 0-{n2 - 1}: {count} poses, "
+                 f"theta2 {host[:, 1].min():.4f} to {host[:, 1].max():.4f} deg, host theta3 {host[:, 2].min():.4f} to "
+                 f"{host[:, 2].max():.4f} deg (motor theta3 {theta3.min():.4f} to {theta3.max():.4f} deg)")
+        blocks.append(MapBlock(robot.config, params, robot.solver.tol_m, digest, first, grid.theta_rad[rows], inside,
+                               point, include_fixed, label))
+    return blocks
+
+
+def solve_map_block(block: MapBlock) -> tuple[np.ndarray, np.ndarray, float]:
+    """Jx, Jz [kg m^2] of a block's rows (NaN outside) and its largest closure gap [m],
+    on the robot this worker rebuilds from the block (cached, checked by its URDF digest)."""
+    robot = robot_for(block.config, block.params, tol_m=block.tol_m, expect_sha256=block.urdf_sha256)
+    return _solve_block(robot, block)
+
+
+def _solve_block(robot: Robot, block: MapBlock) -> tuple[np.ndarray, np.ndarray, float]:
+    """:func:`solve_map_block` on a given robot (the serial path: the caller's own)."""
+    model, solver = robot.model, robot.solver
+    row_cols = [(r, np.flatnonzero(block.inside[r])[:: 1 if (block.first_row + r) % 2 == 0 else -1])
+                for r in range(block.inside.shape[0])]  # boustrophedon order of the whole grid
+    cols = np.concatenate([c for _, c in row_cols])
+    rows = np.concatenate([np.full(c.size, r) for r, c in row_cols])
+    thetas = block.theta_rad[rows, cols]
+    n = cols.size
+    worst = 0.0
+    # a cold start: the block's numbers do not depend on what this robot solved before
+    solver.reset()
+    # the nodes from the tangent predictor, their closure verified in one vectorised pass;
+    # a node that is not closed is solved by Newton and the rest predicted again from it
+    qs = np.empty((n, model.nq))
+    done, window = 0, 1
+    while done < n:
+        if solver.predict(thetas[done]) is None:
+            solver.solve(thetas[done])  # no continuation state yet: close the first node by Newton
+        predicted = solver.predict_many(thetas[done:])
+        gaps = solver.gaps(predicted) if predicted is not None else None
+        # every prediction starts from the same closed node: no drift to guard against,
+        # so the nodes are accepted at the closure tolerance itself
+        closed = np.zeros(n - done, bool) if gaps is None else gaps <= solver.tol_m
+        run = int(np.argmin(closed)) if not closed.all() else closed.size
+        if run > 0:
+            qs[done : done + run] = predicted[:run]
+            solver.accept(predicted[run - 1].copy(), thetas[done + run - 1])
+            worst = max(worst, float(gaps[:run].max()))
+            done += run
+        # Newton with continuation over a window that doubles while the predictor keeps
+        # failing (a non-ideal loop), so that the vectorised check is not repeated per node
+        window = 1 if run >= 64 else min(2 * window, 4096)
+        for _ in range(min(window, n - done)):
+            result = solver.solve(thetas[done])
+            qs[done] = result.q
+            worst = max(worst, result.residual_m)
+            done += 1
+    data = solver.data
+    crba, world = pin.crba, pin.Convention.WORLD
+    composite = data.oYcrb  # after crba(WORLD): [0] is the composite inertia at the world origin
+    spatial = []
+    append = spatial.append
+    for q in qs:
+        crba(model, data, q, world)
+        append(composite[0].matrix())
+    tensor = _tensor_about(np.array(spatial), block.about_point_m)
+    if block.include_fixed:
+        fixed = fixed_inertia(robot)
+        tensor = tensor + inertia_about_point(fixed.mass, fixed.lever, fixed.inertia, block.about_point_m)
+    jx = np.full(block.inside.shape, np.nan)
+    jz = np.full(block.inside.shape, np.nan)
+    jx[rows, cols] = tensor[:, 0, 0]
+    jz[rows, cols] = tensor[:, 2, 2]
+    return jx, jz, worst
 
 
 def _tensor_about(spatial: np.ndarray, point: np.ndarray) -> np.ndarray:
