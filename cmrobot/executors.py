@@ -53,6 +53,9 @@ CONNECT_TIMEOUT_S = 5.0
 #: How long a Dask cluster may have no worker (at the start or during a sweep) [s].
 WORKERS_TIMEOUT_S = 10.0
 
+#: Interval at which completed Dask futures are collected [s].
+POLL_S = 0.01
+
 #: Environment of a worker process: one BLAS / OpenMP thread each.
 ONE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
@@ -343,41 +346,47 @@ class _DaskSession(Session):
             raise CMRobotError(f"lost the connection to the Dask scheduler at {self.address}: {exc}") from exc
 
     def map(self, function, blocks, *, desc="", progress=None) -> list:
-        from distributed import TimeoutError as DaskTimeout
-        from distributed import wait
+        from distributed import as_completed
 
         blocks = list(blocks)
         n = len(blocks)
         futures = [self.client.submit(function, block, retries=self.retries, pure=False) for block in blocks]
         position = {future.key: index for index, future in enumerate(futures)}
         results: list = [None] * n
-        pending = set(futures)
-        workerless_since = None
+        remaining = set(futures)
+        completed = as_completed(futures, loop=self.client.loop)
+        looked, workerless_since = time.monotonic(), None
         try:
             with progress_bar(total=n, desc=desc, unit="block", enabled=progress) as bar:
-                while pending:
-                    try:  # the completed futures as they come, with a look at the workers every second
-                        done, pending = wait(pending, timeout=1.0, return_when="FIRST_COMPLETED")
-                    except DaskTimeout:
-                        done = set()
-                    except Exception as exc:  # futures cancelled: the scheduler went away, or someone cancelled them
-                        raise CMRobotError(f"{desc or 'sweep'}: Dask cancelled blocks of the sweep ({exc}); "
-                                           f"is the scheduler at {self.address} still running?") from exc
+                while remaining:
+                    done = completed.next_batch(block=False)
                     for future in done:
+                        remaining.discard(future)
                         index = position[future.key]
+                        if future.cancelled():
+                            raise CMRobotError(f"{desc or 'sweep'}: Dask cancelled block {index + 1} of {n} "
+                                               f"({describe_block(blocks[index])}); is the scheduler at {self.address} still running?")
                         try:
                             results[index] = future.result()
                         except Exception as exc:
                             raise _failure(desc, index, n, blocks[index], self.retries + 1, exc) from exc
                         bar.update(1)
-                    if done or self._worker_count():
+                    if done:
+                        workerless_since = None
+                        continue
+                    time.sleep(POLL_S)
+                    if time.monotonic() - looked < 1.0:
+                        continue
+                    looked = time.monotonic()  # a look at the workers every second: none for long is an error, not a hang
+                    if self._worker_count():
                         workerless_since = None
                     elif workerless_since is None:
-                        workerless_since = time.monotonic()
-                    elif time.monotonic() - workerless_since > WORKERS_TIMEOUT_S:
+                        workerless_since = looked
+                    elif looked - workerless_since > WORKERS_TIMEOUT_S:
                         raise CMRobotError(f"{desc or 'sweep'}: the Dask scheduler at {self.address} has had no worker for "
-                                           f"{WORKERS_TIMEOUT_S:g} s with {len(pending)} of {n} blocks left; start workers "
+                                           f"{WORKERS_TIMEOUT_S:g} s with {len(remaining)} of {n} blocks left; start workers "
                                            f"with `dask worker {self.address}` and run again")
         finally:
-            self.client.cancel(list(pending))
+            if remaining:
+                self.client.cancel(list(remaining))
         return results

@@ -101,17 +101,19 @@ def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
     """--executor, --workers, --scheduler: where the blocks of a sweep run."""
     from cmrobot.executors import EXECUTORS
 
-    group = parser.add_argument_group("where the work runs")
-    group.add_argument("--executor", choices=EXECUTORS, default="serial",
-                       help="serial (this process, default), processes (a local process pool) or dask "
-                            "(Dask distributed: --scheduler, or a LocalCluster on 127.0.0.1)")
-    group.add_argument("--workers", type=int, help="worker processes (processes, or a local Dask cluster; default: CPUs)")
-    group.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="address of a running Dask scheduler (implies --executor dask)")
+    group = parser.add_argument_group("where the work runs (the numbers are the same on every executor)")
+    group.add_argument("--executor", choices=EXECUTORS,
+                       help="serial (this process, the default), processes (a local process pool) or dask "
+                            "(Dask distributed: the cluster at --scheduler, else a LocalCluster on 127.0.0.1)")
+    group.add_argument("--workers", type=int, help="worker processes of a process pool or a LocalCluster (default: the CPUs)")
+    group.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                       help="address of a running Dask scheduler (`dask scheduler` prints it); implies --executor dask")
 
 
 def executor_from_args(args):
     """The :class:`~cmrobot.executors.Executor` named by ``--executor``/``--workers``/``--scheduler``."""
     from cmrobot.executors import Executor
 
-    kind = "dask" if getattr(args, "scheduler", None) else getattr(args, "executor", "serial")
-    return Executor(kind, workers=getattr(args, "workers", None), scheduler=getattr(args, "scheduler", None))
+    scheduler = getattr(args, "scheduler", None)
+    kind = getattr(args, "executor", None) or ("dask" if scheduler else "serial")
+    return Executor(kind, workers=getattr(args, "workers", None), scheduler=scheduler)

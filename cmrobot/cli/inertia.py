@@ -10,8 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.cli.common import (
+    add_executor_arguments,
     add_model_arguments,
     add_pose_arguments,
+    executor_from_args,
     load_robot,
     parse_config_list,
     solve_pose,
@@ -113,17 +115,23 @@ def _cmd_inertia_map(args) -> int:
         save_figure,
     )
 
+    executor = executor_from_args(args)
     with OutputDir(args.out) as staging:
         out = staging.path
         if args.urdf:
+            if executor.kind != "serial":
+                raise InputError(f"--urdf maps run in this process; leave out --executor {executor.kind} / --scheduler")
             return _generic_map(args, out)
         point = _point(args.about_point)
+        configs = parse_config_list(args.config)
         maps = {}
-        for config in parse_config_list(args.config):
-            robot = load_robot(args, config)
-            imap = inertia_map(robot, args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1), theta4_rad=np.radians(args.theta4),
-                               about_point_m=point, include_fixed=not args.exclude_fixed, progress=not args.quiet)
-            maps[config] = imap
+        with executor.session() as session:  # one pool / cluster for every configuration, started first
+            for config in configs:
+                maps[config] = inertia_map(load_robot(args, config), args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1),
+                                           theta4_rad=np.radians(args.theta4), about_point_m=point,
+                                           include_fixed=not args.exclude_fixed, progress=False if args.quiet else None,
+                                           executor=session)
+        for config, imap in maps.items():
             write_map_csv(out / f"inertia_{config}.csv", imap)
             fig = plot_inertia_map(imap)
             save_figure(fig, out / f"inertia_{config}.png")
@@ -217,6 +225,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--joints", help="the two joints of --urdf to sweep over their limits")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
+    add_executor_arguments(p)
     p.set_defaults(handler=_cmd_inertia_map)
 
     p = sub.add_parser("fit-inertia", help="fit motor masses, sections and lengths to the paper's inertia figures", epilog=conventions, formatter_class=fmt)
