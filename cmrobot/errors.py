@@ -35,6 +35,18 @@ _F = TypeVar("_F", bound=Callable)
 class CMRobotError(Exception):
     """Base class of every error raised by cmrobot."""
 
+    def __reduce__(self):
+        # errors travel back from worker processes (executors): rebuilt with their message
+        # and attributes, whatever their __init__ takes
+        return _rebuild_error, (type(self), self.args, self.__dict__)
+
+
+def _rebuild_error(cls: type, args: tuple, state: dict) -> CMRobotError:
+    error = cls.__new__(cls, *args)
+    error.args = args
+    error.__dict__.update(state)
+    return error
+
 
 class ParameterError(CMRobotError, ValueError):
     """A model parameter is unknown, non-finite or outside its allowed range."""

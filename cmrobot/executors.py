@@ -322,7 +322,7 @@ class _DaskSession(Session):
         else:
             try:
                 self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                            dashboard_address=None, silence_logs=logging.ERROR)
+                                            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
             except Exception as exc:
                 raise CMRobotError(f"could not start a local Dask cluster of {workers} workers on 127.0.0.1: {exc}") from exc
             self.client = Client(self.cluster, set_as_default=False)

@@ -213,7 +213,8 @@ def _blocks(robot: Robot, grid: WorkspaceGrid, rows_per_block: int, point: np.nd
             continue
         host = degrees(grid.host_theta_rad[rows][inside])
         theta3 = degrees(grid.theta_rad[rows][inside][:, 2])
-        label = (f"configuration {robot.config}, grid rows {first}-{rows.stop - 1} of 0-{n2 - 1}: {count} poses, "
+        span = f"row {first}" if rows.stop - first == 1 else f"rows {first}-{rows.stop - 1}"
+        label = (f"configuration {robot.config}, grid {span} of {n2} (counted from 0): {count} poses, "
                  f"theta2 {host[:, 1].min():.4f} to {host[:, 1].max():.4f} deg, host theta3 {host[:, 2].min():.4f} to "
                  f"{host[:, 2].max():.4f} deg (motor theta3 {theta3.min():.4f} to {theta3.max():.4f} deg)")
         blocks.append(MapBlock(robot.config, params, robot.solver.tol_m, digest, first, grid.theta_rad[rows], inside,
