@@ -5,13 +5,14 @@ from __future__ import annotations
 
 import math
 import os
+import pickle
 from collections import Counter
 from functools import partial
 
 import numpy as np
 import pytest
 
-from cmrobot.errors import InputError, SweepError
+from cmrobot.errors import ClosureError, InputError, MechanismError, SweepError
 from cmrobot.executors import Executor
 
 KINDS = ("serial", "processes", "dask")
@@ -89,3 +90,14 @@ def test_serial_map_keeps_the_order_of_the_blocks():
 def test_bad_executor_settings(kwargs, match):
     with pytest.raises(InputError, match=match):
         Executor(**kwargs)
+
+
+@pytest.mark.parametrize("error", [
+    ClosureError("no closure", residual_m=2.5e-4, theta_rad=[0.0, 0.34, 0.31, 0.0]),
+    MechanismError("a mechanism", node=3, dof=5, hinge="A9", n_modes=1),
+    SweepError("block failed", block_index=4, block_label="rows 12-14", attempts=3),
+    InputError("bad grid"),
+], ids=lambda e: type(e).__name__)
+def test_errors_come_back_from_workers_with_their_attributes(error):
+    copy = pickle.loads(pickle.dumps(error))
+    assert type(copy) is type(error) and str(copy) == str(error) and vars(copy) == vars(error)
