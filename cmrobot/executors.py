@@ -222,8 +222,8 @@ def _init_worker_process() -> None:
     threadpool_limits(limits=1)  # libraries already loaded (numpy's OpenBLAS, Pinocchio's OpenMP)
 
 
-class _WorkerDied(Exception):
-    """Stand-in cause of a block lost with its worker process."""
+class WorkerLost(Exception):
+    """Cause recorded for a block lost with a pool's worker process."""
 
 
 class _ProcessSession(Session):
@@ -273,7 +273,7 @@ class _ProcessSession(Session):
                 raise _failure(desc, index, n, blocks[index], attempts[index], exc) from exc
             submit(index)
 
-        with progress_bar(total=n, desc=desc, unit="block", enabled=progress) as bar:
+        with progress_bar(total=n, desc=desc, unit="block", enabled=progress) as bar, _cancelling(running):
             for index in range(n):
                 submit(index)
             while running:
@@ -291,13 +291,28 @@ class _ProcessSession(Session):
                         continue
                     bar.update(1)
                 if lost:  # a worker died (killed, out of memory): the pool is unusable, the unfinished blocks move to a new one
-                    lost += running.values()
+                    for future, index in running.items():
+                        if future.done() and future.exception() is None:
+                            results[index] = future.result()
+                            bar.update(1)
+                        else:
+                            lost.append(index)
                     running.clear()
                     pool = self._start_pool()
-                    for index in sorted(set(lost)):
-                        retry_or_fail(index, _WorkerDied("a worker process died while the block was pending or running "
-                                                         "(killed, or out of memory)"))
+                    for index in sorted(lost):
+                        retry_or_fail(index, WorkerLost("a worker process died while the block was queued or running "
+                                                        "(killed, or out of memory)"))
         return results
+
+
+@contextmanager
+def _cancelling(running: dict):
+    """On leaving (a block failed, Ctrl-C), cancel the futures still queued in the pool."""
+    try:
+        yield
+    finally:
+        for future in running:
+            future.cancel()
 
 
 class _DaskSession(Session):
@@ -325,7 +340,11 @@ class _DaskSession(Session):
                                             dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
             except Exception as exc:
                 raise CMRobotError(f"could not start a local Dask cluster of {workers} workers on 127.0.0.1: {exc}") from exc
-            self.client = Client(self.cluster, set_as_default=False)
+            try:
+                self.client = Client(self.cluster, set_as_default=False)
+            except Exception:
+                self.cluster.close()
+                raise
             self.address = self.cluster.scheduler_address
         try:
             self.client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)

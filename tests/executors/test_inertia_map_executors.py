@@ -105,13 +105,17 @@ def test_workers_refuse_a_robot_they_would_rebuild_differently(process_session):
         inertia_map(changed, 5, executor=process_session)
 
 
-def test_robots_not_from_load_map_in_serial_only(tmp_path):
+def test_robots_not_from_load_map_in_serial_only(tmp_path, capsys):
     import importlib.metadata
 
     share = importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")
-    ur5 = cmrobot.load_urdf(share / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf")
+    path = share / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf"
+    ur5 = cmrobot.load_urdf(path)
     with pytest.raises(InputError, match="map it with executor 'serial'"):
         inertia_map(ur5, 3, executor=Executor("processes"))
+    assert main(["inertia-map", "--urdf", str(path), "--joints", "shoulder_lift_joint,elbow_joint", "--grid", "3",
+                 "--out", str(tmp_path / "ur5"), "--executor", "processes"]) == 2
+    assert "--urdf maps run in this process" in capsys.readouterr().err and not (tmp_path / "ur5").exists()
 
 
 def test_bad_rows_per_block(robot):
