@@ -15,7 +15,7 @@ import pytest
 
 from cmrobot import executors
 from cmrobot.cli.main import main
-from cmrobot.errors import InputError
+from cmrobot.errors import CMRobotError, InputError
 from cmrobot.executors import Executor
 from cmrobot.inertia.maps import inertia_map
 
@@ -118,3 +118,31 @@ def test_a_worker_killed_mid_map_changes_nothing(dask_cluster, robot, blocks_mod
     assert len(marks) > 1 and [p for p, text in marks if text == label and p != pid], \
         f"the killed worker's block ({label}) was not run again by the other worker"
     assert_same_map(remote, serial)
+
+
+def test_a_cluster_that_loses_every_worker_is_an_error_not_a_hang(dask_cluster, robot, blocks_module, tmp_path, monkeypatch):
+    # last test of the cluster: it leaves it without workers
+    monkeypatch.setattr(executors, "WORKERS_TIMEOUT_S", 1.0)  # 10 s by default
+    dask_cluster.ensure_workers(2)
+    workers = {w.pid: w for w in dask_cluster.alive_workers()}
+
+    def kill_every_worker_once_a_block_runs():
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not blocks_module.markers(tmp_path):
+            time.sleep(0.005)
+        for pid in workers:  # this test's worker processes, by pid
+            os.kill(pid, signal.SIGKILL)
+
+    killer = threading.Thread(target=kill_every_worker_once_a_block_runs)
+    with Executor("dask", scheduler=dask_cluster.address).session() as session:
+        killer.start()
+        try:
+            with pytest.raises(CMRobotError, match=f"has had no worker for 1 s with .* of 11 blocks left; start workers "
+                                                   f"with `dask worker {dask_cluster.address}`"):
+                inertia_map(robot("D"), 21, rows_per_block=2, executor=blocks_module.Slowed(session, tmp_path, 0.3))
+            stopped = time.time()  # wall clock, as the markers' times
+        finally:
+            killer.join(timeout=70)
+    assert all(w.wait(timeout=10) == -signal.SIGKILL for w in workers.values())
+    killed_at = max(p.stat().st_mtime for p in tmp_path.iterdir())  # the first block had started: the kill came right after
+    assert stopped - killed_at < 1.0 + 2 * 1.0 + 2.0  # the timeout, two looks at the workers a second apart, slack
