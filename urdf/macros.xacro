@@ -9,10 +9,12 @@
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro">
 
   <!-- inertial of a rectangular tube of length L along local y, outer b (x) by h (z),
-       wall t (t = 0: solid), starting at local y = y0 -->
+       wall t (t = 0: solid), starting at local y = y0. Every number is arithmetic in the
+       parameters (no Python "if"): cmrobot replays it for other parameter sets without
+       running Xacro, so the hollow core is (b - 2t) times (t > 0), i.e. none when solid. -->
   <xacro:macro name="tube_inertial" params="L b h t rho y0:=0">
-    <xacro:property name="bi" value="${b - 2*t if t > 0 else 0.0}"/>
-    <xacro:property name="hi" value="${h - 2*t if t > 0 else 0.0}"/>
+    <xacro:property name="bi" value="${(b - 2*t)*(t > 0)}"/>
+    <xacro:property name="hi" value="${(h - 2*t)*(t > 0)}"/>
     <xacro:property name="mo" value="${rho*L*b*h}"/>
     <xacro:property name="mi" value="${rho*L*bi*hi}"/>
     <inertial>

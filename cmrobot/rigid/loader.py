@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -9,11 +10,13 @@ import numpy as np
 import pinocchio as pin
 
 from cmrobot.errors import ModelError
-from cmrobot.rigid.build import check_config, compile_urdf, compile_xacro_file
+from cmrobot.rigid.build import check_config
 from cmrobot.rigid.params import resolve_params
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.spec import Actuator, ClosureSpec, ModelSpec, parse_model_spec
+from cmrobot.rigid.template import model_template
 from cmrobot.rigid.workspace import PAPER_HOST_LIMITS_DEG, Workspace
+from cmrobot.rigid.xacro_compile import compile_xacro_file
 
 __all__ = ["build_pinocchio_model", "load", "load_urdf"]
 
@@ -36,16 +39,20 @@ def load(config: str = "A", tol_m: float = 1e-10, **params) -> Robot:
             :data:`cmrobot.rigid.params.PARAMETERS`.
 
     Returns:
-        A :class:`~cmrobot.rigid.robot.Robot` with its loops, theta1..theta4 and workspace.
+        A new :class:`~cmrobot.rigid.robot.Robot` with its loops, theta1..theta4 and
+        workspace. Xacro runs once per configuration and process, with symbolic
+        parameters; a parameter set only replays its numbers into a copy of the model
+        (:mod:`cmrobot.rigid.template`): no Xacro compilation, whatever ``params`` are.
     """
     config = check_config(config)
     resolved = resolve_params(params)
-    urdf = compile_urdf(config, resolved)
-    spec = parse_model_spec(urdf)
-    model = build_pinocchio_model(urdf)
+    template = model_template(config)
+    outputs = template.outputs(resolved)
+    spec = template.spec(outputs)
+    model = template.model(outputs)
     limits = np.radians(PAPER_HOST_LIMITS_DEG)
     workspace = Workspace(config, limits[:, 0], limits[:, 1], spec.host_map, tuple(a.joint for a in spec.actuators))
-    return Robot(urdf, model, spec, workspace, params=resolved, tol_m=tol_m)
+    return Robot(model, spec, workspace, urdf=functools.partial(template.urdf, outputs), params=resolved, tol_m=tol_m)
 
 
 def _as_closure(item) -> ClosureSpec:
@@ -108,4 +115,4 @@ def load_urdf(
         limits = np.radians(PAPER_HOST_LIMITS_DEG)
         lower, upper = limits[:, 0], limits[:, 1]
     workspace = Workspace(name, lower, upper, host_map, tuple(a.joint for a in actuators))
-    return Robot(text, model, ModelSpec(name, actuators, closure_list, host_map), workspace, tol_m=tol_m)
+    return Robot(model, ModelSpec(name, actuators, closure_list, host_map), workspace, urdf=text, tol_m=tol_m)

@@ -8,6 +8,7 @@ defaults to the side the paper's eq. (1)-(4) make it equal to.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -115,6 +116,12 @@ def load_params_file(path) -> dict[str, float | None]:
 
 def default_params() -> dict[str, float | None]:
     """The shipped default parameter set (unresolved: derived entries are ``None``)."""
+    return dict(_shipped_defaults())
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_defaults() -> dict[str, float | None]:
+    """The shipped file, read once per process (package data does not change)."""
     with resources.as_file(resources.files("cmrobot.urdf") / "params" / "default.yaml") as path:
         return load_params_file(path)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,7 +53,7 @@ class Robot:
     Attributes:
         config: ``"A"``-``"D"`` for the CM robot, else the URDF's robot name.
         params: The resolved parameters (CM robot; empty for a generic URDF).
-        urdf: The URDF text the model was built from.
+        urdf: The URDF text of the model (a property: filled in on first use).
         model, data: Pinocchio model and data.
         spec: Declared closures, actuators and host map.
         closures: The loop cuts and couplings (:class:`~cmrobot.rigid.spec.ClosureSpec`).
@@ -62,8 +63,9 @@ class Robot:
         solver: The closure solver (keeps the continuation state).
     """
 
-    def __init__(self, urdf: str, model: pin.Model, spec: ModelSpec, workspace: Workspace, params: dict | None = None, tol_m: float = 1e-10):
-        self.urdf = urdf
+    def __init__(self, model: pin.Model, spec: ModelSpec, workspace: Workspace, *, urdf: str | Callable[[], str],
+                 params: dict | None = None, tol_m: float = 1e-10):
+        self._urdf = urdf
         self.model = model
         self.data = model.createData()
         self.spec = spec
@@ -74,6 +76,13 @@ class Robot:
         self.workspace = workspace
         self.solver = ClosureSolver(model, self.closures, self.actuated_joints, tol_m=tol_m)
         self.constraint_models = self.solver.constraint_models
+
+    @property
+    def urdf(self) -> str:
+        """The URDF text of the model (a CM robot's is filled in on first use, without Xacro)."""
+        if callable(self._urdf):
+            self._urdf = self._urdf()
+        return self._urdf
 
     def __repr__(self) -> str:
         return f"Robot(config={self.config!r}, nq={self.model.nq}, closures={len(self.closures)}, actuated={self.actuated_joints})"
