@@ -197,8 +197,18 @@ class Tape:
         return Program(tuple(steps), tuple(slot[i] for i in outputs))
 
 
+#: Operators recorded by name, replayed with the same Python syntax.
+_BINARY = {"+", "-", "*", "/", "**", ">", ">=", "<", "<=", "==", "!="}
+_UNARY = {"neg": "-", "pos": "+"}
+
+
 class Program:
     """A replayable list of operations (see :meth:`Tape.program`).
+
+    The steps are turned once into one Python function of straight-line code (one
+    assignment per step, the same operators and ``math`` functions, the constants bound
+    by name, never printed), so that a replay costs a fraction of a millisecond. The code
+    comes from the trace of the package's own model file, never from user input.
 
     Attributes:
         steps: ``(function, name, args)`` per operation; ``function`` None = a parameter.
@@ -208,19 +218,41 @@ class Program:
     def __init__(self, steps: tuple, outputs: tuple[int, ...]) -> None:
         self.steps = steps
         self.outputs = outputs
+        self._function = self._compile()
 
     @property
     def parameters(self) -> tuple[str, ...]:
         """The parameters the outputs depend on."""
         return tuple(name for function, name, _ in self.steps if function is None)
 
+    def _compile(self) -> Callable[[Mapping[str, float]], list]:
+        namespace: dict = {"__builtins__": {}, "abs": abs}
+        lines = ["def replay(p):"]
+        for k, (function, name, args) in enumerate(self.steps):
+            if function is None:
+                namespace[f"n{k}"] = name
+                lines.append(f"    v{k} = p[n{k}]")
+                continue
+            operands = []
+            for j, (is_node, v) in enumerate(args):
+                if is_node:
+                    operands.append(f"v{v}")
+                else:
+                    namespace[f"c{k}_{j}"] = v
+                    operands.append(f"c{k}_{j}")
+            if name in _BINARY:
+                lines.append(f"    v{k} = {operands[0]} {name} {operands[1]}")
+            elif name in _UNARY:
+                lines.append(f"    v{k} = {_UNARY[name]}{operands[0]}")
+            elif name == "abs":
+                lines.append(f"    v{k} = abs({operands[0]})")
+            else:
+                namespace[f"f{k}"] = getattr(math, name)  # a traced math function, by its name
+                lines.append(f"    v{k} = f{k}({', '.join(operands)})")
+        lines.append(f"    return [{', '.join(f'v{i}' for i in self.outputs)}]")
+        exec(compile("\n".join(lines), "<cmrobot replay>", "exec"), namespace)  # noqa: S102 - code of our own trace
+        return namespace["replay"]
+
     def evaluate(self, params: Mapping[str, float]) -> list:
         """The outputs for numeric ``params`` (every name of :attr:`parameters` needed)."""
-        values = []
-        append = values.append
-        for function, name, args in self.steps:
-            if function is None:
-                append(params[name])
-            else:
-                append(function(*[values[v] if is_node else v for is_node, v in args]))
-        return [values[i] for i in self.outputs]
+        return self._function(params)

@@ -10,7 +10,7 @@ for any parameter set. A :class:`ModelTemplate` then gives, for resolved paramet
 * :meth:`~ModelTemplate.spec` -- the ``<cmrobot>`` declarations (couplings, host map);
 * :meth:`~ModelTemplate.model` -- a new Pinocchio model: a copy of the one parsed from the
   shipped defaults with every joint placement, frame placement and body inertia set from
-  the numbers (:func:`~cmrobot.rigid.model_update.update_model`).
+  the numbers (:class:`~cmrobot.rigid.model_update.ModelUpdate`).
 
 The Xacro file is the one source of the parameter -> number map; nothing here repeats
 its formulas. Xacro never sees the numbers of a parameter set.
@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from cmrobot.errors import ModelError
-from cmrobot.rigid.model_update import InertialRecord, JointRecord, UrdfNumbers, update_model
+from cmrobot.rigid.model_update import InertialRecord, JointRecord, ModelUpdate, UrdfNumbers
 from cmrobot.rigid.params import PARAMETERS, default_params, resolve_params
 from cmrobot.rigid.spec import ModelSpec, parse_model_spec
 from cmrobot.rigid.symbolic import TOKEN, Program
@@ -81,6 +81,7 @@ class ModelTemplate:
             self.base_model = pin.buildModelFromXML(self.urdf(self.outputs(defaults)))
         except (RuntimeError, ValueError) as exc:
             raise ModelError(f"Pinocchio cannot parse the URDF of configuration {config}: {exc}") from exc
+        self._update = ModelUpdate(self.base_model, self.numbers)
 
     def outputs(self, params: Mapping[str, float]) -> list:
         """The parameter-dependent numbers for resolved ``params`` (SI units, deg)."""
@@ -96,7 +97,7 @@ class ModelTemplate:
 
     def model(self, outputs: list) -> pin.Model:
         """A new Pinocchio model for the numbers ``outputs``."""
-        return update_model(self.base_model, self.numbers, np.asarray(outputs, dtype=float))
+        return self._update(np.asarray(outputs, dtype=float))
 
 
 def _fields(element, attribute: str, count: int, output_of_node: Mapping[int, int], constants: list, where: str) -> tuple[int, ...]:
