@@ -17,6 +17,7 @@ __all__ = [
     "add_model_arguments",
     "add_pose_arguments",
     "executor_from_args",
+    "integer_argument",
     "load_robot",
     "model_overrides",
     "parse_angles_deg",
@@ -35,6 +36,18 @@ def parse_angles_deg(text: str, count: int = 4) -> np.ndarray:
     if len(values) != count:
         raise InputError(f"--theta {text!r} has {len(values)} values; give {count} (theta1..theta{count}) in degrees")
     return np.radians(values)
+
+
+def integer_argument(text: str) -> int:
+    """argparse type of a count or seed: ``"64"`` or ``"1e8"`` -> int (the range is checked
+    by the command, whose message gives it); a fraction or a word is refused here."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number; give an integer") from None
+    if not value.is_integer():
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer")
+    return int(value)
 
 
 def parse_config_list(text: str) -> list[str]:

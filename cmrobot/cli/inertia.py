@@ -10,19 +10,35 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.cli.common import (
+    add_executor_arguments,
     add_model_arguments,
     add_pose_arguments,
+    executor_from_args,
+    integer_argument,
     load_robot,
     parse_config_list,
     solve_pose,
 )
 from cmrobot.errors import InputError
 from cmrobot.inertia.composite import composite_inertia, parse_point
+from cmrobot.inertia.fit import DEAD_ZONE, DERIVED_SIDES, STOP_AT
 from cmrobot.inertia.maps import compare_maps, comparison_markdown, inertia_map
-from cmrobot.io import OutputDir, write_csv, write_json, write_text
+from cmrobot.io import OutputDir, check_output_file, write_csv, write_json, write_text
 from cmrobot.rigid.loader import load_urdf
 
 __all__ = ["add_commands", "write_map_csv"]
+
+FIT_DESCRIPTION = f"""\
+Fit the free model parameters (cmrobot/inertia/fit.py FIT_BOUNDS: motor masses and cylinder
+size, lengths, cranks, elbow_zero_deg, sections) to the paper's inertia figures
+(cmrobot/paper/targets.yaml): the range ends of Figures 8-11 [kg m^2] (bands of 10 %) and
+Table 5's D-vs-A changes [%] (bands of 3 points for Jx, 5 for Jz). Each figure's error is
+divided by its band and costs nothing inside {DEAD_ZONE:.0%} of it; a Sobol sample of the
+parameter box, then a bounded Levenberg-Marquardt from its best points, ending when every
+fitted figure is within {STOP_AT:.0%} of its band (exit status 1 if no start gets there).
+Left out and reported: Table 5's Jx max change (the paper contradicts itself) and C's Jz
+minimum (out of reach of this layout). Maps on host-angle grids (the same poses in A-D).
+"""
 
 CSV_HEADER = ("theta2_deg", "theta3_host_deg", "theta3_deg", "Jx_kgm2", "Jz_kgm2")
 
@@ -156,39 +172,39 @@ def _cmd_inertia_map(args) -> int:
 
 
 def _cmd_fit_inertia(args) -> int:
-    from cmrobot.inertia.fit import fit_inertia
+    from cmrobot.inertia.fit import FitSettings, fit_inertia
     from cmrobot.rigid.params import format_params_yaml, resolve_params
 
-    bar = None
-    if not args.quiet:
-        from tqdm import tqdm
-
-        bar = tqdm(total=args.sobol + args.starts * args.max_evaluations, desc="fit-inertia", unit="model")
-
-    def progress(n, best):
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix(cost=f"{best:.4g}")
-
-    report = fit_inertia(grid=args.grid, sobol_points=args.sobol, starts=args.starts, max_evaluations=args.max_evaluations,
-                         seed=args.seed, progress=progress)
-    if bar is not None:
-        bar.close()
-    fitted = resolve_params(report.params)
-    for name in ("lev_rod1_length_m", "lev_rod2_length_m", "b_rod_length_m", "c_rod_length_m", "d_rod1_length_m", "d_rod2_length_m"):
-        fitted[name] = None
-    header = (f"Fitted by `cmrobot fit-inertia --grid {args.grid} --sobol {args.sobol} --starts {args.starts} "
-              f"--max-evaluations {args.max_evaluations} --seed {args.seed}` (cost {report.cost:.6g}).\n"
-              "Free parameters and bounds: cmrobot/inertia/fit.py FIT_BOUNDS; report: docs/fit_inertia.md.")
-    write_text(args.output, format_params_yaml(fitted, header))
-    markdown = report.markdown()
+    settings = FitSettings(grid=args.grid, report_grid=args.report_grid, sobol=args.sobol, starts=args.starts,
+                           max_evaluations=args.max_evaluations, seed=args.seed)
+    report_json = None
     if args.report:
-        write_text(args.report, markdown)
-        write_json(Path(args.report).with_suffix(".json"), {"params": report.params, "cost": report.cost, "start_cost": report.start_cost,
-                                                           "evaluations": report.evaluations, "grid": report.grid,
-                                                           "rows": [dict(zip(("figure", "paper", "model", "error"), r)) for r in report.rows()]})
-    print(markdown)
-    print(f"wrote {args.output}", file=sys.stderr)
+        if Path(args.report).suffix.lower() == ".json":
+            raise InputError(f"--report {str(args.report)!r}: name the Markdown report (e.g. fit.md); its JSON is written beside it")
+        report_json = check_output_file(Path(args.report).with_suffix(".json"), what="--report (its .json)")
+    executor = executor_from_args(args)
+    report = fit_inertia(settings=settings, executor=executor, progress=False if args.quiet else None)
+    fitted = resolve_params(report.params)
+    for name in DERIVED_SIDES:
+        fitted[name] = None
+    header = (f"Fitted by `cmrobot fit-inertia --grid {settings.grid} --report-grid {settings.report_grid} --sobol {settings.sobol} "
+              f"--starts {settings.starts} --max-evaluations {settings.max_evaluations} --seed {settings.seed}` "
+              f"(cost {report.cost:.6g}, {report.evaluations} evaluations).\n"
+              "Free parameters and bounds: cmrobot/inertia/fit.py FIT_BOUNDS; targets: cmrobot/paper/targets.yaml; "
+              "report: docs/fit_inertia.md.")
+    write_text(args.output, format_params_yaml(fitted, header))
+    if args.report:
+        write_text(args.report, report.markdown())
+        write_json(report_json, report.to_dict())
+    print(json.dumps(report.to_dict(), indent=2) if args.json else report.markdown())
+    print(f"wrote {args.output}" + (f", {args.report}, {report_json}" if args.report else "")
+          + f" ({report.evaluations} model evaluations, {report.elapsed_s:.1f} s)", file=sys.stderr)
+    if not report.converged:
+        fitted_rows = [r for r in report.rows() if r["role"] == "fitted"]
+        missed = [r["target"] for r in fitted_rows if abs(r["scaled_error"]) > STOP_AT]
+        print(f"cmrobot fit-inertia: warning: the fit did not converge within its budget: {', '.join(missed)} "
+              f"not within {STOP_AT:.0%} of their bands; raise --max-evaluations or --starts", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -219,13 +235,20 @@ def add_commands(sub, conventions: str) -> None:
     add_model_arguments(p)
     p.set_defaults(handler=_cmd_inertia_map)
 
-    p = sub.add_parser("fit-inertia", help="fit motor masses, sections and lengths to the paper's inertia figures", epilog=conventions, formatter_class=fmt)
+    p = sub.add_parser(
+        "fit-inertia", help="fit motor masses, sections and lengths to the paper's inertia figures",
+        description=FIT_DESCRIPTION, epilog=conventions, formatter_class=fmt)
     p.add_argument("-o", "--output", type=Path, default=Path("fitted_params.yaml"), help="fitted parameter file (YAML)")
     p.add_argument("--report", type=Path, help="write the target-vs-achieved report (Markdown, plus .json beside it)")
-    p.add_argument("--grid", type=int, default=21, help="points per axis of the fit grid (default 21)")
-    p.add_argument("--sobol", type=int, default=64, help="Sobol (quasi-Monte-Carlo) sample size (default 64)")
-    p.add_argument("--starts", type=int, default=2, help="least-squares refinements from the best Sobol points (default 2)")
-    p.add_argument("--max-evaluations", type=int, default=150, help="model evaluations per refinement (default 150)")
-    p.add_argument("--seed", type=int, default=2021, help="Sobol scrambling seed (default 2021)")
+    p.add_argument("--grid", type=integer_argument, default=21, help="points per axis of the fit's host-angle grid, 3-61 (default 21)")
+    p.add_argument("--report-grid", type=integer_argument, default=101, help="points per axis of the report's maps, 3-201 (default 101)")
+    p.add_argument("--sobol", type=integer_argument, default=64, help="Sobol (quasi-Monte-Carlo) sample size, 2-4096 (default 64)")
+    p.add_argument("--starts", type=integer_argument, default=4,
+                   help="refinements from the best Sobol points, 1-16 (default 4; the fit ends at the first that converges)")
+    p.add_argument("--max-evaluations", type=integer_argument, default=600,
+                   help="model evaluations per refinement, free parameters + 1 to 20000 (default 600)")
+    p.add_argument("--seed", type=integer_argument, default=2021, help="Sobol scrambling seed, 0 to 2^32 - 1 (default 2021)")
+    p.add_argument("--json", action="store_true", help="print the JSON report instead of the Markdown table")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_executor_arguments(p)
     p.set_defaults(handler=_cmd_fit_inertia)

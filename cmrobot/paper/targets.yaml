@@ -188,8 +188,8 @@ limits:
     statement: >-
       In this layout C is B plus chain C, which moves motor 2 from A2 straight down to C1
       on the turntable (same horizontal distance from the yaw axis) and adds the crank,
-      coupler and bracket of chain C: at every pose C's Jz exceeds B's (by 0.06-0.50 kg m^2
-      on the shipped set), for any parameter set. The paper has C's minimum (8) below B's
-      (14), so C's Jz minimum cannot land in its band while B's does.
+      coupler and bracket of chain C, each adding to Jz: at every pose C's Jz exceeds B's,
+      for any parameter set. The paper has C's minimum (8) below B's (14), so C's Jz
+      minimum cannot land in its band [7.2, 8.8] while B's lands in [12.6, 15.4].
     measure: min over the workspace of Jz_C - Jz_B > 0 at the same poses, for random parameter sets
     targets: [inertia_range.C.Jz.min]

@@ -1,5 +1,6 @@
-"""The shipped defaults are the fitted set: they reproduce the paper's figures within the
-tolerances the fit reached, and the paper's trends hold."""
+"""The shipped defaults are the fitted set: every consistent published figure lies in its
+published band (cmrobot/paper/targets.yaml), C's Jz minimum is out of this layout's reach
+(measured), the paper's trends hold; and the fit itself behaves."""
 
 from __future__ import annotations
 
@@ -7,57 +8,76 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from scipy.stats import spearmanr
 
 import cmrobot
 import cmrobot.rigid.params
+from cmrobot.errors import InputError
+from cmrobot.inertia import fit as fit_module
 from cmrobot.inertia.fit import (
-    PAPER_RANGES_KGM2,
-    PAPER_TABLE5_PERCENT,
+    FIT_BOUNDS,
+    FitSettings,
     evaluate,
     fit_inertia,
+    fit_targets,
+    jz_excess_c_over_b,
+    measure,
     residuals,
 )
 from cmrobot.inertia.maps import inertia_map
+from cmrobot.paper import load_targets
 
 REPORT = Path(__file__).resolve().parents[2] / "docs" / "fit_inertia.json"
-#: Tolerances the fit reached (docs/fit_inertia.md): largest |model - paper|.
-RANGE_TOL_KGM2 = 9.0
-CHANGE_TOL_PERCENT = 12.5
 
 
-def test_defaults_reproduce_the_fit_report_exactly():
+def test_defaults_are_the_reported_fit():
+    """docs/fit_inertia.json describes the shipped defaults (recomputed: 1e-9 relative, the
+    JSON keeps 17 digits and the maps are deterministic)."""
     report = json.loads(REPORT.read_text())
-    comparison = evaluate(cmrobot.resolve_params(), grid=report["grid"])
-    r = residuals(comparison)
-    np.testing.assert_allclose(0.5 * r @ r, report["cost"], rtol=1e-9)
-    for row, expected in zip(_rows(comparison), report["rows"]):
-        assert row[0] == expected["figure"]
-        np.testing.assert_allclose(row[2], expected["model"], rtol=1e-9)
+    shipped = cmrobot.resolve_params()
+    for name, value in report["params"].items():
+        np.testing.assert_allclose(shipped[name], value, rtol=1e-15)
+    comparison = evaluate(shipped, grid=report["settings"]["report_grid"])
+    paper = load_targets()
+    for row in report["rows"]:
+        np.testing.assert_allclose(measure(comparison, paper.target(row["target"])), row["model"], rtol=1e-9)
+    r = residuals(evaluate(shipped, grid=report["settings"]["grid"]), [paper.target(n) for n in report["fitted"]])
+    np.testing.assert_allclose(0.5 * float(r @ r), report["cost"], rtol=1e-9)  # the cost the fit ended at
 
 
-def _rows(comparison):
-    out = []
-    for config, ranges in PAPER_RANGES_KGM2.items():
-        for q, (lo, hi) in ranges.items():
-            out.append((f"{config} {q} min [kg m^2]", lo, comparison["configs"][config][q]["min"]))
-            out.append((f"{config} {q} max [kg m^2]", hi, comparison["configs"][config][q]["max"]))
-    for q, changes in PAPER_TABLE5_PERCENT.items():
-        for k, target in changes.items():
-            out.append((f"D vs A {q} {k} [%]", target, comparison["configs"]["D"]["change_percent"][q][k]))
-    return out
+@pytest.mark.parametrize("grid", [41, 101])
+def test_every_consistent_figure_lies_in_its_published_band(grid):
+    """The tolerance is the published band (10 % on the range ends, 3 / 5 points on the
+    Table-5 changes), on a grid finer than the fit's and on the report's."""
+    comparison = evaluate(cmrobot.resolve_params(), grid=grid)
+    fitted, left_out = fit_targets()
+    assert len(fitted) == 20 and {t.name for t in left_out} == {"inertia_change.D.Jx.max", "inertia_range.C.Jz.min"}
+    for target in fitted:
+        model = measure(comparison, target)
+        assert abs(model - target.value) <= target.half_width, (target.name, target.value, model, target.half_width)
+    for target in left_out:
+        assert target.inconsistency or target.limit  # left out only with a stated reason
 
 
-def test_published_figures_within_the_reached_tolerances_and_signs():
-    comparison = evaluate(cmrobot.resolve_params(), grid=41)
-    for name, paper, model in _rows(comparison):
-        tol = CHANGE_TOL_PERCENT if name.endswith("[%]") else RANGE_TOL_KGM2
-        assert abs(model - paper) <= tol, (name, paper, model)
-        if name.endswith("[%]"):
-            assert np.sign(model) == np.sign(paper), (name, paper, model)  # the A -> D changes have the paper's signs
+def test_c_jz_minimum_is_out_of_reach_of_this_layout():
+    """C's Jz exceeds B's at every pose for any parameter set (random sets in the fit box),
+    so C's minimum is above B's; C's band lies wholly below B's: both cannot be met."""
+    rng = np.random.default_rng(10)
+    paper = load_targets()
+    c_min, b_min = paper.target("inertia_range.C.Jz.min"), paper.target("inertia_range.B.Jz.min")
+    assert c_min.value + c_min.half_width < b_min.value - b_min.half_width  # 8.8 < 12.6
+    sets = [cmrobot.resolve_params()]
+    sets += [cmrobot.resolve_params({n: float(rng.uniform(lo, hi)) for n, (lo, hi) in FIT_BOUNDS.items()}) for _ in range(6)]
+    for params in sets:
+        maps = {c: inertia_map(cmrobot.load(c, **params), 11) for c in "BC"}
+        excess = jz_excess_c_over_b(maps)
+        assert excess.size == 121 and excess.min() > 0.0, excess.min()
+        assert maps["C"].stats("Jz").min > maps["B"].stats("Jz").min
 
 
 def test_paper_trends_over_the_workspace(robots):
+    """Jz grows with the reach of A13; Jx grows with theta2 and theta3 (the paper's Section V.B)."""
     for config, robot in robots.items():
         imap = inertia_map(robot, 15)
         grid = imap.grid
@@ -71,24 +91,110 @@ def test_paper_trends_over_the_workspace(robots):
         assert spearmanr(jz, host[..., 2].ravel())[0] < -0.4, config
 
 
-def test_fit_is_reproducible_and_improves_on_its_start():
-    kwargs = dict(bounds={"motor4_mass_kg": (0.5, 20.0), "motor3_mass_kg": (1.0, 30.0)}, grid=5, sobol_points=4, starts=1, max_evaluations=9)
-    a, b = fit_inertia(**kwargs), fit_inertia(**kwargs)
-    assert a.params == b.params
+SMALL = dict(bounds={"motor4_mass_kg": (0.5, 20.0), "motor3_mass_kg": (1.0, 30.0)},
+             settings=FitSettings(grid=5, report_grid=5, sobol=4, starts=1, max_evaluations=9))
+
+
+def test_fit_is_reproducible_improves_on_its_start_and_keeps_its_budget():
+    a, b = fit_inertia(**SMALL, progress=False), fit_inertia(**SMALL, progress=False)
+    assert a == b  # the same seed, the same fit (elapsed time aside)
     assert a.cost <= a.start_cost
-    assert a.evaluations <= 4 + 9 + 1
-    assert "| D vs A Jz mean [%] |" in a.markdown()
+    assert a.evaluations <= SMALL["settings"].budget
+    for name, (lo, hi) in SMALL["bounds"].items():
+        assert lo <= a.params[name] <= hi
+    assert "| inertia_change.D.Jz.mean [%] |" in a.markdown() and "table5_jx_max" in a.markdown()
+
+
+def test_progress_bar_reaches_its_total(monkeypatch):
+    seen = []
+
+    class Bar:
+        def __init__(self, *, total, **kwargs):
+            self.total, self.n = total, 0
+
+        def update(self, k):
+            self.n += k
+
+        def set_postfix(self, **kwargs):
+            pass
+
+        def refresh(self):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            seen.append((self.n, self.total))
+
+    monkeypatch.setattr(fit_module, "progress_bar", Bar)
+    report = fit_inertia(**SMALL, progress=True)
+    assert seen == [(report.evaluations, report.evaluations)]
+
+
+@pytest.mark.parametrize("settings, message", [
+    (dict(sobol=0), r"sobol = 0 is outside \[2, 4096\]"),
+    (dict(sobol=100_000_000), r"sobol = 100000000 is outside \[2, 4096\].*evaluations, about .* h serial"),
+    (dict(seed=-1), r"seed = -1 is outside \[0, 4294967295\]"),
+    (dict(starts=0), r"starts = 0 is outside \[1, 16\]"),
+    (dict(starts=8, sobol=4), "must not exceed sobol"),
+    (dict(grid=2.5), "must be an integer"),
+])
+def test_fit_settings_name_the_allowed_range(settings, message):
+    with pytest.raises(InputError, match=message):
+        FitSettings(**settings)
+
+
+def test_fit_refuses_a_budget_below_one_jacobian():
+    with pytest.raises(InputError, match="too small for 36 free parameters"):
+        fit_inertia(settings=FitSettings(max_evaluations=10))
 
 
 def test_fit_inertia_cli_writes_a_loadable_parameter_file(tmp_path, capsys):
     from cmrobot.cli.main import main
 
     out, report = tmp_path / "fitted.yaml", tmp_path / "fit.md"
-    assert main(["fit-inertia", "--grid", "3", "--sobol", "2", "--starts", "1", "--max-evaluations", "2", "-o", str(out),
-                 "--report", str(report), "--quiet"]) == 0
+    status = main(["fit-inertia", "--grid", "3", "--report-grid", "3", "--sobol", "2", "--starts", "1",
+                   "--max-evaluations", "37", "-o", str(out), "--report", str(report), "--quiet"])
+    assert status in (0, 1)  # 1: not converged with this tiny budget, and said so
+    captured = capsys.readouterr()
+    assert status == 0 or "did not converge" in captured.err
     fitted = cmrobot.rigid.params.load_params_file(out)
     assert fitted["lev_rod1_length_m"] is None  # the parallelograms stay ideal (derived sides)
     robot = cmrobot.load("D", **fitted)
     assert robot.solve(np.radians([0, 10, 40, 0]), host=True).residual_m <= 1e-10
-    assert "| figure | paper | model |" in report.read_text() and report.with_suffix(".json").exists()
-    assert "| D vs A Jx min [%] |" in capsys.readouterr().out
+    assert "| target | paper | model |" in report.read_text()
+    assert json.loads(report.with_suffix(".json").read_text())["settings"]["grid"] == 3
+    assert "| inertia_change.D.Jx.min [%] |" in captured.out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--sobol", "0"], "sobol = 0 is outside [2, 4096]"),
+    (["--sobol", "1e8"], "sobol = 100000000 is outside [2, 4096]"),
+    (["--seed", "-1"], "seed = -1 is outside [0, 4294967295]"),
+    (["--starts", "0"], "starts = 0 is outside [1, 16]"),
+    (["--report", "{tmp}/fit.json"], "name the Markdown report"),
+    (["--report", "{tmp}/missing/fit.md"], "missing"),
+    (["-o", "{tmp}"], "directory"),
+])
+def test_fit_inertia_cli_bad_input_is_a_clear_error_before_any_fitting(tmp_path, capsys, monkeypatch, argv, message):
+    from cmrobot.cli.main import main
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("fitted before checking its input")
+
+    monkeypatch.setattr(fit_module, "evaluate_block", no_fit)
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    output = [] if "-o" in argv else ["-o", str(tmp_path / "f.yaml")]
+    assert main(["fit-inertia", *output, "--quiet", *argv]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (tmp_path / "f.yaml").exists()
+
+
+def test_fit_inertia_cli_rejects_a_fraction():
+    from cmrobot.cli.main import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["fit-inertia", "--sobol", "2.5"])
+    assert exit_info.value.code == 2

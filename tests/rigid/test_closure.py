@@ -134,9 +134,12 @@ def circle_intersections(c1, r1, c2, r2):
 
 @pytest.mark.parametrize("delta_m", [0.01, -0.02, 0.05])
 def test_non_ideal_leveling_rod_matches_circle_intersection(delta_m):
-    """A user lengthening rod A8A10: the solver gives the true four-bar solution."""
-    length = cmrobot.resolve_params()["big_arm_length_m"] + delta_m
-    robot = cmrobot.load("A", lev_rod1_length_m=length)
+    """A user lengthening rod A8A10: the solver gives the true four-bar solution. The arm is
+    set here (0.42 m, crank 0.22 m): a four-bar that stays assemblable over the whole
+    workspace with the rod 2-5 cm off (a 0.1 m crank would not allow +5 cm)."""
+    geometry = {"big_arm_length_m": 0.42, "leveling_crank_m": 0.22}
+    length = geometry["big_arm_length_m"] + delta_m
+    robot = cmrobot.load("A", lev_rod1_length_m=length, **geometry)
     for host in host_samples(8):
         pose = robot.solve(host, host=True)
         assert pose.residual_m <= TOL_M

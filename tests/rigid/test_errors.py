@@ -27,8 +27,9 @@ def test_non_positive_or_non_finite_parameters(name, value):
 
 
 def test_too_thick_wall():
+    p = cmrobot.resolve_params()
     with pytest.raises(cmrobot.ParameterError, match="too thick"):
-        cmrobot.load("A", big_arm_wall_m=0.06)
+        cmrobot.load("A", big_arm_wall_m=0.5 * min(p["big_arm_b_m"], p["big_arm_h_m"]))  # no hollow left
 
 
 def test_malformed_urdf_and_xacro(tmp_path):

@@ -100,4 +100,5 @@ def test_A13_reach_decreases_as_the_host_angles_grow():
     robot = cmrobot.load("A")
     far = cmrobot.forward_kinematics(robot, np.radians([0, -7.49, 18.03, 0])).position_m
     near = cmrobot.forward_kinematics(robot, np.radians([0, 37.40, 70.0, 0])).position_m
-    assert far[1] > near[1] + 0.5
+    arm_m = robot.params["big_arm_length_m"] + robot.params["forearm_length_m"]
+    assert far[1] > near[1] + 0.3 * arm_m  # the corners of the workspace: a large part of the arm's length apart

@@ -217,7 +217,8 @@ def test_member_sections_come_from_the_warping_analysis(posed):
     props = next(e for e in build_beam_model(robot, pose).frame.elements if e.name.startswith("big_arm")).properties
     assert (props.shear_area_y_m2, props.shear_area_z_m2, props.j_m4) == (
         expected.shear_area_y_m2, expected.shear_area_z_m2, expected.j_m4)
-    assert props.shear_area_z_m2 > 1.9 * props.shear_area_y_m2  # in-plane webs are the tall ones
+    # the webs parallel to the longer side carry more shear: in-plane (z) when h > b
+    assert (props.shear_area_z_m2 > props.shear_area_y_m2) == (p["big_arm_h_m"] > p["big_arm_b_m"])
     hand = next(e for e in build_beam_model(robot, pose, section_method="hand").frame.elements
                 if e.name.startswith("big_arm")).properties
     # the mesh integrates the polygon's area exactly up to round-off of the wall coordinates
