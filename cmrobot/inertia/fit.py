@@ -100,8 +100,12 @@ DERIVED_SIDES = ("lev_rod1_length_m", "lev_rod2_length_m", "b_rod_length_m", "c_
 _SECONDS_PER_MODEL, _SECONDS_PER_NODE = 0.003, 1.2e-5
 
 
-def _estimate_s(evaluations: int, grid: int) -> float:
-    return evaluations * len(CONFIGURATIONS) * (_SECONDS_PER_MODEL + grid * grid * _SECONDS_PER_NODE)
+def _estimated_time(evaluations: int, grid: int) -> str:
+    """Rough serial time of ``evaluations`` at ``grid`` points per axis, in words."""
+    seconds = evaluations * len(CONFIGURATIONS) * (_SECONDS_PER_MODEL + grid * grid * _SECONDS_PER_NODE)
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    return f"{seconds / 60:.0f} min" if seconds < 7200 else f"{seconds / 3600:.0f} h"
 
 
 @dataclass(frozen=True)
@@ -139,7 +143,7 @@ class FitSettings:
                 cost = ""
                 if name in ("sobol", "starts", "max_evaluations"):
                     cost = (f" (this request: up to {self.budget} evaluations, about "
-                            f"{_estimate_s(self.budget, self.grid) / 3600:.3g} h serial)")
+                            f"{_estimated_time(self.budget, self.grid)} serial)")
                 raise InputError(f"{name} = {value} is outside [{lo}, {hi}]{cost}; give a value in that range")
         if self.starts > self.sobol:
             raise InputError(f"starts = {self.starts} must not exceed sobol = {self.sobol} (each start is a Sobol point)")

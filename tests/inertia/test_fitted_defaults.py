@@ -134,7 +134,7 @@ def test_progress_bar_reaches_its_total(monkeypatch):
 
 @pytest.mark.parametrize("settings, message", [
     (dict(sobol=0), r"sobol = 0 is outside \[2, 4096\]"),
-    (dict(sobol=100_000_000), r"sobol = 100000000 is outside \[2, 4096\].*evaluations, about .* h serial"),
+    (dict(sobol=100_000_000), r"sobol = 100000000 is outside \[2, 4096\] \(this request: up to 100002400 evaluations, about \d+ h serial\)"),
     (dict(seed=-1), r"seed = -1 is outside \[0, 4294967295\]"),
     (dict(starts=0), r"starts = 0 is outside \[1, 16\]"),
     (dict(starts=8, sobol=4), "must not exceed sobol"),
