@@ -24,9 +24,29 @@ from cmrobot.inertia.maps import inertia_map
 #: last bit; 1e-12 kg m^2 (1e-14 of J ~ 10-100 kg m^2) is the bound the project promises.
 SAME_ATOL_KGM2 = 1e-12
 
-#: Lengthened levelling rod of A (1.5 x the big arm): its loop cannot close from grid row 12
-#: of a 21-point host grid on (theta2 = 19.444 deg); rows 0-11 close.
-BROKEN_ROD = {"lev_rod1_length_m": 0.42250005110097233 * 1.5}
+def _broken_rod() -> dict:
+    """A levelling rod of A longer than its parallelogram side by 0.9 of the crank: the
+    four-bar A3-A7/A10-A9 closes while |A3 A9| + crank >= rod, i.e. only for the lower big-arm
+    angles of the workspace (|A3 A9| shrinks as theta2 rises)."""
+    p = cmrobot.resolve_params()
+    return {"lev_rod1_length_m": p["big_arm_length_m"] + 0.9 * p["leveling_crank_m"]}
+
+
+BROKEN_ROD = _broken_rod()
+
+
+def _first_row_that_does_not_close(robot, n: int) -> int:
+    """Independently: the first row of the n x n host grid with a pose the solver cannot close
+    from a cold start."""
+    grid = robot.workspace.grid(n)
+    for i, theta2 in enumerate(grid.axis2_rad):
+        for theta3 in grid.axis3_rad:
+            robot.solver.reset()
+            try:
+                robot.solve([0.0, theta2, theta3, 0.0], host=True)
+            except cmrobot.ClosureError:
+                return i
+    raise AssertionError("every pose closes: the test's rod is not broken")
 
 
 def assert_same_map(actual, expected):
@@ -62,11 +82,13 @@ def test_the_blocks_change_the_numbers_only_at_the_closure_tolerance(robot):
 def test_a_block_whose_loops_do_not_close_is_named(robot, process_session, local_cluster_session, kind):
     session = {"processes": process_session, "dask": local_cluster_session}.get(kind)
     r = robot("A", **BROKEN_ROD)
+    first_bad = _first_row_that_does_not_close(cmrobot.load("A", **BROKEN_ROD), 21) // 3
+    assert 0 < first_bad < 6  # some blocks close, some do not
     with pytest.raises(SweepError) as info:
         inertia_map(r, 21, rows_per_block=3, executor=session)
     error = info.value
-    # rows 12-20 do not close; serial meets block 4 (rows 12-14) first, a pool whichever fails first
-    assert error.block_index == 4 if kind == "serial" else error.block_index in (4, 5, 6)
+    # serial meets the first failing block first, a pool whichever of the failing ones fails first
+    assert error.block_index == first_bad if kind == "serial" else first_bad <= error.block_index <= 6
     first = 3 * error.block_index
     theta2_deg = np.degrees(r.workspace.grid(21).axis2_rad)
     assert error.block_label.startswith(f"configuration A, grid rows {first}-{first + 2} of 21 (counted from 0): 63 poses, "
@@ -82,7 +104,14 @@ def test_the_cli_writes_nothing_when_a_block_fails(tmp_path, capsys):
     err = capsys.readouterr().err
     # one block (the default holds 4096 nodes), named with its poses, and the pose that failed
     assert "block 1 of 1 failed on every attempt (3): configuration A, grid rows 0-20 of 21" in err
-    assert "[0.0, 19.444, 18.03, 0.0]" in err and err.count("\n") == 1
+    assert err.count("\n") == 1
+    # the pose it names lies on the first row that does not close (found independently)
+    import re
+
+    robot = cmrobot.load("A", **BROKEN_ROD)
+    row = _first_row_that_does_not_close(robot, 21)
+    named = [float(v) for v in re.search(r"deg: \[([^\]]+)\]", err).group(1).split(",")]
+    np.testing.assert_allclose(named[1], np.degrees(robot.workspace.grid(21).axis2_rad[row]), atol=1e-3)
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
