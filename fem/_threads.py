@@ -18,9 +18,14 @@ import contextlib
 import ctypes
 import os
 import threading
+from collections.abc import Callable, Iterator
+from typing import TypeAlias
+
+#: A pair (get_num_threads, set_num_threads) of one loaded OpenBLAS library.
+_Control: TypeAlias = tuple[Callable[[], int], Callable[[int], None]]
 
 _LOCK = threading.Lock()
-_CACHE: list | None = None
+_CACHE: list[_Control] | None = None
 _NAMES = (
     ("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
     ("scipy_openblas_get_num_threads", "scipy_openblas_set_num_threads"),
@@ -29,11 +34,11 @@ _NAMES = (
 )
 
 
-def _controls() -> list:
+def _controls() -> list[_Control]:
     global _CACHE
     if _CACHE is not None:
         return _CACHE
-    found = []
+    found: list[_Control] = []
     try:
         with open("/proc/self/maps", encoding="utf-8", errors="replace") as fh:
             paths = {line.split()[-1] for line in fh if "openblas" in line.lower() and "/" in line}
@@ -56,7 +61,7 @@ def _controls() -> list:
 
 
 @contextlib.contextmanager
-def blas_threads(n: int = 1):
+def blas_threads(n: int = 1) -> Iterator[None]:
     """Context manager: run the block with at most ``n`` OpenBLAS threads."""
     if os.environ.get("FEM_BLAS_THREADS", "1") == "0":
         yield

@@ -23,6 +23,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._threads import blas_threads
+from ._types import FloatArray, IntArray, SparseMatrix
+from ._validate import boolean, relative_tolerance
 from .entities import DOF_NAMES, dof_code, readonly
 from .errors import FEMInputError
 from .system import DENSE_CHECK_LIMIT, AssembledSystem
@@ -56,18 +58,24 @@ def assemble_frame(
             ``allow_free_modes`` is False.
         FEMError: If M is not positive definite (names the DOF).
     """
+    check = boolean(check, "check")
+    allow_free_modes = boolean(allow_free_modes, "allow_free_modes")
+    mechanism_rtol = relative_tolerance(mechanism_rtol, "mechanism_rtol")
     if not frame.nodes:
         raise FEMInputError("the frame has no nodes; add nodes and elements before assembling.")
     n_full = 6 * len(frame.nodes)
-    rows, cols, kv, mv = [], [], [], []
+    rows: list[IntArray] = []
+    cols: list[IntArray] = []
+    kv: list[FloatArray] = []
+    mv: list[FloatArray] = []
     for e in frame.elements:
-        K, M = e.global_matrices()
+        Ke, Me = e.global_matrices()
         dofs = np.r_[6 * e.node_i : 6 * e.node_i + 6, 6 * e.node_j : 6 * e.node_j + 6]
         rr, cc = np.meshgrid(dofs, dofs, indexing="ij")
         rows.append(rr.ravel())
         cols.append(cc.ravel())
-        kv.append(K.ravel())
-        mv.append(M.ravel())
+        kv.append(Ke.ravel())
+        mv.append(Me.ravel())
     for m in frame.masses:
         b = 6 * m.node
         blk = m.block()
@@ -88,8 +96,8 @@ def assemble_frame(
     T, labels, hinge_cols, springs = constraint_transformation(frame)
     K = (T.T @ K_full @ T).tocsr()
     if springs:
-        idx = np.array([c for c, _ in springs])
-        val = np.array([k for _, k in springs])
+        idx = np.array([c for c, _ in springs], dtype=np.intp)
+        val = np.array([k for _, k in springs], dtype=np.float64)
         K = (K + sp.csr_matrix((val, (idx, idx)), shape=K.shape)).tocsr()
     M = (T.T @ M_full @ T).tocsr()
     K = (0.5 * (K + K.T)).tocsr()
@@ -114,7 +122,7 @@ def assemble_frame(
     return system
 
 
-def constraint_transformation(frame: Frame):
+def constraint_transformation(frame: Frame) -> tuple[SparseMatrix, list[str], dict[int, int], list[tuple[int, float]]]:
     """Master–slave transformation of a frame.
 
     Returns:
@@ -177,7 +185,9 @@ def constraint_transformation(frame: Frame):
                 f"hinges form a closed loop of master/slave relations among nodes {sorted(pending)}; "
                 "break the loop."
             )
-    ri, ci, vi = [], [], []
+    ri: list[int] = []
+    ci: list[int] = []
+    vi: list[float] = []
     for r, row in trows.items():
         for c, v in row.items():
             ri.append(r)

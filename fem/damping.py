@@ -9,26 +9,39 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from typing import overload
+
 import numpy as np
+import numpy.typing as npt
 import scipy.sparse as sp
 
-from ._validate import non_negative, positive
+from ._types import FloatArray, SparseMatrix
+from ._validate import finite_array, non_negative, positive
 from .errors import FEMInputError
 
 __all__ = ["RayleighDamping", "rayleigh_ratio"]
 
 
-def rayleigh_ratio(alpha_per_s: float, beta_s: float, omega_rad_s) -> np.ndarray:
+def rayleigh_ratio(alpha_per_s: float, beta_s: float, omega_rad_s: npt.ArrayLike) -> FloatArray:
     """Damping ratio ζ(ω) = α/(2ω) + βω/2 (dimensionless) of Rayleigh damping.
 
     Args:
-        alpha_per_s: Mass-proportional coefficient α in 1/s.
-        beta_s: Stiffness-proportional coefficient β in s.
+        alpha_per_s: Mass-proportional coefficient α in 1/s (>= 0).
+        beta_s: Stiffness-proportional coefficient β in s (>= 0).
         omega_rad_s: Circular frequency/frequencies ω in rad/s (> 0).
+
+    Raises:
+        FEMInputError: If a coefficient is negative or out of range, or a frequency is
+            not a finite number > 0 (ζ is infinite at ω = 0 when α > 0).
     """
-    w = np.asarray(omega_rad_s, dtype=float)
-    with np.errstate(divide="ignore"):
-        return alpha_per_s / (2.0 * w) + beta_s * w / 2.0
+    a = non_negative(alpha_per_s, "Rayleigh alpha_per_s", "1/s")
+    b = non_negative(beta_s, "Rayleigh beta_s", "s")
+    w = finite_array(omega_rad_s, "omega_rad_s", "rad/s")
+    if not np.all(w > 0.0):
+        i = int(np.flatnonzero(~(w > 0.0).ravel())[0])
+        raise FEMInputError(f"omega_rad_s must be > 0 rad/s, got {w.ravel()[i]!r} at index {i}.")
+    out: FloatArray = a / (2.0 * w) + b * w / 2.0
+    return out
 
 
 @dataclass(frozen=True)
@@ -76,17 +89,47 @@ class RayleighDamping:
             )
         return cls(max(float(alpha), 0.0), max(float(beta), 0.0))
 
-    def ratio(self, omega_rad_s) -> np.ndarray:
-        """ζ at circular frequency ω (rad/s)."""
+    def ratio(self, omega_rad_s: npt.ArrayLike) -> FloatArray:
+        """ζ at circular frequency ω (rad/s, > 0)."""
         return rayleigh_ratio(self.alpha_per_s, self.beta_s, omega_rad_s)
 
-    def ratio_at_hz(self, frequency_hz) -> np.ndarray:
-        """ζ at frequency f (Hz)."""
-        return self.ratio(2.0 * np.pi * np.asarray(frequency_hz, dtype=float))
+    def ratio_at_hz(self, frequency_hz: npt.ArrayLike) -> FloatArray:
+        """ζ at frequency f (Hz, > 0)."""
+        f = finite_array(frequency_hz, "frequency_hz", "Hz")
+        return self.ratio(2.0 * np.pi * f)
 
-    def matrix(self, mass, stiffness):
-        """C = α M + β K (same type as the inputs; N·s/m entries)."""
-        if sp.issparse(mass):
-            return (self.alpha_per_s * mass + self.beta_s * stiffness).tocsr()
-        return self.alpha_per_s * np.asarray(mass) + self.beta_s * np.asarray(stiffness)
+    @overload
+    def matrix(self, mass: SparseMatrix, stiffness: SparseMatrix) -> SparseMatrix: ...
+
+    @overload
+    def matrix(self, mass: FloatArray, stiffness: FloatArray) -> FloatArray: ...
+
+    def matrix(self, mass: SparseMatrix | FloatArray, stiffness: SparseMatrix | FloatArray) -> SparseMatrix | FloatArray:
+        """C = α M + β K (same type as the inputs; N·s/m entries).
+
+        Raises:
+            FEMInputError: If C has entries that overflow (inf/NaN): β or α is too
+                large for the matrices' scale.
+        """
+        mixed = FEMInputError("mass and stiffness must both be sparse matrices or both be arrays.")
+        if isinstance(mass, sp.spmatrix):
+            if not isinstance(stiffness, sp.spmatrix):
+                raise mixed
+            C = sp.csr_matrix(self.alpha_per_s * mass + self.beta_s * stiffness)
+            self._check_finite(C.data, float(abs(stiffness).max()))
+            return C
+        if isinstance(stiffness, sp.spmatrix):
+            raise mixed
+        K = np.asarray(stiffness, dtype=np.float64)
+        Cd: FloatArray = self.alpha_per_s * np.asarray(mass, dtype=np.float64) + self.beta_s * K
+        self._check_finite(Cd, float(np.abs(K).max(initial=0.0)))
+        return Cd
+
+    def _check_finite(self, values: FloatArray, k_max: float) -> None:
+        if not np.all(np.isfinite(values)):
+            raise FEMInputError(
+                f"damping C = alpha M + beta K overflows (alpha = {self.alpha_per_s:g} 1/s, beta = {self.beta_s:g} s, "
+                f"max |K| = {k_max:g}); use damping coefficients of a physical size "
+                "(RayleighDamping.from_ratios gives them from damping ratios)."
+            )
 

@@ -51,7 +51,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
+from ._types import FloatArray, IntArray
+from ._validate import positive
 from .errors import FEMInputError
 from .material import Material
 from .orientation import axis_and_length, block_rotation
@@ -105,6 +108,13 @@ class BeamProperties:
     shear_area_y_m2: float
     shear_area_z_m2: float
 
+    def __post_init__(self) -> None:
+        for attr, unit in (
+            ("E_pa", "Pa"), ("G_pa", "Pa"), ("rho_kgm3", "kg/m³"), ("area_m2", "m²"), ("iy_m4", "m⁴"),
+            ("iz_m4", "m⁴"), ("j_m4", "m⁴"), ("ip_m4", "m⁴"), ("shear_area_y_m2", "m²"), ("shear_area_z_m2", "m²"),
+        ):
+            object.__setattr__(self, attr, positive(getattr(self, attr), f"BeamProperties {attr}", unit))
+
     @classmethod
     def from_material_section(cls, material: Material, section: Section) -> "BeamProperties":
         """Combine a :class:`Material` and a :class:`Section`."""
@@ -136,24 +146,26 @@ class BeamProperties:
         return c * self.iz_m4 / self.shear_area_y_m2, c * self.iy_m4 / self.shear_area_z_m2
 
 
-def _check_options(formulation: str, torsional_inertia: str = "polar") -> None:
-    if formulation not in FORMULATIONS:
+def _check_options(props: BeamProperties, formulation: str, torsional_inertia: str = "polar") -> None:
+    if not isinstance(props, BeamProperties):
+        raise FEMInputError(f"props must be a fem.BeamProperties, got {props!r}.")
+    if not isinstance(formulation, str) or formulation not in FORMULATIONS:
         raise FEMInputError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}.")
-    if torsional_inertia not in TORSIONAL_INERTIA_OPTIONS:
+    if not isinstance(torsional_inertia, str) or torsional_inertia not in TORSIONAL_INERTIA_OPTIONS:
         raise FEMInputError(
             f"torsional_inertia must be one of {TORSIONAL_INERTIA_OPTIONS}, got {torsional_inertia!r}."
         )
 
 
-def _put(M: np.ndarray, idx: np.ndarray, block: np.ndarray) -> None:
+def _put(M: FloatArray, idx: IntArray, block: FloatArray) -> None:
     M[np.ix_(idx, idx)] += block
 
 
-def _bar(c: float) -> np.ndarray:
+def _bar(c: float) -> FloatArray:
     return c * np.array([[1.0, -1.0], [-1.0, 1.0]])
 
 
-def _hermite_stiffness(EI: float, L: float, phi: float) -> np.ndarray:
+def _hermite_stiffness(EI: float, L: float, phi: float) -> FloatArray:
     c = EI / ((1.0 + phi) * L**3)
     return c * np.array(
         [
@@ -165,7 +177,7 @@ def _hermite_stiffness(EI: float, L: float, phi: float) -> np.ndarray:
     )
 
 
-def _paper_bending_stiffness(EI: float, GAk: float, L: float) -> np.ndarray:
+def _paper_bending_stiffness(EI: float, GAk: float, L: float) -> FloatArray:
     a2 = GAk / L
     a3 = GAk / 2.0
     a6 = GAk * L / 4.0 + EI / L
@@ -180,7 +192,7 @@ def _paper_bending_stiffness(EI: float, GAk: float, L: float) -> np.ndarray:
     )
 
 
-def local_stiffness(props: BeamProperties, length_m: float, formulation: str = "timoshenko") -> np.ndarray:
+def local_stiffness(props: BeamProperties, length_m: float, formulation: str = "timoshenko") -> FloatArray:
     """Local 12×12 element stiffness matrix (N/m, N, N·m/rad entries).
 
     Args:
@@ -191,10 +203,8 @@ def local_stiffness(props: BeamProperties, length_m: float, formulation: str = "
     Raises:
         FEMInputError: On an unknown formulation or non-positive length.
     """
-    _check_options(formulation)
-    L = float(length_m)
-    if not L > 0.0:
-        raise FEMInputError(f"element length must be > 0 m, got {length_m!r}.")
+    _check_options(props, formulation)
+    L = positive(length_m, "element length_m", "m")
     K = np.zeros((12, 12))
     E, G = props.E_pa, props.G_pa
     _put(K, np.array([0, 6]), _bar(E * props.area_m2 / L))
@@ -211,7 +221,7 @@ def local_stiffness(props: BeamProperties, length_m: float, formulation: str = "
     return K
 
 
-def _translational_mass(mass_per_length: float, L: float, phi: float) -> np.ndarray:
+def _translational_mass(mass_per_length: float, L: float, phi: float) -> FloatArray:
     """Timoshenko consistent translational-inertia block (v, θz order)."""
     c = mass_per_length * L / (1.0 + phi) ** 2
     p, p2 = phi, phi * phi
@@ -231,7 +241,7 @@ def _translational_mass(mass_per_length: float, L: float, phi: float) -> np.ndar
     )
 
 
-def _rotary_mass(rho_I: float, L: float, phi: float) -> np.ndarray:
+def _rotary_mass(rho_I: float, L: float, phi: float) -> FloatArray:
     """Timoshenko consistent rotary-inertia block (v, θz order), ρI in kg·m."""
     c = rho_I / ((1.0 + phi) ** 2 * L)
     p, p2 = phi, phi * phi
@@ -248,7 +258,7 @@ def _rotary_mass(rho_I: float, L: float, phi: float) -> np.ndarray:
     )
 
 
-def _linear_mass(c: float) -> np.ndarray:
+def _linear_mass(c: float) -> FloatArray:
     return c / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
 
 
@@ -259,7 +269,7 @@ def local_mass(
     *,
     rotary_inertia: bool = True,
     torsional_inertia: str = "polar",
-) -> np.ndarray:
+) -> FloatArray:
     """Local 12×12 element mass matrix (kg, kg·m, kg·m² entries).
 
     Args:
@@ -274,10 +284,10 @@ def local_mass(
     Raises:
         FEMInputError: On an unknown option or non-positive length.
     """
-    _check_options(formulation, torsional_inertia)
-    L = float(length_m)
-    if not L > 0.0:
-        raise FEMInputError(f"element length must be > 0 m, got {length_m!r}.")
+    _check_options(props, formulation, torsional_inertia)
+    if not isinstance(rotary_inertia, (bool, np.bool_)):
+        raise FEMInputError(f"rotary_inertia must be True or False, got {rotary_inertia!r}.")
+    L = positive(length_m, "element length_m", "m")
     rho = props.rho_kgm3
     mA = rho * props.area_m2
     ix = props.ip_m4 if torsional_inertia == "polar" else props.j_m4
@@ -313,20 +323,20 @@ class ElementMatrices:
         length_m: Element length in m.
     """
 
-    stiffness: np.ndarray
-    mass: np.ndarray
-    rotation: np.ndarray
+    stiffness: FloatArray
+    mass: FloatArray
+    rotation: FloatArray
     length_m: float
 
 
 def element_matrices(
-    xi_m,
-    xj_m,
+    xi_m: npt.ArrayLike,
+    xj_m: npt.ArrayLike,
     material: Material,
     section: Section,
     formulation: str = "timoshenko",
     *,
-    ref_vector=None,
+    ref_vector: npt.ArrayLike | None = None,
     ref_axis: str = "z",
     roll_rad: float | None = None,
     rotary_inertia: bool = True,
@@ -357,7 +367,7 @@ def element_matrices(
     """
     from .orientation import paper_rotation, reference_vector_rotation
 
-    axis, L = axis_and_length(np.asarray(xi_m, float), np.asarray(xj_m, float))
+    axis, L = axis_and_length(xi_m, xj_m)
     if ref_vector is not None and roll_rad is not None:
         raise FEMInputError("give either ref_vector or roll_rad, not both.")
     if ref_vector is not None:

@@ -10,7 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
+from ._types import FloatArray
 from .elements import BeamProperties, local_mass, local_stiffness
 from .errors import FEMInputError
 from .orientation import block_rotation
@@ -40,7 +42,7 @@ class Node:
     """A node: ``xyz_m`` coordinates (m, world) and an optional name."""
 
     index: int
-    xyz_m: np.ndarray
+    xyz_m: FloatArray
     name: str = ""
 
     def label(self) -> str:
@@ -70,7 +72,7 @@ class Element:
     node_j: int
     properties: BeamProperties
     formulation: str
-    rotation: np.ndarray
+    rotation: FloatArray
     length_m: float
     rotary_inertia: bool = True
     torsional_inertia: str = "polar"
@@ -80,7 +82,7 @@ class Element:
         """Human-readable label ``element 2 ('upper arm')``."""
         return f"element {self.index}" + (f" ({self.name!r})" if self.name else "")
 
-    def local_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+    def local_matrices(self) -> tuple[FloatArray, FloatArray]:
         """Local 12×12 (K, M) of this element."""
         K = local_stiffness(self.properties, self.length_m, self.formulation)
         M = local_mass(
@@ -92,7 +94,7 @@ class Element:
         )
         return K, M
 
-    def global_matrices(self) -> tuple[np.ndarray, np.ndarray]:
+    def global_matrices(self) -> tuple[FloatArray, FloatArray]:
         """Global 12×12 (K, M) = Rᵀ (K, M)_local R."""
         K, M = self.local_matrices()
         R = block_rotation(self.rotation)
@@ -111,11 +113,11 @@ class NodalMass:
 
     node: int
     mass_kg: float
-    inertia_kgm2: np.ndarray
+    inertia_kgm2: FloatArray
     name: str = ""
-    offset_m: np.ndarray = field(default_factory=lambda: readonly(np.zeros(3)))
+    offset_m: FloatArray = field(default_factory=lambda: readonly(np.zeros(3)))
 
-    def block(self) -> np.ndarray:
+    def block(self) -> FloatArray:
         """6×6 mass matrix of the body at its node's DOFs (ux..rz), kg, kg·m, kg·m².
 
         With d the offset and [d]× its cross-product matrix, the centre of mass moves
@@ -150,7 +152,7 @@ class Hinge:
     index: int
     master: int
     slave: int
-    axis: np.ndarray
+    axis: FloatArray
     stiffness_nm_per_rad: float = 0.0
     locked: bool = False
     name: str = ""
@@ -168,8 +170,8 @@ class Member:
     elements: tuple[int, ...]
 
 
-def readonly(a) -> np.ndarray:
+def readonly(a: npt.ArrayLike) -> FloatArray:
     """Float copy of ``a`` marked read-only."""
-    a = np.array(a, dtype=float)
-    a.flags.writeable = False
-    return a
+    out = np.array(a, dtype=np.float64)
+    out.flags.writeable = False
+    return out

@@ -19,11 +19,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Union
+from typing import Any, Union
 
 import numpy as np
+import numpy.typing as npt
 
-from ._validate import finite, finite_array, non_negative, positive
+from ._types import FloatArray
+from ._validate import finite, finite_array, integer, non_negative, positive
+from .entities import dof_code
 from .errors import FEMInputError
 
 __all__ = [
@@ -65,28 +68,31 @@ class _Pulse:
 class RectangularPulse(_Pulse):
     """Constant force ``amplitude_n`` (N or N·m) on [start_s, start_s + duration_s)."""
 
-    def sample(self, t_s: np.ndarray, dt_s: float) -> np.ndarray:
+    def sample(self, t_s: npt.ArrayLike, dt_s: float) -> FloatArray:
         """Load values (N) at the sample times ``t_s`` (jump convention in module doc)."""
-        t = np.asarray(t_s, dtype=float)
+        t = np.asarray(t_s, dtype=np.float64)
         eps = 1e-9 * dt_s
         a0, a1 = self.start_s, self.end_s
         g = np.where((t > a0 + eps) & (t < a1 - eps), self.amplitude_n, 0.0)
         on0 = np.abs(t - a0) <= eps
         on1 = np.abs(t - a1) <= eps
         g = np.where(on0, self.amplitude_n if a0 <= eps else 0.5 * self.amplitude_n, g)
-        g = np.where(on1, 0.5 * self.amplitude_n, g)
-        return g
+        out: FloatArray = np.where(on1, 0.5 * self.amplitude_n, g)
+        return out
 
 
 @dataclass(frozen=True)
 class HalfSinePulse(_Pulse):
     """``amplitude_n · sin(π (t − start)/duration)`` on [start, start + duration], else 0 (N)."""
 
-    def sample(self, t_s: np.ndarray, dt_s: float) -> np.ndarray:
+    def sample(self, t_s: npt.ArrayLike, dt_s: float) -> FloatArray:
         """Load values (N) at the sample times ``t_s``."""
-        t = np.asarray(t_s, dtype=float)
+        t = np.asarray(t_s, dtype=np.float64)
         x = (t - self.start_s) / self.duration_s
-        return np.where((x >= 0.0) & (x <= 1.0), self.amplitude_n * np.sin(math.pi * np.clip(x, 0, 1)), 0.0)
+        out: FloatArray = np.where(
+            (x >= 0.0) & (x <= 1.0), self.amplitude_n * np.sin(math.pi * np.clip(x, 0, 1)), 0.0
+        )
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,8 +107,8 @@ class SampledHistory:
             samples or non-increasing times.
     """
 
-    t_s: np.ndarray
-    values_n: np.ndarray
+    t_s: FloatArray
+    values_n: FloatArray
 
     def __post_init__(self) -> None:
         t = finite_array(self.t_s, "SampledHistory t_s", "s")
@@ -128,15 +134,16 @@ class SampledHistory:
         nz = np.flatnonzero(self.values_n != 0.0)
         return float(self.t_s[min(nz[-1] + 1, self.t_s.size - 1)]) if nz.size else 0.0
 
-    def sample(self, t_s: np.ndarray, dt_s: float) -> np.ndarray:
+    def sample(self, t_s: npt.ArrayLike, dt_s: float) -> FloatArray:
         """Load values (N) at the sample times ``t_s`` (linear interpolation)."""
-        return np.interp(np.asarray(t_s, float), self.t_s, self.values_n, left=0.0, right=0.0)
+        out: FloatArray = np.interp(np.asarray(t_s, np.float64), self.t_s, self.values_n, left=0.0, right=0.0)
+        return out
 
 
 History = Union[RectangularPulse, HalfSinePulse, SampledHistory]
 
 
-def _check_history(history) -> None:
+def _check_history(history: Any) -> None:
     if not isinstance(history, (RectangularPulse, HalfSinePulse, SampledHistory)):
         raise FEMInputError(
             f"history must be a RectangularPulse, HalfSinePulse or SampledHistory, got {history!r}."
@@ -145,7 +152,12 @@ def _check_history(history) -> None:
 
 @dataclass(frozen=True)
 class NodalLoad:
-    """Force history at one node DOF (``ux``..``uz`` in N, ``rx``..``rz`` in N·m)."""
+    """Force history at one node DOF (``ux``..``uz`` in N, ``rx``..``rz`` in N·m).
+
+    Raises:
+        FEMInputError: On an unknown history type, a node that is not an integer >= 0
+            or an unknown DOF (whether the node exists is checked by ``simulate``).
+    """
 
     history: History
     node: int
@@ -153,6 +165,8 @@ class NodalLoad:
 
     def __post_init__(self) -> None:
         _check_history(self.history)
+        integer(self.node, "NodalLoad node")
+        dof_code(self.dof)
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,11 +177,13 @@ class VectorLoad:
     """
 
     history: History
-    shape: np.ndarray
+    shape: FloatArray
 
     def __post_init__(self) -> None:
         _check_history(self.history)
         s = finite_array(self.shape, "VectorLoad shape", "dimensionless")
+        if s.ndim != 1:
+            raise FEMInputError(f"VectorLoad shape must be a 1-D full-DOF vector, got shape {s.shape}.")
         s.flags.writeable = False
         object.__setattr__(self, "shape", s)
 
@@ -184,7 +200,7 @@ class StaticRelease:
     node: int | None = None
     dof: Union[str, int, None] = None
     force_n: float | None = None
-    vector_n: np.ndarray | None = field(default=None)
+    vector_n: FloatArray | None = field(default=None)
 
     def __post_init__(self) -> None:
         point = self.node is not None or self.dof is not None or self.force_n is not None
@@ -196,8 +212,12 @@ class StaticRelease:
                     f"StaticRelease needs node, dof and force_n together; got node={self.node!r}, "
                     f"dof={self.dof!r}, force_n={self.force_n!r}."
                 )
+            integer(self.node, "StaticRelease node")
+            dof_code(self.dof)
             object.__setattr__(self, "force_n", finite(self.force_n, "StaticRelease force_n", "N"))
         else:
             v = finite_array(self.vector_n, "StaticRelease vector_n", "N or N·m")
+            if v.ndim != 1:
+                raise FEMInputError(f"StaticRelease vector_n must be a 1-D full-DOF vector, got shape {v.shape}.")
             v.flags.writeable = False
             object.__setattr__(self, "vector_n", v)

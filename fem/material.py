@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ._validate import finite, positive
+from ._validate import finite, positive, text
 from .errors import FEMInputError
 
 __all__ = ["ALUMINIUM_6061_T6", "BEARING_STEEL_52100", "Material"]
@@ -34,6 +34,7 @@ class Material:
     name: str = ""
 
     def __post_init__(self) -> None:
+        text(self.name, "Material name")
         hint = "Give the value in SI units (Pa, kg/m³)."
         object.__setattr__(self, "E_pa", positive(self.E_pa, "Material E_pa", "Pa", hint))
         object.__setattr__(self, "G_pa", positive(self.G_pa, "Material G_pa", "Pa", hint))

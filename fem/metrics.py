@@ -30,10 +30,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import scipy.signal as ss
 
+from ._types import FloatArray
 from ._validate import finite, finite_array, positive
 from .errors import FEMInputError
+from .modal import ModalResult
+from .transient import TransientResult
 
 __all__ = ["ResidualVibration", "residual_vibration", "residual_vibration_metrics"]
 
@@ -81,7 +85,7 @@ class ResidualVibration:
     n_peaks: int
 
 
-def _fft_peak(x: np.ndarray, dt: float) -> float:
+def _fft_peak(x: FloatArray, dt: float) -> float:
     n = x.size
     y = (x - x.mean()) * np.hanning(n)
     nfft = 1 << int(math.ceil(math.log2(8 * n)))
@@ -94,10 +98,10 @@ def _fft_peak(x: np.ndarray, dt: float) -> float:
         d = 0.5 * (la - lc) / den if den != 0 else 0.0
     else:
         d = 0.0
-    return (k + d) / (nfft * dt)
+    return float((k + d) / (nfft * dt))
 
 
-def _zero_crossing_period(t: np.ndarray, x: np.ndarray) -> float:
+def _zero_crossing_period(t: FloatArray, x: FloatArray) -> float:
     i = np.flatnonzero((x[:-1] < 0.0) & (x[1:] >= 0.0))
     if i.size < 2:
         return math.nan
@@ -106,29 +110,33 @@ def _zero_crossing_period(t: np.ndarray, x: np.ndarray) -> float:
 
 
 def residual_vibration(
-    t_s,
-    x,
+    t_s: npt.ArrayLike,
+    x: npt.ArrayLike,
     *,
     start_s: float = 0.0,
     threshold_ratio: float = 0.05,
     threshold_m: float | None = None,
-    modal=None,
+    modal: ModalResult | None = None,
 ) -> ResidualVibration:
     """Residual-vibration metrics of one history (see module docstring).
 
     Args:
-        t_s: Uniformly spaced sample times (s).
+        t_s: Uniformly spaced, increasing sample times (s).
         x: Displacement samples (m, or rad).
         start_s: Window start (s), e.g. the end of the load.
-        threshold_ratio: Relative attenuation threshold (fraction of the max
-            amplitude, default 0.05); ignored if ``threshold_m`` is given.
+        threshold_ratio: Relative attenuation threshold, a fraction in (0, 1) of the
+            max amplitude (default 0.05); ignored if ``threshold_m`` is given.
         threshold_m: Absolute attenuation threshold (m or rad), optional.
         modal: Optional :class:`fem.modal.ModalResult` for mode matching.
 
     Raises:
         FEMInputError: On mismatched/NaN input, fewer than 4 samples in the
-            window, non-uniform sampling or a non-positive threshold.
+            window, non-uniform or non-increasing sampling, a threshold ratio
+            outside (0, 1), a non-positive threshold or a ``modal`` that is not a
+            :class:`~fem.modal.ModalResult`.
     """
+    if modal is not None and not isinstance(modal, ModalResult):
+        raise FEMInputError(f"modal must be a fem.ModalResult or None, got {modal!r}.")
     t = finite_array(t_s, "t_s", "s")
     xv = finite_array(x, "x", "m")
     if t.ndim != 1 or xv.shape != t.shape:
@@ -142,8 +150,11 @@ def residual_vibration(
     tw, xw = t[sel], xv[sel]
     dtv = np.diff(tw)
     dt = float(dtv.mean())
-    if float(np.abs(dtv - dt).max()) > 1e-6 * dt:
-        raise FEMInputError("t_s must be uniformly spaced.")
+    if not dt > 0.0 or float(np.abs(dtv - dt).max()) > 1e-6 * dt:
+        raise FEMInputError(
+            f"t_s must be increasing and uniformly spaced (within 1e-6 of the mean step); steps range "
+            f"{float(dtv.min()):g} .. {float(dtv.max()):g} s."
+        )
     ax = np.abs(xw)
     imax = int(np.argmax(ax))
     amax = float(ax[imax])
@@ -152,6 +163,8 @@ def residual_vibration(
         kind, ratio = "absolute", None
     else:
         ratio = positive(threshold_ratio, "threshold_ratio", "(fraction of max amplitude)")
+        if not ratio < 1.0:
+            raise FEMInputError(f"threshold_ratio must be a fraction in (0, 1) of the max amplitude, got {threshold_ratio!r}.")
         thr = ratio * amax
         kind = "relative"
     above = np.flatnonzero(ax >= thr)
@@ -172,14 +185,14 @@ def residual_vibration(
     # peaks for the logarithmic decrement
     dist = max(1, int(0.5 * T_dom / dt)) if math.isfinite(T_dom) else 1
     pk, _ = ss.find_peaks(xw, distance=dist, height=1e-3 * amax if amax > 0 else None)
-    vals = []
+    refined: list[float] = []
     for p in pk:
         if 0 < p < xw.size - 1:
             a, b, c = xw[p - 1], xw[p], xw[p + 1]
             den = a - 2 * b + c
             d = 0.5 * (a - c) / den if den != 0 else 0.0
-            vals.append(b - 0.25 * (a - c) * d)
-    vals = np.array([v for v in vals if v > 0])
+            refined.append(float(b - 0.25 * (a - c) * d))
+    vals = np.array([v for v in refined if v > 0])
     if vals.size >= 2:
         k = np.arange(vals.size)
         slope = np.polyfit(k, np.log(vals), 1)[0]
@@ -208,19 +221,36 @@ def residual_vibration(
     )
 
 
-def residual_vibration_metrics(result, *, start_s: float | None = None, **kwargs) -> dict:
+def residual_vibration_metrics(
+    result: TransientResult,
+    *,
+    start_s: float | None = None,
+    threshold_ratio: float = 0.05,
+    threshold_m: float | None = None,
+    modal: ModalResult | None = None,
+) -> dict[tuple[int, str], ResidualVibration]:
     """Metrics for every output DOF of a :class:`fem.transient.TransientResult`.
 
     Args:
         result: Transient result.
         start_s: Window start (s); default ``result.load_end_s``.
-        **kwargs: Passed to :func:`residual_vibration`.
+        threshold_ratio: As in :func:`residual_vibration`.
+        threshold_m: As in :func:`residual_vibration`.
+        modal: As in :func:`residual_vibration`.
 
     Returns:
         ``{(node, dof): ResidualVibration}``.
+
+    Raises:
+        FEMInputError: If ``result`` is not a TransientResult, or as :func:`residual_vibration`.
     """
+    if not isinstance(result, TransientResult):
+        raise FEMInputError(f"result must be a fem.TransientResult (from fem.simulate), got {result!r}.")
     t0 = result.load_end_s if start_s is None else start_s
     return {
-        key: residual_vibration(result.t_s, result.displacement[:, j], start_s=t0, **kwargs)
+        key: residual_vibration(
+            result.t_s, result.displacement[:, j], start_s=t0, threshold_ratio=threshold_ratio,
+            threshold_m=threshold_m, modal=modal,
+        )
         for j, key in enumerate(result.outputs)
     }

@@ -21,6 +21,8 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 from ._threads import blas_threads
+from ._types import FloatArray, sparse_dot
+from ._validate import choice, finite, relative_tolerance
 from .errors import FEMError, FEMInputError
 from .system import AssembledSystem
 
@@ -43,17 +45,17 @@ class ModalResult:
         modes_reduced: (n_red × n_modes) mass-normalised shapes in reduced DOFs.
         modes_full: (6 n_nodes × n_modes) shapes in full DOFs (m and rad per
             unit modal coordinate, i.e. per √kg·m).
-        method: ``"dense"`` or ``"sparse"``.
         system: The analysed system.
+        method: ``"dense"`` or ``"sparse"``.
     """
 
-    eigenvalues_rad2_s2: np.ndarray
-    omega_rad_s: np.ndarray
-    frequencies_hz: np.ndarray
-    modes_reduced: np.ndarray = field(repr=False)
-    modes_full: np.ndarray = field(repr=False)
+    eigenvalues_rad2_s2: FloatArray
+    omega_rad_s: FloatArray
+    frequencies_hz: FloatArray
+    modes_reduced: FloatArray = field(repr=False)
+    modes_full: FloatArray = field(repr=False)
+    system: AssembledSystem = field(repr=False)
     method: str = "dense"
-    system: AssembledSystem = field(default=None, repr=False)
 
     @property
     def n_modes(self) -> int:
@@ -63,38 +65,50 @@ class ModalResult:
     def orthonormality_residual(self) -> float:
         """max |Φᵀ M Φ − I| (dimensionless)."""
         P = self.modes_reduced
-        G = P.T @ (self.system.mass @ P)
+        G = P.T @ sparse_dot(self.system.mass, P)
         return float(np.abs(G - np.eye(P.shape[1])).max())
 
     def stiffness_residual(self) -> float:
         """max |Φᵀ K Φ − diag(ω²)| / max(ω²) (dimensionless)."""
         P = self.modes_reduced
-        G = P.T @ (self.system.stiffness @ P)
+        G = P.T @ sparse_dot(self.system.stiffness, P)
         lam = self.eigenvalues_rad2_s2
         return float(np.abs(G - np.diag(lam)).max() / max(float(np.abs(lam).max()), 1e-300))
 
     def eigen_residual(self) -> float:
         """max_i ‖K φ_i − ω_i² M φ_i‖ / ‖K φ_i‖ over elastic modes (dimensionless)."""
         P = self.modes_reduced
-        KP = self.system.stiffness @ P
-        MP = self.system.mass @ P
+        KP = sparse_dot(self.system.stiffness, P)
+        MP = sparse_dot(self.system.mass, P)
         r = KP - MP * self.eigenvalues_rad2_s2
         nk = np.linalg.norm(KP, axis=0)
         ok = nk > 1e-8 * nk.max()
         return float((np.linalg.norm(r, axis=0)[ok] / nk[ok]).max()) if ok.any() else 0.0
 
     def closest_mode(self, frequency_hz: float) -> tuple[int, float]:
-        """(index, frequency in Hz) of the mode closest to ``frequency_hz``."""
-        i = int(np.argmin(np.abs(self.frequencies_hz - frequency_hz)))
+        """(index, frequency in Hz) of the mode closest to ``frequency_hz`` (a finite number >= 0).
+
+        Raises:
+            FEMInputError: If ``frequency_hz`` is not a finite number >= 0.
+        """
+        f = finite(frequency_hz, "frequency_hz", "Hz")
+        if f < 0.0:
+            raise FEMInputError(f"frequency_hz must be >= 0 Hz, got {frequency_hz!r}.")
+        i = int(np.argmin(np.abs(self.frequencies_hz - f)))
         return i, float(self.frequencies_hz[i])
 
     def n_rigid_body_modes(self, rtol: float = 1e-8) -> int:
-        """Modes with |ω²| < rtol × the largest computed ω²."""
+        """Modes with |ω²| < rtol × the largest computed ω² (rtol in (0, 1)).
+
+        Raises:
+            FEMInputError: If ``rtol`` is not in (0, 1).
+        """
+        rtol = relative_tolerance(rtol, "rtol")
         lam = self.eigenvalues_rad2_s2
         return int((np.abs(lam) < rtol * float(np.abs(lam).max())).sum())
 
 
-def _dense_modes(K: np.ndarray, M: np.ndarray, n_modes: int | None) -> tuple[np.ndarray, np.ndarray]:
+def _dense_modes(K: FloatArray, M: FloatArray, n_modes: int | None) -> tuple[FloatArray, FloatArray]:
     """Lowest modes from the inverted pencil (M, K − σM): μ = 1/(ω² − σ).
 
     The dense solver works on the inverted pencil because LAPACK's error in
@@ -156,15 +170,21 @@ def modal_analysis(
             ``-1e-6 × mean(diag K)/mean(diag M)``.
 
     Raises:
-        FEMInputError: On a bad ``n_modes`` or ``method``.
-        FEMError: If the eigen-solver fails.
+        FEMInputError: On a bad ``system``, ``n_modes``, ``method`` or ``sigma_rad2_s2``,
+            or matrices with inf/NaN entries.
+        FEMError: If the eigen-solver fails or returns non-finite modes.
     """
+    if not isinstance(system, AssembledSystem):
+        raise FEMInputError(f"system must be a fem.AssembledSystem (Frame.assemble()), got {system!r}.")
+    system.require_finite()
     n = system.n_dof
-    if method not in ("auto", "dense", "sparse"):
-        raise FEMInputError(f"method must be 'auto', 'dense' or 'sparse', got {method!r}.")
+    if n == 0:
+        raise FEMInputError("the system has no free DOFs; nothing to analyse.")
+    method = choice(method, "method", ("auto", "dense", "sparse"))
     if n_modes is not None:
-        if not isinstance(n_modes, (int, np.integer)) or not 1 <= n_modes <= n:
+        if not isinstance(n_modes, (int, np.integer)) or isinstance(n_modes, (bool, np.bool_)) or not 1 <= n_modes <= n:
             raise FEMInputError(f"n_modes must be an integer in 1..{n} (number of free DOFs), got {n_modes!r}.")
+        n_modes = int(n_modes)
     if method == "auto":
         method = "dense" if (n <= DENSE_LIMIT or n_modes is None or n_modes > n // 4) else "sparse"
     if method == "sparse" and (n_modes is None or n_modes >= n - 1):
@@ -175,19 +195,28 @@ def modal_analysis(
         with blas_threads(1 if n <= SINGLE_THREAD_LIMIT else 1 << 16):
             lam, P = _dense_modes(system.stiffness_dense, system.mass_dense, n_modes)
     else:
+        assert n_modes is not None  # checked above: the sparse method needs n_modes
         K = system.stiffness.tocsc()
         M = system.mass.tocsc()
         if sigma_rad2_s2 is None:
-            sigma_rad2_s2 = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
+            sigma = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
+        else:
+            sigma = finite(sigma_rad2_s2, "sigma_rad2_s2", "rad²/s²")
         try:
-            lam, P = spla.eigsh(K, k=int(n_modes), M=M, sigma=sigma_rad2_s2, which="LM")
+            lam, P = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM")
         except Exception as exc:  # ARPACK errors are of several types
             raise FEMError(f"sparse eigen-solution failed: {exc}. Try method='dense'.") from None
         o = np.argsort(lam)
         lam, P = lam[o], P[:, o]
         # re-normalise to unit modal mass
-        mm = np.einsum("ij,ij->j", P, M @ P)
+        mm = np.einsum("ij,ij->j", P, sparse_dot(M, P))
         P = P / np.sqrt(mm)
+    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(P))):
+        raise FEMError(
+            f"the {method} eigen-solution returned non-finite modes (ω² range {np.nanmin(lam):g} .. "
+            f"{np.nanmax(lam):g} rad²/s²): K and M are too ill-scaled for float64; check the model's inputs "
+            "for extreme values."
+        )
     # deterministic sign: largest component positive
     k = np.argmax(np.abs(P), axis=0)
     P = P * np.sign(P[k, np.arange(P.shape[1])])
@@ -202,6 +231,6 @@ def modal_analysis(
         frequencies_hz=omega / (2.0 * np.pi),
         modes_reduced=P,
         modes_full=full,
-        method=method,
         system=system,
+        method=method,
     )

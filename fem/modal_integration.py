@@ -11,16 +11,25 @@ in compiled code.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+import numpy.typing as npt
 import scipy.signal as ss
 
+from ._types import FloatArray, sparse_dot
+from .damping import RayleighDamping
 from .errors import FEMInputError
 from .newmark import newmark_constants
+from .system import AssembledSystem
+
+if TYPE_CHECKING:  # pragma: no cover - a type only (modal imports the system, not this module)
+    from .modal import ModalResult
 
 __all__ = ["modal_response", "modal_step_matrices"]
 
 
-def _expm_stack(A: np.ndarray) -> np.ndarray:
+def _expm_stack(A: FloatArray) -> FloatArray:
     """exp(A) of a stack of small matrices (m, k, k).
 
     Scaling and squaring with a degree-18 Taylor polynomial (‖A/2^s‖₁ ≤ 1/4,
@@ -33,7 +42,7 @@ def _expm_stack(A: np.ndarray) -> np.ndarray:
     s = np.ceil(np.log2(np.maximum(norm, 1e-300) / 0.25)).clip(0, None).astype(int)
     X = A / np.ldexp(1.0, s)[:, None, None]
     eye = np.broadcast_to(np.eye(k), A.shape)
-    E = eye.copy()
+    E: FloatArray = eye.copy()
     for j in range(18, 0, -1):
         E = eye + np.einsum("mij,mjk->mik", X, E) / j
     for r in range(int(s.max()) if m else 0):
@@ -44,13 +53,13 @@ def _expm_stack(A: np.ndarray) -> np.ndarray:
 
 
 def modal_step_matrices(
-    omega2_rad2_s2: np.ndarray,
-    c_per_s: np.ndarray,
+    omega2_rad2_s2: npt.ArrayLike,
+    c_per_s: npt.ArrayLike,
     dt_s: float,
     kind: str = "exact",
     gamma: float = 0.5,
     beta: float = 0.25,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """One-step maps of unit-mass oscillators ``q̈ + c q̇ + ω² q = p(t)``.
 
     ``x_{n+1} = E x_n + G0 p_n + G1 p_{n+1}`` with ``x = (q, q̇)``.
@@ -94,19 +103,20 @@ def modal_step_matrices(
     a0, a1, a2, a3, a4, a5 = newmark_constants(dt, gamma, beta)
     keff = k + a0 + a1 * c
 
-    def step(u, v, p0, p1):
+    def step(u: FloatArray, v: FloatArray, p0: FloatArray, p1: FloatArray) -> FloatArray:
         acc = p0 - c * v - k * u
         u1 = (p1 + (a0 + a1 * c) * u + (a2 + a4 * c) * v + (a3 + a5 * c) * acc) / keff
         acc1 = a0 * (u1 - u) - a2 * v - a3 * acc
         v1 = v + dt * ((1.0 - gamma) * acc + gamma * acc1)
-        return np.stack([u1, v1], axis=-1)
+        x1: FloatArray = np.stack([u1, v1], axis=-1)
+        return x1
 
     one, zero = np.ones(m), np.zeros(m)
     E = np.stack([step(one, zero, zero, zero), step(zero, one, zero, zero)], axis=-1)
     return E, step(zero, zero, one, zero), step(zero, zero, zero, one)
 
 
-def _filter_coefficients(E: np.ndarray, H: np.ndarray, d: float, comp: int) -> tuple[np.ndarray, np.ndarray]:
+def _filter_coefficients(E: FloatArray, H: FloatArray, d: float, comp: int) -> tuple[FloatArray, FloatArray]:
     """IIR (b, a) of y_n = x_n[comp] for w_{n+1} = E w_n + H p_n, y = c w + d p."""
     tau = E[0, 0] + E[1, 1]
     delta = E[0, 0] * E[1, 1] - E[0, 1] * E[1, 0]
@@ -119,7 +129,9 @@ def _filter_coefficients(E: np.ndarray, H: np.ndarray, d: float, comp: int) -> t
     return b, a
 
 
-def _modal_histories(E, G0, G1, x0, P, comp: int, i: int) -> np.ndarray:
+def _modal_histories(
+    E: FloatArray, G0: FloatArray, G1: FloatArray, x0: FloatArray, P: FloatArray, comp: int, i: int
+) -> FloatArray:
     """History of component ``comp`` (0: q, 1: q̇) of mode i for modal load row P."""
     Ei, g0, g1 = E[i], G0[i], G1[i]
     H = Ei @ g1 + g0
@@ -128,11 +140,26 @@ def _modal_histories(E, G0, G1, x0, P, comp: int, i: int) -> np.ndarray:
     y0 = w0[comp]
     y1 = (Ei @ w0)[comp]
     zi = np.array([y0, y1 - (Ei[0, 0] + Ei[1, 1]) * y0])
-    y, _ = ss.lfilter(b, a, P, zi=zi)
+    y: FloatArray = ss.lfilter(b, a, P, zi=zi)[0]
     return y
 
 
-def modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, gamma, beta, S, record_energy):
+def modal_response(
+    system: AssembledSystem,
+    modal: ModalResult,
+    m: int,
+    damping: RayleighDamping,
+    F: FloatArray,
+    G: FloatArray,
+    q0: FloatArray,
+    v0: FloatArray,
+    dt: float,
+    method: str,
+    gamma: float,
+    beta: float,
+    S: FloatArray,
+    record_energy: bool,
+) -> tuple[FloatArray, FloatArray | None]:
     """Output history (n_t × n_out) and optional modal energy of the lowest ``m`` modes.
 
     Args: reduced load shapes ``F`` (n_red × n_loads) and sampled histories
@@ -144,8 +171,8 @@ def modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, gamma, b
     k = np.clip(modal.eigenvalues_rad2_s2[:m], 0.0, None)
     c = damping.alpha_per_s + damping.beta_s * k
     E, G0, G1 = modal_step_matrices(k, c, dt, "exact" if method == "modal-exact" else "newmark", gamma, beta)
-    Mq0 = system.mass @ q0
-    Mv0 = system.mass @ v0
+    Mq0 = sparse_dot(system.mass, q0)
+    Mv0 = sparse_dot(system.mass, v0)
     x0 = np.column_stack([Phi.T @ Mq0, Phi.T @ Mv0])
     Pm = Phi.T @ F  # (m, n_loads)
     Co = S @ Phi  # (n_out, m)
@@ -159,7 +186,7 @@ def modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, gamma, b
         Q = np.empty((s1 - s0, n_t))
         for r, i in enumerate(range(s0, s1)):
             Q[r] = _modal_histories(E, G0, G1, x0, Pc[r], 0, i)
-            if record_energy:
+            if En is not None:
                 qd = _modal_histories(E, G0, G1, x0, Pc[r], 1, i)
                 En += 0.5 * (qd * qd + k[i] * Q[r] * Q[r])
         YT += Co[:, s0:s1] @ Q

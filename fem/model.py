@@ -9,11 +9,22 @@ re-exported here.
 
 from __future__ import annotations
 
-from typing import Iterable, Sequence
+from collections.abc import Iterable
 
 import numpy as np
+import numpy.typing as npt
 
-from ._validate import finite_array, non_negative, unit_vector
+from ._types import FloatArray
+from ._validate import (
+    MAX_MAGNITUDE,
+    boolean,
+    choice,
+    finite_array,
+    integer,
+    non_negative,
+    text,
+    unit_vector,
+)
 from .elements import FORMULATIONS, TORSIONAL_INERTIA_OPTIONS, BeamProperties
 from .entities import DOF_NAMES, Element, Hinge, Member, NodalMass, Node, dof_code
 from .entities import readonly as _readonly
@@ -25,6 +36,8 @@ from .system import AssembledSystem
 
 __all__ = [
     "DOF_NAMES",
+    "MAX_ELEMENTS_PER_MEMBER",
+    "MAX_MATRIX_ENTRY",
     "AssembledSystem",
     "Element",
     "Frame",
@@ -34,6 +47,28 @@ __all__ = [
     "Node",
     "dof_code",
 ]
+
+#: Most elements :meth:`Frame.add_member` makes of one member: the paper's linear
+#: element needs ~4 per half-wave for 1 % on a bending frequency, the Timoshenko
+#: element one, so 10 000 already resolve thousands of half-waves; a larger count is
+#: a typo that would build a huge model.
+MAX_ELEMENTS_PER_MEMBER = 10_000
+
+#: Largest magnitude accepted for an entry of an element or nodal-mass matrix (SI).
+#: LAPACK and ARPACK form products of two entries (norms, Rayleigh quotients); keeping
+#: entries below 1e150 keeps those products below 1e300, inside float64's 1.8e308.
+MAX_MATRIX_ENTRY = 1e150
+
+
+def _check_matrices(matrices: tuple[FloatArray, ...], what: str) -> None:
+    """Raise FEMInputError if an entry of ``matrices`` is inf/NaN or above MAX_MATRIX_ENTRY."""
+    worst = max(float(np.max(np.abs(m))) for m in matrices)
+    if not worst <= MAX_MATRIX_ENTRY:
+        raise FEMInputError(
+            f"{what}: its matrices have an entry of magnitude {worst:g} (allowed: finite, at most "
+            f"{MAX_MATRIX_ENTRY:g}); the inputs combine to values float64 cannot hold. Check them for "
+            "extreme or inconsistent values (e.g. a shear area or length far smaller than the others)."
+        )
 
 
 class Frame:
@@ -87,7 +122,11 @@ class Frame:
         return len(self._nodes)
 
     def _node(self, node: int, what: str) -> Node:
-        if not isinstance(node, (int, np.integer)) or isinstance(node, bool) or not 0 <= node < len(self._nodes):
+        if (
+            not isinstance(node, (int, np.integer))
+            or isinstance(node, (bool, np.bool_))
+            or not 0 <= node < len(self._nodes)
+        ):
             raise FEMInputError(
                 f"{what}: node {node!r} does not exist; valid node indices are 0..{len(self._nodes) - 1}."
             )
@@ -109,10 +148,12 @@ class Frame:
         """Add a node at (x, y, z) in m (world); returns its index.
 
         Raises:
-            FEMInputError: If a coordinate is not finite.
+            FEMInputError: If a coordinate is not a finite number (magnitude at most
+                1e100 m) or the name is not a string.
         """
         xyz = finite_array([x_m, y_m, z_m], "node coordinates", "m")
-        self._nodes.append(Node(len(self._nodes), _readonly(xyz), str(name)))
+        label = text(name, "node name")
+        self._nodes.append(Node(len(self._nodes), _readonly(xyz), label))
         return len(self._nodes) - 1
 
     def add_element(
@@ -123,10 +164,10 @@ class Frame:
         section: Section,
         *,
         formulation: str = "timoshenko",
-        ref_vector: Sequence[float] | None = None,
+        ref_vector: npt.ArrayLike | None = None,
         ref_axis: str = "z",
         roll_rad: float | None = None,
-        local_axes: Sequence[Sequence[float]] | None = None,
+        local_axes: npt.ArrayLike | None = None,
         rotary_inertia: bool = True,
         torsional_inertia: str = "polar",
         name: str = "",
@@ -151,7 +192,7 @@ class Frame:
             section: Section (A in m², I, J in m⁴).
             formulation: ``"timoshenko"`` | ``"euler-bernoulli"`` | ``"paper"``.
             ref_vector: Reference vector (world), optional.
-            ref_axis: ``"z"`` or ``"y"``.
+            ref_axis: ``"z"`` or ``"y"`` (only with ``ref_vector``).
             roll_rad: Roll angle α (rad), optional.
             local_axes: Explicit rotation, optional.
             rotary_inertia: Include bending rotary inertia (default True).
@@ -161,10 +202,12 @@ class Frame:
         Raises:
             FEMInputError: On unknown nodes, coincident/zero-length members
                 (naming the element and nodes), conflicting orientation
-                inputs or bad options.
+                inputs, bad options, or material/section values whose element
+                matrices would overflow float64 (inf/NaN entries).
         """
         idx = len(self._elements)
-        label = f"element {idx}" + (f" ({name!r})" if name else "")
+        label = f"element {idx}" + (f" ({name!r})" if isinstance(name, str) and name else "")
+        name = text(name, f"{label} name")
         ni = self._node(node_i, label)
         nj = self._node(node_j, label)
         if ni.index == nj.index:
@@ -180,18 +223,18 @@ class Frame:
                 "coincident nodes, or move a node."
             )
         axis = d / L
-        if formulation not in FORMULATIONS:
-            raise FEMInputError(f"{label}: formulation must be one of {FORMULATIONS}, got {formulation!r}.")
-        if torsional_inertia not in TORSIONAL_INERTIA_OPTIONS:
-            raise FEMInputError(
-                f"{label}: torsional_inertia must be one of {TORSIONAL_INERTIA_OPTIONS}, got {torsional_inertia!r}."
-            )
+        formulation = choice(formulation, f"{label}: formulation", FORMULATIONS)
+        torsional_inertia = choice(torsional_inertia, f"{label}: torsional_inertia", TORSIONAL_INERTIA_OPTIONS)
+        rotary = boolean(rotary_inertia, f"{label}: rotary_inertia")
+        ref_axis = choice(ref_axis, f"{label}: ref_axis", ("z", "y"))
         given = [x is not None for x in (ref_vector, roll_rad, local_axes)]
         if sum(given) > 1:
             raise FEMInputError(f"{label}: give at most one of ref_vector, roll_rad, local_axes.")
+        if ref_axis != "z" and ref_vector is None:
+            raise FEMInputError(f"{label}: ref_axis={ref_axis!r} applies to a ref_vector; give ref_vector too.")
         try:
             if ref_vector is not None:
-                t = reference_vector_rotation(axis, np.asarray(ref_vector, float), ref_axis)
+                t = reference_vector_rotation(axis, ref_vector, ref_axis)
             elif local_axes is not None:
                 t = finite_array(local_axes, "local_axes", "dimensionless", (3, 3))
                 err = float(np.abs(t @ t.T - np.eye(3)).max())
@@ -202,51 +245,78 @@ class Frame:
                     )
             else:
                 t = paper_rotation(axis, 0.0 if roll_rad is None else roll_rad)
+            props = BeamProperties.from_material_section(material, section)
         except FEMInputError as exc:
             raise FEMInputError(f"{label}: {exc}") from None
-        props = BeamProperties.from_material_section(material, section)
-        self._elements.append(
-            Element(
-                index=idx,
-                node_i=ni.index,
-                node_j=nj.index,
-                properties=props,
-                formulation=formulation,
-                rotation=_readonly(t),
-                length_m=L,
-                rotary_inertia=bool(rotary_inertia),
-                torsional_inertia=torsional_inertia,
-                name=str(name),
-            )
+        element = Element(
+            index=idx,
+            node_i=ni.index,
+            node_j=nj.index,
+            properties=props,
+            formulation=formulation,
+            rotation=_readonly(t),
+            length_m=L,
+            rotary_inertia=rotary,
+            torsional_inertia=torsional_inertia,
+            name=name,
         )
+        _check_matrices(element.local_matrices(), f"{label} (length {L:g} m, {props})")
+        self._elements.append(element)
         return idx
 
     def add_member(
-        self, node_i: int, node_j: int, n_elements: int, material: Material, section: Section, **kwargs
+        self,
+        node_i: int,
+        node_j: int,
+        n_elements: int,
+        material: Material,
+        section: Section,
+        *,
+        formulation: str = "timoshenko",
+        ref_vector: npt.ArrayLike | None = None,
+        ref_axis: str = "z",
+        roll_rad: float | None = None,
+        local_axes: npt.ArrayLike | None = None,
+        rotary_inertia: bool = True,
+        torsional_inertia: str = "polar",
+        name: str = "",
     ) -> Member:
         """Add a straight member subdivided into ``n_elements`` equal elements.
 
         Intermediate nodes are created on the straight line between the end
-        nodes; ``kwargs`` are passed to :meth:`add_element` (same
-        orientation for every sub-element).
+        nodes; the keyword options are those of :meth:`add_element` (same
+        orientation and name for every sub-element).
 
         Raises:
-            FEMInputError: If ``n_elements`` < 1 or an element is invalid.
+            FEMInputError: If ``n_elements`` is not an integer in
+                1..:data:`MAX_ELEMENTS_PER_MEMBER` or an element is invalid.
         """
-        if not isinstance(n_elements, (int, np.integer)) or n_elements < 1:
-            raise FEMInputError(f"n_elements must be an integer >= 1, got {n_elements!r}.")
+        n = integer(n_elements, "n_elements", minimum=1, maximum=MAX_ELEMENTS_PER_MEMBER)
         a = self._node(node_i, "add_member").xyz_m
         b = self._node(node_j, "add_member").xyz_m
         nodes = [int(node_i)]
-        for k in range(1, int(n_elements)):
-            p = a + (b - a) * (k / n_elements)
+        for k in range(1, n):
+            p = a + (b - a) * (k / n)
             nodes.append(self.add_node(*p))
         nodes.append(int(node_j))
-        elems = [self.add_element(nodes[k], nodes[k + 1], material, section, **kwargs) for k in range(n_elements)]
+        elems = [
+            self.add_element(
+                nodes[k], nodes[k + 1], material, section, formulation=formulation, ref_vector=ref_vector,
+                ref_axis=ref_axis, roll_rad=roll_rad, local_axes=local_axes, rotary_inertia=rotary_inertia,
+                torsional_inertia=torsional_inertia, name=name,
+            )
+            for k in range(n)
+        ]
         return Member(tuple(nodes), tuple(elems))
 
     def add_mass(
-        self, node: int, mass_kg: float, *, inertia_kgm2=None, offset_m=None, name: str = ""
+        self,
+        node: int,
+        mass_kg: float,
+        *,
+        inertia_kgm2: npt.ArrayLike | None = None,
+        offset_m: npt.ArrayLike | None = None,
+        name: str = "",
     ) -> int:
         """Attach a rigid body (e.g. a motor) to a node.
 
@@ -268,15 +338,20 @@ class Frame:
             FEMInputError: On negative/NaN mass, an invalid inertia tensor or offset.
         """
         self._node(node, "add_mass")
+        label = text(name, "nodal mass name")
         m = non_negative(mass_kg, "nodal mass_kg", "kg", "Masses must be >= 0.")
         if inertia_kgm2 is None:
             J = np.zeros((3, 3))
         else:
-            arr = np.asarray(inertia_kgm2, dtype=float)
+            arr = finite_array(inertia_kgm2, "nodal inertia_kgm2", "kg·m²")
             if arr.shape == (3,):
-                J = np.diag(finite_array(arr, "nodal inertia_kgm2", "kg·m²", (3,)))
+                J = np.diag(arr)
+            elif arr.shape == (3, 3):
+                J = arr
             else:
-                J = finite_array(arr, "nodal inertia_kgm2", "kg·m²", (3, 3))
+                raise FEMInputError(
+                    f"nodal inertia_kgm2 must be 3 diagonal values or a 3x3 tensor (kg·m²), got shape {arr.shape}."
+                )
             if float(np.abs(J - J.T).max()) > 1e-12 * max(float(np.abs(J).max()), 1e-300):
                 raise FEMInputError(f"nodal inertia_kgm2 must be symmetric, got {J.tolist()} kg·m².")
             w = np.linalg.eigvalsh(0.5 * (J + J.T))
@@ -287,7 +362,9 @@ class Frame:
                 )
             J = 0.5 * (J + J.T)
         d = np.zeros(3) if offset_m is None else finite_array(offset_m, "nodal mass offset_m", "m", (3,))
-        self._masses.append(NodalMass(int(node), m, _readonly(J), str(name), _readonly(d)))
+        body = NodalMass(int(node), m, _readonly(J), label, _readonly(d))
+        _check_matrices((body.block(),), f"nodal mass at node {int(node)} (mass {m:g} kg, offset {d.tolist()} m)")
+        self._masses.append(body)
         return len(self._masses) - 1
 
     def fix(self, node: int, dofs: Iterable[str | int] | str = DOF_NAMES) -> None:
@@ -298,19 +375,27 @@ class Frame:
             dofs: DOF names/indices, e.g. ``("ux", "uy", "uz")``, or ``"all"``.
 
         Raises:
-            FEMInputError: On an unknown node or DOF.
+            FEMInputError: On an unknown node or DOF, or an empty DOF list.
         """
         self._node(node, "fix")
         if isinstance(dofs, str):
             dofs = DOF_NAMES if dofs == "all" else (dofs,)
-        codes = {dof_code(d) for d in dofs}
+        try:
+            items = list(dofs)
+        except TypeError:
+            raise FEMInputError(
+                f"fix: dofs must be 'all' or a list of DOF names/indices {DOF_NAMES} / 0..5, got {dofs!r}."
+            ) from None
+        if not items:
+            raise FEMInputError(f"fix: dofs is empty; name at least one of {DOF_NAMES} (or 'all').")
+        codes = {dof_code(d) for d in items}
         self._supports.setdefault(int(node), set()).update(codes)
 
     def add_hinge(
         self,
         master: int,
         slave: int,
-        axis: Sequence[float],
+        axis: npt.ArrayLike,
         *,
         stiffness_nm_per_rad: float = 0.0,
         locked: bool = False,
@@ -333,7 +418,8 @@ class Frame:
             FEMInputError: If the nodes are the same or not coincident, the
                 slave is already a slave, or the spring is negative/NaN.
         """
-        label = f"hinge {len(self._hinges)}" + (f" ({name!r})" if name else "")
+        label = f"hinge {len(self._hinges)}" + (f" ({name!r})" if isinstance(name, str) and name else "")
+        name = text(name, f"{label} name")
         m = self._node(master, label)
         s = self._node(slave, label)
         if m.index == s.index:
@@ -351,10 +437,11 @@ class Frame:
                 )
         k = non_negative(stiffness_nm_per_rad, f"{label} stiffness_nm_per_rad", "N·m/rad")
         a = unit_vector(axis, f"{label} axis")
-        self._hinges.append(Hinge(len(self._hinges), m.index, s.index, _readonly(a), k, bool(locked), str(name)))
+        rigid = boolean(locked, f"{label} locked")
+        self._hinges.append(Hinge(len(self._hinges), m.index, s.index, _readonly(a), k, rigid, name))
         return len(self._hinges) - 1
 
-    def transformed(self, rotation, translation_m=(0.0, 0.0, 0.0)) -> "Frame":
+    def transformed(self, rotation: npt.ArrayLike, translation_m: npt.ArrayLike = (0.0, 0.0, 0.0)) -> Frame:
         """Copy of the frame moved rigidly: ``x' = R x + t``.
 
         Element section axes, hinge axes and nodal inertia tensors are rotated
@@ -373,15 +460,21 @@ class Frame:
             raise FEMInputError(f"rotation must be a proper orthonormal 3x3 matrix, got {R.tolist()}.")
         tr = finite_array(translation_m, "translation_m", "m", (3,))
         if float(np.abs(R - np.eye(3)).max()) > 0.0:
-            for n, s in self._supports.items():
-                if len(s) != 6:
+            for support_node, fixed in self._supports.items():
+                if len(fixed) != 6:
                     raise FEMInputError(
-                        f"node {n} has partial supports {sorted(DOF_NAMES[d] for d in s)} defined in world axes; "
-                        "they are not invariant under rotation."
+                        f"node {support_node} has partial supports {sorted(DOF_NAMES[d] for d in fixed)} defined "
+                        "in world axes; they are not invariant under rotation."
                     )
         f = Frame()
         for n in self._nodes:
-            f._nodes.append(Node(n.index, _readonly(R @ n.xyz_m + tr), n.name))
+            moved = R @ n.xyz_m + tr
+            if not np.all(np.abs(moved) <= MAX_MAGNITUDE):
+                raise FEMInputError(
+                    f"translation_m {tr.tolist()} moves {n.label()} to {moved.tolist()} m, beyond "
+                    f"{MAX_MAGNITUDE:g} m."
+                )
+            f._nodes.append(Node(n.index, _readonly(moved), n.name))
         for e in self._elements:
             f._elements.append(
                 Element(

@@ -7,6 +7,8 @@ a4 = γ/β − 1, a5 = dt (γ/(2β) − 1) (dt in s).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -14,7 +16,10 @@ import scipy.sparse.linalg as spla
 from scipy.linalg.lapack import dpbtrs
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
+from ._types import CompressedMatrix, FloatArray, IntArray, SparseMatrix, sparse_dot
+from .damping import RayleighDamping
 from .errors import FEMError, FEMInputError
+from .system import AssembledSystem
 
 __all__ = ["newmark_constants", "newmark_full"]
 
@@ -30,15 +35,15 @@ def newmark_constants(dt: float, gamma: float, beta: float) -> tuple[float, ...]
     return a0, a1, a2, a3, a4, a5
 
 
-def _banded_cholesky(A: sp.spmatrix):
+def _banded_cholesky(A: CompressedMatrix) -> tuple[IntArray, int, FloatArray]:
     """RCM permutation, band width and upper banded Cholesky factor of SPD ``A``."""
-    A = sp.csr_matrix(A)
-    perm = reverse_cuthill_mckee(A, symmetric_mode=True)
-    Ap = A[perm][:, perm].tocoo()
+    Ac = sp.csr_matrix(A)
+    perm = reverse_cuthill_mckee(Ac, symmetric_mode=True).astype(np.intp)
+    Ap = Ac[perm][:, perm].tocoo()
     up = Ap.row <= Ap.col
     r, c, v = Ap.row[up], Ap.col[up], Ap.data[up]
     bw = int((c - r).max()) if r.size else 0
-    ab = np.zeros((bw + 1, A.shape[0]))
+    ab = np.zeros((bw + 1, Ac.shape[0]))
     np.add.at(ab, (bw + r - c, c), v)
     try:
         cb = sla.cholesky_banded(ab, lower=False, check_finite=False)
@@ -47,7 +52,20 @@ def _banded_cholesky(A: sp.spmatrix):
     return perm, bw, cb
 
 
-def newmark_full(system, damping, F, G, q0, v0, dt, gamma, beta, S, record_energy, solver):
+def newmark_full(
+    system: AssembledSystem,
+    damping: RayleighDamping,
+    F: FloatArray,
+    G: FloatArray,
+    q0: FloatArray,
+    v0: FloatArray,
+    dt: float,
+    gamma: float,
+    beta: float,
+    S: FloatArray,
+    record_energy: bool,
+    solver: str,
+) -> tuple[FloatArray, FloatArray | None]:
     """Newmark-β on the full reduced system; one factorisation of K_eff.
 
     ``"dense"``: Cholesky, update matrices pre-multiplied by K_eff⁻¹.
@@ -61,6 +79,14 @@ def newmark_full(system, damping, F, G, q0, v0, dt, gamma, beta, S, record_energ
         B2 = M/dt² − (1 − γ)C/dt + (½ + β − γ)K,
 
     started with one step of the (u, v, a) form.
+
+    Args: the system, its damping, reduced load shapes ``F`` (n_red × n_loads) and
+    sampled histories ``G`` (n_loads × n_t, N), initial reduced displacement ``q0`` and
+    velocity ``v0``, step ``dt`` (s), Newmark γ and β, output matrix ``S``
+    (n_out × n_red), whether to record the energy (J) and the solver name.
+
+    Returns:
+        Output history (n_t × n_out) and the energy history (n_t,) or ``None``.
     """
     n = system.n_dof
     if solver == "auto":
@@ -76,15 +102,15 @@ def newmark_full(system, damping, F, G, q0, v0, dt, gamma, beta, S, record_energ
     Ms = system.mass
     Cs = damping.matrix(Ms, Ks)
     P0 = F @ G[:, 0] if G.shape[0] else np.zeros(n)
-    acc = spla.splu(Ms.tocsc()).solve(P0 - Cs @ v0 - Ks @ q0)
+    acc = spla.splu(Ms.tocsc()).solve(P0 - sparse_dot(Cs, v0) - sparse_dot(Ks, q0))
     u, v = q0.copy(), v0.copy()
     c1, c2 = dt * (1.0 - gamma), dt * gamma
 
-    def energy(u, v, Ms=Ms, Ks=Ks):
-        return 0.5 * float(v @ (Ms @ v)) + 0.5 * float(u @ (Ks @ u))
+    def energy(u: FloatArray, v: FloatArray, Ms: SparseMatrix = Ms, Ks: SparseMatrix = Ks) -> float:
+        return 0.5 * float(v @ sparse_dot(Ms, v)) + 0.5 * float(u @ sparse_dot(Ks, u))
 
     Y[0] = S @ u
-    if record_energy:
+    if En is not None:
         En[0] = energy(u, v)
     if solver == "dense":
         K = system.stiffness_dense
@@ -104,20 +130,24 @@ def newmark_full(system, damping, F, G, q0, v0, dt, gamma, beta, S, record_energ
             sa[:] = a_new
             su[:] = u1
             Y[j] = S @ su
-            if record_energy:
+            if En is not None:
                 En[j] = energy(su, sv)
         return Y, En
     Keff = (Ks + a0 * Ms + a1 * Cs).tocsr()
+    solve: Callable[[FloatArray], FloatArray]
     if solver == "banded":
         perm, _, cb = _banded_cholesky(Keff)
 
-        def solve(b, cb=cb):
-            x, info = dpbtrs(cb, b, lower=0)
+        def solve(b: FloatArray) -> FloatArray:
+            x: FloatArray = dpbtrs(cb, b, lower=0)[0]
             return x
     else:
         perm = np.arange(n)
         lu = spla.splu(Keff.tocsc())
-        solve = lu.solve
+
+        def solve(b: FloatArray) -> FloatArray:
+            x: FloatArray = lu.solve(b)
+            return x
     # work in the permuted ordering
     Mp = Ms[perm][:, perm].tocsr()
     Kp = Ks[perm][:, perm].tocsr()
@@ -125,9 +155,9 @@ def newmark_full(system, damping, F, G, q0, v0, dt, gamma, beta, S, record_energ
     Fp = F[perm]
     Sp = S[:, perm]
     u, v, acc = u[perm], v[perm], acc[perm]
-    if record_energy:
+    if En is not None:
         for j in range(1, n_t):
-            rhs = Mp @ (a0 * u + a2 * v + a3 * acc) + Cp @ (a1 * u + a4 * v + a5 * acc)
+            rhs = sparse_dot(Mp, a0 * u + a2 * v + a3 * acc) + sparse_dot(Cp, a1 * u + a4 * v + a5 * acc)
             if has_load[j]:
                 rhs += Fp @ G[:, j]
             u1 = solve(rhs)
@@ -141,7 +171,7 @@ def newmark_full(system, damping, F, G, q0, v0, dt, gamma, beta, S, record_energ
     if n_t < 2:
         return Y, En
     # first step with the (u, v, a) form
-    rhs = Mp @ (a0 * u + a2 * v + a3 * acc) + Cp @ (a1 * u + a4 * v + a5 * acc)
+    rhs = sparse_dot(Mp, a0 * u + a2 * v + a3 * acc) + sparse_dot(Cp, a1 * u + a4 * v + a5 * acc)
     if has_load[1]:
         rhs += Fp @ G[:, 1]
     u_prev, u = u, solve(rhs)
@@ -149,14 +179,14 @@ def newmark_full(system, damping, F, G, q0, v0, dt, gamma, beta, S, record_energ
     # three-level form, scaled by 1/beta so that the same factor (K_eff = A1/beta) is used
     idt2 = 1.0 / (dt * dt)
     cB1, cB2 = 0.5 - 2.0 * beta + gamma, 0.5 + beta - gamma
-    B1 = ((-2.0 * idt2) * Mp + ((1.0 - 2.0 * gamma) / dt) * Cp + cB1 * Kp) / (-beta)
-    B2 = (idt2 * Mp - ((1.0 - gamma) / dt) * Cp + cB2 * Kp) / (-beta)
-    B1, B2 = B1.tocsr(), B2.tocsr()
+    scale = -1.0 / beta
+    B1 = (scale * ((-2.0 * idt2) * Mp + ((1.0 - 2.0 * gamma) / dt) * Cp + cB1 * Kp)).tocsr()
+    B2 = (scale * (idt2 * Mp - ((1.0 - gamma) / dt) * Cp + cB2 * Kp)).tocsr()
     if G.shape[0]:
         Gc = (G[:, 2:] + (cB1 / beta) * G[:, 1:-1] + (cB2 / beta) * G[:, :-2])
         load_on = np.any(Gc != 0.0, axis=0)
     for j in range(2, n_t):
-        rhs = B1 @ u + B2 @ u_prev
+        rhs = sparse_dot(B1, u) + sparse_dot(B2, u_prev)
         if G.shape[0] and load_on[j - 2]:
             rhs += Fp @ Gc[:, j - 2]
         u_prev, u = u, solve(rhs)

@@ -16,8 +16,15 @@ load history that starts at zero (e.g. a half-sine pulse).
 
 from __future__ import annotations
 
-import numpy as np
+import importlib
+from collections.abc import Sequence
+from types import ModuleType
 
+import numpy as np
+import numpy.typing as npt
+
+from ._types import FloatArray
+from .damping import RayleighDamping
 from .entities import DOF_NAMES
 from .errors import FEMError
 from .model import Frame
@@ -25,10 +32,14 @@ from .model import Frame
 __all__ = ["build_opensees", "opensees_frequencies_hz", "opensees_newmark", "require_opensees"]
 
 
-def require_opensees():
-    """Import ``openseespy.opensees`` or raise FEMError saying how to get it."""
+def require_opensees() -> ModuleType:
+    """Import ``openseespy.opensees`` or raise FEMError saying how to get it.
+
+    (Imported by name: OpenSeesPy ships no type information, so its functions are
+    untyped attributes of the module.)
+    """
     try:
-        import openseespy.opensees as ops
+        ops = importlib.import_module("openseespy.opensees")
     except (ImportError, RuntimeError) as exc:  # RuntimeError: missing system BLAS
         raise FEMError(
             f"OpenSeesPy is not available ({exc}); install it with `pip install openseespy` "
@@ -37,7 +48,7 @@ def require_opensees():
     return ops
 
 
-def build_opensees(frame: Frame, damping=None):
+def build_opensees(frame: Frame, damping: RayleighDamping | None = None) -> ModuleType:
     """Define ``frame`` in a fresh OpenSees domain (node/element tags = index + 1)."""
     ops = require_opensees()
     ops.wipe()
@@ -86,7 +97,7 @@ def build_opensees(frame: Frame, damping=None):
     return ops
 
 
-def opensees_frequencies_hz(frame: Frame, n_modes: int) -> np.ndarray:
+def opensees_frequencies_hz(frame: Frame, n_modes: int) -> FloatArray:
     """Lowest natural frequencies [Hz] of ``frame`` computed by OpenSees (full generalised LAPACK)."""
     ops = build_opensees(frame)
     ops.wipeAnalysis()
@@ -95,10 +106,20 @@ def opensees_frequencies_hz(frame: Frame, n_modes: int) -> np.ndarray:
     ops.system("FullGeneral")
     eigen = np.array(ops.eigen("-fullGenLapack", int(n_modes)))
     ops.wipe()
-    return np.sqrt(eigen) / (2 * np.pi)
+    frequencies: FloatArray = np.sqrt(eigen) / (2 * np.pi)
+    return frequencies
 
 
-def opensees_newmark(frame: Frame, node: int, dof: str, values_n, dt_s: float, n_steps: int, outputs, damping=None) -> np.ndarray:
+def opensees_newmark(
+    frame: Frame,
+    node: int,
+    dof: str,
+    values_n: npt.ArrayLike,
+    dt_s: float,
+    n_steps: int,
+    outputs: Sequence[tuple[int, str]],
+    damping: RayleighDamping | None = None,
+) -> FloatArray:
     """Newmark (average acceleration) history in OpenSees: BandSPD, ``Linear -factorOnce``.
 
     Args:
@@ -109,7 +130,7 @@ def opensees_newmark(frame: Frame, node: int, dof: str, values_n, dt_s: float, n
         Array (n_steps + 1, len(outputs)) [m or rad], first row the initial state (zero).
     """
     ops = build_opensees(frame, damping)
-    ops.timeSeries("Path", 1, "-dt", float(dt_s), "-values", *map(float, values_n))
+    ops.timeSeries("Path", 1, "-dt", float(dt_s), "-values", *map(float, np.ravel(values_n)))
     ops.pattern("Plain", 1, 1)
     load = [0.0] * 6
     load[DOF_NAMES.index(dof)] = 1.0

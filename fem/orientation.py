@@ -44,7 +44,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
+from ._types import FloatArray
 from ._validate import finite, finite_array
 from .errors import FEMInputError
 
@@ -64,29 +66,41 @@ __all__ = [
 VERTICAL_TOLERANCE = 1e-9
 
 
-def axis_and_length(xi_m: np.ndarray, xj_m: np.ndarray) -> tuple[np.ndarray, float]:
+def axis_and_length(xi_m: npt.ArrayLike, xj_m: npt.ArrayLike) -> tuple[FloatArray, float]:
     """Unit axis vector (world) and length (m) of the member from ``xi`` to ``xj``.
 
     Raises:
         FEMInputError: If the member has (numerically) zero length.
     """
-    d = np.asarray(xj_m, dtype=float) - np.asarray(xi_m, dtype=float)
+    xi = finite_array(xi_m, "node i coordinates", "m", (3,))
+    xj = finite_array(xj_m, "node j coordinates", "m", (3,))
+    d = xj - xi
     L = float(np.linalg.norm(d))
-    scale = max(float(np.linalg.norm(xi_m)), float(np.linalg.norm(xj_m)), 1.0)
+    scale = max(float(np.linalg.norm(xi)), float(np.linalg.norm(xj)), 1.0)
     if L <= 1e-12 * scale:
         raise FEMInputError(
-            f"member has zero length ({L:g} m) between points {list(map(float, xi_m))} and "
-            f"{list(map(float, xj_m))} m; move one of the nodes."
+            f"member has zero length ({L:g} m) between points {xi.tolist()} and "
+            f"{xj.tolist()} m; move one of the nodes."
         )
     return d / L, L
 
 
-def is_vertical(axis: np.ndarray) -> bool:
+def _unit_axis(axis: npt.ArrayLike) -> FloatArray:
+    """The member axis as a float 3-vector, checked to have unit length (within 1e-9)."""
+    x = finite_array(axis, "member axis", "unit vector, world axes", (3,))
+    n = float(np.linalg.norm(x))
+    if abs(n - 1.0) > 1e-9:
+        raise FEMInputError(f"member axis must be a unit vector, got {x.tolist()} (length {n:.12g}); normalise it.")
+    return x
+
+
+def is_vertical(axis: npt.ArrayLike) -> bool:
     """True if the unit ``axis`` is parallel to world z (paper special case)."""
-    return math.hypot(float(axis[0]), float(axis[1])) < VERTICAL_TOLERANCE
+    x = _unit_axis(axis)
+    return math.hypot(float(x[0]), float(x[1])) < VERTICAL_TOLERANCE
 
 
-def paper_rotation(axis: np.ndarray, roll_rad: float = 0.0) -> np.ndarray:
+def paper_rotation(axis: npt.ArrayLike, roll_rad: float = 0.0) -> FloatArray:
     """Rotation ``t = t2·t1`` of the paper (rows: local x, y, z in world axes).
 
     Args:
@@ -97,7 +111,7 @@ def paper_rotation(axis: np.ndarray, roll_rad: float = 0.0) -> np.ndarray:
         3×3 orthonormal, right-handed rotation matrix.
     """
     a = finite(roll_rad, "roll_rad", "rad")
-    l, m, n = (float(c) for c in axis)
+    l, m, n = (float(c) for c in _unit_axis(axis))
     c, s = math.cos(a), math.sin(a)
     t2 = np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
     lam = math.hypot(l, m)
@@ -112,10 +126,11 @@ def paper_rotation(axis: np.ndarray, roll_rad: float = 0.0) -> np.ndarray:
                 [-n * l / lam, -m * n / lam, lam],
             ]
         )
-    return t2 @ t1
+    t: FloatArray = t2 @ t1
+    return t
 
 
-def reference_vector_rotation(axis: np.ndarray, ref_vector: np.ndarray, ref_axis: str = "z") -> np.ndarray:
+def reference_vector_rotation(axis: npt.ArrayLike, ref_vector: npt.ArrayLike, ref_axis: str = "z") -> FloatArray:
     """Rotation from a section reference vector.
 
     Args:
@@ -131,9 +146,9 @@ def reference_vector_rotation(axis: np.ndarray, ref_vector: np.ndarray, ref_axis
         FEMInputError: If ``ref_axis`` is invalid or ``ref_vector`` is
             (nearly) parallel to the member axis.
     """
-    if ref_axis not in ("y", "z"):
+    if not isinstance(ref_axis, str) or ref_axis not in ("y", "z"):
         raise FEMInputError(f"ref_axis must be 'y' or 'z', got {ref_axis!r}.")
-    x = np.asarray(axis, dtype=float)
+    x = _unit_axis(axis)
     r = finite_array(ref_vector, "ref_vector", "world axes", (3,))
     rn = float(np.linalg.norm(r))
     if rn == 0.0:
@@ -152,20 +167,24 @@ def reference_vector_rotation(axis: np.ndarray, ref_vector: np.ndarray, ref_axis
     else:
         y = p
         z = np.cross(x, y)
-    return np.vstack([x, y, z])
+    t: FloatArray = np.vstack([x, y, z])
+    return t
 
 
-def roll_to_reference_vector(axis: np.ndarray, roll_rad: float, ref_axis: str = "z") -> np.ndarray:
+def roll_to_reference_vector(axis: npt.ArrayLike, roll_rad: float, ref_axis: str = "z") -> FloatArray:
     """Local ``ref_axis`` direction (world, unit) of the paper frame with roll α.
 
     Feeding the result to :func:`reference_vector_rotation` reproduces
     :func:`paper_rotation` ``(axis, roll_rad)`` to round-off.
     """
+    if not isinstance(ref_axis, str) or ref_axis not in ("y", "z"):
+        raise FEMInputError(f"ref_axis must be 'y' or 'z', got {ref_axis!r}.")
     t = paper_rotation(axis, roll_rad)
-    return t[2].copy() if ref_axis == "z" else t[1].copy()
+    row: FloatArray = t[2 if ref_axis == "z" else 1].copy()
+    return row
 
 
-def reference_vector_to_roll(axis: np.ndarray, ref_vector: np.ndarray, ref_axis: str = "z") -> float:
+def reference_vector_to_roll(axis: npt.ArrayLike, ref_vector: npt.ArrayLike, ref_axis: str = "z") -> float:
     """Paper roll angle α (rad, in (−π, π]) equivalent to a reference vector.
 
     Uses the α = 0 paper frame (general or vertical special case) and returns
@@ -179,9 +198,14 @@ def reference_vector_to_roll(axis: np.ndarray, ref_vector: np.ndarray, ref_axis:
     return math.atan2(-float(z @ t0[1]), float(z @ t0[2]))
 
 
-def block_rotation(t: np.ndarray) -> np.ndarray:
-    """12×12 ``R = blockdiag(t, t, t, t)``; ``K_global = Rᵀ K_local R``."""
+def block_rotation(t: npt.ArrayLike) -> FloatArray:
+    """12×12 ``R = blockdiag(t, t, t, t)``; ``K_global = Rᵀ K_local R``.
+
+    Raises:
+        FEMInputError: If ``t`` is not a finite 3×3 array.
+    """
+    t3 = finite_array(t, "rotation t", "dimensionless", (3, 3))
     R = np.zeros((12, 12))
     for k in range(4):
-        R[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = t
+        R[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = t3
     return R

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import functools
 
-from ._validate import positive
+from ._validate import finite, integer, positive
 from .errors import FEMError, FEMInputError
 from .sections import Section
 
@@ -60,35 +60,27 @@ def warping_rectangle(
     """
     b = positive(width_y_m, "warping_rectangle width_y_m", "m")
     h = positive(height_z_m, "warping_rectangle height_z_m", "m")
-    try:
-        t = float(wall_m)
-    except (TypeError, ValueError):
-        raise FEMInputError(f"warping_rectangle wall_m = {wall_m!r} must be a number >= 0 m") from None
+    t = finite(wall_m, "warping_rectangle wall_m", "m")
     if not (t == 0.0 or 0.0 < t < 0.5 * min(b, h)):
         raise FEMInputError(
             f"warping_rectangle wall_m = {wall_m!r} m must be 0 (solid) or in (0, {0.5 * min(b, h):g}) m "
             "(less than half the smaller outer dimension)."
         )
-    try:
-        nu = float(poissons_ratio)
-    except (TypeError, ValueError):
-        raise FEMInputError(f"poissons_ratio = {poissons_ratio!r} must be a number in [0, 0.5)") from None
+    nu = finite(poissons_ratio, "poissons_ratio", "dimensionless")
     if not 0.0 <= nu < 0.5:
         raise FEMInputError(f"poissons_ratio = {poissons_ratio!r} must be in [0, 0.5)")
-    if not (isinstance(elements_per_area, int) and 10 <= elements_per_area <= 20000):
-        raise FEMInputError(f"elements_per_area = {elements_per_area!r} must be an integer in [10, 20000].")
-    return _solve(b, h, t, nu, elements_per_area)
+    n_area = integer(elements_per_area, "elements_per_area", minimum=10, maximum=20000)
+    return _solve(b, h, t, nu, n_area)
 
 
 @functools.lru_cache(maxsize=256)
 def _solve(b: float, h: float, t: float, nu: float, elements_per_area: int) -> Section:
     try:
-        from sectionproperties.analysis import Section as SPSection
-        from sectionproperties.pre import Material
-        from sectionproperties.pre.library import (
-            rectangular_hollow_section,
-            rectangular_section,
-        )
+        # the defining modules: the packages' __init__ re-export these names implicitly
+        from sectionproperties.analysis.section import Section as SPSection
+        from sectionproperties.pre.library.primitive_sections import rectangular_section
+        from sectionproperties.pre.library.steel_sections import rectangular_hollow_section
+        from sectionproperties.pre.pre import Material
     except ImportError as exc:
         raise FEMError(
             f"sectionproperties is not available ({exc}); install it with `pip install sectionproperties` "

@@ -36,7 +36,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ._validate import positive
+from ._validate import integer, positive, text
 from .errors import FEMInputError
 
 __all__ = [
@@ -81,6 +81,7 @@ class Section:
     name: str = ""
 
     def __post_init__(self) -> None:
+        text(self.name, "Section name")
         for attr, unit in (
             ("area_m2", "m²"),
             ("iy_m4", "m⁴"),
@@ -155,9 +156,11 @@ def rectangle_torsion_constant(side_a_m: float, side_b_m: float, n_terms: int = 
         side_b_m: Other side length in m.
         n_terms: Number of odd terms of the series.
     """
-    a = max(side_a_m, side_b_m)
-    b = min(side_a_m, side_b_m)
-    n = 2 * np.arange(n_terms) + 1.0
+    sa = positive(side_a_m, "rectangle side_a_m", "m")
+    sb = positive(side_b_m, "rectangle side_b_m", "m")
+    terms = integer(n_terms, "n_terms", minimum=1, maximum=100_000)
+    a, b = max(sa, sb), min(sa, sb)
+    n = 2 * np.arange(terms) + 1.0
     s = float(np.sum(np.tanh(n * math.pi * a / (2.0 * b)) / n**5))
     return a * b**3 / 3.0 * (1.0 - 192.0 / math.pi**5 * (b / a) * s)
 

@@ -12,16 +12,19 @@ DOFs, shift-invert ARPACK above).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Sequence
+from typing import TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._validate import finite_array
+from ._types import FloatArray, SparseMatrix, sparse_dot
+from ._validate import boolean, finite, finite_array, relative_tolerance
 from .entities import DOF_NAMES, dof_code
 from .errors import FEMError, FEMInputError, MechanismError
 
@@ -29,6 +32,9 @@ __all__ = ["DENSE_CHECK_LIMIT", "AssembledSystem"]
 
 #: Models with at most this many reduced DOFs are checked with dense LAPACK.
 DENSE_CHECK_LIMIT = 2500
+
+#: ``(label, master node, slave node, pin axis)`` of a hinge, as kept by the system.
+HingeLabel: TypeAlias = tuple[str, int, int, tuple[float, ...]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,15 +59,15 @@ class AssembledSystem:
 
     n_nodes: int
     node_names: tuple[str, ...] = field(repr=False)
-    node_xyz_m: np.ndarray = field(repr=False)
-    stiffness_full: sp.csr_matrix = field(repr=False)
-    mass_full: sp.csr_matrix = field(repr=False)
-    transform: sp.csr_matrix = field(repr=False)
-    stiffness: sp.csr_matrix = field(repr=False)
-    mass: sp.csr_matrix = field(repr=False)
+    node_xyz_m: FloatArray = field(repr=False)
+    stiffness_full: SparseMatrix = field(repr=False)
+    mass_full: SparseMatrix = field(repr=False)
+    transform: SparseMatrix = field(repr=False)
+    stiffness: SparseMatrix = field(repr=False)
+    mass: SparseMatrix = field(repr=False)
     dof_labels: tuple[str, ...] = field(repr=False)
-    hinge_dofs: dict = field(default_factory=dict, repr=False)
-    hinge_labels: dict = field(default_factory=dict, repr=False)
+    hinge_dofs: dict[int, int] = field(default_factory=dict, repr=False)
+    hinge_labels: dict[int, HingeLabel] = field(default_factory=dict, repr=False)
     char_length_m: float = 1.0
 
     def __repr__(self) -> str:
@@ -78,12 +84,12 @@ class AssembledSystem:
         return 6 * self.n_nodes
 
     @cached_property
-    def stiffness_dense(self) -> np.ndarray:
+    def stiffness_dense(self) -> FloatArray:
         """Reduced K as a dense array (cached)."""
         return self.stiffness.toarray()
 
     @cached_property
-    def mass_dense(self) -> np.ndarray:
+    def mass_dense(self) -> FloatArray:
         """Reduced M as a dense array (cached)."""
         return self.mass.toarray()
 
@@ -98,35 +104,52 @@ class AssembledSystem:
         Raises:
             FEMInputError: On an unknown node or DOF.
         """
-        if not isinstance(node, (int, np.integer)) or not 0 <= node < self.n_nodes:
+        if (
+            not isinstance(node, (int, np.integer))
+            or isinstance(node, (bool, np.bool_))
+            or not 0 <= node < self.n_nodes
+        ):
             raise FEMInputError(f"node {node!r} does not exist; valid node indices are 0..{self.n_nodes - 1}.")
         return 6 * int(node) + dof_code(dof)
 
-    def output_matrix(self, dofs: Sequence[tuple[int, str | int]]) -> np.ndarray:
+    def output_matrix(self, dofs: Sequence[tuple[int, str | int]]) -> FloatArray:
         """Dense (n_out × n_red) matrix S with ``u[dofs] = S q``."""
         rows = [self.dof_index(n, d) for n, d in dofs]
-        return self.transform[rows, :].toarray()
+        S: FloatArray = self.transform[rows, :].toarray()
+        return S
 
-    def force_vector(self, node: int, dof: str | int, value: float) -> np.ndarray:
-        """Full force vector (N or N·m) with ``value`` at one node DOF."""
+    def force_vector(self, node: int, dof: str | int, value: float) -> FloatArray:
+        """Full force vector (N or N·m) with ``value`` at one node DOF.
+
+        Raises:
+            FEMInputError: On an unknown node or DOF, or a value that is not a finite number.
+        """
         f = np.zeros(self.n_full_dof)
-        f[self.dof_index(node, dof)] = value
+        f[self.dof_index(node, dof)] = finite(value, "force value", "N or N·m")
         return f
 
-    def reduce(self, f_full) -> np.ndarray:
+    def reduce(self, f_full: npt.ArrayLike) -> FloatArray:
         """Reduced load ``Tᵀ f`` from a full force vector (N, N·m).
 
         Raises:
             FEMInputError: On wrong length or non-finite entries.
         """
         f = finite_array(f_full, "force vector", "N or N·m", (self.n_full_dof,))
-        return self.transform.T @ f
+        return sparse_dot(self.transform.T, f)
 
-    def expand(self, q) -> np.ndarray:
-        """Full displacement ``T q`` (m, rad) from reduced coordinates."""
-        return self.transform @ np.asarray(q, dtype=float)
+    def expand(self, q: npt.ArrayLike) -> FloatArray:
+        """Full displacement ``T q`` (m, rad) from reduced coordinates (a vector of
+        length ``n_dof`` or an ``n_dof × k`` array of k of them).
 
-    def solve_static(self, f_full) -> np.ndarray:
+        Raises:
+            FEMInputError: If ``q`` does not have ``n_dof`` rows.
+        """
+        qa = np.asarray(q, dtype=np.float64)
+        if qa.ndim not in (1, 2) or qa.shape[0] != self.n_dof:
+            raise FEMInputError(f"reduced coordinates must have {self.n_dof} rows (n_dof), got shape {qa.shape}.")
+        return sparse_dot(self.transform, qa)
+
+    def solve_static(self, f_full: npt.ArrayLike) -> FloatArray:
         """Static displacement (full DOF vector, m and rad) for a full force vector.
 
         Raises:
@@ -141,7 +164,7 @@ class AssembledSystem:
         return self.expand(lu.solve(b))
 
     # ------------------------------------------------------------------ checks
-    def _smallest_scaled(self, A: sp.csr_matrix, k: int):
+    def _smallest_scaled(self, A: SparseMatrix, k: int) -> tuple[FloatArray, FloatArray, float, FloatArray]:
         """Smallest eigenpairs of D^-½ A D^-½ (D = diag A); returns (w, V, w_max, d)."""
         d = A.diagonal()
         n = A.shape[0]
@@ -155,7 +178,7 @@ class AssembledSystem:
         o = np.argsort(w)
         return w[o], V[:, o], w_max, s
 
-    def _zero_diag(self, A: sp.csr_matrix, what: str, fix: str) -> None:
+    def _zero_diag(self, A: SparseMatrix, what: str, fix: str) -> None:
         d = A.diagonal()
         bad = np.flatnonzero(~(d > 0.0))
         if bad.size:
@@ -164,7 +187,7 @@ class AssembledSystem:
                 f"{what} matrix has a zero diagonal at {self.dof_labels[i]} (value {d[i]!r}); {fix}"
             )
 
-    def _largest_motion(self, q: np.ndarray) -> tuple[int, str, float]:
+    def _largest_motion(self, q: FloatArray) -> tuple[int, str, float]:
         u = self.expand(q)
         w = np.abs(u).reshape(-1, 6).copy()
         w[:, :3] /= self.char_length_m
@@ -182,6 +205,9 @@ class AssembledSystem:
             FEMError: If K or M is not symmetric, K is indefinite or M is
                 singular.
         """
+        allow_free_modes = boolean(allow_free_modes, "allow_free_modes")
+        mechanism_rtol = relative_tolerance(mechanism_rtol, "mechanism_rtol")
+        self.require_finite()
         if self.n_dof == 0:
             raise FEMInputError("all DOFs are fixed; nothing to analyse.")
         for A, what in ((self.stiffness, "stiffness"), (self.mass, "mass")):
@@ -232,6 +258,29 @@ class AssembledSystem:
             )
 
     def n_zero_stiffness_modes(self, rtol: float = 1e-10) -> int:
-        """Number of zero-stiffness modes (scaled eigenvalue < rtol·λ_max)."""
+        """Number of zero-stiffness modes (scaled eigenvalue < rtol·λ_max).
+
+        Raises:
+            FEMInputError: If ``rtol`` is not in (0, 1) or the matrices are not finite.
+        """
+        rtol = relative_tolerance(rtol, "rtol")
+        self.require_finite()
         w, _, w_max, _ = self._smallest_scaled(self.stiffness, 12)
         return int((w < rtol * w_max).sum())
+
+    def require_finite(self) -> None:
+        """Check that K and M have only finite entries.
+
+        Raises:
+            FEMInputError: Naming the first DOF with an inf/NaN entry (the inputs of the
+                elements or masses at that node overflow float64).
+        """
+        for A, what in ((self.stiffness, "stiffness"), (self.mass, "mass")):
+            coo = A.tocoo()
+            bad = np.flatnonzero(~np.isfinite(coo.data))
+            if bad.size:
+                i = int(coo.row[bad[0]])
+                raise FEMInputError(
+                    f"{what} matrix entry at {self.dof_labels[i]} is {coo.data[bad[0]]!r}: the element or mass "
+                    "inputs at that node overflow float64; check them for extreme values."
+                )

@@ -35,14 +35,17 @@ once the load is zero.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
+import numpy.typing as npt
+import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 from ._threads import blas_threads
-from ._validate import finite_array, positive
+from ._types import FloatArray, sparse_dot
+from ._validate import boolean, choice, finite, finite_array, integer, positive
 from .damping import RayleighDamping
 from .entities import DOF_NAMES, dof_code
 from .errors import FEMError, FEMInputError
@@ -50,12 +53,19 @@ from .loads import NodalLoad, StaticRelease, VectorLoad
 from .modal import ModalResult, modal_analysis
 from .modal_integration import modal_response, modal_step_matrices
 from .newmark import newmark_full
-from .system import AssembledSystem
+from .system import DENSE_CHECK_LIMIT, AssembledSystem
 
-__all__ = ["METHODS", "TransientResult", "modal_step_matrices", "simulate"]
+__all__ = ["MAX_MEMORY_BYTES", "MAX_STEPS", "METHODS", "TransientResult", "modal_step_matrices", "simulate"]
 
 #: Accepted values of ``method``.
 METHODS = ("modal-exact", "modal-newmark", "newmark")
+
+#: Most time steps one :func:`simulate` call takes (10⁷: 1000 s at dt = 0.1 ms, or 100 s
+#: at 10 µs — far beyond a residual-vibration window; more is a typo in dt or duration).
+MAX_STEPS = 10_000_000
+#: Largest estimated working memory of one :func:`simulate` call (2 GiB): the estimate
+#: (see :func:`_estimate_cost`) is checked before any array is allocated.
+MAX_MEMORY_BYTES = 2 * 2**30
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,8 +88,8 @@ class TransientResult:
             requested, else ``None`` (modal energy for the modal methods).
     """
 
-    t_s: np.ndarray
-    displacement: np.ndarray
+    t_s: FloatArray
+    displacement: FloatArray
     outputs: tuple[tuple[int, str], ...]
     method: str
     dt_s: float
@@ -88,28 +98,36 @@ class TransientResult:
     damping: RayleighDamping
     load_end_s: float
     n_modes: int | None
-    energy_j: np.ndarray | None = None
+    energy_j: FloatArray | None = None
 
-    def series(self, node: int, dof: str | int) -> np.ndarray:
+    def series(self, node: int, dof: str | int) -> FloatArray:
         """History (m or rad) of one output DOF.
 
         Raises:
             FEMInputError: If that DOF was not requested.
         """
-        key = (int(node), DOF_NAMES[dof_code(dof)])
+        key = (integer(node, "node"), DOF_NAMES[dof_code(dof)])
         try:
-            return self.displacement[:, self.outputs.index(key)]
+            column: FloatArray = self.displacement[:, self.outputs.index(key)]
         except ValueError:
             raise FEMInputError(f"output {key} was not requested; available: {list(self.outputs)}.") from None
+        return column
 
 
-def _build_loads(system: AssembledSystem, loads, t: np.ndarray, dt: float):
+def _build_loads(
+    system: AssembledSystem, loads: Sequence[NodalLoad | VectorLoad], t: FloatArray, dt: float
+) -> tuple[FloatArray, FloatArray, float]:
     n_full = system.n_full_dof
-    shapes, hist, end = [], [], 0.0
+    shapes: list[FloatArray] = []
+    hist: list[FloatArray] = []
+    end = 0.0
     for i, ld in enumerate(loads):
         if isinstance(ld, NodalLoad):
             f = np.zeros(n_full)
-            f[system.dof_index(ld.node, ld.dof)] = 1.0
+            try:
+                f[system.dof_index(ld.node, ld.dof)] = 1.0
+            except FEMInputError as exc:
+                raise FEMInputError(f"load {i}: {exc}") from None
         elif isinstance(ld, VectorLoad):
             if ld.shape.shape != (n_full,):
                 raise FEMInputError(
@@ -130,17 +148,90 @@ def _build_loads(system: AssembledSystem, loads, t: np.ndarray, dt: float):
     return np.column_stack(shapes), np.vstack(hist), end
 
 
-def _to_reduced(system: AssembledSystem, u_full, name: str) -> np.ndarray:
+def _to_reduced(system: AssembledSystem, u_full: npt.ArrayLike, name: str) -> FloatArray:
     u = finite_array(u_full, name, "m / rad (full DOF vector)", (system.n_full_dof,))
     T = system.transform
-    q = spla.lsqr(T, u, atol=1e-15, btol=1e-15)[0]
-    res = float(np.linalg.norm(T @ q - u))
+    q: FloatArray = spla.lsqr(T, u, atol=1e-15, btol=1e-15)[0]
+    res = float(np.linalg.norm(sparse_dot(T, q) - u))
     if res > 1e-9 * max(float(np.linalg.norm(u)), 1e-300):
         raise FEMInputError(
             f"{name} is not compatible with the supports/hinges (residual {res:g}); give zero at fixed DOFs "
             "and equal values at hinge nodes."
         )
     return q
+
+
+def _output_keys(outputs: Sequence[tuple[int, str | int]]) -> tuple[tuple[int, str], ...]:
+    """``outputs`` as ``(node, dof name)`` pairs (node existence is checked by the system)."""
+    if isinstance(outputs, (str, bytes)) or not isinstance(outputs, Sequence):
+        raise FEMInputError(f"outputs must be a list of (node, dof) pairs, got {outputs!r}.")
+    if not outputs:
+        raise FEMInputError("outputs is empty; request at least one (node, dof) pair.")
+    keys = []
+    for k, item in enumerate(outputs):
+        if isinstance(item, (str, bytes)) or not isinstance(item, Sequence) or len(item) != 2:
+            raise FEMInputError(f"outputs[{k}] must be a (node, dof) pair such as (3, 'uy'), got {item!r}.")
+        keys.append((integer(item[0], f"outputs[{k}] node"), DOF_NAMES[dof_code(item[1])]))
+    return tuple(keys)
+
+
+def _newmark_parameters(gamma: float, beta: float) -> tuple[float, float]:
+    g = finite(gamma, "Newmark gamma", "dimensionless")
+    b = finite(beta, "Newmark beta", "dimensionless")
+    if not 0.5 <= g <= 1.0:
+        raise FEMInputError(
+            f"Newmark gamma must be in [0.5, 1] (gamma < 1/2 makes the scheme unstable, gamma > 1/2 adds "
+            f"numerical damping), got {gamma!r}; 1/2 is recommended."
+        )
+    if not 0.0 < b <= 1.0:
+        raise FEMInputError(f"Newmark beta must be in (0, 1], got {beta!r}; 1/4 (average acceleration) is recommended.")
+    return g, b
+
+
+def _check_stability(omega_max: float, dt: float, gamma: float, beta: float) -> None:
+    """Newmark with 2β < γ is stable only for ω dt below Ω = 1/√(γ/2 − β) (undamped limit,
+    which damping raises for γ >= 1/2, so the check is on the safe side)."""
+    if 2.0 * beta >= gamma:
+        return
+    limit = 1.0 / math.sqrt(0.5 * gamma - beta)
+    if omega_max * dt > limit:
+        raise FEMInputError(
+            f"Newmark gamma = {gamma:g}, beta = {beta:g} is only conditionally stable (2 beta < gamma): it needs "
+            f"omega_max dt <= {limit:.4g}, but the highest mode has omega = {omega_max:.4g} rad/s, so dt_s = {dt:g} s "
+            f"diverges. Use dt_s <= {limit / omega_max:.3g} s, fewer modes (n_modes), or 2 beta >= gamma "
+            "(beta = 1/4, gamma = 1/2 is unconditionally stable)."
+        )
+
+
+def _omega_max_full(system: AssembledSystem) -> float:
+    """Highest circular frequency (rad/s) of the full reduced system."""
+    if system.n_dof <= DENSE_CHECK_LIMIT:
+        n = system.n_dof
+        lam = sla.eigh(system.stiffness_dense, system.mass_dense, eigvals_only=True, subset_by_index=[n - 1, n - 1])
+        return math.sqrt(max(float(lam[-1]), 0.0))
+    lam_max = spla.eigsh(system.stiffness.tocsc(), k=1, M=system.mass.tocsc(), which="LA", return_eigenvectors=False)
+    return math.sqrt(max(float(lam_max[0]), 0.0))
+
+
+def _estimate_cost(
+    n_t: int, n_out: int, n_loads: int, *, method: str, n_modes: int, n_dof: int, record_energy: bool
+) -> tuple[float, float]:
+    """Indicative (bytes, seconds) of a run.
+
+    Memory: float64 arrays of n_t samples — the time axis, the load samples (and their
+    three-level combination for Newmark), the output history (twice: the modal methods
+    assemble it transposed), the energy and, for the modal methods, the modal loads and
+    histories of one chunk of up to 64 modes plus the filter's work arrays.  Time: the
+    per-step costs measured on a 2-core machine (modal: ~20 ns per mode and step plus
+    ~1 µs; full Newmark: ~75 ns per DOF and step plus ~5 µs); a loaded machine is slower.
+    """
+    per_sample = 1 + 2 * n_loads + 2 * n_out + (2 if record_energy else 0)
+    if method == "newmark":
+        seconds = n_t * (75e-9 * n_dof + 5e-6)
+    else:
+        per_sample += 2 * min(n_modes, 64) + 4
+        seconds = n_t * (20e-9 * n_modes + 1e-6)
+    return 8.0 * n_t * per_sample, seconds
 
 
 def simulate(
@@ -151,8 +242,8 @@ def simulate(
     outputs: Sequence[tuple[int, str | int]],
     loads: Sequence[NodalLoad | VectorLoad] = (),
     release: StaticRelease | None = None,
-    initial_displacement=None,
-    initial_velocity=None,
+    initial_displacement: npt.ArrayLike | None = None,
+    initial_velocity: npt.ArrayLike | None = None,
     damping: RayleighDamping | None = None,
     method: str = "modal-exact",
     gamma: float = 0.5,
@@ -175,8 +266,9 @@ def simulate(
         initial_velocity: Full-DOF initial velocity (m/s, rad/s), optional.
         damping: Rayleigh damping (default none).
         method: ``"modal-exact"`` | ``"modal-newmark"`` | ``"newmark"``.
-        gamma: Newmark γ (default 1/2).
-        beta: Newmark β (default 1/4).
+        gamma: Newmark γ in [1/2, 1] (default 1/2).
+        beta: Newmark β in (0, 1] (default 1/4); with 2β < γ the scheme is only
+            conditionally stable and dt must satisfy ω_max dt ≤ 1/√(γ/2 − β).
         modal: Precomputed :class:`~fem.modal.ModalResult` of ``system`` to reuse.
         n_modes: Superpose only the lowest ``n_modes`` modes (default: all).
         record_energy: Also return the mechanical energy history (J).
@@ -186,9 +278,17 @@ def simulate(
         :class:`TransientResult`.
 
     Raises:
-        FEMInputError: On dt <= 0, duration shorter than one step, NaN loads,
-            unknown method/outputs, or conflicting initial conditions.
+        FEMInputError: On dt <= 0, duration shorter than one step, more than
+            :data:`MAX_STEPS` steps or an estimated memory above
+            :data:`MAX_MEMORY_BYTES` (the message gives the estimated memory and time),
+            NaN loads, unknown method/outputs, conflicting initial conditions,
+            damping that overflows, or a conditionally stable Newmark scheme with too
+            large a step.
+        FEMError: If the response overflows float64 (inf/NaN), which the checks above
+            leave only for extreme loads or initial conditions.
     """
+    if not isinstance(system, AssembledSystem):
+        raise FEMInputError(f"system must be a fem.AssembledSystem (Frame.assemble()), got {system!r}.")
     with blas_threads(1 if system.n_dof <= 3000 else 1 << 16):
         return _simulate(
             system, duration_s=duration_s, dt_s=dt_s, outputs=outputs, loads=loads, release=release,
@@ -199,10 +299,26 @@ def simulate(
 
 
 def _simulate(
-    system, *, duration_s, dt_s, outputs, loads, release, initial_displacement, initial_velocity, damping,
-    method, gamma, beta, modal, n_modes, record_energy, newmark_solver,
-):
+    system: AssembledSystem,
+    *,
+    duration_s: float,
+    dt_s: float,
+    outputs: Sequence[tuple[int, str | int]],
+    loads: Sequence[NodalLoad | VectorLoad],
+    release: StaticRelease | None,
+    initial_displacement: npt.ArrayLike | None,
+    initial_velocity: npt.ArrayLike | None,
+    damping: RayleighDamping | None,
+    method: str,
+    gamma: float,
+    beta: float,
+    modal: ModalResult | None,
+    n_modes: int | None,
+    record_energy: bool,
+    newmark_solver: str,
+) -> TransientResult:
     """Implementation of :func:`simulate` (arguments as documented there)."""
+    system.require_finite()
     dt = positive(dt_s, "dt_s", "s", "The time step must be > 0.")
     dur = positive(duration_s, "duration_s", "s")
     if dur < dt * (1.0 - 1e-12):
@@ -210,40 +326,65 @@ def _simulate(
             f"duration_s = {duration_s!r} s is shorter than one time step dt_s = {dt_s!r} s; "
             "increase the duration or reduce dt."
         )
-    if method not in METHODS:
-        raise FEMInputError(f"method must be one of {METHODS}, got {method!r}.")
-    g_ = float(gamma)
-    b_ = float(beta)
-    if not (math.isfinite(g_) and g_ >= 0.0):
-        raise FEMInputError(f"Newmark gamma must be finite and >= 0, got {gamma!r} (1/2 recommended).")
-    if not (math.isfinite(b_) and b_ > 0.0):
-        raise FEMInputError(f"Newmark beta must be finite and > 0, got {beta!r} (1/4 recommended).")
-    damping = damping or RayleighDamping()
-    if not isinstance(damping, RayleighDamping):
+    if dur / dt > MAX_STEPS:
+        raise FEMInputError(
+            f"duration_s / dt_s = {duration_s!r} s / {dt_s!r} s asks for {dur / dt:.3g} time steps; at most "
+            f"{MAX_STEPS:,} are allowed (each costs memory for every output and load sample). Increase dt_s "
+            "or shorten duration_s."
+        )
+    method = choice(method, "method", METHODS)
+    g_, b_ = _newmark_parameters(gamma, beta)
+    energy = boolean(record_energy, "record_energy")
+    solver = choice(newmark_solver, "newmark_solver", ("auto", "dense", "banded", "sparse"))
+    if damping is None:
+        damping = RayleighDamping()
+    elif not isinstance(damping, RayleighDamping):
         raise FEMInputError(f"damping must be a RayleighDamping, got {damping!r}.")
-    if not outputs:
-        raise FEMInputError("outputs is empty; request at least one (node, dof) pair.")
-    out_keys = tuple((int(n), DOF_NAMES[dof_code(d)]) for n, d in outputs)
+    out_keys = _output_keys(outputs)
     S = system.output_matrix(out_keys)
+    if isinstance(loads, (str, bytes)) or not isinstance(loads, Sequence):
+        raise FEMInputError(f"loads must be a list of NodalLoad/VectorLoad items, got {loads!r}.")
+    if modal is not None:
+        if not isinstance(modal, ModalResult):
+            raise FEMInputError(f"modal must be a ModalResult of this system, got {modal!r}.")
+        if modal.system is not system:
+            raise FEMInputError("modal was computed for a different AssembledSystem.")
+    if n_modes is not None:
+        n_modes = integer(n_modes, "n_modes", minimum=1, maximum=system.n_dof if modal is None else modal.n_modes)
     n_steps = int(math.floor(dur / dt + 1e-9))
-    t = dt * np.arange(n_steps + 1)
+    m_est = n_modes if n_modes is not None else (modal.n_modes if modal is not None else system.n_dof)
+    memory, seconds = _estimate_cost(
+        n_steps + 1, len(out_keys), len(loads), method=method, n_modes=m_est, n_dof=system.n_dof,
+        record_energy=energy,
+    )
+    if memory > MAX_MEMORY_BYTES:
+        raise FEMInputError(
+            f"this run of {n_steps:,} steps (duration_s {duration_s!r} s / dt_s {dt_s!r} s) with {len(out_keys)} "
+            f"output(s), {len(loads)} load(s) and {m_est} mode(s)/DOF(s) would need about {memory / 2**30:.3g} GiB "
+            f"of memory (allowed {MAX_MEMORY_BYTES / 2**30:.3g} GiB) and take about {seconds:.3g} s. Increase dt_s, "
+            "shorten duration_s, request fewer outputs or superpose fewer modes (n_modes)."
+        )
+    t: FloatArray = np.arange(n_steps + 1, dtype=np.float64) * dt
     F, G, load_end = _build_loads(system, loads, t, dt)
     if release is not None:
         if initial_displacement is not None:
             raise FEMInputError("give either release or initial_displacement, not both.")
         if not isinstance(release, StaticRelease):
             raise FEMInputError(f"release must be a StaticRelease, got {release!r}.")
-        f = (
-            system.force_vector(release.node, release.dof, release.force_n)
-            if release.vector_n is None
-            else release.vector_n
-        )
+        if release.vector_n is None:
+            assert release.node is not None and release.dof is not None and release.force_n is not None
+            try:
+                f = system.force_vector(release.node, release.dof, release.force_n)
+            except FEMInputError as exc:
+                raise FEMInputError(f"release: {exc}") from None
+        else:
+            f = release.vector_n
         if np.shape(f) != (system.n_full_dof,):
             raise FEMInputError(
                 f"StaticRelease vector_n has length {np.size(f)}, expected {system.n_full_dof} (6 per node)."
             )
         try:
-            q0 = spla.splu(system.stiffness.tocsc()).solve(system.reduce(f))
+            q0: FloatArray = spla.splu(system.stiffness.tocsc()).solve(system.reduce(f))
         except RuntimeError as exc:
             raise FEMError(f"cannot compute the static deflection: K is singular ({exc}).") from None
     elif initial_displacement is not None:
@@ -255,20 +396,30 @@ def _simulate(
         if initial_velocity is None
         else _to_reduced(system, initial_velocity, "initial_velocity")
     )
-    common = dict(
-        outputs=out_keys, method=method, dt_s=dt, gamma=g_, beta=b_, damping=damping, load_end_s=load_end
-    )
     if method == "newmark":
-        Y, En = newmark_full(system, damping, F, G, q0, v0, dt, g_, b_, S, record_energy, newmark_solver)
-        return TransientResult(t_s=t, displacement=Y, n_modes=None, energy_j=En, **common)
-    if modal is None:
-        modal = modal_analysis(system, n_modes)
-    elif modal.system is not system:
-        raise FEMInputError("modal was computed for a different AssembledSystem.")
-    m = modal.n_modes if n_modes is None else int(n_modes)
-    if not 1 <= m <= modal.n_modes:
-        raise FEMInputError(f"n_modes must be in 1..{modal.n_modes}, got {n_modes!r}.")
-    Y, En = modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, g_, b_, S, record_energy)
-    return TransientResult(t_s=t, displacement=Y, n_modes=m, energy_j=En, **common)
-
-
+        _check_stability(_omega_max_full(system) if 2.0 * b_ < g_ else 0.0, dt, g_, b_)
+        Y, En = newmark_full(system, damping, F, G, q0, v0, dt, g_, b_, S, energy, solver)
+        m: int | None = None
+    else:
+        if modal is None:
+            modal = modal_analysis(system, n_modes)
+        m = modal.n_modes if n_modes is None else n_modes
+        omega_max = float(modal.omega_rad_s[:m].max())
+        if not math.isfinite(damping.alpha_per_s + damping.beta_s * omega_max**2):
+            raise FEMInputError(
+                f"damping overflows: alpha + beta omega_max^2 with alpha = {damping.alpha_per_s:g} 1/s, "
+                f"beta = {damping.beta_s:g} s and omega_max = {omega_max:g} rad/s is not finite; use damping "
+                "coefficients of a physical size."
+            )
+        if method == "modal-newmark":
+            _check_stability(omega_max, dt, g_, b_)
+        Y, En = modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, g_, b_, S, energy)
+    if not (np.all(np.isfinite(Y)) and (En is None or np.all(np.isfinite(En)))):
+        raise FEMError(
+            "the response overflowed float64 (inf/NaN): the loads or initial conditions are too large for this "
+            "model; scale them down."
+        )
+    return TransientResult(
+        t_s=t, displacement=Y, outputs=out_keys, method=method, dt_s=dt, gamma=g_, beta=b_, damping=damping,
+        load_end_s=load_end, n_modes=m, energy_j=En,
+    )
