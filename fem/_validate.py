@@ -125,7 +125,7 @@ def finite_array(value: Any, name: str, unit: str, shape: tuple[int, ...] | None
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         raise FEMInputError(
             f"{name} must contain only finite numbers ({unit}) of magnitude at most {MAX_MAGNITUDE:g}; "
-            f"entry {idx} is {arr[idx]!r}. Remove NaN/inf or out-of-range values."
+            f"entry {idx} is {float(arr[idx])!r}. Remove NaN/inf or out-of-range values."
         )
     return arr
 
@@ -151,9 +151,10 @@ def relative_tolerance(value: Any, name: str) -> float:
     Raises:
         FEMInputError: Otherwise (e.g. NaN, which would silently disable a check).
     """
-    v = _real(value, name, "a finite number in (0, 1)")
+    allowed = "a finite number in (0, 1)"
+    v = _real(value, name, allowed)
     if not 0.0 < v < 1.0:
-        raise FEMInputError(f"{name} must be a number in (0, 1), got {value!r}.")
+        raise FEMInputError(f"{name} must be {allowed}, got {value!r}.")
     return v
 
 

@@ -54,7 +54,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ._types import FloatArray, IntArray
-from ._validate import positive
+from ._validate import MAX_MAGNITUDE, positive
 from .errors import FEMInputError
 from .material import Material
 from .orientation import axis_and_length, block_rotation
@@ -141,9 +141,21 @@ class BeamProperties:
 
         Φ_y belongs to bending in the x–y plane (deflection along y: Iz and the shear
         area along y), Φ_z to the x–z plane.
+
+        Raises:
+            FEMInputError: If Φ exceeds 1e100 (its square enters the consistent mass and would
+                overflow): the shear area is negligible compared with 12 E I / (G l²).
         """
-        c = 12.0 * self.E_pa / (self.G_pa * length_m**2)
-        return c * self.iz_m4 / self.shear_area_y_m2, c * self.iy_m4 / self.shear_area_z_m2
+        c = 12.0 * self.E_pa / (self.G_pa * length_m * length_m)
+        phi_y, phi_z = c * self.iz_m4 / self.shear_area_y_m2, c * self.iy_m4 / self.shear_area_z_m2
+        if not (phi_y <= MAX_MAGNITUDE and phi_z <= MAX_MAGNITUDE):
+            raise FEMInputError(
+                f"shear parameters Phi_y = {phi_y:g}, Phi_z = {phi_z:g} = 12 E I / (G A_s l^2) of a {length_m:g} m "
+                f"element exceed {MAX_MAGNITUDE:g}: the shear areas (A_sy = {self.shear_area_y_m2:g}, "
+                f"A_sz = {self.shear_area_z_m2:g} m²) or G = {self.G_pa:g} Pa are far too small for E = "
+                f"{self.E_pa:g} Pa and the bending moments; check them."
+            )
+        return phi_y, phi_z
 
 
 def _check_options(props: BeamProperties, formulation: str, torsional_inertia: str = "polar") -> None:

@@ -260,7 +260,11 @@ class Frame:
             torsional_inertia=torsional_inertia,
             name=name,
         )
-        _check_matrices(element.local_matrices(), f"{label} (length {L:g} m, {props})")
+        try:
+            matrices = element.local_matrices()
+        except FEMInputError as exc:
+            raise FEMInputError(f"{label}: {exc}") from None
+        _check_matrices(matrices, f"{label} (length {L:g} m, {props})")
         self._elements.append(element)
         return idx
 

@@ -32,6 +32,7 @@ Formulas:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -143,6 +144,16 @@ class Section:
         )
 
 
+def _built(label: str, make: Callable[[], Section]) -> Section:
+    """``make()``, with a property that leaves the accepted range reported for the section."""
+    try:
+        return make()
+    except (FEMInputError, OverflowError) as exc:
+        raise FEMInputError(
+            f"{label}: its section properties leave the accepted range ({exc}); check the dimensions (m)."
+        ) from None
+
+
 def rectangle_torsion_constant(side_a_m: float, side_b_m: float, n_terms: int = 60) -> float:
     """Saint-Venant torsion constant of a solid rectangle (m⁴).
 
@@ -186,14 +197,18 @@ def rectangle(
     b = positive(width_y_m, "rectangle width_y_m", "m")
     h = positive(height_z_m, "rectangle height_z_m", "m")
     k = positive(shear_factor, "rectangle shear_factor", "(dimensionless)")
-    return Section(
-        area_m2=b * h,
-        iy_m4=b * h**3 / 12.0,
-        iz_m4=h * b**3 / 12.0,
-        j_m4=rectangle_torsion_constant(b, h),
-        shear_area_y_m2=b * h / k,
-        shear_area_z_m2=b * h / k,
-        name=name or f"rectangle {b:g} x {h:g} m",
+    label = text(name, "rectangle name") or f"rectangle {b:g} x {h:g} m"
+    return _built(
+        label,
+        lambda: Section(
+            area_m2=b * h,
+            iy_m4=b * h**3 / 12.0,
+            iz_m4=h * b**3 / 12.0,
+            j_m4=rectangle_torsion_constant(b, h),
+            shear_area_y_m2=b * h / k,
+            shear_area_z_m2=b * h / k,
+            name=label,
+        ),
     )
 
 
@@ -232,14 +247,18 @@ def hollow_rectangle(
         )
     bi, hi = b - 2.0 * t, h - 2.0 * t
     k = positive(shear_factor, "hollow_rectangle shear_factor", "(dimensionless)")
-    return Section(
-        area_m2=b * h - bi * hi,
-        iy_m4=(b * h**3 - bi * hi**3) / 12.0,
-        iz_m4=(h * b**3 - hi * bi**3) / 12.0,
-        j_m4=2.0 * t * (b - t) ** 2 * (h - t) ** 2 / (b + h - 2.0 * t),
-        shear_area_y_m2=(b * h - bi * hi) / k,
-        shear_area_z_m2=(b * h - bi * hi) / k,
-        name=name or f"box {b:g} x {h:g} x {t:g} m",
+    label = text(name, "hollow_rectangle name") or f"box {b:g} x {h:g} x {t:g} m"
+    return _built(
+        label,
+        lambda: Section(
+            area_m2=b * h - bi * hi,
+            iy_m4=(b * h**3 - bi * hi**3) / 12.0,
+            iz_m4=(h * b**3 - hi * bi**3) / 12.0,
+            j_m4=2.0 * t * (b - t) ** 2 * (h - t) ** 2 / (b + h - 2.0 * t),
+            shear_area_y_m2=(b * h - bi * hi) / k,
+            shear_area_z_m2=(b * h - bi * hi) / k,
+            name=label,
+        ),
     )
 
 
@@ -250,17 +269,22 @@ def circle(diameter_m: float, *, shear_factor: float = DEFAULT_SHEAR_FACTOR, nam
         FEMInputError: If the diameter is not finite and > 0.
     """
     d = positive(diameter_m, "circle diameter_m", "m")
-    i = math.pi * d**4 / 64.0
     k = positive(shear_factor, "circle shear_factor", "(dimensionless)")
-    return Section(
-        area_m2=math.pi * d**2 / 4.0,
-        iy_m4=i,
-        iz_m4=i,
-        j_m4=2.0 * i,
-        shear_area_y_m2=math.pi * d**2 / 4.0 / k,
-        shear_area_z_m2=math.pi * d**2 / 4.0 / k,
-        name=name or f"circle d={d:g} m",
-    )
+    label = text(name, "circle name") or f"circle d={d:g} m"
+
+    def make() -> Section:
+        i = math.pi * d**4 / 64.0
+        return Section(
+            area_m2=math.pi * d**2 / 4.0,
+            iy_m4=i,
+            iz_m4=i,
+            j_m4=2.0 * i,
+            shear_area_y_m2=math.pi * d**2 / 4.0 / k,
+            shear_area_z_m2=math.pi * d**2 / 4.0 / k,
+            name=label,
+        )
+
+    return _built(label, make)
 
 
 def tube(
@@ -285,14 +309,19 @@ def tube(
             f"({0.5 * D:g} m). Use circle() for a solid section."
         )
     d = D - 2.0 * t
-    i = math.pi * (D**4 - d**4) / 64.0
     k = positive(shear_factor, "tube shear_factor", "(dimensionless)")
-    return Section(
-        area_m2=math.pi * (D**2 - d**2) / 4.0,
-        iy_m4=i,
-        iz_m4=i,
-        j_m4=2.0 * i,
-        shear_area_y_m2=math.pi * (D**2 - d**2) / 4.0 / k,
-        shear_area_z_m2=math.pi * (D**2 - d**2) / 4.0 / k,
-        name=name or f"tube D={D:g} t={t:g} m",
-    )
+    label = text(name, "tube name") or f"tube D={D:g} t={t:g} m"
+
+    def make() -> Section:
+        i = math.pi * (D**4 - d**4) / 64.0
+        return Section(
+            area_m2=math.pi * (D**2 - d**2) / 4.0,
+            iy_m4=i,
+            iz_m4=i,
+            j_m4=2.0 * i,
+            shear_area_y_m2=math.pi * (D**2 - d**2) / 4.0 / k,
+            shear_area_z_m2=math.pi * (D**2 - d**2) / 4.0 / k,
+            name=label,
+        )
+
+    return _built(label, make)

@@ -398,14 +398,15 @@ def _simulate(
     )
     if method == "newmark":
         _check_stability(_omega_max_full(system) if 2.0 * b_ < g_ else 0.0, dt, g_, b_)
-        Y, En = newmark_full(system, damping, F, G, q0, v0, dt, g_, b_, S, energy, solver)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+            Y, En = newmark_full(system, damping, F, G, q0, v0, dt, g_, b_, S, energy, solver)
         m: int | None = None
     else:
         if modal is None:
             modal = modal_analysis(system, n_modes)
         m = modal.n_modes if n_modes is None else n_modes
         omega_max = float(modal.omega_rad_s[:m].max())
-        if not math.isfinite(damping.alpha_per_s + damping.beta_s * omega_max**2):
+        if not math.isfinite(damping.alpha_per_s + damping.beta_s * omega_max * omega_max):
             raise FEMInputError(
                 f"damping overflows: alpha + beta omega_max^2 with alpha = {damping.alpha_per_s:g} 1/s, "
                 f"beta = {damping.beta_s:g} s and omega_max = {omega_max:g} rad/s is not finite; use damping "
@@ -413,7 +414,8 @@ def _simulate(
             )
         if method == "modal-newmark":
             _check_stability(omega_max, dt, g_, b_)
-        Y, En = modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, g_, b_, S, energy)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+            Y, En = modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, g_, b_, S, energy)
     if not (np.all(np.isfinite(Y)) and (En is None or np.all(np.isfinite(En)))):
         raise FEMError(
             "the response overflowed float64 (inf/NaN): the loads or initial conditions are too large for this "
