@@ -7,7 +7,9 @@ Provides:
   determinant, roots by ``scipy.optimize.brentq``;
 * ``make_frame`` — a 3-D test frame with an oblique member, a vertical
   member, rolled/rectangular/box sections, motors (nodal masses with full
-  inertia tensors) and optionally a hinge.
+  inertia tensors) and optionally a hinge;
+* ``eigen_rtol`` — the round-off bound of computed eigenvalues (:func:`_eigen_rtol`),
+  the tolerance of tests that compare eigenvalues of equivalent models.
 """
 
 from __future__ import annotations
@@ -82,6 +84,56 @@ def timoshenko_cf():
 
 AL = fem.ALUMINIUM_6061_T6
 
+#: float64 machine epsilon.
+EPS = float(np.finfo(float).eps)
+
+
+def _eigen_rtol(modes: fem.ModalResult, k: int | None = None) -> float:
+    """Relative round-off bound of the k lowest computed eigenvalues ω² (all if None).
+
+    The dense solver computes μ = 1/(ω² − σ) from the pencil (M, K − σM) by a
+    Cholesky-based LAPACK solver, whose eigenvalue errors are bounded by about
+    n ε ‖M‖₂ ‖(K − σM)⁻¹‖₂ (backward stability of the Cholesky reduction); an error δμ
+    moves ω² by (ω² − σ)² δμ. σ = 0 for a supported structure, minus the lowest elastic
+    ω² with rigid-body modes (as in :func:`fem.modal._dense_modes`). A factor 10 covers
+    the constants of the bound; frequencies (∝ ω) are accurate to half of it.
+    """
+    system = modes.system
+    K, M = system.stiffness_dense, system.mass_dense
+    lam = modes.eigenvalues_rad2_s2
+    elastic = lam[lam > 1e-8 * lam.max()]
+    sigma = 0.0 if elastic.size == lam.size else -float(elastic.min())
+    inv_norm = 1.0 / float(np.linalg.eigvalsh(K - sigma * M).min())
+    dmu = 10.0 * system.n_dof * EPS * float(np.linalg.norm(M, 2)) * inv_norm
+    chosen = elastic[: (elastic.size if k is None else k)]
+    return float(np.max((chosen - sigma) ** 2 * dmu / chosen))
+
+
+@pytest.fixture
+def timoshenko_cf():
+    """Analytic clamped–free Timoshenko frequencies (rad/s), see module doc."""
+    return timoshenko_clamped_free_omegas
+
+
+AL = fem.ALUMINIUM_6061_T6
+
+#: float64 machine epsilon.
+EPS = float(np.finfo(float).eps)
+
+
+def _eigen_rtol(modes: fem.ModalResult, k: int | None = None) -> float:
+    """Relative round-off bound of the k lowest computed eigenvalues ω² (all if None).
+
+    A backward-stable symmetric eigen-solver errs by about n ε ‖A‖ in each eigenvalue.
+    The dense solver works on the inverted pencil, whose largest eigenvalue is 1/ω²_min
+    (ω²_min: the lowest elastic one), so eigenvalue i is accurate to n ε ω²_i/ω²_min;
+    frequencies (∝ ω) to half of that. A factor 10 covers the constants of the bound.
+    """
+    lam = modes.eigenvalues_rad2_s2
+    elastic = lam[lam > 1e-8 * lam.max()]
+    top = lam[: (lam.size if k is None else k)].max()
+    return float(10.0 * modes.system.n_dof * EPS * top / elastic.min())
+
 
 def _make_frame(*, hinge: bool = False, hinge_spring: float = 2.0e4, torsional_inertia: str = "polar",
                 n_per_member: int = 3, clamp: bool = True, formulation: str = "timoshenko") -> tuple:
@@ -114,6 +166,12 @@ def _make_frame(*, hinge: bool = False, hinge_spring: float = 2.0e4, torsional_i
     if clamp:
         f.fix(base)
     return f, tip
+
+
+@pytest.fixture
+def eigen_rtol():
+    """Round-off bound of computed eigenvalues, see :func:`_eigen_rtol`."""
+    return _eigen_rtol
 
 
 @pytest.fixture

@@ -1,4 +1,11 @@
-"""Element matrices: rigid-body modes, independent re-derivation by quadrature."""
+"""Element matrices: rigid-body modes, independent re-derivation by quadrature.
+
+Tolerances: every check is exact in exact arithmetic (closed forms, or 8-point Gauss
+quadrature, exact for the polynomials of degree <= 6 integrated here), so they bound the
+round-off of sums of at most a few dozen terms: ~1e-14 relative; 1e-12 is used where a
+sum involves entries of very different size (Φ = O(1), L = 0.12 m), relative to the
+largest entry.
+"""
 
 
 import numpy as np
@@ -34,8 +41,10 @@ def local_rigid_modes(L):
 def test_rigid_body_modes_give_zero_force(form):
     K = local_stiffness(PROPS, L, form)
     R = local_rigid_modes(L)
-    assert np.abs(K @ R).max() <= 1e-12 * np.abs(K).max() * L
+    assert np.abs(K @ R).max() <= 1e-12 * np.abs(K).max() * L  # sums of 12 products, |R| <= L
     w = np.linalg.eigvalsh(K)
+    # zero eigenvalues come out at ~ 12 eps max(w) = 3e-15 max(w); the smallest elastic one is
+    # 7e-5 max(w) for this stocky element: 1e-10 separates them by orders of magnitude both ways
     assert (np.abs(w) < 1e-10 * w.max()).sum() == 6  # exactly six zero-energy modes
     assert_allclose(K, K.T, rtol=0, atol=0)
 
@@ -49,6 +58,9 @@ def test_global_rigid_motion_zero_force_any_orientation(form):
         w, x0 = rng.normal(size=3), rng.normal(size=3)
         v = rng.normal(size=3)
         u = np.r_[v + np.cross(w, xi - x0), w, v + np.cross(w, xj - x0), w]
+        # R^T K R u with |x| ~ 3: three products of 12 terms and coordinates up to ~3 (random
+        # normal points): ~1e-14 of |K||u|; 1e-11 leaves room for the cancellation of K's
+        # large translational and small rotational parts
         assert np.abs(em.stiffness @ u).max() <= 1e-11 * np.abs(em.stiffness).max() * np.abs(u).max()
 
 
@@ -102,7 +114,7 @@ def test_euler_bernoulli_mass_is_textbook_420_matrix():
     m = MAT.rho_kgm3 * SEC.area_m2 * L / 420.0
     ref = m * np.array([[156, 22 * L, 54, -13 * L], [22 * L, 4 * L**2, 13 * L, -3 * L**2],
                         [54, 13 * L, 156, -22 * L], [-13 * L, -3 * L**2, -22 * L, 4 * L**2]])
-    assert_allclose(M[np.ix_(XY, XY)], ref, rtol=1e-14, atol=1e-16 * np.abs(ref).max())
+    assert_allclose(M[np.ix_(XY, XY)], ref, rtol=1e-14, atol=1e-16 * np.abs(ref).max())  # a few roundings
 
 
 def test_paper_element_equals_one_point_shear_integration():
@@ -113,7 +125,7 @@ def test_paper_element_equals_one_point_shear_integration():
     Bs = np.array([-1 / L, -0.5, 1 / L, -0.5])
     ref = EI * L * np.outer(Bb, Bb) + GAk * L * np.outer(Bs, Bs)
     assert_allclose(K[np.ix_(XY, XY)], ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
-    assert_allclose(K[0, 0], MAT.E_pa * SEC.area_m2 / L, rtol=1e-15)
+    assert_allclose(K[0, 0], MAT.E_pa * SEC.area_m2 / L, rtol=1e-15)  # 2 roundings
     assert_allclose(K[3, 3], MAT.G_pa * SEC.j_m4 / L, rtol=1e-15)
 
 
@@ -133,6 +145,7 @@ def test_mass_rigid_body_kinetic_energy_exact(form):
     M = local_mass(PROPS, L, form)
     R = local_rigid_modes(L)
     rho, A = MAT.rho_kgm3, SEC.area_m2
+    # quadratic forms of 12 x 12 entries (~150 roundings, all of one sign for translations): 1e-13
     assert_allclose(np.diag(R.T @ M @ R)[:3], rho * A * L, rtol=1e-13)
     assert_allclose(R[:, 3] @ M @ R[:, 3], rho * SEC.ip_m4 * L, rtol=1e-13)  # polar moment, not J
     # rotation about z through node 1: rho A L^3/3 + rotary inertia rho Iz L
@@ -144,11 +157,12 @@ def test_mass_rigid_body_kinetic_energy_exact(form):
 def test_torsional_inertia_conventions_differ_by_ip_over_j():
     Mp = local_mass(PROPS, L, "timoshenko", torsional_inertia="polar")
     Mj = local_mass(PROPS, L, "timoshenko", torsional_inertia="torsion_constant")
-    assert_allclose(Mj[3, 3] / Mp[3, 3], SEC.j_m4 / SEC.ip_m4, rtol=1e-14)
+    assert_allclose(Mj[3, 3] / Mp[3, 3], SEC.j_m4 / SEC.ip_m4, rtol=1e-14)  # the same products
     # 2:1 rectangle: J = 0.229 a b^3 (table), Ip = (a b^3 + b a^3)/12 -> J/Ip = 0.229*2/(10/12) = 0.5496,
-    # i.e. rho*J underestimates the torsional mass moment of inertia by 45 %.
+    # i.e. rho*J underestimates the torsional mass moment of inertia by 45 %. The table's 0.229 is
+    # rounded to +-5e-4, i.e. +-5e-4 x 2/(10/12) = +-1.2e-3 on the ratio
     s = fem.rectangle(0.02, 0.04)
-    assert s.j_m4 / s.ip_m4 == pytest.approx(0.229 * 2 / (10 / 12), abs=1.5e-3)
+    assert s.j_m4 / s.ip_m4 == pytest.approx(0.229 * 2 / (10 / 12), abs=1.2e-3)
 
 
 def test_paper_without_rotary_inertia_has_zero_bending_rotation_mass():

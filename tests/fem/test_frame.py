@@ -4,11 +4,13 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from numpy.testing import assert_allclose
 
 from cmrobot import fem
 
 MAT = fem.ALUMINIUM_6061_T6
+EPS = float(np.finfo(float).eps)
 
 
 def random_rotation(seed):
@@ -29,7 +31,7 @@ def rigid_body_vectors(xyz, ndof_full):
     return R
 
 
-def test_free_free_frame_has_exactly_six_rigid_body_modes(make_frame):
+def test_free_free_frame_has_exactly_six_rigid_body_modes(make_frame, eigen_rtol):
     frame, _ = make_frame(clamp=False, hinge=True, hinge_spring=5e3)
     with pytest.raises(fem.MechanismError):
         frame.assemble()
@@ -37,35 +39,51 @@ def test_free_free_frame_has_exactly_six_rigid_body_modes(make_frame):
     assert s.n_zero_stiffness_modes() == 6
     m = fem.modal_analysis(s)
     lam = m.eigenvalues_rad2_s2
-    # rigid modes: |omega^2| < 1e-9 * omega_7^2 (achieved 8e-13); 7th mode is a genuine elastic mode
-    assert np.all(np.abs(lam[:6]) < 1e-9 * lam[6])
-    assert m.frequencies_hz[6] > 5.0
-    # the six zero modes span exactly the analytic rigid-body motions
+    n = s.n_dof
+    # the zero modes come out as sigma + 1/mu with sigma = -omega_7^2; their error is the solver's
+    # round-off bound at omega^2 = 0 (eigen_rtol's formula: (0 - sigma)^2 dmu), a tiny fraction of omega_7^2
+    K, M = s.stiffness_dense, s.mass_dense
+    dmu = 10 * n * EPS * np.linalg.norm(M, 2) / np.linalg.eigvalsh(K + lam[6] * M).min()
+    assert np.all(np.abs(lam[:6]) <= lam[6] ** 2 * dmu) and lam[6] ** 2 * dmu < 1e-6 * lam[6]
+    # the elastic modes against an independent dense solve of the pencil (K, M) itself: its errors
+    # are bounded by 10 n eps |K| |M^-1| (absolute), ours by eigen_rtol
+    direct = sla.eigvalsh(K, M)
+    bound = 10 * n * EPS * np.linalg.norm(K, 2) / np.linalg.eigvalsh(M).min() + eigen_rtol(m) * direct[6:]
+    assert np.all(np.abs(lam[6:] - direct[6:]) <= bound)
+    # the six zero modes span exactly the analytic rigid-body motions: the zero-mode subspace is
+    # separated from mode 7 by a gap of omega_7^2 (half the inverted spectrum), so its round-off
+    # is ~ n eps; 1e-10 flags any rigid motion missing from it
     Rb = rigid_body_vectors(s.node_xyz_m, s.n_full_dof)
     Phi6 = m.modes_full[:, :6]
     Mf = s.mass_full.toarray()
     proj = Phi6 @ (Phi6.T @ (Mf @ Rb))
-    assert np.abs(proj - Rb).max() < 1e-8 * np.abs(Rb).max()
-    assert m.orthonormality_residual() < 1e-12
+    assert np.abs(proj - Rb).max() < 1e-10 * np.abs(Rb).max()
+    # Cholesky re-orthonormalisation in the mass inner product: residual ~ n eps
+    assert m.orthonormality_residual() < 10 * n * EPS
 
 
-def test_rigid_rotation_and_translation_leave_frequencies_unchanged(make_frame):
+def test_rigid_rotation_and_translation_leave_frequencies_unchanged(make_frame, eigen_rtol):
     frame, _ = make_frame(hinge=True)
     f0 = fem.modal_analysis(frame.assemble(), 20).frequencies_hz
     for seed in (1, 2, 3):
         moved = frame.transformed(random_rotation(seed), translation_m=(1.5, -2.0, 0.7))
-        f1 = fem.modal_analysis(moved.assemble(), 20).frequencies_hz
-        assert_allclose(f1, f0, rtol=1e-9)
+        m1 = fem.modal_analysis(moved.assemble(), 20)
+        # the same eigenproblem in rotated coordinates: equal within the solver's round-off
+        assert_allclose(m1.frequencies_hz, f0, rtol=eigen_rtol(m1, 20))
 
 
-def test_modal_self_checks_and_sparse_dense_agree(make_frame):
+def test_modal_self_checks_and_sparse_dense_agree(make_frame, eigen_rtol):
     frame, _ = make_frame(n_per_member=6)
     s = frame.assemble()
     d = fem.modal_analysis(s, 10, method="dense")
     sp = fem.modal_analysis(s, 10, method="sparse")
-    assert_allclose(sp.frequencies_hz, d.frequencies_hz, rtol=1e-10)
-    assert d.orthonormality_residual() < 1e-12 and sp.orthonormality_residual() < 1e-12
-    assert d.eigen_residual() < 1e-8
+    n = s.n_dof
+    # ARPACK (shift-invert, tol = machine precision) and LAPACK solve the same problem: both
+    # within the dense solver's round-off bound of the 10 lowest modes
+    assert_allclose(sp.frequencies_hz, d.frequencies_hz, rtol=eigen_rtol(d, 10))
+    assert d.orthonormality_residual() < 10 * n * EPS and sp.orthonormality_residual() < 10 * n * EPS
+    # residual |K phi - w^2 M phi| / |K phi| of a mode accurate to eigen_rtol: the same bound
+    assert d.eigen_residual() < eigen_rtol(d, 10)
     assert np.all(np.diff(d.frequencies_hz) >= 0)
 
 
@@ -101,8 +119,10 @@ def test_hinge_releases_exactly_one_rotation_about_its_axis():
     w, V = np.linalg.eigh(s.stiffness_dense)
     u = s.expand(V[:, 0])
     rel = u[6 * slave + 3: 6 * slave + 6] - u[6 * 1 + 3: 6 * 1 + 6]
-    assert_allclose(u[6 * slave: 6 * slave + 3], u[6: 9], atol=1e-15)  # translations shared
-    assert np.linalg.norm(np.cross(rel, axis)) < 1e-10 * np.linalg.norm(rel)  # relative rotation about the pin
+    assert_allclose(u[6 * slave: 6 * slave + 3], u[6: 9], rtol=0, atol=0)  # T copies the master's rows
+    # the slave's rotation is the master's plus phi a: their difference is along a up to the
+    # rounding of the subtraction (a few eps of the rotations' size)
+    assert np.linalg.norm(np.cross(rel, axis)) < 10 * EPS * np.abs(u[6 * slave + 3: 6 * slave + 6]).max()
 
 
 @pytest.mark.parametrize("axis", [(0.0, 0.0, 1.0), (0.0, 0.6, 0.8)])
@@ -113,17 +133,22 @@ def test_hinge_spring_static_moments_closed_form(axis):
     s = f.assemble()
     a = np.array(axis) / np.linalg.norm(axis)
     EI, GJ, L = MAT.E_pa * sec.iz_m4, MAT.G_pa * sec.j_m4, 0.5
+    # the elements are exact under end moments, so only LU round-off remains: kappa(K) eps with
+    # kappa(K) = 4.4e6 for this model (numpy.linalg.cond) -> 1e-9; zero components to 1e-9 of the largest
+    tol = 1e-9
     fv = np.zeros(s.n_full_dof); fv[6 * tip + 3: 6 * tip + 6] = M0 * a     # moment about the pin axis
     th = s.solve_static(fv)[6 * tip + 3: 6 * tip + 6]
-    assert_allclose(th, M0 * (L / EI + 1.0 / k_rot) * a, rtol=1e-10, atol=1e-14)
+    ref = M0 * (L / EI + 1.0 / k_rot) * a
+    assert_allclose(th, ref, rtol=tol, atol=tol * np.abs(ref).max())
     b = np.cross(a, [1.0, 0.0, 0.0]); b /= np.linalg.norm(b)           # perpendicular bending: transmitted
     fv = np.zeros(s.n_full_dof); fv[6 * tip + 3: 6 * tip + 6] = M0 * b
-    assert_allclose(s.solve_static(fv)[6 * tip + 3: 6 * tip + 6], M0 * L / EI * b, rtol=1e-10, atol=1e-14)
+    ref = M0 * L / EI * b
+    assert_allclose(s.solve_static(fv)[6 * tip + 3: 6 * tip + 6], ref, rtol=tol, atol=tol * np.abs(ref).max())
     fv = np.zeros(s.n_full_dof); fv[6 * tip + 3] = M0                   # torsion: transmitted
-    assert_allclose(s.solve_static(fv)[6 * tip + 3], M0 * L / GJ, rtol=1e-10)
+    assert_allclose(s.solve_static(fv)[6 * tip + 3], M0 * L / GJ, rtol=tol)
 
 
-def test_locked_hinge_equals_continuous_beam():
+def test_locked_hinge_equals_continuous_beam(eigen_rtol):
     sec = fem.rectangle(0.02, 0.03)
     f, _, _ = two_segment_cantilever(sec, locked=True)
     g = fem.Frame()
@@ -131,8 +156,9 @@ def test_locked_hinge_equals_continuous_beam():
     g.add_member(a, b, 3, MAT, sec)
     g.add_member(b, c, 2, MAT, sec)
     g.fix(a)
-    assert_allclose(fem.modal_analysis(f.assemble()).frequencies_hz,
-                    fem.modal_analysis(g.assemble()).frequencies_hz, rtol=1e-10)
+    locked, continuous = fem.modal_analysis(f.assemble()), fem.modal_analysis(g.assemble())
+    # a locked hinge eliminates the slave exactly: the same K and M up to rounding
+    assert_allclose(locked.frequencies_hz, continuous.frequencies_hz, rtol=eigen_rtol(continuous))
 
 
 def test_bar_on_torsional_spring_frequency_hand_formula():
@@ -150,7 +176,9 @@ def test_bar_on_torsional_spring_frequency_hand_formula():
     m = fem.modal_analysis(f.assemble(), 1)
     EI = light.E_pa * sec.iz_m4
     k_tip = 1.0 / (L**2 / k_rot + L**3 / (3 * EI) + L / (light.G_pa * sec.shear_area_y_m2))
-    assert_allclose(m.omega_rad_s[0], math.sqrt(k_tip / m_tip), rtol=1e-7)
+    # the hand formula neglects the bar's own inertia, 1e-12 of the tip mass (relative frequency
+    # shift ~ 1e-12), and the tip mass's rotary inertia (none given): rtol 1e-9 is round-off-limited
+    assert_allclose(m.omega_rad_s[0], math.sqrt(k_tip / m_tip), rtol=1e-9)
 
 
 def test_pinned_beam_torsion_mechanism_names_node_and_dof():
@@ -190,7 +218,7 @@ def test_assembled_matrices_symmetric_and_definite(make_frame):
     frame, _ = make_frame(hinge=True)
     s = frame.assemble()
     K, M = s.stiffness_dense, s.mass_dense
-    assert np.abs(K - K.T).max() <= 1e-14 * np.abs(K).max()
+    assert np.abs(K - K.T).max() == 0.0  # symmetrised exactly by the assembly, (K + Kᵀ)/2
     assert np.linalg.eigvalsh(M).min() > 0
     assert np.linalg.eigvalsh(K).min() > 0  # supported -> positive definite
 
@@ -206,8 +234,9 @@ def test_nodal_inertia_tensor_is_assembled_in_world_axes():
     base.add_element(a2, b2, MAT, fem.circle(0.01))
     s0 = base.assemble(check=False)
     dM = (s.mass_full - s0.mass_full).toarray()[6:, 6:]
-    assert_allclose(dM[:3, :3], 3.0 * np.eye(3), atol=1e-15)
-    assert_allclose(dM[3:, 3:], J, atol=1e-15)
+    # the difference of two assembled sums: rounding of entries of size <= 3 kg, i.e. ~ 3 eps
+    assert_allclose(dM[:3, :3], 3.0 * np.eye(3), atol=10 * 3.0 * EPS)
+    assert_allclose(dM[3:, 3:], J, atol=10 * 3.0 * EPS)
 
 
 def test_chained_hinges_about_two_axes():
@@ -226,7 +255,8 @@ def test_chained_hinges_about_two_axes():
     EI = MAT.E_pa * sec.iz_m4
     for d, k in ((5, k1), (4, k2)):
         fv = s.force_vector(tip, d, M0)
-        assert_allclose(s.solve_static(fv)[6 * tip + d], M0 * (1 / k + L / EI), rtol=1e-10)
+        # exact under an end moment; LU round-off kappa(K) eps (kappa ~ 1e6 here) -> 1e-9
+        assert_allclose(s.solve_static(fv)[6 * tip + d], M0 * (1 / k + L / EI), rtol=1e-9)
 
 
 def test_mechanism_check_sparse_path(monkeypatch):
@@ -256,7 +286,8 @@ def test_eccentric_mass_has_the_exact_rigid_body_kinetic_energy():
     for _ in range(5):
         v, w = rng.normal(size=3), rng.normal(size=3)
         expected = 3.5 * np.sum((v + np.cross(w, d)) ** 2) + w @ tensor @ w
-        np.testing.assert_allclose(np.r_[v, w] @ block @ np.r_[v, w], expected, rtol=1e-13)
+        # a 6x6 quadratic form against the same energy summed otherwise: ~ 36 roundings
+        np.testing.assert_allclose(np.r_[v, w] @ block @ np.r_[v, w], expected, rtol=100 * EPS)
 
 
 def test_eccentric_mass_offset_must_be_finite():

@@ -1,4 +1,9 @@
-"""Natural frequencies vs the analytic Timoshenko clamped–free solution; convergence rates."""
+"""Natural frequencies vs the analytic Timoshenko clamped–free solution; convergence rates.
+
+Tolerances are discretisation errors of the element (from its convergence rate) or of
+the analytic limit being compared with, stated beside each check; the analytic roots are
+found by brentq to 1e-14 relative.
+"""
 
 import math
 
@@ -34,6 +39,8 @@ def analytic(tcf, L, sec, n=3):
 
 def test_analytic_solution_reduces_to_euler_bernoulli(timoshenko_cf):
     L, sec = 2.0, fem.rectangle(0.02, 0.002)  # L/h = 1000
+    # shear and rotary inertia lower the n-th frequency by ~ (beta_n r)^2 (1 + E/(k G)) / 2 with
+    # r^2 = I/(A L^2) = (h/L)^2/12 = 8.3e-8: for n = 3, 61.7 x 8.3e-8 x 4.2 / 2 = 1.1e-5 -> 2e-5
     assert_allclose(analytic(timoshenko_cf, L, sec), eb_omegas(L, sec), rtol=2e-5)
 
 
@@ -42,10 +49,14 @@ def test_stocky_timoshenko_beam_first_three_frequencies(timoshenko_cf):
     w_t = analytic(timoshenko_cf, L, sec)
     # shear and rotary inertia matter: 3 %, 17 %, 29 % below Euler-Bernoulli
     assert np.all(w_t / eb_omegas(L, sec) < [0.975, 0.84, 0.72])
-    m = planar_cantilever(40, L, sec, "timoshenko")
-    # achieved: 3.2e-6, 8.8e-5, 4.9e-4
-    assert_allclose(m.omega_rad_s[:3], w_t, rtol=1e-3)
-    assert_allclose(m.omega_rad_s[0], w_t[0], rtol=1e-5)
+    e20, e40 = (planar_cantilever(n, L, sec, "timoshenko").omega_rad_s[:3] / w_t - 1 for n in (20, 40))
+    # a consistent mass gives upper bounds (Rayleigh-Ritz), converging at second order in the
+    # frequencies of this stocky beam (the shear/rotary-inertia part of the mass): the error halves
+    # twice per mesh halving; 0.05 on the exponent covers the next term, O((beta_3 h_e)^2) = 4 %
+    assert np.all(e40 > 0)
+    assert_allclose(np.log2(e20 / e40), 2.0, atol=0.05)
+    # hence 40 elements resolve the three modes to e20 / 4: < 0.1 % (mode 3), < 1e-5 (mode 1)
+    assert np.all(e40 < 1e-3) and e40[0] < 1e-5
 
 
 def test_timoshenko_frequencies_in_3d_both_planes(timoshenko_cf):
@@ -59,6 +70,8 @@ def test_timoshenko_frequencies_in_3d_both_planes(timoshenko_cf):
     wz = timoshenko_cf(MAT.E_pa, MAT.G_pa, MAT.rho_kgm3, sec.area_m2, sec.iy_m4, 1.2, L, 1)[0]
     wy = timoshenko_cf(MAT.E_pa, MAT.G_pa, MAT.rho_kgm3, sec.area_m2, sec.iz_m4, 1.2, L, 1)[0]
     for w in (wy, wz):
+        # first mode of each plane with 40 elements: below 1e-5 as in the planar case above (3e-6 at
+        # L/h = 5; here L/h = 5 and 10, the slenderer plane converging faster)
         assert np.min(np.abs(fr / w - 1)) < 1e-5
 
 
@@ -69,8 +82,11 @@ def test_paper_element_converges_quadratically(timoshenko_cf):
     err = np.array([planar_cantilever(n, L, sec, "paper").omega_rad_s[0] / w - 1 for n in ns])
     assert np.all(err > 0)  # too stiff, as derived
     slope = np.polyfit(np.log(L / ns), np.log(err), 1)[0]
-    assert abs(slope - 2.0) < 0.3  # achieved 1.98
-    # ~4 elements per span give ~1 % on the first bending frequency (achieved 0.69 %)
+    # the element is the exact one with Phi -> Phi - 1 (too stiff by O(h^2)): second order; the
+    # fit over 4..64 elements includes the pre-asymptotic coarse end, hence +-0.3 on the slope
+    assert abs(slope - 2.0) < 0.3
+    # design note (mechanism.md): ~4 elements per span give ~1 % on the first bending frequency;
+    # the O(h^2) error constant puts 4 elements between 0.3 % and 1.5 %
     assert 0.003 < err[0] < 0.015
 
 
@@ -79,6 +95,7 @@ def test_timoshenko_element_converges_and_is_more_accurate_than_paper(timoshenko
     w = analytic(timoshenko_cf, L, sec, 1)[0]
     e_t = planar_cantilever(4, L, sec, "timoshenko").omega_rad_s[0] / w - 1
     e_p = planar_cantilever(4, L, sec, "paper").omega_rad_s[0] / w - 1
+    # fourth against second order: at 4 elements the exact element is > 10x more accurate
     assert 0 < e_t < e_p / 10
 
 
@@ -86,11 +103,16 @@ def test_timoshenko_element_converges_and_is_more_accurate_than_paper(timoshenko
 def test_slender_limit_approaches_euler_bernoulli(form):
     L, sec = 1.0, fem.rectangle(0.02, 0.01)  # L/h = 100
     m = planar_cantilever(64, L, sec, form)
+    # the Timoshenko correction at L/h = 100 is (beta_1 r)^2 (1 + E/(k G))/2 with r^2 = (h/L)^2/12:
+    # 3.5 x 8.3e-6 x 4.2 / 2 = 6e-5 (the limit itself); the paper element adds its O(h^2) error,
+    # 0.69 % at 4 elements (test above) / (64/4)^2 = 2.7e-5: 2e-4
     assert_allclose(m.omega_rad_s[0], eb_omegas(L, sec)[0], rtol=2e-4)
 
 
 def test_euler_bernoulli_element_converges_to_eb_theory():
     L, sec = 1.0, fem.rectangle(0.02, 0.01)
     m = planar_cantilever(32, L, sec, "euler-bernoulli")
-    # EB element has no rotary inertia effect only if rotary_inertia=False; with it the error is O((h/L)^2)
+    # with rotary inertia (the default) the n-th frequency drops by ~ (beta_n r)^2 / 2 against
+    # Euler-Bernoulli theory: r^2 = (h/L)^2/12 = 8.3e-6, n = 3: 61.7 x 8.3e-6 / 2 = 2.6e-4; the
+    # cubic element adds (7.85/32)^4 = 3.6e-3 x a small constant: 2e-3
     assert_allclose(m.omega_rad_s[:3], eb_omegas(L, sec), rtol=2e-3)

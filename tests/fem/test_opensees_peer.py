@@ -29,6 +29,14 @@ except Exception as exc:  # ImportError, or OSError when the system BLAS/LAPACK 
 from cmrobot import fem
 
 AL = fem.ALUMINIUM_6061_T6
+EPS = float(np.finfo(float).eps)
+
+
+def lapack_bound_rad2_s2(system):
+    """Absolute round-off bound of the eigenvalues omega^2 of (K, M) solved directly by a
+    Cholesky-based LAPACK driver, as OpenSees' -fullGenLapack does: 10 n eps |K| |M^-1|."""
+    K, M = system.stiffness_dense, system.mass_dense
+    return 10 * system.n_dof * EPS * np.linalg.norm(K, 2) / np.linalg.eigvalsh(M).min()
 
 
 def build_frame(*, hinge, torsional_inertia="torsion_constant"):
@@ -91,7 +99,8 @@ def test_element_and_assembled_matrices_match_opensees():
     frame, _ = build_frame(hinge=False)
     s = frame.assemble()
     M_ops, K_ops = opensees_matrices(frame, s)
-    # achieved: K 7e-17, M 2e-16 (relative to the largest entry)
+    # the same element formulas in two codes: rounding of the 12x12 triple products R^T K R and of
+    # the assembly sums, ~1e-15 of the largest entry; 1e-13 (a formula difference would be >= 1e-6)
     assert_allclose(s.stiffness_dense, K_ops, rtol=0, atol=1e-13 * np.abs(K_ops).max())
     assert_allclose(s.mass_dense, M_ops, rtol=0, atol=1e-13 * np.abs(M_ops).max())
     ops.wipe()
@@ -115,7 +124,7 @@ def test_polar_torsional_inertia_differs_from_opensees_exactly_by_rho_ip_minus_j
     ops.wipe()
 
 
-def test_natural_frequencies_match_opensees_with_hinge():
+def test_natural_frequencies_match_opensees_with_hinge(eigen_rtol):
     frame, _ = build_frame(hinge=True)
     s = frame.assemble()
     to_opensees(frame)
@@ -125,8 +134,11 @@ def test_natural_frequencies_match_opensees_with_hinge():
     ops.system("FullGeneral")
     lam = np.array(ops.eigen("-fullGenLapack", 20))
     ops.wipe()
-    ours = fem.modal_analysis(s, 20).omega_rad_s
-    assert_allclose(ours, np.sqrt(lam), rtol=1e-9)  # achieved 1.2e-11
+    ours = fem.modal_analysis(s, 20)
+    # the same eigenproblem: ours within eigen_rtol (inverted pencil), OpenSees' direct LAPACK solve
+    # of (K, M) within an absolute bound on omega^2
+    bound = lapack_bound_rad2_s2(s) + eigen_rtol(ours, 20) * ours.eigenvalues_rad2_s2
+    assert np.all(np.abs(ours.eigenvalues_rad2_s2 - lam) <= bound)
 
 
 def test_newmark_history_matches_opensees_with_hinge_and_rayleigh():
@@ -157,17 +169,23 @@ def test_newmark_history_matches_opensees_with_hinge_and_rayleigh():
     scale = np.abs(Y).max(axis=0)
     for method in ("newmark", "modal-newmark"):
         r = fem.simulate(s, method=method, **kw)
-        # achieved ~6e-12 of the peak value per output
+        # the same average-acceleration recurrence (OpenSees: BandGeneral LU of K_eff): 600 steps of
+        # round-off, N eps kappa(K_eff) = 600 x 2.2e-16 x 1.6e6 = 2e-7 at worst, but the response
+        # lives in the low modes whose recurrences are well conditioned: 1e-9 of the peak per output
         assert np.all(np.abs(r.displacement - Y) <= 1e-9 * scale), method
 
 
-def test_eccentric_mass_matches_opensees_rigid_link():
+def test_eccentric_mass_matches_opensees_rigid_link(eigen_rtol):
     """An offset body (our coupled 6x6 block) against OpenSees' mass on its own node tied by a
     ``rigidLink beam``: the same rigid-body kinematics, two implementations."""
     from cmrobot.fem.opensees import opensees_frequencies_hz
 
     frame, tip = build_frame(hinge=True)
     frame.add_mass(tip, 2.5, inertia_kgm2=(4e-3, 2e-3, 3e-3), offset_m=(0.05, -0.02, -0.08))
-    ours = fem.modal_analysis(frame.assemble(), 12).frequencies_hz
-    # both solve the same generalised eigenproblem in double precision (LAPACK): 1e-9
-    assert_allclose(ours, opensees_frequencies_hz(frame, 12), rtol=1e-9)
+    system = frame.assemble()
+    ours = fem.modal_analysis(system, 12)
+    theirs = (2 * np.pi * opensees_frequencies_hz(frame, 12)) ** 2
+    # equal models (offset body = rigidly linked mass): the eigenvalue bounds as above; OpenSees'
+    # extra node (constrained away by rigidLink) leaves the same reduced problem
+    bound = lapack_bound_rad2_s2(system) + eigen_rtol(ours, 12) * ours.eigenvalues_rad2_s2
+    assert np.all(np.abs(ours.eigenvalues_rad2_s2 - theirs) <= bound)

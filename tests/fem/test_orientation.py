@@ -1,4 +1,11 @@
-"""Paper t = t2·t1 orientation vs reference-vector orientation; vertical special case."""
+"""Paper t = t2·t1 orientation vs reference-vector orientation; vertical special case.
+
+Tolerances: rotation matrices built two ways agree to the rounding of a few products of
+unit-size numbers (1e-15 where the formula is the same, 1e-12 where one side is built
+from a projected and normalised vector, whose rounding is amplified by 1/|projection|,
+up to ~1e3 for the random axes here); element matrices then inherit it relative to
+their largest entry.
+"""
 
 import math
 
@@ -40,7 +47,7 @@ def test_paper_vertical_special_case_matches_printed_formula():
     t = paper_rotation(np.array([0.0, 0.0, -1.0]), a)  # downward member: right-handed, x = -Z
     assert_allclose(t @ t.T, np.eye(3), atol=1e-15)
     assert np.linalg.det(t) == pytest.approx(1.0, abs=1e-15)
-    assert_allclose(t[0], [0, 0, -1], atol=0)
+    assert_allclose(t[0], [0, 0, -1], atol=0)  # exact zeros and ones
 
 
 def test_roll_and_reference_vector_give_identical_frames_random():
@@ -91,10 +98,12 @@ def test_vertical_special_case_is_discontinuous_reference_vector_is_not():
         near /= np.linalg.norm(near)
         y_near = paper_rotation(near, 0.0)[1]
         y_vert = paper_rotation(vertical, 0.0)[1]
-        # local y tends to (-sin phi, cos phi, 0) but the special case uses (0, 1, 0)
+        # local y tends to (-sin phi, cos phi, 0) (within O(eps) = 1e-7 at this tilt) but the special
+        # case uses (0, 1, 0)
         assert_allclose(y_near, [-math.sin(phi), math.cos(phi), 0.0], atol=1e-6)
         assert_allclose(math.acos(np.clip(y_near @ y_vert, -1, 1)), jump, atol=1e-6)
-        # reference-vector frame with a fixed reference is continuous through the vertical
+        # reference-vector frame with a fixed reference is continuous through the vertical: the
+        # frames 1e-7 rad apart differ by O(eps_angle) = 1e-7, checked at 1e-6
         ref = np.array([1.0, 0.0, 0.0])
         assert_allclose(reference_vector_rotation(near, ref), reference_vector_rotation(vertical, ref), atol=1e-6)
     # the jump is an O(1) change of the lateral (bending) stiffness for a rectangular section:
@@ -105,7 +114,7 @@ def test_vertical_special_case_is_discontinuous_reference_vector_is_not():
     assert np.abs(K_near - K_vert).max() > 0.5 * np.abs(K_vert).max()
     K_near = fem.element_matrices([0, 0, 0], 0.3 * near, MAT, SEC, ref_vector=(1, 0, 0)).stiffness[:2, :2]
     K_vert = fem.element_matrices([0, 0, 0], 0.3 * vertical, MAT, SEC, ref_vector=(1, 0, 0)).stiffness[:2, :2]
-    assert np.abs(K_near - K_vert).max() < 1e-5 * np.abs(K_vert).max()
+    assert np.abs(K_near - K_vert).max() < 1e-5 * np.abs(K_vert).max()  # O(eps) = 1e-7 change, 1e-5 bound
 
 
 def test_block_rotation_and_global_transformation():
@@ -116,6 +125,8 @@ def test_block_rotation_and_global_transformation():
     assert_allclose(R @ R.T, np.eye(12), atol=1e-15)
     em = fem.element_matrices([0, 0, 0], 0.5 * axis, MAT, SEC, roll_rad=0.3)
     Kl = fem.local_stiffness(fem.BeamProperties.from_material_section(MAT, SEC), 0.5)
+    # the same triple product (and its inverse): rounding of 24-term sums of entries spanning
+    # EA/L to EI/L^3 ~ 1e6 in ratio -> ~1e-14 x 1e6 of the largest: 1e-9
     assert_allclose(em.stiffness, R.T @ Kl @ R, atol=1e-9 * np.abs(Kl).max())
     assert_allclose(R @ em.stiffness @ R.T, Kl, atol=1e-9 * np.abs(Kl).max())
 

@@ -27,8 +27,9 @@ def test_solid_rectangle_limits_are_exact():
     s = warping_rectangle(b, h)
     # polygon integrals: exact up to round-off
     assert_allclose([s.area_m2, s.iy_m4, s.iz_m4], [b * h, b * h**3 / 12, h * b**3 / 12], rtol=1e-12)
-    # J against the Saint-Venant series; shear areas with nu = 0 against 5/6 A (k = 6/5):
-    # both carry the mesh's discretisation error, < 1e-4 at the default density (measured 3e-5)
+    # J against the Saint-Venant series; shear areas with nu = 0 against 5/6 A (k = 6/5): both carry
+    # the discretisation error of the default mesh; for a solid section (smooth warping function,
+    # quadratic triangles) it is far below the 1e-3 a thin box needs (test below): 1e-4
     assert_allclose(s.j_m4, rectangle_torsion_constant(b, h), rtol=1e-4)
     assert_allclose([s.shear_area_y_m2, s.shear_area_z_m2], [b * h / 1.2] * 2, rtol=1e-4)
 
@@ -50,7 +51,8 @@ def test_thin_box_differs_from_the_hand_formulas_as_the_theory_says():
 def test_mesh_convergence_below_a_tenth_of_a_percent():
     coarse = warping_rectangle(0.02, 0.05, 0.0015)
     fine = warping_rectangle(0.02, 0.05, 0.0015, elements_per_area=1600)
-    # the documented accuracy of the default mesh
+    # the documented accuracy of the default mesh (< 0.1 %): the 4x finer mesh halves the element
+    # size, so for a converging method the default mesh's error is of the order of this difference
     assert_allclose([coarse.j_m4, coarse.shear_area_y_m2, coarse.shear_area_z_m2],
                     [fine.j_m4, fine.shear_area_y_m2, fine.shear_area_z_m2], rtol=1e-3)
 
@@ -59,6 +61,8 @@ def test_poissons_ratio_moves_solid_but_not_thin_shear_areas():
     solid0, solid3 = warping_rectangle(0.05, 0.08), warping_rectangle(0.05, 0.08, poissons_ratio=0.33)
     assert solid3.shear_area_y_m2 < 0.98 * solid0.shear_area_y_m2  # Pilkey's energy definition
     box0, box3 = warping_rectangle(0.1, 0.16, 0.002), warping_rectangle(0.1, 0.16, 0.002, poissons_ratio=0.33)
+    # the module's claim (docstring of warping_rectangle): nu changes a thin box's shear areas by
+    # ~1e-5 relative, checked here to 1e-4, while it moves the solid section's by > 2 % (above)
     assert_allclose(box3.shear_area_y_m2, box0.shear_area_y_m2, rtol=1e-4)
 
 

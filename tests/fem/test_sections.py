@@ -1,4 +1,9 @@
-"""Section and material properties against closed-form/tabulated values."""
+"""Section and material properties against closed-form/tabulated values.
+
+Tolerances: closed forms evaluated two ways differ by a few roundings (1e-15 for the same
+formula, 1e-14 where the test groups the terms differently); tabulated values by half a
+unit of their last digit.
+"""
 
 import math
 
@@ -33,6 +38,8 @@ def test_rectangle_torsion_thin_strip_asymptote_exact():
     # J = a b^3/3 (1 - 192/pi^5 * 31/32 * zeta(5) * b/a)  (independent of the code's series loop).
     a, b = 1.0, 0.01
     expected = a * b**3 / 3 * (1 - 192 / math.pi**5 * (31 / 32) * zeta(5) * b / a)
+    # the series' truncation after 2000 odd terms is ~1/(4 x 4000^4) = 1e-15 relative; the sum of
+    # 2000 terms adds ~2000 eps of its first term times b/a = 1e-2: 1e-12
     assert_allclose(rectangle_torsion_constant(a, b, n_terms=2000), expected, rtol=1e-12)
 
 
@@ -68,16 +75,16 @@ def test_scaled_section_fitting_factors():
 def test_material_from_poisson_and_presets():
     m = fem.Material.from_poisson(200e9, 0.3, 7800.0)
     assert_allclose(m.G_pa, 200e9 / 2.6, rtol=1e-15)
-    assert_allclose(m.poisson_ratio, 0.3, rtol=1e-12)
+    assert_allclose(m.poisson_ratio, 0.3, rtol=1e-14)  # E/(2G) - 1: cancellation of 1.3 - 1 -> 4 eps
     assert_allclose(fem.ALUMINIUM_6061_T6.E_pa, 68.9e9, rtol=0)
     assert_allclose(fem.BEARING_STEEL_52100.rho_kgm3, 7810.0, rtol=0)
 
 
 @pytest.mark.parametrize("kwargs,bad", [
-    (dict(E_pa=-1.0, G_pa=1e9, rho_kgm3=1.0), "-1.0"),
-    (dict(E_pa=1e9, G_pa=0.0, rho_kgm3=1.0), "0.0"),
-    (dict(E_pa=1e9, G_pa=1e9, rho_kgm3=-2700.0), "-2700.0"),
-    (dict(E_pa=float("nan"), G_pa=1e9, rho_kgm3=1.0), "nan"),
+    (dict(E_pa=-1.0, G_pa=1e9, rho_kgm3=1.0), r"E_pa .* got -1\.0"),
+    (dict(E_pa=1e9, G_pa=0.0, rho_kgm3=1.0), r"G_pa .* got 0\.0"),
+    (dict(E_pa=1e9, G_pa=1e9, rho_kgm3=-2700.0), r"rho_kgm3 .* got -2700\.0"),
+    (dict(E_pa=float("nan"), G_pa=1e9, rho_kgm3=1.0), r"E_pa .* got nan"),
 ])
 def test_material_rejects_non_positive(kwargs, bad):
     with pytest.raises(fem.FEMInputError, match=bad):
@@ -85,19 +92,19 @@ def test_material_rejects_non_positive(kwargs, bad):
 
 
 def test_poisson_out_of_range():
-    with pytest.raises(fem.FEMInputError, match="0.6"):
+    with pytest.raises(fem.FEMInputError, match=r"nu must lie in \(-1, 0\.5\), got 0\.6"):
         fem.Material.from_poisson(1e9, 0.6, 1.0)
 
 
 @pytest.mark.parametrize("factory,args,bad", [
-    (fem.rectangle, (0.0, 0.05), "0.0"),
-    (fem.rectangle, (0.02, -0.05), "-0.05"),
-    (fem.rectangle, (float("nan"), 0.05), "nan"),
-    (fem.circle, (-0.01,), "-0.01"),
-    (fem.tube, (0.05, 0.025), "0.025"),
-    (fem.tube, (0.05, 0.0), "0.0"),
-    (fem.hollow_rectangle, (0.06, 0.04, 0.02), "0.02"),
-    (fem.hollow_rectangle, (0.06, 0.04, 0.03), "0.03"),
+    (fem.rectangle, (0.0, 0.05), r"rectangle width_y_m .* got 0\.0"),
+    (fem.rectangle, (0.02, -0.05), r"rectangle height_z_m .* got -0\.05"),
+    (fem.rectangle, (float("nan"), 0.05), r"rectangle width_y_m .* got nan"),
+    (fem.circle, (-0.01,), r"circle diameter_m .* got -0\.01"),
+    (fem.tube, (0.05, 0.025), r"tube wall_m = 0\.025 m must be smaller than half the outer diameter"),
+    (fem.tube, (0.05, 0.0), r"tube wall_m .* got 0\.0"),
+    (fem.hollow_rectangle, (0.06, 0.04, 0.02), r"wall_m = 0\.02 m must be smaller than half"),
+    (fem.hollow_rectangle, (0.06, 0.04, 0.03), r"wall_m = 0\.03 m must be smaller than half"),
 ])
 def test_sections_reject_bad_dimensions(factory, args, bad):
     with pytest.raises(fem.FEMInputError, match=bad):
@@ -105,8 +112,7 @@ def test_sections_reject_bad_dimensions(factory, args, bad):
 
 
 def test_section_rejects_nan_property_and_bad_fitting_factor():
-    with pytest.raises(fem.FEMInputError, match="nan"):
+    with pytest.raises(fem.FEMInputError, match=r"Section iy_m4 .* got nan"):
         fem.Section(area_m2=1e-3, iy_m4=float("nan"), iz_m4=1e-8, j_m4=1e-8)
-    with pytest.raises(fem.FEMInputError, match="-0.5"):
+    with pytest.raises(fem.FEMInputError, match=r"fitting factor fA .* got -0\.5"):
         fem.rectangle(0.02, 0.05).scaled(fA=-0.5)
-    assert np.isfinite(fem.rectangle(0.02, 0.05).j_m4)

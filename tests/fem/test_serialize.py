@@ -48,14 +48,17 @@ def test_schema_holds_the_input_values(make_frame):
     assert d["supports"] == [{"node": 0, "dofs": list(fem.DOF_NAMES)}]
 
 
-def test_import_with_reference_vector_only(make_frame):
+def test_import_with_reference_vector_only(make_frame, eigen_rtol):
     frame, _ = make_frame()
     d = fem.frame_to_dict(frame)
     for e in d["elements"]:
         del e["local_axes"]
     back = fem.frame_from_dict(d)
-    assert_allclose(fem.modal_analysis(back.assemble(), 10).frequencies_hz,
-                    fem.modal_analysis(frame.assemble(), 10).frequencies_hz, rtol=1e-12)
+    rebuilt = fem.modal_analysis(back.assemble(), 10)
+    # the section axes are rebuilt from local z (a few roundings per element): the same model up to
+    # rounding, so equal frequencies within the eigen-solver's round-off
+    assert_allclose(rebuilt.frequencies_hz, fem.modal_analysis(frame.assemble(), 10).frequencies_hz,
+                    rtol=eigen_rtol(rebuilt, 10))
 
 
 def test_bad_schema_rejected():

@@ -1,4 +1,13 @@
-"""Transient analysis: exactness, energy conservation, agreement between solvers."""
+"""Transient analysis: exactness, energy conservation, agreement between solvers.
+
+Tolerances: where two methods are equal in exact arithmetic, they differ by round-off
+of the eigen-solution (the dominant low modes are accurate to ~1e-11, see the
+``eigen_rtol`` fixture) and of the step recurrences, whose amplification matrices have
+spectral radius <= 1 (stable schemes), so that round-off grows at most linearly with the
+number of steps N: N ε κ with κ the condition number of the factorised matrix
+(κ(K_eff) ≈ 1.6e6 for the test frame at dt = 0.1 ms) — about 1e-10 × the response for
+N = 1000. Discretisation errors are checked by their convergence rate instead.
+"""
 
 import math
 
@@ -64,7 +73,9 @@ def test_modal_exact_equals_matrix_exponential_of_full_system(history):
     g = history.sample(r.t_s, dt)
     ref = expm_reference(s, s.force_vector(tip, "uy", 1.0), g, dt, d, out)
     scale = np.abs(ref).max(axis=0)
-    assert np.all(np.abs(r.displacement - ref) <= 1e-9 * scale)  # achieved 2e-12
+    # both exact for the piecewise-linear load: round-off of the 4 dominant modes (eigen_rtol
+    # 1e-11) and of 200 steps of the propagators (|eig| <= 1): below 1e-9 of the peak
+    assert np.all(np.abs(r.displacement - ref) <= 1e-9 * scale)
 
 
 @pytest.mark.parametrize("method,solver", [("newmark", "dense"), ("newmark", "sparse"), ("newmark", "banded"),
@@ -78,7 +89,10 @@ def test_undamped_energy_conserved_after_load(make_frame, method, solver):
     after = r.t_s >= r.load_end_s
     E = r.energy_j[after]
     assert E[0] > 0
-    assert_allclose(E, E[0], rtol=1e-9)  # achieved 3e-13 (modal) .. 2e-12 (full)
+    # conserved exactly by average acceleration (and by the exact modal map) once the load is zero:
+    # only round-off over ~460 steps, N eps kappa(K_eff) = 460 x 2.2e-16 x 1.6e6 = 1.6e-7 at worst;
+    # the energy is a quadratic form, so its relative round-off is of the same order -> 1e-7
+    assert_allclose(E, E[0], rtol=1e-7)
 
 
 def test_full_newmark_and_modal_newmark_agree_to_round_off(make_frame):
@@ -94,15 +108,19 @@ def test_full_newmark_and_modal_newmark_agree_to_round_off(make_frame):
     full_b = fem.simulate(s, method="newmark", newmark_solver="banded", **kw).displacement
     modal = fem.simulate(s, method="modal-newmark", **kw).displacement
     scale = np.abs(full_d).max(axis=0)
-    assert np.all(np.abs(modal - full_d) <= 1e-10 * scale)   # achieved 1.3e-11
-    assert np.all(np.abs(full_s - full_d) <= 1e-10 * scale)  # three-level form, SuperLU
-    assert np.all(np.abs(full_b - full_d) <= 1e-10 * scale)  # three-level form, banded Cholesky
+    # the same Newmark recurrence (modal, full dense; three-level form with SuperLU or banded
+    # Cholesky): equal in exact arithmetic; 1000 steps of round-off, N eps kappa(K_eff) = 3.5e-7 at
+    # worst, but the response is carried by the low modes whose recurrences are well conditioned
+    # (kappa ~ omega_max^2/omega_1^2 enters only the high modes): 1e-9 of the peak
+    assert np.all(np.abs(modal - full_d) <= 1e-9 * scale)
+    assert np.all(np.abs(full_s - full_d) <= 1e-9 * scale)
+    assert np.all(np.abs(full_b - full_d) <= 1e-9 * scale)
     # non-default Newmark parameters (numerically dissipative) agree as well
     kw2 = dict(kw, gamma=0.6, beta=0.3025)
     ref2 = fem.simulate(s, method="modal-newmark", **kw2).displacement
     for solver in ("dense", "banded", "sparse"):
         assert_allclose(fem.simulate(s, method="newmark", newmark_solver=solver, **kw2).displacement, ref2,
-                        rtol=0, atol=1e-10 * scale.max())
+                        rtol=0, atol=1e-9 * scale.max())  # as above
 
 
 def test_newmark_converges_to_exact_with_second_order(make_frame):
@@ -117,6 +135,9 @@ def test_newmark_converges_to_exact_with_second_order(make_frame):
         nm = fem.simulate(s, method="modal-newmark", n_modes=8, **kw).displacement
         errs.append(np.abs(nm - exact).max() / np.abs(exact).max())
     rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    # Newmark average acceleration is second order; the ratio of successive errors carries the
+    # next term of the expansion, O(omega dt)^2 = (2 pi 80 Hz x 2e-4 s)^2 = 1 % of the rate at the
+    # coarsest step (8 modes, f8 ~ 80 Hz): 0.1 on the exponent is well above that
     assert_allclose(rates, 2.0, atol=0.1)
 
 
@@ -133,6 +154,9 @@ def test_free_decay_of_one_mode_matches_closed_form():
     t = r.t_s
     h = np.exp(-z * w * t) * (np.cos(wd * t) + z / math.sqrt(1 - z * z) * np.sin(wd * t))
     ref = np.outer(h, phi[[6 * tip + 1, 6 * tip + 2]])
+    # the exact modal map reproduces the closed form up to round-off of 1500 steps of a 2x2
+    # propagator with |eig| < 1 (linear growth: 1500 x 2.2e-16 = 3e-13) and of the mode itself
+    # (eigen_rtol of mode 1, 1e-11): 1e-10 of the amplitude
     assert_allclose(r.displacement, ref, rtol=0, atol=1e-10 * np.abs(ref).max())
 
 
@@ -147,8 +171,10 @@ def test_static_release_starts_from_static_deflection():
     delta = P * (L**3 / (3 * MAT.E_pa * sec.iz_m4) + L / (MAT.G_pa * sec.shear_area_y_m2))
     r = fem.simulate(s, duration_s=0.02, dt_s=1e-4, outputs=[(b, "uy")],
                      release=fem.StaticRelease(node=b, dof="uy", force_n=P), record_energy=True)
-    assert_allclose(r.displacement[0, 0], delta, rtol=1e-10)
-    assert_allclose(r.energy_j, 0.5 * P * delta, rtol=1e-9)  # strain energy, conserved (undamped)
+    # u0 = K^-1 F: nodally exact element, LU round-off kappa(K) eps (kappa ~ 1e6) -> 1e-9
+    assert_allclose(r.displacement[0, 0], delta, rtol=1e-9)
+    # strain energy, then conserved (undamped): round-off of 200 steps on top -> 1e-8
+    assert_allclose(r.energy_j, 0.5 * P * delta, rtol=1e-8)
     assert r.load_end_s == 0.0
 
 
@@ -166,6 +192,9 @@ def test_rectangular_pulse_on_free_body_gives_exact_momentum(make_frame):
     late = r.t_s > dur + dt
     # piecewise-linear samples (A at t=0, A/2 at t=dur, 0 after): impulse A*dur, first moment A(dur^2/2 + dt^2/6)
     expected = A / m_tot * (dur * r.t_s[late] - dur**2 / 2 - dt**2 / 6)
+    # the rigid modes integrate the piecewise-linear load exactly; their frequencies are zero only
+    # to round-off (|omega^2| <= ~1e-8 omega_7^2, see test_frame), which bends x_cm(t) by
+    # ~ omega^2 t^2 / 2 <= 1e-8 relative over the 10 ms record -> 1e-8
     assert_allclose(x_cm[late], expected, rtol=1e-8)
 
 
@@ -174,27 +203,53 @@ def test_rectangular_pulse_samples_have_exact_impulse():
     t = dt * np.arange(200)
     for p in (fem.RectangularPulse(-50.0, 0.005), fem.RectangularPulse(-50.0, 0.005, start_s=0.002)):
         g = p.sample(t, dt)
-        assert_allclose(trapezoid(g, t), -50.0 * 0.005, rtol=1e-12)
+        assert_allclose(trapezoid(g, t), -50.0 * 0.005, rtol=1e-12)  # a sum of ~50 equal terms
 
 
-def test_modal_truncation_converges(make_frame):
+def test_modal_truncation_error_is_the_static_part_of_the_omitted_modes(make_frame):
+    """Modes whose period is short against the pulse respond quasi-statically, so dropping them
+    costs their static deflection under the peak load: the residual flexibility
+    S (K^-1 - sum_{i<=k} phi_i phi_i^T / omega_i^2) F, computed here independently of simulate."""
     frame, tip = make_frame()
     s = frame.assemble()
-    loads = [fem.NodalLoad(fem.HalfSinePulse(-50.0, 0.005), tip, "uy")]
+    m = fem.modal_analysis(s)
+    peak, pulse = -50.0, 0.005
+    loads = [fem.NodalLoad(fem.HalfSinePulse(peak, pulse), tip, "uy")]
     kw = dict(duration_s=0.05, dt_s=1e-4, outputs=[(tip, "uy")], loads=loads)
-    full = fem.simulate(s, **kw).displacement
-    e = [np.abs(fem.simulate(s, n_modes=k, **kw).displacement - full).max() / np.abs(full).max() for k in (4, 12, 30)]
-    assert e[0] > e[1] > e[2] and e[2] < 1e-3
+    full = fem.simulate(s, **kw).displacement[:, 0]
+    F = s.reduce(s.force_vector(tip, "uy", 1.0))
+    S = s.output_matrix([(tip, "uy")])[0]
+    static = np.linalg.solve(s.stiffness_dense, F)
+    errors = []
+    for k in (4, 12, 30):
+        error = np.abs(fem.simulate(s, n_modes=k, **kw).displacement[:, 0] - full).max()
+        P = m.modes_reduced[:, :k]
+        residual = abs(peak * S @ (static - P @ (P.T @ F / m.eigenvalues_rad2_s2[:k])))
+        errors.append(error)
+        if k > 4:  # periods of the omitted modes <= 0.9 ms, against a 5 ms pulse
+            # quasi-static response of the omitted modes: dynamic factor 1/(1 - (T/2 t_d)^2) <= 1.01 for
+            # T/t_d <= 0.18, plus their response to the kinks of the piecewise-linear sampled load,
+            # (omega dt)-dependent and a few per cent at most: within 10 % of the residual flexibility
+            assert_allclose(error, residual, rtol=0.1)
+    assert errors[0] > errors[1] > errors[2]
 
 
 def test_result_accessor_and_parameters():
     s, tip = small_cantilever()
-    r = fem.simulate(s, duration_s=0.0105, dt_s=1e-3, outputs=[(tip, "uz")],
-                     loads=[fem.NodalLoad(fem.RectangularPulse(1.0, 0.002), tip, "uz")])
-    assert r.t_s.size == 11 and r.dt_s == 1e-3 and r.method == "modal-exact" and r.load_end_s == 0.002
-    assert_allclose(r.series(tip, "uz"), r.displacement[:, 0], rtol=0, atol=0)
-    with pytest.raises(fem.FEMInputError, match="uy"):
-        r.series(tip, "uy")
+    load = [fem.NodalLoad(fem.RectangularPulse(1.0, 0.002), tip, "uz")]
+    r = fem.simulate(s, duration_s=0.0105, dt_s=1e-3, outputs=[(tip, "uy"), (tip, "uz")], loads=load)
+    # floor(0.0105 / 0.001) = 10 steps: t = 0, 1, ..., 10 ms
+    assert_allclose(r.t_s, np.arange(11) * 1e-3, rtol=0, atol=0)
+    assert r.dt_s == 1e-3 and r.method == "modal-exact" and r.load_end_s == 0.002 and r.n_modes == s.n_dof
+    # the accessor picks the requested column: compare with a run that records uz alone
+    alone = fem.simulate(s, duration_s=0.0105, dt_s=1e-3, outputs=[(tip, "uz")], loads=load)
+    alone_y = fem.simulate(s, duration_s=0.0105, dt_s=1e-3, outputs=[(tip, "uy")], loads=load)
+    # the same modal sums, but BLAS may order them differently for 1 and 2 output rows: 10 eps
+    for dof, ref in (("uz", alone), ("uy", alone_y)):
+        assert_allclose(r.series(tip, dof), ref.displacement[:, 0], rtol=10 * np.finfo(float).eps,
+                        atol=10 * np.finfo(float).eps * np.abs(ref.displacement).max())
+    with pytest.raises(fem.FEMInputError, match=r"output \(1, 'rx'\) was not requested"):
+        r.series(tip, "rx")
 
 
 @pytest.mark.parametrize("dt", [0.0, -1e-4, float("nan")])
@@ -254,6 +309,9 @@ def test_modal_step_matrices_match_scipy_expm_all_damping_regimes():
             X = sla.expm(A * dt)
             g1 = X[:2, 3] / dt
             for got, ref in ((E[i], X[:2, :2]), (G1[i], g1), (G0[i], X[:2, 2] - g1)):
+                # two exponentials of the same 4x4 matrix (degree-18 Taylor with balancing against
+                # scipy's Pade): each accurate to ~ (omega dt) eps per squaring, omega dt <= 100
+                # -> ~1e-13; 1e-10 of the largest entry
                 assert_allclose(got, ref, rtol=0, atol=1e-10 * np.abs(ref).max() + 1e-300)
 
 
@@ -275,4 +333,7 @@ def test_lfilter_evaluation_equals_direct_recursion():
             ref = np.array(ref)
             for comp in (0, 1):
                 got = _modal_histories(E, G0, G1, x0, P, comp, i)
+                # an IIR filter and the explicit recursion: the same linear recurrence evaluated in
+                # two orders; 300 steps of round-off with |eig| <= 1 -> 300 x eps x (condition of the
+                # 2x2 step, <= 1e2 for the stiffest mode) = 7e-12; 1e-11 of the largest value
                 assert_allclose(got, ref[:, comp], rtol=0, atol=1e-11 * np.abs(ref[:, comp]).max())
