@@ -21,7 +21,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 #: Installs the import restriction, checks it, then runs pytest (argv after "--").
 BOOTSTRAP = r'''
-import importlib.abc, sys
+import importlib.abc, os, sys
+
+# python -c puts the current folder first on sys.path: drop it, so that the installed
+# cmrobot is imported, as pytest does, and not the source folder cmrobot/ (which has no fem/)
+sys.path[:] = [p for p in sys.path if p not in ("", os.getcwd())]
 
 ALLOWED = set(sys.stdlib_module_names) | {
     "numpy", "scipy", "cmrobot", "tests", "conftest",
