@@ -214,9 +214,9 @@ def _omega_max_full(system: AssembledSystem) -> float:
 
 
 def _estimate_cost(
-    n_t: int, n_out: int, n_loads: int, *, method: str, n_modes: int, n_dof: int, record_energy: bool
+    n_t: float, n_out: int, n_loads: int, *, method: str, n_modes: int, n_dof: int, record_energy: bool
 ) -> tuple[float, float]:
-    """Indicative (bytes, seconds) of a run.
+    """Indicative (bytes, seconds) of a run of ``n_t`` samples.
 
     Memory: float64 arrays of n_t samples — the time axis, the load samples (and their
     three-level combination for Newmark), the output history (twice: the modal methods
@@ -326,12 +326,6 @@ def _simulate(
             f"duration_s = {duration_s!r} s is shorter than one time step dt_s = {dt_s!r} s; "
             "increase the duration or reduce dt."
         )
-    if dur / dt > MAX_STEPS:
-        raise FEMInputError(
-            f"duration_s / dt_s = {duration_s!r} s / {dt_s!r} s asks for {dur / dt:.3g} time steps; at most "
-            f"{MAX_STEPS:,} are allowed (each costs memory for every output and load sample). Increase dt_s "
-            "or shorten duration_s."
-        )
     method = choice(method, "method", METHODS)
     g_, b_ = _newmark_parameters(gamma, beta)
     energy = boolean(record_energy, "record_energy")
@@ -351,12 +345,19 @@ def _simulate(
             raise FEMInputError("modal was computed for a different AssembledSystem.")
     if n_modes is not None:
         n_modes = integer(n_modes, "n_modes", minimum=1, maximum=system.n_dof if modal is None else modal.n_modes)
-    n_steps = int(math.floor(dur / dt + 1e-9))
     m_est = n_modes if n_modes is not None else (modal.n_modes if modal is not None else system.n_dof)
     memory, seconds = _estimate_cost(
-        n_steps + 1, len(out_keys), len(loads), method=method, n_modes=m_est, n_dof=system.n_dof,
+        dur / dt + 1.0, len(out_keys), len(loads), method=method, n_modes=m_est, n_dof=system.n_dof,
         record_energy=energy,
     )
+    if dur / dt > MAX_STEPS:
+        raise FEMInputError(
+            f"duration_s / dt_s = {duration_s!r} s / {dt_s!r} s asks for {dur / dt:.3g} time steps; at most "
+            f"{MAX_STEPS:,} are allowed. With {len(out_keys)} output(s), {len(loads)} load(s) and {m_est} "
+            f"mode(s)/DOF(s) the run would need about {memory / 2**30:.3g} GiB of memory and {seconds:.3g} s. "
+            "Increase dt_s or shorten duration_s."
+        )
+    n_steps = int(math.floor(dur / dt + 1e-9))
     if memory > MAX_MEMORY_BYTES:
         raise FEMInputError(
             f"this run of {n_steps:,} steps (duration_s {duration_s!r} s / dt_s {dt_s!r} s) with {len(out_keys)} "

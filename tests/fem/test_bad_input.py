@@ -241,7 +241,8 @@ def test_damping_that_overflows_in_the_modal_basis():
 def test_step_count_is_bounded_up_front(duration, dt):
     # 1e6 s / 1e-4 s tried to allocate 74.5 GiB; 2 s / 1e-9 s ran for hours
     s, tip = cantilever()
-    with pytest.raises(fem.FEMInputError, match=r"asks for .* time steps; at most 10,000,000 are allowed"):
+    with pytest.raises(fem.FEMInputError, match=r"asks for .* time steps; at most 10,000,000 are allowed\. With 1 output\(s\), "
+                                                r"0 load\(s\) and 24 mode\(s\)/DOF\(s\) the run would need about .* GiB of memory and .* s"):
         fem.simulate(s, duration_s=duration, dt_s=dt, outputs=[(tip, "uy")])
 
 
