@@ -1,0 +1,167 @@
+"""The JSON documents the API answers with: the fields of the CLI's ``--json`` output, with
+angles in radians (``theta_rad``, ``host_theta_rad``) instead of degrees; SI units."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cmrobot import fem
+from cmrobot.rigid.params import PARAMETERS, default_params, resolve_params
+from cmrobot.service.models import parameter_bounds
+
+__all__ = [
+    "configuration_document",
+    "first_lateral_hz",
+    "frame_document",
+    "inertia_document",
+    "limits_document",
+    "modes_document",
+    "parameters_document",
+    "pose_angles",
+    "pose_document",
+    "vibration_document",
+]
+
+#: Unit of a parameter, from the suffix of its name.
+_UNITS = {"_m": "m", "_deg": "deg", "_kg": "kg", "_pa": "Pa", "_kgm3": "kg/m^3", "_nm_per_rad": "N m/rad"}
+
+
+def pose_angles(pose) -> dict:
+    """``theta_rad`` and ``host_theta_rad`` of a pose [rad]."""
+    return {"theta_rad": pose.theta_rad.tolist(), "host_theta_rad": pose.host_theta_rad.tolist()}
+
+
+def _radians_for_degrees(doc: dict, pose) -> dict:
+    """``doc`` with its ``theta_deg`` / ``host_theta_deg`` replaced by the pose's angles [rad]."""
+    doc = {k: v for k, v in doc.items() if k not in ("theta_deg", "host_theta_deg")}
+    return {**doc, **pose_angles(pose)}
+
+
+def pose_document(robot, pose) -> dict:
+    """``cmrobot pose --json``: config, angles, q [rad], named points and motors [m], closure residual [m]."""
+    return {
+        "config": robot.config,
+        **pose_angles(pose),
+        "q": robot.joint_values(pose),
+        "points": {k: v.tolist() for k, v in robot.frame_positions(pose).items()},
+        "motors": {k: v.tolist() for k, v in robot.motor_positions(pose).items()},
+        "closure_residual_m": pose.residual_m,
+    }
+
+
+def inertia_document(result, pose) -> dict:
+    """``cmrobot inertia --json``: Jx, Jy, Jz, tensor [kg m^2], mass [kg], COM [m], closure residual [m]."""
+    return {**_radians_for_degrees(result.to_dict(), pose), "closure_residual_m": pose.residual_m}
+
+
+def first_lateral_hz(modes) -> float:
+    """Lowest frequency whose end-point motion is mostly normal to the arm plane [Hz]
+    (the complement of :meth:`ModesResult.first_in_plane_hz`; NaN when there is none)."""
+    yaw = modes.beam.pose.theta_rad[0]
+    normal = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    lateral = np.abs(modes.end_direction @ normal) >= 0.5
+    return float(modes.frequencies_hz[np.argmax(lateral)]) if lateral.any() else float("nan")
+
+
+def _joints(robot, locked: bool) -> str:
+    return "locked" if locked else f"reducer stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad"
+
+
+def modes_document(robot, pose, modes, *, locked: bool) -> dict:
+    """``cmrobot modes --json`` plus ``first_lateral_hz``: frequencies [Hz], A13's direction per mode."""
+    return {**modes.to_dict(), **pose_angles(pose), "joints": _joints(robot, locked), "first_lateral_hz": first_lateral_hz(modes)}
+
+
+def vibration_document(robot, pose, result, *, locked: bool, include_response: bool) -> dict:
+    """One configuration of ``cmrobot vibration``'s metrics.json: excitation, damping, the
+    residual-vibration metrics of A13 along y and z, frequencies [Hz]; optionally the response."""
+    doc = {
+        "config": robot.config,
+        **pose_angles(pose),
+        "excitation": result.excitation.to_dict(),
+        "damping": {"alpha_per_s": result.damping.alpha_per_s, "beta_s": result.damping.beta_s},
+        "method": result.method,
+        "joints": _joints(robot, locked),
+        "metrics": result.metrics_dict(),
+        "frequencies_hz": result.frequencies_hz.tolist(),
+        "n_elements": result.n_elements,
+    }
+    if include_response:
+        doc.update(t_s=result.t_s.tolist(), y_m=result.y_m.tolist(), z_m=result.z_m.tolist())
+    return doc
+
+
+def frame_document(robot, pose, beam) -> dict:
+    """``cmrobot frame``: the beam model in fem-frame JSON with the robot's context under ``cmrobot``."""
+    return {
+        "cmrobot": {
+            "config": robot.config,
+            **pose_angles(pose),
+            "excitation": {"node": beam.end_node, "point": "A13", "dof": "uz", "force_n": -50.0},
+            "point_nodes": beam.point_nodes,
+            "member_elements": beam.member_elements,
+            "note": "nodes in m (world frame); each element carries E, G, rho, A, Iy, Iz, J, Ip, k and its local axes "
+                    "(ref_vector_z = section reference vector); hinges release the rotation about their axis",
+        },
+        **fem.frame_to_dict(beam.frame),
+    }
+
+
+def configuration_document(name: str, workspace, robot) -> dict:
+    """A configuration: actuated joints and its workspace (host box and the host map)."""
+    lower, upper = workspace.motor_box_rad()
+    return {
+        "name": name,
+        "actuated_joints": list(workspace.joint_names),
+        "host_lower_rad": workspace.host_lower_rad.tolist(),
+        "host_upper_rad": workspace.host_upper_rad.tolist(),
+        "host_map": workspace.host_map.tolist(),
+        "motor_box_lower_rad": lower.tolist(),
+        "motor_box_upper_rad": upper.tolist(),
+        "points": robot.point_names(),
+        "note": "motor angles = host_map @ host angles; the workspace is the host box "
+                "(B-D: the sheared set theta3 - theta2 in the host thetaA3 range, inside the motor box)",
+    }
+
+
+def limits_document(workspace, theta_rad, *, host: bool) -> dict:
+    """Interval of each motor angle [rad] with the other motor angles held (the workspace's
+    slice through ``theta_rad``): what a slider may span without leaving the workspace.
+
+    With motor angles ``theta = H h`` (``H`` = host map) and the host box
+    ``lower <= h <= upper``, angle ``i`` may move where every row ``k`` of ``h = H^-1 theta``
+    stays in its bounds; ``theta_rad`` itself must be inside (checked by the caller).
+    """
+    theta = workspace.from_host(theta_rad) if host else np.asarray(theta_rad, float)
+    inverse = np.linalg.inv(workspace.host_map)
+    host_now = inverse @ theta
+    lower_out, upper_out = [], []
+    for i in range(workspace.size):
+        lo, hi = -math.inf, math.inf
+        for k in range(workspace.size):
+            c = inverse[k, i]
+            if abs(c) < 1e-15:
+                continue
+            rest = host_now[k] - c * theta[i]
+            a, b = (workspace.host_lower_rad[k] - rest) / c, (workspace.host_upper_rad[k] - rest) / c
+            lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+        lower_out.append(lo)
+        upper_out.append(hi)
+    return {"theta_rad": theta.tolist(), "host_theta_rad": host_now.tolist(), "lower_rad": lower_out, "upper_rad": upper_out}
+
+
+def parameters_document() -> list[dict]:
+    """Every model parameter: name, default value, unit, bounds, kind, description."""
+    defaults = default_params()
+    resolved = resolve_params()
+    out = []
+    for name, spec in PARAMETERS.items():
+        lower, upper, inclusive = parameter_bounds(spec.kind)
+        unit = next((u for suffix, u in sorted(_UNITS.items(), key=lambda s: -len(s[0])) if name.endswith(suffix)), "1")
+        out.append({
+            "name": name, "value": resolved[name], "derived": defaults.get(name) is None, "unit": unit,
+            "lower": lower, "upper": upper, "lower_inclusive": inclusive, "kind": spec.kind, "description": spec.doc,
+        })
+    return out

@@ -1,0 +1,182 @@
+"""Request bodies of the JSON API (pydantic): every field typed, bounded and documented.
+
+SI units and radians. Unknown fields are refused (a misspelt option is an error, not a
+silent default); numbers must be finite; model parameters must be names of
+:data:`cmrobot.rigid.params.PARAMETERS` with values of their kind. Bounds on sizes (modes,
+time steps, grid points, samples) keep every request within seconds of work.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
+
+from cmrobot.rigid.params import PARAMETERS
+
+__all__ = [
+    "FrameRequest",
+    "InertiaRequest",
+    "LimitsRequest",
+    "MAX_DYNAMICS_GRID",
+    "MAX_INERTIA_GRID",
+    "MAX_STEPS",
+    "MapRequest",
+    "ModeSceneRequest",
+    "ModesRequest",
+    "PoseRequest",
+    "SceneRequest",
+    "VibrationRequest",
+    "parameter_bounds",
+]
+
+#: Largest number of time steps (t_end_s / dt_s) of one vibration request (the CLI's
+#: default run is 20 000 steps, about 0.2 s of computation).
+MAX_STEPS = 200_000
+#: Largest response returned with ``include_response`` (samples per signal).
+MAX_RESPONSE_SAMPLES = 20_001
+#: Largest sampled force history (``series``) [samples].
+MAX_SERIES = 4096
+#: Largest grid of a map job, points per axis (inertia: 201^2 nodes in well under a second;
+#: dynamics: a modal analysis per node).
+MAX_INERTIA_GRID = 201
+MAX_DYNAMICS_GRID = 41
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Config = Literal["A", "B", "C", "D"]
+
+
+def parameter_bounds(kind: str) -> tuple[float | None, float | None, bool]:
+    """(lower, upper, lower_inclusive) of a parameter kind; None = unbounded."""
+    return {"positive": (0.0, None, False), "nonnegative": (0.0, None, True), "real": (None, None, True)}[kind]
+
+
+class _Body(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class _ModelBody(_Body):
+    config: Config = Field(description="configuration A (host), B, C or D")
+    params: dict[str, Finite] = Field(
+        default_factory=dict,
+        description="model parameter overrides {name: value} (SI units, angles in deg); names and kinds: GET /v1/parameters",
+    )
+
+    @field_validator("params")
+    @classmethod
+    def _known_parameters(cls, params: dict[str, float]) -> dict[str, float]:
+        unknown = sorted(set(params) - set(PARAMETERS))
+        if unknown:
+            raise ValueError(f"unknown parameter(s) {unknown}; valid names are: {', '.join(sorted(PARAMETERS))}")
+        for name, value in params.items():
+            spec = PARAMETERS[name]
+            lower, _, inclusive = parameter_bounds(spec.kind)
+            if lower is not None and (value < lower or (value == lower and not inclusive)):
+                allowed = ">= 0" if inclusive else "> 0"
+                raise ValueError(f"parameter {name} = {value!r} must be {allowed} ({spec.doc})")
+        return params
+
+
+class PoseRequest(_ModelBody):
+    """A pose of a configuration."""
+
+    theta_rad: Annotated[list[Finite], Field(min_length=4, max_length=4)] = Field(
+        description="theta1..theta4 [rad]: the configuration's motor angles, or host (configuration A) angles with host=true"
+    )
+    host: StrictBool = Field(False, description="theta_rad are host (configuration A) angles")
+
+
+class LimitsRequest(PoseRequest):
+    """Where each angle may go while the others stay (the sheared B-D workspace)."""
+
+
+class InertiaRequest(PoseRequest):
+    """Composite inertia at a pose (the paper's eq. 5/6)."""
+
+    about_point_m: Annotated[list[Finite], Field(min_length=3, max_length=3)] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], description="x, y, z [m] of the point the axes pass through (eq. 5; origin = eq. 6)")
+    include_fixed: StrictBool = Field(True, description="count the bodies fixed to the universe (pedestal, motor 1), as the paper does")
+
+
+class ModesRequest(PoseRequest):
+    """Natural frequencies of the beam model at a pose."""
+
+    n_modes: int = Field(10, ge=1, le=50, description="number of modes")
+    locked: StrictBool = Field(False, description="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
+
+
+class FrameRequest(PoseRequest):
+    """The beam model (fem-frame JSON) at a pose."""
+
+    locked: StrictBool = Field(False, description="actuated joints rigid")
+
+
+class VibrationRequest(PoseRequest):
+    """Residual vibration of A13 after a force at A13 (the paper's -50 N impulse)."""
+
+    kind: Literal["rectangular", "half-sine", "release", "series"] = Field("rectangular", description="excitation shape")
+    force_n: Finite = Field(-50.0, ge=-1e6, le=1e6, description="force amplitude [N]")
+    duration_s: Finite = Field(0.01, gt=0.0, le=1.0, description="pulse duration [s] (rectangular, half-sine)")
+    direction: Literal["x", "y", "z"] = Field("z", description="world axis of the force")
+    series_t_s: Annotated[list[Finite], Field(max_length=MAX_SERIES)] = Field(default_factory=list, description="kind=series: times [s]")
+    series_f_n: Annotated[list[Finite], Field(max_length=MAX_SERIES)] = Field(default_factory=list, description="kind=series: forces [N]")
+    alpha_per_s: Finite | None = Field(None, ge=0.0, le=1e4, description="Rayleigh alpha [1/s] (default: 2 % at 5 and 60 Hz)")
+    beta_s: Finite | None = Field(None, ge=0.0, le=1.0, description="Rayleigh beta [s]")
+    dt_s: Finite = Field(1e-4, ge=1e-6, le=1e-2, description="time step [s]")
+    t_end_s: Finite = Field(2.0, gt=0.0, le=20.0, description="simulated time [s]")
+    method: Literal["modal-exact", "modal-newmark", "newmark"] = Field("modal-exact", description="time integration")
+    locked: StrictBool = Field(False, description="actuated joints rigid")
+    include_response: StrictBool = Field(False, description="also return t_s, y_m, z_m of A13")
+
+    @model_validator(mode="after")
+    def _bounded(self) -> VibrationRequest:
+        steps = math.floor(self.t_end_s / self.dt_s + 1e-9)
+        if steps > MAX_STEPS:
+            raise ValueError(f"t_end_s / dt_s = {self.t_end_s:g} / {self.dt_s:g} = {steps} time steps exceeds {MAX_STEPS}; "
+                             "use a larger dt_s or a shorter t_end_s")
+        if self.include_response and steps + 1 > MAX_RESPONSE_SAMPLES:
+            raise ValueError(f"include_response returns at most {MAX_RESPONSE_SAMPLES} samples; this run has {steps + 1} "
+                             "(use a larger dt_s or a shorter t_end_s)")
+        if self.kind == "series" and (len(self.series_t_s) < 2 or len(self.series_t_s) != len(self.series_f_n)):
+            raise ValueError(f"kind=series needs series_t_s and series_f_n of the same length >= 2, got "
+                             f"{len(self.series_t_s)} and {len(self.series_f_n)}")
+        return self
+
+
+class SceneRequest(PoseRequest):
+    """Meshcat commands that draw the robot at a pose."""
+
+    objects: StrictBool = Field(True, description="include the scene objects (false: only the transforms of a pose update)")
+
+
+class ModeSceneRequest(PoseRequest):
+    """Meshcat commands that animate a mode shape of the beam model at a pose."""
+
+    mode: int = Field(1, ge=1, le=50, description="mode number (1 = lowest frequency)")
+    locked: StrictBool = Field(False, description="actuated joints rigid")
+    scale_m: Finite = Field(0.15, gt=0.0, le=1.0, description="largest nodal translation drawn [m]")
+    frames: int = Field(40, ge=2, le=200, description="animation frames per period")
+
+
+class MapRequest(_ModelBody):
+    """An inertia or dynamics map over the workspace (a job)."""
+
+    kind: Literal["inertia", "dynamics"] = Field("inertia", description="what is mapped")
+    points_per_axis: int = Field(
+        51, ge=2, le=MAX_INERTIA_GRID,
+        description=f"grid points per axis (inertia <= {MAX_INERTIA_GRID}, dynamics <= {MAX_DYNAMICS_GRID})")
+    grid_kind: Literal["host", "motor"] = Field(
+        "host", description="host: host-angle grid (the same poses in every configuration); motor: this configuration's motor box")
+    theta1_rad: Finite = Field(0.0, description="fixed base yaw [rad] (host value)")
+    theta4_rad: Finite = Field(0.0, description="fixed host gripper angle [rad]")
+    about_point_m: Annotated[list[Finite], Field(min_length=3, max_length=3)] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], description="inertia: point the axes pass through [m]")
+    include_fixed: StrictBool = Field(True, description="inertia: count the bodies fixed to the universe")
+
+    @model_validator(mode="after")
+    def _bounded(self) -> MapRequest:
+        if self.kind == "dynamics" and self.points_per_axis > MAX_DYNAMICS_GRID:
+            raise ValueError(f"points_per_axis = {self.points_per_axis} exceeds {MAX_DYNAMICS_GRID} for a dynamics map "
+                             f"({self.points_per_axis ** 2} modal analyses)")
+        return self

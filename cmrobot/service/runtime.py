@@ -1,0 +1,71 @@
+"""What one worker process of the service holds: the robot cache, the computing threads
+with the per-request time limit, and the job queue."""
+
+from __future__ import annotations
+
+import asyncio
+import functools
+import shutil
+import tempfile
+from pathlib import Path
+
+from cmrobot.service.errors import TimeLimitExceeded
+from cmrobot.service.jobs import JobRunner, JobStore
+from cmrobot.service.maps import run_map
+from cmrobot.service.robots import RobotCache
+from cmrobot.service.settings import ServiceSettings
+
+__all__ = ["Runtime"]
+
+
+class Runtime:
+    """The state of one app instance (one per worker process).
+
+    Args:
+        settings: The limits.
+    """
+
+    def __init__(self, settings: ServiceSettings) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.settings = settings
+        self.robots = RobotCache(settings.robot_cache_size)
+        self._pool = ThreadPoolExecutor(max_workers=settings.compute_threads, thread_name_prefix="cmrobot-compute")
+        self._private_dir: str | None = None
+        self.jobs: JobStore | None = None
+        self.runner: JobRunner | None = None
+
+    def start(self) -> None:
+        """Open the job table (a private temporary one unless ``settings.jobs_db``) and
+        start this process's job thread."""
+        path = self.settings.jobs_db
+        if path is None:
+            self._private_dir = tempfile.mkdtemp(prefix="cmrobot-service-")
+            path = str(Path(self._private_dir) / "jobs.sqlite")
+        self.jobs = JobStore(path, max_active=self.settings.max_active_jobs, max_kept=self.settings.max_kept_jobs)
+        self.runner = JobRunner(self.jobs, run_map)
+
+    def stop(self) -> None:
+        """Stop the job thread and the computing threads; remove the private job table."""
+        if self.runner is not None:
+            self.runner.stop()
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        if self._private_dir is not None:
+            shutil.rmtree(self._private_dir, ignore_errors=True)
+
+    async def compute(self, function, *args, **kwargs):
+        """``function(*args, **kwargs)`` on a computing thread, within the time limit.
+
+        Raises:
+            TimeLimitExceeded: it did not finish within ``settings.time_limit_s`` (it is
+                left to finish on its thread; its result is discarded).
+        """
+        loop = asyncio.get_running_loop()
+        future = loop.run_in_executor(self._pool, functools.partial(function, *args, **kwargs))
+        try:
+            return await asyncio.wait_for(future, self.settings.time_limit_s)
+        except asyncio.TimeoutError:
+            raise TimeLimitExceeded(
+                f"the computation took longer than this server's per-request limit of {self.settings.time_limit_s:g} s; "
+                "ask for less work (fewer modes, time steps or a coarser grid) or run it in-process"
+            ) from None
