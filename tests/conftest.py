@@ -1,4 +1,6 @@
-"""Shared fixtures: robots are compiled once per session (xacro is the slow part).
+"""Shared fixtures: robots are compiled once per session (xacro is the slow part), and the
+TCP sockets a process listens on (``listening_sockets``, read from /proc: servers must bind
+127.0.0.1 only).
 
 cmrobot is imported inside the fixtures, so that ``pytest tests/fem`` needs no more than
 numpy and scipy (the FEM layer's own dependencies).
@@ -7,6 +9,10 @@ numpy and scipy (the FEM layer's own dependencies).
 from __future__ import annotations
 
 import functools
+import os
+import re
+import socket
+from pathlib import Path
 
 import pytest
 
@@ -36,3 +42,46 @@ def robots():
     for robot in out.values():
         robot.solver.reset()
     return out
+
+
+# -- listening sockets from /proc -----------------------------------------------------------
+TCP_LISTEN = "0A"  # state column of /proc/net/tcp{,6}
+
+
+def _hex_ip(text: str) -> str:
+    """Address of /proc/net/tcp{,6} (little-endian 32-bit words) as text."""
+    raw = bytes.fromhex(text)
+    words = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
+    return socket.inet_ntop(socket.AF_INET if len(words) == 4 else socket.AF_INET6, words)
+
+
+def _listening_sockets(pid: int) -> set[tuple[str, int]]:
+    """(address, port) of every TCP socket of process ``pid`` in the LISTEN state (from /proc)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        m = re.fullmatch(r"socket:\[(\d+)\]", target)
+        if m:
+            inodes.add(m.group(1))
+    out = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        if not os.path.exists(table):
+            continue
+        with open(table) as handle:
+            next(handle)
+            for row in handle:
+                fields = row.split()
+                local, state, inode = fields[1], fields[3], fields[9]
+                if state == TCP_LISTEN and inode in inodes:
+                    address, port = local.split(":")
+                    out.add((_hex_ip(address), int(port, 16)))
+    return out
+
+
+@pytest.fixture(scope="session")
+def listening_sockets():
+    """``listening_sockets(pid) -> {(address, port)}`` of the TCP sockets ``pid`` listens on."""
+    return _listening_sockets

@@ -17,12 +17,12 @@ import importlib
 
 import numpy as np
 
-import cmrobot
 from cmrobot.executors import Executor
 from cmrobot.inertia.maps import InertiaMap, inertia_map
 from cmrobot.rigid.workspace import WorkspaceGrid
 from cmrobot.service.jobs import JobCancelled
 from cmrobot.service.jsonout import plain
+from cmrobot.service.robots import load_robot
 
 __all__ = ["BLOCK_NODES", "dynamics_map_function", "inertia_rows", "run_map"]
 
@@ -33,7 +33,7 @@ BLOCK_NODES = 4096
 @functools.lru_cache(maxsize=4)
 def _robot(config: str, params: tuple):
     """This process's robot for map blocks (jobs of one process run one at a time)."""
-    return cmrobot.load(config, **dict(params))
+    return load_robot(config, dict(params))
 
 
 def _grid(robot, request: dict) -> WorkspaceGrid:

@@ -21,7 +21,18 @@ import cmrobot
 from cmrobot.rigid.robot import Pose, Robot
 from cmrobot.rigid.workspace import Workspace
 
-__all__ = ["RobotCache", "solve_fresh"]
+__all__ = ["RobotCache", "load_robot", "solve_fresh"]
+
+#: ``cmrobot.load`` is not thread-safe (Xacro keeps global state while it compiles: two
+#: configurations compiled at once in two threads can swap their arguments), so every
+#: load in the service goes through this lock.
+_LOAD_LOCK = threading.Lock()
+
+
+def load_robot(config: str, params: Mapping[str, float]) -> Robot:
+    """``cmrobot.load(config, **params)``, one load at a time in this process."""
+    with _LOAD_LOCK:
+        return cmrobot.load(config, **params)
 
 
 def solve_fresh(robot: Robot, theta_rad, *, host: bool) -> Pose:
@@ -49,7 +60,7 @@ class _Entry:
     def load(self) -> Robot:
         with self._load_lock:  # concurrent first requests wait for one load
             if self.robot is None:
-                robot = cmrobot.load(self.config, **self.params)
+                robot = load_robot(self.config, self.params)
                 self._free.append(robot)
                 self.robot = robot
             return self.robot

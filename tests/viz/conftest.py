@@ -1,6 +1,7 @@
 """Fixtures of the viz tests: robots A-D (compiled once per session) and a pose of each,
-headless-Chromium screenshots (``chromium``) and the /proc listening-socket check
-(``listening_sockets``).
+headless-Chromium screenshots (``chromium``) and the live Meshcat server processes
+(``server_children``); the /proc listening-socket check (``listening_sockets``) is in
+tests/conftest.py.
 
 Test modules cannot ``import conftest`` reliably under ``--import-mode=importlib``, so the
 shared helpers reach them only as fixtures.
@@ -11,9 +12,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import os
-import re
 import shutil
-import socket
 import subprocess
 from pathlib import Path
 
@@ -106,49 +105,6 @@ def chromium() -> Chromium:
     if CHROMIUM is None:
         pytest.skip(CHROMIUM_MISSING)
     return Chromium(CHROMIUM)
-
-
-# -- listening sockets from /proc -----------------------------------------------------------
-TCP_LISTEN = "0A"  # state column of /proc/net/tcp{,6}
-
-
-def _hex_ip(text: str) -> str:
-    """Address of /proc/net/tcp{,6} (little-endian 32-bit words) as text."""
-    raw = bytes.fromhex(text)
-    words = b"".join(raw[i : i + 4][::-1] for i in range(0, len(raw), 4))
-    return socket.inet_ntop(socket.AF_INET if len(words) == 4 else socket.AF_INET6, words)
-
-
-def _listening_sockets(pid: int) -> set[tuple[str, int]]:
-    """(address, port) of every TCP socket of process ``pid`` in the LISTEN state (from /proc)."""
-    inodes = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        m = re.fullmatch(r"socket:\[(\d+)\]", target)
-        if m:
-            inodes.add(m.group(1))
-    out = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        if not os.path.exists(table):
-            continue
-        with open(table) as handle:
-            next(handle)
-            for row in handle:
-                fields = row.split()
-                local, state, inode = fields[1], fields[3], fields[9]
-                if state == TCP_LISTEN and inode in inodes:
-                    address, port = local.split(":")
-                    out.add((_hex_ip(address), int(port, 16)))
-    return out
-
-
-@pytest.fixture(scope="session")
-def listening_sockets():
-    """``listening_sockets(pid) -> {(address, port)}`` of the TCP sockets ``pid`` listens on."""
-    return _listening_sockets
 
 
 def _server_children() -> list[int]:

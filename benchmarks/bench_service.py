@@ -1,0 +1,227 @@
+"""Load on the service: concurrent clients over real HTTP against ``cmrobot serve``.
+
+Starts ``cmrobot serve --workers W`` on a free loopback port, warms every worker up, then
+runs ``--clients`` concurrent clients (asyncio, one keep-alive HTTP/1.1 connection each,
+a request sent as soon as the previous answer arrived) that send ``--requests`` requests
+each to ``POST /v1/inertia`` at random workspace poses (seeded; host angles uniform in the
+workspace, configurations A-D at random). Every answer must be 200 with finite Jx, Jz;
+a sample is compared with the in-process API (bit for bit). Then ``POST /v1/modes`` is
+timed from one client.
+
+Prints throughput [requests/s], p50 / p99 latency [ms], errors and, as the baseline
+measured in the same run, the in-process cost of the same work
+(``robot.solver.reset(); robot.solve(...); composite_inertia(...)``, and
+``natural_frequencies``). Targets (2-core machine): 0 errors, p50 <= 5 ms, >= 400
+requests/s; /v1/modes p50 <= 30 ms. Note that with closed-loop clients the mean latency is
+``clients / throughput`` (Little's law): 20 clients at p50 <= 5 ms need ~4000 requests/s.
+
+Run: ``python benchmarks/bench_service.py [--workers 2] [--clients 20] [--requests 500]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+
+import numpy as np
+
+import cmrobot
+from cmrobot.dynamics import natural_frequencies
+from cmrobot.inertia import composite_inertia
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(port: int, workers: int) -> subprocess.Popen:
+    proc = subprocess.Popen([sys.executable, "-m", "cmrobot", "serve", "--port", str(port), "--workers", str(workers)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            raise RuntimeError(f"cmrobot serve exited: {proc.stderr.read().decode()[-2000:]}")
+        try:
+            with urllib.request.urlopen(f"http://127.0.0.1:{port}/v1/parameters", timeout=2):
+                return proc
+        except OSError:
+            time.sleep(0.2)
+    proc.kill()
+    raise RuntimeError("cmrobot serve did not answer within 60 s")
+
+
+class Connection:
+    """One keep-alive HTTP/1.1 connection (a minimal client, so that the client side costs
+    little CPU on the machine that also runs the server)."""
+
+    def __init__(self, port: int) -> None:
+        self.port = port
+
+    async def open(self) -> None:
+        self.reader, self.writer = await asyncio.open_connection("127.0.0.1", self.port)
+
+    async def post(self, path: str, body: bytes) -> tuple[int, bytes]:
+        head = (f"POST {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                f"Content-Length: {len(body)}\r\n\r\n").encode()
+        self.writer.write(head + body)
+        header = await self.reader.readuntil(b"\r\n\r\n")
+        lines = header.decode("latin-1").split("\r\n")
+        status = int(lines[0].split()[1])
+        length = next(int(line.split(":", 1)[1]) for line in lines if line.lower().startswith("content-length:"))
+        return status, await self.reader.readexactly(length)
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+def random_bodies(rng, count: int, limits) -> list[dict]:
+    lower, upper = limits
+    configs = rng.choice(list(cmrobot.CONFIGURATIONS), size=count)
+    host = rng.uniform(lower, upper, size=(count, 4))
+    return [{"config": str(c), "theta_rad": h.tolist(), "host": True} for c, h in zip(configs, host)]
+
+
+async def load(port: int, bodies: list[list[dict]]) -> tuple[list[float], list[str], list[dict]]:
+    latencies, errors, answers = [], [], []
+
+    async def client(mine: list[dict]) -> None:
+        conn = Connection(port)
+        await conn.open()
+        try:
+            for body in mine:
+                data = json.dumps(body).encode()
+                start = time.perf_counter()
+                status, reply = await conn.post("/v1/inertia", data)
+                latencies.append(time.perf_counter() - start)
+                doc = json.loads(reply)
+                if status != 200 or not (np.isfinite(doc["Jx_kgm2"]) and np.isfinite(doc["Jz_kgm2"])):
+                    errors.append(f"{status}: {reply[:200]!r}")
+                elif len(answers) < 200:
+                    answers.append((body, doc))
+        finally:
+            conn.close()
+
+    await asyncio.gather(*(client(mine) for mine in bodies))
+    return latencies, errors, answers
+
+
+async def sequential(port: int, path: str, bodies: list[dict]) -> list[float]:
+    conn = Connection(port)
+    await conn.open()
+    out = []
+    try:
+        for body in bodies:
+            start = time.perf_counter()
+            status, reply = await conn.post(path, json.dumps(body).encode())
+            out.append(time.perf_counter() - start)
+            if status != 200:
+                raise RuntimeError(f"{path}: {status} {reply[:300]!r}")
+    finally:
+        conn.close()
+    return out
+
+
+def in_process(bodies: list[dict]) -> tuple[float, dict]:
+    robots = {c: cmrobot.load(c) for c in cmrobot.CONFIGURATIONS}
+    start = time.perf_counter()
+    out = {}
+    for k, body in enumerate(bodies):
+        robot = robots[body["config"]]
+        robot.solver.reset()
+        pose = robot.solve(body["theta_rad"], host=True)
+        out[k] = composite_inertia(robot, pose)
+    return (time.perf_counter() - start) / len(bodies), robots
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--workers", type=int, default=2, help="uvicorn worker processes (default 2)")
+    parser.add_argument("--clients", type=int, default=20)
+    parser.add_argument("--requests", type=int, default=500, help="requests per client")
+    parser.add_argument("--modes", type=int, default=40, help="/v1/modes requests (one client)")
+    parser.add_argument("--seed", type=int, default=9)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    probe = cmrobot.load("A").workspace
+    limits = (probe.host_lower_rad, probe.host_upper_rad)
+    bodies = [random_bodies(rng, args.requests, limits) for _ in range(args.clients)]
+    baseline_s, robots = in_process([b for mine in bodies for b in mine][:2000])
+
+    port = free_port()
+    proc = start_server(port, args.workers)
+    try:
+        warm = [random_bodies(rng, 50, limits) for _ in range(4 * args.workers)]
+        asyncio.run(load(port, warm))  # every worker loads A-D and warms its threads
+        start = time.perf_counter()
+        latencies, errors, answers = asyncio.run(load(port, bodies))
+        wall_s = time.perf_counter() - start
+        modes_bodies = random_bodies(rng, args.modes, limits)
+        asyncio.run(sequential(port, "/v1/modes", random_bodies(rng, 4 * args.workers, limits)))  # warm-up
+        modes_s = asyncio.run(sequential(port, "/v1/modes", modes_bodies))
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+    mismatches = 0
+    for body, doc in answers:  # the service's answer equals the in-process API's, bit for bit
+        robot = robots[body["config"]]
+        robot.solver.reset()
+        ref = composite_inertia(robot, robot.solve(body["theta_rad"], host=True))
+        mismatches += (doc["Jx_kgm2"] != ref.Jx_kgm2) or (doc["Jz_kgm2"] != ref.Jz_kgm2)
+    modes_robot = robots["D"]
+    modes_robot.solver.reset()
+    pose = modes_robot.solve(modes_bodies[0]["theta_rad"], host=True)
+    natural_frequencies(modes_robot, pose)
+    start = time.perf_counter()
+    for body in modes_bodies[:10]:
+        robot = robots[body["config"]]
+        robot.solver.reset()
+        natural_frequencies(robot, robot.solve(body["theta_rad"], host=True))
+    modes_baseline_s = (time.perf_counter() - start) / 10
+
+    lat_ms = 1e3 * np.array(latencies)
+    result = {
+        "workers": args.workers, "clients": args.clients, "requests": len(latencies), "errors": len(errors),
+        "throughput_per_s": len(latencies) / wall_s,
+        "p50_ms": float(np.percentile(lat_ms, 50)), "p99_ms": float(np.percentile(lat_ms, 99)),
+        "mean_ms": float(lat_ms.mean()),
+        "in_process_ms": 1e3 * baseline_s, "in_process_per_s": 1.0 / baseline_s,
+        "compared_bit_for_bit": len(answers), "mismatches": int(mismatches),
+        "modes_p50_ms": float(np.percentile(1e3 * np.array(modes_s), 50)),
+        "modes_p99_ms": float(np.percentile(1e3 * np.array(modes_s), 99)),
+        "modes_in_process_ms": 1e3 * modes_baseline_s,
+        "cpus": os.cpu_count(),
+    }
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f"/v1/inertia: {result['requests']} requests from {args.clients} clients to {args.workers} worker(s): "
+              f"{result['errors']} errors, {result['throughput_per_s']:.0f} requests/s, p50 {result['p50_ms']:.2f} ms, "
+              f"p99 {result['p99_ms']:.2f} ms (mean {result['mean_ms']:.2f} ms = clients / throughput)")
+        print(f"  baseline in-process solve + composite_inertia: {result['in_process_ms']:.3f} ms "
+              f"({result['in_process_per_s']:.0f} /s on one core); throughput ratio service / in-process "
+              f"{result['throughput_per_s'] / result['in_process_per_s']:.2f}")
+        print(f"  {result['compared_bit_for_bit']} answers compared with the in-process API: {result['mismatches']} differ")
+        print(f"/v1/modes (one client): p50 {result['modes_p50_ms']:.1f} ms, p99 {result['modes_p99_ms']:.1f} ms; "
+              f"in-process natural_frequencies {result['modes_in_process_ms']:.1f} ms")
+        for e in errors[:5]:
+            print("  error:", e)
+    return 0 if not errors and not mismatches else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

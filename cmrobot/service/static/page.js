@@ -1,0 +1,212 @@
+// The cmrobot page: sliders for the motor angles, a Meshcat viewer drawing the robot as the
+// service computes it, live readouts. Everything comes from the API of the server that
+// served this page (no other host is ever contacted). Angles are shown in degrees and sent
+// in radians; each slider's range is the workspace's slice through the other angles
+// (POST /v1/limits), so that no slider can leave the workspace (B-D: the forearm motor's
+// range moves with theta2).
+"use strict";
+(() => {
+  const INITIAL_HOST_DEG = [0, 10, 40, 0];
+  const STEP_DEG = 0.01;
+  const NAMES = ["theta1 (base yaw)", "theta2 (big arm)", "theta3 (forearm)", "theta4 (gripper)"];
+  const VIEW_PATHS = ["/meshcat", "/Grid", "/Axes"];  // the camera target emulation of cmrobot.viz
+  const $ = (id) => document.getElementById(id);
+  const toRad = (deg) => (deg * Math.PI) / 180;
+  const toDeg = (rad) => (rad * 180) / Math.PI;
+
+  const viewer = new MeshCat.Viewer($("viewer"));
+  const state = {
+    configs: {}, config: null, hostRad: INITIAL_HOST_DEG.map(toRad),
+    updating: false, dirty: false, modesBusy: false, modesDirty: false, drawing: false, animating: false,
+  };
+
+  async function api(path, body) {
+    const init = body === undefined ? {} : {
+      method: "POST", headers: {"content-type": "application/json"}, body: JSON.stringify(body),
+    };
+    const response = await fetch(path, init);
+    const doc = await response.json();
+    if (!response.ok) throw new Error(doc.error ? doc.error.message : `${response.status} ${response.statusText}`);
+    return doc;
+  }
+
+  function apply(commands, keepView) {
+    for (const command of commands) {
+      if (keepView && (command.path.startsWith("/Cameras") || VIEW_PATHS.includes(command.path))) continue;
+      viewer.handle_command(command);
+    }
+  }
+
+  function refresh() {
+    const busy = state.updating || state.dirty || state.modesBusy || state.modesDirty || state.drawing;
+    document.body.dataset.state = busy ? "busy" : "idle";
+  }
+
+  function status(text, isError) {
+    $("status").textContent = text;
+    $("status").classList.toggle("error", Boolean(isError));
+  }
+
+  // -- sliders -----------------------------------------------------------------------------
+  function sliderTheta() { return [0, 1, 2, 3].map((i) => toRad($(`theta${i + 1}`).valueAsNumber)); }
+
+  function labelSlider(i) {
+    const value = $(`theta${i + 1}`).valueAsNumber;
+    $(`theta${i + 1}-value`).textContent = `${value.toFixed(2)}° (${toRad(value).toFixed(4)} rad)`;
+  }
+
+  function setRange(i, lowerRad, upperRad) {
+    const slider = $(`theta${i + 1}`);
+    const lower = Math.ceil(toDeg(lowerRad) / STEP_DEG) * STEP_DEG;   // rounded inwards: every value
+    const upper = Math.floor(toDeg(upperRad) / STEP_DEG) * STEP_DEG;  // the slider can take is inside
+    slider.min = lower.toFixed(2);
+    slider.max = upper.toFixed(2);
+    $(`theta${i + 1}-range`).innerHTML = `<span>${lower.toFixed(2)}°</span><span>${upper.toFixed(2)}°</span>`;
+    labelSlider(i);
+  }
+
+  function buildSliders(config, thetaRad) {
+    const box = state.configs[config];
+    const holder = $("sliders");
+    holder.innerHTML = "";
+    for (let i = 0; i < 4; i++) {
+      const div = document.createElement("div");
+      div.className = "slider";
+      div.innerHTML = `<label for="theta${i + 1}">${NAMES[i]}<span id="theta${i + 1}-value"></span></label>` +
+        `<input type="range" id="theta${i + 1}" step="${STEP_DEG}">` +
+        `<div class="range" id="theta${i + 1}-range"></div>`;
+      holder.appendChild(div);
+      const slider = $(`theta${i + 1}`);
+      setRange(i, box.motor_box_lower_rad[i], box.motor_box_upper_rad[i]);
+      slider.value = toDeg(thetaRad[i]).toFixed(2);
+      labelSlider(i);
+      slider.addEventListener("input", () => { labelSlider(i); moved(); });
+    }
+  }
+
+  // -- the computations ----------------------------------------------------------------------
+  function body(extra) { return {config: state.config, theta_rad: sliderTheta(), ...extra}; }
+
+  async function update() {
+    if (state.updating) { state.dirty = true; refresh(); return; }
+    state.updating = true; state.dirty = false; refresh();
+    const request = body();
+    try {
+      const [limits, pose, inertia, scene] = await Promise.all([
+        api("/v1/limits", request), api("/v1/pose", request), api("/v1/inertia", request),
+        state.animating ? null : api("/v1/scene", {...request, objects: false}),
+      ]);
+      if (scene !== null && pose.config === state.config) apply(scene.commands, true);
+      limits.lower_rad.forEach((lower, i) => setRange(i, lower, limits.upper_rad[i]));
+      state.hostRad = limits.host_theta_rad;
+      const a13 = pose.points.A13;
+      ["x", "y", "z"].forEach((axis, k) => { $(`a13-${axis}`).textContent = a13[k].toFixed(4); });
+      $("jx").textContent = inertia.Jx_kgm2.toFixed(3);
+      $("jz").textContent = inertia.Jz_kgm2.toFixed(3);
+      $("host-note").textContent = `host angles (configuration A): ${limits.host_theta_rad.map((r) => toDeg(r).toFixed(2)).join(", ")}°; ` +
+        `closure residual ${pose.closure_residual_m.toExponential(1)} m`;
+      status(state.animating ? $("status").textContent : "ready");
+      updateModes();
+    } catch (error) {
+      status(error.message, true);
+    } finally {
+      state.updating = false;
+      if (state.dirty) update();
+      refresh();
+    }
+  }
+
+  async function updateModes() {
+    if (state.modesBusy) { state.modesDirty = true; refresh(); return; }
+    state.modesBusy = true; state.modesDirty = false; refresh();
+    try {
+      const modes = await api("/v1/modes", body({n_modes: 6}));
+      const hz = (f) => (f === null ? "none" : f.toFixed(2));
+      $("f-lateral").textContent = hz(modes.first_lateral_hz);
+      $("f-inplane").textContent = hz(modes.first_in_plane_hz);
+      const select = $("mode");
+      const chosen = select.value || "1";
+      select.innerHTML = modes.frequencies_hz.map((f, k) => `<option value="${k + 1}">${k + 1}: ${f.toFixed(1)} Hz</option>`).join("");
+      select.value = chosen;
+    } catch (error) {
+      status(error.message, true);
+    } finally {
+      state.modesBusy = false;
+      if (state.modesDirty) updateModes();
+      refresh();
+    }
+  }
+
+  async function drawScene(keepView) {
+    state.drawing = true; refresh();
+    try {
+      const scene = await api("/v1/scene", body({objects: true}));
+      viewer.handle_command({type: "delete", path: "/meshcat/cmrobot_beam"});
+      apply(scene.commands, keepView);
+    } finally {
+      state.drawing = false; refresh();
+    }
+  }
+
+  async function stopAnimation() {
+    if (!state.animating) return;
+    state.animating = false;
+    viewer.animator.clear();
+    $("stop").disabled = true;
+    status("ready");
+    await drawScene(true);
+  }
+
+  function moved() {
+    if (state.animating) stopAnimation().then(update); else update();
+  }
+
+  async function selectConfig(name) {
+    state.animating = false;
+    viewer.animator.clear();
+    $("stop").disabled = true;
+    state.config = name;
+    const hostMap = state.configs[name].host_map;
+    buildSliders(name, hostMap.map((row) => row.reduce((sum, c, j) => sum + c * state.hostRad[j], 0)));
+    try {
+      await drawScene(false);
+      await update();
+    } catch (error) {
+      status(error.message, true);
+    }
+  }
+
+  async function animate() {
+    const mode = Number($("mode").value || "1");
+    status(`computing mode ${mode}...`);
+    state.drawing = true; refresh();
+    try {
+      const doc = await api("/v1/scene/mode", body({mode}));
+      apply(doc.commands, true);
+      state.animating = true;
+      $("stop").disabled = false;
+      status(`mode ${doc.mode}: ${doc.frequency_hz.toFixed(2)} Hz (deflection magnified); Stop or move a slider to end`);
+    } catch (error) {
+      status(error.message, true);
+    } finally {
+      state.drawing = false; refresh();
+    }
+  }
+
+  async function start() {
+    try {
+      for (const config of await api("/v1/configurations")) state.configs[config.name] = config;
+      const select = $("config");
+      select.innerHTML = Object.keys(state.configs).map((name) => `<option>${name}</option>`).join("");
+      select.value = "D";
+      select.addEventListener("change", () => selectConfig(select.value));
+      $("animate").addEventListener("click", animate);
+      $("stop").addEventListener("click", stopAnimation);
+      await selectConfig("D");
+    } catch (error) {
+      status(error.message, true);
+    }
+  }
+
+  start();
+})();
