@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import functools
 from contextlib import asynccontextmanager
-from importlib import resources
+from importlib import resources, util
 from pathlib import Path
 
 from fastapi import FastAPI
@@ -31,12 +31,18 @@ def _package_file(package: str, name: str):
     return resources.files(package).joinpath(*name.split("/"))
 
 
+def _meshcat_file(name: str) -> Path:
+    """A file of the installed ``meshcat`` package, found without importing it (its import
+    starts nothing but warns about pyzmq's old event loop)."""
+    return Path(util.find_spec("meshcat").origin).parent.joinpath(*name.split("/"))
+
+
 #: The only files the app serves: name in ``/static/{name}`` -> (where it is, media type).
 #: No client-named path is ever opened.
 ASSETS = {
     "page.js": (lambda: _package_file("cmrobot.service", "static/page.js"), "text/javascript"),
     "page.css": (lambda: _package_file("cmrobot.service", "static/page.css"), "text/css"),
-    "meshcat.js": (lambda: _package_file("meshcat", "viewer/dist/main.min.js"), "text/javascript"),
+    "meshcat.js": (lambda: _meshcat_file("viewer/dist/main.min.js"), "text/javascript"),
     "swagger-ui-bundle.js": (lambda: _swagger_file("swagger-ui-bundle.js"), "text/javascript"),
     "swagger-ui.css": (lambda: _swagger_file("swagger-ui.css"), "text/css"),
     "favicon.png": (lambda: _swagger_file("favicon-32x32.png"), "image/png"),

@@ -9,7 +9,7 @@ import numpy as np
 
 from cmrobot import fem
 from cmrobot.rigid.params import PARAMETERS, default_params, resolve_params
-from cmrobot.service.models import parameter_bounds
+from cmrobot.service.models import parameter_bounds, parameter_unit
 
 __all__ = [
     "configuration_document",
@@ -23,9 +23,6 @@ __all__ = [
     "pose_document",
     "vibration_document",
 ]
-
-#: Unit of a parameter, from the suffix of its name.
-_UNITS = {"_m": "m", "_deg": "deg", "_kg": "kg", "_pa": "Pa", "_kgm3": "kg/m^3", "_nm_per_rad": "N m/rad"}
 
 
 def pose_angles(pose) -> dict:
@@ -158,10 +155,9 @@ def parameters_document() -> list[dict]:
     resolved = resolve_params()
     out = []
     for name, spec in PARAMETERS.items():
-        lower, upper, inclusive = parameter_bounds(spec.kind)
-        unit = next((u for suffix, u in sorted(_UNITS.items(), key=lambda s: -len(s[0])) if name.endswith(suffix)), "1")
+        lower, upper, inclusive = parameter_bounds(name)
         out.append({
-            "name": name, "value": resolved[name], "derived": defaults.get(name) is None, "unit": unit,
+            "name": name, "value": resolved[name], "derived": defaults.get(name) is None, "unit": parameter_unit(name)[0],
             "lower": lower, "upper": upper, "lower_inclusive": inclusive, "kind": spec.kind, "description": spec.doc,
         })
     return out

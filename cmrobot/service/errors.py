@@ -91,6 +91,8 @@ async def _project_error(request: Request, exc: CMRobotError) -> Response:
 
 async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
     detail = exc.detail if isinstance(exc.detail, str) else "error"
+    if exc.status_code == 400 and detail == "There was an error parsing the body":  # FastAPI's words for it
+        detail = "the body could not be read: send a JSON object as UTF-8 text (content-type: application/json)"
     return error_response(exc.status_code, "http", detail, headers=getattr(exc, "headers", None))
 
 

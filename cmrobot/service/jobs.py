@@ -62,6 +62,10 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _orphan_message(pid: int) -> str:
+    return f"the worker process (pid {pid}) that ran this job exited"
+
+
 class JobStore:
     """The job table.
 
@@ -85,8 +89,15 @@ class JobStore:
         return db
 
     def _active_count(self, db) -> int:
-        rows = db.execute("SELECT pid FROM jobs WHERE state IN (?, ?)", ACTIVE).fetchall()
-        return sum(1 for row in rows if _alive(row["pid"]))
+        """Jobs queued or running in a live process; those of a dead process are marked failed."""
+        active = 0
+        for row in db.execute("SELECT id, pid FROM jobs WHERE state IN (?, ?)", ACTIVE).fetchall():
+            if _alive(row["pid"]):
+                active += 1
+            else:
+                db.execute("UPDATE jobs SET state = 'failed', message = ?, updated_s = ? WHERE id = ?",
+                           (_orphan_message(row["pid"]), time.time(), row["id"]))
+        return active
 
     def submit(self, kind: str, request: dict) -> str:
         """Record a new queued job of this process and return its id.
@@ -158,7 +169,7 @@ class JobStore:
     def _document(row, with_result: bool) -> dict:
         state, message = row["state"], row["message"]
         if state in ACTIVE and not _alive(row["pid"]):
-            state, message = "failed", f"the worker process (pid {row['pid']}) that ran this job exited"
+            state, message = "failed", _orphan_message(row["pid"])
         doc = {
             "id": row["id"], "kind": row["kind"], "state": state, "progress": row["progress"], "message": message,
             "created_s": row["created_s"], "updated_s": row["updated_s"], "request": json.loads(row["request"]),

@@ -29,6 +29,7 @@ __all__ = [
     "SceneRequest",
     "VibrationRequest",
     "parameter_bounds",
+    "parameter_unit",
 ]
 
 #: Largest number of time steps (t_end_s / dt_s) of one vibration request (the CLI's
@@ -47,9 +48,25 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 Config = Literal["A", "B", "C", "D"]
 
 
-def parameter_bounds(kind: str) -> tuple[float | None, float | None, bool]:
-    """(lower, upper, lower_inclusive) of a parameter kind; None = unbounded."""
-    return {"positive": (0.0, None, False), "nonnegative": (0.0, None, True), "real": (None, None, True)}[kind]
+#: Unit of a parameter by the suffix of its name, and the largest magnitude the service
+#: accepts in it: generous for a palletizing robot, and small enough that no inertia, mass
+#: or stiffness computed from them overflows (a 1e102 m link gives an infinite Jx).
+UNIT_LIMITS = {"_nm_per_rad": ("N m/rad", 1e12), "_kgm3": ("kg/m^3", 1e5), "_deg": ("deg", 360.0), "_kg": ("kg", 1e4),
+               "_pa": ("Pa", 1e13), "_m": ("m", 100.0)}
+#: ... and of a ratio (no unit suffix).
+RATIO_LIMIT = ("1", 100.0)
+
+
+def parameter_unit(name: str) -> tuple[str, float]:
+    """(unit, largest magnitude accepted) of parameter ``name``."""
+    return next((limit for suffix, limit in UNIT_LIMITS.items() if name.endswith(suffix)), RATIO_LIMIT)
+
+
+def parameter_bounds(name: str) -> tuple[float, float, bool]:
+    """(lower, upper, lower_inclusive) of parameter ``name`` in the service: its kind's
+    sign (> 0, >= 0 or any) and the largest magnitude of its unit (:data:`UNIT_LIMITS`)."""
+    upper = parameter_unit(name)[1]
+    return {"positive": (0.0, upper, False), "nonnegative": (0.0, upper, True), "real": (-upper, upper, True)}[PARAMETERS[name].kind]
 
 
 class _Body(BaseModel):
@@ -70,11 +87,10 @@ class _ModelBody(_Body):
         if unknown:
             raise ValueError(f"unknown parameter(s) {unknown}; valid names are: {', '.join(sorted(PARAMETERS))}")
         for name, value in params.items():
-            spec = PARAMETERS[name]
-            lower, _, inclusive = parameter_bounds(spec.kind)
-            if lower is not None and (value < lower or (value == lower and not inclusive)):
-                allowed = ">= 0" if inclusive else "> 0"
-                raise ValueError(f"parameter {name} = {value!r} must be {allowed} ({spec.doc})")
+            lower, upper, inclusive = parameter_bounds(name)
+            if not (lower < value <= upper or (inclusive and value == lower)):
+                allowed = f"in {'[' if inclusive else '('}{lower:g}, {upper:g}]"
+                raise ValueError(f"parameter {name} = {value!r} must be {allowed} ({PARAMETERS[name].doc})")
         return params
 
 

@@ -196,8 +196,11 @@ def test_parameters_list_every_parameter_with_its_default_unit_and_bounds(client
     defaults = resolve_params()
     for name, doc in docs.items():
         assert doc["value"] == defaults[name] and doc["kind"] == PARAMETERS[name].kind
+        assert doc["lower"] <= doc["value"] <= doc["upper"]  # the shipped set is inside the service's bounds
         if doc["kind"] == "positive":
             assert doc["lower"] == 0.0 and not doc["lower_inclusive"] and doc["value"] > 0
+        if doc["kind"] == "real":
+            assert doc["lower"] == -doc["upper"]
     assert [docs[n]["unit"] for n in ("big_arm_length_m", "motor1_mass_kg", "link_young_pa", "link_density_kgm3",
                                       "big_arm_zero_deg", "reducer_stiffness_nm_per_rad", "d_bevel_ratio")] == \
         ["m", "kg", "Pa", "kg/m^3", "deg", "N m/rad", "1"]

@@ -1,0 +1,169 @@
+"""Map jobs: submitted at once, polled, their result the in-process map's; a bounded queue,
+cancellation, unknown ids, failures reported, a dead worker's jobs reported failed."""
+
+from __future__ import annotations
+
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+from cmrobot.errors import InputError
+from cmrobot.inertia import inertia_map
+from cmrobot.service.jobs import JobCancelled, JobRunner, JobStore
+from cmrobot.service.maps import dynamics_map_function, run_map
+
+#: A job's blocks start from the solver's fixed start, so their continuation path differs
+#: from one sweep over the whole grid. The shipped loops are ideal parallelograms (passive
+#: angles linear in the motor angles): the tangent predictor is exact and both paths agree
+#: to round-off (measured: 6e-14 kg m^2 on 201 x 201 grids of A-D; values ~100 kg m^2).
+#: Nodes closed only to the 1e-10 m tolerance could differ by ~1e-7 kg m^2 (1e-9 rad on
+#: ~0.1 m levers); 1e-10 kg m^2 would catch that, and any error of the stitching.
+MAP_ATOL_KGM2 = 1e-10
+
+
+def wait_done(client, job_id: str, timeout_s: float = 120.0) -> dict:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        doc = client.get(f"/v1/jobs/{job_id}").json()
+        if doc["state"] not in ("queued", "running"):
+            return doc
+        time.sleep(0.05)
+    raise AssertionError(f"job {job_id} not finished after {timeout_s} s: {doc}")
+
+
+def submit(client, body: dict) -> str:
+    response = client.post("/v1/maps", json=body)
+    assert response.status_code == 202, response.text
+    return response.json()["id"]
+
+
+@pytest.mark.parametrize(("config", "grid_kind"), [("C", "host"), ("D", "motor")])
+def test_inertia_map_job_gives_the_in_process_map(client, reference, config, grid_kind):
+    body = {"config": config, "points_per_axis": 31, "grid_kind": grid_kind, "theta1_rad": 0.3}
+    doc = wait_done(client, submit(client, body))
+    assert doc["state"] == "done" and doc["progress"] == 1.0 and doc["request"]["config"] == config
+    result = doc["result"]
+    ref = inertia_map(reference(config), 31, kind=grid_kind, theta1_rad=0.3)
+    inside = ref.grid.inside
+    assert result["grid"]["inside"] == inside.tolist()
+    np.testing.assert_array_equal(result["grid"]["axis3_rad"], ref.grid.axis3_rad)
+    for name in ("Jx_kgm2", "Jz_kgm2"):
+        values = np.array([[np.nan if v is None else v for v in row] for row in result[name]])
+        assert np.array_equal(np.isnan(values), ~inside)  # null exactly outside the workspace
+        np.testing.assert_allclose(values[inside], getattr(ref, name)[inside], rtol=0, atol=MAP_ATOL_KGM2)
+        quantity = name.split("_")[0]
+        stats = result["stats"][quantity]  # recomputed here from the arrays it came with
+        np.testing.assert_allclose([stats["mean"], stats["max"], stats["min"]],
+                                   [values[inside].mean(), values[inside].max(), values[inside].min()], rtol=1e-12)
+    assert result["max_residual_m"] <= 1e-10
+
+
+def test_map_runs_in_blocks_with_progress_and_stops_when_cancelled():
+    request = {"config": "A", "params": {}, "kind": "inertia", "points_per_axis": 101, "grid_kind": "host",
+               "theta1_rad": 0.0, "theta4_rad": 0.0, "about_point_m": [0.0, 0.0, 0.0], "include_fixed": True}
+    seen = []
+    result = run_map(request, seen.append, lambda: False)
+    assert seen == pytest.approx([1 / 3, 2 / 3, 1.0])  # 101 rows in blocks of 4096 // 101 = 40 rows
+    again = run_map(request, lambda f: None, lambda: False)
+    assert again["Jx_kgm2"] == result["Jx_kgm2"]  # blocks start from the solver's fixed start: repeatable
+    calls = []
+
+    def cancel_after_first() -> bool:
+        calls.append(1)
+        return len(calls) > 1
+
+    with pytest.raises(JobCancelled):
+        run_map(request, lambda f: None, cancel_after_first)
+
+
+def test_a_full_queue_answers_429_and_a_queued_job_can_be_cancelled():
+    from fastapi.testclient import TestClient
+
+    from cmrobot.service import ServiceSettings, create_app
+
+    big = {"config": "D", "points_per_axis": 201}
+    with TestClient(create_app(ServiceSettings(max_active_jobs=2)), raise_server_exceptions=False) as limited:
+        first, second = submit(limited, big), submit(limited, big)
+        response = limited.post("/v1/maps", json=big)
+        assert response.status_code == 429 and response.headers["retry-after"] == "5"
+        assert response.json()["error"]["type"] == "JobQueueFull"
+        cancelled = limited.delete(f"/v1/jobs/{second}").json()
+        assert cancelled["state"] == "cancelled"
+        assert wait_done(limited, first)["state"] == "done"
+        assert limited.get(f"/v1/jobs/{second}").json()["state"] == "cancelled"
+        listed = {doc["id"]: doc["state"] for doc in limited.get("/v1/jobs").json()}
+        assert listed == {first: "done", second: "cancelled"}
+        assert "result" not in limited.get("/v1/jobs").json()[0]
+        third = submit(limited, {"config": "A", "points_per_axis": 5})  # room again
+        assert wait_done(limited, third)["state"] == "done"
+
+
+def test_unknown_jobs_are_404(client):
+    for path in ("/v1/jobs/0123456789abcdef", "/v1/jobs/../etc", "/v1/jobs/" + "f" * 300):
+        response = client.get(path)
+        assert response.status_code == 404 and response.json()["error"]["status"] == 404
+    assert client.delete("/v1/jobs/0123456789abcdef").status_code == 404
+
+
+def test_fixed_angles_outside_the_workspace_are_refused_at_submission(client):
+    response = client.post("/v1/maps", json={"config": "D", "theta4_rad": 2.0})
+    assert response.status_code == 422
+    assert "theta4_rad = 2.0 rad is outside" in response.json()["error"]["message"]
+
+
+def test_dynamics_maps_run_where_available_else_501(client):
+    response = client.post("/v1/maps", json={"config": "D", "kind": "dynamics", "points_per_axis": 3})
+    if dynamics_map_function() is None:
+        assert response.status_code == 501
+        assert "cmrobot.dynamics.maps.dynamics_map" in response.json()["error"]["message"]
+    else:
+        assert response.status_code == 202
+        assert wait_done(client, response.json()["id"])["state"] == "done"
+
+
+def _dead_pid() -> int:
+    proc = subprocess.Popen(["true"])
+    proc.wait()
+    return proc.pid
+
+
+def test_store_reports_jobs_of_a_dead_worker_failed_and_keeps_a_bounded_history(tmp_path):
+    store = JobStore(tmp_path / "jobs.sqlite", max_active=2, max_kept=3)
+    orphan = store.submit("inertia", {"n": 1})
+    store.update(orphan, pid=_dead_pid(), state="running")
+    doc = store.get(orphan)
+    assert doc["state"] == "failed" and "exited" in doc["message"]
+    for k in range(6):  # the orphan does not count as active: the queue has room
+        job = store.submit("inertia", {"n": k})
+        store.update(job, state="done", result={"k": k})
+    kept = store.list()
+    # the orphan, marked failed at the next submission, is the oldest finished job: pruned;
+    # kept: the 3 newest finished when the last job was submitted, and that last job
+    assert len(kept) == 4 and orphan not in {doc["id"] for doc in kept}
+    assert store.get(kept[0]["id"])["result"] == {"k": 5}
+    assert store.get("not-a-job-id") is None
+
+
+def test_runner_reports_failures_without_internals(tmp_path):
+    store = JobStore(tmp_path / "jobs.sqlite", max_active=4, max_kept=10)
+
+    def run(request, progress, cancelled):
+        if request == "bad input":
+            raise InputError("grid size n2 = 1 must be an integer >= 2")
+        raise RuntimeError("secret internals")
+
+    runner = JobRunner(store, run)
+    try:
+        ids = [store.submit("inertia", {}) for _ in range(2)]
+        runner.submit(ids[0], "bad input")
+        runner.submit(ids[1], "boom")
+        deadline = time.monotonic() + 30
+        while any(store.get(i)["state"] in ("queued", "running") for i in ids) and time.monotonic() < deadline:
+            time.sleep(0.02)
+    finally:
+        runner.stop()
+    first, second = store.get(ids[0]), store.get(ids[1])
+    assert first["state"] == "failed" and first["message"] == "grid size n2 = 1 must be an integer >= 2"
+    assert second["state"] == "failed" and "secret" not in second["message"] and "server log" in second["message"]

@@ -1,0 +1,129 @@
+"""The interactive page in headless Chromium (Playwright, the system /usr/bin/chromium)
+against a real ``cmrobot serve``: moving a slider changes the readouts (to the in-process
+API's values) and the drawn pose (checked from the screenshot's pixels); sliders stop at
+the workspace's edge; a mode animates."""
+
+from __future__ import annotations
+
+import io
+import time
+
+import numpy as np
+import pytest
+
+from cmrobot.inertia import composite_inertia
+
+IDLE = "document.body.dataset.state === 'idle'"
+TIMEOUT_MS = 120_000
+
+
+def pixels(page) -> np.ndarray:
+    """The viewer's screenshot as an (H, W, 3) float array in [0, 1]."""
+    from matplotlib.image import imread
+
+    return np.asarray(imread(io.BytesIO(page.locator("#viewer-pane").screenshot()), format="png")[..., :3], float)
+
+
+def arm_blue(img: np.ndarray) -> np.ndarray:
+    """The host arms' blue (rgba 0.2 0.45 0.8, shaded)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (b - r > 0.25) & (b - g > 0.1)
+
+
+def beam_magenta(img: np.ndarray) -> np.ndarray:
+    """The beam elements' magenta (0xCC1AD9)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return (r > 0.55) & (b > 0.55) & (g < 0.35)
+
+
+def readouts(page) -> dict:
+    return {key: float(page.inner_text(f"#{key}")) for key in ("a13-x", "a13-y", "a13-z", "jx", "jz", "f-lateral", "f-inplane")}
+
+
+def slider_theta(page) -> np.ndarray:
+    return np.radians([float(page.eval_on_selector(f"#theta{i}", "s => s.value")) for i in range(1, 5)])
+
+
+@pytest.fixture(scope="module")
+def page(browser, served):
+    context = browser.new_context(viewport={"width": 1100, "height": 700})
+    tab = context.new_page()
+    errors = []
+    tab.on("pageerror", lambda exc: errors.append(str(exc)))
+    tab.goto(served.url + "/", timeout=TIMEOUT_MS)
+    tab.wait_for_function(IDLE, timeout=TIMEOUT_MS)
+    try:
+        yield tab
+    finally:
+        context.close()
+    assert not errors, errors
+
+
+def check_readouts(page, reference) -> dict:
+    """The readouts are the in-process API's values at the sliders' angles (to the digits shown)."""
+    theta = slider_theta(page)
+    robot = reference(page.eval_on_selector("#config", "s => s.value"))
+    pose = robot.solve(theta)
+    shown = readouts(page)
+    a13 = robot.frame_positions(pose, ["A13"])["A13"]
+    np.testing.assert_allclose([shown["a13-x"], shown["a13-y"], shown["a13-z"]], a13, rtol=0, atol=5.1e-5)  # 4 decimals
+    inertia = composite_inertia(robot, pose)
+    np.testing.assert_allclose([shown["jx"], shown["jz"]], [inertia.Jx_kgm2, inertia.Jz_kgm2], rtol=0, atol=5.1e-4)  # 3 decimals
+    assert shown["f-lateral"] > 0 and shown["f-inplane"] > 0
+    return shown
+
+
+def test_moving_a_slider_changes_the_readouts_and_the_drawn_pose(page, reference):
+    before_img = pixels(page)
+    assert arm_blue(before_img).mean() > 0.01  # the robot is drawn (> 1 % of the view in arm blue)
+    before = check_readouts(page, reference)
+    theta2 = page.locator("#theta2")
+    theta2.focus()
+    page.keyboard.press("End")  # raise the big arm as far as the workspace allows
+    page.wait_for_function(IDLE, timeout=TIMEOUT_MS)
+    time.sleep(0.3)  # one more animation frame drawn
+    after_img = pixels(page)
+    after = check_readouts(page, reference)
+    assert after["a13-z"] > before["a13-z"] + 0.1  # A13 went up
+    changed = np.any(np.abs(after_img - before_img) > 0.1, axis=-1)
+    assert changed.mean() > 0.01  # the drawing changed over > 1 % of the view
+    rows_before = np.nonzero(arm_blue(before_img))[0].mean()
+    rows_after = np.nonzero(arm_blue(after_img))[0].mean()
+    assert rows_after < rows_before - 5  # the arms' blue moved up the screen (pixels)
+
+
+def test_sliders_stop_at_the_edge_of_the_sheared_workspace(page):
+    """In D the forearm motor is absolute: theta2 may rise only while thetaA3 = theta3 -
+    theta2 stays >= 18.03 deg; the slider at its end is the largest 0.01 deg step inside."""
+    theta = np.degrees(slider_theta(page))
+    upper = float(page.eval_on_selector("#theta2", "s => s.max"))
+    assert theta[1] == pytest.approx(upper, abs=1e-9)
+    assert theta[2] - theta[1] >= 18.03 - 1e-9
+    assert theta[2] - (upper + 0.01) < 18.03  # one more step would leave the workspace
+
+
+def test_another_configuration_shows_the_same_pose_in_its_motor_angles(page, reference):
+    host = np.degrees(slider_theta(page))
+    host[2] -= host[1]  # D -> host angles: thetaA3 = theta3 - theta2; thetaA4 = 2 theta4
+    host[3] *= 2.0
+    page.select_option("#config", "A")
+    page.wait_for_function("document.body.dataset.state === 'idle' && document.querySelector('#theta3')", timeout=TIMEOUT_MS)
+    np.testing.assert_allclose(np.degrees(slider_theta(page)), host, atol=0.0051)  # on the 0.01 deg grid
+    check_readouts(page, reference)
+
+
+def test_the_mode_button_animates_a_mode_and_stop_ends_it(page):
+    page.click("#animate")
+    page.wait_for_function(IDLE, timeout=TIMEOUT_MS)
+    assert page.inner_text("#status").startswith("mode 1:") and "Hz" in page.inner_text("#status")
+    time.sleep(0.5)
+    first = pixels(page)
+    time.sleep(0.35)  # a quarter of the 1.33 s period later
+    second = pixels(page)
+    drawn = int(beam_magenta(first).sum())
+    assert drawn > 300  # the beam elements are drawn (thin tubes: ~0.2 % of the view)
+    assert np.sum(beam_magenta(first) != beam_magenta(second)) > 0.1 * drawn  # and move
+    page.click("#stop")
+    page.wait_for_function(IDLE, timeout=TIMEOUT_MS)
+    time.sleep(0.3)
+    assert beam_magenta(pixels(page)).sum() < 0.05 * drawn
