@@ -13,7 +13,8 @@ measured in the same run, the in-process cost of the same work
 (``robot.solver.reset(); robot.solve(...); composite_inertia(...)``, and
 ``natural_frequencies``). Targets (2-core machine): 0 errors, p50 <= 5 ms, >= 400
 requests/s; /v1/modes p50 <= 30 ms. Note that with closed-loop clients the mean latency is
-``clients / throughput`` (Little's law): 20 clients at p50 <= 5 ms need ~4000 requests/s.
+``clients / throughput`` (Little's law): 20 clients at p50 <= 5 ms need ~4000 requests/s, so
+the latency is also measured at light load (one client per worker, after the main run).
 
 Run: ``python benchmarks/bench_service.py [--workers 2] [--clients 20] [--requests 500]``.
 """
@@ -90,7 +91,7 @@ def random_bodies(rng, count: int, limits) -> list[dict]:
     return [{"config": str(c), "theta_rad": h.tolist(), "host": True} for c, h in zip(configs, host)]
 
 
-async def load(port: int, bodies: list[list[dict]]) -> tuple[list[float], list[str], list[dict]]:
+async def load(port: int, bodies: list[list[dict]], path: str = "/v1/inertia") -> tuple[list[float], list[str], list[dict]]:
     latencies, errors, answers = [], [], []
 
     async def client(mine: list[dict]) -> None:
@@ -100,10 +101,14 @@ async def load(port: int, bodies: list[list[dict]]) -> tuple[list[float], list[s
             for body in mine:
                 data = json.dumps(body).encode()
                 start = time.perf_counter()
-                status, reply = await conn.post("/v1/inertia", data)
+                status, reply = await conn.post(path, data)
                 latencies.append(time.perf_counter() - start)
                 doc = json.loads(reply)
-                if status != 200 or not (np.isfinite(doc["Jx_kgm2"]) and np.isfinite(doc["Jz_kgm2"])):
+                if status != 200:
+                    errors.append(f"{status}: {reply[:200]!r}")
+                elif path != "/v1/inertia":
+                    continue
+                elif not (np.isfinite(doc["Jx_kgm2"]) and np.isfinite(doc["Jz_kgm2"])):
                     errors.append(f"{status}: {reply[:200]!r}")
                 elif len(answers) < 200:
                     answers.append((body, doc))
@@ -165,8 +170,12 @@ def main(argv=None) -> int:
         start = time.perf_counter()
         latencies, errors, answers = asyncio.run(load(port, bodies))
         wall_s = time.perf_counter() - start
+        light = [random_bodies(rng, args.requests, limits) for _ in range(args.workers)]
+        light_latencies, light_errors, _ = asyncio.run(load(port, light))  # one client per worker
+        errors += light_errors
         modes_bodies = random_bodies(rng, args.modes, limits)
-        asyncio.run(sequential(port, "/v1/modes", random_bodies(rng, 4 * args.workers, limits)))  # warm-up
+        warm = [[body] for body in random_bodies(rng, 4 * args.workers, limits)]
+        asyncio.run(load(port, warm, path="/v1/modes"))  # one connection each: every worker warms up
         modes_s = asyncio.run(sequential(port, "/v1/modes", modes_bodies))
     finally:
         proc.terminate()
@@ -199,6 +208,9 @@ def main(argv=None) -> int:
         "throughput_per_s": len(latencies) / wall_s,
         "p50_ms": float(np.percentile(lat_ms, 50)), "p99_ms": float(np.percentile(lat_ms, 99)),
         "mean_ms": float(lat_ms.mean()),
+        "light_clients": args.workers,
+        "light_p50_ms": float(np.percentile(1e3 * np.array(light_latencies), 50)),
+        "light_p99_ms": float(np.percentile(1e3 * np.array(light_latencies), 99)),
         "in_process_ms": 1e3 * baseline_s, "in_process_per_s": 1.0 / baseline_s,
         "compared_bit_for_bit": len(answers), "mismatches": int(mismatches),
         "modes_p50_ms": float(np.percentile(1e3 * np.array(modes_s), 50)),
@@ -212,6 +224,8 @@ def main(argv=None) -> int:
         print(f"/v1/inertia: {result['requests']} requests from {args.clients} clients to {args.workers} worker(s): "
               f"{result['errors']} errors, {result['throughput_per_s']:.0f} requests/s, p50 {result['p50_ms']:.2f} ms, "
               f"p99 {result['p99_ms']:.2f} ms (mean {result['mean_ms']:.2f} ms = clients / throughput)")
+        print(f"  at light load ({result['light_clients']} client(s), one per worker): p50 {result['light_p50_ms']:.2f} ms, "
+              f"p99 {result['light_p99_ms']:.2f} ms")
         print(f"  baseline in-process solve + composite_inertia: {result['in_process_ms']:.3f} ms "
               f"({result['in_process_per_s']:.0f} /s on one core); throughput ratio service / in-process "
               f"{result['throughput_per_s'] / result['in_process_per_s']:.2f}")

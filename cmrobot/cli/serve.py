@@ -18,7 +18,8 @@ Serve the cmrobot JSON API (/v1, OpenAPI docs at /docs) and the interactive page
 live Meshcat viewer. The API speaks SI units and radians (not the CLI's degrees): e.g.
   curl -s -X POST http://127.0.0.1:8000/v1/inertia -H 'content-type: application/json' \\
        -d '{"config": "D", "theta_rad": [0, 0.1745, 0.6981, 0], "host": true}'
-Robots are cached per (configuration, parameters) in each worker process; map jobs
+Robots are cached per (configuration, parameters) in each worker process (each worker loads
+A-D and builds their beam sections in the background when it starts); map jobs
 (POST /v1/maps) are shared by all workers. Stop with Ctrl-C.
 """
 
@@ -47,15 +48,22 @@ def _cmd_serve(args) -> int:
     if not is_loopback(args.host):
         print(f"cmrobot serve: warning: --host {args.host} is not a loopback address: the API and the page are reachable "
               "from other machines, without authentication or encryption", file=sys.stderr)
+    previous = os.environ.get(ENV_SETTINGS)
     with tempfile.TemporaryDirectory(prefix="cmrobot-serve-") as private:
         settings = ServiceSettings(time_limit_s=args.time_limit_s, max_active_jobs=args.max_jobs,
-                                   jobs_db=str(Path(private) / "jobs.sqlite"))
+                                   jobs_db=str(Path(private) / "jobs.sqlite"), warm_up=True)
         os.environ[ENV_SETTINGS] = settings.to_env()  # read by every worker's create_app()
         shown = f"[{args.host}]" if ":" in args.host else args.host
         print(f"cmrobot serve: http://{shown}:{args.port}/ (API /v1, docs /docs), {args.workers} worker process(es); "
               "Ctrl-C stops", file=sys.stderr)
-        uvicorn.run("cmrobot.service.app:create_app", factory=True, host=args.host, port=args.port, workers=args.workers,
-                    log_level="info", access_log=False)
+        try:
+            uvicorn.run("cmrobot.service.app:create_app", factory=True, host=args.host, port=args.port,
+                        workers=args.workers, log_level="info", access_log=False)
+        finally:  # main() may be called in-process again: leave the environment as it was
+            if previous is None:
+                os.environ.pop(ENV_SETTINGS, None)
+            else:
+                os.environ[ENV_SETTINGS] = previous
     return 0
 
 

@@ -123,7 +123,7 @@ def _configurations(rt) -> list[dict]:
     out = []
     for name in CONFIGURATIONS:
         with rt.robots.robot(name, {}) as robot:
-            out.append(documents.configuration_document(name, robot.workspace, robot))
+            out.append(documents.configuration_document(robot))
     return out
 
 

@@ -106,11 +106,12 @@ def frame_document(robot, pose, beam) -> dict:
     }
 
 
-def configuration_document(name: str, workspace, robot) -> dict:
-    """A configuration: actuated joints and its workspace (host box and the host map)."""
+def configuration_document(robot) -> dict:
+    """A configuration: actuated joints, named points and its workspace (host box, host map)."""
+    workspace = robot.workspace
     lower, upper = workspace.motor_box_rad()
     return {
-        "name": name,
+        "name": robot.config,
         "actuated_joints": list(workspace.joint_names),
         "host_lower_rad": workspace.host_lower_rad.tolist(),
         "host_upper_rad": workspace.host_upper_rad.tolist(),

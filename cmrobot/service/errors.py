@@ -139,13 +139,10 @@ class BodySizeLimit:
             await self.app(scope, receive, send)
             return
         for name, value in scope.get("headers", ()):
-            if name == b"content-length":
-                if not value.strip().isdigit():
-                    await error_response(400, "http", f"Content-Length {value[:40].decode('latin-1')!r} is not a number")(scope, receive, send)
-                    return
-                if int(value) > self.max_bytes:
-                    await self._too_large(scope, receive, send)
-                    return
+            # (a malformed Content-Length never gets here: the HTTP server refuses it)
+            if name == b"content-length" and value.strip().isdigit() and int(value) > self.max_bytes:
+                await self._too_large(scope, receive, send)
+                return
         received = 0
 
         async def limited_receive():

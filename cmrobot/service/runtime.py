@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import asyncio
 import functools
+import logging
 import shutil
 import tempfile
+import threading
 from pathlib import Path
 
 from cmrobot.service.errors import TimeLimitExceeded
@@ -16,6 +18,8 @@ from cmrobot.service.robots import RobotCache
 from cmrobot.service.settings import ServiceSettings
 
 __all__ = ["Runtime"]
+
+_LOG = logging.getLogger("cmrobot.service")
 
 
 class Runtime:
@@ -32,6 +36,8 @@ class Runtime:
         self.robots = RobotCache(settings.robot_cache_size)
         self._pool = ThreadPoolExecutor(max_workers=settings.compute_threads, thread_name_prefix="cmrobot-compute")
         self._private_dir: str | None = None
+        self._stopping = threading.Event()
+        self._warm_thread: threading.Thread | None = None
         self.jobs: JobStore | None = None
         self.runner: JobRunner | None = None
 
@@ -44,9 +50,35 @@ class Runtime:
             path = str(Path(self._private_dir) / "jobs.sqlite")
         self.jobs = JobStore(path, max_active=self.settings.max_active_jobs, max_kept=self.settings.max_kept_jobs)
         self.runner = JobRunner(self.jobs, run_map)
+        if self.settings.warm_up:
+            self._warm_thread = threading.Thread(target=self._warm_up, name="cmrobot-warm-up", daemon=True)
+            self._warm_thread.start()
+
+    def _warm_up(self) -> None:
+        """Load A-D into the cache and run one modal analysis of each (the beam sections are
+        computed once per process); a failure here only costs the first requests time."""
+        from cmrobot.dynamics.vibration import natural_frequencies
+        from cmrobot.rigid.build import CONFIGURATIONS
+        from cmrobot.service.robots import solve_fresh
+
+        try:
+            for config in CONFIGURATIONS:  # the robots first (fast), then their beam sections
+                self.robots.workspace(config)
+            for config in CONFIGURATIONS:
+                if self._stopping.is_set():
+                    return
+                with self.robots.robot(config, {}) as robot:
+                    middle = 0.5 * (robot.workspace.host_lower_rad + robot.workspace.host_upper_rad)
+                    natural_frequencies(robot, solve_fresh(robot, middle, host=True), 1)
+        except Exception:
+            _LOG.exception("warm-up failed")
 
     def stop(self) -> None:
-        """Stop the job thread and the computing threads; remove the private job table."""
+        """Stop the warm-up (after its current configuration), the job thread and the
+        computing threads; remove the private job table."""
+        self._stopping.set()
+        if self._warm_thread is not None:
+            self._warm_thread.join(timeout=60)
         if self.runner is not None:
             self.runner.stop()
         self._pool.shutdown(wait=False, cancel_futures=True)

@@ -32,6 +32,8 @@ class ServiceSettings:
         max_kept_jobs: Finished jobs kept for ``GET /v1/jobs/{id}`` (oldest dropped first).
         jobs_db: SQLite file of the job table, shared by the worker processes; None:
             a private temporary folder is made when the app starts and removed at shutdown.
+        warm_up: At start, load configurations A-D and build their beam sections in a
+            background thread, so that the first requests do not pay for it (~2 s).
     """
 
     time_limit_s: float = 30.0
@@ -41,6 +43,7 @@ class ServiceSettings:
     max_active_jobs: int = 4
     max_kept_jobs: int = 32
     jobs_db: str | None = None
+    warm_up: bool = False
 
     def __post_init__(self) -> None:
         checks = (

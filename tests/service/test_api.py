@@ -293,3 +293,19 @@ def test_xacro_is_not_compiled_for_a_request_with_parameters(client, reference, 
     assert calls == []
     assert response.status_code == 200, response.text
     assert response.json()["Jx_kgm2"] == expected.Jx_kgm2
+
+
+def test_warm_up_loads_every_configuration_in_the_background():
+    import time
+
+    from fastapi.testclient import TestClient
+
+    from cmrobot.service import ServiceSettings, create_app
+
+    app = create_app(ServiceSettings(warm_up=True))
+    with TestClient(app) as warm:
+        assert warm.get("/v1/parameters").status_code == 200  # answers while warming up
+        deadline = time.monotonic() + 120
+        while len(app.state.runtime.robots.keys()) < 4 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert [key[0] for key in app.state.runtime.robots.keys()] == list(CONFIGS)

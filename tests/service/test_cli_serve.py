@@ -33,9 +33,10 @@ def test_defaults_bind_loopback_without_warning(uvicorn_calls, capsys):
     (call,) = uvicorn_calls
     assert (call["host"], call["port"], call["workers"]) == ("127.0.0.1", 8000, 1)
     assert call["app"] == "cmrobot.service.app:create_app" and call["factory"] is True
-    assert call["settings"]["time_limit_s"] == 30.0 and call["db_folder_exists"]
+    assert call["settings"]["time_limit_s"] == 30.0 and call["settings"]["warm_up"] and call["db_folder_exists"]
     assert not os.path.exists(os.path.dirname(call["settings"]["jobs_db"]))  # the private folder is removed at exit
     assert "warning" not in capsys.readouterr().err
+    assert ENV_SETTINGS not in os.environ  # nothing left for the next in-process call
 
 
 @pytest.mark.parametrize("host", ["0.0.0.0", "::", "192.168.1.20", "robot.example.org"])

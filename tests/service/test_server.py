@@ -124,3 +124,22 @@ def test_page_docs_and_assets_come_from_the_installed_packages(served):
     paths = set(openapi["paths"])
     assert {"/v1/pose", "/v1/inertia", "/v1/modes", "/v1/vibration", "/v1/frame", "/v1/maps", "/v1/jobs/{job_id}",
             "/v1/configurations", "/v1/parameters", "/v1/limits", "/v1/scene", "/v1/scene/mode"} <= paths
+
+
+def test_the_client_example_gets_the_in_process_numbers(served, reference):
+    import importlib.util
+
+    from cmrobot.inertia import inertia_map
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "service_client.py"
+    spec = util.spec_from_file_location("service_client", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    numbers = example.tour(served.url, "D", (0.0, 10.0, 40.0, 0.0), points_per_axis=21)
+    robot = reference("D")
+    ref = composite_inertia(robot, robot.solve(np.radians([0.0, 10.0, 40.0, 0.0]), host=True))
+    assert (numbers["Jx_kgm2"], numbers["Jz_kgm2"]) == (ref.Jx_kgm2, ref.Jz_kgm2)
+    stats = inertia_map(reference("D"), 21).stats("Jz")
+    # the map job's blocks and one in-process sweep agree to round-off (see test_jobs.MAP_ATOL_KGM2)
+    np.testing.assert_allclose([numbers["map_stats"]["Jz"][k] for k in ("mean", "min", "max")],
+                               [stats.mean, stats.min, stats.max], rtol=0, atol=1e-10)
