@@ -1,6 +1,8 @@
 """The versioned JSON endpoints (``/v1``). SI units and radians; see ``/docs``.
 
-Every pose is closed from the solver's fixed start on a robot copy used by this request
+Poses, their inertia and slider limits are computed at once on the event loop when the robot is
+loaded (well under a millisecond), every other computation on a computing thread within the
+per-request time limit. Every pose is closed from the solver's fixed start on a robot copy used by this request
 alone (:mod:`cmrobot.service.robots`), so an answer equals the in-process
 ``robot.solver.reset(); pose = robot.solve(theta, host=...)`` followed by the same call
 (``composite_inertia``, ``natural_frequencies``, ...) to the last bit.
@@ -153,18 +155,15 @@ def api_router() -> APIRouter:
 
     @router.post("/limits", summary="Range of each motor angle [rad] with the others held (slider limits in the sheared B-D workspace)")
     async def limits(body: LimitsRequest, request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_limits, rt, body))
+        return JSONDocument(await _runtime(request).quick(_limits, body))
 
     @router.post("/pose", summary="Close the loops at a pose: named points and motors [m], joint angles q [rad] (cmrobot pose --json)")
     async def pose(body: PoseRequest, request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_pose, rt, body))
+        return JSONDocument(await _runtime(request).quick(_pose, body))
 
     @router.post("/inertia", summary="Jx, Jy, Jz, inertia tensor [kg m^2], mass, centre of mass at a pose (cmrobot inertia --json)")
     async def inertia(body: InertiaRequest, request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_inertia, rt, body))
+        return JSONDocument(await _runtime(request).quick(_inertia, body))
 
     @router.post("/modes", summary="Natural frequencies [Hz] of the beam model at a pose (cmrobot modes --json)")
     async def modes(body: ModesRequest, request: Request):

@@ -123,6 +123,12 @@ class RobotCache:
         """The (immutable) workspace of ``config``."""
         return self._entry(config, params or {}).load().workspace
 
+    def loaded(self, config: str, params: Mapping[str, float]) -> bool:
+        """Whether the robot of (``config``, ``params``) is loaded already (a cache hit)."""
+        with self._lock:
+            entry = self._entries.get((config, tuple(sorted(params.items()))))
+        return entry is not None and entry.robot is not None
+
     def keys(self) -> list[tuple]:
         """Cached keys, least recently used first."""
         with self._lock:

@@ -22,7 +22,9 @@ class ServiceSettings:
 
     Attributes:
         time_limit_s: Per-request time limit of the computing endpoints [s]; a request
-            still running then is answered 503 (its result is discarded).
+            still running then is answered 503 (its result is discarded). Poses, their
+            inertia and slider limits on an already loaded robot are computed at once
+            (well under a millisecond of bounded work) and not timed.
         max_body_bytes: Largest request body accepted [bytes]; larger: 413.
         compute_threads: Threads per worker process that run the computations (each
             has its own copy of a robot's Pinocchio data and closure solver).
