@@ -99,7 +99,7 @@ def test_sliders_stop_at_the_edge_of_the_sheared_workspace(page):
     upper = float(page.eval_on_selector("#theta2", "s => s.max"))
     assert theta[1] == pytest.approx(upper, abs=1e-9)
     assert theta[2] - theta[1] >= 18.03 - 1e-9
-    assert theta[2] - (upper + 0.01) < 18.03  # one more step would leave the workspace
+    assert theta[2] - (upper + 0.01) < 18.03 - 1e-9  # one more step would leave the workspace
 
 
 def test_another_configuration_shows_the_same_pose_in_its_motor_angles(page, reference):

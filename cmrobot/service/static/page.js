@@ -57,8 +57,10 @@
 
   function setRange(i, lowerRad, upperRad) {
     const slider = $(`theta${i + 1}`);
-    const lower = Math.ceil(toDeg(lowerRad) / STEP_DEG) * STEP_DEG;   // rounded inwards: every value
-    const upper = Math.floor(toDeg(upperRad) / STEP_DEG) * STEP_DEG;  // the slider can take is inside
+    // rounded inwards to the 0.01 deg grid, so that every value the slider can take is inside;
+    // a limit on the grid stays (1e-9 of a step = 2e-13 rad, within the workspace's 1e-12 rad)
+    const lower = Math.ceil(toDeg(lowerRad) / STEP_DEG - 1e-9) * STEP_DEG;
+    const upper = Math.floor(toDeg(upperRad) / STEP_DEG + 1e-9) * STEP_DEG;
     slider.min = lower.toFixed(2);
     slider.max = upper.toFixed(2);
     $(`theta${i + 1}-range`).innerHTML = `<span>${lower.toFixed(2)}°</span><span>${upper.toFixed(2)}°</span>`;
