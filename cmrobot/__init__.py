@@ -9,7 +9,9 @@ Subpackages, in the order they depend on each other (each imports only those bef
 * :mod:`cmrobot.bridge` -- the beam frame of a robot at a pose;
 * :mod:`cmrobot.dynamics` -- modes, residual vibration, fitting;
 * :mod:`cmrobot.viz` -- Meshcat views, schematics and figures;
-* :mod:`cmrobot.cli` -- the command line.
+* :mod:`cmrobot.cli` -- the command line;
+* :mod:`cmrobot.service` -- the JSON HTTP API and the interactive page (``cmrobot serve``;
+  the ``service`` extra).
 
 The names below are imported on first use, so ``import cmrobot.fem`` needs numpy and
 scipy only. SI units; angles in rad in the API.

@@ -82,8 +82,10 @@ def start_served(workers: int, timeout_s: float = 60.0) -> Served:
     """Start ``python -m cmrobot serve`` and wait (bounded) until it answers."""
     port = free_port()
     log = tempfile.NamedTemporaryFile(prefix="cmrobot-serve-", suffix=".log", delete=False)
+    # cwd outside the source tree: ``-m`` puts the cwd first on sys.path, and the tests run
+    # against the installed package
     proc = subprocess.Popen([sys.executable, "-m", "cmrobot", "serve", "--port", str(port), "--workers", str(workers)],
-                            stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
+                            stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT, cwd=tempfile.gettempdir())
     log.close()
     served = Served(proc, port, f"http://127.0.0.1:{port}", log.name)
     deadline = time.monotonic() + timeout_s
