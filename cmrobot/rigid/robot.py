@@ -84,6 +84,11 @@ class Robot:
             self._urdf = self._urdf()
         return self._urdf
 
+    def copy(self) -> Robot:
+        """A robot sharing this one's (read-only) model, spec, workspace and URDF, with its
+        own Pinocchio data and closure solver: one per thread for concurrent solves."""
+        return Robot(self.model, self.spec, self.workspace, urdf=self._urdf, params=self.params, tol_m=self.solver.tol_m)
+
     def __repr__(self) -> str:
         return f"Robot(config={self.config!r}, nq={self.model.nq}, closures={len(self.closures)}, actuated={self.actuated_joints})"
 

@@ -23,27 +23,16 @@ from cmrobot.rigid.workspace import Workspace
 
 __all__ = ["RobotCache", "load_robot", "solve_fresh"]
 
-#: ``cmrobot.load`` is not thread-safe (Xacro keeps global state while it compiles: two
-#: configurations compiled at once in two threads can swap their arguments), so every
-#: load in the service goes through this lock.
-_LOAD_LOCK = threading.Lock()
-
-
 def load_robot(config: str, params: Mapping[str, float]) -> Robot:
-    """``cmrobot.load(config, **params)``, one load at a time in this process."""
-    with _LOAD_LOCK:
-        return cmrobot.load(config, **params)
+    """``cmrobot.load(config, **params)`` (thread-safe: the library serialises its one Xacro
+    run per configuration; parameter sets are applied numerically, no Xacro)."""
+    return cmrobot.load(config, **params)
 
 
 def solve_fresh(robot: Robot, theta_rad, *, host: bool) -> Pose:
     """Close the loops at ``theta_rad`` [rad] from the solver's fixed start (no continuation)."""
     robot.solver.reset()
     return robot.solve(theta_rad, host=host)
-
-
-def _copy(robot: Robot) -> Robot:
-    """A robot sharing ``robot``'s model, spec and workspace, with its own data and solver."""
-    return Robot(robot.urdf, robot.model, robot.spec, robot.workspace, params=robot.params, tol_m=robot.solver.tol_m)
 
 
 class _Entry:
@@ -70,7 +59,7 @@ class _Entry:
         with self._pool_lock:
             if self._free:
                 return self._free.pop()
-        return _copy(base)
+        return base.copy()
 
     def release(self, robot: Robot) -> None:
         with self._pool_lock:

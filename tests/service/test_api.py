@@ -273,8 +273,7 @@ def test_mode_scene_animates_the_modes_frequency(client, reference):
 def test_xacro_is_not_compiled_for_a_request_with_parameters(client, reference, monkeypatch):
     """Client parameters are applied to a model compiled once from the shipped defaults:
     no Xacro compilation happens for them (needs cmrobot.load's compile-once models)."""
-    import cmrobot.rigid.build
-    import cmrobot.rigid.loader
+    import cmrobot.rigid.xacro_compile
 
     body = {"config": "D", "theta_rad": np.radians(HOST_DEG).tolist(), "host": True}
     post(client, "/v1/pose", body)  # warm-up: D from the shipped defaults
@@ -287,8 +286,7 @@ def test_xacro_is_not_compiled_for_a_request_with_parameters(client, reference, 
         calls.append(args)
         raise AssertionError("Xacro compiled for a client's parameters")
 
-    monkeypatch.setattr(cmrobot.rigid.build, "compile_xacro_file", refuse)
-    monkeypatch.setattr(cmrobot.rigid.loader, "compile_xacro_file", refuse, raising=False)
+    monkeypatch.setattr(cmrobot.rigid.xacro_compile, "_run", refuse)  # the one place Xacro runs
     response = client.post("/v1/inertia", json={**body, "params": params})
     assert calls == []
     assert response.status_code == 200, response.text
@@ -308,4 +306,4 @@ def test_warm_up_loads_every_configuration_in_the_background():
         deadline = time.monotonic() + 120
         while len(app.state.runtime.robots.keys()) < 4 and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert [key[0] for key in app.state.runtime.robots.keys()] == list(CONFIGS)
+        assert sorted(key[0] for key in app.state.runtime.robots.keys()) == list(CONFIGS)
