@@ -26,7 +26,7 @@ _UNITS = (("_nm_per_rad", "N m/rad"), ("_kgm3", "kg/m^3"), ("_pa", "Pa"), ("_kg"
 
 #: Plausible magnitudes [in the parameter's unit]: beyond these a value is a typo (or an
 #: overflow waiting to happen: 1e300 m would become inf in the inertia), not a design.
-_MAGNITUDE = {"m": 10.0, "kg": 1.0e3, "deg": 360.0, "Pa": 1.0e13, "kg/m^3": 3.0e4, "N m/rad": 1.0e12, "": 100.0}
+_MAGNITUDE = {"m": 10.0, "kg": 1.0e3, "deg": 360.0, "Pa": 1.0e13, "kg/m^3": 3.0e4, "N m/rad": 1.0e12, "1": 100.0}
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,8 @@ class ParameterSpec:
     @property
     def unit(self) -> str:
         """Unit of the value (``"m"``, ``"kg"``, ``"deg"``, ``"Pa"``, ``"kg/m^3"``,
-        ``"N m/rad"``; ``""`` for a ratio)."""
-        return next((unit for suffix, unit in _UNITS if self.name.endswith(suffix)), "")
+        ``"N m/rad"``; ``"1"`` for a ratio)."""
+        return next((unit for suffix, unit in _UNITS if self.name.endswith(suffix)), "1")
 
     @property
     def bounds(self) -> tuple[float, float]:

@@ -9,7 +9,7 @@ import numpy as np
 
 from cmrobot import fem
 from cmrobot.rigid.params import PARAMETERS, default_params, resolve_params
-from cmrobot.service.models import parameter_bounds, parameter_unit
+from cmrobot.service.models import parameter_bounds
 
 __all__ = [
     "configuration_document",
@@ -158,7 +158,7 @@ def parameters_document() -> list[dict]:
     for name, spec in PARAMETERS.items():
         lower, upper, inclusive = parameter_bounds(name)
         out.append({
-            "name": name, "value": resolved[name], "derived": defaults.get(name) is None, "unit": parameter_unit(name)[0],
+            "name": name, "value": resolved[name], "derived": defaults.get(name) is None, "unit": spec.unit,
             "lower": lower, "upper": upper, "lower_inclusive": inclusive, "kind": spec.kind, "description": spec.doc,
         })
     return out

@@ -29,7 +29,6 @@ __all__ = [
     "SceneRequest",
     "VibrationRequest",
     "parameter_bounds",
-    "parameter_unit",
 ]
 
 #: Largest number of time steps (t_end_s / dt_s) of one vibration request (the CLI's
@@ -48,25 +47,12 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 Config = Literal["A", "B", "C", "D"]
 
 
-#: Unit of a parameter by the suffix of its name, and the largest magnitude the service
-#: accepts in it: generous for a palletizing robot, and small enough that no inertia, mass
-#: or stiffness computed from them overflows (a 1e102 m link gives an infinite Jx).
-UNIT_LIMITS = {"_nm_per_rad": ("N m/rad", 1e12), "_kgm3": ("kg/m^3", 1e5), "_deg": ("deg", 360.0), "_kg": ("kg", 1e4),
-               "_pa": ("Pa", 1e13), "_m": ("m", 100.0)}
-#: ... and of a ratio (no unit suffix).
-RATIO_LIMIT = ("1", 100.0)
-
-
-def parameter_unit(name: str) -> tuple[str, float]:
-    """(unit, largest magnitude accepted) of parameter ``name``."""
-    return next((limit for suffix, limit in UNIT_LIMITS.items() if name.endswith(suffix)), RATIO_LIMIT)
-
-
 def parameter_bounds(name: str) -> tuple[float, float, bool]:
-    """(lower, upper, lower_inclusive) of parameter ``name`` in the service: its kind's
-    sign (> 0, >= 0 or any) and the largest magnitude of its unit (:data:`UNIT_LIMITS`)."""
-    upper = parameter_unit(name)[1]
-    return {"positive": (0.0, upper, False), "nonnegative": (0.0, upper, True), "real": (-upper, upper, True)}[PARAMETERS[name].kind]
+    """(lower, upper, lower_inclusive) of parameter ``name``: the registry's plausible range
+    (:attr:`cmrobot.rigid.params.ParameterSpec.bounds`); a positive parameter excludes 0."""
+    spec = PARAMETERS[name]
+    lower, upper = spec.bounds
+    return lower, upper, spec.kind != "positive"
 
 
 class _Body(BaseModel):

@@ -129,7 +129,7 @@ def test_params_lists_every_parameter_with_value_unit_and_range(capsys):
     suffix_unit = {"_m": "m", "_kg": "kg", "_deg": "deg", "_pa": "Pa", "_kgm3": "kg/m^3", "_nm_per_rad": "N m/rad"}
     for row in rows:
         assert row["value"] == expected[row["name"]] and row["lower"] <= row["value"] <= row["upper"]
-        unit = next((u for s, u in sorted(suffix_unit.items(), key=lambda kv: -len(kv[0])) if row["name"].endswith(s)), "")
+        unit = next((u for s, u in sorted(suffix_unit.items(), key=lambda kv: -len(kv[0])) if row["name"].endswith(s)), "1")
         assert row["unit"] == unit, row
         assert row["description"]
 
