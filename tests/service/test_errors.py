@@ -59,9 +59,12 @@ BASE_PARAMS = BODY
 
 def test_parameter_out_of_its_range_is_refused_before_loading(client):
     doc = error(client.post("/v1/pose", json={**BODY, "params": {"motor2_mass_kg": -3.0}}), 422)
-    assert "motor2_mass_kg = -3.0 must be in (0, 1000]" in fields(doc)["params"]["allowed"]
+    from cmrobot.rigid.params import PARAMETERS
+
+    top = {name: PARAMETERS[name].bounds[1] for name in ("motor2_mass_kg", "end_member_length_m")}  # the registry's range
+    assert f"motor2_mass_kg = -3.0 must be in (0, {top['motor2_mass_kg']:g}]" in fields(doc)["params"]["allowed"]
     doc = error(client.post("/v1/pose", json={**BASE_PARAMS, "params": {"end_member_length_m": 5e102}}), 422)
-    assert "end_member_length_m = 5e+102 must be in (0, 100]" in fields(doc)["params"]["allowed"]
+    assert f"end_member_length_m = 5e+102 must be in (0, {top['end_member_length_m']:g}]" in fields(doc)["params"]["allowed"]
 
 
 def test_pose_outside_the_workspace_names_the_limits(client):
