@@ -114,10 +114,19 @@ class ModesResult:
 
 
 @translate_fem_errors
-def beam_model_at(robot: Robot, pose: Pose, factors=None, elements=None, locked: bool = False, formulation: str = "timoshenko") -> BeamModel:
+def beam_model_at(robot: Robot, pose: Pose, factors=None, elements=None, locked: bool = False, formulation: str = "timoshenko",
+                  *, reducer_stiffness_nm_per_rad: float | None = None) -> BeamModel:
     """The beam model used by :func:`natural_frequencies` and :func:`simulate_vibration`:
-    actuated joints held by ``reducer_stiffness_nm_per_rad`` unless ``locked``."""
-    stiffness = None if locked else robot.params["reducer_stiffness_nm_per_rad"]
+    actuated joints held by a torsional spring of ``reducer_stiffness_nm_per_rad`` [N m/rad]
+    (None: the robot's parameter of that name) unless ``locked``."""
+    if locked:
+        stiffness = None
+    elif reducer_stiffness_nm_per_rad is None:
+        stiffness = robot.params["reducer_stiffness_nm_per_rad"]
+    else:
+        stiffness = float(reducer_stiffness_nm_per_rad)
+        if not (np.isfinite(stiffness) and stiffness > 0):
+            raise InputError(f"reducer_stiffness_nm_per_rad = {reducer_stiffness_nm_per_rad!r} N m/rad must be finite and > 0")
     return build_beam_model(robot, pose, elements=elements, factors=factors, formulation=formulation,
                             joint_stiffness_nm_per_rad=stiffness)
 
@@ -173,6 +182,8 @@ class VibrationResult:
         factors: Section scale factors.
         n_elements: Beam elements.
         method: Time integration used.
+        reducer_stiffness_nm_per_rad: Torsional stiffness of the actuated joints [N m/rad]
+            (None: locked).
     """
 
     config: str
@@ -187,6 +198,7 @@ class VibrationResult:
     factors: dict
     n_elements: int
     method: str
+    reducer_stiffness_nm_per_rad: float | None = None
 
     def metrics_dict(self) -> dict:
         """JSON-ready metrics per direction (SI)."""
@@ -208,6 +220,8 @@ def simulate_vibration(
     method: str = "modal-exact",
     formulation: str = "timoshenko",
     threshold_ratio: float = 0.05,
+    *,
+    reducer_stiffness_nm_per_rad: float | None = None,
 ) -> VibrationResult:
     """Response of A13 to ``excitation`` and its residual-vibration metrics.
 
@@ -216,10 +230,12 @@ def simulate_vibration(
         method: ``"modal-exact"`` (default: exact for Rayleigh damping), ``"modal-newmark"``
             or ``"newmark"`` (full system, one factorisation).
         threshold_ratio: Attenuation threshold relative to the maximum amplitude.
+        reducer_stiffness_nm_per_rad: Torsional stiffness of the actuated joints [N m/rad]
+            (None: the robot's parameter ``reducer_stiffness_nm_per_rad``; ignored if ``locked``).
     """
     excitation = excitation or Excitation()
     damping = DEFAULT_DAMPING if damping is None else damping
-    beam = beam_model_at(robot, pose, factors, elements, locked, formulation)
+    beam = beam_model_at(robot, pose, factors, elements, locked, formulation, reducer_stiffness_nm_per_rad=reducer_stiffness_nm_per_rad)
     system = beam.frame.assemble()
     loads, release = excitation.loads(beam.end_node)
     modal = fem.modal_analysis(system) if method.startswith("modal") else None
@@ -232,4 +248,5 @@ def simulate_vibration(
         metrics = {axis: _match_mode(m, modal, beam.end_node, 1 + k) for k, (axis, m) in enumerate(metrics.items())}
     freqs = np.asarray(modal.frequencies_hz[:10]) if modal is not None else np.asarray(fem.modal_analysis(system, 10).frequencies_hz)
     return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, result.displacement[:, 0].copy(),
-                           result.displacement[:, 1].copy(), metrics, freqs, excitation, damping, dict(beam.factors), beam.n_elements, method)
+                           result.displacement[:, 1].copy(), metrics, freqs, excitation, damping, dict(beam.factors), beam.n_elements, method,
+                           beam.options["joint_stiffness_nm_per_rad"])
