@@ -11,6 +11,7 @@ parsers, xacro or SciPy are re-raised as one of these, with the original chained
     ├── WorkspaceError     angles outside the configuration's workspace, NaN angles
     ├── KinematicsError    inverse kinematics target unreachable
     ├── InputError         other bad user input (grid sizes, file paths, options)
+    │   └── IdentifiabilityError  calibration targets that cannot determine the free parameters
     ├── MechanismError     a beam frame that is still a mechanism (also a cmrobot.fem.MechanismError)
     ├── AnalysisError      the FEM layer failed for another reason (e.g. an eigen-solver)
     └── ViewerError        the Meshcat server could not be started or misbehaved
@@ -67,6 +68,21 @@ class KinematicsError(CMRobotError):
 
 class InputError(CMRobotError, ValueError):
     """Any other invalid user input (grid size, output path, option value)."""
+
+
+class IdentifiabilityError(InputError):
+    """The targets of a calibration cannot determine some of its free parameters.
+
+    Attributes:
+        parameters: Names of the undetermined parameters.
+        identifiability: The :class:`cmrobot.dynamics.identifiability.Identifiability`
+            analysis that found them.
+    """
+
+    def __init__(self, message: str, parameters=(), identifiability=None) -> None:
+        super().__init__(message)
+        self.parameters = tuple(parameters)
+        self.identifiability = identifiability
 
 
 class MechanismError(CMRobotError, fem_errors.MechanismError):
