@@ -1,8 +1,10 @@
-"""Options and helpers shared by the sub-commands: angles, configurations, model parameters."""
+"""Options and helpers shared by the sub-commands: angles, configurations, model parameters,
+the excitation and damping of the flexible model."""
 
 from __future__ import annotations
 
 import argparse
+import csv
 from pathlib import Path
 
 import numpy as np
@@ -13,9 +15,13 @@ from cmrobot.rigid.loader import load
 from cmrobot.rigid.params import load_params_file
 
 __all__ = [
+    "add_damping_arguments",
+    "add_excitation_arguments",
     "add_executor_arguments",
     "add_model_arguments",
     "add_pose_arguments",
+    "damping_from_args",
+    "excitation_from_args",
     "executor_from_args",
     "load_robot",
     "model_overrides",
@@ -115,3 +121,53 @@ def executor_from_args(args):
 
     kind = "dask" if getattr(args, "scheduler", None) else getattr(args, "executor", "serial")
     return Executor(kind, workers=getattr(args, "workers", None), scheduler=getattr(args, "scheduler", None))
+
+
+def add_excitation_arguments(parser: argparse.ArgumentParser) -> None:
+    """--impulse-n, --pulse-s, --shape, --series, --direction, --locked: the load at A13."""
+    parser.add_argument("--impulse-n", type=float, default=-50.0, help="force at A13 [N] (default -50, the paper's)")
+    parser.add_argument("--pulse-s", type=float, default=0.01, help="pulse duration [s] (default 0.01)")
+    parser.add_argument("--shape", choices=("rectangular", "half-sine", "release"), default="rectangular",
+                        help="rectangular or half-sine pulse, or release from the static deflection (default rectangular)")
+    parser.add_argument("--series", help="CSV t_s,f_n: an arbitrary force history at A13 instead")
+    parser.add_argument("--direction", choices=("x", "y", "z"), default="z", help="world axis of the force (default z)")
+    parser.add_argument("--locked", action="store_true", help="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
+
+
+def excitation_from_args(args):
+    """The :class:`~cmrobot.dynamics.vibration.Excitation` named by :func:`add_excitation_arguments`."""
+    from cmrobot.dynamics.vibration import Excitation
+
+    if args.series:
+        try:
+            with open(args.series, newline="", encoding="utf-8") as handle:
+                rows = list(csv.DictReader(handle))
+        except OSError as exc:
+            raise InputError(f"--series {args.series!r}: cannot read it ({exc.strerror})") from exc
+        if not rows or "t_s" not in rows[0] or "f_n" not in rows[0]:
+            raise InputError(f"--series {args.series!r} needs columns t_s,f_n")
+        try:
+            t = tuple(float(r["t_s"]) for r in rows)
+            f = tuple(float(r["f_n"]) for r in rows)
+        except ValueError as exc:
+            raise InputError(f"--series {args.series!r} holds a value that is not a number") from exc
+        return Excitation("series", direction=args.direction, series_t_s=t, series_f_n=f)
+    return Excitation(args.shape, args.impulse_n, args.pulse_s, args.direction)
+
+
+def add_damping_arguments(parser: argparse.ArgumentParser) -> None:
+    """--alpha, --beta: Rayleigh damping C = alpha M + beta K."""
+    parser.add_argument("--alpha", type=float, help="Rayleigh alpha [1/s] (default: 2 %% at 5 and 60 Hz, with beta)")
+    parser.add_argument("--beta", type=float, help="Rayleigh beta [s] (default: 2 %% at 5 and 60 Hz, with alpha)")
+
+
+def damping_from_args(args):
+    """The Rayleigh damping of ``--alpha``/``--beta`` (the default when neither is given;
+    one given alone leaves the other at 0)."""
+    from cmrobot import fem
+    from cmrobot.dynamics.vibration import DEFAULT_DAMPING
+    from cmrobot.errors import translate_fem_errors
+
+    if args.alpha is None and args.beta is None:
+        return DEFAULT_DAMPING
+    return translate_fem_errors(fem.RayleighDamping)(args.alpha or 0.0, args.beta or 0.0)

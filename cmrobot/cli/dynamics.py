@@ -1,9 +1,8 @@
-"""Sub-commands of the flexible layer: modes, vibration, fit, frame."""
+"""Sub-commands of the flexible layer: modes, vibration, frame."""
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import sys
 from pathlib import Path
@@ -12,48 +11,26 @@ import numpy as np
 
 from cmrobot import fem
 from cmrobot.cli.common import (
+    add_damping_arguments,
+    add_excitation_arguments,
     add_model_arguments,
     add_pose_arguments,
+    damping_from_args,
+    excitation_from_args,
     load_robot,
     parse_angles_deg,
     parse_config_list,
     solve_pose,
 )
 from cmrobot.dynamics.vibration import (
-    DEFAULT_DAMPING,
-    Excitation,
     beam_model_at,
     natural_frequencies,
     simulate_vibration,
 )
-from cmrobot.errors import InputError, translate_fem_errors
+from cmrobot.errors import InputError
 from cmrobot.io import OutputDir, write_csv, write_json, write_text
 
 __all__ = ["add_commands"]
-
-
-def _excitation(args) -> Excitation:
-    if args.series:
-        try:
-            with open(args.series, newline="", encoding="utf-8") as handle:
-                rows = list(csv.DictReader(handle))
-        except OSError as exc:
-            raise InputError(f"--series {args.series!r}: cannot read it ({exc.strerror})") from exc
-        if not rows or "t_s" not in rows[0] or "f_n" not in rows[0]:
-            raise InputError(f"--series {args.series!r} needs columns t_s,f_n")
-        try:
-            t = tuple(float(r["t_s"]) for r in rows)
-            f = tuple(float(r["f_n"]) for r in rows)
-        except ValueError as exc:
-            raise InputError(f"--series {args.series!r} holds a value that is not a number") from exc
-        return Excitation("series", direction=args.direction, series_t_s=t, series_f_n=f)
-    return Excitation(args.shape, args.impulse_n, args.pulse_s, args.direction)
-
-
-def _damping(args) -> fem.RayleighDamping:
-    if args.alpha is None and args.beta is None:
-        return DEFAULT_DAMPING
-    return translate_fem_errors(fem.RayleighDamping)(args.alpha or 0.0, args.beta or 0.0)
 
 
 def _cmd_modes(args) -> int:
@@ -89,7 +66,7 @@ def _cmd_vibration(args) -> int:
 
     with OutputDir(args.out) as staging:
         out = staging.path
-        excitation, damping = _excitation(args), _damping(args)
+        excitation, damping = excitation_from_args(args), damping_from_args(args)
         angles = parse_angles_deg(args.theta)
         configs = parse_config_list(args.config)
         as_host = args.host or len(configs) > 1  # several configurations: the same poses (host angles)
@@ -125,38 +102,6 @@ def _cmd_vibration(args) -> int:
         return 0
 
 
-def _cmd_fit(args) -> int:
-    from cmrobot.dynamics.fit import (
-        FIT_VIBRATION_BOUNDS,
-        fit_vibration,
-        load_reference_csv,
-        lowpass,
-    )
-
-    robot, pose = solve_pose(args)
-    reference = load_reference_csv(args.reference)
-    if args.lowpass_hz:
-        reference = lowpass(reference, args.lowpass_hz)
-    free = [name.strip() for name in args.free.split(",") if name.strip()]
-    unknown = sorted(set(free) - set(FIT_VIBRATION_BOUNDS))
-    if unknown or not free:
-        raise InputError(f"--free {args.free!r}: choose among {', '.join(FIT_VIBRATION_BOUNDS)}")
-    fit = fit_vibration(robot, pose, reference, _excitation(args), bounds={n: FIT_VIBRATION_BOUNDS[n] for n in free},
-                        sobol_points=args.sobol, max_evaluations=args.max_evaluations, seed=args.seed, locked=args.locked)
-    doc = {"config": robot.config, "reference": str(args.reference), "lowpass_hz": args.lowpass_hz, **fit.to_dict()}
-    if args.output:
-        write_json(args.output, doc)
-        import matplotlib
-
-        matplotlib.use("Agg")
-        from cmrobot.viz import plot_reference_fit, save_figure
-
-        fig = plot_reference_fit(reference.t_s, reference.y_m, reference.z_m, fit.fitted_y_m, fit.fitted_z_m)
-        save_figure(fig, Path(args.output).with_suffix(".png"))
-    print(json.dumps(doc, indent=2))
-    return 0
-
-
 def _cmd_frame(args) -> int:
     robot, pose = solve_pose(args)
     beam = beam_model_at(robot, pose, locked=args.locked)
@@ -178,16 +123,6 @@ def _cmd_frame(args) -> int:
     return 0
 
 
-def _excitation_arguments(p) -> None:
-    p.add_argument("--impulse-n", type=float, default=-50.0, help="force at A13 [N] (default -50, the paper's)")
-    p.add_argument("--pulse-s", type=float, default=0.01, help="pulse duration [s] (default 0.01)")
-    p.add_argument("--shape", choices=("rectangular", "half-sine", "release"), default="rectangular",
-                   help="rectangular or half-sine pulse, or release from the static deflection (default rectangular)")
-    p.add_argument("--series", help="CSV t_s,f_n: an arbitrary force history at A13 instead")
-    p.add_argument("--direction", choices=("x", "y", "z"), default="z", help="world axis of the force (default z)")
-    p.add_argument("--locked", action="store_true", help="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
-
-
 def add_commands(sub, conventions: str) -> None:
     """Register the FEM sub-commands."""
     fmt = argparse.RawDescriptionHelpFormatter
@@ -205,30 +140,15 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D (default all; several = host angles)")
     p.add_argument("--theta", default="0,10,40,0", help="angles [deg] (default 0,10,40,0)")
     p.add_argument("--host", action="store_true", help="the angles are host angles (implied for several configurations)")
-    _excitation_arguments(p)
+    add_excitation_arguments(p)
     p.add_argument("--dt-s", type=float, default=1e-4, help="time step [s] (default 1e-4)")
     p.add_argument("--t-end-s", type=float, default=2.0, help="simulated time [s] (default 2)")
-    p.add_argument("--alpha", type=float, help="Rayleigh alpha [1/s] (default: 2 %% at 5 and 60 Hz)")
-    p.add_argument("--beta", type=float, help="Rayleigh beta [s]")
+    add_damping_arguments(p)
     p.add_argument("--method", choices=("modal-exact", "modal-newmark", "newmark"), default="modal-exact", help="time integration (default modal-exact)")
     p.add_argument("--out", type=Path, default=Path("vibration"), help="output folder (default ./vibration)")
     p.add_argument("--json", action="store_true", help="print metrics.json")
     add_model_arguments(p)
     p.set_defaults(handler=_cmd_vibration)
-
-    p = sub.add_parser("fit", help="fit section factors and Rayleigh damping to a reference response CSV (t_s,y_m,z_m)",
-                       epilog=conventions, formatter_class=fmt)
-    add_pose_arguments(p)
-    p.add_argument("--reference", required=True, type=Path, help="CSV with columns t_s, y_m, z_m (uniform time)")
-    p.add_argument("--lowpass-hz", type=float, help="zero-phase Butterworth low-pass of the reference first [Hz]")
-    _excitation_arguments(p)
-    p.add_argument("--free", default="fIy,fIz,fJ,fA,alpha,beta",
-                   help="parameters to fit (default all: section factors fIy,fIz,fJ,fA and Rayleigh alpha [1/s], beta [s])")
-    p.add_argument("--sobol", type=int, default=32, help="Sobol sample size (default 32)")
-    p.add_argument("--max-evaluations", type=int, default=150, help="simulations per refinement (default 150)")
-    p.add_argument("--seed", type=int, default=7)
-    p.add_argument("-o", "--output", type=Path, help="write the fit report (JSON) and a plot of reference vs fit beside it (.png)")
-    p.set_defaults(handler=_cmd_fit)
 
     p = sub.add_parser("frame", help="export the beam model (fem-frame/2 JSON) so another FE code can rebuild it",
                        epilog=conventions, formatter_class=fmt)

@@ -1,10 +1,29 @@
-"""Modes, residual vibration and the fit of the beam model to a measured response."""
+"""Modes, residual vibration, measured responses and the calibration of the beam model."""
 
-from cmrobot.dynamics.fit import (
+from cmrobot.dynamics.calibrate import (
+    Calibration,
+    calibrate,
+    identifiability_at,
+)
+from cmrobot.dynamics.identifiability import (
+    Identifiability,
+    analyse_sensitivity,
+)
+from cmrobot.dynamics.measure import (
+    MarkerTrack,
+    MeasuredResponse,
+    load_marker_csv,
+    measure_track,
+)
+from cmrobot.dynamics.reference import (
     Reference,
-    VibrationFit,
-    fit_vibration,
     load_reference_csv,
+    write_reference_csv,
+)
+from cmrobot.dynamics.targets import (
+    MetricTarget,
+    SeriesTarget,
+    parse_metric_target,
 )
 from cmrobot.dynamics.vibration import (
     DEFAULT_DAMPING,
@@ -18,14 +37,25 @@ from cmrobot.dynamics.vibration import (
 
 __all__ = [
     "DEFAULT_DAMPING",
+    "Calibration",
     "Excitation",
+    "Identifiability",
+    "MarkerTrack",
+    "MeasuredResponse",
+    "MetricTarget",
     "ModesResult",
     "Reference",
-    "VibrationFit",
+    "SeriesTarget",
     "VibrationResult",
+    "analyse_sensitivity",
     "beam_model_at",
-    "fit_vibration",
+    "calibrate",
+    "identifiability_at",
+    "load_marker_csv",
     "load_reference_csv",
+    "measure_track",
     "natural_frequencies",
+    "parse_metric_target",
     "simulate_vibration",
+    "write_reference_csv",
 ]

@@ -12,7 +12,6 @@ import cmrobot
 from cmrobot import fem
 from cmrobot.bridge.beam_model import build_beam_model
 from cmrobot.cli.main import main
-from cmrobot.dynamics.fit import Reference, fit_vibration, load_reference_csv
 from cmrobot.dynamics.vibration import (
     Excitation,
     natural_frequencies,
@@ -128,19 +127,7 @@ def test_excitation_shapes_and_methods_agree(posed):
     np.testing.assert_allclose(series.z_m, half.z_m, atol=1e-3 * np.abs(half.z_m).max())
 
 
-def test_fit_recovers_known_factors_from_a_synthetic_response(posed):
-    robot, pose = posed["D"]
-    truth = {"fIy": 0.3, "fA": 1.5}
-    damping = fem.RayleighDamping(3.0, 2e-4)
-    ref = simulate_vibration(robot, pose, damping=damping, dt_s=5e-4, t_end_s=0.5, factors=truth)
-    fit = fit_vibration(robot, pose, Reference(ref.t_s, ref.y_m, ref.z_m),
-                        bounds={"fIy": (0.05, 2.0), "fA": (0.2, 5.0), "alpha": (0.0, 10.0), "beta": (0.0, 1e-3)},
-                        sobol_points=16, starts=1, max_evaluations=80)
-    assert fit.relative_error < 1e-6
-    np.testing.assert_allclose([fit.params["fIy"], fit.params["fA"], fit.params["alpha"], fit.params["beta"]], [0.3, 1.5, 3.0, 2e-4], rtol=1e-4)
-
-
-def test_bad_vibration_input(posed, tmp_path):
+def test_bad_vibration_input(posed):
     robot, pose = posed["A"]
     with pytest.raises(cmrobot.InputError, match="dt"):
         simulate_vibration(robot, pose, dt_s=0.0)
@@ -148,17 +135,6 @@ def test_bad_vibration_input(posed, tmp_path):
         simulate_vibration(robot, pose, dt_s=1e-3, t_end_s=1e-4)
     with pytest.raises(cmrobot.InputError, match="force_n"):
         Excitation("rectangular", float("nan"))
-    bad = tmp_path / "ref.csv"
-    bad.write_text("t_s,y_m,z_m\n0,0,0\n0.001,1e-4,\n")
-    with pytest.raises(cmrobot.InputError, match="row 3"):
-        load_reference_csv(bad)
-    rows = "\n".join(f"{t},{0.0},{0.0}" for t in [0, 0.001, 0.002, 0.002, 0.003, 0.004, 0.005, 0.006, 0.007])
-    bad.write_text("t_s,y_m,z_m\n" + rows + "\n")
-    with pytest.raises(cmrobot.InputError, match="strictly increasing"):
-        load_reference_csv(bad)
-    bad.write_text("time,y\n0,0\n")
-    with pytest.raises(cmrobot.InputError, match="columns"):
-        load_reference_csv(bad)
 
 
 def test_modes_cli_json(capsys):
@@ -182,20 +158,6 @@ def test_vibration_cli_outputs(tmp_path, capsys):
     assert (out / "response.png").stat().st_size > 0 and "| D |" in (out / "metrics.md").read_text()
     assert main(["vibration", "--config", "A", "--dt-s", "-1", "--out", str(out)]) == 2
     assert "dt" in capsys.readouterr().err
-
-
-def test_fit_cli_on_a_synthetic_reference(tmp_path, posed):
-    robot, pose = posed["D"]
-    ref = simulate_vibration(robot, pose, damping=fem.RayleighDamping(2.0, 1e-4), dt_s=1e-3, t_end_s=0.3, factors={"fIy": 0.5})
-    path = tmp_path / "ref.csv"
-    path.write_text("t_s,y_m,z_m\n" + "\n".join(f"{float(t)!r},{float(y)!r},{float(z)!r}" for t, y, z in zip(ref.t_s, ref.y_m, ref.z_m)) + "\n")
-    report = tmp_path / "fit.json"
-    assert main(["fit", "--config", "D", "--theta", "0,10,40,0", "--host", "--reference", str(path), "--free", "fIy,alpha,beta",
-                 "--sobol", "8", "--max-evaluations", "60", "-o", str(report)]) == 0
-    doc = json.loads(report.read_text())
-    assert doc["relative_error"] < 1e-4
-    np.testing.assert_allclose([doc["params"]["fIy"], doc["params"]["alpha"], doc["params"]["beta"]], [0.5, 2.0, 1e-4], rtol=1e-3)
-    assert report.with_suffix(".png").stat().st_size > 0
 
 
 def test_modes_static_animation(tmp_path):
