@@ -84,6 +84,11 @@ def default_values(robot: Robot, excitation: Excitation, damping: "fem.RayleighD
     return values
 
 
+#: Gauss-Newton iterations of the residual-clock time offset (it converges quadratically
+#: from the extremum's time, within 1e-12 s in 3-4).
+_ALIGN_ITERATIONS = 8
+
+
 class BudgetExhausted(Exception):
     """Raised inside an evaluation when the evaluation or time budget is spent (internal)."""
 
@@ -186,18 +191,46 @@ class CalibrationModel:
 
     def series_at_reference(self, result: VibrationResult, window_s: float):
         """Model y, z [m] at the reference times up to ``window_s``: ``(t_ref, y, z)``; None
-        when ``result`` ends too early for them (residual clock: the model's start moved)."""
+        when ``result`` ends too early for them (residual clock: the model's start moved).
+
+        Residual clock: the model's first major extremum is put at the reference's t = 0,
+        then that time offset is refined by Gauss-Newton on the series misfit (a nuisance
+        parameter, profiled out: an extremum's time moves by ~sigma' / (A omega^2) with the
+        noise of the measured slope, a tenth of a millisecond for a camera, which would
+        otherwise dominate the misfit)."""
         reference = self.series.reference
         keep = reference.t_s <= window_s + 1e-9 * reference.dt_s
         t_ref = reference.t_s[keep]
+        y_spline, z_spline = CubicSpline(result.t_s, result.y_m), CubicSpline(result.t_s, result.z_m)
         shift = 0.0
         if reference.clock == "residual":
             shift, _ = residual_start_s(result.t_s, result.y_m, result.z_m)
+            if shift + t_ref[-1] > result.t_s[-1] - 4 * (result.t_s[1] - result.t_s[0]):
+                self.series_margin_s = max(self.series_margin_s, 2.0 * shift + 0.05)
+                return None
+            shift = self._align(y_spline, z_spline, shift, t_ref, reference.y_m[keep], reference.z_m[keep],
+                                limit=shift, end=result.t_s[-1])
         times = t_ref + shift
         if times[-1] > result.t_s[-1] - 1e-9 * reference.dt_s:
-            self.series_margin_s = max(self.series_margin_s, 2.0 * shift)
             return None
-        return t_ref, CubicSpline(result.t_s, result.y_m)(times), CubicSpline(result.t_s, result.z_m)(times)
+        return t_ref, y_spline(times), z_spline(times)
+
+    @staticmethod
+    def _align(y_spline, z_spline, shift: float, t_ref, y_ref, z_ref, *, limit: float, end: float) -> float:
+        """Time offset [s] minimising the misfit of the model splines to the reference
+        (Gauss-Newton from ``shift``, kept within ``[0, end - t_ref[-1]]`` and
+        ``|change| <= limit``)."""
+        start = shift
+        dy, dz = y_spline.derivative(), z_spline.derivative()
+        for _ in range(_ALIGN_ITERATIONS):
+            times = t_ref + shift
+            ry, rz = y_spline(times) - y_ref, z_spline(times) - z_ref
+            jy, jz = dy(times), dz(times)
+            step = -(jy @ ry + jz @ rz) / (jy @ jy + jz @ jz)
+            shift = float(np.clip(shift + step, max(0.0, start - limit), min(end - t_ref[-1], start + limit)))
+            if abs(step) < 1e-12:
+                break
+        return shift
 
     def residuals(self, values: Mapping[str, float], series_window_s: float | None = None) -> tuple[np.ndarray, VibrationResult]:
         """Scaled residuals (metrics first, then the series' y samples, then its z samples)."""

@@ -11,7 +11,9 @@ marker's pixel coordinates. Steps, each recorded in the result:
 3. **Rest position**: the mean over the first ``rest_s`` seconds (before the excitation;
    checked to be at rest: RMS deviation below 5 % of the swing).
 4. **Detrend**: ``linear`` subtracts the line through the mean of the first and of the
-   last ``rest_s`` seconds (a drifting camera); it needs the record to end at rest.
+   last ``rest_s`` seconds (a drifting camera); it needs the record to end at rest (the
+   last window's RMS deviation at most twice the first's, i.e. noise, plus 0.5 % of the
+   swing).
    ``offset`` subtracts the rest position only. ``auto`` (default): linear when the
    record ends at rest, else offset.
 5. **Low-pass**: zero-phase Butterworth (order 4) at ``lowpass_hz``; ``"auto"`` =
@@ -45,8 +47,11 @@ from cmrobot.errors import InputError, translate_fem_errors
 __all__ = ["DETRENDS", "MarkerTrack", "MeasuredResponse", "load_marker_csv", "measure_track", "scale_from_points"]
 
 DETRENDS = ("auto", "linear", "offset")
-#: The record is at rest where its RMS deviation stays below this fraction of the swing.
+#: The record starts at rest: RMS deviation of the first window below this fraction of the swing.
 REST_FRACTION = 0.05
+#: It ends at rest when the last window's RMS deviation is at most twice the first's (the
+#: noise) plus this fraction of the swing.
+END_REST_FRACTION = 0.005
 #: ``lowpass_hz="auto"``: this many times the record's dominant frequency.
 AUTO_CUTOFF_FACTOR = 5.0
 MIN_TRACK_SAMPLES = 16
@@ -107,14 +112,14 @@ def load_marker_csv(path, *, fps: float | None = None, time_column: str = "t_s",
         raise InputError(f"cannot read track {str(path)!r}: {exc.strerror}") from exc
     except (UnicodeDecodeError, csv.Error) as exc:
         raise InputError(f"track {str(path)!r} is not a CSV text file ({exc})") from exc
+    if fps is not None and not (np.isfinite(fps) and fps > 0):
+        raise InputError(f"fps = {fps!r} must be finite and > 0 (frames per second)")
     found = list(rows[0]) if rows else []
     clock = frame_column if fps is not None else time_column
     missing = [c for c in (clock, x_column, y_column) if c not in found]
     if missing:
         hint = ("give the frame index column and --fps" if fps is None and time_column in missing else "name the columns")
         raise InputError(f"track {str(path)!r} has no column {', '.join(repr(m) for m in missing)}; found {found}: {hint}")
-    if fps is not None and not (np.isfinite(fps) and fps > 0):
-        raise InputError(f"fps = {fps!r} must be finite and > 0 (frames per second)")
     if len(rows) < MIN_TRACK_SAMPLES:
         raise InputError(f"track {str(path)!r} has {len(rows)} samples; need at least {MIN_TRACK_SAMPLES}")
     clock_values = _column(rows, clock, path, found)
@@ -231,8 +236,8 @@ class MeasuredResponse:
                 "metrics": self.metrics_dict(), "warnings": list(self.warnings)}
 
 
-def _at_rest(x: np.ndarray, swing: float) -> bool:
-    return float(np.sqrt(np.mean((x - x.mean()) ** 2))) <= REST_FRACTION * swing
+def _rms_deviation(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((x - x.mean()) ** 2)))
 
 
 @translate_fem_errors
@@ -273,10 +278,11 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
     if swing == 0.0:
         raise InputError(f"track {track.source!r} never moves: no vibration to measure")
     for axis, x in world.items():
-        if not _at_rest(x[:n_rest], swing):
+        if _rms_deviation(x[:n_rest]) > REST_FRACTION * swing:
             raise InputError(f"the first {rest_s:g} s of the track are not at rest ({axis} moves by more than "
                              f"{REST_FRACTION:.0%} of the swing): give a shorter rest_s, before the excitation")
-    ends_at_rest = all(_at_rest(x[-n_rest:], swing) for x in world.values())
+    ends_at_rest = all(_rms_deviation(x[-n_rest:]) <= 2 * _rms_deviation(x[:n_rest]) + END_REST_FRACTION * swing
+                       for x in world.values())
     if detrend == "linear" and not ends_at_rest:
         raise InputError(f"detrend=linear needs the last {rest_s:g} s at rest too, and the record still vibrates there; "
                          "record longer or use detrend=offset")

@@ -6,8 +6,9 @@ when the load started or ended, so the start is defined from the displacement al
 same way for a measured track and for a simulated response: on the *dominant axis* (y or
 z, whichever reaches the larger ``max |x|``), the residual vibration starts at the **first
 major extremum**: the first local maximum of ``+x`` or of ``-x`` whose magnitude and
-prominence both reach half of that axis' ``max |x|``, its time refined by a parabola
-through the three samples around it. After a short pulse this is the first big swing;
+prominence both reach half of that axis' ``max |x|``, its time refined to the root of
+the derivative of a cubic spline through the seven samples around it (error ~ dt^4: a
+camera at 1-2 kHz then places it to microseconds, as a model sampled at 10 kHz). After a short pulse this is the first big swing;
 after a release from a static deflection (a plateau), the first swing to the other side
 (the plateau's noise has no prominence). For a simulated pulse of duration d it lies
 after the end of the load, by about a quarter period when d is short.
@@ -16,6 +17,7 @@ after the end of the load, by about a quarter period when d is short.
 from __future__ import annotations
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.signal import butter, find_peaks, sosfiltfilt
 
 from cmrobot.errors import InputError
@@ -99,7 +101,9 @@ def residual_start_s(t_s, y_m, z_m) -> tuple[float, str]:
                          f"max |{axis}| = {amax:.4g} m, in height and prominence): the record does not swing back; "
                          "record longer after the excitation")
     k = min(found)
-    a, b, c = x[k - 1], x[k], x[k + 1]
-    den = a - 2.0 * b + c
-    shift = 0.5 * (a - c) / den if den != 0.0 else 0.0
-    return float(t[k] + shift * (t[k + 1] - t[k])), axis
+    lo, hi = max(k - 3, 0), min(k + 4, x.size)
+    spline = CubicSpline(t[lo:hi], x[lo:hi])
+    roots = [r for r in spline.derivative().roots(extrapolate=False) if t[k - 1] <= r <= t[k + 1]]
+    if not roots:
+        return float(t[k]), axis
+    return float(max(roots, key=lambda r: abs(float(spline(r))))), axis
