@@ -26,3 +26,42 @@ def test_quick_tour():
     expected = composite_inertia(robot, theta_rad=np.radians([0, 10, 40, 0]), host=True)
     np.testing.assert_allclose(numbers["Jx_kgm2"], expected.Jx_kgm2, rtol=1e-10)
     assert numbers["A13_m"][1] > 0.5 and 1.0 < numbers["first_frequency_hz"] < 200.0 and numbers["max_z_mm"] > 0.0
+
+
+def test_calibrate_table6():
+    """The Table-6 procedure: what two amplitudes determine, and one-parameter calibrations
+    whose numbers are recomputed here independently of the calibration."""
+    from cmrobot.dynamics.vibration import simulate_vibration
+
+    example = load_example("calibrate_table6")
+    numbers = example.run(candidates=("fIy", "reducer_stiffness_nm_per_rad"), compare_configs=("A", "D"))
+    paper = numbers["identifiability"]["paper_set"]
+    assert paper["no_effect"] == ["fIz", "fJ"] and set(paper["undetermined"]) == {"fIy", "fIz", "fA", "fJ"}
+    assert set(numbers["identifiability"]["amplitude_set"]["undetermined"]) == set(example.CANDIDATES)
+    robot = cmrobot.load("D")
+    pose = robot.solve(np.radians(example.HOST_DEG), host=True)
+    y_mm, z_mm = example.TABLE6_MM["experiment"]
+    for name, keyword in (("fIy", "factors"), ("reducer_stiffness_nm_per_rad", "reducer_stiffness_nm_per_rad")):
+        s = numbers["single"][name]
+        value = {name: s["value"]} if keyword == "factors" else s["value"]
+        check = simulate_vibration(robot, pose, dt_s=1e-4, t_end_s=1.0, **{keyword: value})  # the calibration's grid
+        # the same samples (modal-exact is causal: a longer record leaves them unchanged)
+        np.testing.assert_allclose([1e3 * check.metrics["y"].max_amplitude_m, 1e3 * check.metrics["z"].max_amplitude_m],
+                                   [s["max_y_mm"], s["max_z_mm"]], rtol=1e-10)
+        np.testing.assert_allclose([s["misses"]["max_y"], s["misses"]["max_z"]],
+                                   [(s["max_y_mm"] - y_mm) / example.UNCERTAINTY_MM, (s["max_z_mm"] - z_mm) / example.UNCERTAINTY_MM],
+                                   rtol=1e-12)
+        assert s["converged"] and not s["poor_fit"]  # both meet both amplitudes within 2 uncertainties
+        # softer: the calibrated D vibrates slower than the uncalibrated one, and D still faster than A
+        applied = numbers["applied"][name]
+        assert applied["D"]["period_z_s"] > numbers["uncalibrated"]["D"]["period_z_s"]
+        assert applied["D"]["first_frequency_hz"] > applied["A"]["first_frequency_hz"]
+    # two calibrations equally good on D disagree on A: the amplitudes cannot tell them apart
+    a_fiy, a_k = numbers["applied"]["fIy"]["A"]["max_z_mm"], numbers["applied"]["reducer_stiffness_nm_per_rad"]["A"]["max_z_mm"]
+    assert abs(a_fiy - a_k) > 0.2 * a_fiy
+    # the Y/Z ratio is set by the pose: it moves by < 20 % over the factors, by > 10 x over the workspace
+    lo, hi = numbers["yz_ratio_over_factors"]
+    assert hi / lo < 1.2
+    lo, hi = numbers["yz_ratio_over_poses"]
+    assert hi / lo > 10
+    assert "| fIy |" in example.report(numbers)

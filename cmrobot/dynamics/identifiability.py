@@ -93,9 +93,12 @@ class Identifiability:
             lines.append(f"{rows} target value(s) cannot determine {len(self.names)} parameters: at most {rows} combination(s)")
         for trade in self.trade_offs:
             combo = " ".join(f"{v:+.2f} ln {n}" for n, v in trade["direction"].items())
-            std = "any amount" if not np.isfinite(trade["std"]) else f"{trade['std']:.3g}"
-            lines.append(f"trade-off: along {combo} the targets change by one uncertainty only after moving {std} "
-                         "(in ln p): only the orthogonal combinations are determined")
+            if np.isfinite(trade["std"]):
+                lines.append(f"trade-off: a change of {trade['std']:.3g} along {combo} moves the targets by one uncertainty "
+                             "only: just the orthogonal combinations are determined")
+            else:
+                lines.append(f"trade-off: along {combo} the targets do not change (a null direction): "
+                             "just the orthogonal combinations are determined")
         for name, std in zip(self.names, self.relative_std):
             if name in self.undetermined and name not in self.no_effect:
                 lines.append(f"{name} is undetermined: 1-sigma relative uncertainty "
