@@ -68,9 +68,12 @@ DEFAULT_MAX_MISS = 2.0
 #: Wanted time step [s] when no reference asks for a finer one: the sampled max |x| is
 #: then within (omega dt)^2 / 8 = 1.4e-5 of the true peak at 17 Hz.
 DEFAULT_DT_S = 1e-4
-#: Finite-difference step of least_squares' Jacobian, in ln p (the model is smooth to
-#: ~1e-13 relative, so the derivative is good to ~1e-7).
-_DIFF_STEP = 1e-6
+#: Finite-difference step of least_squares' Jacobian, in ln p. The response is smooth,
+#: but the eigen-solution leaves noise of ~1e-9 of it (a 1e-14 change of fIy moves a 2 s
+#: series by that much): a step of 1e-6 lets that noise corrupt the weakest direction of
+#: the Jacobian (the damping pair, 1/2000 of the largest singular value) and the fit stalls
+#: 1e-5 from the truth; 1e-4 keeps noise / step at 1e-5 for a truncation error of ~1e-4.
+_DIFF_STEP = 1e-4
 #: Tolerances (ftol = xtol = gtol) of the early stages, which only bring the start nearer,
 #: and of the last one; iterations allowed to an early stage (the last: 100).
 _LOOSE, _TIGHT = 1e-4, 1e-10
@@ -431,7 +434,10 @@ def _run(model: CalibrationModel, probe, seconds, bounds, sobol, seed, max_miss,
                 fit = least_squares(fun, x, bounds=(lo, hi), method="trf", diff_step=_DIFF_STEP, x_scale=1.0,
                                     ftol=tol, xtol=tol, gtol=tol, max_nfev=100 if tol == _TIGHT else _STAGE_ITERATIONS)
             except BudgetExhausted as exc:
-                x, status = best["x"], f"{exc} (in fit stage {k + 1} of {len(steps)}: {label})"
+                spent = (f"the budget of {cap_evaluations} simulations" if exc.args[0] == "evaluations"
+                         else f"the time budget of {cap_time:g} s")
+                x, status = best["x"], (f"{spent} is spent ({model.evaluations} simulations, {reserved} more kept for the "
+                                        f"final sensitivity) in fit stage {k + 1} of {len(steps)}: {label}")
                 break
             x = fit.x
             if k < len(steps) - 1:
@@ -466,6 +472,14 @@ def _run(model: CalibrationModel, probe, seconds, bounds, sobol, seed, max_miss,
 
 def _warnings(model: CalibrationModel, values, limits, response) -> list[str]:
     out = []
+    if model.series is not None and model.series.reference.clock == "residual":
+        reference = model.series.reference
+        start, axis = residual_start_s(response.t_s, response.y_m, response.z_m)
+        ours = float(np.interp(start, response.t_s, response.z_m if axis == "z" else response.y_m))
+        theirs = float((reference.z_m if axis == "z" else reference.y_m)[0])
+        if ours * theirs < 0:
+            out.append(f"the reference's first major extremum ({axis}) has the opposite sign of the model's: check the "
+                       "measurement's axes (cmrobot measure --image-axes) and the load's direction")
     for name, (lo, hi) in limits.items():
         if values[name] <= lo * (1 + 1e-6) or values[name] >= hi * (1 - 1e-6):
             side = "lower" if values[name] <= lo * (1 + 1e-6) else "upper"

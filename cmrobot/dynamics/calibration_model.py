@@ -90,7 +90,8 @@ _ALIGN_ITERATIONS = 8
 
 
 class BudgetExhausted(Exception):
-    """Raised inside an evaluation when the evaluation or time budget is spent (internal)."""
+    """Raised inside an evaluation when the budget is spent (internal); its argument says
+    which: ``"evaluations"`` or ``"time"``."""
 
 
 class CalibrationModel:
@@ -146,10 +147,9 @@ class CalibrationModel:
     def simulate(self, values: Mapping[str, float], t_end_s: float) -> VibrationResult:
         """One response of A13 over ``[0, t_end_s]`` (counts against the budget)."""
         if self.evaluations >= self.max_evaluations:
-            raise BudgetExhausted(f"the evaluation budget ({self.max_evaluations} simulations) is spent")
-        elapsed = time.perf_counter() - self.started
-        if elapsed > self.max_time_s:
-            raise BudgetExhausted(f"the time budget ({self.max_time_s:g} s) is spent after {self.evaluations} simulations")
+            raise BudgetExhausted("evaluations")
+        if time.perf_counter() - self.started > self.max_time_s:
+            raise BudgetExhausted("time")
         excitation = replace(self.excitation, duration_s=values["pulse_s"]) if self.pulse else self.excitation
         damping = fem.RayleighDamping(values["alpha_per_s"], values["beta_s"])
         dt = self.dt_s(values)

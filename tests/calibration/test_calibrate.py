@@ -141,7 +141,7 @@ def test_budget_is_bounded_up_front_and_reported(posed):
         calibrate(robot, pose, targets=targets, free=("fIy", "fA"), max_evaluations=12, progress=False)
     result = calibrate(robot, pose, targets=[parse_metric_target("max_y=0.3mm+-3%"), *targets], free=("fIy", "fA"),
                        max_evaluations=16, progress=False)
-    assert not result.converged and "evaluation budget" in result.status and result.evaluations == 16
+    assert not result.converged and "the budget of 16 simulations is spent" in result.status and result.evaluations == 16
     assert any(p.startswith("not converged") for p in result.problems)
 
 
