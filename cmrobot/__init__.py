@@ -43,6 +43,7 @@ _LAZY = {
     "resolve_params": "cmrobot.rigid",
     "CMRobotError": "cmrobot.errors",
     "ClosureError": "cmrobot.errors",
+    "IdentifiabilityError": "cmrobot.errors",
     "InputError": "cmrobot.errors",
     "KinematicsError": "cmrobot.errors",
     "MechanismError": "cmrobot.errors",

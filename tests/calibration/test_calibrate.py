@@ -67,6 +67,10 @@ def test_freeing_one_factor_keeps_the_default_damping(posed):
     assert result.values["reducer_stiffness_nm_per_rad"] == robot.params["reducer_stiffness_nm_per_rad"]
     np.testing.assert_allclose(result.values["fIy"], 0.6, rtol=RECOVERY_RTOL)
     assert result.converged and not result.poor_fit
+    # a Sobol start (8 points in ln fIy) reaches the same optimum, its points counted
+    sobol = calibrate(robot, pose, targets=targets, free=("fIy",), window_s=0.5, sobol=8, seed=3, progress=False)
+    np.testing.assert_allclose(sobol.values["fIy"], 0.6, rtol=RECOVERY_RTOL)
+    assert sobol.settings["sobol"] == 8 and sobol.evaluations >= 8 + 1 + 2 + 3
 
 
 def test_pulse_duration_and_a_factor_from_metrics(posed):

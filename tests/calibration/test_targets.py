@@ -94,3 +94,19 @@ def test_bad_reference_csv(tmp_path):
         _reference(clock="camera")
     with pytest.raises(InputError, match="at least 8"):
         _reference(n=5)
+
+
+def test_lowpassed_reference_keeps_the_band_and_drops_the_noise():
+    rng = np.random.default_rng(4)
+    t = 1e-3 * np.arange(2000)
+    clean = 1e-3 * np.sin(2 * np.pi * 5 * t)
+    noisy = Reference(t, clean + 1e-5 * rng.standard_normal(t.size), clean.copy())
+    filtered = noisy.lowpassed(50.0)
+    inner = slice(200, 1800)  # away from the ends
+    # 5 Hz passes with |H|^2 = 1 / (1 + (5/50)^8); the white noise keeps sqrt(2 * 0.96 * 50 / 1000) of its RMS
+    np.testing.assert_allclose(filtered.z_m[inner], clean[inner] / (1 + 0.1**8), atol=1e-12)
+    residual = np.std(filtered.y_m[inner] - clean[inner])
+    # 30 %: the RMS of ~160 independent samples (1600 at 1 kHz, 100 Hz of noise band) scatters by 6 %: 5 sigma
+    assert residual < 1e-5 * np.sqrt(2 * 0.96 * 50 / 1000) * 1.3
+    with pytest.raises(InputError, match="Nyquist"):
+        noisy.lowpassed(600.0)
