@@ -9,7 +9,7 @@ import argparse
 import os
 import sys
 
-from cmrobot.cli import dynamics, inertia, reproduce, rigid, serve
+from cmrobot.cli import calibrate, dynamics, inertia, reproduce, rigid, serve
 from cmrobot.errors import CMRobotError
 from cmrobot.io import check_output_dir, check_output_file
 
@@ -45,6 +45,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     dynamics.add_commands(sub, CONVENTIONS)
     reproduce.add_commands(sub, CONVENTIONS)
     serve.add_commands(sub, CONVENTIONS)
+    calibrate.add_commands(sub, CONVENTIONS)
     return parser
 
 
