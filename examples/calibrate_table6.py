@@ -16,11 +16,13 @@ Steps (run ``python examples/calibrate_table6.py``; tests import :func:`run`):
    four parameters that set the amplitudes (fIy, fA, reducer stiffness, pulse duration).
 2. One free parameter at a time (the others at their defaults), each a well-posed
    calibration: how far each gets, and whether it meets both targets.
-3. Each one-parameter calibration that meets both targets applied to A-C: amplitudes,
-   periods and attenuation of A-D (two calibrations equally good on D need not predict
-   A-C alike: that is what "undetermined" means in practice).
+3. Each one-parameter calibration that converged applied to A-C (the paper's procedure),
+   flagged when it misses a target by more than two uncertainties: amplitudes, periods and
+   attenuation of A-D (two calibrations that fit D alike need not predict A-C alike: that
+   is what "undetermined" means in practice).
 4. The paper's own factors on our D, and the Y/Z ratio over the factors and the poses:
-   the ratio is set by the pose, which is why two amplitudes determine one combination.
+   the ratio moves far more with the pose than with the factors, which is why two
+   amplitudes at one pose determine little more than one combination.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ import numpy as np
 import cmrobot
 from cmrobot.dynamics.calibrate import calibrate, identifiability_at
 from cmrobot.dynamics.targets import MetricTarget
-from cmrobot.dynamics.vibration import simulate_vibration
+from cmrobot.dynamics.vibration import Excitation, simulate_vibration
 
 #: Table 6, max |Y| and max |Z| of A13 for configuration D [mm].
 TABLE6_MM = {"simulation": (0.496, 1.370), "theory": (0.451, 1.198), "experiment": (0.553, 1.664)}
@@ -76,14 +78,16 @@ def run(*, candidates=CANDIDATES, compare_configs=("A", "B", "C", "D"), progress
                         "converged": result.converged, "poor_fit": result.poor_fit, "warnings": list(result.warnings),
                         "evaluations": result.evaluations, "elapsed_s": result.elapsed_s}
     out["single"] = single
-    # 3. every calibration that meets both targets, applied to A-D
+    # 3. every calibration that converged, applied to A-D (poor fits flagged in the report)
     out["uncalibrated"] = {c: _metrics(simulate_vibration(robots[c], poses[c], dt_s=2e-4, t_end_s=8.0)) for c in compare_configs}
     out["applied"] = {}
     for name, s in single.items():
-        if s["poor_fit"] or not s["converged"]:
+        if not s["converged"]:
             continue
         if name == "reducer_stiffness_nm_per_rad":
             keyword = {"reducer_stiffness_nm_per_rad": s["value"]}
+        elif name == "pulse_s":
+            keyword = {"excitation": Excitation(duration_s=s["value"])}
         else:
             keyword = {"factors": {name: s["value"]}}
         out["applied"][name] = {c: _metrics(simulate_vibration(robots[c], poses[c], dt_s=2e-4, t_end_s=8.0, **keyword))
@@ -126,7 +130,9 @@ def report(numbers: dict) -> str:
         lines.append(f"| {name} | {s['value']:.4g} (from {s['start']:.4g}) | {s['max_y_mm']:.3f} | {s['max_z_mm']:.3f} | {misses} | "
                      f"{100 * s['relative_std']:.2g} % | {verdict} |")
     for name, applied in numbers["applied"].items():
-        lines += ["", f"{name} = {numbers['single'][name]['value']:.4g} applied to every configuration (uncalibrated in brackets):", "",
+        fit = "a poor fit on D" if numbers["single"][name]["poor_fit"] else "meets both targets on D"
+        lines += ["", f"{name} = {numbers['single'][name]['value']:.4g} ({fit}) applied to every configuration "
+                  "(uncalibrated in brackets):", "",
                   "| config | max \\|Y\\| [mm] | max \\|Z\\| [mm] | Z period [s] | Z attenuation [s] | first natural frequency [Hz] |", "|---|---:|---:|---:|---:|---:|"]
         for c, m in applied.items():
             u = numbers["uncalibrated"][c]

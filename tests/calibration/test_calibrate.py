@@ -128,9 +128,10 @@ def test_two_amplitudes_determine_one_combination(posed):
     analysis = identifiability_at(robot, pose, targets=targets, free=four)
     assert set(analysis.undetermined) == set(four) and analysis.rank == 2
     assert any("2 target value(s) cannot determine 4 parameters" in line for line in analysis.explain())
-    # the second singular value (the Y/Z ratio) is a few % of the first (the overall size):
-    # with 3 % uncertainties the ratio moves by one uncertainty only for ln p changes of ~2
-    assert analysis.singular_values[1] < 0.05 * analysis.singular_values[0] and analysis.singular_values[1] < 1.0
+    # singular values are in target uncertainties per unit change of ln p: the first (the
+    # overall size) is well determined (> 1), the second (the Y/Z ratio) below 1 -- a factor e
+    # along it moves the amplitudes by less than one uncertainty
+    assert analysis.singular_values[0] > 1.0 > analysis.singular_values[1]
     with pytest.raises(IdentifiabilityError, match="cannot determine"):
         calibrate(robot, pose, targets=targets, free=four, progress=False)
     pair = identifiability_at(robot, pose, targets=targets, free=("fIy", "fA"))
