@@ -39,6 +39,8 @@ Typical use::
 """
 
 from .damping import RayleighDamping, rayleigh_ratio
+from .geometry import FrameGeometry
+from .reassembly import FrameAssembler
 from .elements import (
     FORMULATIONS,
     BeamProperties,
@@ -92,6 +94,8 @@ __all__ = [
     "FEMInputError",
     "FORMULATIONS",
     "Frame",
+    "FrameAssembler",
+    "FrameGeometry",
     "HalfSinePulse",
     "Hinge",
     "METHODS",

@@ -30,7 +30,7 @@ from .system import DENSE_CHECK_LIMIT, AssembledSystem
 if TYPE_CHECKING:  # pragma: no cover
     from .model import Frame
 
-__all__ = ["assemble_frame", "constraint_transformation"]
+__all__ = ["ConstraintPattern", "assemble_frame", "constraint_transformation"]
 
 
 def assemble_frame(
@@ -122,66 +122,112 @@ def constraint_transformation(frame: Frame):
         ``u_full = T q``, a label per reduced DOF, ``{hinge: reduced index of φ}``
         and ``[(reduced index, k_rot in N·m/rad)]``.
     """
-    n = len(frame.nodes)
-    supports = {nd: {dof_code(d) for d in dofs} for nd, dofs in frame.supports.items()}
-    slave_of = {h.slave: h for h in frame.hinges}
-    for nd in slave_of:
-        if nd in supports:
-            raise FEMInputError(
-                f"node {nd} is the slave of {slave_of[nd].label()} and cannot carry supports; "
-                f"fix the master node {slave_of[nd].master} instead."
-            )
-    labels: list[str] = []
-    colmap: dict[tuple[int, int], int] = {}
-    for nd in range(n):
-        if nd in slave_of:
-            continue
-        fixed = supports.get(nd, set())
-        for d in range(6):
-            if d not in fixed:
-                colmap[(nd, d)] = len(labels)
-                labels.append(f"{frame.nodes[nd].label()} {DOF_NAMES[d]}")
-    hinge_cols: dict[int, int] = {}
-    springs: list[tuple[int, float]] = []
-    for h in frame.hinges:
-        if not h.locked:
-            hinge_cols[h.index] = len(labels)
-            labels.append(f"{h.label()} phi about {np.round(h.axis, 6).tolist()}")
-            if h.stiffness_nm_per_rad > 0.0:
-                springs.append((len(labels) - 1, h.stiffness_nm_per_rad))
-    # rows of T as dicts {col: coef}
-    trows: dict[int, dict[int, float]] = {}
-    for nd in range(n):
-        if nd in slave_of:
-            continue
-        for d in range(6):
-            trows[6 * nd + d] = {colmap[(nd, d)]: 1.0} if (nd, d) in colmap else {}
-    pending = dict(slave_of)
-    while pending:
-        progressed = False
-        for s, h in list(pending.items()):
-            if h.master in pending:
+    pattern = ConstraintPattern.of(frame)
+    axes = np.array([h.axis for h in frame.hinges]).reshape(-1, 3)
+    values = pattern.values(axes)
+    keep = values != 0.0  # a zero axis component adds no coupling
+    T = sp.csr_matrix((values[keep], (pattern.rows[keep], pattern.cols[keep])), shape=(6 * len(frame.nodes), pattern.n_dof))
+    return T, pattern.labels(frame, axes), dict(pattern.hinge_cols), list(pattern.springs)
+
+
+class ConstraintPattern:
+    """Which entries of the master–slave transformation T are non-zero and where their
+    values come from: every entry is 1 (a node DOF) or one component of a hinge axis, so
+    T of the same frame with other hinge axes is ``values(axes)`` on a fixed pattern.
+
+    Attributes:
+        rows, cols: Positions of the entries in T (6n × n_dof).
+        source: Per entry, 0 for the value 1, or ``1 + 3 h + r`` for component r of hinge h's axis.
+        n_dof: Number of reduced DOFs.
+        hinge_cols: ``{hinge: reduced index of φ}``.
+        springs: ``[(reduced index, k_rot in N·m/rad)]``.
+    """
+
+    def __init__(self, rows, cols, source, n_dof, node_labels, hinge_cols, springs):
+        self.rows, self.cols, self.source = rows, cols, source
+        self.n_dof = n_dof
+        self._node_labels = node_labels
+        self.hinge_cols = hinge_cols
+        self.springs = springs
+
+    def values(self, axes: np.ndarray) -> np.ndarray:
+        """Entry values of T for hinge axes ``axes`` (n_hinges × 3, unit)."""
+        return np.concatenate([[1.0], np.asarray(axes, float).ravel()])[self.source]
+
+    def labels(self, frame: Frame, axes: np.ndarray) -> list[str]:
+        """A label per reduced DOF (hinge DOFs name their axis)."""
+        labels = list(self._node_labels)
+        for h in frame.hinges:
+            if h.index in self.hinge_cols:
+                labels[self.hinge_cols[h.index]] = f"{h.label()} phi about {np.round(axes[h.index], 6).tolist()}"
+        return labels
+
+    @classmethod
+    def of(cls, frame: Frame) -> "ConstraintPattern":
+        """The pattern of ``frame``'s supports and hinges.
+
+        Raises:
+            FEMInputError: A slave node carries supports, or the hinges' master/slave
+                relations form a loop.
+        """
+        n = len(frame.nodes)
+        supports = {nd: {dof_code(d) for d in dofs} for nd, dofs in frame.supports.items()}
+        slave_of = {h.slave: h for h in frame.hinges}
+        for nd in slave_of:
+            if nd in supports:
+                raise FEMInputError(
+                    f"node {nd} is the slave of {slave_of[nd].label()} and cannot carry supports; "
+                    f"fix the master node {slave_of[nd].master} instead."
+                )
+        labels: list[str] = []
+        colmap: dict[tuple[int, int], int] = {}
+        for nd in range(n):
+            if nd in slave_of:
+                continue
+            fixed = supports.get(nd, set())
+            for d in range(6):
+                if d not in fixed:
+                    colmap[(nd, d)] = len(labels)
+                    labels.append(f"{frame.nodes[nd].label()} {DOF_NAMES[d]}")
+        hinge_cols: dict[int, int] = {}
+        springs: list[tuple[int, float]] = []
+        for h in frame.hinges:
+            if not h.locked:
+                hinge_cols[h.index] = len(labels)
+                labels.append("")  # named with its axis by labels()
+                if h.stiffness_nm_per_rad > 0.0:
+                    springs.append((len(labels) - 1, h.stiffness_nm_per_rad))
+        # rows of T as dicts {col: source}
+        trows: dict[int, dict[int, int]] = {}
+        for nd in range(n):
+            if nd in slave_of:
                 continue
             for d in range(6):
-                trows[6 * s + d] = dict(trows[6 * h.master + d])
-            if h.index in hinge_cols:
-                c = hinge_cols[h.index]
-                for r in range(3):
-                    if h.axis[r] != 0.0:
-                        row = trows[6 * s + 3 + r]
-                        row[c] = row.get(c, 0.0) + float(h.axis[r])
-            del pending[s]
-            progressed = True
-        if not progressed:
-            raise FEMInputError(
-                f"hinges form a closed loop of master/slave relations among nodes {sorted(pending)}; "
-                "break the loop."
-            )
-    ri, ci, vi = [], [], []
-    for r, row in trows.items():
-        for c, v in row.items():
-            ri.append(r)
-            ci.append(c)
-            vi.append(v)
-    T = sp.csr_matrix((vi, (ri, ci)), shape=(6 * n, len(labels)))
-    return T, labels, hinge_cols, springs
+                trows[6 * nd + d] = {colmap[(nd, d)]: 0} if (nd, d) in colmap else {}
+        pending = dict(slave_of)
+        while pending:
+            progressed = False
+            for s, h in list(pending.items()):
+                if h.master in pending:
+                    continue
+                for d in range(6):
+                    trows[6 * s + d] = dict(trows[6 * h.master + d])
+                if h.index in hinge_cols:
+                    c = hinge_cols[h.index]
+                    for r in range(3):  # the master's rows cannot hold this hinge's own column
+                        trows[6 * s + 3 + r][c] = 1 + 3 * h.index + r
+                del pending[s]
+                progressed = True
+            if not progressed:
+                raise FEMInputError(
+                    f"hinges form a closed loop of master/slave relations among nodes {sorted(pending)}; "
+                    "break the loop."
+                )
+        ri, ci, si = [], [], []
+        for r, row in trows.items():
+            for c, v in row.items():
+                ri.append(r)
+                ci.append(c)
+                si.append(v)
+        return cls(np.array(ri, dtype=np.int64), np.array(ci, dtype=np.int64), np.array(si, dtype=np.int64),
+                   len(labels), labels, hinge_cols, springs)

@@ -18,6 +18,7 @@ from .elements import FORMULATIONS, TORSIONAL_INERTIA_OPTIONS, BeamProperties
 from .entities import DOF_NAMES, Element, Hinge, Member, NodalMass, Node, dof_code
 from .entities import readonly as _readonly
 from .errors import FEMInputError
+from .geometry import FrameGeometry, check_geometry
 from .material import Material
 from .orientation import paper_rotation, reference_vector_rotation
 from .sections import Section
@@ -397,6 +398,40 @@ class Frame:
             f._hinges.append(
                 Hinge(h.index, h.master, h.slave, _readonly(R @ h.axis), h.stiffness_nm_per_rad, h.locked, h.name)
             )
+        f._supports = {n: set(s) for n, s in self._supports.items()}
+        return f
+
+    def geometry(self) -> FrameGeometry:
+        """The frame's current :class:`~fem.geometry.FrameGeometry` (copies, SI units)."""
+        return FrameGeometry(
+            node_xyz_m=np.array([n.xyz_m for n in self._nodes]).reshape(-1, 3),
+            element_rotations=np.array([e.rotation for e in self._elements]).reshape(-1, 3, 3),
+            hinge_axes=np.array([h.axis for h in self._hinges]).reshape(-1, 3),
+            mass_inertias_kgm2=np.array([m.inertia_kgm2 for m in self._masses]).reshape(-1, 3, 3),
+            mass_offsets_m=np.array([m.offset_m for m in self._masses]).reshape(-1, 3),
+        )
+
+    def with_geometry(self, geometry: FrameGeometry) -> "Frame":
+        """Copy of the frame with another geometry: the same nodes, elements (sections,
+        formulations), masses, hinges (springs, locks) and supports, placed and turned as
+        ``geometry`` says (element lengths follow the nodes).
+
+        Raises:
+            FEMInputError: If ``geometry`` does not fit the frame (see
+                :func:`fem.geometry.check_geometry`).
+        """
+        g, lengths = check_geometry(self, geometry)
+        f = Frame()
+        f._nodes = [Node(n.index, _readonly(g.node_xyz_m[n.index]), n.name) for n in self._nodes]
+        f._elements = [
+            Element(e.index, e.node_i, e.node_j, e.properties, e.formulation, _readonly(g.element_rotations[e.index]),
+                    float(lengths[e.index]), e.rotary_inertia, e.torsional_inertia, e.name)
+            for e in self._elements
+        ]
+        f._masses = [NodalMass(m.node, m.mass_kg, _readonly(g.mass_inertias_kgm2[k]), m.name, _readonly(g.mass_offsets_m[k]))
+                     for k, m in enumerate(self._masses)]
+        f._hinges = [Hinge(h.index, h.master, h.slave, _readonly(g.hinge_axes[h.index]), h.stiffness_nm_per_rad, h.locked, h.name)
+                     for h in self._hinges]
         f._supports = {n: set(s) for n, s in self._supports.items()}
         return f
 

@@ -7,7 +7,8 @@
      args: config (A|B|C|D), params (path of a YAML parameter file, see
      urdf/params/default.yaml; cmrobot.rigid.params resolves the derived "null" entries).
      The <cmrobot> element declares the actuated joints theta1..theta4, the loop cuts
-     (pairs of frames + type), the joint couplings and the host-angle map. -->
+     (pairs of frames + type), the joint couplings, the host-angle map and the beam model
+     of the flexible layer (members, clamp, lumped bodies, end point). -->
 <robot name="cm_robot" xmlns:xacro="http://www.ros.org/wiki/xacro">
   <xacro:arg name="config" default="A"/>
   <xacro:arg name="params" default=""/>
@@ -235,6 +236,50 @@
         <term joint="J_wrist" coefficient="${p['d_bevel_ratio']}"/>
       </closure>
     </xacro:if>
+
+    <!-- the beam model of the flexible layer (cmrobot.bridge): clamped at the yaw bearing A1
+         (the pedestal and motor 1 below it are the rigid base); each member runs from its
+         link's frame along the link's +y to its end frame, section <section>_b_m/_h_m/_wall_m,
+         split into that many elements (D: 58, the paper's ~60); motors, reducers and the
+         gripper are rigid bodies on the node at their frame; A13 is excited and observed -->
+    <beam clamp="A1" end_point="A13">
+      <member link="column" section="column" elements="3" end="shoulder_bracket"/>
+      <member link="shoulder_bracket" section="crank" elements="1" end="A2"/>
+      <member link="shoulder_lug" section="crank" elements="1" end="A3"/>
+      <member link="big_arm" section="big_arm" elements="5" end="A4"/>
+      <member link="forearm" section="forearm" elements="6" end="A12"/>
+      <member link="lev_rod1" section="rod" elements="5" end="A7"/>
+      <member link="elbow_plate" section="crank" elements="1" end="A10"/>
+      <member link="lev_rod2" section="rod" elements="6" end="A11__lev_rod2"/>
+      <member link="end_member" section="end_member" elements="2" end="A13"/>
+      <member link="end_lug" section="crank" elements="1" end="A11"/>
+      <lumped link="gripper_plate" at="A13"/>
+      <xacro:if value="${withB}">
+        <member link="b_crank" section="crank" elements="1" end="B1"/>
+        <member link="b_rod" section="rod" elements="5" end="B3__b_rod"/>
+        <member link="b_lever" section="crank" elements="1" end="B3"/>
+        <lumped link="motor3" at="B2"/>
+      </xacro:if>
+      <xacro:unless value="${withB}"><lumped link="motor3" at="A4"/></xacro:unless>
+      <xacro:if value="${withC}">
+        <member link="c_tail" section="crank" elements="1" end="A5"/>
+        <member link="c_bracket" section="crank" elements="1" end="C1"/>
+        <member link="c_crank" section="crank" elements="1" end="C2"/>
+        <member link="c_rod" section="rod" elements="2" end="A5__c_rod"/>
+        <lumped link="motor2" at="C1"/>
+      </xacro:if>
+      <xacro:unless value="${withC}"><lumped link="motor2" at="A2"/></xacro:unless>
+      <xacro:if value="${withD}">
+        <member link="d_crank1" section="crank" elements="1" end="D2"/>
+        <member link="d_rod1" section="rod" elements="5" end="D3__d_rod1"/>
+        <member link="d_idler" section="crank" elements="1" end="D3"/>
+        <member link="d_idler_arm2" section="crank" elements="1" end="H"/>
+        <member link="d_rod2" section="rod" elements="6" end="D4__d_rod2"/>
+        <member link="d_crank3" section="crank" elements="1" end="D4"/>
+        <lumped link="motor4" at="D1"/>
+      </xacro:if>
+      <xacro:unless value="${withD}"><lumped link="motor4" at="A13"/></xacro:unless>
+    </beam>
 
     <!-- motor angles = host_map @ host angles (thetaA1..thetaA4), rad per rad -->
     <xacro:if value="${withD}"><host_map rows="1 0 0 0; 0 1 0 0; 0 1 1 0; 0 0 0 ${1/p['d_bevel_ratio']}"/></xacro:if>

@@ -9,11 +9,24 @@ They are declared in a ``<cmrobot>`` element of the model file (ignored by URDF 
         <term joint="J_gripper" coefficient="1"/> ...
       </closure>
       <host_map rows="1 0 0 0; 0 1 0 0; 0 1 1 0; 0 0 0 0.5"/>
+      <beam clamp="A1" end_point="A13">
+        <member link="big_arm" section="big_arm" elements="5" end="A4"/> ...
+        <lumped link="motor3" at="B2"/> ...
+      </beam>
     </cmrobot>
 
 * ``point``: the origins of ``frame1`` and ``frame2`` (on two bodies of the tree) coincide
   (three equations, world frame) -- a revolute pair that was cut to make the tree;
-* ``joint_coupling``: ``sum(coefficient * q[joint]) = offset`` [rad] -- gears.
+* ``joint_coupling``: ``sum(coefficient * q[joint]) = offset`` [rad] -- gears;
+* ``beam``: the beam model of the flexible layer (:mod:`cmrobot.bridge`). ``clamp``: the
+  frame where the structure is clamped (the body carrying it and every body after it in
+  the tree are modelled; the bodies before it are the rigid base). A ``member`` is a
+  Timoshenko beam from the origin of its link's frame to the frame ``end`` (on the same
+  body, along the link's +y), split into ``elements`` elements, whose box section is
+  read from the parameters ``<section>_b_m``, ``<section>_h_m``, ``<section>_wall_m``.
+  A ``lumped`` body is a rigid body (its mass and rotary inertia as Pinocchio keeps them)
+  on the beam node at the frame ``at``; ``end_point`` is the frame of the excitation and
+  output node.
 """
 
 from __future__ import annotations
@@ -25,7 +38,7 @@ import numpy as np
 
 from cmrobot.errors import ModelError
 
-__all__ = ["Actuator", "ClosureSpec", "ModelSpec", "parse_model_spec"]
+__all__ = ["Actuator", "BeamSpec", "ClosureSpec", "LumpedSpec", "MemberSpec", "ModelSpec", "parse_model_spec"]
 
 CLOSURE_TYPES = ("point", "joint_coupling")
 
@@ -74,13 +87,54 @@ class Actuator:
 
 
 @dataclass(frozen=True)
+class MemberSpec:
+    """A beam member of the flexible model.
+
+    Attributes:
+        link: The link whose frame the member starts at (its section axes: width along the
+            link's x, height along its z).
+        section: Parameter prefix of its box section: ``<section>_b_m``, ``_h_m``, ``_wall_m``.
+        elements: Number of beam elements it is split into (>= 1).
+        end: Frame (on the same body) where the member ends.
+    """
+
+    link: str
+    section: str
+    elements: int
+    end: str
+
+
+@dataclass(frozen=True)
+class LumpedSpec:
+    """A rigid body of the flexible model carried by the beam node at frame ``at``."""
+
+    link: str
+    at: str
+
+
+@dataclass(frozen=True)
+class BeamSpec:
+    """The beam model declared in ``<beam>``: clamp frame, end point, members, lumped bodies."""
+
+    clamp: str
+    end_point: str
+    members: tuple[MemberSpec, ...]
+    lumped: tuple[LumpedSpec, ...]
+
+    def member(self, link: str) -> MemberSpec | None:
+        """The member starting at ``link`` (None if there is none)."""
+        return next((m for m in self.members if m.link == link), None)
+
+
+@dataclass(frozen=True)
 class ModelSpec:
-    """Everything declared in a model's ``<cmrobot>`` element."""
+    """Everything declared in a model's ``<cmrobot>`` element (``beam``: None if undeclared)."""
 
     config: str
     actuators: tuple[Actuator, ...]
     closures: tuple[ClosureSpec, ...]
     host_map: np.ndarray = field(default_factory=lambda: np.eye(4))
+    beam: BeamSpec | None = None
 
 
 def _float(element, attribute: str, where: str) -> float:
@@ -137,4 +191,41 @@ def parse_model_spec(urdf_text: str) -> ModelSpec | None:
             raise ModelError(f"<host_map rows={hm.get('rows')!r}> is not a matrix of numbers") from exc
         if host_map.shape != (len(actuators), len(actuators)):
             raise ModelError(f"<host_map> is {host_map.shape}, expected {len(actuators)} x {len(actuators)}")
-    return ModelSpec(node.get("config", ""), tuple(actuators), tuple(closures), host_map)
+    return ModelSpec(node.get("config", ""), tuple(actuators), tuple(closures), host_map, _parse_beam(node.find("beam")))
+
+
+def _required(element, attribute: str, where: str) -> str:
+    value = (element.get(attribute) or "").strip()
+    if not value:
+        raise ModelError(f"{where} has no {attribute}= attribute")
+    return value
+
+
+def _parse_beam(node) -> BeamSpec | None:
+    """The ``<beam>`` element as a :class:`BeamSpec` (None when absent)."""
+    if node is None:
+        return None
+    clamp = _required(node, "clamp", "<beam>")
+    end_point = _required(node, "end_point", "<beam>")
+    members = []
+    for element in node.findall("member"):
+        link = _required(element, "link", "<beam><member>")
+        where = f"<member link={link!r}>"
+        count = element.get("elements", "1")
+        try:
+            elements = int(count)
+        except ValueError as exc:
+            raise ModelError(f"{where}: elements={count!r} is not an integer") from exc
+        if elements < 1:
+            raise ModelError(f"{where}: elements={elements} must be >= 1")
+        members.append(MemberSpec(link, _required(element, "section", where), elements, _required(element, "end", where)))
+    lumped = [LumpedSpec(_required(e, "link", "<beam><lumped>"), _required(e, "at", f"<lumped link={e.get('link')!r}>"))
+              for e in node.findall("lumped")]
+    for kind, names in (("member", [m.link for m in members]), ("lumped body", [b.link for b in lumped])):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ModelError(f"<beam> declares the {kind} {', '.join(map(repr, twice))} more than once")
+    both = sorted({m.link for m in members} & {b.link for b in lumped})
+    if both:
+        raise ModelError(f"<beam>: {', '.join(map(repr, both))} declared both as a member and as a lumped body")
+    return BeamSpec(clamp, end_point, tuple(members), tuple(lumped))

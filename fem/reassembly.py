@@ -1,0 +1,164 @@
+"""Assembling one frame again and again as its parts move (same topology, other geometry).
+
+:meth:`Frame.assemble` rebuilds every element's matrices and the constraint
+transformation from scratch. When only the geometry changes (the parts of a mechanism
+at another pose: nodes move, sections and pins turn, lengths stay),
+:class:`FrameAssembler` does the work that does not depend on the geometry once:
+
+* each element's *local* 12×12 stiffness and mass (they depend on the section, the
+  formulation and the length only; an element whose length changes gets them again);
+* the sparsity patterns of the full matrices and of the master–slave transformation T
+  (:class:`~fem.assembly.ConstraintPattern`: every entry of T is 1 or a component of a
+  hinge axis), so that a new geometry only fills in values.
+
+:meth:`FrameAssembler.assemble` then rotates the local matrices to world axes in one
+vectorised pass (``Rᵀ K R`` with ``R = blockdiag(t, t, t, t)``), sums them into the fixed
+patterns, builds the concentrated bodies' 6×6 blocks and reduces with T. The result is the
+:class:`~fem.system.AssembledSystem` that ``frame.with_geometry(geometry).assemble(check=False)``
+gives (the tests check it to round-off); the mechanism and definiteness checks are the
+caller's, e.g. :meth:`AssembledSystem.check` once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from .assembly import ConstraintPattern
+from .elements import local_mass, local_stiffness
+from .entities import readonly
+from .errors import FEMInputError
+from .geometry import FrameGeometry, check_geometry
+from .model import Frame
+from .system import AssembledSystem
+
+__all__ = ["FrameAssembler"]
+
+#: An element whose length changes by more than this (relative) gets new local matrices.
+LENGTH_RTOL = 1e-12
+
+
+class _Pattern:
+    """A fixed CSR sparsity pattern filled from COO entries (duplicates summed)."""
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> None:
+        keys = rows.astype(np.int64) * shape[1] + cols
+        unique, self.slot = np.unique(keys, return_inverse=True)
+        self.indices = (unique % shape[1]).astype(np.int32)
+        self.indptr = np.searchsorted(unique // shape[1], np.arange(shape[0] + 1)).astype(np.int32)
+        self.shape = shape
+        self.nnz = unique.size
+
+    def matrix(self, values: np.ndarray) -> sp.csr_matrix:
+        data = np.bincount(self.slot, weights=values, minlength=self.nnz)
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+
+
+class FrameAssembler:
+    """Assembles ``frame`` (its topology, sections and supports) for any geometry.
+
+    Args:
+        frame: The frame; its nodes, elements, hinges, masses and supports are fixed from
+            now on (later changes to ``frame`` are not seen).
+
+    Raises:
+        FEMInputError: If the frame has no nodes or inconsistent constraints.
+    """
+
+    def __init__(self, frame: Frame) -> None:
+        if not frame.nodes:
+            raise FEMInputError("the frame has no nodes; add nodes and elements before assembling.")
+        self.frame = frame.with_geometry(frame.geometry())  # a private copy
+        frame = self.frame
+        n_full = 6 * frame.n_nodes
+        self._elements = frame.elements
+        self._lengths = np.array([e.length_m for e in self._elements])
+        local = [e.local_matrices() for e in self._elements]
+        self._local_k = np.array([k for k, _ in local]).reshape(-1, 12, 12)
+        self._local_m = np.array([m for _, m in local]).reshape(-1, 12, 12)
+        dofs = np.array([np.r_[6 * e.node_i : 6 * e.node_i + 6, 6 * e.node_j : 6 * e.node_j + 6] for e in self._elements],
+                        dtype=np.int64).reshape(-1, 12)
+        er, ec = np.repeat(dofs, 12, axis=1).ravel(), np.tile(dofs, (1, 12)).ravel()
+        masses = frame.masses
+        self._mass_kg = np.array([m.mass_kg for m in masses])
+        mdofs = np.array([np.arange(6 * m.node, 6 * m.node + 6) for m in masses], dtype=np.int64).reshape(-1, 6)
+        mr, mc = np.repeat(mdofs, 6, axis=1).ravel(), np.tile(mdofs, (1, 6)).ravel()
+        self._k_pattern = _Pattern(er, ec, (n_full, n_full))
+        self._m_pattern = _Pattern(np.concatenate([er, mr]), np.concatenate([ec, mc]), (n_full, n_full))
+        self._constraints = ConstraintPattern.of(frame)
+        c = self._constraints
+        self._t_pattern = _Pattern(c.rows, c.cols, (n_full, c.n_dof))
+        self._springs = sp.csr_matrix(
+            ([k for _, k in c.springs], ([i for i, _ in c.springs], [i for i, _ in c.springs])), shape=(c.n_dof, c.n_dof))
+        self._node_names = tuple(n.name for n in frame.nodes)
+
+    def assemble(self, geometry: FrameGeometry) -> AssembledSystem:
+        """The assembled, reduced system of the frame in ``geometry`` (no checks run).
+
+        Raises:
+            FEMInputError: If ``geometry`` does not fit the frame (:func:`fem.geometry.check_geometry`).
+        """
+        frame = self.frame
+        g, lengths = check_geometry(frame, geometry)
+        local_k, local_m = self._local_k, self._local_m
+        changed = np.flatnonzero(np.abs(lengths - self._lengths) > LENGTH_RTOL * self._lengths)
+        if changed.size:
+            local_k, local_m = local_k.copy(), local_m.copy()
+            for e in changed:
+                el = self._elements[e]
+                local_k[e] = local_stiffness(el.properties, float(lengths[e]), el.formulation)
+                local_m[e] = local_mass(el.properties, float(lengths[e]), el.formulation,
+                                        rotary_inertia=el.rotary_inertia, torsional_inertia=el.torsional_inertia)
+        t = g.element_rotations
+        ne = t.shape[0]
+
+        def to_world(local: np.ndarray) -> np.ndarray:  # R^T K R, R = blockdiag(t, t, t, t)
+            blocks = local.reshape(ne, 4, 3, 4, 3)
+            return np.einsum("eki,eakbl,elj->eaibj", t, blocks, t, optimize=True).reshape(ne, 144)
+
+        k_values = to_world(local_k).ravel()
+        m_values = to_world(local_m).ravel()
+        if self._mass_kg.size:
+            m_values = np.concatenate([m_values, _mass_blocks(self._mass_kg, g.mass_inertias_kgm2, g.mass_offsets_m).ravel()])
+        K_full = self._k_pattern.matrix(k_values)
+        M_full = self._m_pattern.matrix(m_values)
+        c = self._constraints
+        T = self._t_pattern.matrix(c.values(g.hinge_axes))
+        TT = T.T.tocsr()
+        K = (TT @ K_full @ T).tocsr()
+        if c.springs:
+            K = (K + self._springs).tocsr()
+        M = (TT @ M_full @ T).tocsr()
+        K = (0.5 * (K + K.T)).tocsr()
+        M = (0.5 * (M + M.T)).tocsr()
+        xyz = g.node_xyz_m
+        size = max(float(np.linalg.norm(xyz.max(axis=0) - xyz.min(axis=0))), 1e-9)
+        return AssembledSystem(
+            n_nodes=frame.n_nodes,
+            node_names=self._node_names,
+            node_xyz_m=readonly(xyz),
+            stiffness_full=K_full,
+            mass_full=M_full,
+            transform=T,
+            stiffness=K,
+            mass=M,
+            dof_labels=tuple(c.labels(frame, g.hinge_axes)),
+            hinge_dofs=dict(c.hinge_cols),
+            hinge_labels={h.index: (h.label(), h.master, h.slave, tuple(g.hinge_axes[h.index])) for h in frame.hinges},
+            char_length_m=size,
+        )
+
+
+def _mass_blocks(mass_kg: np.ndarray, inertia: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """6×6 blocks of eccentric rigid bodies (see :meth:`fem.entities.NodalMass.block`), shape (n, 6, 6)."""
+    n = mass_kg.size
+    dx = np.zeros((n, 3, 3))
+    dx[:, 0, 1], dx[:, 0, 2], dx[:, 1, 2] = -offset[:, 2], offset[:, 1], -offset[:, 0]
+    dx[:, 1, 0], dx[:, 2, 0], dx[:, 2, 1] = offset[:, 2], -offset[:, 1], offset[:, 0]
+    m = mass_kg[:, None, None]
+    blk = np.zeros((n, 6, 6))
+    blk[:, :3, :3] = m * np.eye(3)
+    blk[:, :3, 3:] = -m * dx
+    blk[:, 3:, :3] = m * dx
+    blk[:, 3:, 3:] = inertia - m * (dx @ dx)
+    return blk
