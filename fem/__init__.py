@@ -15,7 +15,10 @@ Modules: :mod:`fem.errors`, :mod:`fem.material`, :mod:`fem.sections`,
 :mod:`fem.model` (the :class:`Frame` builder), :mod:`fem.assembly`,
 :mod:`fem.system`, :mod:`fem.modal`, :mod:`fem.damping`, :mod:`fem.loads`,
 :mod:`fem.transient` (with :mod:`fem.modal_integration` and
-:mod:`fem.newmark`), :mod:`fem.metrics`, :mod:`fem.serialize`.
+:mod:`fem.newmark`), :mod:`fem.metrics`, :mod:`fem.serialize`,
+:mod:`fem.geometry` and :mod:`fem.reassembly` (the same frame assembled again
+at another geometry), :mod:`fem.pulse` (the exact modal response to a
+rectangular pulse, its metrics and a mode-truncation bound).
 
 Typical use::
 
@@ -39,8 +42,6 @@ Typical use::
 """
 
 from .damping import RayleighDamping, rayleigh_ratio
-from .geometry import FrameGeometry
-from .reassembly import FrameAssembler
 from .elements import (
     FORMULATIONS,
     BeamProperties,
@@ -50,6 +51,7 @@ from .elements import (
     local_stiffness,
 )
 from .errors import FEMError, FEMInputError, MechanismError
+from .geometry import FrameGeometry
 from .loads import (
     HalfSinePulse,
     NodalLoad,
@@ -78,6 +80,8 @@ from .orientation import (
     reference_vector_to_roll,
     roll_to_reference_vector,
 )
+from .pulse import PulseMetrics, PulseResponse, rectangular_pulse_response
+from .reassembly import FrameAssembler
 from .sections import Section, circle, hollow_rectangle, rectangle, tube
 from .serialize import frame_from_dict, frame_to_dict
 from .transient import METHODS, TransientResult, simulate
@@ -106,6 +110,8 @@ __all__ = [
     "NodalLoad",
     "NodalMass",
     "Node",
+    "PulseMetrics",
+    "PulseResponse",
     "RayleighDamping",
     "RectangularPulse",
     "ResidualVibration",
@@ -126,6 +132,7 @@ __all__ = [
     "paper_rotation",
     "rayleigh_ratio",
     "rectangle",
+    "rectangular_pulse_response",
     "reference_vector_rotation",
     "reference_vector_to_roll",
     "residual_vibration",

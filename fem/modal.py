@@ -24,7 +24,7 @@ from ._threads import blas_threads
 from .errors import FEMError, FEMInputError
 from .system import AssembledSystem
 
-__all__ = ["DENSE_LIMIT", "ModalResult", "modal_analysis"]
+__all__ = ["DENSE_LIMIT", "START_VECTOR_SEED", "ModalResult", "modal_analysis"]
 
 #: ``method="auto"`` solves dense up to this many reduced DOFs.
 DENSE_LIMIT = 1500
@@ -139,6 +139,36 @@ def _dense_modes(K: np.ndarray, M: np.ndarray, n_modes: int | None) -> tuple[np.
     return lam, P
 
 
+#: Seed of the sparse solver's start vector (a fixed vector: the same system gives the same
+#: modes, bit for bit, in any process and after any earlier call).
+START_VECTOR_SEED = 20240607
+
+
+def _sparse_modes(system: AssembledSystem, n_modes: int, sigma: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest modes by shift-invert ARPACK from a fixed start vector, unit modal mass."""
+    K = system.stiffness.tocsc()
+    M = system.mass.tocsc()
+    n = K.shape[0]
+    if sigma is None:
+        sigma = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
+    v0 = np.random.default_rng(START_VECTOR_SEED).standard_normal(n)
+    try:
+        if sigma == 0.0:
+            lu = system.stiffness_factor
+            inverse = spla.LinearOperator((n, n), matvec=lambda x: lu.solve(np.asarray(x).reshape(-1)), dtype=float)
+            lam, P = spla.eigsh(K, k=n_modes, M=M, sigma=0.0, which="LM", OPinv=inverse, v0=v0)
+        else:
+            lam, P = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", v0=v0)
+    except FEMError:
+        raise
+    except Exception as exc:  # ARPACK errors are of several types
+        raise FEMError(f"sparse eigen-solution failed: {exc}. Try method='dense'.") from None
+    o = np.argsort(lam)
+    lam, P = lam[o], P[:, o]
+    mm = np.einsum("ij,ij->j", P, M @ P)  # re-normalise to unit modal mass
+    return lam, P / np.sqrt(mm)
+
+
 def modal_analysis(
     system: AssembledSystem,
     n_modes: int | None = None,
@@ -153,7 +183,9 @@ def modal_analysis(
         n_modes: Number of lowest modes; ``None`` = all (dense only).
         method: ``"auto"``, ``"dense"`` or ``"sparse"``.
         sigma_rad2_s2: Shift for the sparse solver (rad²/s²); default
-            ``-1e-6 × mean(diag K)/mean(diag M)``.
+            ``-1e-6 × mean(diag K)/mean(diag M)`` (rigid-body modes allowed). With 0 the
+            system's cached factorisation of K (:attr:`AssembledSystem.stiffness_factor`)
+            is used, which then also serves static solves; K must be regular.
 
     Raises:
         FEMInputError: On a bad ``n_modes`` or ``method``.
@@ -171,23 +203,11 @@ def modal_analysis(
         raise FEMInputError(
             f"method='sparse' needs n_modes < {n - 1} (got {n_modes!r}); use method='dense' for all modes."
         )
-    if method == "dense":
-        with blas_threads(1 if n <= SINGLE_THREAD_LIMIT else 1 << 16):
+    with blas_threads(1 if n <= SINGLE_THREAD_LIMIT else 1 << 16):
+        if method == "dense":
             lam, P = _dense_modes(system.stiffness_dense, system.mass_dense, n_modes)
-    else:
-        K = system.stiffness.tocsc()
-        M = system.mass.tocsc()
-        if sigma_rad2_s2 is None:
-            sigma_rad2_s2 = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
-        try:
-            lam, P = spla.eigsh(K, k=int(n_modes), M=M, sigma=sigma_rad2_s2, which="LM")
-        except Exception as exc:  # ARPACK errors are of several types
-            raise FEMError(f"sparse eigen-solution failed: {exc}. Try method='dense'.") from None
-        o = np.argsort(lam)
-        lam, P = lam[o], P[:, o]
-        # re-normalise to unit modal mass
-        mm = np.einsum("ij,ij->j", P, M @ P)
-        P = P / np.sqrt(mm)
+        else:
+            lam, P = _sparse_modes(system, int(n_modes), sigma_rad2_s2)
     # deterministic sign: largest component positive
     k = np.argmax(np.abs(P), axis=0)
     P = P * np.sign(P[k, np.arange(P.shape[1])])

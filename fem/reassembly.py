@@ -48,10 +48,46 @@ class _Pattern:
         self.indptr = np.searchsorted(unique // shape[1], np.arange(shape[0] + 1)).astype(np.int32)
         self.shape = shape
         self.nnz = unique.size
+        if shape[0] == shape[1]:  # data position of the transposed entry (symmetric patterns)
+            rows_of = np.repeat(np.arange(shape[0]), np.diff(self.indptr))
+            self.transposed = np.searchsorted(unique, self.indices.astype(np.int64) * shape[1] + rows_of)
 
-    def matrix(self, values: np.ndarray) -> sp.csr_matrix:
-        data = np.bincount(self.slot, weights=values, minlength=self.nnz)
+    def data(self, values: np.ndarray) -> np.ndarray:
+        return np.bincount(self.slot, weights=values, minlength=self.nnz)
+
+    def matrix(self, data: np.ndarray) -> sp.csr_matrix:
         return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+
+
+class _Reduction:
+    """``Tᵀ A T`` on fixed patterns: every entry (r, c) of A meets the entries of T's rows r
+    and c, so the reduced matrix is a weighted sum of A's entries with weights that are
+    products of two entries of T (1 or hinge-axis components)."""
+
+    def __init__(self, rows: np.ndarray, cols: np.ndarray, t_rows: np.ndarray, t_cols: np.ndarray, n_dof: int,
+                 extra_diagonal: np.ndarray) -> None:
+        by_row: dict[int, list[int]] = {}
+        for k, r in enumerate(t_rows):
+            by_row.setdefault(int(r), []).append(k)
+        entry, left, right = [], [], []
+        for p, (r, c) in enumerate(zip(rows.tolist(), cols.tolist())):
+            for a in by_row.get(r, ()):
+                for b in by_row.get(c, ()):
+                    entry.append(p)
+                    left.append(a)
+                    right.append(b)
+        self.entry = np.array(entry, dtype=np.int64)
+        self.left = np.array(left, dtype=np.int64)
+        self.right = np.array(right, dtype=np.int64)
+        reduced_rows = np.concatenate([t_cols[self.left], extra_diagonal])
+        reduced_cols = np.concatenate([t_cols[self.right], extra_diagonal])
+        self.pattern = _Pattern(reduced_rows, reduced_cols, (n_dof, n_dof))
+        self.n_extra = extra_diagonal.size
+
+    def matrix(self, values: np.ndarray, t_values: np.ndarray, extra: np.ndarray) -> sp.csr_matrix:
+        weights = values[self.entry] * t_values[self.left] * t_values[self.right]
+        data = self.pattern.data(np.concatenate([weights, extra]))
+        return self.pattern.matrix(0.5 * (data + data[self.pattern.transposed]))
 
 
 class FrameAssembler:
@@ -83,13 +119,15 @@ class FrameAssembler:
         self._mass_kg = np.array([m.mass_kg for m in masses])
         mdofs = np.array([np.arange(6 * m.node, 6 * m.node + 6) for m in masses], dtype=np.int64).reshape(-1, 6)
         mr, mc = np.repeat(mdofs, 6, axis=1).ravel(), np.tile(mdofs, (1, 6)).ravel()
+        mr, mc = np.concatenate([er, mr]), np.concatenate([ec, mc])
         self._k_pattern = _Pattern(er, ec, (n_full, n_full))
-        self._m_pattern = _Pattern(np.concatenate([er, mr]), np.concatenate([ec, mc]), (n_full, n_full))
-        self._constraints = ConstraintPattern.of(frame)
-        c = self._constraints
+        self._m_pattern = _Pattern(mr, mc, (n_full, n_full))
+        self._constraints = c = ConstraintPattern.of(frame)
         self._t_pattern = _Pattern(c.rows, c.cols, (n_full, c.n_dof))
-        self._springs = sp.csr_matrix(
-            ([k for _, k in c.springs], ([i for i, _ in c.springs], [i for i, _ in c.springs])), shape=(c.n_dof, c.n_dof))
+        springs = np.array([i for i, _ in c.springs], dtype=np.int64)
+        self._spring_values = np.array([k for _, k in c.springs], dtype=float)
+        self._k_reduction = _Reduction(er, ec, c.rows, c.cols, c.n_dof, springs)
+        self._m_reduction = _Reduction(mr, mc, c.rows, c.cols, c.n_dof, np.zeros(0, dtype=np.int64))
         self._node_names = tuple(n.name for n in frame.nodes)
 
     def assemble(self, geometry: FrameGeometry) -> AssembledSystem:
@@ -110,27 +148,24 @@ class FrameAssembler:
                 local_m[e] = local_mass(el.properties, float(lengths[e]), el.formulation,
                                         rotary_inertia=el.rotary_inertia, torsional_inertia=el.torsional_inertia)
         t = g.element_rotations
-        ne = t.shape[0]
+        tt = np.ascontiguousarray(t.transpose(0, 2, 1))[:, None]
 
         def to_world(local: np.ndarray) -> np.ndarray:  # R^T K R, R = blockdiag(t, t, t, t)
-            blocks = local.reshape(ne, 4, 3, 4, 3)
-            return np.einsum("eki,eakbl,elj->eaibj", t, blocks, t, optimize=True).reshape(ne, 144)
+            ne = local.shape[0]
+            right = (local.reshape(ne, 48, 3) @ t).reshape(ne, 4, 3, 12)
+            return (tt @ right).reshape(-1)
 
-        k_values = to_world(local_k).ravel()
-        m_values = to_world(local_m).ravel()
+        k_values = to_world(local_k)
+        m_values = to_world(local_m)
         if self._mass_kg.size:
             m_values = np.concatenate([m_values, _mass_blocks(self._mass_kg, g.mass_inertias_kgm2, g.mass_offsets_m).ravel()])
-        K_full = self._k_pattern.matrix(k_values)
-        M_full = self._m_pattern.matrix(m_values)
         c = self._constraints
-        T = self._t_pattern.matrix(c.values(g.hinge_axes))
-        TT = T.T.tocsr()
-        K = (TT @ K_full @ T).tocsr()
-        if c.springs:
-            K = (K + self._springs).tocsr()
-        M = (TT @ M_full @ T).tocsr()
-        K = (0.5 * (K + K.T)).tocsr()
-        M = (0.5 * (M + M.T)).tocsr()
+        t_values = c.values(g.hinge_axes)
+        K_full = self._k_pattern.matrix(self._k_pattern.data(k_values))
+        M_full = self._m_pattern.matrix(self._m_pattern.data(m_values))
+        T = self._t_pattern.matrix(self._t_pattern.data(t_values))
+        K = self._k_reduction.matrix(k_values, t_values, self._spring_values)
+        M = self._m_reduction.matrix(m_values, t_values, np.zeros(0))
         xyz = g.node_xyz_m
         size = max(float(np.linalg.norm(xyz.max(axis=0) - xyz.min(axis=0))), 1e-9)
         return AssembledSystem(

@@ -126,6 +126,19 @@ class AssembledSystem:
         """Full displacement ``T q`` (m, rad) from reduced coordinates."""
         return self.transform @ np.asarray(q, dtype=float)
 
+    @cached_property
+    def stiffness_factor(self):
+        """Sparse LU factorisation of the reduced K (SuperLU, cached; used by
+        :meth:`solve_static`, :meth:`flexibility` and the shift-invert modal solver).
+
+        Raises:
+            FEMError: If K is singular.
+        """
+        try:
+            return spla.splu(self.stiffness.tocsc())
+        except RuntimeError as exc:
+            raise FEMError(f"stiffness matrix is singular ({exc}); add supports.") from None
+
     def solve_static(self, f_full) -> np.ndarray:
         """Static displacement (full DOF vector, m and rad) for a full force vector.
 
@@ -134,11 +147,19 @@ class AssembledSystem:
             FEMError: If K is singular.
         """
         b = self.reduce(f_full)
-        try:
-            lu = spla.splu(self.stiffness.tocsc())
-        except RuntimeError as exc:
-            raise FEMError(f"stiffness matrix is singular ({exc}); add supports.") from None
-        return self.expand(lu.solve(b))
+        return self.expand(self.stiffness_factor.solve(b))
+
+    def flexibility(self, dofs: Sequence[tuple[int, str | int]]) -> np.ndarray:
+        """Static flexibility matrix G between node DOFs: ``G[a, b]`` is the displacement of
+        DOF a under a unit load at DOF b (m/N, rad/N, m/(N·m), rad/(N·m)); ``G = S K⁻¹ Sᵀ``.
+
+        Raises:
+            FEMInputError: On an unknown node or DOF.
+            FEMError: If K is singular.
+        """
+        S = self.output_matrix(dofs)
+        G = S @ self.stiffness_factor.solve(np.ascontiguousarray(S.T))
+        return 0.5 * (G + G.T)
 
     # ------------------------------------------------------------------ checks
     def _smallest_scaled(self, A: sp.csr_matrix, k: int):

@@ -1,6 +1,7 @@
 """Figures and tables of the residual vibration of the end point A13 (the paper's Section VI).
 
-* :func:`plot_responses`: Y and Z displacement of A13 [mm] against time [s], several
+* :func:`plot_responses`: displacement of A13 [mm] along world axes (Y and Z by default)
+  against time [s], several
   configurations overlaid (the paper's Figures 18-19), with the end of the load marked.
 * :func:`plot_reference_fit`: a measured (reference) response against a fitted one.
 * :func:`metrics_table_markdown`: the Table-6-style metrics of several configurations.
@@ -57,31 +58,36 @@ def _time_labels(axes) -> None:
         axes[0].set_xlabel("time [s]")
 
 
-def plot_responses(results, axes=None, title: bool = True):
-    """Y and Z displacement of the end point A13 [mm] against time [s], configurations overlaid.
+def plot_responses(results, axes=None, title: bool = True, *, directions: tuple[str, ...] = ("y", "z")):
+    """Displacement of the end point A13 [mm] along world axes against time [s], configurations overlaid.
 
     Args:
         results: :class:`cmrobot.dynamics.vibration.VibrationResult` objects: a sequence (labelled
             by their ``config``) or a mapping label -> result.
-        axes: Two matplotlib axes (Y, Z); a new 2 x 1 figure when omitted.
+        axes: One matplotlib axes per direction; a new n x 1 figure when omitted.
         title: Title each panel and the figure.
+        directions: The world axes drawn, one panel each (``"x"``, ``"y"``, ``"z"``; default Y and Z).
 
     Returns:
         The ``matplotlib.figure.Figure``. Each response is a line labelled by its
-        configuration (``y_m * 1000``, ``z_m * 1000`` against ``t_s``); a dotted vertical
+        configuration (``y_m * 1000``, ``z_m * 1000``, ... against ``t_s``); a dotted vertical
         line labelled :data:`LOAD_END_LABEL` marks each distinct end of the load.
     """
     import matplotlib.pyplot as plt
 
     items = _labelled(results)
+    directions = tuple(directions)
+    if not directions or not set(directions) <= {"x", "y", "z"}:
+        raise InputError(f"directions {directions!r} must be a non-empty choice of 'x', 'y', 'z'")
     if axes is None:
-        fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, constrained_layout=True)
-    if len(axes) != 2:
-        raise InputError(f"plot_responses needs two axes (Y, Z), got {len(axes)}")
+        fig, axes = plt.subplots(len(directions), 1, figsize=(9, 3.25 * len(directions)), sharex=True, constrained_layout=True)
+        axes = np.atleast_1d(axes)
+    if len(axes) != len(directions):
+        raise InputError(f"plot_responses needs {len(directions)} axes ({', '.join(d.upper() for d in directions)}), got {len(axes)}")
     fig = axes[0].figure
     cycle = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
     ends = sorted({round(t, 12) for t in (_load_end_s(r) for _, r in items) if np.isfinite(t)})
-    for ax, axis in zip(axes, ("y", "z")):
+    for ax, axis in zip(axes, directions):
         for k, (label, result) in enumerate(items):
             values = np.asarray(getattr(result, f"{axis}_m"), float) * _MM
             color = CONFIG_COLORS.get(label, cycle[k % len(cycle)])
@@ -149,6 +155,7 @@ def plot_reference_fit(t_s, reference_y_m, reference_z_m, fitted_y_m, fitted_z_m
 # -- the table ----------------------------------------------------------------------------
 TABLE_COLUMNS = (
     "configuration",
+    "max \\|X\\| [mm]",
     "max \\|Y\\| [mm]",
     "max \\|Z\\| [mm]",
     "Y period [s]",
@@ -183,7 +190,7 @@ def _threshold_text(metric) -> str:
 def metrics_table_markdown(results) -> str:
     """Table-6-style Markdown table of residual-vibration metrics, one row per configuration.
 
-    Columns: max |Y| and max |Z| [mm] (largest displacement after the load), dominant Y and
+    Columns: max |X|, max |Y| and max |Z| [mm] (largest displacement after the load), dominant Y and
     Z periods [s] (FFT peak), Z attenuation time [s] (from the end of the load until |Z|
     stays below the threshold; "not settled" when the record ends above it), Z damping
     ratio (from the logarithmic decrement) and the first matched mode [Hz]: the lowest
@@ -200,11 +207,12 @@ def metrics_table_markdown(results) -> str:
     items = _labelled(results)
     lines = ["| " + " | ".join(TABLE_COLUMNS) + " |", "|" + "|".join([":---"] + ["---:"] * (len(TABLE_COLUMNS) - 1)) + "|"]
     for label, result in items:
-        my, mz = result.metrics["y"], result.metrics["z"]
+        mx, my, mz = result.metrics["x"], result.metrics["y"], result.metrics["z"]
         attenuation = _fmt(mz.attenuation_time_s, 3) if mz.settled else NOT_SETTLED
         freq, mode = _first_matched(result.metrics)
         matched = NOT_AVAILABLE if freq is None else f"{freq:.2f}" + (f" (mode {mode + 1})" if mode is not None else "")
-        cells = [label, _fmt(my.max_amplitude_m * _MM, 3), _fmt(mz.max_amplitude_m * _MM, 3), _fmt(my.dominant_period_s, 3),
+        cells = [label, _fmt(mx.max_amplitude_m * _MM, 3), _fmt(my.max_amplitude_m * _MM, 3), _fmt(mz.max_amplitude_m * _MM, 3),
+                 _fmt(my.dominant_period_s, 3),
                  _fmt(mz.dominant_period_s, 3), attenuation, _fmt(mz.damping_ratio, 4), matched]
         lines.append("| " + " | ".join(cells) + " |")
     texts = {_threshold_text(r.metrics["z"]) for _, r in items}

@@ -78,7 +78,20 @@ def _cmd_modes(args) -> int:
 
 
 def _write_response_csv(path, result) -> None:
-    write_csv(path, ("t_s", "y_m", "z_m"), zip(map(float, result.t_s), map(float, result.y_m), map(float, result.z_m)))
+    """t_s, x_m, y_m, z_m: the displacement of A13 along the world axes (17 digits)."""
+    columns = (result.t_s, result.x_m, result.y_m, result.z_m)
+    write_csv(path, ("t_s", "x_m", "y_m", "z_m"), zip(*(map(float, c) for c in columns)))
+
+
+#: A direction is drawn when its response reaches this share of the largest one.
+_DRAWN_SHARE = 1e-6
+
+
+def _drawn_directions(results) -> tuple[str, ...]:
+    """The world axes whose response is not negligible (Y and Z always)."""
+    peak = {a: max(float(np.abs(getattr(r, f"{a}_m")).max()) for r in results) for a in "xyz"}
+    largest = max(peak.values())
+    return tuple(a for a in "xyz" if a != "x" or (largest > 0 and peak["x"] >= _DRAWN_SHARE * largest))
 
 
 def _cmd_vibration(args) -> int:
@@ -101,8 +114,8 @@ def _cmd_vibration(args) -> int:
             _write_response_csv(out / f"response_{config}.csv", result)
             results.append(result)
             m = result.metrics
-            print(f"configuration {config}: max |Y| {m['y'].max_amplitude_m * 1e3:.4f} mm, max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, "
-                  f"Z period {m['z'].dominant_period_s:.4f} s", file=sys.stderr)
+            print(f"configuration {config}: max |X| {m['x'].max_amplitude_m * 1e3:.4f} mm, max |Y| {m['y'].max_amplitude_m * 1e3:.4f} mm, "
+                  f"max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, Z period {m['z'].dominant_period_s:.4f} s", file=sys.stderr)
         doc = {
             "pose": {"theta_deg": np.degrees(angles).tolist(), "angles_are": "host" if as_host else "motor"},
             "excitation": excitation.to_dict(),
@@ -116,7 +129,7 @@ def _cmd_vibration(args) -> int:
         write_json(out / "metrics.json", doc)
         table = metrics_table_markdown(results)
         write_text(out / "metrics.md", table)
-        fig = plot_responses(results)
+        fig = plot_responses(results, directions=_drawn_directions(results))
         save_figure(fig, out / "response.png")
         if args.json:
             print(json.dumps(doc, indent=2))

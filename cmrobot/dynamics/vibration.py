@@ -20,7 +20,18 @@ from cmrobot.bridge.beam_model import BeamModel, build_beam_model
 from cmrobot.errors import InputError, translate_fem_errors
 from cmrobot.rigid.robot import Pose, Robot
 
-__all__ = ["DEFAULT_DAMPING", "Excitation", "ModesResult", "VibrationResult", "beam_model_at", "natural_frequencies", "simulate_vibration"]
+__all__ = [
+    "DEFAULT_DAMPING",
+    "END_PARTICIPATION",
+    "Excitation",
+    "ModesResult",
+    "VibrationResult",
+    "arm_plane_normal",
+    "beam_model_at",
+    "first_mode_by_direction",
+    "natural_frequencies",
+    "simulate_vibration",
+]
 
 #: Rayleigh damping used unless given: 2 % at 5 Hz and 60 Hz.
 DEFAULT_DAMPING = fem.RayleighDamping.from_ratios(5.0, 0.02, 60.0, 0.02)
@@ -78,6 +89,44 @@ class Excitation:
         return doc
 
 
+#: A mode counts as moving the end point when its share of the end point's static
+#: flexibility (trace of the 3 x 3 translational block) is at least this.
+END_PARTICIPATION = 1e-9
+
+
+def arm_plane_normal(theta1_rad: float) -> np.ndarray:
+    """Unit normal of the arm plane (world x at theta1 = 0, turned by the base yaw)."""
+    return np.array([np.cos(theta1_rad), np.sin(theta1_rad), 0.0])
+
+
+def first_mode_by_direction(end_shapes: np.ndarray, eigenvalues_rad2_s2: np.ndarray, theta1_rad: float) -> dict:
+    """Index of the lowest lateral and of the lowest in-plane mode, told apart by the
+    direction the end point moves (not by their order).
+
+    A mode is lateral when the end point's translation is mostly along the arm plane's
+    normal (|d . n| > 1/sqrt(2)), in-plane otherwise; modes in which the end point barely
+    moves (a share of its static flexibility below :data:`END_PARTICIPATION`, e.g. a rod's
+    local mode) are neither.
+
+    Args:
+        end_shapes: Translation of the end point in each mass-normalised mode, (3, n) [m per sqrt(kg) m].
+        eigenvalues_rad2_s2: omega^2 of each mode, ascending [rad^2/s^2].
+        theta1_rad: Base yaw [rad].
+
+    Returns:
+        ``{"lateral": index or None, "in_plane": index or None}``.
+    """
+    lam = np.asarray(eigenvalues_rad2_s2, float)
+    motion = np.linalg.norm(end_shapes, axis=0)
+    share = motion**2 / np.where(lam > 0, lam, np.inf)
+    moves = share >= END_PARTICIPATION * share.sum()
+    along_normal = np.abs(arm_plane_normal(theta1_rad) @ end_shapes) > motion / np.sqrt(2.0)
+    out = {}
+    for kind, mask in (("lateral", moves & along_normal), ("in_plane", moves & ~along_normal)):
+        out[kind] = int(np.argmax(mask)) if mask.any() else None
+    return out
+
+
 @dataclass(frozen=True)
 class ModesResult:
     """Natural frequencies of the beam model at a pose.
@@ -99,18 +148,23 @@ class ModesResult:
     modal: object = field(repr=False)
 
     def first_in_plane_hz(self) -> float:
-        """Lowest frequency whose end-point motion lies mostly in the arm plane [Hz]."""
-        pose = self.beam.pose
-        yaw = pose.theta_rad[0]
-        normal = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-        in_plane = np.abs(self.end_direction @ normal) < 0.5
-        return float(self.frequencies_hz[np.argmax(in_plane)]) if in_plane.any() else float("nan")
+        """Lowest frequency whose end-point motion lies mostly in the arm plane [Hz] (NaN if none)."""
+        return self._first("in_plane")
+
+    def first_lateral_hz(self) -> float:
+        """Lowest frequency whose end-point motion is mostly along the arm plane's normal [Hz] (NaN if none)."""
+        return self._first("lateral")
+
+    def _first(self, kind: str) -> float:
+        end = self.modal.modes_full[6 * self.beam.end_node : 6 * self.beam.end_node + 3, : self.frequencies_hz.size]
+        k = first_mode_by_direction(end, self.modal.eigenvalues_rad2_s2[: self.frequencies_hz.size], self.beam.pose.theta_rad[0])[kind]
+        return float(self.frequencies_hz[k]) if k is not None else float("nan")
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
         return {"config": self.config, "frequencies_hz": self.frequencies_hz.tolist(),
                 "end_direction": self.end_direction.round(6).tolist(), "first_in_plane_hz": self.first_in_plane_hz(),
-                "n_elements": self.n_elements}
+                "first_lateral_hz": self.first_lateral_hz(), "n_elements": self.n_elements}
 
 
 @translate_fem_errors
@@ -165,8 +219,8 @@ class VibrationResult:
         config: Configuration name.
         host_theta_deg: The pose, host angles [deg].
         t_s: Sample times [s].
-        y_m, z_m: Displacement of A13 along world y and z [m].
-        metrics: ``{"y": fem.ResidualVibration, "z": ...}`` over the window after the load.
+        x_m, y_m, z_m: Displacement of A13 along world x, y and z [m].
+        metrics: ``{"x": fem.ResidualVibration, "y": ..., "z": ...}`` over the window after the load.
         frequencies_hz: Lowest natural frequencies [Hz].
         excitation: The load.
         damping: Rayleigh coefficients (alpha [1/s], beta [s]).
@@ -178,6 +232,7 @@ class VibrationResult:
     config: str
     host_theta_deg: list
     t_s: np.ndarray
+    x_m: np.ndarray
     y_m: np.ndarray
     z_m: np.ndarray
     metrics: dict
@@ -209,7 +264,7 @@ def simulate_vibration(
     formulation: str = "timoshenko",
     threshold_ratio: float = 0.05,
 ) -> VibrationResult:
-    """Response of A13 to ``excitation`` and its residual-vibration metrics.
+    """Response of A13 (world x, y, z) to ``excitation`` and its residual-vibration metrics.
 
     Args:
         dt_s: Time step [s]; t_end_s: simulated time [s].
@@ -223,13 +278,15 @@ def simulate_vibration(
     system = beam.frame.assemble()
     loads, release = excitation.loads(beam.end_node)
     modal = fem.modal_analysis(system) if method.startswith("modal") else None
-    result = fem.simulate(system, duration_s=t_end_s, dt_s=dt_s, outputs=[(beam.end_node, "uy"), (beam.end_node, "uz")],
+    axes = ("x", "y", "z")
+    result = fem.simulate(system, duration_s=t_end_s, dt_s=dt_s, outputs=[(beam.end_node, "u" + a) for a in axes],
                           loads=loads, release=release, damping=damping, method=method, modal=modal)
     start = result.load_end_s
     metrics = {axis: fem.residual_vibration(result.t_s, result.displacement[:, k], start_s=start, threshold_ratio=threshold_ratio, modal=modal)
-               for k, axis in enumerate(("y", "z"))}
+               for k, axis in enumerate(axes)}
     if modal is not None:
-        metrics = {axis: _match_mode(m, modal, beam.end_node, 1 + k) for k, (axis, m) in enumerate(metrics.items())}
+        metrics = {axis: _match_mode(m, modal, beam.end_node, k) for k, (axis, m) in enumerate(metrics.items())}
     freqs = np.asarray(modal.frequencies_hz[:10]) if modal is not None else np.asarray(fem.modal_analysis(system, 10).frequencies_hz)
-    return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, result.displacement[:, 0].copy(),
-                           result.displacement[:, 1].copy(), metrics, freqs, excitation, damping, dict(beam.factors), beam.n_elements, method)
+    x, y, z = (result.displacement[:, k].copy() for k in range(3))
+    return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, x, y, z, metrics, freqs, excitation,
+                           damping, dict(beam.factors), beam.n_elements, method)

@@ -161,6 +161,34 @@ def test_bad_vibration_input(posed, tmp_path):
         load_reference_csv(bad)
 
 
+def test_a_yawed_arm_moves_along_world_x_too(robots):
+    """The arm turned by theta1 about z is the same structure turned: A13's in-plane response
+    (Y at theta1 = 0) splits into world X and Y as the reach direction (-sin, cos, 0); Z is
+    unchanged. The first release recorded only Y and Z and lost the X part. Tolerance: the
+    two models differ by a rotation of every node and section (round-off, 1e-9 of the peak)."""
+    robot = robots["D"]
+    straight = simulate_vibration(robot, robot.solve(HOST, host=True), t_end_s=0.3)
+    yaw = np.radians(35.0)
+    turned = simulate_vibration(robot, robot.solve(HOST + np.array([yaw, 0, 0, 0]), host=True), t_end_s=0.3)
+    scale = np.abs(straight.z_m).max()
+    np.testing.assert_allclose(turned.x_m, -np.sin(yaw) * straight.y_m, atol=1e-9 * scale)
+    np.testing.assert_allclose(turned.y_m, np.cos(yaw) * straight.y_m, atol=1e-9 * scale)
+    np.testing.assert_allclose(turned.z_m, straight.z_m, atol=1e-9 * scale)
+    np.testing.assert_allclose(straight.x_m, 0.0, atol=1e-12 * scale)  # the arm plane is a symmetry plane
+    assert turned.metrics["x"].max_amplitude_m > 0.3 * straight.metrics["y"].max_amplitude_m
+
+
+def test_a_lateral_force_gives_a_lateral_response(tmp_path, capsys):
+    """--direction x excites the lateral modes: X is the response (it printed zeros before)."""
+    out = tmp_path / "lateral"
+    assert main(["vibration", "--config", "B", "--direction", "x", "--t-end-s", "0.3", "--out", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    metrics = doc["configs"]["B"]["metrics"]
+    assert metrics["x"]["max_amplitude_m"] > 1e3 * max(metrics["y"]["max_amplitude_m"], metrics["z"]["max_amplitude_m"], 1e-300)
+    rows = np.loadtxt(out / "response_B.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(np.abs(rows[rows[:, 0] >= 0.01 - 1e-12, 1]).max(), metrics["x"]["max_amplitude_m"], rtol=1e-12)
+
+
 def test_modes_cli_json(capsys):
     assert main(["modes", "--config", "D", "--theta", "0,10,40,0", "--host", "--n", "6", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
@@ -177,8 +205,10 @@ def test_vibration_cli_outputs(tmp_path, capsys):
     assert set(doc["configs"]) == {"A", "D"} and doc["excitation"]["force_n"] == -50.0
     for config in "AD":
         rows = np.loadtxt(out / f"response_{config}.csv", delimiter=",", skiprows=1)
-        assert (out / f"response_{config}.csv").read_text().splitlines()[0] == "t_s,y_m,z_m"
-        np.testing.assert_allclose(np.abs(rows[rows[:, 0] >= 0.01 - 1e-12, 2]).max(), doc["configs"][config]["metrics"]["z"]["max_amplitude_m"], rtol=1e-12)
+        assert (out / f"response_{config}.csv").read_text().splitlines()[0] == "t_s,x_m,y_m,z_m"
+        for k, axis in ((1, "x"), (2, "y"), (3, "z")):
+            np.testing.assert_allclose(np.abs(rows[rows[:, 0] >= 0.01 - 1e-12, k]).max(), doc["configs"][config]["metrics"][axis]["max_amplitude_m"],
+                                       rtol=1e-12, atol=1e-300)
     assert (out / "response.png").stat().st_size > 0 and "| D |" in (out / "metrics.md").read_text()
     assert main(["vibration", "--config", "A", "--dt-s", "-1", "--out", str(out)]) == 2
     assert "dt" in capsys.readouterr().err

@@ -76,6 +76,12 @@ def test_plot_responses_draws_the_results_in_mm(results, tmp_path):
     assert path.stat().st_size > 10_000
     with pytest.raises(ValueError):
         vp.plot_responses([])
+    # three panels when asked: X first
+    fig3 = vp.plot_responses(results, directions=("x", "y", "z"))
+    np.testing.assert_allclose(_line(fig3.axes[0], "D").get_ydata(), results[1].x_m * 1e3, rtol=1e-12)
+    assert fig3.axes[0].get_ylabel() == "X displacement [mm]"
+    with pytest.raises(ValueError, match="directions"):
+        vp.plot_responses(results, directions=("w",))
 
 
 def test_plot_reference_fit(results):
@@ -118,13 +124,14 @@ def test_metrics_table_matches_the_metrics(results, robot_pose):
     table = vp.metrics_table_markdown({"A": results[0], "D": results[1], "D released": settled})
     lines = table.strip().splitlines()
     header = _cells(lines[0])
-    assert header == ["configuration", "max |Y| [mm]", "max |Z| [mm]", "Y period [s]", "Z period [s]",
+    assert header == ["configuration", "max |X| [mm]", "max |Y| [mm]", "max |Z| [mm]", "Y period [s]", "Z period [s]",
                       "Z attenuation time [s]", "Z damping ratio", "first matched mode [Hz]"]
     assert set(lines[1].replace("|", "").replace(":", "")) == {"-"}
     rows = {cells[0]: dict(zip(header, cells)) for cells in map(_cells, lines[2:5])}
     assert list(rows) == ["A", "D", "D released"]
     for label, result in (("A", results[0]), ("D", results[1]), ("D released", settled)):
-        row, my, mz = rows[label], result.metrics["y"], result.metrics["z"]
+        row, mx, my, mz = rows[label], result.metrics["x"], result.metrics["y"], result.metrics["z"]
+        assert _number(row["max |X| [mm]"]) == pytest.approx(mx.max_amplitude_m * 1e3, abs=5e-4)
         assert _number(row["max |Y| [mm]"]) == pytest.approx(my.max_amplitude_m * 1e3, abs=5e-4)
         assert _number(row["max |Z| [mm]"]) == pytest.approx(mz.max_amplitude_m * 1e3, abs=5e-4)
         assert _number(row["Y period [s]"]) == pytest.approx(my.dominant_period_s, abs=5e-4)

@@ -1,0 +1,506 @@
+"""Exact modal response to a rectangular force pulse, its residual-vibration metrics and a
+bound on the error of truncating the modes.
+
+A force ``F`` held at one DOF for ``0 <= t < T`` (then zero) acts on a system at rest with
+Rayleigh damping ``C = αM + βK``. In mass-normalised modes every mode is a unit-mass
+oscillator ``q̈ + c q̇ + ω² q = φ_l F`` (``c = α + βω²``, ``σ = c/2``, ``d = ω² − σ²``)
+whose solution is closed-form: during the pulse ``q = F φ_l/ω² + e^{−σt}[a C(t) + b S(t)]``
+from rest, and after it a free decay ``e^{−στ}[A C(τ) + B S(τ)]`` (``τ = t − T``) from the
+state at the end of the pulse, with ``C = cos √d τ``, ``S = sin(√d τ)/√d`` (``cosh``,
+``sinh`` when ``d < 0``; ``1`` and ``τ`` when ``d = 0``). An output DOF is the sum over
+the modes. Nothing is time-stepped.
+
+After the pulse (the residual vibration) :meth:`PulseResponse.metrics` finds
+
+* the peak ``max |x(τ)|`` over ``τ >= 0``: the response is sampled at a step ``h`` well
+  below the period of every mode that matters; the envelope ``E(τ) >= |x(τ)|`` (a sum of
+  decaying exponentials) stops the search once no later value can exceed the best, the
+  largest samples are refined where ``x' = 0``, and every interval is covered by the
+  bound ``|x| <= max(|x_k|, |x_k+1|) + h²/8 · E''(τ_k)``, so that no peak between samples
+  is missed;
+* the dominant mode (the largest share of ``∫ x² dτ``, the response energy) and its
+  damped period ``2π/√d``;
+* the attenuation time: the last time ``|x|`` reaches ``threshold_ratio ×`` the peak,
+  searched backwards from where the envelope falls to the threshold (the envelope is
+  evaluated analytically, so the record is as long as it needs to be).
+
+**Truncation.** With only the lowest ``m`` modes, the contribution of the others is
+bounded (:meth:`PulseResponse.truncation_bound_m`) by
+``|F| (1 + D_E(T)) D_x(τ) √(r_oo r_ll)`` after the pulse, where ``r_oo``, ``r_ll`` are the
+residual flexibilities at the output and load DOFs (the static flexibility ``K⁻¹`` minus
+the part of the computed modes: exact, from one static solve) and ``D_x``, ``D_E`` are
+decay factors valid for every mode above ``ω_m``: the free motion of a mode from energy
+``E₀`` stays below ``√(2E₀)/ω`` and, for damping ratio ``ζ <= 1/2``, below
+``√2 · √(2E₀)/ω · e^{−στ}`` (its energy below ``4E₀ e^{−2στ}``); for ``ζ > 1/2`` the
+Lyapunov function ``E + ε q q̇`` with ``ε = min(c, ω²/c)/2`` decays at the rate
+``λ = min(c, ω²/c)/3`` and gives ``|q| <= √3 · √(2E₀)/ω · e^{−λτ/2}``. Both ``σ`` and
+``λ`` grow with ``ω`` under Rayleigh damping, so the values at ``ω_m`` (and at the
+frequency where ``ζ = 1/2``) hold for every omitted mode. The peak of the truncated
+response is then within ``peak_bound_m`` of the exact one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Sequence
+
+import numpy as np
+
+from ._validate import finite, positive
+from .damping import RayleighDamping
+from .entities import DOF_NAMES, dof_code
+from .errors import FEMInputError
+from .modal import ModalResult
+
+__all__ = ["PulseMetrics", "PulseResponse", "rectangular_pulse_response"]
+
+#: Samples per evaluated chunk of the residual vibration.
+CHUNK = 256
+#: Sampling: this many samples per period of the fastest mode that matters.
+SAMPLES_PER_PERIOD = 16
+#: A mode "matters" for the sampling step when its envelope is above this share of the total.
+SIGNIFICANT = 1e-4
+#: Longest residual window searched [s] before giving up (a nearly undamped response).
+MAX_WINDOW_S = 3600.0
+#: Halvings of a sampling interval before its maximum is only bounded, not found.
+MAX_SPLITS = 6
+
+
+@dataclass(frozen=True)
+class PulseMetrics:
+    """Residual-vibration metrics of one output after the pulse (SI; m, or rad).
+
+    Attributes:
+        output: ``(node, dof)``.
+        max_amplitude_m: ``max |x|`` after the pulse.
+        time_of_max_s: Its time from the start of the pulse [s].
+        peak_bound_m: The exact (all-mode) peak lies within this of ``max_amplitude_m``
+            (mode truncation and the sampled search together).
+        dominant_mode: Index of the mode with the largest share of ``∫ x² dτ`` (None if no
+            mode oscillates).
+        dominant_frequency_hz: Its damped frequency ``√d / 2π`` [Hz].
+        period_s: ``1 / dominant_frequency_hz`` [s].
+        threshold_ratio: Attenuation threshold relative to the peak.
+        threshold_m: ``threshold_ratio × max_amplitude_m``.
+        attenuation_time_s: Time after the end of the pulse from which ``|x|`` stays below
+            the threshold [s].
+    """
+
+    output: tuple
+    max_amplitude_m: float
+    time_of_max_s: float
+    peak_bound_m: float
+    dominant_mode: int | None
+    dominant_frequency_hz: float
+    period_s: float
+    threshold_ratio: float
+    threshold_m: float
+    attenuation_time_s: float
+
+
+def _basis(sigma: np.ndarray, d: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``e^{−στ} C(τ)`` and ``e^{−στ} S(τ)`` for modes (m,) at times tau (n,): shapes (m, n)."""
+    t = np.asarray(tau, float)[None, :]
+    under = d > 0.0
+    if under.all():  # the usual case: every mode oscillates
+        w = np.sqrt(d)[:, None]
+        decay = np.exp(-sigma[:, None] * t)
+        wt = w * t
+        return decay * np.cos(wt), decay * np.sin(wt) / w
+    c = np.empty((d.size, t.shape[1]))
+    s = np.empty_like(c)
+    if under.any():
+        c[under], s[under] = _basis(sigma[under], d[under], tau)
+    over = d < 0.0
+    if over.any():  # e^{-στ} cosh(wτ), e^{-στ} sinh(wτ)/w without overflow or cancellation
+        sg, w = sigma[over][:, None], np.sqrt(-d[over])[:, None]
+        slow = np.exp(-(sg - w) * t)
+        c[over] = 0.5 * (slow + np.exp(-(sg + w) * t))
+        s[over] = slow * -np.expm1(-2.0 * w * t) / (2.0 * w)
+    critical = d == 0.0
+    if critical.any():
+        decay = np.exp(-sigma[critical][:, None] * t)
+        c[critical], s[critical] = decay, t * decay
+    return c, s
+
+
+def _derivative(sigma: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients of d/dτ of ``e^{−στ}[a C + b S]`` in the same basis."""
+    return b - sigma * a, -(sigma * b + d * a)
+
+
+@dataclass(frozen=True, eq=False)
+class PulseResponse:
+    """Response of the modes of a system to a rectangular pulse at one DOF (see the module docstring).
+
+    Attributes:
+        outputs: ``(node, dof)`` of each output.
+        load: ``(node, dof)`` of the force.
+        amplitude_n: Force F [N] (or moment [N m]).
+        duration_s: Pulse duration T [s].
+        damping: Rayleigh damping.
+        omega_rad_s: Undamped circular frequency of each mode used [rad/s].
+        sigma_per_s: Decay rate ``c/2`` of each mode [1/s].
+        d_rad2_s2: ``ω² − σ²`` of each mode [rad²/s²] (> 0: oscillating).
+        static_m: During the pulse, the static part ``Σ φ_o φ_l F/ω²`` of each output [m].
+        pulse_a, pulse_b: During the pulse, coefficients (n_out, m) of ``e^{−σt} C, e^{−σt} S``.
+        free_a, free_b: After the pulse, coefficients (n_out, m) of ``e^{−στ} C, e^{−στ} S``.
+        residual_flexibility: ``r`` of each output and (last) of the load DOF [m/N]: the
+            static flexibility the omitted modes carry.
+        cutoff_rad_s: Every omitted mode is at least this fast (the fastest mode used).
+    """
+
+    outputs: tuple
+    load: tuple
+    amplitude_n: float
+    duration_s: float
+    damping: RayleighDamping
+    omega_rad_s: np.ndarray = field(repr=False)
+    sigma_per_s: np.ndarray = field(repr=False)
+    d_rad2_s2: np.ndarray = field(repr=False)
+    static_m: np.ndarray = field(repr=False)
+    pulse_a: np.ndarray = field(repr=False)
+    pulse_b: np.ndarray = field(repr=False)
+    free_a: np.ndarray = field(repr=False)
+    free_b: np.ndarray = field(repr=False)
+    residual_flexibility: np.ndarray = field(repr=False)
+    cutoff_rad_s: float = 0.0
+
+    @property
+    def n_modes(self) -> int:
+        """Number of modes superposed."""
+        return int(self.omega_rad_s.size)
+
+    # -- histories ------------------------------------------------------------------------
+    def displacement(self, t_s) -> np.ndarray:
+        """Output displacements (n_t, n_out) [m or rad] at times ``t_s`` >= 0 from the start of the pulse."""
+        t = np.atleast_1d(np.asarray(t_s, float))
+        if not np.all(np.isfinite(t)) or (t < 0).any():
+            raise FEMInputError("t_s must be finite times >= 0 s (from the start of the pulse).")
+        out = np.empty((t.size, len(self.outputs)))
+        during = t < self.duration_s
+        if during.any():
+            c, s = _basis(self.sigma_per_s, self.d_rad2_s2, t[during])
+            out[during] = (self.static_m[:, None] + self.pulse_a @ c + self.pulse_b @ s).T
+        if (~during).any():
+            out[~during] = self.residual(t[~during] - self.duration_s)
+        return out
+
+    def residual(self, tau_s, order: int = 0) -> np.ndarray:
+        """After the pulse: outputs (n_t, n_out) at ``tau_s`` [s] after its end (``order``: time derivative 0-3)."""
+        a, b = self._coefficients[order]
+        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.atleast_1d(np.asarray(tau_s, float)))
+        return (a @ c + b @ s).T
+
+    @cached_property
+    def _coefficients(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(a, b) of the response and of its first three time derivatives after the pulse."""
+        out = [(self.free_a, self.free_b)]
+        for _ in range(3):
+            out.append(_derivative(self.sigma_per_s, self.d_rad2_s2, *out[-1]))
+        return out
+
+    @cached_property
+    def _envelope_terms(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per derivative order: (weights (n_out, m), rates (m,)) with ``|d^k x_o/dτ^k| <= Σ_i w_oi e^{−ρ_i τ}``."""
+        sigma, d = self.sigma_per_s, self.d_rad2_s2
+        under = d > 0
+        w = np.sqrt(np.abs(d))
+        slow = np.where(under, 1.0, sigma - w)  # d <= 0: e^{-στ}S <= τ e^{-(σ-w)τ} <= 2/(e(σ-w)) e^{-(σ-w)τ/2}
+        rates = np.where(under, sigma, 0.5 * slow)
+        out = []
+        for a, b in self._coefficients:
+            amp_under = np.sqrt(a**2 + b**2 / np.where(under, d, 1.0))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                amp_over = np.abs(a) + 2.0 * np.abs(b) / (math.e * slow)
+            out.append((np.where(under, amp_under, amp_over), rates))
+        return out
+
+    def envelope(self, tau_s, order: int = 0) -> np.ndarray:
+        """Upper bound (n_t, n_out), decreasing in τ, of ``|d^k x/dτ^k|`` after the pulse (order 0-3)."""
+        weights, rates = self._envelope_terms[order]
+        t = np.atleast_1d(np.asarray(tau_s, float))
+        return (weights @ np.exp(-rates[:, None] * t[None, :])).T
+
+    def _envelope_1(self, k: int, order: int, tau: float) -> float:
+        weights, rates = self._envelope_terms[order]
+        return float(weights[k] @ np.exp(-rates * tau))
+
+    # -- truncation -----------------------------------------------------------------------
+    @cached_property
+    def _decay_terms(self) -> tuple[list, list]:
+        """(D_x, D_E) as lists of (prefactor, rate): ``D(t) = min(1, max_j p_j e^{-r_j t})``
+        for every mode faster than the cutoff (module docstring)."""
+        alpha, beta = self.damping.alpha_per_s, self.damping.beta_s
+        wc = self.cutoff_rad_s
+        cc = alpha + beta * wc**2
+        zeta_c = cc / (2.0 * wc) if wc > 0 else math.inf
+        if zeta_c <= 0.5 and (beta == 0.0 or 4.0 * alpha * beta < 1.0):
+            # from the cutoff up to w* (zeta <= 1/2): amplitude rate sigma(w_c) = c(w_c)/2
+            dx, de = [(math.sqrt(2.0), 0.5 * cc)], [(2.0, 0.5 * cc)]
+            if beta > 0.0:  # above w* (zeta > 1/2): the Lyapunov rate lambda(w*) = w*/3
+                w_star = (1.0 + math.sqrt(1.0 - 4.0 * alpha * beta)) / (2.0 * beta)
+                dx.append((math.sqrt(3.0), w_star / 6.0))
+                de.append((math.sqrt(3.0), w_star / 6.0))
+            return dx, de
+        lam = min(cc, wc**2 / cc) / 3.0 if cc > 0 else 0.0  # every omitted mode by the Lyapunov rate at the cutoff
+        return [(math.sqrt(3.0), 0.5 * lam)], [(math.sqrt(3.0), 0.5 * lam)]
+
+    @staticmethod
+    def _decay(terms: list, t: np.ndarray) -> np.ndarray:
+        return np.minimum(1.0, np.max([p * np.exp(-r * t) for p, r in terms], axis=0))
+
+    @cached_property
+    def _truncation_scale(self) -> np.ndarray:
+        """|F| (1 + D_E(T)) sqrt(r_oo r_ll) per output [m]."""
+        r = np.clip(self.residual_flexibility, 0.0, None)
+        end = float(self._decay(self._decay_terms[1], np.array([self.duration_s]))[0])
+        return abs(self.amplitude_n) * (1.0 + end) * np.sqrt(r[:-1] * r[-1])
+
+    def truncation_bound_m(self, tau_s) -> np.ndarray:
+        """Bound (n_t, n_out) [m] on |all-mode response − this response| at ``tau_s`` after the pulse."""
+        t = np.atleast_1d(np.asarray(tau_s, float))
+        return self._decay(self._decay_terms[0], t)[:, None] * self._truncation_scale[None, :]
+
+    # -- metrics --------------------------------------------------------------------------
+    def _step_s(self, k: int, tau: float = 0.0) -> float:
+        """Sampling step [s] for output k: SAMPLES_PER_PERIOD per period of the fastest
+        mode whose envelope share at ``tau`` is above SIGNIFICANT."""
+        weights, rates = self._envelope_terms[0]
+        share = weights[k] * np.exp(-rates * tau)
+        fast = np.sqrt(np.abs(self.d_rad2_s2)) + self.sigma_per_s
+        significant = share >= SIGNIFICANT * share.sum()
+        rate = float(fast[significant].max()) if significant.any() else float(fast.max())
+        return 2.0 * math.pi / (SAMPLES_PER_PERIOD * rate)
+
+    def _values(self, k: int, tau: float, orders: int = 3) -> np.ndarray:
+        """x_k and its first ``orders - 1`` time derivatives at one time ``tau`` after the pulse."""
+        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
+        c, s = c[:, 0], s[:, 0]
+        return np.array([a[k] @ c + b[k] @ s for a, b in self._coefficients[:orders]])
+
+    def _root(self, k: int, order: int, lo: float, hi: float, level: float = 0.0) -> float:
+        """The root in [lo, hi] (a bracket) of the order-th derivative of x_k (order >= 1) or
+        of ``|x_k| - level`` (order 0): Newton steps kept inside the bracket, bisection when
+        they would leave it."""
+        def g(t: float) -> tuple[float, float]:
+            v = self._values(k, t, order + 2)
+            if order == 0:
+                sign = 1.0 if v[0] >= 0 else -1.0
+                return sign * v[0] - level, sign * v[1]
+            return float(v[order]), float(v[order + 1])
+
+        positive_low = g(lo)[0] > 0
+        t = 0.5 * (lo + hi)
+        for _ in range(100):
+            value, slope = g(t)
+            if value == 0.0:
+                return t
+            if (value > 0) == positive_low:
+                lo = t
+            else:
+                hi = t
+            newton = t - value / slope if slope != 0.0 else math.nan
+            step = newton if lo < newton < hi else 0.5 * (lo + hi)
+            if abs(step - t) <= 2 * np.finfo(float).eps * max(abs(t), 1e-300) or hi - lo <= 2 * np.finfo(float).eps * abs(hi):
+                return step
+            t = step
+        return t
+
+    def _sup(self, k: int, lo: float, hi: float, depth: int = 0) -> tuple[float, float, float]:
+        """(upper, attained, where) for the supremum of |x_k| on [lo, hi].
+
+        ``attained = |x_k(where)| <= sup <= upper``, with equality when the second
+        derivative keeps one sign on the interval (its value at ``lo`` exceeds the interval
+        length times the bound on the third derivative): then the first derivative has at
+        most one root there. Otherwise the interval is halved, up to MAX_SPLITS times, and
+        at the end bounded by the interpolation estimate.
+        """
+        v_lo, v_hi = self._values(k, lo), self._values(k, hi, 2)
+        ends = max((abs(float(v_lo[0])), lo), (abs(float(v_hi[0])), hi))
+        if abs(v_lo[2]) > (hi - lo) * self._envelope_1(k, 3, lo):
+            if v_lo[1] * v_hi[1] < 0:
+                root = self._root(k, 1, lo, hi)
+                ends = max(ends, (abs(float(self._values(k, root, 1)[0])), root))
+            return ends[0], ends[0], ends[1]
+        if depth >= MAX_SPLITS:
+            return ends[0] + (hi - lo) ** 2 / 8.0 * self._envelope_1(k, 2, lo), ends[0], ends[1]
+        mid = 0.5 * (lo + hi)
+        left, right = self._sup(k, lo, mid, depth + 1), self._sup(k, mid, hi, depth + 1)
+        best = left if left[1] >= right[1] else right
+        return max(left[0], right[0]), best[1], best[2]
+
+    def peak(self, output: int = 0) -> tuple[float, float, float]:
+        """``(max |x|, its time after the end of the pulse [s], bound)`` of one output after the
+        pulse; the all-mode peak lies within ``bound`` of ``max |x|`` (truncation and search)."""
+        k = self._check_output(output)
+        h = self._step_s(k)
+        starts, refine, upper = [], [], []
+        start, best = 0.0, 0.0
+        while True:
+            tau = start + h * np.arange(CHUNK + 1)
+            x = np.abs(self.residual(tau)[:, k]) if len(self.outputs) == 1 else np.abs(self._chunk(k, tau))
+            pair = np.maximum(x[:-1], x[1:])
+            interpolated = pair + h * h / 8.0 * self.envelope(tau[:-1], order=2)[:, k]
+            starts.append(tau[:-1])
+            refine.append(interpolated)
+            upper.append(interpolated + self.truncation_bound_m(tau[:-1])[:, k])
+            best = max(best, float(x.max()))
+            end = float(tau[-1])
+            if self._envelope_1(k, 0, end) + float(self.truncation_bound_m(end)[0, k]) <= best:
+                break
+            if end > MAX_WINDOW_S:
+                raise FEMInputError(f"the response still exceeds its peak after {MAX_WINDOW_S:g} s; the damping is too light to bound it.")
+            start = end
+        tau, refine, upper = np.concatenate(starts), np.concatenate(refine), np.concatenate(upper)
+        peak, where, worst = 0.0, 0.0, 0.0
+        for i in np.flatnonzero(refine >= best):  # intervals that may hold the maximum
+            high, value, at = self._sup(k, float(tau[i]), float(tau[i] + h))
+            if value > peak:
+                peak, where = value, at
+            worst = max(worst, high + float(self.truncation_bound_m(tau[i])[0, k]))
+        others = upper[refine < best]  # intervals below the best sample: bounded, not refined
+        worst = max(worst, float(others.max()) if others.size else 0.0)
+        return peak, where, max(float(self.truncation_bound_m(where)[0, k]), worst - peak, 0.0)
+
+    def _chunk(self, k: int, tau: np.ndarray) -> np.ndarray:
+        a, b = self._coefficients[0]
+        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, tau)
+        return a[k] @ c + b[k] @ s
+
+    def _check_output(self, output) -> int:
+        if not isinstance(output, (int, np.integer)) or isinstance(output, bool) or not 0 <= output < len(self.outputs):
+            raise FEMInputError(f"output {output!r} must be an index in 0..{len(self.outputs) - 1}.")
+        if not (self.sigma_per_s > 0).all():
+            raise FEMInputError("every mode needs damping (alpha > 0 or beta > 0) for a residual-vibration peak and "
+                                "attenuation time over an unbounded record.")
+        return int(output)
+
+    def metrics(self, output: int = 0, *, threshold_ratio: float = 0.05) -> PulseMetrics:
+        """Residual-vibration metrics of output ``output`` (an index into :attr:`outputs`).
+
+        Raises:
+            FEMInputError: On a bad index or threshold, or an undamped mode (its residual
+                vibration never ends).
+        """
+        k = self._check_output(output)
+        ratio = positive(threshold_ratio, "threshold_ratio", "(fraction of the peak)")
+        if ratio >= 1.0:
+            raise FEMInputError(f"threshold_ratio = {threshold_ratio!r} must be < 1 (a fraction of the peak).")
+        peak, where, bound = self.peak(k)
+        mode, frequency = self._dominant(k)
+        threshold = ratio * peak
+        return PulseMetrics(
+            output=self.outputs[k], max_amplitude_m=peak, time_of_max_s=self.duration_s + where, peak_bound_m=bound,
+            dominant_mode=mode, dominant_frequency_hz=frequency, period_s=1.0 / frequency if frequency > 0 else math.nan,
+            threshold_ratio=ratio, threshold_m=threshold, attenuation_time_s=self._attenuation(k, threshold),
+        )
+
+    def _dominant(self, k: int) -> tuple[int | None, float]:
+        """Mode with the largest ∫ x_i² dτ (oscillating modes) and its damped frequency [Hz]."""
+        sigma, d = self.sigma_per_s, self.d_rad2_s2
+        under = d > 0
+        if not under.any():
+            return None, math.nan
+        w = np.sqrt(np.where(under, d, 1.0))
+        a, bw = self.free_a[k], self.free_b[k] / w  # x_i = e^{-στ}(a cos wτ + bw sin wτ)
+        q = 4.0 * (sigma**2 + w**2)
+        energy = (a**2 * (1 / (4 * sigma) + sigma / q) + bw**2 * (1 / (4 * sigma) - sigma / q) + 2 * a * bw * w / q)
+        energy = np.where(under, energy, -np.inf)
+        i = int(np.argmax(energy))
+        return i, float(w[i] / (2.0 * math.pi))
+
+    def _attenuation(self, k: int, threshold: float) -> float:
+        """Last time after the pulse at which |x_k| reaches ``threshold`` (0 if never)."""
+        if threshold <= 0.0 or self._envelope_1(k, 0, 0.0) <= threshold:
+            return 0.0
+        hi = 1.0 / float(self.sigma_per_s.min())
+        while self._envelope_1(k, 0, hi) > threshold:
+            hi *= 2.0
+        lo = 0.0
+        for _ in range(200):  # the envelope decreases: bisection to the time it meets the threshold
+            mid = 0.5 * (lo + hi)
+            if self._envelope_1(k, 0, mid) > threshold:
+                lo = mid
+            else:
+                hi = mid
+            if hi - lo <= 1e-12 * hi:
+                break
+        end = hi
+        h = self._step_s(k, end)
+        while end > 0.0:  # backwards from the envelope time, a chunk at a time
+            tau = np.maximum(end - h * np.arange(CHUNK, -1, -1), 0.0)
+            x = np.abs(self._chunk(k, tau))
+            bounds = np.maximum(x[:-1], x[1:]) + h * h / 8.0 * self.envelope(tau[:-1], order=2)[:, k]
+            for i in np.flatnonzero(bounds >= threshold)[::-1]:
+                lo_i, hi_i = float(tau[i]), float(tau[i + 1])
+                high, value, at = self._sup(k, lo_i, hi_i)
+                if value >= threshold:  # the last crossing follows the largest value of the interval
+                    if abs(float(self._values(k, hi_i, 1)[0])) >= threshold:
+                        return hi_i
+                    return self._root(k, 0, at, hi_i, threshold)
+                if high >= threshold:  # not resolved after MAX_SPLITS halvings: the interval's end
+                    return hi_i
+            end = float(tau[0])
+        return 0.0
+
+
+def rectangular_pulse_response(
+    modal: ModalResult,
+    *,
+    load: tuple[int, str | int],
+    amplitude_n: float,
+    duration_s: float,
+    damping: RayleighDamping,
+    outputs: Sequence[tuple[int, str | int]],
+) -> PulseResponse:
+    """The exact response of the modes in ``modal`` to a rectangular pulse (module docstring).
+
+    Args:
+        modal: The lowest modes of a system (:func:`fem.modal_analysis`); no zero-frequency mode.
+        load: ``(node, dof)`` where the force acts.
+        amplitude_n: Force [N] (moment [N m] at a rotational DOF), held for ``duration_s``.
+        duration_s: Pulse duration [s], > 0.
+        damping: Rayleigh damping.
+        outputs: ``(node, dof)`` of the outputs.
+
+    Raises:
+        FEMInputError: On bad arguments or a zero-frequency (rigid-body) mode.
+        FEMError: If the system's stiffness is singular (for the residual flexibility).
+    """
+    F = finite(amplitude_n, "pulse amplitude_n", "N")
+    T = positive(duration_s, "pulse duration_s", "s")
+    if not isinstance(damping, RayleighDamping):
+        raise FEMInputError(f"damping must be a fem.RayleighDamping, got {damping!r}.")
+    if not outputs:
+        raise FEMInputError("outputs is empty; give at least one (node, dof).")
+    system = modal.system
+    keys = tuple((int(n), DOF_NAMES[dof_code(d)]) for n, d in outputs)
+    load_key = (int(load[0]), DOF_NAMES[dof_code(load[1])])
+    rows = [system.dof_index(n, d) for n, d in (*keys, load_key)]
+    lam = np.asarray(modal.eigenvalues_rad2_s2, float)
+    if not (lam > 0).all():
+        raise FEMInputError(f"mode {int(np.argmin(lam))} has zero frequency (eigenvalue {lam.min():g}); a pulse moves "
+                            "a rigid-body mode without bound. Support the structure.")
+    shapes = np.asarray(modal.modes_full)[rows]  # (n_out + 1, m)
+    phi_out, phi_load = shapes[:-1], shapes[-1]
+    omega = np.sqrt(lam)
+    c = damping.alpha_per_s + damping.beta_s * lam
+    sigma = 0.5 * c
+    d = lam - sigma**2
+    p = F * phi_load / lam  # static modal displacement under F
+    a0, b0 = -p, -sigma * p  # q - p/w^2 from rest: x0 = -p/w^2, v0 = 0
+    cT, sT = _basis(sigma, d, np.array([T]))
+    qT = p + a0 * cT[:, 0] + b0 * sT[:, 0]
+    da, db = _derivative(sigma, d, a0, b0)
+    vT = da * cT[:, 0] + db * sT[:, 0]
+    A, B = qT, vT + sigma * qT
+    flexibility = np.diag(system.flexibility([*keys, load_key]))
+    modal_part = (shapes**2 / lam).sum(axis=1)
+    return PulseResponse(
+        outputs=keys, load=load_key, amplitude_n=F, duration_s=T, damping=damping, omega_rad_s=omega, sigma_per_s=sigma,
+        d_rad2_s2=d, static_m=phi_out @ p, pulse_a=phi_out * a0, pulse_b=phi_out * b0, free_a=phi_out * A,
+        free_b=phi_out * B, residual_flexibility=flexibility - modal_part, cutoff_rad_s=float(omega.max()),
+    )
