@@ -15,6 +15,9 @@ parsers, xacro or SciPy are re-raised as one of these, with the original chained
     ├── AnalysisError      the FEM layer failed for another reason (e.g. an eigen-solver)
     └── ViewerError        the Meshcat server could not be started or misbehaved
 
+    MechanismWarning       a sweep met poses where a beam frame is a mechanism (they are
+                           marked in the result and the sweep went on)
+
 The FEM layer knows nothing of cmrobot and raises its own tree (:mod:`cmrobot.fem.errors`);
 :func:`translate_fem_errors` is the one place where those become the errors above, with
 their attributes kept.
@@ -75,6 +78,10 @@ class MechanismError(CMRobotError, fem_errors.MechanismError):
     Attributes (as :class:`cmrobot.fem.errors.MechanismError`): ``node``, ``dof``,
     ``hinge``, ``n_modes``.
     """
+
+
+class MechanismWarning(UserWarning):
+    """A sweep met poses where the beam model is a mechanism; they are marked, not fatal."""
 
 
 class AnalysisError(CMRobotError):

@@ -9,7 +9,7 @@ import argparse
 import os
 import sys
 
-from cmrobot.cli import dynamics, inertia, rigid
+from cmrobot.cli import dynamics, dynamics_map, inertia, rigid
 from cmrobot.errors import CMRobotError
 from cmrobot.io import check_output_dir, check_output_file
 
@@ -40,6 +40,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     rigid.add_commands(sub, CONVENTIONS)
     inertia.add_commands(sub, CONVENTIONS)
     dynamics.add_commands(sub, CONVENTIONS)
+    dynamics_map.add_commands(sub, CONVENTIONS)
     return parser
 
 

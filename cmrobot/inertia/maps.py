@@ -9,10 +9,11 @@ import pinocchio as pin
 
 from cmrobot.errors import InputError
 from cmrobot.inertia.composite import fixed_inertia, inertia_about_point, parse_point
+from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
 
-__all__ = ["InertiaMap", "MapStats", "compare_maps", "inertia_map"]
+__all__ = ["InertiaMap", "MapStats", "compare_maps", "inertia_map", "map_stats"]
 
 #: Grid nodes processed together (vectorised closure check), bounding the work memory.
 CHUNK_NODES = 4096
@@ -22,11 +23,12 @@ UNITS = {"angles": "deg (arrays in rad where named _rad)", "Jx": "kg m^2", "Jz":
 
 @dataclass(frozen=True)
 class MapStats:
-    """Statistics of one quantity over the nodes inside the workspace.
+    """Statistics of one quantity over the nodes inside the workspace (NaN nodes left out).
 
     Attributes:
-        quantity: ``"Jx"`` or ``"Jz"``; values in kg m^2.
-        mean, max, min, range: Over the inside nodes [kg m^2].
+        quantity: Its name (``"Jx"``, ``"Jz"`` in kg m^2 for an inertia map; a dynamics map's
+            names carry their unit).
+        mean, max, min, range: Over the inside nodes [the quantity's unit].
         argmax_host_deg, argmin_host_deg: (theta2, host thetaA3) of the extremes [deg].
         argmax_theta_deg, argmin_theta_deg: The same poses in this configuration's motor
             angles (theta2, theta3) [deg].
@@ -43,7 +45,7 @@ class MapStats:
     argmin_theta_deg: tuple[float, float]
 
     def to_dict(self) -> dict:
-        """JSON-ready dict (kg m^2, deg)."""
+        """JSON-ready dict (the quantity's unit, deg)."""
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
 
 
@@ -79,23 +81,33 @@ class InertiaMap:
         values = {"Jx": self.Jx_kgm2, "Jz": self.Jz_kgm2}.get(quantity)
         if values is None:
             raise InputError(f"quantity {quantity!r} must be 'Jx' or 'Jz'")
-        inside = self.grid.inside
-        masked = np.where(inside, values, np.nan)
-        imax = np.unravel_index(np.nanargmax(masked), masked.shape)
-        imin = np.unravel_index(np.nanargmin(masked), masked.shape)
-        host, theta = np.degrees(self.grid.host_theta_rad), np.degrees(self.grid.theta_rad)
-        vmax, vmin = float(masked[imax]), float(masked[imin])
-        return MapStats(
-            quantity, float(np.nanmean(masked)), vmax, vmin, vmax - vmin,
-            (float(host[imax][1]), float(host[imax][2])), (float(host[imin][1]), float(host[imin][2])),
-            (float(theta[imax][1]), float(theta[imax][2])), (float(theta[imin][1]), float(theta[imin][2])),
-        )
+        return map_stats(self.grid, values, quantity)
 
     def csv_rows(self):
         """(theta2_deg, theta3_host_deg, theta3_deg, Jx_kgm2, Jz_kgm2) of the inside nodes."""
         host, theta = np.degrees(self.grid.host_theta_rad), np.degrees(self.grid.theta_rad)
         for i, j in zip(*np.nonzero(self.grid.inside)):
             yield host[i, j, 1], host[i, j, 2], theta[i, j, 2], self.Jx_kgm2[i, j], self.Jz_kgm2[i, j]
+
+
+def map_stats(grid: WorkspaceGrid, values: np.ndarray, quantity: str) -> MapStats:
+    """:class:`MapStats` of ``values`` (grid.shape) over the grid's inside nodes that are not NaN.
+
+    Raises:
+        InputError: no inside node has a value.
+    """
+    masked = np.where(grid.inside, values, np.nan)
+    if not np.isfinite(masked).any():
+        raise InputError(f"{quantity}: no node of the map has a value (all outside the workspace or NaN)")
+    imax = np.unravel_index(np.nanargmax(masked), masked.shape)
+    imin = np.unravel_index(np.nanargmin(masked), masked.shape)
+    host, theta = np.degrees(grid.host_theta_rad), np.degrees(grid.theta_rad)
+    vmax, vmin = float(masked[imax]), float(masked[imin])
+    return MapStats(
+        quantity, float(np.nanmean(masked)), vmax, vmin, vmax - vmin,
+        (float(host[imax][1]), float(host[imax][2])), (float(host[imin][1]), float(host[imin][2])),
+        (float(theta[imax][1]), float(theta[imax][2])), (float(theta[imin][1]), float(theta[imin][2])),
+    )
 
 
 def inertia_map(
@@ -110,10 +122,10 @@ def inertia_map(
 ) -> InertiaMap:
     """Sweep the workspace with continuation and compute Jx, Jz at every inside node.
 
-    A block of grid rows (:data:`CHUNK_NODES` nodes, boustrophedon order) is predicted from
-    the closure solver's tangent and the loop closure of every node verified in one
-    vectorised pass (nodes that are not closed are solved by Newton with continuation),
-    then ``crba`` gives each node's composite inertia. Memory is bounded by the grid and
+    A block of grid rows (:data:`CHUNK_NODES` nodes, boustrophedon order) is closed by
+    :func:`~cmrobot.rigid.closure.close_sequence` (predicted from the closure solver's
+    tangent, verified in one vectorised pass, Newton with continuation where needed), then
+    ``crba`` gives each node's composite inertia. Memory is bounded by the grid and
     output arrays plus one block of work.
 
     Args:
@@ -150,34 +162,8 @@ def inertia_map(
         if cols.size == 0:
             continue
         rows = np.concatenate([np.full(c.size, i) for i, c in row_cols])
-        block = thetas[rows, cols]
-        n = cols.size
-        # the block from the tangent predictor, its closure verified in one vectorised pass;
-        # a node that is not closed is solved by Newton and the rest predicted again from it
-        qs = np.empty((n, model.nq))
-        done, window = 0, 1
-        while done < n:
-            if solver.predict(block[done]) is None:
-                solver.solve(block[done])  # no continuation state yet: close the first node by Newton
-            predicted = solver.predict_many(block[done:])
-            gaps = solver.gaps(predicted) if predicted is not None else None
-            # every prediction starts from the same closed node: no drift to guard against,
-            # so the nodes are accepted at the closure tolerance itself
-            closed = np.zeros(n - done, bool) if gaps is None else gaps <= solver.tol_m
-            run = int(np.argmin(closed)) if not closed.all() else closed.size
-            if run > 0:
-                qs[done : done + run] = predicted[:run]
-                solver.accept(predicted[run - 1].copy(), block[done + run - 1])
-                worst = max(worst, float(gaps[:run].max()))
-                done += run
-            # Newton with continuation over a window that doubles while the predictor keeps
-            # failing (a non-ideal loop), so that the vectorised check is not repeated per node
-            window = 1 if run >= 64 else min(2 * window, 4096)
-            for _ in range(min(window, n - done)):
-                result = solver.solve(block[done])
-                qs[done] = result.q
-                worst = max(worst, result.residual_m)
-                done += 1
+        qs, gap = close_sequence(solver, thetas[rows, cols])
+        worst = max(worst, gap)
         composite = data.oYcrb  # after crba(WORLD): [0] is the composite inertia at the world origin
         spatial = []
         append = spatial.append

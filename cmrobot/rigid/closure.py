@@ -24,7 +24,7 @@ import pinocchio as pin
 from cmrobot.errors import ClosureError, InputError, ModelError
 from cmrobot.rigid.spec import ClosureSpec
 
-__all__ = ["ClosureSolver", "ClosureResult"]
+__all__ = ["ClosureResult", "ClosureSolver", "close_sequence"]
 
 
 @dataclass(frozen=True)
@@ -358,3 +358,48 @@ class ClosureSolver:
             residual_m=err,
             theta_rad=theta,
         )
+
+
+def close_sequence(solver: ClosureSolver, thetas: np.ndarray) -> tuple[np.ndarray, float]:
+    """Close the loops at a sequence of neighbouring motor angles (a sweep), continuing
+    from the solver's state.
+
+    The sequence is predicted from the solver's tangent and its closure verified in one
+    vectorised pass (:meth:`ClosureSolver.gaps`); a configuration that is not closed is
+    solved by Newton with continuation and the rest predicted again from it, over a window
+    of Newton solves that doubles while the predictor keeps failing (a non-ideal loop).
+
+    Args:
+        solver: The closure solver (its continuation state is used and updated).
+        thetas: Motor angles (k, n) [rad], neighbours following each other.
+
+    Returns:
+        ``(qs, worst)``: the closed configurations (k, nq) and the largest closure gap [m].
+
+    Raises:
+        ClosureError: a configuration could not be closed.
+    """
+    n = len(thetas)
+    qs = np.empty((n, solver.model.nq))
+    worst, done, window = 0.0, 0, 1
+    while done < n:
+        if solver.predict(thetas[done]) is None:
+            solver.solve(thetas[done])  # no continuation state yet: close the first one by Newton
+        predicted = solver.predict_many(thetas[done:])
+        gaps = solver.gaps(predicted) if predicted is not None else None
+        # every prediction starts from the same closed configuration: no drift to guard
+        # against, so they are accepted at the closure tolerance itself
+        closed = np.zeros(n - done, bool) if gaps is None else gaps <= solver.tol_m
+        run = int(np.argmin(closed)) if not closed.all() else closed.size
+        if run > 0:
+            qs[done : done + run] = predicted[:run]
+            solver.accept(predicted[run - 1].copy(), thetas[done + run - 1])
+            worst = max(worst, float(gaps[:run].max()))
+            done += run
+        window = 1 if run >= 64 else min(2 * window, 4096)
+        for _ in range(min(window, n - done)):
+            result = solver.solve(thetas[done])
+            qs[done] = result.q
+            worst = max(worst, result.residual_m)
+            done += 1
+    return qs, worst

@@ -1,0 +1,542 @@
+"""Dynamics maps: natural frequencies, end-point compliance and residual vibration over the workspace.
+
+For every node of a host-angle grid (the same end-effector poses in every configuration,
+as :func:`cmrobot.inertia.maps.inertia_map`; nodes outside the workspace masked) the beam
+model of the closed pose gives
+
+* the first **lateral** and the first **in-plane** natural frequency [Hz], told apart by
+  the direction A13 moves in the mode (:func:`~cmrobot.dynamics.vibration.first_mode_by_direction`),
+  not by their order;
+* the static **compliance** of A13 along world Y and Z [mm/N] (``K^-1`` at A13);
+* the **residual vibration** of the standard excitation (a rectangular pulse at A13, by
+  default -50 N for 10 ms along Z, Rayleigh damping :data:`DEFAULT_DAMPING`): max |Y| and
+  max |Z| [mm] after the pulse, the dominant period [s] and the attenuation time [s] of
+  the excitation direction, from the exact modal solution of the pulse on the lowest
+  ``n_modes`` modes (:func:`cmrobot.fem.rectangular_pulse_response`: each mode's state at
+  the end of the pulse, then its free decay, evaluated analytically -- the attenuation
+  time is measured on the analytic response over as long a window as it needs, ended
+  where the envelope falls below the threshold), with a rigorous bound on the peaks'
+  truncation error (``truncation_y_mm``, ``truncation_z_mm``).
+
+Speed: per configuration the beam model is built once at a reference pose and every
+entity kept in its rigid body's frame (:meth:`BeamModel.geometry_at`); each pose only
+re-places it and re-assembles it (:class:`cmrobot.fem.FrameAssembler`: cached element
+matrices, fixed patterns), factorises K once (static compliance and the shift-invert
+eigen-solver share it), computes the lowest modes (ARPACK from a fixed start vector) and
+evaluates the closed-form response. Nothing is time-stepped.
+
+Mechanism check: the full check (:meth:`fem.AssembledSystem.check`: symmetry, K >= 0,
+M > 0) runs once per configuration at the reference pose. The mass matrix stays positive
+definite at every pose (each element's and body's mass matrix is turned rigidly, the
+constraint map keeps full column rank), so the only property the pose can change is K's
+nullity; each pose checks it, rigorously, by factorising K and comparing its lowest
+eigenvalue with :data:`MECHANISM_RTOL` x trace(K)/trace(M). A mechanism pose is named in a
+warning, NaN in the map and True in ``mechanism``; the sweep goes on.
+
+Sweeps run in blocks of grid rows on a :class:`cmrobot.executors.Executor`; a worker
+rebuilds and caches its robot and beam model from plain data, so the numbers do not
+depend on the executor.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cmrobot import fem
+from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, first_mode_by_direction
+from cmrobot.errors import CMRobotError, InputError, MechanismWarning, translate_fem_errors
+from cmrobot.executors import Executor
+from cmrobot.inertia.maps import MapStats, map_stats
+from cmrobot.rigid.closure import close_sequence
+from cmrobot.rigid.robot import Robot
+from cmrobot.rigid.workspace import WorkspaceGrid
+
+__all__ = [
+    "DEFAULT_N_MODES",
+    "MECHANISM_RTOL",
+    "QUANTITIES",
+    "DynamicsMap",
+    "compare_dynamics_maps",
+    "check_cost",
+    "dynamics_comparison_markdown",
+    "dynamics_map",
+    "estimate_dynamics_map",
+    "parallelism",
+]
+
+#: Modes superposed by default (the truncation bound of the peaks stays below ~0.1 % of
+#: them over the workspace of every configuration; see ``truncation_*``).
+DEFAULT_N_MODES = 16
+#: A pose is a mechanism when K cannot be factorised or its lowest eigenvalue is below
+#: this times trace(K)/trace(M) (the structures' lowest are ~1e-6 of that, round-off ~1e-16).
+MECHANISM_RTOL = 1e-10
+#: The mapped quantities and their units (the arrays of :class:`DynamicsMap`).
+QUANTITIES = {
+    "lateral_hz": "Hz",
+    "in_plane_hz": "Hz",
+    "compliance_y_mm_per_n": "mm/N",
+    "compliance_z_mm_per_n": "mm/N",
+    "max_y_mm": "mm",
+    "max_z_mm": "mm",
+    "period_s": "s",
+    "attenuation_s": "s",
+}
+#: Bounds of the peaks' mode-truncation error [mm].
+TRUNCATION = ("truncation_y_mm", "truncation_z_mm")
+#: What one pose costs, roughly (serial, this 2-core machine): seconds per DOF and mode.
+SECONDS_PER_DOF_MODE = 1.2e-6
+#: Largest estimated wall time accepted before starting [s] (2 h).
+MAX_ESTIMATED_S = 2 * 3600.0
+#: Grid nodes per block of work (whole grid rows).
+BLOCK_NODES = 256
+#: Robots and beam models a process keeps (per configuration and parameter set).
+_CACHE_SIZE = 8
+
+
+@dataclass(frozen=True)
+class DynamicsMap:
+    """Dynamics of one configuration over a grid of the workspace (NaN outside it and at
+    mechanism poses).
+
+    Attributes:
+        config: Configuration name.
+        params: Parameters of the model (SI, deg).
+        grid: The grid (host angles: the same poses in every configuration).
+        lateral_hz, in_plane_hz: First lateral / in-plane natural frequency [Hz], grid.shape.
+        compliance_y_mm_per_n, compliance_z_mm_per_n: Static compliance of A13 along world Y, Z [mm/N].
+        max_y_mm, max_z_mm: Largest |Y|, |Z| displacement of A13 after the pulse [mm].
+        period_s: Dominant damped period of the response along the excitation axis [s].
+        attenuation_s: Time after the pulse from which that response stays below
+            ``threshold_ratio`` x its peak [s].
+        truncation_y_mm, truncation_z_mm: The all-mode peaks lie within these of max_y_mm,
+            max_z_mm [mm] (mode truncation and search, a rigorous bound).
+        mechanism: True where the beam model is a mechanism (values NaN).
+        mechanism_notes: ``((host theta deg, message), ...)`` of the mechanism poses.
+        excitation: The pulse.
+        damping: Rayleigh damping.
+        n_modes: Modes superposed.
+        threshold_ratio: Attenuation threshold relative to the peak.
+        settings: Everything else that made the map (joints, elements, reference pose, ...).
+        max_residual_m: Largest closure gap met [m].
+        units: Unit of each quantity.
+    """
+
+    config: str
+    params: dict
+    grid: WorkspaceGrid
+    lateral_hz: np.ndarray
+    in_plane_hz: np.ndarray
+    compliance_y_mm_per_n: np.ndarray
+    compliance_z_mm_per_n: np.ndarray
+    max_y_mm: np.ndarray
+    max_z_mm: np.ndarray
+    period_s: np.ndarray
+    attenuation_s: np.ndarray
+    truncation_y_mm: np.ndarray
+    truncation_z_mm: np.ndarray
+    mechanism: np.ndarray
+    mechanism_notes: tuple
+    excitation: Excitation
+    damping: fem.RayleighDamping
+    n_modes: int
+    threshold_ratio: float
+    settings: dict
+    max_residual_m: float
+    units: dict = field(default_factory=lambda: {**QUANTITIES, **{t: "mm" for t in TRUNCATION}, "angles": "deg"})
+
+    def stats(self, name: str) -> MapStats:
+        """:class:`~cmrobot.inertia.maps.MapStats` of one quantity (a key of :data:`QUANTITIES`)
+        over the inside nodes that have a value."""
+        if name not in QUANTITIES and name not in TRUNCATION:
+            raise InputError(f"quantity {name!r} must be one of {', '.join([*QUANTITIES, *TRUNCATION])}")
+        return map_stats(self.grid, getattr(self, name), name)
+
+    def truncation_ratio(self) -> dict:
+        """Largest truncation bound relative to its peak over the map: ``{"y": r, "z": r}``."""
+        out = {}
+        for axis in ("y", "z"):
+            peak, bound = getattr(self, f"max_{axis}_mm"), getattr(self, f"truncation_{axis}_mm")
+            ok = np.isfinite(peak) & (peak > 0)
+            out[axis] = float(np.max(bound[ok] / peak[ok])) if ok.any() else float("nan")
+        return out
+
+    def csv_header(self) -> tuple[str, ...]:
+        """Columns of :meth:`csv_rows`."""
+        return ("theta2_deg", "theta3_host_deg", "theta3_deg", *QUANTITIES, *TRUNCATION, "mechanism")
+
+    def csv_rows(self):
+        """One row per inside node (see :meth:`csv_header`); mechanism 1/0."""
+        host, theta = np.degrees(self.grid.host_theta_rad), np.degrees(self.grid.theta_rad)
+        arrays = [getattr(self, name) for name in (*QUANTITIES, *TRUNCATION)]
+        for i, j in zip(*np.nonzero(self.grid.inside)):
+            yield (host[i, j, 1], host[i, j, 2], theta[i, j, 2], *(a[i, j] for a in arrays), int(self.mechanism[i, j]))
+
+
+# -- workers -------------------------------------------------------------------------------
+@dataclass
+class _Worker:
+    """What one process keeps per configuration and parameter set."""
+
+    robot: Robot
+    beam: object
+    assembler: fem.FrameAssembler
+    data: object
+    n_dof: int
+
+
+_WORKERS: OrderedDict = OrderedDict()
+
+
+def _key(config: str, params: dict, tol_m: float, locked: bool, reference) -> tuple:
+    return (config, tuple(sorted(params.items())), float(tol_m), bool(locked), tuple(np.round(reference, 15)))
+
+
+@translate_fem_errors
+def _make_worker(robot: Robot, reference_host_rad: np.ndarray, locked: bool) -> _Worker:
+    """The beam model at the reference pose, checked once (symmetry, K >= 0, M > 0), and its assembler."""
+    robot.solver.reset()
+    pose = robot.solve(reference_host_rad, host=True)
+    beam = beam_model_at(robot, pose, locked=locked)
+    system = beam.frame.assemble(check=False)
+    system.check(allow_free_modes=True)
+    robot.solver.reset()
+    return _Worker(robot, beam, fem.FrameAssembler(beam.frame), robot.model.createData(), system.n_dof)
+
+
+def _worker(block: dict) -> _Worker:
+    key = _key(block["config"], block["params"], block["tol_m"], block["locked"], block["reference_host_rad"])
+    if key not in _WORKERS:
+        from cmrobot.rigid.loader import load
+
+        robot = load(block["config"], tol_m=block["tol_m"], **block["params"])
+        _WORKERS[key] = _make_worker(robot, np.asarray(block["reference_host_rad"]), block["locked"])
+        while len(_WORKERS) > _CACHE_SIZE:
+            _WORKERS.popitem(last=False)
+    _WORKERS.move_to_end(key)
+    return _WORKERS[key]
+
+
+class _Mechanism(Exception):
+    """Internal: this pose's beam model is a mechanism (message says where)."""
+
+
+def _mechanism_message(system: fem.AssembledSystem) -> str:
+    try:
+        system.check()
+    except fem.MechanismError as exc:
+        return str(exc)
+    except fem.FEMError as exc:
+        return f"stiffness singular: {exc}"
+    return f"lowest eigenvalue below {MECHANISM_RTOL:g} x trace(K)/trace(M)"
+
+
+def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> dict:
+    """Every quantity of one closed configuration ``q``."""
+    beam = worker.beam
+    system = worker.assembler.assemble(beam.geometry_at(q, worker.data))
+    try:
+        system.stiffness_factor  # noqa: B018 - factorise once: statics, modes and the check share it
+    except fem.FEMError:
+        raise _Mechanism(_mechanism_message(system)) from None
+    modal = fem.modal_analysis(system, options["n_modes"], method="sparse", sigma_rad2_s2=0.0)
+    scale = float(system.stiffness.diagonal().sum() / system.mass.diagonal().sum())
+    if not modal.eigenvalues_rad2_s2[0] > MECHANISM_RTOL * scale:
+        raise _Mechanism(_mechanism_message(system))
+    end = beam.end_node
+    outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
+    flexibility = system.flexibility(outputs)
+    which = first_mode_by_direction(modal.modes_full[6 * end : 6 * end + 3], modal.eigenvalues_rad2_s2, theta1_rad)
+    frequency = {k: float(modal.frequencies_hz[i]) if i is not None else math.nan for k, i in which.items()}
+    response = fem.rectangular_pulse_response(modal, load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
+                                              duration_s=options["duration_s"], damping=options["damping"], outputs=outputs)
+    axis = "xyz".index(options["direction"])
+    metrics = response.metrics(axis, threshold_ratio=options["threshold_ratio"])
+    peaks = {axis: (metrics.max_amplitude_m, metrics.peak_bound_m)}
+    for k in (1, 2):
+        if k not in peaks:
+            peak, _, bound = response.peak(k)
+            peaks[k] = (peak, bound)
+    return {
+        "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
+        "compliance_y_mm_per_n": 1e3 * flexibility[1, 1], "compliance_z_mm_per_n": 1e3 * flexibility[2, 2],
+        "max_y_mm": 1e3 * peaks[1][0], "max_z_mm": 1e3 * peaks[2][0], "period_s": metrics.period_s,
+        "attenuation_s": metrics.attenuation_time_s, "truncation_y_mm": 1e3 * peaks[1][1], "truncation_z_mm": 1e3 * peaks[2][1],
+    }
+
+
+def _map_block(block: dict) -> dict:
+    """One block of grid nodes (module-level, picklable): plain data in, arrays out."""
+    worker = _worker(block)
+    thetas = np.asarray(block["theta_rad"], float)
+    solver = worker.robot.solver
+    solver.reset()
+    qs, worst = close_sequence(solver, thetas)
+    names = (*QUANTITIES, *TRUNCATION)
+    values = {name: np.full(len(thetas), np.nan) for name in names}
+    mechanism = np.zeros(len(thetas), bool)
+    notes = []
+    options = block["options"]
+    for i, q in enumerate(qs):
+        try:
+            result = _pose(worker, q, float(thetas[i, 0]), options)
+        except _Mechanism as exc:
+            mechanism[i] = True
+            notes.append((i, str(exc)))
+            continue
+        for name in names:
+            values[name][i] = result[name]
+    return {"values": values, "mechanism": mechanism, "notes": notes, "max_residual_m": worst}
+
+
+# -- the map -------------------------------------------------------------------------------
+def _blocks(grid: WorkspaceGrid, rows_per_block: int, common: dict) -> tuple[list[dict], list[tuple[np.ndarray, np.ndarray]]]:
+    """Blocks of whole grid rows (boustrophedon order inside a block) and their node indices."""
+    n2, _ = grid.shape
+    blocks, where = [], []
+    for first in range(0, n2, rows_per_block):
+        row_cols = [(i, np.flatnonzero(grid.inside[i])[:: 1 if i % 2 == 0 else -1]) for i in range(first, min(n2, first + rows_per_block))]
+        cols = np.concatenate([c for _, c in row_cols])
+        if cols.size == 0:
+            continue
+        rows = np.concatenate([np.full(c.size, i) for i, c in row_cols])
+        blocks.append({**common, "theta_rad": grid.theta_rad[rows, cols].copy()})
+        where.append((rows, cols))
+    return blocks, where
+
+
+def _check_settings(robot: Robot, excitation, damping, n_modes, threshold_ratio) -> tuple[Excitation, fem.RayleighDamping]:
+    if robot.spec is None or robot.spec.beam is None or "link_young_pa" not in robot.params:
+        raise InputError(f"robot {robot.config!r} has no beam model; a dynamics map needs cmrobot.load(config, **params)")
+    excitation = Excitation() if excitation is None else excitation
+    if not isinstance(excitation, Excitation) or excitation.kind != "rectangular":
+        raise InputError(f"excitation {excitation!r}: a dynamics map uses the exact modal solution of a rectangular pulse; "
+                         "give Excitation('rectangular', force_n, duration_s, direction)")
+    damping = DEFAULT_DAMPING if damping is None else damping
+    if not isinstance(damping, fem.RayleighDamping) or not (damping.alpha_per_s > 0 or damping.beta_s > 0):
+        raise InputError(f"damping {damping!r} must be a fem.RayleighDamping with alpha > 0 or beta > 0 "
+                         "(undamped residual vibration never attenuates)")
+    if not isinstance(n_modes, (int, np.integer)) or isinstance(n_modes, bool) or not 2 <= n_modes <= 200:
+        raise InputError(f"n_modes = {n_modes!r} must be an integer in [2, 200] (default {DEFAULT_N_MODES})")
+    if not (isinstance(threshold_ratio, (int, float)) and 0 < threshold_ratio < 1):
+        raise InputError(f"threshold_ratio = {threshold_ratio!r} must be a number in (0, 1) (default 0.05)")
+    return excitation, damping
+
+
+def _reference_host(robot: Robot, grid: WorkspaceGrid) -> np.ndarray:
+    """The pose every worker builds its beam model at: the middle of the workspace [rad, host]."""
+    ws = robot.workspace
+    return np.array([grid.host_theta_rad[..., 0].flat[0], 0.5 * (ws.host_lower_rad[1] + ws.host_upper_rad[1]),
+                     0.5 * (ws.host_lower_rad[2] + ws.host_upper_rad[2]), grid.host_theta_rad[..., 3].flat[0]])
+
+
+def _local_worker(robot: Robot, reference: np.ndarray, locked: bool) -> tuple[tuple, _Worker]:
+    """This process's worker for the caller's robot (built once)."""
+    key = _key(robot.config, robot.params, robot.solver.tol_m, locked, reference)
+    if key not in _WORKERS:
+        _WORKERS[key] = _make_worker(robot, reference, locked)
+    return key, _WORKERS[key]
+
+
+@translate_fem_errors
+def estimate_dynamics_map(robot: Robot, grid: WorkspaceGrid | int = 41, *, n_modes: int = DEFAULT_N_MODES,
+                          locked: bool = False, theta1_rad: float = 0.0, theta4_rad: float = 0.0) -> tuple[float, float]:
+    """``(seconds, bytes)``: the estimated serial time of :func:`dynamics_map` (about
+    :data:`SECONDS_PER_DOF_MODE` per reduced DOF and mode per pose, measured on a 2-core
+    machine) and the memory of its result arrays.
+
+    Raises:
+        InputError: a bad grid or ``n_modes``.
+    """
+    _check_settings(robot, None, None, n_modes, 0.05)
+    if not isinstance(grid, WorkspaceGrid):
+        grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
+    _, worker = _local_worker(robot, _reference_host(robot, grid), locked)
+    n_dof = worker.n_dof
+    poses = int(grid.inside.sum())
+    seconds = poses * SECONDS_PER_DOF_MODE * n_dof * (int(n_modes) + 8)
+    return seconds, 8.0 * (len(QUANTITIES) + len(TRUNCATION) + 1) * grid.inside.size
+
+
+def parallelism(executor: Executor) -> int:
+    """How many blocks an executor runs at once (an estimate for a remote Dask cluster: its
+    ``workers`` if given, else 1)."""
+    import os
+
+    if executor.kind == "serial":
+        return 1
+    if executor.workers is not None:
+        return executor.workers
+    return 1 if executor.scheduler else (os.cpu_count() or 1)
+
+
+def check_cost(what: str, seconds: float, memory_bytes: float, max_estimated_s: float, *, workers: int = 1) -> None:
+    """Refuse a sweep whose estimated wall time (``seconds`` of serial work over ``workers``)
+    exceeds ``max_estimated_s`` (InputError with the estimate)."""
+    if not (isinstance(max_estimated_s, (int, float)) and max_estimated_s > 0):
+        raise InputError(f"max_estimated_s = {max_estimated_s!r} must be a number > 0 [s]")
+    wall = seconds / max(1, workers)
+    if wall > max_estimated_s:
+        raise InputError(
+            f"{what} is estimated at {wall / 3600:.2f} h ({seconds / 3600:.2f} h of serial work on {workers} worker(s), "
+            f"{memory_bytes / 1e6:.0f} MB of results), over the limit of {max_estimated_s / 3600:.2f} h; use a coarser grid, "
+            "fewer modes or more workers (or raise the limit)"
+        )
+
+
+@translate_fem_errors
+def dynamics_map(
+    robot: Robot,
+    grid: WorkspaceGrid | int = 41,
+    *,
+    executor: Executor | None = None,
+    progress: bool | None = None,
+    theta1_rad: float = 0.0,
+    theta4_rad: float = 0.0,
+    excitation: Excitation | None = None,
+    damping: fem.RayleighDamping | None = None,
+    n_modes: int = DEFAULT_N_MODES,
+    threshold_ratio: float = 0.05,
+    locked: bool = False,
+    rows_per_block: int | None = None,
+    max_estimated_s: float = MAX_ESTIMATED_S,
+) -> DynamicsMap:
+    """Frequencies, compliance and residual vibration of ``robot`` over the workspace (module docstring).
+
+    Args:
+        robot: A CM robot configuration (``cmrobot.load``).
+        grid: A :class:`WorkspaceGrid` or the number of points per axis of the host-angle grid.
+        executor: Where the blocks run (default: serial, in this process).
+        progress: Progress bar (None: only on a terminal).
+        theta1_rad, theta4_rad: Fixed host base yaw and gripper angles [rad] (a number grid).
+        excitation: A rectangular pulse at A13 (default: -50 N, 10 ms, along Z).
+        damping: Rayleigh damping (default :data:`DEFAULT_DAMPING`, 2 % at 5 and 60 Hz).
+        n_modes: Lowest modes superposed (2-200).
+        threshold_ratio: Attenuation threshold relative to the peak (0-1, default 5 %).
+        locked: Actuated joints rigid (default: the motor + reducer stiffness).
+        rows_per_block: Grid rows per block of work (default: about :data:`BLOCK_NODES` nodes).
+        max_estimated_s: Refuse a map whose estimated wall time (serial work over the
+            executor's workers) exceeds this [s] (default 2 h).
+
+    Raises:
+        InputError: a bad grid, option or excitation, or a map estimated to cost too much
+            (the estimate is in the message).
+        ModelError, ParameterError: the robot has no beam model.
+    """
+    excitation, damping = _check_settings(robot, excitation, damping, n_modes, threshold_ratio)
+    if not isinstance(grid, WorkspaceGrid):
+        grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
+    executor = Executor() if executor is None else executor
+    if not isinstance(executor, Executor):
+        raise InputError(f"executor {executor!r} must be a cmrobot.executors.Executor")
+    reference = _reference_host(robot, grid)
+    _, worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
+    seconds, memory = estimate_dynamics_map(robot, grid, n_modes=n_modes, locked=locked)
+    check_cost(f"a dynamics map of configuration {robot.config} on {grid.shape[0]} x {grid.shape[1]} nodes with {n_modes} modes",
+               seconds, memory, max_estimated_s, workers=parallelism(executor))
+    n3 = grid.shape[1]
+    rows_per_block = max(1, BLOCK_NODES // max(1, n3)) if rows_per_block is None else rows_per_block
+    if not isinstance(rows_per_block, (int, np.integer)) or rows_per_block < 1:
+        raise InputError(f"rows_per_block = {rows_per_block!r} must be an integer >= 1")
+    options = {"n_modes": int(n_modes), "direction": excitation.direction, "force_n": excitation.force_n,
+               "duration_s": excitation.duration_s, "damping": damping, "threshold_ratio": float(threshold_ratio)}
+    common = {"config": robot.config, "params": dict(robot.params), "tol_m": robot.solver.tol_m, "locked": bool(locked),
+              "reference_host_rad": reference, "options": options}
+    blocks, where = _blocks(grid, int(rows_per_block), common)
+    results = executor.map(_map_block, blocks, desc=f"dynamics map {robot.config}", progress=progress)
+    arrays = {name: np.full(grid.shape, np.nan) for name in (*QUANTITIES, *TRUNCATION)}
+    mechanism = np.zeros(grid.shape, bool)
+    notes, worst = [], 0.0
+    host_deg = np.degrees(grid.host_theta_rad)
+    for (rows, cols), result in zip(where, results):
+        for name, values in result["values"].items():
+            arrays[name][rows, cols] = values
+        mechanism[rows, cols] = result["mechanism"]
+        worst = max(worst, result["max_residual_m"])
+        notes += [(tuple(np.round(host_deg[rows[i], cols[i]], 6).tolist()), message) for i, message in result["notes"]]
+    if notes:
+        shown = "; ".join(f"{pose} deg" for pose, _ in notes[:5]) + (" ..." if len(notes) > 5 else "")
+        warnings.warn(MechanismWarning(
+            f"configuration {robot.config}: the beam model is a mechanism at {len(notes)} of {int(grid.inside.sum())} poses "
+            f"(host angles {shown}); the first: {notes[0][1]} These poses are NaN in the map and True in its mechanism array."
+        ), stacklevel=2)
+    beam = worker.beam
+    settings = {
+        "joints": "locked" if locked else f"motor + reducer torsional stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad",
+        "n_elements": beam.n_elements, "n_dof": worker.n_dof, "formulation": beam.options["formulation"],
+        "section_method": beam.options["section_method"], "reference_host_deg": np.degrees(reference).tolist(),
+        "mechanism_rtol": MECHANISM_RTOL, "rows_per_block": int(rows_per_block), "executor": executor.kind,
+    }
+    return DynamicsMap(robot.config, dict(robot.params), grid, **arrays, mechanism=mechanism, mechanism_notes=tuple(notes),
+                       excitation=excitation, damping=damping, n_modes=int(n_modes), threshold_ratio=float(threshold_ratio),
+                       settings=settings, max_residual_m=worst)
+
+
+# -- comparison (the paper's Table 5 for the dynamics) ---------------------------------------
+STATISTICS = ("mean", "max", "min")
+
+
+def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> dict:
+    """Mean, max and min of every quantity per configuration and the % change against ``baseline``.
+
+    Returns:
+        ``{"baseline", "quantities": {name: unit}, "configs": {C: {name: stats, ...,
+        "change_percent": {name: {"mean", "max", "min"}}}}}``; change = 100 (v - v_base) / v_base.
+    """
+    if baseline not in maps:
+        raise InputError(f"baseline {baseline!r} is not among the maps {sorted(maps)}")
+    base = {name: maps[baseline].stats(name) for name in QUANTITIES}
+    out = {"baseline": baseline, "quantities": dict(QUANTITIES), "configs": {}}
+    for config, m in maps.items():
+        row, change = {}, {}
+        for name in QUANTITIES:
+            try:
+                stats = m.stats(name)
+            except CMRobotError:
+                row[name], change[name] = None, {k: None for k in STATISTICS}
+                continue
+            row[name] = stats.to_dict()
+            change[name] = {k: 100.0 * (getattr(stats, k) - getattr(base[name], k)) / getattr(base[name], k) for k in STATISTICS}
+        out["configs"][config] = {**row, "change_percent": change}
+    return out
+
+
+LABELS = {
+    "lateral_hz": "first lateral frequency [Hz]",
+    "in_plane_hz": "first in-plane frequency [Hz]",
+    "compliance_y_mm_per_n": "compliance Y [mm/N]",
+    "compliance_z_mm_per_n": "compliance Z [mm/N]",
+    "max_y_mm": "max \\|Y\\| [mm]",
+    "max_z_mm": "max \\|Z\\| [mm]",
+    "period_s": "period [s]",
+    "attenuation_s": "attenuation time [s]",
+}
+
+
+def dynamics_comparison_markdown(comparison: dict, grid_note: str = "") -> str:
+    """Markdown table in the spirit of the paper's Table 5: one row per quantity and
+    statistic, one column per configuration, the change relative to the baseline in brackets."""
+    base = comparison["baseline"]
+    configs = list(comparison["configs"])
+    lines = [
+        f"Dynamics over the same end-effector workspace (host-angle grid{grid_note}); change relative to configuration {base}.",
+        "",
+        "| quantity | statistic | " + " | ".join(configs) + " |",
+        "|---|---|" + "---:|" * len(configs),
+    ]
+    for name in comparison["quantities"]:
+        for stat in STATISTICS:
+            cells = []
+            for config in configs:
+                row = comparison["configs"][config]
+                if row[name] is None:
+                    cells.append("n/a")
+                    continue
+                value, pct = row[name][stat], row["change_percent"][name][stat]
+                cells.append(f"{value:.4g}" if config == base else f"{value:.4g} ({pct:+.1f} %)")
+            lines.append(f"| {LABELS[name]} | {stat} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
