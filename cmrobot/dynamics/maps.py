@@ -34,8 +34,12 @@ eigenvalue with :data:`MECHANISM_RTOL` x trace(K)/trace(M). A mechanism pose is 
 warning, NaN in the map and True in ``mechanism``; the sweep goes on.
 
 Sweeps run in blocks of grid rows on a :class:`cmrobot.executors.Executor`; a worker
-rebuilds and caches its robot and beam model from plain data, so the numbers do not
-depend on the executor.
+rebuilds and caches its robot and beam model from plain data. Every pose is closed from the
+reference pose (:meth:`ClosureSolver.solve_from_state`: the tangent predictor, exact for
+the ideal parallelograms, Newton where it is not), not from its neighbour in the sweep: the
+model is sensitive to its geometry at ~1e4 x round-off (K^-1 of stubby members and stiff
+springs), so a pose reached along another path would differ at 1e-12. The numbers are
+therefore the same, bit for bit, whatever the executor or the blocks.
 """
 
 from __future__ import annotations
@@ -52,7 +56,6 @@ from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_a
 from cmrobot.errors import CMRobotError, InputError, MechanismWarning, translate_fem_errors
 from cmrobot.executors import Executor
 from cmrobot.inertia.maps import MapStats, map_stats
-from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
 
@@ -275,15 +278,18 @@ def _map_block(block: dict) -> dict:
     thetas = np.asarray(block["theta_rad"], float)
     solver = worker.robot.solver
     solver.reset()
-    qs, worst = close_sequence(solver, thetas)
+    solver.solve(worker.robot.workspace.from_host(np.asarray(block["reference_host_rad"], float)))
     names = (*QUANTITIES, *TRUNCATION)
     values = {name: np.full(len(thetas), np.nan) for name in names}
     mechanism = np.zeros(len(thetas), bool)
-    notes = []
+    notes, worst = [], 0.0
     options = block["options"]
-    for i, q in enumerate(qs):
+    for i, theta in enumerate(thetas):
+        # every pose closed from the reference pose: the same bits whatever the blocks
+        closed = solver.solve_from_state(theta)
+        worst = max(worst, closed.residual_m)
         try:
-            result = _pose(worker, q, float(thetas[i, 0]), options)
+            result = _pose(worker, closed.q, float(theta[0]), options)
         except _Mechanism as exc:
             mechanism[i] = True
             notes.append((i, str(exc)))

@@ -308,6 +308,28 @@ class ClosureSolver:
         q_prev, theta_prev, pinv, tangent = self._cache
         return self._attempt_from(q_prev, theta_prev, theta, pinv, tangent)
 
+    def solve_from_state(self, theta: np.ndarray) -> ClosureResult:
+        """Close the loops at ``theta`` [rad] from the last accepted solve (its tangent
+        predictor, Newton with continuation when that is not closed) and leave the
+        continuation state as it was: the result depends on that state and ``theta`` only,
+        not on the order in which a sweep visits its poses.
+
+        Raises:
+            ClosureError: as :meth:`solve`; InputError: no state yet (call :meth:`solve` first).
+        """
+        if self._cache is None:
+            raise InputError("solve_from_state needs a solved pose first (call solve)")
+        theta = self._checked(theta, "theta")
+        saved = self._cache
+        q = self.predict(theta)
+        err = self.gap(q)
+        if err <= self.tol_m:
+            return ClosureResult(q, err, 0)
+        try:
+            return self.solve(theta)
+        finally:
+            self._cache = saved
+
     def _checked(self, values, name: str, size: int | None = None) -> np.ndarray:
         """A finite float vector of ``size`` entries (default: one per actuated joint)."""
         size = len(self.act_q) if size is None else size

@@ -1,0 +1,199 @@
+"""Dynamics maps: checked against the time-stepping path, an independent static solve and
+dense eigen-solutions at sampled poses, and for their invariants over the whole map."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import cmrobot
+from cmrobot import fem
+from cmrobot.bridge.beam_model import build_beam_model
+from cmrobot.dynamics import maps
+from cmrobot.dynamics.maps import QUANTITIES, dynamics_map
+from cmrobot.dynamics.vibration import Excitation, natural_frequencies, simulate_vibration
+from cmrobot.errors import MechanismWarning
+from cmrobot.executors import Executor
+
+GRID = 3  # 3 x 3 host nodes: the workspace corners, edge middles and centre
+
+
+@pytest.fixture(scope="module")
+def small_maps():
+    """A 3 x 3 map of every configuration (the same host poses)."""
+    out = {}
+    for config in cmrobot.CONFIGURATIONS:
+        robot = cmrobot.load(config)
+        out[config] = (robot, dynamics_map(robot, GRID))
+    return out
+
+
+@pytest.mark.parametrize("config", list(cmrobot.CONFIGURATIONS))
+def test_map_agrees_with_simulate_vibration(small_maps, config):
+    """At sampled poses the modal pulse solution reproduces simulate_vibration (all 333 modes
+    of D, 0.1 ms steps over 6 s, enough to settle to 5 %). Peaks: within the stated
+    truncation bound plus the stepping path's own error -- it samples the peak every 0.1 ms
+    (omega^2 dt^2 / 8 < 2e-5) and ramps the pulse edges over one step (second order, < 1e-4
+    measured) -- and in any case within the required 0.5 %. Period: the simulation's FFT
+    peak (Gaussian-interpolated on a 6 s record) to 1e-4. Attenuation time: the simulation
+    interpolates between 0.1 ms samples, to 2e-4 s."""
+    robot, dmap = small_maps[config]
+    for i, j in ((0, 0), (1, 1), (2, 2), (0, 2)):
+        pose = robot.solve(dmap.grid.host_theta_rad[i, j], host=True)
+        reference = simulate_vibration(robot, pose, t_end_s=6.0)
+        for axis in ("y", "z"):
+            ours, theirs = getattr(dmap, f"max_{axis}_mm")[i, j], reference.metrics[axis].max_amplitude_m * 1e3
+            bound = getattr(dmap, f"truncation_{axis}_mm")[i, j]
+            assert abs(ours - theirs) <= bound + 1e-4 * theirs, (config, i, j, axis, ours, theirs, bound)
+            np.testing.assert_allclose(ours, theirs, rtol=5e-3)
+        z = reference.metrics["z"]
+        assert z.settled
+        np.testing.assert_allclose(dmap.period_s[i, j], z.dominant_period_s, rtol=1e-4)
+        np.testing.assert_allclose(dmap.attenuation_s[i, j], z.attenuation_time_s, atol=2e-4)
+
+
+def test_compliance_is_an_independent_static_solve(small_maps):
+    """The compliance of A13 from the re-assembled system equals K^-1 of the beam model built
+    from scratch at that pose (Frame.assemble, solve_static): both are the same linear
+    system, round-off 1e-10."""
+    for config, (robot, dmap) in small_maps.items():
+        for i, j in ((0, 0), (2, 1)):
+            pose = robot.solve(dmap.grid.host_theta_rad[i, j], host=True)
+            beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
+            system = beam.frame.assemble()
+            for axis, k in (("y", 1), ("z", 2)):
+                u = system.solve_static(system.force_vector(beam.end_node, "u" + axis, 1.0))
+                np.testing.assert_allclose(getattr(dmap, f"compliance_{axis}_mm_per_n")[i, j], 1e3 * u[6 * beam.end_node + k], rtol=1e-10)
+
+
+def test_frequencies_are_identified_by_the_direction_a13_moves():
+    """In D the first lateral and the first in-plane mode are nearly degenerate and change
+    order over the workspace: by index one would mix them up. Each mapped frequency is a
+    mode of the dense eigen-solution (1e-9: ARPACK vs LAPACK) in which A13 moves along the
+    arm plane's normal (lateral) or within the plane (in-plane)."""
+    robot = cmrobot.load("D")
+    dmap = dynamics_map(robot, 5)
+    lateral_first = dmap.lateral_hz < dmap.in_plane_hz
+    assert lateral_first.any() and (~lateral_first).any()
+    normal = np.array([1.0, 0.0, 0.0])  # theta1 = 0
+    for i, j in (tuple(np.argwhere(lateral_first)[0]), tuple(np.argwhere(~lateral_first)[0])):
+        modes = natural_frequencies(robot, robot.solve(dmap.grid.host_theta_rad[i, j], host=True), 10)
+        for value, lateral in ((dmap.lateral_hz[i, j], True), (dmap.in_plane_hz[i, j], False)):
+            k = int(np.argmin(np.abs(modes.frequencies_hz - value)))
+            np.testing.assert_allclose(modes.frequencies_hz[k], value, rtol=1e-9)
+            along = abs(modes.end_direction[k] @ normal)
+            assert (along > 0.99) if lateral else (along < 0.01), (i, j, value, along)
+            # and it is the lowest mode of its kind
+            kinds = np.abs(modes.end_direction[:k] @ normal) > 0.5
+            assert not (kinds if lateral else ~kinds).any()
+        np.testing.assert_allclose([modes.first_lateral_hz(), modes.first_in_plane_hz()], [dmap.lateral_hz[i, j], dmap.in_plane_hz[i, j]], rtol=1e-9)
+
+
+def test_same_poses_in_every_configuration_and_mask_outside(small_maps):
+    grids = [dmap.grid for _, dmap in small_maps.values()]
+    for grid in grids[1:]:
+        np.testing.assert_array_equal(grid.host_theta_rad, grids[0].host_theta_rad)
+    for _, dmap in small_maps.values():
+        for name in QUANTITIES:
+            assert np.isfinite(getattr(dmap, name)).all(), name
+        assert not dmap.mechanism.any()
+    # a motor-angle grid of B: nodes outside A's workspace are masked (NaN) and not in the CSV
+    robot = cmrobot.load("B")
+    grid = robot.workspace.grid(4, kind="motor")
+    assert (~grid.inside).any()
+    dmap = dynamics_map(robot, grid)
+    for name in QUANTITIES:
+        values = getattr(dmap, name)
+        assert np.isnan(values[~grid.inside]).all() and np.isfinite(values[grid.inside]).all()
+    assert len(list(dmap.csv_rows())) == int(grid.inside.sum())
+
+
+def test_blocks_and_workers_do_not_change_the_numbers():
+    """The same numbers (1e-12) whether the grid runs as one block or row by row, and whether
+    the worker is the caller's robot or one rebuilt from plain data (as a worker process does)."""
+    robot = cmrobot.load("C")
+    whole = dynamics_map(robot, 4, rows_per_block=4)
+    rows = dynamics_map(robot, 4, rows_per_block=1)
+    maps._WORKERS.clear()  # the next map rebuilds its robot from (config, params) like a fresh worker
+    fresh = dynamics_map(cmrobot.load("C"), 4, rows_per_block=2)
+    for other in (rows, fresh):
+        for name in (*QUANTITIES, *maps.TRUNCATION):
+            np.testing.assert_allclose(getattr(other, name), getattr(whole, name), rtol=1e-12, atol=0, err_msg=name)
+
+
+def _processes_available() -> bool:
+    try:
+        Executor("processes", workers=2).map(abs, [1])
+    except cmrobot.InputError:
+        return False
+    return True
+
+
+@pytest.mark.skipif(not _processes_available(), reason="the processes executor is not in this branch yet (issue 7 item 5)")
+def test_processes_give_the_serial_numbers():
+    robot = cmrobot.load("B")
+    serial = dynamics_map(robot, 4)
+    parallel = dynamics_map(robot, 4, executor=Executor("processes", workers=2))
+    for name in (*QUANTITIES, *maps.TRUNCATION):
+        np.testing.assert_allclose(getattr(parallel, name), getattr(serial, name), rtol=1e-12, atol=0, err_msg=name)
+
+
+def test_the_truncation_bound_holds_when_modes_are_added():
+    """With 6 modes the peaks stay within their bound of the 40-mode peaks, and the bound
+    shrinks as modes are added."""
+    robot = cmrobot.load("A")
+    few, many = dynamics_map(robot, 3, n_modes=6), dynamics_map(robot, 3, n_modes=40)
+    for axis in ("y", "z"):
+        peak_few, peak_many = getattr(few, f"max_{axis}_mm"), getattr(many, f"max_{axis}_mm")
+        bound_few, bound_many = getattr(few, f"truncation_{axis}_mm"), getattr(many, f"truncation_{axis}_mm")
+        assert (np.abs(peak_few - peak_many) <= bound_few + bound_many).all()
+        assert (bound_many <= bound_few).all()
+
+
+def test_a_mechanism_pose_is_named_marked_and_the_map_goes_on(monkeypatch):
+    """The per-pose check compares K's lowest eigenvalue with MECHANISM_RTOL x tr K / tr M;
+    with the threshold set between the poses' values, exactly the poses below it (computed
+    independently, dense) are flagged, warned about and NaN, and the others are mapped."""
+    robot = cmrobot.load("A")
+    grid = robot.workspace.grid(3)
+    ratio = np.zeros(grid.shape)
+    for i, j in np.ndindex(grid.shape):
+        beam = build_beam_model(robot, robot.solve(grid.host_theta_rad[i, j], host=True),
+                                joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
+        system = beam.frame.assemble()
+        lowest = fem.modal_analysis(system, 1, method="dense").eigenvalues_rad2_s2[0]
+        ratio[i, j] = lowest / (system.stiffness.diagonal().sum() / system.mass.diagonal().sum())
+    ordered = np.sort(ratio.ravel())
+    assert ordered[4] > ordered[3] * (1 + 1e-6)  # distinct far beyond the solvers' 1e-10
+    threshold = 0.5 * (ordered[3] + ordered[4])
+    monkeypatch.setattr(maps, "MECHANISM_RTOL", threshold)
+    with pytest.warns(MechanismWarning, match="mechanism at 4 of 9 poses"):
+        dmap = dynamics_map(robot, grid)
+    np.testing.assert_array_equal(dmap.mechanism, ratio < threshold)
+    assert np.isnan(dmap.max_z_mm[dmap.mechanism]).all() and np.isfinite(dmap.max_z_mm[~dmap.mechanism]).all()
+    assert len(dmap.mechanism_notes) == 4 and all("eigenvalue" in note or "mechanism" in note for _, note in dmap.mechanism_notes)
+
+
+def test_bad_map_input_is_refused_before_the_work():
+    robot = cmrobot.load("A")
+    with pytest.raises(cmrobot.InputError, match="grid size"):
+        dynamics_map(robot, 1)
+    with pytest.raises(cmrobot.InputError, match="estimated at .* h"):
+        dynamics_map(robot, 3001)
+    with pytest.raises(cmrobot.InputError, match="rectangular"):
+        dynamics_map(robot, 3, excitation=Excitation("half-sine"))
+    with pytest.raises(cmrobot.InputError, match="alpha > 0 or beta > 0"):
+        dynamics_map(robot, 3, damping=fem.RayleighDamping(0.0, 0.0))
+    with pytest.raises(cmrobot.InputError, match="n_modes"):
+        dynamics_map(robot, 3, n_modes=1)
+    with pytest.raises(cmrobot.InputError, match="threshold_ratio"):
+        dynamics_map(robot, 3, threshold_ratio=1.0)
+    with pytest.raises(cmrobot.ParameterError, match="finite"):
+        cmrobot.load("A", big_arm_length_m=float("nan"))
+    with pytest.raises(cmrobot.InputError, match="quantity"):
+        dynamics_map(robot, 2).stats("Jz")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a normal map warns about nothing
+        dynamics_map(robot, 2)
