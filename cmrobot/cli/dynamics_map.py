@@ -20,6 +20,7 @@ from cmrobot.cli.common import (
 )
 from cmrobot.dynamics.maps import (
     DEFAULT_N_MODES,
+    DEFAULT_TRUNCATION_TARGET,
     QUANTITIES,
     check_cost,
     compare_dynamics_maps,
@@ -47,10 +48,12 @@ model of the closed pose gives:
   attenuation_s                time after the pulse from which that response stays below
                                --threshold x its peak [s] (on the analytic response: the
                                window is as long as it needs to be);
-  truncation_y/z_mm            bound of the peaks' mode-truncation error [mm].
+  truncation_y/z_mm            bound of the peaks' mode-truncation error [mm];
+  modes_used                   modes superposed there (more where the bound needed them).
 The pulse is rectangular at A13 (default -50 N for 10 ms along Z); its response is the
 exact modal solution (each mode's state at the end of the pulse, then free decay) of the
-lowest --n-modes modes, Rayleigh damping 2 % at 5 and 60 Hz unless --alpha/--beta. Poses
+lowest --n-modes modes (more where a truncation bound exceeds --truncation-target
+of the larger peak), Rayleigh damping 2 % at 5 and 60 Hz unless --alpha/--beta. Poses
 where the beam model is a mechanism are reported, NaN and flagged (mechanism = 1).
 Outputs in --out: dynamics_<C>.csv (one row per node), dynamics_<C>.png, overview.png
 (2 x configurations), comparison.md and comparison.png (mean/max/min per configuration,
@@ -77,10 +80,11 @@ def _summary(args, maps: dict, comparison: dict, excitation, damping) -> dict:
                  "note": "host grid: the same end-effector poses in every configuration"},
         "excitation": excitation.to_dict(),
         "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s},
-        "n_modes": first.n_modes, "threshold_ratio": first.threshold_ratio,
+        "n_modes": first.n_modes, "truncation_target": first.truncation_target, "threshold_ratio": first.threshold_ratio,
         "units": {**first.units, "change_percent": "100 (value - baseline) / baseline"},
         "maps": {config: {"settings": m.settings, "stats": {name: m.stats(name).to_dict() for name in (*QUANTITIES,)},
-                          "truncation_ratio_max": m.truncation_ratio(), "mechanism_poses": int(m.mechanism.sum()),
+                          "truncation_ratio_max": m.truncation_ratio(), "modes_used_max": int(np.nanmax(m.modes_used)) if np.isfinite(m.modes_used).any() else None,
+                          "mechanism_poses": int(m.mechanism.sum()),
                           "mechanism_notes": [{"host_theta_deg": list(p), "message": msg} for p, msg in m.mechanism_notes],
                           "max_closure_gap_m": m.max_residual_m}
                  for config, m in maps.items()},
@@ -113,7 +117,8 @@ def _cmd_dynamics_map(args) -> int:
                 warnings.simplefilter("always")
                 dmap = dynamics_map(robot, args.grid, executor=executor, progress=False if args.quiet else None,
                                     theta1_rad=theta1, theta4_rad=theta4, excitation=excitation, damping=damping,
-                                    n_modes=args.n_modes, threshold_ratio=args.threshold, locked=args.locked,
+                                    n_modes=args.n_modes, truncation_target=args.truncation_target,
+                                    threshold_ratio=args.threshold, locked=args.locked,
                                     max_estimated_s=args.max_hours * 3600.0)
             for w in caught:
                 print(f"cmrobot dynamics-map: warning: {w.message}", file=sys.stderr)
@@ -124,7 +129,8 @@ def _cmd_dynamics_map(args) -> int:
             plt.close(fig)
             f, z = dmap.stats("in_plane_hz"), dmap.stats("max_z_mm")
             print(f"configuration {config}: first in-plane mode {f.min:.2f}-{f.max:.2f} Hz, max |Z| {z.min:.4f}-{z.max:.4f} mm, "
-                  f"truncation <= {100 * dmap.truncation_ratio()['z']:.3g} % of the Z peak, {int(dmap.mechanism.sum())} mechanism poses",
+                  f"peaks' truncation bound <= {100 * dmap.truncation_ratio()['larger_peak']:.2g} % of the larger peak, "
+                  f"{int(dmap.mechanism.sum())} mechanism poses",
                   file=sys.stderr)
         baseline = "A" if "A" in maps else next(iter(maps))
         comparison = compare_dynamics_maps(maps, baseline=baseline)
@@ -160,6 +166,9 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--alpha", type=float, help="Rayleigh alpha [1/s] (default: 2 %% at 5 and 60 Hz)")
     p.add_argument("--beta", type=float, help="Rayleigh beta [s]")
     p.add_argument("--n-modes", type=int, default=DEFAULT_N_MODES, help=f"lowest modes superposed (default {DEFAULT_N_MODES})")
+    p.add_argument("--truncation-target", type=float, default=DEFAULT_TRUNCATION_TARGET,
+                   help=f"add modes (doubling, up to 4 x --n-modes) where a peak's truncation bound exceeds this share of the "
+                        f"larger peak (default {DEFAULT_TRUNCATION_TARGET:g})")
     p.add_argument("--threshold", type=float, default=0.05, help="attenuation threshold, fraction of the peak (default 0.05)")
     p.add_argument("--locked", action="store_true", help="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
     p.add_argument("--max-hours", type=float, default=2.0, help="refuse a run estimated to take longer [h] (default 2)")

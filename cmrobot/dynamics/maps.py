@@ -72,9 +72,10 @@ __all__ = [
     "parallelism",
 ]
 
-#: Modes superposed by default (the truncation bound of the peaks stays below ~0.1 % of
-#: them over the workspace of every configuration; see ``truncation_*``).
+#: Modes superposed first; more are added at a pose whose truncation bound exceeds the target.
 DEFAULT_N_MODES = 16
+#: Default truncation target: both peaks' bounds below this share of the larger peak.
+DEFAULT_TRUNCATION_TARGET = 1e-3
 #: A pose is a mechanism when K cannot be factorised or its lowest eigenvalue is below
 #: this times trace(K)/trace(M) (the structures' lowest are ~1e-6 of that, round-off ~1e-16).
 MECHANISM_RTOL = 1e-10
@@ -89,8 +90,8 @@ QUANTITIES = {
     "period_s": "s",
     "attenuation_s": "s",
 }
-#: Bounds of the peaks' mode-truncation error [mm].
-TRUNCATION = ("truncation_y_mm", "truncation_z_mm")
+#: Bounds of the peaks' mode-truncation error [mm], and the modes it took to meet the target.
+TRUNCATION = ("truncation_y_mm", "truncation_z_mm", "modes_used")
 #: What one pose costs, roughly (serial, this 2-core machine): seconds per DOF and mode.
 SECONDS_PER_DOF_MODE = 1.2e-6
 #: Largest estimated wall time accepted before starting [s] (2 h).
@@ -118,11 +119,14 @@ class DynamicsMap:
             ``threshold_ratio`` x its peak [s].
         truncation_y_mm, truncation_z_mm: The all-mode peaks lie within these of max_y_mm,
             max_z_mm [mm] (mode truncation and search, a rigorous bound).
+        modes_used: Modes superposed at each pose (``n_modes``, doubled while the bounds
+            exceed ``truncation_target`` x the larger peak, up to ``4 n_modes``).
         mechanism: True where the beam model is a mechanism (values NaN).
         mechanism_notes: ``((host theta deg, message), ...)`` of the mechanism poses.
         excitation: The pulse.
         damping: Rayleigh damping.
-        n_modes: Modes superposed.
+        n_modes: Modes superposed first.
+        truncation_target: The target of the truncation bounds (share of the larger peak).
         threshold_ratio: Attenuation threshold relative to the peak.
         settings: Everything else that made the map (joints, elements, reference pose, ...).
         max_residual_m: Largest closure gap met [m].
@@ -142,15 +146,18 @@ class DynamicsMap:
     attenuation_s: np.ndarray
     truncation_y_mm: np.ndarray
     truncation_z_mm: np.ndarray
+    modes_used: np.ndarray
     mechanism: np.ndarray
     mechanism_notes: tuple
     excitation: Excitation
     damping: fem.RayleighDamping
     n_modes: int
+    truncation_target: float
     threshold_ratio: float
     settings: dict
     max_residual_m: float
-    units: dict = field(default_factory=lambda: {**QUANTITIES, **{t: "mm" for t in TRUNCATION}, "angles": "deg"})
+    units: dict = field(default_factory=lambda: {**QUANTITIES, "truncation_y_mm": "mm", "truncation_z_mm": "mm", "modes_used": "1",
+                                                 "angles": "deg"})
 
     def stats(self, name: str) -> MapStats:
         """:class:`~cmrobot.inertia.maps.MapStats` of one quantity (a key of :data:`QUANTITIES`)
@@ -160,12 +167,17 @@ class DynamicsMap:
         return map_stats(self.grid, getattr(self, name), name)
 
     def truncation_ratio(self) -> dict:
-        """Largest truncation bound relative to its peak over the map: ``{"y": r, "z": r}``."""
+        """Largest truncation bound over the map relative to its own peak (``"y"``, ``"z"``)
+        and to the larger of the pose's two peaks (``"larger_peak"``)."""
         out = {}
+        larger = np.fmax(self.max_y_mm, self.max_z_mm)
         for axis in ("y", "z"):
             peak, bound = getattr(self, f"max_{axis}_mm"), getattr(self, f"truncation_{axis}_mm")
             ok = np.isfinite(peak) & (peak > 0)
             out[axis] = float(np.max(bound[ok] / peak[ok])) if ok.any() else float("nan")
+        both = np.fmax(self.truncation_y_mm, self.truncation_z_mm)
+        ok = np.isfinite(larger) & (larger > 0)
+        out["larger_peak"] = float(np.max(both[ok] / larger[ok])) if ok.any() else float("nan")
         return out
 
     def csv_header(self) -> tuple[str, ...]:
@@ -255,20 +267,27 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> d
     flexibility = system.flexibility(outputs)
     which = first_mode_by_direction(modal.modes_full[6 * end : 6 * end + 3], modal.eigenvalues_rad2_s2, theta1_rad)
     frequency = {k: float(modal.frequencies_hz[i]) if i is not None else math.nan for k, i in which.items()}
-    response = fem.rectangular_pulse_response(modal, load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
-                                              duration_s=options["duration_s"], damping=options["damping"], outputs=outputs)
     axis = "xyz".index(options["direction"])
-    metrics = response.metrics(axis, threshold_ratio=options["threshold_ratio"])
-    peaks = {axis: (metrics.max_amplitude_m, metrics.peak_bound_m)}
-    for k in (1, 2):
-        if k not in peaks:
-            peak, _, bound = response.peak(k)
-            peaks[k] = (peak, bound)
+    most = min(options["max_modes"], system.n_dof - 2)
+    while True:  # add modes until the truncation bound is below the target (or no more may be added)
+        response = fem.rectangular_pulse_response(modal, load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
+                                                  duration_s=options["duration_s"], damping=options["damping"], outputs=outputs)
+        metrics = response.metrics(axis, threshold_ratio=options["threshold_ratio"])
+        peaks = {axis: (metrics.max_amplitude_m, metrics.peak_bound_m)}
+        for k in (1, 2):
+            if k not in peaks:
+                peak, _, bound = response.peak(k)
+                peaks[k] = (peak, bound)
+        scale = max(peaks[1][0], peaks[2][0])
+        if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
+            break
+        modal = fem.modal_analysis(system, min(2 * modal.n_modes, most), method="sparse", sigma_rad2_s2=0.0)
     return {
         "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
         "compliance_y_mm_per_n": 1e3 * flexibility[1, 1], "compliance_z_mm_per_n": 1e3 * flexibility[2, 2],
         "max_y_mm": 1e3 * peaks[1][0], "max_z_mm": 1e3 * peaks[2][0], "period_s": metrics.period_s,
         "attenuation_s": metrics.attenuation_time_s, "truncation_y_mm": 1e3 * peaks[1][1], "truncation_z_mm": 1e3 * peaks[2][1],
+        "modes_used": modal.n_modes,
     }
 
 
@@ -406,6 +425,7 @@ def dynamics_map(
     excitation: Excitation | None = None,
     damping: fem.RayleighDamping | None = None,
     n_modes: int = DEFAULT_N_MODES,
+    truncation_target: float = DEFAULT_TRUNCATION_TARGET,
     threshold_ratio: float = 0.05,
     locked: bool = False,
     rows_per_block: int | None = None,
@@ -421,7 +441,9 @@ def dynamics_map(
         theta1_rad, theta4_rad: Fixed host base yaw and gripper angles [rad] (a number grid).
         excitation: A rectangular pulse at A13 (default: -50 N, 10 ms, along Z).
         damping: Rayleigh damping (default :data:`DEFAULT_DAMPING`, 2 % at 5 and 60 Hz).
-        n_modes: Lowest modes superposed (2-200).
+        n_modes: Lowest modes superposed first (2-200).
+        truncation_target: At a pose where a peak's truncation bound exceeds this share of
+            the larger peak, the modes are doubled (up to 4 n_modes); > 0.
         threshold_ratio: Attenuation threshold relative to the peak (0-1, default 5 %).
         locked: Actuated joints rigid (default: the motor + reducer stiffness).
         rows_per_block: Grid rows per block of work (default: about :data:`BLOCK_NODES` nodes).
@@ -448,7 +470,9 @@ def dynamics_map(
     rows_per_block = max(1, BLOCK_NODES // max(1, n3)) if rows_per_block is None else rows_per_block
     if not isinstance(rows_per_block, (int, np.integer)) or rows_per_block < 1:
         raise InputError(f"rows_per_block = {rows_per_block!r} must be an integer >= 1")
-    options = {"n_modes": int(n_modes), "direction": excitation.direction, "force_n": excitation.force_n,
+    if not (isinstance(truncation_target, (int, float)) and truncation_target > 0):
+        raise InputError(f"truncation_target = {truncation_target!r} must be a number > 0 (default {DEFAULT_TRUNCATION_TARGET})")
+    options = {"n_modes": int(n_modes), "max_modes": 4 * int(n_modes), "truncation_target": float(truncation_target), "direction": excitation.direction, "force_n": excitation.force_n,
                "duration_s": excitation.duration_s, "damping": damping, "threshold_ratio": float(threshold_ratio)}
     common = {"config": robot.config, "params": dict(robot.params), "tol_m": robot.solver.tol_m, "locked": bool(locked),
               "reference_host_rad": reference, "options": options}
@@ -478,7 +502,8 @@ def dynamics_map(
         "mechanism_rtol": MECHANISM_RTOL, "rows_per_block": int(rows_per_block), "executor": executor.kind,
     }
     return DynamicsMap(robot.config, dict(robot.params), grid, **arrays, mechanism=mechanism, mechanism_notes=tuple(notes),
-                       excitation=excitation, damping=damping, n_modes=int(n_modes), threshold_ratio=float(threshold_ratio),
+                       excitation=excitation, damping=damping, n_modes=int(n_modes), truncation_target=float(truncation_target),
+                       threshold_ratio=float(threshold_ratio),
                        settings=settings, max_residual_m=worst)
 
 

@@ -141,15 +141,22 @@ def test_processes_give_the_serial_numbers():
 
 
 def test_the_truncation_bound_holds_when_modes_are_added():
-    """With 6 modes the peaks stay within their bound of the 40-mode peaks, and the bound
-    shrinks as modes are added."""
-    robot = cmrobot.load("A")
-    few, many = dynamics_map(robot, 3, n_modes=6), dynamics_map(robot, 3, n_modes=40)
+    """With 6 modes (none added: a target no pose misses) the peaks stay within their bound of
+    the 40-mode peaks, and the bound shrinks as modes are added; with the default target,
+    modes are added where the bound exceeds 0.1 % of the larger peak, and then it does not."""
+    robot = cmrobot.load("D")
+    few, many = dynamics_map(robot, 3, n_modes=6, truncation_target=1e6), dynamics_map(robot, 3, n_modes=40)
+    assert (few.modes_used == 6).all()
     for axis in ("y", "z"):
         peak_few, peak_many = getattr(few, f"max_{axis}_mm"), getattr(many, f"max_{axis}_mm")
         bound_few, bound_many = getattr(few, f"truncation_{axis}_mm"), getattr(many, f"truncation_{axis}_mm")
         assert (np.abs(peak_few - peak_many) <= bound_few + bound_many).all()
         assert (bound_many <= bound_few).all()
+    adaptive = dynamics_map(robot, 3, n_modes=6)
+    larger = np.maximum(adaptive.max_y_mm, adaptive.max_z_mm)
+    assert (adaptive.modes_used > 6).any() and (adaptive.modes_used <= 24).all()
+    assert (np.maximum(adaptive.truncation_y_mm, adaptive.truncation_z_mm) <= 1e-3 * larger).all()
+    np.testing.assert_allclose(adaptive.truncation_ratio()["larger_peak"], (np.maximum(adaptive.truncation_y_mm, adaptive.truncation_z_mm) / larger).max(), rtol=1e-12)
 
 
 def test_a_mechanism_pose_is_named_marked_and_the_map_goes_on(monkeypatch):
