@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ._threads import blas_threads
@@ -144,20 +145,50 @@ def _dense_modes(K: np.ndarray, M: np.ndarray, n_modes: int | None) -> tuple[np.
 START_VECTOR_SEED = 20240607
 
 
+def _mass_factor(M: sp.csc_matrix) -> sp.csr_matrix:
+    """A sparse factor L of the mass matrix, ``M = L Lᵀ`` (SuperLU without pivoting in
+    symmetric mode on a fill-reducing ordering, ``P M Pᵀ = L₀ D L₀ᵀ``, ``L = Pᵀ L₀ D^½``).
+
+    Raises:
+        FEMError: If M is not positive definite.
+    """
+    try:
+        lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    except RuntimeError as exc:
+        raise FEMError(f"the mass matrix cannot be factorised ({exc}); it must be positive definite.") from None
+    d = lu.U.diagonal()
+    if not (d > 0).all() or not np.array_equal(lu.perm_r, lu.perm_c):
+        raise FEMError("the mass matrix is not positive definite (a non-positive pivot); add mass or rotary inertia.")
+    n = M.shape[0]
+    P = sp.csc_matrix((np.ones(n), (lu.perm_r, np.arange(n))), shape=(n, n))
+    return (P.T @ lu.L @ sp.diags(np.sqrt(d))).tocsr()
+
+
 def _sparse_modes(system: AssembledSystem, n_modes: int, sigma: float | None) -> tuple[np.ndarray, np.ndarray]:
-    """Lowest modes by shift-invert ARPACK from a fixed start vector, unit modal mass."""
+    """Lowest modes by shift-invert ARPACK from a fixed start vector, unit modal mass.
+
+    With ``sigma = 0`` the pencil is made standard and symmetric with a factor of the mass
+    matrix, ``M = L Lᵀ``: the largest eigenvalues μ = 1/ω² of ``Lᵀ K⁻¹ L`` (the system's
+    cached factorisation of K), modes ``φ = K⁻¹ L y / μ``. ARPACK then asks for one
+    operator product per step instead of one plus two mass products (a third of the Python
+    round trips for systems of a few hundred DOFs). Otherwise ``(K − σM)⁻¹ M`` in ARPACK's
+    generalised mode.
+    """
     K = system.stiffness.tocsc()
     M = system.mass.tocsc()
     n = K.shape[0]
-    if sigma is None:
-        sigma = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
     v0 = np.random.default_rng(START_VECTOR_SEED).standard_normal(n)
     try:
         if sigma == 0.0:
             lu = system.stiffness_factor
-            inverse = spla.LinearOperator((n, n), matvec=lambda x: lu.solve(np.asarray(x).reshape(-1)), dtype=float)
-            lam, P = spla.eigsh(K, k=n_modes, M=M, sigma=0.0, which="LM", OPinv=inverse, v0=v0)
+            L = _mass_factor(M)
+            Lt = L.T.tocsr()
+            operator = spla.LinearOperator((n, n), matvec=lambda x: Lt @ lu.solve(L @ np.asarray(x).reshape(-1)), dtype=float)
+            mu, Y = spla.eigsh(operator, k=n_modes, which="LA", v0=v0)
+            lam, P = 1.0 / mu, lu.solve(L @ Y) / mu
         else:
+            if sigma is None:
+                sigma = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
             lam, P = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", v0=v0)
     except FEMError:
         raise

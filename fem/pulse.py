@@ -275,11 +275,16 @@ class PulseResponse:
         rate = float(fast[significant].max()) if significant.any() else float(fast.max())
         return 2.0 * math.pi / (SAMPLES_PER_PERIOD * rate)
 
+    @cached_property
+    def _stacked(self) -> tuple[np.ndarray, np.ndarray]:
+        """Coefficients of every derivative order, per output: (n_out, 4, m) twice."""
+        return (np.stack([a for a, _ in self._coefficients], axis=1), np.stack([b for _, b in self._coefficients], axis=1))
+
     def _values(self, k: int, tau: float, orders: int = 3) -> np.ndarray:
         """x_k and its first ``orders - 1`` time derivatives at one time ``tau`` after the pulse."""
         c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
-        c, s = c[:, 0], s[:, 0]
-        return np.array([a[k] @ c + b[k] @ s for a, b in self._coefficients[:orders]])
+        a, b = self._stacked
+        return a[k, :orders] @ c[:, 0] + b[k, :orders] @ s[:, 0]
 
     def _root(self, k: int, order: int, lo: float, hi: float, level: float = 0.0) -> float:
         """The root in [lo, hi] (a bracket) of the order-th derivative of x_k (order >= 1) or
@@ -336,15 +341,16 @@ class PulseResponse:
         """``(max |x|, its time after the end of the pulse [s], bound)`` of one output after the
         pulse; the all-mode peak lies within ``bound`` of ``max |x|`` (truncation and search)."""
         k = self._check_output(output)
-        h = self._step_s(k)
-        starts, refine, upper = [], [], []
+        starts, steps, refine, upper = [], [], [], []
         start, best = 0.0, 0.0
         while True:
+            h = self._step_s(k, start)  # the fast modes die out: later chunks are sampled coarser
             tau = start + h * np.arange(CHUNK + 1)
-            x = np.abs(self.residual(tau)[:, k]) if len(self.outputs) == 1 else np.abs(self._chunk(k, tau))
+            x = np.abs(self._chunk(k, tau))
             pair = np.maximum(x[:-1], x[1:])
             interpolated = pair + h * h / 8.0 * self.envelope(tau[:-1], order=2)[:, k]
             starts.append(tau[:-1])
+            steps.append(np.full(CHUNK, h))
             refine.append(interpolated)
             upper.append(interpolated + self.truncation_bound_m(tau[:-1])[:, k])
             best = max(best, float(x.max()))
@@ -354,10 +360,11 @@ class PulseResponse:
             if end > MAX_WINDOW_S:
                 raise FEMInputError(f"the response still exceeds its peak after {MAX_WINDOW_S:g} s; the damping is too light to bound it.")
             start = end
-        tau, refine, upper = np.concatenate(starts), np.concatenate(refine), np.concatenate(upper)
+        tau, steps = np.concatenate(starts), np.concatenate(steps)
+        refine, upper = np.concatenate(refine), np.concatenate(upper)
         peak, where, worst = 0.0, 0.0, 0.0
         for i in np.flatnonzero(refine >= best):  # intervals that may hold the maximum
-            high, value, at = self._sup(k, float(tau[i]), float(tau[i] + h))
+            high, value, at = self._sup(k, float(tau[i]), float(tau[i] + steps[i]))
             if value > peak:
                 peak, where = value, at
             worst = max(worst, high + float(self.truncation_bound_m(tau[i])[0, k]))
@@ -426,7 +433,7 @@ class PulseResponse:
                 lo = mid
             else:
                 hi = mid
-            if hi - lo <= 1e-12 * hi:
+            if hi - lo <= 1e-6 * hi:  # only a start for the backward search: env(hi) <= threshold holds
                 break
         end = hi
         h = self._step_s(k, end)

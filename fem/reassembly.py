@@ -56,7 +56,8 @@ class _Pattern:
         return np.bincount(self.slot, weights=values, minlength=self.nnz)
 
     def matrix(self, data: np.ndarray) -> sp.csr_matrix:
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+        """The matrix with these values (its own index arrays: the pattern stays intact)."""
+        return sp.csr_matrix((data, self.indices.copy(), self.indptr.copy()), shape=self.shape)
 
 
 class _Reduction:
@@ -87,7 +88,9 @@ class _Reduction:
     def matrix(self, values: np.ndarray, t_values: np.ndarray, extra: np.ndarray) -> sp.csr_matrix:
         weights = values[self.entry] * t_values[self.left] * t_values[self.right]
         data = self.pattern.data(np.concatenate([weights, extra]))
-        return self.pattern.matrix(0.5 * (data + data[self.pattern.transposed]))
+        out = self.pattern.matrix(0.5 * (data + data[self.pattern.transposed]))
+        out.eliminate_zeros()  # entries of hinge-axis components that are 0 in this geometry
+        return out
 
 
 class FrameAssembler:
@@ -164,6 +167,7 @@ class FrameAssembler:
         K_full = self._k_pattern.matrix(self._k_pattern.data(k_values))
         M_full = self._m_pattern.matrix(self._m_pattern.data(m_values))
         T = self._t_pattern.matrix(self._t_pattern.data(t_values))
+        T.eliminate_zeros()
         K = self._k_reduction.matrix(k_values, t_values, self._spring_values)
         M = self._m_reduction.matrix(m_values, t_values, np.zeros(0))
         xyz = g.node_xyz_m

@@ -128,14 +128,16 @@ class AssembledSystem:
 
     @cached_property
     def stiffness_factor(self):
-        """Sparse LU factorisation of the reduced K (SuperLU, cached; used by
-        :meth:`solve_static`, :meth:`flexibility` and the shift-invert modal solver).
+        """Sparse factorisation of the reduced K (SuperLU in symmetric mode: a fill-reducing
+        ordering of K + Kᵀ and no pivoting, K being symmetric positive semi-definite; cached;
+        used by :meth:`solve_static`, :meth:`flexibility` and the shift-invert modal solver).
 
         Raises:
             FEMError: If K is singular.
         """
         try:
-            return spla.splu(self.stiffness.tocsc())
+            return spla.splu(self.stiffness.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                             options={"SymmetricMode": True})
         except RuntimeError as exc:
             raise FEMError(f"stiffness matrix is singular ({exc}); add supports.") from None
 

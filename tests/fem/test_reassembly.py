@@ -111,3 +111,12 @@ def test_bad_geometry_is_refused_with_the_entity_named():
     nan[0, 1] = np.nan
     with pytest.raises(fem.FEMInputError, match="finite"):
         assembler.assemble(fem.FrameGeometry(good.node_xyz_m, good.element_rotations, good.hinge_axes, good.mass_inertias_kgm2, nan))
+
+
+def test_many_geometries_in_a_row_each_give_their_own_system():
+    """The assembler's patterns survive use: assembling pose after pose (the matrices drop the
+    entries that are zero in a geometry) still gives each pose's fresh assembly."""
+    assembler = FrameAssembler(_mechanism(0.0))
+    for angle_rad, yaw_rad in ((0.0, 0.0), (0.9, 0.3), (0.0, 0.0), (-1.3, 1.0)):
+        there = _mechanism(angle_rad, yaw_rad)
+        _assert_same(assembler.assemble(there.geometry()), there.assemble(check=False))
