@@ -298,6 +298,7 @@ class PulseResponse:
             return float(v[order]), float(v[order + 1])
 
         positive_low = g(lo)[0] > 0
+        xtol = 1e-12 * (hi - lo)  # a time to 1e-12 of the sampling step: far below any use of it
         t = 0.5 * (lo + hi)
         for _ in range(100):
             value, slope = g(t)
@@ -308,8 +309,10 @@ class PulseResponse:
             else:
                 hi = t
             newton = t - value / slope if slope != 0.0 else math.nan
+            if abs(newton - t) <= xtol:  # converged (the step may graze the bracket's end)
+                return t
             step = newton if lo < newton < hi else 0.5 * (lo + hi)
-            if abs(step - t) <= 2 * np.finfo(float).eps * max(abs(t), 1e-300) or hi - lo <= 2 * np.finfo(float).eps * abs(hi):
+            if hi - lo <= xtol:
                 return step
             t = step
         return t
