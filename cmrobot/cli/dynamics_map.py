@@ -167,7 +167,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--beta", type=float, help="Rayleigh beta [s]")
     p.add_argument("--n-modes", type=int, default=DEFAULT_N_MODES, help=f"lowest modes superposed (default {DEFAULT_N_MODES})")
     p.add_argument("--truncation-target", type=float, default=DEFAULT_TRUNCATION_TARGET,
-                   help=f"add modes (doubling, up to 4 x --n-modes) where a peak's truncation bound exceeds this share of the "
+                   help=f"add modes (1.5 x as many, up to 4 x --n-modes) where a peak's truncation bound exceeds this share of the "
                         f"larger peak (default {DEFAULT_TRUNCATION_TARGET:g})")
     p.add_argument("--threshold", type=float, default=0.05, help="attenuation threshold, fraction of the peak (default 0.05)")
     p.add_argument("--locked", action="store_true", help="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")

@@ -119,7 +119,7 @@ class DynamicsMap:
             ``threshold_ratio`` x its peak [s].
         truncation_y_mm, truncation_z_mm: The all-mode peaks lie within these of max_y_mm,
             max_z_mm [mm] (mode truncation and search, a rigorous bound).
-        modes_used: Modes superposed at each pose (``n_modes``, doubled while the bounds
+        modes_used: Modes superposed at each pose (``n_modes``, 1.5 x as many while the bounds
             exceed ``truncation_target`` x the larger peak, up to ``4 n_modes``).
         mechanism: True where the beam model is a mechanism (values NaN).
         mechanism_notes: ``((host theta deg, message), ...)`` of the mechanism poses.
@@ -281,7 +281,8 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> d
         scale = max(peaks[1][0], peaks[2][0])
         if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
             break
-        modal = fem.modal_analysis(system, min(2 * modal.n_modes, most), method="sparse", sigma_rad2_s2=0.0)
+        more = min(modal.n_modes + (modal.n_modes + 1) // 2, most)
+        modal = fem.modal_analysis(system, more, method="sparse", sigma_rad2_s2=0.0)
     return {
         "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
         "compliance_y_mm_per_n": 1e3 * flexibility[1, 1], "compliance_z_mm_per_n": 1e3 * flexibility[2, 2],
@@ -443,7 +444,7 @@ def dynamics_map(
         damping: Rayleigh damping (default :data:`DEFAULT_DAMPING`, 2 % at 5 and 60 Hz).
         n_modes: Lowest modes superposed first (2-200).
         truncation_target: At a pose where a peak's truncation bound exceeds this share of
-            the larger peak, the modes are doubled (up to 4 n_modes); > 0.
+            the larger peak, 1.5 x as many modes are taken (up to 4 n_modes); > 0.
         threshold_ratio: Attenuation threshold relative to the peak (0-1, default 5 %).
         locked: Actuated joints rigid (default: the motor + reducer stiffness).
         rows_per_block: Grid rows per block of work (default: about :data:`BLOCK_NODES` nodes).
