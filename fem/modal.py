@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ._threads import blas_threads
@@ -26,7 +27,7 @@ from ._validate import choice, finite, relative_tolerance
 from .errors import FEMError, FEMInputError
 from .system import AssembledSystem
 
-__all__ = ["DENSE_LIMIT", "ModalResult", "modal_analysis"]
+__all__ = ["DENSE_LIMIT", "START_VECTOR_SEED", "ModalResult", "modal_analysis"]
 
 #: ``method="auto"`` solves dense up to this many reduced DOFs.
 DENSE_LIMIT = 1500
@@ -153,6 +154,66 @@ def _dense_modes(K: FloatArray, M: FloatArray, n_modes: int | None) -> tuple[Flo
     return lam, P
 
 
+#: Seed of the sparse solver's start vector (a fixed vector: the same system gives the same
+#: modes, bit for bit, in any process and after any earlier call).
+START_VECTOR_SEED = 20240607
+
+
+def _mass_factor(M: sp.csc_matrix) -> sp.csr_matrix:
+    """A sparse factor L of the mass matrix, ``M = L Lᵀ`` (SuperLU without pivoting in
+    symmetric mode on a fill-reducing ordering, ``P M Pᵀ = L₀ D L₀ᵀ``, ``L = Pᵀ L₀ D^½``).
+
+    Raises:
+        FEMError: If M is not positive definite.
+    """
+    try:
+        lu = spla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    except RuntimeError as exc:
+        raise FEMError(f"the mass matrix cannot be factorised ({exc}); it must be positive definite.") from None
+    d = lu.U.diagonal()
+    if not (d > 0).all() or not np.array_equal(lu.perm_r, lu.perm_c):
+        raise FEMError("the mass matrix is not positive definite (a non-positive pivot); add mass or rotary inertia.")
+    n = M.shape[0]
+    P = sp.csc_matrix((np.ones(n), (lu.perm_r, np.arange(n))), shape=(n, n))
+    return (P.T @ lu.L @ sp.diags(np.sqrt(d))).tocsr()
+
+
+def _sparse_modes(system: AssembledSystem, n_modes: int, sigma: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Lowest modes by shift-invert ARPACK from a fixed start vector, unit modal mass.
+
+    With ``sigma = 0`` the pencil is made standard and symmetric with a factor of the mass
+    matrix, ``M = L Lᵀ``: the largest eigenvalues μ = 1/ω² of ``Lᵀ K⁻¹ L`` (the system's
+    cached factorisation of K), modes ``φ = K⁻¹ L y / μ``. ARPACK then asks for one
+    operator product per step instead of one plus two mass products (a third of the Python
+    round trips for systems of a few hundred DOFs). Otherwise ``(K − σM)⁻¹ M`` in ARPACK's
+    generalised mode.
+    """
+    K = system.stiffness.tocsc()
+    M = system.mass.tocsc()
+    n = K.shape[0]
+    v0 = np.random.default_rng(START_VECTOR_SEED).standard_normal(n)
+    try:
+        if sigma == 0.0:
+            lu = system.stiffness_factor
+            L = _mass_factor(M)
+            Lt = L.T.tocsr()
+            operator = spla.LinearOperator((n, n), matvec=lambda x: Lt @ lu.solve(L @ np.asarray(x).reshape(-1)), dtype=float)
+            mu, Y = spla.eigsh(operator, k=n_modes, which="LA", v0=v0)
+            lam, P = 1.0 / mu, lu.solve(L @ Y) / mu
+        else:
+            if sigma is None:
+                sigma = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
+            lam, P = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM", v0=v0)
+    except FEMError:
+        raise
+    except Exception as exc:  # ARPACK errors are of several types
+        raise FEMError(f"sparse eigen-solution failed: {exc}. Try method='dense'.") from None
+    o = np.argsort(lam)
+    lam, P = lam[o], P[:, o]
+    mm = np.einsum("ij,ij->j", P, M @ P)  # re-normalise to unit modal mass
+    return lam, P / np.sqrt(mm)
+
+
 def modal_analysis(
     system: AssembledSystem,
     n_modes: int | None = None,
@@ -167,7 +228,9 @@ def modal_analysis(
         n_modes: Number of lowest modes; ``None`` = all (dense only).
         method: ``"auto"``, ``"dense"`` or ``"sparse"``.
         sigma_rad2_s2: Shift for the sparse solver (rad²/s²); default
-            ``-1e-6 × mean(diag K)/mean(diag M)``.
+            ``-1e-6 × mean(diag K)/mean(diag M)`` (rigid-body modes allowed). With 0 the
+            system's cached factorisation of K (:attr:`AssembledSystem.stiffness_factor`)
+            is used, which then also serves static solves; K must be regular.
 
     Raises:
         FEMInputError: On a bad ``system``, ``n_modes``, ``method`` or ``sigma_rad2_s2``,
@@ -191,26 +254,13 @@ def modal_analysis(
         raise FEMInputError(
             f"method='sparse' needs n_modes < {n - 1} (got {n_modes!r}); use method='dense' for all modes."
         )
-    if method == "dense":
-        with blas_threads(1 if n <= SINGLE_THREAD_LIMIT else 1 << 16):
+    with blas_threads(1 if n <= SINGLE_THREAD_LIMIT else 1 << 16):
+        if method == "dense":
             lam, P = _dense_modes(system.stiffness_dense, system.mass_dense, n_modes)
-    else:
-        assert n_modes is not None  # checked above: the sparse method needs n_modes
-        K = system.stiffness.tocsc()
-        M = system.mass.tocsc()
-        if sigma_rad2_s2 is None:
-            sigma = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
         else:
-            sigma = finite(sigma_rad2_s2, "sigma_rad2_s2", "rad²/s²")
-        try:
-            lam, P = spla.eigsh(K, k=n_modes, M=M, sigma=sigma, which="LM")
-        except Exception as exc:  # ARPACK errors are of several types
-            raise FEMError(f"sparse eigen-solution failed: {exc}. Try method='dense'.") from None
-        o = np.argsort(lam)
-        lam, P = lam[o], P[:, o]
-        # re-normalise to unit modal mass
-        mm = np.einsum("ij,ij->j", P, sparse_dot(M, P))
-        P = P / np.sqrt(mm)
+            assert n_modes is not None  # checked above: the sparse method needs n_modes
+            sigma = None if sigma_rad2_s2 is None else finite(sigma_rad2_s2, "sigma_rad2_s2", "rad²/s²")
+            lam, P = _sparse_modes(system, int(n_modes), sigma)
     if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(P))):
         raise FEMError(
             f"the {method} eigen-solution returned non-finite modes (ω² range {np.nanmin(lam):g} .. "

@@ -149,6 +149,21 @@ class AssembledSystem:
             raise FEMInputError(f"reduced coordinates must have {self.n_dof} rows (n_dof), got shape {qa.shape}.")
         return sparse_dot(self.transform, qa)
 
+    @cached_property
+    def stiffness_factor(self):
+        """Sparse factorisation of the reduced K (SuperLU in symmetric mode: a fill-reducing
+        ordering of K + Kᵀ and no pivoting, K being symmetric positive semi-definite; cached;
+        used by :meth:`solve_static`, :meth:`flexibility` and the shift-invert modal solver).
+
+        Raises:
+            FEMError: If K is singular.
+        """
+        try:
+            return spla.splu(self.stiffness.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                             options={"SymmetricMode": True})
+        except RuntimeError as exc:
+            raise FEMError(f"stiffness matrix is singular ({exc}); add supports.") from None
+
     def solve_static(self, f_full: npt.ArrayLike) -> FloatArray:
         """Static displacement (full DOF vector, m and rad) for a full force vector.
 
@@ -157,11 +172,19 @@ class AssembledSystem:
             FEMError: If K is singular.
         """
         b = self.reduce(f_full)
-        try:
-            lu = spla.splu(self.stiffness.tocsc())
-        except RuntimeError as exc:
-            raise FEMError(f"stiffness matrix is singular ({exc}); add supports.") from None
-        return self.expand(lu.solve(b))
+        return self.expand(self.stiffness_factor.solve(b))
+
+    def flexibility(self, dofs: Sequence[tuple[int, str | int]]) -> np.ndarray:
+        """Static flexibility matrix G between node DOFs: ``G[a, b]`` is the displacement of
+        DOF a under a unit load at DOF b (m/N, rad/N, m/(N·m), rad/(N·m)); ``G = S K⁻¹ Sᵀ``.
+
+        Raises:
+            FEMInputError: On an unknown node or DOF.
+            FEMError: If K is singular.
+        """
+        S = self.output_matrix(dofs)
+        G = S @ self.stiffness_factor.solve(np.ascontiguousarray(S.T))
+        return 0.5 * (G + G.T)
 
     # ------------------------------------------------------------------ checks
     def _smallest_scaled(self, A: SparseMatrix, k: int) -> tuple[FloatArray, FloatArray, float, FloatArray]:

@@ -1,4 +1,5 @@
-"""Modes, residual vibration, measured responses and the calibration of the beam model."""
+"""Modes, residual vibration, their maps over the workspace, measured responses and the
+calibration of the beam model."""
 
 from cmrobot.dynamics.calibrate import (
     Calibration,
@@ -25,6 +26,13 @@ from cmrobot.dynamics.targets import (
     SeriesTarget,
     parse_metric_target,
 )
+from cmrobot.dynamics.maps import (
+    DEFAULT_N_MODES,
+    DynamicsMap,
+    compare_dynamics_maps,
+    dynamics_comparison_markdown,
+    dynamics_map,
+)
 from cmrobot.dynamics.vibration import (
     DEFAULT_DAMPING,
     Excitation,
@@ -38,6 +46,8 @@ from cmrobot.dynamics.vibration import (
 __all__ = [
     "DEFAULT_DAMPING",
     "Calibration",
+    "DEFAULT_N_MODES",
+    "DynamicsMap",
     "Excitation",
     "Identifiability",
     "MarkerTrack",
@@ -52,6 +62,9 @@ __all__ = [
     "calibrate",
     "identifiability_at",
     "load_marker_csv",
+    "compare_dynamics_maps",
+    "dynamics_comparison_markdown",
+    "dynamics_map",
     "load_reference_csv",
     "measure_track",
     "natural_frequencies",

@@ -24,7 +24,7 @@ import pinocchio as pin
 from cmrobot.errors import ClosureError, InputError, ModelError
 from cmrobot.rigid.spec import ClosureSpec
 
-__all__ = ["ClosureSolver", "ClosureResult"]
+__all__ = ["ClosureResult", "ClosureSolver", "close_sequence"]
 
 
 @dataclass(frozen=True)
@@ -308,6 +308,28 @@ class ClosureSolver:
         q_prev, theta_prev, pinv, tangent = self._cache
         return self._attempt_from(q_prev, theta_prev, theta, pinv, tangent)
 
+    def solve_from_state(self, theta: np.ndarray) -> ClosureResult:
+        """Close the loops at ``theta`` [rad] from the last accepted solve (its tangent
+        predictor, Newton with continuation when that is not closed) and leave the
+        continuation state as it was: the result depends on that state and ``theta`` only,
+        not on the order in which a sweep visits its poses.
+
+        Raises:
+            ClosureError: as :meth:`solve`; InputError: no state yet (call :meth:`solve` first).
+        """
+        if self._cache is None:
+            raise InputError("solve_from_state needs a solved pose first (call solve)")
+        theta = self._checked(theta, "theta")
+        saved = self._cache
+        q = self.predict(theta)
+        err = self.gap(q)
+        if err <= self.tol_m:
+            return ClosureResult(q, err, 0)
+        try:
+            return self.solve(theta)
+        finally:
+            self._cache = saved
+
     def _checked(self, values, name: str, size: int | None = None) -> np.ndarray:
         """A finite float vector of ``size`` entries (default: one per actuated joint)."""
         size = len(self.act_q) if size is None else size
@@ -358,3 +380,48 @@ class ClosureSolver:
             residual_m=err,
             theta_rad=theta,
         )
+
+
+def close_sequence(solver: ClosureSolver, thetas: np.ndarray) -> tuple[np.ndarray, float]:
+    """Close the loops at a sequence of neighbouring motor angles (a sweep), continuing
+    from the solver's state.
+
+    The sequence is predicted from the solver's tangent and its closure verified in one
+    vectorised pass (:meth:`ClosureSolver.gaps`); a configuration that is not closed is
+    solved by Newton with continuation and the rest predicted again from it, over a window
+    of Newton solves that doubles while the predictor keeps failing (a non-ideal loop).
+
+    Args:
+        solver: The closure solver (its continuation state is used and updated).
+        thetas: Motor angles (k, n) [rad], neighbours following each other.
+
+    Returns:
+        ``(qs, worst)``: the closed configurations (k, nq) and the largest closure gap [m].
+
+    Raises:
+        ClosureError: a configuration could not be closed.
+    """
+    n = len(thetas)
+    qs = np.empty((n, solver.model.nq))
+    worst, done, window = 0.0, 0, 1
+    while done < n:
+        if solver.predict(thetas[done]) is None:
+            solver.solve(thetas[done])  # no continuation state yet: close the first one by Newton
+        predicted = solver.predict_many(thetas[done:])
+        gaps = solver.gaps(predicted) if predicted is not None else None
+        # every prediction starts from the same closed configuration: no drift to guard
+        # against, so they are accepted at the closure tolerance itself
+        closed = np.zeros(n - done, bool) if gaps is None else gaps <= solver.tol_m
+        run = int(np.argmin(closed)) if not closed.all() else closed.size
+        if run > 0:
+            qs[done : done + run] = predicted[:run]
+            solver.accept(predicted[run - 1].copy(), thetas[done + run - 1])
+            worst = max(worst, float(gaps[:run].max()))
+            done += run
+        window = 1 if run >= 64 else min(2 * window, 4096)
+        for _ in range(min(window, n - done)):
+            result = solver.solve(thetas[done])
+            qs[done] = result.q
+            worst = max(worst, result.residual_m)
+            done += 1
+    return qs, worst
