@@ -54,7 +54,11 @@ def test_the_bridge_does_not_read_the_urdf_text(robots):
     robot = robots["C"]
     pose = robot.solve(HOST, host=True)
     blind = copy.copy(robot)
-    blind.urdf = "not a URDF"  # a lazily compiled or absent URDF must not matter
+
+    def refuse():
+        raise AssertionError("the bridge asked for the URDF text")
+
+    blind._urdf = refuse  # the lazily filled URDF text: reading it would raise
     ours = fem.modal_analysis(build_beam_model(blind, pose).frame.assemble(), 8).frequencies_hz
     np.testing.assert_allclose(ours, fem.modal_analysis(build_beam_model(robot, pose).frame.assemble(), 8).frequencies_hz, rtol=1e-12)
 
