@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 import cmrobot
-from cmrobot.dynamics.calibrate import calibrate
+from cmrobot.dynamics.calibration import calibrate
 from cmrobot.dynamics.reference import Reference
 from cmrobot.dynamics.targets import SeriesTarget
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, simulate_vibration

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 import cmrobot
-from cmrobot.dynamics.calibrate import calibrate, identifiability_at
+from cmrobot.dynamics.calibration import calibrate, identifiability_at
 from cmrobot.dynamics.targets import MetricTarget
 from cmrobot.dynamics.vibration import Excitation, simulate_vibration
 

@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-import scipy.signal as ss
 
 from ._types import FloatArray
 from ._validate import finite, finite_array, positive
@@ -184,6 +183,8 @@ def residual_vibration(
         matched, matched_f = modal.closest_mode(f_dom)
     # peaks for the logarithmic decrement
     dist = max(1, int(0.5 * T_dom / dt)) if math.isfinite(T_dom) else 1
+    import scipy.signal as ss  # here, not at import: scipy.signal costs ~0.7 s to import
+
     pk, _ = ss.find_peaks(xw, distance=dist, height=1e-3 * amax if amax > 0 else None)
     refined: list[float] = []
     for p in pk:

@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-import scipy.signal as ss
 
 from ._types import FloatArray, sparse_dot
 from .damping import RayleighDamping
@@ -140,6 +139,8 @@ def _modal_histories(
     y0 = w0[comp]
     y1 = (Ei @ w0)[comp]
     zi = np.array([y0, y1 - (Ei[0, 0] + Ei[1, 1]) * y0])
+    import scipy.signal as ss  # here, not at import: scipy.signal costs ~0.7 s to import
+
     y: FloatArray = ss.lfilter(b, a, P, zi=zi)[0]
     return y
 

@@ -160,7 +160,7 @@ def _cmd_calibrate(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from cmrobot.dynamics.calibrate import calibrate
+    from cmrobot.dynamics.calibration import calibrate
     from cmrobot.dynamics.targets import parse_metric_target
 
     targets = [parse_metric_target(text) for text in args.target]
@@ -292,7 +292,7 @@ def _cmd_measure(args) -> int:
 
 def add_commands(sub, conventions: str) -> None:
     """Register calibrate and measure."""
-    from cmrobot.dynamics.calibrate import DEFAULT_FREE, DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_MISS, DEFAULT_MAX_TIME_S
+    from cmrobot.dynamics.calibration import DEFAULT_FREE, DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_MISS, DEFAULT_MAX_TIME_S
     from cmrobot.dynamics.identifiability import DEFAULT_MAX_RELATIVE_STD
     from cmrobot.dynamics.reference import REFERENCE_CLOCKS
 

@@ -1,7 +1,7 @@
 """Modes, residual vibration, their maps over the workspace, measured responses and the
 calibration of the beam model."""
 
-from cmrobot.dynamics.calibrate import (
+from cmrobot.dynamics.calibration import (
     Calibration,
     calibrate,
     identifiability_at,

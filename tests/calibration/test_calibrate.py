@@ -12,7 +12,7 @@ from scipy.interpolate import CubicSpline
 
 from cmrobot import fem
 from cmrobot.cli.main import main
-from cmrobot.dynamics.calibrate import calibrate, identifiability_at
+from cmrobot.dynamics.calibration import calibrate, identifiability_at
 from cmrobot.dynamics.reference import Reference
 from cmrobot.dynamics.signals import residual_start_s
 from cmrobot.dynamics.targets import MetricTarget, SeriesTarget, parse_metric_target

@@ -227,7 +227,7 @@ def test_a_measured_track_calibrates_the_model(robots):
     rounded to pixels), converted, and calibrated on its residual clock. The fitted fIy
     lies within 4 sigma of the truth, sigma being the 1-sigma relative uncertainty that the
     identifiability analysis derives from the per-sample uncertainty of the track."""
-    from cmrobot.dynamics.calibrate import calibrate
+    from cmrobot.dynamics.calibration import calibrate
     from cmrobot.dynamics.targets import SeriesTarget
     from cmrobot.dynamics.vibration import simulate_vibration
 
