@@ -104,6 +104,26 @@ _EXPLAIN_TABLE6 = (
     "(`cmrobot calibrate`): the residual-vibration rows judge the uncalibrated model.")
 
 
+def _calibration_lines(rep: Reproduction) -> list[str]:
+    """The paper's procedure (D calibrated to Table 6, applied to A-D) as Markdown lines."""
+    c = rep.calibration
+    if c is None:
+        return []
+    y, z, u = c.targets_mm
+    verdict = "a poor fit (a target missed by more than the allowed miss)" if c.poor_fit else "meets both targets"
+    lines = [f"The paper's procedure on this model: D's {c.parameter} calibrated to Table 6's experiment (max |Y| {y} mm, "
+             f"max |Z| {z} mm, ± {u} mm assumed: the paper gives no uncertainty): {c.parameter} = {c.value:.4g}, D then "
+             f"gives {c.achieved_mm[0]:.3f} / {c.achieved_mm[1]:.3f} mm (misses {c.misses[0]:+.2f} / {c.misses[1]:+.2f} "
+             f"uncertainties): {verdict}. One parameter scales both amplitudes nearly alike, so it meets both only if the "
+             f"model's Y/Z ratio at this pose ({c.achieved_mm[0] / c.achieved_mm[1]:.3f}) equals the experiment's "
+             f"({y / z:.3f}); the ratio is set mostly by the pose (`examples/calibrate_table6.py` measures it and tries the "
+             "other candidates)" + (f"; undetermined: {', '.join(c.undetermined)}" if c.undetermined else "")
+             + ". Applied to every configuration:", "",
+             "| config | max \|Z\| [mm] | Z period [s] | Z attenuation [s] |", "|---|---:|---:|---:|"]
+    lines += [f"| {k} | {v[0]:.3f} | {v[1]:.3f} | {_number(v[2], 's')} |" for k, v in c.applied.items()]
+    return lines
+
+
 def report_markdown(rep: Reproduction) -> str:
     """``report.md`` (figures as links to the PNG files beside it)."""
     s = rep.settings
@@ -121,7 +141,7 @@ def report_markdown(rep: Reproduction) -> str:
         lines += [f"## {title}", "", "| " + " | ".join(_HEADER) + " |", "|" + "---|" * len(_HEADER)]
         lines += ["| " + " | ".join(c.replace("|", "\\|") for c in _cells(r)) + " |" for r in rows]
         if group == "residual_vibration":
-            lines += ["", _EXPLAIN_TABLE6]
+            lines += ["", _EXPLAIN_TABLE6, "", *_calibration_lines(rep)]
         lines.append("")
     lines += ["## Qualitative claims", "", "| claim | measured | holds |", "|---|---|---|"]
     lines += [f"| {c.statement} | {c.measured} | {'yes' if c.holds else 'no'} |" for c in rep.claims]
@@ -155,6 +175,13 @@ def report_html(rep: Reproduction, figures: dict[str, bytes]) -> str:
         parts.append("</table>")
         if group == "residual_vibration":
             parts.append(f"<p>{esc(_EXPLAIN_TABLE6)}</p>")
+            cal = _calibration_lines(rep)
+            if cal:
+                parts.append(f"<p>{esc(cal[0])}</p><table><tr><th>config</th><th>max |Z| [mm]</th><th>Z period [s]</th>"
+                             "<th>Z attenuation [s]</th></tr>")
+                for k, v in rep.calibration.applied.items():
+                    parts.append(f"<tr><td>{k}</td><td>{v[0]:.3f}</td><td>{v[1]:.3f}</td><td>{_number(v[2], 's')}</td></tr>")
+                parts.append("</table>")
     parts += ["<h2>Qualitative claims</h2><table><tr><th>claim</th><th>measured</th><th>holds</th></tr>"]
     parts += [f"<tr class='{'in' if c.holds else 'out'}'><td>{esc(c.statement)}</td><td>{esc(c.measured)}</td>"
               f"<td>{'yes' if c.holds else 'no'}</td></tr>" for c in rep.claims]
@@ -186,5 +213,12 @@ def report_json(rep: Reproduction) -> str:
         "inconsistencies": [{"name": n, "statement": s, "measured": m} for n, s, m in rep.inconsistencies],
         "limits": [{"name": n, "statement": s, "measured": m} for n, s, m in rep.limits],
         "first_in_plane_hz": rep.first_in_plane_hz,
+        "calibration": None if rep.calibration is None else {
+            "parameter": rep.calibration.parameter, "value": rep.calibration.value,
+            "targets_mm": list(rep.calibration.targets_mm), "achieved_mm": list(rep.calibration.achieved_mm),
+            "misses": list(rep.calibration.misses), "poor_fit": rep.calibration.poor_fit,
+            "undetermined": list(rep.calibration.undetermined),
+            "applied": {k: {"max_z_mm": v[0], "period_z_s": v[1], "attenuation_z_s": number(v[2])}
+                        for k, v in rep.calibration.applied.items()}},
     }
     return json.dumps(doc, indent=2, allow_nan=False) + "\n"

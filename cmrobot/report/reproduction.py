@@ -45,6 +45,36 @@ VERDICTS = ("in band", "outside band", "left out: the paper contradicts itself",
 #: Simulated time [s]: attenuation to 5 % at ~1 % modal damping and 10-17 Hz takes 3-4 s.
 VIBRATION_WINDOW_S = 6.0
 
+#: The paper's procedure (Section VI.B): D calibrated to Table 6's experiment, the result
+#: applied to A-C. The parameter: the bending factor fIy (the paper's own main factor);
+#: the uncertainty of the measured amplitudes is our assumption (the paper gives none).
+CALIBRATION_PARAMETER = "fIy"
+CALIBRATION_UNCERTAINTY_MM = 0.05
+
+
+@dataclass(frozen=True)
+class CalibrationRow:
+    """The paper's procedure on this model: D calibrated to Table 6, applied to A-D.
+
+    Attributes:
+        parameter, value: The calibrated parameter and its value.
+        targets_mm: Table 6's experiment (max |Y|, max |Z|) [mm] and the assumed uncertainty.
+        achieved_mm: D's (max |Y|, max |Z|) at the calibrated value [mm].
+        misses: (model - target) / uncertainty of each.
+        poor_fit: A target missed by more than the calibration's allowed miss.
+        undetermined: Parameters the two amplitudes cannot determine (from the calibration).
+        applied: Configuration -> (max |Z| [mm], Z period [s], Z attenuation [s]) with it.
+    """
+
+    parameter: str
+    value: float
+    targets_mm: tuple[float, float, float]
+    achieved_mm: tuple[float, float]
+    misses: tuple[float, float]
+    poor_fit: bool
+    undetermined: tuple[str, ...]
+    applied: dict
+
 
 @dataclass(frozen=True)
 class TargetRow:
@@ -97,6 +127,7 @@ class Reproduction:
         maps: Configuration -> :class:`InertiaMap` (host grid).
         comparison: Table 5 (:func:`cmrobot.inertia.maps.compare_maps`).
         vibration: Configuration -> :class:`VibrationResult` at the standard pose.
+        calibration: The paper's calibration procedure on this model (:class:`CalibrationRow`).
         first_in_plane_hz: Configuration -> first in-plane natural frequency [Hz] there.
         settings: grid, pose, excitation, damping, window, parameters' digest, version.
         elapsed_s: Wall time [s].
@@ -110,6 +141,7 @@ class Reproduction:
     maps: dict = field(repr=False)
     comparison: dict = field(repr=False)
     vibration: dict = field(repr=False)
+    calibration: CalibrationRow | None = None
     first_in_plane_hz: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
     elapsed_s: float = 0.0
@@ -144,6 +176,7 @@ def reproduce(*, grid: int = 101, executor: Executor | None = None, progress: bo
         pose = robot.solve(host, host=True)
         vibration[config] = simulate_vibration(robot, pose, excitation, DEFAULT_DAMPING, t_end_s=VIBRATION_WINDOW_S)
         first[config] = natural_frequencies(robot, pose, 6).first_in_plane_hz()
+    calibration = _calibration(targets, robots, host)
     rows = tuple(_row(t, maps, comparison, vibration, first) for t in targets.targets)
     claims = tuple(_claim(c, maps, vibration, robots) for c in targets.claims)
     inconsistencies = tuple((i.name, i.statement, _inconsistency(i.name, targets, maps)) for i in targets.inconsistencies)
@@ -156,8 +189,31 @@ def reproduce(*, grid: int = 101, executor: Executor | None = None, progress: bo
         "vibration_window_s": VIBRATION_WINDOW_S,
         "params": "the shipped defaults (urdf/params/default.yaml)",
     }
-    return Reproduction(targets, rows, claims, inconsistencies, limits, maps, comparison, vibration, first, settings,
-                        time.perf_counter() - start)
+    return Reproduction(targets, rows, claims, inconsistencies, limits, maps, comparison, vibration, calibration, first,
+                        settings, time.perf_counter() - start)
+
+
+def _calibration(targets: PaperTargets, robots: dict, host: np.ndarray) -> CalibrationRow:
+    """D calibrated to Table 6's experiment by one parameter, then applied to A-D."""
+    from cmrobot.dynamics.calibration import calibrate
+    from cmrobot.dynamics.targets import MetricTarget
+
+    y_mm = targets.target("residual_vibration.D.Y.experiment").value
+    z_mm = targets.target("residual_vibration.D.Z.experiment").value
+    goal = [MetricTarget("max_y", y_mm, "mm", CALIBRATION_UNCERTAINTY_MM), MetricTarget("max_z", z_mm, "mm", CALIBRATION_UNCERTAINTY_MM)]
+    robot = robots["D"]
+    result = calibrate(robot, robot.solve(host, host=True), targets=goal, free=(CALIBRATION_PARAMETER,), progress=False)
+    value = result.values[CALIBRATION_PARAMETER]
+    applied = {}
+    for config, other in robots.items():
+        response = simulate_vibration(other, other.solve(host, host=True), t_end_s=VIBRATION_WINDOW_S,
+                                      factors={CALIBRATION_PARAMETER: value})
+        z = response.metrics["z"]
+        applied[config] = (1e3 * z.max_amplitude_m, z.dominant_period_s, z.attenuation_time_s)
+    return CalibrationRow(CALIBRATION_PARAMETER, float(value), (y_mm, z_mm, CALIBRATION_UNCERTAINTY_MM),
+                          (1e3 * result.achieved["max_y"], 1e3 * result.achieved["max_z"]),
+                          (float(result.misses["max_y"]), float(result.misses["max_z"])), bool(result.poor_fit),
+                          tuple(result.identifiability.undetermined), applied)
 
 
 def _model_value(target: Target, maps: dict, comparison: dict, vibration: dict, first: dict) -> tuple[float, str]:

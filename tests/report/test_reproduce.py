@@ -105,3 +105,20 @@ def test_cli_writes_a_self_contained_report(tmp_path):
     for row in doc["targets"]:
         assert row["name"] in md and row["name"] in html
     assert doc["settings"]["pose_host_deg"] == list(STANDARD_POSE_HOST_DEG)
+
+
+def test_the_papers_calibration_procedure_is_recomputed(rep):
+    """D calibrated to Table 6 by fIy, then applied: each number recomputed by simulate_vibration."""
+    from cmrobot.dynamics.vibration import simulate_vibration
+
+    c = rep.calibration
+    host = np.radians(STANDARD_POSE_HOST_DEG)
+    robot = cmrobot.load("D")
+    check = simulate_vibration(robot, robot.solve(host, host=True), t_end_s=6.0, factors={c.parameter: c.value})
+    # the calibration's window may be shorter; its peaks lie in the first periods (causal)
+    np.testing.assert_allclose(c.achieved_mm, [1e3 * check.metrics["y"].max_amplitude_m, 1e3 * check.metrics["z"].max_amplitude_m],
+                               rtol=1e-6)
+    np.testing.assert_allclose(c.misses, [(a - t) / c.targets_mm[2] for a, t in zip(c.achieved_mm, c.targets_mm[:2])], rtol=1e-9)
+    # the same call on a pose closed from another start: closure to 1e-10 m moves the peak by ~1e-10
+    np.testing.assert_allclose(c.applied["D"][0], 1e3 * check.metrics["z"].max_amplitude_m, rtol=1e-9)
+    assert abs(c.misses[1]) <= 2.0  # one parameter sets the overall size: Z is met
