@@ -265,6 +265,7 @@ def _finish_view(vis, beam, points: np.ndarray, camera: bool, background: bool) 
 def show_beam_mode(
     modes,
     mode_index: int = 0,
+    *,
     vis=None,
     scale_m: float = 0.15,
     frames: int = 40,
@@ -335,7 +336,7 @@ def show_beam_response(
     beam,
     displacements_m,
     t_s,
-    vis=None,
+    *, vis=None,
     magnification: float = 1.0,
     fps: float = 30,
     slowdown: float = 1.0,

@@ -21,7 +21,7 @@ START_LABEL = "residual vibration starts"
 _MM = 1e3
 
 
-def plot_measured(measured, model=None, axes=None, title: bool = True):
+def plot_measured(measured, model=None, *, axes=None, title: bool = True):
     """Measured Y and Z of A13 [mm] against time since the residual vibration starts [s].
 
     Args:

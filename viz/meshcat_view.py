@@ -108,7 +108,7 @@ def _stop_all_servers() -> None:
         _stop_process(proc, timeout_s=2.0)
 
 
-def start_visualizer(timeout_s: float = 30.0, quiet: bool = False):
+def start_visualizer(*, timeout_s: float = 30.0, quiet: bool = False):
     """Start a Meshcat server on 127.0.0.1 and return a ``meshcat.Visualizer`` connected to it.
 
     The server is a subprocess (``vis.window.server_proc``); stop it with
@@ -226,7 +226,7 @@ def _set_background(vis) -> None:
 def show_pose(
     robot,
     pose,
-    vis=None,
+    *, vis=None,
     open_browser: bool = False,
     package_dirs=None,
     points: bool = True,

@@ -318,7 +318,7 @@ def _legend_handles(chains) -> list:
     return handles
 
 
-def plot_schematic(robot, pose, ax=None, annotate: bool = True, legend: bool = True, fontsize: float = 7.0, label_now: bool = True):
+def plot_schematic(robot, pose, *, ax=None, annotate: bool = True, legend: bool = True, fontsize: float = 7.0, label_now: bool = True):
     """Draw the mechanism of ``robot`` at ``pose`` in the arm plane and return the axes.
 
     Members are coloured by chain (host A blue, B red, C green, D orange, from the link
@@ -454,7 +454,7 @@ def _label_axes(axes) -> None:
         _place_labels(ax, jobs, obstacles, lines)
 
 
-def plot_schematics(robots_and_poses, fig=None, ncols: int | None = None, annotate: bool = True, fontsize: float = 6.5):
+def plot_schematics(robots_and_poses, *, fig=None, ncols: int | None = None, annotate: bool = True, fontsize: float = 6.5):
     """One schematic panel per ``(robot, pose)`` pair (e.g. configurations A-D) and one legend.
 
     Args:

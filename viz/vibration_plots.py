@@ -58,7 +58,7 @@ def _time_labels(axes) -> None:
         axes[0].set_xlabel("time [s]")
 
 
-def plot_responses(results, axes=None, title: bool = True, *, directions: tuple[str, ...] = ("y", "z")):
+def plot_responses(results, axes=None, *, title: bool = True, directions: tuple[str, ...] = ("y", "z")):
     """Displacement of the end point A13 [mm] along world axes against time [s], configurations overlaid.
 
     Args:

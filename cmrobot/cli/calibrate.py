@@ -255,7 +255,7 @@ def _cmd_measure(args) -> int:
     if not args.no_model:
         robot, pose = solve_pose(args)
         span = float(measured.t_s[-1] - measured.start_s)
-        model = simulate_vibration(robot, pose, excitation_from_args(args), damping_from_args(args), dt_s=args.dt_s,
+        model = simulate_vibration(robot, pose, excitation=excitation_from_args(args), damping=damping_from_args(args), dt_s=args.dt_s,
                                    t_end_s=span + 0.5, locked=args.locked)
         doc["model"] = {"config": robot.config, "theta_deg": np.degrees(pose.theta_rad).tolist(),
                         "host_theta_deg": model.host_theta_deg, "excitation": model.excitation.to_dict(),

@@ -91,7 +91,7 @@ def _cmd_vibration(args) -> int:
         for config in configs:
             robot = load_robot(args, config)
             pose = robot.solve(angles, host=as_host)
-            result = simulate_vibration(robot, pose, excitation, damping, dt_s=args.dt_s, t_end_s=args.t_end_s, locked=args.locked, method=args.method)
+            result = simulate_vibration(robot, pose, excitation=excitation, damping=damping, dt_s=args.dt_s, t_end_s=args.t_end_s, locked=args.locked, method=args.method)
             _write_response_csv(out / f"response_{config}.csv", result)
             results.append(result)
             m = result.metrics

@@ -154,7 +154,7 @@ class CalibrationModel:
         damping = fem.RayleighDamping(values["alpha_per_s"], values["beta_s"])
         dt = self.dt_s(values)
         load_s = values["pulse_s"] if self.pulse else 0.0
-        result = simulate_vibration(self.robot, self.pose, excitation, damping, dt_s=dt, t_end_s=max(t_end_s, load_s + 10 * dt),
+        result = simulate_vibration(self.robot, self.pose, excitation=excitation, damping=damping, dt_s=dt, t_end_s=max(t_end_s, load_s + 10 * dt),
                                     factors={k: values[k] for k in _FACTORS}, locked=self.locked, method="modal-exact",
                                     reducer_stiffness_nm_per_rad=None if self.locked else values["reducer_stiffness_nm_per_rad"])
         self.evaluations += 1

@@ -168,8 +168,8 @@ class ModesResult:
 
 
 @translate_fem_errors
-def beam_model_at(robot: Robot, pose: Pose, factors=None, elements=None, locked: bool = False, formulation: str = "timoshenko",
-                  *, reducer_stiffness_nm_per_rad: float | None = None) -> BeamModel:
+def beam_model_at(robot: Robot, pose: Pose, *, factors=None, elements=None, locked: bool = False, formulation: str = "timoshenko",
+                  reducer_stiffness_nm_per_rad: float | None = None) -> BeamModel:
     """The beam model used by :func:`natural_frequencies` and :func:`simulate_vibration`:
     actuated joints held by a torsional spring of ``reducer_stiffness_nm_per_rad`` [N m/rad]
     (None: the robot's parameter of that name) unless ``locked``."""
@@ -186,7 +186,7 @@ def beam_model_at(robot: Robot, pose: Pose, factors=None, elements=None, locked:
 
 
 @translate_fem_errors
-def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, factors: Mapping[str, float] | None = None,
+def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, *, factors: Mapping[str, float] | None = None,
                         elements: Mapping[str, int] | None = None, locked: bool = False, formulation: str = "timoshenko") -> ModesResult:
     """Lowest ``n_modes`` natural frequencies [Hz] of the beam model at ``pose``.
 
@@ -194,7 +194,7 @@ def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, factors: Ma
         locked: Actuated joints rigid; default: the motor + reducer torsional stiffness
             ``reducer_stiffness_nm_per_rad`` of the parameters.
     """
-    beam = beam_model_at(robot, pose, factors, elements, locked, formulation)
+    beam = beam_model_at(robot, pose, factors=factors, elements=elements, locked=locked, formulation=formulation)
     system = beam.frame.assemble()
     modal = fem.modal_analysis(system, n_modes)
     end = modal.modes_full[6 * beam.end_node : 6 * beam.end_node + 3, :]
@@ -265,6 +265,7 @@ class VibrationResult:
 def simulate_vibration(
     robot: Robot,
     pose: Pose,
+    *,
     excitation: Excitation | None = None,
     damping: "fem.RayleighDamping | None" = None,
     dt_s: float = 1e-4,
@@ -275,7 +276,6 @@ def simulate_vibration(
     method: str = "modal-exact",
     formulation: str = "timoshenko",
     threshold_ratio: float = 0.05,
-    *,
     reducer_stiffness_nm_per_rad: float | None = None,
 ) -> VibrationResult:
     """Response of A13 (world x, y, z) to ``excitation`` and its residual-vibration metrics.
@@ -290,7 +290,8 @@ def simulate_vibration(
     """
     excitation = excitation or Excitation()
     damping = DEFAULT_DAMPING if damping is None else damping
-    beam = beam_model_at(robot, pose, factors, elements, locked, formulation, reducer_stiffness_nm_per_rad=reducer_stiffness_nm_per_rad)
+    beam = beam_model_at(robot, pose, factors=factors, elements=elements, locked=locked, formulation=formulation,
+                         reducer_stiffness_nm_per_rad=reducer_stiffness_nm_per_rad)
     system = beam.frame.assemble()
     loads, release = excitation.loads(beam.end_node)
     modal = fem.modal_analysis(system) if method.startswith("modal") else None

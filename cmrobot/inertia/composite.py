@@ -127,7 +127,7 @@ def fixed_inertia(robot: Robot) -> pin.Inertia:
 
 
 def composite_inertia(
-    robot: Robot, pose: Pose | None = None, theta_rad=None, host: bool = False, about_point_m=(0.0, 0.0, 0.0), include_fixed: bool = True
+    robot: Robot, pose: Pose | None = None, *, theta_rad=None, host: bool = False, about_point_m=(0.0, 0.0, 0.0), include_fixed: bool = True
 ) -> InertiaResult:
     """Inertia of the whole robot at a pose (give ``pose`` or ``theta_rad`` [rad])."""
     point = parse_point(about_point_m)

@@ -138,13 +138,13 @@ def map_stats(grid: WorkspaceGrid, values: np.ndarray, quantity: str) -> MapStat
 def inertia_map(
     robot: Robot,
     grid: WorkspaceGrid | int = 101,
+    *,
     kind: str = "host",
     theta1_rad: float = 0.0,
     theta4_rad: float = 0.0,
     about_point_m=(0.0, 0.0, 0.0),
     include_fixed: bool = True,
     progress: bool | None = False,
-    *,
     executor: Executor | Session | None = None,
     rows_per_block: int | None = None,
 ) -> InertiaMap:

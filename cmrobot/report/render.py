@@ -119,7 +119,7 @@ def _calibration_lines(rep: Reproduction) -> list[str]:
              f"({y / z:.3f}); the ratio is set mostly by the pose (`examples/calibrate_table6.py` measures it and tries the "
              "other candidates)" + (f"; undetermined: {', '.join(c.undetermined)}" if c.undetermined else "")
              + ". Applied to every configuration:", "",
-             "| config | max \|Z\| [mm] | Z period [s] | Z attenuation [s] |", "|---|---:|---:|---:|"]
+             "| config | max \\|Z\\| [mm] | Z period [s] | Z attenuation [s] |", "|---|---:|---:|---:|"]
     lines += [f"| {k} | {v[0]:.3f} | {v[1]:.3f} | {_number(v[2], 's')} |" for k, v in c.applied.items()]
     return lines
 

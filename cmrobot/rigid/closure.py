@@ -124,7 +124,7 @@ class ClosureSolver:
         return others[np.abs(jac[:, others]).max(axis=0) > 0]
 
     # -- residual and Jacobian ---------------------------------------------------------
-    def residual(self, q: np.ndarray, kinematics_done: bool = False) -> np.ndarray:
+    def residual(self, q: np.ndarray, *, kinematics_done: bool = False) -> np.ndarray:
         """Closure gaps at ``q``: 3 world-frame components [m] per point cut, then couplings [rad].
 
         Args:
@@ -144,7 +144,7 @@ class ClosureSolver:
             r = np.concatenate([r, [coef @ q[idx] - offset for idx, coef, offset in self._couplings]])
         return r
 
-    def gap(self, q: np.ndarray, kinematics_done: bool = False) -> float:
+    def gap(self, q: np.ndarray, *, kinematics_done: bool = False) -> float:
         """Largest closure gap at ``q``: Euclidean norm of each cut [m] from Pinocchio's
         ``PointAnchorConstraintModel.calc`` (and |coupling| [rad]).
 

@@ -28,7 +28,7 @@ class EndPoint:
     pose: Pose
 
 
-def forward_kinematics(robot: Robot, theta_rad, host: bool = False, frame: str = "A13") -> EndPoint:
+def forward_kinematics(robot: Robot, theta_rad, *, host: bool = False, frame: str = "A13") -> EndPoint:
     """End point (default A13) of ``robot`` at motor (or host) angles [rad]."""
     pose = robot.solve(theta_rad, host=host)
     position, yaw = robot.end_effector(pose, frame)
@@ -36,7 +36,7 @@ def forward_kinematics(robot: Robot, theta_rad, host: bool = False, frame: str =
 
 
 def inverse_kinematics(
-    robot: Robot, target_m, yaw_rad: float = 0.0, frame: str = "A13", tol_m: float = 1e-8, host_guess_rad=None
+    robot: Robot, target_m, yaw_rad: float = 0.0, *, frame: str = "A13", tol_m: float = 1e-8, host_guess_rad=None
 ) -> Pose:
     """Motor angles that put ``frame`` at ``target_m`` [m] with gripper yaw ``yaw_rad`` [rad].
 

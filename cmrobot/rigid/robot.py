@@ -93,7 +93,7 @@ class Robot:
         return f"Robot(config={self.config!r}, nq={self.model.nq}, closures={len(self.closures)}, actuated={self.actuated_joints})"
 
     # -- poses ----------------------------------------------------------------------------
-    def solve(self, theta_rad, host: bool = False, check_workspace: bool = True, q_guess=None) -> Pose:
+    def solve(self, theta_rad, *, host: bool = False, check_workspace: bool = True, q_guess=None) -> Pose:
         """Close the loops at motor angles (or host angles with ``host=True``) [rad].
 
         Raises:

@@ -101,7 +101,7 @@ class Workspace:
         upper = pos @ self.host_upper_rad + neg @ self.host_lower_rad
         return lower, upper
 
-    def contains(self, theta_rad, host: bool = False, tol_rad: float = 1e-12) -> np.ndarray | bool:
+    def contains(self, theta_rad, *, host: bool = False, tol_rad: float = 1e-12) -> np.ndarray | bool:
         """Whether angles [rad] are inside (vectorised over leading axes)."""
         theta = np.asarray(theta_rad, float)
         h = theta if host else self.to_host(theta)
@@ -109,7 +109,7 @@ class Workspace:
         inside &= np.all(np.isfinite(theta), axis=-1)
         return bool(inside) if inside.ndim == 0 else inside
 
-    def check(self, theta_rad, host: bool = False) -> np.ndarray:
+    def check(self, theta_rad, *, host: bool = False) -> np.ndarray:
         """Return the motor angles [rad] of ``theta_rad`` or raise WorkspaceError.
 
         Args:

@@ -89,7 +89,7 @@ def _vibration(rt, body: VibrationRequest) -> dict:
     excitation = _excitation(body)
     with rt.robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
-        result = simulate_vibration(robot, pose, excitation, damping, dt_s=body.dt_s, t_end_s=body.t_end_s,
+        result = simulate_vibration(robot, pose, excitation=excitation, damping=damping, dt_s=body.dt_s, t_end_s=body.t_end_s,
                                     locked=body.locked, method=body.method)
         doc = documents.vibration_document(robot, pose, result, locked=body.locked, include_response=body.include_response)
     return {**doc, "dt_s": body.dt_s, "t_end_s": body.t_end_s}

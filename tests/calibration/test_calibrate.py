@@ -31,8 +31,8 @@ def posed(robots):
 
 
 def _truth_response(robot, pose, truth, *, t_end_s, dt_s=1e-4, pulse_s=0.01):
-    return simulate_vibration(robot, pose, Excitation("rectangular", -50.0, pulse_s),
-                              fem.RayleighDamping(truth.get("alpha_per_s", DEFAULT_DAMPING.alpha_per_s),
+    return simulate_vibration(robot, pose, excitation=Excitation("rectangular", -50.0, pulse_s),
+                              damping=fem.RayleighDamping(truth.get("alpha_per_s", DEFAULT_DAMPING.alpha_per_s),
                                                   truth.get("beta_s", DEFAULT_DAMPING.beta_s)),
                               dt_s=dt_s, t_end_s=t_end_s, factors={k: truth[k] for k in ("fIy", "fIz", "fJ", "fA") if k in truth},
                               reducer_stiffness_nm_per_rad=truth.get("reducer_stiffness_nm_per_rad"))

@@ -154,7 +154,7 @@ def test_vibration_equals_the_in_process_api(client, reference):
             "kind": "half-sine", "force_n": -40.0, "duration_s": 0.008, "include_response": True}
     doc = post(client, "/v1/vibration", body)
     pose = robot.solve(body["theta_rad"], host=True)
-    ref = simulate_vibration(robot, pose, cmrobot.dynamics.Excitation("half-sine", -40.0, 0.008, "z"), dt_s=2e-4, t_end_s=0.5)
+    ref = simulate_vibration(robot, pose, excitation=cmrobot.dynamics.Excitation("half-sine", -40.0, 0.008, "z"), dt_s=2e-4, t_end_s=0.5)
     assert doc["metrics"] == json.loads(json.dumps(ref.metrics_dict()))
     assert doc["frequencies_hz"] == ref.frequencies_hz.tolist()
     assert doc["z_m"] == ref.z_m.tolist() and doc["t_s"] == ref.t_s.tolist()

@@ -131,15 +131,15 @@ def test_excitation_shapes_and_methods_agree(posed):
     newmark = simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4, method="newmark")
     # average-acceleration Newmark vs the exact modal solution: second order in dt
     np.testing.assert_allclose(newmark.z_m, exact.z_m, atol=2e-2 * np.abs(exact.z_m).max())
-    release = simulate_vibration(robot, pose, Excitation("release", -50.0), t_end_s=0.3)
+    release = simulate_vibration(robot, pose, excitation=Excitation("release", -50.0), t_end_s=0.3)
     # the release starts at the static deflection under -50 N: K u0 = F
     beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
     system = beam.frame.assemble()
     u0 = system.solve_static(system.force_vector(beam.end_node, "uz", -50.0))
     np.testing.assert_allclose(release.z_m[0], u0[6 * beam.end_node + 2], rtol=1e-10)
     t = np.linspace(0, 0.02, 41)
-    series = simulate_vibration(robot, pose, Excitation("series", series_t_s=tuple(t), series_f_n=tuple(-50.0 * np.sin(np.pi * t / 0.02))), t_end_s=0.3)
-    half = simulate_vibration(robot, pose, Excitation("half-sine", -50.0, 0.02), t_end_s=0.3)
+    series = simulate_vibration(robot, pose, excitation=Excitation("series", series_t_s=tuple(t), series_f_n=tuple(-50.0 * np.sin(np.pi * t / 0.02))), t_end_s=0.3)
+    half = simulate_vibration(robot, pose, excitation=Excitation("half-sine", -50.0, 0.02), t_end_s=0.3)
     np.testing.assert_allclose(series.z_m, half.z_m, atol=1e-3 * np.abs(half.z_m).max())
 
 
