@@ -136,8 +136,10 @@ class ModesResult:
         frequencies_hz: Lowest natural frequencies [Hz].
         end_direction: Unit direction of the end point's motion in each mode (world), (n, 3).
         n_elements: Beam elements in the model.
-        beam: The beam model.
+        beam: The beam model (its ``factors`` and ``options`` hold the section factors,
+            formulation, element counts and joint stiffness it was built with).
         modal: The fem modal result.
+        params: The robot's parameters (SI, deg) the model was built from.
     """
 
     config: str
@@ -146,6 +148,7 @@ class ModesResult:
     n_elements: int
     beam: BeamModel = field(repr=False)
     modal: object = field(repr=False)
+    params: dict = field(default_factory=dict, repr=False)
 
     def first_in_plane_hz(self) -> float:
         """Lowest frequency whose end-point motion lies mostly in the arm plane [Hz] (NaN if none)."""
@@ -200,7 +203,7 @@ def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, *, factors:
     end = modal.modes_full[6 * beam.end_node : 6 * beam.end_node + 3, :]
     norms = np.linalg.norm(end, axis=0)
     direction = (end / np.where(norms > 0, norms, 1.0)).T
-    return ModesResult(robot.config, np.asarray(modal.frequencies_hz), direction, beam.n_elements, beam, modal)
+    return ModesResult(robot.config, np.asarray(modal.frequencies_hz), direction, beam.n_elements, beam, modal, dict(robot.params))
 
 
 def _match_mode(metric, modal, node: int, component: int, band: float = 0.05):
@@ -238,6 +241,11 @@ class VibrationResult:
         method: Time integration used.
         reducer_stiffness_nm_per_rad: Torsional stiffness of the actuated joints [N m/rad]
             (None: locked).
+        dt_s: Time step [s].
+        t_end_s: Simulated time [s].
+        threshold_ratio: Attenuation threshold, a fraction of the maximum amplitude.
+        formulation: Beam element formulation.
+        params: The robot's parameters (SI, deg) the model was built from.
     """
 
     config: str
@@ -253,12 +261,28 @@ class VibrationResult:
     factors: dict
     n_elements: int
     method: str
-    reducer_stiffness_nm_per_rad: float | None = None
+    reducer_stiffness_nm_per_rad: float | None
+    dt_s: float
+    t_end_s: float
+    threshold_ratio: float
+    formulation: str
+    params: dict = field(repr=False)
+
+    @property
+    def locked(self) -> bool:
+        """The actuated joints were rigid (no reducer springs)."""
+        return self.reducer_stiffness_nm_per_rad is None
 
     def metrics_dict(self) -> dict:
-        """JSON-ready metrics per direction (SI)."""
-        return {axis: {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in m.__dict__.items()}
-                for axis, m in self.metrics.items()}
+        """JSON-ready metrics per direction (SI). Modes are numbered from 1 (lowest = 1), as
+        everywhere a user reads them: ``matched_mode`` is that number."""
+        out = {}
+        for axis, m in self.metrics.items():
+            doc = {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in m.__dict__.items()}
+            if doc.get("matched_mode") is not None:
+                doc["matched_mode"] = int(doc["matched_mode"]) + 1
+            out[axis] = doc
+        return out
 
 
 @translate_fem_errors
@@ -306,4 +330,5 @@ def simulate_vibration(
     freqs = np.asarray(modal.frequencies_hz[:10]) if modal is not None else np.asarray(fem.modal_analysis(system, 10).frequencies_hz)
     x, y, z = (result.displacement[:, k].copy() for k in range(3))
     return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, x, y, z, metrics, freqs, excitation,
-                           damping, dict(beam.factors), beam.n_elements, method, beam.options["joint_stiffness_nm_per_rad"])
+                           damping, dict(beam.factors), beam.n_elements, method, beam.options["joint_stiffness_nm_per_rad"],
+                           float(dt_s), float(t_end_s), float(threshold_ratio), formulation, dict(robot.params))

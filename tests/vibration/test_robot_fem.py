@@ -234,3 +234,14 @@ def test_member_sections_come_from_the_warping_analysis(posed):
     # the mesh integrates the polygon's area exactly up to round-off of the wall coordinates
     np.testing.assert_allclose(hand.area_m2, props.area_m2, rtol=1e-9)
     np.testing.assert_allclose([hand.shear_area_y_m2, hand.shear_area_z_m2], [hand.area_m2 / 1.2] * 2, rtol=1e-12)
+
+
+def test_results_carry_the_settings_that_made_them_and_count_modes_from_one(posed):
+    robot, pose = posed["D"]
+    result = simulate_vibration(robot, pose, dt_s=2e-4, t_end_s=0.5, threshold_ratio=0.1, locked=True)
+    assert (result.dt_s, result.t_end_s, result.threshold_ratio, result.formulation) == (2e-4, 0.5, 0.1, "timoshenko")
+    assert result.locked and result.reducer_stiffness_nm_per_rad is None and result.params == robot.params
+    doc = result.metrics_dict()["z"]
+    # the JSON's mode number is the 1-based position of the matched frequency among the modes
+    k = int(np.argmin(np.abs(result.frequencies_hz - doc["matched_mode_frequency_hz"])))
+    assert doc["matched_mode"] == k + 1 == result.metrics["z"].matched_mode + 1
