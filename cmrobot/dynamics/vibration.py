@@ -17,7 +17,7 @@ import numpy as np
 
 from cmrobot import fem
 from cmrobot.bridge.beam_model import BeamModel, build_beam_model
-from cmrobot.errors import InputError, translate_fem_errors
+from cmrobot.errors import InputError, ModelError, translate_fem_errors
 from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = [
@@ -176,6 +176,9 @@ def beam_model_at(robot: Robot, pose: Pose, *, factors=None, elements=None, lock
     """The beam model used by :func:`natural_frequencies` and :func:`simulate_vibration`:
     actuated joints held by a torsional spring of ``reducer_stiffness_nm_per_rad`` [N m/rad]
     (None: the robot's parameter of that name) unless ``locked``."""
+    if not robot.params:
+        raise ModelError(f"robot {robot.config!r} carries no beam model (no material, sections or <beam> declaration: "
+                         "a plain URDF); modes and vibration need a CM configuration, cmrobot.load(config, **params)")
     if locked:
         stiffness = None
     elif reducer_stiffness_nm_per_rad is None:

@@ -245,3 +245,14 @@ def test_results_carry_the_settings_that_made_them_and_count_modes_from_one(pose
     # the JSON's mode number is the 1-based position of the matched frequency among the modes
     k = int(np.argmin(np.abs(result.frequencies_hz - doc["matched_mode_frequency_hz"])))
     assert doc["matched_mode"] == k + 1 == result.metrics["z"].matched_mode + 1
+
+
+def test_a_plain_urdf_has_no_beam_model_and_says_so():
+    import importlib.metadata
+
+    share = importlib.metadata.distribution("example-robot-data").locate_file("cmeel.prefix/share")
+    ur5 = cmrobot.load_urdf(share / "example-robot-data" / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf")
+    pose = ur5.solve(np.zeros(len(ur5.actuated_joints)))
+    for call in (natural_frequencies, simulate_vibration):
+        with pytest.raises(cmrobot.ModelError, match="carries no beam model"):
+            call(ur5, pose)
