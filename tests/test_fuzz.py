@@ -1,0 +1,170 @@
+"""Fuzz (hypothesis) of the command line's option grammar and of the Python API's entry
+points: every input ends in a clean error of the project's own types (exit status 2 on the
+command line) or a valid result -- never a traceback, never NaN/inf with exit status 0.
+
+The option grammar is read from the argument parser itself, so that a new option is fuzzed
+without editing this file. Values are drawn from a pool of the inputs that broke the first
+release (NaN, inf, 1e300, negative, zero, a fraction for a count, words, empty strings) and
+small valid ones, so that an accepted combination still runs in a fraction of a second.
+Deterministic (``derandomize``): the same examples in every run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+import cmrobot
+from cmrobot.cli import get_argument_parser, main
+
+#: Commands left out: a live server or viewer waits for its user, and the whole
+#: reproduction / fit runs for tens of seconds even at its smallest (they are tested elsewhere).
+SKIP = {"serve", "view", "reproduce"}
+
+#: Bad values for any option taking a value.
+BAD = ["nan", "inf", "-inf", "1e300", "-1e300", "-1", "0", "0.5", "abc", "", "1,2", "nan,nan,nan,nan", "1e9"]
+
+#: Small valid values per option (runs stay short); options absent here get only BAD values
+#: and the parser's choices.
+GOOD = {
+    "--config": ["A", "D", "all", "B,C"], "--theta": ["0,10,40,0", "0,5,30,10"], "--host-theta": ["0,10,40,0"],
+    "--grid": ["2", "3"], "--report-grid": ["3"], "--sobol": ["2"], "--starts": ["1"], "--max-evaluations": ["2"],
+    "--seed": ["1"], "--about-point": ["0,0,0", "0.1,0.2,0.3"], "--theta1": ["0", "20"], "--theta4": ["0"],
+    "--dt-s": ["0.001"], "--t-end-s": ["0.05"], "--pulse-s": ["0.01"], "--impulse-n": ["-50"], "--alpha": ["1"],
+    "--beta": ["1e-4"], "--n": ["3"], "--mode": ["1"], "--n-modes": ["4"], "--truncation-target": ["0.01"],
+    "--threshold": ["0.05"], "--max-hours": ["0.01"], "--set": ["motor3_mass_kg=12", "big_arm_length_m=0.5"],
+    "--target": ["max_z=1mm+-0.1mm"], "--free": ["fIy"], "--max-time-s": ["5"], "--fps": ["1000"],
+    "--mm-per-px": ["0.1"], "--lowpass-hz": ["40"], "--workers": ["1"],
+}
+
+#: Options naming files or folders: given paths under the test's own folder.
+PATHS = {"--output": "out.dat", "--report": "report.md", "--static": "page.html", "--out": "outdir",
+         "--params": "params.yaml", "--series": "series.csv", "--reference": "ref.csv", "--urdf": "robot.urdf",
+         "--calibration": "cal.csv"}
+
+
+def _grammar() -> dict:
+    parser = get_argument_parser()
+    sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
+    grammar = {}
+    for name, subparser in sub.choices.items():
+        if name in SKIP:
+            continue
+        options = []
+        for action in subparser._actions:
+            if not action.option_strings or action.dest == "help":
+                continue
+            flag = action.option_strings[-1]
+            options.append((flag, action.nargs == 0, tuple(action.choices or ()), action.required))
+        positionals = [a.dest for a in subparser._actions if not a.option_strings]
+        grammar[name] = (options, positionals)
+    return grammar
+
+
+GRAMMAR = _grammar()
+
+
+@st.composite
+def command_lines(draw):
+    name = draw(st.sampled_from(sorted(GRAMMAR)))
+    options, positionals = GRAMMAR[name]
+    argv = [name]
+    for flag, is_switch, choices, required in options:
+        if flag in ("--executor", "--scheduler", "--workers") or not (required or draw(st.booleans())):
+            continue  # executors are tested with real workers elsewhere
+        if is_switch:
+            argv.append(flag)
+        elif flag in PATHS:
+            argv += [flag, draw(st.sampled_from([PATHS[flag], ".", "", "/dev/null", "missing/dir/x"]))]
+        else:
+            good = list(choices) + GOOD.get(flag, [])
+            # mostly valid values (so that accepted combinations run), the rest from BAD
+            pool = good if good and draw(st.integers(0, 9)) < 7 else BAD
+            argv += [flag, draw(st.sampled_from(pool))]
+    argv += [draw(st.sampled_from(["track.csv", "missing.csv", ""])) for _ in positionals]
+    return argv
+
+
+_NUMBER = re.compile(r"(?<![A-Za-z_])(nan|inf|-inf|NaN|Infinity)(?![A-Za-z_])")
+
+
+@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(argv=command_lines())
+def test_command_line_is_a_clean_error_or_a_valid_result(argv, tmp_path_factory, monkeypatch):
+    folder = tmp_path_factory.mktemp("fuzz")
+    monkeypatch.chdir(folder)
+    (folder / "params.yaml").write_text("motor3_mass_kg: 12.0\n")
+    (folder / "series.csv").write_text("t_s,f_n\n0,0\n0.005,-50\n0.01,0\n")
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = main(argv)
+        except SystemExit as stop:  # argparse: usage error (2) or --help/--version (0)
+            code = stop.code
+    event(f"{argv[0]}: exit {code}")  # shown by pytest --hypothesis-show-statistics
+    assert "Traceback" not in err.getvalue(), (argv, err.getvalue())
+    assert code in (0, 2, 3, 4), (argv, code, err.getvalue()[-2000:])
+    if code == 2:
+        assert err.getvalue().strip(), argv  # an error says what was wrong
+    if code == 0:
+        printed = out.getvalue()
+        assert not _NUMBER.search(printed), (argv, printed[:2000])
+        if "--json" in argv and printed.strip().startswith(("{", "[")):
+            json.loads(printed, parse_constant=lambda c: pytest.fail(f"{argv}: {c} in the JSON output"))
+
+
+# -- the Python API ---------------------------------------------------------------------------
+
+NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -1.0, 1e300, 1e-300, 0.3]))
+
+
+def _finite(value) -> bool:
+    if isinstance(value, (float, np.floating)):
+        return math.isfinite(value)
+    if isinstance(value, np.ndarray):
+        return bool(np.isfinite(value[~np.isnan(value)] if value.dtype.kind == "f" else value).all())
+    return True
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(config=st.sampled_from("ABCD"), theta=st.lists(NUMBERS, min_size=0, max_size=5), host=st.booleans(),
+       name=st.sampled_from(["big_arm_length_m", "motor3_mass_kg", "leveling_crank_m", "link_young_pa", "no_such"]),
+       value=NUMBERS)
+def test_api_load_and_solve(config, theta, host, name, value):
+    try:
+        robot = cmrobot.load(config, **{name: value})
+    except cmrobot.CMRobotError:
+        return
+    try:
+        pose = robot.solve(theta, host=host)
+    except cmrobot.CMRobotError:
+        return
+    assert np.isfinite(pose.q).all() and pose.residual_m <= 1e-10
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(point=st.lists(NUMBERS, min_size=3, max_size=3), grid=st.sampled_from([0, 1, 2, 3, -5, 2.5, True, 10**9]),
+       n_modes=st.sampled_from([0, -1, 1, 3, 10**6, 2.5]), dt=NUMBERS, t_end=NUMBERS)
+def test_api_analyses(point, grid, n_modes, dt, t_end):
+    from cmrobot.dynamics import natural_frequencies, simulate_vibration
+    from cmrobot.inertia import composite_inertia, inertia_map
+
+    robot = cmrobot.load("B")
+    pose = robot.solve(np.radians([0, 10, 40, 0]), host=True)
+    for call in (lambda: composite_inertia(robot, pose, about_point_m=point).Jx_kgm2,
+                 lambda: inertia_map(robot, grid, progress=False).Jz_kgm2,
+                 lambda: natural_frequencies(robot, pose, n_modes).frequencies_hz,
+                 lambda: simulate_vibration(robot, pose, dt_s=dt, t_end_s=min(t_end, 0.2) if t_end == t_end else t_end).z_m):
+        try:
+            result = call()
+        except cmrobot.CMRobotError:
+            continue
+        assert _finite(np.asarray(result, dtype=float)), result
