@@ -15,11 +15,11 @@ import json
 import time
 
 import numpy as np
-from cmrobot.fem.opensees import opensees_newmark
 
 import cmrobot
 from cmrobot import fem
 from cmrobot.bridge.beam_model import build_beam_model
+from cmrobot.fem.opensees import opensees_newmark
 
 
 def main(argv=None) -> int:

@@ -171,7 +171,7 @@ class ConstraintPattern:
         return labels
 
     @classmethod
-    def of(cls, frame: Frame) -> "ConstraintPattern":
+    def of(cls, frame: Frame) -> ConstraintPattern:
         """The pattern of ``frame``'s supports and hinges.
 
         Raises:

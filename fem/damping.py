@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
 from typing import overload
 
 import numpy as np
@@ -61,7 +60,7 @@ class RayleighDamping:
         object.__setattr__(self, "beta_s", non_negative(self.beta_s, "Rayleigh beta_s", "s"))
 
     @classmethod
-    def from_ratios(cls, f1_hz: float, zeta1: float, f2_hz: float, zeta2: float) -> "RayleighDamping":
+    def from_ratios(cls, f1_hz: float, zeta1: float, f2_hz: float, zeta2: float) -> RayleighDamping:
         """Coefficients that give ζ1 at f1 (Hz) and ζ2 at f2 (Hz).
 
         Solves ``[[1/(2ω1), ω1/2], [1/(2ω2), ω2/2]] [α, β]ᵀ = [ζ1, ζ2]ᵀ``.

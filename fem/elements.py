@@ -116,7 +116,7 @@ class BeamProperties:
             object.__setattr__(self, attr, positive(getattr(self, attr), f"BeamProperties {attr}", unit))
 
     @classmethod
-    def from_material_section(cls, material: Material, section: Section) -> "BeamProperties":
+    def from_material_section(cls, material: Material, section: Section) -> BeamProperties:
         """Combine a :class:`Material` and a :class:`Section`."""
         if not isinstance(material, Material):
             raise FEMInputError(f"material must be a fem.Material, got {material!r}.")

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -140,7 +140,7 @@ class SampledHistory:
         return out
 
 
-History = Union[RectangularPulse, HalfSinePulse, SampledHistory]
+History = RectangularPulse | HalfSinePulse | SampledHistory
 
 
 def _check_history(history: Any) -> None:
@@ -161,7 +161,7 @@ class NodalLoad:
 
     history: History
     node: int
-    dof: Union[str, int]
+    dof: str | int
 
     def __post_init__(self) -> None:
         _check_history(self.history)
@@ -198,7 +198,7 @@ class StaticRelease:
     """
 
     node: int | None = None
-    dof: Union[str, int, None] = None
+    dof: str | int | None = None
     force_n: float | None = None
     vector_n: FloatArray | None = field(default=None)
 

@@ -41,7 +41,7 @@ class Material:
         object.__setattr__(self, "rho_kgm3", positive(self.rho_kgm3, "Material rho_kgm3", "kg/m³", hint))
 
     @classmethod
-    def from_poisson(cls, E_pa: float, nu: float, rho_kgm3: float, name: str = "") -> "Material":
+    def from_poisson(cls, E_pa: float, nu: float, rho_kgm3: float, name: str = "") -> Material:
         """Build a material from E (Pa), Poisson's ratio ν (-) and ρ (kg/m³).
 
         ``G = E / (2 (1 + ν))``.

@@ -508,7 +508,7 @@ class Frame:
             mass_offsets_m=np.array([m.offset_m for m in self._masses]).reshape(-1, 3),
         )
 
-    def with_geometry(self, geometry: FrameGeometry) -> "Frame":
+    def with_geometry(self, geometry: FrameGeometry) -> Frame:
         """Copy of the frame with another geometry: the same nodes, elements (sections,
         formulations), masses, hinges (springs, locks) and supports, placed and turned as
         ``geometry`` says (element lengths follow the nodes).

@@ -42,9 +42,9 @@ response is then within ``peak_bound_m`` of the exact one.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Sequence
 
 import numpy as np
 

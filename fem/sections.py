@@ -105,7 +105,7 @@ class Section:
         assert self.shear_area_y_m2 is not None and self.shear_area_z_m2 is not None
         return self.area_m2 / self.shear_area_y_m2, self.area_m2 / self.shear_area_z_m2
 
-    def scaled(self, fA: float = 1.0, fIy: float = 1.0, fIz: float = 1.0, fJ: float = 1.0) -> "Section":
+    def scaled(self, fA: float = 1.0, fIy: float = 1.0, fIz: float = 1.0, fJ: float = 1.0) -> Section:
         """Return the section with fitting factors applied (paper notation).
 
         ``A = fA·A'`` (and both shear areas, so k is kept), ``Iy = fIy·I'y``,

@@ -20,7 +20,7 @@ import pytest
 CONFIGURATIONS = ("A", "B", "C", "D")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _robot(config: str):
     import cmrobot
 

@@ -76,7 +76,7 @@ class BeamModel:
 
     config: str
     pose: Pose
-    frame: "fem.Frame"
+    frame: fem.Frame
     point_nodes: dict
     end_node: int
     member_elements: dict
@@ -98,7 +98,7 @@ class BeamModel:
         """Number of beam elements."""
         return len(self.frame.elements)
 
-    def geometry_at(self, q: np.ndarray, data: pin.Data | None = None) -> "fem.FrameGeometry":
+    def geometry_at(self, q: np.ndarray, data: pin.Data | None = None) -> fem.FrameGeometry:
         """The frame's geometry at the (closed) configuration ``q``: every node, section,
         pin axis and lumped body moved with the rigid body that carries it.
 
@@ -120,7 +120,7 @@ class BeamModel:
         return fem.FrameGeometry(nodes, elements, axes, inertia, com - nodes[node_of_mass])
 
     @translate_fem_errors
-    def at(self, pose: Pose) -> "BeamModel":
+    def at(self, pose: Pose) -> BeamModel:
         """The same beam model at another closed pose of the same robot."""
         return replace(self, pose=pose, frame=self.frame.with_geometry(self.geometry_at(pose.q)))
 
@@ -187,7 +187,7 @@ class _Builder:
         i, j = self.node(body, start, f"{link}:0"), self.node(body, end, f"{link}:1")
         ref = self.data.oMi[body].rotation @ rotation_local[:, 2]
         member = self.frame.add_member(i, j, count, material, section, ref_vector=ref, ref_axis="z", name=link, **options)
-        for k, idx in enumerate(member.nodes[1:-1], start=1):  # interior nodes on the straight member
+        for k in range(1, len(member.nodes) - 1):  # interior nodes on the straight member
             self.node_bodies.append(body)
             self.node_local.append(start + (end - start) * (k / count))
         rotation = self.data.oMi[body].rotation

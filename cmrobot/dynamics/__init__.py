@@ -10,6 +10,13 @@ from cmrobot.dynamics.identifiability import (
     Identifiability,
     analyse_sensitivity,
 )
+from cmrobot.dynamics.maps import (
+    DEFAULT_N_MODES,
+    DynamicsMap,
+    compare_dynamics_maps,
+    dynamics_comparison_markdown,
+    dynamics_map,
+)
 from cmrobot.dynamics.measure import (
     MarkerTrack,
     MeasuredResponse,
@@ -25,13 +32,6 @@ from cmrobot.dynamics.targets import (
     MetricTarget,
     SeriesTarget,
     parse_metric_target,
-)
-from cmrobot.dynamics.maps import (
-    DEFAULT_N_MODES,
-    DynamicsMap,
-    compare_dynamics_maps,
-    dynamics_comparison_markdown,
-    dynamics_map,
 )
 from cmrobot.dynamics.vibration import (
     DEFAULT_DAMPING,

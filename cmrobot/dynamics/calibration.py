@@ -246,7 +246,7 @@ def _metric_window_s(targets, probe: VibrationResult) -> float:
 @translate_fem_errors
 def identifiability_at(robot: Robot, pose: Pose, values: Mapping[str, float] | None = None, *, targets: Sequence[MetricTarget] = (),
                        series: SeriesTarget | None = None, free: Sequence[str] = DEFAULT_FREE, excitation: Excitation | None = None,
-                       damping: "fem.RayleighDamping | None" = None, locked: bool = False, dt_s: float | None = None,
+                       damping: fem.RayleighDamping | None = None, locked: bool = False, dt_s: float | None = None,
                        window_s: float | None = None, max_relative_std: float = DEFAULT_MAX_RELATIVE_STD) -> Identifiability:
     """What ``targets`` / ``series`` can determine of ``free`` at the parameter ``values``
     (default: the defaults), without fitting: 2 n + 1 simulations.
@@ -316,7 +316,7 @@ def calibrate(
     series: SeriesTarget | None = None,
     free: Sequence[str] = DEFAULT_FREE,
     excitation: Excitation | None = None,
-    damping: "fem.RayleighDamping | None" = None,
+    damping: fem.RayleighDamping | None = None,
     factors: Mapping[str, float] | None = None,
     bounds: Mapping[str, tuple[float, float]] | None = None,
     locked: bool = False,

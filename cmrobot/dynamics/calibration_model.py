@@ -64,7 +64,7 @@ PARAMETERS = {p.name: p for p in (
 _FACTORS = ("fIy", "fIz", "fJ", "fA")
 
 
-def default_values(robot: Robot, excitation: Excitation, damping: "fem.RayleighDamping",
+def default_values(robot: Robot, excitation: Excitation, damping: fem.RayleighDamping,
                    factors: Mapping[str, float] | None = None) -> dict:
     """The value every parameter keeps unless it is freed (and where a free one starts).
 

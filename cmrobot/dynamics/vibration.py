@@ -68,7 +68,7 @@ class Excitation:
         if self.kind in ("rectangular", "half-sine") and not (np.isfinite(self.duration_s) and self.duration_s > 0):
             raise InputError(f"pulse duration_s = {self.duration_s!r} s must be finite and > 0")
 
-    def loads(self, node: int) -> tuple[list, "fem.StaticRelease | None"]:
+    def loads(self, node: int) -> tuple[list, fem.StaticRelease | None]:
         """fem loads and/or static release for the end node ``node``."""
         dof = "u" + self.direction
         if self.kind == "release":
@@ -260,7 +260,7 @@ class VibrationResult:
     metrics: dict
     frequencies_hz: np.ndarray
     excitation: Excitation
-    damping: "fem.RayleighDamping"
+    damping: fem.RayleighDamping
     factors: dict
     n_elements: int
     method: str
@@ -294,7 +294,7 @@ def simulate_vibration(
     pose: Pose,
     *,
     excitation: Excitation | None = None,
-    damping: "fem.RayleighDamping | None" = None,
+    damping: fem.RayleighDamping | None = None,
     dt_s: float = 1e-4,
     t_end_s: float = 2.0,
     factors: Mapping[str, float] | None = None,

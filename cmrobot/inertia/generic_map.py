@@ -8,10 +8,10 @@ import numpy as np
 import pinocchio as pin
 
 from cmrobot.errors import InputError, ModelError
-from cmrobot.progress import progress_bar
-from cmrobot.rigid.workspace import MAX_GRID_POINTS
 from cmrobot.inertia.composite import fixed_inertia, inertia_about_point, parse_point
+from cmrobot.progress import progress_bar
 from cmrobot.rigid.robot import Robot
+from cmrobot.rigid.workspace import MAX_GRID_POINTS
 
 __all__ = ["JointGridMap", "joint_grid_map"]
 

@@ -115,26 +115,6 @@ class InertiaMap:
             yield host[i, j, 1], host[i, j, 2], theta[i, j, 2], self.Jx_kgm2[i, j], self.Jz_kgm2[i, j]
 
 
-def map_stats(grid: WorkspaceGrid, values: np.ndarray, quantity: str) -> MapStats:
-    """:class:`MapStats` of ``values`` (grid.shape) over the grid's inside nodes that are not NaN.
-
-    Raises:
-        InputError: no inside node has a value.
-    """
-    masked = np.where(grid.inside, values, np.nan)
-    if not np.isfinite(masked).any():
-        raise InputError(f"{quantity}: no node of the map has a value (all outside the workspace or NaN)")
-    imax = np.unravel_index(np.nanargmax(masked), masked.shape)
-    imin = np.unravel_index(np.nanargmin(masked), masked.shape)
-    host, theta = np.degrees(grid.host_theta_rad), np.degrees(grid.theta_rad)
-    vmax, vmin = float(masked[imax]), float(masked[imin])
-    return MapStats(
-        quantity, float(np.nanmean(masked)), vmax, vmin, vmax - vmin,
-        (float(host[imax][1]), float(host[imax][2])), (float(host[imin][1]), float(host[imin][2])),
-        (float(theta[imax][1]), float(theta[imax][2])), (float(theta[imin][1]), float(theta[imin][2])),
-    )
-
-
 def inertia_map(
     robot: Robot,
     grid: WorkspaceGrid | int = 101,

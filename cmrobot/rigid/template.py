@@ -154,7 +154,7 @@ def _urdf_numbers(text: str, output_of_node: Mapping[int, int]) -> UrdfNumbers:
     return UrdfNumbers(tuple(joints), tuple(inertials), np.array(constants, dtype=float))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def model_template(config: str) -> ModelTemplate:
     """The (cached) template of configuration ``config`` (``"A"``-``"D"``, checked by the caller)."""
     with resources.as_file(resources.files("cmrobot.urdf") / XACRO_NAME) as xacro:

@@ -49,12 +49,12 @@ ASSETS = {
 }
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _asset(name: str) -> bytes:
     return ASSETS[name][0]().read_bytes()
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _page() -> bytes:
     return _package_file("cmrobot.service", "static/index.html").read_bytes()
 

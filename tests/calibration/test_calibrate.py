@@ -61,7 +61,7 @@ def test_freeing_one_factor_keeps_the_default_damping(posed):
     fIy could not be recovered."""
     robot, pose = posed
     response = _truth_response(robot, pose, {"fIy": 0.6}, t_end_s=0.5)
-    targets = [MetricTarget(name, getattr(response.metrics[name[-1]], "max_amplitude_m") * 1e3, "mm") for name in ("max_y", "max_z")]
+    targets = [MetricTarget(name, response.metrics[name[-1]].max_amplitude_m * 1e3, "mm") for name in ("max_y", "max_z")]
     result = calibrate(robot, pose, targets=targets, free=("fIy",), window_s=0.5, progress=False)
     assert result.values["alpha_per_s"] == DEFAULT_DAMPING.alpha_per_s and result.values["beta_s"] == DEFAULT_DAMPING.beta_s
     assert result.values["reducer_stiffness_nm_per_rad"] == robot.params["reducer_stiffness_nm_per_rad"]

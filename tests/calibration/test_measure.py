@@ -9,12 +9,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from cmrobot import fem
 from cmrobot.cli.main import main
 from cmrobot.dynamics.measure import MarkerTrack, load_marker_csv, measure_track, scale_from_points
 from cmrobot.dynamics.reference import load_reference_csv
 from cmrobot.dynamics.signals import lowpass
 from cmrobot.errors import InputError
-from cmrobot import fem
 
 #: The synthetic oscillator: 12 Hz, 2 % damping, a 10 ms rectangular pulse at t0.
 F_HZ, ZETA, PULSE_S, ONSET_S = 12.0, 0.02, 0.01, 0.3

@@ -38,7 +38,7 @@ def blocks_module():
         yield importlib.import_module("executor_test_blocks")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _robot(config: str, **params):
     return cmrobot.load(config, **params)
 

@@ -109,10 +109,6 @@ def _eigen_rtol(modes: fem.ModalResult, k: int | None = None) -> float:
     return float(np.max((chosen - sigma) ** 2 * dmu / chosen))
 
 
-@pytest.fixture
-def timoshenko_cf():
-    """Analytic clamped–free Timoshenko frequencies (rad/s), see module doc."""
-    return timoshenko_clamped_free_omegas
 
 
 AL = fem.ALUMINIUM_6061_T6

@@ -10,10 +10,10 @@ largest entry.
 
 import numpy as np
 import pytest
-from cmrobot.fem.elements import BeamProperties, local_mass, local_stiffness
 from numpy.testing import assert_allclose
 
 from cmrobot import fem
+from cmrobot.fem.elements import BeamProperties, local_mass, local_stiffness
 
 MAT = fem.Material(E_pa=70e9, G_pa=26e9, rho_kgm3=2700.0)
 _RECT = fem.rectangle(0.03, 0.05)

@@ -207,7 +207,7 @@ CALLS = st.one_of(
 def test_frame_building_calls(nodes, calls):
     f = fem.Frame()
     for method, args, kwargs in nodes + calls:
-        clean_or_valid(lambda: getattr(f, method)(*args, **kwargs))
+        clean_or_valid(lambda m=method, a=args, k=kwargs: getattr(f, m)(*a, **k))
     # whatever was accepted must be a model that analyses cleanly
     clean_or_valid(lambda: analyse(f))
 

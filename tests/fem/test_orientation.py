@@ -11,15 +11,15 @@ import math
 
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
+
+from cmrobot import fem
 from cmrobot.fem.orientation import (
     paper_rotation,
     reference_vector_rotation,
     reference_vector_to_roll,
     roll_to_reference_vector,
 )
-from numpy.testing import assert_allclose
-
-from cmrobot import fem
 
 MAT = fem.ALUMINIUM_6061_T6
 SEC = fem.rectangle(0.02, 0.05)  # unequal Iy, Iz so orientation matters

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import pytest
-from cmrobot.fem.sections import rectangle_torsion_constant
 from numpy.testing import assert_allclose
 
 from cmrobot import fem
+from cmrobot.fem.sections import rectangle_torsion_constant
 
 pytest.importorskip("sectionproperties", reason="the warping-function solver needs sectionproperties")
 

@@ -7,13 +7,12 @@ unit of their last digit.
 
 import math
 
-import numpy as np
 import pytest
-from cmrobot.fem.sections import rectangle_torsion_constant
 from numpy.testing import assert_allclose
 from scipy.special import zeta
 
 from cmrobot import fem
+from cmrobot.fem.sections import rectangle_torsion_constant
 
 
 def test_rectangle_area_and_moments_exact():

@@ -60,7 +60,7 @@ def test_uniform_rod_and_point_mass_against_hand_formulas(tmp_path, yaw, pitch):
     assert res.is_physical() and shifted.is_physical()
 
 
-def yourdfpy_inertia(urdf_text: str, tmp_path, joint_values: dict, point=np.zeros(3)):
+def yourdfpy_inertia(urdf_text: str, tmp_path, joint_values: dict, point=(0.0, 0.0, 0.0)):
     """Sum of every link's inertia in the world frame, from yourdfpy's own kinematics."""
     path = tmp_path / "model.urdf"
     path.write_text(urdf_text)

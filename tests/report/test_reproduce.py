@@ -43,7 +43,7 @@ def test_inertia_rows_are_the_composite_inertia_at_the_extreme_poses(rep):
 def test_table5_rows_are_the_changes_of_the_map_statistics(rep):
     for row in (r for r in rep.rows if r.target.group == "inertia_change"):
         t = row.target
-        def stat(config):
+        def stat(config, t=t):
             values = getattr(rep.maps[config], f"{t.quantity}_kgm2")[rep.maps[config].grid.inside]
             return {"mean": np.mean, "max": np.max, "min": np.min}[t.statistic](values)
         np.testing.assert_allclose(row.model, 100 * (stat(t.config) / stat(t.baseline) - 1), rtol=1e-12)

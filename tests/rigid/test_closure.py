@@ -50,8 +50,8 @@ def test_paper_relations_hold_everywhere(any_robot):
     for host in host_samples():
         pose = any_robot.solve(host, host=True)
         P = any_robot.frame_positions(pose)
-        d = lambda a, b: np.linalg.norm(P[b] - P[a])  # noqa: E731
-        v = lambda a, b: P[b] - P[a]  # noqa: E731
+        d = lambda a, b, P=P: np.linalg.norm(P[b] - P[a])  # noqa: E731
+        v = lambda a, b, P=P: P[b] - P[a]  # noqa: E731
         # eq. (1)
         np.testing.assert_allclose(d("A2", "A3"), d("A4", "A7"), atol=1e-9)
         np.testing.assert_allclose(d("A2", "A4"), d("A3", "A7"), atol=1e-9)

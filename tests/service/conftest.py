@@ -30,7 +30,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networki
                  "--disable-sync", "--no-first-run", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _reference_robot(config: str, params: tuple):
     return cmrobot.load(config, **dict(params))
 

@@ -65,7 +65,7 @@ def test_compliance_is_an_independent_static_solve(small_maps):
     """The compliance of A13 from the re-assembled system equals K^-1 of the beam model built
     from scratch at that pose (Frame.assemble, solve_static): both are the same linear
     system, round-off 1e-10."""
-    for config, (robot, dmap) in small_maps.items():
+    for robot, dmap in small_maps.values():
         for i, j in ((0, 0), (2, 1)):
             pose = robot.solve(dmap.grid.host_theta_rad[i, j], host=True)
             beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])

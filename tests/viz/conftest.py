@@ -25,12 +25,12 @@ import cmrobot
 HOST_DEG = (0.0, 10.0, 40.0, 0.0)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _robot(config: str):
     return cmrobot.load(config)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _pose(config: str, host_deg: tuple):
     robot = _robot(config)
     robot.solver.reset()

@@ -16,12 +16,12 @@ import re
 
 import numpy as np
 import pytest
-from cmrobot.viz import beam_view, meshcat_view
 
 import cmrobot
 from cmrobot import viz
 from cmrobot.dynamics.vibration import natural_frequencies
 from cmrobot.io import write_text
+from cmrobot.viz import beam_view, meshcat_view
 
 N_MODES = 4
 

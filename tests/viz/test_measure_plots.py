@@ -10,12 +10,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from cmrobot.viz import measure_plots as mp  # noqa: E402
 
 from cmrobot.dynamics.measure import MarkerTrack, measure_track  # noqa: E402
 from cmrobot.dynamics.signals import residual_start_s  # noqa: E402
 from cmrobot.dynamics.vibration import simulate_vibration  # noqa: E402
 from cmrobot.errors import InputError  # noqa: E402
+from cmrobot.viz import measure_plots as mp  # noqa: E402
 
 
 def _line(ax, label):

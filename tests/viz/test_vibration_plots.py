@@ -11,10 +11,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from cmrobot.viz import vibration_plots as vp  # noqa: E402
-from cmrobot.viz.files import save_figure  # noqa: E402
 
 from cmrobot.dynamics.vibration import Excitation, simulate_vibration  # noqa: E402
+from cmrobot.viz import vibration_plots as vp  # noqa: E402
+from cmrobot.viz.files import save_figure  # noqa: E402
 
 CONFIGS = ("A", "D")
 

@@ -18,7 +18,7 @@ def test_all_is_sorted_and_resolves():
 
 def test_unknown_attribute_raises_attribute_error():
     try:
-        viz.no_such_function
+        _ = viz.no_such_function
     except AttributeError as exc:
         assert "no_such_function" in str(exc)
     else:  # pragma: no cover

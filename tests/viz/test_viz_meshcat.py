@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cmrobot.viz import meshcat_view
 
 from cmrobot import viz
+from cmrobot.viz import meshcat_view
 
 
 def _port(url: str) -> int:

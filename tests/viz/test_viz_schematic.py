@@ -5,13 +5,13 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from cmrobot.viz.schematic import CHAIN_COLORS, link_chain
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 
 from cmrobot import viz
+from cmrobot.viz.schematic import CHAIN_COLORS, link_chain
 
 
 def _plane(p, yaw):
