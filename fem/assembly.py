@@ -151,18 +151,20 @@ class ConstraintPattern:
         springs: ``[(reduced index, k_rot in N·m/rad)]``.
     """
 
-    def __init__(self, rows, cols, source, n_dof, node_labels, hinge_cols, springs):
+    def __init__(self, rows: IntArray, cols: IntArray, source: IntArray, n_dof: int, node_labels: list[str],
+                 hinge_cols: dict[int, int], springs: list[tuple[int, float]]) -> None:
         self.rows, self.cols, self.source = rows, cols, source
         self.n_dof = n_dof
         self._node_labels = node_labels
         self.hinge_cols = hinge_cols
         self.springs = springs
 
-    def values(self, axes: np.ndarray) -> np.ndarray:
+    def values(self, axes: FloatArray) -> FloatArray:
         """Entry values of T for hinge axes ``axes`` (n_hinges × 3, unit)."""
-        return np.concatenate([[1.0], np.asarray(axes, float).ravel()])[self.source]
+        entries: FloatArray = np.concatenate([[1.0], np.asarray(axes, float).ravel()])[self.source]
+        return entries
 
-    def labels(self, frame: Frame, axes: np.ndarray) -> list[str]:
+    def labels(self, frame: Frame, axes: FloatArray) -> list[str]:
         """A label per reduced DOF (hinge DOFs name their axis)."""
         labels = list(self._node_labels)
         for h in frame.hinges:

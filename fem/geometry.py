@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ._types import FloatArray
 from ._validate import finite_array
 from .errors import FEMInputError
 
@@ -43,14 +44,14 @@ class FrameGeometry:
         mass_offsets_m: Centre of mass of each body relative to its node [m], shape (n_masses, 3).
     """
 
-    node_xyz_m: np.ndarray
-    element_rotations: np.ndarray
-    hinge_axes: np.ndarray
-    mass_inertias_kgm2: np.ndarray
-    mass_offsets_m: np.ndarray
+    node_xyz_m: FloatArray
+    element_rotations: FloatArray
+    hinge_axes: FloatArray
+    mass_inertias_kgm2: FloatArray
+    mass_offsets_m: FloatArray
 
 
-def check_geometry(frame: Frame, geometry: FrameGeometry) -> tuple[FrameGeometry, np.ndarray]:
+def check_geometry(frame: Frame, geometry: FrameGeometry) -> tuple[FrameGeometry, FloatArray]:
     """Validate ``geometry`` for ``frame``; returns it as float arrays and the element lengths [m].
 
     Raises:

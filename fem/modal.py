@@ -22,7 +22,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ._threads import blas_threads
-from ._types import FloatArray, sparse_dot
+from ._types import FloatArray, SparseMatrix, sparse_dot
 from ._validate import choice, finite, relative_tolerance
 from .errors import FEMError, FEMInputError
 from .system import AssembledSystem
@@ -159,7 +159,7 @@ def _dense_modes(K: FloatArray, M: FloatArray, n_modes: int | None) -> tuple[Flo
 START_VECTOR_SEED = 20240607
 
 
-def _mass_factor(M: sp.csc_matrix) -> sp.csr_matrix:
+def _mass_factor(M: sp.csc_matrix[np.float64]) -> SparseMatrix:
     """A sparse factor L of the mass matrix, ``M = L Lᵀ`` (SuperLU without pivoting in
     symmetric mode on a fill-reducing ordering, ``P M Pᵀ = L₀ D L₀ᵀ``, ``L = Pᵀ L₀ D^½``).
 
@@ -175,10 +175,11 @@ def _mass_factor(M: sp.csc_matrix) -> sp.csr_matrix:
         raise FEMError("the mass matrix is not positive definite (a non-positive pivot); add mass or rotary inertia.")
     n = M.shape[0]
     P = sp.csc_matrix((np.ones(n), (lu.perm_r, np.arange(n))), shape=(n, n))
-    return (P.T @ lu.L @ sp.diags(np.sqrt(d))).tocsr()
+    L: SparseMatrix = (P.T @ lu.L @ sp.diags(np.sqrt(d))).tocsr()
+    return L
 
 
-def _sparse_modes(system: AssembledSystem, n_modes: int, sigma: float | None) -> tuple[np.ndarray, np.ndarray]:
+def _sparse_modes(system: AssembledSystem, n_modes: int, sigma: float | None) -> tuple[FloatArray, FloatArray]:
     """Lowest modes by shift-invert ARPACK from a fixed start vector, unit modal mass.
 
     With ``sigma = 0`` the pencil is made standard and symmetric with a factor of the mass
@@ -199,7 +200,7 @@ def _sparse_modes(system: AssembledSystem, n_modes: int, sigma: float | None) ->
             Lt = L.T.tocsr()
             operator = spla.LinearOperator((n, n), matvec=lambda x: Lt @ lu.solve(L @ np.asarray(x).reshape(-1)), dtype=float)
             mu, Y = spla.eigsh(operator, k=n_modes, which="LA", v0=v0)
-            lam, P = 1.0 / mu, lu.solve(L @ Y) / mu
+            lam, P = 1.0 / mu, lu.solve(sparse_dot(L, Y)) / mu
         else:
             if sigma is None:
                 sigma = -1e-6 * float(K.diagonal().mean() / M.diagonal().mean())
@@ -210,7 +211,7 @@ def _sparse_modes(system: AssembledSystem, n_modes: int, sigma: float | None) ->
         raise FEMError(f"sparse eigen-solution failed: {exc}. Try method='dense'.") from None
     o = np.argsort(lam)
     lam, P = lam[o], P[:, o]
-    mm = np.einsum("ij,ij->j", P, M @ P)  # re-normalise to unit modal mass
+    mm = np.einsum("ij,ij->j", P, sparse_dot(M, P))  # re-normalise to unit modal mass
     return lam, P / np.sqrt(mm)
 
 

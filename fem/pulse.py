@@ -47,7 +47,9 @@ from functools import cached_property
 from typing import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
+from ._types import FloatArray
 from ._validate import finite, positive
 from .damping import RayleighDamping
 from .entities import DOF_NAMES, dof_code
@@ -88,7 +90,7 @@ class PulseMetrics:
             the threshold [s].
     """
 
-    output: tuple
+    output: tuple[int, str]
     max_amplitude_m: float
     time_of_max_s: float
     peak_bound_m: float
@@ -100,7 +102,7 @@ class PulseMetrics:
     attenuation_time_s: float
 
 
-def _basis(sigma: np.ndarray, d: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _basis(sigma: FloatArray, d: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
     """``e^{−στ} C(τ)`` and ``e^{−στ} S(τ)`` for modes (m,) at times tau (n,): shapes (m, n)."""
     t = np.asarray(tau, float)[None, :]
     under = d > 0.0
@@ -126,7 +128,7 @@ def _basis(sigma: np.ndarray, d: np.ndarray, tau: np.ndarray) -> tuple[np.ndarra
     return c, s
 
 
-def _derivative(sigma: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _derivative(sigma: FloatArray, d: FloatArray, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Coefficients of d/dτ of ``e^{−στ}[a C + b S]`` in the same basis."""
     return b - sigma * a, -(sigma * b + d * a)
 
@@ -152,20 +154,20 @@ class PulseResponse:
         cutoff_rad_s: Every omitted mode is at least this fast (the fastest mode used).
     """
 
-    outputs: tuple
-    load: tuple
+    outputs: tuple[tuple[int, str], ...]
+    load: tuple[int, str]
     amplitude_n: float
     duration_s: float
     damping: RayleighDamping
-    omega_rad_s: np.ndarray = field(repr=False)
-    sigma_per_s: np.ndarray = field(repr=False)
-    d_rad2_s2: np.ndarray = field(repr=False)
-    static_m: np.ndarray = field(repr=False)
-    pulse_a: np.ndarray = field(repr=False)
-    pulse_b: np.ndarray = field(repr=False)
-    free_a: np.ndarray = field(repr=False)
-    free_b: np.ndarray = field(repr=False)
-    residual_flexibility: np.ndarray = field(repr=False)
+    omega_rad_s: FloatArray = field(repr=False)
+    sigma_per_s: FloatArray = field(repr=False)
+    d_rad2_s2: FloatArray = field(repr=False)
+    static_m: FloatArray = field(repr=False)
+    pulse_a: FloatArray = field(repr=False)
+    pulse_b: FloatArray = field(repr=False)
+    free_a: FloatArray = field(repr=False)
+    free_b: FloatArray = field(repr=False)
+    residual_flexibility: FloatArray = field(repr=False)
     cutoff_rad_s: float = 0.0
 
     @property
@@ -174,7 +176,7 @@ class PulseResponse:
         return int(self.omega_rad_s.size)
 
     # -- histories ------------------------------------------------------------------------
-    def displacement(self, t_s) -> np.ndarray:
+    def displacement(self, t_s: npt.ArrayLike) -> FloatArray:
         """Output displacements (n_t, n_out) [m or rad] at times ``t_s`` >= 0 from the start of the pulse."""
         t = np.atleast_1d(np.asarray(t_s, float))
         if not np.all(np.isfinite(t)) or (t < 0).any():
@@ -188,14 +190,15 @@ class PulseResponse:
             out[~during] = self.residual(t[~during] - self.duration_s)
         return out
 
-    def residual(self, tau_s, order: int = 0) -> np.ndarray:
+    def residual(self, tau_s: npt.ArrayLike, order: int = 0) -> FloatArray:
         """After the pulse: outputs (n_t, n_out) at ``tau_s`` [s] after its end (``order``: time derivative 0-3)."""
         a, b = self._coefficients[order]
         c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.atleast_1d(np.asarray(tau_s, float)))
-        return (a @ c + b @ s).T
+        x: FloatArray = (a @ c + b @ s).T
+        return x
 
     @cached_property
-    def _coefficients(self) -> list[tuple[np.ndarray, np.ndarray]]:
+    def _coefficients(self) -> list[tuple[FloatArray, FloatArray]]:
         """(a, b) of the response and of its first three time derivatives after the pulse."""
         out = [(self.free_a, self.free_b)]
         for _ in range(3):
@@ -203,14 +206,14 @@ class PulseResponse:
         return out
 
     @cached_property
-    def _envelope_terms(self) -> list[tuple[np.ndarray, np.ndarray]]:
+    def _envelope_terms(self) -> list[tuple[FloatArray, FloatArray]]:
         """Per derivative order: (weights (n_out, m), rates (m,)) with ``|d^k x_o/dτ^k| <= Σ_i w_oi e^{−ρ_i τ}``."""
         sigma, d = self.sigma_per_s, self.d_rad2_s2
         under = d > 0
         w = np.sqrt(np.abs(d))
         slow = np.where(under, 1.0, sigma - w)  # d <= 0: e^{-στ}S <= τ e^{-(σ-w)τ} <= 2/(e(σ-w)) e^{-(σ-w)τ/2}
         rates = np.where(under, sigma, 0.5 * slow)
-        out = []
+        out: list[tuple[FloatArray, FloatArray]] = []
         for a, b in self._coefficients:
             amp_under = np.sqrt(a**2 + b**2 / np.where(under, d, 1.0))
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -218,11 +221,12 @@ class PulseResponse:
             out.append((np.where(under, amp_under, amp_over), rates))
         return out
 
-    def envelope(self, tau_s, order: int = 0) -> np.ndarray:
+    def envelope(self, tau_s: npt.ArrayLike, order: int = 0) -> FloatArray:
         """Upper bound (n_t, n_out), decreasing in τ, of ``|d^k x/dτ^k|`` after the pulse (order 0-3)."""
         weights, rates = self._envelope_terms[order]
         t = np.atleast_1d(np.asarray(tau_s, float))
-        return (weights @ np.exp(-rates[:, None] * t[None, :])).T
+        bound: FloatArray = (weights @ np.exp(-rates[:, None] * t[None, :])).T
+        return bound
 
     def _envelope_1(self, k: int, order: int, tau: float) -> float:
         weights, rates = self._envelope_terms[order]
@@ -230,7 +234,7 @@ class PulseResponse:
 
     # -- truncation -----------------------------------------------------------------------
     @cached_property
-    def _decay_terms(self) -> tuple[list, list]:
+    def _decay_terms(self) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
         """(D_x, D_E) as lists of (prefactor, rate): ``D(t) = min(1, max_j p_j e^{-r_j t})``
         for every mode faster than the cutoff (module docstring)."""
         alpha, beta = self.damping.alpha_per_s, self.damping.beta_s
@@ -249,17 +253,19 @@ class PulseResponse:
         return [(math.sqrt(3.0), 0.5 * lam)], [(math.sqrt(3.0), 0.5 * lam)]
 
     @staticmethod
-    def _decay(terms: list, t: np.ndarray) -> np.ndarray:
-        return np.minimum(1.0, np.max([p * np.exp(-r * t) for p, r in terms], axis=0))
+    def _decay(terms: list[tuple[float, float]], t: FloatArray) -> FloatArray:
+        factor: FloatArray = np.minimum(1.0, np.max([p * np.exp(-r * t) for p, r in terms], axis=0))
+        return factor
 
     @cached_property
-    def _truncation_scale(self) -> np.ndarray:
+    def _truncation_scale(self) -> FloatArray:
         """|F| (1 + D_E(T)) sqrt(r_oo r_ll) per output [m]."""
         r = np.clip(self.residual_flexibility, 0.0, None)
         end = float(self._decay(self._decay_terms[1], np.array([self.duration_s]))[0])
-        return abs(self.amplitude_n) * (1.0 + end) * np.sqrt(r[:-1] * r[-1])
+        scale: FloatArray = abs(self.amplitude_n) * (1.0 + end) * np.sqrt(r[:-1] * r[-1])
+        return scale
 
-    def truncation_bound_m(self, tau_s) -> np.ndarray:
+    def truncation_bound_m(self, tau_s: npt.ArrayLike) -> FloatArray:
         """Bound (n_t, n_out) [m] on |all-mode response − this response| at ``tau_s`` after the pulse."""
         t = np.atleast_1d(np.asarray(tau_s, float))
         return self._decay(self._decay_terms[0], t)[:, None] * self._truncation_scale[None, :]
@@ -276,11 +282,11 @@ class PulseResponse:
         return 2.0 * math.pi / (SAMPLES_PER_PERIOD * rate)
 
     @cached_property
-    def _stacked(self) -> tuple[np.ndarray, np.ndarray]:
+    def _stacked(self) -> tuple[FloatArray, FloatArray]:
         """Coefficients of every derivative order, per output: (n_out, 4, m) twice."""
         return (np.stack([a for a, _ in self._coefficients], axis=1), np.stack([b for _, b in self._coefficients], axis=1))
 
-    def _values(self, k: int, tau: float, orders: int = 3) -> np.ndarray:
+    def _values(self, k: int, tau: float, orders: int = 3) -> FloatArray:
         """x_k and its first ``orders - 1`` time derivatives at one time ``tau`` after the pulse."""
         c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
         a, b = self._stacked
@@ -344,11 +350,14 @@ class PulseResponse:
         """``(max |x|, its time after the end of the pulse [s], bound)`` of one output after the
         pulse; the all-mode peak lies within ``bound`` of ``max |x|`` (truncation and search)."""
         k = self._check_output(output)
-        starts, steps, refine, upper = [], [], [], []
+        starts: list[FloatArray] = []
+        steps: list[FloatArray] = []
+        refine: list[FloatArray] = []
+        upper: list[FloatArray] = []
         start, best = 0.0, 0.0
         while True:
             h = self._step_s(k, start)  # the fast modes die out: later chunks are sampled coarser
-            tau = start + h * np.arange(CHUNK + 1)
+            tau = start + h * np.arange(CHUNK + 1, dtype=np.float64)
             x = np.abs(self._chunk(k, tau))
             pair = np.maximum(x[:-1], x[1:])
             interpolated = pair + h * h / 8.0 * self.envelope(tau[:-1], order=2)[:, k]
@@ -363,24 +372,25 @@ class PulseResponse:
             if end > MAX_WINDOW_S:
                 raise FEMInputError(f"the response still exceeds its peak after {MAX_WINDOW_S:g} s; the damping is too light to bound it.")
             start = end
-        tau, steps = np.concatenate(starts), np.concatenate(steps)
-        refine, upper = np.concatenate(refine), np.concatenate(upper)
+        lows, widths = np.concatenate(starts), np.concatenate(steps)
+        refined, bounded = np.concatenate(refine), np.concatenate(upper)
         peak, where, worst = 0.0, 0.0, 0.0
-        for i in np.flatnonzero(refine >= best):  # intervals that may hold the maximum
-            high, value, at = self._sup(k, float(tau[i]), float(tau[i] + steps[i]))
+        for i in np.flatnonzero(refined >= best):  # intervals that may hold the maximum
+            high, value, at = self._sup(k, float(lows[i]), float(lows[i] + widths[i]))
             if value > peak:
                 peak, where = value, at
-            worst = max(worst, high + float(self.truncation_bound_m(tau[i])[0, k]))
-        others = upper[refine < best]  # intervals below the best sample: bounded, not refined
+            worst = max(worst, high + float(self.truncation_bound_m(lows[i])[0, k]))
+        others = bounded[refined < best]  # intervals below the best sample: bounded, not refined
         worst = max(worst, float(others.max()) if others.size else 0.0)
         return peak, where, max(float(self.truncation_bound_m(where)[0, k]), worst - peak, 0.0)
 
-    def _chunk(self, k: int, tau: np.ndarray) -> np.ndarray:
+    def _chunk(self, k: int, tau: FloatArray) -> FloatArray:
         a, b = self._coefficients[0]
         c, s = _basis(self.sigma_per_s, self.d_rad2_s2, tau)
-        return a[k] @ c + b[k] @ s
+        x: FloatArray = a[k] @ c + b[k] @ s
+        return x
 
-    def _check_output(self, output) -> int:
+    def _check_output(self, output: object) -> int:
         if not isinstance(output, (int, np.integer)) or isinstance(output, bool) or not 0 <= output < len(self.outputs):
             raise FEMInputError(f"output {output!r} must be an index in 0..{len(self.outputs) - 1}.")
         if not (self.sigma_per_s > 0).all():

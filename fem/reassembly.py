@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from ._types import FloatArray, IntArray, SparseMatrix
 from .assembly import ConstraintPattern
 from .elements import local_mass, local_stiffness
 from .entities import readonly
@@ -41,7 +42,7 @@ LENGTH_RTOL = 1e-12
 class _Pattern:
     """A fixed CSR sparsity pattern filled from COO entries (duplicates summed)."""
 
-    def __init__(self, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> None:
+    def __init__(self, rows: IntArray, cols: IntArray, shape: tuple[int, int]) -> None:
         keys = rows.astype(np.int64) * shape[1] + cols
         unique, self.slot = np.unique(keys, return_inverse=True)
         self.indices = (unique % shape[1]).astype(np.int32)
@@ -52,10 +53,11 @@ class _Pattern:
             rows_of = np.repeat(np.arange(shape[0]), np.diff(self.indptr))
             self.transposed = np.searchsorted(unique, self.indices.astype(np.int64) * shape[1] + rows_of)
 
-    def data(self, values: np.ndarray) -> np.ndarray:
-        return np.bincount(self.slot, weights=values, minlength=self.nnz)
+    def data(self, values: FloatArray) -> FloatArray:
+        # float64 already (float weights); numpy's stubs type bincount as integer counts
+        return np.bincount(self.slot, weights=values, minlength=self.nnz).astype(np.float64, copy=False)
 
-    def matrix(self, data: np.ndarray) -> sp.csr_matrix:
+    def matrix(self, data: FloatArray) -> SparseMatrix:
         """The matrix with these values (its own index arrays: the pattern stays intact)."""
         return sp.csr_matrix((data, self.indices.copy(), self.indptr.copy()), shape=self.shape)
 
@@ -65,8 +67,8 @@ class _Reduction:
     and c, so the reduced matrix is a weighted sum of A's entries with weights that are
     products of two entries of T (1 or hinge-axis components)."""
 
-    def __init__(self, rows: np.ndarray, cols: np.ndarray, t_rows: np.ndarray, t_cols: np.ndarray, n_dof: int,
-                 extra_diagonal: np.ndarray) -> None:
+    def __init__(self, rows: IntArray, cols: IntArray, t_rows: IntArray, t_cols: IntArray, n_dof: int,
+                 extra_diagonal: IntArray) -> None:
         by_row: dict[int, list[int]] = {}
         for k, r in enumerate(t_rows):
             by_row.setdefault(int(r), []).append(k)
@@ -85,7 +87,7 @@ class _Reduction:
         self.pattern = _Pattern(reduced_rows, reduced_cols, (n_dof, n_dof))
         self.n_extra = extra_diagonal.size
 
-    def matrix(self, values: np.ndarray, t_values: np.ndarray, extra: np.ndarray) -> sp.csr_matrix:
+    def matrix(self, values: FloatArray, t_values: FloatArray, extra: FloatArray) -> SparseMatrix:
         weights = values[self.entry] * t_values[self.left] * t_values[self.right]
         data = self.pattern.data(np.concatenate([weights, extra]))
         out = self.pattern.matrix(0.5 * (data + data[self.pattern.transposed]))
@@ -153,7 +155,7 @@ class FrameAssembler:
         t = g.element_rotations
         tt = np.ascontiguousarray(t.transpose(0, 2, 1))[:, None]
 
-        def to_world(local: np.ndarray) -> np.ndarray:  # R^T K R, R = blockdiag(t, t, t, t)
+        def to_world(local: FloatArray) -> FloatArray:  # R^T K R, R = blockdiag(t, t, t, t)
             ne = local.shape[0]
             right = (local.reshape(ne, 48, 3) @ t).reshape(ne, 4, 3, 12)
             return (tt @ right).reshape(-1)
@@ -188,7 +190,7 @@ class FrameAssembler:
         )
 
 
-def _mass_blocks(mass_kg: np.ndarray, inertia: np.ndarray, offset: np.ndarray) -> np.ndarray:
+def _mass_blocks(mass_kg: FloatArray, inertia: FloatArray, offset: FloatArray) -> FloatArray:
     """6×6 blocks of eccentric rigid bodies (see :meth:`fem.entities.NodalMass.block`), shape (n, 6, 6)."""
     n = mass_kg.size
     dx = np.zeros((n, 3, 3))

@@ -150,7 +150,7 @@ class AssembledSystem:
         return sparse_dot(self.transform, qa)
 
     @cached_property
-    def stiffness_factor(self):
+    def stiffness_factor(self) -> spla.SuperLU[np.float64]:
         """Sparse factorisation of the reduced K (SuperLU in symmetric mode: a fill-reducing
         ordering of K + Kᵀ and no pivoting, K being symmetric positive semi-definite; cached;
         used by :meth:`solve_static`, :meth:`flexibility` and the shift-invert modal solver).
@@ -174,7 +174,7 @@ class AssembledSystem:
         b = self.reduce(f_full)
         return self.expand(self.stiffness_factor.solve(b))
 
-    def flexibility(self, dofs: Sequence[tuple[int, str | int]]) -> np.ndarray:
+    def flexibility(self, dofs: Sequence[tuple[int, str | int]]) -> FloatArray:
         """Static flexibility matrix G between node DOFs: ``G[a, b]`` is the displacement of
         DOF a under a unit load at DOF b (m/N, rad/N, m/(N·m), rad/(N·m)); ``G = S K⁻¹ Sᵀ``.
 
@@ -184,7 +184,8 @@ class AssembledSystem:
         """
         S = self.output_matrix(dofs)
         G = S @ self.stiffness_factor.solve(np.ascontiguousarray(S.T))
-        return 0.5 * (G + G.T)
+        symmetric: FloatArray = 0.5 * (G + G.T)
+        return symmetric
 
     # ------------------------------------------------------------------ checks
     def _smallest_scaled(self, A: SparseMatrix, k: int) -> tuple[FloatArray, FloatArray, float, FloatArray]:
