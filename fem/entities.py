@@ -7,17 +7,19 @@ rotations in rad, world axes).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
 from ._types import FloatArray
+from ._validate import integer
 from .elements import BeamProperties, local_mass, local_stiffness
 from .errors import FEMInputError
 from .orientation import block_rotation
 
-__all__ = ["DOF_NAMES", "Element", "Hinge", "Member", "NodalMass", "Node", "dof_code"]
+__all__ = ["DOF_NAMES", "Element", "Hinge", "Member", "NodalMass", "Node", "dof_code", "node_dof_pair", "node_dof_pairs"]
 
 #: Names of the six DOFs of a node, in storage order.
 DOF_NAMES = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -35,6 +37,33 @@ def dof_code(dof: str | int) -> int:
     elif isinstance(dof, str) and dof.lower() in DOF_NAMES:
         return DOF_NAMES.index(dof.lower())
     raise FEMInputError(f"unknown DOF {dof!r}; use one of {DOF_NAMES} or 0..5.")
+
+
+def node_dof_pair(value: object, name: str) -> tuple[int, str]:
+    """``value`` as a ``(node, dof name)`` pair, e.g. ``(3, "uy")`` (the node's existence is
+    checked by the system it is used with).
+
+    Raises:
+        FEMInputError: If ``value`` is not a pair of a node index (an integer >= 0, not a
+            bool) and a DOF (:func:`dof_code`).
+    """
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence) or len(value) != 2:
+        raise FEMInputError(f"{name} must be a (node, dof) pair such as (3, 'uy'), got {value!r}.")
+    return integer(value[0], f"{name} node"), DOF_NAMES[dof_code(value[1])]
+
+
+def node_dof_pairs(value: object, name: str) -> tuple[tuple[int, str], ...]:
+    """``value`` (a non-empty list of ``(node, dof)`` pairs) as ``(node, dof name)`` pairs.
+
+    Raises:
+        FEMInputError: If ``value`` is not a list or is empty, or an item is not a pair
+            (:func:`node_dof_pair`; the item's index is named).
+    """
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        raise FEMInputError(f"{name} must be a list of (node, dof) pairs, got {value!r}.")
+    if not value:
+        raise FEMInputError(f"{name} is empty; request at least one (node, dof) pair.")
+    return tuple(node_dof_pair(item, f"{name}[{k}]") for k, item in enumerate(value))
 
 
 @dataclass(frozen=True, eq=False)

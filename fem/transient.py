@@ -47,7 +47,7 @@ from ._threads import blas_threads
 from ._types import FloatArray, sparse_dot
 from ._validate import boolean, choice, finite, finite_array, integer, positive
 from .damping import RayleighDamping
-from .entities import DOF_NAMES, dof_code
+from .entities import DOF_NAMES, dof_code, node_dof_pairs
 from .errors import FEMError, FEMInputError
 from .loads import NodalLoad, StaticRelease, VectorLoad
 from .modal import ModalResult, modal_analysis
@@ -159,20 +159,6 @@ def _to_reduced(system: AssembledSystem, u_full: npt.ArrayLike, name: str) -> Fl
             "and equal values at hinge nodes."
         )
     return q
-
-
-def _output_keys(outputs: Sequence[tuple[int, str | int]]) -> tuple[tuple[int, str], ...]:
-    """``outputs`` as ``(node, dof name)`` pairs (node existence is checked by the system)."""
-    if isinstance(outputs, (str, bytes)) or not isinstance(outputs, Sequence):
-        raise FEMInputError(f"outputs must be a list of (node, dof) pairs, got {outputs!r}.")
-    if not outputs:
-        raise FEMInputError("outputs is empty; request at least one (node, dof) pair.")
-    keys = []
-    for k, item in enumerate(outputs):
-        if isinstance(item, (str, bytes)) or not isinstance(item, Sequence) or len(item) != 2:
-            raise FEMInputError(f"outputs[{k}] must be a (node, dof) pair such as (3, 'uy'), got {item!r}.")
-        keys.append((integer(item[0], f"outputs[{k}] node"), DOF_NAMES[dof_code(item[1])]))
-    return tuple(keys)
 
 
 def _newmark_parameters(gamma: float, beta: float) -> tuple[float, float]:
@@ -334,7 +320,7 @@ def _simulate(
         damping = RayleighDamping()
     elif not isinstance(damping, RayleighDamping):
         raise FEMInputError(f"damping must be a RayleighDamping, got {damping!r}.")
-    out_keys = _output_keys(outputs)
+    out_keys = node_dof_pairs(outputs, "outputs")
     S = system.output_matrix(out_keys)
     if isinstance(loads, (str, bytes)) or not isinstance(loads, Sequence):
         raise FEMInputError(f"loads must be a list of NodalLoad/VectorLoad items, got {loads!r}.")
