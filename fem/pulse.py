@@ -50,9 +50,9 @@ import numpy as np
 import numpy.typing as npt
 
 from ._types import FloatArray
-from ._validate import finite, positive
+from ._validate import finite, finite_array, integer, positive
 from .damping import RayleighDamping
-from .entities import DOF_NAMES, dof_code
+from .entities import node_dof_pair, node_dof_pairs
 from .errors import FEMInputError
 from .modal import ModalResult
 
@@ -133,6 +133,23 @@ def _derivative(sigma: FloatArray, d: FloatArray, a: FloatArray, b: FloatArray) 
     return b - sigma * a, -(sigma * b + d * a)
 
 
+def _times(value: npt.ArrayLike, name: str, origin: str) -> FloatArray:
+    """``value`` (a time or a 1-D array of times, each >= 0 s from ``origin``) as a 1-D float array.
+
+    Raises:
+        FEMInputError: On a non-numeric, NaN/inf or out-of-range entry, a negative time or
+            an array of more than one dimension (the entry is named).
+    """
+    t = np.atleast_1d(finite_array(value, name, f"s from {origin}"))
+    if t.ndim != 1:
+        raise FEMInputError(f"{name} must be a time or a 1-D array of times [s], got shape {t.shape}.")
+    negative = np.flatnonzero(t < 0.0)
+    if negative.size:
+        i = int(negative[0])
+        raise FEMInputError(f"{name} must be times >= 0 s from {origin}; entry {i} is {float(t[i])!r}.")
+    return t
+
+
 @dataclass(frozen=True, eq=False)
 class PulseResponse:
     """Response of the modes of a system to a rectangular pulse at one DOF (see the module docstring).
@@ -177,21 +194,32 @@ class PulseResponse:
 
     # -- histories ------------------------------------------------------------------------
     def displacement(self, t_s: npt.ArrayLike) -> FloatArray:
-        """Output displacements (n_t, n_out) [m or rad] at times ``t_s`` >= 0 from the start of the pulse."""
-        t = np.atleast_1d(np.asarray(t_s, float))
-        if not np.all(np.isfinite(t)) or (t < 0).any():
-            raise FEMInputError("t_s must be finite times >= 0 s (from the start of the pulse).")
+        """Output displacements (n_t, n_out) [m or rad] at times ``t_s`` >= 0 from the start of the pulse.
+
+        Raises:
+            FEMInputError: If ``t_s`` is not a time or a 1-D array of finite times >= 0 s.
+        """
+        t = _times(t_s, "t_s", "the start of the pulse")
         out = np.empty((t.size, len(self.outputs)))
         during = t < self.duration_s
         if during.any():
             c, s = _basis(self.sigma_per_s, self.d_rad2_s2, t[during])
             out[during] = (self.static_m[:, None] + self.pulse_a @ c + self.pulse_b @ s).T
         if (~during).any():
-            out[~during] = self.residual(t[~during] - self.duration_s)
+            out[~during] = self._residual(t[~during] - self.duration_s, 0)
         return out
 
     def residual(self, tau_s: npt.ArrayLike, order: int = 0) -> FloatArray:
-        """After the pulse: outputs (n_t, n_out) at ``tau_s`` [s] after its end (``order``: time derivative 0-3)."""
+        """After the pulse: outputs (n_t, n_out) at ``tau_s`` [s] after its end (``order``: time derivative 0-3).
+
+        Raises:
+            FEMInputError: If ``tau_s`` is not a time or a 1-D array of finite times >= 0 s,
+                or ``order`` not an integer in 0..3.
+        """
+        tau = _times(tau_s, "tau_s", "the end of the pulse")
+        return self._residual(tau, integer(order, "residual order", maximum=3))
+
+    def _residual(self, tau_s: npt.ArrayLike, order: int) -> FloatArray:
         a, b = self._coefficients[order]
         c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.atleast_1d(np.asarray(tau_s, float)))
         x: FloatArray = (a @ c + b @ s).T
@@ -222,7 +250,16 @@ class PulseResponse:
         return out
 
     def envelope(self, tau_s: npt.ArrayLike, order: int = 0) -> FloatArray:
-        """Upper bound (n_t, n_out), decreasing in τ, of ``|d^k x/dτ^k|`` after the pulse (order 0-3)."""
+        """Upper bound (n_t, n_out), decreasing in τ, of ``|d^k x/dτ^k|`` after the pulse (order 0-3).
+
+        Raises:
+            FEMInputError: If ``tau_s`` is not a time or a 1-D array of finite times >= 0 s,
+                or ``order`` not an integer in 0..3.
+        """
+        tau = _times(tau_s, "tau_s", "the end of the pulse")
+        return self._envelope(tau, integer(order, "envelope order", maximum=3))
+
+    def _envelope(self, tau_s: npt.ArrayLike, order: int) -> FloatArray:
         weights, rates = self._envelope_terms[order]
         t = np.atleast_1d(np.asarray(tau_s, float))
         bound: FloatArray = (weights @ np.exp(-rates[:, None] * t[None, :])).T
@@ -266,7 +303,14 @@ class PulseResponse:
         return scale
 
     def truncation_bound_m(self, tau_s: npt.ArrayLike) -> FloatArray:
-        """Bound (n_t, n_out) [m] on |all-mode response − this response| at ``tau_s`` after the pulse."""
+        """Bound (n_t, n_out) [m] on |all-mode response − this response| at ``tau_s`` after the pulse.
+
+        Raises:
+            FEMInputError: If ``tau_s`` is not a time or a 1-D array of finite times >= 0 s.
+        """
+        return self._truncation_bound(_times(tau_s, "tau_s", "the end of the pulse"))
+
+    def _truncation_bound(self, tau_s: npt.ArrayLike) -> FloatArray:
         t = np.atleast_1d(np.asarray(tau_s, float))
         return self._decay(self._decay_terms[0], t)[:, None] * self._truncation_scale[None, :]
 
@@ -360,14 +404,14 @@ class PulseResponse:
             tau = start + h * np.arange(CHUNK + 1, dtype=np.float64)
             x = np.abs(self._chunk(k, tau))
             pair = np.maximum(x[:-1], x[1:])
-            interpolated = pair + h * h / 8.0 * self.envelope(tau[:-1], order=2)[:, k]
+            interpolated = pair + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
             starts.append(tau[:-1])
             steps.append(np.full(CHUNK, h))
             refine.append(interpolated)
-            upper.append(interpolated + self.truncation_bound_m(tau[:-1])[:, k])
+            upper.append(interpolated + self._truncation_bound(tau[:-1])[:, k])
             best = max(best, float(x.max()))
             end = float(tau[-1])
-            if self._envelope_1(k, 0, end) + float(self.truncation_bound_m(end)[0, k]) <= best:
+            if self._envelope_1(k, 0, end) + float(self._truncation_bound(end)[0, k]) <= best:
                 break
             if end > MAX_WINDOW_S:
                 raise FEMInputError(f"the response still exceeds its peak after {MAX_WINDOW_S:g} s; the damping is too light to bound it.")
@@ -379,10 +423,10 @@ class PulseResponse:
             high, value, at = self._sup(k, float(lows[i]), float(lows[i] + widths[i]))
             if value > peak:
                 peak, where = value, at
-            worst = max(worst, high + float(self.truncation_bound_m(lows[i])[0, k]))
+            worst = max(worst, high + float(self._truncation_bound(lows[i])[0, k]))
         others = bounded[refined < best]  # intervals below the best sample: bounded, not refined
         worst = max(worst, float(others.max()) if others.size else 0.0)
-        return peak, where, max(float(self.truncation_bound_m(where)[0, k]), worst - peak, 0.0)
+        return peak, where, max(float(self._truncation_bound(where)[0, k]), worst - peak, 0.0)
 
     def _chunk(self, k: int, tau: FloatArray) -> FloatArray:
         a, b = self._coefficients[0]
@@ -453,7 +497,7 @@ class PulseResponse:
         while end > 0.0:  # backwards from the envelope time, a chunk at a time
             tau = np.maximum(end - h * np.arange(CHUNK, -1, -1), 0.0)
             x = np.abs(self._chunk(k, tau))
-            bounds = np.maximum(x[:-1], x[1:]) + h * h / 8.0 * self.envelope(tau[:-1], order=2)[:, k]
+            bounds = np.maximum(x[:-1], x[1:]) + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
             for i in np.flatnonzero(bounds >= threshold)[::-1]:
                 lo_i, hi_i = float(tau[i]), float(tau[i + 1])
                 high, value, at = self._sup(k, lo_i, hi_i)
@@ -487,18 +531,20 @@ def rectangular_pulse_response(
         outputs: ``(node, dof)`` of the outputs.
 
     Raises:
-        FEMInputError: On bad arguments or a zero-frequency (rigid-body) mode.
+        FEMInputError: On bad arguments (a ``modal`` that is not a :class:`~fem.modal.ModalResult`,
+            a ``load`` or ``outputs`` item that is not a (node, dof) pair of the system, a
+            non-finite amplitude, a duration that is not > 0) or a zero-frequency (rigid-body) mode.
         FEMError: If the system's stiffness is singular (for the residual flexibility).
     """
+    if not isinstance(modal, ModalResult):
+        raise FEMInputError(f"modal must be a fem.ModalResult (from fem.modal_analysis), got {type(modal).__name__}.")
     F = finite(amplitude_n, "pulse amplitude_n", "N")
     T = positive(duration_s, "pulse duration_s", "s")
     if not isinstance(damping, RayleighDamping):
         raise FEMInputError(f"damping must be a fem.RayleighDamping, got {damping!r}.")
-    if not outputs:
-        raise FEMInputError("outputs is empty; give at least one (node, dof).")
+    keys = node_dof_pairs(outputs, "outputs")
+    load_key = node_dof_pair(load, "pulse load")
     system = modal.system
-    keys = tuple((int(n), DOF_NAMES[dof_code(d)]) for n, d in outputs)
-    load_key = (int(load[0]), DOF_NAMES[dof_code(load[1])])
     rows = [system.dof_index(n, d) for n, d in (*keys, load_key)]
     lam = np.asarray(modal.eigenvalues_rad2_s2, float)
     if not (lam > 0).all():

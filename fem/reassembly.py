@@ -103,10 +103,13 @@ class FrameAssembler:
             now on (later changes to ``frame`` are not seen).
 
     Raises:
-        FEMInputError: If the frame has no nodes or inconsistent constraints.
+        FEMInputError: If ``frame`` is not a :class:`~fem.model.Frame`, has no nodes or has
+            inconsistent constraints.
     """
 
     def __init__(self, frame: Frame) -> None:
+        if not isinstance(frame, Frame):
+            raise FEMInputError(f"frame must be a fem.Frame, got {type(frame).__name__}.")
         if not frame.nodes:
             raise FEMInputError("the frame has no nodes; add nodes and elements before assembling.")
         self.frame = frame.with_geometry(frame.geometry())  # a private copy

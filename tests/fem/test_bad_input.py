@@ -362,3 +362,70 @@ def test_element_functions_refuse_bad_input():
         fem.BeamProperties(7e10, 2.6e10, 2700.0, float("nan"), 1e-8, 1e-8, 1e-8, 2e-8, 1e-4, 1e-4)
     with pytest.raises(fem.FEMInputError, match=r"node j coordinates must be an array of real numbers"):
         fem.element_matrices([0, 0, 0], ["1", 0, 0], MAT, SEC)
+
+
+def _pulse_arguments():
+    """(modal, keyword arguments) of a valid pulse on the cantilever tip."""
+    system, tip = cantilever()
+    modal = fem.modal_analysis(system)
+    damping = fem.RayleighDamping.from_ratios(modal.frequencies_hz[0], 0.02, modal.frequencies_hz[3], 0.02)
+    return modal, dict(load=(tip, "uy"), amplitude_n=-5.0, duration_s=0.004, damping=damping, outputs=[(tip, "uy")])
+
+
+@pytest.mark.parametrize("change,message", [
+    # int(node) accepted a bool, a float and a digit string as node 1 (the tip)
+    ({"outputs": [(True, "uy")]}, r"outputs\[0\] node must be an integer >= 0, got True \(bool\)"),
+    ({"outputs": [(1.0, "uy")]}, r"outputs\[0\] node must be an integer >= 0, got 1\.0 \(float\)"),
+    ({"outputs": [("1", "uy")]}, r"outputs\[0\] node must be an integer >= 0, got '1' \(str\)"),
+    ({"load": (True, "uy")}, r"pulse load node must be an integer >= 0, got True \(bool\)"),
+    ({"load": (1, "uy", 0)}, r"pulse load must be a \(node, dof\) pair such as \(3, 'uy'\), got \(1, 'uy', 0\)"),
+    # raw TypeError / ValueError from unpacking
+    ({"outputs": (1, "uy")}, r"outputs\[0\] must be a \(node, dof\) pair such as \(3, 'uy'\), got 1\."),
+    ({"outputs": "uy"}, r"outputs must be a list of \(node, dof\) pairs, got 'uy'"),
+    ({"load": "uy"}, r"pulse load must be a \(node, dof\) pair such as \(3, 'uy'\), got 'uy'"),
+    ({"load": 1}, r"pulse load must be a \(node, dof\) pair such as \(3, 'uy'\), got 1\."),
+])
+def test_bad_pulse_load_and_outputs(change, message):
+    modal, good = _pulse_arguments()
+    with pytest.raises(fem.FEMInputError, match=message):
+        fem.rectangular_pulse_response(modal, **{**good, **change})
+
+
+def test_pulse_needs_a_modal_result():
+    modal, good = _pulse_arguments()
+    with pytest.raises(fem.FEMInputError, match=r"modal must be a fem.ModalResult .*got AssembledSystem"):
+        fem.rectangular_pulse_response(modal.system, **good)  # raised AttributeError
+
+
+@pytest.mark.parametrize("method,args,message", [
+    # NaN/inf times gave NaN or a zero envelope, a negative time extrapolated the free decay
+    # backwards into the pulse, strings and bools were converted to times
+    ("residual", (float("nan"),), r"tau_s must contain only finite numbers .* is nan"),
+    ("residual", ([0.1, -0.2],), r"tau_s must be times >= 0 s from the end of the pulse; entry 1 is -0\.2"),
+    ("residual", (["0.1"],), r"tau_s must be an array of real numbers .*'0\.1'"),
+    ("envelope", (float("inf"),), r"tau_s must contain only finite numbers .* is inf"),
+    ("truncation_bound_m", (float("nan"),), r"tau_s must contain only finite numbers .* is nan"),
+    ("truncation_bound_m", (-0.5,), r"tau_s must be times >= 0 s from the end of the pulse; entry 0 is -0\.5"),
+    ("displacement", (float("nan"),), r"t_s must contain only finite numbers .* is nan"),
+    ("displacement", ([True],), r"t_s must be an array of real numbers .*True"),
+    ("displacement", ([[0.1, 0.2]],), r"t_s must be a time or a 1-D array of times \[s\], got shape \(1, 2\)"),
+    # order 4 raised IndexError, -1 silently gave the third derivative, True the first
+    ("residual", (0.1, 4), r"residual order must be an integer in 0\.\.3, got 4"),
+    ("residual", (0.1, -1), r"residual order must be an integer in 0\.\.3, got -1"),
+    ("residual", (0.1, True), r"residual order must be an integer in 0\.\.3, got True \(bool\)"),
+    ("envelope", (0.1, 5), r"envelope order must be an integer in 0\.\.3, got 5"),
+])
+def test_bad_pulse_response_times_and_orders(method, args, message):
+    modal, good = _pulse_arguments()
+    response = fem.rectangular_pulse_response(modal, **good)
+    with pytest.raises(fem.FEMInputError, match=message):
+        getattr(response, method)(*args)
+
+
+@pytest.mark.parametrize("frame,shown", [("frame", "str"), (None, "NoneType")])
+def test_frame_assembler_needs_a_frame(frame, shown):
+    with pytest.raises(fem.FEMInputError, match=f"frame must be a fem.Frame, got {shown}"):
+        fem.FrameAssembler(frame)  # raised AttributeError
+    system, _ = cantilever()
+    with pytest.raises(fem.FEMInputError, match="frame must be a fem.Frame, got AssembledSystem"):
+        fem.FrameAssembler(system)
