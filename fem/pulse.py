@@ -47,10 +47,12 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+import numpy.typing as npt
 
-from ._validate import finite, positive
+from ._types import FloatArray
+from ._validate import finite, finite_array, integer, positive
 from .damping import RayleighDamping
-from .entities import DOF_NAMES, dof_code
+from .entities import node_dof_pair, node_dof_pairs
 from .errors import FEMInputError
 from .modal import ModalResult
 
@@ -88,7 +90,7 @@ class PulseMetrics:
             the threshold [s].
     """
 
-    output: tuple
+    output: tuple[int, str]
     max_amplitude_m: float
     time_of_max_s: float
     peak_bound_m: float
@@ -100,7 +102,7 @@ class PulseMetrics:
     attenuation_time_s: float
 
 
-def _basis(sigma: np.ndarray, d: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _basis(sigma: FloatArray, d: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
     """``e^{−στ} C(τ)`` and ``e^{−στ} S(τ)`` for modes (m,) at times tau (n,): shapes (m, n)."""
     t = np.asarray(tau, float)[None, :]
     under = d > 0.0
@@ -126,9 +128,26 @@ def _basis(sigma: np.ndarray, d: np.ndarray, tau: np.ndarray) -> tuple[np.ndarra
     return c, s
 
 
-def _derivative(sigma: np.ndarray, d: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _derivative(sigma: FloatArray, d: FloatArray, a: FloatArray, b: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Coefficients of d/dτ of ``e^{−στ}[a C + b S]`` in the same basis."""
     return b - sigma * a, -(sigma * b + d * a)
+
+
+def _times(value: npt.ArrayLike, name: str, origin: str) -> FloatArray:
+    """``value`` (a time or a 1-D array of times, each >= 0 s from ``origin``) as a 1-D float array.
+
+    Raises:
+        FEMInputError: On a non-numeric, NaN/inf or out-of-range entry, a negative time or
+            an array of more than one dimension (the entry is named).
+    """
+    t = np.atleast_1d(finite_array(value, name, f"s from {origin}"))
+    if t.ndim != 1:
+        raise FEMInputError(f"{name} must be a time or a 1-D array of times [s], got shape {t.shape}.")
+    negative = np.flatnonzero(t < 0.0)
+    if negative.size:
+        i = int(negative[0])
+        raise FEMInputError(f"{name} must be times >= 0 s from {origin}; entry {i} is {float(t[i])!r}.")
+    return t
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,20 +171,20 @@ class PulseResponse:
         cutoff_rad_s: Every omitted mode is at least this fast (the fastest mode used).
     """
 
-    outputs: tuple
-    load: tuple
+    outputs: tuple[tuple[int, str], ...]
+    load: tuple[int, str]
     amplitude_n: float
     duration_s: float
     damping: RayleighDamping
-    omega_rad_s: np.ndarray = field(repr=False)
-    sigma_per_s: np.ndarray = field(repr=False)
-    d_rad2_s2: np.ndarray = field(repr=False)
-    static_m: np.ndarray = field(repr=False)
-    pulse_a: np.ndarray = field(repr=False)
-    pulse_b: np.ndarray = field(repr=False)
-    free_a: np.ndarray = field(repr=False)
-    free_b: np.ndarray = field(repr=False)
-    residual_flexibility: np.ndarray = field(repr=False)
+    omega_rad_s: FloatArray = field(repr=False)
+    sigma_per_s: FloatArray = field(repr=False)
+    d_rad2_s2: FloatArray = field(repr=False)
+    static_m: FloatArray = field(repr=False)
+    pulse_a: FloatArray = field(repr=False)
+    pulse_b: FloatArray = field(repr=False)
+    free_a: FloatArray = field(repr=False)
+    free_b: FloatArray = field(repr=False)
+    residual_flexibility: FloatArray = field(repr=False)
     cutoff_rad_s: float = 0.0
 
     @property
@@ -174,28 +193,40 @@ class PulseResponse:
         return int(self.omega_rad_s.size)
 
     # -- histories ------------------------------------------------------------------------
-    def displacement(self, t_s) -> np.ndarray:
-        """Output displacements (n_t, n_out) [m or rad] at times ``t_s`` >= 0 from the start of the pulse."""
-        t = np.atleast_1d(np.asarray(t_s, float))
-        if not np.all(np.isfinite(t)) or (t < 0).any():
-            raise FEMInputError("t_s must be finite times >= 0 s (from the start of the pulse).")
+    def displacement(self, t_s: npt.ArrayLike) -> FloatArray:
+        """Output displacements (n_t, n_out) [m or rad] at times ``t_s`` >= 0 from the start of the pulse.
+
+        Raises:
+            FEMInputError: If ``t_s`` is not a time or a 1-D array of finite times >= 0 s.
+        """
+        t = _times(t_s, "t_s", "the start of the pulse")
         out = np.empty((t.size, len(self.outputs)))
         during = t < self.duration_s
         if during.any():
             c, s = _basis(self.sigma_per_s, self.d_rad2_s2, t[during])
             out[during] = (self.static_m[:, None] + self.pulse_a @ c + self.pulse_b @ s).T
         if (~during).any():
-            out[~during] = self.residual(t[~during] - self.duration_s)
+            out[~during] = self._residual(t[~during] - self.duration_s, 0)
         return out
 
-    def residual(self, tau_s, order: int = 0) -> np.ndarray:
-        """After the pulse: outputs (n_t, n_out) at ``tau_s`` [s] after its end (``order``: time derivative 0-3)."""
+    def residual(self, tau_s: npt.ArrayLike, order: int = 0) -> FloatArray:
+        """After the pulse: outputs (n_t, n_out) at ``tau_s`` [s] after its end (``order``: time derivative 0-3).
+
+        Raises:
+            FEMInputError: If ``tau_s`` is not a time or a 1-D array of finite times >= 0 s,
+                or ``order`` not an integer in 0..3.
+        """
+        tau = _times(tau_s, "tau_s", "the end of the pulse")
+        return self._residual(tau, integer(order, "residual order", maximum=3))
+
+    def _residual(self, tau_s: npt.ArrayLike, order: int) -> FloatArray:
         a, b = self._coefficients[order]
         c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.atleast_1d(np.asarray(tau_s, float)))
-        return (a @ c + b @ s).T
+        x: FloatArray = (a @ c + b @ s).T
+        return x
 
     @cached_property
-    def _coefficients(self) -> list[tuple[np.ndarray, np.ndarray]]:
+    def _coefficients(self) -> list[tuple[FloatArray, FloatArray]]:
         """(a, b) of the response and of its first three time derivatives after the pulse."""
         out = [(self.free_a, self.free_b)]
         for _ in range(3):
@@ -203,14 +234,14 @@ class PulseResponse:
         return out
 
     @cached_property
-    def _envelope_terms(self) -> list[tuple[np.ndarray, np.ndarray]]:
+    def _envelope_terms(self) -> list[tuple[FloatArray, FloatArray]]:
         """Per derivative order: (weights (n_out, m), rates (m,)) with ``|d^k x_o/dτ^k| <= Σ_i w_oi e^{−ρ_i τ}``."""
         sigma, d = self.sigma_per_s, self.d_rad2_s2
         under = d > 0
         w = np.sqrt(np.abs(d))
         slow = np.where(under, 1.0, sigma - w)  # d <= 0: e^{-στ}S <= τ e^{-(σ-w)τ} <= 2/(e(σ-w)) e^{-(σ-w)τ/2}
         rates = np.where(under, sigma, 0.5 * slow)
-        out = []
+        out: list[tuple[FloatArray, FloatArray]] = []
         for a, b in self._coefficients:
             amp_under = np.sqrt(a**2 + b**2 / np.where(under, d, 1.0))
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -218,11 +249,21 @@ class PulseResponse:
             out.append((np.where(under, amp_under, amp_over), rates))
         return out
 
-    def envelope(self, tau_s, order: int = 0) -> np.ndarray:
-        """Upper bound (n_t, n_out), decreasing in τ, of ``|d^k x/dτ^k|`` after the pulse (order 0-3)."""
+    def envelope(self, tau_s: npt.ArrayLike, order: int = 0) -> FloatArray:
+        """Upper bound (n_t, n_out), decreasing in τ, of ``|d^k x/dτ^k|`` after the pulse (order 0-3).
+
+        Raises:
+            FEMInputError: If ``tau_s`` is not a time or a 1-D array of finite times >= 0 s,
+                or ``order`` not an integer in 0..3.
+        """
+        tau = _times(tau_s, "tau_s", "the end of the pulse")
+        return self._envelope(tau, integer(order, "envelope order", maximum=3))
+
+    def _envelope(self, tau_s: npt.ArrayLike, order: int) -> FloatArray:
         weights, rates = self._envelope_terms[order]
         t = np.atleast_1d(np.asarray(tau_s, float))
-        return (weights @ np.exp(-rates[:, None] * t[None, :])).T
+        bound: FloatArray = (weights @ np.exp(-rates[:, None] * t[None, :])).T
+        return bound
 
     def _envelope_1(self, k: int, order: int, tau: float) -> float:
         weights, rates = self._envelope_terms[order]
@@ -230,7 +271,7 @@ class PulseResponse:
 
     # -- truncation -----------------------------------------------------------------------
     @cached_property
-    def _decay_terms(self) -> tuple[list, list]:
+    def _decay_terms(self) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
         """(D_x, D_E) as lists of (prefactor, rate): ``D(t) = min(1, max_j p_j e^{-r_j t})``
         for every mode faster than the cutoff (module docstring)."""
         alpha, beta = self.damping.alpha_per_s, self.damping.beta_s
@@ -249,18 +290,27 @@ class PulseResponse:
         return [(math.sqrt(3.0), 0.5 * lam)], [(math.sqrt(3.0), 0.5 * lam)]
 
     @staticmethod
-    def _decay(terms: list, t: np.ndarray) -> np.ndarray:
-        return np.minimum(1.0, np.max([p * np.exp(-r * t) for p, r in terms], axis=0))
+    def _decay(terms: list[tuple[float, float]], t: FloatArray) -> FloatArray:
+        factor: FloatArray = np.minimum(1.0, np.max([p * np.exp(-r * t) for p, r in terms], axis=0))
+        return factor
 
     @cached_property
-    def _truncation_scale(self) -> np.ndarray:
+    def _truncation_scale(self) -> FloatArray:
         """|F| (1 + D_E(T)) sqrt(r_oo r_ll) per output [m]."""
         r = np.clip(self.residual_flexibility, 0.0, None)
         end = float(self._decay(self._decay_terms[1], np.array([self.duration_s]))[0])
-        return abs(self.amplitude_n) * (1.0 + end) * np.sqrt(r[:-1] * r[-1])
+        scale: FloatArray = abs(self.amplitude_n) * (1.0 + end) * np.sqrt(r[:-1] * r[-1])
+        return scale
 
-    def truncation_bound_m(self, tau_s) -> np.ndarray:
-        """Bound (n_t, n_out) [m] on |all-mode response − this response| at ``tau_s`` after the pulse."""
+    def truncation_bound_m(self, tau_s: npt.ArrayLike) -> FloatArray:
+        """Bound (n_t, n_out) [m] on |all-mode response − this response| at ``tau_s`` after the pulse.
+
+        Raises:
+            FEMInputError: If ``tau_s`` is not a time or a 1-D array of finite times >= 0 s.
+        """
+        return self._truncation_bound(_times(tau_s, "tau_s", "the end of the pulse"))
+
+    def _truncation_bound(self, tau_s: npt.ArrayLike) -> FloatArray:
         t = np.atleast_1d(np.asarray(tau_s, float))
         return self._decay(self._decay_terms[0], t)[:, None] * self._truncation_scale[None, :]
 
@@ -276,11 +326,11 @@ class PulseResponse:
         return 2.0 * math.pi / (SAMPLES_PER_PERIOD * rate)
 
     @cached_property
-    def _stacked(self) -> tuple[np.ndarray, np.ndarray]:
+    def _stacked(self) -> tuple[FloatArray, FloatArray]:
         """Coefficients of every derivative order, per output: (n_out, 4, m) twice."""
         return (np.stack([a for a, _ in self._coefficients], axis=1), np.stack([b for _, b in self._coefficients], axis=1))
 
-    def _values(self, k: int, tau: float, orders: int = 3) -> np.ndarray:
+    def _values(self, k: int, tau: float, orders: int = 3) -> FloatArray:
         """x_k and its first ``orders - 1`` time derivatives at one time ``tau`` after the pulse."""
         c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
         a, b = self._stacked
@@ -344,43 +394,47 @@ class PulseResponse:
         """``(max |x|, its time after the end of the pulse [s], bound)`` of one output after the
         pulse; the all-mode peak lies within ``bound`` of ``max |x|`` (truncation and search)."""
         k = self._check_output(output)
-        starts, steps, refine, upper = [], [], [], []
+        starts: list[FloatArray] = []
+        steps: list[FloatArray] = []
+        refine: list[FloatArray] = []
+        upper: list[FloatArray] = []
         start, best = 0.0, 0.0
         while True:
             h = self._step_s(k, start)  # the fast modes die out: later chunks are sampled coarser
-            tau = start + h * np.arange(CHUNK + 1)
+            tau = start + h * np.arange(CHUNK + 1, dtype=np.float64)
             x = np.abs(self._chunk(k, tau))
             pair = np.maximum(x[:-1], x[1:])
-            interpolated = pair + h * h / 8.0 * self.envelope(tau[:-1], order=2)[:, k]
+            interpolated = pair + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
             starts.append(tau[:-1])
             steps.append(np.full(CHUNK, h))
             refine.append(interpolated)
-            upper.append(interpolated + self.truncation_bound_m(tau[:-1])[:, k])
+            upper.append(interpolated + self._truncation_bound(tau[:-1])[:, k])
             best = max(best, float(x.max()))
             end = float(tau[-1])
-            if self._envelope_1(k, 0, end) + float(self.truncation_bound_m(end)[0, k]) <= best:
+            if self._envelope_1(k, 0, end) + float(self._truncation_bound(end)[0, k]) <= best:
                 break
             if end > MAX_WINDOW_S:
                 raise FEMInputError(f"the response still exceeds its peak after {MAX_WINDOW_S:g} s; the damping is too light to bound it.")
             start = end
-        tau, steps = np.concatenate(starts), np.concatenate(steps)
-        refine, upper = np.concatenate(refine), np.concatenate(upper)
+        lows, widths = np.concatenate(starts), np.concatenate(steps)
+        refined, bounded = np.concatenate(refine), np.concatenate(upper)
         peak, where, worst = 0.0, 0.0, 0.0
-        for i in np.flatnonzero(refine >= best):  # intervals that may hold the maximum
-            high, value, at = self._sup(k, float(tau[i]), float(tau[i] + steps[i]))
+        for i in np.flatnonzero(refined >= best):  # intervals that may hold the maximum
+            high, value, at = self._sup(k, float(lows[i]), float(lows[i] + widths[i]))
             if value > peak:
                 peak, where = value, at
-            worst = max(worst, high + float(self.truncation_bound_m(tau[i])[0, k]))
-        others = upper[refine < best]  # intervals below the best sample: bounded, not refined
+            worst = max(worst, high + float(self._truncation_bound(lows[i])[0, k]))
+        others = bounded[refined < best]  # intervals below the best sample: bounded, not refined
         worst = max(worst, float(others.max()) if others.size else 0.0)
-        return peak, where, max(float(self.truncation_bound_m(where)[0, k]), worst - peak, 0.0)
+        return peak, where, max(float(self._truncation_bound(where)[0, k]), worst - peak, 0.0)
 
-    def _chunk(self, k: int, tau: np.ndarray) -> np.ndarray:
+    def _chunk(self, k: int, tau: FloatArray) -> FloatArray:
         a, b = self._coefficients[0]
         c, s = _basis(self.sigma_per_s, self.d_rad2_s2, tau)
-        return a[k] @ c + b[k] @ s
+        x: FloatArray = a[k] @ c + b[k] @ s
+        return x
 
-    def _check_output(self, output) -> int:
+    def _check_output(self, output: object) -> int:
         if not isinstance(output, (int, np.integer)) or isinstance(output, bool) or not 0 <= output < len(self.outputs):
             raise FEMInputError(f"output {output!r} must be an index in 0..{len(self.outputs) - 1}.")
         if not (self.sigma_per_s > 0).all():
@@ -443,7 +497,7 @@ class PulseResponse:
         while end > 0.0:  # backwards from the envelope time, a chunk at a time
             tau = np.maximum(end - h * np.arange(CHUNK, -1, -1), 0.0)
             x = np.abs(self._chunk(k, tau))
-            bounds = np.maximum(x[:-1], x[1:]) + h * h / 8.0 * self.envelope(tau[:-1], order=2)[:, k]
+            bounds = np.maximum(x[:-1], x[1:]) + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
             for i in np.flatnonzero(bounds >= threshold)[::-1]:
                 lo_i, hi_i = float(tau[i]), float(tau[i + 1])
                 high, value, at = self._sup(k, lo_i, hi_i)
@@ -477,18 +531,20 @@ def rectangular_pulse_response(
         outputs: ``(node, dof)`` of the outputs.
 
     Raises:
-        FEMInputError: On bad arguments or a zero-frequency (rigid-body) mode.
+        FEMInputError: On bad arguments (a ``modal`` that is not a :class:`~fem.modal.ModalResult`,
+            a ``load`` or ``outputs`` item that is not a (node, dof) pair of the system, a
+            non-finite amplitude, a duration that is not > 0) or a zero-frequency (rigid-body) mode.
         FEMError: If the system's stiffness is singular (for the residual flexibility).
     """
+    if not isinstance(modal, ModalResult):
+        raise FEMInputError(f"modal must be a fem.ModalResult (from fem.modal_analysis), got {type(modal).__name__}.")
     F = finite(amplitude_n, "pulse amplitude_n", "N")
     T = positive(duration_s, "pulse duration_s", "s")
     if not isinstance(damping, RayleighDamping):
         raise FEMInputError(f"damping must be a fem.RayleighDamping, got {damping!r}.")
-    if not outputs:
-        raise FEMInputError("outputs is empty; give at least one (node, dof).")
+    keys = node_dof_pairs(outputs, "outputs")
+    load_key = node_dof_pair(load, "pulse load")
     system = modal.system
-    keys = tuple((int(n), DOF_NAMES[dof_code(d)]) for n, d in outputs)
-    load_key = (int(load[0]), DOF_NAMES[dof_code(load[1])])
     rows = [system.dof_index(n, d) for n, d in (*keys, load_key)]
     lam = np.asarray(modal.eigenvalues_rad2_s2, float)
     if not (lam > 0).all():
