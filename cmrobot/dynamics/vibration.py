@@ -10,6 +10,9 @@ load ends. Damping is Rayleigh, C = alpha M + beta K; the default gives 2 % at 5
 
 from __future__ import annotations
 
+import threading
+import weakref
+
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
@@ -17,7 +20,7 @@ import numpy as np
 
 from cmrobot import fem
 from cmrobot.bridge.beam_model import BeamModel, build_beam_model
-from cmrobot.errors import InputError, ModelError, translate_fem_errors
+from cmrobot.errors import InputError, MechanismError, ModelError, translate_fem_errors
 from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = [
@@ -170,15 +173,19 @@ class ModesResult:
                 "first_lateral_hz": self.first_lateral_hz(), "n_elements": self.n_elements}
 
 
+def _require_beam_model(robot: Robot) -> None:
+    if not robot.params:
+        raise ModelError(f"robot {robot.config!r} carries no beam model (no material, sections or <beam> declaration: "
+                         "a plain URDF); modes and vibration need a CM configuration, cmrobot.load(config, **params)")
+
+
 @translate_fem_errors
 def beam_model_at(robot: Robot, pose: Pose, *, factors=None, elements=None, locked: bool = False, formulation: str = "timoshenko",
                   reducer_stiffness_nm_per_rad: float | None = None) -> BeamModel:
     """The beam model used by :func:`natural_frequencies` and :func:`simulate_vibration`:
     actuated joints held by a torsional spring of ``reducer_stiffness_nm_per_rad`` [N m/rad]
     (None: the robot's parameter of that name) unless ``locked``."""
-    if not robot.params:
-        raise ModelError(f"robot {robot.config!r} carries no beam model (no material, sections or <beam> declaration: "
-                         "a plain URDF); modes and vibration need a CM configuration, cmrobot.load(config, **params)")
+    _require_beam_model(robot)
     if locked:
         stiffness = None
     elif reducer_stiffness_nm_per_rad is None:
@@ -191,18 +198,65 @@ def beam_model_at(robot: Robot, pose: Pose, *, factors=None, elements=None, lock
                             joint_stiffness_nm_per_rad=stiffness)
 
 
+#: Per robot, the beam model built once at the workspace centre and its assembler, keyed
+#: by the options that shape it (see :func:`natural_frequencies`).
+_BEAMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_BEAMS_LOCK = threading.Lock()
+
+#: A pose's beam model is a mechanism when its lowest eigenvalue is below this times
+#: trace(K) / trace(M) (the scale of its eigenvalues): far below any structural mode.
+MECHANISM_RTOL = 1e-10
+
+
+def _beam_engine(robot: Robot, key: tuple, build) -> tuple[BeamModel, fem.FrameAssembler]:
+    """The beam model of ``robot`` at the centre of its workspace (fully checked once:
+    symmetry, K >= 0 without mechanism, M > 0) and its re-assembler, cached per robot and
+    options. Every pose is then the same model turned with the bodies that carry it."""
+    with _BEAMS_LOCK:
+        entry = _BEAMS.setdefault(robot, {}).get(key)
+    if entry is None:
+        twin = robot.copy()  # its own solver: the caller's continuation state is left alone
+        ws = robot.workspace
+        centre = np.array([0.0, 0.5 * (ws.host_lower_rad[1] + ws.host_upper_rad[1]),
+                           0.5 * (ws.host_lower_rad[2] + ws.host_upper_rad[2]), 0.0])
+        beam = build(twin, twin.solve(centre, host=True))
+        beam.frame.assemble()  # the full check, once
+        entry = (beam, fem.FrameAssembler(beam.frame))
+        with _BEAMS_LOCK:
+            _BEAMS[robot][key] = entry
+    return entry
+
+
 @translate_fem_errors
 def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, *, factors: Mapping[str, float] | None = None,
                         elements: Mapping[str, int] | None = None, locked: bool = False, formulation: str = "timoshenko") -> ModesResult:
     """Lowest ``n_modes`` natural frequencies [Hz] of the beam model at ``pose``.
 
+    The beam model is built and fully checked once per robot and options (at the centre of
+    the workspace) and turned to each pose with the bodies that carry it (element matrices
+    re-used, the same numbers as a model built at the pose to 1e-12); at each pose the
+    stiffness is factorised and its lowest eigenvalue compared with ``MECHANISM_RTOL``
+    trace(K)/trace(M), so a pose where the frame is a mechanism still raises.
+
     Args:
         locked: Actuated joints rigid; default: the motor + reducer torsional stiffness
             ``reducer_stiffness_nm_per_rad`` of the parameters.
+
+    Raises:
+        MechanismError: the beam model is a mechanism at this pose.
     """
-    beam = beam_model_at(robot, pose, factors=factors, elements=elements, locked=locked, formulation=formulation)
-    system = beam.frame.assemble()
+    _require_beam_model(robot)
+    key = (locked, tuple(sorted((factors or {}).items())), tuple(sorted((elements or {}).items())), formulation)
+    base, assembler = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, factors=factors, elements=elements,
+                                                                           locked=locked, formulation=formulation))
+    geometry = base.geometry_at(pose.q, robot.model.createData())
+    system = assembler.assemble(geometry)
     modal = fem.modal_analysis(system, n_modes)
+    scale = float(system.stiffness.diagonal().sum() / system.mass.diagonal().sum())
+    if not modal.eigenvalues_rad2_s2[0] > MECHANISM_RTOL * scale:
+        system.check()  # names the free node or hinge
+        raise MechanismError(f"the beam model of configuration {robot.config} is a mechanism at this pose")
+    beam = base.at(pose)
     end = modal.modes_full[6 * beam.end_node : 6 * beam.end_node + 3, :]
     norms = np.linalg.norm(end, axis=0)
     direction = (end / np.where(norms > 0, norms, 1.0)).T

@@ -15,6 +15,7 @@ from cmrobot.bridge.beam_model import build_beam_model
 from cmrobot.cli.main import main
 from cmrobot.dynamics.vibration import (
     Excitation,
+    beam_model_at,
     natural_frequencies,
     simulate_vibration,
 )
@@ -80,10 +81,15 @@ def test_frame_export_rebuilds_the_same_model(posed, tmp_path):
     assert main(["frame", "--config", "D", "--theta", "0,10,40,0", "--host", "-o", str(out)]) == 0
     doc = json.loads(out.read_text())
     assert doc["schema"] == "fem-frame/2" and doc["cmrobot"]["excitation"]["point"] == "A13"
-    rebuilt = fem.frame_from_dict(doc)
+    rebuilt = fem.modal_analysis(fem.frame_from_dict(doc).assemble(), 8).frequencies_hz
     robot, pose = posed["D"]
-    ours = natural_frequencies(robot, pose, 8).frequencies_hz
-    np.testing.assert_allclose(fem.modal_analysis(rebuilt.assemble(), 8).frequencies_hz, ours, rtol=1e-12)
+    built_here = fem.modal_analysis(beam_model_at(robot, pose).frame.assemble(), 8).frequencies_hz
+    # the JSON carries every number with repr precision: the same model, to round-off
+    np.testing.assert_allclose(rebuilt, built_here, rtol=1e-12)
+    # natural_frequencies turns one model (built at the workspace centre) to the pose: its node
+    # coordinates differ from a model built there by round-off (1e-16 m), which the eigenvalues
+    # of this stiff, light frame amplify ~1e4 times
+    np.testing.assert_allclose(natural_frequencies(robot, pose, 8).frequencies_hz, built_here, rtol=1e-10)
     element = doc["elements"][0]
     assert {"E_pa", "G_pa", "rho_kgm3", "area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_area_y_m2", "shear_area_z_m2", "ref_vector_z"} <= set(element)
 
