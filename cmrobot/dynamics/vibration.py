@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import threading
 import weakref
-
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
