@@ -31,3 +31,17 @@ def test_imports_respect_the_layers(tmp_path):
                          timeout=120, env={"PYTHONPATH": str(tree), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stdout + out.stderr
     assert "1 kept, 0 broken" in out.stdout, out.stdout
+
+
+def test_every_part_of_the_package_has_a_layer():
+    """A subpackage or module missing from the contract would be checked against nothing."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    contract = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"][0]
+    named = {part.strip() for layer in contract["layers"] for part in layer.split("|")}
+    parts = {p.stem if p.suffix == ".py" else p.name for p in (REPO / "cmrobot").iterdir()
+             if (p.suffix == ".py" or (p / "__init__.py").exists()) and p.stem not in ("__init__", "__main__")}
+    parts |= {"fem", "viz"}  # mapped into cmrobot by package-dir
+    assert parts - named == set(), f"not in any layer of pyproject.toml's contract: {sorted(parts - named)}"
