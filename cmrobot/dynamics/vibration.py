@@ -279,6 +279,23 @@ def _match_mode(metric, modal, node: int, component: int, band: float = 0.05):
     return replace(metric, matched_mode=k, matched_mode_frequency_hz=float(freqs[k]))
 
 
+#: An axis whose largest displacement is below this fraction of the largest axis's does not
+#: move: what it holds is the round-off of the solve (e.g. world x at theta1 = 0, zero by the
+#: arm plane's symmetry, computes as ~1e-17 of z). Double precision times the conditioning of
+#: the beam model (K's condition number ~1e6-1e8 here) is ~1e-8 at worst; real motion of a
+#: loaded axis is orders above it.
+ROUND_OFF_RATIO = 1e-7
+
+
+def _above_round_off(displacement: np.ndarray) -> list[np.ndarray]:
+    """The histories (columns) to take metrics of, an axis at round-off level replaced by
+    zeros (metrics then say no motion: amplitude 0, settled, no period) instead of the
+    period and decay of noise; the stored histories are left as computed."""
+    peak = np.abs(displacement).max(axis=0)
+    floor = ROUND_OFF_RATIO * float(peak.max())
+    return [np.zeros_like(displacement[:, k]) if peak[k] <= floor else displacement[:, k] for k in range(displacement.shape[1])]
+
+
 @dataclass(frozen=True)
 class VibrationResult:
     """Residual vibration of the end point A13.
@@ -379,8 +396,8 @@ def simulate_vibration(
     result = fem.simulate(system, duration_s=t_end_s, dt_s=dt_s, outputs=[(beam.end_node, "u" + a) for a in axes],
                           loads=loads, release=release, damping=damping, method=method, modal=modal)
     start = result.load_end_s
-    metrics = {axis: fem.residual_vibration(result.t_s, result.displacement[:, k], start_s=start, threshold_ratio=threshold_ratio, modal=modal)
-               for k, axis in enumerate(axes)}
+    metrics = {axis: fem.residual_vibration(result.t_s, history, start_s=start, threshold_ratio=threshold_ratio, modal=modal)
+               for axis, history in zip(axes, _above_round_off(result.displacement))}
     if modal is not None:
         metrics = {axis: _match_mode(m, modal, beam.end_node, k) for k, (axis, m) in enumerate(metrics.items())}
     freqs = np.asarray(modal.frequencies_hz[:10]) if modal is not None else np.asarray(fem.modal_analysis(system, 10).frequencies_hz)

@@ -174,6 +174,13 @@ def test_a_yawed_arm_moves_along_world_x_too(robots):
     np.testing.assert_allclose(turned.z_m, straight.z_m, atol=1e-9 * scale)
     np.testing.assert_allclose(straight.x_m, 0.0, atol=1e-12 * scale)  # the arm plane is a symmetry plane
     assert turned.metrics["x"].max_amplitude_m > 0.3 * straight.metrics["y"].max_amplitude_m
+    # the turned arm's X metrics are Y's scaled by sin(yaw): the same period, the same mode
+    assert turned.metrics["x"].dominant_period_s == pytest.approx(straight.metrics["y"].dominant_period_s, rel=1e-9)
+    # the straight arm's X is round-off (~1e-17 of Z): reported as no motion, not as the
+    # period and decay of noise (which it was: a 25 Hz "period" and a 2.5 s "attenuation")
+    still = straight.metrics_dict()["x"]
+    assert (still["max_amplitude_m"], still["dominant_period_s"], still["attenuation_time_s"], still["settled"]) == (0.0, None, 0.0, True)
+    assert still["matched_mode"] is None
 
 
 def test_a_lateral_force_gives_a_lateral_response(tmp_path, capsys):
