@@ -57,7 +57,7 @@ def _metrics(result) -> dict:
             "first_frequency_hz": float(result.frequencies_hz[0])}
 
 
-def run(*, candidates=CANDIDATES, compare_configs=("A", "B", "C", "D"), progress: bool = False) -> dict:
+def run(*, candidates=CANDIDATES, compare_configs=("A", "B", "C", "D"), progress: bool | None = False) -> dict:
     """Every number of the procedure (see the module docstring)."""
     robots = {c: cmrobot.load(c) for c in sorted(set(compare_configs) | {"D"})}
     poses = {c: r.solve(np.radians(HOST_DEG), host=True) for c, r in robots.items()}
@@ -150,4 +150,4 @@ def report(numbers: dict) -> str:
 
 
 if __name__ == "__main__":
-    print(report(run(progress=True)))
+    print(report(run(progress=None)))  # bars only on a terminal
