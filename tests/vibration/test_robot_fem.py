@@ -14,6 +14,7 @@ from cmrobot import fem
 from cmrobot.bridge.beam_model import build_beam_model
 from cmrobot.cli.main import main
 from cmrobot.dynamics.vibration import (
+    ROUND_OFF_RATIO,
     Excitation,
     beam_model_at,
     natural_frequencies,
@@ -213,9 +214,15 @@ def test_vibration_cli_outputs(tmp_path, capsys):
     for config in "AD":
         rows = np.loadtxt(out / f"response_{config}.csv", delimiter=",", skiprows=1)
         assert (out / f"response_{config}.csv").read_text().splitlines()[0] == "t_s,x_m,y_m,z_m"
-        for k, axis in ((1, "x"), (2, "y"), (3, "z")):
-            np.testing.assert_allclose(np.abs(rows[rows[:, 0] >= 0.01 - 1e-12, k]).max(), doc["configs"][config]["metrics"][axis]["max_amplitude_m"],
+        after = rows[rows[:, 0] >= 0.01 - 1e-12]
+        largest = np.abs(after[:, 1:]).max()
+        for k, axis in ((2, "y"), (3, "z")):
+            np.testing.assert_allclose(np.abs(after[:, k]).max(), doc["configs"][config]["metrics"][axis]["max_amplitude_m"],
                                        rtol=1e-12, atol=1e-300)
+        # x is zero by the arm plane's symmetry at theta1 = 0: the CSV keeps the solve's
+        # round-off, the metrics say no motion
+        assert doc["configs"][config]["metrics"]["x"]["max_amplitude_m"] == 0.0
+        assert np.abs(after[:, 1]).max() <= ROUND_OFF_RATIO * largest
     assert (out / "response.png").stat().st_size > 0 and "| D |" in (out / "metrics.md").read_text()
     assert main(["vibration", "--config", "A", "--dt-s", "-1", "--out", str(out)]) == 2
     assert "dt" in capsys.readouterr().err
