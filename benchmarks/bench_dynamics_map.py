@@ -33,16 +33,17 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     executor = Executor(args.executor, workers=args.workers)
     robots = {c: cmrobot.load(c) for c in cmrobot.CONFIGURATIONS}
-    for robot in robots.values():  # warm: section solutions, worker state
-        dynamics_map(robot, 2, executor=executor, progress=False)
     rows = {}
-    for config, robot in robots.items():
-        start = time.perf_counter()
-        dmap = dynamics_map(robot, args.grid, executor=executor, progress=False)
-        seconds = time.perf_counter() - start
-        poses = int(dmap.grid.inside.sum())
-        rows[config] = {"poses": poses, "seconds": seconds, "ms_per_pose": 1e3 * seconds / poses, "n_dof": dmap.settings["n_dof"],
-                        "truncation_ratio_max": dmap.truncation_ratio()}
+    with executor.session() as session:  # the workers stay up for every map, as in `cmrobot dynamics-map`
+        for robot in robots.values():  # warm: section solutions, worker state (every worker)
+            dynamics_map(robot, 2 * session.parallelism, executor=session, progress=False)
+        for config, robot in robots.items():
+            start = time.perf_counter()
+            dmap = dynamics_map(robot, args.grid, executor=session, progress=False)
+            seconds = time.perf_counter() - start
+            poses = int(dmap.grid.inside.sum())
+            rows[config] = {"poses": poses, "seconds": seconds, "ms_per_pose": 1e3 * seconds / poses, "n_dof": dmap.settings["n_dof"],
+                            "truncation_ratio_max": dmap.truncation_ratio()}
     robot = robots["D"]
     grid = robot.workspace.grid(args.grid)
     rng = np.random.default_rng(args.seed)

@@ -190,6 +190,11 @@ class Session:
         """``[function(block) for block in blocks]`` on these workers (see :meth:`Executor.map`)."""
         raise NotImplementedError
 
+    @property
+    def parallelism(self) -> int:
+        """How many blocks these workers run at once."""
+        return 1
+
     def close(self) -> None:
         """Stop the workers (the ``with`` block of :meth:`Executor.session` does it)."""
 
@@ -233,6 +238,10 @@ class _ProcessSession(Session):
         super().__init__(retries)
         self.workers = workers
         self._pool = None
+
+    @property
+    def parallelism(self) -> int:
+        return self.workers
 
     def _start_pool(self):
         import multiprocessing
@@ -317,6 +326,12 @@ def _cancelling(running: dict):
 
 class _DaskSession(Session):
     kind = "dask"
+
+    @property
+    def parallelism(self) -> int:
+        """The cluster's worker threads now (at least 1)."""
+        workers = self.client.scheduler_info().get("workers", {})
+        return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
 
     def __init__(self, workers: int, scheduler: str | None, retries: int) -> None:
         from distributed import Client, LocalCluster

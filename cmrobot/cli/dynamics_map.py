@@ -109,13 +109,13 @@ def _cmd_dynamics_map(args) -> int:
                 for r in robots.values())
     check_cost(f"dynamics maps of {', '.join(configs)} on {args.grid} x {args.grid} nodes with {args.n_modes} modes", total,
                0.0, args.max_hours * 3600.0, workers=parallelism(executor))
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out) as staging, executor.session() as session:  # one pool / cluster for every configuration
         out = staging.path
         maps = {}
         for config, robot in robots.items():
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                dmap = dynamics_map(robot, args.grid, executor=executor, progress=False if args.quiet else None,
+                dmap = dynamics_map(robot, args.grid, executor=session, progress=False if args.quiet else None,
                                     theta1_rad=theta1, theta4_rad=theta4, excitation=excitation, damping=damping,
                                     n_modes=args.n_modes, truncation_target=args.truncation_target,
                                     threshold_ratio=args.threshold, locked=args.locked,

@@ -54,7 +54,7 @@ import numpy as np
 from cmrobot import fem
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, first_mode_by_direction
 from cmrobot.errors import CMRobotError, InputError, MechanismWarning, translate_fem_errors
-from cmrobot.executors import Executor
+from cmrobot.executors import Executor, Session
 from cmrobot.inertia.maps import MapStats, map_stats
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
@@ -98,6 +98,8 @@ SECONDS_PER_DOF_MODE = 1.2e-6
 MAX_ESTIMATED_S = 2 * 3600.0
 #: Grid nodes per block of work (whole grid rows).
 BLOCK_NODES = 256
+#: Blocks per worker of a parallel executor: the last blocks of a sweep keep every worker busy.
+BLOCKS_PER_WORKER = 4
 #: Robots and beam models a process keeps (per configuration and parameter set).
 _CACHE_SIZE = 8
 
@@ -388,11 +390,13 @@ def estimate_dynamics_map(robot: Robot, grid: WorkspaceGrid | int = 41, *, n_mod
     return seconds, 8.0 * (len(QUANTITIES) + len(TRUNCATION) + 1) * grid.inside.size
 
 
-def parallelism(executor: Executor) -> int:
-    """How many blocks an executor runs at once (an estimate for a remote Dask cluster: its
-    ``workers`` if given, else 1)."""
+def parallelism(executor: Executor | Session) -> int:
+    """How many blocks an executor runs at once (an open session knows; for an executor not
+    yet started, a remote Dask cluster counts as its ``workers`` if given, else 1)."""
     import os
 
+    if isinstance(executor, Session):
+        return executor.parallelism
     if executor.kind == "serial":
         return 1
     if executor.workers is not None:
@@ -419,7 +423,7 @@ def dynamics_map(
     robot: Robot,
     grid: WorkspaceGrid | int = 41,
     *,
-    executor: Executor | None = None,
+    executor: Executor | Session | None = None,
     progress: bool | None = None,
     theta1_rad: float = 0.0,
     theta4_rad: float = 0.0,
@@ -437,7 +441,9 @@ def dynamics_map(
     Args:
         robot: A CM robot configuration (``cmrobot.load``).
         grid: A :class:`WorkspaceGrid` or the number of points per axis of the host-angle grid.
-        executor: Where the blocks run (default: serial, in this process).
+        executor: Where the blocks run (:class:`~cmrobot.executors.Executor` or an open
+            :class:`~cmrobot.executors.Session`, which keeps its workers and their robots for
+            several maps); default serial, in this process.
         progress: Progress bar (None: only on a terminal).
         theta1_rad, theta4_rad: Fixed host base yaw and gripper angles [rad] (a number grid).
         excitation: A rectangular pulse at A13 (default: -50 N, 10 ms, along Z).
@@ -447,7 +453,8 @@ def dynamics_map(
             the larger peak, 1.5 x as many modes are taken (up to 4 n_modes); > 0.
         threshold_ratio: Attenuation threshold relative to the peak (0-1, default 5 %).
         locked: Actuated joints rigid (default: the motor + reducer stiffness).
-        rows_per_block: Grid rows per block of work (default: about :data:`BLOCK_NODES` nodes).
+        rows_per_block: Grid rows per block of work (default: about :data:`BLOCK_NODES` nodes,
+            and at least :data:`BLOCKS_PER_WORKER` blocks per worker of a parallel executor).
         max_estimated_s: Refuse a map whose estimated wall time (serial work over the
             executor's workers) exceeds this [s] (default 2 h).
 
@@ -460,15 +467,19 @@ def dynamics_map(
     if not isinstance(grid, WorkspaceGrid):
         grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
     executor = Executor() if executor is None else executor
-    if not isinstance(executor, Executor):
-        raise InputError(f"executor {executor!r} must be a cmrobot.executors.Executor")
+    if not isinstance(executor, (Executor, Session)):
+        raise InputError(f"executor {executor!r} must be a cmrobot.executors.Executor or an open Session")
     reference = _reference_host(robot, grid)
     _, worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
     seconds, memory = estimate_dynamics_map(robot, grid, n_modes=n_modes, locked=locked)
     check_cost(f"a dynamics map of configuration {robot.config} on {grid.shape[0]} x {grid.shape[1]} nodes with {n_modes} modes",
                seconds, memory, max_estimated_s, workers=parallelism(executor))
-    n3 = grid.shape[1]
-    rows_per_block = max(1, BLOCK_NODES // max(1, n3)) if rows_per_block is None else rows_per_block
+    n2, n3 = grid.shape
+    if rows_per_block is None:  # about BLOCK_NODES nodes, and at least BLOCKS_PER_WORKER blocks per parallel worker
+        rows_per_block = max(1, BLOCK_NODES // max(1, n3))
+        workers = parallelism(executor)
+        if workers > 1:
+            rows_per_block = max(1, min(rows_per_block, -(-n2 // (BLOCKS_PER_WORKER * workers))))
     if not isinstance(rows_per_block, (int, np.integer)) or rows_per_block < 1:
         raise InputError(f"rows_per_block = {rows_per_block!r} must be an integer >= 1")
     if not (isinstance(truncation_target, (int, float)) and truncation_target > 0):

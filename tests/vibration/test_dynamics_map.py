@@ -132,21 +132,22 @@ def test_blocks_and_workers_do_not_change_the_numbers():
             np.testing.assert_allclose(getattr(other, name), getattr(whole, name), rtol=1e-12, atol=0, err_msg=name)
 
 
-def _processes_available() -> bool:
-    try:
-        Executor("processes", workers=2).map(abs, [1])
-    except cmrobot.InputError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _processes_available(), reason="the processes executor is not in this branch yet (issue 7 item 5)")
 def test_processes_give_the_serial_numbers():
-    robot = cmrobot.load("B")
-    serial = dynamics_map(robot, 4)
-    parallel = dynamics_map(robot, 4, executor=Executor("processes", workers=2))
-    for name in (*QUANTITIES, *maps.TRUNCATION):
-        np.testing.assert_allclose(getattr(parallel, name), getattr(serial, name), rtol=1e-12, atol=0, err_msg=name)
+    """A pool (started per map) and an open session (kept for several maps, as the CLI and
+    the benchmark use it) give the serial numbers; a parallel executor's default blocks
+    give each worker at least BLOCKS_PER_WORKER of them (a 4-row grid: one block serially,
+    one row per block on two workers)."""
+    robots = {c: cmrobot.load(c) for c in "BD"}
+    serial = {c: dynamics_map(r, 4) for c, r in robots.items()}
+    assert serial["B"].settings["rows_per_block"] == maps.BLOCK_NODES // 4
+    with Executor("processes", workers=2).session() as session:
+        assert session.parallelism == 2
+        kept = {c: dynamics_map(r, 4, executor=session) for c, r in robots.items()}
+    pooled = dynamics_map(robots["B"], 4, executor=Executor("processes", workers=2))
+    for parallel, config in ((kept["B"], "B"), (kept["D"], "D"), (pooled, "B")):
+        assert parallel.settings["rows_per_block"] == 1
+        for name in (*QUANTITIES, *maps.TRUNCATION):
+            np.testing.assert_allclose(getattr(parallel, name), getattr(serial[config], name), rtol=1e-12, atol=0, err_msg=name)
 
 
 def test_the_truncation_bound_holds_when_modes_are_added():
