@@ -34,6 +34,7 @@ def test_the_map_on_two_workers_equals_the_serial_map(dask_cluster, robot, block
     r = robot("D")
     serial = inertia_map(r, 21, rows_per_block=2)
     with Executor("dask", scheduler=dask_cluster.address).session() as session:
+        assert session.parallelism == 2  # two single-threaded workers: how many blocks run at once
         remote = inertia_map(r, 21, rows_per_block=2, executor=blocks_module.Slowed(session, tmp_path, 0.05))
     assert_same_map(remote, serial)
     ran_in = {pid for pid, _ in blocks_module.markers(tmp_path)}
