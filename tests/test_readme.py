@@ -40,3 +40,64 @@ def test_every_documented_command_line_parses():
     for line in lines:
         args = get_argument_parser().parse_args(shlex.split(line)[1:])
         assert callable(args.handler), line
+
+
+# -- the README's result tables are what the code computes ---------------------------------
+# They had gone stale once (the first vibration table omitted the motors; the inertia table
+# survived a refit of the defaults). Each printed number must equal a fresh computation to
+# half a unit of its last printed digit (the rounding), plus round-off.
+
+
+def _table_after(heading: str) -> list[list[str]]:
+    """The cells of the first Markdown table after ``heading`` (header and rule dropped)."""
+    text = README.read_text(encoding="utf-8").split(heading, 1)[1]
+    block = text[text.index("\n|") + 1:]
+    rows = []
+    for line in block.splitlines():
+        if not line.startswith("|"):
+            break
+        rows.append([cell.strip() for cell in line.strip("|").split("|")])
+    return rows[2:]
+
+
+def _printed(cell: str) -> tuple[float, float]:
+    """The leading number of a cell and half a unit of its last digit."""
+    number = re.match(r"[−-]?\d+(?:\.(\d+))?", cell)
+    assert number, cell
+    decimals = len(number.group(1) or "")
+    return float(number.group(0).replace("−", "-")), 0.5 * 10.0 ** -decimals + 1e-12
+
+
+def test_the_inertia_table_is_the_maps():
+    import cmrobot
+    from cmrobot.inertia import inertia_map
+
+    rows = _table_after("### Moment of inertia (the paper's Section V)")
+    assert [row[0] for row in rows] == list("ABCD")
+    for row in rows:
+        imap = inertia_map(cmrobot.load(row[0]), 101)
+        jx, jz = imap.stats("Jx"), imap.stats("Jz")
+        for cell, value in zip(row[1:], (jx.mean, jx.max, jx.min, jz.mean, jz.max, jz.min)):
+            shown, half = _printed(cell)
+            assert abs(shown - value) <= half, f"{row[0]}: README {cell} vs {value:.4f} kg m^2"
+
+
+def test_the_vibration_table_is_the_simulation():
+    import numpy as np
+
+    import cmrobot
+    from cmrobot.dynamics import natural_frequencies, simulate_vibration
+
+    rows = _table_after("### Residual vibration (the paper's Section VI)")
+    assert [row[0] for row in rows] == list("ABCD")
+    for row in rows:
+        robot = cmrobot.load(row[0])
+        pose = robot.solve(np.radians([0, 10, 40, 0]), host=True)
+        response = simulate_vibration(robot, pose, t_end_s=6.0)
+        modes = natural_frequencies(robot, pose)
+        y, z = response.metrics["y"], response.metrics["z"]
+        values = (1e3 * y.max_amplitude_m, 1e3 * z.max_amplitude_m, z.dominant_period_s, z.attenuation_time_s,
+                  modes.first_in_plane_hz(), modes.first_lateral_hz())
+        for cell, value in zip(row[1:], values):
+            shown, half = _printed(cell)
+            assert abs(shown - value) <= half, f"{row[0]}: README {cell} vs {value:.5f}"
