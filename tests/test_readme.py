@@ -101,3 +101,28 @@ def test_the_vibration_table_is_the_simulation():
         for cell, value in zip(row[1:], values):
             shown, half = _printed(cell)
             assert abs(shown - value) <= half, f"{row[0]}: README {cell} vs {value:.5f}"
+
+
+def test_the_reproduction_summary_is_the_report():
+    """The README's summary table counts what `cmrobot reproduce` (grid 101, as the Quick
+    start runs it) judges, group by group."""
+    from cmrobot.report import reproduce
+    from cmrobot.report.reproduction import VERDICTS
+
+    rows = _table_after("### Reproducing the paper")
+    rep = reproduce(grid=101, progress=False)
+    groups = {"inertia ranges": "inertia_range", "D against A": "inertia_change", "residual vibration": "residual_vibration",
+              "first frequency": "frequency_ratio", "section factors": "section_factor"}
+    seen = set()
+    for row in rows:
+        name = next((g for label, g in groups.items() if row[0].startswith(label)), None)
+        if name is None:  # the qualitative claims
+            assert int(row[1]) == len(rep.claims) and row[2] == f"{sum(c.holds for c in rep.claims)} hold", row
+            continue
+        seen.add(name)
+        mine = [r for r in rep.rows if r.target.group == name]
+        counted = lambda cell: 0 if cell in ("—", "") else int(cell.split()[0])  # noqa: E731
+        assert int(row[1]) == len(mine), row
+        assert counted(row[2]) == sum(r.verdict == VERDICTS[0] for r in mine), row
+        assert counted(row[3]) == sum(r.verdict == VERDICTS[1] for r in mine), row
+    assert seen == set(groups.values())
