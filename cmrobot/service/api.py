@@ -23,7 +23,6 @@ from cmrobot.rigid.build import CONFIGURATIONS
 from cmrobot.service import documents, scene
 from cmrobot.service.errors import error_response
 from cmrobot.service.jsonout import encode_json
-from cmrobot.service.maps import dynamics_map_function
 from cmrobot.service.models import (
     FrameRequest,
     InertiaRequest,
@@ -191,12 +190,9 @@ def api_router() -> APIRouter:
         rt = _runtime(request)
         return JSONDocument(await rt.compute(_mode_scene, rt, body))
 
-    @router.post("/maps", status_code=202, summary="Start an inertia (or dynamics) map over the workspace as a job; returns its id")
+    @router.post("/maps", status_code=202, summary="Start an inertia or dynamics map over the workspace as a job; returns its id")
     async def maps(body: MapRequest, request: Request):
         rt = _runtime(request)
-        if body.kind == "dynamics" and dynamics_map_function() is None:
-            return error_response(501, "NotImplemented", "dynamics maps are not available in this installation "
-                                  "(cmrobot.dynamics.maps.dynamics_map is missing); kind 'inertia' is")
         await rt.compute(_check_map, rt, body)
         request_doc = body.model_dump()
         job_id = await rt.compute(rt.jobs.submit, body.kind, request_doc)

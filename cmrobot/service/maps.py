@@ -1,4 +1,4 @@
-"""Map jobs: inertia maps (and dynamics maps, where available) over the workspace.
+"""Map jobs: inertia and dynamics maps over the workspace.
 
 An inertia map is split into blocks of grid rows (:data:`BLOCK_NODES` nodes each) run by
 :meth:`cmrobot.executors.Executor.map` with the module-level :func:`inertia_rows` and blocks
@@ -13,10 +13,10 @@ is closed to the robot's closure tolerance either way).
 from __future__ import annotations
 
 import functools
-import importlib
 
 import numpy as np
 
+from cmrobot.dynamics.maps import dynamics_map
 from cmrobot.executors import Executor
 from cmrobot.inertia.maps import InertiaMap, inertia_map
 from cmrobot.rigid.workspace import WorkspaceGrid
@@ -24,7 +24,7 @@ from cmrobot.service.jobs import JobCancelled
 from cmrobot.service.jsonout import plain
 from cmrobot.service.robots import load_robot
 
-__all__ = ["BLOCK_NODES", "dynamics_map_function", "inertia_rows", "run_map"]
+__all__ = ["BLOCK_NODES", "inertia_rows", "run_map"]
 
 #: Grid nodes per block of an inertia-map job.
 BLOCK_NODES = 4096
@@ -50,15 +50,6 @@ def inertia_rows(block: dict) -> dict:
                          grid.host_theta_rad[first:stop], grid.inside[first:stop])
     result = inertia_map(robot, rows, about_point_m=block["about_point_m"], include_fixed=block["include_fixed"])
     return {"rows": (first, stop), "Jx_kgm2": result.Jx_kgm2, "Jz_kgm2": result.Jz_kgm2, "max_residual_m": result.max_residual_m}
-
-
-def dynamics_map_function():
-    """``cmrobot.dynamics.maps.dynamics_map``, or None when this installation has no dynamics maps."""
-    try:
-        module = importlib.import_module("cmrobot.dynamics.maps")
-    except ImportError:
-        return None
-    return getattr(module, "dynamics_map", None)
 
 
 def _grid_document(grid: WorkspaceGrid, request: dict) -> dict:
@@ -101,7 +92,6 @@ def _inertia_job(request: dict, executor: Executor, progress, cancelled) -> dict
 
 
 def _dynamics_job(request: dict, executor: Executor, progress, cancelled) -> dict:
-    dynamics_map = dynamics_map_function()
     robot = _robot(request["config"], tuple(sorted(request["params"].items())))
     grid = _grid(robot, request)
     result = dynamics_map(robot, grid, executor=executor, progress=False)

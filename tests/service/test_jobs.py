@@ -9,10 +9,12 @@ import time
 import numpy as np
 import pytest
 
+import cmrobot
+from cmrobot.dynamics.maps import dynamics_map
 from cmrobot.errors import InputError
 from cmrobot.inertia import inertia_map
 from cmrobot.service.jobs import JobCancelled, JobRunner, JobStore
-from cmrobot.service.maps import dynamics_map_function, run_map
+from cmrobot.service.maps import run_map
 
 #: A job's blocks start from the solver's fixed start, so their continuation path differs
 #: from one sweep over the whole grid. The shipped loops are ideal parallelograms (passive
@@ -113,14 +115,15 @@ def test_fixed_angles_outside_the_workspace_are_refused_at_submission(client):
     assert "theta4_rad = 2.0 rad is outside" in response.json()["error"]["message"]
 
 
-def test_dynamics_maps_run_where_available_else_501(client):
+def test_a_dynamics_map_job_is_the_in_process_map(client):
     response = client.post("/v1/maps", json={"config": "D", "kind": "dynamics", "points_per_axis": 3})
-    if dynamics_map_function() is None:
-        assert response.status_code == 501
-        assert "cmrobot.dynamics.maps.dynamics_map" in response.json()["error"]["message"]
-    else:
-        assert response.status_code == 202
-        assert wait_done(client, response.json()["id"])["state"] == "done"
+    assert response.status_code == 202
+    doc = wait_done(client, response.json()["id"])
+    assert doc["state"] == "done", doc
+    expected = dynamics_map(cmrobot.load("D"), 3, progress=False)
+    for name in ("lateral_hz", "in_plane_hz", "compliance_z_mm_per_n", "max_y_mm", "max_z_mm", "period_s", "attenuation_s"):
+        shown = np.array(doc["result"][name], dtype=float)  # null (outside the workspace) -> nan
+        np.testing.assert_array_equal(shown, getattr(expected, name), err_msg=name)  # the same code: the same bits
 
 
 def _dead_pid() -> int:
