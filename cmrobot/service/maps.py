@@ -12,11 +12,13 @@ is closed to the robot's closure tolerance either way).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import numpy as np
 
-from cmrobot.dynamics.maps import dynamics_map
+from cmrobot.dynamics.maps import QUANTITIES as DYNAMICS_QUANTITIES
+from cmrobot.dynamics.maps import TRUNCATION, dynamics_map
 from cmrobot.executors import Executor
 from cmrobot.inertia.maps import InertiaMap, inertia_map
 from cmrobot.rigid.workspace import WorkspaceGrid
@@ -28,6 +30,8 @@ __all__ = ["BLOCK_NODES", "inertia_rows", "run_map"]
 
 #: Grid nodes per block of an inertia-map job.
 BLOCK_NODES = 4096
+#: Grid nodes of a dynamics job between two progress reports (whole rows; ~2 s of work).
+DYNAMICS_CHUNK_NODES = 164
 
 
 @functools.lru_cache(maxsize=4)
@@ -91,10 +95,28 @@ def _inertia_job(request: dict, executor: Executor, progress, cancelled) -> dict
     }
 
 
+def _rows(grid: WorkspaceGrid, first: int, stop: int) -> WorkspaceGrid:
+    return WorkspaceGrid(grid.kind, grid.axis2_rad[first:stop], grid.axis3_rad, grid.theta_rad[first:stop],
+                         grid.host_theta_rad[first:stop], grid.inside[first:stop])
+
+
 def _dynamics_job(request: dict, executor: Executor, progress, cancelled) -> dict:
+    """A dynamics map computed DYNAMICS_CHUNK_NODES at a time (progress between chunks, and
+    a cancellation honoured there). Every pose is closed from the same reference pose
+    whatever the rows around it, so the chunks give the whole-grid map's numbers."""
     robot = _robot(request["config"], tuple(sorted(request["params"].items())))
     grid = _grid(robot, request)
-    result = dynamics_map(robot, grid, executor=executor, progress=False)
+    n2, n3 = grid.shape
+    step = max(1, DYNAMICS_CHUNK_NODES // n3)
+    parts = []
+    for first in range(0, n2, step):
+        if cancelled():
+            raise JobCancelled
+        parts.append(dynamics_map(robot, _rows(grid, first, min(n2, first + step)), executor=executor, progress=False))
+        progress(min(n2, first + step) / n2)
+    arrays = {name: np.concatenate([getattr(part, name) for part in parts]) for name in (*DYNAMICS_QUANTITIES, *TRUNCATION, "mechanism")}
+    result = dataclasses.replace(parts[0], grid=grid, **arrays, mechanism_notes=tuple(n for part in parts for n in part.mechanism_notes),
+                                 max_residual_m=max(part.max_residual_m for part in parts))
     fields = {k: v for k, v in plain(result).items() if k != "grid"}
     return {"config": robot.config, "kind": "dynamics", "params": request["params"], "grid": _grid_document(grid, request), **fields}
 

@@ -80,6 +80,32 @@ def test_map_runs_in_blocks_with_progress_and_stops_when_cancelled():
         run_map(request, lambda f: None, cancel_after_first)
 
 
+def test_a_dynamics_map_runs_in_chunks_with_progress_stops_when_cancelled_and_equals_the_whole_map(monkeypatch):
+    """Rows in chunks (3 of a 5 x 5 grid: 2 + 2 + 1 rows) give the whole-grid map's numbers
+    bit for bit: every pose is closed from the same reference pose whatever the rows."""
+    from cmrobot.service import maps as service_maps
+
+    monkeypatch.setattr(service_maps, "DYNAMICS_CHUNK_NODES", 10)  # 10 // 5 = 2 rows per chunk
+    request = {"config": "C", "params": {}, "kind": "dynamics", "points_per_axis": 5, "grid_kind": "host",
+               "theta1_rad": 0.0, "theta4_rad": 0.0}
+    seen = []
+    result = run_map(request, seen.append, lambda: False)
+    assert seen == pytest.approx([2 / 5, 4 / 5, 1.0])
+    whole = dynamics_map(cmrobot.load("C"), 5, progress=False)
+    for name in ("in_plane_hz", "max_z_mm", "attenuation_s", "truncation_z_mm", "modes_used", "mechanism"):
+        np.testing.assert_array_equal(np.array(result[name], dtype=float), getattr(whole, name).astype(float), err_msg=name)
+    assert result["max_residual_m"] == whole.max_residual_m
+    calls = []
+
+    def cancel_after_first() -> bool:
+        calls.append(1)
+        return len(calls) > 1
+
+    with pytest.raises(JobCancelled):
+        run_map(request, lambda f: None, cancel_after_first)
+    assert len(calls) == 2  # stopped before the second chunk
+
+
 def test_a_full_queue_answers_429_and_a_queued_job_can_be_cancelled():
     from fastapi.testclient import TestClient
 
