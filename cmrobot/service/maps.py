@@ -45,14 +45,18 @@ def _grid(robot, request: dict) -> WorkspaceGrid:
                                 theta1_rad=request["theta1_rad"], theta4_rad=request["theta4_rad"])
 
 
+def _rows(grid: WorkspaceGrid, first: int, stop: int) -> WorkspaceGrid:
+    """Grid rows first..stop-1 of ``grid`` as a grid of their own."""
+    return WorkspaceGrid(grid.kind, grid.axis2_rad[first:stop], grid.axis3_rad, grid.theta_rad[first:stop],
+                         grid.host_theta_rad[first:stop], grid.inside[first:stop])
+
+
 def inertia_rows(block: dict) -> dict:
     """Jx, Jz [kg m^2] of grid rows ``block["rows"] = (first, stop)`` of the map ``block`` describes."""
     robot = _robot(block["config"], tuple(sorted(block["params"].items())))
     grid = _grid(robot, block)
     first, stop = block["rows"]
-    rows = WorkspaceGrid(grid.kind, grid.axis2_rad[first:stop], grid.axis3_rad, grid.theta_rad[first:stop],
-                         grid.host_theta_rad[first:stop], grid.inside[first:stop])
-    result = inertia_map(robot, rows, about_point_m=block["about_point_m"], include_fixed=block["include_fixed"])
+    result = inertia_map(robot, _rows(grid, first, stop), about_point_m=block["about_point_m"], include_fixed=block["include_fixed"])
     return {"rows": (first, stop), "Jx_kgm2": result.Jx_kgm2, "Jz_kgm2": result.Jz_kgm2, "max_residual_m": result.max_residual_m}
 
 
@@ -75,15 +79,16 @@ def _inertia_job(request: dict, executor: Executor, progress, cancelled) -> dict
     per_call = executor.workers or 1
     jx, jz, worst = np.full(grid.shape, np.nan), np.full(grid.shape, np.nan), 0.0
     done = 0
-    for start in range(0, len(blocks), per_call):
-        if cancelled():
-            raise JobCancelled
-        for part in executor.map(inertia_rows, blocks[start : start + per_call], desc="inertia map", progress=False):
-            first, stop = part["rows"]
-            jx[first:stop], jz[first:stop] = part["Jx_kgm2"], part["Jz_kgm2"]
-            worst = max(worst, part["max_residual_m"])
-            done += 1
-        progress(done / len(blocks))
+    with executor.session() as session:  # the workers stay up between the progress reports
+        for start in range(0, len(blocks), per_call):
+            if cancelled():
+                raise JobCancelled
+            for part in session.map(inertia_rows, blocks[start : start + per_call], desc="inertia map", progress=False):
+                first, stop = part["rows"]
+                jx[first:stop], jz[first:stop] = part["Jx_kgm2"], part["Jz_kgm2"]
+                worst = max(worst, part["max_residual_m"])
+                done += 1
+            progress(done / len(blocks))
     result = InertiaMap(robot.config, dict(robot.params), grid, jx, jz, np.asarray(request["about_point_m"], float),
                         request["include_fixed"], worst)
     return {
@@ -95,11 +100,6 @@ def _inertia_job(request: dict, executor: Executor, progress, cancelled) -> dict
     }
 
 
-def _rows(grid: WorkspaceGrid, first: int, stop: int) -> WorkspaceGrid:
-    return WorkspaceGrid(grid.kind, grid.axis2_rad[first:stop], grid.axis3_rad, grid.theta_rad[first:stop],
-                         grid.host_theta_rad[first:stop], grid.inside[first:stop])
-
-
 def _dynamics_job(request: dict, executor: Executor, progress, cancelled) -> dict:
     """A dynamics map computed DYNAMICS_CHUNK_NODES at a time (progress between chunks, and
     a cancellation honoured there). Every pose is closed from the same reference pose
@@ -109,11 +109,12 @@ def _dynamics_job(request: dict, executor: Executor, progress, cancelled) -> dic
     n2, n3 = grid.shape
     step = max(1, DYNAMICS_CHUNK_NODES // n3)
     parts = []
-    for first in range(0, n2, step):
-        if cancelled():
-            raise JobCancelled
-        parts.append(dynamics_map(robot, _rows(grid, first, min(n2, first + step)), executor=executor, progress=False))
-        progress(min(n2, first + step) / n2)
+    with executor.session() as session:  # the workers stay up between the progress reports
+        for first in range(0, n2, step):
+            if cancelled():
+                raise JobCancelled
+            parts.append(dynamics_map(robot, _rows(grid, first, min(n2, first + step)), executor=session, progress=False))
+            progress(min(n2, first + step) / n2)
     arrays = {name: np.concatenate([getattr(part, name) for part in parts]) for name in (*DYNAMICS_QUANTITIES, *TRUNCATION, "mechanism")}
     result = dataclasses.replace(parts[0], grid=grid, **arrays, mechanism_notes=tuple(n for part in parts for n in part.mechanism_notes),
                                  max_residual_m=max(part.max_residual_m for part in parts))
