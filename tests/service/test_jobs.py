@@ -62,6 +62,17 @@ def test_inertia_map_job_gives_the_in_process_map(client, reference, config, gri
     assert result["max_residual_m"] <= 1e-10
 
 
+class _CancelledAfterFirst:
+    """A job's ``cancelled()`` that says no once, then yes; counts how often it was asked."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def __call__(self) -> bool:
+        self.calls += 1
+        return self.calls > 1
+
+
 def test_map_runs_in_blocks_with_progress_and_stops_when_cancelled():
     request = {"config": "A", "params": {}, "kind": "inertia", "points_per_axis": 101, "grid_kind": "host",
                "theta1_rad": 0.0, "theta4_rad": 0.0, "about_point_m": [0.0, 0.0, 0.0], "include_fixed": True}
@@ -70,14 +81,10 @@ def test_map_runs_in_blocks_with_progress_and_stops_when_cancelled():
     assert seen == pytest.approx([1 / 3, 2 / 3, 1.0])  # 101 rows in blocks of 4096 // 101 = 40 rows
     again = run_map(request, lambda f: None, lambda: False)
     assert again["Jx_kgm2"] == result["Jx_kgm2"]  # blocks start from the solver's fixed start: repeatable
-    calls = []
-
-    def cancel_after_first() -> bool:
-        calls.append(1)
-        return len(calls) > 1
-
+    asked = _CancelledAfterFirst()
     with pytest.raises(JobCancelled):
-        run_map(request, lambda f: None, cancel_after_first)
+        run_map(request, lambda f: None, asked)
+    assert asked.calls == 2  # stopped before the second block
 
 
 def test_a_dynamics_map_runs_in_chunks_with_progress_stops_when_cancelled_and_equals_the_whole_map(monkeypatch):
@@ -95,15 +102,10 @@ def test_a_dynamics_map_runs_in_chunks_with_progress_stops_when_cancelled_and_eq
     for name in ("in_plane_hz", "max_z_mm", "attenuation_s", "truncation_z_mm", "modes_used", "mechanism"):
         np.testing.assert_array_equal(np.array(result[name], dtype=float), getattr(whole, name).astype(float), err_msg=name)
     assert result["max_residual_m"] == whole.max_residual_m
-    calls = []
-
-    def cancel_after_first() -> bool:
-        calls.append(1)
-        return len(calls) > 1
-
+    asked = _CancelledAfterFirst()
     with pytest.raises(JobCancelled):
-        run_map(request, lambda f: None, cancel_after_first)
-    assert len(calls) == 2  # stopped before the second chunk
+        run_map(request, lambda f: None, asked)
+    assert asked.calls == 2  # stopped before the second chunk
 
 
 def test_a_full_queue_answers_429_and_a_queued_job_can_be_cancelled():
