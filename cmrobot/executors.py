@@ -107,6 +107,16 @@ class Executor:
         if not (isinstance(self.retries, int) and 0 <= self.retries <= 10):
             raise InputError(f"retries = {self.retries!r} must be an integer in [0, 10]")
 
+    @property
+    def parallelism(self) -> int:
+        """How many blocks this executor will run at once (before it is started: a remote
+        Dask cluster counts as 1 unless ``workers`` is given; an open :class:`Session` knows)."""
+        if self.kind == "serial":
+            return 1
+        if self.workers is not None:
+            return self.workers
+        return 1 if self.scheduler else _cpu_count()
+
     def map(self, function: Callable[[Any], Any], blocks: Sequence[Any], *, desc: str = "",
             progress: bool | None = None) -> list:
         """``[function(block) for block in blocks]``, run on this executor.

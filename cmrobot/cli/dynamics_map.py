@@ -27,7 +27,6 @@ from cmrobot.dynamics.maps import (
     dynamics_comparison_markdown,
     dynamics_map,
     estimate_dynamics_map,
-    parallelism,
 )
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation
 from cmrobot.errors import translate_fem_errors
@@ -108,7 +107,7 @@ def _cmd_dynamics_map(args) -> int:
     total = sum(estimate_dynamics_map(r, args.grid, n_modes=args.n_modes, locked=args.locked, theta1_rad=theta1, theta4_rad=theta4)[0]
                 for r in robots.values())
     check_cost(f"dynamics maps of {', '.join(configs)} on {args.grid} x {args.grid} nodes with {args.n_modes} modes", total,
-               0.0, args.max_hours * 3600.0, workers=parallelism(executor))
+               0.0, args.max_hours * 3600.0, workers=executor.parallelism)
     with OutputDir(args.out) as staging, executor.session() as session:  # one pool / cluster for every configuration
         out = staging.path
         maps = {}

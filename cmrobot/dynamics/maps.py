@@ -69,7 +69,6 @@ __all__ = [
     "dynamics_comparison_markdown",
     "dynamics_map",
     "estimate_dynamics_map",
-    "parallelism",
 ]
 
 #: Modes superposed first; more are added at a pose whose truncation bound exceeds the target.
@@ -390,20 +389,6 @@ def estimate_dynamics_map(robot: Robot, grid: WorkspaceGrid | int = 41, *, n_mod
     return seconds, 8.0 * (len(QUANTITIES) + len(TRUNCATION) + 1) * grid.inside.size
 
 
-def parallelism(executor: Executor | Session) -> int:
-    """How many blocks an executor runs at once (an open session knows; for an executor not
-    yet started, a remote Dask cluster counts as its ``workers`` if given, else 1)."""
-    import os
-
-    if isinstance(executor, Session):
-        return executor.parallelism
-    if executor.kind == "serial":
-        return 1
-    if executor.workers is not None:
-        return executor.workers
-    return 1 if executor.scheduler else (os.cpu_count() or 1)
-
-
 def check_cost(what: str, seconds: float, memory_bytes: float, max_estimated_s: float, *, workers: int = 1) -> None:
     """Refuse a sweep whose estimated wall time (``seconds`` of serial work over ``workers``)
     exceeds ``max_estimated_s`` (InputError with the estimate)."""
@@ -472,12 +457,12 @@ def dynamics_map(
     reference = _reference_host(robot, grid)
     _, worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
     seconds, memory = estimate_dynamics_map(robot, grid, n_modes=n_modes, locked=locked)
+    workers = executor.parallelism
     check_cost(f"a dynamics map of configuration {robot.config} on {grid.shape[0]} x {grid.shape[1]} nodes with {n_modes} modes",
-               seconds, memory, max_estimated_s, workers=parallelism(executor))
+               seconds, memory, max_estimated_s, workers=workers)
     n2, n3 = grid.shape
     if rows_per_block is None:  # about BLOCK_NODES nodes, and at least BLOCKS_PER_WORKER blocks per parallel worker
         rows_per_block = max(1, BLOCK_NODES // max(1, n3))
-        workers = parallelism(executor)
         if workers > 1:
             rows_per_block = max(1, min(rows_per_block, -(-n2 // (BLOCKS_PER_WORKER * workers))))
     if not isinstance(rows_per_block, (int, np.integer)) or rows_per_block < 1:

@@ -101,3 +101,13 @@ def test_bad_executor_settings(kwargs, match):
 def test_errors_come_back_from_workers_with_their_attributes(error):
     copy = pickle.loads(pickle.dumps(error))
     assert type(copy) is type(error) and str(copy) == str(error) and vars(copy) == vars(error)
+
+
+def test_an_executor_knows_how_many_blocks_it_will_run_at_once():
+    """What the cost estimates and the block sizes of a sweep divide by, before any start:
+    serial 1; a pool or LocalCluster its workers (default the CPUs this process may use);
+    a remote scheduler its given workers, else 1 (unknown until connected)."""
+    assert Executor().parallelism == 1
+    assert Executor("processes", workers=3).parallelism == 3
+    assert Executor("processes").parallelism == len(os.sched_getaffinity(0))
+    assert Executor("dask", scheduler="tcp://127.0.0.1:8786").parallelism == 1
