@@ -1,4 +1,6 @@
-"""Every Python block of the README runs as written (in a fresh interpreter, outside the repo)."""
+"""The README and the pages of docs/: every Python block runs as written (in a fresh
+interpreter, outside the repo), every command line shown parses, and the result tables are
+what the code computes."""
 
 from __future__ import annotations
 
@@ -9,48 +11,78 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
-BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(encoding="utf-8"), flags=re.S)
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+DOCS = ROOT / "docs"
+#: The README and every page of docs/, the places the documentation lives.
+PAGES = [README, *sorted(DOCS.glob("*.md"))]
 
 
-def test_the_readme_has_python_examples():
-    assert BLOCKS, "README.md has no ```python block"
+def _name(page: Path) -> str:
+    return page.relative_to(ROOT).as_posix()
 
 
-@pytest.mark.parametrize("index", range(len(BLOCKS)))
-def test_readme_python_block_runs(index, tmp_path):
-    out = subprocess.run([sys.executable, "-c", BLOCKS[index]], cwd=tmp_path, capture_output=True, text=True, timeout=600)
-    assert out.returncode == 0, f"README block {index + 1} failed:\n{BLOCKS[index]}\n{out.stderr[-3000:]}"
+BLOCKS = [(page, index, block) for page in PAGES
+          for index, block in enumerate(re.findall(r"```python\n(.*?)```", page.read_text(encoding="utf-8"), flags=re.S))]
+
+
+def test_the_docs_have_python_examples():
+    assert BLOCKS, "neither README.md nor docs/*.md has a ```python block"
+    assert any(page == DOCS / "guide.md" for page, _, _ in BLOCKS), "docs/guide.md shows no Python"
+
+
+@pytest.mark.parametrize(("page", "index", "block"), BLOCKS, ids=[f"{_name(p)}-{i + 1}" for p, i, _ in BLOCKS])
+def test_python_block_runs(page, index, block, tmp_path):
+    out = subprocess.run([sys.executable, "-c", block], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, f"{_name(page)} block {index + 1} failed:\n{block}\n{out.stderr[-3000:]}"
+
+
+def _command_lines(page: Path, after: str = "") -> list[str]:
+    """The ``cmrobot ...`` lines of the ```bash blocks of ``page`` (after the heading ``after``
+    when given), comments and a trailing ``&`` dropped."""
+    text = page.read_text(encoding="utf-8")
+    if after:
+        text = text.split(after, 1)[1]
+    lines = []
+    for block in re.findall(r"```bash\n(.*?)```", text, flags=re.S):
+        for line in block.splitlines():
+            command = line.split("#", 1)[0].strip().removesuffix("&").strip()
+            if command.startswith("cmrobot "):
+                lines.append(command)
+    return lines
 
 
 def _usage_lines() -> list[str]:
-    text = README.read_text(encoding="utf-8")
-    block = text.split("## Using it", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    """The command-line page's list of every command (its first bash block)."""
+    text = (DOCS / "cli.md").read_text(encoding="utf-8")
+    block = text.split("## Every command", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
     return [line.split("#", 1)[0].strip() for line in block.splitlines() if line.strip().startswith("cmrobot ")]
 
 
 def test_every_documented_command_line_parses():
-    """The options the README shows exist (argparse exits 2 on an unknown one)."""
+    """The options the README and docs/ show exist (argparse exits 2 on an unknown one)."""
     import shlex
 
     from cmrobot.cli import get_argument_parser
 
     lines = _usage_lines()
     assert len(lines) >= 8
-    for line in lines:
+    everywhere = [line for page in PAGES for line in _command_lines(page)]
+    assert set(lines) <= set(everywhere)
+    for line in everywhere:
         args = get_argument_parser().parse_args(shlex.split(line)[1:])
         assert callable(args.handler), line
 
 
-# -- the README's result tables are what the code computes ---------------------------------
+# -- the result tables are what the code computes --------------------------------------------
 # They had gone stale once (the first vibration table omitted the motors; the inertia table
 # survived a refit of the defaults). Each printed number must equal a fresh computation to
 # half a unit of its last printed digit (the rounding), plus round-off.
 
 
-def _table_after(heading: str) -> list[list[str]]:
-    """The cells of the first Markdown table after ``heading`` (header and rule dropped)."""
-    text = README.read_text(encoding="utf-8").split(heading, 1)[1]
+def _table_after(page: Path, heading: str) -> list[list[str]]:
+    """The cells of the first Markdown table after ``heading`` in ``page`` (header and rule dropped)."""
+    text = page.read_text(encoding="utf-8").split(heading, 1)[1]
     block = text[text.index("\n|") + 1:]
     rows = []
     for line in block.splitlines():
@@ -72,14 +104,14 @@ def test_the_inertia_table_is_the_maps():
     import cmrobot
     from cmrobot.inertia import inertia_map
 
-    rows = _table_after("### Moment of inertia (the paper's Section V)")
+    rows = _table_after(DOCS / "results.md", "## Moment of inertia (the paper's Section V)")
     assert [row[0] for row in rows] == list("ABCD")
     for row in rows:
         imap = inertia_map(cmrobot.load(row[0]), 101)
         jx, jz = imap.stats("Jx"), imap.stats("Jz")
         for cell, value in zip(row[1:], (jx.mean, jx.max, jx.min, jz.mean, jz.max, jz.min)):
             shown, half = _printed(cell)
-            assert abs(shown - value) <= half, f"{row[0]}: README {cell} vs {value:.4f} kg m^2"
+            assert abs(shown - value) <= half, f"{row[0]}: docs/results.md {cell} vs {value:.4f} kg m^2"
 
 
 def test_the_vibration_table_is_the_simulation():
@@ -88,7 +120,7 @@ def test_the_vibration_table_is_the_simulation():
     import cmrobot
     from cmrobot.dynamics import natural_frequencies, simulate_vibration
 
-    rows = _table_after("### Residual vibration (the paper's Section VI)")
+    rows = _table_after(DOCS / "results.md", "## Residual vibration (the paper's Section VI)")
     assert [row[0] for row in rows] == list("ABCD")
     for row in rows:
         robot = cmrobot.load(row[0])
@@ -100,7 +132,7 @@ def test_the_vibration_table_is_the_simulation():
                   modes.first_in_plane_hz(), modes.first_lateral_hz())
         for cell, value in zip(row[1:], values):
             shown, half = _printed(cell)
-            assert abs(shown - value) <= half, f"{row[0]}: README {cell} vs {value:.5f}"
+            assert abs(shown - value) <= half, f"{row[0]}: docs/results.md {cell} vs {value:.5f}"
 
 
 def test_the_reproduction_summary_is_the_report():
@@ -109,7 +141,7 @@ def test_the_reproduction_summary_is_the_report():
     from cmrobot.report import reproduce
     from cmrobot.report.reproduction import VERDICTS
 
-    rows = _table_after("### Reproducing the paper")
+    rows = _table_after(README, "### What the first command produces")
     rep = reproduce(grid=101, progress=False)
     groups = {"inertia ranges": "inertia_range", "D against A": "inertia_change", "residual vibration": "residual_vibration",
               "first frequency": "frequency_ratio", "section factors": "section_factor"}
@@ -126,3 +158,4 @@ def test_the_reproduction_summary_is_the_report():
         assert counted(row[2]) == sum(r.verdict == VERDICTS[0] for r in mine), row
         assert counted(row[3]) == sum(r.verdict == VERDICTS[1] for r in mine), row
     assert seen == set(groups.values())
+
