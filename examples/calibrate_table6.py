@@ -8,7 +8,7 @@ calibrate to the **experiment** column: it is the only measurement; the other tw
 models (the "theory" column is the paper's own calibrated model, which misses the
 experiment by 18 % in Y and 28 % in Z). The paper states no uncertainty; we take
 +-0.05 mm on both (sub-pixel tracking of a marker over a field of ~0.5 m), and the pose
-of the README's comparison (host angles 0, 10, 40, 0 deg; the paper's is not given).
+of the comparison in docs/results.md (host angles 0, 10, 40, 0 deg; the paper's is not given).
 
 Steps (run ``python examples/calibrate_table6.py``; tests import :func:`run`):
 

@@ -16,11 +16,11 @@
 
 sources:
   paper:
-    text: shared/paper/000_59148c3add976495.txt
     description: >-
       The CM palletizing robot, configurations A-D: moment of inertia (Section V) and
       residual vibration (Sections IV, VI). Figures and Tables 1-6 were lost in the text
-      extraction; their numbers survive in the text.
+      extraction; their numbers survive in the text. The text (no title or authors in it)
+      is not distributed with cmrobot: every number used is quoted in this file.
   companion:
     doi: 10.1177/1729881420954043
     description: >-
