@@ -1,6 +1,6 @@
 """The README and the pages of docs/: every Python block runs as written (in a fresh
-interpreter, outside the repo), every command line shown parses, and the result tables are
-what the code computes."""
+interpreter, outside the repo), every command line shown parses, the result tables are
+what the code computes, and every link points at something in the repository."""
 
 from __future__ import annotations
 
@@ -159,3 +159,61 @@ def test_the_reproduction_summary_is_the_report():
         assert counted(row[3]) == sum(r.verdict == VERDICTS[1] for r in mine), row
     assert seen == set(groups.values())
 
+
+# -- the front page and the links ------------------------------------------------------------
+
+#: The front page's limit: ~150 lines, with 10 lines of slack for a merged edit.
+FRONT_PAGE_LINES = 160
+#: The docs pages the front page sends a reader to (issue 13: guide, CLI, service,
+#: verification, speed, layout; and the results behind the Quick start's table).
+LINKED_PAGES = ("guide", "cli", "service", "results", "verification", "speed", "layout", "mechanism")
+
+
+def test_the_front_page_is_short_and_links_every_page():
+    text = README.read_text(encoding="utf-8")
+    lines = text.count("\n")
+    assert lines <= FRONT_PAGE_LINES, f"README.md has {lines} lines; keep the front page to {FRONT_PAGE_LINES} (move detail to docs/)"
+    for heading in ("## The study", "## The workflow", "## Quick start", "### What the first command produces"):
+        assert f"\n{heading}\n" in text, f"README.md has no '{heading}' section"
+    for name in LINKED_PAGES:
+        assert f"](docs/{name}.md)" in text, f"README.md does not link docs/{name}.md"
+    # the workflow: one command per step, in the order model -> pose -> inertia map -> beam model
+    # -> vibration -> report -> service
+    steps = [line.split()[1] for line in _command_lines(README, "## The workflow")[:7]]
+    assert steps == ["urdf", "pose", "inertia-map", "modes", "vibration", "reproduce", "serve"], steps
+
+
+def _slug(heading: str) -> str:
+    """GitHub's anchor for a Markdown heading: lower case, punctuation dropped, spaces to hyphens."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def _anchors(page: Path) -> set[str]:
+    text = re.sub(r"```.*?```", "", page.read_text(encoding="utf-8"), flags=re.S)
+    return {_slug(m.group(1)) for m in re.finditer(r"^#{1,6} (.+)$", text, flags=re.M)}
+
+
+def _links(page: Path) -> list[str]:
+    """The targets of the page's Markdown links and images and of its HTML ``src``/``href``,
+    code blocks left out."""
+    text = re.sub(r"```.*?```", "", page.read_text(encoding="utf-8"), flags=re.S)
+    return re.findall(r"\]\(([^)\s]+)\)", text) + re.findall(r"(?:src|href)=[\"']([^\"']+)[\"']", text)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=_name)
+def test_every_link_points_into_the_repository(page):
+    """A relative link or image resolves to a file of the repository (and its #anchor to a
+    heading of that page); nothing points at the project's private `shared/` folder."""
+    text = page.read_text(encoding="utf-8")
+    assert "shared/" not in text, f"{_name(page)} mentions shared/, which is not in the repository"
+    links = _links(page)
+    assert links or page.parent == DOCS, f"{_name(page)} links nothing"
+    for link in links:
+        if re.match(r"[a-z][a-z0-9+.-]*:", link):  # https:, mailto:, data:
+            continue
+        path, _, anchor = link.partition("#")
+        target = (page.parent / path).resolve() if path else page
+        assert target.is_relative_to(ROOT), f"{_name(page)}: {link} leaves the repository"
+        assert target.exists(), f"{_name(page)}: {link} -> {target.relative_to(ROOT)} does not exist"
+        if anchor and target.suffix == ".md":
+            assert anchor in _anchors(target), f"{_name(page)}: {link}: no heading '#{anchor}' in {_name(target)}"
