@@ -104,16 +104,10 @@ def solve_pose(args):
 
 
 def pose_report(robot, pose) -> dict:
-    """The JSON document of ``cmrobot pose``."""
-    return {
-        "config": robot.config,
-        "theta_deg": np.degrees(pose.theta_rad).tolist(),
-        "host_theta_deg": np.degrees(pose.host_theta_rad).tolist(),
-        "q": robot.joint_values(pose),
-        "points": {k: v.tolist() for k, v in robot.frame_positions(pose).items()},
-        "motors": {k: v.tolist() for k, v in robot.motor_positions(pose).items()},
-        "closure_residual_m": pose.residual_m,
-    }
+    """The JSON document of ``cmrobot pose`` (:func:`cmrobot.documents.pose_document` in degrees)."""
+    from cmrobot.documents import pose_document
+
+    return pose_document(robot, pose, angles="deg")
 
 
 def add_executor_arguments(parser: argparse.ArgumentParser) -> None:

@@ -22,6 +22,7 @@ from cmrobot.cli.common import (
     parse_config_list,
     solve_pose,
 )
+from cmrobot.documents import frame_document, modes_document
 from cmrobot.dynamics.vibration import (
     beam_model_at,
     natural_frequencies,
@@ -36,8 +37,7 @@ __all__ = ["add_commands"]
 def _cmd_modes(args) -> int:
     robot, pose = solve_pose(args)
     modes = natural_frequencies(robot, pose, args.n, locked=args.locked)
-    doc = {**modes.to_dict(), "theta_deg": np.degrees(pose.theta_rad).tolist(), "host_theta_deg": np.degrees(pose.host_theta_rad).tolist(),
-           "joints": "locked" if args.locked else f"reducer stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad"}
+    doc = modes_document(robot, pose, modes, locked=args.locked, angles="deg", service_lateral=False)
     if args.static:
         from cmrobot.viz import export_beam_mode_html
 
@@ -122,19 +122,7 @@ def _cmd_vibration(args) -> int:
 def _cmd_frame(args) -> int:
     robot, pose = solve_pose(args)
     beam = beam_model_at(robot, pose, locked=args.locked)
-    doc = {
-        "cmrobot": {
-            "config": robot.config,
-            "theta_deg": np.degrees(pose.theta_rad).tolist(),
-            "host_theta_deg": np.degrees(pose.host_theta_rad).tolist(),
-            "excitation": {"node": beam.end_node, "point": "A13", "dof": "uz", "force_n": -50.0},
-            "point_nodes": beam.point_nodes,
-            "member_elements": beam.member_elements,
-            "note": "nodes in m (world frame); each element carries E, G, rho, A, Iy, Iz, J, Ip, k and its local axes "
-                    "(ref_vector_z = section reference vector); hinges release the rotation about their axis",
-        },
-        **fem.frame_to_dict(beam.frame),
-    }
+    doc = frame_document(robot, pose, beam, angles="deg")
     write_json(args.output, doc)
     print(f"wrote {args.output}: {len(beam.frame.nodes)} nodes, {beam.n_elements} elements, {len(beam.frame.hinges)} hinges", file=sys.stderr)
     return 0

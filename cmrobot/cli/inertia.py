@@ -19,6 +19,7 @@ from cmrobot.cli.common import (
     parse_config_list,
     solve_pose,
 )
+from cmrobot.documents import inertia_document
 from cmrobot.errors import InputError
 from cmrobot.inertia.composite import composite_inertia, parse_point
 from cmrobot.inertia.fit import DEAD_ZONE, DERIVED_SIDES, STOP_AT
@@ -59,8 +60,7 @@ def write_map_csv(path, imap) -> None:
 def _cmd_inertia(args) -> int:
     robot, pose = solve_pose(args)
     result = composite_inertia(robot, pose, about_point_m=_point(args.about_point), include_fixed=not args.exclude_fixed)
-    doc = result.to_dict()
-    doc["closure_residual_m"] = pose.residual_m
+    doc = inertia_document(result, pose, angles="deg")
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0

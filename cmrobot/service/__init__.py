@@ -2,10 +2,10 @@
 an interactive page with a live Meshcat viewer (``cmrobot serve``).
 
 Needs the ``service`` extra (``pip install 'cmrobot[service]'``). Modules: settings (limits),
-models (request bodies), robots (cache, one robot copy per request), documents (the JSON
-answers), scene (Meshcat commands for the page), jobs and maps (map jobs), errors (JSON
-errors, body size limit), runtime (per-process state), api (the ``/v1`` routes), app
-(:func:`create_app`).
+models (request bodies), robots (cache, one robot copy per request), scene (Meshcat
+commands for the page), jobs and maps (map jobs), errors (JSON errors, body size limit),
+runtime (per-process state), api (the ``/v1`` routes), app (:func:`create_app`). The JSON
+answers are the documents of :mod:`cmrobot.documents`, the CLI's ``--json`` in radians.
 """
 
 from cmrobot.service.app import create_app

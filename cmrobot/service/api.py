@@ -16,11 +16,12 @@ import math
 from fastapi import APIRouter, Request
 from starlette.responses import Response
 
+from cmrobot import documents
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
 from cmrobot.errors import WorkspaceError, translate_fem_errors
 from cmrobot.inertia.composite import composite_inertia
 from cmrobot.rigid.build import CONFIGURATIONS
-from cmrobot.service import documents, scene
+from cmrobot.service import scene
 from cmrobot.service.errors import error_response
 from cmrobot.service.jsonout import encode_json
 from cmrobot.service.models import (

@@ -13,6 +13,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
 
+from cmrobot.documents import parameter_bounds
 from cmrobot.rigid.params import PARAMETERS
 
 __all__ = [
@@ -45,14 +46,6 @@ MAX_DYNAMICS_GRID = 41
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Config = Literal["A", "B", "C", "D"]
-
-
-def parameter_bounds(name: str) -> tuple[float, float, bool]:
-    """(lower, upper, lower_inclusive) of parameter ``name``: the registry's plausible range
-    (:attr:`cmrobot.rigid.params.ParameterSpec.bounds`); a positive parameter excludes 0."""
-    spec = PARAMETERS[name]
-    lower, upper = spec.bounds
-    return lower, upper, spec.kind != "positive"
 
 
 class _Body(BaseModel):

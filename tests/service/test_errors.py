@@ -133,7 +133,7 @@ def test_time_limit_answers_503_and_the_server_keeps_serving():
 
 
 def test_an_unexpected_failure_is_a_generic_500_without_traceback(client, monkeypatch):
-    from cmrobot.service import documents
+    from cmrobot import documents
 
     def broken(*args, **kwargs):
         raise RuntimeError("secret internals")

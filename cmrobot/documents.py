@@ -1,46 +1,75 @@
-"""The JSON documents the API answers with: the fields of the CLI's ``--json`` output, with
-angles in radians (``theta_rad``, ``host_theta_rad``) instead of degrees; SI units."""
+"""The JSON documents of a pose, its inertia, modes, vibration and beam model, of the
+configurations, slider limits and parameters: built here once, printed by the CLI's
+``--json`` (angles in degrees: ``theta_deg``, ``host_theta_deg``) and answered by the
+service (angles in radians: ``theta_rad``, ``host_theta_rad``); SI units otherwise.
+
+The one option between the two is ``angles="deg"`` or ``"rad"``: the unit of the pose's
+angles and the suffix of their names.
+"""
 
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 
 from cmrobot import fem
+from cmrobot.errors import InputError
 from cmrobot.rigid.params import PARAMETERS, default_params, resolve_params
-from cmrobot.service.models import parameter_bounds
 
 __all__ = [
+    "ANGLE_UNITS",
     "configuration_document",
     "first_lateral_hz",
     "frame_document",
     "inertia_document",
     "limits_document",
     "modes_document",
+    "parameter_bounds",
     "parameters_document",
     "pose_angles",
     "pose_document",
     "vibration_document",
 ]
 
-
-def pose_angles(pose) -> dict:
-    """``theta_rad`` and ``host_theta_rad`` of a pose [rad]."""
-    return {"theta_rad": pose.theta_rad.tolist(), "host_theta_rad": pose.host_theta_rad.tolist()}
-
-
-def _radians_for_degrees(doc: dict, pose) -> dict:
-    """``doc`` with its ``theta_deg`` / ``host_theta_deg`` replaced by the pose's angles [rad]."""
-    doc = {k: v for k, v in doc.items() if k not in ("theta_deg", "host_theta_deg")}
-    return {**doc, **pose_angles(pose)}
+#: Units a document may give the pose's angles in: the service's radians, the CLI's degrees.
+ANGLE_UNITS = ("rad", "deg")
+AngleUnit = Literal["rad", "deg"]
 
 
-def pose_document(robot, pose) -> dict:
+def parameter_bounds(name: str) -> tuple[float, float, bool]:
+    """(lower, upper, lower_inclusive) of parameter ``name``: the registry's plausible range
+    (:attr:`cmrobot.rigid.params.ParameterSpec.bounds`); a positive parameter excludes 0."""
+    spec = PARAMETERS[name]
+    lower, upper = spec.bounds
+    return lower, upper, spec.kind != "positive"
+
+
+def pose_angles(pose, *, angles: AngleUnit = "rad") -> dict:
+    """``theta_<angles>`` and ``host_theta_<angles>`` of a pose, in rad or deg."""
+    if angles not in ANGLE_UNITS:
+        raise InputError(f"angles = {angles!r} must be one of {', '.join(ANGLE_UNITS)}")
+    theta, host = pose.theta_rad, pose.host_theta_rad
+    if angles == "deg":
+        theta, host = np.degrees(theta), np.degrees(host)
+    return {f"theta_{angles}": theta.tolist(), f"host_theta_{angles}": host.tolist()}
+
+
+def _with_angles(doc: dict, pose, angles: AngleUnit) -> dict:
+    """``doc`` (a result's ``to_dict()``, angles in deg) with its ``theta_deg`` /
+    ``host_theta_deg`` given in ``angles`` (at the place they had; added at the end if absent)."""
+    replaced = pose_angles(pose, angles=angles)
+    names = dict(zip(("theta_deg", "host_theta_deg"), replaced))
+    out = {names.get(k, k): (replaced[names[k]] if k in names else v) for k, v in doc.items()}
+    return {**out, **replaced}
+
+
+def pose_document(robot, pose, *, angles: AngleUnit = "rad") -> dict:
     """``cmrobot pose --json``: config, angles, q [rad], named points and motors [m], closure residual [m]."""
     return {
         "config": robot.config,
-        **pose_angles(pose),
+        **pose_angles(pose, angles=angles),
         "q": robot.joint_values(pose),
         "points": {k: v.tolist() for k, v in robot.frame_positions(pose).items()},
         "motors": {k: v.tolist() for k, v in robot.motor_positions(pose).items()},
@@ -48,9 +77,9 @@ def pose_document(robot, pose) -> dict:
     }
 
 
-def inertia_document(result, pose) -> dict:
+def inertia_document(result, pose, *, angles: AngleUnit = "rad") -> dict:
     """``cmrobot inertia --json``: Jx, Jy, Jz, tensor [kg m^2], mass [kg], COM [m], closure residual [m]."""
-    return {**_radians_for_degrees(result.to_dict(), pose), "closure_residual_m": pose.residual_m}
+    return {**_with_angles(result.to_dict(), pose, angles), "closure_residual_m": pose.residual_m}
 
 
 def first_lateral_hz(modes) -> float:
@@ -66,17 +95,21 @@ def _joints(robot, locked: bool) -> str:
     return "locked" if locked else f"reducer stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad"
 
 
-def modes_document(robot, pose, modes, *, locked: bool) -> dict:
-    """``cmrobot modes --json`` plus ``first_lateral_hz``: frequencies [Hz], A13's direction per mode."""
-    return {**modes.to_dict(), **pose_angles(pose), "joints": _joints(robot, locked), "first_lateral_hz": first_lateral_hz(modes)}
+def modes_document(robot, pose, modes, *, locked: bool, angles: AngleUnit = "rad", service_lateral: bool = True) -> dict:
+    """``cmrobot modes --json``: frequencies [Hz], A13's direction per mode, the first
+    in-plane and lateral frequencies [Hz]."""
+    doc = {**modes.to_dict(), **pose_angles(pose, angles=angles), "joints": _joints(robot, locked)}
+    if service_lateral:
+        doc["first_lateral_hz"] = first_lateral_hz(modes)
+    return doc
 
 
-def vibration_document(robot, pose, result, *, locked: bool, include_response: bool) -> dict:
+def vibration_document(robot, pose, result, *, locked: bool, include_response: bool, angles: AngleUnit = "rad") -> dict:
     """One configuration of ``cmrobot vibration``'s metrics.json: excitation, damping, the
     residual-vibration metrics of A13 along y and z, frequencies [Hz]; optionally the response."""
     doc = {
         "config": robot.config,
-        **pose_angles(pose),
+        **pose_angles(pose, angles=angles),
         "excitation": result.excitation.to_dict(),
         "damping": {"alpha_per_s": result.damping.alpha_per_s, "beta_s": result.damping.beta_s},
         "method": result.method,
@@ -90,12 +123,12 @@ def vibration_document(robot, pose, result, *, locked: bool, include_response: b
     return doc
 
 
-def frame_document(robot, pose, beam) -> dict:
+def frame_document(robot, pose, beam, *, angles: AngleUnit = "rad") -> dict:
     """``cmrobot frame``: the beam model in fem-frame JSON with the robot's context under ``cmrobot``."""
     return {
         "cmrobot": {
             "config": robot.config,
-            **pose_angles(pose),
+            **pose_angles(pose, angles=angles),
             "excitation": {"node": beam.end_node, "point": "A13", "dof": "uz", "force_n": -50.0},
             "point_nodes": beam.point_nodes,
             "member_elements": beam.member_elements,
