@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 
-from cmrobot import fem
 from cmrobot.cli.common import (
     add_damping_arguments,
     add_excitation_arguments,
@@ -37,7 +36,7 @@ __all__ = ["add_commands"]
 def _cmd_modes(args) -> int:
     robot, pose = solve_pose(args)
     modes = natural_frequencies(robot, pose, args.n, locked=args.locked)
-    doc = modes_document(robot, pose, modes, locked=args.locked, angles="deg", service_lateral=False)
+    doc = modes_document(robot, pose, modes, locked=args.locked, angles="deg")
     if args.static:
         from cmrobot.viz import export_beam_mode_html
 
