@@ -21,7 +21,6 @@ from cmrobot.rigid.params import PARAMETERS, default_params, resolve_params
 __all__ = [
     "ANGLE_UNITS",
     "configuration_document",
-    "first_lateral_hz",
     "frame_document",
     "inertia_document",
     "limits_document",
@@ -82,26 +81,16 @@ def inertia_document(result, pose, *, angles: AngleUnit = "rad") -> dict:
     return {**_with_angles(result.to_dict(), pose, angles), "closure_residual_m": pose.residual_m}
 
 
-def first_lateral_hz(modes) -> float:
-    """Lowest frequency whose end-point motion is mostly normal to the arm plane [Hz]
-    (the complement of :meth:`ModesResult.first_in_plane_hz`; NaN when there is none)."""
-    yaw = modes.beam.pose.theta_rad[0]
-    normal = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    lateral = np.abs(modes.end_direction @ normal) >= 0.5
-    return float(modes.frequencies_hz[np.argmax(lateral)]) if lateral.any() else float("nan")
-
-
 def _joints(robot, locked: bool) -> str:
     return "locked" if locked else f"reducer stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad"
 
 
-def modes_document(robot, pose, modes, *, locked: bool, angles: AngleUnit = "rad", service_lateral: bool = True) -> dict:
+def modes_document(robot, pose, modes, *, locked: bool, angles: AngleUnit = "rad") -> dict:
     """``cmrobot modes --json``: frequencies [Hz], A13's direction per mode, the first
-    in-plane and lateral frequencies [Hz]."""
-    doc = {**modes.to_dict(), **pose_angles(pose, angles=angles), "joints": _joints(robot, locked)}
-    if service_lateral:
-        doc["first_lateral_hz"] = first_lateral_hz(modes)
-    return doc
+    in-plane and lateral frequencies [Hz] (the rule of
+    :meth:`cmrobot.dynamics.vibration.ModesResult.first_lateral_hz`: told apart by the
+    direction A13 moves, among the modes that move it)."""
+    return {**modes.to_dict(), **pose_angles(pose, angles=angles), "joints": _joints(robot, locked)}
 
 
 def vibration_document(robot, pose, result, *, locked: bool, include_response: bool, angles: AngleUnit = "rad") -> dict:

@@ -108,8 +108,7 @@ def test_fields_are_the_cli_json_fields_in_radians(client, capsys):
         cli = cli_json(capsys, [command, *argv])
         api = post(client, path, body)
         renamed = {k.replace("_deg", "_rad") for k in cli}
-        extra = {"first_lateral_hz"} if command == "modes" else set()
-        assert set(api) == renamed | extra, command
+        assert set(api) == renamed, command
         for key in ("theta", "host_theta"):
             # the CLI prints degrees(theta_rad): one deg <-> rad round trip, a few ulp
             np.testing.assert_allclose(api[f"{key}_rad"], np.radians(cli[f"{key}_deg"]), rtol=1e-15, atol=1e-16)
@@ -124,6 +123,7 @@ def test_modes_equal_the_in_process_api(client, reference):
     modes = natural_frequencies(robot, robot.solve(body["theta_rad"], host=True), 6, locked=True)
     assert doc["frequencies_hz"] == modes.frequencies_hz.tolist()
     assert doc["first_in_plane_hz"] == modes.first_in_plane_hz()
+    assert doc["first_lateral_hz"] == modes.first_lateral_hz()  # one rule: the dynamics layer's
     assert doc["joints"] == "locked" and doc["n_elements"] == modes.n_elements
 
 
