@@ -12,8 +12,10 @@ last bit.
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
-from fastapi import APIRouter, Request
+from fastapi import APIRouter, Depends, Request
+from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
 from cmrobot import documents
@@ -23,6 +25,7 @@ from cmrobot.inertia.composite import composite_inertia
 from cmrobot.rigid.build import CONFIGURATIONS
 from cmrobot.service import scene
 from cmrobot.service.errors import error_response
+from cmrobot.service.jobs import JobStore
 from cmrobot.service.jsonout import encode_json
 from cmrobot.service.models import (
     FrameRequest,
@@ -35,39 +38,51 @@ from cmrobot.service.models import (
     SceneRequest,
     VibrationRequest,
 )
-from cmrobot.service.robots import solve_fresh
+from cmrobot.service.responses import (
+    ConfigurationDocument,
+    ErrorDocument,
+    FrameDocument,
+    InertiaDocument,
+    JobDocument,
+    JobSubmitted,
+    LimitsDocument,
+    ModeSceneDocument,
+    ModesDocument,
+    ParameterDocument,
+    PoseDocument,
+    SceneDocument,
+    VibrationDocument,
+)
+from cmrobot.service.robots import RobotCache, solve_fresh
+from cmrobot.service.runtime import Runtime
 
-__all__ = ["JSONDocument", "api_router"]
+__all__ = ["JSONDocument", "api_router", "error_responses", "job_store", "robot_provider", "runtime"]
 
 
-class JSONDocument(Response):
-    """A JSON response (numpy values made plain, NaN as null)."""
-
-    media_type = "application/json"
+class JSONDocument(JSONResponse):
+    """A JSON response (numpy values made plain, NaN as null). A document is sent as the
+    route built it (:mod:`cmrobot.documents`, numbers to the last bit); the route's
+    ``response_model`` (:mod:`cmrobot.service.responses`) describes it in the OpenAPI document."""
 
     def render(self, content) -> bytes:
         return encode_json(content)
 
 
-def _runtime(request: Request):
-    return request.app.state.runtime
-
-
 # -- the computations (run on a computing thread, each with its own robot copy) -------------
-def _pose(rt, body: PoseRequest) -> dict:
-    with rt.robots.robot(body.config, body.params) as robot:
+def _pose(robots: RobotCache, body: PoseRequest) -> dict:
+    with robots.robot(body.config, body.params) as robot:
         return documents.pose_document(robot, solve_fresh(robot, body.theta_rad, host=body.host))
 
 
-def _inertia(rt, body: InertiaRequest) -> dict:
-    with rt.robots.robot(body.config, body.params) as robot:
+def _inertia(robots: RobotCache, body: InertiaRequest) -> dict:
+    with robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         result = composite_inertia(robot, pose, about_point_m=body.about_point_m, include_fixed=body.include_fixed)
         return documents.inertia_document(result, pose)
 
 
-def _modes(rt, body: ModesRequest) -> dict:
-    with rt.robots.robot(body.config, body.params) as robot:
+def _modes(robots: RobotCache, body: ModesRequest) -> dict:
+    with robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         modes = natural_frequencies(robot, pose, body.n_modes, locked=body.locked)
         return documents.modes_document(robot, pose, modes, locked=body.locked)
@@ -79,7 +94,7 @@ def _excitation(body: VibrationRequest) -> Excitation:
     return Excitation(body.kind, body.force_n, body.duration_s, body.direction)
 
 
-def _vibration(rt, body: VibrationRequest) -> dict:
+def _vibration(robots: RobotCache, body: VibrationRequest) -> dict:
     from cmrobot import fem
 
     if body.alpha_per_s is None and body.beta_s is None:
@@ -87,7 +102,7 @@ def _vibration(rt, body: VibrationRequest) -> dict:
     else:
         damping = translate_fem_errors(fem.RayleighDamping)(body.alpha_per_s or 0.0, body.beta_s or 0.0)
     excitation = _excitation(body)
-    with rt.robots.robot(body.config, body.params) as robot:
+    with robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         result = simulate_vibration(robot, pose, excitation=excitation, damping=damping, dt_s=body.dt_s, t_end_s=body.t_end_s,
                                     locked=body.locked, method=body.method)
@@ -95,26 +110,26 @@ def _vibration(rt, body: VibrationRequest) -> dict:
     return {**doc, "dt_s": body.dt_s, "t_end_s": body.t_end_s}
 
 
-def _frame(rt, body: FrameRequest) -> dict:
-    with rt.robots.robot(body.config, body.params) as robot:
+def _frame(robots: RobotCache, body: FrameRequest) -> dict:
+    with robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         return documents.frame_document(robot, pose, beam_model_at(robot, pose, locked=body.locked))
 
 
-def _limits(rt, body: LimitsRequest) -> dict:
-    workspace = rt.robots.workspace(body.config, body.params)
+def _limits(robots: RobotCache, body: LimitsRequest) -> dict:
+    workspace = robots.workspace(body.config, body.params)
     workspace.check(body.theta_rad, host=body.host)
     return {"config": body.config, **documents.limits_document(workspace, body.theta_rad, host=body.host)}
 
 
-def _scene(rt, body: SceneRequest) -> dict:
-    with rt.robots.robot(body.config, body.params) as robot:
+def _scene(robots: RobotCache, body: SceneRequest) -> dict:
+    with robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         return {"config": robot.config, **documents.pose_angles(pose), "commands": scene.pose_commands(robot, pose, objects=body.objects)}
 
 
-def _mode_scene(rt, body: ModeSceneRequest) -> dict:
-    with rt.robots.robot(body.config, body.params) as robot:
+def _mode_scene(robots: RobotCache, body: ModeSceneRequest) -> dict:
+    with robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         modes = natural_frequencies(robot, pose, body.mode, locked=body.locked)
         commands = scene.mode_commands(modes, body.mode - 1, robot, scale_m=body.scale_m, frames=body.frames)
@@ -122,17 +137,17 @@ def _mode_scene(rt, body: ModeSceneRequest) -> dict:
                 "frequency_hz": float(modes.frequencies_hz[body.mode - 1]), "commands": commands}
 
 
-def _configurations(rt) -> list[dict]:
+def _configurations(robots: RobotCache) -> list[dict]:
     out = []
     for name in CONFIGURATIONS:
-        with rt.robots.robot(name, {}) as robot:
+        with robots.robot(name, {}) as robot:
             out.append(documents.configuration_document(robot))
     return out
 
 
-def _check_map(rt, body: MapRequest) -> None:
+def _check_map(robots: RobotCache, body: MapRequest) -> None:
     """Load the map's robot (bad parameters fail now, not in the job) and check the fixed angles."""
-    workspace = rt.robots.workspace(body.config, body.params)
+    workspace = robots.workspace(body.config, body.params)
     for index, name in ((0, "theta1_rad"), (3, "theta4_rad")):
         value, lower, upper = getattr(body, name), workspace.host_lower_rad[index], workspace.host_upper_rad[index]
         if not lower <= value <= upper:
@@ -140,86 +155,136 @@ def _check_map(rt, body: MapRequest) -> None:
                                  f"[{lower:.6g}, {upper:.6g}] rad ([{math.degrees(lower):.2f}, {math.degrees(upper):.2f}] deg)")
 
 
+# -- the shared objects of a request (FastAPI dependencies) ----------------------------------
+async def runtime(request: Request) -> Runtime:
+    """This worker process's :class:`~cmrobot.service.runtime.Runtime` (made by the app's lifespan)."""
+    return request.app.state.runtime
+
+
+async def job_store(rt: Annotated[Runtime, Depends(runtime)]) -> JobStore:
+    """The job table shared by the worker processes."""
+    return rt.jobs
+
+
+async def robot_provider(rt: Annotated[Runtime, Depends(runtime)]) -> RobotCache:
+    """The robots of this process (one copy per request)."""
+    return rt.robots
+
+
+RuntimeDep = Annotated[Runtime, Depends(runtime)]
+JobsDep = Annotated[JobStore, Depends(job_store)]
+RobotsDep = Annotated[RobotCache, Depends(robot_provider)]
+
+
+# -- the error answers each route can give (all with the error document) ---------------------
+ERROR_DESCRIPTIONS = {
+    400: "the body could not be read (not UTF-8 text)",
+    404: "no job of that id on this server",
+    405: "the path asked with a method it does not have (the Allow header lists those it has)",
+    413: "the request body is larger than this server's limit (max_body_bytes)",
+    422: "the body failed validation (one entry per problem in errors), or the project refused it: "
+         "a pose outside the workspace, loops that cannot close, parameters that make no robot",
+    429: "as many map jobs as this server accepts are queued or running (Retry-After)",
+    500: "an unexpected error (its details are in the server log only)",
+    503: "the computation took longer than this server's per-request time limit (Retry-After)",
+}
+#: Every route: another method on its path, a body over the limit (checked before routing),
+#: the time limit (every route computes on a computing thread) and an unexpected failure.
+EVERY_ROUTE = (405, 413, 500, 503)
+#: Routes that read a JSON body.
+WITH_BODY = (400, 422)
+
+
+def error_responses(*codes: int) -> dict:
+    """``responses=`` of a route: each of ``codes`` (and of :data:`EVERY_ROUTE`) answered with
+    :class:`~cmrobot.service.responses.ErrorDocument`."""
+    return {code: {"model": ErrorDocument, "description": ERROR_DESCRIPTIONS[code]} for code in sorted({*codes, *EVERY_ROUTE})}
+
+
+def _unknown_job(job_id: str) -> Response:
+    return error_response(404, "UnknownJob", f"no job {job_id[:40]!r} on this server (ids: GET /v1/jobs)")
+
+
 # -- the routes ------------------------------------------------------------------------------
 def api_router() -> APIRouter:
     """The ``/v1`` routes."""
     router = APIRouter(prefix="/v1", default_response_class=JSONDocument)
+    computing = error_responses(*WITH_BODY)
 
-    @router.get("/configurations", summary="Configurations A-D: actuated joints, workspace (host box, host map) [rad]")
-    async def configurations(request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_configurations, rt))
+    @router.get("/configurations", response_model=list[ConfigurationDocument], responses=error_responses(),
+                summary="Configurations A-D: actuated joints, workspace (host box, host map) [rad]")
+    async def configurations(rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.compute(_configurations, robots))
 
-    @router.get("/parameters", summary="Model parameters: name, default value, unit, bounds, description")
-    async def parameters(request: Request):
-        return JSONDocument(await _runtime(request).compute(documents.parameters_document))
+    @router.get("/parameters", response_model=list[ParameterDocument], responses=error_responses(),
+                summary="Model parameters: name, default value, unit, bounds, description")
+    async def parameters(rt: RuntimeDep):
+        return JSONDocument(await rt.compute(documents.parameters_document))
 
-    @router.post("/limits", summary="Range of each motor angle [rad] with the others held (slider limits in the sheared B-D workspace)")
-    async def limits(body: LimitsRequest, request: Request):
-        return JSONDocument(await _runtime(request).quick(_limits, body))
+    @router.post("/limits", response_model=LimitsDocument, responses=computing,
+                 summary="Range of each motor angle [rad] with the others held (slider limits in the sheared B-D workspace)")
+    async def limits(body: LimitsRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.quick(_limits, robots, body))
 
-    @router.post("/pose", summary="Close the loops at a pose: named points and motors [m], joint angles q [rad] (cmrobot pose --json)")
-    async def pose(body: PoseRequest, request: Request):
-        return JSONDocument(await _runtime(request).quick(_pose, body))
+    @router.post("/pose", response_model=PoseDocument, responses=computing,
+                 summary="Close the loops at a pose: named points and motors [m], joint angles q [rad] (cmrobot pose --json)")
+    async def pose(body: PoseRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.quick(_pose, robots, body))
 
-    @router.post("/inertia", summary="Jx, Jy, Jz, inertia tensor [kg m^2], mass, centre of mass at a pose (cmrobot inertia --json)")
-    async def inertia(body: InertiaRequest, request: Request):
-        return JSONDocument(await _runtime(request).quick(_inertia, body))
+    @router.post("/inertia", response_model=InertiaDocument, responses=computing,
+                 summary="Jx, Jy, Jz, inertia tensor [kg m^2], mass, centre of mass at a pose (cmrobot inertia --json)")
+    async def inertia(body: InertiaRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.quick(_inertia, robots, body))
 
-    @router.post("/modes", summary="Natural frequencies [Hz] of the beam model at a pose (cmrobot modes --json)")
-    async def modes(body: ModesRequest, request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_modes, rt, body))
+    @router.post("/modes", response_model=ModesDocument, responses=computing,
+                 summary="Natural frequencies [Hz] of the beam model at a pose (cmrobot modes --json)")
+    async def modes(body: ModesRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.compute(_modes, robots, body))
 
-    @router.post("/vibration", summary="Residual vibration of A13 after a force pulse at A13 (cmrobot vibration metrics)")
-    async def vibration(body: VibrationRequest, request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_vibration, rt, body))
+    @router.post("/vibration", response_model=VibrationDocument, responses=computing,
+                 summary="Residual vibration of A13 after a force pulse at A13 (cmrobot vibration metrics)")
+    async def vibration(body: VibrationRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.compute(_vibration, robots, body))
 
-    @router.post("/frame", summary="The beam model at a pose as fem-frame JSON (cmrobot frame)")
-    async def frame(body: FrameRequest, request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_frame, rt, body))
+    @router.post("/frame", response_model=FrameDocument, responses=computing,
+                 summary="The beam model at a pose as fem-frame JSON (cmrobot frame)")
+    async def frame(body: FrameRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.compute(_frame, robots, body))
 
-    @router.post("/scene", summary="Meshcat commands drawing the robot at a pose (the page's viewer)")
-    async def scene_(body: SceneRequest, request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_scene, rt, body))
+    @router.post("/scene", response_model=SceneDocument, responses=computing,
+                 summary="Meshcat commands drawing the robot at a pose (the page's viewer)")
+    async def scene_(body: SceneRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.compute(_scene, robots, body))
 
-    @router.post("/scene/mode", summary="Meshcat commands animating a mode shape of the beam model at a pose")
-    async def mode_scene(body: ModeSceneRequest, request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(_mode_scene, rt, body))
+    @router.post("/scene/mode", response_model=ModeSceneDocument, responses=computing,
+                 summary="Meshcat commands animating a mode shape of the beam model at a pose")
+    async def mode_scene(body: ModeSceneRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.compute(_mode_scene, robots, body))
 
-    @router.post("/maps", status_code=202, summary="Start an inertia or dynamics map over the workspace as a job; returns its id")
-    async def maps(body: MapRequest, request: Request):
-        rt = _runtime(request)
-        await rt.compute(_check_map, rt, body)
+    @router.post("/maps", status_code=202, response_model=JobSubmitted, responses=error_responses(*WITH_BODY, 429),
+                 summary="Start an inertia or dynamics map over the workspace as a job; returns its id")
+    async def maps(body: MapRequest, rt: RuntimeDep, robots: RobotsDep, jobs: JobsDep):
+        await rt.compute(_check_map, robots, body)
         request_doc = body.model_dump()
-        job_id = await rt.compute(rt.jobs.submit, body.kind, request_doc)
+        job_id = await rt.compute(jobs.submit, body.kind, request_doc)
         rt.runner.submit(job_id, request_doc)
         return JSONDocument({"id": job_id, "state": "queued", "url": f"/v1/jobs/{job_id}"}, status_code=202)
 
-    @router.get("/jobs", summary="Jobs kept by the server, newest first (without results)")
-    async def jobs(request: Request):
-        rt = _runtime(request)
-        return JSONDocument(await rt.compute(rt.jobs.list))
+    @router.get("/jobs", response_model=list[JobDocument], responses=error_responses(),
+                summary="Jobs kept by the server, newest first (without results)")
+    async def jobs_(rt: RuntimeDep, jobs: JobsDep):
+        return JSONDocument(await rt.compute(jobs.list))
 
-    @router.get("/jobs/{job_id}", summary="A job's state and progress, and its result when done")
-    async def job(job_id: str, request: Request):
-        rt = _runtime(request)
-        doc = await rt.compute(rt.jobs.get, job_id)
-        if doc is None:
-            return error_response(404, "UnknownJob", f"no job {job_id[:40]!r} on this server (ids: GET /v1/jobs)")
-        return JSONDocument(doc)
+    @router.get("/jobs/{job_id}", response_model=JobDocument, responses=error_responses(404),
+                summary="A job's state and progress, and its result when done")
+    async def job(job_id: str, rt: RuntimeDep, jobs: JobsDep):
+        doc = await rt.compute(jobs.get, job_id)
+        return _unknown_job(job_id) if doc is None else JSONDocument(doc)
 
-    @router.delete("/jobs/{job_id}", summary="Cancel a job (a running one stops at its next block)")
-    async def cancel_job(job_id: str, request: Request):
-        rt = _runtime(request)
-        doc = await rt.compute(rt.jobs.cancel, job_id)
-        if doc is None:
-            return error_response(404, "UnknownJob", f"no job {job_id[:40]!r} on this server (ids: GET /v1/jobs)")
-        return JSONDocument(doc)
+    @router.delete("/jobs/{job_id}", response_model=JobDocument, responses=error_responses(404),
+                   summary="Cancel a job (a running one stops at its next block)")
+    async def cancel_job(job_id: str, rt: RuntimeDep, jobs: JobsDep):
+        doc = await rt.compute(jobs.cancel, job_id)
+        return _unknown_job(job_id) if doc is None else JSONDocument(doc)
 
     return router
-

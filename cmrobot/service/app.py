@@ -59,6 +59,28 @@ def _page() -> bytes:
     return _package_file("cmrobot.service", "static/index.html").read_bytes()
 
 
+def _without_fastapi_422(app: FastAPI) -> None:
+    """Make ``app.openapi()`` leave out the 422 answer FastAPI adds on its own to every route
+    with a parameter, in its own error schema: a route whose parameters cannot fail
+    validation (a job id is any text) never answers it, and the routes that do document
+    their 422 with the service's error document."""
+    generate = app.openapi
+
+    def openapi() -> dict:
+        if app.openapi_schema is None:
+            schema = generate()
+            for operations in schema["paths"].values():
+                for operation in operations.values():
+                    answer = operation["responses"].get("422", {})
+                    if "HTTPValidationError" in str(answer.get("content", "")):
+                        del operation["responses"]["422"]
+            for name in ("HTTPValidationError", "ValidationError"):
+                schema.get("components", {}).get("schemas", {}).pop(name, None)
+        return app.openapi_schema
+
+    app.openapi = openapi
+
+
 def create_app(settings: ServiceSettings | None = None) -> FastAPI:
     """The service as an ASGI application.
 
@@ -91,6 +113,7 @@ def create_app(settings: ServiceSettings | None = None) -> FastAPI:
     install_error_handlers(app)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
     app.include_router(api_router())
+    _without_fastapi_422(app)
 
     @app.get("/", include_in_schema=False)
     async def page():

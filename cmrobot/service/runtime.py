@@ -85,14 +85,14 @@ class Runtime:
         if self._private_dir is not None:
             shutil.rmtree(self._private_dir, ignore_errors=True)
 
-    async def quick(self, function, body):
-        """``function(self, body)`` of a light endpoint (a pose, its inertia, slider limits:
+    async def quick(self, function, robots, body):
+        """``function(robots, body)`` of a light endpoint (a pose, its inertia, slider limits:
         well under a millisecond of work on a cached robot): computed at once on the event
         loop when the robot of ``body`` is loaded, else on a computing thread (loading takes
         0.1-2 s), within the time limit."""
-        if self.robots.loaded(body.config, body.params):
-            return function(self, body)
-        return await self.compute(function, self, body)
+        if robots.loaded(body.config, body.params):
+            return function(robots, body)
+        return await self.compute(function, robots, body)
 
     async def compute(self, function, *args, **kwargs):
         """``function(*args, **kwargs)`` on a computing thread, within the time limit.

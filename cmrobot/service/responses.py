@@ -1,0 +1,437 @@
+"""Answers of the JSON API (pydantic): the schema of every document a route answers with,
+so that ``/openapi.json`` (and ``/docs``) tells what comes back and a generated client
+types it.
+
+The routes build their answers with :mod:`cmrobot.documents` and send them as they are
+(numbers to the last bit, NaN as ``null``); these models describe them. Every model
+forbids fields it does not name, and the service tests validate real answers against
+them, so a field added to a document without its description here fails a test. SI units,
+angles in rad; ``null`` where a number is undefined (NaN) or unbounded.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, create_model
+
+from cmrobot.dynamics.maps import QUANTITIES as DYNAMICS_QUANTITIES
+from cmrobot.dynamics.maps import TRUNCATION as DYNAMICS_TRUNCATION
+from cmrobot.dynamics.maps import DynamicsMap
+from cmrobot.service.models import MapRequest
+
+__all__ = [
+    "ConfigurationDocument",
+    "DynamicsMapResult",
+    "ErrorDocument",
+    "FrameDocument",
+    "InertiaDocument",
+    "InertiaMapResult",
+    "JobDocument",
+    "JobSubmitted",
+    "LimitsDocument",
+    "ModeSceneDocument",
+    "ModesDocument",
+    "ParameterDocument",
+    "PoseDocument",
+    "SceneDocument",
+    "VibrationDocument",
+]
+
+Vector3 = Annotated[list[float], Field(min_length=3, max_length=3)]
+Vector4 = Annotated[list[float], Field(min_length=4, max_length=4)]
+Matrix3 = Annotated[list[Vector3], Field(min_length=3, max_length=3)]
+#: A map quantity over the grid, indexed [axis2][axis3]; null outside the workspace.
+GridValues = list[list[float | None]]
+JobState = Literal["queued", "running", "done", "failed", "cancelled"]
+
+
+class _Answer(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class _PoseAngles(_Answer):
+    config: Literal["A", "B", "C", "D"] = Field(description="configuration")
+    theta_rad: Vector4 = Field(description="the configuration's motor angles theta1..theta4 [rad]")
+    host_theta_rad: Vector4 = Field(description="the same pose in host (configuration A) angles [rad]")
+
+
+# -- errors ------------------------------------------------------------------------------------
+class ErrorEntry(_Answer):
+    """One problem of a request that failed validation."""
+
+    field: str = Field(description="dotted path of the field ('body': the body as a whole)")
+    value: Any = Field(description="the value found (JSON; shortened when long)")
+    allowed: str = Field(description="what the field allows")
+
+
+class ErrorBody(_Answer):
+    """What went wrong."""
+
+    status: int = Field(description="the HTTP status, repeated")
+    type: str = Field(description="kind of error: 'validation', 'http', 'internal', or the project's exception "
+                                  "(WorkspaceError, ClosureError, UnknownJob, JobQueueFull, TimeLimitExceeded, ...)")
+    message: str = Field(description="what is wrong, what is allowed and how to fix it")
+    errors: list[ErrorEntry] | None = Field(None, description="validation errors: one entry per problem")
+
+
+class ErrorDocument(_Answer):
+    """Every error answer of the service (4xx and 5xx)."""
+
+    error: ErrorBody
+
+
+# -- the pose-based answers -----------------------------------------------------------------
+class PoseDocument(_PoseAngles):
+    """A closed pose (``cmrobot pose --json`` in radians)."""
+
+    q: dict[str, float] = Field(description="every joint's value [rad] by joint name")
+    points: dict[str, Vector3] = Field(description="named points (A1..A13, B1.., ...) in the world frame [m]")
+    motors: dict[str, Vector3] = Field(description="motor positions in the world frame [m]")
+    closure_residual_m: float = Field(description="largest loop-closure gap at the pose [m]")
+
+
+class LimitsDocument(_PoseAngles):
+    """Range of each motor angle with the others held (the workspace's slice through the pose)."""
+
+    lower_rad: Vector4 = Field(description="lowest value of each motor angle [rad]")
+    upper_rad: Vector4 = Field(description="highest value of each motor angle [rad]")
+
+
+class InertiaDocument(_PoseAngles):
+    """Composite inertia at a pose (``cmrobot inertia --json`` in radians)."""
+
+    about_point_m: Vector3 = Field(description="point the axes pass through [m]")
+    include_fixed: bool = Field(description="bodies fixed to the universe counted")
+    Jx_kgm2: float = Field(description="moment of inertia about the x axis [kg m^2]")
+    Jy_kgm2: float = Field(description="moment of inertia about the y axis [kg m^2]")
+    Jz_kgm2: float = Field(description="moment of inertia about the z axis [kg m^2]")
+    inertia_tensor_kgm2: Matrix3 = Field(description="inertia tensor about the point [kg m^2]")
+    mass_kg: float = Field(description="mass counted [kg]")
+    com_m: Vector3 = Field(description="centre of mass [m]")
+    closure_residual_m: float = Field(description="largest loop-closure gap at the pose [m]")
+
+
+class ModesDocument(_PoseAngles):
+    """Natural frequencies of the beam model (``cmrobot modes --json`` in radians)."""
+
+    frequencies_hz: list[float] = Field(description="lowest natural frequencies, ascending [Hz]")
+    end_direction: list[Vector3] = Field(description="unit direction A13 moves in each mode (world frame)")
+    first_in_plane_hz: float | None = Field(description="lowest frequency moving A13 in the arm plane [Hz]; null: none")
+    first_lateral_hz: float | None = Field(description="lowest frequency moving A13 across the arm plane [Hz]; null: none")
+    n_elements: int = Field(description="beam elements of the model")
+    joints: str = Field(description="how the actuated joints are modelled")
+
+
+class Excitation(_Answer):
+    """The force at A13."""
+
+    kind: Literal["rectangular", "half-sine", "release", "series"]
+    force_n: float = Field(description="force amplitude [N]")
+    direction: Literal["x", "y", "z"] = Field(description="world axis of the force")
+    node: str = Field(description="where the force acts")
+    duration_s: float | None = Field(None, description="pulse duration [s] (rectangular, half-sine)")
+
+
+class Damping(_Answer):
+    """Rayleigh damping C = alpha M + beta K."""
+
+    alpha_per_s: float = Field(description="alpha [1/s]")
+    beta_s: float = Field(description="beta [s]")
+
+
+class ResidualMetrics(_Answer):
+    """Residual-vibration metrics of A13 along one world axis (SI; null: undefined)."""
+
+    window_start_s: float = Field(description="start of the evaluation window [s]")
+    window_end_s: float = Field(description="end of the window [s]")
+    max_amplitude_m: float = Field(description="largest |displacement| in the window [m]")
+    time_of_max_s: float = Field(description="time of that maximum [s]")
+    dominant_frequency_hz: float | None = Field(description="FFT peak frequency [Hz]")
+    dominant_period_s: float | None = Field(description="1 / dominant frequency [s]")
+    zero_crossing_period_s: float | None = Field(description="mean period between upward zero crossings [s]")
+    matched_mode: int | None = Field(description="number (from 1) of the closest natural frequency")
+    matched_mode_frequency_hz: float | None = Field(description="that natural frequency [Hz]")
+    threshold_m: float | None = Field(description="attenuation threshold [m]")
+    threshold_kind: Literal["relative", "absolute"] = Field(description="how the threshold was given")
+    threshold_ratio: float | None = Field(description="threshold / max amplitude (relative threshold)")
+    attenuation_time_s: float | None = Field(description="time from the window start until the response stays below the threshold [s]")
+    settled: bool = Field(description="false: the threshold is still exceeded at the end of the record")
+    log_decrement: float | None = Field(description="logarithmic decrement")
+    damping_ratio: float | None = Field(description="damping ratio from the decrement")
+    n_peaks: int = Field(description="peaks used")
+
+
+class AxisMetrics(_Answer):
+    """The metrics along each world axis."""
+
+    x: ResidualMetrics
+    y: ResidualMetrics
+    z: ResidualMetrics
+
+
+class VibrationDocument(_PoseAngles):
+    """Residual vibration of A13 after the excitation (one configuration of ``cmrobot vibration``'s metrics.json)."""
+
+    excitation: Excitation
+    damping: Damping
+    method: Literal["modal-exact", "modal-newmark", "newmark"] = Field(description="time integration")
+    joints: str = Field(description="how the actuated joints are modelled")
+    metrics: AxisMetrics
+    frequencies_hz: list[float] = Field(description="natural frequencies of the model [Hz]")
+    n_elements: int = Field(description="beam elements of the model")
+    dt_s: float = Field(description="time step [s]")
+    t_end_s: float = Field(description="simulated time [s]")
+    t_s: list[float] | None = Field(None, description="include_response: sample times [s]")
+    y_m: list[float] | None = Field(None, description="include_response: displacement of A13 along world y [m]")
+    z_m: list[float] | None = Field(None, description="include_response: displacement of A13 along world z [m]")
+
+
+# -- the beam model (fem-frame/2) -----------------------------------------------------------
+class FrameExcitation(_Answer):
+    node: int = Field(description="node of A13")
+    point: str
+    dof: str
+    force_n: float = Field(description="the paper's force [N]")
+
+
+class FrameContext(_PoseAngles):
+    """Where the beam model comes from."""
+
+    excitation: FrameExcitation
+    point_nodes: dict[str, int] = Field(description="node of each named point")
+    member_elements: dict[str, list[int]] = Field(description="elements of each member")
+    note: str
+
+
+class FrameNode(_Answer):
+    index: int
+    name: str
+    xyz_m: Vector3 = Field(description="position in the world frame [m]")
+
+
+class FrameElement(_Answer):
+    """A beam element (SI)."""
+
+    index: int
+    name: str
+    nodes: Annotated[list[int], Field(min_length=2, max_length=2)]
+    formulation: str = Field(description="timoshenko, euler-bernoulli or paper")
+    E_pa: float
+    G_pa: float
+    rho_kgm3: float
+    area_m2: float
+    iy_m4: float
+    iz_m4: float
+    j_m4: float
+    ip_m4: float
+    shear_area_y_m2: float
+    shear_area_z_m2: float
+    rotary_inertia: bool
+    torsional_inertia: str = Field(description="polar or torsion_constant")
+    local_axes: Matrix3 = Field(description="rows: the local axes in the world frame")
+    ref_vector_z: Vector3 = Field(description="local z (OpenSees vecxz)")
+
+
+class FrameMass(_Answer):
+    node: int
+    mass_kg: float
+    inertia_kgm2: Matrix3 = Field(description="about the centre of mass [kg m^2]")
+    offset_m: Vector3 = Field(description="centre of mass from the node [m]")
+    name: str
+
+
+class FrameSupport(_Answer):
+    node: int
+    dofs: list[str]
+
+
+class FrameHinge(_Answer):
+    index: int
+    name: str
+    master: int
+    slave: int
+    axis: Vector3
+    stiffness_nm_per_rad: float
+    locked: bool
+
+
+class FrameDocument(_Answer):
+    """The beam model at a pose in fem-frame/2 JSON (``cmrobot frame`` in radians)."""
+
+    cmrobot: FrameContext
+    schema_: str = Field(alias="schema", description="fem-frame/2")
+    units: dict[str, str]
+    dof_order: list[str]
+    nodes: list[FrameNode]
+    elements: list[FrameElement]
+    masses: list[FrameMass]
+    supports: list[FrameSupport]
+    hinges: list[FrameHinge]
+
+
+# -- the page's scenes ----------------------------------------------------------------------
+class MeshcatCommand(BaseModel):
+    """One Meshcat viewer command (``viewer.handle_command``); its other fields depend on its type."""
+
+    model_config = ConfigDict(extra="allow")
+
+    type: str = Field(description="set_object, set_transform, set_property, delete, set_animation, ...")
+    path: str = Field(description="scene-tree path it acts on")
+
+
+class SceneDocument(_PoseAngles):
+    """Meshcat commands that draw the robot at a pose."""
+
+    commands: list[MeshcatCommand]
+
+
+class ModeSceneDocument(SceneDocument):
+    """Meshcat commands that animate a mode shape."""
+
+    mode: int = Field(description="mode number (1 = lowest)")
+    frequency_hz: float = Field(description="its natural frequency [Hz]")
+
+
+# -- the configurations and parameters ------------------------------------------------------
+class ConfigurationDocument(_Answer):
+    """A configuration and its workspace."""
+
+    name: Literal["A", "B", "C", "D"]
+    actuated_joints: list[str]
+    host_lower_rad: Vector4 = Field(description="host box, lower corner [rad]")
+    host_upper_rad: Vector4 = Field(description="host box, upper corner [rad]")
+    host_map: Annotated[list[Vector4], Field(min_length=4, max_length=4)] = Field(
+        description="motor angles = host_map @ host angles")
+    motor_box_lower_rad: Vector4 = Field(description="box of the motor angles, lower corner [rad]")
+    motor_box_upper_rad: Vector4 = Field(description="box of the motor angles, upper corner [rad]")
+    points: list[str] = Field(description="names of the points")
+    note: str
+
+
+class ParameterDocument(_Answer):
+    """A model parameter."""
+
+    name: str
+    value: float = Field(description="default value (SI, angles in deg)")
+    derived: bool = Field(description="derived from others unless set")
+    unit: str
+    lower: float | None = Field(description="lowest plausible value; null: unbounded")
+    upper: float | None = Field(description="highest plausible value; null: unbounded")
+    lower_inclusive: bool
+    kind: str
+    description: str
+
+
+# -- jobs -----------------------------------------------------------------------------------
+class JobSubmitted(_Answer):
+    """A map job accepted."""
+
+    id: str = Field(description="job id (16 hex digits)")
+    state: Literal["queued"]
+    url: str = Field(description="where its state and result are: GET this")
+
+
+class MapGrid(_Answer):
+    """The grid of a map."""
+
+    kind: Literal["host", "motor"]
+    points_per_axis: int
+    theta1_rad: float
+    theta4_rad: float
+    axis2_rad: list[float] = Field(description="theta2 of each row [rad]")
+    axis3_rad: list[float] = Field(description="host thetaA3 (host grid) or theta3 (motor grid) of each column [rad]")
+    inside: list[list[bool]] = Field(description="node inside the workspace, [axis2][axis3]")
+    axes: str
+
+
+class MapStats(_Answer):
+    """Statistics of a quantity over the nodes inside the workspace."""
+
+    quantity: str
+    mean: float | None
+    max: float | None
+    min: float | None
+    range: float | None
+    argmax_host_deg: list[float] = Field(description="(theta2, host thetaA3) of the maximum [deg]")
+    argmin_host_deg: list[float] = Field(description="(theta2, host thetaA3) of the minimum [deg]")
+    argmax_theta_deg: list[float] = Field(description="(theta2, theta3) of the maximum [deg]")
+    argmin_theta_deg: list[float] = Field(description="(theta2, theta3) of the minimum [deg]")
+
+
+class InertiaMapResult(_Answer):
+    """An inertia map (``cmrobot inertia-map``)."""
+
+    config: Literal["A", "B", "C", "D"]
+    kind: Literal["inertia"]
+    params: dict[str, float] = Field(description="the parameter overrides of the request")
+    grid: MapGrid
+    about_point_m: Vector3
+    include_fixed: bool
+    Jx_kgm2: GridValues = Field(description="Jx over the grid [kg m^2]")
+    Jz_kgm2: GridValues = Field(description="Jz over the grid [kg m^2]")
+    stats: dict[str, MapStats] = Field(description="statistics of Jx and Jz")
+    max_residual_m: float = Field(description="largest loop-closure gap met [m]")
+    units: dict[str, str]
+
+
+class MapExcitation(_Answer):
+    """The pulse of a dynamics map."""
+
+    kind: Literal["rectangular", "half-sine", "release", "series"]
+    force_n: float = Field(description="[N]")
+    duration_s: float = Field(description="[s]")
+    direction: Literal["x", "y", "z"]
+    series_t_s: list[float]
+    series_f_n: list[float]
+
+
+class _DynamicsMapBase(_Answer):
+    """A dynamics map (``cmrobot dynamics-map``)."""
+
+    config: Literal["A", "B", "C", "D"]
+    kind: Literal["dynamics"]
+    params: dict[str, float] = Field(description="every parameter of the model (SI, deg)")
+    grid: MapGrid
+    mechanism: list[list[bool]] = Field(description="beam model is a mechanism at the node (values null)")
+    mechanism_notes: list[tuple[list[float], str]] = Field(description="(host angles [deg], message) of each mechanism pose")
+    excitation: MapExcitation
+    damping: Damping
+    n_modes: int
+    truncation_target: float
+    threshold_ratio: float
+    settings: dict[str, Any] = Field(description="what else made the map (joints, elements, reference pose, ...)")
+    max_residual_m: float = Field(description="largest loop-closure gap met [m]")
+    units: dict[str, str]
+
+
+def _dynamics_units() -> dict[str, str]:
+    """Unit of each quantity of a dynamics map, as the map gives them."""
+    units = next(f for f in dataclasses.fields(DynamicsMap) if f.name == "units").default_factory()
+    return {name: units.get(name, "?") for name in (*DYNAMICS_QUANTITIES, *DYNAMICS_TRUNCATION)}
+
+
+#: The dynamics map's quantities, one grid of values each (named by the dynamics layer).
+DynamicsMapResult = create_model(
+    "DynamicsMapResult",
+    __base__=_DynamicsMapBase,
+    __doc__="A dynamics map (``cmrobot dynamics-map``): each quantity over the grid, null outside the workspace.",
+    **{name: (GridValues, Field(description=f"{name} over the grid [{unit}]"))
+       for name, unit in _dynamics_units().items()},
+)
+
+
+class JobDocument(_Answer):
+    """A job: its state, progress and (when done) its result."""
+
+    id: str = Field(description="job id (16 hex digits)")
+    kind: Literal["inertia", "dynamics"]
+    state: JobState = Field(description="queued -> running -> done, failed or cancelled")
+    progress: float = Field(description="share of the work done, in [0, 1]")
+    message: str | None = Field(description="why it failed or was cancelled")
+    created_s: float = Field(description="submission time [s since the epoch]")
+    updated_s: float = Field(description="last change [s since the epoch]")
+    request: MapRequest = Field(description="the request that made it")
+    result: Annotated[InertiaMapResult | DynamicsMapResult, Field(discriminator="kind")] | None = Field(
+        None, description="the map (GET /v1/jobs/{id} of a done job only)")
