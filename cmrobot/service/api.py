@@ -281,10 +281,17 @@ def api_router() -> APIRouter:
         doc = await rt.compute(jobs.get, job_id)
         return _unknown_job(job_id) if doc is None else JSONDocument(doc)
 
-    @router.delete("/jobs/{job_id}", response_model=JobDocument, responses=error_responses(404),
-                   summary="Cancel a job (a running one stops at its next block)")
+    @router.post("/jobs/{job_id}/cancel", response_model=JobDocument, responses=error_responses(404),
+                 summary="Cancel a job: a queued one at once, a running one at its next block; the job is kept (state cancelled)")
     async def cancel_job(job_id: str, rt: RuntimeDep, jobs: JobsDep):
         doc = await rt.compute(jobs.cancel, job_id)
         return _unknown_job(job_id) if doc is None else JSONDocument(doc)
+
+    @router.delete("/jobs/{job_id}", status_code=204, response_class=Response, responses=error_responses(404),
+                   summary="Remove a job (a queued or running one is cancelled first); GET answers 404 afterwards")
+    async def delete_job(job_id: str, rt: RuntimeDep, jobs: JobsDep):
+        if not await rt.compute(jobs.delete, job_id):
+            return _unknown_job(job_id)
+        return Response(status_code=204)
 
     return router

@@ -5,7 +5,9 @@ process that accepted it (one job at a time per process), and any worker answers
 ``GET /v1/jobs/{id}``: the job table is a small SQLite database in a folder private to the
 server (never a path a client names), so that ``cmrobot serve --workers N`` shares it.
 A job's state goes ``queued`` -> ``running`` (with ``progress`` in [0, 1]) -> ``done``
-(with its result), ``failed`` (with the error's message) or ``cancelled``. The job does not
+(with its result), ``failed`` (with the error's message) or ``cancelled`` (asked with
+``POST /v1/jobs/{id}/cancel``; the job is kept); ``DELETE /v1/jobs/{id}`` removes a job
+(cancelling it first when it is queued or running). The job does not
 depend on the connection that made it: a client that goes away leaves it running to its
 end. A job whose worker process died is reported ``failed``.
 """
@@ -160,10 +162,19 @@ class JobStore:
                        "WHERE id = ? AND state = 'queued'", (time.time(), job_id))
         return self.get(job_id, with_result=False)
 
+    def delete(self, job_id: str) -> bool:
+        """Remove a job from the table (a queued or running one is cancelled: it stops at its
+        next block and its result is not kept). False: unknown id."""
+        if not JOB_ID.match(job_id):
+            return False
+        with closing(self._connect()) as db:
+            return db.execute("DELETE FROM jobs WHERE id = ?", (job_id,)).rowcount > 0
+
     def cancel_requested(self, job_id: str) -> bool:
+        """Whether job ``job_id`` is to stop: its cancellation was asked for, or it was removed."""
         with closing(self._connect()) as db:
             row = db.execute("SELECT cancel FROM jobs WHERE id = ?", (job_id,)).fetchone()
-        return bool(row and row["cancel"])
+        return row is None or bool(row["cancel"])
 
     @staticmethod
     def _document(row, with_result: bool) -> dict:
@@ -172,7 +183,7 @@ class JobStore:
             state, message = "failed", _orphan_message(row["pid"])
         doc = {
             "id": row["id"], "kind": row["kind"], "state": state, "progress": row["progress"], "message": message,
-            "created_s": row["created_s"], "updated_s": row["updated_s"], "request": json.loads(row["request"]),
+            "cancel_requested": bool(row["cancel"]), "created_s": row["created_s"], "updated_s": row["updated_s"], "request": json.loads(row["request"]),
         }
         if with_result and state == "done":
             doc["result"] = json.loads(row["result"])

@@ -430,6 +430,7 @@ class JobDocument(_Answer):
     state: JobState = Field(description="queued -> running -> done, failed or cancelled")
     progress: float = Field(description="share of the work done, in [0, 1]")
     message: str | None = Field(description="why it failed or was cancelled")
+    cancel_requested: bool = Field(description="a cancellation was asked for (a running job stops at its next block)")
     created_s: float = Field(description="submission time [s since the epoch]")
     updated_s: float = Field(description="last change [s since the epoch]")
     request: MapRequest = Field(description="the request that made it")

@@ -119,8 +119,8 @@ def test_a_full_queue_answers_429_and_a_queued_job_can_be_cancelled():
         response = limited.post("/v1/maps", json=big)
         assert response.status_code == 429 and response.headers["retry-after"] == "5"
         assert response.json()["error"]["type"] == "JobQueueFull"
-        cancelled = limited.delete(f"/v1/jobs/{second}").json()
-        assert cancelled["state"] == "cancelled"
+        cancelled = limited.post(f"/v1/jobs/{second}/cancel").json()
+        assert cancelled["state"] == "cancelled" and cancelled["cancel_requested"]
         assert wait_done(limited, first)["state"] == "done"
         assert limited.get(f"/v1/jobs/{second}").json()["state"] == "cancelled"
         listed = {doc["id"]: doc["state"] for doc in limited.get("/v1/jobs").json()}
@@ -135,6 +135,7 @@ def test_unknown_jobs_are_404(client):
         response = client.get(path)
         assert response.status_code == 404 and response.json()["error"]["status"] == 404
     assert client.delete("/v1/jobs/0123456789abcdef").status_code == 404
+    assert client.post("/v1/jobs/0123456789abcdef/cancel").status_code == 404
 
 
 def test_fixed_angles_outside_the_workspace_are_refused_at_submission(client):
@@ -198,3 +199,47 @@ def test_runner_reports_failures_without_internals(tmp_path):
     first, second = store.get(ids[0]), store.get(ids[1])
     assert first["state"] == "failed" and first["message"] == "grid size n2 = 1 must be an integer >= 2"
     assert second["state"] == "failed" and "secret" not in second["message"] and "server log" in second["message"]
+
+
+def test_a_removed_job_stops_at_its_next_block_and_a_cancelled_one_is_kept(tmp_path):
+    """DELETE removes a job and stops it if it runs; cancelling keeps it, state cancelled."""
+    import threading
+
+    store = JobStore(tmp_path / "jobs.sqlite", max_active=4, max_kept=10)
+    started, blocks = {}, {}
+
+    def run(request, progress, cancelled):
+        started[request].set()
+        blocks[request] = 0
+        while not cancelled():
+            blocks[request] += 1
+            time.sleep(0.01)
+        from cmrobot.service.jobs import JobCancelled
+
+        raise JobCancelled
+
+    runner = JobRunner(store, run)
+    try:
+        for name in ("removed", "cancelled"):
+            started[name] = threading.Event()
+            job_id = store.submit("inertia", {})
+            runner.submit(job_id, name)
+            assert started[name].wait(30)
+            if name == "removed":
+                assert store.delete(job_id) and store.get(job_id) is None and not store.delete(job_id)
+            else:
+                doc = store.cancel(job_id)
+                assert doc["cancel_requested"] and doc["state"] in ("running", "cancelled")
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline and (store.get(job_id) or {}).get("state") == "running":
+                time.sleep(0.02)
+            kept = store.get(job_id)
+            if name == "removed":
+                assert kept is None  # the runner's last word does not bring it back
+            else:
+                assert kept["state"] == "cancelled" and kept["message"] == "cancelled while running"
+        queued = store.submit("inertia", {})
+        assert store.delete(queued) and store.cancel_requested(queued)  # never started once it is gone
+    finally:
+        runner.stop()
+    assert {doc["state"] for doc in store.list()} == {"cancelled"}
