@@ -208,7 +208,8 @@ def _unknown_job(job_id: str) -> Response:
 # -- the routes ------------------------------------------------------------------------------
 def api_router() -> APIRouter:
     """The ``/v1`` routes."""
-    router = APIRouter(prefix="/v1", default_response_class=JSONDocument)
+    # operation ids are the routes' names (a generated client's functions: pose, inertia, ...)
+    router = APIRouter(prefix="/v1", default_response_class=JSONDocument, generate_unique_id_function=lambda route: route.name)
     computing = error_responses(*WITH_BODY)
 
     @router.get("/configurations", response_model=list[ConfigurationDocument], responses=error_responses(),
@@ -251,7 +252,7 @@ def api_router() -> APIRouter:
     async def frame(body: FrameRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.compute(_frame, robots, body))
 
-    @router.post("/scene", response_model=SceneDocument, responses=computing,
+    @router.post("/scene", name="scene", response_model=SceneDocument, responses=computing,
                  summary="Meshcat commands drawing the robot at a pose (the page's viewer)")
     async def scene_(body: SceneRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.compute(_scene, robots, body))
@@ -270,7 +271,7 @@ def api_router() -> APIRouter:
         rt.runner.submit(job_id, request_doc)
         return JSONDocument({"id": job_id, "state": "queued", "url": f"/v1/jobs/{job_id}"}, status_code=202)
 
-    @router.get("/jobs", response_model=list[JobDocument], responses=error_responses(),
+    @router.get("/jobs", name="jobs", response_model=list[JobDocument], responses=error_responses(),
                 summary="Jobs kept by the server, newest first (without results)")
     async def jobs_(rt: RuntimeDep, jobs: JobsDep):
         return JSONDocument(await rt.compute(jobs.list))

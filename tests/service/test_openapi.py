@@ -8,6 +8,11 @@ from __future__ import annotations
 import http.client
 import json
 import math
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from fastapi.testclient import TestClient
@@ -182,3 +187,65 @@ def test_queue_full_time_limit_and_unexpected_failures_are_documented(monkeypatc
         response = client.get("/v1/parameters")
         assert response.status_code == 500
         assert_documented(openapi, "/v1/parameters", "GET", 500, response.content)
+
+
+def _generator() -> str | None:
+    """The ``openapi-python-client`` command of this environment (the test extra installs it)."""
+    beside = Path(sys.executable).with_name("openapi-python-client")
+    return str(beside) if beside.exists() else shutil.which("openapi-python-client")
+
+
+@pytest.mark.skipif(_generator() is None, reason="openapi-python-client is not installed (it is in the test extra)")
+def test_a_generated_client_types_every_answer_and_gets_the_models(served, openapi, tmp_path):
+    """openapi-python-client generates a client from the live document without a warning;
+    every operation returns its declared models (only DELETE's 204, which has no body, is
+    untyped); its calls against the server give those models, with the server's numbers."""
+    spec = tmp_path / "openapi.json"
+    spec.write_text(json.dumps(openapi))
+    out = subprocess.run([_generator(), "generate", "--path", str(spec), "--meta", "none", "--output-path",
+                          str(tmp_path / "cmrobot_client")], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    text = out.stdout + out.stderr
+    assert out.returncode == 0, text
+    assert "warning" not in text.lower() and "error" not in text.lower(), text
+    models = {path.stem for path in (tmp_path / "cmrobot_client" / "models").glob("*.py")}
+    operations_seen = 0
+    for module in sorted((tmp_path / "cmrobot_client" / "api" / "default").glob("*.py")):
+        if module.stem == "__init__":
+            continue
+        returns = re.search(r"def sync_detailed\(.*?\) -> Response\[(.*?)\]:", module.read_text(), re.S).group(1)
+        members = {m.strip() for m in returns.split("|")}
+        untyped = {m for m in members if m == "Any" or not re.fullmatch(r"(list\[)?[A-Z]\w*\]?", m)}
+        assert untyped == ({"Any"} if module.stem == "delete_job" else set()), (module.stem, returns)
+        named = {re.sub(r"(?<!^)([A-Z])", r"_\1", m.removeprefix("list[").removesuffix("]")).lower() for m in members - {"Any"}}
+        assert named <= models, (module.stem, named - models)
+        assert "ErrorDocument" in members, module.stem
+        operations_seen += 1
+    assert operations_seen == len(list(operations(openapi)))
+
+    sys.path.insert(0, str(tmp_path))
+    try:
+        from cmrobot_client import Client
+        from cmrobot_client.api.default import inertia, job, pose
+        from cmrobot_client.models import ErrorDocument as GeneratedError
+        from cmrobot_client.models import InertiaDocument, InertiaRequest, PoseDocument, PoseRequest
+
+        client = Client(base_url=served.url, timeout=httpx_timeout())
+        answer = pose.sync(client=client, body=PoseRequest.from_dict(POSE))
+        assert isinstance(answer, PoseDocument)
+        status, text = send_json(served, "POST", "/v1/pose", POSE)
+        assert answer.to_dict() == json.loads(text)  # every field, the server's numbers
+        answer = inertia.sync(client=client, body=InertiaRequest.from_dict(POSE))
+        assert isinstance(answer, InertiaDocument)
+        assert answer.to_dict() == json.loads(send_json(served, "POST", "/v1/inertia", POSE)[1])
+        missing = job.sync(UNKNOWN_JOB, client=client)
+        assert isinstance(missing, GeneratedError) and missing.error.status == 404
+    finally:
+        sys.path.remove(str(tmp_path))
+        for name in [m for m in sys.modules if m == "cmrobot_client" or m.startswith("cmrobot_client.")]:
+            del sys.modules[name]
+
+
+def httpx_timeout():
+    import httpx
+
+    return httpx.Timeout(TIMEOUT_S)
