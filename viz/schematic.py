@@ -169,15 +169,39 @@ class _Label:
     style: dict
 
 
-def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, float]], lines: list[np.ndarray] = ()) -> list:
+def _text_size_pt(text: str, style: dict) -> tuple[float, float]:
+    """Width and height [pt] of ``text`` drawn with ``style`` (the box matplotlib gives it)."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import text_to_path
+
+    size = float(style.get("fontsize", 7.0))
+    prop = FontProperties(size=size, weight=style.get("fontweight", "normal"))
+    width, _, _ = text_to_path.get_text_width_height_descent(text, prop, ismath=False)
+    _, line_height, _ = text_to_path.get_text_width_height_descent("lp", prop, ismath=False)
+    return float(width), float(max(line_height, size))
+
+
+#: Gap [pt] kept between a label's box and the edge of a drawn member.
+_LINE_GAP_PT = 1.0
+#: Clearance [pt] from a member's centre line when its width is not given: half the widest
+#: member (host A, 3.4 pt) and the gap.
+_LINE_PAD_PT = 0.5 * max(_LINE_WIDTH.values()) + _LINE_GAP_PT
+#: Clearance [pt] kept between two labels' boxes.
+_LABEL_PAD_PT = 1.0
+
+
+def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, float]], lines: list[np.ndarray] = (),
+                  line_pad_pt: float = _LINE_PAD_PT) -> list:
     """Greedy decluttering: put each label at the first offset whose box hits nothing.
 
-    Text boxes are estimated from the font size (0.62 em per character) in display units
-    with the axes' current layout, so call this once the layout is final (after
-    ``fig.draw_without_rendering()``). A label avoids the boxes of the labels placed
-    before it and the ``obstacles`` (data point, radius [pt]: markers, motor discs); it
-    also avoids the drawn ``lines`` (polylines in data coordinates) where it can, and
-    stays inside the axes. Far labels get a leader line. Returns the ``Annotation``s.
+    Text boxes are the font's own extents of each text (its glyph widths, bold or not,
+    and the line height) in display units with the axes' current layout, so call this
+    once the layout is final (after ``fig.draw_without_rendering()``). A label avoids the
+    boxes of the labels placed before it and the ``obstacles`` (data point, radius [pt]:
+    markers, motor discs); it also avoids the drawn ``lines`` (polylines in data
+    coordinates, or ``(polyline, line width [pt])`` pairs; a label keeps half the width
+    plus 1 pt from the centre line, ``line_pad_pt`` when no width is given) where it can, and stays inside the axes. Far labels get a leader
+    line. Returns the ``Annotation``s.
     """
     ax.apply_aspect()
     to_px = ax.figure.dpi / 72.0
@@ -186,14 +210,18 @@ def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, fl
         x, y = ax.transData.transform(xy)
         fixed.append((x - r * to_px, y - r * to_px, x + r * to_px, y + r * to_px))
     fixed = np.array(fixed, float).reshape(-1, 4)
-    samples = []
-    for line in lines:  # points every ~2 pt along each drawn segment
-        pts = ax.transData.transform(np.asarray(line, float))
+    samples, pads = [], []
+    for line in lines:  # points every ~1 pt along each drawn segment, with the clearance each needs [px]
+        xy, width_pt = line if isinstance(line, tuple) else (line, None)
+        pad = (line_pad_pt if width_pt is None else 0.5 * width_pt + _LINE_GAP_PT) * to_px
+        pts = ax.transData.transform(np.asarray(xy, float))
         for a, b in zip(pts[:-1], pts[1:]):
             if np.all(np.isfinite(a)) and np.all(np.isfinite(b)):
-                n = max(int(np.hypot(*(b - a)) / (2 * to_px)), 1)
+                n = max(int(np.hypot(*(b - a)) / to_px), 1)
                 samples.append(a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a))
+                pads.append(np.full(n + 1, pad))
     samples = np.vstack(samples) if samples else np.zeros((0, 2))
+    pads = np.concatenate(pads) if pads else np.zeros(0)
     frame = ax.bbox.extents
     placed = np.zeros((0, 4))
     artists = []
@@ -230,11 +258,13 @@ def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, fl
     def free(box, strict: bool) -> bool:
         if not (frame[0] <= box[0] and box[2] <= frame[2] and frame[1] <= box[1] and box[3] <= frame[3]):
             return False
+        gap = _LABEL_PAD_PT * to_px
         for boxes in (placed, fixed):
-            if np.any((boxes[:, 0] < box[2]) & (box[0] < boxes[:, 2]) & (boxes[:, 1] < box[3]) & (box[1] < boxes[:, 3])):
+            if np.any((boxes[:, 0] < box[2] + gap) & (box[0] - gap < boxes[:, 2]) & (boxes[:, 1] < box[3] + gap) & (box[1] - gap < boxes[:, 3])):
                 return False
         if strict and len(samples):
-            inside = (samples[:, 0] > box[0]) & (samples[:, 0] < box[2]) & (samples[:, 1] > box[1]) & (samples[:, 1] < box[3])
+            inside = ((samples[:, 0] > box[0] - pads) & (samples[:, 0] < box[2] + pads)
+                      & (samples[:, 1] > box[1] - pads) & (samples[:, 1] < box[3] + pads))
             if np.any(inside):
                 return False
         return True
@@ -245,8 +275,7 @@ def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, fl
     for index in order:
         label = labels[index]
         px, py = where[index]
-        size = label.style.get("fontsize", 7.0)
-        w, h = 0.62 * size * len(label.text) * to_px, 1.05 * size * to_px
+        w, h = (v * to_px for v in _text_size_pt(label.text, label.style))
         offsets = list(label.offsets)
         near = [w_ for w_ in where if 1.0 < np.hypot(*(w_ - where[index])) < 30 * to_px]
         if near:  # prefer the directions pointing away from the neighbours
@@ -435,7 +464,8 @@ def plot_schematic(robot, pose, *, ax=None, annotate: bool = True, legend: bool 
     if annotate and names:
         jobs += [_Label(t, p, _POINT_OFFSETS, 5.0, dict(fontsize=fontsize, color="k")) for t, p in _groups(names, xy)]
     obstacles = [(p, 2.5) for p in xy] + [(p, 8.5) for p in motor_xy] + cut_rings
-    lines = [np.column_stack(line.get_data()) for line in ax.get_lines() if (line.get_gid() or "").startswith("member:")]
+    lines = [(np.column_stack(line.get_data()), float(line.get_linewidth())) for line in ax.get_lines()
+             if (line.get_gid() or "").startswith("member:")]
     ax._viz_pending_labels = (jobs, obstacles, lines)
     if label_now:
         _label_axes([ax])

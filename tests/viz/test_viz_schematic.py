@@ -178,3 +178,48 @@ def test_workspace_corners(robot_pose, host_deg):
     for text in ax.texts:
         box = text.get_window_extent(renderer)
         assert frame.x0 - 1 <= box.x0 and box.x1 <= frame.x1 + 1 and frame.y0 - 1 <= box.y0 and box.y1 <= frame.y1 + 1, text.get_text()
+
+
+def _segment_hits_box(a, b, box) -> bool:
+    """The segment ab (display coordinates) passes through the open rectangle ``box`` (Liang-Barsky clipping)."""
+    t0, t1 = 0.0, 1.0
+    d = b - a
+    for p, q in ((-d[0], a[0] - box.x0), (d[0], box.x1 - a[0]), (-d[1], a[1] - box.y0), (d[1], box.y1 - a[1])):
+        if p == 0:
+            if q <= 0:
+                return False
+            continue
+        t = q / p
+        if p < 0:
+            t0 = max(t0, t)
+        else:
+            t1 = min(t1, t)
+        if t0 >= t1:
+            return False
+    return True
+
+
+@pytest.mark.parametrize("config", "ABCD")
+def test_no_label_lies_on_a_member(robot_pose, config):
+    """The README's schematics (host (0, 15, 40, 0) deg, 7 x 6 in): no label's text box is
+    crossed by the centre line of a drawn member (D's M3/M4 label lay on chain C's crank)."""
+    from matplotlib.text import Text
+
+    robot, pose = robot_pose(config, (0.0, 15.0, 40.0, 0.0))
+    fig = Figure(figsize=(7, 6))
+    FigureCanvasAgg(fig)
+    ax = viz.plot_schematic(robot, pose, ax=fig.add_subplot())
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    segments = []
+    for line in ax.get_lines():
+        if (line.get_gid() or "").startswith("member:"):
+            xy = ax.transData.transform(np.column_stack(line.get_data()))
+            segments += [(a, b) for a, b in zip(xy[:-1], xy[1:]) if np.all(np.isfinite(a)) and np.all(np.isfinite(b))]
+    assert len(segments) > 10
+    labels = [t for t in ax.texts if t.get_text()]
+    assert {"M1", "M2"} <= {name for t in labels for name in t.get_text().split("/")}
+    for text in labels:
+        box = Text.get_window_extent(text, renderer)  # the text alone, not its leader line
+        crossed = [i for i, (a, b) in enumerate(segments) if _segment_hits_box(a, b, box)]
+        assert not crossed, f"{config}: label {text.get_text()!r} lies on {len(crossed)} member segment(s)"
