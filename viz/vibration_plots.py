@@ -1,8 +1,8 @@
 """Figures and tables of the residual vibration of the end point A13 (the paper's Section VI).
 
 * :func:`plot_responses`: displacement of A13 [mm] along world axes (Y and Z by default)
-  against time [s], several
-  configurations overlaid (the paper's Figures 18-19), with the end of the load marked.
+  against time [s], several configurations overlaid (the paper's Figures 18-19): the load
+  and the first periods in detail, the whole record as envelopes with the settling marked.
 * :func:`plot_reference_fit`: a measured (reference) response against a fitted one.
 * :func:`metrics_table_markdown`: the Table-6-style metrics of several configurations.
 
@@ -58,57 +58,170 @@ def _time_labels(axes) -> None:
         axes[0].set_xlabel("time [s]")
 
 
-def plot_responses(results, axes=None, *, title: bool = True, directions: tuple[str, ...] = ("y", "z")):
+#: Dominant periods shown in the detail panels (after the load) when ``detail_s`` is not given.
+DETAIL_PERIODS = 4
+_LOAD_COLOR = "#f2c14e"
+
+
+def _detail_end_s(items, load_end_s: float) -> float:
+    """End [s] of the detail window: :data:`DETAIL_PERIODS` of the slowest response after the load."""
+    periods = [float(m.dominant_period_s) for _, r in items for m in (getattr(r, "metrics", None) or {}).values()
+               if np.isfinite(getattr(m, "dominant_period_s", np.nan)) and m.dominant_period_s > 0]
+    t_max = max(float(np.asarray(r.t_s, float)[-1]) for _, r in items)
+    start = load_end_s if np.isfinite(load_end_s) else 0.0
+    span = DETAIL_PERIODS * max(periods) if periods else 0.15 * t_max
+    return float(min(t_max, start + span))
+
+
+def _envelope(t_s: np.ndarray, x: np.ndarray, bin_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Peak |x| in consecutive bins of ``bin_s`` [s]: (bin centres [s], peaks)."""
+    edges = np.arange(t_s[0], t_s[-1] + bin_s, bin_s)
+    index = np.clip(np.searchsorted(edges, t_s, side="right") - 1, 0, len(edges) - 1)
+    peaks = np.zeros(len(edges))
+    np.maximum.at(peaks, index, np.abs(x))
+    used = np.bincount(index, minlength=len(edges)) > 0
+    return (edges + 0.5 * bin_s)[used], peaks[used]
+
+
+def _settle_time_s(result, axis: str) -> float | None:
+    """Absolute time [s] the ``axis`` response settles at (window start + attenuation time), or None."""
+    metric = (getattr(result, "metrics", None) or {}).get(axis)
+    if metric is None or not getattr(metric, "settled", False):
+        return None
+    t = float(metric.window_start_s) + float(metric.attenuation_time_s)
+    return t if np.isfinite(t) else None
+
+
+def _load_text(exc) -> str:
+    if exc is None:
+        return "load"
+    text = f"load {exc.force_n:g} N"
+    if getattr(exc, "kind", "") in ("rectangular", "half-sine"):
+        text += f", {exc.duration_s * 1e3:g} ms"
+    return text
+
+
+def plot_responses(results, axes=None, *, title: bool = True, directions: tuple[str, ...] = ("y", "z"),
+                   detail_s: float | None = None, envelope: bool = True):
     """Displacement of the end point A13 [mm] along world axes against time [s], configurations overlaid.
+
+    A record of several seconds at ~10-20 Hz is a solid band of ink when drawn whole, so
+    each direction gets a *detail* panel (the load and the first :data:`DETAIL_PERIODS`
+    dominant periods after it, or ``detail_s``), where the oscillations can be followed,
+    and beside it a panel of the *whole record* as the envelope of each response (peak |x|
+    per dominant period) with the time it settles marked. The load is a shaded span
+    (its force and duration written beside it) ending at a vertical line.
 
     Args:
         results: :class:`cmrobot.dynamics.vibration.VibrationResult` objects: a sequence (labelled
             by their ``config``) or a mapping label -> result.
-        axes: One matplotlib axes per direction; a new n x 1 figure when omitted.
+        axes: One matplotlib axes per direction (the detail panels only), or two per direction
+            (the detail panels, then the envelope panels); a new figure when omitted.
         title: Title each panel and the figure.
         directions: The world axes drawn, one panel each (``"x"``, ``"y"``, ``"z"``; default Y and Z).
+        detail_s: End of the detail window [s] (default: see above; never beyond the record).
+        envelope: Draw the whole-record envelope panels (a new figure only, or four axes given).
 
     Returns:
-        The ``matplotlib.figure.Figure``. Each response is a line labelled by its
-        configuration (``y_m * 1000``, ``z_m * 1000``, ... against ``t_s``); a dotted vertical
-        line labelled :data:`LOAD_END_LABEL` marks each distinct end of the load.
+        The ``matplotlib.figure.Figure``; ``fig.axes`` starts with the detail panels in
+        ``directions`` order. Each response is a line labelled by its configuration
+        (``y_m * 1000``, ``z_m * 1000``, ... against the whole ``t_s``: the detail panel's x
+        limits show the window); a vertical line labelled :data:`LOAD_END_LABEL` marks each
+        distinct end of the load, the shaded load span has ``gid`` ``"load"``; the envelope
+        lines have ``gid`` ``"envelope:<label>"``, the settling marks ``"settled:<label>"``.
     """
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
 
     items = _labelled(results)
     directions = tuple(directions)
     if not directions or not set(directions) <= {"x", "y", "z"}:
         raise InputError(f"directions {directions!r} must be a non-empty choice of 'x', 'y', 'z'")
+    n = len(directions)
     if axes is None:
-        fig, axes = plt.subplots(len(directions), 1, figsize=(9, 3.25 * len(directions)), sharex=True, constrained_layout=True)
-        axes = np.atleast_1d(axes)
-    if len(axes) != len(directions):
-        raise InputError(f"plot_responses needs {len(directions)} axes ({', '.join(d.upper() for d in directions)}), got {len(axes)}")
-    fig = axes[0].figure
+        fig = plt.figure(figsize=(12, 3.4 * n), constrained_layout=True)
+        grid = fig.add_gridspec(n, 2 if envelope else 1, width_ratios=[1.7, 1.0] if envelope else [1.0])
+        detail = [fig.add_subplot(grid[0, 0])]
+        detail += [fig.add_subplot(grid[k, 0], sharex=detail[0]) for k in range(1, n)]
+        whole = []
+        if envelope:
+            whole = [fig.add_subplot(grid[0, 1])]
+            whole += [fig.add_subplot(grid[k, 1], sharex=whole[0]) for k in range(1, n)]
+    else:
+        axes = list(np.ravel(np.asarray(axes, dtype=object)))
+        if len(axes) not in (n, 2 * n):
+            raise InputError(f"plot_responses needs {n} axes ({', '.join(d.upper() for d in directions)}) "
+                             f"or {2 * n} (with the whole-record envelopes), got {len(axes)}")
+        detail, whole = axes[:n], axes[n:]
+        fig = detail[0].figure
     cycle = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
+    colors = {label: CONFIG_COLORS.get(label, cycle[k % len(cycle)]) for k, (label, _) in enumerate(items)}
     ends = sorted({round(t, 12) for t in (_load_end_s(r) for _, r in items) if np.isfinite(t)})
-    for ax, axis in zip(axes, directions):
-        for k, (label, result) in enumerate(items):
+    exc = getattr(items[0][1], "excitation", None)
+    t0 = min(float(np.asarray(r.t_s, float)[0]) for _, r in items)
+    t_end = _detail_end_s(items, ends[-1] if ends else float("nan")) if detail_s is None else float(detail_s)
+    if not np.isfinite(t_end) or t_end <= t0:
+        raise InputError(f"detail_s = {detail_s!r} [s] must be a finite time after the record's start ({t0:g} s)")
+    for ax, axis in zip(detail, directions):
+        for label, result in items:
             values = np.asarray(getattr(result, f"{axis}_m"), float) * _MM
-            color = CONFIG_COLORS.get(label, cycle[k % len(cycle)])
-            ax.plot(np.asarray(result.t_s, float), values, color=color, linewidth=1.2, label=label)
-        for n, t_end in enumerate(ends):
-            ax.axvline(t_end, color="0.35", linestyle=":", linewidth=1.0, label=LOAD_END_LABEL if n == 0 else "_nolegend_")
+            ax.plot(np.asarray(result.t_s, float), values, color=colors[label], linewidth=1.3, label=label)
+        if ends:
+            ax.axvspan(t0, ends[-1], color=_LOAD_COLOR, alpha=0.55, lw=0, zorder=0.5, gid="load")
+        for k, t_load in enumerate(ends):
+            ax.axvline(t_load, color="0.25", linestyle="--", linewidth=1.1, label=LOAD_END_LABEL if k == 0 else "_nolegend_")
+        if ends:
+            ax.annotate(_load_text(exc), xy=(ends[-1], 0.97), xycoords=("data", "axes fraction"), xytext=(4, 0),
+                        textcoords="offset points", ha="left", va="top", fontsize=9, color="0.2")
         ax.axhline(0.0, color="0.7", linewidth=0.6, zorder=0)
+        ax.set_xlim(t0, t_end)
         ax.set_ylabel(f"{axis.upper()} displacement [mm]")
         ax.grid(True, alpha=0.3)
-        ax.legend(title="configuration", fontsize=8, title_fontsize=8, loc="upper right")
+        handles, labels = ax.get_legend_handles_labels()
+        if ends:  # the legend's load entry shows the shaded span and its end line
+            handles = [(Patch(color=_LOAD_COLOR, alpha=0.55), h) if lab == LOAD_END_LABEL else h for h, lab in zip(handles, labels)]
+        # in a row above the traces (head-room made for it), where it hides none of them
+        low, high = ax.get_ylim()
+        ax.set_ylim(low, high + 0.3 * (high - low))
+        ax.legend(handles, labels, fontsize=9, loc="upper center", ncol=len(labels), frameon=False, columnspacing=1.2)
         if title:
-            ax.set_title(f"{axis.upper()} displacement of the end point A13", fontsize=10)
-    _time_labels(axes)
-    if title:
-        exc = getattr(items[0][1], "excitation", None)
-        if exc is not None:
-            what = f"{exc.kind} {exc.force_n:g} N along {exc.direction}"
-            if exc.kind in ("rectangular", "half-sine"):
-                what += f", {exc.duration_s * 1e3:g} ms"
-            fig.suptitle(f"Response of A13 to a {what}", fontsize=10)
+            ax.set_title(f"{axis.upper()} displacement of the end point A13: the first {t_end - t0:.2g} s", fontsize=10)
+    _time_labels(detail)
+    if whole:
+        _draw_envelopes(whole, items, directions, colors, ends, t0, t_end, title)
+    if title and exc is not None:
+        what = f"{exc.kind} {exc.force_n:g} N along {exc.direction}"
+        if exc.kind in ("rectangular", "half-sine"):
+            what += f", {exc.duration_s * 1e3:g} ms"
+        fig.suptitle(f"Response of A13 to a {what}", fontsize=11)
     return fig
+
+
+def _draw_envelopes(axes, items, directions, colors, ends, t0: float, t_detail_end: float, title: bool) -> None:
+    """Whole-record panels: each response's peak |x| per dominant period, its settling time marked."""
+    periods = [float(m.dominant_period_s) for _, r in items for m in (getattr(r, "metrics", None) or {}).values()
+               if np.isfinite(getattr(m, "dominant_period_s", np.nan)) and m.dominant_period_s > 0]
+    t_max = max(float(np.asarray(r.t_s, float)[-1]) for _, r in items)
+    bin_s = max(periods) if periods else (t_max - t0) / 100.0
+    for ax, axis in zip(axes, directions):
+        ax.axvspan(t0, t_detail_end, color="0.85", alpha=0.6, lw=0, zorder=0, label="detail window (left)")
+        for label, result in items:
+            t = np.asarray(result.t_s, float)
+            centres, peaks = _envelope(t, np.asarray(getattr(result, f"{axis}_m"), float) * _MM, bin_s)
+            ax.plot(centres, peaks, color=colors[label], linewidth=1.5, label=label, gid=f"envelope:{label}")
+            settle = _settle_time_s(result, axis)
+            if settle is not None:
+                level = float(np.interp(settle, centres, peaks))
+                ax.plot([settle], [level], ls="none", marker="o", ms=7, mfc="white", mec=colors[label], mew=1.8,
+                        zorder=5, gid=f"settled:{label}", label="_nolegend_")
+        ax.set_xlim(t0, t_max)
+        ax.set_ylim(bottom=0.0)
+        ax.set_ylabel(f"peak |{axis.upper()}| per {bin_s:.2g} s [mm]")
+        ax.grid(True, alpha=0.3)
+        if title:
+            ax.set_title(f"whole record ({t_max - t0:.3g} s): envelope, o = settled", fontsize=10)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].legend(fontsize=9, loc="upper right")
 
 
 def plot_reference_fit(t_s, reference_y_m, reference_z_m, fitted_y_m, fitted_z_m, axes=None,

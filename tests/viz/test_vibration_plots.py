@@ -150,3 +150,43 @@ def test_metrics_table_matches_the_metrics(results, robot_pose):
     assert lines[-1] == "Attenuation threshold: 5 % of the maximum amplitude in the window, measured after the load ends (t = 0, 0.01 s)."
     # a sequence is labelled by config
     assert _cells(vp.metrics_table_markdown(results).splitlines()[2])[0] == "A"
+
+
+def test_responses_show_a_readable_window_the_load_and_the_whole_record(results, robot_pose):
+    """The detail panels show the load and the first periods (not the whole record); the
+    load is a shaded span of its duration; the envelope panels hold every response's peak
+    |x| per dominant period over the whole record and mark where a settled one settles."""
+    from cmrobot import fem
+
+    robot, pose = robot_pose("D")
+    settled = simulate_vibration(robot, pose, excitation=Excitation(kind="rectangular"), t_end_s=1.2, dt_s=2e-4,
+                                 damping=fem.RayleighDamping.from_ratios(5.0, 0.06, 60.0, 0.06))
+    assert settled.metrics["z"].settled
+    fig = vp.plot_responses({"A": results[0], "D": settled})
+    detail_y, detail_z, whole_y, whole_z = fig.axes[:4]
+    periods = [m.dominant_period_s for r in (results[0], settled) for m in r.metrics.values() if np.isfinite(m.dominant_period_s)]
+    t_load = settled.excitation.duration_s
+    expected_end = min(settled.t_s[-1], t_load + vp.DETAIL_PERIODS * max(periods))
+    for ax in (detail_y, detail_z):
+        assert ax.get_xlim() == pytest.approx((0.0, expected_end), abs=1e-12)
+        assert ax.get_xlim()[1] < 0.5 * settled.t_s[-1]  # a window, not the 1.2 s record
+        (span,) = [p for p in ax.patches if p.get_gid() == "load"]
+        xs = [span.get_x(), span.get_x() + span.get_width()]  # axvspan: x in data coordinates [s]
+        np.testing.assert_allclose([min(xs), max(xs)], [0.0, t_load], atol=1e-12)
+        assert "-50 N, 10 ms" in " ".join(t.get_text() for t in ax.texts)
+    for ax, axis in ((whole_y, "y"), (whole_z, "z")):
+        assert ax.get_xlim()[1] == pytest.approx(settled.t_s[-1])
+        for label, result in (("A", results[0]), ("D", settled)):
+            (line,) = [ln for ln in ax.get_lines() if ln.get_gid() == f"envelope:{label}"]
+            np.testing.assert_allclose(line.get_ydata().max(), np.abs(getattr(result, f"{axis}_m")).max() * 1e3, rtol=1e-12)
+            assert np.all(np.diff(line.get_xdata()) > 0)
+        (mark,) = [ln for ln in ax.get_lines() if ln.get_gid() == "settled:D"]
+        metric = settled.metrics[axis]
+        if metric.settled:
+            np.testing.assert_allclose(mark.get_xdata(), [metric.window_start_s + metric.attenuation_time_s], rtol=1e-12)
+        assert not [ln for ln in ax.get_lines() if ln.get_gid() == "settled:A"]  # A (0.3 s, 2 %) has not settled
+    # an explicit window
+    fig2 = vp.plot_responses(results, detail_s=0.1)
+    assert fig2.axes[0].get_xlim() == pytest.approx((0.0, 0.1))
+    with pytest.raises(ValueError, match="detail_s"):
+        vp.plot_responses(results, detail_s=-1.0)
