@@ -127,3 +127,35 @@ def test_the_mode_button_animates_a_mode_and_stop_ends_it(page):
     page.wait_for_function(IDLE, timeout=TIMEOUT_MS)
     time.sleep(0.3)
     assert beam_magenta(pixels(page)).sum() < 0.05 * drawn
+
+
+def robot_colours(img: np.ndarray) -> np.ndarray:
+    """The robot's own colours: the arms' blue, the motors' and chain B's red, chain C's green."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return arm_blue(img) | ((r - g > 0.35) & (r - b > 0.35)) | ((g - r > 0.2) & (g - b > 0.2))
+
+
+@pytest.mark.parametrize("viewport", [{"width": 800, "height": 700}, {"width": 1100, "height": 520}])
+def test_the_camera_frames_the_whole_robot_in_a_narrow_or_low_pane(browser, served, viewport):
+    """The camera is fitted to the drawn bodies and the pane's shape: with a narrow (or a
+    low) viewer pane and the big arm raised as far as it goes, no part of the robot touches
+    the edge of the view (the service's camera, made for the joints and a square pane, cut
+    the forearm off at the right), and the robot still fills a fair share of it."""
+    context = browser.new_context(viewport=viewport)
+    tab = context.new_page()
+    try:
+        tab.goto(served.url + "/", timeout=TIMEOUT_MS)
+        tab.wait_for_function(IDLE, timeout=TIMEOUT_MS)
+        theta2 = tab.locator("#theta2")
+        theta2.focus()
+        tab.keyboard.press("End")
+        tab.wait_for_function(IDLE, timeout=TIMEOUT_MS)
+        time.sleep(0.3)  # one more animation frame drawn
+        robot = robot_colours(pixels(tab))
+    finally:
+        context.close()
+    border = 3  # px
+    edges = {"left": robot[:, :border], "right": robot[:, -border:], "top": robot[:border, :], "bottom": robot[-border:, :]}
+    assert not any(e.any() for e in edges.values()), {k: int(e.sum()) for k, e in edges.items()}
+    rows, cols = np.nonzero(robot)
+    assert np.ptp(cols) > 0.4 * robot.shape[1] or np.ptp(rows) > 0.4 * robot.shape[0]  # not a speck in the middle

@@ -37,6 +37,55 @@
     }
   }
 
+  // -- the camera: the whole robot in view, whatever the pane's shape ------------------------
+  // The scene is translated so that the robot's centre is at the origin, where the orbit
+  // controls look (cmrobot.viz's camera-target emulation); the service places the camera in a
+  // direction and at a distance made for the joints only. Here the distance along that
+  // direction is set so that the 8 corners of the bounding box of everything drawn under
+  // /meshcat (the bodies' shapes, not only their joints) lie inside both the vertical and the
+  // horizontal field of view of the pane, with FIT_MARGIN to spare.
+  const FIT_MARGIN = 1.06;
+  function fitDistance() {
+    const THREE = MeshCat.THREE;
+    const node = viewer.scene_tree.find(["meshcat"]).object;
+    node.updateMatrixWorld(true);
+    const box = new THREE.Box3().setFromObject(node);
+    if (box.isEmpty()) return null;
+    const camera = viewer.camera;
+    viewer.controls.update();  // the camera looks at the origin
+    camera.updateMatrixWorld(true);
+    const eye = new THREE.Vector3().setFromMatrixPosition(camera.matrixWorld);
+    if (eye.lengthSq() === 0) return null;
+    const back = eye.clone().normalize();  // from the origin towards the camera
+    const right = new THREE.Vector3().setFromMatrixColumn(camera.matrixWorld, 0);
+    const up = new THREE.Vector3().setFromMatrixColumn(camera.matrixWorld, 1);
+    const tanV = Math.tan(toRad(camera.fov) / 2);
+    const tanH = tanV * camera.aspect;
+    let distance = 0;
+    for (const x of [box.min.x, box.max.x]) for (const y of [box.min.y, box.max.y]) for (const z of [box.min.z, box.max.z]) {
+      const corner = new THREE.Vector3(x, y, z);
+      // a corner at depth (d - corner.back) is inside when |corner.right| <= tanH (d - corner.back), same for up
+      const need = corner.dot(back) + FIT_MARGIN * Math.max(Math.abs(corner.dot(right)) / tanH, Math.abs(corner.dot(up)) / tanV);
+      distance = Math.max(distance, need);
+    }
+    return distance;
+  }
+
+  // outwardOnly: move back if the robot grew out of view (a slider moved), never closer
+  function fitCamera(outwardOnly) {
+    const distance = fitDistance();
+    const position = viewer.camera.position;  // in the camera's parent frame: a rotation about the origin
+    const current = position.length();
+    if (distance === null || current === 0 || (outwardOnly && current >= distance)) return;
+    position.multiplyScalar(distance / current);
+    viewer.camera.far = Math.max(viewer.camera.far, 4 * distance);
+    viewer.camera.updateProjectionMatrix();
+    viewer.controls.update();
+    viewer.set_dirty();
+    document.body.dataset.cameraDistance = distance.toFixed(4);
+  }
+  window.addEventListener("resize", () => fitCamera(false));  // after meshcat's own resize (registered first)
+
   function refresh() {
     const busy = state.updating || state.dirty || state.modesBusy || state.modesDirty || state.drawing;
     document.body.dataset.state = busy ? "busy" : "idle";
@@ -98,7 +147,7 @@
         api("/v1/limits", request), api("/v1/pose", request), api("/v1/inertia", request),
         state.animating ? null : api("/v1/scene", {...request, objects: false}),
       ]);
-      if (scene !== null && pose.config === state.config) apply(scene.commands, true);
+      if (scene !== null && pose.config === state.config) { apply(scene.commands, true); fitCamera(true); }
       limits.lower_rad.forEach((lower, i) => setRange(i, lower, limits.upper_rad[i]));
       state.hostRad = limits.host_theta_rad;
       const a13 = pose.points.A13;
@@ -145,6 +194,7 @@
       const scene = await api("/v1/scene", body({objects: true}));
       viewer.handle_command({type: "delete", path: "/meshcat/cmrobot_beam"});
       apply(scene.commands, keepView);
+      fitCamera(keepView);
     } finally {
       state.drawing = false; refresh();
     }
