@@ -10,6 +10,7 @@ import numpy as np
 
 from cmrobot.errors import InputError
 
+from .colorbars import add_colorbar, nice_levels
 from .inertia_plots import _axes_labels
 
 __all__ = ["QUANTITY_LABELS", "plot_dynamics_comparison", "plot_dynamics_map", "plot_dynamics_overview"]
@@ -34,7 +35,7 @@ def _panel(ax, dmap, quantity: str, levels=None):
     if values.count() < 2 or np.ma.ptp(values) == 0:
         filled = ax.pcolormesh(x, y, values, shading="nearest", cmap="viridis")
     else:
-        filled = ax.contourf(x, y, values, levels=levels if levels is not None else 20, cmap="viridis")
+        filled = ax.contourf(x, y, values, levels=levels if levels is not None else nice_levels(values.compressed()), cmap="viridis")
         ax.contour(x, y, values, levels=filled.levels[::4], colors="k", linewidths=0.5)
     if dmap.mechanism.any():
         i, j = np.nonzero(dmap.mechanism)
@@ -60,7 +61,7 @@ def plot_dynamics_map(dmap, fig=None):
     axes = fig.subplots(2, 4)
     for ax, quantity in zip(axes.ravel(), QUANTITY_LABELS):
         filled = _panel(ax, dmap, quantity)
-        fig.colorbar(filled, ax=ax, label=QUANTITY_LABELS[quantity])
+        add_colorbar(fig, filled, ax, QUANTITY_LABELS[quantity])
     e = dmap.excitation
     fig.suptitle(f"Configuration {dmap.config} over the workspace (host angles: the same poses in every configuration); "
                  f"{e.force_n:g} N for {e.duration_s * 1e3:g} ms along {e.direction.upper()} at A13, {dmap.n_modes} modes", fontsize=10)
@@ -69,7 +70,10 @@ def plot_dynamics_map(dmap, fig=None):
 
 def plot_dynamics_overview(maps: dict, quantities=("in_plane_hz", "max_z_mm"), fig=None):
     """Rows: ``quantities`` (default the first in-plane frequency and max |Z|); columns:
-    the configurations; one colour scale per row."""
+    the configurations; each panel has its own colour scale and colour bar (on round
+    values), so that every configuration's variation over the workspace shows: A's in-plane
+    frequency (about 10.3 Hz) would be one flat colour on a scale shared with D's (17 Hz).
+    Compare the configurations' levels by the colour bars' numbers (or the comparison bars)."""
     import matplotlib.pyplot as plt
 
     configs = list(maps)
@@ -82,29 +86,43 @@ def plot_dynamics_overview(maps: dict, quantities=("in_plane_hz", "max_z_mm"), f
         fig = plt.figure(figsize=(4 * len(configs), 3.75 * len(quantities)), constrained_layout=True)
     axes = fig.subplots(len(quantities), len(configs), squeeze=False)
     for row, quantity in enumerate(quantities):
-        values = np.concatenate([np.ravel(getattr(m, quantity)) for m in maps.values()])
-        values = values[np.isfinite(values)]
-        levels = np.linspace(values.min(), values.max(), 21) if values.size and np.ptp(values) > 0 else None
         for col, config in enumerate(configs):
-            filled = _panel(axes[row, col], maps[config], quantity, levels=levels)
-        fig.colorbar(filled, ax=list(axes[row]), label=QUANTITY_LABELS[quantity])
-    fig.suptitle("Configurations A-D over the same end-effector workspace (host-angle grid)", fontsize=10)
+            filled = _panel(axes[row, col], maps[config], quantity)
+            add_colorbar(fig, filled, axes[row, col], QUANTITY_LABELS[quantity])
+    fig.suptitle(f"Configurations {', '.join(configs)} over the same end-effector workspace (host-angle grid); "
+                 "each panel has its own colour scale: read the values on its colour bar", fontsize=10)
     return fig
+
+
+#: Spread (largest / smallest bar) above which a comparison panel's value axis is logarithmic.
+LOG_SPREAD = 20.0
+_TEXT_PT = 9.0  # every label and annotation of the comparison figure [pt] at the saved size
 
 
 def plot_dynamics_comparison(comparison: dict, fig=None):
     """Bar charts (2 x 4) of the mean, max and min of every quantity per configuration
     (:func:`cmrobot.dynamics.maps.compare_dynamics_maps`), each bar of a configuration other
-    than the baseline annotated with its change [%]; the legend sits outside the bars."""
+    than the baseline annotated with its change [%]; the legend sits outside the bars.
+
+    Every text is at least 9 pt at the saved size. A panel whose bars span more than
+    :data:`LOG_SPREAD` (e.g. the compliance along Y, near zero at some poses) has a
+    logarithmic value axis, so that its smallest bars show; its title says so.
+    """
     import matplotlib.pyplot as plt
 
     if fig is None:
-        fig = plt.figure(figsize=(18, 7.5), constrained_layout=True)
+        fig = plt.figure(figsize=(18, 8.5), constrained_layout=True)
     axes = fig.subplots(2, 4)
     configs = list(comparison["configs"])
     stats = ("mean", "max", "min")
     width = 0.8 / len(configs)
     for ax, quantity in zip(axes.ravel(), QUANTITY_LABELS):
+        heights = [comparison["configs"][c][quantity][s] for c in configs if comparison["configs"][c].get(quantity) is not None
+                   for s in stats]
+        positive = [h for h in heights if np.isfinite(h) and h > 0]
+        log = bool(positive) and len(positive) == len(heights) and max(positive) / min(positive) > LOG_SPREAD
+        if log:
+            ax.set_yscale("log")
         for k, config in enumerate(configs):
             row = comparison["configs"][config]
             if row.get(quantity) is None:
@@ -114,11 +132,18 @@ def plot_dynamics_comparison(comparison: dict, fig=None):
             if config != comparison["baseline"]:
                 for bar, s in zip(bars, stats):
                     ax.annotate(f"{row['change_percent'][quantity][s]:+.1f}%", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
-                                ha="center", va="bottom", fontsize=6, rotation=90)
+                                xytext=(0, 2), textcoords="offset points", ha="center", va="bottom", fontsize=_TEXT_PT, rotation=90)
         ax.set_xticks(np.arange(len(stats)), stats)
-        ax.set_ylabel(QUANTITY_LABELS[quantity], fontsize=8)
-        ax.margins(y=0.25)
+        ax.tick_params(labelsize=_TEXT_PT)
+        ax.set_ylabel(QUANTITY_LABELS[quantity], fontsize=_TEXT_PT + 1)
+        ax.grid(True, axis="y", alpha=0.3)
+        ax.set_axisbelow(True)
+        if log:
+            ax.set_title("logarithmic axis: the bars span " + f"{max(positive) / min(positive):.0f} x", fontsize=_TEXT_PT)
+            ax.set_ylim(min(positive) / 3.0, max(positive) * 12.0)  # room above for the rotated labels
+        elif positive:
+            ax.set_ylim(0.0, 1.4 * max(positive))
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, title="configuration", loc="outside right center")
-    fig.suptitle(f"Mean, max and min over the workspace; change relative to {comparison['baseline']} annotated", fontsize=10)
+    fig.legend(handles, labels, title="configuration", loc="outside right center", fontsize=_TEXT_PT + 1, title_fontsize=_TEXT_PT + 1)
+    fig.suptitle(f"Mean, max and min over the workspace; change relative to {comparison['baseline']} annotated", fontsize=12)
     return fig

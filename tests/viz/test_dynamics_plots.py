@@ -46,14 +46,23 @@ def test_map_figure_has_every_quantity_with_its_unit(two_maps):
     assert levels.min() <= np.nanmin(dmap.max_z_mm) and levels.max() >= np.nanmax(dmap.max_z_mm)
 
 
-def test_overview_shares_one_scale_per_row(two_maps):
+def test_overview_has_one_scale_per_panel(two_maps):
+    """Each panel's colours span its own map (A's in-plane frequency varies by ~0.4 Hz around
+    10.3 Hz: on a scale shared with D's 17 Hz it was one flat colour), each has its colour
+    bar, and the title says the scales differ."""
     fig = viz.plot_dynamics_overview(two_maps)
     for quantity, label in (("in_plane_hz", "first in-plane mode [Hz]"), ("max_z_mm", "max |Z| after the pulse [mm]")):
         axes = [ax for ax in fig.axes if ax.get_title().endswith(label)]
         assert [ax.get_title().split(":")[0] for ax in axes] == ["A", "D"]
-        np.testing.assert_array_equal(_levels(axes[0]), _levels(axes[1]))
-        values = np.concatenate([getattr(m, quantity).ravel() for m in two_maps.values()])
-        np.testing.assert_allclose([_levels(axes[0])[0], _levels(axes[0])[-1]], [values.min(), values.max()], rtol=1e-12)
+        for ax, config in zip(axes, "AD"):
+            levels = _levels(ax)
+            values = getattr(two_maps[config], quantity)
+            lo, hi = np.nanmin(values), np.nanmax(values)
+            assert levels[0] <= lo and levels[-1] >= hi  # covers the map
+            assert levels[-1] - levels[0] < 2.0 * (hi - lo)  # and no more than its own range (round ends)
+        assert not np.array_equal(_levels(axes[0]), _levels(axes[1]))
+    assert sum(getattr(ax, "_colorbar", None) is not None for ax in fig.axes) == 4
+    assert "own colour scale" in fig._suptitle.get_text()
     with pytest.raises(cmrobot.InputError, match="unknown"):
         viz.plot_dynamics_overview(two_maps, quantities=("Jz",))
 
@@ -68,3 +77,27 @@ def test_comparison_bars_are_the_statistics(two_maps):
     texts = [t.get_text() for t in panel.texts]
     assert f"{comparison['configs']['D']['change_percent']['max_z_mm']['mean']:+.1f}%" in texts
     assert len(fig.legends) == 1 and [t.get_text() for t in fig.legends[0].get_texts()] == ["A", "D"]
+
+
+def test_comparison_text_is_readable_and_small_bars_show(two_maps):
+    """Every text of the comparison figure is >= 9 pt; a quantity whose bars span more than
+    LOG_SPREAD (here: a made-up compliance whose minimum is 1000 x below its maximum) is on a
+    logarithmic axis, so that its smallest bar is taller than a sliver."""
+    comparison = compare_dynamics_maps(two_maps)
+    row = comparison["configs"]["D"]["compliance_y_mm_per_n"]
+    row["min"] = row["max"] / 1000.0
+    fig = viz.plot_dynamics_comparison(comparison)
+    fig.canvas.draw()
+    for ax in fig.axes:
+        texts = [ax.xaxis.label, ax.yaxis.label, *ax.texts, *ax.get_xticklabels(), *ax.get_yticklabels()]
+        small = [(t.get_text(), t.get_fontsize()) for t in texts if t.get_text() and t.get_fontsize() < 9]
+        assert not small, small
+    legend = fig.legends[0]
+    assert min(t.get_fontsize() for t in legend.get_texts()) >= 9
+    panel = next(ax for ax in fig.axes if ax.get_ylabel().startswith("compliance Y"))
+    assert panel.get_yscale() == "log" and "logarithmic" in panel.get_title()
+    smallest = min(panel.patches, key=lambda p: p.get_height())
+    height_px = np.diff(panel.transData.transform([[0, panel.get_ylim()[0]], [0, smallest.get_height()]])[:, 1])[0]
+    assert height_px > 0.05 * panel.bbox.height  # visible (on a linear axis: 0.1 % of it, a sliver)
+    linear = next(ax for ax in fig.axes if ax.get_ylabel().startswith("first in-plane"))
+    assert linear.get_yscale() == "linear"
