@@ -174,12 +174,14 @@ def _put(M: FloatArray, idx: IntArray, block: FloatArray) -> None:
 
 
 def _bar(c: float) -> FloatArray:
-    return c * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    # typed local: numpy's stubs type ``float * ndarray`` as Any (mypy --strict, no-any-return)
+    block: FloatArray = c * np.array([[1.0, -1.0], [-1.0, 1.0]])
+    return block
 
 
 def _hermite_stiffness(EI: float, L: float, phi: float) -> FloatArray:
     c = EI / ((1.0 + phi) * L**3)
-    return c * np.array(
+    block: FloatArray = c * np.array(
         [
             [12.0, 6.0 * L, -12.0, 6.0 * L],
             [6.0 * L, (4.0 + phi) * L**2, -6.0 * L, (2.0 - phi) * L**2],
@@ -187,6 +189,7 @@ def _hermite_stiffness(EI: float, L: float, phi: float) -> FloatArray:
             [6.0 * L, (2.0 - phi) * L**2, -6.0 * L, (4.0 + phi) * L**2],
         ]
     )
+    return block
 
 
 def _paper_bending_stiffness(EI: float, GAk: float, L: float) -> FloatArray:
@@ -243,7 +246,7 @@ def _translational_mass(mass_per_length: float, L: float, phi: float) -> FloatAr
     m14 = -(13.0 / 420.0 + 3.0 / 40.0 * p + p2 / 24.0) * L
     m22 = (1.0 / 105.0 + p / 60.0 + p2 / 120.0) * L**2
     m24 = -(1.0 / 140.0 + p / 60.0 + p2 / 120.0) * L**2
-    return c * np.array(
+    block: FloatArray = c * np.array(
         [
             [m11, m12, m13, m14],
             [m12, m22, -m14, m24],
@@ -251,6 +254,7 @@ def _translational_mass(mass_per_length: float, L: float, phi: float) -> FloatAr
             [m14, m24, -m12, m22],
         ]
     )
+    return block
 
 
 def _rotary_mass(rho_I: float, L: float, phi: float) -> FloatArray:
@@ -260,7 +264,7 @@ def _rotary_mass(rho_I: float, L: float, phi: float) -> FloatArray:
     r12 = (1.0 / 10.0 - p / 2.0) * L
     r22 = (2.0 / 15.0 + p / 6.0 + p2 / 3.0) * L**2
     r24 = (-1.0 / 30.0 - p / 6.0 + p2 / 6.0) * L**2
-    return c * np.array(
+    block: FloatArray = c * np.array(
         [
             [6.0 / 5.0, r12, -6.0 / 5.0, r12],
             [r12, r22, -r12, r24],
@@ -268,10 +272,12 @@ def _rotary_mass(rho_I: float, L: float, phi: float) -> FloatArray:
             [r12, r24, -r12, r22],
         ]
     )
+    return block
 
 
 def _linear_mass(c: float) -> FloatArray:
-    return c / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
+    block: FloatArray = c / 6.0 * np.array([[2.0, 1.0], [1.0, 2.0]])
+    return block
 
 
 def local_mass(

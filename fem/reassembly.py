@@ -161,7 +161,8 @@ class FrameAssembler:
         def to_world(local: FloatArray) -> FloatArray:  # R^T K R, R = blockdiag(t, t, t, t)
             ne = local.shape[0]
             right = (local.reshape(ne, 48, 3) @ t).reshape(ne, 4, 3, 12)
-            return (tt @ right).reshape(-1)
+            world: FloatArray = (tt @ right).reshape(-1)  # typed local: numpy's stubs give this product Any
+            return world
 
         k_values = to_world(local_k)
         m_values = to_world(local_m)
