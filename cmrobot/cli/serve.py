@@ -38,7 +38,8 @@ def _cmd_serve(args) -> int:
 
         import cmrobot.service  # noqa: F401  (fastapi, pydantic)
     except ImportError as exc:
-        raise InputError(f"cmrobot serve needs the service extra ({exc.name} is missing): pip install 'cmrobot[service]'") from exc
+        raise InputError(f"cmrobot serve cannot import {exc.name}, one of cmrobot's own dependencies: this environment's "
+                         "install of cmrobot is incomplete; reinstall it here (from the repository: pip install .)") from exc
     from cmrobot.service.settings import ENV_SETTINGS, ServiceSettings
 
     if not 1 <= args.port <= 65535:

@@ -1,7 +1,7 @@
 """The cmrobot service: a JSON HTTP API (FastAPI) for kinematics, inertia and dynamics, and
 an interactive page with a live Meshcat viewer (``cmrobot serve``).
 
-Needs the ``service`` extra (``pip install 'cmrobot[service]'``). Modules: settings (limits),
+Its packages (FastAPI, uvicorn, pydantic) are part of the base install. Modules: settings (limits),
 models (request bodies), robots (cache, one robot copy per request), documents (the JSON
 answers), scene (Meshcat commands for the page), jobs and maps (map jobs), errors (JSON
 errors, body size limit), runtime (per-process state), api (the ``/v1`` routes), app
