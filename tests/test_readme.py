@@ -126,3 +126,32 @@ def test_the_reproduction_summary_is_the_report():
         assert counted(row[2]) == sum(r.verdict == VERDICTS[0] for r in mine), row
         assert counted(row[3]) == sum(r.verdict == VERDICTS[1] for r in mine), row
     assert seen == set(groups.values())
+
+
+# -- the Quick start's test command is CI's, and it installs the locked test tools ---------
+# An unlocked `pip install ".[test]"` once turned a fresh machine red (a new mypy and numpy
+# stubs); the lock constraints/test.txt decides which tool versions CI runs.
+
+LOCK = README.parent / "constraints" / "test.txt"
+
+
+def _quick_start_lines() -> list[str]:
+    text = README.read_text(encoding="utf-8")
+    block = text.split("## Quick start", 1)[1].split("```bash\n", 1)[1].split("```", 1)[0]
+    return [line.strip() for line in block.splitlines() if line.strip()]
+
+
+def test_ci_runs_the_readme_test_command_with_the_lock():
+    test_command = _quick_start_lines()[1]
+    assert test_command == 'python3 -m venv .venv && . .venv/bin/activate && pip install -c constraints/test.txt ".[test]" && pytest'
+    ci = (README.parent / ".ci" / "run").read_text(encoding="utf-8")
+    assert [line for line in ci.splitlines() if "pytest" in line and not line.startswith("#")] == [test_command]
+
+
+def test_the_test_lock_pins_every_package_but_not_cmrobot():
+    lines = [line.split("#", 1)[0].strip() for line in LOCK.read_text(encoding="utf-8").splitlines()]
+    pins = [line for line in lines if line]
+    names = [re.split(r"==", pin, maxsplit=1)[0].lower() for pin in pins]
+    assert all(re.fullmatch(r"[A-Za-z0-9._-]+==[A-Za-z0-9.+!-]+", pin) for pin in pins), [p for p in pins if "==" not in p]
+    assert "cmrobot" not in names and len(names) == len(set(names))
+    assert {"mypy", "numpy", "scipy-stubs", "pytest", "ruff", "fastapi"} <= set(names)
