@@ -11,11 +11,13 @@ last bit.
 
 from __future__ import annotations
 
+import asyncio
 import math
 
 from fastapi import APIRouter, Request
-from starlette.responses import Response
+from starlette.responses import JSONResponse, Response
 
+from cmrobot import __version__
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
 from cmrobot.errors import WorkspaceError, translate_fem_errors
 from cmrobot.inertia.composite import composite_inertia
@@ -25,6 +27,7 @@ from cmrobot.service.errors import error_response
 from cmrobot.service.jsonout import encode_json
 from cmrobot.service.models import (
     FrameRequest,
+    Health,
     InertiaRequest,
     LimitsRequest,
     MapRequest,
@@ -143,6 +146,15 @@ def _check_map(rt, body: MapRequest) -> None:
 def api_router() -> APIRouter:
     """The ``/v1`` routes."""
     router = APIRouter(prefix="/v1", default_response_class=JSONDocument)
+
+    @router.get("/health", response_model=Health, response_class=JSONResponse,  # (a JSONResponse: /docs shows the model)
+                summary="Health check: status 'ok', the package version, uptime [s], map jobs running and queued")
+    async def health(request: Request) -> Health:
+        rt = _runtime(request)
+        # on a thread of its own, not a computing thread: a server busy computing still answers
+        counts = await asyncio.to_thread(rt.jobs.counts)
+        return Health(status="ok", version=__version__, uptime_s=rt.uptime_s, jobs_running=counts["running"],
+                      jobs_queued=counts["queued"])
 
     @router.get("/configurations", summary="Configurations A-D: actuated joints, workspace (host box, host map) [rad]")
     async def configurations(request: Request):

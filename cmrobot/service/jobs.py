@@ -143,6 +143,16 @@ class JobStore:
             row = db.execute("SELECT * FROM jobs WHERE id = ?", (job_id,)).fetchone()
         return None if row is None else self._document(row, with_result)
 
+    def counts(self) -> dict[str, int]:
+        """Jobs per active state, ``{"queued": n, "running": m}``, of live processes only
+        (read-only: a dead process's jobs are marked failed by the next submission)."""
+        counts = dict.fromkeys(ACTIVE, 0)
+        with closing(self._connect()) as db:
+            for row in db.execute("SELECT state, pid FROM jobs WHERE state IN (?, ?)", ACTIVE).fetchall():
+                if _alive(row["pid"]):
+                    counts[row["state"]] += 1
+        return counts
+
     def list(self) -> list[dict]:
         """Every job kept, newest first, without results."""
         with closing(self._connect()) as db:

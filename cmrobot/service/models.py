@@ -1,4 +1,5 @@
-"""Request bodies of the JSON API (pydantic): every field typed, bounded and documented.
+"""Request bodies of the JSON API (pydantic): every field typed, bounded and documented;
+and the model of the health answer (:class:`Health`).
 
 SI units and radians. Unknown fields are refused (a misspelt option is an error, not a
 silent default); numbers must be finite; model parameters must be names of
@@ -17,6 +18,7 @@ from cmrobot.rigid.params import PARAMETERS
 
 __all__ = [
     "FrameRequest",
+    "Health",
     "InertiaRequest",
     "LimitsRequest",
     "MAX_DYNAMICS_GRID",
@@ -182,3 +184,16 @@ class MapRequest(_ModelBody):
             raise ValueError(f"points_per_axis = {self.points_per_axis} exceeds {MAX_DYNAMICS_GRID} for a dynamics map "
                              f"({self.points_per_axis ** 2} modal analyses)")
         return self
+
+
+class Health(BaseModel):
+    """The answer of ``GET /v1/health``: the server is up (for a load balancer's or a
+    container's health check)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    status: Literal["ok"] = Field(description="always 'ok': a server that answers is healthy")
+    version: str = Field(description="the cmrobot package version the server runs")
+    uptime_s: float = Field(ge=0.0, description="time since the answering worker process started serving [s]")
+    jobs_running: int = Field(ge=0, description="map jobs running now, over every worker process (the shared job table)")
+    jobs_queued: int = Field(ge=0, description="map jobs queued, waiting for their worker's job thread")

@@ -9,6 +9,7 @@ import logging
 import shutil
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 from cmrobot.service.errors import TimeLimitExceeded
@@ -40,10 +41,12 @@ class Runtime:
         self._warm_thread: threading.Thread | None = None
         self.jobs: JobStore | None = None
         self.runner: JobRunner | None = None
+        self._started_s: float | None = None  # time.monotonic() at start()
 
     def start(self) -> None:
         """Open the job table (a private temporary one unless ``settings.jobs_db``) and
         start this process's job thread."""
+        self._started_s = time.monotonic()
         path = self.settings.jobs_db
         if path is None:
             self._private_dir = tempfile.mkdtemp(prefix="cmrobot-service-")
@@ -53,6 +56,11 @@ class Runtime:
         if self.settings.warm_up:
             self._warm_thread = threading.Thread(target=self._warm_up, name="cmrobot-warm-up", daemon=True)
             self._warm_thread.start()
+
+    @property
+    def uptime_s(self) -> float:
+        """Time since :meth:`start` [s] (0 before it)."""
+        return 0.0 if self._started_s is None else time.monotonic() - self._started_s
 
     def _warm_up(self) -> None:
         """Load A-D into the cache and run one modal analysis of each (the beam sections are

@@ -5,6 +5,7 @@ packages (the page works offline)."""
 
 from __future__ import annotations
 
+import http.client
 import json
 import re
 import socket
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+import cmrobot
 from cmrobot.inertia import composite_inertia
 
 TIMEOUT_S = 60
@@ -122,7 +124,7 @@ def test_page_docs_and_assets_come_from_the_installed_packages(served):
         assert get(served, url)[0] == 200, url
     openapi = json.loads(get(served, "/openapi.json")[1])
     paths = set(openapi["paths"])
-    assert {"/v1/pose", "/v1/inertia", "/v1/modes", "/v1/vibration", "/v1/frame", "/v1/maps", "/v1/jobs/{job_id}",
+    assert {"/v1/health", "/v1/pose", "/v1/inertia", "/v1/modes", "/v1/vibration", "/v1/frame", "/v1/maps", "/v1/jobs/{job_id}",
             "/v1/configurations", "/v1/parameters", "/v1/limits", "/v1/scene", "/v1/scene/mode"} <= paths
 
 
@@ -143,3 +145,72 @@ def test_the_client_example_gets_the_in_process_numbers(served, reference):
     # the map job's blocks and one in-process sweep agree to round-off (see test_jobs.MAP_ATOL_KGM2)
     np.testing.assert_allclose([numbers["map_stats"]["Jz"][k] for k in ("mean", "min", "max")],
                                [stats.mean, stats.min, stats.max], rtol=0, atol=1e-10)
+
+
+def _health_twice_on_one_connection(served, pause_s: float) -> tuple[dict, dict]:
+    """Two health answers of the same worker process (one keep-alive connection)."""
+    connection = http.client.HTTPConnection("127.0.0.1", served.port, timeout=TIMEOUT_S)
+    try:
+        answers = []
+        for k in range(2):
+            if k:
+                time.sleep(pause_s)
+            connection.request("GET", "/v1/health")
+            response = connection.getresponse()
+            assert response.status == 200 and response.getheader("content-type") == "application/json"
+            answers.append(json.loads(response.read()))
+        return answers[0], answers[1]
+    finally:
+        connection.close()
+
+
+def test_health_names_the_version_and_its_uptime_grows(served):
+    pause_s = 0.5
+    first, second = _health_twice_on_one_connection(served, pause_s)
+    assert set(first) == {"status", "version", "uptime_s", "jobs_running", "jobs_queued"}
+    assert first["status"] == "ok" and first["version"] == cmrobot.__version__
+    assert 0.0 < first["uptime_s"] < 3600.0
+    grown = second["uptime_s"] - first["uptime_s"]
+    # the same process's monotonic clock: at least the pause; at most the pause plus a
+    # generous bound on two loopback round trips on a loaded 2-core machine
+    assert pause_s <= grown < pause_s + 5.0, (first, second)
+
+
+def _running_ids(served) -> set[str]:
+    status, body = get(served, "/v1/jobs")
+    assert status == 200
+    return {job["id"] for job in json.loads(body) if job["state"] == "running"}
+
+
+def _wait_for_state(served, url: str, states: tuple[str, ...]) -> dict:
+    deadline = time.monotonic() + TIMEOUT_S
+    while time.monotonic() < deadline:
+        doc = json.loads(get(served, url)[1])
+        if doc["state"] in states:
+            return doc
+        time.sleep(0.05)
+    raise AssertionError(f"{url} did not reach {states} within {TIMEOUT_S} s: {doc}")
+
+
+def test_health_counts_a_running_job(served):
+    # the largest dynamics map (41 x 41 modal analyses): it runs for many seconds
+    status, job = post(served, "/v1/maps", {"config": "C", "kind": "dynamics", "points_per_axis": 41})
+    assert status == 202, job
+    try:
+        assert _wait_for_state(served, job["url"], ("running", "done", "failed"))["state"] == "running"
+        for _ in range(20):  # a health answer between two equal listings of the running jobs
+            before = _running_ids(served)
+            status, body = get(served, "/v1/health")
+            after = _running_ids(served)
+            if before == after:
+                break
+        assert status == 200 and before == after and job["id"] in after
+        assert json.loads(body)["jobs_running"] == len(after)
+    finally:
+        request = urllib.request.Request(served.url + job["url"], method="DELETE")
+        with urllib.request.urlopen(request, timeout=TIMEOUT_S) as response:
+            assert response.status == 200
+    assert _wait_for_state(served, job["url"], ("cancelled", "done", "failed"))["state"] == "cancelled"
+    status, body = get(served, "/v1/health")
+    assert json.loads(body)["jobs_running"] == len(_running_ids(served) - {job["id"]})
+
