@@ -1,7 +1,8 @@
 """Errors as JSON: every failure answers ``{"error": {"status", "type", "message", ...}}``.
 
 * a body that fails validation: 422, with one entry per problem naming the ``field``, the
-  ``value`` found and what is ``allowed``;
+  ``value`` found and what is ``allowed``; a body that is not JSON: 422, with the line,
+  column and a short excerpt of the text around the parse error;
 * the project's own errors (:class:`cmrobot.errors.CMRobotError`: a pose outside the
   workspace with its limits, loops that cannot close with the solver's text, bad
   parameters or input): 422 with their message;
@@ -31,6 +32,8 @@ __all__ = ["BodySizeLimit", "TimeLimitExceeded", "error_response", "install_erro
 _LOG = logging.getLogger("cmrobot.service")
 #: Longest JSON text of a value quoted back in a validation error [characters].
 _MAX_QUOTE = 200
+#: Longest excerpt of a malformed JSON body quoted back around its parse error [characters].
+MAX_EXCERPT = 80
 
 
 class TimeLimitExceeded(Exception):
@@ -62,21 +65,50 @@ def _quote(value):
     return text[: _MAX_QUOTE - 3] + "..."
 
 
+def json_excerpt(text: str, position: int, width: int = MAX_EXCERPT) -> str:
+    """At most ``width`` characters of ``text`` around index ``position`` (line breaks and
+    tabs shown as spaces; "..." where the text was cut)."""
+    text = text.translate({ord("\n"): " ", ord("\r"): " ", ord("\t"): " "})
+    if len(text) <= width:
+        return text
+    inner = width - 6  # room for "..." at both ends
+    start = min(max(0, position - inner // 2), len(text) - inner)
+    end = start + inner
+    return ("..." if start > 0 else "") + text[start:end] + ("..." if end < len(text) else "")
+
+
+def _malformed_json_entry(error: dict, body) -> dict:
+    """The entry of a body that is not JSON: where the parser stopped and the text there."""
+    reason = error.get("ctx", {}).get("error", "malformed JSON")
+    loc = error.get("loc", ())
+    position = loc[1] if len(loc) > 1 and isinstance(loc[1], int) else None
+    if not isinstance(body, str) or position is None:  # (FastAPI hands the text and the index; be safe)
+        return {"field": "body", "value": None, "allowed": f"a JSON object ({reason})"}
+    line = body.count("\n", 0, position) + 1
+    column = position - (body.rfind("\n", 0, position) + 1) + 1
+    return {"field": "body", "value": json_excerpt(body, position), "allowed": f"a JSON object ({reason})",
+            "line": line, "column": column}
+
+
 def _validation_entry(error: dict) -> dict:
     loc = [str(part) for part in error.get("loc", ())]
     if loc and loc[0] == "body":
         loc = loc[1:]
     field = ".".join(loc) or "body"
     allowed = error.get("msg", "invalid")
-    if error.get("type") == "json_invalid":
-        field, allowed = "body", f"a JSON object ({error.get('ctx', {}).get('error', 'malformed JSON')})"
-    elif error.get("type") == "missing":
+    if error.get("type") == "missing":
         allowed = "this field is required"
     return {"field": field, "value": _quote(error.get("input")), "allowed": allowed}
 
 
 async def _validation_error(request: Request, exc: RequestValidationError) -> Response:
-    entries = [_validation_entry(e) for e in exc.errors()]
+    errors = exc.errors()
+    if len(errors) == 1 and errors[0].get("type") == "json_invalid":
+        entry = _malformed_json_entry(errors[0], exc.body)
+        where = f" at line {entry['line']}, column {entry['column']}, near: {entry['value']}" if "line" in entry else ""
+        message = f"the body is not valid JSON: {entry['allowed'][len('a JSON object ('):-1]}{where}"
+        return error_response(422, "validation", message, errors=[entry])
+    entries = [_validation_entry(e) for e in errors]
     message = "; ".join(f"{e['field']}: {e['allowed']} (got {json.dumps(e['value'])})" for e in entries[:5])
     if len(entries) > 5:
         message += f"; and {len(entries) - 5} more"

@@ -89,6 +89,15 @@ def test_malformed_json_and_non_objects(client):
     doc = error(client.post("/v1/pose", content=b'{"config": "D", ', headers=headers), 422)
     assert fields(doc)["body"]["allowed"].startswith("a JSON object")
     error(client.post("/v1/pose", content=b"[1, 2, 3]", headers=headers), 422)
+    # a long body over several lines: the line and column of the error and at most 80
+    # characters around it, cut with "..." at both ends
+    long_body = '{\n  "config": "D",\n  "pad": "' + "x" * 300 + '",\n  "theta_rad": [0, 0.1 0.5, 0],\n  "more": "' + "y" * 300 + '"\n}'
+    doc = error(client.post("/v1/pose", content=long_body.encode(), headers=headers), 422)
+    entry = fields(doc)["body"]
+    assert (entry["line"], entry["column"]) == (4, 24)  # at 0.5, where a comma was expected
+    excerpt = entry["value"]
+    assert len(excerpt) <= 80 and excerpt.startswith("...") and excerpt.endswith("...")
+    assert '"theta_rad": [0, 0.1 0.5, 0],' in excerpt and excerpt in doc["message"]
     doc = error(client.post("/v1/pose", content=b"\xff\xfe\x00", headers=headers), 400)
     assert "UTF-8" in doc["message"]
 

@@ -214,3 +214,18 @@ def test_health_counts_a_running_job(served):
     status, body = get(served, "/v1/health")
     assert json.loads(body)["jobs_running"] == len(_running_ids(served) - {job["id"]})
 
+
+def test_malformed_json_is_answered_with_the_text_near_the_error(served):
+    body = '{"config": "D", "theta": [0, 10,, 40]}'
+    request = urllib.request.Request(served.url + "/v1/pose", data=body.encode(), method="POST",
+                                     headers={"content-type": "application/json"})
+    try:
+        urllib.request.urlopen(request, timeout=TIMEOUT_S)
+        raise AssertionError("a malformed body was accepted")
+    except urllib.error.HTTPError as exc:
+        status, doc = exc.code, json.loads(exc.read())["error"]
+    # 422 as for every other body the service cannot use (validation errors); the parser
+    # stops at the second comma of ",,", the 33rd character of line 1
+    assert status == 422 and doc["type"] == "validation"
+    assert doc["message"] == f"the body is not valid JSON: Expecting value at line 1, column 33, near: {body}"
+    assert doc["errors"] == [{"field": "body", "value": body, "allowed": "a JSON object (Expecting value)", "line": 1, "column": 33}]
