@@ -64,3 +64,30 @@ def test_bad_options_are_one_line_errors(uvicorn_calls, capsys, argv, message):
     assert main(["serve", *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1 and not uvicorn_calls
+
+
+def test_the_service_packages_are_base_dependencies():
+    """``cmrobot serve`` works after ``pip install .`` alone: the packages it imports are
+    requirements without an extra's marker; the old ``service`` extra still resolves."""
+    import re
+    from importlib.metadata import metadata, requires
+
+    base = {re.split(r"[\s<>=!~;\[]", req, maxsplit=1)[0].lower() for req in requires("cmrobot") if "extra ==" not in req}
+    assert {"fastapi", "uvicorn", "pydantic", "httptools", "uvloop", "swagger-ui-bundle-v2"} <= base
+    assert "service" in metadata("cmrobot").get_all("Provides-Extra")
+
+
+def test_a_missing_service_package_is_named_without_an_extra(uvicorn_calls, capsys, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_uvicorn(name, *args, **kwargs):
+        if name == "uvicorn":
+            raise ModuleNotFoundError("No module named 'uvicorn'", name="uvicorn")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_uvicorn)
+    assert main(["serve"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot import uvicorn" in err and "pip install ." in err and "[service]" not in err and not uvicorn_calls
