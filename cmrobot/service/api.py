@@ -11,6 +11,7 @@ last bit.
 
 from __future__ import annotations
 
+import asyncio
 import math
 from typing import Annotated
 
@@ -18,7 +19,7 @@ from fastapi import APIRouter, Depends, Request
 from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
-from cmrobot import documents
+from cmrobot import __version__, documents
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
 from cmrobot.errors import WorkspaceError, translate_fem_errors
 from cmrobot.inertia.composite import composite_inertia
@@ -42,6 +43,7 @@ from cmrobot.service.responses import (
     ConfigurationDocument,
     ErrorDocument,
     FrameDocument,
+    Health,
     InertiaDocument,
     JobDocument,
     JobSubmitted,
@@ -211,6 +213,14 @@ def api_router() -> APIRouter:
     # operation ids are the routes' names (a generated client's functions: pose, inertia, ...)
     router = APIRouter(prefix="/v1", default_response_class=JSONDocument, generate_unique_id_function=lambda route: route.name)
     computing = error_responses(*WITH_BODY)
+
+    @router.get("/health", response_model=Health, responses=error_responses(),
+                summary="Health check: status 'ok', the package version, uptime [s], map jobs running and queued")
+    async def health(rt: RuntimeDep):
+        # on a thread of its own, not a computing thread: a server busy computing still answers
+        counts = await asyncio.to_thread(rt.jobs.counts)
+        return JSONDocument(Health(status="ok", version=__version__, uptime_s=rt.uptime_s, jobs_running=counts["running"],
+                                   jobs_queued=counts["queued"]).model_dump())
 
     @router.get("/configurations", response_model=list[ConfigurationDocument], responses=error_responses(),
                 summary="Configurations A-D: actuated joints, workspace (host box, host map) [rad]")

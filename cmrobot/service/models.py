@@ -1,4 +1,5 @@
-"""Request bodies of the JSON API (pydantic): every field typed, bounded and documented.
+"""Request bodies of the JSON API (pydantic): every field typed, bounded and documented
+(the answers are in :mod:`cmrobot.service.responses`).
 
 SI units and radians. Unknown fields are refused (a misspelt option is an error, not a
 silent default); numbers must be finite; model parameters must be names of

@@ -26,6 +26,7 @@ __all__ = [
     "DynamicsMapResult",
     "ErrorDocument",
     "FrameDocument",
+    "Health",
     "InertiaDocument",
     "InertiaMapResult",
     "JobDocument",
@@ -436,3 +437,16 @@ class JobDocument(_Answer):
     request: MapRequest = Field(description="the request that made it")
     result: Annotated[InertiaMapResult | DynamicsMapResult, Field(discriminator="kind")] | None = Field(
         None, description="the map (GET /v1/jobs/{id} of a done job only)")
+
+
+class Health(BaseModel):
+    """The answer of ``GET /v1/health``: the server is up (for a load balancer's or a
+    container's health check)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    status: Literal["ok"] = Field(description="always 'ok': a server that answers is healthy")
+    version: str = Field(description="the cmrobot package version the server runs")
+    uptime_s: float = Field(ge=0.0, description="time since the answering worker process started serving [s]")
+    jobs_running: int = Field(ge=0, description="map jobs running now, over every worker process (the shared job table)")
+    jobs_queued: int = Field(ge=0, description="map jobs queued, waiting for their worker's job thread")
