@@ -61,7 +61,14 @@ from .loads import (
     VectorLoad,
 )
 from .material import ALUMINIUM_6061_T6, BEARING_STEEL_52100, Material
-from .metrics import ResidualVibration, residual_vibration, residual_vibration_metrics
+from .metrics import (
+    MIN_PERIODS_AFTER,
+    ResidualVibration,
+    Settling,
+    residual_vibration,
+    residual_vibration_metrics,
+    settling_time,
+)
 from .modal import ModalResult, modal_analysis
 from .model import (
     DOF_NAMES,
@@ -103,6 +110,7 @@ __all__ = [
     "HalfSinePulse",
     "Hinge",
     "METHODS",
+    "MIN_PERIODS_AFTER",
     "Material",
     "MechanismError",
     "Member",
@@ -117,6 +125,7 @@ __all__ = [
     "ResidualVibration",
     "SampledHistory",
     "Section",
+    "Settling",
     "StaticRelease",
     "TransientResult",
     "VectorLoad",
@@ -138,6 +147,7 @@ __all__ = [
     "residual_vibration",
     "residual_vibration_metrics",
     "roll_to_reference_vector",
+    "settling_time",
     "simulate",
     "tube",
 ]

@@ -20,9 +20,13 @@ After the pulse (the residual vibration) :meth:`PulseResponse.metrics` finds
   is missed;
 * the dominant mode (the largest share of ``∫ x² dτ``, the response energy) and its
   damped period ``2π/√d``;
-* the attenuation time: the last time ``|x|`` reaches ``threshold_ratio ×`` the peak,
-  searched backwards from where the envelope falls to the threshold (the envelope is
-  evaluated analytically, so the record is as long as it needs to be).
+* the attenuation time: the last time ``|x|`` reaches the threshold (``threshold_ratio ×``
+  the peak, or an absolute ``threshold_m``), searched backwards from where the envelope
+  falls to the threshold (the envelope is evaluated analytically, so the record is as
+  long as it needs to be). This is the settling rule of :func:`fem.metrics.settling_time`
+  on an unbounded record: |x| stays within the threshold from then on, and the record
+  runs any number of periods past it, so the response always settles (tested against
+  :func:`~fem.metrics.settling_time` on a long sampled record: the same time to a sample).
 
 **Truncation.** With only the lowest ``m`` modes, the contribution of the others is
 bounded (:meth:`PulseResponse.truncation_bound_m`) by
@@ -84,10 +88,12 @@ class PulseMetrics:
             mode oscillates).
         dominant_frequency_hz: Its damped frequency ``√d / 2π`` [Hz].
         period_s: ``1 / dominant_frequency_hz`` [s].
-        threshold_ratio: Attenuation threshold relative to the peak.
-        threshold_m: ``threshold_ratio × max_amplitude_m``.
-        attenuation_time_s: Time after the end of the pulse from which ``|x|`` stays below
-            the threshold [s].
+        threshold_ratio: Attenuation threshold relative to the peak (None for an absolute one).
+        threshold_m: The threshold: ``threshold_ratio × max_amplitude_m``, or the absolute one.
+        attenuation_time_s: Time after the end of the pulse from which ``|x|`` stays within
+            the threshold for ever [s] (:func:`fem.metrics.settling_time`'s rule on an
+            unbounded record; 0 if it never exceeds it).
+        threshold_kind: ``"relative"`` or ``"absolute"``.
     """
 
     output: tuple[int, str]
@@ -97,9 +103,10 @@ class PulseMetrics:
     dominant_mode: int | None
     dominant_frequency_hz: float
     period_s: float
-    threshold_ratio: float
+    threshold_ratio: float | None
     threshold_m: float
     attenuation_time_s: float
+    threshold_kind: str = "relative"
 
 
 def _basis(sigma: FloatArray, d: FloatArray, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -442,24 +449,35 @@ class PulseResponse:
                                 "attenuation time over an unbounded record.")
         return int(output)
 
-    def metrics(self, output: int = 0, *, threshold_ratio: float = 0.05) -> PulseMetrics:
+    def metrics(self, output: int = 0, *, threshold_ratio: float = 0.05, threshold_m: float | None = None) -> PulseMetrics:
         """Residual-vibration metrics of output ``output`` (an index into :attr:`outputs`).
+
+        Args:
+            output: Index into :attr:`outputs`.
+            threshold_ratio: Attenuation threshold, a fraction in (0, 1) of the peak
+                (ignored if ``threshold_m`` is given).
+            threshold_m: Absolute attenuation threshold [m, or rad], > 0, optional.
 
         Raises:
             FEMInputError: On a bad index or threshold, or an undamped mode (its residual
                 vibration never ends).
         """
         k = self._check_output(output)
-        ratio = positive(threshold_ratio, "threshold_ratio", "(fraction of the peak)")
-        if ratio >= 1.0:
-            raise FEMInputError(f"threshold_ratio = {threshold_ratio!r} must be < 1 (a fraction of the peak).")
+        ratio: float | None = None
+        if threshold_m is not None:
+            absolute = positive(threshold_m, "threshold_m", "m")
+        else:
+            ratio = positive(threshold_ratio, "threshold_ratio", "(fraction of the peak)")
+            if ratio >= 1.0:
+                raise FEMInputError(f"threshold_ratio = {threshold_ratio!r} must be < 1 (a fraction of the peak).")
         peak, where, bound = self.peak(k)
         mode, frequency = self._dominant(k)
-        threshold = ratio * peak
+        threshold = absolute if ratio is None else ratio * peak
         return PulseMetrics(
             output=self.outputs[k], max_amplitude_m=peak, time_of_max_s=self.duration_s + where, peak_bound_m=bound,
             dominant_mode=mode, dominant_frequency_hz=frequency, period_s=1.0 / frequency if frequency > 0 else math.nan,
             threshold_ratio=ratio, threshold_m=threshold, attenuation_time_s=self._attenuation(k, threshold),
+            threshold_kind="relative" if ratio is not None else "absolute",
         )
 
     def _dominant(self, k: int) -> tuple[int | None, float]:

@@ -84,6 +84,22 @@ def test_single_mode_metrics_against_a_dense_sampling():
     assert metrics.peak_bound_m < 1e-9 * metrics.max_amplitude_m
 
 
+@pytest.mark.parametrize("threshold", [{"threshold_ratio": 0.05}, {"threshold_m": 1e-4}])
+def test_attenuation_is_the_settling_rule_on_an_unbounded_record(threshold):
+    """The analytic attenuation time is fem.settling_time's rule (|x| within the threshold
+    for the rest of the record, the record two periods longer) applied to the response
+    sampled every 10 us over 1.5 s after the pulse (the envelope reaches 5 % at ~1 s, so the
+    record runs > 15 periods past it): the same time to one sample, relative and absolute."""
+    modal, damping = _oscillator(6.0, 0.0)
+    response = fem.rectangular_pulse_response(modal, load=(1, "rx"), amplitude_n=F, duration_s=T, damping=damping, outputs=[(1, "rx")])
+    metrics = response.metrics(0, **threshold)
+    dt = 1e-5
+    tau = dt * np.arange(int(1.5 / dt) + 1)
+    settling = fem.settling_time(tau, response.residual(tau)[:, 0], tolerance_m=metrics.threshold_m, period_s=metrics.period_s)
+    assert settling.settled and metrics.threshold_kind == ("absolute" if "threshold_m" in threshold else "relative")
+    np.testing.assert_allclose(metrics.attenuation_time_s, settling.settling_time_s, atol=dt, rtol=0)  # one sample
+
+
 def test_undamped_single_mode_amplitude_is_the_textbook_one():
     """After a rectangular pulse an undamped oscillator swings with 2 F/k |sin(omega T / 2)|."""
     modal, damping = _oscillator(0.0, 0.0)
