@@ -30,9 +30,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     robot = cmrobot.load("D")
     pose = robot.solve(np.radians([0.0, 10.0, 40.0, 0.0]), host=True)
-    simulate_vibration(robot, pose, t_end_s=0.05)  # warm the section cache
+    simulate_vibration(robot, pose, t_end_s=0.05, extend_record=False)  # warm the section cache
     start = time.perf_counter()
-    reference = simulate_vibration(robot, pose, dt_s=1e-4, t_end_s=args.t_end_s, reducer_stiffness_nm_per_rad=args.stiffness)
+    reference = simulate_vibration(robot, pose, dt_s=1e-4, t_end_s=args.t_end_s, reducer_stiffness_nm_per_rad=args.stiffness,
+                                   extend_record=False)  # the reference series: exactly --t-end-s
     one = time.perf_counter() - start
     start = time.perf_counter()
     result = calibrate(robot, pose, series=SeriesTarget(Reference(reference.t_s, reference.y_m, reference.z_m)), progress=False)

@@ -52,7 +52,7 @@ def main(argv=None) -> int:
     for k in picks:
         pose = robot.solve(grid.host_theta_rad.reshape(-1, 4)[k], host=True)
         natural_frequencies(robot, pose)
-        simulate_vibration(robot, pose)
+        simulate_vibration(robot, pose, extend_record=False)  # 2 s at 0.1 ms, as the README's speed table states
     naive_ms = 1e3 * (time.perf_counter() - start) / args.sample
     total = sum(r["seconds"] for r in rows.values())
     speedup = naive_ms / rows["D"]["ms_per_pose"]

@@ -97,14 +97,15 @@ def run(*, candidates=CANDIDATES, compare_configs=("A", "B", "C", "D"), progress
     ratios = []
     for f_iy in (0.05, 0.3, 1.0, 3.0):
         for f_a in (0.3, 1.0, 3.0):
-            r = simulate_vibration(robot, pose, dt_s=2e-4, t_end_s=1.0, factors={"fIy": f_iy, "fA": f_a})
+            r = simulate_vibration(robot, pose, dt_s=2e-4, t_end_s=1.0, factors={"fIy": f_iy, "fA": f_a},
+                                   extend_record=False)  # amplitudes only: 1 s holds the peaks
             ratios.append(r.metrics["y"].max_amplitude_m / r.metrics["z"].max_amplitude_m)
     out["yz_ratio_over_factors"] = (float(min(ratios)), float(max(ratios)))
     pose_ratios = []
     for theta2 in (-7.49, 15.0, 37.4):
         for theta3 in (18.03, 44.0, 70.0):
             p = robot.solve(np.radians([0.0, theta2, theta3, 0.0]), host=True)
-            r = simulate_vibration(robot, p, dt_s=2e-4, t_end_s=1.0)
+            r = simulate_vibration(robot, p, dt_s=2e-4, t_end_s=1.0, extend_record=False)  # amplitudes only
             pose_ratios.append(r.metrics["y"].max_amplitude_m / r.metrics["z"].max_amplitude_m)
     out["yz_ratio_over_poses"] = (float(min(pose_ratios)), float(max(pose_ratios)))
     out["yz_ratio_experiment"] = TABLE6_MM["experiment"][0] / TABLE6_MM["experiment"][1]

@@ -49,7 +49,7 @@ def test_quick_tour():
     np.testing.assert_allclose(numbers["first_frequency_hz"], np.sqrt(lam[0]) / (2 * np.pi), rtol=1e-9)
     # peak Z: the full-system Newmark integration (a different solver) at the same step;
     # its time-discretisation error at 0.1 ms on a ~17 Hz response is ~1e-4 of the peak
-    newmark = simulate_vibration(robot, pose, t_end_s=1.0, method="newmark")
+    newmark = simulate_vibration(robot, pose, t_end_s=1.0, method="newmark", extend_record=False)  # the peak is in the first 1 s
     np.testing.assert_allclose(numbers["max_z_mm"], 1e3 * newmark.metrics["z"].max_amplitude_m, rtol=1e-3)
 
 

@@ -64,7 +64,7 @@ def plot_measured(measured, model=None, *, axes=None, title: bool = True):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
         if title:
-            settle = f"{metric.attenuation_time_s:.3f} s" if metric.settled else "not settled"
+            settle = f"{metric.attenuation_time_s:.3f} s" if metric.settled else "not settled within the record"
             ax.set_title(f"{axis.upper()} of A13: max {metric.max_amplitude_m * _MM:.3f} mm, period "
                          f"{metric.dominant_period_s:.4f} s, attenuation {settle}", fontsize=10)
     axes[-1].set_xlabel("time since the residual vibration starts [s]")

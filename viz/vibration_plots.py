@@ -192,10 +192,13 @@ def metrics_table_markdown(results) -> str:
 
     Columns: max |X|, max |Y| and max |Z| [mm] (largest displacement after the load), dominant Y and
     Z periods [s] (FFT peak), Z attenuation time [s] (from the end of the load until |Z|
-    stays below the threshold; "not settled" when the record ends above it), Z damping
+    stays within the threshold for the rest of the record, which runs at least two
+    dominant periods past it: :func:`fem.settling_time`; "not settled" otherwise, with the
+    record's length and its residual amplitude in the note under the table), Z damping
     ratio (from the logarithmic decrement) and the first matched mode [Hz]: the lowest
     natural frequency matched by the Y or Z response's dominant frequency, with its mode
-    number (1-based). A line after the table states the attenuation threshold.
+    number (1-based). Lines after the table state the settling rule (with the record
+    and residual of every row that has not settled) and, last, the attenuation threshold.
 
     Args:
         results: :class:`cmrobot.dynamics.vibration.VibrationResult` objects: a sequence (rows
@@ -223,4 +226,11 @@ def metrics_table_markdown(results) -> str:
     else:
         threshold = "Attenuation threshold (per configuration): " + "; ".join(
             f"{label}: {_threshold_text(r.metrics['z'])}" for label, r in items) + f"; measured {window}."
-    return "\n".join(lines) + "\n\n" + threshold + "\n"
+    periods = {float(r.metrics["z"].min_periods_after) for _, r in items}
+    rule = (f"Settled: |Z| stays within the threshold for the rest of the record, which runs at least "
+            f"{'/'.join(f'{p:g}' for p in sorted(periods))} dominant periods past that time.")
+    unsettled = [f"{label} ({r.t_end_s:g} s record, residual {r.metrics['z'].residual_amplitude_m * _MM:.3g} mm over its last period)"
+                 for label, r in items if not r.metrics["z"].settled]
+    if unsettled:
+        rule += " Not settled within the record: " + "; ".join(unsettled) + "."
+    return "\n".join(lines) + "\n\n" + rule + "\n\n" + threshold + "\n"

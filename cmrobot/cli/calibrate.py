@@ -14,8 +14,10 @@ from cmrobot.cli.common import (
     add_damping_arguments,
     add_excitation_arguments,
     add_pose_arguments,
+    add_settling_arguments,
     damping_from_args,
     excitation_from_args,
+    settling_from_args,
     solve_pose,
 )
 from cmrobot.errors import InputError
@@ -34,7 +36,8 @@ targets (--target, repeatable; at least one --target or --reference):
   names: max_y, max_z [m, mm, um]: largest |Y|, |Z| of A13 after the load ends;
          period_y, period_z [s, ms]: dominant period (FFT peak);
          attenuation_y, attenuation_z [s, ms]: time from the end of the load until |x|
-         stays below 5 % of its maximum.
+         stays within 5 % of its maximum for the rest of the window (which must run
+         two dominant periods past it; else it counts as the whole window).
   A target without a unit is an error. The uncertainty is one standard deviation
   (default 2 % of the value); each target's miss counts in uncertainties.
   --reference CSV (t_s, y_m, z_m; uniform time): a time series matched sample by sample.
@@ -237,6 +240,13 @@ def _scale_m_per_px(args) -> float:
     return scale_from_points((x1, y1), (x2, y2), distance_mm * 1e-3)
 
 
+def _settle_words(metric) -> str:
+    """An attenuation in words: "3.712 s" or "not settled within the record (residual 0.12 mm)"."""
+    if metric.settled:
+        return f"{metric.attenuation_time_s:.3f} s"
+    return f"not settled within the record (residual {metric.residual_amplitude_m * 1e3:.3g} mm)"
+
+
 def _cmd_measure(args) -> int:
     import matplotlib
 
@@ -248,15 +258,17 @@ def _cmd_measure(args) -> int:
 
     track = load_marker_csv(args.track, fps=args.fps, time_column=args.time_column, frame_column=args.frame_column,
                             x_column=args.x_column, y_column=args.y_column)
+    settling = settling_from_args(args)
     measured = measure_track(track, m_per_px=_scale_m_per_px(args), axes=args.image_axes, rest_s=args.rest_s,
-                             detrend=args.detrend, lowpass_hz=_lowpass_arg(args.lowpass_hz), start_s=args.start_s)
+                             detrend=args.detrend, lowpass_hz=_lowpass_arg(args.lowpass_hz), start_s=args.start_s,
+                             threshold_ratio=settling["threshold_ratio"], threshold_m=settling["settle_tolerance_m"])
     doc = {"command": "measure", "measured": measured.to_dict()}
     model = None
     if not args.no_model:
         robot, pose = solve_pose(args)
         span = float(measured.t_s[-1] - measured.start_s)
         model = simulate_vibration(robot, pose, excitation=excitation_from_args(args), damping=damping_from_args(args), dt_s=args.dt_s,
-                                   t_end_s=span + 0.5, locked=args.locked)
+                                   t_end_s=span + 0.5, locked=args.locked, **settling)
         doc["model"] = {"config": robot.config, "theta_deg": np.degrees(pose.theta_rad).tolist(),
                         "host_theta_deg": model.host_theta_deg, "excitation": model.excitation.to_dict(),
                         "damping": {"alpha_per_s": model.damping.alpha_per_s, "beta_s": model.damping.beta_s},
@@ -279,10 +291,10 @@ def _cmd_measure(args) -> int:
               f"detrend {measured.detrend}, residual vibration from {measured.start_s:.4f} s ({measured.start_axis})")
         for axis in ("y", "z"):
             line = (f"  {axis.upper()}: max {m[axis].max_amplitude_m * 1e3:.4f} mm, period {m[axis].dominant_period_s:.4f} s, "
-                    f"attenuation {'not settled' if not m[axis].settled else f'{m[axis].attenuation_time_s:.3f} s'}")
+                    f"attenuation {_settle_words(m[axis])}")
             if model is not None:
                 mm = model.metrics[axis]
-                line += f"   | model {mm.max_amplitude_m * 1e3:.4f} mm, {mm.dominant_period_s:.4f} s"
+                line += f"   | model {mm.max_amplitude_m * 1e3:.4f} mm, {mm.dominant_period_s:.4f} s, attenuation {_settle_words(mm)}"
             print(line)
         print(f"wrote {args.out}/: metrics.json, displacement.csv, reference.csv, measured.png", file=sys.stderr)
     for warning in measured.warnings:
@@ -345,6 +357,7 @@ def add_commands(sub, conventions: str) -> None:
     group.add_argument("--detrend", choices=("auto", "linear", "offset"), default="auto", help="default auto (see below)")
     group.add_argument("--lowpass-hz", default="auto", help="low-pass cutoff [Hz], auto (5 x dominant frequency) or none")
     group.add_argument("--start-s", type=float, help="start of the residual vibration [s] (default: found)")
+    add_settling_arguments(group)
     group = p.add_argument_group("the model to compare with")
     add_pose_arguments(group)
     add_excitation_arguments(group)

@@ -20,6 +20,7 @@ __all__ = [
     "add_executor_arguments",
     "add_model_arguments",
     "add_pose_arguments",
+    "add_settling_arguments",
     "damping_from_args",
     "excitation_from_args",
     "executor_from_args",
@@ -29,6 +30,7 @@ __all__ = [
     "parse_angles_deg",
     "parse_config_list",
     "pose_report",
+    "settling_from_args",
     "solve_pose",
 ]
 
@@ -186,3 +188,39 @@ def damping_from_args(args):
     if args.alpha is None and args.beta is None:
         return DEFAULT_DAMPING
     return translate_fem_errors(fem.RayleighDamping)(args.alpha or 0.0, args.beta or 0.0)
+
+
+def add_settling_arguments(parser: argparse.ArgumentParser, *, record: bool = False) -> None:
+    """--threshold, --settle-tolerance-mm (and with ``record``: --max-record-s, --fixed-record):
+    the settling rule's tolerance, relative or absolute, and how long the record may grow."""
+    parser.add_argument("--threshold", type=float, default=0.05,
+                        help="attenuation (settling) tolerance, a fraction of the maximum amplitude (default 0.05)")
+    parser.add_argument("--settle-tolerance-mm", type=float, metavar="MM",
+                        help="absolute attenuation (settling) tolerance [mm], e.g. 0.1, instead of --threshold")
+    if record:
+        parser.add_argument("--max-record-s", type=float, default=30.0,
+                            help="longest record [s]: the record is extended from --t-end-s until the response has "
+                                 "settled, up to this (default 30)")
+        parser.add_argument("--fixed-record", action="store_true",
+                            help="simulate exactly --t-end-s, do not extend the record until the response settles")
+
+
+def settling_from_args(args) -> dict:
+    """Keywords of :func:`~cmrobot.dynamics.vibration.simulate_vibration` (threshold_ratio,
+    settle_tolerance_m and, when the parser has them, extend_record, max_record_s) from
+    :func:`add_settling_arguments`'s options, checked with the option's name in the message."""
+    ratio = args.threshold
+    if not (np.isfinite(ratio) and 0 < ratio < 1):
+        raise InputError(f"--threshold {ratio!r} must be a fraction in (0, 1) of the maximum amplitude, e.g. 0.05")
+    out: dict = {"threshold_ratio": float(ratio), "settle_tolerance_m": None}
+    if args.settle_tolerance_mm is not None:
+        mm = args.settle_tolerance_mm
+        if not (np.isfinite(mm) and mm > 0):
+            raise InputError(f"--settle-tolerance-mm {mm!r} must be a tolerance > 0 in millimetres, e.g. 0.1")
+        out["settle_tolerance_m"] = 1e-3 * float(mm)
+    if hasattr(args, "max_record_s"):
+        cap = args.max_record_s
+        if not (np.isfinite(cap) and cap > 0):
+            raise InputError(f"--max-record-s {cap!r} must be a record length > 0 in seconds, e.g. 30")
+        out.update(extend_record=not args.fixed_record, max_record_s=float(cap))
+    return out

@@ -15,11 +15,13 @@ from cmrobot.cli.common import (
     add_excitation_arguments,
     add_model_arguments,
     add_pose_arguments,
+    add_settling_arguments,
     damping_from_args,
     excitation_from_args,
     load_robot,
     parse_angles_deg,
     parse_config_list,
+    settling_from_args,
     solve_pose,
 )
 from cmrobot.dynamics.vibration import (
@@ -71,6 +73,13 @@ def _drawn_directions(results) -> tuple[str, ...]:
     return tuple(a for a in "xyz" if a != "x" or (largest > 0 and peak["x"] >= _DRAWN_SHARE * largest))
 
 
+def _settling_text(metric) -> str:
+    """The settling words of a metric: "settled 3.712 s after the load" or "not settled within the record (residual 0.12 mm)"."""
+    if metric.settled:
+        return f"settled {metric.attenuation_time_s:.3f} s after the load"
+    return f"not settled within the record (residual {metric.residual_amplitude_m * 1e3:.3g} mm)"
+
+
 def _cmd_vibration(args) -> int:
     import matplotlib
 
@@ -80,6 +89,7 @@ def _cmd_vibration(args) -> int:
     with OutputDir(args.out) as staging:
         out = staging.path
         excitation, damping = excitation_from_args(args), damping_from_args(args)
+        settling = settling_from_args(args)
         angles = parse_angles_deg(args.theta)
         configs = parse_config_list(args.config)
         if len(configs) > 1 and not args.host:
@@ -91,19 +101,23 @@ def _cmd_vibration(args) -> int:
         for config in configs:
             robot = load_robot(args, config)
             pose = robot.solve(angles, host=as_host)
-            result = simulate_vibration(robot, pose, excitation=excitation, damping=damping, dt_s=args.dt_s, t_end_s=args.t_end_s, locked=args.locked, method=args.method)
+            result = simulate_vibration(robot, pose, excitation=excitation, damping=damping, dt_s=args.dt_s, t_end_s=args.t_end_s,
+                                        locked=args.locked, method=args.method, **settling)
             _write_response_csv(out / f"response_{config}.csv", result)
             results.append(result)
             m = result.metrics
             print(f"configuration {config}: max |X| {m['x'].max_amplitude_m * 1e3:.4f} mm, max |Y| {m['y'].max_amplitude_m * 1e3:.4f} mm, "
-                  f"max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, Z period {m['z'].dominant_period_s:.4f} s", file=sys.stderr)
+                  f"max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, Z period {m['z'].dominant_period_s:.4f} s, "
+                  f"Z {_settling_text(m['z'])} ({result.t_end_s:g} s record)", file=sys.stderr)
         doc = {
             "pose": {"theta_deg": np.degrees(angles).tolist(), "angles_are": "host" if as_host else "motor"},
             "excitation": excitation.to_dict(),
             "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s},
             "dt_s": args.dt_s, "t_end_s": args.t_end_s, "method": args.method,
+            "settling": results[0].settling_dict(),
             "joints": "locked" if args.locked else "motor + reducer torsional stiffness (reducer_stiffness_nm_per_rad)",
-            "configs": {r.config: {"host_theta_deg": r.host_theta_deg, "metrics": r.metrics_dict(),
+            "configs": {r.config: {"host_theta_deg": r.host_theta_deg, "record_s": r.t_end_s, "settled": r.settled,
+                                   "metrics": r.metrics_dict(),
                                    "frequencies_hz": r.frequencies_hz.tolist(), "n_elements": r.n_elements}
                         for r in results},
         }
@@ -161,7 +175,9 @@ def add_commands(sub, conventions: str) -> None:
                                                        "every configuration (required with several configurations)")
     add_excitation_arguments(p)
     p.add_argument("--dt-s", type=float, default=1e-4, help="time step [s] (default 1e-4)")
-    p.add_argument("--t-end-s", type=float, default=2.0, help="simulated time [s] (default 2)")
+    p.add_argument("--t-end-s", type=float, default=2.0,
+                   help="simulated time [s] (default 2), extended until the response settles (see --max-record-s)")
+    add_settling_arguments(p, record=True)
     add_damping_arguments(p)
     p.add_argument("--method", choices=("modal-exact", "modal-newmark", "newmark"), default="modal-exact", help="time integration (default modal-exact)")
     p.add_argument("--out", type=Path, default=Path("vibration"), help="output folder (default ./vibration)")

@@ -14,9 +14,11 @@ from cmrobot import fem
 from cmrobot.cli.common import (
     add_executor_arguments,
     add_model_arguments,
+    add_settling_arguments,
     executor_from_args,
     load_robot,
     parse_config_list,
+    settling_from_args,
 )
 from cmrobot.dynamics.maps import (
     DEFAULT_N_MODES,
@@ -44,9 +46,10 @@ model of the closed pose gives:
   compliance_y/z_mm_per_n      static compliance of A13 along world Y / Z [mm/N];
   max_y_mm, max_z_mm           largest |Y|, |Z| displacement of A13 after the pulse [mm];
   period_s                     dominant damped period of the response along the pulse [s];
-  attenuation_s                time after the pulse from which that response stays below
-                               --threshold x its peak [s] (on the analytic response: the
-                               window is as long as it needs to be);
+  attenuation_s                time after the pulse from which that response stays within
+                               --threshold x its peak (or --settle-tolerance-mm) [s] (on
+                               the analytic response: the window is as long as it needs
+                               to be, so it always settles);
   truncation_y/z_mm            bound of the peaks' mode-truncation error [mm];
   modes_used                   modes superposed there (more where the bound needed them).
 The pulse is rectangular at A13 (default -50 N for 10 ms along Z); its response is the
@@ -80,6 +83,7 @@ def _summary(args, maps: dict, comparison: dict, excitation, damping) -> dict:
         "excitation": excitation.to_dict(),
         "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s},
         "n_modes": first.n_modes, "truncation_target": first.truncation_target, "threshold_ratio": first.threshold_ratio,
+        "settle_tolerance_m": first.settle_tolerance_m,
         "units": {**first.units, "change_percent": "100 (value - baseline) / baseline"},
         "maps": {config: {"settings": m.settings, "stats": {name: m.stats(name).to_dict() for name in (*QUANTITIES,)},
                           "truncation_ratio_max": m.truncation_ratio(), "modes_used_max": int(np.nanmax(m.modes_used)) if np.isfinite(m.modes_used).any() else None,
@@ -100,6 +104,7 @@ def _cmd_dynamics_map(args) -> int:
     from cmrobot.viz import plot_dynamics_comparison, plot_dynamics_map, plot_dynamics_overview, save_figure
 
     excitation, damping = _settings(args)
+    settling = settling_from_args(args)
     executor = executor_from_args(args)
     configs = parse_config_list(args.config)
     robots = {config: load_robot(args, config) for config in configs}
@@ -117,7 +122,8 @@ def _cmd_dynamics_map(args) -> int:
                 dmap = dynamics_map(robot, args.grid, executor=session, progress=False if args.quiet else None,
                                     theta1_rad=theta1, theta4_rad=theta4, excitation=excitation, damping=damping,
                                     n_modes=args.n_modes, truncation_target=args.truncation_target,
-                                    threshold_ratio=args.threshold, locked=args.locked,
+                                    threshold_ratio=settling["threshold_ratio"],
+                                    settle_tolerance_m=settling["settle_tolerance_m"], locked=args.locked,
                                     max_estimated_s=args.max_hours * 3600.0)
             for w in caught:
                 print(f"cmrobot dynamics-map: warning: {w.message}", file=sys.stderr)
@@ -168,7 +174,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--truncation-target", type=float, default=DEFAULT_TRUNCATION_TARGET,
                    help=f"add modes (1.5 x as many, up to 4 x --n-modes) where a peak's truncation bound exceeds this share of the "
                         f"larger peak (default {DEFAULT_TRUNCATION_TARGET:g})")
-    p.add_argument("--threshold", type=float, default=0.05, help="attenuation threshold, fraction of the peak (default 0.05)")
+    add_settling_arguments(p)
     p.add_argument("--locked", action="store_true", help="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
     p.add_argument("--max-hours", type=float, default=2.0, help="refuse a run estimated to take longer [h] (default 2)")
     p.add_argument("--out", type=Path, default=Path("dynamics"), help="output folder (default ./dynamics)")

@@ -156,7 +156,8 @@ class CalibrationModel:
         load_s = values["pulse_s"] if self.pulse else 0.0
         result = simulate_vibration(self.robot, self.pose, excitation=excitation, damping=damping, dt_s=dt, t_end_s=max(t_end_s, load_s + 10 * dt),
                                     factors={k: values[k] for k in _FACTORS}, locked=self.locked, method="modal-exact",
-                                    reducer_stiffness_nm_per_rad=None if self.locked else values["reducer_stiffness_nm_per_rad"])
+                                    reducer_stiffness_nm_per_rad=None if self.locked else values["reducer_stiffness_nm_per_rad"],
+                                    extend_record=False)  # the metric window is fixed: an unsettled attenuation counts as all of it
         self.evaluations += 1
         if self.on_evaluation is not None:
             self.on_evaluation()
@@ -173,7 +174,9 @@ class CalibrationModel:
     # -- residuals --------------------------------------------------------------------------
     def metric_values(self, result: VibrationResult) -> dict:
         """The targets' metrics of ``result`` over the metric window [SI]; an attenuation that
-        has not settled counts as the whole window (its lower bound)."""
+        has not settled within it (:func:`fem.settling_time`'s rule: within the threshold
+        for the rest of the window, which runs two periods past it) counts as the whole
+        window (its lower bound)."""
         t = result.t_s
         n = int(np.searchsorted(t, self.metric_window_s + 0.5 * (t[1] - t[0])))
         start = result.metrics["z"].window_start_s

@@ -15,8 +15,10 @@ model of the closed pose gives
   ``n_modes`` modes (:func:`cmrobot.fem.rectangular_pulse_response`: each mode's state at
   the end of the pulse, then its free decay, evaluated analytically -- the attenuation
   time is measured on the analytic response over as long a window as it needs, ended
-  where the envelope falls below the threshold), with a rigorous bound on the peaks'
-  truncation error (``truncation_y_mm``, ``truncation_z_mm``).
+  where the envelope falls below the threshold: :func:`cmrobot.fem.settling_time`'s rule
+  on an unbounded record, so it always settles), with a rigorous bound on the peaks'
+  truncation error (``truncation_y_mm``, ``truncation_z_mm``). The threshold is
+  ``threshold_ratio`` x the peak, or an absolute ``settle_tolerance_m``.
 
 Speed: per configuration the beam model is built once at a reference pose and every
 entity kept in its rigid body's frame (:meth:`BeamModel.geometry_at`); each pose only
@@ -116,8 +118,9 @@ class DynamicsMap:
         compliance_y_mm_per_n, compliance_z_mm_per_n: Static compliance of A13 along world Y, Z [mm/N].
         max_y_mm, max_z_mm: Largest |Y|, |Z| displacement of A13 after the pulse [mm].
         period_s: Dominant damped period of the response along the excitation axis [s].
-        attenuation_s: Time after the pulse from which that response stays below
-            ``threshold_ratio`` x its peak [s].
+        attenuation_s: Time after the pulse from which that response stays within
+            ``threshold_ratio`` x its peak (or ``settle_tolerance_m``) for ever [s]
+            (:func:`cmrobot.fem.settling_time`'s rule on an unbounded record).
         truncation_y_mm, truncation_z_mm: The all-mode peaks lie within these of max_y_mm,
             max_z_mm [mm] (mode truncation and search, a rigorous bound).
         modes_used: Modes superposed at each pose (``n_modes``, 1.5 x as many while the bounds
@@ -128,10 +131,11 @@ class DynamicsMap:
         damping: Rayleigh damping.
         n_modes: Modes superposed first.
         truncation_target: The target of the truncation bounds (share of the larger peak).
-        threshold_ratio: Attenuation threshold relative to the peak.
+        threshold_ratio: Attenuation threshold relative to the peak (unless ``settle_tolerance_m``).
         settings: Everything else that made the map (joints, elements, reference pose, ...).
         max_residual_m: Largest closure gap met [m].
         units: Unit of each quantity.
+        settle_tolerance_m: Absolute attenuation threshold [m], or None (relative).
     """
 
     config: str
@@ -159,6 +163,7 @@ class DynamicsMap:
     max_residual_m: float
     units: dict = field(default_factory=lambda: {**QUANTITIES, "truncation_y_mm": "mm", "truncation_z_mm": "mm", "modes_used": "1",
                                                  "angles": "deg"})
+    settle_tolerance_m: float | None = None
 
     def stats(self, name: str) -> MapStats:
         """:class:`~cmrobot.inertia.maps.MapStats` of one quantity (a key of :data:`QUANTITIES`)
@@ -273,7 +278,7 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> d
     while True:  # add modes until the truncation bound is below the target (or no more may be added)
         response = fem.rectangular_pulse_response(modal, load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
                                                   duration_s=options["duration_s"], damping=options["damping"], outputs=outputs)
-        metrics = response.metrics(axis, threshold_ratio=options["threshold_ratio"])
+        metrics = response.metrics(axis, threshold_ratio=options["threshold_ratio"], threshold_m=options.get("threshold_m"))
         peaks = {axis: (metrics.max_amplitude_m, metrics.peak_bound_m)}
         for k in (1, 2):
             if k not in peaks:
@@ -336,7 +341,8 @@ def _blocks(grid: WorkspaceGrid, rows_per_block: int, common: dict) -> tuple[lis
     return blocks, where
 
 
-def _check_settings(robot: Robot, excitation, damping, n_modes, threshold_ratio) -> tuple[Excitation, fem.RayleighDamping]:
+def _check_settings(robot: Robot, excitation, damping, n_modes, threshold_ratio,
+                    settle_tolerance_m=None) -> tuple[Excitation, fem.RayleighDamping]:
     if robot.spec is None or robot.spec.beam is None or "link_young_pa" not in robot.params:
         raise InputError(f"robot {robot.config!r} has no beam model; a dynamics map needs cmrobot.load(config, **params)")
     excitation = Excitation() if excitation is None else excitation
@@ -351,6 +357,9 @@ def _check_settings(robot: Robot, excitation, damping, n_modes, threshold_ratio)
         raise InputError(f"n_modes = {n_modes!r} must be an integer in [2, 200] (default {DEFAULT_N_MODES})")
     if not (isinstance(threshold_ratio, (int, float)) and 0 < threshold_ratio < 1):
         raise InputError(f"threshold_ratio = {threshold_ratio!r} must be a number in (0, 1) (default 0.05)")
+    if settle_tolerance_m is not None and not (isinstance(settle_tolerance_m, (int, float)) and not isinstance(settle_tolerance_m, bool)
+                                               and np.isfinite(settle_tolerance_m) and settle_tolerance_m > 0):
+        raise InputError(f"settle_tolerance_m = {settle_tolerance_m!r} m must be a finite number > 0 (e.g. 1e-4 for 0.1 mm)")
     return excitation, damping
 
 
@@ -417,6 +426,7 @@ def dynamics_map(
     n_modes: int = DEFAULT_N_MODES,
     truncation_target: float = DEFAULT_TRUNCATION_TARGET,
     threshold_ratio: float = 0.05,
+    settle_tolerance_m: float | None = None,
     locked: bool = False,
     rows_per_block: int | None = None,
     max_estimated_s: float = MAX_ESTIMATED_S,
@@ -437,6 +447,7 @@ def dynamics_map(
         truncation_target: At a pose where a peak's truncation bound exceeds this share of
             the larger peak, 1.5 x as many modes are taken (up to 4 n_modes); > 0.
         threshold_ratio: Attenuation threshold relative to the peak (0-1, default 5 %).
+        settle_tolerance_m: Absolute attenuation threshold [m] instead (e.g. 1e-4 = 0.1 mm).
         locked: Actuated joints rigid (default: the motor + reducer stiffness).
         rows_per_block: Grid rows per block of work (default: about :data:`BLOCK_NODES` nodes,
             and at least :data:`BLOCKS_PER_WORKER` blocks per worker of a parallel executor).
@@ -448,7 +459,7 @@ def dynamics_map(
             (the estimate is in the message).
         ModelError, ParameterError: the robot has no beam model.
     """
-    excitation, damping = _check_settings(robot, excitation, damping, n_modes, threshold_ratio)
+    excitation, damping = _check_settings(robot, excitation, damping, n_modes, threshold_ratio, settle_tolerance_m)
     if not isinstance(grid, WorkspaceGrid):
         grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
     executor = Executor() if executor is None else executor
@@ -470,7 +481,8 @@ def dynamics_map(
     if not (isinstance(truncation_target, (int, float)) and truncation_target > 0):
         raise InputError(f"truncation_target = {truncation_target!r} must be a number > 0 (default {DEFAULT_TRUNCATION_TARGET})")
     options = {"n_modes": int(n_modes), "max_modes": 4 * int(n_modes), "truncation_target": float(truncation_target), "direction": excitation.direction, "force_n": excitation.force_n,
-               "duration_s": excitation.duration_s, "damping": damping, "threshold_ratio": float(threshold_ratio)}
+               "duration_s": excitation.duration_s, "damping": damping, "threshold_ratio": float(threshold_ratio),
+               "threshold_m": None if settle_tolerance_m is None else float(settle_tolerance_m)}
     common = {"config": robot.config, "params": dict(robot.params), "tol_m": robot.solver.tol_m, "locked": bool(locked),
               "reference_host_rad": reference, "options": options}
     blocks, where = _blocks(grid, int(rows_per_block), common)
@@ -501,7 +513,8 @@ def dynamics_map(
     return DynamicsMap(robot.config, dict(robot.params), grid, **arrays, mechanism=mechanism, mechanism_notes=tuple(notes),
                        excitation=excitation, damping=damping, n_modes=int(n_modes), truncation_target=float(truncation_target),
                        threshold_ratio=float(threshold_ratio),
-                       settings=settings, max_residual_m=worst)
+                       settings=settings, max_residual_m=worst,
+                       settle_tolerance_m=None if settle_tolerance_m is None else float(settle_tolerance_m))
 
 
 # -- comparison (the paper's Table 5 for the dynamics) ---------------------------------------

@@ -243,7 +243,7 @@ def _rms_deviation(x: np.ndarray) -> float:
 @translate_fem_errors
 def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y", rest_s: float = 0.1, detrend: str = "auto",
                   lowpass_hz: float | str | None = "auto", start_s: float | None = None,
-                  threshold_ratio: float = 0.05) -> MeasuredResponse:
+                  threshold_ratio: float = 0.05, threshold_m: float | None = None) -> MeasuredResponse:
     """Convert ``track`` to A13's displacement and measure its residual vibration.
 
     Args:
@@ -255,6 +255,11 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
         lowpass_hz: Cutoff [Hz], ``"auto"`` or None (no filter).
         start_s: Start of the residual vibration [s]; None: found (step 6).
         threshold_ratio: Attenuation threshold, fraction of the max amplitude.
+        threshold_m: Absolute attenuation threshold [m] instead (e.g. 1e-4 = 0.1 mm).
+
+    The attenuation time follows :func:`fem.settling_time`'s rule: a record that ends
+    before the vibration has stayed within the threshold for two dominant periods is
+    "not settled within the record" (and says so in ``warnings``).
 
     Raises:
         InputError: a zero / negative / non-finite scale, bad axes or detrend, a rest
@@ -313,7 +318,8 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
         if not (np.isfinite(start_s) and 0 <= start_s < t[-1] - 4 * dt):
             raise InputError(f"start_s = {start_s!r} s must lie in the record [0, {t[-1] - 4 * dt:g}] s")
         start, start_axis = float(start_s), "given"
-    metrics = {axis: fem.residual_vibration(t, filtered[axis], start_s=start, threshold_ratio=threshold_ratio) for axis in ("y", "z")}
+    metrics = {axis: fem.residual_vibration(t, filtered[axis], start_s=start, threshold_ratio=threshold_ratio, threshold_m=threshold_m)
+               for axis in ("y", "z")}
     noise = tuple(float(np.sqrt(np.mean(filtered[a][:n_rest] ** 2))) for a in ("y", "z"))
     warnings = []
     for axis, noise_m in zip(("y", "z"), noise):
@@ -321,6 +327,10 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
         if m.threshold_m < 3.0 * noise_m:
             warnings.append(f"{axis}: the attenuation threshold ({m.threshold_m * 1e3:.3g} mm) is within 3 x the noise "
                             f"({noise_m * 1e3:.3g} mm RMS): its attenuation time is noise-limited")
+        if not m.settled and m.max_amplitude_m > m.threshold_m:
+            warnings.append(f"{axis}: not settled within the record (it ends at {t[-1]:g} s with a residual of "
+                            f"{m.residual_amplitude_m * 1e3:.3g} mm against a threshold of {m.threshold_m * 1e3:.3g} mm, "
+                            f"or less than {m.min_periods_after:g} periods after the last excursion): record longer")
     return MeasuredResponse(t, filtered["y"], filtered["z"], raw["y"], raw["z"], float(start), start_axis, metrics,
                             float(m_per_px), ",".join(f"{a}={'-' if s < 0 else ''}{i}" for a, (s, i) in sorted(mapping.items())),
                             rest_px, float(rest_s), applied, None if cutoff is None else float(cutoff), noise,

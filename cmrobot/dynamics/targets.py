@@ -4,7 +4,8 @@ and/or a reference time series.
 Metric targets (:data:`METRICS`) are the residual-vibration metrics of
 :func:`cmrobot.fem.residual_vibration` of A13's Y or Z displacement, as
 :func:`cmrobot.dynamics.simulate_vibration` computes them (window from the end of the
-load; attenuation to 5 % of the maximum):
+load; attenuation to 5 % of the maximum by :func:`cmrobot.fem.settling_time`'s rule:
+within 5 % for the rest of the window, which runs two dominant periods past it):
 
 ========================  =========================================  ==============
 name                      metric                                     units

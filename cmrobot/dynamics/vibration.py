@@ -10,6 +10,7 @@ load ends. Damping is Rayleigh, C = alpha M + beta K; the default gives 2 % at 5
 
 from __future__ import annotations
 
+import math
 import threading
 import weakref
 from collections.abc import Mapping
@@ -25,6 +26,7 @@ from cmrobot.rigid.robot import Pose, Robot
 __all__ = [
     "DEFAULT_DAMPING",
     "END_PARTICIPATION",
+    "MAX_RECORD_S",
     "Excitation",
     "ModesResult",
     "VibrationResult",
@@ -34,6 +36,14 @@ __all__ = [
     "natural_frequencies",
     "simulate_vibration",
 ]
+
+#: Longest record [s] :func:`simulate_vibration` extends to while the response has not
+#: settled (unless told otherwise): 30 s is ~20 decay times of the slowest mode at the
+#: default damping (2 % at ~10 Hz: 1/(zeta omega) = 0.8 s).
+MAX_RECORD_S = 30.0
+#: Each extension of the record is at least this factor longer than the last (so the
+#: runs cost at most 1/(1 - 1/1.5) = 3 times the last one).
+RECORD_GROWTH = 1.5
 
 #: Rayleigh damping used unless given: 2 % at 5 Hz and 60 Hz.
 DEFAULT_DAMPING = fem.RayleighDamping.from_ratios(5.0, 0.02, 60.0, 0.02)
@@ -315,10 +325,16 @@ class VibrationResult:
         reducer_stiffness_nm_per_rad: Torsional stiffness of the actuated joints [N m/rad]
             (None: locked).
         dt_s: Time step [s].
-        t_end_s: Simulated time [s].
-        threshold_ratio: Attenuation threshold, a fraction of the maximum amplitude.
+        t_end_s: Simulated time [s]: the record's length (longer than asked when it was
+            extended until the response settled).
+        threshold_ratio: Attenuation threshold, a fraction of the maximum amplitude (used
+            unless ``settle_tolerance_m`` is given).
         formulation: Beam element formulation.
         params: The robot's parameters (SI, deg) the model was built from.
+        settle_tolerance_m: Absolute attenuation threshold [m], or None (relative).
+        requested_t_end_s: The record asked for [s].
+        extend_record: The record was allowed to grow until every axis settled.
+        max_record_s: Longest record allowed [s].
     """
 
     config: str
@@ -340,11 +356,29 @@ class VibrationResult:
     threshold_ratio: float
     formulation: str
     params: dict = field(repr=False)
+    settle_tolerance_m: float | None = None
+    requested_t_end_s: float | None = None
+    extend_record: bool = False
+    max_record_s: float | None = None
+
+    @property
+    def settled(self) -> bool:
+        """Every axis settled within the record (:func:`fem.settling_time`'s rule)."""
+        return all(m.settled for m in self.metrics.values())
 
     @property
     def locked(self) -> bool:
         """The actuated joints were rigid (no reducer springs)."""
         return self.reducer_stiffness_nm_per_rad is None
+
+    def settling_dict(self) -> dict:
+        """JSON-ready: how the settling times were decided (tolerance, record, the rule)."""
+        return {"threshold_ratio": self.threshold_ratio, "settle_tolerance_m": self.settle_tolerance_m,
+                "extend_record": self.extend_record, "max_record_s": self.max_record_s,
+                "min_periods_after": float(self.metrics["z"].min_periods_after),
+                "rule": "settled at the time after which |x| stays within the tolerance for the rest of the record, if "
+                        "the record runs min_periods_after dominant periods past it; else not settled within the record "
+                        "(see residual_amplitude_m over the record's last period, and record_s)"}
 
     def metrics_dict(self) -> dict:
         """JSON-ready metrics per direction (SI). Modes are numbered from 1 (lowest = 1), as
@@ -356,6 +390,50 @@ class VibrationResult:
                 doc["matched_mode"] = int(doc["matched_mode"]) + 1
             out[axis] = doc
         return out
+
+
+def _check_record(t_end_s, dt_s, extend_record, max_record_s, settle_tolerance_m, threshold_ratio) -> tuple[float, float | None]:
+    """Validate the record options up front: (longest record [s], absolute tolerance [m] or None)."""
+    for name, value in (("t_end_s", t_end_s), ("dt_s", dt_s)):
+        if not (isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value) and value > 0):
+            raise InputError(f"{name} = {value!r} s must be a finite number > 0")
+    if not isinstance(extend_record, bool):
+        raise InputError(f"extend_record = {extend_record!r} must be True or False")
+    if not (isinstance(threshold_ratio, (int, float)) and 0 < threshold_ratio < 1):
+        raise InputError(f"threshold_ratio = {threshold_ratio!r} must be a number in (0, 1) (a fraction of the maximum amplitude)")
+    tolerance = None
+    if settle_tolerance_m is not None:
+        if not (isinstance(settle_tolerance_m, (int, float)) and np.isfinite(settle_tolerance_m) and settle_tolerance_m > 0):
+            raise InputError(f"settle_tolerance_m = {settle_tolerance_m!r} m must be a finite number > 0 (e.g. 1e-4 for 0.1 mm)")
+        tolerance = float(settle_tolerance_m)
+    longest = float(t_end_s)
+    if extend_record:
+        if not (isinstance(max_record_s, (int, float)) and np.isfinite(max_record_s) and max_record_s > 0):
+            raise InputError(f"max_record_s = {max_record_s!r} s must be a finite number > 0")
+        longest = max(float(max_record_s), float(t_end_s))
+    steps = longest / float(dt_s)
+    if steps > fem.transient.MAX_STEPS:
+        which = f"max_record_s = {longest:g} s" if extend_record else f"t_end_s = {t_end_s:g} s"
+        raise InputError(f"{which} at dt_s = {dt_s:g} s is {steps:.3g} time steps; at most {fem.transient.MAX_STEPS:,} are "
+                         "allowed: increase dt_s or shorten the record (max_record_s, or extend_record=False)")
+    return longest, tolerance
+
+
+def _next_record_s(metrics: dict, t_end: float, longest: float) -> float:
+    """The next record length: long enough, by each unsettled axis's own decay (its damping
+    ratio and period from the record so far), for it to fall to the tolerance and run the
+    required periods past it; at least RECORD_GROWTH times the last; at most ``longest``."""
+    need = RECORD_GROWTH * t_end
+    for m in metrics.values():
+        if m.settled:
+            continue
+        period, zeta = m.dominant_period_s, m.damping_ratio
+        if np.isfinite(period) and np.isfinite(zeta) and zeta > 0 and m.residual_amplitude_m > m.threshold_m:
+            decay_s = np.log(m.residual_amplitude_m / m.threshold_m) * period / (2 * np.pi * zeta)
+            need = max(need, 1.2 * (t_end + decay_s + (m.min_periods_after + 1) * period))
+        else:
+            need = max(need, 2.0 * t_end)
+    return min(longest, need)
 
 
 @translate_fem_errors
@@ -374,17 +452,38 @@ def simulate_vibration(
     formulation: str = "timoshenko",
     threshold_ratio: float = 0.05,
     reducer_stiffness_nm_per_rad: float | None = None,
+    settle_tolerance_m: float | None = None,
+    extend_record: bool = True,
+    max_record_s: float = MAX_RECORD_S,
 ) -> VibrationResult:
     """Response of A13 (world x, y, z) to ``excitation`` and its residual-vibration metrics.
 
+    The record starts at ``t_end_s`` and, with ``extend_record`` (the default), is run again
+    longer until every axis has settled by :func:`fem.settling_time`'s rule (|x| within
+    the tolerance for the rest of the record, which runs two dominant periods past the
+    settling instant), up to ``max_record_s``; an axis still unsettled there is reported
+    "not settled within the record" (``settled=False``, with the record's end and its
+    residual amplitude). Each run is at least 1.5 times the last, sized by the unsettled
+    axes' own decay, so the runs cost at most ~3 times the last one; the step count of the
+    longest record is checked before the first run.
+
     Args:
-        dt_s: Time step [s]; t_end_s: simulated time [s].
+        dt_s: Time step [s]; t_end_s: simulated time [s] (the first record).
         method: ``"modal-exact"`` (default: exact for Rayleigh damping), ``"modal-newmark"``
             or ``"newmark"`` (full system, one factorisation).
         threshold_ratio: Attenuation threshold relative to the maximum amplitude.
         reducer_stiffness_nm_per_rad: Torsional stiffness of the actuated joints [N m/rad]
             (None: the robot's parameter ``reducer_stiffness_nm_per_rad``; ignored if ``locked``).
+        settle_tolerance_m: Absolute attenuation threshold [m] (e.g. 1e-4 = 0.1 mm) instead
+            of the relative ``threshold_ratio``.
+        extend_record: Extend the record until the response settles (False: exactly ``t_end_s``).
+        max_record_s: Longest record [s] when extending (default :data:`MAX_RECORD_S`).
+
+    Raises:
+        InputError: a time step, record length, tolerance or cap that is not a finite
+            number > 0, or a longest record of more than ``fem.transient.MAX_STEPS`` steps.
     """
+    longest, tolerance = _check_record(t_end_s, dt_s, extend_record, max_record_s, settle_tolerance_m, threshold_ratio)
     excitation = excitation or Excitation()
     damping = DEFAULT_DAMPING if damping is None else damping
     beam = beam_model_at(robot, pose, factors=factors, elements=elements, locked=locked, formulation=formulation,
@@ -393,15 +492,23 @@ def simulate_vibration(
     loads, release = excitation.loads(beam.end_node)
     modal = fem.modal_analysis(system) if method.startswith("modal") else None
     axes = ("x", "y", "z")
-    result = fem.simulate(system, duration_s=t_end_s, dt_s=dt_s, outputs=[(beam.end_node, "u" + a) for a in axes],
-                          loads=loads, release=release, damping=damping, method=method, modal=modal)
-    start = result.load_end_s
-    metrics = {axis: fem.residual_vibration(result.t_s, history, start_s=start, threshold_ratio=threshold_ratio, modal=modal)
-               for axis, history in zip(axes, _above_round_off(result.displacement))}
+    t_end = float(t_end_s)
+    while True:
+        result = fem.simulate(system, duration_s=t_end, dt_s=dt_s, outputs=[(beam.end_node, "u" + a) for a in axes],
+                              loads=loads, release=release, damping=damping, method=method, modal=modal)
+        start = result.load_end_s
+        metrics = {axis: fem.residual_vibration(result.t_s, history, start_s=start, threshold_ratio=threshold_ratio,
+                                                threshold_m=tolerance, modal=modal)
+                   for axis, history in zip(axes, _above_round_off(result.displacement))}
+        if not extend_record or t_end >= longest or all(m.settled for m in metrics.values()):
+            break
+        t_end = min(longest, math.ceil(_next_record_s(metrics, t_end, longest) / dt_s - 1e-9) * float(dt_s))  # whole steps
     if modal is not None:
         metrics = {axis: _match_mode(m, modal, beam.end_node, k) for k, (axis, m) in enumerate(metrics.items())}
     freqs = np.asarray(modal.frequencies_hz[:10]) if modal is not None else np.asarray(fem.modal_analysis(system, 10).frequencies_hz)
     x, y, z = (result.displacement[:, k].copy() for k in range(3))
     return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, x, y, z, metrics, freqs, excitation,
                            damping, dict(beam.factors), beam.n_elements, method, beam.options["joint_stiffness_nm_per_rad"],
-                           float(dt_s), float(t_end_s), float(threshold_ratio), formulation, dict(robot.params))
+                           float(dt_s), float(t_end), float(threshold_ratio), formulation, dict(robot.params),
+                           settle_tolerance_m=tolerance, requested_t_end_s=float(t_end_s), extend_record=extend_record,
+                           max_record_s=longest if extend_record else None)

@@ -124,6 +124,15 @@ def _calibration_lines(rep: Reproduction) -> list[str]:
     return lines
 
 
+def _records(settings: dict) -> str:
+    """The simulated record(s): "6 s", or "6 s (A 9 s, B 6 s, ...)" when some were extended until they settled."""
+    first = f"{settings['vibration_window_s']:g} s"
+    records = settings.get("vibration_record_s") or {}
+    if all(r == settings["vibration_window_s"] for r in records.values()):
+        return first
+    return first + " (extended until settled: " + ", ".join(f"{c} {r:.3g} s" for c, r in records.items()) + ")"
+
+
 def report_markdown(rep: Reproduction) -> str:
     """``report.md`` (figures as links to the PNG files beside it)."""
     s = rep.settings
@@ -132,7 +141,8 @@ def report_markdown(rep: Reproduction) -> str:
              f"{s['grid']['points_per_axis']} x {s['grid']['points_per_axis']} host-angle grid ({s['grid']['note']}); "
              f"residual vibration at host angles {s['pose_host_deg']} deg, {s['excitation']['force_n']:g} N for "
              f"{1e3 * s['excitation']['duration_s']:g} ms along {s['excitation']['direction'].upper()} at A13, Rayleigh "
-             f"alpha {s['damping']['alpha_per_s']:.4g} 1/s, beta {s['damping']['beta_s']:.4g} s, {s['vibration_window_s']:g} s simulated. "
+             f"alpha {s['damping']['alpha_per_s']:.4g} 1/s, beta {s['damping']['beta_s']:.4g} s, {_records(s)} simulated "
+             f"(settled: {s.get('settling', 'within the threshold for the rest of the record')}). "
              "Published numbers and their citations: `cmrobot/paper/targets.yaml`.", "", "## Summary", "", *_summary(rep), ""]
     for group, title in _GROUP_TITLES.items():
         rows = [r for r in rep.rows if r.target.group == group]

@@ -42,7 +42,9 @@ STANDARD_POSE_HOST_DEG = (0.0, 10.0, 40.0, 0.0)
 VERDICTS = ("in band", "outside band", "left out: the paper contradicts itself",
             "out of reach: this layout's limit", "reference (no verdict)")
 
-#: Simulated time [s]: attenuation to 5 % at ~1 % modal damping and 10-17 Hz takes 3-4 s.
+#: Simulated time [s] to start from: attenuation to 5 % at ~1 % modal damping and 10-17 Hz
+#: takes 3-4 s; the record is extended (up to 30 s) while a response has not settled by
+#: :func:`cmrobot.fem.settling_time`'s rule.
 VIBRATION_WINDOW_S = 6.0
 
 #: The paper's procedure (Section VI.B): D calibrated to Table 6's experiment, the result
@@ -187,6 +189,8 @@ def reproduce(*, grid: int = 101, executor: Executor | None = None, progress: bo
         "excitation": excitation.to_dict(),
         "damping": {"alpha_per_s": DEFAULT_DAMPING.alpha_per_s, "beta_s": DEFAULT_DAMPING.beta_s},
         "vibration_window_s": VIBRATION_WINDOW_S,
+        "vibration_record_s": {c: r.t_end_s for c, r in vibration.items()},
+        "settling": "|x| within 5 % of its maximum for the rest of the record, which runs at least two dominant periods past it",
         "params": "the shipped defaults (urdf/params/default.yaml)",
     }
     return Reproduction(targets, rows, claims, inconsistencies, limits, maps, comparison, vibration, calibration, first,

@@ -89,7 +89,9 @@ def _vibration(rt, body: VibrationRequest) -> dict:
     with rt.robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         result = simulate_vibration(robot, pose, excitation=excitation, damping=damping, dt_s=body.dt_s, t_end_s=body.t_end_s,
-                                    locked=body.locked, method=body.method)
+                                    locked=body.locked, method=body.method, threshold_ratio=body.threshold_ratio,
+                                    settle_tolerance_m=body.settle_tolerance_m, extend_record=body.extend_record,
+                                    max_record_s=body.longest_record_s())
         doc = documents.vibration_document(robot, pose, result, locked=body.locked, include_response=body.include_response)
     return {**doc, "dt_s": body.dt_s, "t_end_s": body.t_end_s}
 

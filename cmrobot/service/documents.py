@@ -21,6 +21,7 @@ __all__ = [
     "parameters_document",
     "pose_angles",
     "pose_document",
+    "settling_document",
     "vibration_document",
 ]
 
@@ -84,10 +85,20 @@ def vibration_document(robot, pose, result, *, locked: bool, include_response: b
         "metrics": result.metrics_dict(),
         "frequencies_hz": result.frequencies_hz.tolist(),
         "n_elements": result.n_elements,
+        "record_s": result.t_end_s,
+        "settled": result.settled,
+        "settling": settling_document(result),
     }
     if include_response:
         doc.update(t_s=result.t_s.tolist(), y_m=result.y_m.tolist(), z_m=result.z_m.tolist())
     return doc
+
+
+def settling_document(result) -> dict:
+    """How the settling times of a :class:`~cmrobot.dynamics.vibration.VibrationResult` were
+    decided: :meth:`~cmrobot.dynamics.vibration.VibrationResult.settling_dict`, the same
+    as in ``cmrobot vibration``'s metrics.json."""
+    return result.settling_dict()
 
 
 def frame_document(robot, pose, beam) -> dict:

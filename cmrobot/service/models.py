@@ -34,6 +34,8 @@ __all__ = [
 #: Largest number of time steps (t_end_s / dt_s) of one vibration request (the CLI's
 #: default run is 20 000 steps, about 0.2 s of computation).
 MAX_STEPS = 200_000
+#: Longest record [s] a vibration request may extend to (simulate_vibration's default cap).
+MAX_RECORD_S = 30.0
 #: Largest response returned with ``include_response`` (samples per signal).
 MAX_RESPONSE_SAMPLES = 20_001
 #: Largest sampled force history (``series``) [samples].
@@ -130,6 +132,24 @@ class VibrationRequest(PoseRequest):
     method: Literal["modal-exact", "modal-newmark", "newmark"] = Field("modal-exact", description="time integration")
     locked: StrictBool = Field(False, description="actuated joints rigid")
     include_response: StrictBool = Field(False, description="also return t_s, y_m, z_m of A13")
+    threshold_ratio: Finite = Field(0.05, gt=0.0, lt=1.0, description="attenuation (settling) tolerance, a fraction of the "
+                                    "maximum amplitude")
+    settle_tolerance_m: Finite | None = Field(None, gt=0.0, le=1.0, description="absolute attenuation (settling) tolerance [m] "
+                                              "(e.g. 1e-4 = 0.1 mm) instead of threshold_ratio")
+    extend_record: StrictBool = Field(True, description="extend the record from t_end_s until the response has settled "
+                                      "(|x| within the tolerance for the rest of the record, two dominant periods past it)")
+    max_record_s: Finite | None = Field(None, gt=0.0, le=MAX_RECORD_S, description="longest record [s] when extending (default: "
+                                        "30 s, or fewer where the step limit or, with include_response, the response limit "
+                                        "needs it: the answer then says not settled within the record)")
+
+    def longest_record_s(self) -> float:
+        """The longest record this request may run [s]: ``max_record_s`` or its default (module constants)."""
+        if not self.extend_record:
+            return float(self.t_end_s)
+        if self.max_record_s is not None:
+            return max(float(self.max_record_s), float(self.t_end_s))
+        steps = MAX_STEPS if not self.include_response else MAX_RESPONSE_SAMPLES - 1
+        return max(float(self.t_end_s), min(MAX_RECORD_S, math.floor(steps * (1 + 1e-12)) * self.dt_s))
 
     @model_validator(mode="after")
     def _bounded(self) -> VibrationRequest:
@@ -140,6 +160,14 @@ class VibrationRequest(PoseRequest):
         if self.include_response and steps + 1 > MAX_RESPONSE_SAMPLES:
             raise ValueError(f"include_response returns at most {MAX_RESPONSE_SAMPLES} samples; this run has {steps + 1} "
                              "(use a larger dt_s or a shorter t_end_s)")
+        longest = math.floor(self.longest_record_s() / self.dt_s + 1e-9)
+        if longest > MAX_STEPS:
+            raise ValueError(f"max_record_s / dt_s = {self.max_record_s:g} / {self.dt_s:g} = {longest} time steps exceeds "
+                             f"{MAX_STEPS}; use a larger dt_s, a shorter max_record_s or extend_record=false")
+        if self.include_response and longest + 1 > MAX_RESPONSE_SAMPLES:
+            raise ValueError(f"include_response returns at most {MAX_RESPONSE_SAMPLES} samples; max_record_s = "
+                             f"{self.max_record_s:g} s may run {longest + 1} (use a larger dt_s, a shorter max_record_s or "
+                             "leave it out)")
         if self.kind == "series" and (len(self.series_t_s) < 2 or len(self.series_t_s) != len(self.series_f_n)):
             raise ValueError(f"kind=series needs series_t_s and series_f_n of the same length >= 2, got "
                              f"{len(self.series_t_s)} and {len(self.series_f_n)}")

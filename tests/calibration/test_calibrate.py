@@ -35,7 +35,8 @@ def _truth_response(robot, pose, truth, *, t_end_s, dt_s=1e-4, pulse_s=0.01):
                               damping=fem.RayleighDamping(truth.get("alpha_per_s", DEFAULT_DAMPING.alpha_per_s),
                                                   truth.get("beta_s", DEFAULT_DAMPING.beta_s)),
                               dt_s=dt_s, t_end_s=t_end_s, factors={k: truth[k] for k in ("fIy", "fIz", "fJ", "fA") if k in truth},
-                              reducer_stiffness_nm_per_rad=truth.get("reducer_stiffness_nm_per_rad"))
+                              reducer_stiffness_nm_per_rad=truth.get("reducer_stiffness_nm_per_rad"),
+                              extend_record=False)  # a synthetic reference of exactly t_end_s
 
 
 def test_recovers_its_own_synthetic_series_with_the_defaults(posed):

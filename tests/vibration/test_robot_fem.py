@@ -119,7 +119,7 @@ def test_paper_qualitative_results(posed):
     modes = {c: natural_frequencies(r, p, 6) for c, (r, p) in posed.items()}
     f1 = {c: m.first_in_plane_hz() for c, m in modes.items()}
     assert f1["B"] > f1["A"] and f1["C"] > f1["A"] and f1["D"] > f1["A"]
-    results = {c: simulate_vibration(r, p, t_end_s=1.0) for c, (r, p) in posed.items()}
+    results = {c: simulate_vibration(r, p, t_end_s=1.0, extend_record=False) for c, (r, p) in posed.items()}
     for c, result in results.items():  # the Z response is matched to an in-plane mode, not a lateral one
         k = result.metrics["z"].matched_mode
         assert abs(modes[c].end_direction[k][0]) < 0.5, (c, k)
@@ -134,19 +134,20 @@ def test_paper_qualitative_results(posed):
 
 def test_excitation_shapes_and_methods_agree(posed):
     robot, pose = posed["C"]
-    exact = simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4)
-    newmark = simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4, method="newmark")
+    fixed = {"extend_record": False}  # the same 0.3 s record for every series compared
+    exact = simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4, **fixed)
+    newmark = simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4, method="newmark", **fixed)
     # average-acceleration Newmark vs the exact modal solution: second order in dt
     np.testing.assert_allclose(newmark.z_m, exact.z_m, atol=2e-2 * np.abs(exact.z_m).max())
-    release = simulate_vibration(robot, pose, excitation=Excitation("release", -50.0), t_end_s=0.3)
+    release = simulate_vibration(robot, pose, excitation=Excitation("release", -50.0), t_end_s=0.3, **fixed)
     # the release starts at the static deflection under -50 N: K u0 = F
     beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
     system = beam.frame.assemble()
     u0 = system.solve_static(system.force_vector(beam.end_node, "uz", -50.0))
     np.testing.assert_allclose(release.z_m[0], u0[6 * beam.end_node + 2], rtol=1e-10)
     t = np.linspace(0, 0.02, 41)
-    series = simulate_vibration(robot, pose, excitation=Excitation("series", series_t_s=tuple(t), series_f_n=tuple(-50.0 * np.sin(np.pi * t / 0.02))), t_end_s=0.3)
-    half = simulate_vibration(robot, pose, excitation=Excitation("half-sine", -50.0, 0.02), t_end_s=0.3)
+    series = simulate_vibration(robot, pose, excitation=Excitation("series", series_t_s=tuple(t), series_f_n=tuple(-50.0 * np.sin(np.pi * t / 0.02))), t_end_s=0.3, **fixed)
+    half = simulate_vibration(robot, pose, excitation=Excitation("half-sine", -50.0, 0.02), t_end_s=0.3, **fixed)
     np.testing.assert_allclose(series.z_m, half.z_m, atol=1e-3 * np.abs(half.z_m).max())
 
 
@@ -166,9 +167,9 @@ def test_a_yawed_arm_moves_along_world_x_too(robots):
     unchanged. The first release recorded only Y and Z and lost the X part. Tolerance: the
     two models differ by a rotation of every node and section (round-off, 1e-9 of the peak)."""
     robot = robots["D"]
-    straight = simulate_vibration(robot, robot.solve(HOST, host=True), t_end_s=0.3)
+    straight = simulate_vibration(robot, robot.solve(HOST, host=True), t_end_s=0.3, extend_record=False)
     yaw = np.radians(35.0)
-    turned = simulate_vibration(robot, robot.solve(HOST + np.array([yaw, 0, 0, 0]), host=True), t_end_s=0.3)
+    turned = simulate_vibration(robot, robot.solve(HOST + np.array([yaw, 0, 0, 0]), host=True), t_end_s=0.3, extend_record=False)
     scale = np.abs(straight.z_m).max()
     np.testing.assert_allclose(turned.x_m, -np.sin(yaw) * straight.y_m, atol=1e-9 * scale)
     np.testing.assert_allclose(turned.y_m, np.cos(yaw) * straight.y_m, atol=1e-9 * scale)
@@ -258,7 +259,7 @@ def test_member_sections_come_from_the_warping_analysis(posed):
 
 def test_results_carry_the_settings_that_made_them_and_count_modes_from_one(posed):
     robot, pose = posed["D"]
-    result = simulate_vibration(robot, pose, dt_s=2e-4, t_end_s=0.5, threshold_ratio=0.1, locked=True)
+    result = simulate_vibration(robot, pose, dt_s=2e-4, t_end_s=0.5, threshold_ratio=0.1, locked=True, extend_record=False)
     assert (result.dt_s, result.t_end_s, result.threshold_ratio, result.formulation) == (2e-4, 0.5, 0.1, "timoshenko")
     assert result.locked and result.reducer_stiffness_nm_per_rad is None and result.params == robot.params
     doc = result.metrics_dict()["z"]

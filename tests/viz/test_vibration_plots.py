@@ -24,7 +24,7 @@ def results(robot_pose):
     out = []
     for config in CONFIGS:
         robot, pose = robot_pose(config)
-        out.append(simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4))
+        out.append(simulate_vibration(robot, pose, t_end_s=0.3, dt_s=2e-4, extend_record=False))  # 0.3 s: not settled
     return out
 
 
