@@ -250,3 +250,19 @@ def test_a_measured_track_calibrates_the_model(robots):
     assert relative_std < 1e-3
     np.testing.assert_allclose(result.values["fIy"], 0.6, rtol=4 * relative_std)
     assert result.converged and not result.poor_fit  # the misfit is the track's noise: ~1 uncertainty RMS
+
+
+def test_absolute_threshold_and_a_record_too_short_to_settle():
+    """threshold_m: an absolute attenuation threshold [m]; a 1.2 s track of the 2 %, 12 Hz
+    oscillator (its envelope still ~26 % of the peak at the end: e^{-zeta omega 0.9 s} = 0.26)
+    is "not settled within the record" and says so."""
+    measured = measure_track(make_track(7), m_per_px=M_PER_PX, threshold_m=0.2e-3)
+    z = measured.metrics["z"]
+    assert z.threshold_kind == "absolute" and z.threshold_m == 0.2e-3 and z.settled
+    after = measured.t_s >= z.window_start_s + z.attenuation_time_s
+    assert np.abs(measured.z_m[after]).max() <= 0.2e-3  # the filtered series, from the settling time to the end
+    short = measure_track(make_track(7, duration_s=1.2), m_per_px=M_PER_PX, detrend="offset")
+    assert not short.metrics["z"].settled and np.isnan(short.metrics["z"].attenuation_time_s)
+    # the residual over the record's last period is the envelope there, well above the 5 % threshold
+    assert short.metrics["z"].residual_amplitude_m > 3 * short.metrics["z"].threshold_m
+    assert any("z: not settled within the record" in w for w in short.warnings)

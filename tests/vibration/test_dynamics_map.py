@@ -214,3 +214,22 @@ def test_bad_map_input_is_refused_before_the_work():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a normal map warns about nothing
         dynamics_map(robot, 2)
+
+
+def test_absolute_settle_tolerance_is_the_simulations():
+    """settle_tolerance_m: the map's attenuation to an absolute 0.1 mm is the time after which
+    simulate_vibration's Z history (all modes, 0.1 ms steps, extended until it settles) stays
+    within 0.1 mm by fem.settling_time's rule: within 2e-4 s (the simulation interpolates
+    between 0.1 ms samples; the pulse's edges are ramped over one step)."""
+    robot = cmrobot.load("D")
+    dmap = dynamics_map(robot, 3, settle_tolerance_m=1e-4)
+    assert dmap.settle_tolerance_m == 1e-4
+    pose = robot.solve(dmap.grid.host_theta_rad[1, 1], host=True)
+    reference = simulate_vibration(robot, pose, settle_tolerance_m=1e-4)
+    z = reference.metrics["z"]
+    assert z.settled and z.threshold_kind == "absolute"
+    np.testing.assert_allclose(dmap.attenuation_s[1, 1], z.attenuation_time_s, atol=2e-4)
+    relative = dynamics_map(robot, 3)
+    assert dmap.attenuation_s[1, 1] != relative.attenuation_s[1, 1]  # 0.1 mm is not 5 % of this peak
+    with pytest.raises(cmrobot.InputError, match="settle_tolerance_m"):
+        dynamics_map(robot, 2, settle_tolerance_m=-1.0)
