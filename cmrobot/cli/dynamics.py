@@ -108,7 +108,7 @@ def _cmd_vibration(args) -> int:
             m = result.metrics
             print(f"configuration {config}: max |X| {m['x'].max_amplitude_m * 1e3:.4f} mm, max |Y| {m['y'].max_amplitude_m * 1e3:.4f} mm, "
                   f"max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, Z period {m['z'].dominant_period_s:.4f} s, "
-                  f"Z {_settling_text(m['z'])} ({result.t_end_s:g} s record)", file=sys.stderr)
+                  f"Z {_settling_text(m['z'])} ({result.t_end_s:.2f} s record)", file=sys.stderr)
         doc = {
             "pose": {"theta_deg": np.degrees(angles).tolist(), "angles_are": "host" if as_host else "motor"},
             "excitation": excitation.to_dict(),
