@@ -11,6 +11,7 @@ load ends. Damping is Rayleigh, C = alpha M + beta K; the default gives 2 % at 5
 from __future__ import annotations
 
 import math
+import numbers
 import threading
 import weakref
 from collections.abc import Mapping
@@ -392,23 +393,27 @@ class VibrationResult:
         return out
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and bool(np.isfinite(value))
+
+
 def _check_record(t_end_s, dt_s, extend_record, max_record_s, settle_tolerance_m, threshold_ratio) -> tuple[float, float | None]:
     """Validate the record options up front: (longest record [s], absolute tolerance [m] or None)."""
     for name, value in (("t_end_s", t_end_s), ("dt_s", dt_s)):
-        if not (isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value) and value > 0):
+        if not (_is_number(value) and value > 0):
             raise InputError(f"{name} = {value!r} s must be a finite number > 0")
-    if not isinstance(extend_record, bool):
+    if not isinstance(extend_record, (bool, np.bool_)):
         raise InputError(f"extend_record = {extend_record!r} must be True or False")
-    if not (isinstance(threshold_ratio, (int, float)) and 0 < threshold_ratio < 1):
+    if not (_is_number(threshold_ratio) and 0 < threshold_ratio < 1):
         raise InputError(f"threshold_ratio = {threshold_ratio!r} must be a number in (0, 1) (a fraction of the maximum amplitude)")
     tolerance = None
     if settle_tolerance_m is not None:
-        if not (isinstance(settle_tolerance_m, (int, float)) and np.isfinite(settle_tolerance_m) and settle_tolerance_m > 0):
+        if not (_is_number(settle_tolerance_m) and settle_tolerance_m > 0):
             raise InputError(f"settle_tolerance_m = {settle_tolerance_m!r} m must be a finite number > 0 (e.g. 1e-4 for 0.1 mm)")
         tolerance = float(settle_tolerance_m)
     longest = float(t_end_s)
     if extend_record:
-        if not (isinstance(max_record_s, (int, float)) and np.isfinite(max_record_s) and max_record_s > 0):
+        if not (_is_number(max_record_s) and max_record_s > 0):
             raise InputError(f"max_record_s = {max_record_s!r} s must be a finite number > 0")
         longest = max(float(max_record_s), float(t_end_s))
     steps = longest / float(dt_s)
@@ -510,5 +515,5 @@ def simulate_vibration(
     return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, x, y, z, metrics, freqs, excitation,
                            damping, dict(beam.factors), beam.n_elements, method, beam.options["joint_stiffness_nm_per_rad"],
                            float(dt_s), float(t_end), float(threshold_ratio), formulation, dict(robot.params),
-                           settle_tolerance_m=tolerance, requested_t_end_s=float(t_end_s), extend_record=extend_record,
+                           settle_tolerance_m=tolerance, requested_t_end_s=float(t_end_s), extend_record=bool(extend_record),
                            max_record_s=longest if extend_record else None)
