@@ -12,7 +12,7 @@ name                      metric                                     units
 ========================  =========================================  ==============
 ``max_y``, ``max_z``      max \\|Y\\|, max \\|Z\\| in the window       m, mm, um
 ``period_y``, ``period_z`` dominant period (FFT peak)                 s, ms
-``attenuation_y/_z``      time until \\|x\\| stays below 5 % of max     s, ms
+``attenuation_y/_z``      time until \\|x\\| stays within 5 % of max    s, ms
 ========================  =========================================  ==============
 
 Text form (the CLI's ``--target``): ``NAME=VALUE UNIT [+- UNCERTAINTY (UNIT | %)]``, e.g.
