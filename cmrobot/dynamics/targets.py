@@ -4,14 +4,15 @@ and/or a reference time series.
 Metric targets (:data:`METRICS`) are the residual-vibration metrics of
 :func:`cmrobot.fem.residual_vibration` of A13's Y or Z displacement, as
 :func:`cmrobot.dynamics.simulate_vibration` computes them (window from the end of the
-load; attenuation to 5 % of the maximum):
+load; attenuation to 5 % of the maximum by :func:`cmrobot.fem.settling_time`'s rule:
+within 5 % for the rest of the window, which runs two dominant periods past it):
 
 ========================  =========================================  ==============
 name                      metric                                     units
 ========================  =========================================  ==============
 ``max_y``, ``max_z``      max \\|Y\\|, max \\|Z\\| in the window       m, mm, um
 ``period_y``, ``period_z`` dominant period (FFT peak)                 s, ms
-``attenuation_y/_z``      time until \\|x\\| stays below 5 % of max     s, ms
+``attenuation_y/_z``      time until \\|x\\| stays within 5 % of max    s, ms
 ========================  =========================================  ==============
 
 Text form (the CLI's ``--target``): ``NAME=VALUE UNIT [+- UNCERTAINTY (UNIT | %)]``, e.g.

@@ -207,9 +207,9 @@ def test_health_counts_a_running_job(served):
         assert status == 200 and before == after and job["id"] in after
         assert json.loads(body)["jobs_running"] == len(after)
     finally:
-        request = urllib.request.Request(served.url + job["url"], method="DELETE")
+        request = urllib.request.Request(served.url + job["url"] + "/cancel", data=b"", method="POST")
         with urllib.request.urlopen(request, timeout=TIMEOUT_S) as response:
-            assert response.status == 200
+            assert response.status == 200  # cancelled, and kept
     assert _wait_for_state(served, job["url"], ("cancelled", "done", "failed"))["state"] == "cancelled"
     status, body = get(served, "/v1/health")
     assert json.loads(body)["jobs_running"] == len(_running_ids(served) - {job["id"]})
