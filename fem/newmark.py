@@ -8,6 +8,7 @@ a4 = γ/β − 1, a5 = dt (γ/(2β) − 1) (dt in s).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TypeAlias
 
 import numpy as np
 import scipy.linalg as sla
@@ -16,12 +17,17 @@ import scipy.sparse.linalg as spla
 from scipy.linalg.lapack import dpbtrs
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from ._types import CompressedMatrix, FloatArray, IntArray, SparseMatrix, sparse_dot
+from ._types import BoolArray, CompressedMatrix, FloatArray, IntArray, SparseMatrix, sparse_dot
 from .damping import RayleighDamping
 from .errors import FEMError, FEMInputError
 from .system import AssembledSystem
 
 __all__ = ["newmark_constants", "newmark_full"]
+
+#: Reduced (u, v, a) state: displacement (m, rad), velocity (/s) and acceleration (/s²).
+_State: TypeAlias = tuple[FloatArray, FloatArray, FloatArray]
+#: Permuted reduced (M, K, C) matrices (kg, N/m, N s/m and their rotational counterparts).
+_Matrices: TypeAlias = tuple[SparseMatrix, SparseMatrix, SparseMatrix]
 
 
 def newmark_constants(dt: float, gamma: float, beta: float) -> tuple[float, ...]:
@@ -88,52 +94,99 @@ def newmark_full(
     Returns:
         Output history (n_t × n_out) and the energy history (n_t,) or ``None``.
     """
-    n = system.n_dof
-    if solver == "auto":
-        solver = "dense" if n <= 100 else "banded"
-    if solver not in ("dense", "banded", "sparse"):
-        raise FEMInputError(f"newmark_solver must be 'auto', 'dense', 'banded' or 'sparse', got {solver!r}.")
-    a0, a1, a2, a3, a4, a5 = newmark_constants(dt, gamma, beta)
+    solver = _solver_name(solver, system.n_dof)
+    a = newmark_constants(dt, gamma, beta)
     n_t = G.shape[1]
     has_load = np.any(G != 0.0, axis=0) if G.shape[0] else np.zeros(n_t, bool)
     Y = np.empty((n_t, S.shape[0]))
     En = np.empty(n_t) if record_energy else None
-    Ks = system.stiffness
-    Ms = system.mass
-    Cs = damping.matrix(Ms, Ks)
-    P0 = F @ G[:, 0] if G.shape[0] else np.zeros(n)
-    acc = spla.splu(Ms.tocsc()).solve(P0 - sparse_dot(Cs, v0) - sparse_dot(Ks, q0))
+    Cs = damping.matrix(system.mass, system.stiffness)
+    acc = _initial_acceleration(system, Cs, F, G, q0, v0)
     u, v = q0.copy(), v0.copy()
-    c1, c2 = dt * (1.0 - gamma), dt * gamma
-
-    def energy(u: FloatArray, v: FloatArray, Ms: SparseMatrix = Ms, Ks: SparseMatrix = Ks) -> float:
-        return 0.5 * float(v @ sparse_dot(Ms, v)) + 0.5 * float(u @ sparse_dot(Ks, u))
-
     Y[0] = S @ u
     if En is not None:
-        En[0] = energy(u, v)
+        En[0] = _energy_j(u, v, system.mass, system.stiffness)
     if solver == "dense":
-        K = system.stiffness_dense
-        M = system.mass_dense
-        C = damping.matrix(M, K)
-        cf = sla.cho_factor(K + a0 * M + a1 * C)
-        W = sla.cho_solve(cf, np.hstack([a0 * M + a1 * C, a2 * M + a4 * C, a3 * M + a5 * C]))
-        KF = sla.cho_solve(cf, F) if F.shape[1] else F
-        s = np.concatenate([u, v, acc])
-        su, sv, sa = s[:n], s[n : 2 * n], s[2 * n :]
-        for j in range(1, n_t):
-            u1 = W @ s
-            if has_load[j]:
-                u1 += KF @ G[:, j]
-            a_new = a0 * (u1 - su) - a2 * sv - a3 * sa
-            sv += c1 * sa + c2 * a_new
-            sa[:] = a_new
-            su[:] = u1
-            Y[j] = S @ su
-            if En is not None:
-                En[j] = energy(su, sv)
+        _march_dense(system, damping, F, G, has_load, (u, v, acc), a, dt, gamma, S, Y, En)
         return Y, En
-    Keff = (Ks + a0 * Ms + a1 * Cs).tocsr()
+    perm, solve = _factorise_k_eff(system, Cs, a, solver)
+    Mp, Kp, Cp = (X[perm][:, perm].tocsr() for X in (system.mass, system.stiffness, Cs))
+    state = (u[perm], v[perm], acc[perm])
+    if En is not None:
+        _march_uva(solve, (Mp, Kp, Cp), F[perm], G, has_load, state, a, dt, gamma, S[:, perm], Y, En)
+    elif n_t >= 2:
+        _march_three_level(solve, (Mp, Kp, Cp), F[perm], G, has_load, state, a, dt, gamma, beta, S[:, perm], Y)
+    return Y, En
+
+
+def _solver_name(solver: str, n_dof: int) -> str:
+    """The solver to use: ``"auto"`` resolved by the DOF count (dense up to 100 DOFs)."""
+    if solver == "auto":
+        solver = "dense" if n_dof <= 100 else "banded"
+    if solver not in ("dense", "banded", "sparse"):
+        raise FEMInputError(f"newmark_solver must be 'auto', 'dense', 'banded' or 'sparse', got {solver!r}.")
+    return solver
+
+
+def _initial_acceleration(
+    system: AssembledSystem, Cs: SparseMatrix, F: FloatArray, G: FloatArray, q0: FloatArray, v0: FloatArray
+) -> FloatArray:
+    """Reduced acceleration (m/s², rad/s²) at t = 0 from M a0 = P(0) − C v0 − K q0."""
+    P0 = F @ G[:, 0] if G.shape[0] else np.zeros(system.n_dof)
+    acc: FloatArray = spla.splu(system.mass.tocsc()).solve(P0 - sparse_dot(Cs, v0) - sparse_dot(system.stiffness, q0))
+    return acc
+
+
+def _energy_j(u: FloatArray, v: FloatArray, Ms: SparseMatrix, Ks: SparseMatrix) -> float:
+    """Mechanical energy ½vᵀMv + ½uᵀKu (J) of the state (u, v)."""
+    return 0.5 * float(v @ sparse_dot(Ms, v)) + 0.5 * float(u @ sparse_dot(Ks, u))
+
+
+def _march_dense(
+    system: AssembledSystem,
+    damping: RayleighDamping,
+    F: FloatArray,
+    G: FloatArray,
+    has_load: BoolArray,
+    state: _State,
+    a: tuple[float, ...],
+    dt: float,
+    gamma: float,
+    S: FloatArray,
+    Y: FloatArray,
+    En: FloatArray | None,
+) -> None:
+    """Steps 1..n_t−1 with dense Cholesky and pre-multiplied updates, into ``Y`` (m, rad) and ``En`` (J)."""
+    a0, a1, a2, a3, a4, a5 = a
+    c1, c2 = dt * (1.0 - gamma), dt * gamma
+    K = system.stiffness_dense
+    M = system.mass_dense
+    C = damping.matrix(M, K)
+    cf = sla.cho_factor(K + a0 * M + a1 * C)
+    W = sla.cho_solve(cf, np.hstack([a0 * M + a1 * C, a2 * M + a4 * C, a3 * M + a5 * C]))
+    KF = sla.cho_solve(cf, F) if F.shape[1] else F
+    n = system.n_dof
+    s = np.concatenate(state)
+    su, sv, sa = s[:n], s[n : 2 * n], s[2 * n :]
+    for j in range(1, G.shape[1]):
+        u1 = W @ s
+        if has_load[j]:
+            u1 += KF @ G[:, j]
+        a_new = a0 * (u1 - su) - a2 * sv - a3 * sa
+        sv += c1 * sa + c2 * a_new
+        sa[:] = a_new
+        su[:] = u1
+        Y[j] = S @ su
+        if En is not None:
+            En[j] = _energy_j(su, sv, system.mass, system.stiffness)
+
+
+def _factorise_k_eff(
+    system: AssembledSystem, Cs: SparseMatrix, a: tuple[float, ...], solver: str
+) -> tuple[IntArray, Callable[[FloatArray], FloatArray]]:
+    """DOF permutation and solve b ↦ K_eff⁻¹ b in it (``"banded"``: RCM + dpbtrs, ``"sparse"``: SuperLU)."""
+    a0, a1 = a[0], a[1]
+    Keff = (system.stiffness + a0 * system.mass + a1 * Cs).tocsr()
     solve: Callable[[FloatArray], FloatArray]
     if solver == "banded":
         perm, _, cb = _banded_cholesky(Keff)
@@ -142,41 +195,84 @@ def newmark_full(
             x: FloatArray = dpbtrs(cb, b, lower=0)[0]
             return x
     else:
-        perm = np.arange(n)
+        perm = np.arange(system.n_dof)
         lu = spla.splu(Keff.tocsc())
 
         def solve(b: FloatArray) -> FloatArray:
             x: FloatArray = lu.solve(b)
             return x
-    # work in the permuted ordering
-    Mp = Ms[perm][:, perm].tocsr()
-    Kp = Ks[perm][:, perm].tocsr()
-    Cp = Cs[perm][:, perm].tocsr()
-    Fp = F[perm]
-    Sp = S[:, perm]
-    u, v, acc = u[perm], v[perm], acc[perm]
-    if En is not None:
-        for j in range(1, n_t):
-            rhs = sparse_dot(Mp, a0 * u + a2 * v + a3 * acc) + sparse_dot(Cp, a1 * u + a4 * v + a5 * acc)
-            if has_load[j]:
-                rhs += Fp @ G[:, j]
-            u1 = solve(rhs)
-            a_new = a0 * (u1 - u) - a2 * v - a3 * acc
-            v = v + c1 * acc + c2 * a_new
-            acc = a_new
-            u = u1
-            Y[j] = Sp @ u
-            En[j] = energy(u, v, Mp, Kp)
-        return Y, En
-    if n_t < 2:
-        return Y, En
-    # first step with the (u, v, a) form
+    return perm, solve
+
+
+def _march_uva(
+    solve: Callable[[FloatArray], FloatArray],
+    matrices: _Matrices,
+    Fp: FloatArray,
+    G: FloatArray,
+    has_load: BoolArray,
+    state: _State,
+    a: tuple[float, ...],
+    dt: float,
+    gamma: float,
+    Sp: FloatArray,
+    Y: FloatArray,
+    En: FloatArray,
+) -> None:
+    """Steps 1..n_t−1 in the (u, v, a) form (permuted DOFs), into ``Y`` (m, rad) and ``En`` (J)."""
+    a0, a1, a2, a3, a4, a5 = a
+    c1, c2 = dt * (1.0 - gamma), dt * gamma
+    Mp, Kp, Cp = matrices
+    u, v, acc = state
+    for j in range(1, G.shape[1]):
+        rhs = sparse_dot(Mp, a0 * u + a2 * v + a3 * acc) + sparse_dot(Cp, a1 * u + a4 * v + a5 * acc)
+        if has_load[j]:
+            rhs += Fp @ G[:, j]
+        u1 = solve(rhs)
+        a_new = a0 * (u1 - u) - a2 * v - a3 * acc
+        v = v + c1 * acc + c2 * a_new
+        acc = a_new
+        u = u1
+        Y[j] = Sp @ u
+        En[j] = _energy_j(u, v, Mp, Kp)
+
+
+def _march_three_level(
+    solve: Callable[[FloatArray], FloatArray],
+    matrices: _Matrices,
+    Fp: FloatArray,
+    G: FloatArray,
+    has_load: BoolArray,
+    state: _State,
+    a: tuple[float, ...],
+    dt: float,
+    gamma: float,
+    beta: float,
+    Sp: FloatArray,
+    Y: FloatArray,
+) -> None:
+    """Step 1 in the (u, v, a) form, then steps 2..n_t−1 in the three-level form, into ``Y`` (m, rad)."""
+    a0, a1, a2, a3, a4, a5 = a
+    Mp, Kp, Cp = matrices
+    u, v, acc = state
     rhs = sparse_dot(Mp, a0 * u + a2 * v + a3 * acc) + sparse_dot(Cp, a1 * u + a4 * v + a5 * acc)
     if has_load[1]:
         rhs += Fp @ G[:, 1]
     u_prev, u = u, solve(rhs)
     Y[1] = Sp @ u
-    # three-level form, scaled by 1/beta so that the same factor (K_eff = A1/beta) is used
+    B1, B2, Gc, load_on = _three_level_operators(matrices, G, dt, gamma, beta)
+    for j in range(2, G.shape[1]):
+        rhs = sparse_dot(B1, u) + sparse_dot(B2, u_prev)
+        if G.shape[0] and load_on[j - 2]:
+            rhs += Fp @ Gc[:, j - 2]
+        u_prev, u = u, solve(rhs)
+        Y[j] = Sp @ u
+
+
+def _three_level_operators(
+    matrices: _Matrices, G: FloatArray, dt: float, gamma: float, beta: float
+) -> tuple[SparseMatrix, SparseMatrix, FloatArray, BoolArray]:
+    """−B1/β, −B2/β (so that K_eff = A1/β is the factor) and the combined loads (N) of the three-level form."""
+    Mp, Kp, Cp = matrices
     idt2 = 1.0 / (dt * dt)
     cB1, cB2 = 0.5 - 2.0 * beta + gamma, 0.5 + beta - gamma
     scale = -1.0 / beta
@@ -185,10 +281,6 @@ def newmark_full(
     if G.shape[0]:
         Gc = (G[:, 2:] + (cB1 / beta) * G[:, 1:-1] + (cB2 / beta) * G[:, :-2])
         load_on = np.any(Gc != 0.0, axis=0)
-    for j in range(2, n_t):
-        rhs = sparse_dot(B1, u) + sparse_dot(B2, u_prev)
-        if G.shape[0] and load_on[j - 2]:
-            rhs += Fp @ Gc[:, j - 2]
-        u_prev, u = u, solve(rhs)
-        Y[j] = Sp @ u
-    return Y, En
+    else:
+        Gc, load_on = np.zeros((0, max(G.shape[1] - 2, 0))), np.zeros(max(G.shape[1] - 2, 0), bool)
+    return B1, B2, Gc, load_on
