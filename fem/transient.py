@@ -305,104 +305,22 @@ def _simulate(
 ) -> TransientResult:
     """Implementation of :func:`simulate` (arguments as documented there)."""
     system.require_finite()
-    dt = positive(dt_s, "dt_s", "s", "The time step must be > 0.")
-    dur = positive(duration_s, "duration_s", "s")
-    if dur < dt * (1.0 - 1e-12):
-        raise FEMInputError(
-            f"duration_s = {duration_s!r} s is shorter than one time step dt_s = {dt_s!r} s; "
-            "increase the duration or reduce dt."
-        )
-    method = choice(method, "method", METHODS)
-    g_, b_ = _newmark_parameters(gamma, beta)
-    energy = boolean(record_energy, "record_energy")
-    solver = choice(newmark_solver, "newmark_solver", ("auto", "dense", "banded", "sparse"))
-    if damping is None:
-        damping = RayleighDamping()
-    elif not isinstance(damping, RayleighDamping):
-        raise FEMInputError(f"damping must be a RayleighDamping, got {damping!r}.")
+    dt, dur = _time_step(duration_s, dt_s)
+    method, g_, b_, energy, solver, damping = _options(method, gamma, beta, record_energy, newmark_solver, damping)
     out_keys = node_dof_pairs(outputs, "outputs")
     S = system.output_matrix(out_keys)
     if isinstance(loads, (str, bytes)) or not isinstance(loads, Sequence):
         raise FEMInputError(f"loads must be a list of NodalLoad/VectorLoad items, got {loads!r}.")
-    if modal is not None:
-        if not isinstance(modal, ModalResult):
-            raise FEMInputError(f"modal must be a ModalResult of this system, got {modal!r}.")
-        if modal.system is not system:
-            raise FEMInputError("modal was computed for a different AssembledSystem.")
-    if n_modes is not None:
-        n_modes = integer(n_modes, "n_modes", minimum=1, maximum=system.n_dof if modal is None else modal.n_modes)
+    n_modes = _modal_count(system, modal, n_modes)
     m_est = n_modes if n_modes is not None else (modal.n_modes if modal is not None else system.n_dof)
-    memory, seconds = _estimate_cost(
-        dur / dt + 1.0, len(out_keys), len(loads), method=method, n_modes=m_est, n_dof=system.n_dof,
-        record_energy=energy,
+    n_steps = _step_count(
+        duration_s, dt_s, dur, dt, n_out=len(out_keys), n_loads=len(loads), method=method, m_est=m_est,
+        n_dof=system.n_dof, energy=energy,
     )
-    if dur / dt > MAX_STEPS:
-        raise FEMInputError(
-            f"duration_s / dt_s = {duration_s!r} s / {dt_s!r} s asks for {dur / dt:.3g} time steps; at most "
-            f"{MAX_STEPS:,} are allowed. With {len(out_keys)} output(s), {len(loads)} load(s) and {m_est} "
-            f"mode(s)/DOF(s) the run would need about {memory / 2**30:.3g} GiB of memory and {seconds:.3g} s. "
-            "Increase dt_s or shorten duration_s."
-        )
-    n_steps = int(math.floor(dur / dt + 1e-9))
-    if memory > MAX_MEMORY_BYTES:
-        raise FEMInputError(
-            f"this run of {n_steps:,} steps (duration_s {duration_s!r} s / dt_s {dt_s!r} s) with {len(out_keys)} "
-            f"output(s), {len(loads)} load(s) and {m_est} mode(s)/DOF(s) would need about {memory / 2**30:.3g} GiB "
-            f"of memory (allowed {MAX_MEMORY_BYTES / 2**30:.3g} GiB) and take about {seconds:.3g} s. Increase dt_s, "
-            "shorten duration_s, request fewer outputs or superpose fewer modes (n_modes)."
-        )
     t: FloatArray = np.arange(n_steps + 1, dtype=np.float64) * dt
     F, G, load_end = _build_loads(system, loads, t, dt)
-    if release is not None:
-        if initial_displacement is not None:
-            raise FEMInputError("give either release or initial_displacement, not both.")
-        if not isinstance(release, StaticRelease):
-            raise FEMInputError(f"release must be a StaticRelease, got {release!r}.")
-        if release.vector_n is None:
-            assert release.node is not None and release.dof is not None and release.force_n is not None
-            try:
-                f = system.force_vector(release.node, release.dof, release.force_n)
-            except FEMInputError as exc:
-                raise FEMInputError(f"release: {exc}") from None
-        else:
-            f = release.vector_n
-        if np.shape(f) != (system.n_full_dof,):
-            raise FEMInputError(
-                f"StaticRelease vector_n has length {np.size(f)}, expected {system.n_full_dof} (6 per node)."
-            )
-        try:
-            q0: FloatArray = spla.splu(system.stiffness.tocsc()).solve(system.reduce(f))
-        except RuntimeError as exc:
-            raise FEMError(f"cannot compute the static deflection: K is singular ({exc}).") from None
-    elif initial_displacement is not None:
-        q0 = _to_reduced(system, initial_displacement, "initial_displacement")
-    else:
-        q0 = np.zeros(system.n_dof)
-    v0 = (
-        np.zeros(system.n_dof)
-        if initial_velocity is None
-        else _to_reduced(system, initial_velocity, "initial_velocity")
-    )
-    if method == "newmark":
-        _check_stability(_omega_max_full(system) if 2.0 * b_ < g_ else 0.0, dt, g_, b_)
-        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
-            Y, En = newmark_full(system, damping, F, G, q0, v0, dt, g_, b_, S, energy, solver)
-        m: int | None = None
-    else:
-        if modal is None:
-            modal = modal_analysis(system, n_modes)
-        m = modal.n_modes if n_modes is None else n_modes
-        omega_max = float(modal.omega_rad_s[:m].max())
-        if not math.isfinite(damping.alpha_per_s + damping.beta_s * omega_max * omega_max):
-            raise FEMInputError(
-                f"damping overflows: alpha + beta omega_max^2 with alpha = {damping.alpha_per_s:g} 1/s, "
-                f"beta = {damping.beta_s:g} s and omega_max = {omega_max:g} rad/s is not finite; use damping "
-                "coefficients of a physical size."
-            )
-        if method == "modal-newmark":
-            _check_stability(omega_max, dt, g_, b_)
-        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
-            Y, En = modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, g_, b_, S, energy)
+    q0, v0 = _initial_state(system, release, initial_displacement, initial_velocity)
+    Y, En, m = _integrate(system, method, modal, n_modes, damping, F, G, q0, v0, dt, g_, b_, S, energy, solver)
     if not (np.all(np.isfinite(Y)) and (En is None or np.all(np.isfinite(En)))):
         raise FEMError(
             "the response overflowed float64 (inf/NaN): the loads or initial conditions are too large for this "
@@ -412,3 +330,159 @@ def _simulate(
         t_s=t, displacement=Y, outputs=out_keys, method=method, dt_s=dt, gamma=g_, beta=b_, damping=damping,
         load_end_s=load_end, n_modes=m, energy_j=En,
     )
+
+
+def _time_step(duration_s: float, dt_s: float) -> tuple[float, float]:
+    """Checked time step and duration (s, s): both > 0 and the duration at least one step."""
+    dt = positive(dt_s, "dt_s", "s", "The time step must be > 0.")
+    dur = positive(duration_s, "duration_s", "s")
+    if dur < dt * (1.0 - 1e-12):
+        raise FEMInputError(
+            f"duration_s = {duration_s!r} s is shorter than one time step dt_s = {dt_s!r} s; "
+            "increase the duration or reduce dt."
+        )
+    return dt, dur
+
+
+def _options(
+    method: str, gamma: float, beta: float, record_energy: bool, newmark_solver: str, damping: RayleighDamping | None
+) -> tuple[str, float, float, bool, str, RayleighDamping]:
+    """Checked method, Newmark γ and β (dimensionless), energy flag, Newmark solver and damping (default none)."""
+    method = choice(method, "method", METHODS)
+    g_, b_ = _newmark_parameters(gamma, beta)
+    energy = boolean(record_energy, "record_energy")
+    solver = choice(newmark_solver, "newmark_solver", ("auto", "dense", "banded", "sparse"))
+    if damping is None:
+        damping = RayleighDamping()
+    elif not isinstance(damping, RayleighDamping):
+        raise FEMInputError(f"damping must be a RayleighDamping, got {damping!r}.")
+    return method, g_, b_, energy, solver, damping
+
+
+def _modal_count(system: AssembledSystem, modal: ModalResult | None, n_modes: int | None) -> int | None:
+    """Checked ``n_modes`` (1..the modes available, or ``None``) after checking that ``modal`` is of ``system``."""
+    if modal is not None:
+        if not isinstance(modal, ModalResult):
+            raise FEMInputError(f"modal must be a ModalResult of this system, got {modal!r}.")
+        if modal.system is not system:
+            raise FEMInputError("modal was computed for a different AssembledSystem.")
+    if n_modes is not None:
+        n_modes = integer(n_modes, "n_modes", minimum=1, maximum=system.n_dof if modal is None else modal.n_modes)
+    return n_modes
+
+
+def _step_count(
+    duration_s: float, dt_s: float, dur: float, dt: float, *, n_out: int, n_loads: int, method: str, m_est: int,
+    n_dof: int, energy: bool,
+) -> int:
+    """Number of time steps of ``dur`` s at ``dt`` s, after the MAX_STEPS and MAX_MEMORY_BYTES checks."""
+    memory, seconds = _estimate_cost(
+        dur / dt + 1.0, n_out, n_loads, method=method, n_modes=m_est, n_dof=n_dof, record_energy=energy,
+    )
+    if dur / dt > MAX_STEPS:
+        raise FEMInputError(
+            f"duration_s / dt_s = {duration_s!r} s / {dt_s!r} s asks for {dur / dt:.3g} time steps; at most "
+            f"{MAX_STEPS:,} are allowed. With {n_out} output(s), {n_loads} load(s) and {m_est} "
+            f"mode(s)/DOF(s) the run would need about {memory / 2**30:.3g} GiB of memory and {seconds:.3g} s. "
+            "Increase dt_s or shorten duration_s."
+        )
+    n_steps = int(math.floor(dur / dt + 1e-9))
+    if memory > MAX_MEMORY_BYTES:
+        raise FEMInputError(
+            f"this run of {n_steps:,} steps (duration_s {duration_s!r} s / dt_s {dt_s!r} s) with {n_out} "
+            f"output(s), {n_loads} load(s) and {m_est} mode(s)/DOF(s) would need about {memory / 2**30:.3g} GiB "
+            f"of memory (allowed {MAX_MEMORY_BYTES / 2**30:.3g} GiB) and take about {seconds:.3g} s. Increase dt_s, "
+            "shorten duration_s, request fewer outputs or superpose fewer modes (n_modes)."
+        )
+    return n_steps
+
+
+def _initial_state(
+    system: AssembledSystem,
+    release: StaticRelease | None,
+    initial_displacement: npt.ArrayLike | None,
+    initial_velocity: npt.ArrayLike | None,
+) -> tuple[FloatArray, FloatArray]:
+    """Reduced initial displacement (m, rad) and velocity (m/s, rad/s): a static release, given vectors or zero."""
+    if release is not None:
+        if initial_displacement is not None:
+            raise FEMInputError("give either release or initial_displacement, not both.")
+        q0 = _release_deflection(system, release)
+    elif initial_displacement is not None:
+        q0 = _to_reduced(system, initial_displacement, "initial_displacement")
+    else:
+        q0 = np.zeros(system.n_dof)
+    v0 = (
+        np.zeros(system.n_dof)
+        if initial_velocity is None
+        else _to_reduced(system, initial_velocity, "initial_velocity")
+    )
+    return q0, v0
+
+
+def _release_deflection(system: AssembledSystem, release: StaticRelease) -> FloatArray:
+    """Reduced static deflection K⁻¹F (m, rad) under the force (N, N·m) of ``release``."""
+    if not isinstance(release, StaticRelease):
+        raise FEMInputError(f"release must be a StaticRelease, got {release!r}.")
+    if release.vector_n is None:
+        assert release.node is not None and release.dof is not None and release.force_n is not None
+        try:
+            f = system.force_vector(release.node, release.dof, release.force_n)
+        except FEMInputError as exc:
+            raise FEMInputError(f"release: {exc}") from None
+    else:
+        f = release.vector_n
+    if np.shape(f) != (system.n_full_dof,):
+        raise FEMInputError(
+            f"StaticRelease vector_n has length {np.size(f)}, expected {system.n_full_dof} (6 per node)."
+        )
+    try:
+        q0: FloatArray = spla.splu(system.stiffness.tocsc()).solve(system.reduce(f))
+    except RuntimeError as exc:
+        raise FEMError(f"cannot compute the static deflection: K is singular ({exc}).") from None
+    return q0
+
+
+def _integrate(
+    system: AssembledSystem,
+    method: str,
+    modal: ModalResult | None,
+    n_modes: int | None,
+    damping: RayleighDamping,
+    F: FloatArray,
+    G: FloatArray,
+    q0: FloatArray,
+    v0: FloatArray,
+    dt: float,
+    g_: float,
+    b_: float,
+    S: FloatArray,
+    energy: bool,
+    solver: str,
+) -> tuple[FloatArray, FloatArray | None, int | None]:
+    """Output history (m, rad), energy (J) or ``None``, and modes superposed (``None`` for ``"newmark"``)."""
+    if method == "newmark":
+        _check_stability(_omega_max_full(system) if 2.0 * b_ < g_ else 0.0, dt, g_, b_)
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported by the caller
+            Y, En = newmark_full(system, damping, F, G, q0, v0, dt, g_, b_, S, energy, solver)
+        return Y, En, None
+    if modal is None:
+        modal = modal_analysis(system, n_modes)
+    m = modal.n_modes if n_modes is None else n_modes
+    omega_max = float(modal.omega_rad_s[:m].max())
+    _check_damping(damping, omega_max)
+    if method == "modal-newmark":
+        _check_stability(omega_max, dt, g_, b_)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported by the caller
+        Y, En = modal_response(system, modal, m, damping, F, G, q0, v0, dt, method, g_, b_, S, energy)
+    return Y, En, m
+
+
+def _check_damping(damping: RayleighDamping, omega_max: float) -> None:
+    """Raise FEMInputError if α + β ω_max² (1/s) overflows for the highest mode's ω_max (rad/s)."""
+    if not math.isfinite(damping.alpha_per_s + damping.beta_s * omega_max * omega_max):
+        raise FEMInputError(
+            f"damping overflows: alpha + beta omega_max^2 with alpha = {damping.alpha_per_s:g} 1/s, "
+            f"beta = {damping.beta_s:g} s and omega_max = {omega_max:g} rad/s is not finite; use damping "
+            "coefficients of a physical size."
+        )
