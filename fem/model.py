@@ -72,6 +72,60 @@ def _check_matrices(matrices: tuple[FloatArray, ...], what: str) -> None:
         )
 
 
+def _element_options(
+    label: str,
+    formulation: str,
+    torsional_inertia: str,
+    rotary_inertia: bool,
+    ref_axis: str,
+    ref_vector: npt.ArrayLike | None,
+    roll_rad: float | None,
+    local_axes: npt.ArrayLike | None,
+) -> tuple[str, str, bool, str]:
+    """Checked formulation, torsional inertia, rotary-inertia flag and ref axis of element ``label``."""
+    formulation = choice(formulation, f"{label}: formulation", FORMULATIONS)
+    torsional_inertia = choice(torsional_inertia, f"{label}: torsional_inertia", TORSIONAL_INERTIA_OPTIONS)
+    rotary = boolean(rotary_inertia, f"{label}: rotary_inertia")
+    ref_axis = choice(ref_axis, f"{label}: ref_axis", ("z", "y"))
+    given = [x is not None for x in (ref_vector, roll_rad, local_axes)]
+    if sum(given) > 1:
+        raise FEMInputError(f"{label}: give at most one of ref_vector, roll_rad, local_axes.")
+    if ref_axis != "z" and ref_vector is None:
+        raise FEMInputError(f"{label}: ref_axis={ref_axis!r} applies to a ref_vector; give ref_vector too.")
+    return formulation, torsional_inertia, rotary, ref_axis
+
+
+def _element_rotation(
+    axis: FloatArray,
+    ref_vector: npt.ArrayLike | None,
+    ref_axis: str,
+    roll_rad: float | None,
+    local_axes: npt.ArrayLike | None,
+) -> FloatArray:
+    """Local-to-world rotation (3×3 rows local x, y, z) of an element along the unit ``axis``."""
+    if ref_vector is not None:
+        return reference_vector_rotation(axis, ref_vector, ref_axis)
+    if local_axes is not None:
+        t = finite_array(local_axes, "local_axes", "dimensionless", (3, 3))
+        err = float(np.abs(t @ t.T - np.eye(3)).max())
+        if err > 1e-9 or np.linalg.det(t) < 0 or float(np.abs(t[0] - axis).max()) > 1e-9:
+            raise FEMInputError(
+                f"local_axes must be a right-handed orthonormal 3x3 matrix whose first row is the "
+                f"member axis {axis.tolist()}; got {t.tolist()}."
+            )
+        return t
+    return paper_rotation(axis, 0.0 if roll_rad is None else roll_rad)
+
+
+def _check_element_matrices(element: Element, label: str) -> None:
+    """Raise FEMInputError if the element's local matrices (SI) cannot be formed or overflow."""
+    try:
+        matrices = element.local_matrices()
+    except FEMInputError as exc:
+        raise FEMInputError(f"{label}: {exc}") from None
+    _check_matrices(matrices, f"{label} (length {element.length_m:g} m, {element.properties})")
+
+
 class Frame:
     """Mutable builder of a 3-D frame model (all quantities SI, world axes).
 
@@ -209,43 +263,12 @@ class Frame:
         idx = len(self._elements)
         label = f"element {idx}" + (f" ({name!r})" if isinstance(name, str) and name else "")
         name = text(name, f"{label} name")
-        ni = self._node(node_i, label)
-        nj = self._node(node_j, label)
-        if ni.index == nj.index:
-            raise FEMInputError(
-                f"{label} connects {ni.label()} to itself; an element needs two different nodes."
-            )
-        d = nj.xyz_m - ni.xyz_m
-        L = float(np.linalg.norm(d))
-        if L <= 1e-9 * self._char_length():
-            raise FEMInputError(
-                f"{label} has zero length ({L:g} m): {ni.label()} at {ni.xyz_m.tolist()} m and "
-                f"{nj.label()} at {nj.xyz_m.tolist()} m coincide. Use a hinge (add_hinge) to connect "
-                "coincident nodes, or move a node."
-            )
-        axis = d / L
-        formulation = choice(formulation, f"{label}: formulation", FORMULATIONS)
-        torsional_inertia = choice(torsional_inertia, f"{label}: torsional_inertia", TORSIONAL_INERTIA_OPTIONS)
-        rotary = boolean(rotary_inertia, f"{label}: rotary_inertia")
-        ref_axis = choice(ref_axis, f"{label}: ref_axis", ("z", "y"))
-        given = [x is not None for x in (ref_vector, roll_rad, local_axes)]
-        if sum(given) > 1:
-            raise FEMInputError(f"{label}: give at most one of ref_vector, roll_rad, local_axes.")
-        if ref_axis != "z" and ref_vector is None:
-            raise FEMInputError(f"{label}: ref_axis={ref_axis!r} applies to a ref_vector; give ref_vector too.")
+        ni, nj, L, axis = self._element_ends(node_i, node_j, label)
+        formulation, torsional_inertia, rotary, ref_axis = _element_options(
+            label, formulation, torsional_inertia, rotary_inertia, ref_axis, ref_vector, roll_rad, local_axes
+        )
         try:
-            if ref_vector is not None:
-                t = reference_vector_rotation(axis, ref_vector, ref_axis)
-            elif local_axes is not None:
-                t = finite_array(local_axes, "local_axes", "dimensionless", (3, 3))
-                err = float(np.abs(t @ t.T - np.eye(3)).max())
-                if err > 1e-9 or np.linalg.det(t) < 0 or float(np.abs(t[0] - axis).max()) > 1e-9:
-                    raise FEMInputError(
-                        f"local_axes must be a right-handed orthonormal 3x3 matrix whose first row is the "
-                        f"member axis {axis.tolist()}; got {t.tolist()}."
-                    )
-            else:
-                t = paper_rotation(axis, 0.0 if roll_rad is None else roll_rad)
+            t = _element_rotation(axis, ref_vector, ref_axis, roll_rad, local_axes)
             props = BeamProperties.from_material_section(material, section)
         except FEMInputError as exc:
             raise FEMInputError(f"{label}: {exc}") from None
@@ -261,13 +284,28 @@ class Frame:
             torsional_inertia=torsional_inertia,
             name=name,
         )
-        try:
-            matrices = element.local_matrices()
-        except FEMInputError as exc:
-            raise FEMInputError(f"{label}: {exc}") from None
-        _check_matrices(matrices, f"{label} (length {L:g} m, {props})")
+        _check_element_matrices(element, label)
         self._elements.append(element)
         return idx
+
+    def _element_ends(self, node_i: int, node_j: int, label: str) -> tuple[Node, Node, float, FloatArray]:
+        """End nodes, length (m) and unit axis of a new element, after the same-node and zero-length checks."""
+        ni = self._node(node_i, label)
+        nj = self._node(node_j, label)
+        if ni.index == nj.index:
+            raise FEMInputError(
+                f"{label} connects {ni.label()} to itself; an element needs two different nodes."
+            )
+        d = nj.xyz_m - ni.xyz_m
+        L = float(np.linalg.norm(d))
+        if L <= 1e-9 * self._char_length():
+            raise FEMInputError(
+                f"{label} has zero length ({L:g} m): {ni.label()} at {ni.xyz_m.tolist()} m and "
+                f"{nj.label()} at {nj.xyz_m.tolist()} m coincide. Use a hinge (add_hinge) to connect "
+                "coincident nodes, or move a node."
+            )
+        axis = d / L
+        return ni, nj, L, axis
 
     def add_member(
         self,
