@@ -16,7 +16,7 @@ Coordinates: horizontal = distance along the arm plane ``-x sin(theta1) + y cos(
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -205,13 +205,39 @@ def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, fl
     """
     ax.apply_aspect()
     to_px = ax.figure.dpi / 72.0
+    samples, pads = _line_samples(ax, lines, line_pad_pt, to_px)
+    where = ax.transData.transform(np.array([label.xy for label in labels]).reshape(-1, 2))
+    board = _Board(where, _obstacle_boxes(ax, obstacles, to_px), samples, pads, ax.bbox.extents, to_px)
+    artists = []
+    for index in board.crowded_first():
+        label = labels[index]
+        px, py = where[index]
+        w, h = (v * to_px for v in _text_size_pt(label.text, label.style))
+        offsets = board.offsets_away(index, label)
+        choice = board.search(index, label, offsets, w, h)
+        if choice is None:  # nowhere free: the first choice, overlapping
+            (dx, dy), radius = offsets[0], label.radius
+            box = (px, py, px + w, py + h)
+        else:
+            dx, dy, radius, box = choice
+        far = board.place(index, box, radius > label.radius + 1e-9)
+        artists.append(_annotate(ax, label, dx, dy, radius, far))
+    return artists
+
+
+def _obstacle_boxes(ax, obstacles: list[tuple[np.ndarray, float]], to_px: float) -> np.ndarray:
+    """(n, 4) display boxes [px] (x0, y0, x1, y1) of the obstacles (data point, radius [pt])."""
     fixed = []
     for xy, r in obstacles:
         x, y = ax.transData.transform(xy)
         fixed.append((x - r * to_px, y - r * to_px, x + r * to_px, y + r * to_px))
-    fixed = np.array(fixed, float).reshape(-1, 4)
+    return np.array(fixed, float).reshape(-1, 4)
+
+
+def _line_samples(ax, lines, line_pad_pt: float, to_px: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points [px] every ~1 pt along each drawn segment, with the clearance [px] each needs."""
     samples, pads = [], []
-    for line in lines:  # points every ~1 pt along each drawn segment, with the clearance each needs [px]
+    for line in lines:
         xy, width_pt = line if isinstance(line, tuple) else (line, None)
         pad = (line_pad_pt if width_pt is None else 0.5 * width_pt + _LINE_GAP_PT) * to_px
         pts = ax.transData.transform(np.asarray(xy, float))
@@ -220,46 +246,76 @@ def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, fl
                 n = max(int(np.hypot(*(b - a)) / to_px), 1)
                 samples.append(a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a))
                 pads.append(np.full(n + 1, pad))
-    samples = np.vstack(samples) if samples else np.zeros((0, 2))
-    pads = np.concatenate(pads) if pads else np.zeros(0)
-    frame = ax.bbox.extents
-    placed = np.zeros((0, 4))
-    artists = []
-    where = ax.transData.transform(np.array([label.xy for label in labels]).reshape(-1, 2))
+    return (np.vstack(samples) if samples else np.zeros((0, 2))), (np.concatenate(pads) if pads else np.zeros(0))
 
-    def closest_is(index: int, box) -> bool:
+
+def _crosses(a, b, c, d) -> bool:
+    """Segments ab and cd intersect (proper crossing)."""
+
+    def orient(p, q, r):
+        return np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+
+    return orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
+
+
+def _center(box) -> np.ndarray:
+    """Centre [px] of a display box (x0, y0, x1, y1)."""
+    return np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2])
+
+
+@dataclass
+class _Board:
+    """What the labels of one axes must avoid, in display units [px], and what is placed so far."""
+
+    where: np.ndarray  # (n, 2) anchor point of each label
+    fixed: np.ndarray  # (m, 4) obstacle boxes
+    samples: np.ndarray  # (k, 2) points along the drawn members
+    pads: np.ndarray  # (k,) clearance of each sample
+    frame: np.ndarray  # (4,) the axes' box
+    to_px: float  # px per pt
+    placed: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # boxes of the labels placed
+    leaders: list = field(default_factory=list)  # (box centre, anchor) of the leader lines
+
+    def crowded_first(self) -> list[int]:
+        """Label indices, the most crowded (most anchors within 30 pt) first."""
+        crowd = [int(np.sum(np.hypot(*(self.where - w).T) < 30 * self.to_px)) for w in self.where]
+        return sorted(range(len(self.where)), key=lambda i: (-crowd[i], i))
+
+    def offsets_away(self, index: int, label: _Label) -> list:
+        """The label's offset directions, those pointing away from its neighbours (within 30 pt) first."""
+        offsets = list(label.offsets)
+        near = [w_ for w_ in self.where if 1.0 < np.hypot(*(w_ - self.where[index])) < 30 * self.to_px]
+        if near:
+            away = self.where[index] - np.mean(near, axis=0)
+            offsets.sort(key=lambda d: -float(np.dot(np.array(d) / np.hypot(*d), away)))
+        return offsets
+
+    def closest_is(self, index: int, box) -> bool:
         """The box centre is nearer to this label's point than to any other labelled point."""
-        center = np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2])
+        where = self.where
+        center = _center(box)
         others = np.hypot(*(where - where[index]).T) > 1.0  # (coincident anchors are the same point)
         return not np.any(others) or np.hypot(*(center - where[index])) < np.hypot(*(where[others] - center).T).min()
 
-    leaders: list[tuple[np.ndarray, np.ndarray]] = []  # (box centre, anchor) of the leader lines
-
-    def crosses(a, b, c, d) -> bool:
-        """Segments ab and cd intersect (proper crossing)."""
-
-        def orient(p, q, r):
-            return np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
-
-        return orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
-
-    def leader_ok(index: int, box) -> bool:
+    def leader_ok(self, index: int, box) -> bool:
         """The leader of a far label crosses no other leader and no placed label."""
-        center = np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2])
-        anchor = where[index]
-        if any(crosses(center, anchor, c, a) for c, a in leaders):
+        center = _center(box)
+        anchor = self.where[index]
+        if any(_crosses(center, anchor, c, a) for c, a in self.leaders):
             return False
-        for b in placed:
+        for b in self.placed:
             corners = [(b[0], b[1]), (b[2], b[1]), (b[2], b[3]), (b[0], b[3])]
-            if any(crosses(center, anchor, corners[k], corners[(k + 1) % 4]) for k in range(4)):
+            if any(_crosses(center, anchor, corners[k], corners[(k + 1) % 4]) for k in range(4)):
                 return False
         return True
 
-    def free(box, strict: bool) -> bool:
+    def free(self, box, strict: bool) -> bool:
+        """The box is inside the axes, clear of labels and obstacles and, if ``strict``, of the members."""
+        frame, samples, pads = self.frame, self.samples, self.pads
         if not (frame[0] <= box[0] and box[2] <= frame[2] and frame[1] <= box[1] and box[3] <= frame[3]):
             return False
-        gap = _LABEL_PAD_PT * to_px
-        for boxes in (placed, fixed):
+        gap = _LABEL_PAD_PT * self.to_px
+        for boxes in (self.placed, self.fixed):
             if np.any((boxes[:, 0] < box[2] + gap) & (box[0] - gap < boxes[:, 2]) & (boxes[:, 1] < box[3] + gap) & (box[1] - gap < boxes[:, 3])):
                 return False
         if strict and len(samples):
@@ -269,19 +325,10 @@ def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, fl
                 return False
         return True
 
-    # the most crowded labels choose first
-    crowd = [int(np.sum(np.hypot(*(where - w).T) < 30 * to_px)) for w in where]
-    order = sorted(range(len(labels)), key=lambda i: (-crowd[i], i))
-    for index in order:
-        label = labels[index]
-        px, py = where[index]
-        w, h = (v * to_px for v in _text_size_pt(label.text, label.style))
-        offsets = list(label.offsets)
-        near = [w_ for w_ in where if 1.0 < np.hypot(*(w_ - where[index])) < 30 * to_px]
-        if near:  # prefer the directions pointing away from the neighbours
-            away = where[index] - np.mean(near, axis=0)
-            offsets.sort(key=lambda d: -float(np.dot(np.array(d) / np.hypot(*d), away)))
-        choice = None
+    def search(self, index: int, label: _Label, offsets: list, w: float, h: float):
+        """First free (dx, dy, radius [pt], box [px]) over growing radii, strict pass first; None if none."""
+        px, py = self.where[index]
+        to_px = self.to_px
         for strict in (True, False):
             for radius in label.radius + np.array([0.0, 5.0, 11.0, 19.0, 30.0, 44.0, 60.0]):
                 for dx, dy in offsets:
@@ -289,36 +336,32 @@ def _place_labels(ax, labels: list[_Label], obstacles: list[tuple[np.ndarray, fl
                     y0 = py + dy * radius * to_px - (h if dy < 0 else (h / 2 if dy == 0 else 0))
                     box = (x0, y0, x0 + w, y0 + h)
                     # a label next to its point must be nearest to it; farther ones get a leader
-                    if free(box, strict) and (not strict or (leader_ok(index, box) if radius > label.radius else closest_is(index, box))):
-                        choice = (dx, dy, float(radius), box)
-                        break
-                if choice:
-                    break
-            if choice:
-                break
-        if choice is None:  # nowhere free: the first choice, overlapping
-            (dx, dy), radius = offsets[0], label.radius
-            box = (px, py, px + w, py + h)
-        else:
-            dx, dy, radius, box = choice
-        placed = np.vstack([placed, box])
-        far = radius > label.radius + 1e-9 or not closest_is(index, box)
+                    if self.free(box, strict) and (not strict or (self.leader_ok(index, box) if radius > label.radius else self.closest_is(index, box))):
+                        return (dx, dy, float(radius), box)
+        return None
+
+    def place(self, index: int, box, moved_out: bool) -> bool:
+        """Record the label's box; True (and a leader recorded) if it is far from its point."""
+        self.placed = np.vstack([self.placed, box])
+        far = moved_out or not self.closest_is(index, box)
         if far:
-            leaders.append((np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2]), where[index]))
-        artists.append(
-            ax.annotate(
-                label.text,
-                xy=label.xy,
-                xytext=(dx * radius, dy * radius),
-                textcoords="offset points",
-                ha="left" if dx > 0 else ("right" if dx < 0 else "center"),
-                va="bottom" if dy > 0 else ("top" if dy < 0 else "center"),
-                zorder=8,
-                arrowprops=dict(arrowstyle="-", lw=0.6, color="0.25", shrinkA=0, shrinkB=1.5) if far else None,
-                **label.style,
-            )
-        )
-    return artists
+            self.leaders.append((_center(box), self.where[index]))
+        return far
+
+
+def _annotate(ax, label: _Label, dx: float, dy: float, radius: float, far: bool):
+    """The label's ``Annotation`` at offset (dx, dy) x radius [pt] from its point, with a leader if ``far``."""
+    return ax.annotate(
+        label.text,
+        xy=label.xy,
+        xytext=(dx * radius, dy * radius),
+        textcoords="offset points",
+        ha="left" if dx > 0 else ("right" if dx < 0 else "center"),
+        va="bottom" if dy > 0 else ("top" if dy < 0 else "center"),
+        zorder=8,
+        arrowprops=dict(arrowstyle="-", lw=0.6, color="0.25", shrinkA=0, shrinkB=1.5) if far else None,
+        **label.style,
+    )
 
 
 def _overlap(a, b) -> bool:
