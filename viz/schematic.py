@@ -417,7 +417,6 @@ def plot_schematic(robot, pose, *, ax=None, annotate: bool = True, legend: bool 
     """
     import pinocchio as pin
     from matplotlib.figure import Figure
-    from matplotlib.patches import Polygon, Rectangle
 
     if ax is None:
         ax = Figure(figsize=(7.5, 5.2), layout="constrained").add_subplot()
@@ -425,12 +424,39 @@ def plot_schematic(robot, pose, *, ax=None, annotate: bool = True, legend: bool 
     data = model.createData()
     pin.framesForwardKinematics(model, data, pose.q)
     yaw = _yaw(robot, pose)
-
-    def pos(name):
-        return _plane(data.oMf[model.getFrameId(name)].translation, yaw)
-
-    # members: link origin -> child nodes, plates for links with >= 3 nodes
     members = _members(robot, data, yaw)
+    chains = _draw_members(ax, members)
+    actuators, motor_xy = _draw_motors(ax, robot, data, yaw)
+    _draw_pivots(ax, robot, data, yaw)
+    cut_rings = _draw_cuts(ax, robot, data, yaw)
+    names, xy = _draw_named_points(ax, robot, pose, yaw)
+    _draw_ground(ax, model, data, yaw, [xy, motor_xy, *[np.array([m.origin, *m.ends]) for m in members]] if (members or names) else [])
+    _dress_axes(ax, robot, pose, yaw, chains, legend=legend, fontsize=fontsize)
+    # labels: placed once the layout is final (see _label_axes)
+    jobs = []
+    if len(motor_xy):
+        style = dict(fontsize=fontsize + 1, color=CHAIN_COLORS["motor"], fontweight="bold")
+        jobs += [_Label(t, p, _MOTOR_OFFSETS, 9.0, style) for t, p in _groups([f"M{a.index}" for a in actuators], motor_xy)]
+    if annotate and names:
+        jobs += [_Label(t, p, _POINT_OFFSETS, 5.0, dict(fontsize=fontsize, color="k")) for t, p in _groups(names, xy)]
+    obstacles = [(p, 2.5) for p in xy] + [(p, 8.5) for p in motor_xy] + cut_rings
+    lines = [(np.column_stack(line.get_data()), float(line.get_linewidth())) for line in ax.get_lines()
+             if (line.get_gid() or "").startswith("member:")]
+    ax._viz_pending_labels = (jobs, obstacles, lines)
+    if label_now:
+        _label_axes([ax])
+    return ax
+
+
+def _frame_xy(model, data, name: str, yaw_rad: float) -> np.ndarray:
+    """Arm-plane position [m] of the model frame ``name``."""
+    return _plane(data.oMf[model.getFrameId(name)].translation, yaw_rad)
+
+
+def _draw_members(ax, members: list[_Member]) -> set:
+    """Draw each link (segments origin -> child nodes, or a plate for >= 3 nodes); returns the chains drawn."""
+    from matplotlib.patches import Polygon
+
     chains = set()
     for m in members:
         color, lw, z = CHAIN_COLORS[m.chain], _LINE_WIDTH[m.chain], _ZORDER[m.chain]
@@ -448,71 +474,77 @@ def plot_schematic(robot, pose, *, ax=None, annotate: bool = True, legend: bool 
             xs += [m.origin[0], end[0], np.nan]
             ys += [m.origin[1], end[1], np.nan]
         ax.plot(xs[:-1], ys[:-1], color=color, lw=lw, solid_capstyle="round", zorder=z, gid=f"member:{m.link}")
+    return chains
 
-    # motors (under the members, so the links are seen passing through them)
+
+def _draw_motors(ax, robot, data, yaw_rad: float) -> tuple[list, np.ndarray]:
+    """Motor discs under the members (links seen passing through them); returns the actuators and their (n, 2) positions [m]."""
+    model = robot.model
     actuators = [a for a in getattr(robot.spec, "actuators", ()) if a.motor and model.existFrame(a.motor)]
-    motor_xy = np.array([pos(a.motor) for a in actuators]).reshape(-1, 2)
+    motor_xy = np.array([_frame_xy(model, data, a.motor, yaw_rad) for a in actuators]).reshape(-1, 2)
     if len(motor_xy):
         ax.plot(motor_xy[:, 0], motor_xy[:, 1], ls="none", marker="o", ms=17, color=CHAIN_COLORS["motor"], alpha=0.85, zorder=1.5, gid="motors")
+    return actuators, motor_xy
 
-    # revolute pairs of the tree and the loop cuts
-    pivots = _in_plane_pivots(robot, data, yaw)
+
+def _draw_pivots(ax, robot, data, yaw_rad: float) -> None:
+    """White rings at the revolute pairs of the tree whose axis is normal to the arm plane."""
+    pivots = _in_plane_pivots(robot, data, yaw_rad)
     if pivots:
         pxy = np.array([p for _, p in pivots])
         ax.plot(pxy[:, 0], pxy[:, 1], ls="none", marker="o", ms=7, mfc="white", mec="0.15", mew=0.9, zorder=5, gid="pivots")
+
+
+def _draw_cuts(ax, robot, data, yaw_rad: float) -> list[tuple[np.ndarray, float]]:
+    """Open rings joined by a dashed line at each point loop cut; returns the rings as (position [m], radius [pt])."""
     cut_rings = []
     for closure in robot.closures:
         if closure.type != "point":
             continue
-        p1, p2 = pos(closure.frame1), pos(closure.frame2)
+        p1, p2 = _frame_xy(robot.model, data, closure.frame1, yaw_rad), _frame_xy(robot.model, data, closure.frame2, yaw_rad)
         cut_rings += [(p1, 4.5), (p2, 4.5)]
         ax.plot([p1[0], p2[0]], [p1[1], p2[1]], ls="--", lw=1.0, color="k", marker="o", ms=9, mfc="none", mec="k", mew=1.2, zorder=5.5, gid=f"cut:{closure.name}")
+    return cut_rings
 
-    # named points
+
+def _draw_named_points(ax, robot, pose, yaw_rad: float) -> tuple[list, np.ndarray]:
+    """Black dots at the robot's named points; returns their names and (n, 2) positions [m]."""
     names = robot.point_names() if hasattr(robot, "point_names") else []
     world = robot.frame_positions(pose, names) if names else {}
-    xy = _plane(np.array([world[n] for n in names]), yaw) if names else np.zeros((0, 2))
+    xy = _plane(np.array([world[n] for n in names]), yaw_rad) if names else np.zeros((0, 2))
     if names:
         ax.plot(xy[:, 0], xy[:, 1], ls="none", marker="o", ms=3.5, color="k", zorder=6, gid="named_points")
+    return names, xy
 
-    # ground under the base (the root link's nodes)
+
+def _draw_ground(ax, model, data, yaw_rad: float, drawn: list[np.ndarray]) -> None:
+    """Hatched ground under the base (the root link's origin), 24 % of the drawing's span [m] wide."""
+    from matplotlib.patches import Rectangle
+
     root = [i for i, up in _link_tree(model).items() if up == -1]
-    base = _plane(data.oMf[root[0]].translation, yaw) if root else np.zeros(2)
-    everything = np.vstack([xy, motor_xy, *[np.array([m.origin, *m.ends]) for m in members]]) if (members or names) else base[None]
+    base = _plane(data.oMf[root[0]].translation, yaw_rad) if root else np.zeros(2)
+    everything = np.vstack(drawn) if drawn else base[None]
     span = float(max(np.ptp(everything[:, 0]), np.ptp(everything[:, 1]), 0.5))
     half, depth = 0.12 * span, 0.025 * span
     ax.add_patch(Rectangle((base[0] - half, base[1] - depth), 2 * half, depth, hatch="////", fill=False, lw=0, edgecolor="0.3", zorder=1, gid="ground"))
     ax.plot([base[0] - half, base[0] + half], [base[1], base[1]], color="0.2", lw=1.5, zorder=1.1)
 
-    # limits, aspect, labels (autoscaled to everything drawn, equal scales)
+
+def _dress_axes(ax, robot, pose, yaw_rad: float, chains: set, *, legend: bool, fontsize: float) -> None:
+    """Limits, equal aspect, grid, axis labels [m], title (host angles [deg]) and the legend if asked."""
     ax.margins(0.04)
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, lw=0.4, alpha=0.4)
     ax.set_axisbelow(True)
-    if abs(yaw) < 1e-15:
+    if abs(yaw_rad) < 1e-15:
         ax.set_xlabel("y [m]")
     else:
-        ax.set_xlabel(f"distance along the arm plane [m] (θ1 = {np.degrees(yaw):.1f}°)")
+        ax.set_xlabel(f"distance along the arm plane [m] (θ1 = {np.degrees(yaw_rad):.1f}°)")
     ax.set_ylabel("z [m]")
     config = getattr(robot, "config", "")
     ax.set_title(f"Configuration {config}: {_angles_text(pose)}", fontsize=fontsize + 3)
     if legend:
         ax.legend(handles=_legend_handles(chains), loc="lower right", fontsize=fontsize, framealpha=0.9)
-
-    # labels: placed once the layout is final (see _label_axes)
-    jobs = []
-    if len(motor_xy):
-        style = dict(fontsize=fontsize + 1, color=CHAIN_COLORS["motor"], fontweight="bold")
-        jobs += [_Label(t, p, _MOTOR_OFFSETS, 9.0, style) for t, p in _groups([f"M{a.index}" for a in actuators], motor_xy)]
-    if annotate and names:
-        jobs += [_Label(t, p, _POINT_OFFSETS, 5.0, dict(fontsize=fontsize, color="k")) for t, p in _groups(names, xy)]
-    obstacles = [(p, 2.5) for p in xy] + [(p, 8.5) for p in motor_xy] + cut_rings
-    lines = [(np.column_stack(line.get_data()), float(line.get_linewidth())) for line in ax.get_lines()
-             if (line.get_gid() or "").startswith("member:")]
-    ax._viz_pending_labels = (jobs, obstacles, lines)
-    if label_now:
-        _label_axes([ax])
-    return ax
 
 
 def _label_axes(axes) -> None:
