@@ -158,10 +158,25 @@ class ResidualMetrics(_Answer):
     threshold_kind: Literal["relative", "absolute"] = Field(description="how the threshold was given")
     threshold_ratio: float | None = Field(description="threshold / max amplitude (relative threshold)")
     attenuation_time_s: float | None = Field(description="time from the window start until the response stays below the threshold [s]")
-    settled: bool = Field(description="false: the threshold is still exceeded at the end of the record")
+    settled: bool = Field(description="false: not settled within the record (the threshold is exceeded within "
+                                      "min_periods_after dominant periods of its end)")
+    residual_amplitude_m: float = Field(description="largest |displacement| over the last dominant period of the record [m]")
+    time_within_s: float = Field(description="how long the record stays within the threshold at its end [s]")
+    min_periods_after: float = Field(description="dominant periods the record must run past the settling time")
     log_decrement: float | None = Field(description="logarithmic decrement")
     damping_ratio: float | None = Field(description="damping ratio from the decrement")
     n_peaks: int = Field(description="peaks used")
+
+
+class Settling(_Answer):
+    """How the settling times were decided (the one rule of :func:`cmrobot.fem.settling_time`)."""
+
+    threshold_ratio: float = Field(description="relative tolerance: a fraction of each axis' max amplitude")
+    settle_tolerance_m: float | None = Field(description="absolute tolerance [m], or null (relative)")
+    extend_record: bool = Field(description="the record grew until every axis settled")
+    max_record_s: float = Field(description="cap on the record's growth [s]")
+    min_periods_after: float = Field(description="dominant periods the record must run past the settling time")
+    rule: str = Field(description="the rule in words")
 
 
 class AxisMetrics(_Answer):
@@ -184,6 +199,9 @@ class VibrationDocument(_PoseAngles):
     n_elements: int = Field(description="beam elements of the model")
     dt_s: float = Field(description="time step [s]")
     t_end_s: float = Field(description="simulated time [s]")
+    record_s: float = Field(description="length of the record run (grown from t_end_s until settled, up to max_record_s) [s]")
+    settled: bool = Field(description="every axis settled within the record")
+    settling: Settling
     t_s: list[float] | None = Field(None, description="include_response: sample times [s]")
     y_m: list[float] | None = Field(None, description="include_response: displacement of A13 along world y [m]")
     z_m: list[float] | None = Field(None, description="include_response: displacement of A13 along world z [m]")
@@ -402,6 +420,7 @@ class _DynamicsMapBase(_Answer):
     n_modes: int
     truncation_target: float
     threshold_ratio: float
+    settle_tolerance_m: float | None = Field(description="absolute attenuation threshold [m], or null (relative)")
     settings: dict[str, Any] = Field(description="what else made the map (joints, elements, reference pose, ...)")
     max_residual_m: float = Field(description="largest loop-closure gap met [m]")
     units: dict[str, str]
