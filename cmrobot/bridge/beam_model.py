@@ -14,7 +14,7 @@ each member's declared prefix, the material); the URDF text is not read.
   revolute joint of the tree, or a ``point`` loop cut) each has its own node and a hinge
   joins them, releasing the rotation about the pin axis; actuated joints are locked (a
   motor and reducer holding their joint) or, optionally, a torsional spring.
-* A lumped body (motor + reducer, the gripper) is a rigid body with its exact offset and
+* A lumped body (motor + reducer, the gripper, a carried payload) is a rigid body with its exact offset and
   rotary inertia, read from where Pinocchio keeps it (links on fixed joints are merged
   into their parent body), on the node at its declared frame. Every body with mass after
   the clamp is a member or a lumped body, so no mass is left out.
@@ -38,8 +38,9 @@ import pinocchio as pin
 from cmrobot import fem
 from cmrobot.errors import InputError, ModelError, translate_fem_errors
 from cmrobot.fem.section_solver import warping_rectangle
+from cmrobot.rigid.payload import PAYLOAD_FRAME
 from cmrobot.rigid.robot import Pose, Robot
-from cmrobot.rigid.spec import BeamSpec
+from cmrobot.rigid.spec import BeamSpec, LumpedSpec
 
 __all__ = ["SECTION_METHODS", "BeamModel", "build_beam_model"]
 
@@ -353,7 +354,7 @@ def build_beam_model(
     point_nodes = {}
     by_link = {name: (joint, inertia) for name, joint, inertia in inertias}
     lumped = set()
-    for item in beam.lumped:
+    for item in _lumped_bodies(beam, by_link):
         where = f"<lumped link={item.link!r}>"
         if item.link not in by_link:
             raise ModelError(f"{where}: no link of that name has mass in configuration {robot.config}")
@@ -401,6 +402,14 @@ def build_beam_model(
         ints(b.hinge_bodies), floats(b.hinge_local, (-1, 3)), ints(b.mass_bodies), floats(b.mass_com, (-1, 3)),
         floats(b.mass_inertia, (-1, 3, 3)),
     )
+
+
+def _lumped_bodies(beam: BeamSpec, by_link: Mapping) -> tuple[LumpedSpec, ...]:
+    """The declared lumped bodies, plus the payload (:mod:`cmrobot.rigid.payload`) when the
+    model carries one: a rigid body with its offset on the node of the end point (A13)."""
+    if PAYLOAD_FRAME in by_link:
+        return (*beam.lumped, LumpedSpec(PAYLOAD_FRAME, beam.end_point))
+    return tuple(beam.lumped)
 
 
 def _check_carried(b: _Builder, joint: int, modelled: set) -> None:

@@ -19,6 +19,7 @@ __all__ = [
     "add_excitation_arguments",
     "add_executor_arguments",
     "add_model_arguments",
+    "add_payload_arguments",
     "add_pose_arguments",
     "damping_from_args",
     "excitation_from_args",
@@ -28,6 +29,7 @@ __all__ = [
     "model_overrides",
     "parse_angles_deg",
     "parse_config_list",
+    "payload_from_args",
     "pose_report",
     "solve_pose",
 ]
@@ -84,9 +86,46 @@ def model_overrides(args) -> dict:
     return overrides
 
 
+def add_payload_arguments(parser: argparse.ArgumentParser) -> None:
+    """--payload-kg, --payload-box-m, --payload-offset-m, --allow-overload: a box on the gripper."""
+    group = parser.add_argument_group("payload (a box fixed to the gripper at A13; default: empty gripper)")
+    group.add_argument("--payload-kg", type=float, help="payload mass [kg] (at most rated_payload_kg unless --allow-overload)")
+    group.add_argument("--payload-box-m", metavar="LX,LY,LZ",
+                       help="box sides [m] along the gripper frame's x, y, z (a uniform solid box; default: a point mass)")
+    group.add_argument("--payload-offset-m", metavar="X,Y,Z",
+                       help="centre of mass from A13 in the gripper frame [m] (default: centred under the gripper plate)")
+    group.add_argument("--allow-overload", action="store_true", help="accept a payload above rated_payload_kg")
+
+
+def _three(text: str, option: str) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in str(text).split(","))
+    except ValueError as exc:
+        raise InputError(f"{option} {text!r} must be three comma-separated numbers in m, e.g. 0.4,0.3,0.25") from exc
+    if len(values) != 3:
+        raise InputError(f"{option} {text!r} has {len(values)} values; give three (x,y,z) in m")
+    return values
+
+
+def payload_from_args(args):
+    """The :class:`~cmrobot.rigid.payload.Payload` of ``--payload-kg`` & co. (None without it)."""
+    from cmrobot.rigid.payload import Payload
+
+    mass = getattr(args, "payload_kg", None)
+    box, offset = getattr(args, "payload_box_m", None), getattr(args, "payload_offset_m", None)
+    if mass is None:
+        if box is not None or offset is not None:
+            raise InputError("--payload-box-m / --payload-offset-m need --payload-kg (the box's mass in kg)")
+        return None
+    return Payload(mass, box_m=None if box is None else _three(box, "--payload-box-m"),
+                   offset_m=None if offset is None else _three(offset, "--payload-offset-m"))
+
+
 def load_robot(args, config: str | None = None):
-    """The robot of ``config`` (default ``args.config``) with the command's parameters."""
-    return load(config or args.config, **model_overrides(args))
+    """The robot of ``config`` (default ``args.config``) with the command's parameters and
+    payload (``--payload-kg`` & co., when the command has them)."""
+    return load(config or args.config, payload=payload_from_args(args),
+                allow_overload=bool(getattr(args, "allow_overload", False)), **model_overrides(args))
 
 
 def add_pose_arguments(parser: argparse.ArgumentParser, default_theta: str = "0,10,40,0") -> None:

@@ -14,6 +14,7 @@ from cmrobot.cli.common import (
     add_damping_arguments,
     add_excitation_arguments,
     add_model_arguments,
+    add_payload_arguments,
     add_pose_arguments,
     damping_from_args,
     excitation_from_args,
@@ -37,7 +38,8 @@ def _cmd_modes(args) -> int:
     robot, pose = solve_pose(args)
     modes = natural_frequencies(robot, pose, args.n, locked=args.locked)
     doc = {**modes.to_dict(), "theta_deg": np.degrees(pose.theta_rad).tolist(), "host_theta_deg": np.degrees(pose.host_theta_rad).tolist(),
-           "joints": "locked" if args.locked else f"reducer stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad"}
+           "joints": "locked" if args.locked else f"reducer stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad",
+           "payload": None if robot.payload is None else robot.payload.to_dict(robot.params)}
     if args.static:
         from cmrobot.viz import export_beam_mode_html
 
@@ -103,6 +105,7 @@ def _cmd_vibration(args) -> int:
             "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s},
             "dt_s": args.dt_s, "t_end_s": args.t_end_s, "method": args.method,
             "joints": "locked" if args.locked else "motor + reducer torsional stiffness (reducer_stiffness_nm_per_rad)",
+            "payload": None if robot.payload is None else robot.payload.to_dict(robot.params),
             "configs": {r.config: {"host_theta_deg": r.host_theta_deg, "metrics": r.metrics_dict(),
                                    "frequencies_hz": r.frequencies_hz.tolist(), "n_elements": r.n_elements}
                         for r in results},
@@ -150,6 +153,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--json", action="store_true", help="print JSON: frequencies_hz, end_direction, first_in_plane_hz, n_elements")
     p.add_argument("--static", type=Path, help="write a self-contained HTML page animating a mode shape (Meshcat)")
     p.add_argument("--mode", type=int, default=1, help="mode number to animate with --static (1 = lowest)")
+    add_payload_arguments(p)
     p.set_defaults(handler=_cmd_modes)
 
     p = sub.add_parser("vibration", help="residual vibration of A13 after the impulse: CSVs, plot, metrics.json, metrics.md",
@@ -167,11 +171,13 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--out", type=Path, default=Path("vibration"), help="output folder (default ./vibration)")
     p.add_argument("--json", action="store_true", help="print metrics.json")
     add_model_arguments(p)
+    add_payload_arguments(p)
     p.set_defaults(handler=_cmd_vibration)
 
     p = sub.add_parser("frame", help="export the beam model (fem-frame/2 JSON) so another FE code can rebuild it",
                        epilog=conventions, formatter_class=fmt)
     add_pose_arguments(p)
     p.add_argument("--locked", action="store_true", help="actuated joints rigid")
+    add_payload_arguments(p)
     p.add_argument("-o", "--output", type=Path, required=True, help="JSON file")
     p.set_defaults(handler=_cmd_frame)

@@ -12,6 +12,7 @@ import numpy as np
 from cmrobot.cli.common import (
     add_executor_arguments,
     add_model_arguments,
+    add_payload_arguments,
     add_pose_arguments,
     executor_from_args,
     integer_argument,
@@ -61,6 +62,7 @@ def _cmd_inertia(args) -> int:
     result = composite_inertia(robot, pose, about_point_m=_point(args.about_point), include_fixed=not args.exclude_fixed)
     doc = result.to_dict()
     doc["closure_residual_m"] = pose.residual_m
+    doc["payload"] = None if robot.payload is None else robot.payload.to_dict(robot.params)
     if args.json:
         print(json.dumps(doc, indent=2))
         return 0
@@ -225,6 +227,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--about-point", default="0,0,0", help="x,y,z [m] the axes pass through (paper eq. 5; default origin = eq. 6)")
     p.add_argument("--exclude-fixed", action="store_true", help="leave out the bodies fixed to the universe (pedestal, motor 1); the paper includes them")
     p.add_argument("--json", action="store_true", help="print JSON: Jx_kgm2, Jy_kgm2, Jz_kgm2, inertia_tensor_kgm2, mass_kg, com_m, ...")
+    add_payload_arguments(p)
     p.set_defaults(handler=_cmd_inertia)
 
     p = sub.add_parser("inertia-map", help="maps of Jx and Jz over the workspace: CSVs, figures, summary.json, comparison.md",

@@ -33,8 +33,9 @@ def urdf_sha256(robot: Robot) -> str:
 
 
 def robot_for(config: str, params: Mapping[str, float] | None = None, *, tol_m: float = 1e-10,
-              expect_sha256: str | None = None) -> Robot:
-    """The robot ``load(config, tol_m=tol_m, **params)``, built once per thread and cached.
+              expect_sha256: str | None = None, payload=None) -> Robot:
+    """The robot ``load(config, tol_m=tol_m, payload=payload, allow_overload=True, **params)``,
+    built once per thread and cached.
 
     Args:
         config: ``"A"``-``"D"``.
@@ -43,6 +44,8 @@ def robot_for(config: str, params: Mapping[str, float] | None = None, *, tol_m: 
         expect_sha256: :func:`urdf_sha256` of the robot the caller has; a worker whose
             rebuilt model differs (another cmrobot version installed there) fails with
             ModelError instead of computing other numbers.
+        payload: The box on the gripper (a frozen :class:`~cmrobot.rigid.payload.Payload`,
+            part of the cache key), e.g. ``robot.payload``; the caller checked its rating.
 
     Returns:
         The cached robot; its solver keeps the continuation state of its last use (call
@@ -50,14 +53,14 @@ def robot_for(config: str, params: Mapping[str, float] | None = None, *, tol_m: 
     """
     params = dict(params or {})
     try:
-        key = (str(config), tuple(sorted(params.items())), float(tol_m))
+        key = (str(config), tuple(sorted(params.items())), float(tol_m), payload)
         hash(key)
     except TypeError as exc:
         raise ParameterError(f"parameters {params!r} must map names to numbers") from exc
     cache: OrderedDict = _local.__dict__.setdefault("robots", OrderedDict())
     entry = cache.get(key)
     if entry is None:
-        robot = load(config, tol_m=tol_m, **params)
+        robot = load(config, tol_m=tol_m, payload=payload, allow_overload=True, **params)
         entry = cache[key] = (robot, urdf_sha256(robot))
         while len(cache) > MAX_CACHED_ROBOTS:
             cache.popitem(last=False)

@@ -12,6 +12,7 @@ import pinocchio as pin
 from cmrobot.errors import ModelError
 from cmrobot.rigid.build import check_config
 from cmrobot.rigid.params import resolve_params
+from cmrobot.rigid.payload import Payload, attach_payload, check_rated
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.spec import Actuator, ClosureSpec, ModelSpec, parse_model_spec
 from cmrobot.rigid.template import model_template
@@ -29,12 +30,16 @@ def build_pinocchio_model(urdf_text: str) -> pin.Model:
         raise ModelError(f"Pinocchio cannot parse the URDF: {exc}") from exc
 
 
-def load(config: str = "A", tol_m: float = 1e-10, **params) -> Robot:
+def load(config: str = "A", tol_m: float = 1e-10, *, payload: Payload | None = None, allow_overload: bool = False,
+         **params) -> Robot:
     """Load configuration ``config`` of the CM robot.
 
     Args:
         config: ``"A"`` (host), ``"B"``, ``"C"`` or ``"D"``.
         tol_m: Closure tolerance [m].
+        payload: A box fixed to the gripper at A13 (:class:`~cmrobot.rigid.payload.Payload`),
+            part of the Pinocchio model (and so of the beam model); None: empty gripper.
+        allow_overload: Accept a payload heavier than ``rated_payload_kg``.
         **params: Parameter overrides (SI units, angles in deg), see
             :data:`cmrobot.rigid.params.PARAMETERS`.
 
@@ -50,9 +55,13 @@ def load(config: str = "A", tol_m: float = 1e-10, **params) -> Robot:
     outputs = template.outputs(resolved)
     spec = template.spec(outputs)
     model = template.model(outputs)
+    if payload is not None:
+        check_rated(payload, resolved, allow_overload=allow_overload)
+        model = attach_payload(model, payload, resolved)
     limits = np.radians(PAPER_HOST_LIMITS_DEG)
     workspace = Workspace(config, limits[:, 0], limits[:, 1], spec.host_map, tuple(a.joint for a in spec.actuators))
-    return Robot(model, spec, workspace, urdf=functools.partial(template.urdf, outputs), params=resolved, tol_m=tol_m)
+    return Robot(model, spec, workspace, urdf=functools.partial(template.urdf, outputs), params=resolved, tol_m=tol_m,
+                 payload=payload)
 
 
 def _as_closure(item) -> ClosureSpec:

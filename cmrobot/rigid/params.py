@@ -102,6 +102,10 @@ def _specs() -> dict[str, ParameterSpec]:
         ("reducer_stiffness_nm_per_rad", "positive", "torsional stiffness of a motor + reducer holding its joint (FEM)"),
         ("motor_length_m", "positive", "length of a motor + reducer cylinder"),
         ("gripper_length_m", "positive", "gripper plate length"),
+        ("rated_payload_kg", "positive",
+         "rated payload at A13 (a box on the gripper plate); 20 kg: a 4-axis palletizer of ~1.1 m reach "
+         "(ABB IRB 260: 30 kg at 1.53 m, scaled by reach) handling the 20-25 kg cases of manual-handling "
+         "limits (ISO 11228-1: 25 kg reference mass)"),
     ]
     for member in ("pedestal", "column", "big_arm", "forearm", "end_member", "rod", "crank", "gripper"):
         table.append((f"{member}_b_m", "positive", f"{member} section width along the pin axis"))

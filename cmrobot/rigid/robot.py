@@ -61,16 +61,18 @@ class Robot:
         actuated_joints: Joint names of theta1..thetaN, in order.
         workspace: The configuration's :class:`~cmrobot.rigid.workspace.Workspace`.
         solver: The closure solver (keeps the continuation state).
+        payload: The box fixed to the gripper (already part of ``model``), or None.
     """
 
     def __init__(self, model: pin.Model, spec: ModelSpec, workspace: Workspace, *, urdf: str | Callable[[], str],
-                 params: dict | None = None, tol_m: float = 1e-10):
+                 params: dict | None = None, tol_m: float = 1e-10, payload=None):
         self._urdf = urdf
         self.model = model
         self.data = model.createData()
         self.spec = spec
         self.config = spec.config or model.name
         self.params = dict(params or {})
+        self.payload = payload
         self.closures: tuple[ClosureSpec, ...] = spec.closures
         self.actuated_joints = tuple(a.joint for a in spec.actuators)
         self.workspace = workspace
@@ -87,7 +89,8 @@ class Robot:
     def copy(self) -> Robot:
         """A robot sharing this one's (read-only) model, spec, workspace and URDF, with its
         own Pinocchio data and closure solver: one per thread for concurrent solves."""
-        return Robot(self.model, self.spec, self.workspace, urdf=self._urdf, params=self.params, tol_m=self.solver.tol_m)
+        return Robot(self.model, self.spec, self.workspace, urdf=self._urdf, params=self.params, tol_m=self.solver.tol_m,
+                     payload=self.payload)
 
     def __repr__(self) -> str:
         return f"Robot(config={self.config!r}, nq={self.model.nq}, closures={len(self.closures)}, actuated={self.actuated_joints})"

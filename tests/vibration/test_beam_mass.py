@@ -9,6 +9,8 @@ the sign of every motor mass's effect on the first in-plane frequency.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -16,6 +18,7 @@ import cmrobot
 from cmrobot.bridge.beam_model import build_beam_model
 from cmrobot.dynamics.vibration import natural_frequencies
 from cmrobot.inertia.composite import composite_inertia
+from cmrobot.rigid.payload import Payload
 
 #: Host poses [deg]: the pose of the paper's Section VI, workspace corners, a yawed pose.
 POSES_DEG = [(0, 10, 40, 0), (0, -7.49, 18.03, 0), (0, 37.4, 70, 0), (35, 20, 50, 25)]
@@ -64,6 +67,44 @@ def test_beam_mass_matrix_reproduces_the_composite_inertia_about_world_z_and_x(a
     for axis, expected in (((0, 0, 1), inertia.Jz_kgm2), ((1, 0, 0), inertia.Jx_kgm2)):
         u = _rigid_rotation(beam.frame, axis)
         np.testing.assert_allclose(u @ (system.mass_full @ u), expected, rtol=1e-10)
+
+
+#: A box with an off-centre centre of mass (the beam model must carry its offset and its own
+#: rotary inertia, not a point mass on A13).
+BOX = Payload(15.0, box_m=(0.40, 0.30, 0.25), offset_m=(0.05, -0.03, -0.20))
+
+
+@functools.cache
+def _loaded(config: str):
+    return cmrobot.load(config, payload=BOX)
+
+
+@pytest.mark.parametrize("config", list(cmrobot.CONFIGURATIONS))
+@pytest.mark.parametrize("host_deg", POSES_DEG)
+def test_with_a_payload_the_beam_model_carries_the_mass_and_inertia_pinocchio_has(config, host_deg):
+    """The payload is a lumped body on A13's node with its offset: total mass, and r^T M r
+    for rigid rotations about world z and x, equal Pinocchio's composite inertia of the
+    loaded robot (same tolerances and reasons as the empty robot's tests above)."""
+    robot = _loaded(config)
+    pose = robot.solve(np.radians(host_deg), host=True)
+    beam = build_beam_model(robot, pose)
+    assert beam.point_nodes["payload"] == beam.end_node  # lumped on A13
+    model = robot.model
+    moving_kg = sum(model.inertias[j].mass for j in range(1, model.njoints))
+    np.testing.assert_allclose(_beam_mass_kg(beam.frame), moving_kg, rtol=1e-9)
+    empty = _robot_empty(config)
+    np.testing.assert_allclose(moving_kg, sum(empty.model.inertias[j].mass for j in range(1, empty.model.njoints)) + BOX.mass_kg,
+                               rtol=1e-14)
+    system = beam.frame.assemble(check=False)
+    inertia = composite_inertia(robot, pose, include_fixed=False)
+    for axis, expected in (((0, 0, 1), inertia.Jz_kgm2), ((1, 0, 0), inertia.Jx_kgm2), ((0, 1, 0), inertia.Jy_kgm2)):
+        u = _rigid_rotation(beam.frame, axis)
+        np.testing.assert_allclose(u @ (system.mass_full @ u), expected, rtol=1e-10)
+
+
+@functools.cache
+def _robot_empty(config: str):
+    return cmrobot.load(config)
 
 
 @pytest.mark.parametrize("config", list(cmrobot.CONFIGURATIONS))

@@ -37,6 +37,7 @@ motor_radius_m: 0.11158545210064616  # radius of a motor + reducer cylinder
 reducer_stiffness_nm_per_rad: 100000.0  # torsional stiffness of a motor + reducer holding its joint (FEM)
 motor_length_m: 0.29256346795961374  # length of a motor + reducer cylinder
 gripper_length_m: 0.2  # gripper plate length
+rated_payload_kg: 20.0  # rated payload at A13 (a box on the gripper plate); 20 kg: a 4-axis palletizer of ~1.1 m reach (ABB IRB 260: 30 kg at 1.53 m, scaled by reach) handling the 20-25 kg cases of manual-handling limits (ISO 11228-1: 25 kg reference mass)
 pedestal_b_m: 0.4645049673005266  # pedestal section width along the pin axis
 pedestal_h_m: 0.4642681451003201  # pedestal section height in the arm plane
 pedestal_wall_m: 0.027703254323162885  # pedestal tube wall (0 = solid)

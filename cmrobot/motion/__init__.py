@@ -1,0 +1,14 @@
+"""Motion: moves of the motor angles and the closed-loop motor torques along them.
+
+* :mod:`~cmrobot.motion.closed_loop` -- q(theta), G = dq/dtheta and the exact drift term;
+* :mod:`~cmrobot.motion.inverse_dynamics` -- motor torques tau = G^T rnea(...) with the payload;
+* :mod:`~cmrobot.motion.trajectory` -- the sampled motion the planners return.
+
+SI units; angles in rad (motor angles theta1..theta4 of the configuration).
+"""
+
+from cmrobot.motion.closed_loop import LoopKinematics
+from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques, static_torques
+from cmrobot.motion.trajectory import Trajectory
+
+__all__ = ["LoopKinematics", "MotorTorques", "Trajectory", "closed_loop_torques", "static_torques"]
