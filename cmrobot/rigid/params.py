@@ -18,15 +18,17 @@ import yaml
 
 from cmrobot.errors import ParameterError
 
-__all__ = ["PARAMETERS", "ParameterSpec", "default_params", "format_params_yaml", "load_params_file", "resolve_params"]
+__all__ = ["DRIVE_SOURCE", "PARAMETERS", "ParameterSpec", "default_params", "format_params_yaml", "load_params_file", "resolve_params"]
 
 
 #: Unit of a parameter, by the suffix of its name.
-_UNITS = (("_nm_per_rad", "N m/rad"), ("_kgm3", "kg/m^3"), ("_pa", "Pa"), ("_kg", "kg"), ("_deg", "deg"), ("_m", "m"))
+_UNITS = (("_nm_per_rad", "N m/rad"), ("_kgm3", "kg/m^3"), ("_kgm2", "kg m^2"), ("_pa", "Pa"), ("_kg", "kg"), ("_deg", "deg"),
+          ("_nm", "N m"), ("_rad_s", "rad/s"), ("_rad_s2", "rad/s^2"), ("_rad_s3", "rad/s^3"), ("_m", "m"))
 
 #: Plausible magnitudes [in the parameter's unit]: beyond these a value is a typo (or an
 #: overflow waiting to happen: 1e300 m would become inf in the inertia), not a design.
-_MAGNITUDE = {"m": 10.0, "kg": 1.0e3, "deg": 360.0, "Pa": 1.0e13, "kg/m^3": 3.0e4, "N m/rad": 1.0e12, "1": 100.0}
+_MAGNITUDE = {"m": 10.0, "kg": 1.0e3, "deg": 360.0, "Pa": 1.0e13, "kg/m^3": 3.0e4, "N m/rad": 1.0e12, "1": 100.0,
+              "kg m^2": 1.0e2, "N m": 1.0e5, "rad/s": 1.0e4, "rad/s^2": 1.0e6, "rad/s^3": 1.0e8}
 
 
 @dataclass(frozen=True)
@@ -35,7 +37,8 @@ class ParameterSpec:
 
     Attributes:
         name: Key in the parameter file; its suffix gives the unit (``_m``, ``_deg``,
-            ``_kg``, ``_pa``, ``_kgm3``, ``_nm_per_rad``; none for ratios).
+            ``_kg``, ``_pa``, ``_kgm3``, ``_nm_per_rad``, ``_kgm2``, ``_nm``, ``_rad_s``,
+            ``_rad_s2``, ``_rad_s3``; none for ratios).
         kind: ``"positive"`` (> 0), ``"nonnegative"`` (>= 0) or ``"real"`` (any finite).
         doc: One-line meaning.
     """
@@ -107,12 +110,38 @@ def _specs() -> dict[str, ParameterSpec]:
          "(ABB IRB 260: 30 kg at 1.53 m, scaled by reach) handling the 20-25 kg cases of manual-handling "
          "limits (ISO 11228-1: 25 kg reference mass)"),
     ]
+    table += _drive_specs()
     for member in ("pedestal", "column", "big_arm", "forearm", "end_member", "rod", "crank", "gripper"):
         table.append((f"{member}_b_m", "positive", f"{member} section width along the pin axis"))
         table.append((f"{member}_h_m", "positive", f"{member} section height in the arm plane"))
         if member != "gripper":
             table.append((f"{member}_wall_m", "nonnegative", f"{member} tube wall (0 = solid)"))
     return {name: ParameterSpec(name, kind, doc) for name, kind, doc in table}
+
+
+#: Where the drive numbers of the shipped set come from (the paper gives none).
+DRIVE_SOURCE = (
+    "assumed catalogue class, not a measured drive: AC servos at 3000 rpm (314.16 rad/s) with the common 300 % "
+    "peak overload (rated torque = power / speed: 2 kW 6.37 N m for motors 1-3, 400 W 1.27 N m for motor 4), "
+    "low-inertia rotors of that class, RV reducers 81:1 (axes 1-3) and a 50:1 harmonic reducer (axis 4); "
+    "joint acceleration and jerk limits of a palletizer of this size"
+)
+
+
+def _drive_specs() -> list[tuple[str, str, str]]:
+    """Motor, reducer and planner limits of motors 1-4 (motor side unless 'joint')."""
+    rows = []
+    for i in range(1, 5):
+        rows += [
+            (f"motor{i}_max_speed_rad_s", "positive", f"motor {i}: largest shaft speed (motor side)"),
+            (f"motor{i}_rated_torque_nm", "positive", f"motor {i}: continuous (rated) shaft torque (motor side)"),
+            (f"motor{i}_peak_torque_nm", "positive", f"motor {i}: peak shaft torque (motor side)"),
+            (f"motor{i}_rotor_inertia_kgm2", "positive", f"motor {i}: rotor (+ reducer input) inertia (motor side)"),
+            (f"motor{i}_reducer_ratio", "positive", f"motor {i}: reducer ratio, motor turns per joint turn"),
+            (f"joint{i}_max_accel_rad_s2", "positive", f"joint {i}: largest acceleration the planner uses (link side)"),
+            (f"joint{i}_max_jerk_rad_s3", "positive", f"joint {i}: largest jerk the planner uses (link side)"),
+        ]
+    return rows
 
 
 #: Every valid parameter, by name.

@@ -114,7 +114,7 @@ def test_a_forward_simulation_driven_by_the_torques_reproduces_the_move(config):
     has the bevel gear, a joint coupling RigidConstraintModel cannot express: its forward
     dynamics is the KKT system of Pinocchio's crba/nle with every closure row. No
     Baumgarte stabilisation was needed. Tolerance: RK4's global error ~ h^4 x (the motion's
-    fifth derivative) ~ 1e-10 rad measured; 1e-8 rad, and the loops stay closed to 1e-9 m.
+    fifth derivative) ~ 1e-9 rad measured; 1e-8 rad, and the loops stay closed to 1e-9 m.
     """
     robot = loaded_robot(config)
     move = QuinticMove(robot)

@@ -38,6 +38,35 @@ reducer_stiffness_nm_per_rad: 100000.0  # torsional stiffness of a motor + reduc
 motor_length_m: 0.29256346795961374  # length of a motor + reducer cylinder
 gripper_length_m: 0.2  # gripper plate length
 rated_payload_kg: 20.0  # rated payload at A13 (a box on the gripper plate); 20 kg: a 4-axis palletizer of ~1.1 m reach (ABB IRB 260: 30 kg at 1.53 m, scaled by reach) handling the 20-25 kg cases of manual-handling limits (ISO 11228-1: 25 kg reference mass)
+# drives (motor side unless 'joint'): assumed catalogue class, not a measured drive: AC servos at 3000 rpm (314.16 rad/s) with the common 300 % peak overload (rated torque = power / speed: 2 kW 6.37 N m for motors 1-3, 400 W 1.27 N m for motor 4), low-inertia rotors of that class, RV reducers 81:1 (axes 1-3) and a 50:1 harmonic reducer (axis 4); joint acceleration and jerk limits of a palletizer of this size
+motor1_max_speed_rad_s: 314.159  # motor 1: largest shaft speed (motor side)
+motor1_rated_torque_nm: 6.37  # motor 1: continuous (rated) shaft torque (motor side)
+motor1_peak_torque_nm: 19.1  # motor 1: peak shaft torque (motor side)
+motor1_rotor_inertia_kgm2: 0.00013  # motor 1: rotor (+ reducer input) inertia (motor side)
+motor1_reducer_ratio: 81.0  # motor 1: reducer ratio, motor turns per joint turn
+joint1_max_accel_rad_s2: 8.0  # joint 1: largest acceleration the planner uses (link side)
+joint1_max_jerk_rad_s3: 80.0  # joint 1: largest jerk the planner uses (link side)
+motor2_max_speed_rad_s: 314.159  # motor 2: largest shaft speed (motor side)
+motor2_rated_torque_nm: 6.37  # motor 2: continuous (rated) shaft torque (motor side)
+motor2_peak_torque_nm: 19.1  # motor 2: peak shaft torque (motor side)
+motor2_rotor_inertia_kgm2: 0.00013  # motor 2: rotor (+ reducer input) inertia (motor side)
+motor2_reducer_ratio: 81.0  # motor 2: reducer ratio, motor turns per joint turn
+joint2_max_accel_rad_s2: 8.0  # joint 2: largest acceleration the planner uses (link side)
+joint2_max_jerk_rad_s3: 80.0  # joint 2: largest jerk the planner uses (link side)
+motor3_max_speed_rad_s: 314.159  # motor 3: largest shaft speed (motor side)
+motor3_rated_torque_nm: 6.37  # motor 3: continuous (rated) shaft torque (motor side)
+motor3_peak_torque_nm: 19.1  # motor 3: peak shaft torque (motor side)
+motor3_rotor_inertia_kgm2: 0.00013  # motor 3: rotor (+ reducer input) inertia (motor side)
+motor3_reducer_ratio: 81.0  # motor 3: reducer ratio, motor turns per joint turn
+joint3_max_accel_rad_s2: 8.0  # joint 3: largest acceleration the planner uses (link side)
+joint3_max_jerk_rad_s3: 80.0  # joint 3: largest jerk the planner uses (link side)
+motor4_max_speed_rad_s: 314.159  # motor 4: largest shaft speed (motor side)
+motor4_rated_torque_nm: 1.27  # motor 4: continuous (rated) shaft torque (motor side)
+motor4_peak_torque_nm: 3.82  # motor 4: peak shaft torque (motor side)
+motor4_rotor_inertia_kgm2: 3e-05  # motor 4: rotor (+ reducer input) inertia (motor side)
+motor4_reducer_ratio: 50.0  # motor 4: reducer ratio, motor turns per joint turn
+joint4_max_accel_rad_s2: 15.0  # joint 4: largest acceleration the planner uses (link side)
+joint4_max_jerk_rad_s3: 150.0  # joint 4: largest jerk the planner uses (link side)
 pedestal_b_m: 0.4645049673005266  # pedestal section width along the pin axis
 pedestal_h_m: 0.4642681451003201  # pedestal section height in the arm plane
 pedestal_wall_m: 0.027703254323162885  # pedestal tube wall (0 = solid)
