@@ -126,7 +126,8 @@ def test_params_lists_every_parameter_with_value_unit_and_range(capsys):
     rows = json.loads(capsys.readouterr().out)
     assert [r["name"] for r in rows] == list(PARAMETERS)
     expected = resolve_params({"motor3_mass_kg": 12.5})
-    suffix_unit = {"_m": "m", "_kg": "kg", "_deg": "deg", "_pa": "Pa", "_kgm3": "kg/m^3", "_nm_per_rad": "N m/rad"}
+    suffix_unit = {"_m": "m", "_kg": "kg", "_deg": "deg", "_pa": "Pa", "_kgm3": "kg/m^3", "_nm_per_rad": "N m/rad",
+                   "_kgm2": "kg m^2", "_nm": "N m", "_rad_s": "rad/s", "_rad_s2": "rad/s^2", "_rad_s3": "rad/s^3"}
     for row in rows:
         assert row["value"] == expected[row["name"]] and row["lower"] <= row["value"] <= row["upper"]
         unit = next((u for s, u in sorted(suffix_unit.items(), key=lambda kv: -len(kv[0])) if row["name"].endswith(s)), "1")
