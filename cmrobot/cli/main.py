@@ -9,7 +9,7 @@ import argparse
 import os
 import sys
 
-from cmrobot.cli import calibrate, dynamics, dynamics_map, inertia, reproduce, rigid, serve
+from cmrobot.cli import calibrate, dynamics, dynamics_map, inertia, motion, reproduce, rigid, serve
 from cmrobot.errors import CMRobotError
 from cmrobot.io import check_output_dir, check_output_file
 
@@ -47,6 +47,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     serve.add_commands(sub, CONVENTIONS)
     calibrate.add_commands(sub, CONVENTIONS)
     dynamics_map.add_commands(sub, CONVENTIONS)
+    motion.add_commands(sub, CONVENTIONS)
     return parser
 
 

@@ -1,0 +1,90 @@
+"""Sub-command of the motion layer: move (a rest-to-rest move and its motor torques)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from cmrobot.cli.common import add_model_arguments, add_payload_arguments, load_robot, parse_angles_deg
+
+__all__ = ["add_commands", "move_document"]
+
+#: What the move document does not hold yet, said in it rather than faked.
+NOT_COMPUTED = ("residual: the flexible response of A13 to the move (peak_m, settle_s, tolerance_m) needs the "
+                "kineto-elastodynamic model of issue 15 item 4, not implemented yet",)
+
+
+def move_document(robot, trajectory, torques, limits) -> dict:
+    """The JSON document of ``cmrobot move`` (SI units, angles in rad unless named _deg)."""
+    from cmrobot.motion import rating_summary
+
+    settings = trajectory.settings
+    return {
+        "config": robot.config,
+        "from_theta_deg": np.degrees(settings["start_rad"]).tolist(),
+        "to_theta_deg": np.degrees(settings["end_rad"]).tolist(),
+        "from_host_theta_deg": np.degrees(robot.workspace.to_host(np.array(settings["start_rad"]))).tolist(),
+        "to_host_theta_deg": np.degrees(robot.workspace.to_host(np.array(settings["end_rad"]))).tolist(),
+        "duration_s": trajectory.duration_s,
+        "rate_hz": settings["rate_hz"],
+        "planner": {k: settings[k] for k in ("planner", "synchronization", "max_velocity_rad_s", "max_accel_rad_s2", "max_jerk_rad_s3")},
+        "payload_kg": 0.0 if robot.payload is None else robot.payload.mass_kg,
+        "payload": None if robot.payload is None else robot.payload.to_dict(robot.params),
+        "t_s": trajectory.t_s.tolist(),
+        "theta_rad": trajectory.theta_rad.tolist(),
+        "theta_dot_rad_s": trajectory.theta_dot_rad_s.tolist(),
+        "theta_ddot_rad_s2": trajectory.theta_ddot_rad_s2.tolist(),
+        "torque_nm": torques.torque_nm.tolist(),
+        "torque_is": "at the driving joints theta1..theta4, link side of the reducers (rigid closed-loop inverse dynamics "
+                     "with gravity and payload)",
+        "motors": rating_summary(torques, limits),
+        "drives": limits.to_dict(),
+        "not_computed": list(NOT_COMPUTED),
+    }
+
+
+def _cmd_move(args) -> int:
+    from cmrobot.motion import closed_loop_torques, drive_limits, point_to_point
+
+    robot = load_robot(args)
+    limits = drive_limits(robot.params)
+    trajectory = point_to_point(robot, parse_angles_deg(args.from_theta), parse_angles_deg(args.to_theta), host=args.host,
+                                rate_hz=args.rate_hz, limits=limits, synchronization=args.synchronization)
+    torques = closed_loop_torques(robot, trajectory)
+    doc = move_document(robot, trajectory, torques, limits)
+    if args.json:
+        print(json.dumps(doc))
+        return 0
+    print(f"configuration {robot.config}: move {np.round(doc['from_theta_deg'], 4).tolist()} -> "
+          f"{np.round(doc['to_theta_deg'], 4).tolist()} deg (motor angles) in {doc['duration_s']:.4f} s, "
+          f"{trajectory.n_samples} samples at {args.rate_hz:g} Hz, payload {doc['payload_kg']:g} kg")
+    print(f"{'motor':>5} {'joint peak':>11} {'joint RMS':>10} {'shaft peak':>11} {'rating':>8} {'shaft RMS':>10} {'rated':>7} "
+          f"{'peak power':>11}  ok")
+    print(f"{'':>5} {'[N m]':>11} {'[N m]':>10} {'[N m]':>11} {'[N m]':>8} {'[N m]':>10} {'[N m]':>7} {'[W]':>11}")
+    for name, m in doc["motors"].items():
+        print(f"{name:>5} {m['joint_peak_torque_nm']:11.2f} {m['joint_rms_torque_nm']:10.2f} {m['shaft_peak_torque_nm']:11.3f} "
+              f"{m['peak_torque_nm']:8.2f} {m['shaft_rms_torque_nm']:10.3f} {m['rated_torque_nm']:7.2f} {m['peak_power_w']:11.1f}  "
+              f"{'yes' if m['within_ratings'] else 'NO'}")
+    print(f"not computed: {NOT_COMPUTED[0]}")
+    return 0
+
+
+def add_commands(sub, conventions: str) -> None:
+    """Register the motion sub-commands."""
+    p = sub.add_parser("move", help="a time-optimal jerk-limited rest-to-rest move (Ruckig) and its closed-loop motor torques",
+                       epilog=conventions, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--config", default="D", help="configuration A, B, C or D (default D)")
+    p.add_argument("--from-theta", required=True, help="start pose theta1..theta4 [deg] (motor angles, or host angles with --host)")
+    p.add_argument("--to-theta", required=True, help="end pose theta1..theta4 [deg] (motor angles, or host angles with --host)")
+    p.add_argument("--host", action="store_true", help="the poses are host (configuration A) angles")
+    p.add_argument("--rate-hz", type=float, default=1000.0, help="sampling rate [Hz] (default 1000)")
+    p.add_argument("--synchronization", choices=("phase", "time"), default="phase",
+                   help="phase: a straight line in motor angles (default); time: all motors finish together")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document: t_s, theta_rad, theta_dot_rad_s, theta_ddot_rad_s2, torque_nm (n x 4), "
+                        "payload_kg, motors (peak/RMS vs ratings), ...")
+    add_model_arguments(p)
+    add_payload_arguments(p)
+    p.set_defaults(handler=_cmd_move)

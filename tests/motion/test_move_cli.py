@@ -1,0 +1,50 @@
+"""`cmrobot move`: the JSON document of a move, its torques checked at rest, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+import cmrobot
+from cmrobot.cli.main import main
+from cmrobot.motion import static_torques
+from cmrobot.rigid.payload import Payload
+
+MOVE = ["move", "--config", "D", "--host", "--from-theta", "0,0,30,-20", "--to-theta", "60,30,60,30"]
+
+
+def test_move_json_holds_the_sampled_move_and_its_torques(capsys):
+    assert main([*MOVE, "--payload-kg", "12", "--rate-hz", "500", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    n = len(doc["t_s"])
+    for key in ("theta_rad", "theta_dot_rad_s", "theta_ddot_rad_s2", "torque_nm"):
+        assert np.asarray(doc[key]).shape == (n, 4), key
+    np.testing.assert_allclose(doc["t_s"][-1], doc["duration_s"], rtol=1e-15)
+    np.testing.assert_allclose(np.diff(doc["t_s"][:-1]), 1 / 500, rtol=1e-9)
+    assert doc["payload_kg"] == 12.0
+    # D's motor angles of the host poses: theta3 = thetaA3 + theta2, theta4 = thetaA4 / 2
+    np.testing.assert_allclose(doc["to_theta_deg"], [60, 30, 90, 15], atol=1e-12)
+    np.testing.assert_allclose(doc["to_host_theta_deg"], [60, 30, 60, 30], atol=1e-12)
+    # at rest on the target the torques hold the pose against gravity: the same as G^T g(q)
+    # of a robot loaded separately (the document keeps 17 digits; 1e-9 N m is round-off)
+    robot = cmrobot.load("D", payload=Payload(12.0))
+    end = robot.solve(np.radians([60, 30, 60, 30]), host=True)
+    np.testing.assert_allclose(doc["torque_nm"][-1], static_torques(robot, end), atol=1e-9)
+    assert set(doc["motors"]) == {"M1", "M2", "M3", "M4"}
+    m1 = doc["motors"]["M1"]
+    np.testing.assert_allclose(m1["joint_peak_torque_nm"], np.abs(np.asarray(doc["torque_nm"])[:, 0]).max(), rtol=1e-15)
+    assert m1["peak_torque_nm"] == 19.1 and m1["within_ratings"] is True
+    assert "residual" not in doc and "residual" in doc["not_computed"][0]  # not faked before it exists
+
+
+def test_move_text_summary_and_bad_input(capsys):
+    assert main([*MOVE, "--rate-hz", "200"]) == 0
+    out = capsys.readouterr().out
+    assert "M2" in out and "not computed: residual" in out
+    assert main([*MOVE, "--payload-kg", "35", "--json"]) == 2
+    assert "rated_payload_kg = 20 kg" in capsys.readouterr().err
+    assert main(["move", "--config", "D", "--host", "--from-theta", "0,0,30,0", "--to-theta", "0,40,30,0", "--json"]) == 2
+    assert "host theta2 = 40.0000 deg not in [-7.49, 37.40] deg" in capsys.readouterr().err
+    assert main([*MOVE, "--set", "joint2_max_jerk_rad_s3=0", "--json"]) == 2
+    assert "joint2_max_jerk_rad_s3" in capsys.readouterr().err
