@@ -15,18 +15,25 @@ along world z).
 
 from __future__ import annotations
 
+import threading
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
-from cmrobot.errors import ModelError
+from cmrobot.errors import InputError, ModelError
+from cmrobot.motion.batch_dynamics import BatchLoopDynamics
 from cmrobot.motion.closed_loop import LoopKinematics
+from cmrobot.motion.path_dynamics import straight_path, torques_on_path
 from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Pose, Robot
 
-__all__ = ["MotorTorques", "closed_loop_torques", "static_torques"]
+__all__ = ["METHODS", "MotorTorques", "closed_loop_torques", "static_torques"]
+
+#: How the torques are evaluated (see :func:`closed_loop_torques`).
+METHODS = ("auto", "path", "batch", "pinocchio")
 
 
 @dataclass(frozen=True)
@@ -38,8 +45,11 @@ class MotorTorques:
         trajectory: The motion (motor angles and derivatives).
         torque_nm: Torque at theta1..theta4 [N m] (link side; rad-driven joints), (n, 4).
         payload: The payload's description (``Payload.to_dict``) or None.
-        q: Closed configurations along the motion (n, nq) [rad].
-        v: Their closed-loop joint velocities ``G theta_dot`` (n, nv) [rad/s].
+        q: Closed configurations along the motion (n, nq) [rad] (None for ``method="path"``,
+            which closes the loops at its interpolation points only).
+        v: Their closed-loop joint velocities ``G theta_dot`` (n, nv) [rad/s] (None likewise).
+        method: How the torques were evaluated (:data:`METHODS`).
+        error_estimate_nm: Interpolation error estimate of ``method="path"`` [N m] (0 otherwise).
     """
 
     config: str
@@ -48,6 +58,8 @@ class MotorTorques:
     payload: dict | None = None
     q: np.ndarray = field(default=None, repr=False)
     v: np.ndarray = field(default=None, repr=False)
+    method: str = "pinocchio"
+    error_estimate_nm: float = 0.0
 
     @property
     def power_w(self) -> np.ndarray:
@@ -90,18 +102,65 @@ def _check_model(robot: Robot) -> None:
                          f"it has nq = {robot.model.nq}, nv = {robot.model.nv}")
 
 
-def closed_loop_torques(robot: Robot, trajectory: Trajectory) -> MotorTorques:
+#: Per thread and robot: a twin with its own closure solver and the batched dynamics.
+_local = threading.local()
+
+
+def _engine(robot: Robot, theta_start: np.ndarray) -> tuple[Robot, BatchLoopDynamics]:
+    """The robot's twin (its own closure solver: the caller's continuation state is left
+    alone) and its :class:`BatchLoopDynamics`, built once per thread and robot. The twin's
+    solver is started afresh at ``theta_start`` [rad] from the closed pose at the centre of
+    the workspace, so that a result depends on its inputs only, not on earlier calls."""
+    cache = _local.__dict__.setdefault("engines", weakref.WeakKeyDictionary())
+    entry = cache.get(robot)
+    if entry is None:
+        _check_model(robot)
+        twin = robot.copy()
+        ws = twin.workspace
+        centre = twin.solve(0.5 * (ws.host_lower_rad + ws.host_upper_rad) * np.array([0.0, 1.0, 1.0, 0.0]), host=True)
+        entry = cache[robot] = (twin, BatchLoopDynamics(twin), centre.q)
+    twin, batch, q_centre = entry
+    twin.solver.reset()
+    twin.solver.solve(theta_start, q_guess=q_centre)
+    return twin, batch
+
+
+def closed_loop_torques(robot: Robot, trajectory: Trajectory, *, method: str = "auto") -> MotorTorques:
     """Motor torques along ``trajectory`` (see the module docstring).
 
     The loops are closed along the motion from a copy of the robot's solver (the robot's
     own continuation state is left alone).
 
+    Args:
+        robot: The robot (with its payload, if any).
+        trajectory: Motor angles, velocities and accelerations at the samples.
+        method: ``"pinocchio"``: Pinocchio's RNEA, frame Jacobians and classical
+            accelerations per sample (the reference); ``"batch"``: the same quantities for
+            all samples at once with numpy (:mod:`~cmrobot.motion.batch_dynamics`);
+            ``"path"``: a straight path in motor angles (a phase-synchronised move) from
+            exact evaluations at Chebyshev points (:mod:`~cmrobot.motion.path_dynamics`);
+            ``"auto"`` (default): ``"path"`` when the motion is straight, else ``"batch"``.
+
     Raises:
-        ClosureError: a sample could not be closed; ModelError: a joint with nq != nv.
+        ClosureError: a sample could not be closed; ModelError: a joint with nq != nv;
+        InputError: an unknown method, or ``"path"`` for a motion that is not straight.
     """
-    _check_model(robot)
-    twin = robot.copy()
+    if method not in METHODS:
+        raise InputError(f"method {method!r} must be one of {', '.join(METHODS)}")
+    twin, batch = _engine(robot, trajectory.theta_rad[0])
+    payload = robot.payload.to_dict(robot.params) if robot.payload is not None else None
+    if method in ("auto", "path"):
+        path = straight_path(trajectory.theta_rad, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2)
+        if path is None and method == "path":
+            raise InputError("method='path' needs a motion on a straight line in motor angles (a phase-synchronised "
+                             "move); use method='batch'")
+        if path is not None:
+            tau, error = torques_on_path(twin, twin.solver, *path, batch=batch)
+            return MotorTorques(robot.config, trajectory, tau, payload, method="path", error_estimate_nm=error)
     qs, _ = close_sequence(twin.solver, trajectory.theta_rad)
+    if method in ("auto", "batch"):
+        tau, vs = batch.torques(qs, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2)
+        return MotorTorques(robot.config, trajectory, tau, payload, qs, vs, method="batch")
     loops = LoopKinematics(twin)
     model, data = twin.model, twin.model.createData()
     n = trajectory.n_samples
@@ -114,8 +173,7 @@ def closed_loop_torques(robot: Robot, trajectory: Trajectory) -> MotorTorques:
         a = G @ trajectory.theta_ddot_rad_s2[k] + loops.drift(q, v, P)
         tau[k] = G.T @ pin.rnea(model, data, q, v, a)
         vs[k] = v
-    payload = robot.payload.to_dict(robot.params) if robot.payload is not None else None
-    return MotorTorques(robot.config, trajectory, tau, payload, qs, vs)
+    return MotorTorques(robot.config, trajectory, tau, payload, qs, vs, method="pinocchio")
 
 
 def static_torques(robot: Robot, pose: Pose) -> np.ndarray:

@@ -22,8 +22,9 @@ def _energy_j(robot, q, v) -> float:
     return pin.computeKineticEnergy(robot.model, data, q, v) + pin.computePotentialEnergy(robot.model, data, q)
 
 
+@pytest.mark.parametrize("method", ["pinocchio", "batch"])
 @pytest.mark.parametrize("config", CONFIGS)
-def test_motor_power_is_the_rate_of_change_of_the_mechanism_energy(config):
+def test_motor_power_is_the_rate_of_change_of_the_mechanism_energy(config, method):
     """sum_i tau_i theta_dot_i = d/dt (T + V) along the move, T and V from Pinocchio's
     computeKineticEnergy / computePotentialEnergy of the closed configurations.
 
@@ -34,12 +35,12 @@ def test_motor_power_is_the_rate_of_change_of_the_mechanism_energy(config):
     robot = loaded_robot(config)
     move = QuinticMove(robot)
     times = np.linspace(0.05, 0.75, 8)
-    result = closed_loop_torques(robot, move(times))
+    result = closed_loop_torques(robot, move(times), method=method)
     power = np.einsum("ki,ki->k", result.torque_nm, result.trajectory.theta_dot_rad_s)
     h = 1e-3
     rate = []
     for t in times:
-        around = closed_loop_torques(robot, move(t + h * np.array([-2.0, -1.0, 1.0, 2.0])))
+        around = closed_loop_torques(robot, move(t + h * np.array([-2.0, -1.0, 1.0, 2.0])), method=method)
         e = [_energy_j(robot, q, v) for q, v in zip(around.q, around.v)]
         rate.append((e[0] - 8 * e[1] + 8 * e[2] - e[3]) / (12 * h))
     scale = np.abs(power).max()
@@ -120,7 +121,7 @@ def test_a_forward_simulation_driven_by_the_torques_reproduces_the_move(config):
     move = QuinticMove(robot)
     h = 2e-3
     t = np.arange(0.0, move.duration_s + h / 4, h / 2)
-    plan = closed_loop_torques(robot, move(t))
+    plan = closed_loop_torques(robot, move(t), method="batch")
     model, data = robot.model, robot.model.createData()
     act = robot.solver.act_v
     if config == "D":
