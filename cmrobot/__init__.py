@@ -8,6 +8,7 @@ Subpackages, in the order they depend on each other (each imports only those bef
 * :mod:`cmrobot.inertia` -- composite inertia and its workspace maps;
 * :mod:`cmrobot.bridge` -- the beam frame of a robot at a pose;
 * :mod:`cmrobot.dynamics` -- modes, residual vibration, fitting;
+* :mod:`cmrobot.motion` -- moves (Ruckig), closed-loop motor torques with the payload;
 * :mod:`cmrobot.viz` -- Meshcat views, schematics and figures;
 * :mod:`cmrobot.cli` -- the command line;
 * :mod:`cmrobot.service` -- the JSON HTTP API and the interactive page (``cmrobot serve``;
@@ -32,6 +33,7 @@ _LAZY = {
     "CONFIGURATIONS": "cmrobot.rigid",
     "ClosureSpec": "cmrobot.rigid",
     "PARAMETERS": "cmrobot.rigid",
+    "Payload": "cmrobot.rigid",
     "Pose": "cmrobot.rigid",
     "Robot": "cmrobot.rigid",
     "Workspace": "cmrobot.rigid",

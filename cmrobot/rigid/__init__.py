@@ -6,6 +6,7 @@ from cmrobot.rigid.build import CONFIGURATIONS, compile_urdf
 from cmrobot.rigid.kinematics import EndPoint, forward_kinematics, inverse_kinematics
 from cmrobot.rigid.loader import load, load_urdf
 from cmrobot.rigid.params import PARAMETERS, default_params, resolve_params
+from cmrobot.rigid.payload import Payload
 from cmrobot.rigid.robot import Pose, Robot
 from cmrobot.rigid.spec import ClosureSpec
 from cmrobot.rigid.workspace import Workspace, WorkspaceGrid
@@ -15,6 +16,7 @@ __all__ = [
     "ClosureSpec",
     "EndPoint",
     "PARAMETERS",
+    "Payload",
     "Pose",
     "Robot",
     "Workspace",
