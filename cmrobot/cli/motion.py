@@ -1,4 +1,5 @@
-"""Sub-command of the motion layer: move (a rest-to-rest move and its motor torques)."""
+"""Sub-command of the motion layer: move (a rest-to-rest move, its motor torques and A13's
+flexible response)."""
 
 from __future__ import annotations
 
@@ -7,16 +8,11 @@ import json
 
 import numpy as np
 
-from cmrobot.cli.common import add_model_arguments, add_payload_arguments, load_robot, parse_angles_deg
+from cmrobot.cli.common import add_damping_arguments, add_model_arguments, add_payload_arguments, load_robot, parse_angles_deg
 
 __all__ = ["add_commands", "move_document"]
 
-#: What the move document does not hold yet, said in it rather than faked.
-NOT_COMPUTED = ("residual: the flexible response of A13 to the move (peak_m, settle_s, tolerance_m) needs the "
-                "kineto-elastodynamic model of issue 15 item 4, not implemented yet",)
-
-
-def move_document(robot, trajectory, torques, limits) -> dict:
+def move_document(robot, trajectory, torques, limits, flexible=None) -> dict:
     """The JSON document of ``cmrobot move`` (SI units, angles in rad unless named _deg)."""
     from cmrobot.motion import rating_summary
 
@@ -41,7 +37,13 @@ def move_document(robot, trajectory, torques, limits) -> dict:
                      "with gravity and payload)",
         "motors": rating_summary(torques, limits),
         "drives": limits.to_dict(),
-        "not_computed": list(NOT_COMPUTED),
+        **({} if flexible is None else {
+            "residual": flexible.residual_dict(),
+            "deflection_t_s": flexible.t_s.tolist(),
+            "a13_deflection_m": flexible.deflection_m.tolist(),
+            "flexible_model": "beam model at the end pose, loaded by gravity and the rigid motion's d'Alembert forces; "
+                              "A13's deflection from its static sag, world axes of the end pose",
+        }),
     }
 
 
@@ -53,7 +55,14 @@ def _cmd_move(args) -> int:
     trajectory = point_to_point(robot, parse_angles_deg(args.from_theta), parse_angles_deg(args.to_theta), host=args.host,
                                 rate_hz=args.rate_hz, limits=limits, synchronization=args.synchronization)
     torques = closed_loop_torques(robot, trajectory)
-    doc = move_document(robot, trajectory, torques, limits)
+    flexible = None
+    if not args.rigid_only:
+        from cmrobot.cli.common import damping_from_args
+        from cmrobot.motion.flexible import flexible_response
+
+        flexible = flexible_response(robot, trajectory, n_modes=args.modes, damping=damping_from_args(args),
+                                     tolerance_m=args.tolerance_m, locked=args.locked)
+    doc = move_document(robot, trajectory, torques, limits, flexible)
     if args.json:
         print(json.dumps(doc))
         return 0
@@ -67,13 +76,18 @@ def _cmd_move(args) -> int:
         print(f"{name:>5} {m['joint_peak_torque_nm']:11.2f} {m['joint_rms_torque_nm']:10.2f} {m['shaft_peak_torque_nm']:11.3f} "
               f"{m['peak_torque_nm']:8.2f} {m['shaft_rms_torque_nm']:10.3f} {m['rated_torque_nm']:7.2f} {m['peak_power_w']:11.1f}  "
               f"{'yes' if m['within_ratings'] else 'NO'}")
-    print(f"not computed: {NOT_COMPUTED[0]}")
+    if flexible is not None:
+        r = doc["residual"]
+        print(f"A13: peak deflection {1e3 * r['peak_during_move_m']:.3f} mm during the move, peak residual {1e3 * r['peak_m']:.3f} mm, "
+              f"settles to +-{1e3 * r['tolerance_m']:g} mm {r['settle_s']:.3f} s after the move ({r['modes']} modes, first "
+              f"{r['first_frequency_hz']:.2f} Hz)")
     return 0
 
 
 def add_commands(sub, conventions: str) -> None:
     """Register the motion sub-commands."""
-    p = sub.add_parser("move", help="a time-optimal jerk-limited rest-to-rest move (Ruckig) and its closed-loop motor torques",
+    p = sub.add_parser("move", help="a time-optimal jerk-limited rest-to-rest move (Ruckig), its closed-loop motor torques "
+                                    "and A13's residual vibration",
                        epilog=conventions, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", default="D", help="configuration A, B, C or D (default D)")
     p.add_argument("--from-theta", required=True, help="start pose theta1..theta4 [deg] (motor angles, or host angles with --host)")
@@ -84,7 +98,12 @@ def add_commands(sub, conventions: str) -> None:
                    help="phase: a straight line in motor angles (default); time: all motors finish together")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document: t_s, theta_rad, theta_dot_rad_s, theta_ddot_rad_s2, torque_nm (n x 4), "
-                        "payload_kg, motors (peak/RMS vs ratings), ...")
+                        "payload_kg, motors (peak/RMS vs ratings), residual (peak_m, settle_s, tolerance_m), ...")
+    p.add_argument("--tolerance-m", type=float, default=1e-4, help="settling tolerance of A13 [m] (default 1e-4 = 0.1 mm)")
+    p.add_argument("--modes", type=int, default=30, help="modes of the flexible response (default 30)")
+    p.add_argument("--locked", action="store_true", help="actuated joints rigid in the beam model (default: reducer stiffness)")
+    p.add_argument("--rigid-only", action="store_true", help="skip the flexible response (no residual block)")
+    add_damping_arguments(p)
     add_model_arguments(p)
     add_payload_arguments(p)
     p.set_defaults(handler=_cmd_move)

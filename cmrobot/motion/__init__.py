@@ -4,12 +4,14 @@
 * :mod:`~cmrobot.motion.inverse_dynamics` -- motor torques tau = G^T rnea(...) with the payload;
 * :mod:`~cmrobot.motion.trajectory` -- the sampled motion the planners return;
 * :mod:`~cmrobot.motion.limits` -- the drives (speed, torque, rotor inertia, reducer) and ratings;
-* :mod:`~cmrobot.motion.moves` -- time-optimal jerk-limited point-to-point moves (Ruckig).
+* :mod:`~cmrobot.motion.moves` -- time-optimal jerk-limited point-to-point moves (Ruckig);
+* :mod:`~cmrobot.motion.flexible` -- A13's elastic response to a move and its settling time.
 
 SI units; angles in rad (motor angles theta1..theta4 of the configuration).
 """
 
 from cmrobot.motion.closed_loop import LoopKinematics
+from cmrobot.motion.flexible import FlexibleResponse, flexible_response
 from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques, static_torques
 from cmrobot.motion.limits import DriveLimits, drive_limits, motor_loads, rating_summary
 from cmrobot.motion.moves import point_to_point
@@ -17,11 +19,13 @@ from cmrobot.motion.trajectory import Trajectory
 
 __all__ = [
     "DriveLimits",
+    "FlexibleResponse",
     "LoopKinematics",
     "MotorTorques",
     "Trajectory",
     "closed_loop_torques",
     "drive_limits",
+    "flexible_response",
     "motor_loads",
     "point_to_point",
     "rating_summary",

@@ -231,6 +231,17 @@ class BatchLoopDynamics:
                 moment[parent] = moment[parent] + moment[j] + _cross(pos[j] - pos[parent], force[j])
         return tau
 
+    def body_motion(self, q: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray):
+        """Every body's world rotation (n, 3, 3), origin (n, 3), angular velocity and
+        acceleration and origin acceleration (n, 3) along a closed motion: dicts by joint
+        index (0: the universe)."""
+        rot, pos, axes = self.placements(q)
+        G, P = self.tangent(self.jacobian(rot, pos, axes))
+        v = np.einsum("nva,na->nv", G, theta_dot)
+        a = np.einsum("nva,na->nv", G, theta_ddot) + self.drift(rot, pos, axes, v, P)
+        omega, alpha, acc = self._motion(rot, pos, axes, v, a)
+        return rot, pos, omega, alpha, acc
+
     def torques(self, q: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Motor torques (n, n_act) [N m] and closed-loop joint velocities (n, nv) [rad/s] at
         closed configurations ``q`` (n, nq) with motor velocities and accelerations (n, n_act)."""

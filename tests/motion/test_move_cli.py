@@ -35,13 +35,22 @@ def test_move_json_holds_the_sampled_move_and_its_torques(capsys):
     m1 = doc["motors"]["M1"]
     np.testing.assert_allclose(m1["joint_peak_torque_nm"], np.abs(np.asarray(doc["torque_nm"])[:, 0]).max(), rtol=1e-15)
     assert m1["peak_torque_nm"] == 19.1 and m1["within_ratings"] is True
-    assert "residual" not in doc and "residual" in doc["not_computed"][0]  # not faked before it exists
+    residual = doc["residual"]
+    assert residual["tolerance_m"] == 1e-4 and residual["peak_m"] > 0 and residual["settle_s"] >= 0
+    t_flex, deflection = np.asarray(doc["deflection_t_s"]), np.asarray(doc["a13_deflection_m"])
+    assert deflection.shape == (t_flex.size, 3) and t_flex[-1] > doc["duration_s"]
+    after = np.linalg.norm(deflection[t_flex > doc["duration_s"]], axis=1)
+    np.testing.assert_allclose(after.max(), residual["peak_m"], rtol=1e-12)
+    # settled: every sample later than settle_s after the move is within the tolerance
+    assert np.all(after[t_flex[t_flex > doc["duration_s"]] > doc["duration_s"] + residual["settle_s"]] <= 1e-4)
 
 
 def test_move_text_summary_and_bad_input(capsys):
     assert main([*MOVE, "--rate-hz", "200"]) == 0
     out = capsys.readouterr().out
-    assert "M2" in out and "not computed: residual" in out
+    assert "M2" in out and "settles to +-0.1 mm" in out
+    assert main([*MOVE, "--rate-hz", "200", "--rigid-only", "--json"]) == 0
+    assert "residual" not in json.loads(capsys.readouterr().out)
     assert main([*MOVE, "--payload-kg", "35", "--json"]) == 2
     assert "rated_payload_kg = 20 kg" in capsys.readouterr().err
     assert main(["move", "--config", "D", "--host", "--from-theta", "0,0,30,0", "--to-theta", "0,40,30,0", "--json"]) == 2
