@@ -40,7 +40,7 @@ from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 
-__all__ = ["DEFAULT_TOLERANCE_M", "FlexibleResponse", "flexible_response", "move_loads", "newmark_reference"]
+__all__ = ["DEFAULT_TOLERANCE_M", "BodyLoads", "FlexibleResponse", "MoveLoads", "flexible_response", "move_loads", "newmark_reference"]
 
 #: Default settling tolerance of A13 [m] (+-0.1 mm).
 DEFAULT_TOLERANCE_M = 1e-4
@@ -87,27 +87,93 @@ class FlexibleResponse:
 
 
 @dataclass(frozen=True)
+class BodyLoads:
+    """The rigid motion of one body carrying beam nodes, in its own frame at each sample.
+
+    Attributes:
+        nodes: Beam nodes on the body, (k,).
+        local_m: Their positions in the body's frame [m], (k, 3).
+        turn_end: The body's rotation at the end pose (body -> structure axes), (3, 3).
+        accel: Origin acceleration in body axes [m/s^2], (n, 3).
+        field: ``[alpha]x + [omega]x [omega]x`` in body axes [1/s^2], (n, 3, 3): a node at
+            ``l`` accelerates by ``accel + field l``.
+        alpha: Angular acceleration in body axes [rad/s^2], (n, 3).
+        gravity: Gravity in body axes [m/s^2], (n, 3).
+    """
+
+    nodes: np.ndarray
+    local_m: np.ndarray
+    turn_end: np.ndarray
+    accel: np.ndarray
+    field: np.ndarray
+    alpha: np.ndarray
+    gravity: np.ndarray
+
+
+@dataclass(frozen=True)
 class MoveLoads:
-    """The structure at the end pose and the nodal load fields of a move.
+    """The structure at the end pose and the rigid motion of the bodies carrying it.
 
     Attributes:
         system: Assembled beam model at the end pose.
         end_node: A13's node.
-        load_full: ``M (g - a)`` on every full DOF at every sample [N, N m], (n_full, n).
-        gravity_full: ``M g`` alone, (n_full, n).
+        bodies: One :class:`BodyLoads` per body carrying nodes.
         t_s: Sample times [s].
     """
 
     system: object
     end_node: int
-    load_full: np.ndarray
-    gravity_full: np.ndarray
+    bodies: tuple
     t_s: np.ndarray
+
+    def fields(self) -> tuple[np.ndarray, np.ndarray]:
+        """Full-DOF acceleration and gravity fields in structure axes, each (n_full, n)."""
+        n_t, n_full = self.t_s.size, self.system.n_full_dof
+        accel = np.zeros((n_t, n_full // 6, 6))
+        grav = np.zeros_like(accel)
+        for b in self.bodies:
+            local = b.accel[:, None, :] + np.einsum("nij,kj->nki", b.field, b.local_m)
+            accel[:, b.nodes, :3] = local @ b.turn_end.T
+            accel[:, b.nodes, 3:] = (b.alpha @ b.turn_end.T)[:, None, :]
+            grav[:, b.nodes, :3] = (b.gravity @ b.turn_end.T)[:, None, :]
+        return accel.reshape(n_t, -1).T, grav.reshape(n_t, -1).T
+
+    def loads_full(self) -> tuple[np.ndarray, np.ndarray]:
+        """``M (g - a)`` and ``M g`` on every full DOF [N, N m], each (n_full, n)."""
+        accel, grav = self.fields()
+        mass = self.system.mass_full
+        gravity = np.asarray(mass @ grav)
+        return gravity - np.asarray(mass @ accel), gravity
+
+    def modal_loads(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``W M (g - a)`` and ``W M g``, each (m, n), for ``W`` (m, n_full) -- without forming
+        the full fields: each body's nodal field is linear in its accel, field and alpha."""
+        WM = np.asarray((self.system.mass_full.T @ W.T).T)  # (m, n_full)
+        m = W.shape[0]
+        load = np.zeros((m, self.t_s.size))
+        gravity = np.zeros_like(load)
+        for b in self.bodies:
+            trans = np.stack([WM[:, 6 * k : 6 * k + 3] for k in b.nodes])  # (k, m, 3)
+            rot = np.stack([WM[:, 6 * k + 3 : 6 * k + 6] for k in b.nodes])
+            u_a = np.einsum("kmi,ij->mj", trans, b.turn_end)
+            q = np.einsum("kmi,ij,kl->mjl", trans, b.turn_end, b.local_m).reshape(m, 9)
+            u_alpha = np.einsum("kmi,ij->mj", rot, b.turn_end)
+            g = u_a @ b.gravity.T
+            gravity += g
+            load += g - (u_a @ b.accel.T + q @ b.field.reshape(-1, 9).T + u_alpha @ b.alpha.T)
+        return load, gravity
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    out = np.zeros((v.shape[0], 3, 3))
+    out[:, 0, 1], out[:, 0, 2], out[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    out[:, 1, 0], out[:, 2, 0], out[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    return out
 
 
 @translate_fem_errors
 def move_loads(robot: Robot, trajectory: Trajectory, *, locked: bool = False) -> MoveLoads:
-    """The beam model at the move's end pose and its gravity + d'Alembert loads (module docstring)."""
+    """The beam model at the move's end pose and the rigid motion loading it (module docstring)."""
     twin, batch = _engine(robot, trajectory.theta_rad[0])
     qs, _ = close_sequence(twin.solver, trajectory.theta_rad)
     rot, pos, omega, alpha, acc = batch.body_motion(qs, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2)
@@ -116,31 +182,25 @@ def move_loads(robot: Robot, trajectory: Trajectory, *, locked: bool = False) ->
     key = (locked, (), (), "timoshenko")
     beam, assembler = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, locked=locked))
     system = assembler.assemble(beam.geometry_at(qs[-1], twin.model.createData()))
-    n_t, n_nodes = trajectory.n_samples, beam.frame.n_nodes
-    accel = np.zeros((n_t, n_nodes, 6))
-    grav = np.zeros((n_t, n_nodes, 6))
-    g = batch.gravity
+    n_t = trajectory.n_samples
+    bodies = []
     for body in np.unique(beam.node_bodies):
         nodes = np.flatnonzero(beam.node_bodies == body)
-        local = beam.node_local_m[nodes]  # (k, 3) in the body's frame
         if body == 0:
-            r_t = np.broadcast_to(np.eye(3), (n_t, 3, 3))
-            a_nodes = np.zeros((n_t, nodes.size, 3))
-            al = np.zeros((n_t, 3))
-        else:
-            r_t = rot[body]
-            r = np.einsum("nij,kj->nki", r_t, local)  # node offsets from the body origin, world
-            w, al = omega[body], alpha[body]
-            a_nodes = (acc[body][:, None, :] + np.cross(al[:, None, :], r)
-                       + np.cross(w[:, None, :], np.cross(w[:, None, :], r)))
-        turn = np.einsum("ij,nkj->nik", r_t[-1], r_t)  # R_b(end) R_b(t)^T
-        accel[:, nodes, :3] = np.einsum("nij,nkj->nki", turn, a_nodes)
-        accel[:, nodes, 3:] = np.einsum("nij,nj->ni", turn, al)[:, None, :]
-        grav[:, nodes, :3] = np.einsum("nij,j->ni", turn, g)[:, None, :]
-    mass = system.mass_full
-    gravity_full = np.asarray(mass @ grav.reshape(n_t, -1).T)
-    load_full = gravity_full - np.asarray(mass @ accel.reshape(n_t, -1).T)
-    return MoveLoads(system, beam.end_node, load_full, gravity_full, trajectory.t_s)
+            zero = np.zeros((n_t, 3))
+            bodies.append(BodyLoads(nodes, beam.node_local_m[nodes], np.eye(3), zero, np.zeros((n_t, 3, 3)), zero,
+                                    np.broadcast_to(batch.gravity, (n_t, 3))))
+            continue
+        r_t = rot[body]
+
+        def to_body(v, r_t=r_t):
+            return np.einsum("nji,nj->ni", r_t, v)  # R^T v
+
+        w, al = to_body(omega[body]), to_body(alpha[body])
+        sw = _skew(w)
+        bodies.append(BodyLoads(nodes, beam.node_local_m[nodes], r_t[-1].copy(), to_body(acc[body]), _skew(al) + sw @ sw, al,
+                                to_body(np.broadcast_to(batch.gravity, (n_t, 3)))))
+    return MoveLoads(system, beam.end_node, tuple(bodies), trajectory.t_s)
 
 
 def _output(system, node: int) -> np.ndarray:
@@ -183,8 +243,8 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = 30
     phi = np.asarray(modal.modes_reduced)
     k = np.clip(np.asarray(modal.eigenvalues_rad2_s2), 0.0, None)
     c = damping.alpha_per_s + damping.beta_s * k
-    p = phi.T @ (system.transform.T @ loads.load_full)
-    pg = phi.T @ (system.transform.T @ loads.gravity_full)
+    W = np.asarray((system.transform @ phi).T)  # (m, n_full): the modal projection of a full load
+    p, pg = loads.modal_loads(W)
     out = _output(system, loads.end_node) @ phi  # (3, m)
     x = np.stack([pg[:, 0] / k, np.zeros(k.size)], axis=1)  # static under the first gravity
     eta, eta_dot = _integrate(k, c, t, p, x)
@@ -267,22 +327,23 @@ def newmark_reference(response: FlexibleResponse, damping: fem.RayleighDamping =
     loads = response.loads
     system = loads.system
     t = response.t_s
-    load = np.empty((loads.load_full.shape[0], t.size))
+    load_full, gravity_full = loads.loads_full()
+    load = np.empty((load_full.shape[0], t.size))
     n_move = loads.t_s.size
-    load[:, :n_move] = loads.load_full
-    load[:, n_move:] = loads.load_full[:, -1:]
+    load[:, :n_move] = load_full
+    load[:, n_move:] = load_full[:, -1:]
     h = float(t[1] - t[0]) / substeps
     fine_t = np.arange(int(np.ceil((t[-1] - t[0]) / h - 1e-9)) + 1) * h + t[0]
     fine = _interp_rows(t, load, fine_t)
     F = system.transform.T.toarray()  # reduced load = T^T f_full
     S = _output(system, loads.end_node)
     factor = system.stiffness_factor
-    q0 = factor.solve(F @ loads.gravity_full[:, 0])
+    q0 = factor.solve(F @ gravity_full[:, 0])
     y, _ = newmark_full(system, damping, F, fine, q0, np.zeros_like(q0), h, 0.5, 0.25, S, False, "auto")
     y = np.stack([np.interp(t, fine_t, y[:, i]) for i in range(3)], axis=1)
     gravity = np.empty_like(load)
-    gravity[:, :n_move] = loads.gravity_full
-    gravity[:, n_move:] = loads.gravity_full[:, -1:]
+    gravity[:, :n_move] = gravity_full
+    gravity[:, n_move:] = gravity_full[:, -1:]
     sag = (S @ factor.solve(F @ gravity)).T
     return y - sag
 
