@@ -5,11 +5,13 @@
 * :mod:`~cmrobot.motion.trajectory` -- the sampled motion the planners return;
 * :mod:`~cmrobot.motion.limits` -- the drives (speed, torque, rotor inertia, reducer) and ratings;
 * :mod:`~cmrobot.motion.moves` -- time-optimal jerk-limited point-to-point moves (Ruckig);
+* :mod:`~cmrobot.motion.cartesian` -- straight segments of A13 under speed/torque limits (toppra);
 * :mod:`~cmrobot.motion.flexible` -- A13's elastic response to a move and its settling time.
 
 SI units; angles in rad (motor angles theta1..theta4 of the configuration).
 """
 
+from cmrobot.motion.cartesian import cartesian_segment
 from cmrobot.motion.closed_loop import LoopKinematics
 from cmrobot.motion.flexible import FlexibleResponse, flexible_response
 from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques, static_torques
@@ -23,6 +25,7 @@ __all__ = [
     "LoopKinematics",
     "MotorTorques",
     "Trajectory",
+    "cartesian_segment",
     "closed_loop_torques",
     "drive_limits",
     "flexible_response",
