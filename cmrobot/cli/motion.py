@@ -56,7 +56,7 @@ def _cmd_move(args) -> int:
                                 rate_hz=args.rate_hz, limits=limits, synchronization=args.synchronization)
     torques = closed_loop_torques(robot, trajectory)
     flexible = None
-    if not args.rigid_only:
+    if not args.rigid_only and trajectory.n_samples >= 3:  # a move of (almost) no length has no response
         from cmrobot.cli.common import damping_from_args
         from cmrobot.motion.flexible import flexible_response
 

@@ -51,6 +51,10 @@ def test_move_text_summary_and_bad_input(capsys):
     assert "M2" in out and "settles to +-0.1 mm" in out
     assert main([*MOVE, "--rate-hz", "200", "--rigid-only", "--json"]) == 0
     assert "residual" not in json.loads(capsys.readouterr().out)
+    # a move to where the arm already is: one sample at rest, holding torques, no response
+    assert main(["move", "--config", "D", "--host", "--from-theta", "0,10,40,0", "--to-theta", "0,10,40,0", "--json"]) == 0
+    still = json.loads(capsys.readouterr().out)
+    assert still["t_s"] == [0.0] and still["duration_s"] == 0.0 and "residual" not in still
     assert main([*MOVE, "--payload-kg", "35", "--json"]) == 2
     assert "rated_payload_kg = 20 kg" in capsys.readouterr().err
     assert main(["move", "--config", "D", "--host", "--from-theta", "0,0,30,0", "--to-theta", "0,40,30,0", "--json"]) == 2
