@@ -208,8 +208,8 @@ class _Worker:
 _WORKERS: OrderedDict = OrderedDict()
 
 
-def _key(config: str, params: dict, tol_m: float, locked: bool, reference) -> tuple:
-    return (config, tuple(sorted(params.items())), float(tol_m), bool(locked), tuple(np.round(reference, 15)))
+def _key(config: str, params: dict, tol_m: float, locked: bool, reference, payload=None) -> tuple:
+    return (config, tuple(sorted(params.items())), float(tol_m), bool(locked), tuple(np.round(reference, 15)), payload)
 
 
 @translate_fem_errors
@@ -225,11 +225,13 @@ def _make_worker(robot: Robot, reference_host_rad: np.ndarray, locked: bool) -> 
 
 
 def _worker(block: dict) -> _Worker:
-    key = _key(block["config"], block["params"], block["tol_m"], block["locked"], block["reference_host_rad"])
+    payload = block.get("payload")
+    key = _key(block["config"], block["params"], block["tol_m"], block["locked"], block["reference_host_rad"], payload)
     if key not in _WORKERS:
         from cmrobot.rigid.loader import load
 
-        robot = load(block["config"], tol_m=block["tol_m"], **block["params"])
+        # the caller checked the payload against its rating
+        robot = load(block["config"], tol_m=block["tol_m"], payload=payload, allow_overload=True, **block["params"])
         _WORKERS[key] = _make_worker(robot, np.asarray(block["reference_host_rad"]), block["locked"])
         while len(_WORKERS) > _CACHE_SIZE:
             _WORKERS.popitem(last=False)
@@ -363,7 +365,7 @@ def _reference_host(robot: Robot, grid: WorkspaceGrid) -> np.ndarray:
 
 def _local_worker(robot: Robot, reference: np.ndarray, locked: bool) -> tuple[tuple, _Worker]:
     """This process's worker for the caller's robot (built once)."""
-    key = _key(robot.config, robot.params, robot.solver.tol_m, locked, reference)
+    key = _key(robot.config, robot.params, robot.solver.tol_m, locked, reference, getattr(robot, "payload", None))
     if key not in _WORKERS:
         _WORKERS[key] = _make_worker(robot, reference, locked)
     return key, _WORKERS[key]
@@ -472,7 +474,7 @@ def dynamics_map(
     options = {"n_modes": int(n_modes), "max_modes": 4 * int(n_modes), "truncation_target": float(truncation_target), "direction": excitation.direction, "force_n": excitation.force_n,
                "duration_s": excitation.duration_s, "damping": damping, "threshold_ratio": float(threshold_ratio)}
     common = {"config": robot.config, "params": dict(robot.params), "tol_m": robot.solver.tol_m, "locked": bool(locked),
-              "reference_host_rad": reference, "options": options}
+              "reference_host_rad": reference, "options": options, "payload": getattr(robot, "payload", None)}
     blocks, where = _blocks(grid, int(rows_per_block), common)
     results = executor.map(_map_block, blocks, desc=f"dynamics map {robot.config}", progress=progress)
     arrays = {name: np.full(grid.shape, np.nan) for name in (*QUANTITIES, *TRUNCATION)}

@@ -196,6 +196,7 @@ class MapBlock:
         about_point_m: Point the x and z axes pass through [m].
         include_fixed: Count the bodies fixed to the universe.
         label: The block and its poses, in words (quoted when it fails).
+        payload: The robot's payload (:class:`~cmrobot.rigid.payload.Payload`) or None.
     """
 
     config: str
@@ -208,6 +209,7 @@ class MapBlock:
     about_point_m: np.ndarray
     include_fixed: bool
     label: str
+    payload: object = None
 
 
 def _blocks(robot: Robot, grid: WorkspaceGrid, rows_per_block: int, point: np.ndarray, include_fixed: bool) -> list[MapBlock]:
@@ -230,14 +232,14 @@ def _blocks(robot: Robot, grid: WorkspaceGrid, rows_per_block: int, point: np.nd
                  f"theta2 {host[:, 1].min():.4f} to {host[:, 1].max():.4f} deg, host theta3 {host[:, 2].min():.4f} to "
                  f"{host[:, 2].max():.4f} deg (motor theta3 {theta3.min():.4f} to {theta3.max():.4f} deg)")
         blocks.append(MapBlock(robot.config, params, robot.solver.tol_m, digest, first, grid.theta_rad[rows], inside,
-                               point, include_fixed, label))
+                               point, include_fixed, label, getattr(robot, "payload", None)))
     return blocks
 
 
 def solve_map_block(block: MapBlock) -> tuple[np.ndarray, np.ndarray, float]:
     """Jx, Jz [kg m^2] of a block's rows (NaN outside) and its largest closure gap [m],
     on the robot this worker rebuilds from the block (cached, checked by its URDF digest)."""
-    robot = robot_for(block.config, block.params, tol_m=block.tol_m, expect_sha256=block.urdf_sha256)
+    robot = robot_for(block.config, block.params, tol_m=block.tol_m, expect_sha256=block.urdf_sha256, payload=block.payload)
     return _solve_block(robot, block)
 
 

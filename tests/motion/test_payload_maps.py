@@ -1,0 +1,33 @@
+"""The maps carry the payload to their workers: a loaded robot's maps are not the empty
+robot's (their caches are keyed by the payload too)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import cmrobot
+from cmrobot.dynamics.maps import dynamics_map
+from cmrobot.inertia import inertia_map
+from cmrobot.rigid.payload import Payload
+
+
+def test_an_inertia_map_of_a_loaded_robot_adds_m_r2_at_every_node():
+    """A point mass m on A13 adds m (x^2 + y^2) of A13 to Jz at every node (by hand, from
+    A13's position at each pose); 1e-9 relative: round-off of ~1e2 kg m^2 sums."""
+    m = 10.0
+    empty, loaded = cmrobot.load("D"), cmrobot.load("D", payload=Payload(m, offset_m=(0.0, 0.0, 0.0)))
+    a, b = inertia_map(empty, 5), inertia_map(loaded, 5)
+    grid = a.grid
+    for i, j in zip(*np.nonzero(grid.inside)):
+        p = cmrobot.forward_kinematics(empty, grid.theta_rad[i, j]).position_m
+        np.testing.assert_allclose(b.Jz_kgm2[i, j] - a.Jz_kgm2[i, j], m * (p[0] ** 2 + p[1] ** 2), rtol=1e-9)
+
+
+def test_a_dynamics_map_of_a_loaded_robot_is_lower_everywhere():
+    """Run after the empty robot's map in the same process (its workers cached): the loaded
+    robot's first in-plane frequencies must be its own, lower at every node."""
+    empty, loaded = cmrobot.load("D"), cmrobot.load("D", payload=Payload(15.0))
+    a, b = dynamics_map(empty, 3, progress=False), dynamics_map(loaded, 3, progress=False)
+    inside = np.isfinite(a.in_plane_hz)
+    assert inside.sum() >= 5
+    assert np.all(b.in_plane_hz[inside] < 0.95 * a.in_plane_hz[inside])
