@@ -16,7 +16,6 @@ from cmrobot.cli.common import (
     add_pose_arguments,
     executor_from_args,
     integer_argument,
-    load_robot,
     parse_config_list,
     solve_pose,
 )
@@ -125,14 +124,7 @@ def _cmd_inertia_map(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    from cmrobot.viz import (
-        plot_comparison,
-        plot_inertia_map,
-        plot_inertia_overview,
-        save_figure,
-    )
 
     executor = executor_from_args(args)
     with OutputDir(args.out) as staging:
@@ -142,44 +134,95 @@ def _cmd_inertia_map(args) -> int:
                 raise InputError(f"--urdf maps run in this process; leave out --executor {executor.kind} / --scheduler")
             return _generic_map(args, out)
         point = _point(args.about_point)
-        configs = parse_config_list(args.config)
-        maps = {}
-        with executor.session() as session:  # one pool / cluster for every configuration, started first
-            for config in configs:
-                maps[config] = inertia_map(load_robot(args, config), args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1),
-                                           theta4_rad=np.radians(args.theta4), about_point_m=point,
-                                           include_fixed=not args.exclude_fixed, progress=False if args.quiet else None,
-                                           executor=session)
-        for config, imap in maps.items():
-            write_map_csv(out / f"inertia_{config}.csv", imap)
-            fig = plot_inertia_map(imap)
-            save_figure(fig, out / f"inertia_{config}.png")
-            plt.close(fig)
-            jx, jz = imap.stats("Jx"), imap.stats("Jz")
-            print(f"configuration {config}: Jx in [{jx.min:.2f}, {jx.max:.2f}], Jz in [{jz.min:.2f}, {jz.max:.2f}] kg m^2, "
-                  f"max closure gap {imap.max_residual_m:.1e} m", file=sys.stderr)
-        baseline = "A" if "A" in maps else next(iter(maps))
-        comparison = compare_maps(maps, baseline=baseline)
-        summary = {
-            "grid": {"kind": args.kind, "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
-                     "note": "host grid: the same end-effector poses in every configuration" if args.kind == "host"
-                     else "motor grid: each configuration's motor-angle box, nodes outside A's workspace excluded"},
-            "about_point_m": point.tolist(),
-            "include_fixed": not args.exclude_fixed,
-            "units": {"J": "kg m^2", "angles": "deg", "change_percent": "100 (value - baseline) / baseline"},
-            **comparison,
-        }
-        write_json(out / "summary.json", summary)
-        write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
-        if len(maps) > 1:
-            fig = plot_inertia_overview(maps)
-            save_figure(fig, out / "overview.png")
-            plt.close(fig)
-        fig = plot_comparison(comparison)
-        save_figure(fig, out / "comparison.png")
-        plt.close(fig)
-        print(comparison_markdown(comparison))
+        payloads = _payload_axis(args)
+        summaries = {}
+        for mass in payloads:
+            where = out if len(payloads) == 1 else out / f"payload_{mass:g}kg"
+            where.mkdir(parents=True, exist_ok=True)
+            summaries[f"{mass:g}"] = _map_set(args, where, executor, point, mass)
+        if len(payloads) > 1:
+            write_json(out / "payload_summary.json", {
+                "payload_kg": payloads, "units": {"J": "kg m^2", "payload": "kg"},
+                "note": "one folder per payload (payload_<M>kg/); a point mass (or --payload-box-m) fixed to the gripper",
+                "by_payload_kg": {m: {c: {"Jx": d["configs"][c]["Jx"], "Jz": d["configs"][c]["Jz"]} for c in d["configs"]}
+                                  for m, d in summaries.items()},
+            })
         return 0
+
+
+def _payload_axis(args) -> list[float]:
+    """The payload masses [kg] of ``--payload-kg M1,M2,...`` (0: empty gripper), at least one."""
+    text = getattr(args, "payload_kg_list", None)
+    if text is None:
+        return [0.0]
+    try:
+        masses = [float(v) for v in str(text).split(",")]
+    except ValueError as exc:
+        raise InputError(f"--payload-kg {text!r} must be comma-separated masses in kg, e.g. 0,10,20") from exc
+    if not masses or any(not np.isfinite(m) or m < 0 for m in masses) or len(set(masses)) != len(masses):
+        raise InputError(f"--payload-kg {text!r} must be distinct finite masses >= 0 kg (0: empty gripper)")
+    return masses
+
+
+def _map_set(args, out: Path, executor, point, mass: float) -> dict:
+    """The maps, figures and comparison of every configuration with a payload of ``mass`` kg."""
+    import matplotlib.pyplot as plt
+
+    from cmrobot.cli.common import model_overrides
+    from cmrobot.rigid.loader import load
+    from cmrobot.rigid.payload import Payload
+    from cmrobot.viz import plot_comparison, plot_inertia_map, plot_inertia_overview, save_figure
+
+    payload = None
+    if mass > 0:
+        box = getattr(args, "payload_box_m", None)
+        offset = getattr(args, "payload_offset_m", None)
+        from cmrobot.cli.common import _three
+
+        payload = Payload(mass, box_m=None if box is None else _three(box, "--payload-box-m"),
+                          offset_m=None if offset is None else _three(offset, "--payload-offset-m"))
+    configs = parse_config_list(args.config)
+    maps = {}
+    with executor.session() as session:  # one pool / cluster for every configuration, started first
+        for config in configs:
+            robot = load(config, payload=payload, allow_overload=bool(args.allow_overload), **model_overrides(args))
+            maps[config] = inertia_map(robot, args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1),
+                                       theta4_rad=np.radians(args.theta4), about_point_m=point,
+                                       include_fixed=not args.exclude_fixed, progress=False if args.quiet else None,
+                                       executor=session)
+    stats = {}
+    for config, imap in maps.items():
+        write_map_csv(out / f"inertia_{config}.csv", imap)
+        fig = plot_inertia_map(imap)
+        save_figure(fig, out / f"inertia_{config}.png")
+        plt.close(fig)
+        jx, jz = imap.stats("Jx"), imap.stats("Jz")
+        stats[config] = {"Jx": {"mean": jx.mean, "min": jx.min, "max": jx.max}, "Jz": {"mean": jz.mean, "min": jz.min, "max": jz.max}}
+        print(f"configuration {config}{f', payload {mass:g} kg' if mass else ''}: Jx in [{jx.min:.2f}, {jx.max:.2f}], "
+              f"Jz in [{jz.min:.2f}, {jz.max:.2f}] kg m^2, max closure gap {imap.max_residual_m:.1e} m", file=sys.stderr)
+    baseline = "A" if "A" in maps else next(iter(maps))
+    comparison = compare_maps(maps, baseline=baseline)
+    summary = {
+        "grid": {"kind": args.kind, "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
+                 "note": "host grid: the same end-effector poses in every configuration" if args.kind == "host"
+                 else "motor grid: each configuration's motor-angle box, nodes outside A's workspace excluded"},
+        "about_point_m": point.tolist(),
+        "include_fixed": not args.exclude_fixed,
+        "payload": None if payload is None else payload.to_dict(next(iter(maps.values())).params),
+        "units": {"J": "kg m^2", "angles": "deg", "change_percent": "100 (value - baseline) / baseline"},
+        **comparison,
+    }
+    write_json(out / "summary.json", summary)
+    write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
+    if len(maps) > 1:
+        fig = plot_inertia_overview(maps)
+        save_figure(fig, out / "overview.png")
+        plt.close(fig)
+    fig = plot_comparison(comparison)
+    save_figure(fig, out / "comparison.png")
+    plt.close(fig)
+    print(comparison_markdown(comparison))
+    return {"configs": stats}
 
 
 def _cmd_fit_inertia(args) -> int:
@@ -245,6 +288,12 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--joints", help="the two joints of --urdf to sweep over their limits")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
+    p.add_argument("--payload-kg", dest="payload_kg_list", metavar="M1,M2,...",
+                   help="payload axis: one set of maps per mass [kg] on the gripper (0 = empty; default: empty only), "
+                        "e.g. 0,10,20: folders payload_<M>kg/ and payload_summary.json")
+    p.add_argument("--payload-box-m", metavar="LX,LY,LZ", help="box sides [m] of the payload (default: a point mass)")
+    p.add_argument("--payload-offset-m", metavar="X,Y,Z", help="payload centre of mass from A13 [m] (default: under the plate)")
+    p.add_argument("--allow-overload", action="store_true", help="accept payloads above rated_payload_kg")
     add_executor_arguments(p)
     p.set_defaults(handler=_cmd_inertia_map)
 

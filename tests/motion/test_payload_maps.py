@@ -31,3 +31,23 @@ def test_a_dynamics_map_of_a_loaded_robot_is_lower_everywhere():
     inside = np.isfinite(a.in_plane_hz)
     assert inside.sum() >= 5
     assert np.all(b.in_plane_hz[inside] < 0.95 * a.in_plane_hz[inside])
+
+
+def test_inertia_map_cli_has_a_payload_axis(tmp_path, capsys):
+    import json
+
+    from cmrobot.cli.main import main
+
+    out = tmp_path / "maps"
+    assert main(["inertia-map", "--config", "D", "--grid", "5", "--payload-kg", "0,10", "--out", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    summary = json.loads((out / "payload_summary.json").read_text())
+    assert summary["payload_kg"] == [0.0, 10.0]
+    assert (out / "payload_0kg" / "inertia_D.csv").is_file() and (out / "payload_10kg" / "inertia_D.csv").is_file()
+    jz = {m: summary["by_payload_kg"][m]["D"]["Jz"]["mean"] for m in ("0", "10")}
+    assert jz["10"] > jz["0"] + 10 * 1.0**2  # 10 kg at > 1 m from the yaw axis: > 10 kg m^2 more
+    bad = tmp_path / "bad"
+    assert main(["inertia-map", "--config", "D", "--grid", "5", "--payload-kg", "0,30", "--out", str(bad), "--quiet"]) == 2
+    assert "rated_payload_kg = 20 kg" in capsys.readouterr().err and not bad.exists()  # nothing half-written
+    assert main(["inertia-map", "--config", "D", "--grid", "5", "--payload-kg", "0,-1", "--out", str(bad), "--quiet"]) == 2
+    assert "distinct finite masses >= 0 kg" in capsys.readouterr().err
