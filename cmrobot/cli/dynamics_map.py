@@ -14,9 +14,11 @@ from cmrobot import fem
 from cmrobot.cli.common import (
     add_executor_arguments,
     add_model_arguments,
+    add_payload_arguments,
     executor_from_args,
     load_robot,
     parse_config_list,
+    payload_from_args,
 )
 from cmrobot.dynamics.maps import (
     DEFAULT_N_MODES,
@@ -74,6 +76,7 @@ def _settings(args) -> tuple[Excitation, fem.RayleighDamping]:
 
 def _summary(args, maps: dict, comparison: dict, excitation, damping) -> dict:
     first = next(iter(maps.values()))
+    payload = payload_from_args(args)
     return {
         "grid": {"kind": "host", "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
                  "note": "host grid: the same end-effector poses in every configuration"},
@@ -87,6 +90,7 @@ def _summary(args, maps: dict, comparison: dict, excitation, damping) -> dict:
                           "mechanism_notes": [{"host_theta_deg": list(p), "message": msg} for p, msg in m.mechanism_notes],
                           "max_closure_gap_m": m.max_residual_m}
                  for config, m in maps.items()},
+        "payload": None if payload is None else payload.to_dict(first.params),
         "comparison": comparison,
     }
 
@@ -175,5 +179,6 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--json", action="store_true", help="print summary.json instead of the comparison table")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
+    add_payload_arguments(p)
     add_executor_arguments(p)
     p.set_defaults(handler=_cmd_dynamics_map)

@@ -51,3 +51,18 @@ def test_inertia_map_cli_has_a_payload_axis(tmp_path, capsys):
     assert "rated_payload_kg = 20 kg" in capsys.readouterr().err and not bad.exists()  # nothing half-written
     assert main(["inertia-map", "--config", "D", "--grid", "5", "--payload-kg", "0,-1", "--out", str(bad), "--quiet"]) == 2
     assert "distinct finite masses >= 0 kg" in capsys.readouterr().err
+
+
+def test_dynamics_map_cli_takes_a_payload(tmp_path, capsys):
+    import json
+
+    from cmrobot.cli.main import main
+
+    args = ["dynamics-map", "--config", "D", "--grid", "3", "--quiet", "--json"]
+    assert main([*args, "--out", str(tmp_path / "empty")]) == 0
+    empty = json.loads(capsys.readouterr().out)
+    assert main([*args, "--payload-kg", "15", "--out", str(tmp_path / "loaded")]) == 0
+    loaded = json.loads(capsys.readouterr().out)
+    assert empty["payload"] is None and loaded["payload"]["mass_kg"] == 15.0
+    hz = {name: doc["maps"]["D"]["stats"]["in_plane_hz"]["max"] for name, doc in (("empty", empty), ("loaded", loaded))}
+    assert hz["loaded"] < 0.9 * hz["empty"]
