@@ -29,6 +29,7 @@ __all__ = [
     "model_overrides",
     "parse_angles_deg",
     "parse_config_list",
+    "parse_xyz_m",
     "payload_from_args",
     "pose_report",
     "solve_pose",
@@ -97,7 +98,8 @@ def add_payload_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--allow-overload", action="store_true", help="accept a payload above rated_payload_kg")
 
 
-def _three(text: str, option: str) -> tuple[float, float, float]:
+def parse_xyz_m(text: str, option: str) -> tuple[float, float, float]:
+    """``"0.4,0.3,0.2"`` -> three numbers [m]; InputError names ``option`` and the text."""
     try:
         values = tuple(float(v) for v in str(text).split(","))
     except ValueError as exc:
@@ -117,8 +119,8 @@ def payload_from_args(args):
         if box is not None or offset is not None:
             raise InputError("--payload-box-m / --payload-offset-m need --payload-kg (the box's mass in kg)")
         return None
-    return Payload(mass, box_m=None if box is None else _three(box, "--payload-box-m"),
-                   offset_m=None if offset is None else _three(offset, "--payload-offset-m"))
+    return Payload(mass, box_m=None if box is None else parse_xyz_m(box, "--payload-box-m"),
+                   offset_m=None if offset is None else parse_xyz_m(offset, "--payload-offset-m"))
 
 
 def load_robot(args, config: str | None = None):

@@ -168,7 +168,7 @@ def _map_set(args, out: Path, executor, point, mass: float) -> dict:
     """The maps, figures and comparison of every configuration with a payload of ``mass`` kg."""
     import matplotlib.pyplot as plt
 
-    from cmrobot.cli.common import model_overrides
+    from cmrobot.cli.common import model_overrides, parse_xyz_m
     from cmrobot.rigid.loader import load
     from cmrobot.rigid.payload import Payload
     from cmrobot.viz import plot_comparison, plot_inertia_map, plot_inertia_overview, save_figure
@@ -177,10 +177,8 @@ def _map_set(args, out: Path, executor, point, mass: float) -> dict:
     if mass > 0:
         box = getattr(args, "payload_box_m", None)
         offset = getattr(args, "payload_offset_m", None)
-        from cmrobot.cli.common import _three
-
-        payload = Payload(mass, box_m=None if box is None else _three(box, "--payload-box-m"),
-                          offset_m=None if offset is None else _three(offset, "--payload-offset-m"))
+        payload = Payload(mass, box_m=None if box is None else parse_xyz_m(box, "--payload-box-m"),
+                          offset_m=None if offset is None else parse_xyz_m(offset, "--payload-offset-m"))
     configs = parse_config_list(args.config)
     maps = {}
     with executor.session() as session:  # one pool / cluster for every configuration, started first
