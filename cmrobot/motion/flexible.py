@@ -10,8 +10,9 @@ motion, both turned into the structure's frame body by body (``R_b(end) R_b(t)^T
 
     M u_ddot + C u_dot + K u = M (g_field(t) - a_field(t))
 
-(the consistent mass matrix applied to the nodal fields; the centripetal part of a lumped
-body's own offset is left out). The structure starts in static equilibrium under the
+(the members' consistent mass matrix applied to the nodal fields; each lumped body -- motor,
+gripper, payload -- with its exact force and moment about its node, from its own body's
+motion, so a gripper turning on the end member and the centripetal part of an offset are in). The structure starts in static equilibrium under the
 first sample's gravity; the reported deflection is ``u`` minus the static gravity sag of
 the same instant (so it is zero at rest before the move and decays to zero after it).
 
@@ -119,12 +120,18 @@ class MoveLoads:
         end_node: A13's node.
         bodies: One :class:`BodyLoads` per body carrying nodes.
         t_s: Sample times [s].
+        mass_elements: The full mass matrix without the lumped bodies (the members' own).
+        lumped: ``(node, load, gravity)`` of every lumped body: its exact d'Alembert +
+            gravity force and moment about its node, and gravity alone, structure axes,
+            each (n, 6).
     """
 
     system: object
     end_node: int
     bodies: tuple
     t_s: np.ndarray
+    mass_elements: object = None
+    lumped: tuple = ()
 
     def fields(self) -> tuple[np.ndarray, np.ndarray]:
         """Full-DOF acceleration and gravity fields in structure axes, each (n_full, n)."""
@@ -139,19 +146,27 @@ class MoveLoads:
         return accel.reshape(n_t, -1).T, grav.reshape(n_t, -1).T
 
     def loads_full(self) -> tuple[np.ndarray, np.ndarray]:
-        """``M (g - a)`` and ``M g`` on every full DOF [N, N m], each (n_full, n)."""
+        """Gravity + d'Alembert loads and gravity alone on every full DOF [N, N m], each
+        (n_full, n): the members' consistent mass on the nodal fields, the lumped bodies exact."""
         accel, grav = self.fields()
-        mass = self.system.mass_full
+        mass = self.mass_elements
         gravity = np.asarray(mass @ grav)
-        return gravity - np.asarray(mass @ accel), gravity
+        load = gravity - np.asarray(mass @ accel)
+        for node, body_load, body_gravity in self.lumped:
+            load[6 * node : 6 * node + 6] += body_load.T
+            gravity[6 * node : 6 * node + 6] += body_gravity.T
+        return load, gravity
 
     def modal_loads(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``W M (g - a)`` and ``W M g``, each (m, n), for ``W`` (m, n_full) -- without forming
-        the full fields: each body's nodal field is linear in its accel, field and alpha."""
-        WM = np.asarray((self.system.mass_full.T @ W.T).T)  # (m, n_full)
+        """``W`` applied to :meth:`loads_full`, each (m, n), for ``W`` (m, n_full) -- without
+        forming the full fields: each body's nodal field is linear in its accel, field and alpha."""
+        WM = np.asarray((self.mass_elements.T @ W.T).T)  # (m, n_full)
         m = W.shape[0]
         load = np.zeros((m, self.t_s.size))
         gravity = np.zeros_like(load)
+        for node, body_load, body_gravity in self.lumped:
+            load += W[:, 6 * node : 6 * node + 6] @ body_load.T
+            gravity += W[:, 6 * node : 6 * node + 6] @ body_gravity.T
         for b in self.bodies:
             trans = np.stack([WM[:, 6 * k : 6 * k + 3] for k in b.nodes])  # (k, m, 3)
             rot = np.stack([WM[:, 6 * k + 3 : 6 * k + 6] for k in b.nodes])
@@ -200,7 +215,48 @@ def move_loads(robot: Robot, trajectory: Trajectory, *, locked: bool = False) ->
         sw = _skew(w)
         bodies.append(BodyLoads(nodes, beam.node_local_m[nodes], r_t[-1].copy(), to_body(acc[body]), _skew(al) + sw @ sw, al,
                                 to_body(np.broadcast_to(batch.gravity, (n_t, 3)))))
-    return MoveLoads(system, beam.end_node, tuple(bodies), trajectory.t_s)
+    mass_elements, lumped = _lumped_loads(beam, system, rot, pos, omega, alpha, acc, batch.gravity)
+    return MoveLoads(system, beam.end_node, tuple(bodies), trajectory.t_s, mass_elements, lumped)
+
+
+def _lumped_loads(beam, system, rot, pos, omega, alpha, acc, g):
+    """The members' mass matrix (the full one less the lumped bodies' 6 x 6 blocks at the end
+    pose) and every lumped body's exact load on its node, in the node body's structure axes:
+    force ``m (g - a_com)`` with ``a_com`` from the lumped body's own motion (a gripper turning
+    on the end member included) and moment ``d x F - (I alpha + omega x I omega)`` about the node."""
+    import scipy.sparse as sp
+
+    rows, cols, vals, lumped = [], [], [], []
+    for i, item in enumerate(beam.frame.masses):
+        node, body, m = item.node, int(beam.mass_bodies[i]), float(item.mass_kg)
+        carrier = int(beam.node_bodies[node])
+        r_b, r_n = rot[body], rot[carrier]
+        com = pos[body] + np.einsum("nij,j->ni", r_b, beam.mass_local_com_m[i])
+        where = pos[carrier] + np.einsum("nij,j->ni", r_n, beam.node_local_m[node])
+        lever = com - pos[body]
+        w, al = omega[body], alpha[body]
+        a_com = acc[body] + np.cross(al, lever) + np.cross(w, np.cross(w, lever))
+        inertia = np.einsum("nij,jk,nlk->nil", r_b, beam.mass_local_inertia_kgm2[i], r_b)
+        d = com - where
+        force_g = np.broadcast_to(m * g, d.shape)
+        force = force_g - m * a_com
+        euler = np.einsum("nij,nj->ni", inertia, al) + np.cross(w, np.einsum("nij,nj->ni", inertia, w))
+        turn = np.einsum("ij,nkj->nik", r_n[-1], r_n)  # the node body's R(end) R(t)^T
+        load = np.concatenate([np.einsum("nij,nj->ni", turn, force), np.einsum("nij,nj->ni", turn, np.cross(d, force) - euler)], axis=1)
+        gravity = np.concatenate([np.einsum("nij,nj->ni", turn, force_g), np.einsum("nij,nj->ni", turn, np.cross(d, force_g))], axis=1)
+        lumped.append((node, load, gravity))
+        # its 6 x 6 block at the end pose (fem.NodalMass.block), taken out of the full mass matrix
+        dx = np.array([[0, -d[-1, 2], d[-1, 1]], [d[-1, 2], 0, -d[-1, 0]], [-d[-1, 1], d[-1, 0], 0]])
+        block = np.block([[m * np.eye(3), -m * dx], [m * dx, inertia[-1] - m * dx @ dx]])
+        idx = 6 * node + np.arange(6)
+        rows.append(np.repeat(idx, 6))
+        cols.append(np.tile(idx, 6))
+        vals.append(block.ravel())
+    n = system.n_full_dof
+    if not rows:
+        return system.mass_full, tuple(lumped)
+    blocks = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    return (system.mass_full - blocks).tocsr(), tuple(lumped)
 
 
 def _output(system, node: int) -> np.ndarray:

@@ -75,3 +75,34 @@ def test_bad_flexible_input_names_the_value(kwargs, named):
     with pytest.raises(InputError) as info:
         flexible_response(_robot("D"), _move("D"), **kwargs)
     assert named in str(info.value)
+
+
+@pytest.mark.parametrize("config", ["A", "D"])
+def test_the_nodal_loads_add_up_to_the_mechanism_momentum_rate(config):
+    """At the last sample (where the structure's axes are the world's) the loads on all nodes
+    add up to m g - d/dt(linear momentum), the latter from Pinocchio's centre-of-mass
+    acceleration of the closed-loop motion (an independent path to the same number). The
+    members' consistent mass gives the exact resultant of an affine acceleration field and
+    the lumped bodies are exact: round-off, 1e-9 of ~1e3 N."""
+    import pinocchio as pin
+
+    from cmrobot.motion import LoopKinematics
+    from cmrobot.motion.flexible import move_loads
+
+    robot = cmrobot.load(config, payload=Payload(20.0, box_m=(0.4, 0.3, 0.25), offset_m=(0.05, 0.02, -0.2)))
+    move = point_to_point(robot, START, END, host=True)
+    moving_kg = sum(robot.model.inertias[j].mass for j in range(1, robot.model.njoints))
+    for k in (150, 300, 600):
+        part = Trajectory(config, move.t_s[:k], move.theta_rad[:k], move.theta_dot_rad_s[:k], move.theta_ddot_rad_s2[:k])
+        load, _ = move_loads(robot, part).loads_full()
+        resultant = load[:, -1].reshape(-1, 6)[:, :3].sum(axis=0)
+        pose = robot.solve(part.theta_rad[-1])
+        loops = LoopKinematics(robot)
+        G, P = loops.tangent(pose.q)
+        v = G @ part.theta_dot_rad_s[-1]
+        a = G @ part.theta_ddot_rad_s2[-1] + loops.drift(pose.q, v, P)
+        data = robot.model.createData()
+        pin.centerOfMass(robot.model, data, pose.q, v, a)
+        expected = moving_kg * robot.model.gravity.linear - data.mass[0] * data.acom[0]
+        assert np.abs(data.mass[0] * data.acom[0]).max() > 50.0  # the arm is accelerating
+        np.testing.assert_allclose(resultant, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
