@@ -166,7 +166,7 @@ def test_the_reproduction_summary_is_the_report():
 FRONT_PAGE_LINES = 160
 #: The docs pages the front page sends a reader to (issue 13: guide, CLI, service,
 #: verification, speed, layout; and the results behind the Quick start's table).
-LINKED_PAGES = ("guide", "cli", "service", "results", "verification", "speed", "layout", "mechanism")
+LINKED_PAGES = ("guide", "cli", "service", "results", "verification", "speed", "layout", "motion", "mechanism")
 
 
 def test_the_front_page_is_short_and_links_every_page():

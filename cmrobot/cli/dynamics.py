@@ -13,6 +13,7 @@ from cmrobot.cli.common import (
     add_damping_arguments,
     add_excitation_arguments,
     add_model_arguments,
+    add_payload_arguments,
     add_pose_arguments,
     add_settling_arguments,
     damping_from_args,
@@ -39,6 +40,7 @@ def _cmd_modes(args) -> int:
     robot, pose = solve_pose(args)
     modes = natural_frequencies(robot, pose, args.n, locked=args.locked)
     doc = modes_document(robot, pose, modes, locked=args.locked, angles="deg")
+    doc["payload"] = None if robot.payload is None else robot.payload.to_dict(robot.params)
     if args.static:
         from cmrobot.viz import export_beam_mode_html
 
@@ -115,6 +117,7 @@ def _cmd_vibration(args) -> int:
             "dt_s": args.dt_s, "t_end_s": args.t_end_s, "method": args.method,
             "settling": results[0].settling_dict(),
             "joints": "locked" if args.locked else "motor + reducer torsional stiffness (reducer_stiffness_nm_per_rad)",
+            "payload": None if robot.payload is None else robot.payload.to_dict(robot.params),
             "configs": {r.config: {"host_theta_deg": r.host_theta_deg, "record_s": r.t_end_s, "settled": r.settled,
                                    "metrics": r.metrics_dict(),
                                    "frequencies_hz": r.frequencies_hz.tolist(), "n_elements": r.n_elements}
@@ -151,6 +154,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--json", action="store_true", help="print JSON: frequencies_hz, end_direction, first_in_plane_hz, n_elements")
     p.add_argument("--static", type=Path, help="write a self-contained HTML page animating a mode shape (Meshcat)")
     p.add_argument("--mode", type=int, default=1, help="mode number to animate with --static (1 = lowest)")
+    add_payload_arguments(p)
     p.set_defaults(handler=_cmd_modes)
 
     p = sub.add_parser("vibration", help="residual vibration of A13 after the impulse: CSVs, plot, metrics.json, metrics.md",
@@ -170,11 +174,13 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--out", type=Path, default=Path("vibration"), help="output folder (default ./vibration)")
     p.add_argument("--json", action="store_true", help="print metrics.json")
     add_model_arguments(p)
+    add_payload_arguments(p)
     p.set_defaults(handler=_cmd_vibration)
 
     p = sub.add_parser("frame", help="export the beam model (fem-frame/2 JSON) so another FE code can rebuild it",
                        epilog=conventions, formatter_class=fmt)
     add_pose_arguments(p)
     p.add_argument("--locked", action="store_true", help="actuated joints rigid")
+    add_payload_arguments(p)
     p.add_argument("-o", "--output", type=Path, required=True, help="JSON file")
     p.set_defaults(handler=_cmd_frame)
