@@ -111,6 +111,9 @@ def _legend_and_title(ax, title: str, n_configs: int) -> None:
     unique = dict(zip(labels, handles))
     order = [lab for lab in unique if lab not in (PAPER_LABEL, PAPER_INCONSISTENT_LABEL)]
     order += [lab for lab in (PAPER_LABEL, PAPER_INCONSISTENT_LABEL) if lab in unique]
+    if not order:  # nothing drawn (one configuration: no change against the baseline)
+        ax.set_title(title, fontsize=_TEXT_PT + 1)
+        return
     ncol = len(order)
     ax.legend([unique[lab] for lab in order], order, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=ncol,
               fontsize=_TEXT_PT, frameon=False, handletextpad=0.4, columnspacing=1.0, borderaxespad=0.3)

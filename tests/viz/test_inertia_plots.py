@@ -102,3 +102,15 @@ def test_the_table5_changes_are_the_comparisons():
     assert heights == expected
     texts = {t.get_text() for t in change_jz.texts}
     assert {f"{v:+.1f}%" for v in expected} <= texts
+
+
+def test_a_comparison_of_one_configuration_draws_its_bars_and_no_change():
+    """`inertia-map --config D` compares D with itself: the change panels stay empty (no
+    legend with no entry: matplotlib refused ncol = 0)."""
+    one = _comparison()
+    one["configs"] = {"D": one["configs"]["D"]}
+    one["baseline"] = "D"
+    fig = plot_comparison(one)
+    top, bottom = fig.axes[:2], fig.axes[2:]
+    assert all(len(ax.patches) == 3 for ax in top)  # mean, max, min of D
+    assert all(ax.get_legend() is None and not ax.patches for ax in bottom)
