@@ -183,6 +183,7 @@ class OutputDir:
 
     def __init__(self, target, *, what: str = "output folder") -> None:
         self.final = check_output_dir(target, what=what)
+        self.what = what
         self.path: Path | None = None
 
     def __enter__(self) -> OutputDir:
@@ -191,7 +192,8 @@ class OutputDir:
         try:
             self.path = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.partial-", dir=where))
         except OSError as exc:
-            raise InputError(f"cannot write into {str(where)!r}: {exc.strerror}") from exc
+            raise InputError(f"{self.what} {str(self.final)!r} cannot be written: no folder can be created in "
+                             f"{str(where)!r} ({exc.strerror}); choose a writable location") from exc
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

@@ -121,7 +121,7 @@ class SampledHistory:
         if (dtt <= 0).any():
             i = int(np.flatnonzero(dtt <= 0)[0])
             raise FEMInputError(
-                f"SampledHistory t_s must be strictly increasing; t_s[{i}] = {t[i]!r} s, t_s[{i + 1}] = {t[i + 1]!r} s."
+                f"SampledHistory t_s must be strictly increasing; t_s[{i}] = {float(t[i])!r} s, t_s[{i + 1}] = {float(t[i + 1])!r} s."
             )
         t.flags.writeable = False
         v.flags.writeable = False

@@ -168,3 +168,107 @@ def test_api_analyses(point, grid, n_modes, dt, t_end):
         except cmrobot.CMRobotError:
             continue
         assert _finite(np.asarray(result, dtype=float)), result
+
+
+# -- the bad inputs a user types, one by one -------------------------------------------------
+# The bar: every bad input at the command line ends in exit status 2 with one line on
+# standard error that names the input (and what is allowed), no traceback, and no file or
+# folder left behind. Each row was tried by hand first; the rows marked "fixed" failed the
+# bar before (a NaN angle reported in rad without naming --theta, a multi-line YAML error,
+# "got NoneType" for an empty file, "found []" for an empty CSV, an --out that could not be
+# created named only its parent, a usage error printed the whole usage, --theta1 400 ended
+# in "no node of the map has a value", an unsorted --series named an internal class).
+
+_POSE_COMMANDS = {
+    "pose": [], "view": ["--static", "page.html"], "schematic": ["-o", "s.png"], "inertia": [], "modes": [],
+    "vibration": ["--out", "v"], "frame": ["-o", "f.json"], "calibrate": ["--target", "max_z=1mm", "--out", "c"],
+    "measure": ["track.csv", "--mm-per-px", "0.1", "--out", "ms"],
+}
+_MODEL_COMMANDS = {**_POSE_COMMANDS, "urdf": [], "params": [], "models": ["--out", "m"],
+                   "inertia-map": ["--grid", "2", "--out", "im"], "dynamics-map": ["--grid", "2", "--out", "dm"]}
+_OUT_COMMANDS = {"models": [], "inertia-map": ["--grid", "2"], "vibration": [], "dynamics-map": ["--grid", "2"],
+                 "reproduce": ["--grid", "2"], "calibrate": ["--target", "max_z=1mm"],
+                 "measure": ["track.csv", "--mm-per-px", "0.1"]}
+_OUTPUT_COMMANDS = {"urdf": ["-o"], "schematic": ["-o"], "frame": ["-o"], "fit-inertia": ["-o"], "view": ["--static"]}
+
+
+def _bad_inputs():
+    rows = []
+    for name, base in _POSE_COMMANDS.items():
+        rows += [
+            ([name, *base, "--theta", "nan,0,0,0"], "--theta 'nan,0,0,0': theta1 = nan is not a finite number"),  # fixed
+            ([name, *base, "--theta", "1,2"], "--theta '1,2' has 2 values; give 4"),
+            ([name, *base, "--theta", "abc"], "--theta 'abc' must be 4 comma-separated numbers"),
+            ([name, *base, "--theta", "0,200,40,0"], "[0.0, 200.0, 40.0, 0.0] deg are outside the workspace"),
+        ]
+    for name, base in _MODEL_COMMANDS.items():
+        if name != "params":
+            rows.append(([name, *base, "--config", "E"], "unknown configuration 'E'; choose one of A, B, C, D"))
+        rows += [
+            ([name, *base, "--params", "/nonexistent.yaml"], "'/nonexistent.yaml': No such file"),
+            ([name, *base, "--params", "empty.yaml"], "parameter file 'empty.yaml' is empty"),  # fixed
+            ([name, *base, "--params", "garbage.yaml"], "'garbage.yaml' is not valid YAML (expected ',' or ']'"),  # fixed
+            ([name, *base, "--params", "list.yaml"], "'list.yaml' must hold a mapping of name: value lines, got a list"),
+        ]
+    for name, base in _OUT_COMMANDS.items():
+        rows += [
+            ([name, *base, "--out", "taken"], "--out 'taken' exists and is not a folder"),
+            ([name, *base, "--out", "taken/x"], "--out 'taken/x' cannot be created: "),
+        ]
+    for name, flag in _OUTPUT_COMMANDS.items():
+        rows += [
+            ([name, *flag, "."], "'.' is a directory; give a file name inside it"),
+            ([name, *flag, "missing/x.png"], "folder 'missing' of "),
+        ]
+    for name in ("inertia-map", "dynamics-map"):
+        rows += [
+            ([name, "--grid", "0", "--out", "g"], "--grid 0: the grid size must be an integer >= 2"),  # fixed
+            ([name, "--grid", "-3", "--out", "g"], "--grid -3: the grid size must be an integer >= 2"),  # fixed
+            ([name, "--grid", "abc", "--out", "g"], "argument --grid: 'abc' is not a number; give an integer"),  # fixed
+            ([name, "--theta1", "400", "--out", "g"], "argument --theta1: '400' must be an angle in degrees in [-180, 180]"),  # fixed
+            ([name, "--theta4", "nan", "--out", "g"], "argument --theta4: 'nan' must be an angle in degrees in [-60, 60]"),  # fixed
+        ]
+    for name in ("reproduce", "fit-inertia"):
+        rows += [([name, "--grid", "0"], "grid = 0"), ([name, "--grid", "abc"], "argument --grid: 'abc' is not a number")]
+    rows += [
+        (["measure", "empty.csv", "--mm-per-px", "0.1"], "track 'empty.csv' is empty; it needs a header line"),  # fixed
+        (["measure", "header.csv", "--mm-per-px", "0.1"], "track 'header.csv' has 0 samples; need at least 16"),
+        (["measure", "/nonexistent.csv", "--mm-per-px", "0.1"], "cannot read track '/nonexistent.csv': No such file"),
+        (["calibrate", "--reference", "empty.csv"], "reference 'empty.csv' is empty"),  # fixed
+        (["calibrate", "--reference", "one_row.csv"], "reference 'one_row.csv' has 1 samples below its header"),  # fixed
+        (["vibration", "--series", "empty.csv", "--out", "v"], "--series 'empty.csv' needs columns t_s,f_n; found an empty file"),
+        (["vibration", "--series", "nan_series.csv", "--out", "v"], "--series 'nan_series.csv' row 3: f_n = 'nan'"),  # fixed
+        (["vibration", "--series", "unsorted.csv", "--out", "v"], "row 4: t_s = 0.005 s after 0.01 s"),  # fixed
+        (["pose", "--bogus"], "unrecognized arguments: --bogus (see cmrobot --help)"),  # fixed
+    ]
+    for target, needle in [("max_z", "target 'max_z' must read NAME=VALUE UNIT"), ("max_z=1", "target 'max_z=1' has no unit"),
+                           ("max_z=abc mm", "target 'max_z=abc mm' must read"), ("max_z=1mm+-", "target 'max_z=1mm+-' must read"),
+                           ("max_z=nanmm", "target 'max_z=nanmm' must read"), ("max_z=1 furlong", "unit 'furlong' is not a length unit"),
+                           ("foo=1mm", "unknown name 'foo'"), ("max_z=-1mm", "max_z = -1.0 mm must be finite and > 0"),
+                           ("max_z=1mm+-0mm", "uncertainty 0.0 mm must be finite and > 0")]:
+        rows.append((["calibrate", "--target", target, "--out", "c"], needle))
+    return rows
+
+
+_FIXTURES = {
+    "empty.yaml": "", "garbage.yaml": "a: [1, 2\n: : :\n", "list.yaml": "- 1\n- 2\n", "taken": "a file\n", "empty.csv": "",
+    "header.csv": "t_s,x_px,y_px\n", "one_row.csv": "t_s,y_m,z_m\n0,0,0\n", "nan_series.csv": "t_s,f_n\n0,0\n0.01,nan\n0.02,0\n",
+    "unsorted.csv": "t_s,f_n\n0,0\n0.01,-5\n0.005,0\n",
+    "track.csv": "t_s,x_px,y_px\n" + "".join(f"{k * 0.002!r},{100 + 5 * math.sin(k / 5) * (k > 100)!r},200\n" for k in range(500)),
+}
+
+
+@pytest.mark.parametrize("argv, needle", _bad_inputs(), ids=lambda v: " ".join(v) if isinstance(v, list) else "")
+def test_a_bad_input_is_one_line_naming_it_and_leaves_nothing(argv, needle, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    for name, text in _FIXTURES.items():
+        (tmp_path / name).write_text(text)
+    try:
+        code = main(argv)
+    except SystemExit as stop:  # a usage error of argparse
+        code = stop.code
+    err = capsys.readouterr().err
+    assert code == 2, (argv, err)
+    assert needle in err, (argv, err)
+    assert err.count("\n") == 1 and "Traceback" not in err, (argv, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(_FIXTURES), argv  # nothing left behind, not even hidden

@@ -194,7 +194,7 @@ def _cmd_calibrate(args) -> int:
 def _write_calibration(out: Path, result, doc: dict) -> None:
     from cmrobot.viz import plot_reference_fit, plot_responses, save_figure
 
-    with OutputDir(out) as staging:
+    with OutputDir(out, what="--out") as staging:
         write_json(staging.path / "calibration.json", doc)
         response = result.response
         write_csv(staging.path / "model_response.csv", ("t_s", "y_m", "z_m"),
@@ -264,7 +264,7 @@ def _cmd_measure(args) -> int:
     reference = measured.reference()
     doc["calibrate_with"] = (f"cmrobot calibrate --reference {Path(args.out) / 'reference.csv'} --reference-clock residual "
                              "--config ... --theta ...")
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out, what="--out") as staging:
         write_json(staging.path / "metrics.json", doc)
         write_csv(staging.path / "displacement.csv", ("t_s", "y_m", "z_m"),
                   zip(map(float, measured.t_s), map(float, measured.y_m), map(float, measured.z_m)))

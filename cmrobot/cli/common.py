@@ -13,6 +13,7 @@ from cmrobot.errors import InputError
 from cmrobot.rigid.build import CONFIGURATIONS, check_config
 from cmrobot.rigid.loader import load
 from cmrobot.rigid.params import load_params_file
+from cmrobot.rigid.workspace import PAPER_HOST_LIMITS_DEG
 
 __all__ = [
     "add_damping_arguments",
@@ -20,6 +21,8 @@ __all__ = [
     "add_executor_arguments",
     "add_model_arguments",
     "add_pose_arguments",
+    "angle_argument",
+    "check_grid",
     "damping_from_args",
     "excitation_from_args",
     "executor_from_args",
@@ -33,14 +36,18 @@ __all__ = [
 ]
 
 
-def parse_angles_deg(text: str, count: int = 4) -> np.ndarray:
-    """``"0,10,40,0"`` -> angles [rad]; InputError names the bad text."""
+def parse_angles_deg(text: str, count: int = 4, *, option: str = "--theta") -> np.ndarray:
+    """``"0,10,40,0"`` -> angles [rad]; InputError names ``option``, the bad text and what is
+    allowed (``count`` finite numbers in degrees)."""
     try:
         values = [float(v) for v in str(text).split(",")]
     except ValueError as exc:
-        raise InputError(f"--theta {text!r} must be {count} comma-separated numbers in degrees, e.g. 0,10,40,0") from exc
+        raise InputError(f"{option} {text!r} must be {count} comma-separated numbers in degrees, e.g. 0,10,40,0") from exc
     if len(values) != count:
-        raise InputError(f"--theta {text!r} has {len(values)} values; give {count} (theta1..theta{count}) in degrees")
+        raise InputError(f"{option} {text!r} has {len(values)} values; give {count} (theta1..theta{count}) in degrees")
+    for k, value in enumerate(values):
+        if not np.isfinite(value):
+            raise InputError(f"{option} {text!r}: theta{k + 1} = {value!r} is not a finite number; give {count} angles in degrees")
     return np.radians(values)
 
 
@@ -54,6 +61,32 @@ def integer_argument(text: str) -> int:
     if not value.is_integer():
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer")
     return int(value)
+
+
+def check_grid(points: int, *, option: str = "--grid") -> int:
+    """``points`` per axis of a map if it is an integer >= 2, else InputError naming ``option``
+    (the upper bound is checked by the map, whose message gives it and what it would cost)."""
+    if points < 2:
+        raise InputError(f"{option} {points}: the grid size must be an integer >= 2 (points per axis of the map)")
+    return points
+
+
+def angle_argument(joint: int):
+    """argparse type of a fixed host angle ``--theta<joint>`` [deg] of a map: a finite number
+    within the host workspace's range of that joint (theta1 [-180, 180], theta4 [-60, 60])."""
+    low, high = (float(v) for v in PAPER_HOST_LIMITS_DEG[joint - 1])
+
+    def angle(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not (np.isfinite(value) and low <= value <= high):
+            raise argparse.ArgumentTypeError(f"{text!r} must be an angle in degrees in [{low:g}, {high:g}] "
+                                             f"(the host workspace's theta{joint})")
+        return value
+
+    return angle
 
 
 def parse_config_list(text: str) -> list[str]:
@@ -156,16 +189,33 @@ def excitation_from_args(args):
     if args.series:
         try:
             with open(args.series, newline="", encoding="utf-8") as handle:
-                rows = list(csv.DictReader(handle))
+                reader = csv.DictReader(handle)
+                rows = list(reader)
+                found = list(reader.fieldnames or [])
         except OSError as exc:
             raise InputError(f"--series {args.series!r}: cannot read it ({exc.strerror})") from exc
-        if not rows or "t_s" not in rows[0] or "f_n" not in rows[0]:
-            raise InputError(f"--series {args.series!r} needs columns t_s,f_n")
-        try:
-            t = tuple(float(r["t_s"]) for r in rows)
-            f = tuple(float(r["f_n"]) for r in rows)
-        except ValueError as exc:
-            raise InputError(f"--series {args.series!r} holds a value that is not a number") from exc
+        except (UnicodeDecodeError, csv.Error) as exc:
+            raise InputError(f"--series {args.series!r} is not a CSV text file ({exc})") from exc
+        if "t_s" not in found or "f_n" not in found:
+            raise InputError(f"--series {args.series!r} needs columns t_s,f_n; found {found or 'an empty file'}")
+        if len(rows) < 2:
+            raise InputError(f"--series {args.series!r} has {len(rows)} samples below its header; give at least 2 (t_s,f_n)")
+        values = {"t_s": [], "f_n": []}
+        for row_number, row in enumerate(rows, start=2):
+            for column, into in values.items():
+                try:
+                    value = float(row[column])
+                except (TypeError, ValueError):
+                    value = float("nan")
+                if not np.isfinite(value):
+                    raise InputError(f"--series {args.series!r} row {row_number}: {column} = {row[column]!r} is missing "
+                                     "or not a finite number")
+                into.append(value)
+        t, f = tuple(values["t_s"]), tuple(values["f_n"])
+        for row_number, (before, after) in enumerate(zip(t, t[1:]), start=3):
+            if after <= before:
+                raise InputError(f"--series {args.series!r} row {row_number}: t_s = {after!r} s after {before!r} s; "
+                                 "times must be strictly increasing")
         return Excitation("series", direction=args.direction, series_t_s=t, series_f_n=f)
     return Excitation(args.shape, args.impulse_n, args.pulse_s, args.direction)
 

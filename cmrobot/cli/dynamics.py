@@ -77,7 +77,7 @@ def _cmd_vibration(args) -> int:
     matplotlib.use("Agg")
     from cmrobot.viz import metrics_table_markdown, plot_responses, save_figure
 
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out, what="--out") as staging:
         out = staging.path
         excitation, damping = excitation_from_args(args), damping_from_args(args)
         angles = parse_angles_deg(args.theta)

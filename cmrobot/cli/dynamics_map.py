@@ -14,7 +14,10 @@ from cmrobot import fem
 from cmrobot.cli.common import (
     add_executor_arguments,
     add_model_arguments,
+    angle_argument,
+    check_grid,
     executor_from_args,
+    integer_argument,
     load_robot,
     parse_config_list,
 )
@@ -99,6 +102,7 @@ def _cmd_dynamics_map(args) -> int:
 
     from cmrobot.viz import plot_dynamics_comparison, plot_dynamics_map, plot_dynamics_overview, save_figure
 
+    check_grid(args.grid)
     excitation, damping = _settings(args)
     executor = executor_from_args(args)
     configs = parse_config_list(args.config)
@@ -108,7 +112,7 @@ def _cmd_dynamics_map(args) -> int:
                 for r in robots.values())
     check_cost(f"dynamics maps of {', '.join(configs)} on {args.grid} x {args.grid} nodes with {args.n_modes} modes", total,
                0.0, args.max_hours * 3600.0, workers=executor.parallelism)
-    with OutputDir(args.out) as staging, executor.session() as session:  # one pool / cluster for every configuration
+    with OutputDir(args.out, what="--out") as staging, executor.session() as session:  # one pool / cluster for every configuration
         out = staging.path
         maps = {}
         for config, robot in robots.items():
@@ -156,9 +160,9 @@ def add_commands(sub, conventions: str) -> None:
     p = sub.add_parser("dynamics-map", help="maps of natural frequencies, compliance and residual vibration over the workspace",
                        description=HELP, epilog=conventions, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D (default all)")
-    p.add_argument("--grid", type=int, default=41, help="points per axis of the host-angle grid (>= 2, default 41)")
-    p.add_argument("--theta1", type=float, default=0.0, help="base yaw [deg] (default 0)")
-    p.add_argument("--theta4", type=float, default=0.0, help="host gripper angle [deg] (default 0)")
+    p.add_argument("--grid", type=integer_argument, default=41, help="points per axis of the host-angle grid (>= 2, default 41)")
+    p.add_argument("--theta1", type=angle_argument(1), default=0.0, help="base yaw [deg] (default 0)")
+    p.add_argument("--theta4", type=angle_argument(4), default=0.0, help="host gripper angle [deg] (default 0)")
     p.add_argument("--impulse-n", type=float, default=-50.0, help="pulse force at A13 [N] (default -50, the paper's)")
     p.add_argument("--pulse-s", type=float, default=0.01, help="pulse duration [s] (default 0.01)")
     p.add_argument("--direction", choices=("x", "y", "z"), default="z", help="world axis of the pulse (default z)")

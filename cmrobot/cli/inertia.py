@@ -13,6 +13,8 @@ from cmrobot.cli.common import (
     add_executor_arguments,
     add_model_arguments,
     add_pose_arguments,
+    angle_argument,
+    check_grid,
     executor_from_args,
     integer_argument,
     load_robot,
@@ -117,6 +119,7 @@ def _write_joint_grid_map(result, out: Path, stem: str) -> None:
 
 
 def _cmd_inertia_map(args) -> int:
+    check_grid(args.grid)
     if args.joints and not args.urdf:
         raise InputError(f"--joints {args.joints!r} needs --urdf PATH (the CM configurations are mapped over "
                          "their workspace; --joints names two joints of another robot's URDF)")
@@ -133,7 +136,7 @@ def _cmd_inertia_map(args) -> int:
     )
 
     executor = executor_from_args(args)
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out, what="--out") as staging:
         out = staging.path
         if args.urdf:
             if executor.kind != "serial":
@@ -230,11 +233,11 @@ def add_commands(sub, conventions: str) -> None:
     p = sub.add_parser("inertia-map", help="maps of Jx and Jz over the workspace: CSVs, figures, summary.json, comparison.md",
                        epilog=conventions, formatter_class=fmt)
     p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D (default all)")
-    p.add_argument("--grid", type=int, default=101, help="points per axis (default 101)")
+    p.add_argument("--grid", type=integer_argument, default=101, help="points per axis (default 101)")
     p.add_argument("--kind", choices=("host", "motor"), default="host",
                    help="host: grid of host angles (the same poses in every configuration, default); motor: each configuration's motor box, outside masked")
-    p.add_argument("--theta1", type=float, default=0.0, help="base yaw [deg] (default 0)")
-    p.add_argument("--theta4", type=float, default=0.0, help="host gripper angle [deg] (default 0)")
+    p.add_argument("--theta1", type=angle_argument(1), default=0.0, help="base yaw [deg] (default 0)")
+    p.add_argument("--theta4", type=angle_argument(4), default=0.0, help="host gripper angle [deg] (default 0)")
     p.add_argument("--about-point", default="0,0,0", help="x,y,z [m] the axes pass through (default origin)")
     p.add_argument("--exclude-fixed", action="store_true", help="leave out the bodies fixed to the universe")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default ./results)")

@@ -27,9 +27,17 @@ conventions:
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line on standard error (exit status 2):
+    the option, the bad value, what is allowed, and where the full usage is."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``cmrobot`` command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="cmrobot",
         description="Rigid-flexible analysis of the controllable-mechanism (CM) palletizing robot, configurations A-D.",
         epilog=CONVENTIONS,

@@ -35,7 +35,7 @@ def _cmd_reproduce(args) -> int:
         report_markdown,
     )
 
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out, what="--out") as staging:
         executor = executor_from_args(args)
         with executor.session() as session:
             rep = reproduce(grid=args.grid, executor=session, progress=False if args.quiet else None)

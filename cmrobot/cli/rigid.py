@@ -94,10 +94,10 @@ def _cmd_models(args) -> int:
 
     from cmrobot.viz import plot_schematic, plot_schematics, save_figure
 
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out, what="--out") as staging:
         out = staging.path
         pairs = []
-        host = parse_angles_deg(args.host_theta)
+        host = parse_angles_deg(args.host_theta, option="--host-theta")
         for config in parse_config_list(args.config):
             robot = load_robot(args, config)
             write_text(out / f"cm_robot_{config}.urdf", robot.urdf)

@@ -107,14 +107,18 @@ def load_marker_csv(path, *, fps: float | None = None, time_column: str = "t_s",
     """
     try:
         with open(path, newline="", encoding="utf-8") as handle:
-            rows = list(csv.DictReader(handle))
+            reader = csv.DictReader(handle)
+            rows = list(reader)
+            found = list(reader.fieldnames or [])
     except OSError as exc:
         raise InputError(f"cannot read track {str(path)!r}: {exc.strerror}") from exc
     except (UnicodeDecodeError, csv.Error) as exc:
         raise InputError(f"track {str(path)!r} is not a CSV text file ({exc})") from exc
     if fps is not None and not (np.isfinite(fps) and fps > 0):
         raise InputError(f"fps = {fps!r} must be finite and > 0 (frames per second)")
-    found = list(rows[0]) if rows else []
+    if not found:
+        raise InputError(f"track {str(path)!r} is empty; it needs a header line ({time_column},{x_column},{y_column}, "
+                         f"or {frame_column},{x_column},{y_column} with fps) and at least {MIN_TRACK_SAMPLES} samples")
     clock = frame_column if fps is not None else time_column
     missing = [c for c in (clock, x_column, y_column) if c not in found]
     if missing:

@@ -100,14 +100,20 @@ def load_reference_csv(path, *, clock: str = "load") -> Reference:
     """
     try:
         with open(path, newline="", encoding="utf-8") as handle:
-            rows = list(csv.DictReader(handle))
+            reader = csv.DictReader(handle)
+            rows = list(reader)
+            found = list(reader.fieldnames or [])
     except OSError as exc:
         raise InputError(f"cannot read reference {str(path)!r}: {exc.strerror}") from exc
     except (UnicodeDecodeError, csv.Error) as exc:
         raise InputError(f"reference {str(path)!r} is not a CSV text file ({exc})") from exc
-    if not rows or any(c not in rows[0] for c in REFERENCE_COLUMNS):
-        found = list(rows[0]) if rows else []
+    if not found:
+        raise InputError(f"reference {str(path)!r} is empty; it needs a header line {','.join(REFERENCE_COLUMNS)} "
+                         "and at least 2 samples")
+    if any(c not in found for c in REFERENCE_COLUMNS):
         raise InputError(f"reference {str(path)!r} needs columns {', '.join(REFERENCE_COLUMNS)}; found {found}")
+    if len(rows) < 2:
+        raise InputError(f"reference {str(path)!r} has {len(rows)} samples below its header; it needs at least 2")
     values = np.full((len(rows), 3), np.nan)
     for i, row in enumerate(rows):
         for j, c in enumerate(REFERENCE_COLUMNS):

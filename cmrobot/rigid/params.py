@@ -133,12 +133,30 @@ def load_params_file(path) -> dict[str, float | None]:
     try:
         with open(path, encoding="utf-8") as handle:
             data = yaml.safe_load(handle)
-    except (OSError, yaml.YAMLError) as exc:
-        raise ParameterError(f"cannot read parameter file {str(path)!r}: {exc}") from exc
+    except OSError as exc:
+        raise ParameterError(f"cannot read parameter file {str(path)!r}: {exc.strerror or exc}; "
+                             "give an existing YAML file of name: value lines") from exc
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"parameter file {str(path)!r} is not UTF-8 text ({exc.reason}); "
+                             "give a YAML file of name: value lines") from exc
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"parameter file {str(path)!r} is not valid YAML ({_yaml_problem(exc)}); "
+                             "write one name: value per line, e.g. motor4_mass_kg: 3.5") from exc
+    if data is None:
+        raise ParameterError(f"parameter file {str(path)!r} is empty; write one name: value per line, "
+                             "e.g. motor4_mass_kg: 3.5 (names: cmrobot params)")
     if not isinstance(data, dict):
-        raise ParameterError(f"parameter file {str(path)!r} must hold a mapping name: value, got {type(data).__name__}")
+        raise ParameterError(f"parameter file {str(path)!r} must hold a mapping of name: value lines, "
+                             f"got a {type(data).__name__}; e.g. motor4_mass_kg: 3.5")
     _check_names(data, f"parameter file {str(path)!r}")
     return data
+
+
+def _yaml_problem(exc) -> str:
+    """A YAML parse error in one line: what was expected and where (line, column)."""
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    mark = getattr(exc, "problem_mark", None)
+    return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else problem
 
 
 def default_params() -> dict[str, float | None]:
