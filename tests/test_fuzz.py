@@ -38,7 +38,7 @@ GOOD = {
     "--config": ["A", "D", "all", "B,C"], "--theta": ["0,10,40,0", "0,5,30,10"], "--host-theta": ["0,10,40,0"],
     "--grid": ["2", "3"], "--report-grid": ["3"], "--sobol": ["2"], "--starts": ["1"], "--max-evaluations": ["2"],
     "--seed": ["1"], "--about-point": ["0,0,0", "0.1,0.2,0.3"], "--theta1": ["0", "20"], "--theta4": ["0"],
-    "--dt-s": ["0.001"], "--t-end-s": ["0.05"], "--pulse-s": ["0.01"], "--impulse-n": ["-50"], "--alpha": ["1"],
+    "--dt-s": ["0.001"], "--t-end-s": ["0.05"], "--pulse-s": ["0.01"], "--force-n": ["-50"], "--impulse-n": ["-50"], "--alpha": ["1"],
     "--beta": ["1e-4"], "--n": ["3"], "--mode": ["1"], "--n-modes": ["4"], "--truncation-target": ["0.01"],
     "--threshold": ["0.05"], "--max-hours": ["0.01"], "--set": ["motor3_mass_kg=12", "big_arm_length_m=0.5"],
     "--target": ["max_z=1mm+-0.1mm"], "--free": ["fIy"], "--max-time-s": ["5"], "--fps": ["1000"],

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ __all__ = [
     "add_damping_arguments",
     "add_excitation_arguments",
     "add_executor_arguments",
+    "add_force_arguments",
     "add_model_arguments",
     "add_pose_arguments",
     "angle_argument",
@@ -26,6 +28,7 @@ __all__ = [
     "damping_from_args",
     "excitation_from_args",
     "executor_from_args",
+    "force_from_args",
     "integer_argument",
     "load_robot",
     "model_overrides",
@@ -171,9 +174,33 @@ def executor_from_args(args):
     return Executor(kind, workers=getattr(args, "workers", None), scheduler=scheduler)
 
 
+#: The paper's load at A13 [N].
+DEFAULT_FORCE_N = -50.0
+
+
+def add_force_arguments(parser, *, help: str = "force at A13 [N] (default -50, the paper's)") -> None:
+    """--force-n, and its old name --impulse-n (a force in N, not an impulse; still read, with a warning)."""
+    parser.add_argument("--force-n", type=float, help=help)
+    parser.add_argument("--impulse-n", type=float, help="deprecated old name of --force-n (the value is a force [N])")
+
+
+def force_from_args(args, *, command: str = "cmrobot") -> float:
+    """The force [N] of ``--force-n`` (or the deprecated ``--impulse-n``, with a one-line
+    warning on standard error); InputError when both are given."""
+    force, old = getattr(args, "force_n", None), getattr(args, "impulse_n", None)
+    if old is None:
+        return DEFAULT_FORCE_N if force is None else force
+    if force is not None:
+        raise InputError(f"--force-n {force:g} and --impulse-n {old:g} both given; --impulse-n is the old name of "
+                         "--force-n (a force in N): give only --force-n")
+    print(f"{command}: warning: --impulse-n is deprecated (its value is a force in N, not an impulse); use --force-n {old:g}",
+          file=sys.stderr)
+    return old
+
+
 def add_excitation_arguments(parser: argparse.ArgumentParser) -> None:
-    """--impulse-n, --pulse-s, --shape, --series, --direction, --locked: the load at A13."""
-    parser.add_argument("--impulse-n", type=float, default=-50.0, help="force at A13 [N] (default -50, the paper's)")
+    """--force-n (old name --impulse-n), --pulse-s, --shape, --series, --direction, --locked: the load at A13."""
+    add_force_arguments(parser)
     parser.add_argument("--pulse-s", type=float, default=0.01, help="pulse duration [s] (default 0.01)")
     parser.add_argument("--shape", choices=("rectangular", "half-sine", "release"), default="rectangular",
                         help="rectangular or half-sine pulse, or release from the static deflection (default rectangular)")
@@ -217,7 +244,8 @@ def excitation_from_args(args):
                 raise InputError(f"--series {args.series!r} row {row_number}: t_s = {after!r} s after {before!r} s; "
                                  "times must be strictly increasing")
         return Excitation("series", direction=args.direction, series_t_s=t, series_f_n=f)
-    return Excitation(args.shape, args.impulse_n, args.pulse_s, args.direction)
+    command = f"cmrobot {getattr(args, 'command', '')}".strip()
+    return Excitation(args.shape, force_from_args(args, command=command), args.pulse_s, args.direction)
 
 
 def add_damping_arguments(parser: argparse.ArgumentParser) -> None:

@@ -13,10 +13,12 @@ import numpy as np
 from cmrobot import fem
 from cmrobot.cli.common import (
     add_executor_arguments,
+    add_force_arguments,
     add_model_arguments,
     angle_argument,
     check_grid,
     executor_from_args,
+    force_from_args,
     integer_argument,
     load_robot,
     parse_config_list,
@@ -69,7 +71,7 @@ def write_dynamics_csv(path, dmap) -> None:
 
 
 def _settings(args) -> tuple[Excitation, fem.RayleighDamping]:
-    excitation = Excitation("rectangular", args.impulse_n, args.pulse_s, args.direction)
+    excitation = Excitation("rectangular", force_from_args(args, command="cmrobot dynamics-map"), args.pulse_s, args.direction)
     if args.alpha is None and args.beta is None:
         return excitation, DEFAULT_DAMPING
     return excitation, translate_fem_errors(fem.RayleighDamping)(args.alpha or 0.0, args.beta or 0.0)
@@ -163,7 +165,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--grid", type=integer_argument, default=41, help="points per axis of the host-angle grid (>= 2, default 41)")
     p.add_argument("--theta1", type=angle_argument(1), default=0.0, help="base yaw [deg] (default 0)")
     p.add_argument("--theta4", type=angle_argument(4), default=0.0, help="host gripper angle [deg] (default 0)")
-    p.add_argument("--impulse-n", type=float, default=-50.0, help="pulse force at A13 [N] (default -50, the paper's)")
+    add_force_arguments(p, help="pulse force at A13 [N] (default -50, the paper's)")
     p.add_argument("--pulse-s", type=float, default=0.01, help="pulse duration [s] (default 0.01)")
     p.add_argument("--direction", choices=("x", "y", "z"), default="z", help="world axis of the pulse (default z)")
     p.add_argument("--alpha", type=float, help="Rayleigh alpha [1/s] (default: 2 %% at 5 and 60 Hz)")

@@ -228,6 +228,44 @@ def test_vibration_cli_outputs(tmp_path, capsys):
     assert "dt" in capsys.readouterr().err
 
 
+def _vibration_json(argv, tmp_path, capsys, name):
+    code = main(["vibration", "--config", "B", "--t-end-s", "0.1", "--dt-s", "0.001", "--out", str(tmp_path / name), "--json", *argv])
+    captured = capsys.readouterr()
+    return code, (json.loads(captured.out) if code == 0 else None), captured.err
+
+
+def test_force_n_sets_the_force_and_impulse_n_is_its_deprecated_alias(tmp_path, capsys):
+    """--force-n is the force at A13 [N]; the old --impulse-n still works, warns in one line,
+    and gives the same run; both at once is an error naming both."""
+    code, new, err = _vibration_json(["--force-n", "-20"], tmp_path, capsys, "new")
+    assert code == 0 and "deprecated" not in err
+    assert new["excitation"]["force_n"] == -20.0
+    code, default, _ = _vibration_json([], tmp_path, capsys, "default")
+    # the response is linear in the force: -20 N gives 20/50 of the default -50 N's peak (round-off)
+    np.testing.assert_allclose(new["configs"]["B"]["metrics"]["z"]["max_amplitude_m"],
+                               0.4 * default["configs"]["B"]["metrics"]["z"]["max_amplitude_m"], rtol=1e-12)
+    code, old, err = _vibration_json(["--impulse-n", "-20"], tmp_path, capsys, "old")
+    assert code == 0 and old == new
+    warnings = [line for line in err.splitlines() if "warning" in line]
+    assert warnings == ["cmrobot vibration: warning: --impulse-n is deprecated (its value is a force in N, not an impulse); "
+                        "use --force-n -20"]
+    code, _, err = _vibration_json(["--force-n", "-20", "--impulse-n", "-30"], tmp_path, capsys, "both")
+    assert code == 2 and "--force-n -20 and --impulse-n -30 both given" in err and err.count("\n") == 1
+    assert not (tmp_path / "both").exists()
+
+
+def test_dynamics_map_reads_force_n_and_the_old_name(tmp_path, capsys):
+    base = ["dynamics-map", "--config", "A", "--grid", "2", "--n-modes", "4", "--quiet", "--json"]
+    assert main([*base, "--force-n", "-10", "--out", str(tmp_path / "new")]) == 0
+    new = json.loads(capsys.readouterr().out)
+    assert new["excitation"]["force_n"] == -10.0
+    assert main([*base, "--impulse-n", "-10", "--out", str(tmp_path / "old")]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["maps"] == new["maps"] and "--impulse-n is deprecated" in captured.err
+    assert main([*base, "--impulse-n", "-10", "--force-n", "-10", "--out", str(tmp_path / "both")]) == 2
+    assert "both given" in capsys.readouterr().err and not (tmp_path / "both").exists()
+
+
 def test_modes_static_animation(tmp_path):
     page = tmp_path / "mode.html"
     assert main(["modes", "--config", "B", "--theta", "0,10,40,0", "--host", "--static", str(page), "--mode", "2"]) == 0
