@@ -49,8 +49,8 @@ def _cmd_modes(args) -> int:
         print(json.dumps(doc, indent=2))
         return 0
     print(f"configuration {robot.config}, host {np.round(doc['host_theta_deg'], 4).tolist()} deg, {modes.n_elements} elements, {doc['joints']}")
-    for k, (f, d) in enumerate(zip(modes.frequencies_hz, modes.end_direction)):
-        print(f"  mode {k + 1:2d}: {f:10.4f} Hz   A13 moves along {np.round(d, 3).tolist()}")
+    for k, (f, kind, d) in enumerate(zip(modes.frequencies_hz, doc["mode_kinds"], modes.end_direction)):
+        print(f"  mode {k + 1:2d}: {f:10.4f} Hz  {kind:<8s}  A13 moves along {np.round(d, 3).tolist()}")
     return 0
 
 
@@ -147,7 +147,8 @@ def add_commands(sub, conventions: str) -> None:
     add_pose_arguments(p)
     p.add_argument("--n", type=int, default=10, help="number of modes (default 10)")
     p.add_argument("--locked", action="store_true", help="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
-    p.add_argument("--json", action="store_true", help="print JSON: frequencies_hz, end_direction, first_in_plane_hz, n_elements")
+    p.add_argument("--json", action="store_true", help="print JSON: frequencies_hz, end_direction, mode_kinds (lateral, in-plane or local), "
+                                                         "first_in_plane_hz, first_lateral_hz, n_elements")
     p.add_argument("--static", type=Path, help="write a self-contained HTML page animating a mode shape (Meshcat)")
     p.add_argument("--mode", type=int, default=1, help="mode number to animate with --static (1 = lowest)")
     p.set_defaults(handler=_cmd_modes)

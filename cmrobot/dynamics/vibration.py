@@ -31,6 +31,7 @@ __all__ = [
     "arm_plane_normal",
     "beam_model_at",
     "first_mode_by_direction",
+    "mode_kinds",
     "natural_frequencies",
     "simulate_vibration",
 ]
@@ -101,14 +102,17 @@ def arm_plane_normal(theta1_rad: float) -> np.ndarray:
     return np.array([np.cos(theta1_rad), np.sin(theta1_rad), 0.0])
 
 
-def first_mode_by_direction(end_shapes: np.ndarray, eigenvalues_rad2_s2: np.ndarray, theta1_rad: float) -> dict:
-    """Index of the lowest lateral and of the lowest in-plane mode, told apart by the
-    direction the end point moves (not by their order).
+#: What a mode does at the end point (:func:`mode_kinds`).
+MODE_KINDS = ("lateral", "in-plane", "local")
 
-    A mode is lateral when the end point's translation is mostly along the arm plane's
-    normal (|d . n| > 1/sqrt(2)), in-plane otherwise; modes in which the end point barely
-    moves (a share of its static flexibility below :data:`END_PARTICIPATION`, e.g. a rod's
-    local mode) are neither.
+
+def mode_kinds(end_shapes: np.ndarray, eigenvalues_rad2_s2: np.ndarray, theta1_rad: float) -> list[str]:
+    """Each mode's kind, told by the direction the end point moves in it (not by order).
+
+    A mode is ``"lateral"`` when the end point's translation is mostly along the arm plane's
+    normal (|d . n| > 1/sqrt(2)), ``"in-plane"`` otherwise; ``"local"`` when the end point
+    barely moves (a share of its static flexibility below :data:`END_PARTICIPATION`, e.g. a
+    rod's local mode).
 
     Args:
         end_shapes: Translation of the end point in each mass-normalised mode, (3, n) [m per sqrt(kg) m].
@@ -116,17 +120,25 @@ def first_mode_by_direction(end_shapes: np.ndarray, eigenvalues_rad2_s2: np.ndar
         theta1_rad: Base yaw [rad].
 
     Returns:
-        ``{"lateral": index or None, "in_plane": index or None}``.
+        One of :data:`MODE_KINDS` per mode.
     """
     lam = np.asarray(eigenvalues_rad2_s2, float)
     motion = np.linalg.norm(end_shapes, axis=0)
     share = motion**2 / np.where(lam > 0, lam, np.inf)
     moves = share >= END_PARTICIPATION * share.sum()
     along_normal = np.abs(arm_plane_normal(theta1_rad) @ end_shapes) > motion / np.sqrt(2.0)
-    out = {}
-    for kind, mask in (("lateral", moves & along_normal), ("in_plane", moves & ~along_normal)):
-        out[kind] = int(np.argmax(mask)) if mask.any() else None
-    return out
+    return ["local" if not m else ("lateral" if a else "in-plane") for m, a in zip(moves, along_normal)]
+
+
+def first_mode_by_direction(end_shapes: np.ndarray, eigenvalues_rad2_s2: np.ndarray, theta1_rad: float) -> dict:
+    """Index of the lowest lateral and of the lowest in-plane mode of :func:`mode_kinds`
+    (local modes, in which the end point barely moves, are neither).
+
+    Returns:
+        ``{"lateral": index or None, "in_plane": index or None}``.
+    """
+    kinds = mode_kinds(end_shapes, eigenvalues_rad2_s2, theta1_rad)
+    return {key: kinds.index(kind) if kind in kinds else None for key, kind in (("lateral", "lateral"), ("in_plane", "in-plane"))}
 
 
 @dataclass(frozen=True)
@@ -154,22 +166,27 @@ class ModesResult:
 
     def first_in_plane_hz(self) -> float:
         """Lowest frequency whose end-point motion lies mostly in the arm plane [Hz] (NaN if none)."""
-        return self._first("in_plane")
+        return self._first("in-plane")
 
     def first_lateral_hz(self) -> float:
         """Lowest frequency whose end-point motion is mostly along the arm plane's normal [Hz] (NaN if none)."""
         return self._first("lateral")
 
-    def _first(self, kind: str) -> float:
+    def kinds(self) -> list[str]:
+        """Each mode's kind at A13 (:func:`mode_kinds`): ``"lateral"``, ``"in-plane"`` or ``"local"``."""
         end = self.modal.modes_full[6 * self.beam.end_node : 6 * self.beam.end_node + 3, : self.frequencies_hz.size]
-        k = first_mode_by_direction(end, self.modal.eigenvalues_rad2_s2[: self.frequencies_hz.size], self.beam.pose.theta_rad[0])[kind]
-        return float(self.frequencies_hz[k]) if k is not None else float("nan")
+        return mode_kinds(end, self.modal.eigenvalues_rad2_s2[: self.frequencies_hz.size], self.beam.pose.theta_rad[0])
+
+    def _first(self, kind: str) -> float:
+        kinds = self.kinds()
+        return float(self.frequencies_hz[kinds.index(kind)]) if kind in kinds else float("nan")
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
         return {"config": self.config, "frequencies_hz": self.frequencies_hz.tolist(),
-                "end_direction": self.end_direction.round(6).tolist(), "first_in_plane_hz": self.first_in_plane_hz(),
-                "first_lateral_hz": self.first_lateral_hz(), "n_elements": self.n_elements}
+                "end_direction": self.end_direction.round(6).tolist(), "mode_kinds": self.kinds(),
+                "first_in_plane_hz": self.first_in_plane_hz(), "first_lateral_hz": self.first_lateral_hz(),
+                "n_elements": self.n_elements}
 
 
 def _require_beam_model(robot: Robot) -> None:

@@ -204,6 +204,24 @@ def test_modes_cli_json(capsys):
     assert doc["n_elements"] >= 50
 
 
+def test_plain_modes_labels_each_mode_as_the_json_does(capsys):
+    """Plain `modes` prints each mode's kind (lateral / in-plane / local), the same list as
+    --json's mode_kinds; at theta1 = 0 the arm plane's normal is world x, so a lateral mode's
+    A13 direction has |x| > 1/sqrt(2) and an in-plane one not."""
+    argv = ["modes", "--config", "D", "--theta", "0,10,40,0", "--host", "--n", "8"]
+    assert main([*argv, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert main(argv) == 0
+    lines = [line.split() for line in capsys.readouterr().out.splitlines() if line.strip().startswith("mode ")]
+    assert [line[4] for line in lines] == doc["mode_kinds"] and len(lines) == 8
+    assert {"lateral", "in-plane"} <= set(doc["mode_kinds"])
+    for kind, direction in zip(doc["mode_kinds"], doc["end_direction"]):
+        if kind != "local":
+            assert (abs(direction[0]) > 2**-0.5) == (kind == "lateral"), (kind, direction)
+    assert doc["first_lateral_hz"] == doc["frequencies_hz"][doc["mode_kinds"].index("lateral")]
+    assert doc["first_in_plane_hz"] == doc["frequencies_hz"][doc["mode_kinds"].index("in-plane")]
+
+
 def test_vibration_cli_outputs(tmp_path, capsys):
     out = tmp_path / "vib"
     assert main(["vibration", "--config", "A,D", "--theta", "0,10,40,0", "--t-end-s", "0.4", "--out", str(out)]) == 2  # needs --host
