@@ -185,6 +185,8 @@ class OutputDir:
         self.final = check_output_dir(target, what=what)
         self.what = what
         self.path: Path | None = None
+        #: What was committed, relative to :attr:`final` (set when the block ends without an exception).
+        self.files: list[Path] = []
 
     def __enter__(self) -> OutputDir:
         # staged in the nearest existing folder: a failed run creates no folder at all
@@ -205,8 +207,18 @@ class OutputDir:
             if self.path.exists():
                 shutil.rmtree(self.path, ignore_errors=True)
 
+    def summary(self) -> str:
+        """One line naming what was committed: ``"wrote DIR/: a.csv, b.png, figures/ (12 files)"``."""
+        top: dict[str, int] = {}
+        for relative in self.files:
+            head = relative.parts[0] + ("/" if len(relative.parts) > 1 else "")
+            top[head] = top.get(head, 0) + 1
+        names = [f"{name} ({count} files)" if name.endswith("/") else name for name, count in top.items()]
+        return f"wrote {self.final}/: {', '.join(names) if names else 'nothing'}"
+
     def _commit(self) -> None:
         assert self.path is not None
+        self.files = sorted(item.relative_to(self.path) for item in self.path.rglob("*") if not item.is_dir())
         if not self.final.exists():  # a new folder: one atomic rename
             os.chmod(self.path, 0o777 & ~_umask())  # mkdtemp made it 0700
             self.final.parent.mkdir(parents=True, exist_ok=True)

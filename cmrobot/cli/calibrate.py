@@ -207,7 +207,7 @@ def _write_calibration(out: Path, result, doc: dict) -> None:
         else:
             fig = plot_responses({"calibrated": response})
         save_figure(fig, staging.path / "fit.png")
-    print(f"wrote {out}/: calibration.json, model_response.csv, fit.png", file=sys.stderr)
+    print(staging.summary(), file=sys.stderr)
 
 
 def _lowpass_arg(text: str):
@@ -284,7 +284,7 @@ def _cmd_measure(args) -> int:
                 mm = model.metrics[axis]
                 line += f"   | model {mm.max_amplitude_m * 1e3:.4f} mm, {mm.dominant_period_s:.4f} s"
             print(line)
-        print(f"wrote {args.out}/: metrics.json, displacement.csv, reference.csv, measured.png", file=sys.stderr)
+    print(staging.summary(), file=sys.stderr)
     for warning in measured.warnings:
         print(f"cmrobot measure: warning: {warning}", file=sys.stderr)
     return 0

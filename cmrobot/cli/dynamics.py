@@ -112,11 +112,12 @@ def _cmd_vibration(args) -> int:
         write_text(out / "metrics.md", table)
         fig = plot_responses(results, directions=_drawn_directions(results))
         save_figure(fig, out / "response.png")
-        if args.json:
-            print(json.dumps(doc, indent=2))
-        else:
-            print(table)
-        return 0
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        print(table)
+    print(staging.summary(), file=sys.stderr)
+    return 0
 
 
 def _cmd_frame(args) -> int:

@@ -154,6 +154,7 @@ def _cmd_dynamics_map(args) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(table)
+    print(staging.summary(), file=sys.stderr)
     return 0
 
 

@@ -73,7 +73,7 @@ def _cmd_inertia(args) -> int:
     return 0
 
 
-def _generic_map(args, out: Path) -> int:
+def _generic_map(args, out: Path) -> None:
     """Map Jx, Jz of any URDF over two of its joints (others at 0)."""
     from cmrobot.inertia.generic_map import joint_grid_map
 
@@ -84,8 +84,6 @@ def _generic_map(args, out: Path) -> int:
     result = joint_grid_map(robot, joints, args.grid, about_point_m=_point(args.about_point), progress=False if args.quiet else None)
     stem = Path(args.urdf).stem
     _write_joint_grid_map(result, out, stem)
-    print(f"wrote {out}/inertia_{stem}.csv, inertia_{stem}.png, summary_{stem}.json", file=sys.stderr)
-    return 0
 
 
 def _write_joint_grid_map(result, out: Path, stem: str) -> None:
@@ -123,6 +121,21 @@ def _cmd_inertia_map(args) -> int:
     if args.joints and not args.urdf:
         raise InputError(f"--joints {args.joints!r} needs --urdf PATH (the CM configurations are mapped over "
                          "their workspace; --joints names two joints of another robot's URDF)")
+    executor = executor_from_args(args)
+    with OutputDir(args.out, what="--out") as staging:
+        out = staging.path
+        if args.urdf:
+            if executor.kind != "serial":
+                raise InputError(f"--urdf maps run in this process; leave out --executor {executor.kind} / --scheduler")
+            _generic_map(args, out)
+        else:
+            _configuration_maps(args, executor, out)
+    print(staging.summary(), file=sys.stderr)
+    return 0
+
+
+def _configuration_maps(args, executor, out: Path) -> None:
+    """The maps of the CM configurations in ``out``: CSVs, figures, summary.json, comparison.md."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -135,52 +148,44 @@ def _cmd_inertia_map(args) -> int:
         save_figure,
     )
 
-    executor = executor_from_args(args)
-    with OutputDir(args.out, what="--out") as staging:
-        out = staging.path
-        if args.urdf:
-            if executor.kind != "serial":
-                raise InputError(f"--urdf maps run in this process; leave out --executor {executor.kind} / --scheduler")
-            return _generic_map(args, out)
-        point = _point(args.about_point)
-        configs = parse_config_list(args.config)
-        maps = {}
-        with executor.session() as session:  # one pool / cluster for every configuration, started first
-            for config in configs:
-                maps[config] = inertia_map(load_robot(args, config), args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1),
-                                           theta4_rad=np.radians(args.theta4), about_point_m=point,
-                                           include_fixed=not args.exclude_fixed, progress=False if args.quiet else None,
-                                           executor=session)
-        for config, imap in maps.items():
-            write_map_csv(out / f"inertia_{config}.csv", imap)
-            fig = plot_inertia_map(imap)
-            save_figure(fig, out / f"inertia_{config}.png")
-            plt.close(fig)
-            jx, jz = imap.stats("Jx"), imap.stats("Jz")
-            print(f"configuration {config}: Jx in [{jx.min:.2f}, {jx.max:.2f}], Jz in [{jz.min:.2f}, {jz.max:.2f}] kg m^2, "
-                  f"max closure gap {imap.max_residual_m:.1e} m", file=sys.stderr)
-        baseline = "A" if "A" in maps else next(iter(maps))
-        comparison = compare_maps(maps, baseline=baseline)
-        summary = {
-            "grid": {"kind": args.kind, "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
-                     "note": "host grid: the same end-effector poses in every configuration" if args.kind == "host"
-                     else "motor grid: each configuration's motor-angle box, nodes outside A's workspace excluded"},
-            "about_point_m": point.tolist(),
-            "include_fixed": not args.exclude_fixed,
-            "units": {"J": "kg m^2", "angles": "deg", "change_percent": "100 (value - baseline) / baseline"},
-            **comparison,
-        }
-        write_json(out / "summary.json", summary)
-        write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
-        if len(maps) > 1:
-            fig = plot_inertia_overview(maps)
-            save_figure(fig, out / "overview.png")
-            plt.close(fig)
-        fig = plot_comparison(comparison)
-        save_figure(fig, out / "comparison.png")
+    point = _point(args.about_point)
+    configs = parse_config_list(args.config)
+    maps = {}
+    with executor.session() as session:  # one pool / cluster for every configuration, started first
+        for config in configs:
+            maps[config] = inertia_map(load_robot(args, config), args.grid, kind=args.kind, theta1_rad=np.radians(args.theta1),
+                                       theta4_rad=np.radians(args.theta4), about_point_m=point,
+                                       include_fixed=not args.exclude_fixed, progress=False if args.quiet else None,
+                                       executor=session)
+    for config, imap in maps.items():
+        write_map_csv(out / f"inertia_{config}.csv", imap)
+        fig = plot_inertia_map(imap)
+        save_figure(fig, out / f"inertia_{config}.png")
         plt.close(fig)
-        print(comparison_markdown(comparison))
-        return 0
+        jx, jz = imap.stats("Jx"), imap.stats("Jz")
+        print(f"configuration {config}: Jx in [{jx.min:.2f}, {jx.max:.2f}], Jz in [{jz.min:.2f}, {jz.max:.2f}] kg m^2, "
+              f"max closure gap {imap.max_residual_m:.1e} m", file=sys.stderr)
+    baseline = "A" if "A" in maps else next(iter(maps))
+    comparison = compare_maps(maps, baseline=baseline)
+    summary = {
+        "grid": {"kind": args.kind, "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
+                 "note": "host grid: the same end-effector poses in every configuration" if args.kind == "host"
+                 else "motor grid: each configuration's motor-angle box, nodes outside A's workspace excluded"},
+        "about_point_m": point.tolist(),
+        "include_fixed": not args.exclude_fixed,
+        "units": {"J": "kg m^2", "angles": "deg", "change_percent": "100 (value - baseline) / baseline"},
+        **comparison,
+    }
+    write_json(out / "summary.json", summary)
+    write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
+    if len(maps) > 1:
+        fig = plot_inertia_overview(maps)
+        save_figure(fig, out / "overview.png")
+        plt.close(fig)
+    fig = plot_comparison(comparison)
+    save_figure(fig, out / "comparison.png")
+    plt.close(fig)
+    print(comparison_markdown(comparison))
 
 
 def _cmd_fit_inertia(args) -> int:

@@ -107,12 +107,12 @@ def _cmd_models(args) -> int:
             save_figure(fig, out / f"schematic_{config}.png")
             plt.close(fig)
             pairs.append((robot, pose))
-            print(f"configuration {config}: wrote cm_robot_{config}.urdf, schematic_{config}.png", file=sys.stderr)
         if len(pairs) > 1:
             fig = plot_schematics(pairs)
             save_figure(fig, out / "schematics.png")
             plt.close(fig)
-        return 0
+    print(staging.summary(), file=sys.stderr)
+    return 0
 
 
 def _cmd_params(args) -> int:

@@ -138,3 +138,56 @@ def test_params_lists_every_parameter_with_value_unit_and_range(capsys):
 def test_extreme_parameter_values_are_refused_before_they_overflow(value, capsys):
     assert main(["params", "--set", f"big_arm_length_m={value}"]) == 2
     assert "big_arm_length_m" in capsys.readouterr().err
+
+
+# -- every command that writes files says what it wrote ----------------------------------------
+# On standard error, like the progress and warnings, so that standard output stays the
+# command's result (a table or --json); one line per file, or per folder naming its files.
+
+def _track_csv(path) -> str:
+    """A 1 s marker track at 500 Hz: rest, then a decaying 10 Hz oscillation of 5 px."""
+    t = np.arange(500) * 0.002
+    x = np.where(t < 0.2, 0.0, 5.0 * np.exp(-3.0 * (t - 0.2)) * np.sin(2 * np.pi * 10.0 * (t - 0.2)))
+    path.write_text("t_s,x_px,y_px\n" + "".join(f"{float(a)!r},{100 + float(b)!r},200.0\n" for a, b in zip(t, x)))
+    return str(path)
+
+
+POSE = ["--config", "D", "--theta", "0,10,40,0", "--host"]
+WRITERS = {
+    "urdf": lambda d: ["urdf", "--config", "B", "-o", str(d / "b.urdf")],
+    "schematic": lambda d: ["schematic", *POSE, "-o", str(d / "d.png")],
+    "view --static": lambda d: ["view", *POSE, "--static", str(d / "d.html")],
+    "frame": lambda d: ["frame", *POSE, "-o", str(d / "frame.json")],
+    "modes --static": lambda d: ["modes", *POSE, "--n", "3", "--static", str(d / "mode.html"), "--json"],
+    "models": lambda d: ["models", "--config", "A,B", "--out", str(d / "models")],
+    "vibration": lambda d: ["vibration", *POSE, "--t-end-s", "0.1", "--out", str(d / "vib"), "--json"],
+    "inertia-map": lambda d: ["inertia-map", "--config", "A", "--grid", "2", "--quiet", "--out", str(d / "maps")],
+    "dynamics-map": lambda d: ["dynamics-map", "--config", "A", "--grid", "2", "--n-modes", "4", "--quiet", "--json",
+                               "--out", str(d / "dyn")],
+    "measure": lambda d: ["measure", _track_csv(d / "track.csv"), "--mm-per-px", "0.1", "--no-model", "--json",
+                          "--out", str(d / "measured")],
+}
+
+
+@pytest.mark.parametrize("name", WRITERS)
+def test_a_command_that_writes_files_says_what_it_wrote(name, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    argv = WRITERS[name](tmp_path)  # (measure's track is written here)
+    before = set(tmp_path.iterdir())
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    if "--json" in argv:
+        json.loads(captured.out)  # the report's line is not on standard output
+    lines = [line for line in captured.err.splitlines() if line.startswith("wrote ")]
+    assert len(lines) == 1, captured.err
+    line = lines[0][len("wrote "):]
+    made = set(tmp_path.iterdir()) - before
+    assert len(made) == 1, made  # one file or one folder
+    target = made.pop()
+    if target.is_dir():
+        folder, _, listed = line.partition("/: ")
+        assert folder == str(target)
+        names = [entry.split(" (")[0].rstrip("/") for entry in listed.split(", ")]
+        assert sorted(names) == sorted(p.name for p in target.iterdir())  # every file named, none invented
+    else:
+        assert line.split(": ")[0] == str(target) and target.stat().st_size > 0
