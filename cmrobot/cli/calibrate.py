@@ -197,7 +197,7 @@ def _cmd_calibrate(args) -> int:
 def _write_calibration(out: Path, result, doc: dict) -> None:
     from cmrobot.viz import plot_reference_fit, plot_responses, save_figure
 
-    with OutputDir(out) as staging:
+    with OutputDir(out, what="--out") as staging:
         write_json(staging.path / "calibration.json", doc)
         response = result.response
         write_csv(staging.path / "model_response.csv", ("t_s", "y_m", "z_m"),
@@ -210,7 +210,7 @@ def _write_calibration(out: Path, result, doc: dict) -> None:
         else:
             fig = plot_responses({"calibrated": response})
         save_figure(fig, staging.path / "fit.png")
-    print(f"wrote {out}/: calibration.json, model_response.csv, fit.png", file=sys.stderr)
+    print(staging.summary(), file=sys.stderr)
 
 
 def _lowpass_arg(text: str):
@@ -276,7 +276,7 @@ def _cmd_measure(args) -> int:
     reference = measured.reference()
     doc["calibrate_with"] = (f"cmrobot calibrate --reference {Path(args.out) / 'reference.csv'} --reference-clock residual "
                              "--config ... --theta ...")
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out, what="--out") as staging:
         write_json(staging.path / "metrics.json", doc)
         write_csv(staging.path / "displacement.csv", ("t_s", "y_m", "z_m"),
                   zip(map(float, measured.t_s), map(float, measured.y_m), map(float, measured.z_m)))
@@ -296,7 +296,7 @@ def _cmd_measure(args) -> int:
                 mm = model.metrics[axis]
                 line += f"   | model {mm.max_amplitude_m * 1e3:.4f} mm, {mm.dominant_period_s:.4f} s, attenuation {_settle_words(mm)}"
             print(line)
-        print(f"wrote {args.out}/: metrics.json, displacement.csv, reference.csv, measured.png", file=sys.stderr)
+    print(staging.summary(), file=sys.stderr)
     for warning in measured.warnings:
         print(f"cmrobot measure: warning: {warning}", file=sys.stderr)
     return 0

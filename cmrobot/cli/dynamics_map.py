@@ -13,10 +13,15 @@ import numpy as np
 from cmrobot import fem
 from cmrobot.cli.common import (
     add_executor_arguments,
+    add_force_arguments,
     add_model_arguments,
     add_payload_arguments,
     add_settling_arguments,
+    angle_argument,
+    check_grid,
     executor_from_args,
+    force_from_args,
+    integer_argument,
     load_robot,
     parse_config_list,
     payload_from_args,
@@ -71,7 +76,7 @@ def write_dynamics_csv(path, dmap) -> None:
 
 
 def _settings(args) -> tuple[Excitation, fem.RayleighDamping]:
-    excitation = Excitation("rectangular", args.impulse_n, args.pulse_s, args.direction)
+    excitation = Excitation("rectangular", force_from_args(args, command="cmrobot dynamics-map"), args.pulse_s, args.direction)
     if args.alpha is None and args.beta is None:
         return excitation, DEFAULT_DAMPING
     return excitation, translate_fem_errors(fem.RayleighDamping)(args.alpha or 0.0, args.beta or 0.0)
@@ -107,6 +112,7 @@ def _cmd_dynamics_map(args) -> int:
 
     from cmrobot.viz import plot_dynamics_comparison, plot_dynamics_map, plot_dynamics_overview, save_figure
 
+    check_grid(args.grid)
     excitation, damping = _settings(args)
     settling = settling_from_args(args)
     executor = executor_from_args(args)
@@ -117,7 +123,7 @@ def _cmd_dynamics_map(args) -> int:
                 for r in robots.values())
     check_cost(f"dynamics maps of {', '.join(configs)} on {args.grid} x {args.grid} nodes with {args.n_modes} modes", total,
                0.0, args.max_hours * 3600.0, workers=executor.parallelism)
-    with OutputDir(args.out) as staging, executor.session() as session:  # one pool / cluster for every configuration
+    with OutputDir(args.out, what="--out") as staging, executor.session() as session:  # one pool / cluster for every configuration
         out = staging.path
         maps = {}
         for config, robot in robots.items():
@@ -158,6 +164,7 @@ def _cmd_dynamics_map(args) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(table)
+    print(staging.summary(), file=sys.stderr)
     return 0
 
 
@@ -166,10 +173,10 @@ def add_commands(sub, conventions: str) -> None:
     p = sub.add_parser("dynamics-map", help="maps of natural frequencies, compliance and residual vibration over the workspace",
                        description=HELP, epilog=conventions, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D (default all)")
-    p.add_argument("--grid", type=int, default=41, help="points per axis of the host-angle grid (>= 2, default 41)")
-    p.add_argument("--theta1", type=float, default=0.0, help="base yaw [deg] (default 0)")
-    p.add_argument("--theta4", type=float, default=0.0, help="host gripper angle [deg] (default 0)")
-    p.add_argument("--impulse-n", type=float, default=-50.0, help="pulse force at A13 [N] (default -50, the paper's)")
+    p.add_argument("--grid", type=integer_argument, default=41, help="points per axis of the host-angle grid (>= 2, default 41)")
+    p.add_argument("--theta1", type=angle_argument(1), default=0.0, help="base yaw [deg] (default 0)")
+    p.add_argument("--theta4", type=angle_argument(4), default=0.0, help="host gripper angle [deg] (default 0)")
+    add_force_arguments(p, help="pulse force at A13 [N] (default -50, the paper's)")
     p.add_argument("--pulse-s", type=float, default=0.01, help="pulse duration [s] (default 0.01)")
     p.add_argument("--direction", choices=("x", "y", "z"), default="z", help="world axis of the pulse (default z)")
     p.add_argument("--alpha", type=float, help="Rayleigh alpha [1/s] (default: 2 %% at 5 and 60 Hz)")

@@ -14,6 +14,8 @@ from cmrobot.cli.common import (
     add_model_arguments,
     add_payload_arguments,
     add_pose_arguments,
+    angle_argument,
+    check_grid,
     executor_from_args,
     integer_argument,
     parse_config_list,
@@ -72,7 +74,7 @@ def _cmd_inertia(args) -> int:
     return 0
 
 
-def _generic_map(args, out: Path) -> int:
+def _generic_map(args, out: Path) -> None:
     """Map Jx, Jz of any URDF over two of its joints (others at 0)."""
     from cmrobot.inertia.generic_map import joint_grid_map
 
@@ -83,8 +85,6 @@ def _generic_map(args, out: Path) -> int:
     result = joint_grid_map(robot, joints, args.grid, about_point_m=_point(args.about_point), progress=False if args.quiet else None)
     stem = Path(args.urdf).stem
     _write_joint_grid_map(result, out, stem)
-    print(f"wrote {out}/inertia_{stem}.csv, inertia_{stem}.png, summary_{stem}.json", file=sys.stderr)
-    return 0
 
 
 def _write_joint_grid_map(result, out: Path, stem: str) -> None:
@@ -118,36 +118,43 @@ def _write_joint_grid_map(result, out: Path, stem: str) -> None:
 
 
 def _cmd_inertia_map(args) -> int:
+    check_grid(args.grid)
     if args.joints and not args.urdf:
         raise InputError(f"--joints {args.joints!r} needs --urdf PATH (the CM configurations are mapped over "
                          "their workspace; --joints names two joints of another robot's URDF)")
-    import matplotlib
-
-    matplotlib.use("Agg")
-
-
     executor = executor_from_args(args)
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out, what="--out") as staging:
         out = staging.path
         if args.urdf:
             if executor.kind != "serial":
                 raise InputError(f"--urdf maps run in this process; leave out --executor {executor.kind} / --scheduler")
-            return _generic_map(args, out)
-        point = _point(args.about_point)
-        payloads = _payload_axis(args)
-        summaries = {}
-        for mass in payloads:
-            where = out if len(payloads) == 1 else out / f"payload_{mass:g}kg"
-            where.mkdir(parents=True, exist_ok=True)
-            summaries[f"{mass:g}"] = _map_set(args, where, executor, point, mass)
-        if len(payloads) > 1:
-            write_json(out / "payload_summary.json", {
-                "payload_kg": payloads, "units": {"J": "kg m^2", "payload": "kg"},
-                "note": "one folder per payload (payload_<M>kg/); a point mass (or --payload-box-m) fixed to the gripper",
-                "by_payload_kg": {m: {c: {"Jx": d["configs"][c]["Jx"], "Jz": d["configs"][c]["Jz"]} for c in d["configs"]}
-                                  for m, d in summaries.items()},
-            })
-        return 0
+            _generic_map(args, out)
+        else:
+            _configuration_maps(args, executor, out)
+    print(staging.summary(), file=sys.stderr)
+    return 0
+
+
+def _configuration_maps(args, executor, out: Path) -> None:
+    """The maps of the CM configurations in ``out`` (with ``--payload-kg M1,M2,...`` one folder
+    ``payload_<M>kg/`` per mass and payload_summary.json): CSVs, figures, summary.json, comparison.md."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    point = _point(args.about_point)
+    payloads = _payload_axis(args)
+    summaries = {}
+    for mass in payloads:
+        where = out if len(payloads) == 1 else out / f"payload_{mass:g}kg"
+        where.mkdir(parents=True, exist_ok=True)
+        summaries[f"{mass:g}"] = _map_set(args, where, executor, point, mass)
+    if len(payloads) > 1:
+        write_json(out / "payload_summary.json", {
+            "payload_kg": payloads, "units": {"J": "kg m^2", "payload": "kg"},
+            "note": "one folder per payload (payload_<M>kg/); a point mass (or --payload-box-m) fixed to the gripper",
+            "by_payload_kg": {m: {c: {"Jx": d["configs"][c]["Jx"], "Jz": d["configs"][c]["Jz"]} for c in d["configs"]}
+                              for m, d in summaries.items()},
+        })
 
 
 def _payload_axis(args) -> list[float]:
@@ -274,11 +281,11 @@ def add_commands(sub, conventions: str) -> None:
     p = sub.add_parser("inertia-map", help="maps of Jx and Jz over the workspace: CSVs, figures, summary.json, comparison.md",
                        epilog=conventions, formatter_class=fmt)
     p.add_argument("--config", default="all", help="'all' or a comma list of A, B, C, D (default all)")
-    p.add_argument("--grid", type=int, default=101, help="points per axis (default 101)")
+    p.add_argument("--grid", type=integer_argument, default=101, help="points per axis (default 101)")
     p.add_argument("--kind", choices=("host", "motor"), default="host",
                    help="host: grid of host angles (the same poses in every configuration, default); motor: each configuration's motor box, outside masked")
-    p.add_argument("--theta1", type=float, default=0.0, help="base yaw [deg] (default 0)")
-    p.add_argument("--theta4", type=float, default=0.0, help="host gripper angle [deg] (default 0)")
+    p.add_argument("--theta1", type=angle_argument(1), default=0.0, help="base yaw [deg] (default 0)")
+    p.add_argument("--theta4", type=angle_argument(4), default=0.0, help="host gripper angle [deg] (default 0)")
     p.add_argument("--about-point", default="0,0,0", help="x,y,z [m] the axes pass through (default origin)")
     p.add_argument("--exclude-fixed", action="store_true", help="leave out the bodies fixed to the universe")
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (default ./results)")

@@ -94,10 +94,10 @@ def _cmd_models(args) -> int:
 
     from cmrobot.viz import plot_schematic, plot_schematics, save_figure
 
-    with OutputDir(args.out) as staging:
+    with OutputDir(args.out, what="--out") as staging:
         out = staging.path
         pairs = []
-        host = parse_angles_deg(args.host_theta)
+        host = parse_angles_deg(args.host_theta, option="--host-theta")
         for config in parse_config_list(args.config):
             robot = load_robot(args, config)
             write_text(out / f"cm_robot_{config}.urdf", robot.urdf)
@@ -107,12 +107,12 @@ def _cmd_models(args) -> int:
             save_figure(fig, out / f"schematic_{config}.png")
             plt.close(fig)
             pairs.append((robot, pose))
-            print(f"configuration {config}: wrote cm_robot_{config}.urdf, schematic_{config}.png", file=sys.stderr)
         if len(pairs) > 1:
             fig = plot_schematics(pairs)
             save_figure(fig, out / "schematics.png")
             plt.close(fig)
-        return 0
+    print(staging.summary(), file=sys.stderr)
+    return 0
 
 
 def _cmd_params(args) -> int:

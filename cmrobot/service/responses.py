@@ -119,6 +119,8 @@ class ModesDocument(_PoseAngles):
 
     frequencies_hz: list[float] = Field(description="lowest natural frequencies, ascending [Hz]")
     end_direction: list[Vector3] = Field(description="unit direction A13 moves in each mode (world frame)")
+    mode_kinds: list[Literal["lateral", "in-plane", "local"]] = Field(
+        description="what each mode does at A13: lateral (across the arm plane), in-plane, or local (A13 barely moves)")
     first_in_plane_hz: float | None = Field(description="lowest frequency moving A13 in the arm plane [Hz]; null: none")
     first_lateral_hz: float | None = Field(description="lowest frequency moving A13 across the arm plane [Hz]; null: none")
     n_elements: int = Field(description="beam elements of the model")

@@ -205,6 +205,24 @@ def test_modes_cli_json(capsys):
     assert doc["n_elements"] >= 50
 
 
+def test_plain_modes_labels_each_mode_as_the_json_does(capsys):
+    """Plain `modes` prints each mode's kind (lateral / in-plane / local), the same list as
+    --json's mode_kinds; at theta1 = 0 the arm plane's normal is world x, so a lateral mode's
+    A13 direction has |x| > 1/sqrt(2) and an in-plane one not."""
+    argv = ["modes", "--config", "D", "--theta", "0,10,40,0", "--host", "--n", "8"]
+    assert main([*argv, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert main(argv) == 0
+    lines = [line.split() for line in capsys.readouterr().out.splitlines() if line.strip().startswith("mode ")]
+    assert [line[4] for line in lines] == doc["mode_kinds"] and len(lines) == 8
+    assert {"lateral", "in-plane"} <= set(doc["mode_kinds"])
+    for kind, direction in zip(doc["mode_kinds"], doc["end_direction"]):
+        if kind != "local":
+            assert (abs(direction[0]) > 2**-0.5) == (kind == "lateral"), (kind, direction)
+    assert doc["first_lateral_hz"] == doc["frequencies_hz"][doc["mode_kinds"].index("lateral")]
+    assert doc["first_in_plane_hz"] == doc["frequencies_hz"][doc["mode_kinds"].index("in-plane")]
+
+
 def test_vibration_cli_outputs(tmp_path, capsys):
     out = tmp_path / "vib"
     assert main(["vibration", "--config", "A,D", "--theta", "0,10,40,0", "--t-end-s", "0.4", "--out", str(out)]) == 2  # needs --host
@@ -227,6 +245,44 @@ def test_vibration_cli_outputs(tmp_path, capsys):
     assert (out / "response.png").stat().st_size > 0 and "| D |" in (out / "metrics.md").read_text()
     assert main(["vibration", "--config", "A", "--dt-s", "-1", "--out", str(out)]) == 2
     assert "dt" in capsys.readouterr().err
+
+
+def _vibration_json(argv, tmp_path, capsys, name):
+    code = main(["vibration", "--config", "B", "--t-end-s", "0.1", "--dt-s", "0.001", "--out", str(tmp_path / name), "--json", *argv])
+    captured = capsys.readouterr()
+    return code, (json.loads(captured.out) if code == 0 else None), captured.err
+
+
+def test_force_n_sets_the_force_and_impulse_n_is_its_deprecated_alias(tmp_path, capsys):
+    """--force-n is the force at A13 [N]; the old --impulse-n still works, warns in one line,
+    and gives the same run; both at once is an error naming both."""
+    code, new, err = _vibration_json(["--force-n", "-20"], tmp_path, capsys, "new")
+    assert code == 0 and "deprecated" not in err
+    assert new["excitation"]["force_n"] == -20.0
+    code, default, _ = _vibration_json([], tmp_path, capsys, "default")
+    # the response is linear in the force: -20 N gives 20/50 of the default -50 N's peak (round-off)
+    np.testing.assert_allclose(new["configs"]["B"]["metrics"]["z"]["max_amplitude_m"],
+                               0.4 * default["configs"]["B"]["metrics"]["z"]["max_amplitude_m"], rtol=1e-12)
+    code, old, err = _vibration_json(["--impulse-n", "-20"], tmp_path, capsys, "old")
+    assert code == 0 and old == new
+    warnings = [line for line in err.splitlines() if "warning" in line]
+    assert warnings == ["cmrobot vibration: warning: --impulse-n is deprecated (its value is a force in N, not an impulse); "
+                        "use --force-n -20"]
+    code, _, err = _vibration_json(["--force-n", "-20", "--impulse-n", "-30"], tmp_path, capsys, "both")
+    assert code == 2 and "--force-n -20 and --impulse-n -30 both given" in err and err.count("\n") == 1
+    assert not (tmp_path / "both").exists()
+
+
+def test_dynamics_map_reads_force_n_and_the_old_name(tmp_path, capsys):
+    base = ["dynamics-map", "--config", "A", "--grid", "2", "--n-modes", "4", "--quiet", "--json"]
+    assert main([*base, "--force-n", "-10", "--out", str(tmp_path / "new")]) == 0
+    new = json.loads(capsys.readouterr().out)
+    assert new["excitation"]["force_n"] == -10.0
+    assert main([*base, "--impulse-n", "-10", "--out", str(tmp_path / "old")]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["maps"] == new["maps"] and "--impulse-n is deprecated" in captured.err
+    assert main([*base, "--impulse-n", "-10", "--force-n", "-10", "--out", str(tmp_path / "both")]) == 2
+    assert "both given" in capsys.readouterr().err and not (tmp_path / "both").exists()
 
 
 def test_modes_static_animation(tmp_path):
