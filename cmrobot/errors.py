@@ -11,7 +11,8 @@ parsers, xacro or SciPy are re-raised as one of these, with the original chained
     ├── WorkspaceError     angles outside the configuration's workspace, NaN angles
     ├── KinematicsError    inverse kinematics target unreachable
     ├── InputError         other bad user input (grid sizes, file paths, options)
-    │   └── IdentifiabilityError  calibration targets that cannot determine the free parameters
+    │   ├── IdentifiabilityError  calibration targets that cannot determine the free parameters
+    │   └── ShapingError  an input shaper that cannot be designed or applied as asked
     ├── MechanismError     a beam frame that is still a mechanism (also a cmrobot.fem.MechanismError)
     ├── AnalysisError      the FEM layer failed for another reason (e.g. an eigen-solver)
     ├── SweepError         a block of a sweep failed on every attempt (names the block)
@@ -99,6 +100,12 @@ class IdentifiabilityError(InputError):
         super().__init__(message)
         self.parameters = tuple(parameters)
         self.identifiability = identifiability
+
+
+class ShapingError(InputError):
+    """An input shaper cannot be designed or applied as asked: a design frequency that is
+    not a positive finite number, a damping ratio outside [0, 1), an EI tolerance outside
+    (0, 1), a malformed impulse sequence or reference (:mod:`cmrobot.shaping`)."""
 
 
 class MechanismError(CMRobotError, fem_errors.MechanismError):
