@@ -25,7 +25,9 @@ A2 = A3 = 1/2 - A1, X = (V^2 (sqrt(1 - V^2) + 1))^(1/3); EI3 A1 = A5 =
 (1 + 3V + 2 sqrt(2V(V + 1))) / 16, A2 = A4 = (1 - V)/4, A3 = 1 - 2(A1 + A2).
 They are the solver's starting point (times stretched to the damped period); a damping
 above 0.02 is reached by continuation in zeta (steps of 0.02), so that every damping
-follows the branch of the undamped design. Designs are solved in time units of 1/omega
+follows the branch of the undamped design. The branch ends where damping lifts the
+outer minima of V off zero (V_tol = 5 %: EI at zeta ~0.6, EI2 ~0.37, EI3 ~0.27; V_tol =
+10 %: 0.55, 0.29, 0.20); beyond, :class:`ShapingError` says to use ZVD or ZVDD. Designs are solved in time units of 1/omega
 (so once per damping ratio and V_tol) and cached.
 """
 

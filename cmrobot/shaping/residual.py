@@ -7,8 +7,10 @@ whose amplitude relative to that of a single unit impulse is (Singer & Seering 1
     V(omega, zeta) = | sum_i A_i exp(-zeta omega (t_N - t_i)) exp(j omega_d t_i) |,
     omega_d = omega sqrt(1 - zeta^2).
 
-The same ratio holds for any command convolved with the sequence (a step, a move), since
-the system is linear. ``residual_vibration`` returns it as a fraction (1 = unshaped),
+It is the residual amplitude a given time after the last impulse over that of the unshaped
+command (one unit impulse, or the unshaped step / move) the same time after its end; at
+one and the same absolute time the ratio is V exp(zeta omega t_N). The same ratio holds
+for any command convolved with the sequence (a step, a move), since the system is linear. ``residual_vibration`` returns it as a fraction (1 = unshaped),
 ``residual_vibration_percent`` as a percentage.
 """
 
@@ -174,12 +176,14 @@ def sensitivity_curve(shaper: Shaper, *, ratios=None, damping_ratio=None, tolera
 
 
 def _band(shaper, r, v, f_ref, zeta, tol) -> tuple[float, float, bool]:
+    """Edges of the band around ratio 1: samples above tol (1 + BAND_SLACK) end it, the
+    edge is the root of V = tol between the last sample inside and the first outside."""
     limit = tol * (1.0 + BAND_SLACK)
 
     def excess(ratio: float) -> float:
-        return residual_vibration(shaper, ratio * f_ref, zeta) - limit
+        return residual_vibration(shaper, ratio * f_ref, zeta) - tol
 
-    if not (r[0] <= 1.0 <= r[-1]) or excess(1.0) > 0.0:
+    if not (r[0] <= 1.0 <= r[-1]) or excess(1.0) > tol * BAND_SLACK:
         return math.nan, math.nan, False
     edges, clipped = [], False
     for side in (-1, +1):
@@ -192,5 +196,8 @@ def _band(shaper, r, v, f_ref, zeta, tol) -> tuple[float, float, bool]:
             continue
         k = int(outside[0])
         inner = 1.0 if k == 0 else float(points[k - 1])
+        if excess(inner) >= 0.0:  # a sample within the slack: the edge is there
+            edges.append(inner)
+            continue
         edges.append(float(brentq(excess, min(inner, points[k]), max(inner, points[k]), xtol=1e-14, rtol=1e-13)))
     return edges[0], edges[1], clipped
