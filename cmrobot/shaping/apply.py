@@ -80,20 +80,23 @@ def shape_reference(t_s, reference, shaper: Shaper) -> ShapedReference:
     extra = int(math.ceil(shaper.duration_s / dt - 1e-9))
     n_out = n + extra
     column = r.reshape(n, -1)
+    shifts = shaper.times_s / dt
+    whole = np.floor(shifts).astype(int)
+    frac = shifts - whole
+    up = frac > 1.0 - 1e-9  # within round-off of the next sample
+    whole[up] += 1
+    frac[up] = 0.0
+    front = int(whole.max()) + 1
+    # the reference held at its first value before and at its last value after: every
+    # shifted copy is then a slice (sample j - k of the reference is padded[front + j - k])
+    padded = np.concatenate([np.repeat(column[:1], front, axis=0), column, np.repeat(column[-1:], extra + 1, axis=0)])
     out = np.zeros((n_out, column.shape[1]))
+    for k, f, amplitude in zip(whole.tolist(), frac.tolist(), shaper.amplitudes.tolist()):
+        start = front - k
+        out += (amplitude * (1.0 - f)) * padded[start:start + n_out]
+        if f != 0.0:
+            out += (amplitude * f) * padded[start - 1:start - 1 + n_out]
     j = np.arange(n_out)
-    for time_s, amplitude in zip(shaper.times_s, shaper.amplitudes):
-        shift = time_s / dt
-        k = math.floor(shift)
-        frac = shift - k
-        if frac > 1.0 - 1e-9:
-            k, frac = k + 1, 0.0
-        now = column[np.clip(j - k, 0, n - 1)]
-        if frac == 0.0:
-            out += amplitude * now
-        else:
-            before = column[np.clip(j - k - 1, 0, n - 1)]
-            out += amplitude * ((1.0 - frac) * now + frac * before)
     t_out = t[0] + dt * j
     shaped = out.reshape((n_out,) + r.shape[1:])
     t_out.setflags(write=False)
