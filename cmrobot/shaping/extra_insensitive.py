@@ -8,7 +8,8 @@ input shapers", ASME J. Dyn. Syst. Meas. Control 119(2), 320-326, 1997 (2- and 3
 Instead of V = 0 at the design frequency, an EI shaper lets the residual rise to a
 tolerable V_tol on humps and puts zeros on either side, which widens the band where
 V <= V_tol (at V_tol = 5 %, zeta = 0: EI +-20 % against ZVD's +-14 %). The designs here
-solve the defining constraints exactly (scipy.optimize.fsolve), for any damping; r is the
+solve the defining constraints exactly (scipy.optimize.fsolve with their analytic
+Jacobian), for any damping; r is the
 ratio of the mode's frequency to the design frequency and the mode's damping is the
 design damping:
 
@@ -24,7 +25,7 @@ EI A = [(1+V)/4, (1-V)/2, (1+V)/4]; EI2 A1 = A4 = (3X^2 + 2X + 3V^2) / (16X),
 A2 = A3 = 1/2 - A1, X = (V^2 (sqrt(1 - V^2) + 1))^(1/3); EI3 A1 = A5 =
 (1 + 3V + 2 sqrt(2V(V + 1))) / 16, A2 = A4 = (1 - V)/4, A3 = 1 - 2(A1 + A2).
 They are the solver's starting point (times stretched to the damped period); a damping
-above 0.02 is reached by continuation in zeta (steps of 0.02), so that every damping
+above 0.05 is reached by continuation in zeta (steps of 0.05), so that every damping
 follows the branch of the undamped design. The branch ends where damping lifts the
 outer minima of V off zero (V_tol = 5 %: EI at zeta ~0.6, EI2 ~0.37, EI3 ~0.27; V_tol =
 10 %: 0.55, 0.29, 0.20); beyond, :class:`ShapingError` says to use ZVD or ZVDD. Designs are solved in time units of 1/omega
@@ -48,7 +49,7 @@ __all__ = ["ei", "three_hump_ei", "two_hump_ei"]
 #: Largest constraint residual accepted from the solver (V and dV/dr are O(1) there).
 CONSTRAINT_TOLERANCE = 1e-10
 #: Step of the continuation in zeta when the direct solve fails.
-CONTINUATION_STEP = 0.02
+CONTINUATION_STEP = 0.05
 
 #: kind -> (impulses, what holds at r = 1, number of free zeros, number of free humps)
 _LAYOUT = {"EI": (3, "hump", 2, 0), "EI2": (4, "zero", 2, 2), "EI3": (5, "hump", 4, 2)}
@@ -113,17 +114,44 @@ def _unpack(x: np.ndarray, n: int):
 def _equations(x: np.ndarray, kind: str, zeta: float, v: float) -> np.ndarray:
     n, centre, n_zeros, n_humps = _LAYOUT[kind]
     amplitudes, tau, ratios = _unpack(x, n)
-    zeros, humps = ratios[:n_zeros], ratios[n_zeros:]
-    out = []
-    z, dz = _phasor(tau, amplitudes, np.concatenate([[1.0], zeros, humps]), zeta)
-    if centre == "zero":
-        out += [z[0].real, z[0].imag]
-    else:
-        out += [abs(z[0]) - v, (np.conj(z[0]) * dz[0]).real]
-    out += list(z[1:1 + n_zeros].real) + list(z[1:1 + n_zeros].imag)
-    zh, dzh = z[1 + n_zeros:], dz[1 + n_zeros:]
-    out += list(np.abs(zh) - v) + list((np.conj(zh) * dzh).real)
-    return np.asarray(out, dtype=float)
+    z, dz = _phasor(tau, amplitudes, np.concatenate([[1.0], ratios]), zeta)
+    slope = (np.conj(z) * dz).real  # (d|Z|^2/dr) / 2
+    first = [z[0].real, z[0].imag] if centre == "zero" else [abs(z[0]) - v, slope[0]]
+    zeros, humps = z[1:1 + n_zeros], slice(1 + n_zeros, None)
+    return np.concatenate([first, zeros.real, zeros.imag, np.abs(z[humps]) - v, slope[humps]])
+
+
+def _jacobian(x: np.ndarray, kind: str, zeta: float, v: float) -> np.ndarray:
+    """d(_equations)/dx, analytically: with E_i = exp(r c_i), dZ/dA_k = E_k - E_N,
+    dZ/dtau_j = sum_i A_i r E_i dc_i/dtau_j (dc_i/dtau_j = (zeta + j beta) delta_ij -
+    zeta delta_jN), dZ/dr = Z'; Z' = sum A_i c_i E_i likewise."""
+    n, centre, n_zeros, n_humps = _LAYOUT[kind]
+    amplitudes, tau, ratios = _unpack(x, n)
+    beta = math.sqrt(1.0 - zeta * zeta)
+    c = -zeta * (tau[-1] - tau) + 1j * beta * tau
+    rho = np.concatenate([[1.0], ratios])
+    e = np.exp(np.multiply.outer(rho, c))                         # (R, n)
+    ae, ace = amplitudes * e, amplitudes * c * e
+    z, zp = ae.sum(axis=1), ace.sum(axis=1)
+    d = np.zeros((n, n - 1), dtype=complex)                      # dc_i / dtau_j, j = 2..N
+    d[np.arange(1, n), np.arange(n - 1)] = zeta + 1j * beta
+    d[:, -1] -= zeta
+    m = ratios.size
+    dz = np.zeros((rho.size, 2 * n - 2 + m), dtype=complex)
+    dzp = np.zeros_like(dz)
+    dz[:, :n - 1] = e[:, :-1] - e[:, -1:]
+    dzp[:, :n - 1] = (c * e)[:, :-1] - (c * e)[:, -1:]
+    dz[:, n - 1:2 * n - 2] = (ae * rho[:, None]) @ d
+    dzp[:, n - 1:2 * n - 2] = (ae * (1.0 + rho[:, None] * c)) @ d
+    rows = np.arange(1, rho.size)
+    dz[rows, 2 * n - 2 + rows - 1] = zp[1:]
+    dzp[rows, 2 * n - 2 + rows - 1] = (ace * c).sum(axis=1)[1:]
+    modulus = np.abs(z)[:, None]
+    dmod = (np.conj(z)[:, None] * dz).real / np.where(modulus > 0, modulus, 1.0)
+    dslope = (np.conj(dz) * zp[:, None] + np.conj(z)[:, None] * dzp).real
+    first = [dz[0].real, dz[0].imag] if centre == "zero" else [dmod[0], dslope[0]]
+    zeros, humps = slice(1, 1 + n_zeros), slice(1 + n_zeros, None)
+    return np.vstack([*first, dz[zeros].real, dz[zeros].imag, dmod[humps], dslope[humps]])
 
 
 def _undamped_amplitudes(kind: str, v: float) -> np.ndarray:
@@ -154,7 +182,7 @@ def _initial_guess(kind: str, zeta: float, v: float) -> np.ndarray:
 
 def _with_extrema(amplitudes: np.ndarray, tau: np.ndarray, kind: str, zeta: float) -> np.ndarray:
     n, centre, n_zeros, n_humps = _LAYOUT[kind]
-    r = np.linspace(0.05, 1.95, 3801)
+    r = np.linspace(0.05, 1.95, 951)  # 0.002 apart: the solver refines them
     value = np.abs(_phasor(tau, amplitudes, r, zeta)[0])
     inner = np.arange(1, r.size - 1)
     minima = r[inner[(value[inner] < value[inner - 1]) & (value[inner] <= value[inner + 1])]]
@@ -171,7 +199,7 @@ def _with_extrema(amplitudes: np.ndarray, tau: np.ndarray, kind: str, zeta: floa
 
 def _solve(kind: str, zeta: float, v: float, guess: np.ndarray) -> np.ndarray | None:
     n = _LAYOUT[kind][0]
-    x, info, ier, _ = fsolve(_equations, guess, args=(kind, zeta, v), xtol=1e-14, full_output=True)
+    x, info, ier, _ = fsolve(_equations, guess, args=(kind, zeta, v), fprime=_jacobian, xtol=1e-14, full_output=True)
     if ier != 1 and np.max(np.abs(info["fvec"])) > CONSTRAINT_TOLERANCE:
         return None
     if np.max(np.abs(_equations(x, kind, zeta, v))) > CONSTRAINT_TOLERANCE:

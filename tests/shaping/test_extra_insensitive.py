@@ -149,3 +149,29 @@ def test_beyond_the_branch_is_an_error():
 
     with pytest.raises(ShapingError, match=r"damping_ratio = 0\.3\b.*zvd"):
         three_hump_ei(F_HZ, damping_ratio=0.3)
+
+
+@pytest.mark.parametrize("kind", DESIGNS)
+def test_the_analytic_jacobian_is_the_derivative(kind):
+    from cmrobot.shaping.extra_insensitive import _equations, _initial_guess, _jacobian
+
+    x = _initial_guess(kind, 0.07, 0.05) + 1e-3   # off the solution: every term non-zero
+    h = 1e-7
+    numeric = np.column_stack([(_equations(x + h * e, kind, 0.07, 0.05) - _equations(x - h * e, kind, 0.07, 0.05)) / (2 * h)
+                               for e in np.eye(x.size)])
+    # central differences with h = 1e-7: truncation ~h^2, round-off ~1e-16 / h = 1e-9
+    np.testing.assert_allclose(_jacobian(x, kind, 0.07, 0.05), numeric, atol=1e-7)
+
+
+@pytest.mark.parametrize("kind", DESIGNS)
+def test_designs_follow_one_branch_in_damping(kind):
+    """No jump to another solution of the constraints as zeta grows (continuation)."""
+    cap = {"EI": 0.55, "EI2": 0.35, "EI3": 0.25}[kind]
+    zetas = np.arange(0.0, cap, 0.005)
+    shapers = [DESIGNS[kind](1.0, damping_ratio=float(z)) for z in zetas]
+    times = np.array([s.times_s for s in shapers])
+    amplitudes = np.array([s.amplitudes for s in shapers])
+    # a step of 0.005 in zeta moves an impulse by < 0.05 design periods (branch jumps seen
+    # without continuation moved them by 0.1-0.15) and an amplitude by < 0.02
+    assert np.abs(np.diff(times, axis=0)).max() < 0.05
+    assert np.abs(np.diff(amplitudes, axis=0)).max() < 0.02
