@@ -40,7 +40,7 @@ from cmrobot.errors import InputError, ModelError, translate_fem_errors
 from cmrobot.fem.section_solver import warping_rectangle
 from cmrobot.rigid.payload import PAYLOAD_FRAME
 from cmrobot.rigid.robot import Pose, Robot
-from cmrobot.rigid.spec import BeamSpec, LumpedSpec
+from cmrobot.rigid.spec import BeamSpec, LumpedSpec, MemberSpec
 
 __all__ = ["SECTION_METHODS", "BeamModel", "build_beam_model"]
 
@@ -286,47 +286,92 @@ def build_beam_model(
         MechanismError: raised later by ``frame.assemble()`` if the frame is still a mechanism.
     """
     beam, counts, f = _check_options(robot, elements, factors, section_method)
-    p = robot.params
-    material = fem.Material(p["link_young_pa"], p["link_shear_pa"], p["link_density_kgm3"], name="6061-T6")
-    poisson = min(max(material.E_pa / (2.0 * material.G_pa) - 1.0, 0.0), 0.499)
+    material, poisson = _link_material(robot.params)
     b = _Builder(robot, pose)
-    model = b.model
     clamp_fid = b.frame_id(beam.clamp, "<beam clamp>")
-    clamp_body = model.frames[clamp_fid].parentJoint
+    clamp_body = b.model.frames[clamp_fid].parentJoint
+    modelled = _bodies_after(b.model, clamp_body)
+    inertias = _link_inertias(b.model)
+    member_elements = _add_members(
+        b, beam, counts, f, modelled, {name: inertia.mass for name, _, inertia in inertias}, material, poisson,
+        formulation=formulation, torsional_inertia=torsional_inertia, section_method=section_method,
+    )
+    _add_pins(b, modelled, clamp_body, joint_stiffness_nm_per_rad)
+    _add_loop_cuts(b)
+    point_nodes = _add_lumped_bodies(b, beam, inertias, modelled)
+    _check_every_mass_modelled(robot.config, inertias, modelled, member_elements, set(point_nodes))
+    _clamp(b, beam, clamp_fid, clamp_body)
+    end = _add_point_nodes(b, beam, point_nodes)
+    options = {"elements": {k: counts[k] for k in member_elements}, "formulation": formulation,
+               "joint_stiffness_nm_per_rad": joint_stiffness_nm_per_rad, "section_method": section_method,
+               "torsional_inertia": torsional_inertia}
+    return _beam_model(b, pose, point_nodes, end, member_elements, f, options)
+
+
+def _link_material(params: Mapping[str, float]) -> tuple[fem.Material, float]:
+    """The links' material (E, G [Pa], rho [kg/m^3]) and its Poisson ratio E/2G - 1, held in [0, 0.499]."""
+    material = fem.Material(params["link_young_pa"], params["link_shear_pa"], params["link_density_kgm3"], name="6061-T6")
+    poisson = min(max(material.E_pa / (2.0 * material.G_pa) - 1.0, 0.0), 0.499)
+    return material, poisson
+
+
+def _bodies_after(model: pin.Model, clamp_body: int) -> set[int]:
+    """The clamp's body and every body after it in the tree (Pinocchio joint indices)."""
     modelled = {clamp_body}
     for j in range(clamp_body + 1, model.njoints):  # Pinocchio numbers a joint after its parent
         if model.parents[j] in modelled:
             modelled.add(j)
-    inertias = _link_inertias(model)
-    link_mass = {name: inertia.mass for name, _, inertia in inertias}
+    return modelled
+
+
+def _add_members(b: _Builder, beam: BeamSpec, counts: Mapping[str, int], f: Mapping[str, float], modelled: set,
+                 link_mass: Mapping[str, float], material: fem.Material, poisson: float, *, formulation: str,
+                 torsional_inertia: str, section_method: str) -> dict[str, list[int]]:
+    """Every declared member as its beam elements: member (link) name -> element indices."""
     member_elements = {}
     for m in beam.members:
-        where = f"<member link={m.link!r}>"
-        fid, end_fid = b.frame_id(m.link, where), b.frame_id(m.end, where)
-        body = model.frames[fid].parentJoint
-        if body not in modelled:
-            raise ModelError(f"{where}: its body {b.body_name(body)!r} is not after the clamp {beam.clamp!r}")
-        if model.frames[end_fid].parentJoint != body:
-            raise ModelError(f"{where}: its end frame {m.end!r} is on body {b.body_name(model.frames[end_fid].parentJoint)!r}, "
-                             f"not on the member's body {b.body_name(body)!r}")
-        placement = model.frames[fid].placement
-        start, end = placement.translation.copy(), model.frames[end_fid].placement.translation.copy()
-        d, y = end - start, placement.rotation[:, 1]
-        length = float(np.linalg.norm(d))
-        if length <= COINCIDENT_M or np.linalg.norm(d - (d @ y) * y) > COINCIDENT_M or d @ y <= 0:
-            raise ModelError(f"{where}: its end frame {m.end!r} is not on the link's +y axis (the member axis); "
-                             f"it is {np.round(d, 9).tolist()} m from the link frame in body {b.body_name(body)!r}")
-        width, height, wall = _section_size(robot, m.section, m.link)
-        if section_method == "warping":
-            section = warping_rectangle(width, height, wall, poissons_ratio=poisson)
-        else:
-            section = fem.hollow_rectangle(width, height, wall) if wall > 0 else fem.rectangle(width, height)
-        _check_member_mass(m.link, link_mass.get(m.link, 0.0), p["link_density_kgm3"] * section.area_m2 * length, robot.config)
-        section = section.scaled(fA=f["fA"], fIy=f["fIy"], fIz=f["fIz"], fJ=f["fJ"])
-        member_elements[m.link] = b.member(m.link, body, start, end, counts[m.link], material, section, placement.rotation,
+        body, start, end, length, rotation = _member_axis(b, m, beam.clamp, modelled)
+        section = _member_section(b.robot, m, length, link_mass.get(m.link, 0.0), poisson, section_method, f)
+        member_elements[m.link] = b.member(m.link, body, start, end, counts[m.link], material, section, rotation,
                                            formulation=formulation, torsional_inertia=torsional_inertia)
-    # pins: every one-DOF joint after the clamp joins its parent body's node to its child's
-    actuated = set(robot.actuated_joints)
+    return member_elements
+
+
+def _member_axis(b: _Builder, m: MemberSpec, clamp: str, modelled: set) -> tuple[int, np.ndarray, np.ndarray, float, np.ndarray]:
+    """A member's body, its ends in that body's frame [m], its length [m] and link rotation, checked to lie on its +y axis."""
+    model, where = b.model, f"<member link={m.link!r}>"
+    fid, end_fid = b.frame_id(m.link, where), b.frame_id(m.end, where)
+    body = model.frames[fid].parentJoint
+    if body not in modelled:
+        raise ModelError(f"{where}: its body {b.body_name(body)!r} is not after the clamp {clamp!r}")
+    if model.frames[end_fid].parentJoint != body:
+        raise ModelError(f"{where}: its end frame {m.end!r} is on body {b.body_name(model.frames[end_fid].parentJoint)!r}, "
+                         f"not on the member's body {b.body_name(body)!r}")
+    placement = model.frames[fid].placement
+    start, end = placement.translation.copy(), model.frames[end_fid].placement.translation.copy()
+    d, y = end - start, placement.rotation[:, 1]
+    length = float(np.linalg.norm(d))
+    if length <= COINCIDENT_M or np.linalg.norm(d - (d @ y) * y) > COINCIDENT_M or d @ y <= 0:
+        raise ModelError(f"{where}: its end frame {m.end!r} is not on the link's +y axis (the member axis); "
+                         f"it is {np.round(d, 9).tolist()} m from the link frame in body {b.body_name(body)!r}")
+    return body, start, end, length, placement.rotation
+
+
+def _member_section(robot: Robot, m: MemberSpec, length_m: float, link_mass_kg: float, poisson: float,
+                    section_method: str, f: Mapping[str, float]) -> fem.Section:
+    """A member's section (SI, by ``section_method``), checked to weigh its link's mass [kg], scaled by the factors ``f``."""
+    width, height, wall = _section_size(robot, m.section, m.link)
+    if section_method == "warping":
+        section = warping_rectangle(width, height, wall, poissons_ratio=poisson)
+    else:
+        section = fem.hollow_rectangle(width, height, wall) if wall > 0 else fem.rectangle(width, height)
+    _check_member_mass(m.link, link_mass_kg, robot.params["link_density_kgm3"] * section.area_m2 * length_m, robot.config)
+    return section.scaled(fA=f["fA"], fIy=f["fIy"], fIz=f["fIz"], fJ=f["fJ"])
+
+
+def _add_pins(b: _Builder, modelled: set, clamp_body: int, joint_stiffness_nm_per_rad: float | None) -> None:
+    """A hinge at every joint after the clamp, actuated ones locked or held by ``joint_stiffness_nm_per_rad`` [N m/rad]."""
+    model, actuated = b.model, set(b.robot.actuated_joints)
     for j in sorted(modelled - {clamp_body}):
         name, parent = model.names[j], model.parents[j]
         if j not in b.body_nodes:
@@ -341,7 +386,12 @@ def build_beam_model(
         if name in actuated:
             hold = {"locked": True} if joint_stiffness_nm_per_rad is None else {"stiffness_nm_per_rad": joint_stiffness_nm_per_rad}
         b.hinge(a, c, j, _joint_axis(model, j), name, **hold)
-    for closure in robot.closures:
+
+
+def _add_loop_cuts(b: _Builder) -> None:
+    """A free hinge at every ``point`` loop cut, joining the nodes of its two bodies there."""
+    model = b.model
+    for closure in b.robot.closures:
         if closure.type != "point":
             continue  # joint couplings (gears) act on bodies the beam model carries rigidly
         f1, f2 = model.getFrameId(closure.frame1), model.getFrameId(closure.frame2)
@@ -350,14 +400,16 @@ def build_beam_model(
         a = b.node_at(b2, model.frames[f2].placement.translation, what)
         c = b.node_at(b1, model.frames[f1].placement.translation, what)
         b.hinge(a, c, b1, _joint_axis(model, b1), closure.name)
-    # lumped bodies: rigid bodies on the node at their declared frame, with their exact offset
-    point_nodes = {}
+
+
+def _add_lumped_bodies(b: _Builder, beam: BeamSpec, inertias: list[tuple[str, int, pin.Inertia]], modelled: set) -> dict[str, int]:
+    """Every lumped body (kg, offset m, kg m^2) on the node at its declared frame; returns link name -> node."""
+    model, point_nodes = b.model, {}
     by_link = {name: (joint, inertia) for name, joint, inertia in inertias}
-    lumped = set()
     for item in _lumped_bodies(beam, by_link):
         where = f"<lumped link={item.link!r}>"
         if item.link not in by_link:
-            raise ModelError(f"{where}: no link of that name has mass in configuration {robot.config}")
+            raise ModelError(f"{where}: no link of that name has mass in configuration {b.robot.config}")
         joint, inertia = by_link[item.link]
         carrier = joint
         while carrier not in b.body_nodes and carrier in modelled:
@@ -371,14 +423,28 @@ def build_beam_model(
         node = b.node_at(carrier, model.frames[at].placement.translation, where)
         b.mass(node, joint, inertia, item.link)
         point_nodes[item.link] = node
-        lumped.add(item.link)
-    left = sorted(name for name, joint, inertia in inertias if joint in modelled and name not in member_elements and name not in lumped)
+    return point_nodes
+
+
+def _check_every_mass_modelled(config: str, inertias: list[tuple[str, int, pin.Inertia]], modelled: set,
+                               members: Mapping[str, list[int]], lumped: set) -> None:
+    """Every link with mass [kg] after the clamp is a beam member or a lumped body."""
+    left = sorted(name for name, joint, inertia in inertias if joint in modelled and name not in members and name not in lumped)
     if left:
-        raise ModelError(f"configuration {robot.config}: the bodies {', '.join(map(repr, left))} have mass but are neither "
+        raise ModelError(f"configuration {config}: the bodies {', '.join(map(repr, left))} have mass but are neither "
                          "beam members nor lumped bodies; declare them in <cmrobot><beam>")
-    clamp = b.node_at(clamp_body, model.frames[clamp_fid].placement.translation, f"<beam clamp={beam.clamp!r}>")
+
+
+def _clamp(b: _Builder, beam: BeamSpec, clamp_fid: int, clamp_body: int) -> None:
+    """Fix every DOF of the node at the clamp frame (the bodies before it are the rigid base)."""
+    clamp = b.node_at(clamp_body, b.model.frames[clamp_fid].placement.translation, f"<beam clamp={beam.clamp!r}>")
     b.frame.fix(clamp, "all")
-    for point in robot.point_names():
+
+
+def _add_point_nodes(b: _Builder, beam: BeamSpec, point_nodes: dict[str, int]) -> int:
+    """Add the points on a node (within COINCIDENT_M [m]) and the end point to ``point_nodes``; returns the end node (A13)."""
+    model = b.model
+    for point in b.robot.point_names():
         fid = model.getFrameId(point)
         node = b.find(model.frames[fid].parentJoint, model.frames[fid].placement.translation)
         if node is not None:
@@ -386,9 +452,12 @@ def build_beam_model(
     end_fid = b.frame_id(beam.end_point, "<beam end_point>")
     end = b.node_at(model.frames[end_fid].parentJoint, model.frames[end_fid].placement.translation, f"<beam end_point={beam.end_point!r}>")
     point_nodes[beam.end_point] = end
-    options = {"elements": {k: counts[k] for k in member_elements}, "formulation": formulation,
-               "joint_stiffness_nm_per_rad": joint_stiffness_nm_per_rad, "section_method": section_method,
-               "torsional_inertia": torsional_inertia}
+    return end
+
+
+def _beam_model(b: _Builder, pose: Pose, point_nodes: dict[str, int], end: int, member_elements: dict[str, list[int]],
+                f: dict[str, float], options: dict) -> BeamModel:
+    """The :class:`BeamModel` of what ``b`` collected, its body-local description as arrays (m, kg m^2)."""
 
     def ints(values):
         return np.array(values, dtype=int)
@@ -397,7 +466,7 @@ def build_beam_model(
         return np.array(values, dtype=float).reshape(shape)
 
     return BeamModel(
-        robot.config, pose, b.frame, point_nodes, end, member_elements, f, options, model,
+        b.robot.config, pose, b.frame, point_nodes, end, member_elements, f, options, b.model,
         ints(b.node_bodies), floats(b.node_local, (-1, 3)), ints(b.element_bodies), floats(b.element_local, (-1, 3, 3)),
         ints(b.hinge_bodies), floats(b.hinge_local, (-1, 3)), ints(b.mass_bodies), floats(b.mass_com, (-1, 3)),
         floats(b.mass_inertia, (-1, 3, 3)),
