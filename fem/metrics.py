@@ -306,6 +306,44 @@ def residual_vibration(
     """
     if modal is not None and not isinstance(modal, ModalResult):
         raise FEMInputError(f"modal must be a fem.ModalResult or None, got {modal!r}.")
+    tw, xw, dt = _window(t_s, x, start_s)
+    ax = np.abs(xw)
+    imax = int(np.argmax(ax))
+    amax = float(ax[imax])
+    _check_threshold(threshold_ratio, threshold_m)
+    f_dom, T_dom = _dominant_frequency(xw, dt, amax)
+    settle = _settling(tw, xw, threshold_ratio, threshold_m, T_dom, min_periods_after)
+    T_zc = _zero_crossing_period(tw, xw)
+    matched = matched_f = None
+    if modal is not None and math.isfinite(f_dom):
+        matched, matched_f = modal.closest_mode(f_dom)
+    delta, zeta, n_peaks = _log_decrement(xw, dt, T_dom, amax)
+    return ResidualVibration(
+        window_start_s=float(tw[0]),
+        window_end_s=float(tw[-1]),
+        max_amplitude_m=amax,
+        time_of_max_s=float(tw[imax]),
+        dominant_frequency_hz=float(f_dom),
+        dominant_period_s=float(T_dom),
+        zero_crossing_period_s=T_zc,
+        matched_mode=matched,
+        matched_mode_frequency_hz=matched_f,
+        threshold_m=float(settle.tolerance_m),
+        threshold_kind=settle.tolerance_kind,
+        threshold_ratio=settle.tolerance_ratio,
+        attenuation_time_s=settle.settling_time_s,
+        settled=settle.settled,
+        residual_amplitude_m=settle.residual_amplitude_m,
+        time_within_s=settle.time_within_s,
+        min_periods_after=settle.min_periods_after,
+        log_decrement=delta,
+        damping_ratio=zeta,
+        n_peaks=n_peaks,
+    )
+
+
+def _window(t_s: npt.ArrayLike, x: npt.ArrayLike, start_s: float) -> tuple[FloatArray, FloatArray, float]:
+    """The samples from ``start_s`` [s] on, checked (>= 4, uniformly spaced), and their time step [s]."""
     t = finite_array(t_s, "t_s", "s")
     xv = finite_array(x, "x", "m")
     if t.ndim != 1 or xv.shape != t.shape:
@@ -324,27 +362,48 @@ def residual_vibration(
             f"t_s must be increasing and uniformly spaced (within 1e-6 of the mean step); steps range "
             f"{float(dtv.min()):g} .. {float(dtv.max()):g} s."
         )
-    ax = np.abs(xw)
-    imax = int(np.argmax(ax))
-    amax = float(ax[imax])
+    return tw, xw, dt
+
+
+def _check_threshold(threshold_ratio: float, threshold_m: float | None) -> None:
+    """An absolute threshold [m] > 0 or, without one, a ratio in (0, 1), named as the caller's arguments."""
     if threshold_m is not None:  # checked here too, so the messages name the caller's arguments
         positive(threshold_m, "threshold_m", "m")
     elif not positive(threshold_ratio, "threshold_ratio", "(fraction of max amplitude)") < 1.0:
         raise FEMInputError(f"threshold_ratio must be a fraction in (0, 1) of the max amplitude, got {threshold_ratio!r}.")
+
+
+def _dominant_frequency(xw: FloatArray, dt: float, amax: float) -> tuple[float, float]:
+    """The FFT peak frequency [Hz] and its period [s]; NaN for a response that never moves."""
     f_dom = _fft_peak(xw, dt) if amax > 0 else math.nan
     T_dom = 1.0 / f_dom if f_dom and f_dom > 0 else math.nan
+    return f_dom, T_dom
+
+
+def _settling(tw: FloatArray, xw: FloatArray, threshold_ratio: float, threshold_m: float | None, T_dom: float,
+              min_periods_after: float) -> Settling:
+    """:func:`settling_time` of the window [s] with the absolute [m] or else the relative threshold."""
     # a response that never moves (amax = 0) never leaves the tolerance and needs no period
     if threshold_m is not None:
-        settle = settling_time(tw, xw, tolerance_m=threshold_m, period_s=T_dom, min_periods_after=min_periods_after)
+        return settling_time(tw, xw, tolerance_m=threshold_m, period_s=T_dom, min_periods_after=min_periods_after)
+    return settling_time(tw, xw, tolerance_ratio=threshold_ratio, period_s=T_dom, min_periods_after=min_periods_after)
+
+
+def _log_decrement(xw: FloatArray, dt: float, T_dom: float, amax: float) -> tuple[float, float, int]:
+    """Logarithmic decrement δ, damping ratio ζ (both dimensionless; NaN if < 2 peaks) and the peaks used."""
+    vals = _positive_peaks(xw, dt, T_dom, amax)
+    if vals.size >= 2:
+        k = np.arange(vals.size)
+        slope = np.polyfit(k, np.log(vals), 1)[0]
+        delta = float(-slope)
+        zeta = delta / math.sqrt(4 * math.pi**2 + delta**2)
     else:
-        settle = settling_time(tw, xw, tolerance_ratio=threshold_ratio, period_s=T_dom, min_periods_after=min_periods_after)
-    thr = settle.tolerance_m
-    kind, ratio = settle.tolerance_kind, settle.tolerance_ratio
-    T_zc = _zero_crossing_period(tw, xw)
-    matched = matched_f = None
-    if modal is not None and math.isfinite(f_dom):
-        matched, matched_f = modal.closest_mode(f_dom)
-    # peaks for the logarithmic decrement
+        delta = zeta = math.nan
+    return delta, zeta, int(vals.size)
+
+
+def _positive_peaks(xw: FloatArray, dt: float, T_dom: float, amax: float) -> FloatArray:
+    """Parabolically refined positive peaks [m], half a period [s] apart, above 0.1 % of the maximum."""
     dist = max(1, int(0.5 * T_dom / dt)) if math.isfinite(T_dom) else 1
     import scipy.signal as ss  # here, not at import: scipy.signal costs ~0.7 s to import
 
@@ -356,36 +415,7 @@ def residual_vibration(
             den = a - 2 * b + c
             d = 0.5 * (a - c) / den if den != 0 else 0.0
             refined.append(float(b - 0.25 * (a - c) * d))
-    vals = np.array([v for v in refined if v > 0])
-    if vals.size >= 2:
-        k = np.arange(vals.size)
-        slope = np.polyfit(k, np.log(vals), 1)[0]
-        delta = float(-slope)
-        zeta = delta / math.sqrt(4 * math.pi**2 + delta**2)
-    else:
-        delta = zeta = math.nan
-    return ResidualVibration(
-        window_start_s=float(tw[0]),
-        window_end_s=float(tw[-1]),
-        max_amplitude_m=amax,
-        time_of_max_s=float(tw[imax]),
-        dominant_frequency_hz=float(f_dom),
-        dominant_period_s=float(T_dom),
-        zero_crossing_period_s=T_zc,
-        matched_mode=matched,
-        matched_mode_frequency_hz=matched_f,
-        threshold_m=float(thr),
-        threshold_kind=kind,
-        threshold_ratio=ratio,
-        attenuation_time_s=settle.settling_time_s,
-        settled=settle.settled,
-        residual_amplitude_m=settle.residual_amplitude_m,
-        time_within_s=settle.time_within_s,
-        min_periods_after=settle.min_periods_after,
-        log_decrement=delta,
-        damping_ratio=zeta,
-        n_peaks=int(vals.size),
-    )
+    return np.array([v for v in refined if v > 0])
 
 
 def residual_vibration_metrics(
