@@ -278,28 +278,28 @@ class ClosureSolver:
             err_prev = err
         return q, err, self.max_iter, pinv, err <= self.tol_m
 
-    def solve(self, theta: np.ndarray, q_guess: np.ndarray | None = None) -> ClosureResult:
+    def solve(self, theta: np.ndarray, guess: np.ndarray | None = None) -> ClosureResult:
         """Close the loops for actuated angles ``theta`` [rad].
 
         Args:
             theta: Actuated joint angles in the order given at construction [rad].
-            q_guess: Starting configuration; default: continue from the last solve
+            guess: Starting configuration; default: continue from the last solve
                 (or the neutral configuration the first time).
 
         Raises:
             ClosureError: no convergence to ``tol_m`` even after subdividing the step.
         """
         theta = self._checked(theta, "theta")  # a copy: it is kept as continuation state
-        if q_guess is not None:
-            q_guess = self._checked(q_guess, "q_guess", self.model.nq)
-        q = None if q_guess is not None else self.predict(theta)
+        if guess is not None:
+            guess = self._checked(guess, "guess", self.model.nq)
+        q = None if guess is not None else self.predict(theta)
         if q is not None:  # fast path of a sweep: the tangent predictor is usually closed already
             err = self.gap(q)
             if err <= 0.1 * self.tol_m:
                 self.accept(q, theta)
                 return ClosureResult(q.copy(), err, 0)
-        if q_guess is not None or self._cache is None:
-            start = pin.neutral(self.model) if q_guess is None else np.array(q_guess, dtype=float)
+        if guess is not None or self._cache is None:
+            start = pin.neutral(self.model) if guess is None else np.array(guess, dtype=float)
             start_theta = start[self.act_q].copy()
             try:  # close the guess at its own motor angles first, then continue from it
                 self._attempt_from(start, start_theta, start_theta, None, None)

@@ -93,7 +93,7 @@ class Robot:
         return f"Robot(config={self.config!r}, nq={self.model.nq}, closures={len(self.closures)}, actuated={self.actuated_joints})"
 
     # -- poses ----------------------------------------------------------------------------
-    def solve(self, theta_rad, *, host: bool = False, check_workspace: bool = True, q_guess=None) -> Pose:
+    def solve(self, theta_rad, *, host: bool = False, check_workspace: bool = True, guess=None) -> Pose:
         """Close the loops at motor angles (or host angles with ``host=True``) [rad].
 
         Raises:
@@ -108,7 +108,7 @@ class Robot:
             theta = self.workspace.check(theta, host=host)
         elif host:
             theta = self.workspace.from_host(theta)
-        result = self.solver.solve(theta, q_guess=q_guess)
+        result = self.solver.solve(theta, guess=guess)
         return Pose(self.config, theta, self.workspace.to_host(theta), result.q, result.residual_m, result.iterations)
 
     def joint_values(self, pose: Pose) -> dict[str, float]:

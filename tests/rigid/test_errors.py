@@ -87,8 +87,8 @@ def test_a_nan_solve_is_refused_and_does_not_poison_later_solves():
     "kwargs, error, match",
     [
         (dict(theta_rad="abc"), cmrobot.WorkspaceError, "4 numbers"),
-        (dict(theta_rad=[0.0, 0.2, 0.7, 0.0], q_guess=[1.0, 2.0]), cmrobot.InputError, "q_guess"),
-        (dict(theta_rad=[0.0, 0.2, 0.7, 0.0], q_guess=[np.inf] * 17), cmrobot.InputError, "finite"),
+        (dict(theta_rad=[0.0, 0.2, 0.7, 0.0], guess=[1.0, 2.0]), cmrobot.InputError, "guess"),
+        (dict(theta_rad=[0.0, 0.2, 0.7, 0.0], guess=[np.inf] * 17), cmrobot.InputError, "finite"),
     ],
 )
 def test_malformed_angles_and_guesses_are_clear_errors(kwargs, error, match):
