@@ -1,6 +1,7 @@
 """Closure-solve speed: a 101 x 101 host-angle sweep of each configuration.
 
-Prints microseconds per pose for the closure solve (continuation, tolerance 1e-10 m)
+Prints microseconds per pose for the closure solve (continuation from the last pose,
+``guess=pose``, tolerance 1e-10 m)
 and, as the baseline measured in the same run, for a bare ``pin.forwardKinematics``
 over the same configurations. Run: ``python benchmarks/bench_closure.py [--grid 101]``.
 """
@@ -19,13 +20,12 @@ import cmrobot
 
 def sweep(robot, grid):
     order = grid.serpentine()
-    robot.solver.reset()
-    robot.solve(grid.theta_rad[order[0]])  # first pose: cold start, not timed
+    pose = robot.solve(grid.theta_rad[order[0]])  # first pose: cold start, not timed
     qs = np.empty((len(order), robot.model.nq))
     worst = 0.0
     start = time.perf_counter()
     for k, (i, j) in enumerate(order):
-        pose = robot.solve(grid.theta_rad[i, j], check_workspace=False)
+        pose = robot.solve(grid.theta_rad[i, j], check_workspace=False, guess=pose)  # continue from the last pose
         qs[k] = pose.q
         worst = max(worst, pose.residual_m)
     closure_s = time.perf_counter() - start

@@ -21,8 +21,11 @@ from cmrobot.inertia.maps import inertia_map
 
 
 def closed_configurations(robot, grid) -> np.ndarray:
-    robot.solver.reset()
-    return np.array([robot.solve(grid.theta_rad[i, j], check_workspace=False).q for i, j in grid.serpentine()])
+    qs, pose = [], None
+    for i, j in grid.serpentine():  # each pose continues from the last
+        pose = robot.solve(grid.theta_rad[i, j], check_workspace=False, guess=pose)
+        qs.append(pose.q)
+    return np.array(qs)
 
 
 def main(argv=None) -> int:

@@ -10,7 +10,7 @@ timed from one client.
 
 Prints throughput [requests/s], p50 / p99 latency [ms], errors and, as the baseline
 measured in the same run, the in-process cost of the same work
-(``robot.solver.reset(); robot.solve(...); composite_inertia(...)``, and
+(``robot.solve(...); composite_inertia(...)``, and
 ``natural_frequencies``). Targets (2-core machine): 0 errors, p50 <= 5 ms, >= 400
 requests/s; /v1/modes p50 <= 30 ms. Note that with closed-loop clients the mean latency is
 ``clients / throughput`` (Little's law): 20 clients at p50 <= 5 ms need ~4000 requests/s, so
@@ -145,7 +145,6 @@ def in_process(bodies: list[dict]) -> tuple[float, dict]:
     out = {}
     for k, body in enumerate(bodies):
         robot = robots[body["config"]]
-        robot.solver.reset()
         pose = robot.solve(body["theta_rad"], host=True)
         out[k] = composite_inertia(robot, pose)
     return (time.perf_counter() - start) / len(bodies), robots
@@ -192,17 +191,14 @@ def main(argv=None) -> int:
     mismatches = 0
     for body, doc in answers:  # the service's answer equals the in-process API's, bit for bit
         robot = robots[body["config"]]
-        robot.solver.reset()
         ref = composite_inertia(robot, robot.solve(body["theta_rad"], host=True))
         mismatches += (doc["Jx_kgm2"] != ref.Jx_kgm2) or (doc["Jz_kgm2"] != ref.Jz_kgm2)
     modes_robot = robots["D"]
-    modes_robot.solver.reset()
     pose = modes_robot.solve(modes_bodies[0]["theta_rad"], host=True)
     natural_frequencies(modes_robot, pose)
     start = time.perf_counter()
     for body in modes_bodies[:10]:
         robot = robots[body["config"]]
-        robot.solver.reset()
         natural_frequencies(robot, robot.solve(body["theta_rad"], host=True))
     modes_baseline_s = (time.perf_counter() - start) / 10
 

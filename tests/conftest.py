@@ -29,19 +29,14 @@ def _robot(config: str):
 
 @pytest.fixture(params=CONFIGURATIONS)
 def any_robot(request):
-    """Each configuration A-D in turn (fresh solver state)."""
-    robot = _robot(request.param)
-    robot.solver.reset()
-    return robot
+    """Each configuration A-D in turn."""
+    return _robot(request.param)
 
 
 @pytest.fixture
 def robots():
     """Dict config -> robot for A-D."""
-    out = {c: _robot(c) for c in CONFIGURATIONS}
-    for robot in out.values():
-        robot.solver.reset()
-    return out
+    return {c: _robot(c) for c in CONFIGURATIONS}
 
 
 # -- listening sockets from /proc -----------------------------------------------------------

@@ -35,7 +35,7 @@ warning, NaN in the map and True in ``mechanism``; the sweep goes on.
 
 Sweeps run in blocks of grid rows on a :class:`cmrobot.executors.Executor`; a worker
 rebuilds and caches its robot and beam model from plain data. Every pose is closed from the
-reference pose (:meth:`ClosureSolver.solve_from_state`: the tangent predictor, exact for
+reference pose (:meth:`ClosureSolver.solve_near`: the tangent predictor, exact for
 the ideal parallelograms, Newton where it is not), not from its neighbour in the sweep: the
 model is sensitive to its geometry at ~1e4 x round-off (K^-1 of stubby members and stiff
 springs), so a pose reached along another path would differ at 1e-12. The numbers are
@@ -215,12 +215,10 @@ def _key(config: str, params: dict, tol_m: float, locked: bool, reference) -> tu
 @translate_fem_errors
 def _make_worker(robot: Robot, reference_host_rad: np.ndarray, locked: bool) -> _Worker:
     """The beam model at the reference pose, checked once (symmetry, K >= 0, M > 0), and its assembler."""
-    robot.solver.reset()
     pose = robot.solve(reference_host_rad, host=True)
     beam = beam_model_at(robot, pose, locked=locked)
     system = beam.frame.assemble(check=False)
     system.check(allow_free_modes=True)
-    robot.solver.reset()
     return _Worker(robot, beam, fem.FrameAssembler(beam.frame), robot.model.createData(), system.n_dof)
 
 
@@ -298,8 +296,7 @@ def _map_block(block: dict) -> dict:
     worker = _worker(block)
     thetas = np.asarray(block["theta_rad"], float)
     solver = worker.robot.solver
-    solver.reset()
-    solver.solve(worker.robot.workspace.from_host(np.asarray(block["reference_host_rad"], float)))
+    reference = solver.solve(worker.robot.workspace.from_host(np.asarray(block["reference_host_rad"], float)))
     names = (*QUANTITIES, *TRUNCATION)
     values = {name: np.full(len(thetas), np.nan) for name in names}
     mechanism = np.zeros(len(thetas), bool)
@@ -307,7 +304,7 @@ def _map_block(block: dict) -> dict:
     options = block["options"]
     for i, theta in enumerate(thetas):
         # every pose closed from the reference pose: the same bits whatever the blocks
-        closed = solver.solve_from_state(theta)
+        closed = solver.solve_near(theta, reference)
         worst = max(worst, closed.residual_m)
         try:
             result = _pose(worker, closed.q, float(theta[0]), options)

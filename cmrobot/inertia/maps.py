@@ -248,8 +248,7 @@ def _solve_block(robot: Robot, block: MapBlock) -> tuple[np.ndarray, np.ndarray,
                 for r in range(block.inside.shape[0])]  # boustrophedon order of the whole grid
     cols = np.concatenate([c for _, c in row_cols])
     rows = np.concatenate([np.full(c.size, r) for r, c in row_cols])
-    # a cold start: the block's numbers do not depend on what this robot solved before
-    solver.reset()
+    # from the solver's cold start: the block's numbers depend on the block only
     qs, worst = close_sequence(solver, block.theta_rad[rows, cols])
     data = solver.data
     crba, world = pin.crba, pin.Convention.WORLD

@@ -299,9 +299,10 @@ def _reach_m(robot, imap: InertiaMap) -> np.ndarray:
     """Horizontal distance [m] of A13 from the yaw axis at every node of the map (NaN
     outside), solved along the grid's serpentine so that each pose continues the last."""
     reach = np.full(imap.grid.inside.shape, np.nan)
-    robot.solver.reset()
+    pose = None  # the first pose from the cold start, every next one from the last
     for index in imap.grid.serpentine():
-        position, _ = robot.end_effector(robot.solve(imap.grid.theta_rad[index]))
+        pose = robot.solve(imap.grid.theta_rad[index], guess=pose)
+        position, _ = robot.end_effector(pose)
         reach[index] = float(np.hypot(position[0], position[1]))
     return reach
 

@@ -45,8 +45,7 @@ def robot_for(config: str, params: Mapping[str, float] | None = None, *, tol_m: 
             ModelError instead of computing other numbers.
 
     Returns:
-        The cached robot; its solver keeps the continuation state of its last use (call
-        ``robot.solver.reset()`` for a cold start).
+        The cached robot.
     """
     params = dict(params or {})
     try:

@@ -6,17 +6,27 @@ closure holds: the two frames of a ``point`` cut coincide (gap in the world fram
 ``LOCAL_WORLD_ALIGNED`` restricted to the passive columns), and every ``joint_coupling``
 row is satisfied. Nothing assumes ideal parallelograms.
 
-Continuation: each solve starts from a tangent predictor
-``q_p = q_p,prev + S (theta - theta_prev)`` with ``S = -J_p^+ J_a`` kept from the last
+Continuation: a solve starts from a :class:`ClosureState` (a closed configuration, its
+motor angles and the linearisation there): a tangent predictor
+``q_p = q_p,start + S (theta - theta_start)`` with ``S = -J_p^+ J_a`` kept from that
 Jacobian (exact for ideal parallelograms, where the passive angles are linear in the
-motor angles), corrects with chord/Newton steps, refreshes the Jacobian when the
-contraction is poor, and subdivides the step from the last solved pose if Newton fails.
+motor angles), then chord/Newton steps, refreshing the Jacobian when the contraction is
+poor, and subdividing the step from the start if Newton fails.
+
+A solve is a function of its arguments only: the solver keeps no state between calls
+(the start is the closed neutral configuration, the same for every call, unless the
+caller passes one -- a sweep passes the state of its previous pose, ``guess=result``),
+and its Pinocchio data and scratch arrays are per thread, so one solver may serve many
+threads at once.
 """
 
 from __future__ import annotations
 
+import math
+import threading
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -24,7 +34,31 @@ import pinocchio as pin
 from cmrobot.errors import ClosureError, InputError, ModelError
 from cmrobot.rigid.spec import ClosureSpec
 
-__all__ = ["ClosureResult", "ClosureSolver", "close_sequence"]
+__all__ = ["ClosureResult", "ClosureSolver", "ClosureState", "close_sequence"]
+
+
+class ClosureState(NamedTuple):
+    """Where a continuation starts: a closed configuration and the linearisation there
+    (immutable -- a named tuple, cheap to make once per pose of a sweep -- and never changed
+    in place by the solver, so a state may be shared between threads).
+
+    Attributes:
+        q: The closed configuration [rad].
+        theta_rad: Its actuated angles [rad].
+        pinv: Pseudo-inverse of the passive closure Jacobian the last correction used (or None).
+        tangent: Passive tangent ``S = -J_p^+ J_a`` [rad/rad] (or None).
+        full_tangent: ``dq/dtheta`` over all coordinates (nq, n) from ``tangent`` [rad/rad],
+            None when the configuration space is not a vector space (``nq != nv``).
+    """
+
+    q: np.ndarray
+    theta_rad: np.ndarray
+    pinv: np.ndarray | None
+    tangent: np.ndarray | None
+    full_tangent: np.ndarray | None
+
+    def __repr__(self) -> str:
+        return f"ClosureState(theta_rad={self.theta_rad.tolist()}, nq={self.q.size})"
 
 
 @dataclass(frozen=True)
@@ -35,11 +69,27 @@ class ClosureResult:
         q: Full configuration vector [rad for revolute joints].
         residual_m: Largest closure gap left [m] (couplings in [rad]).
         iterations: Newton/chord corrections used.
+        state: The continuation state at this pose: pass it (or this result) as the
+            ``guess`` of the next solve of a sweep to continue from here.
     """
 
     q: np.ndarray
     residual_m: float
     iterations: int
+    state: ClosureState = field(repr=False, compare=False)
+
+
+def _all_finite(values: np.ndarray) -> bool:
+    """Every entry finite (``np.isfinite(values).all()`` without the Python-level ``all``
+    wrapper: it runs on every pose of a sweep)."""
+    return bool(_LOGICAL_AND(np.isfinite(values)))
+
+
+_LOGICAL_AND = np.logical_and.reduce
+
+
+class _NotClosable:
+    """Marker: the neutral configuration cannot be closed at its own motor angles."""
 
 
 class ClosureSolver:
@@ -62,7 +112,6 @@ class ClosureSolver:
         max_iter: int = 25,
     ) -> None:
         self.model = model
-        self.data = model.createData()
         self.closures = tuple(closures)
         if not (isinstance(tol_m, (int, float, np.floating)) and 0.0 < float(tol_m) <= 1e-3):
             raise InputError(f"closure tolerance tol_m = {tol_m!r} m must be a number in (0, 1e-3] m (default 1e-10)")
@@ -71,8 +120,10 @@ class ClosureSolver:
         self.tol_m = float(tol_m)
         self.max_iter = int(max_iter)
         self._direct = model.nq == model.nv
+        self._nq = model.nq
         self.act_q = np.array([self._joint(name).idx_q for name in actuated_joints], dtype=int)
         self.act_v = np.array([self._joint(name).idx_v for name in actuated_joints], dtype=int)
+        self._n_act = len(self.act_q)
         for name in actuated_joints:
             if self._joint(name).nv != 1:
                 raise ModelError(f"actuated joint {name!r} must have one DOF, it has {self._joint(name).nv}")
@@ -86,14 +137,25 @@ class ClosureSolver:
                 coef = np.array([t[1] for t in closure.terms])
                 self._couplings.append((idx, coef, closure.offset_rad))
         self._frame_ids = [f for pair in self._pairs for f in pair]
-        self._points = np.zeros((len(self._frame_ids), 3))
         self.constraint_models = [self._anchor(c, f1, f2) for c, (f1, f2) in zip((c for c in self.closures if c.type == "point"), self._pairs)]
-        self._anchors = [(cm, cm.createData()) for cm in self.constraint_models]
+        self._local = threading.local()  # per thread: Pinocchio data, constraint data, scratch
         self.n_rows = 3 * len(self._pairs) + len(self._couplings)
         self.passive_v = self._find_passive()
-        self._cache: tuple | None = None
-        self._full_tangent: tuple = (None, None)
+        self._cold: ClosureState | _NotClosable | None = None  # the closed neutral pose (a pure function of the model)
         self._batch = None
+
+    @property
+    def data(self) -> pin.Data:
+        """This thread's Pinocchio data (``pin.Data`` is not thread-safe: each thread has its own)."""
+        return self._scratch()[0]
+
+    def _scratch(self) -> tuple:
+        """This thread's ``(data, frame points (k, 3), [(constraint model, its data)])``."""
+        scratch = getattr(self._local, "scratch", None)
+        if scratch is None:
+            scratch = self._local.scratch = (self.model.createData(), np.zeros((len(self._frame_ids), 3)),
+                                             [(cm, cm.createData()) for cm in self.constraint_models])
+        return scratch
 
     # -- set-up --------------------------------------------------------------------------
     def _joint(self, name: str):
@@ -132,11 +194,10 @@ class ClosureSolver:
             kinematics_done: ``data.oMi`` already holds the placements of ``q`` (e.g. after
                 ``crba`` with ``Convention.WORLD``); skip the forward kinematics.
         """
-        model, data = self.model, self.data
+        model, (data, points, _) = self.model, self._scratch()
         if not kinematics_done:
             pin.forwardKinematics(model, data, q)
         update = pin.updateFramePlacement
-        points = self._points
         for k, f in enumerate(self._frame_ids):
             points[k] = update(model, data, f).translation
         r = (points[0::2] - points[1::2]).ravel()
@@ -151,11 +212,11 @@ class ClosureSolver:
         Args:
             kinematics_done: ``data.oMi`` already holds the placements of ``q``.
         """
-        model, data = self.model, self.data
+        model, (data, _, anchors) = self.model, self._scratch()
         if not kinematics_done:
             pin.forwardKinematics(model, data, q)
         worst = 0.0
-        for cm, cd in self._anchors:
+        for cm, cd in anchors:
             cm.calc(model, data, cd)
             e = cd.constraint_position_error
             worst = max(worst, float(e @ e))
@@ -163,7 +224,7 @@ class ClosureSolver:
         for idx, coef, offset in self._couplings:
             worst = max(worst, abs(coef @ q[idx] - offset))
         # max() drops a NaN that comes second: a configuration that is not finite is never closed
-        return float(worst) if np.isfinite(q).all() and np.isfinite(worst) else float("inf")
+        return float(worst) if _all_finite(q) and math.isfinite(worst) else float("inf")
 
     def _max_gap(self, r: np.ndarray) -> float:
         """Largest gap of a residual vector: per-cut Euclidean norm [m], couplings |.| [rad]."""
@@ -171,24 +232,18 @@ class ClosureSolver:
         worst = float(np.sqrt((r[:n].reshape(-1, 3) ** 2).sum(axis=1)).max()) if n else 0.0
         return max(worst, float(np.abs(r[n:]).max())) if r.size > n else worst
 
-    def predict(self, theta: np.ndarray) -> np.ndarray | None:
-        """Tangent-predictor configuration for ``theta`` [rad] from the last solve (None if none)."""
-        if self._cache is None or not self._direct:
+    def predict(self, theta: np.ndarray, state: ClosureState | None) -> np.ndarray | None:
+        """Tangent-predictor configuration for ``theta`` [rad] from ``state`` (None if no
+        state or no vector-space predictor)."""
+        if state is None or state.full_tangent is None:
             return None
-        q_prev, theta_prev, _, tangent = self._cache
-        if self._full_tangent[0] is not tangent:  # dq/dtheta over all coordinates, one matmul per pose
-            full = np.zeros((self.model.nq, len(self.act_q)))
-            full[self.act_q, np.arange(len(self.act_q))] = 1.0
-            full[self.passive_v] = tangent
-            self._full_tangent = (tangent, full)
-        return q_prev + self._full_tangent[1] @ (theta - theta_prev)
+        return state.q + state.full_tangent @ (theta - state.theta_rad)
 
-    def predict_many(self, thetas: np.ndarray) -> np.ndarray | None:
-        """Tangent-predictor configurations (k, nq) for motor angles ``thetas`` (k, n) [rad]."""
-        if self.predict(thetas[0]) is None:
+    def predict_many(self, thetas: np.ndarray, state: ClosureState | None) -> np.ndarray | None:
+        """Tangent-predictor configurations (k, nq) for motor angles ``thetas`` (k, n) [rad] from ``state``."""
+        if state is None or state.full_tangent is None:
             return None
-        q_prev, theta_prev, _, _ = self._cache
-        return q_prev + (thetas - theta_prev) @ self._full_tangent[1].T
+        return state.q + (thetas - state.theta_rad) @ state.full_tangent.T
 
     def gaps(self, qs: np.ndarray) -> np.ndarray | None:
         """Largest closure gap [m] of each configuration in ``qs`` (k, nq), vectorised
@@ -207,15 +262,27 @@ class ClosureSolver:
             worst = np.maximum(worst, np.abs(qs[:, idx] @ coef - offset))
         return worst
 
-    def accept(self, q: np.ndarray, theta: np.ndarray) -> None:
-        """Record ``q`` (checked closed by the caller) as the last solution at ``theta``
-        (a float array the caller does not modify afterwards)."""
-        _, _, pinv, tangent = self._cache
-        self._cache = (q, theta, pinv, tangent)
+    @staticmethod
+    def accepted(state: ClosureState, q: np.ndarray, theta: np.ndarray) -> ClosureState:
+        """``state`` moved to ``q`` (checked closed by the caller) at ``theta`` [rad], keeping its
+        linearisation (``q`` and ``theta`` are float arrays the caller does not modify afterwards)."""
+        return ClosureState(q, theta, state.pinv, state.tangent, state.full_tangent)
+
+    def _state(self, q, theta, pinv, tangent, prior: ClosureState | None = None) -> ClosureState:
+        """A continuation state; the full tangent is reused from ``prior`` when its tangent is the same."""
+        if prior is not None and prior.tangent is tangent:
+            full = prior.full_tangent
+        elif not self._direct or tangent is None:
+            full = None
+        else:  # dq/dtheta over all coordinates: one matmul per predicted pose
+            full = np.zeros((self.model.nq, len(self.act_q)))
+            full[self.act_q, np.arange(len(self.act_q))] = 1.0
+            full[self.passive_v] = tangent
+        return ClosureState(q, theta, pinv, tangent, full)
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """d(residual)/dv at ``q`` (n_rows x nv)."""
-        model, data = self.model, self.data
+        model, data = self.model, self._scratch()[0]
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         jac = np.zeros((self.n_rows, model.nv))
@@ -255,10 +322,6 @@ class ClosureSolver:
         return pin.integrate(self.model, q, full)
 
     # -- solving -------------------------------------------------------------------------
-    def reset(self) -> None:
-        """Forget the continuation state (the next solve starts from its guess)."""
-        self._cache = None
-
     def _newton(self, q: np.ndarray, pinv):
         err_prev = np.inf
         for it in range(self.max_iter + 1):
@@ -278,57 +341,87 @@ class ClosureSolver:
             err_prev = err
         return q, err, self.max_iter, pinv, err <= self.tol_m
 
-    def solve(self, theta: np.ndarray, guess: np.ndarray | None = None) -> ClosureResult:
-        """Close the loops for actuated angles ``theta`` [rad].
+    def solve(self, theta: np.ndarray, guess: ClosureState | ClosureResult | np.ndarray | None = None) -> ClosureResult:
+        """Close the loops for actuated angles ``theta`` [rad]: a function of the arguments only.
 
         Args:
             theta: Actuated joint angles in the order given at construction [rad].
-            guess: Starting configuration; default: continue from the last solve
-                (or the neutral configuration the first time).
+            guess: Where to start: a :class:`ClosureState` or :class:`ClosureResult` of a
+                previous solve (continuation from that pose: its tangent predictor, then
+                Newton, subdividing the step from it if needed), or a configuration vector
+                (closed at its own motor angles first, then continued from); default: the
+                closed neutral configuration (the same start for every call).
 
         Raises:
             ClosureError: no convergence to ``tol_m`` even after subdividing the step.
         """
-        theta = self._checked(theta, "theta")  # a copy: it is kept as continuation state
-        if guess is not None:
-            guess = self._checked(guess, "guess", self.model.nq)
-        q = None if guess is not None else self.predict(theta)
-        if q is not None:  # fast path of a sweep: the tangent predictor is usually closed already
-            err = self.gap(q)
-            if err <= 0.1 * self.tol_m:
-                self.accept(q, theta)
-                return ClosureResult(q.copy(), err, 0)
-        if guess is not None or self._cache is None:
-            start = pin.neutral(self.model) if guess is None else np.array(guess, dtype=float)
-            start_theta = start[self.act_q].copy()
-            try:  # close the guess at its own motor angles first, then continue from it
-                self._attempt_from(start, start_theta, start_theta, None, None)
-            except ClosureError:  # the guess cannot be closed: Newton from it at the target itself
-                return self._attempt_from(start, theta, theta, None, None)
-        q_prev, theta_prev, pinv, tangent = self._cache
-        return self._attempt_from(q_prev, theta_prev, theta, pinv, tangent)
+        theta = self._checked(theta, "theta")  # a copy: it is kept in the result's state
+        if isinstance(guess, ClosureResult):
+            guess = guess.state
+        if isinstance(guess, ClosureState):
+            self._check_state(guess, "guess")
+            q = self.predict(theta, guess)
+            if q is not None:  # fast path of a sweep: the tangent predictor is usually closed already
+                err = self.gap(q)
+                if err <= 0.1 * self.tol_m:
+                    return ClosureResult(q.copy(), err, 0, self.accepted(guess, q, theta))
+            return self._continue(guess, theta)
+        if guess is None:
+            start = self._cold_start()
+            if isinstance(start, ClosureState):
+                return self._continue(start, theta)
+            return self._attempt_from(pin.neutral(self.model), theta, theta, None, None)
+        start = np.array(self._checked(guess, "guess", self.model.nq), dtype=float)
+        start_theta = start[self.act_q].copy()
+        try:  # close the guess at its own motor angles first, then continue from it
+            closed = self._attempt_from(start, start_theta, start_theta, None, None).state
+        except ClosureError:  # the guess cannot be closed: Newton from it at the target itself
+            return self._attempt_from(start, theta, theta, None, None)
+        return self._continue(closed, theta)
 
-    def solve_from_state(self, theta: np.ndarray) -> ClosureResult:
-        """Close the loops at ``theta`` [rad] from the last accepted solve (its tangent
-        predictor, Newton with continuation when that is not closed) and leave the
-        continuation state as it was: the result depends on that state and ``theta`` only,
-        not on the order in which a sweep visits its poses.
+    def solve_near(self, theta: np.ndarray, reference: ClosureState | ClosureResult) -> ClosureResult:
+        """Close the loops at ``theta`` [rad] from ``reference``: its tangent predictor,
+        accepted at the closure tolerance itself, else Newton with continuation from it. A sweep
+        that closes every pose this way from one reference gets results that depend on the
+        reference and ``theta`` only, not on the order in which it visits its poses.
 
         Raises:
-            ClosureError: as :meth:`solve`; InputError: no state yet (call :meth:`solve` first).
+            ClosureError: as :meth:`solve`; InputError: ``reference`` is not a solved state.
         """
-        if self._cache is None:
-            raise InputError("solve_from_state needs a solved pose first (call solve)")
+        if isinstance(reference, ClosureResult):
+            reference = reference.state
+        if not isinstance(reference, ClosureState):
+            raise InputError(f"reference {reference!r} must be the ClosureState (or ClosureResult) of a solved pose")
+        self._check_state(reference, "reference")
         theta = self._checked(theta, "theta")
-        saved = self._cache
-        q = self.predict(theta)
-        err = self.gap(q)
-        if err <= self.tol_m:
-            return ClosureResult(q, err, 0)
-        try:
-            return self.solve(theta)
-        finally:
-            self._cache = saved
+        q = self.predict(theta, reference)
+        if q is not None:
+            err = self.gap(q)
+            if err <= self.tol_m:
+                return ClosureResult(q, err, 0, self.accepted(reference, q, theta))
+        return self._continue(reference, theta)
+
+    def _check_state(self, state: ClosureState, name: str) -> None:
+        if len(state.q) != self._nq or len(state.theta_rad) != self._n_act:
+            raise InputError(f"{name} {state!r} is the state of another model (nq {state.q.size}, {state.theta_rad.size} "
+                             f"actuated joints) than this solver's (nq {self.model.nq}, {len(self.act_q)} actuated joints)")
+
+    def _cold_start(self) -> ClosureState | _NotClosable:
+        """The neutral configuration closed at its own motor angles (computed once: it depends
+        on the model only; two threads computing it at once get the same bits)."""
+        cold = self._cold
+        if cold is None:
+            start = pin.neutral(self.model)
+            start_theta = start[self.act_q].copy()
+            try:
+                cold = self._attempt_from(start, start_theta, start_theta, None, None).state
+            except ClosureError:
+                cold = _NotClosable()
+            self._cold = cold
+        return cold
+
+    def _continue(self, state: ClosureState, theta: np.ndarray) -> ClosureResult:
+        return self._attempt_from(state.q, state.theta_rad, theta, state.pinv, state.tangent, state)
 
     def _checked(self, values, name: str, size: int | None = None) -> np.ndarray:
         """A finite float vector of ``size`` entries (default: one per actuated joint)."""
@@ -337,16 +430,16 @@ class ClosureSolver:
             out = np.array(values, dtype=float).reshape(-1)
         except (TypeError, ValueError) as exc:
             raise InputError(f"{name} = {values!r} must be {size} numbers [rad]") from exc
-        if out.size != size or not np.isfinite(out).all():
+        if out.size != size or not _all_finite(out):
             raise InputError(f"{name} = {np.asarray(values).tolist()!r} must be {size} finite numbers [rad]")
         return out
 
-    def _attempt_from(self, q0, theta0, theta, pinv, tangent) -> ClosureResult:
+    def _attempt_from(self, q0, theta0, theta, pinv, tangent, prior: ClosureState | None = None) -> ClosureResult:
         if self.n_rows == 0:
             q = q0.copy()
             q[self.act_q] = theta
-            self._cache = (q.copy(), np.array(theta, dtype=float), None, np.zeros((0, len(theta))))
-            return ClosureResult(q, 0.0, 0)
+            state = self._state(q.copy(), np.array(theta, dtype=float), None, np.zeros((0, len(theta))))
+            return ClosureResult(q, 0.0, 0, state)
         total_iterations = 0
         depth_steps = 1
         while depth_steps <= 256:
@@ -368,8 +461,8 @@ class ClosureSolver:
                     tangent_new = tangent_base
                 q_base, theta_base, pinv_base, tangent_base = q, target, pinv_new, tangent_new
             if ok:
-                self._cache = (q_base, theta_base, pinv_base, tangent_base)
-                return ClosureResult(q_base.copy(), err, total_iterations)
+                state = self._state(q_base, theta_base, pinv_base, tangent_base, prior)
+                return ClosureResult(q_base.copy(), err, total_iterations, state)
             depth_steps *= 4
         raise ClosureError(
             f"closed-loop kinematics did not converge for actuated angles {np.round(theta, 12).tolist()} rad "
@@ -382,18 +475,20 @@ class ClosureSolver:
         )
 
 
-def close_sequence(solver: ClosureSolver, thetas: np.ndarray) -> tuple[np.ndarray, float]:
-    """Close the loops at a sequence of neighbouring motor angles (a sweep), continuing
-    from the solver's state.
+def close_sequence(solver: ClosureSolver, thetas: np.ndarray, *, start: ClosureState | ClosureResult | None = None) -> tuple[np.ndarray, float]:
+    """Close the loops at a sequence of neighbouring motor angles (a sweep), each pose
+    continuing from the one before it.
 
-    The sequence is predicted from the solver's tangent and its closure verified in one
-    vectorised pass (:meth:`ClosureSolver.gaps`); a configuration that is not closed is
-    solved by Newton with continuation and the rest predicted again from it, over a window
-    of Newton solves that doubles while the predictor keeps failing (a non-ideal loop).
+    The sequence is predicted from the last closed pose's tangent and its closure verified
+    in one vectorised pass (:meth:`ClosureSolver.gaps`); a configuration that is not closed
+    is solved by Newton with continuation and the rest predicted again from it, over a
+    window of Newton solves that doubles while the predictor keeps failing (a non-ideal loop).
 
     Args:
-        solver: The closure solver (its continuation state is used and updated).
+        solver: The closure solver.
         thetas: Motor angles (k, n) [rad], neighbours following each other.
+        start: The state to continue from (default: the solver's cold start, so that the
+            result depends on ``thetas`` only).
 
     Returns:
         ``(qs, worst)``: the closed configurations (k, nq) and the largest closure gap [m].
@@ -403,11 +498,12 @@ def close_sequence(solver: ClosureSolver, thetas: np.ndarray) -> tuple[np.ndarra
     """
     n = len(thetas)
     qs = np.empty((n, solver.model.nq))
+    state = start.state if isinstance(start, ClosureResult) else start
     worst, done, window = 0.0, 0, 1
     while done < n:
-        if solver.predict(thetas[done]) is None:
-            solver.solve(thetas[done])  # no continuation state yet: close the first one by Newton
-        predicted = solver.predict_many(thetas[done:])
+        if solver.predict(thetas[done], state) is None:
+            state = solver.solve(thetas[done], state).state  # no predictor yet: close this one by Newton
+        predicted = solver.predict_many(thetas[done:], state)
         gaps = solver.gaps(predicted) if predicted is not None else None
         # every prediction starts from the same closed configuration: no drift to guard
         # against, so they are accepted at the closure tolerance itself
@@ -415,12 +511,13 @@ def close_sequence(solver: ClosureSolver, thetas: np.ndarray) -> tuple[np.ndarra
         run = int(np.argmin(closed)) if not closed.all() else closed.size
         if run > 0:
             qs[done : done + run] = predicted[:run]
-            solver.accept(predicted[run - 1].copy(), thetas[done + run - 1])
+            state = solver.accepted(state, predicted[run - 1].copy(), thetas[done + run - 1])
             worst = max(worst, float(gaps[:run].max()))
             done += run
         window = 1 if run >= 64 else min(2 * window, 4096)
         for _ in range(min(window, n - done)):
-            result = solver.solve(thetas[done])
+            result = solver.solve(thetas[done], state)
+            state = result.state
             qs[done] = result.q
             worst = max(worst, result.residual_m)
             done += 1

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -10,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 
 from cmrobot.errors import ModelError, WorkspaceError
-from cmrobot.rigid.closure import ClosureSolver
+from cmrobot.rigid.closure import ClosureSolver, ClosureState
 from cmrobot.rigid.spec import ClosureSpec, ModelSpec
 from cmrobot.rigid.workspace import Workspace
 
@@ -31,6 +32,8 @@ class Pose:
         q: Full Pinocchio configuration [rad].
         residual_m: Largest closure gap [m].
         iterations: Newton corrections the solve needed.
+        state: The closure solver's continuation state at this pose (what ``guess=pose``
+            continues from), None for a pose made by hand.
     """
 
     config: str
@@ -39,6 +42,7 @@ class Pose:
     q: np.ndarray = field(repr=False)
     residual_m: float = 0.0
     iterations: int = 0
+    state: ClosureState | None = field(default=None, repr=False, compare=False)
 
     def is_closed(self, tol_m: float = 1e-10) -> bool:
         """True when every loop gap is within ``tol_m`` [m]."""
@@ -54,20 +58,24 @@ class Robot:
         config: ``"A"``-``"D"`` for the CM robot, else the URDF's robot name.
         params: The resolved parameters (CM robot; empty for a generic URDF).
         urdf: The URDF text of the model (a property: filled in on first use).
-        model, data: Pinocchio model and data.
+        model, data: Pinocchio model and this thread's Pinocchio data (one per thread).
         spec: Declared closures, actuators and host map.
         closures: The loop cuts and couplings (:class:`~cmrobot.rigid.spec.ClosureSpec`).
         constraint_models: Pinocchio ``PointAnchorConstraintModel`` of every point cut.
         actuated_joints: Joint names of theta1..thetaN, in order.
         workspace: The configuration's :class:`~cmrobot.rigid.workspace.Workspace`.
-        solver: The closure solver (keeps the continuation state).
+        solver: The closure solver (stateless between calls; per-thread Pinocchio data).
+
+    A robot keeps no state between calls: :meth:`solve` is a function of its arguments, and
+    every method that runs Pinocchio uses this thread's data, so one robot may serve many
+    threads at once.
     """
 
     def __init__(self, model: pin.Model, spec: ModelSpec, workspace: Workspace, *, urdf: str | Callable[[], str],
                  params: dict | None = None, tol_m: float = 1e-10):
         self._urdf = urdf
         self.model = model
-        self.data = model.createData()
+        self._local = threading.local()
         self.spec = spec
         self.config = spec.config or model.name
         self.params = dict(params or {})
@@ -84,17 +92,38 @@ class Robot:
             self._urdf = self._urdf()
         return self._urdf
 
+    @property
+    def data(self) -> pin.Data:
+        """This thread's Pinocchio data (``pin.Data`` is not thread-safe: each thread has its own)."""
+        try:
+            return self._local.data
+        except AttributeError:
+            data = self._local.data = self.model.createData()
+            return data
+
     def copy(self) -> Robot:
         """A robot sharing this one's (read-only) model, spec, workspace and URDF, with its
-        own Pinocchio data and closure solver: one per thread for concurrent solves."""
+        own closure solver (not needed for threads: a robot may be shared by them)."""
         return Robot(self.model, self.spec, self.workspace, urdf=self._urdf, params=self.params, tol_m=self.solver.tol_m)
 
     def __repr__(self) -> str:
         return f"Robot(config={self.config!r}, nq={self.model.nq}, closures={len(self.closures)}, actuated={self.actuated_joints})"
 
     # -- poses ----------------------------------------------------------------------------
-    def solve(self, theta_rad, *, host: bool = False, check_workspace: bool = True, guess=None) -> Pose:
+    def solve(self, theta_rad, *, host: bool = False, check_workspace: bool = True,
+              guess: Pose | ClosureState | np.ndarray | None = None) -> Pose:
         """Close the loops at motor angles (or host angles with ``host=True``) [rad].
+
+        A function of its arguments only: the same angles and ``guess`` give the same pose,
+        bit for bit, whatever was solved before and in whichever thread.
+
+        Args:
+            theta_rad: Motor angles (or host angles) [rad].
+            host: ``theta_rad`` are host (configuration A) angles.
+            check_workspace: Refuse angles outside the workspace.
+            guess: Where to start: a previous :class:`Pose` (a sweep's warm start: continue
+                from it), its ``state``, or a configuration vector ``q``; default the closed
+                neutral configuration (a cold start, the same for every call).
 
         Raises:
             WorkspaceError: angles outside the workspace or not finite.
@@ -108,8 +137,11 @@ class Robot:
             theta = self.workspace.check(theta, host=host)
         elif host:
             theta = self.workspace.from_host(theta)
+        if isinstance(guess, Pose):
+            guess = guess.q if guess.state is None else guess.state
         result = self.solver.solve(theta, guess=guess)
-        return Pose(self.config, theta, self.workspace.to_host(theta), result.q, result.residual_m, result.iterations)
+        return Pose(self.config, theta, self.workspace.to_host(theta), result.q, result.residual_m, result.iterations,
+                    result.state)
 
     def joint_values(self, pose: Pose) -> dict[str, float]:
         """Joint name -> angle [rad] for every one-DOF joint of the model."""

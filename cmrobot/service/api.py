@@ -4,7 +4,7 @@ Poses, their inertia and slider limits are computed at once on the event loop wh
 robot is loaded (well under a millisecond); every other computation runs on a computing
 thread within the per-request time limit. Every pose is closed from the solver's fixed
 start on a robot copy used by this request alone (:mod:`cmrobot.service.robots`), so an
-answer equals the in-process ``robot.solver.reset(); pose = robot.solve(theta, host=...)``
+answer equals the in-process ``pose = robot.solve(theta, host=...)``
 followed by the same call (``composite_inertia``, ``natural_frequencies``, ...) to the
 last bit.
 """

@@ -1,13 +1,10 @@
 """Robots cached per (configuration, parameter overrides), one copy per concurrent request.
 
-A :class:`cmrobot.Robot` keeps state while it computes (Pinocchio ``Data``, the closure
-solver's continuation state), so two requests must never use the same one at once. The
-cache keeps, per key, the robot :func:`cmrobot.load` made and a pool of copies that share
-its Pinocchio ``Model`` (read-only) but each have their own ``Data`` and closure solver; a
-request checks one out, uses it alone and gives it back. Every pose is solved from the
-solver's fixed start (:meth:`ClosureSolver.reset`), so an answer does not depend on which
-copy served it or on what it served before: it equals, to the last bit,
-``robot.solver.reset(); robot.solve(theta, host=...)`` on a robot from ``cmrobot.load``.
+The cache keeps, per key, the robot :func:`cmrobot.load` made and a pool of copies that
+share its Pinocchio ``Model`` (read-only); a request checks one out, uses it alone and gives
+it back. A solve is a function of its arguments (:meth:`cmrobot.Robot.solve` keeps no state),
+so an answer does not depend on which copy served it or on what it served before: it
+equals, to the last bit, ``robot.solve(theta, host=...)`` on a robot from ``cmrobot.load``.
 """
 
 from __future__ import annotations
@@ -30,8 +27,7 @@ def load_robot(config: str, params: Mapping[str, float]) -> Robot:
 
 
 def solve_fresh(robot: Robot, theta_rad, *, host: bool) -> Pose:
-    """Close the loops at ``theta_rad`` [rad] from the solver's fixed start (no continuation)."""
-    robot.solver.reset()
+    """Close the loops at ``theta_rad`` [rad] from the solver's cold start: ``robot.solve(theta_rad, host=host)``."""
     return robot.solve(theta_rad, host=host)
 
 

@@ -45,11 +45,10 @@ def _robot(config: str, **params):
 
 @pytest.fixture(scope="session")
 def robot():
-    """``robot(config, **params)``: robots compiled once per session (solver reset)."""
+    """``robot(config, **params)``: robots compiled once per session."""
 
     def make(config: str, **params):
         r = _robot(config, **params)
-        r.solver.reset()
         return r
 
     return make

@@ -41,7 +41,6 @@ def _first_row_that_does_not_close(robot, n: int) -> int:
     grid = robot.workspace.grid(n)
     for i, theta2 in enumerate(grid.axis2_rad):
         for theta3 in grid.axis3_rad:
-            robot.solver.reset()
             try:
                 robot.solve([0.0, theta2, theta3, 0.0], host=True)
             except cmrobot.ClosureError:

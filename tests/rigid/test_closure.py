@@ -217,9 +217,9 @@ def test_continuation_is_independent_of_the_path(any_robot):
     """A pose reached by a long sweep equals the same pose solved cold (to the joint-angle
     accuracy a 1e-10 m gap implies on 0.1 m cranks)."""
     grid = any_robot.workspace.grid(15)
+    last = None
     for i, j in grid.serpentine():
-        last = any_robot.solve(grid.theta_rad[i, j])
-    any_robot.solver.reset()
+        last = any_robot.solve(grid.theta_rad[i, j], guess=last)  # each pose continues from the one before
     cold = any_robot.solve(last.theta_rad)
     np.testing.assert_allclose(last.q, cold.q, atol=2e-9)
 
@@ -242,25 +242,23 @@ def test_vectorised_frame_positions_match_pinocchio(any_robot):
     np.testing.assert_allclose(gaps, [any_robot.solver.gap(q) for q in qs], rtol=1e-9, atol=1e-15)
 
 
-def test_solve_from_state_does_not_depend_on_the_order_of_the_sweep(robots):
-    """Closing each pose from the last accepted solve (not from its neighbour) gives the same
-    configuration, bit for bit, whatever order the poses come in, and leaves the state as it
-    was; the result is closed (to the tolerance) and agrees with a Newton solve (1e-9 rad:
-    both closed to 1e-10 m on links of ~0.5 m)."""
+def test_solve_near_does_not_depend_on_the_order_of_the_sweep(robots):
+    """Closing each pose from one reference pose (not from its neighbour) gives the same
+    configuration, bit for bit, whatever order the poses come in; the result is closed (to
+    the tolerance) and agrees with a Newton solve (1e-9 rad: both closed to 1e-10 m on links
+    of ~0.5 m)."""
     robot = robots["D"]
     solver = robot.solver
     rng = np.random.default_rng(11)
     box = robot.workspace.host_lower_rad, robot.workspace.host_upper_rad
     hosts = box[0] + (box[1] - box[0]) * rng.random((6, 4))
     thetas = robot.workspace.from_host(hosts)
-    solver.reset()
-    solver.solve(thetas[0])
-    forward = [solver.solve_from_state(t).q for t in thetas]
-    backward = [solver.solve_from_state(t).q for t in thetas[::-1]][::-1]
+    reference = solver.solve(thetas[0])
+    forward = [solver.solve_near(t, reference).q for t in thetas]
+    backward = [solver.solve_near(t, reference).q for t in thetas[::-1]][::-1]
     for a, b, theta in zip(forward, backward, thetas):
         assert np.array_equal(a, b)
         assert solver.gap(a) <= solver.tol_m
         np.testing.assert_allclose(a, robot.solve(theta, check_workspace=False).q, atol=1e-9)
-    solver.reset()
-    with pytest.raises(cmrobot.InputError, match="solved pose first"):
-        solver.solve_from_state(thetas[0])
+    with pytest.raises(cmrobot.InputError, match="solved pose"):
+        solver.solve_near(thetas[0], thetas[0])

@@ -28,8 +28,7 @@ def test_a_copy_shares_the_model_but_solves_on_its_own():
     twin = robot.copy()
     assert twin.model is robot.model and twin.params == robot.params and twin.urdf == robot.urdf
     assert twin.data is not robot.data and twin.solver is not robot.solver
-    robot.solve(np.radians([0.0, 20.0, 60.0, 0.0]), host=True)  # continuation state of robot only
+    robot.solve(np.radians([0.0, 20.0, 60.0, 0.0]), host=True)  # leaves nothing behind
     twin_pose = twin.solve(np.radians([0.0, 5.0, 30.0, 0.0]), host=True)
-    robot.solver.reset()
     alone = robot.solve(np.radians([0.0, 5.0, 30.0, 0.0]), host=True)
     np.testing.assert_array_equal(twin_pose.q, alone.q)  # both from the same cold start: the same bits

@@ -37,11 +37,10 @@ def _reference_robot(config: str, params: tuple):
 
 @pytest.fixture(scope="session")
 def reference():
-    """``reference(config, **params) -> Robot`` of the in-process API (cached, solver reset)."""
+    """``reference(config, **params) -> Robot`` of the in-process API (cached)."""
 
     def make(config: str, **params):
         robot = _reference_robot(config, tuple(sorted(params.items())))
-        robot.solver.reset()
         return robot
 
     return make

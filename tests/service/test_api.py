@@ -46,7 +46,6 @@ def test_inertia_and_pose_equal_the_in_process_api_bit_for_bit(client, reference
         theta = host if as_host else robot.workspace.from_host(host)
         body = {"config": config, "theta_rad": theta.tolist(), "host": as_host}
         doc = post(client, "/v1/inertia", body)
-        robot.solver.reset()
         pose = robot.solve(theta, host=as_host)
         ref = composite_inertia(robot, pose)
         assert doc["theta_rad"] == pose.theta_rad.tolist() and doc["host_theta_rad"] == pose.host_theta_rad.tolist()

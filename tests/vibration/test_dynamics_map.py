@@ -64,10 +64,13 @@ def test_map_agrees_with_simulate_vibration(small_maps, config):
 def test_compliance_is_an_independent_static_solve(small_maps):
     """The compliance of A13 from the re-assembled system equals K^-1 of the beam model built
     from scratch at that pose (Frame.assemble, solve_static): both are the same linear
-    system, round-off 1e-10."""
+    system, round-off 1e-10. The pose is closed from the map's reference pose, as the map
+    closes it (K^-1 moves by ~1e4 x round-off with the geometry: a pose closed along another
+    path differs at ~2e-10)."""
     for robot, dmap in small_maps.values():
+        reference = robot.solve(maps._reference_host(robot, dmap.grid), host=True)
         for i, j in ((0, 0), (2, 1)):
-            pose = robot.solve(dmap.grid.host_theta_rad[i, j], host=True)
+            pose = robot.solve(dmap.grid.host_theta_rad[i, j], host=True, guess=reference)
             beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
             system = beam.frame.assemble()
             for axis, k in (("y", 1), ("z", 2)):

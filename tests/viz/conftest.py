@@ -33,7 +33,6 @@ def _robot(config: str):
 @functools.cache
 def _pose(config: str, host_deg: tuple):
     robot = _robot(config)
-    robot.solver.reset()
     return robot.solve(np.radians(host_deg), host=True)
 
 
