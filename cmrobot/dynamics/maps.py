@@ -34,7 +34,8 @@ eigenvalue with :data:`MECHANISM_RTOL` x trace(K)/trace(M). A mechanism pose is 
 warning, NaN in the map and True in ``mechanism``; the sweep goes on.
 
 Sweeps run in blocks of grid rows on a :class:`cmrobot.executors.Executor`; a worker
-rebuilds and caches its robot and beam model from plain data. Every pose is closed from the
+rebuilds its robot and beam model from plain data and keeps them in the process's robot
+cache (:data:`cmrobot.rigid.cache.ROBOTS`). Every pose is closed from the
 reference pose (:meth:`ClosureSolver.solve_near`: the tangent predictor, exact for
 the ideal parallelograms, Newton where it is not), not from its neighbour in the sweep: the
 model is sensitive to its geometry at ~1e4 x round-off (K^-1 of stubby members and stiff
@@ -46,7 +47,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -56,6 +56,7 @@ from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_a
 from cmrobot.errors import CMRobotError, InputError, MechanismWarning, translate_fem_errors
 from cmrobot.executors import Executor, Session
 from cmrobot.inertia.maps import MapStats, map_stats
+from cmrobot.rigid.cache import ROBOTS, robot_for
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
 
@@ -99,8 +100,6 @@ MAX_ESTIMATED_S = 2 * 3600.0
 BLOCK_NODES = 256
 #: Blocks per worker of a parallel executor: the last blocks of a sweep keep every worker busy.
 BLOCKS_PER_WORKER = 4
-#: Robots and beam models a process keeps (per configuration and parameter set).
-_CACHE_SIZE = 8
 
 
 @dataclass(frozen=True)
@@ -194,22 +193,25 @@ class DynamicsMap:
 
 
 # -- workers -------------------------------------------------------------------------------
-@dataclass
+@dataclass(frozen=True)
 class _Worker:
-    """What one process keeps per configuration and parameter set."""
+    """What one process keeps per configuration, parameter set and map options (in the
+    robot cache, :meth:`RobotCache.derived`; shared by the process's threads: the robot and
+    the assembler keep no state between calls, the Pinocchio data are the robot's per thread)."""
 
     robot: Robot
     beam: object
     assembler: fem.FrameAssembler
-    data: object
     n_dof: int
 
 
-_WORKERS: OrderedDict = OrderedDict()
+#: What a dynamics-map worker is called in the robot cache.
+_WORKER_KIND = "dynamics-map worker"
 
 
-def _key(config: str, params: dict, tol_m: float, locked: bool, reference) -> tuple:
-    return (config, tuple(sorted(params.items())), float(tol_m), bool(locked), tuple(np.round(reference, 15)))
+def _options(locked: bool, reference) -> tuple:
+    """The cache options of a worker: the joints and the reference pose [rad, host]."""
+    return bool(locked), tuple(np.round(np.asarray(reference, float), 15).tolist())
 
 
 @translate_fem_errors
@@ -219,20 +221,14 @@ def _make_worker(robot: Robot, reference_host_rad: np.ndarray, locked: bool) -> 
     beam = beam_model_at(robot, pose, locked=locked)
     system = beam.frame.assemble(check=False)
     system.check(allow_free_modes=True)
-    return _Worker(robot, beam, fem.FrameAssembler(beam.frame), robot.model.createData(), system.n_dof)
+    return _Worker(robot, beam, fem.FrameAssembler(beam.frame), system.n_dof)
 
 
 def _worker(block: dict) -> _Worker:
-    key = _key(block["config"], block["params"], block["tol_m"], block["locked"], block["reference_host_rad"])
-    if key not in _WORKERS:
-        from cmrobot.rigid.loader import load
-
-        robot = load(block["config"], tol_m=block["tol_m"], **block["params"])
-        _WORKERS[key] = _make_worker(robot, np.asarray(block["reference_host_rad"]), block["locked"])
-        while len(_WORKERS) > _CACHE_SIZE:
-            _WORKERS.popitem(last=False)
-    _WORKERS.move_to_end(key)
-    return _WORKERS[key]
+    """The worker of a block: its robot rebuilt from plain data, both from the process's robot cache."""
+    robot = robot_for(block["config"], block["params"], tol_m=block["tol_m"])
+    reference, locked = np.asarray(block["reference_host_rad"], float), block["locked"]
+    return ROBOTS.derived(robot, _WORKER_KIND, _options(locked, reference), lambda: _make_worker(robot, reference, locked))
 
 
 class _Mechanism(Exception):
@@ -252,7 +248,7 @@ def _mechanism_message(system: fem.AssembledSystem) -> str:
 def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> dict:
     """Every quantity of one closed configuration ``q``."""
     beam = worker.beam
-    system = worker.assembler.assemble(beam.geometry_at(q, worker.data))
+    system = worker.assembler.assemble(beam.geometry_at(q, worker.robot.data))
     try:
         system.stiffness_factor  # noqa: B018 - factorise once: statics, modes and the check share it
     except fem.FEMError:
@@ -358,12 +354,10 @@ def _reference_host(robot: Robot, grid: WorkspaceGrid) -> np.ndarray:
                      0.5 * (ws.host_lower_rad[2] + ws.host_upper_rad[2]), grid.host_theta_rad[..., 3].flat[0]])
 
 
-def _local_worker(robot: Robot, reference: np.ndarray, locked: bool) -> tuple[tuple, _Worker]:
-    """This process's worker for the caller's robot (built once)."""
-    key = _key(robot.config, robot.params, robot.solver.tol_m, locked, reference)
-    if key not in _WORKERS:
-        _WORKERS[key] = _make_worker(robot, reference, locked)
-    return key, _WORKERS[key]
+def _local_worker(robot: Robot, reference: np.ndarray, locked: bool) -> _Worker:
+    """This process's worker for the caller's robot (built once, in the robot cache under
+    the key a block of this robot looks up: the serial blocks use the caller's robot)."""
+    return ROBOTS.derived(robot, _WORKER_KIND, _options(locked, reference), lambda: _make_worker(robot, reference, locked))
 
 
 @translate_fem_errors
@@ -379,7 +373,7 @@ def estimate_dynamics_map(robot: Robot, grid: WorkspaceGrid | int = 41, *, n_mod
     _check_settings(robot, None, None, n_modes, 0.05)
     if not isinstance(grid, WorkspaceGrid):
         grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
-    _, worker = _local_worker(robot, _reference_host(robot, grid), locked)
+    worker = _local_worker(robot, _reference_host(robot, grid), locked)
     n_dof = worker.n_dof
     poses = int(grid.inside.sum())
     seconds = poses * SECONDS_PER_DOF_MODE * n_dof * (int(n_modes) + 8)
@@ -452,7 +446,7 @@ def dynamics_map(
     if not isinstance(executor, (Executor, Session)):
         raise InputError(f"executor {executor!r} must be a cmrobot.executors.Executor or an open Session")
     reference = _reference_host(robot, grid)
-    _, worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
+    worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
     seconds, memory = estimate_dynamics_map(robot, grid, n_modes=n_modes, locked=locked)
     workers = executor.parallelism
     check_cost(f"a dynamics map of configuration {robot.config} on {grid.shape[0]} x {grid.shape[1]} nodes with {n_modes} modes",

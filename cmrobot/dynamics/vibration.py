@@ -214,11 +214,10 @@ def _beam_engine(robot: Robot, key: tuple, build) -> tuple[BeamModel, fem.FrameA
     with _BEAMS_LOCK:
         entry = _BEAMS.setdefault(robot, {}).get(key)
     if entry is None:
-        twin = robot.copy()  # its own solver: the caller's continuation state is left alone
         ws = robot.workspace
         centre = np.array([0.0, 0.5 * (ws.host_lower_rad[1] + ws.host_upper_rad[1]),
                            0.5 * (ws.host_lower_rad[2] + ws.host_upper_rad[2]), 0.0])
-        beam = build(twin, twin.solve(centre, host=True))
+        beam = build(robot, robot.solve(centre, host=True))  # a solve leaves nothing behind in the robot
         beam.frame.assemble()  # the full check, once
         entry = (beam, fem.FrameAssembler(beam.frame))
         with _BEAMS_LOCK:

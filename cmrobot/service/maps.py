@@ -13,7 +13,6 @@ is closed to the robot's closure tolerance either way).
 from __future__ import annotations
 
 import dataclasses
-import functools
 
 import numpy as np
 
@@ -21,10 +20,10 @@ from cmrobot.dynamics.maps import QUANTITIES as DYNAMICS_QUANTITIES
 from cmrobot.dynamics.maps import TRUNCATION, dynamics_map
 from cmrobot.executors import Executor
 from cmrobot.inertia.maps import InertiaMap, inertia_map
+from cmrobot.rigid.cache import robot_for
 from cmrobot.rigid.workspace import WorkspaceGrid
 from cmrobot.service.jobs import JobCancelled
 from cmrobot.service.jsonout import plain
-from cmrobot.service.robots import load_robot
 
 __all__ = ["BLOCK_NODES", "inertia_rows", "run_map"]
 
@@ -34,10 +33,9 @@ BLOCK_NODES = 4096
 DYNAMICS_CHUNK_NODES = 164
 
 
-@functools.lru_cache(maxsize=4)
-def _robot(config: str, params: tuple):
-    """This process's robot for map blocks (jobs of one process run one at a time)."""
-    return load_robot(config, dict(params))
+def _robot(config: str, params: dict):
+    """This process's robot for map jobs and their blocks (the process's robot cache)."""
+    return robot_for(config, params)
 
 
 def _grid(robot, request: dict) -> WorkspaceGrid:
@@ -53,7 +51,7 @@ def _rows(grid: WorkspaceGrid, first: int, stop: int) -> WorkspaceGrid:
 
 def inertia_rows(block: dict) -> dict:
     """Jx, Jz [kg m^2] of grid rows ``block["rows"] = (first, stop)`` of the map ``block`` describes."""
-    robot = _robot(block["config"], tuple(sorted(block["params"].items())))
+    robot = _robot(block["config"], block["params"])
     grid = _grid(robot, block)
     first, stop = block["rows"]
     result = inertia_map(robot, _rows(grid, first, stop), about_point_m=block["about_point_m"], include_fixed=block["include_fixed"])
@@ -71,7 +69,7 @@ def _grid_document(grid: WorkspaceGrid, request: dict) -> dict:
 
 
 def _inertia_job(request: dict, executor: Executor, progress, cancelled) -> dict:
-    robot = _robot(request["config"], tuple(sorted(request["params"].items())))
+    robot = _robot(request["config"], request["params"])
     grid = _grid(robot, request)
     n2, n3 = grid.shape
     rows_per_block = max(1, BLOCK_NODES // n3)
@@ -104,7 +102,7 @@ def _dynamics_job(request: dict, executor: Executor, progress, cancelled) -> dic
     """A dynamics map computed DYNAMICS_CHUNK_NODES at a time (progress between chunks, and
     a cancellation honoured there). Every pose is closed from the same reference pose
     whatever the rows around it, so the chunks give the whole-grid map's numbers."""
-    robot = _robot(request["config"], tuple(sorted(request["params"].items())))
+    robot = _robot(request["config"], request["params"])
     grid = _grid(robot, request)
     n2, n3 = grid.shape
     step = max(1, DYNAMICS_CHUNK_NODES // n3)

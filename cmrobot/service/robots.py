@@ -1,29 +1,23 @@
-"""Robots cached per (configuration, parameter overrides), one copy per concurrent request.
+"""The service's robots: an instance of the library's robot cache (:class:`cmrobot.rigid.cache.RobotCache`),
+sized by the service's settings, with the two ways in the endpoints use.
 
-The cache keeps, per key, the robot :func:`cmrobot.load` made and a pool of copies that
-share its Pinocchio ``Model`` (read-only); a request checks one out, uses it alone and gives
-it back. A solve is a function of its arguments (:meth:`cmrobot.Robot.solve` keeps no state),
-so an answer does not depend on which copy served it or on what it served before: it
-equals, to the last bit, ``robot.solve(theta, host=...)`` on a robot from ``cmrobot.load``.
+A robot keeps no state between calls and its Pinocchio data are per thread, so concurrent
+requests share the one robot of their (configuration, parameters). A solve is a function
+of its arguments (:meth:`cmrobot.Robot.solve`), so an answer does not depend on what the
+robot served before or alongside: it equals, to the last bit, ``robot.solve(theta,
+host=...)`` on a robot from ``cmrobot.load``.
 """
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 
-import cmrobot
+from cmrobot.rigid import cache
 from cmrobot.rigid.robot import Pose, Robot
 from cmrobot.rigid.workspace import Workspace
 
-__all__ = ["RobotCache", "load_robot", "solve_fresh"]
-
-def load_robot(config: str, params: Mapping[str, float]) -> Robot:
-    """``cmrobot.load(config, **params)`` (thread-safe: the library serialises its one Xacro
-    run per configuration; parameter sets are applied numerically, no Xacro)."""
-    return cmrobot.load(config, **params)
+__all__ = ["RobotCache", "solve_fresh"]
 
 
 def solve_fresh(robot: Robot, theta_rad, *, host: bool) -> Pose:
@@ -31,90 +25,20 @@ def solve_fresh(robot: Robot, theta_rad, *, host: bool) -> Pose:
     return robot.solve(theta_rad, host=host)
 
 
-class _Entry:
-    """One (configuration, parameters): the loaded robot and its free copies."""
-
-    def __init__(self, config: str, params: dict[str, float]) -> None:
-        self.config = config
-        self.params = params
-        self._load_lock = threading.Lock()
-        self._pool_lock = threading.Lock()
-        self.robot: Robot | None = None
-        self._free: list[Robot] = []
-
-    def load(self) -> Robot:
-        with self._load_lock:  # concurrent first requests wait for one load
-            if self.robot is None:
-                robot = load_robot(self.config, self.params)
-                self._free.append(robot)
-                self.robot = robot
-            return self.robot
-
-    def acquire(self) -> Robot:
-        base = self.load()
-        with self._pool_lock:
-            if self._free:
-                return self._free.pop()
-        return base.copy()
-
-    def release(self, robot: Robot) -> None:
-        with self._pool_lock:
-            self._free.append(robot)
-
-
-class RobotCache:
-    """LRU cache of robots keyed by (configuration, parameter overrides).
+class RobotCache(cache.RobotCache):
+    """The library's robot cache (thread-safe, bounded LRU, keyed by configuration and
+    parameter digest), as the endpoints use it.
 
     Args:
-        size: Keys kept; the least recently used is dropped beyond it (copies checked out
-            at that moment finish their request and are then forgotten).
+        size: Robots kept; the least recently used is dropped beyond it (a request still
+            using it finishes with it).
     """
-
-    def __init__(self, size: int = 8) -> None:
-        self.size = size
-        self._entries: OrderedDict[tuple, _Entry] = OrderedDict()
-        self._lock = threading.Lock()
-
-    def _entry(self, config: str, params: Mapping[str, float]) -> _Entry:
-        key = (config, tuple(sorted(params.items())))
-        with self._lock:
-            entry = self._entries.get(key)
-            if entry is None:
-                entry = self._entries[key] = _Entry(config, dict(params))
-                while len(self._entries) > self.size:
-                    self._entries.popitem(last=False)
-            else:
-                self._entries.move_to_end(key)
-        try:
-            entry.load()
-        except BaseException:
-            with self._lock:  # a parameter set that cannot be loaded is not kept
-                if self._entries.get(key) is entry:
-                    del self._entries[key]
-            raise
-        return entry
 
     @contextmanager
     def robot(self, config: str, params: Mapping[str, float]) -> Iterator[Robot]:
-        """A robot of ``config`` with ``params`` for this request alone (loaded on first use)."""
-        entry = self._entry(config, params)
-        robot = entry.acquire()
-        try:
-            yield robot
-        finally:
-            entry.release(robot)
+        """The robot of ``config`` with ``params`` for this request (loaded on first use; shared)."""
+        yield self.get(config, params)
 
     def workspace(self, config: str, params: Mapping[str, float] | None = None) -> Workspace:
         """The (immutable) workspace of ``config``."""
-        return self._entry(config, params or {}).load().workspace
-
-    def loaded(self, config: str, params: Mapping[str, float]) -> bool:
-        """Whether the robot of (``config``, ``params``) is loaded already (a cache hit)."""
-        with self._lock:
-            entry = self._entries.get((config, tuple(sorted(params.items()))))
-        return entry is not None and entry.robot is not None
-
-    def keys(self) -> list[tuple]:
-        """Cached keys, least recently used first."""
-        with self._lock:
-            return list(self._entries)
+        return self.get(config, params).workspace

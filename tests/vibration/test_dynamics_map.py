@@ -16,6 +16,7 @@ from cmrobot.dynamics.maps import QUANTITIES, dynamics_map
 from cmrobot.dynamics.vibration import Excitation, natural_frequencies, simulate_vibration
 from cmrobot.errors import MechanismWarning
 from cmrobot.executors import Executor
+from cmrobot.rigid.cache import ROBOTS
 
 GRID = 3  # 3 x 3 host nodes: the workspace corners, edge middles and centre
 
@@ -128,7 +129,7 @@ def test_blocks_and_workers_do_not_change_the_numbers():
     robot = cmrobot.load("C")
     whole = dynamics_map(robot, 4, rows_per_block=4)
     rows = dynamics_map(robot, 4, rows_per_block=1)
-    maps._WORKERS.clear()  # the next map rebuilds its robot from (config, params) like a fresh worker
+    ROBOTS.clear()  # the next map rebuilds its robot from (config, params) like a fresh worker
     fresh = dynamics_map(cmrobot.load("C"), 4, rows_per_block=2)
     for other in (rows, fresh):
         for name in (*QUANTITIES, *maps.TRUNCATION):
