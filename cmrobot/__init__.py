@@ -51,6 +51,7 @@ _LAZY = {
     "MechanismError": "cmrobot.errors",
     "ModelError": "cmrobot.errors",
     "ParameterError": "cmrobot.errors",
+    "SweepCancelled": "cmrobot.errors",
     "SweepError": "cmrobot.errors",
     "ViewerError": "cmrobot.errors",
     "WorkspaceError": "cmrobot.errors",

@@ -15,6 +15,7 @@ parsers, xacro or SciPy are re-raised as one of these, with the original chained
     ├── MechanismError     a beam frame that is still a mechanism (also a cmrobot.fem.MechanismError)
     ├── AnalysisError      the FEM layer failed for another reason (e.g. an eigen-solver)
     ├── SweepError         a block of a sweep failed on every attempt (names the block)
+    ├── SweepCancelled     a sweep was cancelled between two blocks (its finished blocks stay stored)
     └── ViewerError        the Meshcat server could not be started or misbehaved
 
     MechanismWarning       a sweep met poses where a beam frame is a mechanism (they are
@@ -131,6 +132,21 @@ class SweepError(CMRobotError):
         self.block_index = int(block_index)
         self.block_label = str(block_label)
         self.attempts = int(attempts)
+
+
+class SweepCancelled(CMRobotError):
+    """A sweep was cancelled between two of its blocks (:func:`cmrobot.sweep.run_sweep`); the
+    blocks it finished stay in its block store, if it has one, for a resume.
+
+    Attributes:
+        blocks_done: Blocks finished (computed or resumed) before the cancellation.
+        blocks_total: Blocks of the sweep.
+    """
+
+    def __init__(self, message: str, blocks_done: int, blocks_total: int) -> None:
+        super().__init__(message)
+        self.blocks_done = int(blocks_done)
+        self.blocks_total = int(blocks_total)
 
 
 class ViewerError(CMRobotError, RuntimeError):

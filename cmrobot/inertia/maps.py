@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
+import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +20,7 @@ from cmrobot.rigid.cache import robot_for, urdf_sha256
 from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
+from cmrobot.sweep import BlockStore, run_sweep
 
 __all__ = ["BLOCK_NODES", "InertiaMap", "MapBlock", "MapStats", "compare_maps", "inertia_map", "map_stats", "solve_map_block"]
 
@@ -127,6 +132,9 @@ def inertia_map(
     progress: bool | None = False,
     executor: Executor | Session | None = None,
     rows_per_block: int | None = None,
+    on_progress: Callable[[float], None] | None = None,
+    cancelled: Callable[[], bool] | None = None,
+    store_dir: str | os.PathLike | None = None,
 ) -> InertiaMap:
     """Sweep the workspace with continuation and compute Jx, Jz at every inside node.
 
@@ -152,9 +160,19 @@ def inertia_map(
             :class:`~cmrobot.executors.Session`); default serial, in this process.
         rows_per_block: Grid rows per block; default: as many as fit in
             :data:`BLOCK_NODES` nodes.
+        on_progress: Called with the fraction of blocks done (0-1] as they finish.
+        cancelled: Asked between blocks (batches of the executor's parallelism); True
+            stops the map with SweepCancelled.
+        store_dir: A directory the blocks' results are written to as they finish, and
+            read back from instead of computed: a map that stopped (cancelled, killed)
+            resumes there with the same arguments. A directory holding another map is refused.
+
+    The blocks run on the sweep engine (:func:`cmrobot.sweep.run_sweep`).
 
     Raises:
         SweepError: a block failed on every attempt (e.g. its loops do not close).
+        SweepCancelled: ``cancelled()`` was true between two blocks.
+        InputError: ``store_dir`` holds another map.
     """
     point = parse_point(about_point_m)
     if not isinstance(grid, WorkspaceGrid):
@@ -171,11 +189,14 @@ def inertia_map(
     blocks = _blocks(robot, grid, int(rows_per_block), point, include_fixed)
     # serial: the caller's robot itself; elsewhere each worker rebuilds (and checks) it
     function = functools.partial(_solve_block, robot) if executor.kind == "serial" else solve_map_block
-    results = executor.map(function, blocks, desc=f"inertia map {robot.config}", progress=progress)
+    store = None if store_dir is None else BlockStore(store_dir, _identity(blocks, grid, rows_per_block))
+    results = run_sweep(function, blocks, executor=executor, desc=f"inertia map {robot.config}", progress=progress,
+                        on_progress=on_progress, cancelled=cancelled, store=store)
     jx = np.full(grid.shape, np.nan)
     jz = np.full(grid.shape, np.nan)
     worst = 0.0
-    for block, (block_jx, block_jz, block_worst) in zip(blocks, results):
+    for index, (block_jx, block_jz, block_worst) in results:  # folded in as they come
+        block = blocks[index]
         rows = slice(block.first_row, block.first_row + block.inside.shape[0])
         jx[rows], jz[rows] = block_jx, block_jz
         worst = max(worst, block_worst)
@@ -232,6 +253,22 @@ def _blocks(robot: Robot, grid: WorkspaceGrid, rows_per_block: int, point: np.nd
         blocks.append(MapBlock(robot.config, params, robot.solver.tol_m, digest, first, grid.theta_rad[rows], inside,
                                point, include_fixed, label))
     return blocks
+
+
+def _identity(blocks: list[MapBlock], grid: WorkspaceGrid, rows_per_block: int) -> str:
+    """What a map is, for its block store: the model (URDF digest, tolerance), the grid's
+    angles and mask, the blocks and the options."""
+    digest = hashlib.sha256()
+    first = blocks[0] if blocks else None
+    head = {"sweep": "inertia map", "grid_kind": grid.kind, "shape": list(grid.shape), "rows_per_block": int(rows_per_block)}
+    if first is not None:
+        head |= {"config": first.config, "urdf_sha256": first.urdf_sha256, "tol_m": first.tol_m,
+                 "about_point_m": np.asarray(first.about_point_m, float).tolist(), "include_fixed": bool(first.include_fixed)}
+    digest.update(json.dumps(head, sort_keys=True).encode("utf-8"))
+    for array in (grid.theta_rad, grid.inside):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    digest.update(",".join(str(b.first_row) for b in blocks).encode("utf-8"))
+    return digest.hexdigest()
 
 
 def solve_map_block(block: MapBlock) -> tuple[np.ndarray, np.ndarray, float]:
