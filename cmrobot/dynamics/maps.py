@@ -45,8 +45,12 @@ therefore the same, bit for bit, whatever the executor or the blocks.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -56,9 +60,10 @@ from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_a
 from cmrobot.errors import CMRobotError, InputError, MechanismWarning, translate_fem_errors
 from cmrobot.executors import Executor, Session
 from cmrobot.inertia.maps import MapStats, map_stats
-from cmrobot.rigid.cache import ROBOTS, robot_for
+from cmrobot.rigid.cache import ROBOTS, robot_for, urdf_sha256
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
+from cmrobot.sweep import BlockStore, run_sweep
 
 __all__ = [
     "DEFAULT_N_MODES",
@@ -314,6 +319,18 @@ def _map_block(block: dict) -> dict:
 
 
 # -- the map -------------------------------------------------------------------------------
+def _identity(common: dict, grid: WorkspaceGrid, rows_per_block: int, urdf_digest: str) -> str:
+    """What a map is, for its block store: the model (URDF digest, parameters, tolerance),
+    the reference pose, the options, the grid's angles and mask and the blocks."""
+    digest = hashlib.sha256()
+    head = {**common, "reference_host_rad": np.asarray(common["reference_host_rad"], float).tolist(), "sweep": "dynamics map",
+            "urdf_sha256": urdf_digest, "rows_per_block": rows_per_block, "grid_kind": grid.kind, "shape": list(grid.shape)}
+    digest.update(json.dumps(head, sort_keys=True, default=repr).encode("utf-8"))
+    for array in (grid.theta_rad, grid.inside):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()
+
+
 def _blocks(grid: WorkspaceGrid, rows_per_block: int, common: dict) -> tuple[list[dict], list[tuple[np.ndarray, np.ndarray]]]:
     """Blocks of whole grid rows (boustrophedon order inside a block) and their node indices."""
     n2, _ = grid.shape
@@ -411,6 +428,9 @@ def dynamics_map(
     locked: bool = False,
     rows_per_block: int | None = None,
     max_estimated_s: float = MAX_ESTIMATED_S,
+    on_progress: Callable[[float], None] | None = None,
+    cancelled: Callable[[], bool] | None = None,
+    store_dir: str | os.PathLike | None = None,
 ) -> DynamicsMap:
     """Frequencies, compliance and residual vibration of ``robot`` over the workspace (module docstring).
 
@@ -433,11 +453,20 @@ def dynamics_map(
             and at least :data:`BLOCKS_PER_WORKER` blocks per worker of a parallel executor).
         max_estimated_s: Refuse a map whose estimated wall time (serial work over the
             executor's workers) exceeds this [s] (default 2 h).
+        on_progress: Called with the fraction of blocks done (0-1] as they finish.
+        cancelled: Asked between blocks (batches of the executor's parallelism); True
+            stops the map with SweepCancelled.
+        store_dir: A directory the blocks' results are written to as they finish, and
+            read back from instead of computed: a map that stopped (cancelled, killed)
+            resumes there with the same arguments. A directory holding another map is refused.
+
+    The blocks run on the sweep engine (:func:`cmrobot.sweep.run_sweep`).
 
     Raises:
         InputError: a bad grid, option or excitation, or a map estimated to cost too much
-            (the estimate is in the message).
+            (the estimate is in the message); ``store_dir`` holds another map.
         ModelError, ParameterError: the robot has no beam model.
+        SweepCancelled: ``cancelled()`` was true between two blocks.
     """
     excitation, damping = _check_settings(robot, excitation, damping, n_modes, threshold_ratio)
     if not isinstance(grid, WorkspaceGrid):
@@ -465,12 +494,15 @@ def dynamics_map(
     common = {"config": robot.config, "params": dict(robot.params), "tol_m": robot.solver.tol_m, "locked": bool(locked),
               "reference_host_rad": reference, "options": options}
     blocks, where = _blocks(grid, int(rows_per_block), common)
-    results = executor.map(_map_block, blocks, desc=f"dynamics map {robot.config}", progress=progress)
+    store = None if store_dir is None else BlockStore(store_dir, _identity(common, grid, int(rows_per_block), urdf_sha256(robot)))
+    results = run_sweep(_map_block, blocks, executor=executor, desc=f"dynamics map {robot.config}", progress=progress,
+                        on_progress=on_progress, cancelled=cancelled, store=store)
     arrays = {name: np.full(grid.shape, np.nan) for name in (*QUANTITIES, *TRUNCATION)}
     mechanism = np.zeros(grid.shape, bool)
     notes, worst = [], 0.0
     host_deg = np.degrees(grid.host_theta_rad)
-    for (rows, cols), result in zip(where, results):
+    for index, result in results:  # folded in as they come
+        rows, cols = where[index]
         for name, values in result["values"].items():
             arrays[name][rows, cols] = values
         mechanism[rows, cols] = result["mechanism"]

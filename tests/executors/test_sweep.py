@@ -124,3 +124,23 @@ def test_an_inertia_map_on_the_engine_keeps_the_executors_numbers(process_sessio
     np.testing.assert_array_equal(pooled.Jz_kgm2, serial.Jz_kgm2)
     assert reported[-1] == 1.0 and reported == sorted(reported)
     assert Executor("serial").parallelism == 1
+
+
+def test_a_dynamics_map_cancelled_then_resumed_is_the_map_of_one_run(tmp_path):
+    """Bit for bit, mechanism notes included: every pose is closed from the reference pose,
+    so a block's numbers do not depend on the blocks before it."""
+    from cmrobot.dynamics.maps import QUANTITIES, TRUNCATION, dynamics_map
+
+    robot = cmrobot.load("A")
+    whole = dynamics_map(robot, 3, rows_per_block=1)
+    fractions = []
+    with pytest.raises(SweepCancelled, match="after 1 of 3 blocks"):
+        dynamics_map(robot, 3, rows_per_block=1, store_dir=tmp_path, cancelled=lambda: len(fractions) >= 1,
+                     on_progress=fractions.append)
+    resumed = dynamics_map(robot, 3, rows_per_block=1, store_dir=tmp_path, on_progress=fractions.append)
+    for name in (*QUANTITIES, *TRUNCATION, "mechanism"):
+        np.testing.assert_array_equal(getattr(resumed, name), getattr(whole, name), err_msg=name)
+    assert resumed.mechanism_notes == whole.mechanism_notes and resumed.max_residual_m == whole.max_residual_m
+    assert fractions == [1 / 3, 1 / 3, 2 / 3, 1.0]
+    with pytest.raises(InputError, match="holds another sweep"):  # other options, same directory
+        dynamics_map(robot, 3, rows_per_block=1, n_modes=8, store_dir=tmp_path)
