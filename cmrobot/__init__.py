@@ -53,6 +53,7 @@ _LAZY = {
     "MechanismError": "cmrobot.errors",
     "ModelError": "cmrobot.errors",
     "ParameterError": "cmrobot.errors",
+    "SweepCancelled": "cmrobot.errors",
     "SweepError": "cmrobot.errors",
     "ViewerError": "cmrobot.errors",
     "WorkspaceError": "cmrobot.errors",

@@ -36,8 +36,9 @@ eigenvalue with :data:`MECHANISM_RTOL` x trace(K)/trace(M). A mechanism pose is 
 warning, NaN in the map and True in ``mechanism``; the sweep goes on.
 
 Sweeps run in blocks of grid rows on a :class:`cmrobot.executors.Executor`; a worker
-rebuilds and caches its robot and beam model from plain data. Every pose is closed from the
-reference pose (:meth:`ClosureSolver.solve_from_state`: the tangent predictor, exact for
+rebuilds its robot and beam model from plain data and keeps them in the process's robot
+cache (:data:`cmrobot.rigid.cache.ROBOTS`). Every pose is closed from the
+reference pose (:meth:`ClosureSolver.solve_near`: the tangent predictor, exact for
 the ideal parallelograms, Newton where it is not), not from its neighbour in the sweep: the
 model is sensitive to its geometry at ~1e4 x round-off (K^-1 of stubby members and stiff
 springs), so a pose reached along another path would differ at 1e-12. The numbers are
@@ -46,9 +47,12 @@ therefore the same, bit for bit, whatever the executor or the blocks.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import warnings
-from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -58,8 +62,10 @@ from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_a
 from cmrobot.errors import CMRobotError, InputError, MechanismWarning, translate_fem_errors
 from cmrobot.executors import Executor, Session
 from cmrobot.inertia.maps import MapStats, map_stats
+from cmrobot.rigid.cache import ROBOTS, robot_for, urdf_sha256
 from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
+from cmrobot.sweep import BlockStore, run_sweep
 
 __all__ = [
     "DEFAULT_N_MODES",
@@ -101,8 +107,6 @@ MAX_ESTIMATED_S = 2 * 3600.0
 BLOCK_NODES = 256
 #: Blocks per worker of a parallel executor: the last blocks of a sweep keep every worker busy.
 BLOCKS_PER_WORKER = 4
-#: Robots and beam models a process keeps (per configuration and parameter set).
-_CACHE_SIZE = 8
 
 
 @dataclass(frozen=True)
@@ -199,49 +203,43 @@ class DynamicsMap:
 
 
 # -- workers -------------------------------------------------------------------------------
-@dataclass
+@dataclass(frozen=True)
 class _Worker:
-    """What one process keeps per configuration and parameter set."""
+    """What one process keeps per configuration, parameter set and map options (in the
+    robot cache, :meth:`RobotCache.derived`; shared by the process's threads: the robot and
+    the assembler keep no state between calls, the Pinocchio data are the robot's per thread)."""
 
     robot: Robot
     beam: object
     assembler: fem.FrameAssembler
-    data: object
     n_dof: int
 
 
-_WORKERS: OrderedDict = OrderedDict()
+#: What a dynamics-map worker is called in the robot cache.
+_WORKER_KIND = "dynamics-map worker"
 
 
-def _key(config: str, params: dict, tol_m: float, locked: bool, reference, payload=None) -> tuple:
-    return (config, tuple(sorted(params.items())), float(tol_m), bool(locked), tuple(np.round(reference, 15)), payload)
+def _options(locked: bool, reference) -> tuple:
+    """The cache options of a worker: the joints and the reference pose [rad, host]."""
+    return bool(locked), tuple(np.round(np.asarray(reference, float), 15).tolist())
 
 
 @translate_fem_errors
 def _make_worker(robot: Robot, reference_host_rad: np.ndarray, locked: bool) -> _Worker:
     """The beam model at the reference pose, checked once (symmetry, K >= 0, M > 0), and its assembler."""
-    robot.solver.reset()
     pose = robot.solve(reference_host_rad, host=True)
     beam = beam_model_at(robot, pose, locked=locked)
     system = beam.frame.assemble(check=False)
     system.check(allow_free_modes=True)
-    robot.solver.reset()
-    return _Worker(robot, beam, fem.FrameAssembler(beam.frame), robot.model.createData(), system.n_dof)
+    return _Worker(robot, beam, fem.FrameAssembler(beam.frame), system.n_dof)
 
 
 def _worker(block: dict) -> _Worker:
-    payload = block.get("payload")
-    key = _key(block["config"], block["params"], block["tol_m"], block["locked"], block["reference_host_rad"], payload)
-    if key not in _WORKERS:
-        from cmrobot.rigid.loader import load
-
-        # the caller checked the payload against its rating
-        robot = load(block["config"], tol_m=block["tol_m"], payload=payload, allow_overload=True, **block["params"])
-        _WORKERS[key] = _make_worker(robot, np.asarray(block["reference_host_rad"]), block["locked"])
-        while len(_WORKERS) > _CACHE_SIZE:
-            _WORKERS.popitem(last=False)
-    _WORKERS.move_to_end(key)
-    return _WORKERS[key]
+    """The worker of a block: its robot rebuilt from plain data, both from the process's robot cache."""
+    # the caller checked the payload against its rating
+    robot = robot_for(block["config"], block["params"], tol_m=block["tol_m"], payload=block.get("payload"))
+    reference, locked = np.asarray(block["reference_host_rad"], float), block["locked"]
+    return ROBOTS.derived(robot, _WORKER_KIND, _options(locked, reference), lambda: _make_worker(robot, reference, locked))
 
 
 class _Mechanism(Exception):
@@ -261,7 +259,7 @@ def _mechanism_message(system: fem.AssembledSystem) -> str:
 def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> dict:
     """Every quantity of one closed configuration ``q``."""
     beam = worker.beam
-    system = worker.assembler.assemble(beam.geometry_at(q, worker.data))
+    system = worker.assembler.assemble(beam.geometry_at(q, worker.robot.data))
     try:
         system.stiffness_factor  # noqa: B018 - factorise once: statics, modes and the check share it
     except fem.FEMError:
@@ -305,8 +303,7 @@ def _map_block(block: dict) -> dict:
     worker = _worker(block)
     thetas = np.asarray(block["theta_rad"], float)
     solver = worker.robot.solver
-    solver.reset()
-    solver.solve(worker.robot.workspace.from_host(np.asarray(block["reference_host_rad"], float)))
+    reference = solver.solve(worker.robot.workspace.from_host(np.asarray(block["reference_host_rad"], float)))
     names = (*QUANTITIES, *TRUNCATION)
     values = {name: np.full(len(thetas), np.nan) for name in names}
     mechanism = np.zeros(len(thetas), bool)
@@ -314,7 +311,7 @@ def _map_block(block: dict) -> dict:
     options = block["options"]
     for i, theta in enumerate(thetas):
         # every pose closed from the reference pose: the same bits whatever the blocks
-        closed = solver.solve_from_state(theta)
+        closed = solver.solve_near(theta, reference)
         worst = max(worst, closed.residual_m)
         try:
             result = _pose(worker, closed.q, float(theta[0]), options)
@@ -328,6 +325,18 @@ def _map_block(block: dict) -> dict:
 
 
 # -- the map -------------------------------------------------------------------------------
+def _identity(common: dict, grid: WorkspaceGrid, rows_per_block: int, urdf_digest: str) -> str:
+    """What a map is, for its block store: the model (URDF digest, parameters, tolerance),
+    the reference pose, the options, the grid's angles and mask and the blocks."""
+    digest = hashlib.sha256()
+    head = {**common, "reference_host_rad": np.asarray(common["reference_host_rad"], float).tolist(), "sweep": "dynamics map",
+            "urdf_sha256": urdf_digest, "rows_per_block": rows_per_block, "grid_kind": grid.kind, "shape": list(grid.shape)}
+    digest.update(json.dumps(head, sort_keys=True, default=repr).encode("utf-8"))
+    for array in (grid.theta_rad, grid.inside):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()
+
+
 def _blocks(grid: WorkspaceGrid, rows_per_block: int, common: dict) -> tuple[list[dict], list[tuple[np.ndarray, np.ndarray]]]:
     """Blocks of whole grid rows (boustrophedon order inside a block) and their node indices."""
     n2, _ = grid.shape
@@ -372,12 +381,10 @@ def _reference_host(robot: Robot, grid: WorkspaceGrid) -> np.ndarray:
                      0.5 * (ws.host_lower_rad[2] + ws.host_upper_rad[2]), grid.host_theta_rad[..., 3].flat[0]])
 
 
-def _local_worker(robot: Robot, reference: np.ndarray, locked: bool) -> tuple[tuple, _Worker]:
-    """This process's worker for the caller's robot (built once)."""
-    key = _key(robot.config, robot.params, robot.solver.tol_m, locked, reference, getattr(robot, "payload", None))
-    if key not in _WORKERS:
-        _WORKERS[key] = _make_worker(robot, reference, locked)
-    return key, _WORKERS[key]
+def _local_worker(robot: Robot, reference: np.ndarray, locked: bool) -> _Worker:
+    """This process's worker for the caller's robot (built once, in the robot cache under
+    the key a block of this robot looks up: the serial blocks use the caller's robot)."""
+    return ROBOTS.derived(robot, _WORKER_KIND, _options(locked, reference), lambda: _make_worker(robot, reference, locked))
 
 
 @translate_fem_errors
@@ -393,7 +400,7 @@ def estimate_dynamics_map(robot: Robot, grid: WorkspaceGrid | int = 41, *, n_mod
     _check_settings(robot, None, None, n_modes, 0.05)
     if not isinstance(grid, WorkspaceGrid):
         grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
-    _, worker = _local_worker(robot, _reference_host(robot, grid), locked)
+    worker = _local_worker(robot, _reference_host(robot, grid), locked)
     n_dof = worker.n_dof
     poses = int(grid.inside.sum())
     seconds = poses * SECONDS_PER_DOF_MODE * n_dof * (int(n_modes) + 8)
@@ -432,6 +439,9 @@ def dynamics_map(
     locked: bool = False,
     rows_per_block: int | None = None,
     max_estimated_s: float = MAX_ESTIMATED_S,
+    on_progress: Callable[[float], None] | None = None,
+    cancelled: Callable[[], bool] | None = None,
+    store_dir: str | os.PathLike | None = None,
 ) -> DynamicsMap:
     """Frequencies, compliance and residual vibration of ``robot`` over the workspace (module docstring).
 
@@ -455,11 +465,20 @@ def dynamics_map(
             and at least :data:`BLOCKS_PER_WORKER` blocks per worker of a parallel executor).
         max_estimated_s: Refuse a map whose estimated wall time (serial work over the
             executor's workers) exceeds this [s] (default 2 h).
+        on_progress: Called with the fraction of blocks done (0-1] as they finish.
+        cancelled: Asked between blocks (batches of the executor's parallelism); True
+            stops the map with SweepCancelled.
+        store_dir: A directory the blocks' results are written to as they finish, and
+            read back from instead of computed: a map that stopped (cancelled, killed)
+            resumes there with the same arguments. A directory holding another map is refused.
+
+    The blocks run on the sweep engine (:func:`cmrobot.sweep.run_sweep`).
 
     Raises:
         InputError: a bad grid, option or excitation, or a map estimated to cost too much
-            (the estimate is in the message).
+            (the estimate is in the message); ``store_dir`` holds another map.
         ModelError, ParameterError: the robot has no beam model.
+        SweepCancelled: ``cancelled()`` was true between two blocks.
     """
     excitation, damping = _check_settings(robot, excitation, damping, n_modes, threshold_ratio, settle_tolerance_m)
     if not isinstance(grid, WorkspaceGrid):
@@ -468,7 +487,7 @@ def dynamics_map(
     if not isinstance(executor, (Executor, Session)):
         raise InputError(f"executor {executor!r} must be a cmrobot.executors.Executor or an open Session")
     reference = _reference_host(robot, grid)
-    _, worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
+    worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
     seconds, memory = estimate_dynamics_map(robot, grid, n_modes=n_modes, locked=locked)
     workers = executor.parallelism
     check_cost(f"a dynamics map of configuration {robot.config} on {grid.shape[0]} x {grid.shape[1]} nodes with {n_modes} modes",
@@ -488,12 +507,15 @@ def dynamics_map(
     common = {"config": robot.config, "params": dict(robot.params), "tol_m": robot.solver.tol_m, "locked": bool(locked),
               "reference_host_rad": reference, "options": options, "payload": getattr(robot, "payload", None)}
     blocks, where = _blocks(grid, int(rows_per_block), common)
-    results = executor.map(_map_block, blocks, desc=f"dynamics map {robot.config}", progress=progress)
+    store = None if store_dir is None else BlockStore(store_dir, _identity(common, grid, int(rows_per_block), urdf_sha256(robot)))
+    results = run_sweep(_map_block, blocks, executor=executor, desc=f"dynamics map {robot.config}", progress=progress,
+                        on_progress=on_progress, cancelled=cancelled, store=store)
     arrays = {name: np.full(grid.shape, np.nan) for name in (*QUANTITIES, *TRUNCATION)}
     mechanism = np.zeros(grid.shape, bool)
     notes, worst = [], 0.0
     host_deg = np.degrees(grid.host_theta_rad)
-    for (rows, cols), result in zip(where, results):
+    for index, result in results:  # folded in as they come
+        rows, cols = where[index]
         for name, values in result["values"].items():
             arrays[name][rows, cols] = values
         mechanism[rows, cols] = result["mechanism"]

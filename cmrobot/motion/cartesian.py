@@ -32,14 +32,17 @@ __all__ = ["cartesian_segment"]
 class _ClosedLoopInverseDynamics:
     """``inv_dyn(theta, theta_dot, theta_ddot)`` for toppra: joint torques with the rotors."""
 
-    def __init__(self, robot: Robot, limits: DriveLimits) -> None:
+    def __init__(self, robot: Robot, limits: DriveLimits, theta_start_rad: np.ndarray) -> None:
         self.robot = robot.copy()
         self.loops = LoopKinematics(self.robot)
         self.data = self.robot.model.createData()
         self.rotor = limits.rotor_inertia_kgm2 * limits.reducer_ratio**2
+        # every pose continues from the segment's first one: a torque depends on theta only,
+        # not on the order in which toppra asks
+        self.start = self.robot.solver.solve(np.asarray(theta_start_rad, float))
 
     def __call__(self, theta, theta_dot, theta_ddot) -> np.ndarray:
-        q = self.robot.solver.solve(np.asarray(theta, float)).q
+        q = self.robot.solver.solve(np.asarray(theta, float), self.start).q
         G, P = self.loops.tangent(q)
         v = G @ theta_dot
         a = G @ theta_ddot + self.loops.drift(q, v, P)
@@ -116,7 +119,7 @@ def cartesian_segment(robot: Robot, start_m, end_m, *, yaw_rad: float = 0.0, hos
     constraints = [
         constraint.JointVelocityConstraint(np.column_stack([-v, v])),
         constraint.JointAccelerationConstraint(np.column_stack([-a, a])),
-        constraint.JointTorqueConstraint(_ClosedLoopInverseDynamics(robot, limits), np.column_stack([-tau, tau]), np.zeros(4)),
+        constraint.JointTorqueConstraint(_ClosedLoopInverseDynamics(robot, limits, thetas[0]), np.column_stack([-tau, tau]), np.zeros(4)),
     ]
     planner = algo.TOPPRA(constraints, path, gridpoints=np.linspace(0.0, 1.0, gridpoints + 1), parametrizer="ParametrizeConstAccel")
     timed = planner.compute_trajectory(0.0, 0.0)

@@ -189,8 +189,8 @@ def _skew(v: np.ndarray) -> np.ndarray:
 @translate_fem_errors
 def move_loads(robot: Robot, trajectory: Trajectory, *, locked: bool = False) -> MoveLoads:
     """The beam model at the move's end pose and the rigid motion loading it (module docstring)."""
-    twin, batch = _engine(robot, trajectory.theta_rad[0])
-    qs, _ = close_sequence(twin.solver, trajectory.theta_rad)
+    twin, batch, start = _engine(robot, trajectory.theta_rad[0])
+    qs, _ = close_sequence(twin.solver, trajectory.theta_rad, start=start)
     rot, pos, omega, alpha, acc = batch.body_motion(qs, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2)
     # the beam model built and checked once per robot (shared with natural_frequencies),
     # turned to the end pose with the bodies that carry it

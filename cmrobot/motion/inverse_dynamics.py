@@ -27,7 +27,7 @@ from cmrobot.motion.batch_dynamics import BatchLoopDynamics
 from cmrobot.motion.closed_loop import LoopKinematics
 from cmrobot.motion.path_dynamics import straight_path, torques_on_path
 from cmrobot.motion.trajectory import Trajectory
-from cmrobot.rigid.closure import close_sequence
+from cmrobot.rigid.closure import ClosureResult, close_sequence
 from cmrobot.rigid.robot import Pose, Robot
 
 __all__ = ["METHODS", "MotorTorques", "closed_loop_torques", "static_torques"]
@@ -106,11 +106,11 @@ def _check_model(robot: Robot) -> None:
 _local = threading.local()
 
 
-def _engine(robot: Robot, theta_start: np.ndarray) -> tuple[Robot, BatchLoopDynamics]:
-    """The robot's twin (its own closure solver: the caller's continuation state is left
-    alone) and its :class:`BatchLoopDynamics`, built once per thread and robot. The twin's
-    solver is started afresh at ``theta_start`` [rad] from the closed pose at the centre of
-    the workspace, so that a result depends on its inputs only, not on earlier calls."""
+def _engine(robot: Robot, theta_start: np.ndarray) -> tuple[Robot, BatchLoopDynamics, ClosureResult]:
+    """The robot's twin and its :class:`BatchLoopDynamics`, built once per thread and robot,
+    and the closed pose at ``theta_start`` [rad], solved from the closed pose at the centre of
+    the workspace: the start a move's sweep continues from (a result depends on its inputs
+    only, not on earlier calls)."""
     cache = _local.__dict__.setdefault("engines", weakref.WeakKeyDictionary())
     entry = cache.get(robot)
     if entry is None:
@@ -120,9 +120,7 @@ def _engine(robot: Robot, theta_start: np.ndarray) -> tuple[Robot, BatchLoopDyna
         centre = twin.solve(0.5 * (ws.host_lower_rad + ws.host_upper_rad) * np.array([0.0, 1.0, 1.0, 0.0]), host=True)
         entry = cache[robot] = (twin, BatchLoopDynamics(twin), centre.q)
     twin, batch, q_centre = entry
-    twin.solver.reset()
-    twin.solver.solve(theta_start, q_guess=q_centre)
-    return twin, batch
+    return twin, batch, twin.solver.solve(theta_start, q_centre)
 
 
 def closed_loop_torques(robot: Robot, trajectory: Trajectory, *, method: str = "auto") -> MotorTorques:
@@ -147,7 +145,7 @@ def closed_loop_torques(robot: Robot, trajectory: Trajectory, *, method: str = "
     """
     if method not in METHODS:
         raise InputError(f"method {method!r} must be one of {', '.join(METHODS)}")
-    twin, batch = _engine(robot, trajectory.theta_rad[0])
+    twin, batch, start = _engine(robot, trajectory.theta_rad[0])
     payload = robot.payload.to_dict(robot.params) if robot.payload is not None else None
     if method in ("auto", "path"):
         path = straight_path(trajectory.theta_rad, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2)
@@ -155,9 +153,9 @@ def closed_loop_torques(robot: Robot, trajectory: Trajectory, *, method: str = "
             raise InputError("method='path' needs a motion on a straight line in motor angles (a phase-synchronised "
                              "move); use method='batch'")
         if path is not None:
-            tau, error = torques_on_path(twin, twin.solver, *path, batch=batch)
+            tau, error = torques_on_path(twin, twin.solver, *path, batch=batch, start=start)
             return MotorTorques(robot.config, trajectory, tau, payload, method="path", error_estimate_nm=error)
-    qs, _ = close_sequence(twin.solver, trajectory.theta_rad)
+    qs, _ = close_sequence(twin.solver, trajectory.theta_rad, start=start)
     if method in ("auto", "batch"):
         tau, vs = batch.torques(qs, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2)
         return MotorTorques(robot.config, trajectory, tau, payload, qs, vs, method="batch")

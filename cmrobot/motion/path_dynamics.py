@@ -72,23 +72,26 @@ def _barycentric_matrix(nodes: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def torques_on_path(robot: Robot, solver, a: np.ndarray, d: np.ndarray, s: np.ndarray, s_dot: np.ndarray,
-                    s_ddot: np.ndarray, *, nodes: int = DEFAULT_NODES, batch: BatchLoopDynamics | None = None):
+                    s_ddot: np.ndarray, *, nodes: int = DEFAULT_NODES, batch: BatchLoopDynamics | None = None,
+                    start=None):
     """Torques (n, n_act) [N m] on ``theta = a + s d``, and the interpolation error estimate [N m].
 
     Args:
         robot: The robot.
-        solver: A closure solver of it (its continuation state is used).
+        solver: A closure solver of it.
         a, d: Start and direction of the path in motor angles [rad].
         s, s_dot, s_ddot: Path coordinate and its derivatives at the samples [1, 1/s, 1/s^2].
         nodes: Chebyshev-Lobatto points (odd, >= 5).
         batch: A :class:`BatchLoopDynamics` of the robot to reuse.
+        start: The closed pose (a ``ClosureResult`` or ``ClosureState``) the sweep of the
+            path's points continues from (default: the solver's cold start).
     """
     batch = BatchLoopDynamics(robot) if batch is None else batch
     lo, hi = float(s.min()), float(s.max())
     if hi - lo <= 0.0:
         hi = lo + 1e-9
     sn = _lobatto(lo, hi, nodes)
-    qs, _ = close_sequence(solver, a + np.outer(sn, d))
+    qs, _ = close_sequence(solver, a + np.outer(sn, d), start=start)
     zero = np.zeros((nodes, d.size))
     line = np.broadcast_to(d, (nodes, d.size))
     q3 = np.concatenate([qs, qs, qs])
