@@ -49,9 +49,24 @@ class BatchFramePositions:
             self._joints.append((j, model.parents[j], joint.idx_q, placement.rotation.copy(), placement.translation.copy(), aligned, k, k @ k))
         self._frame_data = [(model.frames[f].parentJoint, model.frames[f].placement.translation.copy()) for f in self.frames]
 
+    def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World rotation and origin of every joint's body, shapes (N, njoints, 3, 3) and
+        (N, njoints, 3) [m] (index 0: the universe), for configurations ``q`` (N, nq)."""
+        rot, pos = self._placements(np.atleast_2d(q))
+        joints = range(self.model.njoints)
+        return np.stack([rot[j] for j in joints], axis=1), np.stack([pos[j] for j in joints], axis=1)
+
     def positions(self, q: np.ndarray) -> np.ndarray:
         """Frame positions [m], shape (N, len(frames), 3), for configurations ``q`` (N, nq)."""
         q = np.atleast_2d(q)
+        n = q.shape[0]
+        rot, pos = self._placements(q)
+        out = np.empty((n, len(self.frames), 3))
+        for k, (joint, local) in enumerate(self._frame_data):
+            out[:, k] = pos[joint] + (rot[joint].reshape(-1, 3) @ local).reshape(n, 3)
+        return out
+
+    def _placements(self, q: np.ndarray) -> tuple[dict, dict]:
         n = q.shape[0]
         rot = {0: np.tile(np.eye(3), (n, 1, 1))}
         pos = {0: np.zeros((n, 3))}
@@ -69,7 +84,4 @@ class BatchFramePositions:
                 r = m + s[:, :, None] * (m @ k) + (1 - c)[:, :, None] * (m @ k2)
             rot[j] = r
             pos[j] = pos[parent] + (parent_r.reshape(-1, 3) @ place_p).reshape(n, 3)
-        out = np.empty((n, len(self.frames), 3))
-        for k, (joint, local) in enumerate(self._frame_data):
-            out[:, k] = pos[joint] + (rot[joint].reshape(-1, 3) @ local).reshape(n, 3)
-        return out
+        return rot, pos
