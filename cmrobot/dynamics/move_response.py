@@ -44,6 +44,8 @@ lumped bodies' offsets are not modelled.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -68,6 +70,7 @@ __all__ = [
     "MoveResponse",
     "Settling",
     "frame_move_response",
+    "move_accelerations",
     "move_response",
     "node_rigid_accelerations",
     "second_derivative",
@@ -208,52 +211,106 @@ class _Stage:
     omega2: np.ndarray  # (m,)
     modes_full: np.ndarray  # (6N, m)
     mass_full: object  # sparse (6N, 6N)
-    modes_reduced: np.ndarray  # (n_red, m)
+    modes_reduced: np.ndarray  # (n_red, m + guard): the Ritz vectors handed to the next pose
+
+
+#: Extra Ritz vectors carried from pose to pose beyond the modes used (they keep the highest
+#: used modes accurate: 5e-6 on omega^2 of the 16th mode over 6 deg of every joint, see the tests).
+GUARD_MODES = 8
+#: Subspace-iteration steps of the Ritz update.
+RITZ_STEPS = 2
 
 
 def _stage(start: int, system: fem.AssembledSystem, n_modes: int, previous: _Stage | None = None) -> _Stage:
     """The lowest ``n_modes`` modes of ``system``: by shift-invert Lanczos (the first pose) or,
-    given the modes of a nearby pose, by one step of subspace iteration with Rayleigh-Ritz
-    on ``[Phi_prev, K^-1 M Phi_prev]`` (twice as many vectors as modes: the modes of a pose
-    a few degrees away are in that span to round-off, see the tests)."""
-    n = min(n_modes, system.n_dof - 2)
+    given the Ritz vectors of a nearby pose, by :data:`RITZ_STEPS` steps of subspace
+    iteration with Rayleigh-Ritz on ``[Y, (K^-1 M) Y, (K^-1 M)^2 Y]`` (``Y``: the previous
+    pose's ``n_modes + GUARD_MODES`` vectors)."""
+    n = min(n_modes + GUARD_MODES, system.n_dof - 2)
     if previous is None or previous.modes_reduced.shape[0] != system.n_dof:
         modal = fem.modal_analysis(system, n, method="sparse", sigma_rad2_s2=0.0)
         lam, P = np.asarray(modal.eigenvalues_rad2_s2), np.asarray(modal.modes_reduced)
     else:
-        Y = previous.modes_reduced
-        basis = np.hstack([Y, system.stiffness_factor.solve(np.ascontiguousarray(system.mass @ Y))])
-        basis, _ = np.linalg.qr(basis)
+        blocks = [previous.modes_reduced]
+        for _ in range(RITZ_STEPS):
+            blocks.append(system.stiffness_factor.solve(np.ascontiguousarray(system.mass @ blocks[-1])))
+        basis, _ = np.linalg.qr(np.hstack(blocks))
         k_r = basis.T @ (system.stiffness @ basis)
         m_r = basis.T @ (system.mass @ basis)
         lam, vec = sla.eigh(0.5 * (k_r + k_r.T), 0.5 * (m_r + m_r.T), subset_by_index=[0, n - 1])
         P = basis @ vec
-    return _Stage(start, np.clip(lam, 0.0, None), np.asarray(system.expand(P)), system.mass_full, P)
+    used = min(n_modes, n)
+    return _Stage(start, np.clip(lam[:used], 0.0, None), np.asarray(system.expand(P[:, :used])), system.mass_full, P)
+
+
+def _turn(vectors: np.ndarray, rotations: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """Turn full-DOF vectors (..., 6N) node by node with rotations (..., N, 3, 3) (or their transposes)."""
+    shape = vectors.shape
+    v = vectors.reshape(shape[:-1] + (-1, 2, 3))
+    spec = "...nji,...nkj->...nki" if inverse else "...nij,...nkj->...nki"
+    return np.einsum(spec, rotations, v).reshape(shape)
 
 
 def _integrate(stages: Sequence[_Stage], accel_full: np.ndarray, out_rows: np.ndarray, dt_s: float,
-               damping: fem.RayleighDamping, kind: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, _Stage]:
+               damping: fem.RayleighDamping, kind: str,
+               node_rotations: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, _Stage]:
     """Elastic response at ``out_rows`` (full DOFs) to ``-M a_rigid`` from rest, stage by
     stage; returns the output history (n_t, n_out), the final modal state (q, q') and the
-    last stage."""
+    last stage (the caller puts one at the last sample, so that the free decay after the
+    move is on the modes of the final pose).
+
+    Co-rotational: with ``node_rotations`` (world rotation of each node's body at each
+    sample, (n_t, N, 3, 3)), a stage's modes ride rigidly with the bodies from the stage's
+    pose on. Loads are turned back to the stage's pose before projection, outputs turned
+    forward to the sample's, and at a change of basis the elastic field is turned to the new
+    pose and projected there, ``eta' = Phi'^T M' (Delta R Phi eta)``. (Projecting world-axis
+    fields on modes of a pose the bodies have turned away from would inject spurious
+    vibration of the order of the turn angle times the deflection.)
+    """
     n_t = accel_full.shape[0]
     out = np.empty((n_t, out_rows.size))
     q = v = None
+    turn = prev_turn = None
+    prev_loads = None
     for k, st in enumerate(stages):
         stop = stages[k + 1].start if k + 1 < len(stages) else n_t - 1
-        m = st.omega2.size
+        first = max(st.start - 1, 0)  # one sample before the stage: the load's rate at the change of basis
+        accel = accel_full[first : stop + 1]
+        if node_rotations is not None:  # Delta R(t) = R(t) R(start)^T, node by node
+            turn = np.einsum("tnij,nkj->tnik", node_rotations[first : stop + 1], node_rotations[st.start])
+            accel = _turn(accel, turn, inverse=True)
+            turn = turn[st.start - first :]
+        loads = -accel @ (st.mass_full @ st.modes_full)  # modal loads (M symmetric)
         if q is None:
-            q, v = np.zeros(m), np.zeros(m)
-        else:  # carry the state over: eta' = Phi'^T M' (Phi eta)
+            q, v = np.zeros(st.omega2.size), np.zeros(st.omega2.size)
+        else:
+            # carry the state over, eta' = Phi'^T M' (Delta R Phi eta), for its dynamic part only: the
+            # quasi-static part (p / omega^2, rate p' / omega^2) belongs to the basis and is re-based on
+            # the new one, so that the change of basis does not step the equilibrium (a spurious excitation)
             prev = stages[k - 1]
-            proj = st.modes_full.T @ (st.mass_full @ prev.modes_full)
-            q, v = proj @ q, proj @ v
-        loads = -accel_full[st.start : stop + 1] @ (st.mass_full @ st.modes_full)  # (len, m) modal loads (M symmetric)
+            shapes = prev.modes_full if prev_turn is None else _turn(prev.modes_full.T, prev_turn[-1]).T
+            proj = st.modes_full.T @ (st.mass_full @ shapes)
+            q_qs, v_qs = _quasi_static(prev_loads[-2:], prev.omega2, dt_s)
+            q_new, v_new = _quasi_static(loads[:2], st.omega2, dt_s)
+            q, v = proj @ (q - q_qs) + q_new, proj @ (v - v_qs) + v_new
+        loads = loads[st.start - first :]
         E, G0, G1 = modal_step_matrices(st.omega2, damping.alpha_per_s + damping.beta_s * st.omega2, dt_s,
                                         "exact" if kind == "modal" else "newmark")
         hist, q, v = _propagate(E, G0, G1, q, v, loads)
-        out[st.start : stop + 1] = hist @ st.modes_full[out_rows].T
+        local = hist @ st.modes_full[out_rows].T
+        if turn is not None:  # out_rows: the three translations of one node
+            node = int(out_rows[0]) // 6
+            local = np.einsum("tij,tj->ti", turn[:, node], local)
+        out[st.start : stop + 1] = local
+        prev_turn, prev_loads = turn, loads
     return out, q, v, stages[-1]
+
+
+def _quasi_static(loads: np.ndarray, omega2: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Quasi-static modal displacement ``p / omega^2`` and its rate at the last of two load
+    samples (a mode without stiffness has none)."""
+    inv = np.divide(1.0, omega2, out=np.zeros_like(omega2), where=omega2 > 0)
+    return loads[-1] * inv, (loads[-1] - loads[0]) / dt_s * inv
 
 
 def _propagate(E: np.ndarray, G0: np.ndarray, G1: np.ndarray, q: np.ndarray, v: np.ndarray, loads: np.ndarray):
@@ -395,8 +452,8 @@ def _check_options(damping, tolerance_m, n_modes, modes_every, method, record_af
 
 
 def _respond(stages: list[_Stage], t: np.ndarray, dt: float, accel: np.ndarray, out_rows: np.ndarray, *, damping, tolerance_m,
-             modes_every, method, record_after_s) -> FrameMoveResponse:
-    move, q, v, last = _integrate(stages, accel, out_rows, dt, damping, method)
+             modes_every, method, record_after_s, node_rotations: np.ndarray | None = None) -> FrameMoveResponse:
+    move, q, v, last = _integrate(stages, accel, out_rows, dt, damping, method, node_rotations)
     Z, s = _free_decay(last, q, v, out_rows, damping)
     contrib = np.linalg.norm(Z, axis=0)
     k = int(np.argmax(contrib)) if contrib.size else 0
@@ -514,6 +571,48 @@ def _body_rotations_and_positions(robot: Robot, qs: np.ndarray) -> tuple[np.ndar
     return batch.placements(qs)
 
 
+#: Per robot, a closure solver (and its lock) for moves, continuing from the last move.
+_SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_SOLVERS_LOCK = threading.Lock()
+
+
+def move_accelerations(robot: Robot, t_s, theta_rad, *, host: bool = True, factors: Mapping[str, float] | None = None,
+                       elements: Mapping[str, int] | None = None, locked: bool = False):
+    """The beam model of ``robot``, the closed configurations along the move and every
+    node's rigid acceleration (see the module docstring).
+
+    Returns:
+        ``(beam, assembler, qs, accel)``: the robot's cached beam model and its
+        :class:`fem.FrameAssembler`, closed configurations (n_t, nq) and rigid accelerations
+        (n_t, 6 n_nodes) [m/s^2, rad/s^2] in the beam model's full-DOF layout, world axes.
+    """
+    return _move_kinematics(robot, t_s, theta_rad, host=host, factors=factors, elements=elements, locked=locked)[:4]
+
+
+def _move_kinematics(robot: Robot, t_s, theta_rad, *, host: bool, factors, elements, locked: bool):
+    """:func:`move_accelerations` and the bodies' world rotations (n_t, njoints, 3, 3)."""
+    theta = np.asarray(theta_rad, float)
+    t, dt = _check_time(t_s, theta.shape[0] if theta.ndim == 2 else None)
+    if theta.ndim != 2 or theta.shape[1] != robot.workspace.size:
+        raise InputError(f"theta_rad must be (n_t, {robot.workspace.size}) angles [rad], got shape {theta.shape}")
+    inside = robot.workspace.contains(theta, host=host)
+    if not np.all(inside):
+        k = int(np.argmin(inside))
+        robot.workspace.check(theta[k], host=host)  # raises, naming the angle and its range
+    motor = robot.workspace.from_host(theta) if host else theta
+    key = (locked, tuple(sorted((factors or {}).items())), tuple(sorted((elements or {}).items())), "timoshenko")
+    base, assembler = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, factors=factors, elements=elements, locked=locked))
+    with _SOLVERS_LOCK:  # a closure solver of its own: the caller's robot.solver is left alone
+        entry = _SOLVERS.get(robot)
+        if entry is None:
+            entry = _SOLVERS[robot] = (robot.copy().solver, threading.Lock())
+    solver, lock = entry
+    with lock:
+        qs, _ = close_sequence(solver, motor)
+    rotation, origin = _body_rotations_and_positions(robot, qs)  # (n_t, nj, 3, 3), (n_t, nj, 3)
+    return base, assembler, qs, node_rigid_accelerations(rotation, origin, base.node_bodies, base.node_local_m, dt), rotation
+
+
 @translate_fem_errors
 def move_response(
     robot: Robot,
@@ -558,25 +657,17 @@ def move_response(
         raise InputError(f"theta_rad must be (n_t, {robot.workspace.size}) angles [rad], got shape {theta.shape}")
     t, dt = _check_time(t_s, theta.shape[0])
     damping = _check_options(damping, tolerance_m, n_modes, modes_every, method, record_after_s)
-    inside = robot.workspace.contains(theta, host=host)
-    if not np.all(inside):
-        k = int(np.argmin(inside))
-        robot.workspace.check(theta[k], host=host)  # raises, naming the angle and its range
+    base, assembler, qs, accel, rotation = _move_kinematics(robot, t, theta, host=host, factors=factors, elements=elements,
+                                                            locked=locked)
     motor = robot.workspace.from_host(theta) if host else theta
-    key = (locked, tuple(sorted((factors or {}).items())), tuple(sorted((elements or {}).items())), "timoshenko")
-    base, assembler = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, factors=factors, elements=elements, locked=locked))
-    solver = robot.copy().solver
-    qs, _ = close_sequence(solver, motor)
-    rotation, origin = _body_rotations_and_positions(robot, qs)  # (n_t, nj, 3, 3), (n_t, nj, 3)
-    accel = node_rigid_accelerations(rotation, origin, base.node_bodies, base.node_local_m, dt)
     data = robot.model.createData()
     stages: list[_Stage] = []
     rows = 6 * base.end_node + np.arange(3)
     with blas_threads(1):  # small dense products: threads only contend
-        for i in range(0, t.size - 1, modes_every):
+        for i in [*range(0, t.size - 1, modes_every), t.size - 1]:  # the last: the final pose, for the free decay
             stages.append(_stage(i, assembler.assemble(base.geometry_at(qs[i], data)), n_modes, stages[-1] if stages else None))
         r = _respond(stages, t, dt, accel, rows, damping=damping, tolerance_m=tolerance_m, modes_every=modes_every,
-                     method=method, record_after_s=record_after_s)
+                     method=method, record_after_s=record_after_s, node_rotations=rotation[:, base.node_bodies])
     host_deg = np.degrees(robot.workspace.to_host(motor[[0, -1]]))
     d = r.displacement_m
     return MoveResponse(robot.config, host_deg[0].tolist(), host_deg[1].tolist(), r.t_s, d[:, 0].copy(), d[:, 1].copy(), d[:, 2].copy(),
