@@ -239,3 +239,117 @@ def test_bad_input(robots):
         bad = theta.copy()
         bad[-1, 1] = np.radians(80.0)
         mr.move_response(robot, t, bad)
+
+
+# -- Exudyn: a flexible link with a tip mass on a hub ---------------------------------------------
+LINK = {"length_m": 1.0, "width_m": 0.03, "thickness_m": 0.01, "young_pa": 70e9, "density_kgm3": 2700.0, "tip_kg": 0.5,
+        "elements": 8, "move_s": 0.4, "turn_rad": 0.1, "after_s": 1.0}
+
+
+def hub_motion(t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The hub's rest-to-rest angle [rad], rate [rad/s] and acceleration [rad/s^2] (7th order)."""
+    T, d = LINK["move_s"], LINK["turn_rad"]
+    s = np.clip(t_s / T, 0.0, 1.0)
+    return (d * rest_to_rest(t_s, T), d * (140 * s**3 - 420 * s**4 + 420 * s**5 - 140 * s**6) / T,
+            d * (420 * s**2 - 1680 * s**3 + 2100 * s**4 - 840 * s**5) / T**2)
+
+
+def exudyn_link_tip(exu) -> tuple[np.ndarray, np.ndarray]:
+    """Exudyn: ANCFCable2D elements (geometrically exact Euler-Bernoulli, no rotary inertia)
+    clamped (GenericJoint) to a rigid hub whose angle is prescribed (CoordinateConstraint with
+    an offset user function), a mass point at the tip; generalized-alpha (spectral radius 0.9:
+    no numerical damping at the link's 4.4 Hz with 0.5 ms steps). Returns the record times [s]
+    and the tip's transverse displacement in the hub frame [m]."""
+    from exudyn.itemInterface import (
+        CoordinateConstraint,
+        GenericJoint,
+        MarkerBodyRigid,
+        MarkerNodeCoordinate,
+        MarkerNodeRigid,
+        NodePoint2DSlope1,
+        NodePointGround,
+        ObjectANCFCable2D,
+        ObjectGround,
+        ObjectMassPoint2D,
+        RevoluteJoint2D,
+        SensorNode,
+    )
+    from exudyn.utilities import InertiaCuboid
+
+    p = LINK
+    length, n = p["length_m"], p["elements"]
+    ei = p["young_pa"] * p["width_m"] * p["thickness_m"] ** 3 / 12
+    ea = p["young_pa"] * p["width_m"] * p["thickness_m"]
+    rho_a = p["density_kgm3"] * p["width_m"] * p["thickness_m"]
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    ground = mbs.AddObject(ObjectGround(referencePosition=[0, 0, 0]))
+    coord0 = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.AddNode(NodePointGround(referenceCoordinates=[0, 0, 0])), coordinate=0))
+    nodes = [mbs.AddNode(NodePoint2DSlope1(referenceCoordinates=[length * i / n, 0, 1, 0])) for i in range(n + 1)]
+    for i in range(n):
+        mbs.AddObject(ObjectANCFCable2D(nodeNumbers=[nodes[i], nodes[i + 1]], length=length / n, massPerLength=rho_a,
+                                        bendingStiffness=ei, axialStiffness=ea))
+    mbs.AddObject(ObjectMassPoint2D(mass=p["tip_kg"], nodeNumber=nodes[-1]))
+    hub = mbs.CreateRigidBody(referencePosition=[0, 0, 0], inertia=InertiaCuboid(1000, [0.01] * 3), create2D=True, returnDict=True)
+    on_hub = mbs.AddMarker(MarkerBodyRigid(bodyNumber=hub["bodyNumber"], localPosition=[0, 0, 0]))
+    mbs.AddObject(GenericJoint(markerNumbers=[mbs.AddMarker(MarkerNodeRigid(nodeNumber=nodes[0])), on_hub], constrainedAxes=[1, 1, 0, 0, 0, 1]))
+    mbs.AddObject(RevoluteJoint2D(markerNumbers=[on_hub, mbs.AddMarker(MarkerBodyRigid(bodyNumber=ground, localPosition=[0, 0, 0]))]))
+    angle = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=hub["nodeNumber"], coordinate=2))
+    mbs.AddObject(CoordinateConstraint(markerNumbers=[coord0, angle], offset=0.0,
+                                       offsetUserFunction=lambda mbs, t, item, offset: float(hub_motion(np.array([t]))[0][0])))
+    sensor = mbs.AddSensor(SensorNode(nodeNumber=nodes[-1], outputVariableType=exu.OutputVariableType.Position, storeInternal=True))
+    mbs.Assemble()
+    settings = exu.SimulationSettings()
+    end_s, dt = p["move_s"] + p["after_s"], 5e-4
+    settings.timeIntegration.numberOfSteps = int(round(end_s / dt))
+    settings.timeIntegration.endTime = end_s
+    settings.timeIntegration.generalizedAlpha.spectralRadius = 0.9
+    settings.timeIntegration.newton.useModifiedNewton = True
+    settings.timeIntegration.newton.relativeTolerance = 1e-6
+    settings.timeIntegration.verboseMode = 0
+    settings.linearSolverType = exu.LinearSolverType.EigenSparse
+    settings.solution.file.write = False
+    settings.solution.sensors.writePeriod = 1e-3
+    mbs.SolveDynamic(settings)
+    data = mbs.GetSensorStoredData(sensor)
+    t = data[:, 0]
+    theta = hub_motion(t)[0]
+    return t, -np.sin(theta) * data[:, 1] + np.cos(theta) * data[:, 2]
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
+def test_flexible_link_against_exudyn():
+    """The same link in cmrobot.fem (8 Euler-Bernoulli elements, no rotary inertia, in the
+    hub's frame: a_rigid = (-theta'^2 x, theta'' x), alpha = theta'') through the KED
+    routine, and in Exudyn (nonlinear, in the world): tip deflection within 2 % of the peak
+    and the residual's frequency within 1 %."""
+    exu = pytest.importorskip("exudyn")
+    p = LINK
+    frame = fem.Frame()
+    root, tip = frame.add_node(0.0, 0.0, 0.0), frame.add_node(p["length_m"], 0.0, 0.0)
+    material = fem.Material(p["young_pa"], 26e9, p["density_kgm3"])
+    frame.add_member(root, tip, p["elements"], material, fem.rectangle(p["thickness_m"], p["width_m"]),
+                     formulation="euler-bernoulli", ref_vector=(0, 0, 1), rotary_inertia=False)
+    frame.add_mass(tip, p["tip_kg"])
+    frame.fix(root)
+    system = frame.assemble()
+    t = np.arange(int(round(p["move_s"] / 1e-3)) + 1) * 1e-3
+    _, rate, accel = hub_motion(t)
+    x = system.node_xyz_m[:, 0]
+    rigid = np.zeros((t.size, system.n_nodes, 6))
+    rigid[:, :, 0] = -(rate**2)[:, None] * x
+    rigid[:, :, 1] = accel[:, None] * x
+    rigid[:, :, 5] = accel[:, None]
+    ked = mr.frame_move_response(system, t, rigid.reshape(t.size, -1), outputs=[(tip, "uy")],
+                                 damping=fem.RayleighDamping(0.0, 0.0), record_after_s=p["after_s"])
+    t_exu, w_exu = exudyn_link_tip(exu)
+    w_ked = np.interp(t_exu, ked.t_s, ked.displacement_m[:, 0])
+    peak = np.abs(w_exu).max()
+    assert peak > 1e-3  # a deflection worth comparing (m)
+    np.testing.assert_allclose(w_ked, w_exu, rtol=0, atol=0.02 * peak)
+    after = t_exu > p["move_s"] + 0.05
+    tt, ww = t_exu[after], w_exu[after]
+    k = np.flatnonzero(np.diff(np.sign(ww)) != 0)
+    crossings = tt[k] - ww[k] * (tt[k + 1] - tt[k]) / (ww[k + 1] - ww[k])  # zero crossings, interpolated
+    f_exu = 0.5 * (crossings.size - 1) / (crossings[-1] - crossings[0])  # half a period between crossings
+    np.testing.assert_allclose(ked.dominant_frequency_hz, f_exu, rtol=0.01)
