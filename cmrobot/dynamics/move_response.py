@@ -27,15 +27,24 @@ How it is computed (see :func:`move_response`):
   changing over 1 s, against rigid accelerations of m/s^2) is neglected. So a pose held
   still gives exactly zero, with or without gravity.
 * **Modes along the path.** The beam model is re-assembled (:class:`fem.FrameAssembler`)
-  and its lowest ``n_modes`` modes recomputed every ``modes_every`` samples; within a
-  stretch the modes of the stretch's first pose are used, and at a change of basis the
-  modal state is carried over by projection, ``eta' = Phi'^T M' Phi eta``.
+  and its lowest ``n_modes`` modes recomputed every ``modes_every`` samples and at the last
+  sample (the free decay is on the final pose's modes): shift-invert Lanczos at the first
+  pose, then two steps of subspace iteration with Rayleigh-Ritz from the previous pose's
+  ``n_modes + 8`` vectors. Within a stretch the modes ride rigidly with the bodies that
+  carry them (co-rotational: loads turned back to the stretch's first pose, outputs turned
+  forward, so a pure base yaw needs no update at all). At a change of basis the modal
+  state is carried over by projection, ``eta' = Phi'^T M' (Delta R Phi eta)``, for its
+  dynamic part; the quasi-static part (``p / omega^2`` and its rate) is re-based on the
+  new modes. (Projecting the whole state steps the quasi-static equilibrium at every
+  change of basis; changing every 100 ms, that rang A's 10.4 Hz mode to 14 x the
+  converged residual.)
 * **Exact per step.** The load is linear between samples; each mode's step is the damped
-  oscillator's exact discrete propagator (:func:`fem.modal_integration.modal_step_matrices`).
+  oscillator's exact discrete propagator (:func:`fem.modal_integration.modal_step_matrices`),
+  run as a second-order IIR filter per mode.
 * **After the move.** The free decay from the modal state at the end is analytic
   (``exp((-sigma + i omega_d) t)`` per mode): sampled for the record, and its analytic
   envelope (the modulus of the complex modal sum, an upper bound of |u| at every instant)
-  is what the settling time is measured on.
+  is what the settling time is measured on (:func:`settling_time`).
 
 Linear KED: small elastic deflections superposed on the rigid motion; centrifugal
 stiffening, Coriolis coupling of the elastic velocities and the centripetal part of the
@@ -82,7 +91,8 @@ DEFAULT_TOLERANCE_M = 1e-4
 #: Modes superposed (the lowest).
 DEFAULT_N_MODES = 16
 #: Samples between two recomputations of the modes along the path (100 ms at 1 kHz; the
-#: frequencies change by ~2 % over the whole workspace).
+#: frequencies change by ~2 % over the whole workspace; on a 1 s move of A and D the residual
+#: is within 2 % of the one with modes every 5 samples, see the tests).
 DEFAULT_MODES_EVERY = 100
 #: Time integration of each mode: exact propagator (default) or Newmark's average acceleration.
 MOVE_METHODS = ("modal", "modal-newmark")

@@ -237,6 +237,12 @@ def test_vectorised_frame_positions_match_pinocchio(any_robot):
     for q, got in zip(qs, positions):
         pin.framesForwardKinematics(model, data, q)
         np.testing.assert_allclose(got, [data.oMf[f].translation for f in frames], atol=1e-12)
+    # every body's world placement too (move_response's kinematics)
+    rotations, origins = batch.placements(qs)
+    for q, rot, org in zip(qs[:5], rotations, origins):
+        pin.forwardKinematics(model, data, q)
+        np.testing.assert_allclose(rot, [p.rotation for p in data.oMi], atol=1e-12)
+        np.testing.assert_allclose(org, [p.translation for p in data.oMi], atol=1e-12)
     # the vectorised closure gaps equal the per-pose Pinocchio ones
     gaps = any_robot.solver.gaps(qs)
     np.testing.assert_allclose(gaps, [any_robot.solver.gap(q) for q in qs], rtol=1e-9, atol=1e-15)
