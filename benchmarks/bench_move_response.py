@@ -1,7 +1,7 @@
 """Speed of the flexible response to a move (``cmrobot.dynamics.move_response``): a 1 s
 rest-to-rest move sampled at 1 kHz, host (0, 0, 40, 0) deg -> (60, 20, 60, 0) deg, for each
 configuration: the cold call (first in the process: the beam model built and checked, the
-imports), the warm call (best of ``--repeat``) with the defaults (modes every 100 samples,
+imports), the warm call (best of ``--repeat``, wall and CPU time) with the defaults (modes every 100 samples,
 Ritz updates), and the naive path of recomputing the modes at every sample (shift-invert
 Lanczos at each of the 1001 poses), with the residual each gives.
 
@@ -42,12 +42,13 @@ def main(argv=None) -> int:
         start = time.perf_counter()
         mr.move_response(robot, t, theta)
         cold = time.perf_counter() - start
-        warm = []
+        warm, cpu = [], []
         for _ in range(args.repeat):
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             res = mr.move_response(robot, t, theta)
             warm.append(time.perf_counter() - start)
-        row = {"config": config, "cold_s": cold, "warm_s": min(warm), "peak_residual_m": res.peak_residual_m,
+            cpu.append(time.process_time() - start_cpu)
+        row = {"config": config, "cold_s": cold, "warm_s": min(warm), "warm_cpu_s": min(cpu), "peak_residual_m": res.peak_residual_m,
                "settle_s": res.settling.settle_s, "mode_updates": res.n_mode_updates}
         if not args.no_naive:
             fresh = mr._stage
@@ -63,11 +64,11 @@ def main(argv=None) -> int:
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
-    print("config  cold [s]  warm [ms]  naive [s]  peak residual [mm] (naive)  settle [s]")
+    print("config  cold [s]  warm [ms] (CPU)  naive [s]  peak residual [mm] (naive)  settle [s]")
     for r in rows:
         naive = f"{r['naive_s']:9.2f}" if "naive_s" in r else "        -"
         naive_peak = f"({r['naive_peak_residual_m'] * 1e3:.4f})" if "naive_s" in r else ""
-        print(f"{r['config']:>6}  {r['cold_s']:8.2f}  {r['warm_s'] * 1e3:9.1f}  {naive}  {r['peak_residual_m'] * 1e3:10.4f} {naive_peak:>10}"
+        print(f"{r['config']:>6}  {r['cold_s']:8.2f}  {r['warm_s'] * 1e3:9.1f} ({r['warm_cpu_s'] * 1e3:5.1f})  {naive}  {r['peak_residual_m'] * 1e3:10.4f} {naive_peak:>10}"
               f"  {r['settle_s']:9.3f}")
     return 0
 

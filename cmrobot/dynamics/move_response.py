@@ -206,9 +206,9 @@ def node_rigid_accelerations(body_rotations: np.ndarray, body_origins_m: np.ndar
     rot = body_rotations[:, used]
     rdd = second_derivative(rot, dt_s)
     odd = second_derivative(body_origins_m[:, used], dt_s)
-    w = np.einsum("tbij,tbkj->tbik", rdd, rot)  # R'' R^T; its skew part is [alpha]x
+    w = np.matmul(rdd, np.swapaxes(rot, -1, -2))  # R'' R^T; its skew part is [alpha]x
     alpha = 0.5 * np.stack([w[..., 2, 1] - w[..., 1, 2], w[..., 0, 2] - w[..., 2, 0], w[..., 1, 0] - w[..., 0, 1]], axis=-1)
-    lin = np.einsum("tnij,nj->tni", rdd[:, inverse], node_local_m) + odd[:, inverse]
+    lin = np.matmul(rdd[:, inverse], node_local_m[:, :, None])[..., 0] + odd[:, inverse]
     return np.concatenate([lin, alpha[:, inverse]], axis=-1).reshape(rot.shape[0], 6 * len(node_bodies))
 
 
@@ -257,8 +257,8 @@ def _turn(vectors: np.ndarray, rotations: np.ndarray, inverse: bool = False) -> 
     """Turn full-DOF vectors (..., 6N) node by node with rotations (..., N, 3, 3) (or their transposes)."""
     shape = vectors.shape
     v = vectors.reshape(shape[:-1] + (-1, 2, 3))
-    spec = "...nji,...nkj->...nki" if inverse else "...nij,...nkj->...nki"
-    return np.einsum(spec, rotations, v).reshape(shape)
+    # v_k -> R v_k (or R^T v_k) for the two 3-vectors of each node, as v @ R^T (v @ R): matmul, not einsum (10 x faster here)
+    return np.matmul(v, rotations if inverse else np.swapaxes(rotations, -1, -2)).reshape(shape)
 
 
 def _integrate(stages: Sequence[_Stage], accel_full: np.ndarray, out_rows: np.ndarray, dt_s: float,
@@ -287,7 +287,7 @@ def _integrate(stages: Sequence[_Stage], accel_full: np.ndarray, out_rows: np.nd
         first = max(st.start - 1, 0)  # one sample before the stage: the load's rate at the change of basis
         accel = accel_full[first : stop + 1]
         if node_rotations is not None:  # Delta R(t) = R(t) R(start)^T, node by node
-            turn = np.einsum("tnij,nkj->tnik", node_rotations[first : stop + 1], node_rotations[st.start])
+            turn = np.matmul(node_rotations[first : stop + 1], np.swapaxes(node_rotations[st.start], -1, -2))
             accel = _turn(accel, turn, inverse=True)
             turn = turn[st.start - first :]
         loads = -accel @ (st.mass_full @ st.modes_full)  # modal loads (M symmetric)
