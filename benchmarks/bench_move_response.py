@@ -49,7 +49,7 @@ def main(argv=None) -> int:
             warm.append(time.perf_counter() - start)
             cpu.append(time.process_time() - start_cpu)
         row = {"config": config, "cold_s": cold, "warm_s": min(warm), "warm_cpu_s": min(cpu), "peak_residual_m": res.peak_residual_m,
-               "settle_s": res.settling.settle_s, "mode_updates": res.n_mode_updates}
+               "settle_s": res.settle_s, "mode_updates": res.n_mode_updates}
         if not args.no_naive:
             fresh = mr._stage
             mr._stage = lambda start, system, n_modes, previous=None, fresh=fresh: fresh(start, system, n_modes, None)

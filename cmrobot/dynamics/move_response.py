@@ -44,7 +44,7 @@ How it is computed (see :func:`move_response`):
 * **After the move.** The free decay from the modal state at the end is analytic
   (``exp((-sigma + i omega_d) t)`` per mode): sampled for the record, and its analytic
   envelope (the modulus of the complex modal sum, an upper bound of |u| at every instant)
-  is what the settling time is measured on (:func:`settling_time`).
+  is what the settling time is measured on (:func:`cmrobot.fem.settling_time`, the one rule).
 
 Linear KED: small elastic deflections superposed on the rigid motion; centrifugal
 stiffening, Coriolis coupling of the elastic velocities and the centripetal part of the
@@ -77,13 +77,11 @@ __all__ = [
     "MOVE_METHODS",
     "FrameMoveResponse",
     "MoveResponse",
-    "Settling",
     "frame_move_response",
     "move_accelerations",
     "move_response",
     "node_rigid_accelerations",
     "second_derivative",
-    "settling_time",
 ]
 
 #: Settling tolerance on A13's elastic deflection [m] (+/- 0.1 mm).
@@ -102,67 +100,6 @@ MAX_RECORD_S = 30.0
 SETTLE_PERIODS = 2.0
 #: Uniform sampling: largest relative deviation of a time step from the mean step.
 UNIFORM_RTOL = 1e-6
-
-
-# -- settling -------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Settling:
-    """When a decaying response stays within a tolerance.
-
-    Attributes:
-        settled: The response settles within the record.
-        settle_s: Time (on the record's axis) after which the envelope stays within the
-            tolerance [s]; NaN when not settled within the record.
-        tolerance_m: The tolerance [m].
-        record_s: Length of the record [s].
-        residual_end_m: Envelope at the record's end [m].
-        dominant_period_s: Period the rule counts in [s].
-    """
-
-    settled: bool
-    settle_s: float
-    tolerance_m: float
-    record_s: float
-    residual_end_m: float
-    dominant_period_s: float
-
-    def describe(self) -> str:
-        """One line for a user."""
-        if self.settled:
-            return f"settles to +/-{self.tolerance_m * 1e3:g} mm after {self.settle_s:.3f} s"
-        return (f"not settled within the record ({self.record_s:.3f} s; residual at its end "
-                f"{self.residual_end_m * 1e3:.4g} mm > +/-{self.tolerance_m * 1e3:g} mm or fewer than "
-                f"{SETTLE_PERIODS:g} periods after the last excursion)")
-
-
-def settling_time(t_s: np.ndarray, envelope_m: np.ndarray, tolerance_m: float, dominant_period_s: float) -> Settling:
-    """The settling rule: a response settles at the time after which ``envelope_m`` stays
-    within ``tolerance_m`` for the rest of the record, and only if the record runs at least
-    :data:`SETTLE_PERIODS` dominant periods past it; otherwise it has not settled within
-    the record. The crossing is interpolated linearly between samples.
-
-    Args:
-        t_s: Sample times, increasing [s].
-        envelope_m: Envelope of the response magnitude (>= 0) [m].
-        tolerance_m: Tolerance [m], > 0.
-        dominant_period_s: Period of the dominant component [s] (NaN or inf: only the
-            record's end counts).
-    """
-    t = np.asarray(t_s, float)
-    env = np.asarray(envelope_m, float)
-    above = np.flatnonzero(env > tolerance_m)
-    record = float(t[-1] - t[0])
-    if above.size == 0:
-        settle = float(t[0])
-    elif above[-1] == t.size - 1:
-        settle = float("nan")
-    else:
-        k = int(above[-1])
-        frac = (env[k] - tolerance_m) / (env[k] - env[k + 1])
-        settle = float(t[k] + frac * (t[k + 1] - t[k]))
-    period = float(dominant_period_s) if np.isfinite(dominant_period_s) else 0.0
-    settled = bool(np.isfinite(settle) and t[-1] - settle >= SETTLE_PERIODS * period)
-    return Settling(settled, settle if settled else float("nan"), float(tolerance_m), record, float(env[-1]), float(dominant_period_s))
 
 
 # -- kinematics -----------------------------------------------------------------------------
@@ -390,7 +327,7 @@ def _record_length(Z: np.ndarray, s: np.ndarray, tolerance_m: float, period_s: f
     below = np.flatnonzero(bound <= tolerance_m)
     t_in = float(grid[below[0]]) if below.size else MAX_RECORD_S
     period = period_s if np.isfinite(period_s) else 0.0
-    return float(min(MAX_RECORD_S, max(1.1 * (t_in + SETTLE_PERIODS * period), 4.0 * period, 0.05)))
+    return float(min(MAX_RECORD_S, max(1.1 * (t_in + fem.MIN_PERIODS_AFTER * period), 4.0 * period, 0.05)))
 
 
 @dataclass(frozen=True)
@@ -406,7 +343,7 @@ class FrameMoveResponse:
         peak_residual_m: Largest residual amplitude after the move (the envelope's maximum) [m].
         peak_residual_axes_m: Largest residual amplitude of each output DOF [m].
         peak_move_m: Largest |u| during the move [m].
-        settling: :class:`Settling` of the residual, on the time after the move's end.
+        settling: :class:`cmrobot.fem.Settling` of the residual (the one settling rule, on the envelope), on the time after the move's end.
         dominant_frequency_hz: Damped frequency of the mode with the largest residual [Hz].
         frequencies_hz: Natural frequencies at the final pose [Hz].
         n_modes: Modes superposed; n_mode_updates: times the modes were computed.
@@ -420,7 +357,7 @@ class FrameMoveResponse:
     peak_residual_m: float
     peak_residual_axes_m: np.ndarray
     peak_move_m: float
-    settling: Settling
+    settling: fem.Settling
     dominant_frequency_hz: float
     frequencies_hz: np.ndarray
     n_modes: int
@@ -475,7 +412,7 @@ def _respond(stages: list[_Stage], t: np.ndarray, dt: float, accel: np.ndarray, 
     phasor = Z @ np.exp(np.outer(s, tau))  # (n_out, n_after + 1)
     free = phasor.real.T
     envelope = np.sqrt((np.abs(phasor) ** 2).sum(axis=0))
-    settling = settling_time(tau, envelope, tolerance_m, period)
+    settling = fem.settling_time(tau, envelope, tolerance_m=tolerance_m, period_s=period)  # the one rule
     t_rec = np.concatenate([t, t[-1] + tau[1:]])
     disp = np.concatenate([move, free[1:]])
     freqs = np.sqrt(last.omega2) / (2 * np.pi)
@@ -527,7 +464,7 @@ class MoveResponse:
         peak_residual_m: Peak residual amplitude after the move [m] (the envelope's maximum).
         peak_residual_xyz_m: Peak residual amplitude along x, y, z [m].
         peak_move_m: Largest |u| during the move [m].
-        settling: :class:`Settling` after the move (``settle_s`` counted from its end).
+        settling: :class:`cmrobot.fem.Settling` after the move (its time counted from the move's end).
         dominant_frequency_hz: Damped frequency of the mode carrying most of the residual [Hz].
         frequencies_hz: Natural frequencies at the final pose [Hz].
         n_modes, modes_every, n_mode_updates: Modes superposed, samples between mode
@@ -548,7 +485,7 @@ class MoveResponse:
     peak_residual_m: float
     peak_residual_xyz_m: np.ndarray
     peak_move_m: float
-    settling: Settling
+    settling: fem.Settling
     dominant_frequency_hz: float
     frequencies_hz: np.ndarray
     n_modes: int
@@ -564,13 +501,13 @@ class MoveResponse:
     @property
     def settle_s(self) -> float:
         """Wait after the move's end until A13 stays within the tolerance [s] (NaN: not settled within the record)."""
-        return self.settling.settle_s
+        return self.settling.settling_time_s
 
     def residual_dict(self) -> dict:
         """JSON-ready residual summary (SI): ``peak_m``, ``settle_s`` (None if not settled), ``tolerance_m``, ..."""
         s = self.settling
-        return {"peak_m": self.peak_residual_m, "settle_s": s.settle_s if s.settled else None, "tolerance_m": self.tolerance_m,
-                "settled": s.settled, "record_s": s.record_s, "residual_end_m": s.residual_end_m,
+        return {"peak_m": self.peak_residual_m, "settle_s": s.settling_time_s if s.settled else None, "tolerance_m": self.tolerance_m,
+                "settled": s.settled, "record_s": s.record_end_s - s.record_start_s, "residual_end_m": s.residual_amplitude_m,
                 "dominant_frequency_hz": self.dominant_frequency_hz, "peak_xyz_m": self.peak_residual_xyz_m.tolist()}
 
 
