@@ -25,6 +25,7 @@ __all__ = [
     "inertia_document",
     "limits_document",
     "modes_document",
+    "move_document",
     "parameter_bounds",
     "parameters_document",
     "pose_angles",
@@ -195,3 +196,38 @@ def parameters_document() -> list[dict]:
             "lower": lower, "upper": upper, "lower_inclusive": inclusive, "kind": spec.kind, "description": spec.doc,
         })
     return out
+
+
+def move_document(robot, trajectory, torques, limits, flexible=None) -> dict:
+    """The JSON document of ``cmrobot move`` (SI units, angles in rad unless named _deg)."""
+    from cmrobot.motion import rating_summary
+
+    settings = trajectory.settings
+    return {
+        "config": robot.config,
+        "from_theta_deg": np.degrees(settings["start_rad"]).tolist(),
+        "to_theta_deg": np.degrees(settings["end_rad"]).tolist(),
+        "from_host_theta_deg": np.degrees(robot.workspace.to_host(np.array(settings["start_rad"]))).tolist(),
+        "to_host_theta_deg": np.degrees(robot.workspace.to_host(np.array(settings["end_rad"]))).tolist(),
+        "duration_s": trajectory.duration_s,
+        "rate_hz": settings["rate_hz"],
+        "planner": {k: settings[k] for k in ("planner", "synchronization", "max_velocity_rad_s", "max_accel_rad_s2", "max_jerk_rad_s3")},
+        "payload_kg": 0.0 if robot.payload is None else robot.payload.mass_kg,
+        "payload": None if robot.payload is None else robot.payload.to_dict(robot.params),
+        "t_s": trajectory.t_s.tolist(),
+        "theta_rad": trajectory.theta_rad.tolist(),
+        "theta_dot_rad_s": trajectory.theta_dot_rad_s.tolist(),
+        "theta_ddot_rad_s2": trajectory.theta_ddot_rad_s2.tolist(),
+        "torque_nm": torques.torque_nm.tolist(),
+        "torque_is": "at the driving joints theta1..theta4, link side of the reducers (rigid closed-loop inverse dynamics "
+                     "with gravity and payload)",
+        "motors": rating_summary(torques, limits),
+        "drives": limits.to_dict(),
+        **({} if flexible is None else {
+            "residual": flexible.residual_dict(),
+            "deflection_t_s": flexible.t_s.tolist(),
+            "a13_deflection_m": flexible.deflection_m.tolist(),
+            "flexible_model": "beam model at the end pose, loaded by gravity and the rigid motion's d'Alembert forces; "
+                              "A13's deflection from its static sag, world axes of the end pose",
+        }),
+    }
