@@ -1,5 +1,5 @@
-"""The JSON documents of a pose, its inertia, modes, vibration and beam model, of the
-configurations, slider limits and parameters: built here once, printed by the CLI's
+"""The JSON documents of a pose, its inertia, modes, vibration and beam model, of a move,
+of the configurations, slider limits and parameters: built here once, printed by the CLI's
 ``--json`` (angles in degrees: ``theta_deg``, ``host_theta_deg``) and answered by the
 service (angles in radians: ``theta_rad``, ``host_theta_rad``); SI units otherwise.
 
@@ -26,6 +26,7 @@ __all__ = [
     "limits_document",
     "modes_document",
     "move_document",
+    "payload_document",
     "parameter_bounds",
     "parameters_document",
     "pose_angles",
@@ -198,22 +199,32 @@ def parameters_document() -> list[dict]:
     return out
 
 
-def move_document(robot, trajectory, torques, limits, flexible=None) -> dict:
-    """The JSON document of ``cmrobot move`` (SI units, angles in rad unless named _deg)."""
+def payload_document(robot) -> dict | None:
+    """The robot's payload (:meth:`cmrobot.rigid.payload.Payload.to_dict`, SI units), or None."""
+    return None if robot.payload is None else robot.payload.to_dict(robot.params)
+
+
+def move_document(robot, trajectory, torques, limits, flexible=None, *, angles: AngleUnit = "deg") -> dict:
+    """``cmrobot move --json`` (``angles="deg"``: the end poses as ``from_theta_deg`` ...)
+    and ``/v1/move`` (``angles="rad"``: ``from_theta_rad`` ...): the sampled move, its
+    closed-loop motor torques against the ratings and A13's flexible response (SI units;
+    the samples' angles always in rad)."""
     from cmrobot.motion import rating_summary
 
+    if angles not in ANGLE_UNITS:
+        raise InputError(f"angles = {angles!r} must be one of {', '.join(ANGLE_UNITS)}")
     settings = trajectory.settings
+    start, end = np.array(settings["start_rad"]), np.array(settings["end_rad"])
+    poses = {"from_theta": start, "to_theta": end, "from_host_theta": robot.workspace.to_host(start),
+             "to_host_theta": robot.workspace.to_host(end)}
     return {
         "config": robot.config,
-        "from_theta_deg": np.degrees(settings["start_rad"]).tolist(),
-        "to_theta_deg": np.degrees(settings["end_rad"]).tolist(),
-        "from_host_theta_deg": np.degrees(robot.workspace.to_host(np.array(settings["start_rad"]))).tolist(),
-        "to_host_theta_deg": np.degrees(robot.workspace.to_host(np.array(settings["end_rad"]))).tolist(),
+        **{f"{name}_{angles}": (np.degrees(value) if angles == "deg" else value).tolist() for name, value in poses.items()},
         "duration_s": trajectory.duration_s,
         "rate_hz": settings["rate_hz"],
         "planner": {k: settings[k] for k in ("planner", "synchronization", "max_velocity_rad_s", "max_accel_rad_s2", "max_jerk_rad_s3")},
         "payload_kg": 0.0 if robot.payload is None else robot.payload.mass_kg,
-        "payload": None if robot.payload is None else robot.payload.to_dict(robot.params),
+        "payload": payload_document(robot),
         "t_s": trajectory.t_s.tolist(),
         "theta_rad": trajectory.theta_rad.tolist(),
         "theta_dot_rad_s": trajectory.theta_dot_rad_s.tolist(),

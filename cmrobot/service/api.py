@@ -21,7 +21,7 @@ from starlette.responses import Response
 
 from cmrobot import __version__, documents
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
-from cmrobot.errors import WorkspaceError, translate_fem_errors
+from cmrobot.errors import InputError, WorkspaceError, translate_fem_errors
 from cmrobot.inertia.composite import composite_inertia
 from cmrobot.rigid.build import CONFIGURATIONS
 from cmrobot.service import scene
@@ -29,12 +29,15 @@ from cmrobot.service.errors import error_response
 from cmrobot.service.jobs import JobStore
 from cmrobot.service.jsonout import encode_json
 from cmrobot.service.models import (
+    MAX_MOVE_SAMPLES,
+    MAX_RECORD_SAMPLES,
     FrameRequest,
     InertiaRequest,
     LimitsRequest,
     MapRequest,
     ModeSceneRequest,
     ModesRequest,
+    MoveRequest,
     PoseRequest,
     SceneRequest,
     VibrationRequest,
@@ -50,6 +53,7 @@ from cmrobot.service.responses import (
     LimitsDocument,
     ModeSceneDocument,
     ModesDocument,
+    MoveDocument,
     ParameterDocument,
     PoseDocument,
     SceneDocument,
@@ -77,17 +81,17 @@ def _pose(robots: RobotCache, body: PoseRequest) -> dict:
 
 
 def _inertia(robots: RobotCache, body: InertiaRequest) -> dict:
-    with robots.robot(body.config, body.params) as robot:
+    with robots.robot(body.config, body.params, **body.robot_options()) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         result = composite_inertia(robot, pose, about_point_m=body.about_point_m, include_fixed=body.include_fixed)
-        return documents.inertia_document(result, pose)
+        return {**documents.inertia_document(result, pose), "payload": documents.payload_document(robot)}
 
 
 def _modes(robots: RobotCache, body: ModesRequest) -> dict:
-    with robots.robot(body.config, body.params) as robot:
+    with robots.robot(body.config, body.params, **body.robot_options()) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         modes = natural_frequencies(robot, pose, body.n_modes, locked=body.locked)
-        return documents.modes_document(robot, pose, modes, locked=body.locked)
+        return {**documents.modes_document(robot, pose, modes, locked=body.locked), "payload": documents.payload_document(robot)}
 
 
 def _excitation(body: VibrationRequest) -> Excitation:
@@ -96,28 +100,84 @@ def _excitation(body: VibrationRequest) -> Excitation:
     return Excitation(body.kind, body.force_n, body.duration_s, body.direction)
 
 
-def _vibration(robots: RobotCache, body: VibrationRequest) -> dict:
+def _damping(body: VibrationRequest | MoveRequest):
+    """The Rayleigh damping of ``alpha_per_s`` / ``beta_s`` (the default when neither is given)."""
     from cmrobot import fem
 
     if body.alpha_per_s is None and body.beta_s is None:
-        damping = DEFAULT_DAMPING
-    else:
-        damping = translate_fem_errors(fem.RayleighDamping)(body.alpha_per_s or 0.0, body.beta_s or 0.0)
+        return DEFAULT_DAMPING
+    return translate_fem_errors(fem.RayleighDamping)(body.alpha_per_s or 0.0, body.beta_s or 0.0)
+
+
+def _vibration(robots: RobotCache, body: VibrationRequest) -> dict:
+    damping = _damping(body)
     excitation = _excitation(body)
-    with robots.robot(body.config, body.params) as robot:
+    with robots.robot(body.config, body.params, **body.robot_options()) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         result = simulate_vibration(robot, pose, excitation=excitation, damping=damping, dt_s=body.dt_s, t_end_s=body.t_end_s,
                                     locked=body.locked, method=body.method, threshold_ratio=body.threshold_ratio,
                                     settle_tolerance_m=body.settle_tolerance_m, extend_record=body.extend_record,
                                     max_record_s=body.longest_record_s())
         doc = documents.vibration_document(robot, pose, result, locked=body.locked, include_response=body.include_response)
-    return {**doc, "dt_s": body.dt_s, "t_end_s": body.t_end_s}
+    return {**doc, "dt_s": body.dt_s, "t_end_s": body.t_end_s, "payload": documents.payload_document(robot)}
 
 
 def _frame(robots: RobotCache, body: FrameRequest) -> dict:
-    with robots.robot(body.config, body.params) as robot:
+    with robots.robot(body.config, body.params, **body.robot_options()) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         return documents.frame_document(robot, pose, beam_model_at(robot, pose, locked=body.locked))
+
+
+def _move_poses(robot, body: MoveRequest) -> tuple:
+    """The end poses of a move, each checked against the workspace (the error names the field)."""
+    poses = []
+    for name in ("from_theta_rad", "to_theta_rad"):
+        try:
+            poses.append(robot.workspace.check(getattr(body, name), host=body.host))
+        except WorkspaceError as exc:
+            raise WorkspaceError(f"{name} = {getattr(body, name)} rad: {exc}") from None
+    return tuple(poses)
+
+
+def _check_move_size(body: MoveRequest, duration_s: float) -> None:
+    """InputError when the move at ``body.rate_hz`` has more samples than this server computes
+    (:data:`~cmrobot.service.models.MAX_MOVE_SAMPLES`; with the flexible response, the move
+    and the longest residual record, :data:`~cmrobot.service.models.MAX_RECORD_SAMPLES`)."""
+    from cmrobot.motion.flexible import MAX_RESIDUAL_S
+
+    samples = math.ceil(duration_s * body.rate_hz - 1e-9) + 1
+    if samples > MAX_MOVE_SAMPLES:
+        raise InputError(f"rate_hz x duration = {body.rate_hz:g} Hz x {duration_s:.4f} s = {samples} samples exceeds this "
+                         f"server's limit of MAX_MOVE_SAMPLES = {MAX_MOVE_SAMPLES} samples of one move; use rate_hz <= "
+                         f"{math.floor((MAX_MOVE_SAMPLES - 1) / max(duration_s, 1e-9)):d} Hz or run it in-process")
+    record = math.ceil((duration_s + MAX_RESIDUAL_S) * body.rate_hz)
+    if not body.rigid_only and record > MAX_RECORD_SAMPLES:
+        raise InputError(f"rate_hz x (duration + residual record) = {body.rate_hz:g} Hz x ({duration_s:.4f} + "
+                         f"{MAX_RESIDUAL_S:g}) s = {record} samples of the flexible response may exceed this server's limit of "
+                         f"MAX_RECORD_SAMPLES = {MAX_RECORD_SAMPLES}; use rate_hz <= "
+                         f"{math.floor(MAX_RECORD_SAMPLES / (duration_s + MAX_RESIDUAL_S)):d} Hz, rigid_only=true, "
+                         "or run it in-process")
+
+
+def _move(robots: RobotCache, body: MoveRequest) -> dict:
+    from cmrobot.motion import closed_loop_torques, drive_limits, flexible_response, point_to_point
+
+    damping = _damping(body)
+    with robots.robot(body.config, body.params, **body.robot_options()) as robot:
+        _move_poses(robot, body)
+        limits = drive_limits(robot.params)
+        options = {"host": body.host, "limits": limits, "synchronization": body.synchronization}
+        # the work bounded before it is done: the plan's duration does not depend on the rate,
+        # so a plan sampled at 1 Hz (a few samples) tells how many the asked rate would take
+        duration_s = point_to_point(robot, body.from_theta_rad, body.to_theta_rad, rate_hz=1.0, **options).duration_s
+        _check_move_size(body, duration_s)
+        trajectory = point_to_point(robot, body.from_theta_rad, body.to_theta_rad, rate_hz=body.rate_hz, **options)
+        torques = closed_loop_torques(robot, trajectory)
+        flexible = None
+        if not body.rigid_only and trajectory.n_samples >= 3:  # a move of (almost) no length has no response
+            flexible = flexible_response(robot, trajectory, n_modes=body.n_modes, damping=damping, tolerance_m=body.tolerance_m,
+                                         locked=body.locked)
+        return documents.move_document(robot, trajectory, torques, limits, flexible, angles="rad")
 
 
 def _limits(robots: RobotCache, body: LimitsRequest) -> dict:
@@ -187,7 +247,8 @@ ERROR_DESCRIPTIONS = {
     405: "the path asked with a method it does not have (the Allow header lists those it has)",
     413: "the request body is larger than this server's limit (max_body_bytes)",
     422: "the body failed validation (one entry per problem in errors), or the project refused it: "
-         "a pose outside the workspace, loops that cannot close, parameters that make no robot",
+         "a pose outside the workspace, loops that cannot close, parameters that make no robot, a payload above "
+         "rated_payload_kg (without allow_overload), a move of more samples than the server's limit",
     429: "as many map jobs as this server accepts are queued or running (Retry-After)",
     500: "an unexpected error (its details are in the server log only)",
     503: "the computation took longer than this server's per-request time limit (Retry-After)",
@@ -263,6 +324,12 @@ def api_router() -> APIRouter:
                  summary="The beam model at a pose as fem-frame JSON (cmrobot frame)")
     async def frame(body: FrameRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.compute(_frame, robots, body))
+
+    @router.post("/move", response_model=MoveDocument, responses=computing,
+                 summary="A time-optimal jerk-limited rest-to-rest move (Ruckig): samples, closed-loop motor torques against "
+                         "the ratings, A13's flexible response and residual vibration (cmrobot move --json, angles in rad)")
+    async def move(body: MoveRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.compute(_move, robots, body))
 
     @router.post("/scene", name="scene", response_model=SceneDocument, responses=computing,
                  summary="Meshcat commands drawing the robot at a pose (the page's viewer)")

@@ -12,10 +12,12 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationInfo, field_validator, model_validator
 
 from cmrobot.documents import parameter_bounds
-from cmrobot.rigid.params import PARAMETERS
+from cmrobot.errors import CMRobotError
+from cmrobot.rigid.params import PARAMETERS, resolve_params
+from cmrobot.rigid.payload import MAX_PAYLOAD_KG, MAX_PAYLOAD_SIZE_M, Payload
 
 __all__ = [
     "FrameRequest",
@@ -23,10 +25,15 @@ __all__ = [
     "LimitsRequest",
     "MAX_DYNAMICS_GRID",
     "MAX_INERTIA_GRID",
+    "MAX_MOVE_RATE_HZ",
+    "MAX_MOVE_SAMPLES",
+    "MAX_RECORD_SAMPLES",
     "MAX_STEPS",
     "MapRequest",
     "ModeSceneRequest",
     "ModesRequest",
+    "MoveRequest",
+    "PayloadBody",
     "PoseRequest",
     "SceneRequest",
     "VibrationRequest",
@@ -46,6 +53,15 @@ MAX_SERIES = 4096
 #: dynamics: a modal analysis per node).
 MAX_INERTIA_GRID = 201
 MAX_DYNAMICS_GRID = 41
+#: Largest number of samples of one move (rate_hz x duration; 10 s at 1 kHz): the torques
+#: cost about 20 ms per 1000 samples, the answer about 0.3 kB per sample.
+MAX_MOVE_SAMPLES = 10_000
+#: Largest record of a move's flexible response: rate_hz x (duration + 30 s), the move and
+#: the longest residual record after it (:data:`cmrobot.motion.flexible.MAX_RESIDUAL_S`),
+#: both sampled at rate_hz (about 0.1 kB per sample in the answer).
+MAX_RECORD_SAMPLES = 100_000
+#: Highest sampling rate of a move [Hz].
+MAX_MOVE_RATE_HZ = 10_000.0
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Config = Literal["A", "B", "C", "D"]
@@ -62,6 +78,11 @@ class _ModelBody(_Body):
         description="model parameter overrides {name: value} (SI units, angles in deg); names and kinds: GET /v1/parameters",
     )
 
+    def robot_options(self) -> dict:
+        """Options of :meth:`cmrobot.service.robots.RobotCache.robot` besides config and
+        params (a payload: :class:`_PayloadOptions`)."""
+        return {}
+
     @field_validator("params")
     @classmethod
     def _known_parameters(cls, params: dict[str, float]) -> dict[str, float]:
@@ -74,6 +95,61 @@ class _ModelBody(_Body):
                 allowed = f"in {'[' if inclusive else '('}{lower:g}, {upper:g}]"
                 raise ValueError(f"parameter {name} = {value!r} must be {allowed} ({PARAMETERS[name].doc})")
         return params
+
+
+Vector3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
+
+
+class PayloadBody(_Body):
+    """A box fixed to the gripper at A13 (:class:`cmrobot.Payload`): its mass, its size or
+    inertia tensor (neither: a point mass) and its centre of mass from A13."""
+
+    mass_kg: Finite = Field(gt=0.0, le=MAX_PAYLOAD_KG, description=f"mass [kg], in (0, {MAX_PAYLOAD_KG:g}] (at most the "
+                            "parameter rated_payload_kg unless allow_overload)")
+    box_m: Vector3 | None = Field(None, description=f"box sides lx, ly, lz [m] along the gripper frame's axes, each in "
+                                  f"(0, {MAX_PAYLOAD_SIZE_M:g}] (a uniform solid box; default: a point mass)")
+    inertia_kgm2: Annotated[list[Vector3], Field(min_length=3, max_length=3)] | None = Field(
+        None, description="inertia tensor about the centre of mass, gripper-frame axes [kg m^2] (instead of box_m)")
+    offset_m: Vector3 | None = Field(None, description=f"centre of mass from A13 in the gripper frame [m], each in "
+                                     f"[-{MAX_PAYLOAD_SIZE_M:g}, {MAX_PAYLOAD_SIZE_M:g}] (default: centred under the gripper plate)")
+
+    def payload(self) -> Payload:
+        """The :class:`cmrobot.Payload` of this body."""
+        return Payload(self.mass_kg, box_m=None if self.box_m is None else tuple(self.box_m),
+                       inertia_kgm2=None if self.inertia_kgm2 is None else tuple(tuple(row) for row in self.inertia_kgm2),
+                       offset_m=None if self.offset_m is None else tuple(self.offset_m))
+
+    @model_validator(mode="after")
+    def _a_box(self) -> PayloadBody:
+        try:
+            self.payload()
+        except CMRobotError as exc:  # the library's checks (box and tensor both given, a tensor of no body, ...)
+            raise ValueError(str(exc)) from None
+        return self
+
+
+class _PayloadOptions(_ModelBody):
+    """The robot of a request that may carry a payload."""
+
+    allow_overload: StrictBool = Field(False, description="accept a payload heavier than the parameter rated_payload_kg")
+    payload: PayloadBody | None = Field(None, description="a box on the gripper (default: none), in the Pinocchio model "
+                                        "(inertia, torques) and lumped with its offset on A13's node of the beam model")
+
+    @field_validator("payload")
+    @classmethod
+    def _within_rating(cls, payload: PayloadBody | None, info: ValidationInfo) -> PayloadBody | None:
+        if payload is None or info.data.get("allow_overload", True) or "params" not in info.data:
+            return payload
+        rated = resolve_params(info.data["params"]).get("rated_payload_kg")
+        if rated is not None and payload.mass_kg > rated:
+            raise ValueError(f"payload.mass_kg = {payload.mass_kg:g} kg exceeds the rated payload rated_payload_kg = "
+                             f"{rated:g} kg (allowed (0, {rated:g}] kg); lighten it, raise rated_payload_kg in params, "
+                             "or set allow_overload=true")
+        return payload
+
+    def robot_options(self) -> dict:
+        """The payload options of :meth:`cmrobot.service.robots.RobotCache.robot`."""
+        return {"payload": None if self.payload is None else self.payload.payload(), "allow_overload": self.allow_overload}
 
 
 class PoseRequest(_ModelBody):
@@ -89,7 +165,7 @@ class LimitsRequest(PoseRequest):
     """Where each angle may go while the others stay (the sheared B-D workspace)."""
 
 
-class InertiaRequest(PoseRequest):
+class InertiaRequest(PoseRequest, _PayloadOptions):
     """Composite inertia at a pose (the paper's eq. 5/6)."""
 
     about_point_m: Annotated[list[Finite], Field(min_length=3, max_length=3)] = Field(
@@ -97,20 +173,20 @@ class InertiaRequest(PoseRequest):
     include_fixed: StrictBool = Field(True, description="count the bodies fixed to the universe (pedestal, motor 1), as the paper does")
 
 
-class ModesRequest(PoseRequest):
+class ModesRequest(PoseRequest, _PayloadOptions):
     """Natural frequencies of the beam model at a pose."""
 
     n_modes: int = Field(10, ge=1, le=50, description="number of modes")
     locked: StrictBool = Field(False, description="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
 
 
-class FrameRequest(PoseRequest):
+class FrameRequest(PoseRequest, _PayloadOptions):
     """The beam model (fem-frame JSON) at a pose."""
 
     locked: StrictBool = Field(False, description="actuated joints rigid")
 
 
-class VibrationRequest(PoseRequest):
+class VibrationRequest(PoseRequest, _PayloadOptions):
     """Residual vibration of A13 after a force at A13 (the paper's -50 N impulse)."""
 
     kind: Literal["rectangular", "half-sine", "release", "series"] = Field("rectangular", description="excitation shape")
@@ -166,6 +242,28 @@ class VibrationRequest(PoseRequest):
             raise ValueError(f"kind=series needs series_t_s and series_f_n of the same length >= 2, got "
                              f"{len(self.series_t_s)} and {len(self.series_f_n)}")
         return self
+
+
+class MoveRequest(_PayloadOptions):
+    """A time-optimal jerk-limited rest-to-rest move (Ruckig), its closed-loop motor torques
+    and A13's flexible response (``cmrobot move --json``)."""
+
+    from_theta_rad: Annotated[list[Finite], Field(min_length=4, max_length=4)] = Field(
+        description="start pose theta1..theta4 [rad]: motor angles, or host (configuration A) angles with host=true")
+    to_theta_rad: Annotated[list[Finite], Field(min_length=4, max_length=4)] = Field(
+        description="end pose theta1..theta4 [rad]: motor angles, or host angles with host=true")
+    host: StrictBool = Field(False, description="the poses are host (configuration A) angles")
+    rate_hz: Finite = Field(1000.0, ge=1.0, le=MAX_MOVE_RATE_HZ, description="sampling rate [Hz] of the move and of the "
+                            f"residual record after it; rate_hz x duration <= {MAX_MOVE_SAMPLES} samples, and with the flexible "
+                            f"response rate_hz x (duration + 30 s) <= {MAX_RECORD_SAMPLES}")
+    synchronization: Literal["phase", "time"] = Field("phase", description="phase: a straight line in motor angles; time: "
+                                                      "every motor its own profile, all finishing together")
+    tolerance_m: Finite = Field(1e-4, gt=0.0, le=1.0, description="settling tolerance of A13 [m] (1e-4 = 0.1 mm)")
+    n_modes: int = Field(30, ge=1, le=50, description="modes of the flexible response")
+    locked: StrictBool = Field(False, description="actuated joints rigid in the beam model (default: reducer stiffness)")
+    rigid_only: StrictBool = Field(False, description="skip the flexible response (no residual block)")
+    alpha_per_s: Finite | None = Field(None, ge=0.0, le=1e4, description="Rayleigh alpha [1/s] (default: 2 % at 5 and 60 Hz)")
+    beta_s: Finite | None = Field(None, ge=0.0, le=1.0, description="Rayleigh beta [s]")
 
 
 class SceneRequest(PoseRequest):

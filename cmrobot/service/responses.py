@@ -34,6 +34,7 @@ __all__ = [
     "LimitsDocument",
     "ModeSceneDocument",
     "ModesDocument",
+    "MoveDocument",
     "ParameterDocument",
     "PoseDocument",
     "SceneDocument",
@@ -100,6 +101,20 @@ class LimitsDocument(_PoseAngles):
     upper_rad: Vector4 = Field(description="highest value of each motor angle [rad]")
 
 
+class PayloadDocument(_Answer):
+    """The box on the gripper (:meth:`cmrobot.Payload.to_dict`)."""
+
+    name: str = Field(description="label")
+    mass_kg: float = Field(description="mass [kg]")
+    box_m: Vector3 | None = Field(description="box sides along the gripper frame's axes [m]; null: a point mass or a tensor")
+    inertia_com_kgm2: Matrix3 = Field(description="inertia tensor about its centre of mass, gripper-frame axes [kg m^2]")
+    offset_m: Vector3 = Field(description="centre of mass from A13 in the gripper frame [m]")
+    frame: str = Field(description="the frame of offset_m and inertia_com_kgm2")
+
+
+PAYLOAD_FIELD = "the payload of the request, or null (an empty gripper)"
+
+
 class InertiaDocument(_PoseAngles):
     """Composite inertia at a pose (``cmrobot inertia --json`` in radians)."""
 
@@ -112,6 +127,7 @@ class InertiaDocument(_PoseAngles):
     mass_kg: float = Field(description="mass counted [kg]")
     com_m: Vector3 = Field(description="centre of mass [m]")
     closure_residual_m: float = Field(description="largest loop-closure gap at the pose [m]")
+    payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
 
 
 class ModesDocument(_PoseAngles):
@@ -123,6 +139,7 @@ class ModesDocument(_PoseAngles):
     first_lateral_hz: float | None = Field(description="lowest frequency moving A13 across the arm plane [Hz]; null: none")
     n_elements: int = Field(description="beam elements of the model")
     joints: str = Field(description="how the actuated joints are modelled")
+    payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
 
 
 class Excitation(_Answer):
@@ -205,6 +222,7 @@ class VibrationDocument(_PoseAngles):
     t_s: list[float] | None = Field(None, description="include_response: sample times [s]")
     y_m: list[float] | None = Field(None, description="include_response: displacement of A13 along world y [m]")
     z_m: list[float] | None = Field(None, description="include_response: displacement of A13 along world z [m]")
+    payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
 
 
 # -- the beam model (fem-frame/2) -----------------------------------------------------------
@@ -311,6 +329,88 @@ class ModeSceneDocument(SceneDocument):
 
     mode: int = Field(description="mode number (1 = lowest)")
     frequency_hz: float = Field(description="its natural frequency [Hz]")
+
+
+# -- moves -------------------------------------------------------------------------------------
+class Planner(_Answer):
+    """How the move was planned (link-side joint limits)."""
+
+    planner: Literal["ruckig"]
+    synchronization: Literal["phase", "time"] = Field(description="phase: a straight line in motor angles; time: all finish together")
+    max_velocity_rad_s: Vector4 = Field(description="joint speed limits [rad/s]")
+    max_accel_rad_s2: Vector4 = Field(description="joint acceleration limits [rad/s^2]")
+    max_jerk_rad_s3: Vector4 = Field(description="joint jerk limits [rad/s^3]")
+
+
+class MotorRating(_Answer):
+    """One motor over the move against its ratings (:func:`cmrobot.motion.rating_summary`)."""
+
+    joint_peak_torque_nm: float = Field(description="peak |torque| at the joint, link side [N m]")
+    joint_rms_torque_nm: float = Field(description="RMS torque at the joint over the move [N m]")
+    shaft_peak_torque_nm: float = Field(description="peak |torque| at the motor shaft (reducer and rotor inertia) [N m]")
+    shaft_rms_torque_nm: float = Field(description="RMS shaft torque [N m]")
+    shaft_peak_speed_rad_s: float = Field(description="peak |shaft speed| [rad/s]")
+    peak_power_w: float = Field(description="peak mechanical power [W]")
+    rated_torque_nm: float = Field(description="motor's rated (continuous) torque [N m]")
+    peak_torque_nm: float = Field(description="motor's peak torque [N m]")
+    max_speed_rad_s: float = Field(description="motor's top speed [rad/s]")
+    reducer_ratio: float = Field(description="reducer ratio N")
+    peak_torque_share: float = Field(description="shaft peak torque / peak_torque_nm")
+    rms_torque_share: float = Field(description="shaft RMS torque / rated_torque_nm")
+    within_ratings: bool = Field(description="peak, RMS and speed all within the ratings")
+
+
+class Drives(_Answer):
+    """The drive limits of the parameter set (motor side unless named joint_)."""
+
+    max_speed_rad_s: Vector4 = Field(description="motor top speeds [rad/s]")
+    rated_torque_nm: Vector4 = Field(description="rated torques [N m]")
+    peak_torque_nm: Vector4 = Field(description="peak torques [N m]")
+    rotor_inertia_kgm2: Vector4 = Field(description="rotor inertias [kg m^2]")
+    reducer_ratio: Vector4 = Field(description="reducer ratios")
+    max_accel_rad_s2: Vector4 = Field(description="joint acceleration limits [rad/s^2]")
+    max_jerk_rad_s3: Vector4 = Field(description="joint jerk limits [rad/s^3]")
+    joint_max_speed_rad_s: Vector4 = Field(description="joint speed limits (motor speed / ratio) [rad/s]")
+
+
+class MoveResidual(_Answer):
+    """A13's residual vibration after the move."""
+
+    peak_m: float = Field(description="peak |elastic deflection| of A13 after the move ends [m]")
+    settle_s: float | None = Field(description="time after the move until the envelope stays within tolerance_m [s]")
+    tolerance_m: float = Field(description="the settling tolerance [m]")
+    peak_during_move_m: float = Field(description="peak |elastic deflection| during the move [m]")
+    envelope: str = Field(description="how the settling envelope is bounded")
+    modes: int = Field(description="modes of the response")
+    first_frequency_hz: float = Field(description="lowest natural frequency of the end pose's beam model [Hz]")
+
+
+class MoveDocument(_Answer):
+    """A rest-to-rest move (``cmrobot move --json`` with the end poses in radians)."""
+
+    config: Literal["A", "B", "C", "D"] = Field(description="configuration")
+    from_theta_rad: Vector4 = Field(description="start pose, motor angles [rad]")
+    to_theta_rad: Vector4 = Field(description="end pose, motor angles [rad]")
+    from_host_theta_rad: Vector4 = Field(description="start pose, host (configuration A) angles [rad]")
+    to_host_theta_rad: Vector4 = Field(description="end pose, host angles [rad]")
+    duration_s: float = Field(description="duration of the move [s]")
+    rate_hz: float = Field(description="sampling rate [Hz] (the last step may be shorter: it ends exactly at duration_s)")
+    planner: Planner
+    payload_kg: float = Field(description="payload mass [kg] (0: an empty gripper)")
+    payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
+    t_s: list[float] = Field(description="sample times [s]")
+    theta_rad: list[Vector4] = Field(description="motor angles theta1..theta4 per sample [rad]")
+    theta_dot_rad_s: list[Vector4] = Field(description="their speeds [rad/s]")
+    theta_ddot_rad_s2: list[Vector4] = Field(description="their accelerations [rad/s^2]")
+    torque_nm: list[Vector4] = Field(description="torques at the driving joints theta1..theta4, link side [N m]")
+    torque_is: str = Field(description="what torque_nm is")
+    motors: dict[str, MotorRating] = Field(description="M1..M4 against their ratings")
+    drives: Drives
+    residual: MoveResidual | None = Field(None, description="A13's residual vibration (absent: rigid_only or a move of no length)")
+    deflection_t_s: list[float] | None = Field(None, description="times of a13_deflection_m [s] (the move, then the record after it)")
+    a13_deflection_m: list[Vector3] | None = Field(None, description="A13's elastic deflection from its static sag, world axes "
+                                                   "of the end pose [m]")
+    flexible_model: str | None = Field(None, description="what the flexible response models")
 
 
 # -- the configurations and parameters ------------------------------------------------------

@@ -1,4 +1,4 @@
-"""Robots cached per (configuration, parameter overrides), one copy per concurrent request.
+"""Robots cached per (configuration, parameter overrides, payload), one copy per concurrent request.
 
 A :class:`cmrobot.Robot` keeps state while it computes (Pinocchio ``Data``, the closure
 solver's continuation state), so two requests must never use the same one at once. The
@@ -18,15 +18,17 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 
 import cmrobot
+from cmrobot.rigid.payload import Payload
 from cmrobot.rigid.robot import Pose, Robot
 from cmrobot.rigid.workspace import Workspace
 
 __all__ = ["RobotCache", "load_robot", "solve_fresh"]
 
-def load_robot(config: str, params: Mapping[str, float]) -> Robot:
-    """``cmrobot.load(config, **params)`` (thread-safe: the library serialises its one Xacro
-    run per configuration; parameter sets are applied numerically, no Xacro)."""
-    return cmrobot.load(config, **params)
+def load_robot(config: str, params: Mapping[str, float], payload: Payload | None = None, allow_overload: bool = False) -> Robot:
+    """``cmrobot.load(config, payload=payload, allow_overload=allow_overload, **params)``
+    (thread-safe: the library serialises its one Xacro run per configuration; parameter
+    sets are applied numerically, no Xacro)."""
+    return cmrobot.load(config, payload=payload, allow_overload=allow_overload, **params)
 
 
 def solve_fresh(robot: Robot, theta_rad, *, host: bool) -> Pose:
@@ -36,11 +38,13 @@ def solve_fresh(robot: Robot, theta_rad, *, host: bool) -> Pose:
 
 
 class _Entry:
-    """One (configuration, parameters): the loaded robot and its free copies."""
+    """One (configuration, parameters, payload): the loaded robot and its free copies."""
 
-    def __init__(self, config: str, params: dict[str, float]) -> None:
+    def __init__(self, config: str, params: dict[str, float], payload: Payload | None = None, allow_overload: bool = False) -> None:
         self.config = config
         self.params = params
+        self.payload = payload
+        self.allow_overload = allow_overload
         self._load_lock = threading.Lock()
         self._pool_lock = threading.Lock()
         self.robot: Robot | None = None
@@ -49,7 +53,7 @@ class _Entry:
     def load(self) -> Robot:
         with self._load_lock:  # concurrent first requests wait for one load
             if self.robot is None:
-                robot = load_robot(self.config, self.params)
+                robot = load_robot(self.config, self.params, self.payload, self.allow_overload)
                 self._free.append(robot)
                 self.robot = robot
             return self.robot
@@ -66,8 +70,13 @@ class _Entry:
             self._free.append(robot)
 
 
+def _key(config: str, params: Mapping[str, float], payload: Payload | None, allow_overload: bool) -> tuple:
+    """The cache key (a :class:`Payload` is a frozen dataclass of tuples: hashable)."""
+    return (config, tuple(sorted(params.items())), payload, bool(allow_overload))
+
+
 class RobotCache:
-    """LRU cache of robots keyed by (configuration, parameter overrides).
+    """LRU cache of robots keyed by (configuration, parameter overrides, payload, allow_overload).
 
     Args:
         size: Keys kept; the least recently used is dropped beyond it (copies checked out
@@ -79,12 +88,13 @@ class RobotCache:
         self._entries: OrderedDict[tuple, _Entry] = OrderedDict()
         self._lock = threading.Lock()
 
-    def _entry(self, config: str, params: Mapping[str, float]) -> _Entry:
-        key = (config, tuple(sorted(params.items())))
+    def _entry(self, config: str, params: Mapping[str, float], payload: Payload | None = None,
+               allow_overload: bool = False) -> _Entry:
+        key = _key(config, params, payload, allow_overload)
         with self._lock:
             entry = self._entries.get(key)
             if entry is None:
-                entry = self._entries[key] = _Entry(config, dict(params))
+                entry = self._entries[key] = _Entry(config, dict(params), payload, allow_overload)
                 while len(self._entries) > self.size:
                     self._entries.popitem(last=False)
             else:
@@ -99,9 +109,10 @@ class RobotCache:
         return entry
 
     @contextmanager
-    def robot(self, config: str, params: Mapping[str, float]) -> Iterator[Robot]:
-        """A robot of ``config`` with ``params`` for this request alone (loaded on first use)."""
-        entry = self._entry(config, params)
+    def robot(self, config: str, params: Mapping[str, float], payload: Payload | None = None,
+              allow_overload: bool = False) -> Iterator[Robot]:
+        """A robot of ``config`` with ``params`` (and ``payload``) for this request alone (loaded on first use)."""
+        entry = self._entry(config, params, payload, allow_overload)
         robot = entry.acquire()
         try:
             yield robot
@@ -112,10 +123,11 @@ class RobotCache:
         """The (immutable) workspace of ``config``."""
         return self._entry(config, params or {}).load().workspace
 
-    def loaded(self, config: str, params: Mapping[str, float]) -> bool:
-        """Whether the robot of (``config``, ``params``) is loaded already (a cache hit)."""
+    def loaded(self, config: str, params: Mapping[str, float], payload: Payload | None = None,
+               allow_overload: bool = False) -> bool:
+        """Whether the robot of (``config``, ``params``, ``payload``) is loaded already (a cache hit)."""
         with self._lock:
-            entry = self._entries.get((config, tuple(sorted(params.items()))))
+            entry = self._entries.get(_key(config, params, payload, allow_overload))
         return entry is not None and entry.robot is not None
 
     def keys(self) -> list[tuple]:

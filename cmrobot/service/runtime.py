@@ -98,7 +98,7 @@ class Runtime:
         well under a millisecond of work on a cached robot): computed at once on the event
         loop when the robot of ``body`` is loaded, else on a computing thread (loading takes
         0.1-2 s), within the time limit."""
-        if robots.loaded(body.config, body.params):
+        if robots.loaded(body.config, body.params, **body.robot_options()):
             return function(robots, body)
         return await self.compute(function, robots, body)
 

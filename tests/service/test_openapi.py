@@ -27,6 +27,8 @@ BODIES = {
     "/v1/limits": POSE, "/v1/pose": POSE, "/v1/inertia": POSE, "/v1/modes": {**POSE, "n_modes": 4},
     "/v1/vibration": {**POSE, "t_end_s": 0.2, "dt_s": 1e-3}, "/v1/frame": POSE, "/v1/scene": POSE,
     "/v1/scene/mode": {**POSE, "frames": 2}, "/v1/maps": {"config": "A", "points_per_axis": 3},
+    "/v1/move": {"config": "D", "from_theta_rad": [0.0, 0.0, 0.5, 0.0], "to_theta_rad": [0.3, 0.2, 0.6, 0.1], "host": True,
+                 "rate_hz": 100.0, "payload": {"mass_kg": 5.0}},
 }
 UNKNOWN_JOB = "0123456789abcdef"
 
@@ -97,7 +99,7 @@ def test_every_answer_has_a_schema_and_none_is_a_plain_string(openapi):
             assert schema not in ({"type": "string"}, {}), (method, path, status, schema)
             assert "$ref" in schema or ("$ref" in schema.get("items", {})), (method, path, status, schema)
             seen += 1
-    assert seen > 50  # 15 operations with 4-8 documented answers each
+    assert seen > 50  # 16 operations with 4-8 documented answers each
     assert "HTTPValidationError" not in json.dumps(openapi)  # FastAPI's own 422 schema is never answered
 
 
