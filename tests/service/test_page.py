@@ -159,3 +159,32 @@ def test_the_camera_frames_the_whole_robot_in_a_narrow_or_low_pane(browser, serv
     assert not any(e.any() for e in edges.values()), {k: int(e.sum()) for k, e in edges.items()}
     rows, cols = np.nonzero(robot)
     assert np.ptp(cols) > 0.4 * robot.shape[1] or np.ptp(rows) > 0.4 * robot.shape[0]  # not a speck in the middle
+
+
+def test_the_move_panel_plays_a_move_beside_its_torque_and_residual_plots(page, reference, tmp_path):
+    """Move: from the sliders' pose to the typed host pose with a 10 kg box; the plots get the
+    move's samples, the robot is drawn moving and ends (sliders too) on the target."""
+    before = pixels(page)
+    page.fill("#move-to", "45,25,55,20")
+    page.fill("#move-kg", "10")
+    page.click("#move-run")
+    page.wait_for_function("document.body.dataset.move === 'playing'", timeout=TIMEOUT_MS)
+    page.wait_for_function("document.body.dataset.move === 'done' && document.body.dataset.state === 'idle'", timeout=TIMEOUT_MS)
+    assert int(page.evaluate("document.body.dataset.moveFrame")) >= 20  # the frames were stepped through
+    torque_points = int(page.eval_on_selector("#torque-plot", "c => c.dataset.points"))
+    residual_points = int(page.eval_on_selector("#residual-plot", "c => c.dataset.points"))
+    assert torque_points >= 4 * 100 and residual_points > torque_points / 4  # 200 Hz over the move, then the residual record
+    from matplotlib.image import imread
+
+    for plot_id in ("#torque-plot", "#residual-plot"):
+        img = np.asarray(imread(io.BytesIO(page.locator(plot_id).screenshot()), format="png")[..., :3], float)
+        coloured = (img.max(axis=-1) - img.min(axis=-1)) > 0.3  # the curves' colours (the frame and text are grey)
+        assert coloured.mean() > 0.005, plot_id
+    summary = page.inner_text("#move-summary")
+    assert "peak torques" in summary and "residual" in summary and "mm" in summary
+    time.sleep(0.3)
+    after = pixels(page)
+    assert np.any(np.abs(after - before) > 0.1, axis=-1).mean() > 0.01  # the robot moved in the view
+    robot = reference(page.eval_on_selector("#config", "s => s.value"))
+    np.testing.assert_allclose(np.degrees(robot.workspace.to_host(slider_theta(page))), [45, 25, 55, 20], atol=0.011)  # 0.01 deg grid
+    page.screenshot(path=str(tmp_path / "move_panel.png"))

@@ -245,6 +245,114 @@
     }
   }
 
+  // -- a move: POST /v1/move, its torque and residual plots, played in the viewer ------------
+  const PLOT_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
+  const MOVE_FRAMES = 40;  // scenes fetched along the move (stepped at the move's own pace)
+
+  // a small line plot on a canvas: series = [{x: [...], y: [...], colour}], hlines = [y, ...] dashed
+  function plot(canvas, series, {title, hlines = []}) {
+    const ctx = canvas.getContext("2d");
+    const w = canvas.width, h = canvas.height, left = 46, right = 8, top = 16, bottom = 18;
+    ctx.clearRect(0, 0, w, h);
+    const xs = series.flatMap((s) => s.x), ys = series.flatMap((s) => s.y).concat(hlines);
+    const x0 = Math.min(...xs), x1 = Math.max(...xs);
+    let y0 = Math.min(...ys), y1 = Math.max(...ys);
+    if (y1 - y0 < 1e-12) { y0 -= 1; y1 += 1; }
+    const px = (x) => left + ((x - x0) / (x1 - x0 || 1)) * (w - left - right);
+    const py = (y) => top + (1 - (y - y0) / (y1 - y0)) * (h - top - bottom);
+    ctx.font = "10px sans-serif"; ctx.fillStyle = "#333"; ctx.strokeStyle = "#999"; ctx.lineWidth = 1;
+    ctx.strokeRect(left, top, w - left - right, h - top - bottom);
+    ctx.fillText(title, left, 11);
+    ctx.fillText(y1.toPrecision(3), 2, top + 8); ctx.fillText(y0.toPrecision(3), 2, h - bottom);
+    ctx.fillText(`${x0.toFixed(2)} s`, left, h - 4); ctx.fillText(`${x1.toFixed(2)} s`, w - right - 40, h - 4);
+    ctx.setLineDash([4, 3]);
+    for (const y of hlines) { ctx.beginPath(); ctx.moveTo(left, py(y)); ctx.lineTo(w - right, py(y)); ctx.stroke(); }
+    ctx.setLineDash([]);
+    let points = 0;
+    for (const s of series) {
+      ctx.strokeStyle = s.colour; ctx.beginPath();
+      s.x.forEach((x, k) => { if (k === 0) ctx.moveTo(px(x), py(s.y[k])); else ctx.lineTo(px(x), py(s.y[k])); });
+      ctx.stroke();
+      points += s.x.length;
+    }
+    canvas.dataset.points = String(points);
+  }
+
+  function plotMove(doc) {
+    const torques = [0, 1, 2, 3].map((j) => ({x: doc.t_s, y: doc.torque_nm.map((row) => row[j]), colour: PLOT_COLOURS[j]}));
+    plot($("torque-plot"), torques, {title: "joint torques M1-M4 [N m] (blue, red, green, purple)"});
+    if (doc.residual) {
+      const size = doc.a13_deflection_m.map((d) => 1e3 * Math.hypot(d[0], d[1], d[2]));
+      const tol = 1e3 * doc.residual.tolerance_m;
+      plot($("residual-plot"), [{x: doc.deflection_t_s, y: size, colour: "#cc1ad9"}],
+        {title: "A13 elastic deflection |d| [mm], tolerance dashed", hlines: [tol]});
+    }
+  }
+
+  function targetHostRad() {
+    const values = $("move-to").value.split(",").map((v) => Number(v.trim()));
+    if (values.length !== 4 || values.some((v) => !Number.isFinite(v))) {
+      throw new Error(`the target "${$("move-to").value}" must be four host angles in degrees, e.g. 45,25,55,20`);
+    }
+    return values.map(toRad);
+  }
+
+  async function playMove(doc) {
+    const n = doc.t_s.length;
+    const picks = [...new Set(Array.from({length: MOVE_FRAMES}, (_, k) => Math.round((k * (n - 1)) / (MOVE_FRAMES - 1))))];
+    const scenes = await Promise.all(picks.map((k) => api("/v1/scene", {config: doc.config, theta_rad: doc.theta_rad[k], objects: false})));
+    const t0 = performance.now();
+    let shown = 0;
+    await new Promise((resolve) => {
+      function frame(now) {
+        const t = (now - t0) / 1000;
+        while (shown < picks.length && doc.t_s[picks[shown]] <= t) { apply(scenes[shown].commands, true); shown += 1; }
+        document.body.dataset.moveFrame = String(shown);
+        if (shown < picks.length) requestAnimationFrame(frame); else resolve();
+      }
+      requestAnimationFrame(frame);
+    });
+  }
+
+  async function runMove() {
+    const button = $("move-run");
+    button.disabled = true;
+    document.body.dataset.move = "computing";
+    state.drawing = true; refresh();
+    try {
+      if (state.animating) await stopAnimation();
+      const hostMap = state.configs[state.config].host_map;
+      const to = hostMap.map((row) => row.reduce((sum, c, j) => sum + c * targetHostRad()[j], 0));
+      const kg = Number($("move-kg").value);
+      const doc = await api("/v1/move", {
+        config: state.config, from_theta_rad: sliderTheta(), to_theta_rad: to, rate_hz: 200,
+        payload: kg > 0 ? {mass_kg: kg} : null,
+      });
+      plotMove(doc);
+      const peaks = Object.entries(doc.motors).map(([name, m]) => `${name} ${m.joint_peak_torque_nm.toFixed(0)}`).join(", ");
+      const r = doc.residual;
+      $("move-summary").textContent = `${doc.duration_s.toFixed(3)} s; peak torques [N m] ${peaks}` +
+        (r ? `; residual ${(1e3 * r.peak_m).toFixed(3)} mm, settles in ${r.settle_s === null ? "-" : r.settle_s.toFixed(2)} s` : "");
+      document.body.dataset.move = "playing";
+      await playMove(doc);
+      const box = state.configs[state.config];  // the box first: the old slice's ranges would clip the end pose
+      doc.to_theta_rad.forEach((v, i) => {
+        setRange(i, box.motor_box_lower_rad[i], box.motor_box_upper_rad[i]);
+        $(`theta${i + 1}`).value = toDeg(v).toFixed(2);
+        labelSlider(i);
+      });
+      document.body.dataset.move = "done";
+      status(`moved in ${doc.duration_s.toFixed(3)} s`);
+      update();
+    } catch (error) {
+      document.body.dataset.move = "failed";
+      status(error.message, true);
+    } finally {
+      button.disabled = false;
+      state.drawing = false; refresh();
+    }
+  }
+
   async function start() {
     try {
       for (const config of await api("/v1/configurations")) state.configs[config.name] = config;
@@ -254,6 +362,7 @@
       select.addEventListener("change", () => selectConfig(select.value));
       $("animate").addEventListener("click", animate);
       $("stop").addEventListener("click", stopAnimation);
+      $("move-run").addEventListener("click", runMove);
       await selectConfig("D");
     } catch (error) {
       status(error.message, true);
