@@ -140,7 +140,10 @@ class _PayloadOptions(_ModelBody):
     def _within_rating(cls, payload: PayloadBody | None, info: ValidationInfo) -> PayloadBody | None:
         if payload is None or info.data.get("allow_overload", True) or "params" not in info.data:
             return payload
-        rated = resolve_params(info.data["params"]).get("rated_payload_kg")
+        try:
+            rated = resolve_params(info.data["params"]).get("rated_payload_kg")
+        except CMRobotError:  # parameters that make no robot: refused when the robot is loaded
+            return payload
         if rated is not None and payload.mass_kg > rated:
             raise ValueError(f"payload.mass_kg = {payload.mass_kg:g} kg exceeds the rated payload rated_payload_kg = "
                              f"{rated:g} kg (allowed (0, {rated:g}] kg); lighten it, raise rated_payload_kg in params, "

@@ -31,6 +31,8 @@ ENDPOINTS = {
     "/v1/scene": (models.SceneRequest, {**BASE, "objects": False}),
     "/v1/scene/mode": (models.ModeSceneRequest, {**BASE, "mode": 1, "frames": 2, "scale_m": 0.1}),
     "/v1/maps": (models.MapRequest, {"config": "D", "kind": "inertia", "points_per_axis": 3, "grid_kind": "host"}),
+    "/v1/move": (models.MoveRequest, {"config": "D", "from_theta_rad": HOST, "to_theta_rad": [0.2, 0.3, 0.8, 0.1], "host": True,
+                                      "rate_hz": 50.0, "rigid_only": True, "payload": {"mass_kg": 5.0, "box_m": [0.3, 0.3, 0.2]}}),
 }
 SETTINGS = settings(max_examples=40, deadline=None, derandomize=True, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
