@@ -1,0 +1,277 @@
+"""Pallet cycles: every box of a pattern picked, carried, placed once A13 has settled, and
+the gripper back at the pick -- times, residual vibration and motor loads of the whole cycle.
+
+Each box is six legs (SI units; "loaded" legs carry the box as the payload):
+
+====== ===================================== ========================= ======
+leg    from -> to                            planner                   box
+====== ===================================== ========================= ======
+lift   pick -> above the pick                straight line (toppra)    loaded
+travel above the pick -> above the place     point to point (Ruckig)   loaded
+lower  above the place -> place              straight line (toppra)    loaded
+retreat place -> above the place             straight line (toppra)    empty
+return above the place -> above the pick     point to point (Ruckig)   empty
+approach above the pick -> pick              straight line (toppra)    empty
+====== ===================================== ========================= ======
+
+with the grip dwell at the pick before the lift, and at the place a *settle wait* (the
+flexible response's settling time of A13 to the tolerance after the lower leg: the gripper
+releases only then) followed by the release dwell. The time of one box is the sum of its
+six legs, its two dwells and its wait; cycles per hour = 3600 / (mean time per box), with
+and without the waits. The lift and the approach are the same for every box and computed
+once. Motor loads are over the whole cycle, dwells and waits included (holding torques).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cmrobot.errors import InputError
+from cmrobot.motion.cartesian import cartesian_segment
+from cmrobot.motion.flexible import DEFAULT_TOLERANCE_M, flexible_response
+from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques
+from cmrobot.motion.limits import drive_limits, rating_summary
+from cmrobot.motion.moves import point_to_point
+from cmrobot.motion.pattern import PalletPattern, solve_pattern
+from cmrobot.motion.trajectory import Trajectory
+from cmrobot.rigid.payload import Payload
+
+__all__ = ["LEGS", "CycleResult", "MoveResult", "pallet_cycle"]
+
+#: The legs of one box in order: (name, planner, loaded).
+LEGS = (("lift", "cartesian", True), ("travel", "ptp", True), ("lower", "cartesian", True),
+        ("retreat", "cartesian", False), ("return", "ptp", False), ("approach", "cartesian", False))
+#: Which legs get a flexible response: every leg, or only the lower leg (the one the release waits for).
+RESIDUAL_LEGS = ("all", "lower")
+
+
+@dataclass(frozen=True)
+class MoveResult:
+    """One leg of one box.
+
+    Attributes:
+        box: (row, column, layer), 0-based.
+        leg: Leg name (:data:`LEGS`).
+        planner: ``"cartesian"`` (toppra straight line) or ``"ptp"`` (Ruckig).
+        loaded: Whether the box is carried.
+        start_s: Start time within the cycle [s].
+        duration_s: Time of the leg [s].
+        peak_residual_m: Largest A13 deflection after the leg ends [m] (NaN: not computed).
+        settle_s: Time after the leg until A13 stays within the tolerance [s] (NaN: not computed).
+    """
+
+    box: tuple[int, int, int]
+    leg: str
+    planner: str
+    loaded: bool
+    start_s: float
+    duration_s: float
+    peak_residual_m: float
+    settle_s: float
+
+
+@dataclass(frozen=True)
+class CycleResult:
+    """A pallet cycle of one configuration.
+
+    Attributes:
+        config: Configuration name.
+        pattern: The pallet pattern.
+        payload_kg: Mass of the box carried [kg].
+        tolerance_m: Settling tolerance of A13 [m].
+        moves: Every leg of every box, in time order (:class:`MoveResult`).
+        wait_s: The settle wait before each release [s], (n_boxes,).
+        box_time_s: Time of each box (legs + dwells + wait) [s], (n_boxes,).
+        motors: Per-motor loads over the whole cycle against the ratings (``rating_summary``).
+        t_s, theta_rad, torque_nm: The whole cycle sampled (dwells and waits as held poses):
+            times [s] (n,), motor angles [rad] (n, 4), joint torques [N m] (n, 4).
+        residuals: Per box, A13's |deflection| after the lower leg: (t after the leg [s], |d| [m]).
+        settings: Rate, residual legs, modes, segment grid, elapsed time.
+    """
+
+    config: str
+    pattern: PalletPattern
+    payload_kg: float
+    tolerance_m: float
+    moves: tuple
+    wait_s: np.ndarray
+    box_time_s: np.ndarray
+    motors: dict
+    t_s: np.ndarray = field(repr=False)
+    theta_rad: np.ndarray = field(repr=False)
+    torque_nm: np.ndarray = field(repr=False)
+    residuals: tuple = field(default=(), repr=False)
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def cycle_time_s(self) -> float:
+        """Time of the whole pallet [s] (every box, waits included)."""
+        return float(self.box_time_s.sum())
+
+    @property
+    def cycle_time_without_waits_s(self) -> float:
+        """Time of the whole pallet without the settle waits [s]."""
+        return float(self.box_time_s.sum() - self.wait_s.sum())
+
+    @property
+    def cycles_per_hour(self) -> float:
+        """Boxes per hour with the settle waits: 3600 / mean time per box."""
+        return 3600.0 / float(self.box_time_s.mean())
+
+    @property
+    def cycles_per_hour_without_waits(self) -> float:
+        """Boxes per hour if the gripper released at once (no settle wait)."""
+        return 3600.0 / float((self.box_time_s - self.wait_s).mean())
+
+    @property
+    def within_ratings(self) -> bool:
+        """Every motor's peak, RMS torque and speed within its ratings over the cycle."""
+        return all(m["within_ratings"] for m in self.motors.values())
+
+    def summary(self) -> dict:
+        """JSON-ready summary (SI units)."""
+        return {"config": self.config, "payload_kg": self.payload_kg, "tolerance_m": self.tolerance_m,
+                "n_boxes": self.pattern.n_boxes, "cycle_time_s": self.cycle_time_s,
+                "cycle_time_without_waits_s": self.cycle_time_without_waits_s, "cycles_per_hour": self.cycles_per_hour,
+                "cycles_per_hour_without_waits": self.cycles_per_hour_without_waits,
+                "mean_box_time_s": float(self.box_time_s.mean()), "mean_wait_s": float(self.wait_s.mean()),
+                "max_wait_s": float(self.wait_s.max()), "within_ratings": self.within_ratings, "motors": self.motors,
+                "settings": self.settings}
+
+
+class _Legs:
+    """Plans, torques and flexible responses of legs, cached per robot (loaded / empty)."""
+
+    def __init__(self, loaded, empty, *, rate_hz, tolerance_m, n_modes, residual_legs, waypoints, gridpoints) -> None:
+        self.robots = {True: loaded, False: empty}
+        self.limits = drive_limits(loaded.params)
+        self.rate_hz, self.tolerance_m, self.n_modes = rate_hz, tolerance_m, n_modes
+        self.residual_legs, self.waypoints, self.gridpoints = residual_legs, waypoints, gridpoints
+
+    def plan(self, leg: str, planner: str, loaded: bool, start, end, start_host, end_host, yaw):
+        robot = self.robots[loaded]
+        if planner == "cartesian":
+            traj = cartesian_segment(robot, start, end, yaw_rad=yaw, host_guess_rad=start_host, waypoints=self.waypoints,
+                                     gridpoints=self.gridpoints, rate_hz=self.rate_hz, limits=self.limits)
+        else:
+            traj = point_to_point(robot, start_host, end_host, host=True, rate_hz=self.rate_hz, limits=self.limits)
+        torques = closed_loop_torques(robot, traj)
+        flex = None
+        if (self.residual_legs == "all" or leg == "lower") and traj.n_samples >= 3:
+            flex = flexible_response(robot, traj, n_modes=self.n_modes, tolerance_m=self.tolerance_m)
+        return traj, torques, flex
+
+
+def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None, allow_overload: bool = False,
+                 tolerance_m: float = DEFAULT_TOLERANCE_M, rate_hz: float = 500.0, n_modes: int = 20,
+                 residual_legs: str = "all", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None) -> CycleResult:
+    """The pallet cycle of ``pattern`` for ``robot``'s configuration (see the module docstring).
+
+    Args:
+        config: Configuration ``"A"``..``"D"``.
+        params: Model parameter overrides (as for :func:`cmrobot.load`; SI units, angles in deg).
+        pattern: The pallet pattern (:func:`~cmrobot.motion.pattern.load_pattern`).
+        payload_kg: Box mass [kg] overriding the pattern's ``box_mass_kg``.
+        allow_overload: Accept a box heavier than ``rated_payload_kg``.
+        tolerance_m: Settling tolerance of A13 before the release [m] (default 0.1 mm).
+        rate_hz: Sampling rate of the legs [Hz] (default 500).
+        n_modes: Modes of the flexible responses (default 20).
+        residual_legs: ``"all"`` (default): a flexible response after every leg; ``"lower"``:
+            only after the lower leg (the settle wait; the other legs' residuals are NaN).
+        waypoints, gridpoints: IK points and toppra grid of the straight legs.
+        progress: A progress bar over the boxes (None: on a terminal).
+
+    Raises:
+        WorkspaceError: a box (or the pick) out of the workspace, before any leg is planned.
+        InputError: a payload above the rating without ``allow_overload``, bad settings.
+    """
+    from cmrobot.progress import progress_bar
+    from cmrobot.rigid.loader import load
+
+    if residual_legs not in RESIDUAL_LEGS:
+        raise InputError(f"residual_legs {residual_legs!r} must be one of {', '.join(RESIDUAL_LEGS)}")
+    started = time.perf_counter()
+    mass = pattern.box_mass_kg if payload_kg is None else payload_kg
+    box = Payload(mass, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
+    loaded = load(config, payload=box, allow_overload=allow_overload, **(params or {}))
+    empty = load(config, **(params or {}))
+    pick, above_pick, places = solve_pattern(loaded, pattern)  # every box checked before any work
+    legs = _Legs(loaded, empty, rate_hz=rate_hz, tolerance_m=tolerance_m, n_modes=n_modes, residual_legs=residual_legs,
+                 waypoints=waypoints, gridpoints=gridpoints)
+    up = np.array([0.0, 0.0, pattern.approach_height_m])
+    pick_m, yaw0 = pattern.pick_m, pattern.pick_yaw_rad
+    lift = legs.plan("lift", "cartesian", True, pick_m, pick_m + up, pick, above_pick, yaw0)
+    approach = legs.plan("approach", "cartesian", False, pick_m + up, pick_m, above_pick, pick, yaw0)
+    moves, waits, box_times, residuals = [], [], [], []
+    pieces: list[tuple[Trajectory, np.ndarray]] = []
+    clock = 0.0
+
+    def hold(duration: float, traj: Trajectory, torque: np.ndarray) -> None:
+        if duration > 0:
+            pieces.append((Trajectory(traj.config, np.array([0.0, duration]), np.repeat(traj.theta_rad[-1:], 2, 0),
+                                      np.zeros((2, 4)), np.zeros((2, 4))), np.repeat(torque[-1:], 2, 0)))
+
+    def record(index, name, planner, is_loaded, plan) -> None:
+        nonlocal clock
+        traj, torques, flex = plan
+        peak = flex.peak_residual_m if flex is not None else float("nan")
+        settle = flex.settle_s if flex is not None else float("nan")
+        moves.append(MoveResult(index, name, planner, is_loaded, clock, traj.duration_s, peak, settle))
+        pieces.append((traj, torques.torque_nm))
+        clock += traj.duration_s
+
+    with progress_bar(total=len(places), desc=f"pallet cycle {loaded.config}", unit="box", enabled=progress) as bar:
+        for place in places:
+            begin = clock
+            hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
+            clock += pattern.grip_dwell_s
+            record(place.index, "lift", "cartesian", True, lift)
+            record(place.index, "travel", "ptp", True,
+                   legs.plan("travel", "ptp", True, None, None, above_pick, place.above_host_rad, None))
+            lower = legs.plan("lower", "cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
+            record(place.index, "lower", "cartesian", True, lower)
+            wait = lower[2].settle_s if lower[2] is not None else 0.0
+            if lower[2] is not None:
+                flex = lower[2]
+                after = flex.t_s >= flex.move_end_s - 1e-12
+                residuals.append((flex.t_s[after] - flex.move_end_s, np.linalg.norm(flex.deflection_m[after], axis=1)))
+            hold(wait + pattern.release_dwell_s, lower[0], lower[1].torque_nm)
+            clock += wait + pattern.release_dwell_s
+            waits.append(wait)
+            record(place.index, "retreat", "cartesian", False,
+                   legs.plan("retreat", "cartesian", False, place.place_m, place.above_m, place.place_host_rad, None,
+                             place.yaw_rad))
+            record(place.index, "return", "ptp", False,
+                   legs.plan("return", "ptp", False, None, None, place.above_host_rad, above_pick, None))
+            record(place.index, "approach", "cartesian", False, approach)
+            box_times.append(clock - begin)
+            bar.update(1)
+    t, theta, theta_dot, theta_ddot, torque = _join(pieces)
+    whole = Trajectory(loaded.config, t, theta, theta_dot, theta_ddot, {"planner": "pallet cycle"})
+    motors = rating_summary(MotorTorques(loaded.config, whole, torque, method="cycle"), legs.limits)
+    settings = {"rate_hz": rate_hz, "n_modes": n_modes, "residual_legs": residual_legs, "waypoints": waypoints,
+                "gridpoints": gridpoints, "legs": [list(leg) for leg in LEGS], "payload": box.to_dict(loaded.params),
+                "elapsed_s": time.perf_counter() - started,
+                "holds": "grip dwell, settle wait and release dwell held at the pose with the move's end torque"}
+    return CycleResult(loaded.config, pattern, float(mass), float(tolerance_m), tuple(moves), np.array(waits),
+                       np.array(box_times), motors, t, theta, torque, tuple(residuals), settings)
+
+
+
+def _join(pieces) -> tuple[np.ndarray, ...]:
+    """The pieces (trajectory, torque) end to end in time; a piece's first sample is dropped
+    when it repeats the previous piece's last time."""
+    ts, th, thd, thdd, tq = [], [], [], [], []
+    clock = 0.0
+    for traj, torque in pieces:
+        t = traj.t_s - traj.t_s[0] + clock
+        keep = slice(1, None) if ts else slice(None)
+        if traj.n_samples == 1:
+            continue
+        ts.append(t[keep]); th.append(traj.theta_rad[keep]); thd.append(traj.theta_dot_rad_s[keep])
+        thdd.append(traj.theta_ddot_rad_s2[keep]); tq.append(torque[keep])
+        clock = float(t[-1])
+    return (np.concatenate(ts), np.concatenate(th), np.concatenate(thd), np.concatenate(thdd), np.concatenate(tq))

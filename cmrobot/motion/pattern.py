@@ -1,0 +1,302 @@
+"""Pallet patterns: where the boxes are picked and where they go (read from YAML, checked).
+
+A pattern file (SI units, yaw angles in degrees) holds::
+
+    name: pallet 4x3x4                  # label (optional)
+    pick_m: [x, y, z]                   # A13 when it grips a box at the pick station [m]
+    pick_yaw_deg: 0                     # gripper yaw about world z at the pick [deg] (optional, 0)
+    pallet_origin_m: [x, y, z]          # the pallet's corner on its top surface [m]
+    box_m: [lx, ly, lz]                 # box sides along world x, y, z [m]
+    box_mass_kg: 10                     # box mass [kg] (the payload of the loaded legs)
+    rows: 4                             # boxes along world y
+    columns: 3                          # boxes along world x
+    layers: 4                           # layers along world z
+    approach_height_m: 0.15             # lift above the pick / above the place [m]
+    grip_dwell_s: 0.3                   # the gripper closing at the pick [s]
+    release_dwell_s: 0.2                # the gripper opening at the place [s]
+    yaw_deg: 0                          # gripper yaw at the place [deg]: one number, or one per
+                                        # box in place order (optional, 0)
+
+Box (row r, column c, layer l), 0-based, sits with its centre at
+``pallet_origin_m + ((c + 1/2) lx, (r + 1/2) ly, (l + 1/2) lz)``; the boxes are placed layer
+by layer, row by row, column by column. A13 at the place pose is straight above the box's
+top face by the gripper plate's underside (``1.5 gripper_h_m``, where the payload's centre of
+mass is by default: :mod:`cmrobot.rigid.payload`), so the box's centre is at its default
+offset below A13. At the pick A13 is at ``pick_m`` itself.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cmrobot.errors import InputError, KinematicsError, WorkspaceError
+from cmrobot.rigid.payload import plate_underside_m
+
+__all__ = ["PalletPattern", "PlacePose", "load_pattern", "pattern_from_dict", "solve_pattern"]
+
+#: Keys a pattern must hold, and the optional ones with their defaults.
+REQUIRED_KEYS = ("pick_m", "pallet_origin_m", "box_m", "box_mass_kg", "rows", "columns", "layers", "approach_height_m",
+                 "grip_dwell_s", "release_dwell_s")
+OPTIONAL_KEYS = {"name": "pallet", "pick_yaw_deg": 0.0, "yaw_deg": 0.0}
+#: Allowed ranges (inclusive unless the bound is 0, which is excluded for sizes).
+POSITION_RANGE_M = (-10.0, 10.0)
+BOX_RANGE_M = (0.0, 2.0)
+COUNT_RANGE = (1, 100)
+APPROACH_RANGE_M = (0.0, 2.0)
+DWELL_RANGE_S = (0.0, 60.0)
+YAW_RANGE_DEG = (-180.0, 180.0)
+MASS_RANGE_KG = (0.0, 1000.0)
+
+
+@dataclass(frozen=True)
+class PalletPattern:
+    """A checked pallet pattern (see the module docstring for the fields).
+
+    Attributes:
+        name: Label.
+        pick_m: A13 at the pick [m], (3,).
+        pick_yaw_rad: Gripper yaw at the pick [rad].
+        pallet_origin_m: The pallet's corner on its top surface [m], (3,).
+        box_m: Box sides along world x, y, z [m], (3,).
+        box_mass_kg: Box mass [kg].
+        rows, columns, layers: Boxes along world y, x, z.
+        approach_height_m: Lift above the pick and the place [m].
+        grip_dwell_s, release_dwell_s: Gripper closing / opening times [s].
+        yaw_rad: Gripper yaw at each place [rad], (n_boxes,), in place order.
+        source: The file it was read from ("" when built from a mapping).
+    """
+
+    name: str
+    pick_m: np.ndarray
+    pick_yaw_rad: float
+    pallet_origin_m: np.ndarray
+    box_m: np.ndarray
+    box_mass_kg: float
+    rows: int
+    columns: int
+    layers: int
+    approach_height_m: float
+    grip_dwell_s: float
+    release_dwell_s: float
+    yaw_rad: np.ndarray
+    source: str = field(default="", compare=False)
+
+    @property
+    def n_boxes(self) -> int:
+        """Number of boxes (rows x columns x layers)."""
+        return self.rows * self.columns * self.layers
+
+    def indices(self) -> list[tuple[int, int, int]]:
+        """(row, column, layer) of each box, 0-based, in place order (layer, row, column)."""
+        return [(r, c, l) for l in range(self.layers) for r in range(self.rows) for c in range(self.columns)]
+
+    def box_centres_m(self) -> np.ndarray:
+        """Centre of every box on the pallet [m], (n_boxes, 3), in place order."""
+        idx = np.array(self.indices(), dtype=float)
+        steps = np.column_stack([idx[:, 1] + 0.5, idx[:, 0] + 0.5, idx[:, 2] + 0.5])
+        return self.pallet_origin_m + steps * self.box_m
+
+    def place_a13_m(self, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """A13 at every place pose [m], (n_boxes, 3): above each box's top face by the gripper
+        plate's underside (``params`` give ``gripper_h_m``; default: the shipped set)."""
+        lift = 0.5 * self.box_m[2] + plate_underside_m(params)
+        return self.box_centres_m() + np.array([0.0, 0.0, lift])
+
+    def to_dict(self) -> dict:
+        """JSON-ready (SI units, yaw in deg as in the file)."""
+        return {"name": self.name, "pick_m": self.pick_m.tolist(), "pick_yaw_deg": math.degrees(self.pick_yaw_rad),
+                "pallet_origin_m": self.pallet_origin_m.tolist(), "box_m": self.box_m.tolist(), "box_mass_kg": self.box_mass_kg,
+                "rows": self.rows, "columns": self.columns, "layers": self.layers, "approach_height_m": self.approach_height_m,
+                "grip_dwell_s": self.grip_dwell_s, "release_dwell_s": self.release_dwell_s,
+                "yaw_deg": np.degrees(self.yaw_rad).tolist(), "n_boxes": self.n_boxes, "source": self.source}
+
+
+def _where(source: str) -> str:
+    return f" in {source}" if source else ""
+
+
+def _number(data: Mapping, key: str, low: float, high: float, source: str, *, open_low: bool, unit: str) -> float:
+    value = data[key]
+    bracket = "(" if open_low else "["
+    allowed = f"a number in {bracket}{low:g}, {high:g}] {unit}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"pattern key {key!r} = {value!r}{_where(source)} must be {allowed}")
+    x = float(value)
+    if not (math.isfinite(x) and (x > low if open_low else x >= low) and x <= high):
+        raise InputError(f"pattern key {key!r} = {value!r}{_where(source)} must be {allowed}")
+    return x
+
+
+def _vector(data: Mapping, key: str, low: float, high: float, source: str, *, positive: bool) -> np.ndarray:
+    value = data[key]
+    allowed = f"3 numbers [m] each in {'(' if positive else '['}{low:g}, {high:g}]"
+    if not (isinstance(value, (list, tuple)) and len(value) == 3
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+        raise InputError(f"pattern key {key!r} = {value!r}{_where(source)} must be {allowed}, e.g. [0.3, 0.2, 0.15]")
+    v = np.array(value, dtype=float)
+    ok = np.isfinite(v).all() and np.all(v <= high) and (np.all(v > low) if positive else np.all(v >= low))
+    if not ok:
+        raise InputError(f"pattern key {key!r} = {value!r}{_where(source)} must be {allowed}")
+    return v
+
+
+def _count(data: Mapping, key: str, source: str) -> int:
+    value = data[key]
+    if isinstance(value, bool) or not isinstance(value, int) or not COUNT_RANGE[0] <= value <= COUNT_RANGE[1]:
+        raise InputError(f"pattern key {key!r} = {value!r}{_where(source)} must be an integer in "
+                         f"[{COUNT_RANGE[0]}, {COUNT_RANGE[1]}]")
+    return int(value)
+
+
+def pattern_from_dict(data, *, source: str = "") -> PalletPattern:
+    """A :class:`PalletPattern` from a mapping (the YAML's content).
+
+    Raises:
+        InputError: a missing or unknown key, a value of the wrong type, a non-positive
+            size, a NaN, or a value out of its range (the message names the key, the value,
+            the allowed range and the file).
+    """
+    if not isinstance(data, Mapping):
+        raise InputError(f"a pallet pattern{_where(source)} must be a mapping of keys ({', '.join(REQUIRED_KEYS)}), "
+                         f"got {type(data).__name__}")
+    missing = [k for k in REQUIRED_KEYS if k not in data]
+    if missing:
+        raise InputError(f"pallet pattern{_where(source)} lacks the key(s) {', '.join(map(repr, missing))}; it needs "
+                         f"{', '.join(REQUIRED_KEYS)} (optional: {', '.join(OPTIONAL_KEYS)})")
+    unknown = sorted(set(data) - set(REQUIRED_KEYS) - set(OPTIONAL_KEYS))
+    if unknown:
+        raise InputError(f"pallet pattern{_where(source)} has unknown key(s) {', '.join(map(repr, unknown))}; allowed: "
+                         f"{', '.join(REQUIRED_KEYS)}, {', '.join(OPTIONAL_KEYS)}")
+    full = {**OPTIONAL_KEYS, **data}
+    rows, columns, layers = (_count(full, k, source) for k in ("rows", "columns", "layers"))
+    n = rows * columns * layers
+    yaw = full["yaw_deg"]
+    yaw_text = f"one number or {n} numbers (one per box) in [{YAW_RANGE_DEG[0]:g}, {YAW_RANGE_DEG[1]:g}] deg"
+    if isinstance(yaw, (list, tuple)):
+        if len(yaw) != n or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in yaw):
+            raise InputError(f"pattern key 'yaw_deg' = {yaw!r}{_where(source)} must be {yaw_text}")
+        yaw_deg = np.array(yaw, dtype=float)
+    elif isinstance(yaw, (int, float)) and not isinstance(yaw, bool):
+        yaw_deg = np.full(n, float(yaw))
+    else:
+        raise InputError(f"pattern key 'yaw_deg' = {yaw!r}{_where(source)} must be {yaw_text}")
+    if not (np.isfinite(yaw_deg).all() and np.all(np.abs(yaw_deg) <= YAW_RANGE_DEG[1])):
+        raise InputError(f"pattern key 'yaw_deg' = {yaw!r}{_where(source)} must be {yaw_text}")
+    name = full["name"]
+    if not isinstance(name, str):
+        raise InputError(f"pattern key 'name' = {name!r}{_where(source)} must be a text")
+    return PalletPattern(
+        name=name,
+        pick_m=_vector(full, "pick_m", *POSITION_RANGE_M, source, positive=False),
+        pick_yaw_rad=math.radians(_number(full, "pick_yaw_deg", *YAW_RANGE_DEG, source, open_low=False, unit="deg")),
+        pallet_origin_m=_vector(full, "pallet_origin_m", *POSITION_RANGE_M, source, positive=False),
+        box_m=_vector(full, "box_m", *BOX_RANGE_M, source, positive=True),
+        box_mass_kg=_number(full, "box_mass_kg", *MASS_RANGE_KG, source, open_low=True, unit="kg"),
+        rows=rows, columns=columns, layers=layers,
+        approach_height_m=_number(full, "approach_height_m", *APPROACH_RANGE_M, source, open_low=True, unit="m"),
+        grip_dwell_s=_number(full, "grip_dwell_s", *DWELL_RANGE_S, source, open_low=False, unit="s"),
+        release_dwell_s=_number(full, "release_dwell_s", *DWELL_RANGE_S, source, open_low=False, unit="s"),
+        yaw_rad=np.radians(yaw_deg),
+        source=source,
+    )
+
+
+def load_pattern(path) -> PalletPattern:
+    """Read and check a pattern file (YAML; see the module docstring).
+
+    Raises:
+        InputError: the file cannot be read or parsed, or a key is missing or bad (the
+            message names the key, its value, the allowed range and the file).
+    """
+    import yaml
+
+    source = str(Path(path))
+    try:
+        with open(path, encoding="utf-8") as handle:
+            data = yaml.safe_load(handle)
+    except OSError as exc:
+        raise InputError(f"cannot read the pallet pattern {source!r}: {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise InputError(f"the pallet pattern {source!r} is not valid YAML: {exc}") from exc
+    return pattern_from_dict(data, source=source)
+
+
+@dataclass(frozen=True)
+class PlacePose:
+    """The poses of one box: host angles [rad] of A13 at the place and above it.
+
+    Attributes:
+        index: (row, column, layer), 0-based.
+        place_m: A13 at the place [m]; above_m: A13 at the approach height above it [m].
+        yaw_rad: Gripper yaw [rad].
+        place_host_rad, above_host_rad: Host angles of the two poses [rad], (4,).
+    """
+
+    index: tuple[int, int, int]
+    place_m: np.ndarray
+    above_m: np.ndarray
+    yaw_rad: float
+    place_host_rad: np.ndarray
+    above_host_rad: np.ndarray
+
+
+def _reach(robot, target: np.ndarray, yaw: float, guess, what: str) -> np.ndarray:
+    """Host angles [rad] of A13 at ``target`` [m] with ``yaw`` [rad], or WorkspaceError naming
+    ``what`` and the joint limit the nearest pose of the workspace sits on."""
+    from scipy.optimize import least_squares
+
+    from cmrobot.rigid.kinematics import forward_kinematics, inverse_kinematics
+
+    try:
+        return inverse_kinematics(robot, target, yaw, host_guess_rad=guess, tol_m=1e-10).host_theta_rad
+    except KinematicsError as exc:
+        ws = robot.workspace
+        lower, upper = ws.host_lower_rad, ws.host_upper_rad
+
+        def residual(host):
+            end = forward_kinematics(robot, host, host=True)
+            return np.append(end.position_m - target, 0.1 * np.angle(np.exp(1j * (end.yaw_rad - yaw))))
+
+        start = np.clip(guess if guess is not None else 0.5 * (lower + upper), lower, upper)
+        fit = least_squares(residual, start, bounds=(lower, upper))
+        span = upper - lower
+        at = [f"host theta{i + 1} at its {'lower' if abs(fit.x[i] - lower[i]) <= 1e-4 * span[i] else 'upper'} limit "
+              f"{math.degrees(lower[i] if abs(fit.x[i] - lower[i]) <= 1e-4 * span[i] else upper[i]):.2f} deg "
+              f"(allowed [{math.degrees(lower[i]):.2f}, {math.degrees(upper[i]):.2f}] deg)"
+              for i in range(4) if min(abs(fit.x[i] - lower[i]), abs(fit.x[i] - upper[i])) <= 1e-4 * span[i]]
+        raise WorkspaceError(f"configuration {robot.config}: {what} at {np.round(target, 6).tolist()} m (yaw "
+                             f"{math.degrees(yaw):.2f} deg) is outside the workspace: the nearest pose has "
+                             f"{'; '.join(at) or 'no joint at a limit (out of reach)'}, "
+                             f"{np.linalg.norm(fit.fun[:3]):.4g} m away. Move the pallet or the pick point inside the "
+                             "common workspace of the configurations") from exc
+
+
+def solve_pattern(robot, pattern: PalletPattern) -> tuple[np.ndarray, np.ndarray, list[PlacePose]]:
+    """Host angles of the pick, above the pick, and of every box's place and above-place pose.
+
+    Every box is checked before any move is planned: the first box out of reach raises.
+
+    Returns:
+        ``(pick_host_rad, above_pick_host_rad, places)``.
+
+    Raises:
+        WorkspaceError: a pose out of the workspace, naming the box (row, column, layer) or
+            the pick and the joint limit it violates.
+    """
+    up = np.array([0.0, 0.0, pattern.approach_height_m])
+    pick = _reach(robot, pattern.pick_m, pattern.pick_yaw_rad, None, "the pick point")
+    above_pick = _reach(robot, pattern.pick_m + up, pattern.pick_yaw_rad, pick, "the point above the pick")
+    places = []
+    guess = None
+    for index, target, yaw in zip(pattern.indices(), pattern.place_a13_m(robot.params), pattern.yaw_rad):
+        what = f"box (row {index[0]}, column {index[1]}, layer {index[2]})"
+        place = _reach(robot, target, float(yaw), guess, what)
+        above = _reach(robot, target + up, float(yaw), place, f"the point above {what}")
+        guess = place
+        places.append(PlacePose(index, target, target + up, float(yaw), place, above))
+    return pick, above_pick, places
