@@ -1,14 +1,24 @@
-"""Sub-command of the motion layer: move (a rest-to-rest move, its motor torques and A13's
-flexible response)."""
+"""Sub-commands of the motion layer: move (a rest-to-rest move, its motor torques and A13's
+flexible response) and cycle (a pallet pattern's whole cycle, as a report folder)."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
+from pathlib import Path
 
 import numpy as np
 
-from cmrobot.cli.common import add_damping_arguments, add_model_arguments, add_payload_arguments, load_robot, parse_angles_deg
+from cmrobot.cli.common import (
+    add_damping_arguments,
+    add_model_arguments,
+    add_payload_arguments,
+    load_robot,
+    model_overrides,
+    parse_angles_deg,
+    parse_config_list,
+)
 
 __all__ = ["add_commands", "move_document"]
 
@@ -84,6 +94,46 @@ def _cmd_move(args) -> int:
     return 0
 
 
+CYCLE_DESCRIPTION = """\
+The whole cycle of a pallet pattern (YAML: pick point, pallet origin, box size and mass,
+rows x columns x layers, approach height, grip and release dwell, yaw per box; see
+examples/patterns/pallet_4x3x4.yaml) for each configuration: per box, grip dwell, lift
+(straight line, toppra), travel (Ruckig), lower (straight line), settle wait (until A13 is
+within --tolerance-m) and release dwell, retreat, return, approach. Every box is checked
+against the workspace before any work. Writes DIR/report.md, DIR/report.html
+(self-contained), DIR/report.json, DIR/moves.csv and DIR/figures/*.png, all at once.
+"""
+
+
+def _cmd_cycle(args) -> int:
+    from cmrobot.io import OutputDir, write_bytes, write_csv, write_text
+    from cmrobot.motion.cycle import pallet_cycle
+    from cmrobot.motion.pattern import load_pattern
+    from cmrobot.report.cycle import MOVES_CSV_HEADER, cycle_figures_png, cycle_html, cycle_json, cycle_markdown, moves_csv_rows
+
+    pattern = load_pattern(args.pattern)
+    configs = parse_config_list(args.config)
+    overrides = model_overrides(args)
+    cycles = {c: pallet_cycle(c, pattern, params=overrides, payload_kg=args.payload_kg, allow_overload=args.allow_overload,
+                              tolerance_m=args.tolerance_m, rate_hz=args.rate_hz, n_modes=args.modes,
+                              residual_legs=args.residual_legs, progress=False if args.quiet else None)
+              for c in configs}
+    figures = cycle_figures_png(cycles)
+    with OutputDir(args.out) as staging:
+        (staging.path / "figures").mkdir()
+        for name, data in figures.items():
+            write_bytes(staging.path / "figures" / name, data)
+        write_text(staging.path / "report.md", cycle_markdown(cycles))
+        write_text(staging.path / "report.html", cycle_html(cycles, figures))
+        write_text(staging.path / "report.json", cycle_json(cycles))
+        write_csv(staging.path / "moves.csv", MOVES_CSV_HEADER, moves_csv_rows(cycles))
+    rates = "; ".join(f"{c} {r.cycles_per_hour:.0f}/h ({r.cycles_per_hour_without_waits:.0f}/h without waits)"
+                      + ("" if r.within_ratings else ", OVER A MOTOR RATING") for c, r in cycles.items())
+    print(f"wrote {args.out}/report.md, report.html, report.json, moves.csv, figures/ ({len(figures)} PNG): "
+          f"{pattern.n_boxes} boxes of {next(iter(cycles.values())).payload_kg:g} kg: {rates}", file=sys.stderr)
+    return 0
+
+
 def add_commands(sub, conventions: str) -> None:
     """Register the motion sub-commands."""
     p = sub.add_parser("move", help="a time-optimal jerk-limited rest-to-rest move (Ruckig), its closed-loop motor torques "
@@ -107,3 +157,20 @@ def add_commands(sub, conventions: str) -> None:
     add_model_arguments(p)
     add_payload_arguments(p)
     p.set_defaults(handler=_cmd_move)
+
+    p = sub.add_parser("cycle", help="a pallet pattern's whole cycle for A-D: cycles per hour, settle waits, motor loads (a report folder)",
+                       description=CYCLE_DESCRIPTION, epilog=conventions, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--config", default="all", help="configurations: all (default) or a list such as A,D")
+    p.add_argument("--pattern", type=Path, required=True, help="pallet pattern YAML (e.g. examples/patterns/pallet_4x3x4.yaml)")
+    p.add_argument("--out", type=Path, default=Path("cycle"), help="output folder (default ./cycle)")
+    p.add_argument("--payload-kg", type=float, help="box mass [kg] overriding the pattern's box_mass_kg "
+                                                    "(at most rated_payload_kg unless --allow-overload)")
+    p.add_argument("--allow-overload", action="store_true", help="accept a box above rated_payload_kg")
+    p.add_argument("--tolerance-m", type=float, default=1e-4, help="A13 must be within this before the release [m] (default 1e-4)")
+    p.add_argument("--rate-hz", type=float, default=500.0, help="sampling rate of the legs [Hz] (default 500)")
+    p.add_argument("--modes", type=int, default=20, help="modes of the flexible responses (default 20)")
+    p.add_argument("--residual-legs", choices=("all", "lower"), default="all",
+                   help="flexible response after every leg (default) or only after the lower leg (faster)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_model_arguments(p)
+    p.set_defaults(handler=_cmd_cycle)

@@ -262,16 +262,23 @@ def _reach(robot, target: np.ndarray, yaw: float, guess, what: str) -> np.ndarra
             end = forward_kinematics(robot, host, host=True)
             return np.append(end.position_m - target, 0.1 * np.angle(np.exp(1j * (end.yaw_rad - yaw))))
 
-        start = np.clip(guess if guess is not None else 0.5 * (lower + upper), lower, upper)
-        fit = least_squares(residual, start, bounds=(lower, upper))
+        starts = [] if guess is None else [np.clip(guess, lower, upper)]
+        for f2, f3 in ((0.5, 0.5), (0.95, 0.05), (0.05, 0.95), (0.95, 0.95), (0.05, 0.05)):
+            start = 0.5 * (lower + upper)
+            start[1], start[2] = lower[1] + f2 * (upper[1] - lower[1]), lower[2] + f3 * (upper[2] - lower[2])
+            start[0] = np.clip(np.arctan2(-target[0], target[1]), lower[0], upper[0])
+            starts.append(start)
+        fit = min((least_squares(residual, s, bounds=(lower, upper)) for s in starts), key=lambda f: f.cost)
         span = upper - lower
-        at = [f"host theta{i + 1} at its {'lower' if abs(fit.x[i] - lower[i]) <= 1e-4 * span[i] else 'upper'} limit "
-              f"{math.degrees(lower[i] if abs(fit.x[i] - lower[i]) <= 1e-4 * span[i] else upper[i]):.2f} deg "
-              f"(allowed [{math.degrees(lower[i]):.2f}, {math.degrees(upper[i]):.2f}] deg)"
-              for i in range(4) if min(abs(fit.x[i] - lower[i]), abs(fit.x[i] - upper[i])) <= 1e-4 * span[i]]
+        near_low = np.abs(fit.x - lower) <= 1e-4 * span
+        near_high = np.abs(fit.x - upper) <= 1e-4 * span
+        at = [f"host theta{i + 1} at its {'lower' if near_low[i] else 'upper'} limit "
+              f"{math.degrees(lower[i] if near_low[i] else upper[i]):.2f} deg (allowed [{math.degrees(lower[i]):.2f}, "
+              f"{math.degrees(upper[i]):.2f}] deg)" for i in range(4) if near_low[i] or near_high[i] or fit.active_mask[i]]
+        where = ("; ".join(at) if at else "no joint at a limit: the arm is at its reach there (host angles "
+                 f"{np.round(np.degrees(fit.x), 2).tolist()} deg)")
         raise WorkspaceError(f"configuration {robot.config}: {what} at {np.round(target, 6).tolist()} m (yaw "
-                             f"{math.degrees(yaw):.2f} deg) is outside the workspace: the nearest pose has "
-                             f"{'; '.join(at) or 'no joint at a limit (out of reach)'}, "
+                             f"{math.degrees(yaw):.2f} deg) is outside the workspace: the nearest pose has {where}, "
                              f"{np.linalg.norm(fit.fun[:3]):.4g} m away. Move the pallet or the pick point inside the "
                              "common workspace of the configurations") from exc
 
