@@ -12,8 +12,10 @@ import numpy as np
 
 from cmrobot.cli.common import (
     add_damping_arguments,
+    add_executor_arguments,
     add_model_arguments,
     add_payload_arguments,
+    executor_from_args,
     load_robot,
     model_overrides,
     parse_angles_deg,
@@ -107,17 +109,17 @@ against the workspace before any work. Writes DIR/report.md, DIR/report.html
 
 def _cmd_cycle(args) -> int:
     from cmrobot.io import OutputDir, write_bytes, write_csv, write_text
-    from cmrobot.motion.cycle import pallet_cycle
+    from cmrobot.motion.cycle import pallet_cycles
     from cmrobot.motion.pattern import load_pattern
     from cmrobot.report.cycle import MOVES_CSV_HEADER, cycle_figures_png, cycle_html, cycle_json, cycle_markdown, moves_csv_rows
 
     pattern = load_pattern(args.pattern)
     configs = parse_config_list(args.config)
     overrides = model_overrides(args)
-    cycles = {c: pallet_cycle(c, pattern, params=overrides, payload_kg=args.payload_kg, allow_overload=args.allow_overload,
-                              tolerance_m=args.tolerance_m, rate_hz=args.rate_hz, n_modes=args.modes,
-                              residual_legs=args.residual_legs, progress=False if args.quiet else None)
-              for c in configs}
+    executor = executor_from_args(args) if (args.executor or args.scheduler) else None
+    cycles = pallet_cycles(configs, pattern, executor=executor, params=overrides, payload_kg=args.payload_kg,
+                           allow_overload=args.allow_overload, tolerance_m=args.tolerance_m, rate_hz=args.rate_hz,
+                           n_modes=args.modes, residual_legs=args.residual_legs, progress=False if args.quiet else None)
     figures = cycle_figures_png(cycles)
     with OutputDir(args.out) as staging:
         (staging.path / "figures").mkdir()
@@ -173,4 +175,5 @@ def add_commands(sub, conventions: str) -> None:
                    help="flexible response after every leg (default) or only after the lower leg (faster)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
+    add_executor_arguments(p)
     p.set_defaults(handler=_cmd_cycle)

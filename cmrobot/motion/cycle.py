@@ -39,7 +39,7 @@ from cmrobot.motion.pattern import PalletPattern, solve_pattern
 from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.payload import Payload
 
-__all__ = ["LEGS", "CycleResult", "MoveResult", "pallet_cycle"]
+__all__ = ["LEGS", "CycleBlock", "CycleResult", "MoveResult", "pallet_cycle", "pallet_cycles"]
 
 #: The legs of one box in order: (name, planner, loaded).
 LEGS = (("lift", "cartesian", True), ("travel", "ptp", True), ("lower", "cartesian", True),
@@ -275,3 +275,53 @@ def _join(pieces) -> tuple[np.ndarray, ...]:
         thdd.append(traj.theta_ddot_rad_s2[keep]); tq.append(torque[keep])
         clock = float(t[-1])
     return (np.concatenate(ts), np.concatenate(th), np.concatenate(thd), np.concatenate(thdd), np.concatenate(tq))
+
+
+@dataclass(frozen=True)
+class CycleBlock:
+    """One configuration's cycle as a block of an executor (plain, picklable data).
+
+    Attributes:
+        config: Configuration name.
+        pattern: The pallet pattern.
+        options: Keyword options of :func:`pallet_cycle`.
+    """
+
+    config: str
+    pattern: PalletPattern
+    options: dict
+
+    @property
+    def label(self) -> str:
+        """How a failure names the block."""
+        return f"{self.config}: pallet cycle of {self.pattern.n_boxes} boxes ({self.pattern.name})"
+
+
+def _run_block(block: CycleBlock) -> CycleResult:
+    return pallet_cycle(block.config, block.pattern, **{**block.options, "progress": False})
+
+
+def pallet_cycles(configs, pattern: PalletPattern, *, executor=None, progress: bool | None = None, **options) -> dict:
+    """``{config: pallet_cycle(config, pattern, **options)}`` for several configurations,
+    one block per configuration on ``executor`` (:class:`cmrobot.executors.Executor` or an
+    open session; default: serial in this process, with a progress bar over the boxes).
+
+    The payload rating is checked for every configuration before any cycle is computed;
+    with an executor every box of every configuration too (serially, each cycle checks its
+    boxes before its first leg).
+    """
+    from cmrobot.rigid.loader import load
+
+    configs = list(configs)
+    mass = options.get("payload_kg") or pattern.box_mass_kg
+    for config in configs:  # bad input before any work
+        robot = load(config, payload=Payload(mass, box_m=tuple(pattern.box_m.tolist())),
+                     allow_overload=bool(options.get("allow_overload", False)), **(options.get("params") or {}))
+        if executor is not None:
+            solve_pattern(robot, pattern)
+    if executor is None:
+        return {c: pallet_cycle(c, pattern, progress=progress, **options) for c in configs}
+    blocks = [CycleBlock(c, pattern, dict(options)) for c in configs]
+    results = executor.map(_run_block, blocks, desc="pallet cycles", progress=progress)
+    return dict(zip(configs, results))
+
