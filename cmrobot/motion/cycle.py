@@ -189,15 +189,21 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         InputError: a payload above the rating without ``allow_overload``, bad settings.
     """
     from cmrobot.progress import progress_bar
-    from cmrobot.rigid.loader import load
+    from cmrobot.rigid.cache import robot_for
+    from cmrobot.rigid.payload import check_rated
 
     if residual_legs not in RESIDUAL_LEGS:
         raise InputError(f"residual_legs {residual_legs!r} must be one of {', '.join(RESIDUAL_LEGS)}")
     started = time.perf_counter()
     mass = pattern.box_mass_kg if payload_kg is None else payload_kg
     box = Payload(mass, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
-    loaded = load(config, payload=box, allow_overload=allow_overload, **(params or {}))
-    empty = load(config, **(params or {}))
+    # robots kept per thread and (configuration, parameters, payload): their beam models and
+    # dynamics engines are built once, not per cycle
+    empty = robot_for(config, params or {})
+    check_rated(box, empty.params, allow_overload=allow_overload)
+    loaded = robot_for(config, params or {}, payload=box)
+    for robot in (empty, loaded):
+        robot.solver.reset()  # a cold start: the result depends on the inputs only
     pick, above_pick, places = solve_pattern(loaded, pattern)  # every box checked before any work
     legs = _Legs(loaded, empty, rate_hz=rate_hz, tolerance_m=tolerance_m, n_modes=n_modes, residual_legs=residual_legs,
                  waypoints=waypoints, gridpoints=gridpoints)
