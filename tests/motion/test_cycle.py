@@ -204,3 +204,20 @@ def test_a_failed_cycle_command_leaves_no_folder(tmp_path, capsys):
     assert main(["cycle", "--config", "D", "--pattern", str(broken), "--out", str(out), "--quiet"]) == 2
     assert "lacks" in capsys.readouterr().err
     assert not out.exists() and set(tmp_path.iterdir()) == {small, broken}  # no partial folder either
+
+
+def test_cycles_on_an_executor_give_the_serial_numbers():
+    """One block per configuration on an executor: the same legs and waits as a cycle run
+    directly (the robots are cached and their solvers reset: the numbers depend on the
+    inputs only; 1e-9 s covers the closure's continuation round-off)."""
+    from cmrobot.executors import Executor
+    from cmrobot.motion.cycle import pallet_cycles
+
+    direct = _small_cycle()
+    blocks = pallet_cycles(["D"], direct.pattern, executor=Executor("serial"), residual_legs="lower", rate_hz=250.0,
+                           progress=False)
+    assert list(blocks) == ["D"]
+    np.testing.assert_allclose(blocks["D"].wait_s, direct.wait_s, atol=1e-9)
+    np.testing.assert_allclose([m.duration_s for m in blocks["D"].moves], [m.duration_s for m in direct.moves], atol=1e-9)
+    with pytest.raises(InputError, match="rated"):  # every configuration's rating before any block runs
+        pallet_cycles(["A", "D"], direct.pattern, executor=Executor("serial"), payload_kg=21.0, progress=False)
