@@ -197,7 +197,7 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
     started = time.perf_counter()
     mass = pattern.box_mass_kg if payload_kg is None else payload_kg
     box = Payload(mass, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
-    # robots kept per thread and (configuration, parameters, payload): their beam models and
+    # robots from the process cache, keyed by (configuration, parameters, payload): their beam models and
     # dynamics engines are built once, not per cycle
     empty = robot_for(config, params or {})
     check_rated(box, empty.params, allow_overload=allow_overload)
