@@ -1,4 +1,4 @@
-"""Pallet-cycle speed: the 48-box pallet of examples/patterns/pallet_4x3x4.yaml with 20 kg
+"""Pallet-cycle speed: the 48-box shipped pallet pattern pallet_4x3x4 with 20 kg
 boxes for each configuration A-D (issue 15's bar: <= 10 s for all four on this 2-core machine).
 
 Per configuration: the first cycle in the process (``cold``: it builds the beam model of the
@@ -17,15 +17,14 @@ import argparse
 import json
 import os
 import time
-from pathlib import Path
 
 import numpy as np
 
 from cmrobot import fem
 from cmrobot.motion.cycle import pallet_cycle
-from cmrobot.motion.pattern import load_pattern
+from cmrobot.motion.pattern import SHIPPED_PATTERNS, load_pattern
 
-PATTERN = Path(__file__).resolve().parents[1] / "examples" / "patterns" / "pallet_4x3x4.yaml"
+PATTERN = SHIPPED_PATTERNS["pallet_4x3x4"]
 
 
 _CPU: list[float] = []

@@ -66,7 +66,7 @@ def _cmd_move(args) -> int:
 CYCLE_DESCRIPTION = """\
 The whole cycle of a pallet pattern (YAML: pick point, pallet origin, box size and mass,
 rows x columns x layers, approach height, grip and release dwell, yaw per box; see
-examples/patterns/pallet_4x3x4.yaml) for each configuration: per box, grip dwell, lift
+the shipped pallet_4x3x4) for each configuration: per box, grip dwell, lift
 (straight line, toppra), travel (Ruckig), lower (straight line), settle wait (until A13 is
 within --tolerance-m) and release dwell, retreat, return, approach. Every box is checked
 against the workspace before any work. Writes DIR/report.md, DIR/report.html
@@ -130,7 +130,7 @@ def add_commands(sub, conventions: str) -> None:
     p = sub.add_parser("cycle", help="a pallet pattern's whole cycle for A-D: cycles per hour, settle waits, motor loads (a report folder)",
                        description=CYCLE_DESCRIPTION, epilog=conventions, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", default="all", help="configurations: all (default) or a list such as A,D")
-    p.add_argument("--pattern", type=Path, required=True, help="pallet pattern YAML (e.g. examples/patterns/pallet_4x3x4.yaml)")
+    p.add_argument("--pattern", required=True, help="pallet pattern YAML file, or the name of a shipped one (pallet_4x3x4: 48 boxes every configuration reaches; its file: cmrobot/motion/patterns/)")
     p.add_argument("--out", type=Path, default=Path("cycle"), help="output folder (default ./cycle)")
     p.add_argument("--payload-kg", type=float, help="box mass [kg] overriding the pattern's box_mass_kg "
                                                     "(at most rated_payload_kg unless --allow-overload)")

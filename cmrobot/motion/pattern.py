@@ -37,7 +37,10 @@ import numpy as np
 from cmrobot.errors import InputError, KinematicsError, WorkspaceError
 from cmrobot.rigid.payload import plate_underside_m
 
-__all__ = ["PalletPattern", "PlacePose", "load_pattern", "pattern_from_dict", "solve_pattern"]
+__all__ = ["SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "load_pattern", "pattern_from_dict", "solve_pattern"]
+
+#: The patterns shipped with cmrobot: name -> file (``load_pattern("pallet_4x3x4")``).
+SHIPPED_PATTERNS = {path.stem: path for path in sorted((Path(__file__).parent / "patterns").glob("*.yaml"))}
 
 #: Keys a pattern must hold, and the optional ones with their defaults.
 REQUIRED_KEYS = ("pick_m", "pallet_origin_m", "box_m", "box_mass_kg", "rows", "columns", "layers", "approach_height_m",
@@ -209,12 +212,18 @@ def pattern_from_dict(data, *, source: str = "") -> PalletPattern:
 def load_pattern(path) -> PalletPattern:
     """Read and check a pattern file (YAML; see the module docstring).
 
+    Args:
+        path: A pattern file, or the name of a shipped one (:data:`SHIPPED_PATTERNS`, e.g.
+            ``"pallet_4x3x4"``) where no such file exists.
+
     Raises:
         InputError: the file cannot be read or parsed, or a key is missing or bad (the
             message names the key, its value, the allowed range and the file).
     """
     import yaml
 
+    if not Path(path).exists() and str(path) in SHIPPED_PATTERNS:
+        path = SHIPPED_PATTERNS[str(path)]
     source = str(Path(path))
     try:
         with open(path, encoding="utf-8") as handle:

@@ -6,7 +6,6 @@ from __future__ import annotations
 import functools
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,11 +16,11 @@ from cmrobot.cli.main import main
 from cmrobot.errors import InputError, WorkspaceError
 from cmrobot.motion import cartesian_segment, flexible_response
 from cmrobot.motion.cycle import pallet_cycle
-from cmrobot.motion.pattern import load_pattern, pattern_from_dict, solve_pattern
+from cmrobot.motion.pattern import SHIPPED_PATTERNS, load_pattern, pattern_from_dict, solve_pattern
 from cmrobot.rigid.kinematics import forward_kinematics
 from cmrobot.rigid.payload import Payload
 
-EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "patterns" / "pallet_4x3x4.yaml"
+EXAMPLE = SHIPPED_PATTERNS["pallet_4x3x4"]
 
 
 def _example_dict() -> dict:
@@ -221,3 +220,14 @@ def test_cycles_on_an_executor_give_the_serial_numbers():
     np.testing.assert_allclose([m.duration_s for m in blocks["D"].moves], [m.duration_s for m in direct.moves], atol=1e-9)
     with pytest.raises(InputError, match="rated"):  # every configuration's rating before any block runs
         pallet_cycles(["A", "D"], direct.pattern, executor=Executor("serial"), payload_kg=21.0, progress=False)
+
+
+def test_a_shipped_pattern_is_found_by_its_name_anywhere(tmp_path, monkeypatch):
+    """`--pattern pallet_4x3x4` works outside a checkout (the pattern is package data); a file
+    of that name in the working folder wins."""
+    monkeypatch.chdir(tmp_path)
+    assert load_pattern("pallet_4x3x4").n_boxes == 48
+    (tmp_path / "pallet_4x3x4").write_text(SHIPPED_PATTERNS["pallet_4x3x4"].read_text().replace("layers: 4", "layers: 1"))
+    assert load_pattern("pallet_4x3x4").n_boxes == 12
+    with pytest.raises(InputError, match="cannot read the pallet pattern 'pallet_9x9'"):
+        load_pattern("pallet_9x9")
