@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cmrobot.errors import InputError
+from cmrobot.errors import InputError, SweepCancelled
 from cmrobot.motion.cartesian import cartesian_segment
 from cmrobot.motion.flexible import DEFAULT_TOLERANCE_M, flexible_response
 from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques
@@ -39,7 +39,7 @@ from cmrobot.motion.pattern import PalletPattern, solve_pattern
 from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.payload import Payload
 
-__all__ = ["LEGS", "CycleBlock", "CycleResult", "MoveResult", "pallet_cycle", "pallet_cycles"]
+__all__ = ["LEGS", "CycleBlock", "CycleResult", "MoveResult", "check_cycle_input", "pallet_cycle", "pallet_cycles"]
 
 #: The legs of one box in order: (name, planner, loaded).
 LEGS = (("lift", "cartesian", True), ("travel", "ptp", True), ("lower", "cartesian", True),
@@ -167,7 +167,8 @@ class _Legs:
 
 def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None, allow_overload: bool = False,
                  tolerance_m: float = DEFAULT_TOLERANCE_M, rate_hz: float = 500.0, n_modes: int = 20,
-                 residual_legs: str = "all", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None) -> CycleResult:
+                 residual_legs: str = "all", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None,
+                 on_progress=None, cancelled=None) -> CycleResult:
     """The pallet cycle of ``pattern`` for ``robot``'s configuration (see the module docstring).
 
     Args:
@@ -183,8 +184,11 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
             only after the lower leg (the settle wait; the other legs' residuals are NaN).
         waypoints, gridpoints: IK points and toppra grid of the straight legs.
         progress: A progress bar over the boxes (None: on a terminal).
+        on_progress: Called with the number of boxes done (1..n_boxes) after each box.
+        cancelled: Asked before each box; True stops the cycle with SweepCancelled.
 
     Raises:
+        SweepCancelled: ``cancelled()`` was true before a box (nothing is returned).
         WorkspaceError: a box (or the pick) out of the workspace, before any leg is planned.
         InputError: a payload above the rating without ``allow_overload``, bad settings.
     """
@@ -228,7 +232,10 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         clock += traj.duration_s
 
     with progress_bar(total=len(places), desc=f"pallet cycle {loaded.config}", unit="box", enabled=progress) as bar:
-        for place in places:
+        for done, place in enumerate(places):
+            if cancelled is not None and cancelled():
+                raise SweepCancelled(f"pallet cycle {loaded.config} cancelled after {done} of {len(places)} boxes",
+                                     blocks_done=done, blocks_total=len(places))
             begin = clock
             hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
             clock += pattern.grip_dwell_s
@@ -253,6 +260,8 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
             record(place.index, "approach", "cartesian", False, approach)
             box_times.append(clock - begin)
             bar.update(1)
+            if on_progress is not None:
+                on_progress(done + 1)
     t, theta, theta_dot, theta_ddot, torque = _join(pieces)
     whole = Trajectory(loaded.config, t, theta, theta_dot, theta_ddot, {"planner": "pallet cycle"})
     motors = rating_summary(MotorTorques(loaded.config, whole, torque, method="cycle"), legs.limits)
@@ -314,18 +323,31 @@ def pallet_cycles(configs, pattern: PalletPattern, *, executor=None, progress: b
     with an executor every box of every configuration too (serially, each cycle checks its
     boxes before its first leg).
     """
-    from cmrobot.rigid.loader import load
-
     configs = list(configs)
-    mass = options.get("payload_kg") or pattern.box_mass_kg
-    for config in configs:  # bad input before any work
-        robot = load(config, payload=Payload(mass, box_m=tuple(pattern.box_m.tolist())),
-                     allow_overload=bool(options.get("allow_overload", False)), **(options.get("params") or {}))
-        if executor is not None:
-            solve_pattern(robot, pattern)
+    check_cycle_input(configs, pattern, params=options.get("params"), payload_kg=options.get("payload_kg"),
+                      allow_overload=bool(options.get("allow_overload", False)), workspace=executor is not None)
     if executor is None:
         return {c: pallet_cycle(c, pattern, progress=progress, **options) for c in configs}
     blocks = [CycleBlock(c, pattern, dict(options)) for c in configs]
     results = executor.map(_run_block, blocks, desc="pallet cycles", progress=progress)
     return dict(zip(configs, results))
 
+
+def check_cycle_input(configs, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None,
+                      allow_overload: bool = False, workspace: bool = True) -> None:
+    """Refuse bad input of pallet cycles before any work: the box above the rated payload
+    (unless ``allow_overload``) for every configuration, and with ``workspace`` every box
+    (and the pick) out of reach.
+
+    Raises:
+        InputError: the payload above ``rated_payload_kg``, or parameters that make no robot.
+        WorkspaceError: a pose out of the workspace (naming the box and the joint limit).
+    """
+    from cmrobot.rigid.loader import load
+
+    mass = payload_kg or pattern.box_mass_kg
+    for config in configs:
+        robot = load(config, payload=Payload(mass, box_m=tuple(pattern.box_m.tolist())), allow_overload=allow_overload,
+                     **(params or {}))
+        if workspace:
+            solve_pattern(robot, pattern)

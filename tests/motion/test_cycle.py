@@ -221,3 +221,20 @@ def test_cycles_on_an_executor_give_the_serial_numbers():
     np.testing.assert_allclose([m.duration_s for m in blocks["D"].moves], [m.duration_s for m in direct.moves], atol=1e-9)
     with pytest.raises(InputError, match="rated"):  # every configuration's rating before any block runs
         pallet_cycles(["A", "D"], direct.pattern, executor=Executor("serial"), payload_kg=21.0, progress=False)
+
+
+def test_progress_is_reported_per_box_and_a_cancellation_stops_between_boxes():
+    """on_progress gets the boxes done after each box; cancelled() is asked before each box
+    and stops the cycle with SweepCancelled naming how far it got."""
+    from cmrobot.errors import SweepCancelled
+
+    seen = []
+    with pytest.raises(SweepCancelled, match="cancelled after 1 of 2 boxes") as info:
+        pallet_cycle("D", pattern_from_dict(_small()), residual_legs="lower", rate_hz=250.0, progress=False,
+                     on_progress=seen.append, cancelled=lambda: len(seen) >= 1)
+    assert seen == [1] and (info.value.blocks_done, info.value.blocks_total) == (1, 2)
+    done = []
+    cycle = pallet_cycle("D", pattern_from_dict(_small()), residual_legs="lower", rate_hz=250.0, progress=False,
+                         on_progress=done.append, cancelled=lambda: False)
+    assert done == [1, 2]
+    assert cycle.box_time_s.tolist() == _small_cycle("D").box_time_s.tolist()  # the hooks change no number
