@@ -21,6 +21,7 @@ from cmrobot.rigid.params import PARAMETERS, default_params, resolve_params
 __all__ = [
     "ANGLE_UNITS",
     "configuration_document",
+    "cycle_document",
     "frame_document",
     "inertia_document",
     "limits_document",
@@ -242,3 +243,22 @@ def move_document(robot, trajectory, torques, limits, flexible=None, *, angles: 
                               "A13's deflection from its static sag, world axes of the end pose",
         }),
     }
+
+
+def _finite_or_none(x):
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def cycle_document(cycles: dict) -> dict:
+    """The cycle report's JSON document (``report.json``, and the result of the service's
+    ``/v1/cycle`` job) of ``cycles`` = ``{config: CycleResult}``
+    (:func:`cmrobot.motion.cycle.pallet_cycles`): ``kind`` ``"cycle"``, the pattern, each
+    configuration's summary, waits and every leg (NaN as None); SI units."""
+    first = next(iter(cycles.values()))
+    return {"kind": "cycle", "pattern": first.pattern.to_dict(), "payload_kg": first.payload_kg, "tolerance_m": first.tolerance_m,
+            "configs": {c: {**r.summary(), "wait_s": r.wait_s.tolist(), "box_time_s": r.box_time_s.tolist(),
+                            "moves": [{"box": list(m.box), "leg": m.leg, "planner": m.planner, "loaded": m.loaded,
+                                       "start_s": m.start_s, "duration_s": m.duration_s,
+                                       "peak_residual_m": _finite_or_none(m.peak_residual_m), "settle_s": _finite_or_none(m.settle_s)}
+                                      for m in r.moves]}
+                        for c, r in cycles.items()}}

@@ -9,7 +9,9 @@ import io
 import json
 import math
 
-__all__ = ["CYCLE_FIGURES", "cycle_figures_png", "cycle_html", "cycle_json", "cycle_markdown", "moves_csv_rows", "MOVES_CSV_HEADER"]
+from cmrobot.documents import cycle_document
+
+__all__ = ["CYCLE_FIGURES", "cycle_document", "cycle_figures_png", "cycle_html", "cycle_json", "cycle_markdown", "moves_csv_rows", "MOVES_CSV_HEADER"]
 
 #: Figure file -> caption.
 CYCLE_FIGURES = {
@@ -153,21 +155,9 @@ def cycle_html(cycles: dict, figures: dict[str, bytes]) -> str:
     return "\n".join(parts) + "\n"
 
 
-def _number(x):
-    return None if x is None or not math.isfinite(x) else float(x)
-
-
 def cycle_json(cycles: dict) -> str:
-    """``report.json``: the pattern, each configuration's summary, waits and every leg (NaN as null)."""
-    first = next(iter(cycles.values()))
-    doc = {"pattern": first.pattern.to_dict(), "payload_kg": first.payload_kg, "tolerance_m": first.tolerance_m,
-           "configs": {c: {**r.summary(), "wait_s": r.wait_s.tolist(), "box_time_s": r.box_time_s.tolist(),
-                           "moves": [{"box": list(m.box), "leg": m.leg, "planner": m.planner, "loaded": m.loaded,
-                                      "start_s": m.start_s, "duration_s": m.duration_s,
-                                      "peak_residual_m": _number(m.peak_residual_m), "settle_s": _number(m.settle_s)}
-                                     for m in r.moves]}
-                       for c, r in cycles.items()}}
-    return json.dumps(doc, indent=1, allow_nan=False) + "\n"
+    """``report.json``: :func:`cycle_document` as JSON text."""
+    return json.dumps(cycle_document(cycles), indent=1, allow_nan=False) + "\n"
 
 
 def moves_csv_rows(cycles: dict) -> list[tuple]:

@@ -25,12 +25,14 @@ from cmrobot.errors import InputError, WorkspaceError, translate_fem_errors
 from cmrobot.inertia.composite import composite_inertia
 from cmrobot.rigid.build import CONFIGURATIONS
 from cmrobot.service import scene
+from cmrobot.service.cycles import check_cycle, run_cycle
 from cmrobot.service.errors import error_response
 from cmrobot.service.jobs import JobStore
 from cmrobot.service.jsonout import encode_json
 from cmrobot.service.models import (
     MAX_MOVE_SAMPLES,
     MAX_RECORD_SAMPLES,
+    CycleRequest,
     FrameRequest,
     InertiaRequest,
     LimitsRequest,
@@ -248,8 +250,9 @@ ERROR_DESCRIPTIONS = {
     413: "the request body is larger than this server's limit (max_body_bytes)",
     422: "the body failed validation (one entry per problem in errors), or the project refused it: "
          "a pose outside the workspace, loops that cannot close, parameters that make no robot, a payload above "
-         "rated_payload_kg (without allow_overload), a move of more samples than the server's limit",
-    429: "as many map jobs as this server accepts are queued or running (Retry-After)",
+         "rated_payload_kg (without allow_overload), a move of more samples than the server's limit, a pallet pattern "
+         "with a missing or bad key or more boxes than the server's limit (MAX_CYCLE_BOXES)",
+    429: "as many jobs (maps, cycles) as this server accepts are queued or running (Retry-After)",
     500: "an unexpected error (its details are in the server log only)",
     503: "the computation took longer than this server's per-request time limit (Retry-After)",
 }
@@ -348,6 +351,16 @@ def api_router() -> APIRouter:
         request_doc = body.model_dump()
         job_id = await rt.compute(jobs.submit, body.kind, request_doc)
         rt.runner.submit(job_id, request_doc)
+        return JSONDocument({"id": job_id, "state": "queued", "url": f"/v1/jobs/{job_id}"}, status_code=202)
+
+    @router.post("/cycle", status_code=202, response_model=JobSubmitted, responses=error_responses(*WITH_BODY, 429),
+                 summary="Start a pallet cycle of one or more configurations as a job (cmrobot cycle's report.json as its "
+                         "result, progress per box); returns its id")
+    async def cycle(body: CycleRequest, rt: RuntimeDep, jobs: JobsDep):
+        await rt.compute(check_cycle, body)  # the rating and every box's pose refused now, not in the job
+        request_doc = body.model_dump()
+        job_id = await rt.compute(jobs.submit, "cycle", request_doc)
+        rt.runner.submit(job_id, request_doc, run=run_cycle)
         return JSONDocument({"id": job_id, "state": "queued", "url": f"/v1/jobs/{job_id}"}, status_code=202)
 
     @router.get("/jobs", name="jobs", response_model=list[JobDocument], responses=error_responses(),

@@ -218,9 +218,10 @@ class JobRunner:
         self._stopping = threading.Event()
         self._thread.start()
 
-    def submit(self, job_id: str, request) -> None:
-        """Queue job ``job_id`` (already in the store) with its validated request."""
-        self._queue.put((job_id, request))
+    def submit(self, job_id: str, request, *, run: Callable | None = None) -> None:
+        """Queue job ``job_id`` (already in the store) with its validated request, computed
+        by ``run`` (same signature as the runner's; default: the runner's own)."""
+        self._queue.put((job_id, request, run or self._run))
 
     def stop(self, timeout_s: float = 10.0) -> None:
         """Stop after the current job's next block; jobs still queued stay queued (and are
@@ -236,7 +237,7 @@ class JobRunner:
                 return
             self._execute(*item)
 
-    def _execute(self, job_id: str, request) -> None:
+    def _execute(self, job_id: str, request, run: Callable) -> None:
         store = self.store
         if store.cancel_requested(job_id):
             store.update(job_id, state="cancelled", message="cancelled before it started")
@@ -247,7 +248,7 @@ class JobRunner:
             return self._stopping.is_set() or store.cancel_requested(job_id)
 
         try:
-            result = self._run(request, lambda fraction: store.update(job_id, progress=float(fraction)), cancelled)
+            result = run(request, lambda fraction: store.update(job_id, progress=float(fraction)), cancelled)
         except JobCancelled:
             store.update(job_id, state="cancelled", message="cancelled while running")
         except CMRobotError as exc:

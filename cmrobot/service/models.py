@@ -10,7 +10,7 @@ time steps, grid points, samples) keep every request within seconds of work.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool, ValidationInfo, field_validator, model_validator
 
@@ -22,7 +22,10 @@ from cmrobot.rigid.payload import MAX_PAYLOAD_KG, MAX_PAYLOAD_SIZE_M, Payload
 __all__ = [
     "FrameRequest",
     "InertiaRequest",
+    "CycleRequest",
     "LimitsRequest",
+    "MAX_CYCLE_BOXES",
+    "MAX_CYCLE_RATE_HZ",
     "MAX_DYNAMICS_GRID",
     "MAX_INERTIA_GRID",
     "MAX_MOVE_RATE_HZ",
@@ -62,6 +65,11 @@ MAX_MOVE_SAMPLES = 10_000
 MAX_RECORD_SAMPLES = 100_000
 #: Highest sampling rate of a move [Hz].
 MAX_MOVE_RATE_HZ = 10_000.0
+#: Most boxes of a cycle job's pattern (the shipped 4 x 3 x 4 pallet; about 10 s of work per
+#: configuration and box count of 48 at 500 Hz, every leg's flexible response).
+MAX_CYCLE_BOXES = 48
+#: Highest sampling rate of a cycle job's legs [Hz] (the whole pallet is sampled at it).
+MAX_CYCLE_RATE_HZ = 2000.0
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Config = Literal["A", "B", "C", "D"]
@@ -306,3 +314,57 @@ class MapRequest(_ModelBody):
             raise ValueError(f"points_per_axis = {self.points_per_axis} exceeds {MAX_DYNAMICS_GRID} for a dynamics map "
                              f"({self.points_per_axis ** 2} modal analyses)")
         return self
+
+
+class CycleRequest(_ModelBody):
+    """A pallet cycle of one or more configurations (a job; ``cmrobot cycle``'s report.json
+    as its result)."""
+
+    config: Literal["A", "B", "C", "D", "all"] | Annotated[list[Config], Field(min_length=1, max_length=4)] = Field(
+        "all", description="a configuration, 'all' (A-D) or a list such as ['A', 'D']")
+    pattern: dict[str, Any] = Field(description="the pallet pattern: the YAML file's content as a JSON object (keys of "
+                                    "docs/cycles.md: pick_m, pallet_origin_m, box_m, box_mass_kg, rows, columns, layers, "
+                                    f"approach_height_m, grip_dwell_s, release_dwell_s; optional name, pick_yaw_deg, yaw_deg); "
+                                    f"at most MAX_CYCLE_BOXES = {MAX_CYCLE_BOXES} boxes")
+    payload_kg: Finite | None = Field(None, gt=0.0, le=MAX_PAYLOAD_KG, description="box mass [kg] overriding the pattern's "
+                                      "box_mass_kg (at most rated_payload_kg unless allow_overload)")
+    allow_overload: StrictBool = Field(False, description="accept a box heavier than the parameter rated_payload_kg")
+    tolerance_m: Finite = Field(1e-4, gt=0.0, le=1.0, description="A13 must be within this before the release [m] (1e-4 = 0.1 mm)")
+    rate_hz: Finite = Field(500.0, ge=10.0, le=MAX_CYCLE_RATE_HZ, description=f"sampling rate of the legs [Hz], at most "
+                            f"{MAX_CYCLE_RATE_HZ:g}")
+    n_modes: int = Field(20, ge=1, le=50, description="modes of the flexible responses")
+    residual_legs: Literal["all", "lower"] = Field("all", description="flexible response after every leg, or only after the "
+                                                   "lower leg (what the settle waits need; faster)")
+
+    @field_validator("pattern")
+    @classmethod
+    def _a_pattern(cls, pattern: dict[str, Any]) -> dict[str, Any]:
+        from cmrobot.motion.pattern import pattern_from_dict
+
+        try:
+            checked = pattern_from_dict(pattern)
+        except CMRobotError as exc:  # the file loader's checks: the message names the key
+            raise ValueError(str(exc)) from None
+        if checked.n_boxes > MAX_CYCLE_BOXES:
+            raise ValueError(f"rows x columns x layers = {checked.rows} x {checked.columns} x {checked.layers} = "
+                             f"{checked.n_boxes} boxes exceeds this server's limit of MAX_CYCLE_BOXES = {MAX_CYCLE_BOXES}; "
+                             "split the pallet or run it in-process (cmrobot cycle)")
+        return pattern
+
+    def configs(self) -> list[str]:
+        """The configurations, in order."""
+        if self.config == "all":
+            return ["A", "B", "C", "D"]
+        return [self.config] if isinstance(self.config, str) else list(dict.fromkeys(self.config))
+
+    def checked_pattern(self):
+        """The :class:`~cmrobot.motion.pattern.PalletPattern` of ``pattern``."""
+        from cmrobot.motion.pattern import pattern_from_dict
+
+        return pattern_from_dict(self.pattern)
+
+    def cycle_options(self) -> dict:
+        """Keyword options of :func:`cmrobot.motion.cycle.pallet_cycle`."""
+        return {"params": dict(self.params), "payload_kg": self.payload_kg, "allow_overload": self.allow_overload,
+                "tolerance_m": self.tolerance_m, "rate_hz": self.rate_hz, "n_modes": self.n_modes,
+                "residual_legs": self.residual_legs}

@@ -19,10 +19,11 @@ from pydantic import BaseModel, ConfigDict, Field, create_model
 from cmrobot.dynamics.maps import QUANTITIES as DYNAMICS_QUANTITIES
 from cmrobot.dynamics.maps import TRUNCATION as DYNAMICS_TRUNCATION
 from cmrobot.dynamics.maps import DynamicsMap
-from cmrobot.service.models import MapRequest
+from cmrobot.service.models import CycleRequest, MapRequest
 
 __all__ = [
     "ConfigurationDocument",
+    "CycleResult",
     "DynamicsMapResult",
     "ErrorDocument",
     "FrameDocument",
@@ -447,7 +448,7 @@ class ParameterDocument(_Answer):
 
 # -- jobs -----------------------------------------------------------------------------------
 class JobSubmitted(_Answer):
-    """A map job accepted."""
+    """A job accepted (a map or a cycle)."""
 
     id: str = Field(description="job id (16 hex digits)")
     state: Literal["queued"]
@@ -544,20 +545,85 @@ DynamicsMapResult = create_model(
 )
 
 
+class CyclePattern(_Answer):
+    """The pallet pattern of a cycle, checked (SI units, yaw in deg)."""
+
+    name: str
+    pick_m: Vector3 = Field(description="A13 at the pick [m]")
+    pick_yaw_deg: float = Field(description="gripper yaw at the pick [deg]")
+    pallet_origin_m: Vector3 = Field(description="the pallet's corner on its top surface [m]")
+    box_m: Vector3 = Field(description="box sides along world x, y, z [m]")
+    box_mass_kg: float = Field(description="the pattern's box mass [kg] (payload_kg may override it)")
+    rows: int
+    columns: int
+    layers: int
+    approach_height_m: float = Field(description="lift above the pick and each place [m]")
+    grip_dwell_s: float = Field(description="gripper closing [s]")
+    release_dwell_s: float = Field(description="gripper opening [s]")
+    yaw_deg: list[float] = Field(description="gripper yaw at each place, in place order [deg]")
+    n_boxes: int = Field(description="rows x columns x layers")
+    source: str = Field(description="the file it was read from ('' when sent as a JSON object)")
+
+
+class CycleMove(_Answer):
+    """One leg of one box."""
+
+    box: Annotated[list[int], Field(min_length=3, max_length=3)] = Field(description="(row, column, layer), 0-based")
+    leg: Literal["lift", "travel", "lower", "retreat", "return", "approach"]
+    planner: Literal["cartesian", "ptp"] = Field(description="cartesian: straight line (toppra); ptp: Ruckig point to point")
+    loaded: bool = Field(description="the box is carried")
+    start_s: float = Field(description="start within the cycle [s]")
+    duration_s: float = Field(description="time of the leg [s]")
+    peak_residual_m: float | None = Field(description="largest A13 deflection after the leg [m] (null: not computed)")
+    settle_s: float | None = Field(description="time after the leg until A13 stays within tolerance_m [s] (null: not computed)")
+
+
+class CycleConfig(_Answer):
+    """One configuration's pallet cycle."""
+
+    config: Literal["A", "B", "C", "D"]
+    payload_kg: float = Field(description="box mass carried [kg]")
+    tolerance_m: float = Field(description="settling tolerance of A13 before the release [m]")
+    n_boxes: int
+    cycle_time_s: float = Field(description="time of the whole pallet, waits included [s]")
+    cycle_time_without_waits_s: float = Field(description="the same without the settle waits [s]")
+    cycles_per_hour: float = Field(description="boxes per hour with the settle waits")
+    cycles_per_hour_without_waits: float = Field(description="boxes per hour releasing at once")
+    mean_box_time_s: float = Field(description="[s]")
+    mean_wait_s: float = Field(description="mean settle wait [s]")
+    max_wait_s: float = Field(description="longest settle wait [s]")
+    within_ratings: bool = Field(description="every motor within its ratings over the pallet")
+    motors: dict[str, MotorRating] = Field(description="M1..M4 over the whole pallet against their ratings")
+    settings: dict[str, Any] = Field(description="rate, modes, residual legs, IK and toppra grid, payload, elapsed time")
+    wait_s: list[float] = Field(description="settle wait before each release [s], in place order")
+    box_time_s: list[float] = Field(description="time of each box (legs, dwells, wait) [s]")
+    moves: list[CycleMove] = Field(description="every leg of every box, in time order")
+
+
+class CycleResult(_Answer):
+    """A pallet cycle (``cmrobot cycle``'s report.json)."""
+
+    kind: Literal["cycle"]
+    pattern: CyclePattern
+    payload_kg: float = Field(description="box mass carried [kg]")
+    tolerance_m: float = Field(description="settling tolerance of A13 [m]")
+    configs: dict[str, CycleConfig] = Field(description="each configuration's cycle")
+
+
 class JobDocument(_Answer):
     """A job: its state, progress and (when done) its result."""
 
     id: str = Field(description="job id (16 hex digits)")
-    kind: Literal["inertia", "dynamics"]
+    kind: Literal["inertia", "dynamics", "cycle"]
     state: JobState = Field(description="queued -> running -> done, failed or cancelled")
     progress: float = Field(description="share of the work done, in [0, 1]")
     message: str | None = Field(description="why it failed or was cancelled")
     cancel_requested: bool = Field(description="a cancellation was asked for (a running job stops at its next block)")
     created_s: float = Field(description="submission time [s since the epoch]")
     updated_s: float = Field(description="last change [s since the epoch]")
-    request: MapRequest = Field(description="the request that made it")
-    result: Annotated[InertiaMapResult | DynamicsMapResult, Field(discriminator="kind")] | None = Field(
-        None, description="the map (GET /v1/jobs/{id} of a done job only)")
+    request: MapRequest | CycleRequest = Field(description="the request that made it")
+    result: Annotated[InertiaMapResult | DynamicsMapResult | CycleResult, Field(discriminator="kind")] | None = Field(
+        None, description="the map or the cycle (GET /v1/jobs/{id} of a done job only)")
 
 
 class Health(BaseModel):
