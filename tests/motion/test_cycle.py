@@ -231,3 +231,20 @@ def test_a_shipped_pattern_is_found_by_its_name_anywhere(tmp_path, monkeypatch):
     assert load_pattern("pallet_4x3x4").n_boxes == 12
     with pytest.raises(InputError, match="cannot read the pallet pattern 'pallet_9x9'"):
         load_pattern("pallet_9x9")
+
+
+def test_progress_is_reported_per_box_and_a_cancellation_stops_between_boxes():
+    """on_progress gets the boxes done after each box; cancelled() is asked before each box
+    and stops the cycle with SweepCancelled naming how far it got."""
+    from cmrobot.errors import SweepCancelled
+
+    seen = []
+    with pytest.raises(SweepCancelled, match="cancelled after 1 of 2 boxes") as info:
+        pallet_cycle("D", pattern_from_dict(_small()), residual_legs="lower", rate_hz=250.0, progress=False,
+                     on_progress=seen.append, cancelled=lambda: len(seen) >= 1)
+    assert seen == [1] and (info.value.blocks_done, info.value.blocks_total) == (1, 2)
+    done = []
+    cycle = pallet_cycle("D", pattern_from_dict(_small()), residual_legs="lower", rate_hz=250.0, progress=False,
+                         on_progress=done.append, cancelled=lambda: False)
+    assert done == [1, 2]
+    assert cycle.box_time_s.tolist() == _small_cycle("D").box_time_s.tolist()  # the hooks change no number
