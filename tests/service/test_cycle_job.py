@@ -8,18 +8,17 @@ from __future__ import annotations
 import http.client
 import json
 import time
-from pathlib import Path
 
 import yaml
 
 from cmrobot.motion.cycle import pallet_cycles
-from cmrobot.motion.pattern import pattern_from_dict
+from cmrobot.motion.pattern import SHIPPED_PATTERNS, pattern_from_dict
 from cmrobot.report.cycle import cycle_document
 from cmrobot.service.models import MAX_CYCLE_BOXES
 from cmrobot.service.responses import ErrorDocument, JobDocument, JobSubmitted
 
 TIMEOUT_S = 120
-SHIPPED = yaml.safe_load((Path(__file__).parents[2] / "examples" / "patterns" / "pallet_4x3x4.yaml").read_text())
+SHIPPED = yaml.safe_load(SHIPPED_PATTERNS["pallet_4x3x4"].read_text())
 #: Two boxes of the shipped pattern's geometry (small work: rate 100 Hz, the lower legs' responses only).
 TWO_BOXES = {**SHIPPED, "rows": 1, "columns": 2, "layers": 1}
 CYCLE = {"config": ["D"], "pattern": TWO_BOXES, "payload_kg": 12.0, "rate_hz": 100.0, "n_modes": 10, "residual_legs": "lower"}
