@@ -95,7 +95,7 @@ def test_clients_that_go_away_leave_a_server_that_keeps_serving(served):
     mine = []
     while time.monotonic() < deadline:
         jobs = json.loads(get(served, "/v1/jobs")[1])
-        mine = [job for job in jobs if job["request"]["theta1_rad"] == marker]
+        mine = [job for job in jobs if job["request"].get("theta1_rad") == marker]
         if mine and mine[0]["state"] == "done":
             break
         time.sleep(0.05)
