@@ -26,11 +26,11 @@ import numpy as np
 import pinocchio as pin
 
 from cmrobot.errors import ModelError
+from cmrobot.rigid.batch import ALIGNED_AXES, revolute_axis, skew
 from cmrobot.rigid.robot import Robot
 
 __all__ = ["BatchLoopDynamics"]
 
-_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -87,16 +87,12 @@ class BatchLoopDynamics:
         self.joints = []
         for j in range(1, model.njoints):
             joint = model.joints[j]
-            name = joint.shortname()
-            if name in _AXES:
-                axis = np.array(_AXES[name])
-            elif name == "JointModelRevoluteUnaligned":
-                axis = np.asarray(joint.extract().axis, float)
-            else:
-                raise ModelError(f"joint {model.names[j]!r} is a {name}; the batched dynamics handle revolute joints only")
+            axis = revolute_axis(joint)
+            if axis is None:
+                raise ModelError(f"joint {model.names[j]!r} is a {joint.shortname()}; the batched dynamics handle revolute joints only")
             placement = model.jointPlacements[j]
-            aligned = int(np.argmax(np.abs(axis))) if name in _AXES else None
-            k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            aligned = int(np.argmax(np.abs(axis))) if joint.shortname() in ALIGNED_AXES else None
+            k = skew(axis)
             inertia = model.inertias[j]
             self.joints.append((j, model.parents[j], joint.idx_v, placement.rotation.copy(), placement.translation.copy(),
                                 axis, k, aligned, float(inertia.mass), np.array(inertia.lever), np.array(inertia.inertia)))

@@ -14,9 +14,26 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["BatchFramePositions"]
+__all__ = ["BatchFramePositions", "revolute_axis", "skew"]
 
-_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
+#: Pinocchio's axis-aligned revolute joints and their axes.
+ALIGNED_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
+
+
+def revolute_axis(joint) -> np.ndarray | None:
+    """The unit axis of a one-DOF revolute Pinocchio joint model (in its joint frame), or
+    None for any other kind of joint."""
+    name = joint.shortname()
+    if name in ALIGNED_AXES:
+        return np.array(ALIGNED_AXES[name])
+    if name == "JointModelRevoluteUnaligned":
+        return np.asarray(joint.extract().axis, float)
+    return None
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """The cross-product matrix [v]x of a 3-vector: skew(v) @ w = v x w."""
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
 
 
 class BatchFramePositions:
@@ -35,17 +52,13 @@ class BatchFramePositions:
         self._joints = []
         for j in range(1, model.njoints):
             joint = model.joints[j]
-            name = joint.shortname()
-            if name in _AXES:
-                axis = np.array(_AXES[name])
-            elif name == "JointModelRevoluteUnaligned":
-                axis = np.asarray(joint.extract().axis, float)
-            else:
+            axis = revolute_axis(joint)
+            if axis is None:
                 self.supported = False
                 return
             placement = model.jointPlacements[j]
             aligned = int(np.argmax(np.abs(axis))) if np.isclose(np.abs(axis).max(), 1.0, atol=0) else None
-            k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            k = skew(axis)
             self._joints.append((j, model.parents[j], joint.idx_q, placement.rotation.copy(), placement.translation.copy(), aligned, k, k @ k))
         self._frame_data = [(model.frames[f].parentJoint, model.frames[f].placement.translation.copy()) for f in self.frames]
 
