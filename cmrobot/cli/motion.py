@@ -26,12 +26,27 @@ from cmrobot.cli.common import (
 __all__ = ["add_commands"]
 
 
+def _move_end(robot, option: str, text: str, *, host: bool) -> np.ndarray:
+    """One end of ``cmrobot move``: the angles of ``option`` [rad], checked against the workspace
+    so that an error names the option it came from."""
+    from cmrobot.errors import WorkspaceError
+
+    theta = parse_angles_deg(text, option=option)
+    try:
+        robot.solve(theta, host=host)
+    except WorkspaceError as exc:
+        raise WorkspaceError(f"{option} {text!r}: {exc}") from exc
+    return theta
+
+
 def _cmd_move(args) -> int:
     from cmrobot.motion import closed_loop_torques, drive_limits, point_to_point
 
     robot = load_robot(args)
     limits = drive_limits(robot.params)
-    trajectory = point_to_point(robot, parse_angles_deg(args.from_theta), parse_angles_deg(args.to_theta), host=args.host,
+    ends = [_move_end(robot, option, text, host=args.host) for option, text in (("--from-theta", args.from_theta),
+                                                                                 ("--to-theta", args.to_theta))]
+    trajectory = point_to_point(robot, ends[0], ends[1], host=args.host,
                                 rate_hz=args.rate_hz, limits=limits, synchronization=args.synchronization)
     torques = closed_loop_torques(robot, trajectory)
     flexible = None

@@ -58,6 +58,12 @@ def test_move_text_summary_and_bad_input(capsys):
     assert main([*MOVE, "--payload-kg", "35", "--json"]) == 2
     assert "rated_payload_kg = 20 kg" in capsys.readouterr().err
     assert main(["move", "--config", "D", "--host", "--from-theta", "0,0,30,0", "--to-theta", "0,40,30,0", "--json"]) == 2
-    assert "host theta2 = 40.0000 deg not in [-7.49, 37.40] deg" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "host theta2 = 40.0000 deg not in [-7.49, 37.40] deg" in err and "--to-theta '0,40,30,0'" in err
+    # each end names its own option, the angle count too
+    assert main(["move", "--config", "D", "--host", "--from-theta", "0,-9,30,0", "--to-theta", "0,10,30,0"]) == 2
+    assert "--from-theta '0,-9,30,0'" in capsys.readouterr().err
+    assert main(["move", "--config", "D", "--from-theta", "0,10", "--to-theta", "0,10,40,0"]) == 2
+    assert "--from-theta '0,10' has 2 values" in capsys.readouterr().err
     assert main([*MOVE, "--set", "joint2_max_jerk_rad_s3=0", "--json"]) == 2
     assert "joint2_max_jerk_rad_s3" in capsys.readouterr().err
