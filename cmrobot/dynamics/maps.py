@@ -256,23 +256,40 @@ def _mechanism_message(system: fem.AssembledSystem) -> str:
     return f"lowest eigenvalue below {MECHANISM_RTOL:g} x trace(K)/trace(M)"
 
 
-def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> dict:
-    """Every quantity of one closed configuration ``q``."""
-    beam = worker.beam
-    system = worker.assembler.assemble(beam.geometry_at(q, worker.robot.data))
+def _factorised(worker: _Worker, q: np.ndarray) -> fem.AssembledSystem:
+    """The beam model assembled at the closed configuration ``q`` with K factorised once
+    (statics, modes and the mechanism check share the factor); _Mechanism if K is singular."""
+    system = worker.assembler.assemble(worker.beam.geometry_at(q, worker.robot.data))
     try:
         system.stiffness_factor  # noqa: B018 - factorise once: statics, modes and the check share it
     except fem.FEMError:
         raise _Mechanism(_mechanism_message(system)) from None
-    modal = fem.modal_analysis(system, options["n_modes"], method="sparse", sigma_rad2_s2=0.0)
+    return system
+
+
+def _lowest_modes(system: fem.AssembledSystem, n_modes: int) -> fem.ModalResult:
+    """The lowest ``n_modes`` modes of one pose (shift-invert about 0 on K's factor)."""
+    return fem.modal_analysis(system, n_modes, method="sparse", sigma_rad2_s2=0.0)
+
+
+def _check_not_mechanism(system: fem.AssembledSystem, modal: fem.ModalResult) -> None:
+    """_Mechanism if the lowest eigenvalue is below :data:`MECHANISM_RTOL` x trace(K)/trace(M)."""
     scale = float(system.stiffness.diagonal().sum() / system.mass.diagonal().sum())
     if not modal.eigenvalues_rad2_s2[0] > MECHANISM_RTOL * scale:
         raise _Mechanism(_mechanism_message(system))
-    end = beam.end_node
-    outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
-    flexibility = system.flexibility(outputs)
+
+
+def _frequencies(modal: fem.ModalResult, end: int, theta1_rad: float) -> dict:
+    """``{"lateral", "in_plane"}``: the first lateral and in-plane frequency [Hz] (NaN if none)."""
     which = first_mode_by_direction(modal.modes_full[6 * end : 6 * end + 3], modal.eigenvalues_rad2_s2, theta1_rad)
-    frequency = {k: float(modal.frequencies_hz[i]) if i is not None else math.nan for k, i in which.items()}
+    return {k: float(modal.frequencies_hz[i]) if i is not None else math.nan for k, i in which.items()}
+
+
+def _pulse_peaks(system: fem.AssembledSystem, modal: fem.ModalResult, outputs: list, options: dict):
+    """``(modal, metrics, peaks)``: the pulse's response on ``modal``, with modes added
+    (1.5 x as many, up to ``max_modes``) until the peaks' truncation bounds are below the
+    target; ``peaks[k] = (peak [m], bound [m])`` of output k (1 = Y, 2 = Z)."""
+    end = outputs[0][0]
     axis = "xyz".index(options["direction"])
     most = min(options["max_modes"], system.n_dof - 2)
     while True:  # add modes until the truncation bound is below the target (or no more may be added)
@@ -286,9 +303,21 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> d
                 peaks[k] = (peak, bound)
         scale = max(peaks[1][0], peaks[2][0])
         if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
-            break
+            return modal, metrics, peaks
         more = min(modal.n_modes + (modal.n_modes + 1) // 2, most)
-        modal = fem.modal_analysis(system, more, method="sparse", sigma_rad2_s2=0.0)
+        modal = _lowest_modes(system, more)
+
+
+def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> dict:
+    """Every quantity of one closed configuration ``q``."""
+    system = _factorised(worker, q)
+    modal = _lowest_modes(system, options["n_modes"])
+    _check_not_mechanism(system, modal)
+    end = worker.beam.end_node
+    outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
+    flexibility = system.flexibility(outputs)
+    frequency = _frequencies(modal, end, theta1_rad)
+    modal, metrics, peaks = _pulse_peaks(system, modal, outputs, options)
     return {
         "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
         "compliance_y_mm_per_n": 1e3 * flexibility[1, 1], "compliance_z_mm_per_n": 1e3 * flexibility[2, 2],
@@ -387,6 +416,20 @@ def _local_worker(robot: Robot, reference: np.ndarray, locked: bool) -> _Worker:
     return ROBOTS.derived(robot, _WORKER_KIND, _options(locked, reference), lambda: _make_worker(robot, reference, locked))
 
 
+def _as_grid(robot: Robot, grid: WorkspaceGrid | int, theta1_rad: float, theta4_rad: float) -> WorkspaceGrid:
+    """``grid`` itself, or the host-angle grid of that many points per axis."""
+    if not isinstance(grid, WorkspaceGrid):
+        grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
+    return grid
+
+
+def _estimate(worker: _Worker, grid: WorkspaceGrid, n_modes: int) -> tuple[float, float]:
+    """``(seconds, bytes)`` of a map on ``grid`` with ``worker``'s beam model (:func:`estimate_dynamics_map`)."""
+    poses = int(grid.inside.sum())
+    seconds = poses * SECONDS_PER_DOF_MODE * worker.n_dof * (int(n_modes) + 8)
+    return seconds, 8.0 * (len(QUANTITIES) + len(TRUNCATION) + 1) * grid.inside.size
+
+
 @translate_fem_errors
 def estimate_dynamics_map(robot: Robot, grid: WorkspaceGrid | int = 41, *, n_modes: int = DEFAULT_N_MODES,
                           locked: bool = False, theta1_rad: float = 0.0, theta4_rad: float = 0.0) -> tuple[float, float]:
@@ -398,13 +441,8 @@ def estimate_dynamics_map(robot: Robot, grid: WorkspaceGrid | int = 41, *, n_mod
         InputError: a bad grid or ``n_modes``.
     """
     _check_settings(robot, None, None, n_modes, 0.05)
-    if not isinstance(grid, WorkspaceGrid):
-        grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
-    worker = _local_worker(robot, _reference_host(robot, grid), locked)
-    n_dof = worker.n_dof
-    poses = int(grid.inside.sum())
-    seconds = poses * SECONDS_PER_DOF_MODE * n_dof * (int(n_modes) + 8)
-    return seconds, 8.0 * (len(QUANTITIES) + len(TRUNCATION) + 1) * grid.inside.size
+    grid = _as_grid(robot, grid, theta1_rad, theta4_rad)
+    return _estimate(_local_worker(robot, _reference_host(robot, grid), locked), grid, n_modes)
 
 
 def check_cost(what: str, seconds: float, memory_bytes: float, max_estimated_s: float, *, workers: int = 1) -> None:
@@ -481,64 +519,111 @@ def dynamics_map(
         SweepCancelled: ``cancelled()`` was true between two blocks.
     """
     excitation, damping = _check_settings(robot, excitation, damping, n_modes, threshold_ratio, settle_tolerance_m)
-    if not isinstance(grid, WorkspaceGrid):
-        grid = robot.workspace.grid(grid, kind="host", theta1_rad=theta1_rad, theta4_rad=theta4_rad)
+    grid = _as_grid(robot, grid, theta1_rad, theta4_rad)
+    executor = _check_executor(executor)
+    reference = _reference_host(robot, grid)
+    worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
+    seconds, memory = _estimate(worker, grid, n_modes)
+    check_cost(f"a dynamics map of configuration {robot.config} on {grid.shape[0]} x {grid.shape[1]} nodes with {n_modes} modes",
+               seconds, memory, max_estimated_s, workers=executor.parallelism)
+    rows_per_block = _rows_per_block(rows_per_block, grid, executor.parallelism)
+    options = _map_options(excitation, damping, n_modes, truncation_target, threshold_ratio, settle_tolerance_m)
+    common = _common(robot, locked, reference, options)
+    blocks, where = _blocks(grid, rows_per_block, common)
+    store = None if store_dir is None else BlockStore(store_dir, _identity(common, grid, rows_per_block, urdf_sha256(robot)))
+    results = run_sweep(_map_block, blocks, executor=executor, desc=f"dynamics map {robot.config}", progress=progress,
+                        on_progress=on_progress, cancelled=cancelled, store=store)
+    folded = _fold(results, where, grid)
+    _warn_mechanisms(robot, grid, folded.notes)
+    return DynamicsMap(robot.config, dict(robot.params), grid, **folded.arrays, mechanism=folded.mechanism,
+                       mechanism_notes=tuple(folded.notes), excitation=excitation, damping=damping, n_modes=int(n_modes),
+                       truncation_target=float(truncation_target), threshold_ratio=float(threshold_ratio),
+                       settings=_settings(robot, worker, locked, reference, rows_per_block, executor), max_residual_m=folded.worst,
+                       settle_tolerance_m=None if settle_tolerance_m is None else float(settle_tolerance_m))
+
+
+# -- the steps of the map --------------------------------------------------------------------
+def _check_executor(executor) -> Executor | Session:
+    """``executor``, or a serial one for None; InputError for anything else."""
     executor = Executor() if executor is None else executor
     if not isinstance(executor, (Executor, Session)):
         raise InputError(f"executor {executor!r} must be a cmrobot.executors.Executor or an open Session")
-    reference = _reference_host(robot, grid)
-    worker = _local_worker(robot, reference, locked)  # this process works with the caller's robot
-    seconds, memory = estimate_dynamics_map(robot, grid, n_modes=n_modes, locked=locked)
-    workers = executor.parallelism
-    check_cost(f"a dynamics map of configuration {robot.config} on {grid.shape[0]} x {grid.shape[1]} nodes with {n_modes} modes",
-               seconds, memory, max_estimated_s, workers=workers)
+    return executor
+
+
+def _rows_per_block(rows_per_block, grid: WorkspaceGrid, workers: int) -> int:
+    """Grid rows per block: the caller's, checked, or about :data:`BLOCK_NODES` nodes and at
+    least :data:`BLOCKS_PER_WORKER` blocks per worker of a parallel executor."""
     n2, n3 = grid.shape
-    if rows_per_block is None:  # about BLOCK_NODES nodes, and at least BLOCKS_PER_WORKER blocks per parallel worker
+    if rows_per_block is None:
         rows_per_block = max(1, BLOCK_NODES // max(1, n3))
         if workers > 1:
             rows_per_block = max(1, min(rows_per_block, -(-n2 // (BLOCKS_PER_WORKER * workers))))
     if not isinstance(rows_per_block, (int, np.integer)) or rows_per_block < 1:
         raise InputError(f"rows_per_block = {rows_per_block!r} must be an integer >= 1")
+    return int(rows_per_block)
+
+
+def _map_options(excitation: Excitation, damping: fem.RayleighDamping, n_modes: int, truncation_target: float,
+                 threshold_ratio: float, settle_tolerance_m: float | None) -> dict:
+    """The per-pose options a block carries (plain data)."""
     if not (isinstance(truncation_target, (int, float)) and truncation_target > 0):
         raise InputError(f"truncation_target = {truncation_target!r} must be a number > 0 (default {DEFAULT_TRUNCATION_TARGET})")
-    options = {"n_modes": int(n_modes), "max_modes": 4 * int(n_modes), "truncation_target": float(truncation_target), "direction": excitation.direction, "force_n": excitation.force_n,
-               "duration_s": excitation.duration_s, "damping": damping, "threshold_ratio": float(threshold_ratio),
-               "threshold_m": None if settle_tolerance_m is None else float(settle_tolerance_m)}
-    common = {"config": robot.config, "params": dict(robot.params), "tol_m": robot.solver.tol_m, "locked": bool(locked),
-              "reference_host_rad": reference, "options": options, "payload": getattr(robot, "payload", None)}
-    blocks, where = _blocks(grid, int(rows_per_block), common)
-    store = None if store_dir is None else BlockStore(store_dir, _identity(common, grid, int(rows_per_block), urdf_sha256(robot)))
-    results = run_sweep(_map_block, blocks, executor=executor, desc=f"dynamics map {robot.config}", progress=progress,
-                        on_progress=on_progress, cancelled=cancelled, store=store)
-    arrays = {name: np.full(grid.shape, np.nan) for name in (*QUANTITIES, *TRUNCATION)}
-    mechanism = np.zeros(grid.shape, bool)
-    notes, worst = [], 0.0
+    return {"n_modes": int(n_modes), "max_modes": 4 * int(n_modes), "truncation_target": float(truncation_target),
+            "direction": excitation.direction, "force_n": excitation.force_n, "duration_s": excitation.duration_s,
+            "damping": damping, "threshold_ratio": float(threshold_ratio),
+            "threshold_m": None if settle_tolerance_m is None else float(settle_tolerance_m)}
+
+
+def _common(robot: Robot, locked: bool, reference: np.ndarray, options: dict) -> dict:
+    """What every block carries besides its poses: the model as plain data, the reference pose and the options."""
+    return {"config": robot.config, "params": dict(robot.params), "tol_m": robot.solver.tol_m, "locked": bool(locked),
+            "reference_host_rad": reference, "options": options, "payload": getattr(robot, "payload", None)}
+
+
+@dataclass
+class _Folded:
+    """The blocks' results folded into the grid's arrays."""
+
+    arrays: dict
+    mechanism: np.ndarray
+    notes: list
+    worst: float
+
+
+def _fold(results, where: list, grid: WorkspaceGrid) -> _Folded:
+    """Fold ``(index, result)`` blocks into grid-shaped arrays as they come (one block held at a time)."""
+    folded = _Folded({name: np.full(grid.shape, np.nan) for name in (*QUANTITIES, *TRUNCATION)}, np.zeros(grid.shape, bool), [], 0.0)
     host_deg = np.degrees(grid.host_theta_rad)
-    for index, result in results:  # folded in as they come
+    for index, result in results:
         rows, cols = where[index]
         for name, values in result["values"].items():
-            arrays[name][rows, cols] = values
-        mechanism[rows, cols] = result["mechanism"]
-        worst = max(worst, result["max_residual_m"])
-        notes += [(tuple(np.round(host_deg[rows[i], cols[i]], 6).tolist()), message) for i, message in result["notes"]]
+            folded.arrays[name][rows, cols] = values
+        folded.mechanism[rows, cols] = result["mechanism"]
+        folded.worst = max(folded.worst, result["max_residual_m"])
+        folded.notes += [(tuple(np.round(host_deg[rows[i], cols[i]], 6).tolist()), message) for i, message in result["notes"]]
+    return folded
+
+
+def _warn_mechanisms(robot: Robot, grid: WorkspaceGrid, notes: list) -> None:
+    """One MechanismWarning naming the mechanism poses (the first five), if any."""
     if notes:
         shown = "; ".join(f"{pose} deg" for pose, _ in notes[:5]) + (" ..." if len(notes) > 5 else "")
         warnings.warn(MechanismWarning(
             f"configuration {robot.config}: the beam model is a mechanism at {len(notes)} of {int(grid.inside.sum())} poses "
             f"(host angles {shown}); the first: {notes[0][1]} These poses are NaN in the map and True in its mechanism array."
-        ), stacklevel=2)
+        ), stacklevel=3)
+
+
+def _settings(robot: Robot, worker: _Worker, locked: bool, reference: np.ndarray, rows_per_block: int, executor) -> dict:
+    """What else made the map (its ``settings``)."""
     beam = worker.beam
-    settings = {
+    return {
         "joints": "locked" if locked else f"motor + reducer torsional stiffness {robot.params['reducer_stiffness_nm_per_rad']:g} N m/rad",
         "n_elements": beam.n_elements, "n_dof": worker.n_dof, "formulation": beam.options["formulation"],
         "section_method": beam.options["section_method"], "reference_host_deg": np.degrees(reference).tolist(),
         "mechanism_rtol": MECHANISM_RTOL, "rows_per_block": int(rows_per_block), "executor": executor.kind,
     }
-    return DynamicsMap(robot.config, dict(robot.params), grid, **arrays, mechanism=mechanism, mechanism_notes=tuple(notes),
-                       excitation=excitation, damping=damping, n_modes=int(n_modes), truncation_target=float(truncation_target),
-                       threshold_ratio=float(threshold_ratio),
-                       settings=settings, max_residual_m=worst,
-                       settle_tolerance_m=None if settle_tolerance_m is None else float(settle_tolerance_m))
 
 
 # -- comparison (the paper's Table 5 for the dynamics) ---------------------------------------
