@@ -38,6 +38,7 @@ from cmrobot.motion.moves import point_to_point
 from cmrobot.motion.pattern import PalletPattern, solve_pattern
 from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.payload import Payload
+from cmrobot.sweep import run_sweep
 
 __all__ = ["LEGS", "CycleBlock", "CycleResult", "MoveResult", "check_cycle_input", "pallet_cycle", "pallet_cycles"]
 
@@ -317,7 +318,8 @@ def _run_block(block: CycleBlock) -> CycleResult:
 def pallet_cycles(configs, pattern: PalletPattern, *, executor=None, progress: bool | None = None, **options) -> dict:
     """``{config: pallet_cycle(config, pattern, **options)}`` for several configurations,
     one block per configuration on ``executor`` (:class:`cmrobot.executors.Executor` or an
-    open session; default: serial in this process, with a progress bar over the boxes).
+    open session, through the sweep engine :func:`cmrobot.sweep.run_sweep`; default:
+    serial in this process, with a progress bar over the boxes).
 
     The payload rating is checked for every configuration before any cycle is computed;
     with an executor every box of every configuration too (serially, each cycle checks its
@@ -329,8 +331,8 @@ def pallet_cycles(configs, pattern: PalletPattern, *, executor=None, progress: b
     if executor is None:
         return {c: pallet_cycle(c, pattern, progress=progress, **options) for c in configs}
     blocks = [CycleBlock(c, pattern, dict(options)) for c in configs]
-    results = executor.map(_run_block, blocks, desc="pallet cycles", progress=progress)
-    return dict(zip(configs, results))
+    results = run_sweep(_run_block, blocks, executor=executor, desc="pallet cycles", progress=progress)
+    return {configs[index]: result for index, result in results}
 
 
 def check_cycle_input(configs, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None,

@@ -16,14 +16,6 @@ from cmrobot.inertia import inertia_map
 from cmrobot.service.jobs import JobCancelled, JobRunner, JobStore
 from cmrobot.service.maps import run_map
 
-#: A job's blocks start from the solver's fixed start, so their continuation path differs
-#: from one sweep over the whole grid. The shipped loops are ideal parallelograms (passive
-#: angles linear in the motor angles): the tangent predictor is exact and both paths agree
-#: to round-off (measured: 6e-14 kg m^2 on 201 x 201 grids of A-D; values ~100 kg m^2).
-#: Nodes closed only to the 1e-10 m tolerance could differ by ~1e-7 kg m^2 (1e-9 rad on
-#: ~0.1 m levers); 1e-10 kg m^2 would catch that, and any error of the stitching.
-MAP_ATOL_KGM2 = 1e-10
-
 
 def wait_done(client, job_id: str, timeout_s: float = 120.0) -> dict:
     deadline = time.monotonic() + timeout_s
@@ -54,7 +46,8 @@ def test_inertia_map_job_gives_the_in_process_map(client, reference, config, gri
     for name in ("Jx_kgm2", "Jz_kgm2"):
         values = np.array([[np.nan if v is None else v for v in row] for row in result[name]])
         assert np.array_equal(np.isnan(values), ~inside)  # null exactly outside the workspace
-        np.testing.assert_allclose(values[inside], getattr(ref, name)[inside], rtol=0, atol=MAP_ATOL_KGM2)
+        # the job is inertia_map itself on the sweep engine: the same blocks, the same bits
+        np.testing.assert_array_equal(values[inside], getattr(ref, name)[inside])
         quantity = name.split("_")[0]
         stats = result["stats"][quantity]  # recomputed here from the arrays it came with
         np.testing.assert_allclose([stats["mean"], stats["max"], stats["min"]],
@@ -87,25 +80,47 @@ def test_map_runs_in_blocks_with_progress_and_stops_when_cancelled():
     assert asked.calls == 2  # stopped before the second block
 
 
-def test_a_dynamics_map_runs_in_chunks_with_progress_stops_when_cancelled_and_equals_the_whole_map(monkeypatch):
-    """Rows in chunks (3 of a 5 x 5 grid: 2 + 2 + 1 rows) give the whole-grid map's numbers
-    bit for bit: every pose is closed from the same reference pose whatever the rows."""
-    from cmrobot.service import maps as service_maps
+def test_a_dynamics_map_job_runs_in_the_engines_blocks_with_progress_stops_when_cancelled_and_is_the_library_map(monkeypatch):
+    """The job is dynamics_map on the sweep engine: its blocks (3 of a 5 x 5 grid with 10
+    nodes per block: 2 + 2 + 1 rows) report the progress, a cancellation stops it between
+    two blocks, and its numbers are the library map's bit for bit (the same code on the
+    same blocks; every pose closed from the same reference pose)."""
+    from cmrobot.dynamics import maps as dynamics_maps
 
-    monkeypatch.setattr(service_maps, "DYNAMICS_CHUNK_NODES", 10)  # 10 // 5 = 2 rows per chunk
+    monkeypatch.setattr(dynamics_maps, "BLOCK_NODES", 10)  # 10 // 5 = 2 rows per block
     request = {"config": "C", "params": {}, "kind": "dynamics", "points_per_axis": 5, "grid_kind": "host",
                "theta1_rad": 0.0, "theta4_rad": 0.0}
     seen = []
     result = run_map(request, seen.append, lambda: False)
-    assert seen == pytest.approx([2 / 5, 4 / 5, 1.0])
-    whole = dynamics_map(cmrobot.load("C"), 5, progress=False)
-    for name in ("in_plane_hz", "max_z_mm", "attenuation_s", "truncation_z_mm", "modes_used", "mechanism"):
+    assert seen == pytest.approx([1 / 3, 2 / 3, 1.0])
+    assert result["settings"]["rows_per_block"] == 2
+    whole = dynamics_map(cmrobot.load("C"), 5, rows_per_block=5, progress=False)  # one block: the same bits
+    for name in (*dynamics_maps.QUANTITIES, *dynamics_maps.TRUNCATION, "mechanism"):
         np.testing.assert_array_equal(np.array(result[name], dtype=float), getattr(whole, name).astype(float), err_msg=name)
     assert result["max_residual_m"] == whole.max_residual_m
     asked = _CancelledAfterFirst()
     with pytest.raises(JobCancelled):
         run_map(request, lambda f: None, asked)
-    assert asked.calls == 2  # stopped before the second chunk
+    assert asked.calls == 2  # stopped before the second block
+
+
+def test_a_map_job_on_worker_processes_is_the_serial_library_map(monkeypatch):
+    """run_map on a processes executor (the engine's batches of two blocks): the serial
+    in-process map's numbers, bit for bit, and the progress of every batch."""
+    from cmrobot.executors import Executor
+    from cmrobot.inertia import maps as inertia_maps
+
+    monkeypatch.setattr(inertia_maps, "BLOCK_NODES", 610)  # 10 rows of 61 per block: 7 blocks (cut in this process)
+
+    request = {"config": "B", "params": {}, "kind": "inertia", "points_per_axis": 61, "grid_kind": "host",
+               "theta1_rad": 0.0, "theta4_rad": 0.0, "about_point_m": [0.0, 0.0, 0.1], "include_fixed": True}
+    seen = []
+    result = run_map(request, seen.append, lambda: False, executor=Executor("processes", workers=2))
+    ref = inertia_map(cmrobot.load("B"), 61, about_point_m=(0.0, 0.0, 0.1))
+    assert seen == pytest.approx([2 / 7, 4 / 7, 6 / 7, 1.0])  # batches of the 2 workers
+    for name in ("Jx_kgm2", "Jz_kgm2"):
+        values = np.array([[np.nan if v is None else v for v in row] for row in result[name]])
+        np.testing.assert_array_equal(values, getattr(ref, name))
 
 
 def test_a_full_queue_answers_429_and_a_queued_job_can_be_cancelled():

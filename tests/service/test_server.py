@@ -142,9 +142,8 @@ def test_the_client_example_gets_the_in_process_numbers(served, reference):
     ref = composite_inertia(robot, robot.solve(np.radians([0.0, 10.0, 40.0, 0.0]), host=True))
     assert (numbers["Jx_kgm2"], numbers["Jz_kgm2"]) == (ref.Jx_kgm2, ref.Jz_kgm2)
     stats = inertia_map(reference("D"), 21).stats("Jz")
-    # the map job's blocks and one in-process sweep agree to round-off (see test_jobs.MAP_ATOL_KGM2)
-    np.testing.assert_allclose([numbers["map_stats"]["Jz"][k] for k in ("mean", "min", "max")],
-                               [stats.mean, stats.min, stats.max], rtol=0, atol=1e-10)
+    # the map job is inertia_map itself on the sweep engine: the same bits (through JSON's exact float round trip)
+    assert [numbers["map_stats"]["Jz"][k] for k in ("mean", "min", "max")] == [stats.mean, stats.min, stats.max]
 
 
 def _health_twice_on_one_connection(served, pause_s: float) -> tuple[dict, dict]:
