@@ -154,7 +154,7 @@ def modal_response(
     G: FloatArray,
     q0: FloatArray,
     v0: FloatArray,
-    dt: float,
+    dt_s: float,
     method: str,
     gamma: float,
     beta: float,
@@ -165,13 +165,13 @@ def modal_response(
 
     Args: reduced load shapes ``F`` (n_red × n_loads) and sampled histories
     ``G`` (n_loads × n_t, N), initial reduced displacement/velocity, time step
-    ``dt`` (s), ``method`` ("modal-exact" | "modal-newmark"), output matrix
+    ``dt_s`` (s), ``method`` ("modal-exact" | "modal-newmark"), output matrix
     ``S`` (n_out × n_red).
     """
     Phi = np.asarray(modal.modes_reduced[:, :m])
     k = np.clip(modal.eigenvalues_rad2_s2[:m], 0.0, None)
     c = damping.alpha_per_s + damping.beta_s * k
-    E, G0, G1 = modal_step_matrices(k, c, dt, "exact" if method == "modal-exact" else "newmark", gamma, beta)
+    E, G0, G1 = modal_step_matrices(k, c, dt_s, "exact" if method == "modal-exact" else "newmark", gamma, beta)
     Mq0 = sparse_dot(system.mass, q0)
     Mv0 = sparse_dot(system.mass, v0)
     x0 = np.column_stack([Phi.T @ Mq0, Phi.T @ Mv0])

@@ -1,8 +1,8 @@
 """Newmark-β on the full reduced system (one factorisation of K_eff).
 
 ``newmark_constants`` are the usual integration constants
-a0 = 1/(β dt²), a1 = γ/(β dt), a2 = 1/(β dt), a3 = 1/(2β) − 1,
-a4 = γ/β − 1, a5 = dt (γ/(2β) − 1) (dt in s).
+a0 = 1/(β dt_s²), a1 = γ/(β dt_s), a2 = 1/(β dt_s), a3 = 1/(2β) − 1,
+a4 = γ/β − 1, a5 = dt_s (γ/(2β) − 1) (dt_s in s).
 """
 
 from __future__ import annotations
@@ -30,14 +30,14 @@ _State: TypeAlias = tuple[FloatArray, FloatArray, FloatArray]
 _Matrices: TypeAlias = tuple[SparseMatrix, SparseMatrix, SparseMatrix]
 
 
-def newmark_constants(dt: float, gamma: float, beta: float) -> tuple[float, ...]:
-    """Newmark constants (a0..a5) for step dt (s) and parameters γ, β."""
-    a0 = 1.0 / (beta * dt * dt)
-    a1 = gamma / (beta * dt)
-    a2 = 1.0 / (beta * dt)
+def newmark_constants(dt_s: float, gamma: float, beta: float) -> tuple[float, ...]:
+    """Newmark constants (a0..a5) for step dt_s (s) and parameters γ, β."""
+    a0 = 1.0 / (beta * dt_s * dt_s)
+    a1 = gamma / (beta * dt_s)
+    a2 = 1.0 / (beta * dt_s)
     a3 = 1.0 / (2.0 * beta) - 1.0
     a4 = gamma / beta - 1.0
-    a5 = dt * (gamma / (2.0 * beta) - 1.0)
+    a5 = dt_s * (gamma / (2.0 * beta) - 1.0)
     return a0, a1, a2, a3, a4, a5
 
 
@@ -65,7 +65,7 @@ def newmark_full(
     G: FloatArray,
     q0: FloatArray,
     v0: FloatArray,
-    dt: float,
+    dt_s: float,
     gamma: float,
     beta: float,
     S: FloatArray,
@@ -81,21 +81,21 @@ def newmark_full(
     Element Method*, §9.1) unless energies are recorded::
 
         A1 u_{n+1} = −B1 u_n − B2 u_{n−1} + β f_{n+1} + (½ − 2β + γ) f_n + (½ + β − γ) f_{n−1}
-        A1 = M/dt² + γC/dt + βK,  B1 = −2M/dt² + (1 − 2γ)C/dt + (½ − 2β + γ)K,
-        B2 = M/dt² − (1 − γ)C/dt + (½ + β − γ)K,
+        A1 = M/dt_s² + γC/dt_s + βK,  B1 = −2M/dt_s² + (1 − 2γ)C/dt_s + (½ − 2β + γ)K,
+        B2 = M/dt_s² − (1 − γ)C/dt_s + (½ + β − γ)K,
 
     started with one step of the (u, v, a) form.
 
     Args: the system, its damping, reduced load shapes ``F`` (n_red × n_loads) and
     sampled histories ``G`` (n_loads × n_t, N), initial reduced displacement ``q0`` and
-    velocity ``v0``, step ``dt`` (s), Newmark γ and β, output matrix ``S``
+    velocity ``v0``, step ``dt_s`` (s), Newmark γ and β, output matrix ``S``
     (n_out × n_red), whether to record the energy (J) and the solver name.
 
     Returns:
         Output history (n_t × n_out) and the energy history (n_t,) or ``None``.
     """
     solver = _solver_name(solver, system.n_dof)
-    a = newmark_constants(dt, gamma, beta)
+    a = newmark_constants(dt_s, gamma, beta)
     n_t = G.shape[1]
     has_load = np.any(G != 0.0, axis=0) if G.shape[0] else np.zeros(n_t, bool)
     Y = np.empty((n_t, S.shape[0]))
@@ -107,15 +107,15 @@ def newmark_full(
     if En is not None:
         En[0] = _energy_j(u, v, system.mass, system.stiffness)
     if solver == "dense":
-        _march_dense(system, damping, F, G, has_load, (u, v, acc), a, dt, gamma, S, Y, En)
+        _march_dense(system, damping, F, G, has_load, (u, v, acc), a, dt_s, gamma, S, Y, En)
         return Y, En
     perm, solve = _factorise_k_eff(system, Cs, a, solver)
     Mp, Kp, Cp = (X[perm][:, perm].tocsr() for X in (system.mass, system.stiffness, Cs))
     state = (u[perm], v[perm], acc[perm])
     if En is not None:
-        _march_uva(solve, (Mp, Kp, Cp), F[perm], G, has_load, state, a, dt, gamma, S[:, perm], Y, En)
+        _march_uva(solve, (Mp, Kp, Cp), F[perm], G, has_load, state, a, dt_s, gamma, S[:, perm], Y, En)
     elif n_t >= 2:
-        _march_three_level(solve, (Mp, Kp, Cp), F[perm], G, has_load, state, a, dt, gamma, beta, S[:, perm], Y)
+        _march_three_level(solve, (Mp, Kp, Cp), F[perm], G, has_load, state, a, dt_s, gamma, beta, S[:, perm], Y)
     return Y, En
 
 
@@ -150,7 +150,7 @@ def _march_dense(
     has_load: BoolArray,
     state: _State,
     a: tuple[float, ...],
-    dt: float,
+    dt_s: float,
     gamma: float,
     S: FloatArray,
     Y: FloatArray,
@@ -158,7 +158,7 @@ def _march_dense(
 ) -> None:
     """Steps 1..n_t−1 with dense Cholesky and pre-multiplied updates, into ``Y`` (m, rad) and ``En`` (J)."""
     a0, a1, a2, a3, a4, a5 = a
-    c1, c2 = dt * (1.0 - gamma), dt * gamma
+    c1, c2 = dt_s * (1.0 - gamma), dt_s * gamma
     K = system.stiffness_dense
     M = system.mass_dense
     C = damping.matrix(M, K)
@@ -212,7 +212,7 @@ def _march_uva(
     has_load: BoolArray,
     state: _State,
     a: tuple[float, ...],
-    dt: float,
+    dt_s: float,
     gamma: float,
     Sp: FloatArray,
     Y: FloatArray,
@@ -220,7 +220,7 @@ def _march_uva(
 ) -> None:
     """Steps 1..n_t−1 in the (u, v, a) form (permuted DOFs), into ``Y`` (m, rad) and ``En`` (J)."""
     a0, a1, a2, a3, a4, a5 = a
-    c1, c2 = dt * (1.0 - gamma), dt * gamma
+    c1, c2 = dt_s * (1.0 - gamma), dt_s * gamma
     Mp, Kp, Cp = matrices
     u, v, acc = state
     for j in range(1, G.shape[1]):
@@ -244,7 +244,7 @@ def _march_three_level(
     has_load: BoolArray,
     state: _State,
     a: tuple[float, ...],
-    dt: float,
+    dt_s: float,
     gamma: float,
     beta: float,
     Sp: FloatArray,
@@ -259,7 +259,7 @@ def _march_three_level(
         rhs += Fp @ G[:, 1]
     u_prev, u = u, solve(rhs)
     Y[1] = Sp @ u
-    B1, B2, Gc, load_on = _three_level_operators(matrices, G, dt, gamma, beta)
+    B1, B2, Gc, load_on = _three_level_operators(matrices, G, dt_s, gamma, beta)
     for j in range(2, G.shape[1]):
         rhs = sparse_dot(B1, u) + sparse_dot(B2, u_prev)
         if G.shape[0] and load_on[j - 2]:
@@ -269,15 +269,15 @@ def _march_three_level(
 
 
 def _three_level_operators(
-    matrices: _Matrices, G: FloatArray, dt: float, gamma: float, beta: float
+    matrices: _Matrices, G: FloatArray, dt_s: float, gamma: float, beta: float
 ) -> tuple[SparseMatrix, SparseMatrix, FloatArray, BoolArray]:
     """−B1/β, −B2/β (so that K_eff = A1/β is the factor) and the combined loads (N) of the three-level form."""
     Mp, Kp, Cp = matrices
-    idt2 = 1.0 / (dt * dt)
+    idt2 = 1.0 / (dt_s * dt_s)
     cB1, cB2 = 0.5 - 2.0 * beta + gamma, 0.5 + beta - gamma
     scale = -1.0 / beta
-    B1 = (scale * ((-2.0 * idt2) * Mp + ((1.0 - 2.0 * gamma) / dt) * Cp + cB1 * Kp)).tocsr()
-    B2 = (scale * (idt2 * Mp - ((1.0 - gamma) / dt) * Cp + cB2 * Kp)).tocsr()
+    B1 = (scale * ((-2.0 * idt2) * Mp + ((1.0 - 2.0 * gamma) / dt_s) * Cp + cB1 * Kp)).tocsr()
+    B2 = (scale * (idt2 * Mp - ((1.0 - gamma) / dt_s) * Cp + cB2 * Kp)).tocsr()
     if G.shape[0]:
         Gc = (G[:, 2:] + (cB1 / beta) * G[:, 1:-1] + (cB2 / beta) * G[:, :-2])
         load_on = np.any(Gc != 0.0, axis=0)
