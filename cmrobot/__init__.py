@@ -52,6 +52,7 @@ _LAZY = {
     "KinematicsError": "cmrobot.errors",
     "MechanismError": "cmrobot.errors",
     "ModelError": "cmrobot.errors",
+    "NoWorkersError": "cmrobot.errors",
     "ParameterError": "cmrobot.errors",
     "SweepCancelled": "cmrobot.errors",
     "SweepError": "cmrobot.errors",

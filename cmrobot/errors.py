@@ -17,6 +17,7 @@ parsers, xacro or SciPy are re-raised as one of these, with the original chained
     ├── AnalysisError      the FEM layer failed for another reason (e.g. an eigen-solver)
     ├── SweepError         a block of a sweep failed on every attempt (names the block)
     ├── SweepCancelled     a sweep was cancelled between two blocks (its finished blocks stay stored)
+    ├── NoWorkersError     a Dask scheduler had no worker for too long (counts the blocks left)
     └── ViewerError        the Meshcat server could not be started or misbehaved
 
     MechanismWarning       a sweep met poses where a beam frame is a mechanism (they are
@@ -139,6 +140,33 @@ class SweepError(CMRobotError):
         self.block_index = int(block_index)
         self.block_label = str(block_label)
         self.attempts = int(attempts)
+
+
+class NoWorkersError(CMRobotError):
+    """A Dask scheduler had no worker for too long while blocks of a sweep were left.
+
+    Attributes:
+        address: The scheduler's address.
+        timeout_s: How long it had no worker [s].
+        blocks_left: Blocks not finished when the sweep gave up.
+        blocks_total: Blocks of the sweep (or of the batch that was running, inside
+            :meth:`cmrobot.executors.Session.map`; :func:`cmrobot.sweep.run_sweep` re-counts
+            over the whole sweep).
+    """
+
+    def __init__(self, message: str, address: str, timeout_s: float, blocks_left: int, blocks_total: int) -> None:
+        super().__init__(message)
+        self.address = str(address)
+        self.timeout_s = float(timeout_s)
+        self.blocks_left = int(blocks_left)
+        self.blocks_total = int(blocks_total)
+
+
+def no_workers_error(desc: str, address: str, timeout_s: float, blocks_left: int, blocks_total: int) -> NoWorkersError:
+    """The :class:`NoWorkersError` of a sweep ``desc`` with its counts and what to do."""
+    return NoWorkersError(f"{desc or 'sweep'}: the Dask scheduler at {address} has had no worker for {timeout_s:g} s with "
+                          f"{blocks_left} of {blocks_total} blocks left; start workers with `dask worker {address}` and run again",
+                          address=address, timeout_s=timeout_s, blocks_left=blocks_left, blocks_total=blocks_total)
 
 
 class SweepCancelled(CMRobotError):

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from typing import Any
 from urllib.parse import urlsplit
 
-from cmrobot.errors import CMRobotError, InputError, SweepError
+from cmrobot.errors import CMRobotError, InputError, SweepError, no_workers_error
 from cmrobot.progress import progress_bar
 
 __all__ = ["CONNECT_TIMEOUT_S", "EXECUTORS", "WORKERS_TIMEOUT_S", "Executor", "Session", "describe_block"]
@@ -427,9 +427,7 @@ class _DaskSession(Session):
                     elif workerless_since is None:
                         workerless_since = looked
                     elif looked - workerless_since > WORKERS_TIMEOUT_S:
-                        raise CMRobotError(f"{desc or 'sweep'}: the Dask scheduler at {self.address} has had no worker for "
-                                           f"{WORKERS_TIMEOUT_S:g} s with {len(remaining)} of {n} blocks left; start workers "
-                                           f"with `dask worker {self.address}` and run again")
+                        raise no_workers_error(desc, self.address, WORKERS_TIMEOUT_S, len(remaining), n)
         finally:
             if remaining:
                 self.client.cancel(list(remaining))

@@ -33,7 +33,7 @@ from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
 
-from cmrobot.errors import InputError, SweepCancelled, SweepError
+from cmrobot.errors import InputError, NoWorkersError, SweepCancelled, SweepError, no_workers_error
 from cmrobot.executors import Executor, Session, describe_block
 from cmrobot.progress import progress_bar
 
@@ -183,6 +183,9 @@ def run_sweep(function: Callable[[Any], Any], blocks: Sequence[Any], *, executor
             except SweepError as exc:
                 k = batch[exc.block_index]
                 raise _renumbered(exc, k, n, desc, blocks[k]) from exc.__cause__
+            except NoWorkersError as exc:  # counted over the whole sweep, not the batch that was running
+                left = n - done - len(batch) + exc.blocks_left
+                raise no_workers_error(desc, exc.address, exc.timeout_s, left, n) from exc
             if store is not None:
                 for k, result in zip(batch, results):
                     store.save(k, result)
