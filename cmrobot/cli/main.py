@@ -9,7 +9,7 @@ import argparse
 import os
 import sys
 
-from cmrobot.cli import calibrate, dynamics, dynamics_map, inertia, motion, reproduce, rigid, serve
+from cmrobot.cli import calibrate, dynamics, dynamics_map, inertia, motion, reproduce, rigid, serve, shaping
 from cmrobot.errors import CMRobotError
 from cmrobot.io import check_output_dir, check_output_file
 
@@ -56,6 +56,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     calibrate.add_commands(sub, CONVENTIONS)
     dynamics_map.add_commands(sub, CONVENTIONS)
     motion.add_commands(sub, CONVENTIONS)
+    shaping.add_commands(sub, CONVENTIONS)
     return parser
 
 
