@@ -5,6 +5,13 @@ is closed form; the EI family is solved from its constraints (scipy.optimize.fso
 per damping ratio and V_tol and then cached, so it is timed twice: "cold" (cache cleared
 before every run: the first move at a new damping) and "warm" (every later move, any
 frequency). Run: ``python benchmarks/bench_shaping.py``.
+
+Then the comparison of the shapers on the pallet cycle for A-D (``cmrobot shaping``'s
+computation: the mode maps from the disk cache, the lower and approach legs of the default
+boxes, every strategy; bar <= 60 s on this 2-core machine), run twice: the first run in this
+process builds the robots and beam models (and fills the cache if it is cold), the second is
+what a repeated report costs. Wall and CPU time of the process are printed (``--skip-cycle``
+to skip it).
 """
 
 from __future__ import annotations
@@ -43,6 +50,8 @@ def main(argv=None) -> int:
     parser.add_argument("--rate-hz", type=float, default=1000.0)
     parser.add_argument("--duration-s", type=float, default=1.0)
     parser.add_argument("--repeat", type=int, default=200, help="best of N runs")
+    parser.add_argument("--skip-cycle", action="store_true", help="skip the comparison on the pallet cycle")
+    parser.add_argument("--pattern", default="pallet_4x3x4", help="pallet pattern of the comparison")
     args = parser.parse_args(argv)
     t, reference = _reference(args.rate_hz, args.duration_s)
     frequency_hz, zeta = 4.2, 0.03
@@ -69,7 +78,26 @@ def main(argv=None) -> int:
         verdict = "ok" if row["warm_s"] <= BAR_S else "OVER 1 ms"
         print(f"{name:14s} design + apply: {row['warm_s'] * 1e3:.3f} ms ({verdict}){cold}")
     print(json.dumps({"samples": int(reference.shape[0]), "joints": int(reference.shape[1]), "apply_zvd_s": apply_s, **rows}))
+    if not args.skip_cycle:
+        _comparison(args.pattern)
     return 0
+
+
+def _comparison(pattern_name: str) -> None:
+    from cmrobot.motion.pattern import load_pattern
+    from cmrobot.shaping.comparison import compare_shapers
+
+    pattern = load_pattern(pattern_name)
+    runs = []
+    for label in ("first run (robots built, cache filled if cold)", "again (warm)"):
+        wall, cpu = time.perf_counter(), time.process_time()
+        result = compare_shapers("ABCD", pattern, payloads_kg=(0.0, 20.0))
+        runs.append({"run": label, "wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu,
+                     "per_config_s": {c: r.settings["elapsed_s"] for c, r in result.items()}})
+        print(f"comparison A-D, {label}: {runs[-1]['wall_s']:.1f} s wall ({runs[-1]['cpu_s']:.1f} s CPU); "
+              + ", ".join(f"{c} {t:.1f} s" for c, t in runs[-1]["per_config_s"].items())
+              + f" ({'ok' if runs[-1]['wall_s'] <= 60.0 else 'OVER 60 s'})")
+    print(json.dumps({"comparison": runs}))
 
 
 if __name__ == "__main__":

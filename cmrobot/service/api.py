@@ -174,12 +174,34 @@ def _move(robots: RobotCache, body: MoveRequest) -> dict:
         duration_s = point_to_point(robot, body.from_theta_rad, body.to_theta_rad, rate_hz=1.0, **options).duration_s
         _check_move_size(body, duration_s)
         trajectory = point_to_point(robot, body.from_theta_rad, body.to_theta_rad, rate_hz=body.rate_hz, **options)
+        shaped = None
+        if body.shaper is not None:
+            shaped = _shaped(robot, trajectory, body, damping, limits)
+            _check_move_size(body, shaped.trajectory.duration_s)
+            trajectory = shaped.trajectory
         torques = closed_loop_torques(robot, trajectory)
         flexible = None
         if not body.rigid_only and trajectory.n_samples >= 3:  # a move of (almost) no length has no response
             flexible = flexible_response(robot, trajectory, n_modes=body.n_modes, damping=damping, tolerance_m=body.tolerance_m,
                                          locked=body.locked)
-        return documents.move_document(robot, trajectory, torques, limits, flexible, angles="rad")
+        doc = documents.move_document(robot, trajectory, torques, limits, flexible, angles="rad")
+        if shaped is not None:
+            doc["shaping"] = shaped.to_dict()
+        return doc
+
+
+def _shaped(robot, trajectory, body: MoveRequest, damping, limits):
+    """The move convolved with the request's shaper (the drive limits re-checked)."""
+    from cmrobot.shaping.design import design_shaper, modal_damping_ratio
+    from cmrobot.shaping.moves import shape_move
+
+    spec = body.shaper
+    zetas = spec.damping_ratios if spec.damping_ratios is not None else modal_damping_ratio(damping, spec.frequencies_hz)
+    if len(list(zetas)) not in (1, len(spec.frequencies_hz)):
+        raise InputError(f"shaper.damping_ratios has {len(list(zetas))} values for {len(spec.frequencies_hz)} frequencies; "
+                         "give one for all or one per frequency")
+    shaper = design_shaper(spec.kind, spec.frequencies_hz, zetas, tolerable_vibration=spec.tolerable_vibration)
+    return shape_move(trajectory, shaper, robot=robot, limits=limits, stretch=spec.stretch)
 
 
 def _limits(robots: RobotCache, body: LimitsRequest) -> dict:

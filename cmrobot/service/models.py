@@ -256,6 +256,25 @@ class VibrationRequest(PoseRequest, _PayloadOptions):
         return self
 
 
+class ShaperBody(BaseModel):
+    """An input shaper for the move (:func:`cmrobot.shaping.design.design_shaper`): one design
+    per mode, convolved."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    kind: Literal["zv", "zvd", "zvdd", "ei", "ei2", "ei3"] = Field("zv", description="ZV, ZVD, ZVDD (Singer & Seering "
+                                                                    "1990), EI, 2- or 3-hump EI (Singhose et al.)")
+    frequencies_hz: Annotated[list[Annotated[float, Field(gt=0.0, le=1e4, allow_inf_nan=False)]],
+                              Field(min_length=1, max_length=3)] = Field(
+        description="undamped natural frequency of each mode to cancel [Hz] (e.g. the first in-plane and first lateral)")
+    damping_ratios: Annotated[list[Annotated[float, Field(ge=0.0, lt=1.0, allow_inf_nan=False)]],
+                              Field(min_length=1, max_length=3)] | None = Field(
+        None, description="damping ratio of each mode [-] (one for all, or one per mode; default: the request's Rayleigh "
+                          "damping at each frequency)")
+    tolerable_vibration: Finite = Field(0.05, gt=0.0, lt=1.0, description="EI family: residual allowed at the humps [-]")
+    stretch: StrictBool = Field(False, description="slow the move down when the shaped move exceeds a drive limit (else 422)")
+
+
 class MoveRequest(_PayloadOptions):
     """A time-optimal jerk-limited rest-to-rest move (Ruckig), its closed-loop motor torques
     and A13's flexible response (``cmrobot move --json``)."""
@@ -276,6 +295,8 @@ class MoveRequest(_PayloadOptions):
     rigid_only: StrictBool = Field(False, description="skip the flexible response (no residual block)")
     alpha_per_s: Finite | None = Field(None, ge=0.0, le=1e4, description="Rayleigh alpha [1/s] (default: 2 % at 5 and 60 Hz)")
     beta_s: Finite | None = Field(None, ge=0.0, le=1.0, description="Rayleigh beta [s]")
+    shaper: ShaperBody | None = Field(None, description="an input shaper the move is convolved with (default: none); the "
+                                      "drive limits are re-checked on the shaped move")
 
 
 class SceneRequest(PoseRequest):

@@ -414,6 +414,9 @@ class MoveDocument(_Answer):
     a13_deflection_m: list[Vector3] | None = Field(None, description="A13's elastic deflection from its static sag, world axes "
                                                    "of the end pose [m]")
     flexible_model: str | None = Field(None, description="what the flexible response models")
+    shaping: dict[str, Any] | None = Field(None, description="the input shaper applied (absent: none): shaper (kind, "
+                                           "times_s, amplitudes, designs), delay_s, stretch, duration_s, "
+                                           "unshaped_duration_s, peaks (per motor, against the limits)")
 
 
 # -- the configurations and parameters ------------------------------------------------------
