@@ -105,11 +105,14 @@ def plot_shaping_rates(comparisons: dict, *, ax=None):
     strategies = [s for s in STRATEGIES if s in next(iter(comparisons.values())).box_time_s]
     width = 0.8 / len(strategies)
     x = np.arange(len(comparisons))
+    top = 0.0
     for i, strategy in enumerate(strategies):
         values = [c.cycles_per_hour(strategy) for c in comparisons.values()]
         ax.bar(x + (i - (len(strategies) - 1) / 2) * width, values, width, label=STRATEGIES[strategy])
+        top = max(top, max(values))
+    ax.set_ylim(0, 1.3 * top)  # room for the legend above the bars
     ax.set_xticks(x, list(comparisons))
     ax.set_ylabel("boxes per hour (with settle waits)")
     ax.set_title("pallet cycle: cycles per hour by strategy")
-    ax.legend(fontsize=7, ncol=4)
+    ax.legend(fontsize=7, ncol=4, loc="upper center")
     return fig
