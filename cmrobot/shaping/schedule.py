@@ -19,8 +19,8 @@ rest-to-rest leg leaves is set by the modes at the pose where it stops and with 
 it carries: every impulse of the shaper acts on the same leg, and the frequencies vary by
 about 2 % along a leg of the pallet cycle but by 11-38 % when the box is gripped or
 released, which happens between legs. So each leg gets the shaper designed from the map at
-its end pose and its payload; the frequencies along the leg are reported
-(:func:`frequencies_along`) to show the spread a blend would follow.
+its end pose and its payload (``ModeMap.lookup`` over a leg's samples gives the spread a
+blend would follow: within ZV's tolerance).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from cmrobot.errors import ShapingError
 from cmrobot.shaping.design import design_shaper, modal_damping_ratio
 from cmrobot.shaping.shaper import Shaper
 
-__all__ = ["CACHE_ENV", "ModeMap", "cache_dir", "frequencies_along", "mode_map", "scheduled_shaper"]
+__all__ = ["CACHE_ENV", "ModeMap", "cache_dir", "mode_map", "scheduled_shaper"]
 
 #: Environment variable naming the cache folder.
 CACHE_ENV = "CMROBOT_CACHE_DIR"
@@ -229,12 +229,6 @@ def mode_map(config: str, *, params: dict | None = None, payloads_kg=(0.0,), box
     if path is not None:
         result.to_npz(path)
     return result
-
-
-def frequencies_along(mode_map_: ModeMap, host_rad, payload_kg: float, mode: str = "in_plane") -> tuple[float, float]:
-    """(lowest, highest) frequency [Hz] of ``mode`` over the host poses ``host_rad`` (n, 4) of a leg."""
-    f = mode_map_.lookup(host_rad, payload_kg, mode)
-    return float(f.min()), float(f.max())
 
 
 def scheduled_shaper(mode_map_: ModeMap, end_host_rad, payload_kg: float, *, kind: str = "zv",
