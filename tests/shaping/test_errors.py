@@ -77,15 +77,33 @@ def test_shaper_arrays_are_read_only():
         shaper.amplitudes[0] = 1.0
 
 
+#: The robot-aware modules of the package (shaped moves, the mode map, the cycle comparison):
+#: they use cmrobot.motion and cmrobot.dynamics and are imported on first use.
+ROBOT_AWARE = {"moves.py", "schedule.py", "comparison.py"}
+
+
 def test_shaping_imports_only_numpy_scipy_and_the_errors():
-    """The shapers are pure mathematics: nothing of the robot layers."""
+    """The shapers are pure mathematics: nothing of the robot layers (but for the robot-aware modules)."""
     import cmrobot.shaping
 
-    allowed = {"numpy", "scipy", "math", "functools", "dataclasses", "__future__"}
+    allowed = {"numpy", "scipy", "math", "functools", "dataclasses", "__future__", "importlib"}  # importlib: the lazy names
     for path in Path(cmrobot.shaping.__file__).parent.glob("*.py"):
+        if path.name in ROBOT_AWARE:
+            continue
         for node in ast.walk(ast.parse(path.read_text())):
             names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
                 [node.module] if isinstance(node, ast.ImportFrom) else []
             for name in names:
                 assert name.split(".")[0] in allowed or name == "cmrobot.errors" or name.startswith("cmrobot.shaping"), \
                     f"{path.name} imports {name}"
+
+
+def test_importing_shaping_loads_no_robot_layer():
+    """``import cmrobot.shaping`` stays light: the robot-aware names are imported on first use."""
+    import subprocess
+    import sys
+
+    code = ("import sys, cmrobot.shaping as s; assert 'pinocchio' not in sys.modules and 'cmrobot.motion' not in sys.modules; "
+            "s.shape_move; assert 'cmrobot.motion' in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
