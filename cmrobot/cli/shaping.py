@@ -56,7 +56,7 @@ def _cmd_shaping(args) -> int:
     modes = tuple(m.strip().replace("-", "_") for m in args.shape_modes.split(","))
     comparisons = compare_shapers(configs, pattern, params=overrides, payloads_kg=payloads, tolerance_m=args.tolerance_m,
                                   rate_hz=args.rate_hz, n_modes=args.modes, boxes=args.boxes, grid=args.grid, modes=modes,
-                                  allow_overload=args.allow_overload)
+                                  allow_overload=args.allow_overload, progress=False if args.quiet else None)
     checks = {} if args.no_check else {
         c: schedule_check(comp.mode_map, kind="zv", params=overrides, box_m=tuple(pattern.box_m.tolist()))
         for c, comp in comparisons.items()}
@@ -96,5 +96,6 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--rate-hz", type=float, default=500.0, help="sampling rate of the legs [Hz] (default 500)")
     p.add_argument("--modes", type=int, default=20, help="modes of the flexible responses (default 20)")
     p.add_argument("--no-check", action="store_true", help="skip the check of the scheduled shaper on the finer grid")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
     p.set_defaults(handler=_cmd_shaping)

@@ -295,9 +295,18 @@ def _rounded(duration_s: float, dt_s: float) -> float:
     return dt_s * math.ceil(duration_s / dt_s - 1e-9)
 
 
-def compare_shapers(configs, pattern, **options) -> dict:
-    """``{config: compare_config(config, pattern, **options)}``."""
-    return {c: compare_config(c, pattern, **options) for c in configs}
+def compare_shapers(configs, pattern, *, progress: bool | None = None, **options) -> dict:
+    """``{config: compare_config(config, pattern, **options)}``, with a progress bar over the
+    configurations (``progress``: None = only on a terminal)."""
+    from cmrobot.progress import progress_bar
+
+    configs = list(configs)
+    out = {}
+    with progress_bar(total=len(configs), desc="shapers on the pallet cycle", unit="config", enabled=progress) as bar:
+        for c in configs:
+            out[c] = compare_config(c, pattern, **options)
+            bar.update(1)
+    return out
 
 
 def workspace_residual(comparison: ConfigComparison, shaper: Shaper | None = None) -> np.ndarray:
