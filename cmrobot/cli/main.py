@@ -9,7 +9,7 @@ import argparse
 import os
 import sys
 
-from cmrobot.cli import calibrate, dynamics, dynamics_map, inertia, motion, reproduce, rigid, serve
+from cmrobot.cli import calibrate, design, dynamics, dynamics_map, inertia, motion, reproduce, rigid, serve
 from cmrobot.errors import CMRobotError
 from cmrobot.io import check_output_dir, check_output_file
 
@@ -56,12 +56,13 @@ def get_argument_parser() -> argparse.ArgumentParser:
     calibrate.add_commands(sub, CONVENTIONS)
     dynamics_map.add_commands(sub, CONVENTIONS)
     motion.add_commands(sub, CONVENTIONS)
+    design.add_commands(sub, CONVENTIONS)
     return parser
 
 
 #: Options that name an output file or folder: checked before any work is done.
 _OUTPUT_FILES = ("output", "report", "static")
-_OUTPUT_DIRS = ("out",)
+_OUTPUT_DIRS = ("out", "state")
 
 
 def main(argv=None) -> int:
