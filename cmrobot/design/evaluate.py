@@ -310,7 +310,7 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
                 violations["ratings"] = max(cycle["extreme_peak_torque_share"], cycle["extreme_rms_torque_share"],
                                             cycle["speed_share"]) - 1.0
     except (CMRobotError, _OutOfReach, ArithmeticError, ValueError, RuntimeError) as exc:  # a bad design, not a bug
-        violations = {k: (1.0 if not math.isfinite(v) else max(float(v), 0.0)) for k, v in violations.items()}
+        violations = {k: (1.0 if not math.isfinite(v) else float(v)) for k, v in violations.items()}  # not computed: 1
         violations[VALID] = 1.0
         return Evaluation(index, config, dict(params), {n: float("nan") for n in objectives}, violations,
                           f"{type(exc).__name__}: {exc}", time.perf_counter() - started)

@@ -117,16 +117,22 @@ def _open_state(directory: Path, manifest: dict) -> None:
     write_json(path, manifest)
 
 
-def _read_log(path: Path) -> list[Evaluation]:
-    """The complete lines of the log (a torn last line, from a kill mid-write, is cut off)."""
+def _read_log(path: Path) -> tuple[list[Evaluation], list[int]]:
+    """The complete lines of the log and the byte offset where each ends (a torn last line,
+    from a kill mid-write, is cut off the file)."""
     if not path.exists():
-        return []
+        return [], []
     data = path.read_bytes()
     end = data.rfind(b"\n") + 1
     if end < len(data):
         with open(path, "r+b") as handle:
             handle.truncate(end)
-    return [Evaluation.from_dict(json.loads(line)) for line in data[:end].decode("utf-8").splitlines() if line]
+    evaluations, ends, offset = [], [], 0
+    for line in data[:end].splitlines(keepends=True):
+        offset += len(line)
+        evaluations.append(Evaluation.from_dict(json.loads(line)))
+        ends.append(offset)
+    return evaluations, ends
 
 
 def _append_log(path: Path, batch: list[Evaluation]) -> None:
@@ -141,9 +147,11 @@ def _append_log(path: Path, batch: list[Evaluation]) -> None:
 
 
 def _save_checkpoint(path: Path, state: dict) -> None:
+    import cloudpickle  # NSGA-III holds a local function that pickle cannot write (a Dask dependency)
+
     from cmrobot.io import write_bytes
 
-    write_bytes(path, pickle.dumps(state))
+    write_bytes(path, cloudpickle.dumps(state))
 
 
 def _penalised(space, batch: list[Evaluation]) -> tuple[np.ndarray, np.ndarray]:
@@ -188,7 +196,7 @@ def run_search(space, pattern, *, evaluations: int, state_dir, algorithm: str = 
     directory = Path(state_dir)
     _open_state(directory, _manifest(space, pattern, evaluations, algorithm, population, seed))
     log_path, checkpoint_path = directory / LOG, directory / CHECKPOINT
-    logged = _read_log(log_path)
+    logged, ends = _read_log(log_path)
     problem = _problem(space)
     if checkpoint_path.exists():
         state = pickle.loads(checkpoint_path.read_bytes())
@@ -199,9 +207,9 @@ def run_search(space, pattern, *, evaluations: int, state_dir, algorithm: str = 
         generation, done = 0, 0
     history = logged[:done]
     pending = {e.index: e for e in logged[done:]}  # logged but not told: reused, not recomputed
-    if len(logged) > done:
-        with open(log_path, "r+b") as handle:  # rewritten below with what this run keeps
-            handle.truncate(sum(len(json.dumps(e.to_dict(), allow_nan=False)) + 1 for e in history))
+    if len(logged) > done:  # cut back to the checkpoint: the pending lines are written again as they are told
+        with open(log_path, "r+b") as handle:
+            handle.truncate(ends[done - 1] if done else 0)
     with ExitStack() as stack:
         executor = Executor() if executor is None else executor
         session = stack.enter_context(executor.session()) if isinstance(executor, Executor) else executor

@@ -1,0 +1,114 @@
+"""The cheap evaluation against the full computations it stands for, and bad designs penalised."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from cmrobot.design.evaluate import OBJECTIVES, PENALTY, evaluate_design, extreme_boxes
+from cmrobot.motion.pattern import load_pattern
+
+CONFIGURATIONS = ("A", "B", "C", "D")
+EVALUATION = {"frequency_grid": 2, "tolerance_m": 1e-4, "rate_hz": 500.0, "n_modes": 20, "payload_kg": None}
+CYCLE = ("extreme_cycles_per_hour", "extreme_peak_torque_share", "extreme_rms_torque_share", "extreme_peak_residual_m")
+
+
+def _four_boxes():
+    """The shipped pattern cut to 2 rows x 1 column x 2 layers: the full cycle stays affordable
+    in a test, and its extreme boxes (0 and 3) are opposite corners as on the whole pallet."""
+    p = load_pattern("pallet_4x3x4")
+    return dataclasses.replace(p, rows=2, columns=1, layers=2, yaw_rad=p.yaw_rad[:4], name="pallet_4x3x4, 2x1x2")
+
+
+@pytest.mark.parametrize("config", CONFIGURATIONS)
+def test_the_extreme_boxes_are_the_full_cycles_boxes(config):
+    """The cheap cycle objectives are the full cycle's numbers of the extreme boxes: the same
+    legs, waits and loads (``pallet_cycle`` of the whole pattern, shipped designs A-D)."""
+    from cmrobot.motion.cycle import pallet_cycle
+
+    pattern = _four_boxes()
+    cheap = evaluate_design(config, {}, pattern, objectives=CYCLE, constraints=("ratings",), evaluation=EVALUATION)
+    assert not cheap.error
+    full = pallet_cycle(config, pattern, residual_legs="lower", progress=False)
+    boxes = extreme_boxes(pattern)
+    assert boxes == [0, 3]
+    # The box time of a box is the same in a one-box cycle as in the whole cycle up to the
+    # inverse kinematics' closure (1e-10 m, warm-started from the previous box in the full
+    # cycle, cold in the one-box one): 1e-8 relative covers it on boxes of ~3 s.
+    np.testing.assert_allclose(cheap.objectives["extreme_cycles_per_hour"], 3600.0 / full.box_time_s[boxes].mean(), rtol=1e-8)
+    # peaks and residuals over two of the boxes: bounded by the whole cycle's (a subset), to
+    # the same closure round-off
+    peak = max(m["peak_torque_share"] for m in full.motors.values())
+    assert cheap.objectives["extreme_peak_torque_share"] <= peak * (1 + 1e-8)
+    lower = [m.peak_residual_m for m in full.moves if m.leg == "lower"]
+    np.testing.assert_allclose(cheap.objectives["extreme_peak_residual_m"], max(lower[0], lower[3]), rtol=1e-6)
+    assert cheap.objectives["extreme_peak_residual_m"] <= max(lower) * (1 + 1e-6)
+
+
+def test_the_grid_frequency_bounds_the_finer_grids_minimum():
+    """The 2 x 2 grid's nodes are nodes of the 3 x 3 grid: its minimum is an upper bound of the
+    finer minimum, reached exactly when the lowest frequency sits at a corner."""
+    from cmrobot.dynamics.vibration import natural_frequencies
+    from cmrobot.rigid.cache import robot_for
+    from cmrobot.rigid.payload import Payload
+
+    pattern = load_pattern("pallet_4x3x4")
+    values = {}
+    for n in (2, 3):
+        e = evaluate_design("D", {}, pattern, objectives=("grid_min_first_frequency_hz", "moving_mass_kg"), constraints=(),
+                            evaluation={**EVALUATION, "frequency_grid": n})
+        values[n] = e.objectives["grid_min_first_frequency_hz"]
+    assert values[2] >= values[3] * (1 - 1e-9)
+    # independent: the corners solved cold, one by one, with the loaded robot
+    robot = robot_for("D", {}, payload=Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist()), name="pallet box"))
+    ws = robot.workspace
+    corners = [min(natural_frequencies(robot, robot.solve([0.0, t2, t3, 0.0], host=True), 1).frequencies_hz[0] for t3 in
+               (ws.host_lower_rad[2], ws.host_upper_rad[2])) for t2 in (ws.host_lower_rad[1], ws.host_upper_rad[1])]
+    # the warm-started grid and the cold solves close the loops to 1e-10 m: frequencies to 1e-8
+    np.testing.assert_allclose(values[2], min(corners), rtol=1e-8)
+
+
+def test_the_moving_mass_grows_by_a_motor_s_added_mass():
+    """Motor 3 rides on the arm: 1.5 kg more on it is 1.5 kg more moving mass; the pedestal's
+    mass (fixed) is not counted."""
+    import pinocchio as pin
+
+    from cmrobot.rigid.cache import robot_for
+
+    pattern = load_pattern("pallet_4x3x4")
+    opts = {"objectives": ("moving_mass_kg", "grid_min_first_frequency_hz"), "constraints": (), "evaluation": EVALUATION}
+    shipped = evaluate_design("D", {}, pattern, **opts).objectives["moving_mass_kg"]
+    heavier = evaluate_design("D", {"motor3_mass_kg": 31.5}, pattern, **opts).objectives["moving_mass_kg"]
+    np.testing.assert_allclose(heavier - shipped, 1.5, rtol=1e-12)
+    model = robot_for("D").model
+    # Pinocchio's total mass sums the bodies its joints carry; the pedestal, welded to the
+    # world, is in the universe's inertia and not in it
+    np.testing.assert_allclose(shipped, pin.computeTotalMass(model), rtol=1e-12)
+    assert model.inertias[0].mass > 1.0
+
+
+@pytest.mark.parametrize(("params", "why"), [
+    ({"big_arm_wall_m": 0.09}, "too thick"),                # no robot: a tube wall thicker than its section
+    ({"forearm_length_m": 0.9}, "out of the workspace"),    # the pallet out of reach
+])
+def test_an_invalid_design_is_a_penalised_evaluation(params, why):
+    pattern = load_pattern("pallet_4x3x4")
+    names = ("extreme_cycles_per_hour", "moving_mass_kg")
+    e = evaluate_design("D", params, pattern, objectives=names, constraints=("reach", "ratings", "payload"), evaluation=EVALUATION)
+    assert why in e.error and not e.feasible
+    assert all(math.isnan(v) for v in e.objectives.values())
+    np.testing.assert_array_equal(e.minimised(names), [PENALTY, PENALTY])
+    assert e.violations["valid"] == 1.0 and e.violations["ratings"] == 1.0  # not computed: violated
+    if why == "out of the workspace":  # what was computed is kept: the reach fraction, the payload's margin
+        assert 0 < e.violations["reach"] <= 1 and e.violations["payload"] == -0.5  # 10 kg box, 20 kg rated
+    else:
+        assert e.violations["reach"] == 1.0 and e.violations["payload"] == 1.0
+
+
+def test_every_objective_states_its_unit_and_sense():
+    for name, o in OBJECTIVES.items():
+        assert o.sense in (-1, 1) and o.doc
+        assert name.endswith({"1/h": "_per_hour", "1": "_share", "kg": "_kg", "Hz": "_hz", "m": "_m"}[o.unit])
