@@ -1,0 +1,60 @@
+"""Design-search speed: the shipped 6-parameter space (d_sections_reducers, configuration D)
+on the shipped 48-box pattern (issue 17's bars: 2000 evaluations in <= 10 min on this 2-core
+machine, and >= 1.8x faster on a 2-worker Dask cluster than serial).
+
+Runs the same search (same seed, ``--evaluations`` designs, ``--population`` per generation)
+twice -- serial in this process, then on a 2-worker Dask ``LocalCluster`` -- checks that both
+logged the same evaluations, and prints the wall times, the cost per evaluation, the speed-up
+and the 2000-evaluation time extrapolated from each (cost per evaluation x 2000; the first
+generation, which pays each process's imports and first robot, is counted). Prints the
+machine's load average beside the numbers (the machine is shared: figures are upper bounds).
+Run alone: ``python benchmarks/bench_design.py --evaluations 16 --population 8``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from cmrobot.design import load_space
+from cmrobot.design.search import run_search
+from cmrobot.executors import Executor
+from cmrobot.motion.pattern import load_pattern
+
+
+def _run(space, pattern, executor, evaluations: int, population: int, folder: Path) -> tuple[float, object]:
+    start = time.perf_counter()
+    result = run_search(space, pattern, evaluations=evaluations, population=population, seed=0, state_dir=folder,
+                        executor=executor, progress=False)
+    return time.perf_counter() - start, result
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--evaluations", type=int, default=16, help="designs per run (default 16)")
+    parser.add_argument("--population", type=int, default=8, help="designs per generation (default 8)")
+    args = parser.parse_args(argv)
+    space, pattern = load_space("d_sections_reducers"), load_pattern("pallet_4x3x4")
+    load_before = os.getloadavg()
+    with tempfile.TemporaryDirectory() as tmp:
+        serial_s, serial = _run(space, pattern, Executor("serial"), args.evaluations, args.population, Path(tmp) / "serial")
+        with Executor("dask", workers=2).session() as session:  # the cluster's start is not the search's
+            dask_s, dask = _run(space, pattern, session, args.evaluations, args.population, Path(tmp) / "dask")
+    same = [e.to_dict() | {"elapsed_s": 0} for e in serial.evaluations] == [e.to_dict() | {"elapsed_s": 0} for e in dask.evaluations]
+    n = len(serial.evaluations)
+    out = {"evaluations": n, "population": args.population, "serial_s": serial_s, "dask_2_workers_s": dask_s,
+           "speedup": serial_s / dask_s, "serial_s_per_evaluation": serial_s / n, "dask_s_per_evaluation": dask_s / n,
+           "mean_evaluation_cpu_s": sum(e.elapsed_s for e in serial.evaluations) / n,
+           "extrapolated_2000_serial_min": 2000 * serial_s / n / 60, "extrapolated_2000_dask_min": 2000 * dask_s / n / 60,
+           "feasible": sum(e.feasible for e in serial.evaluations), "same_evaluations_on_both": same,
+           "load_average_before": load_before, "load_average_after": os.getloadavg()}
+    print(json.dumps(out, indent=1))
+    return out
+
+
+if __name__ == "__main__":
+    main()
