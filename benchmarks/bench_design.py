@@ -6,7 +6,8 @@ Runs the same search (same seed, ``--evaluations`` designs, ``--population`` per
 twice -- serial in this process, then on a 2-worker Dask ``LocalCluster`` -- checks that both
 logged the same evaluations, and prints the wall times, the cost per evaluation, the speed-up
 and the 2000-evaluation time extrapolated from each (cost per evaluation x 2000; the first
-generation, which pays each process's imports and first robot, is counted). Prints the
+generation, which pays each process's imports and first robot, is counted), and the serial run's CPU
+time per evaluation (what a core free of other jobs would take) x 2000, on one and on two cores. Prints the
 machine's load average beside the numbers (the machine is shared: figures are upper bounds).
 Run alone: ``python benchmarks/bench_design.py --evaluations 16 --population 8``.
 """
@@ -26,11 +27,12 @@ from cmrobot.executors import Executor
 from cmrobot.motion.pattern import load_pattern
 
 
-def _run(space, pattern, executor, evaluations: int, population: int, folder: Path) -> tuple[float, object]:
-    start = time.perf_counter()
+def _run(space, pattern, executor, evaluations: int, population: int, folder: Path) -> tuple[float, float, object]:
+    """Wall time [s], this process's CPU time [s] and the result of one search."""
+    start, cpu = time.perf_counter(), time.process_time()
     result = run_search(space, pattern, evaluations=evaluations, population=population, seed=0, state_dir=folder,
                         executor=executor, progress=False)
-    return time.perf_counter() - start, result
+    return time.perf_counter() - start, time.process_time() - cpu, result
 
 
 def main(argv=None) -> dict:
@@ -41,14 +43,16 @@ def main(argv=None) -> dict:
     space, pattern = load_space("d_sections_reducers"), load_pattern("pallet_4x3x4")
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
-        serial_s, serial = _run(space, pattern, Executor("serial"), args.evaluations, args.population, Path(tmp) / "serial")
+        serial_s, serial_cpu_s, serial = _run(space, pattern, Executor("serial"), args.evaluations, args.population, Path(tmp) / "serial")
         with Executor("dask", workers=2).session() as session:  # the cluster's start is not the search's
-            dask_s, dask = _run(space, pattern, session, args.evaluations, args.population, Path(tmp) / "dask")
+            dask_s, _, dask = _run(space, pattern, session, args.evaluations, args.population, Path(tmp) / "dask")
     same = [e.to_dict() | {"elapsed_s": 0} for e in serial.evaluations] == [e.to_dict() | {"elapsed_s": 0} for e in dask.evaluations]
     n = len(serial.evaluations)
     out = {"evaluations": n, "population": args.population, "serial_s": serial_s, "dask_2_workers_s": dask_s,
            "speedup": serial_s / dask_s, "serial_s_per_evaluation": serial_s / n, "dask_s_per_evaluation": dask_s / n,
-           "mean_evaluation_cpu_s": sum(e.elapsed_s for e in serial.evaluations) / n,
+           "serial_cpu_s_per_evaluation": serial_cpu_s / n,
+           "extrapolated_2000_one_free_core_min": 2000 * serial_cpu_s / n / 60,
+           "extrapolated_2000_two_free_cores_min": 2000 * serial_cpu_s / n / 60 / 2,
            "extrapolated_2000_serial_min": 2000 * serial_s / n / 60, "extrapolated_2000_dask_min": 2000 * dask_s / n / 60,
            "feasible": sum(e.feasible for e in serial.evaluations), "same_evaluations_on_both": same,
            "load_average_before": load_before, "load_average_after": os.getloadavg()}

@@ -19,7 +19,7 @@ HERE = Path(__file__).parent
 #: A space whose evaluation is the beam model and four modal analyses (no cycle): seconds each.
 SPACE = load_space(HERE / "cheap_space.yaml")
 PATTERN = load_pattern(HERE / "two_box_pattern.yaml")
-OPTIONS = {"evaluations": 12, "population": 4, "seed": 7}
+OPTIONS = {"evaluations": 10, "population": 4, "seed": 7}  # generations of 4, 4 and 2 (the last cut to fit)
 
 
 class _Interrupt(Exception):
@@ -47,13 +47,13 @@ def test_a_resumed_search_ends_as_an_uninterrupted_one(uninterrupted, tmp_path):
     assert len((state / "evaluations.jsonl").read_text().splitlines()) == 4  # the first generation, logged
     seen = []
     resumed = run_search(SPACE, PATTERN, state_dir=state, on_generation=lambda g, d: seen.append((g, d)), **OPTIONS)
-    assert seen == [(2, 8), (3, 12)]  # only the missing generations ran
+    assert seen == [(2, 8), (3, 10)]  # only the missing generations ran
     assert _key(resumed.evaluations) == _key(uninterrupted.evaluations)
     assert [e.index for e in pareto_set(resumed.evaluations, SPACE.objectives)] == \
         [e.index for e in pareto_set(uninterrupted.evaluations, SPACE.objectives)]
     # a finished search resumed again computes nothing and returns the same
     again = run_search(SPACE, PATTERN, state_dir=state, on_generation=lambda g, d: seen.append((g, d)), **OPTIONS)
-    assert _key(again.evaluations) == _key(uninterrupted.evaluations) and seen == [(2, 8), (3, 12)]
+    assert _key(again.evaluations) == _key(uninterrupted.evaluations) and seen == [(2, 8), (3, 10)]
 
 
 def test_a_generation_logged_but_not_checkpointed_is_not_computed_again(uninterrupted, tmp_path):
@@ -87,10 +87,10 @@ def test_a_generation_logged_but_not_checkpointed_is_not_computed_again(uninterr
         resumed = run_search(SPACE, PATTERN, state_dir=state, **OPTIONS)
     finally:
         search.evaluate_point = real
-    assert calls == [8, 9, 10, 11]
+    assert calls == [8, 9]
     assert _key(resumed.evaluations) == _key(uninterrupted.evaluations)
     lines = (state / "evaluations.jsonl").read_text().splitlines()
-    assert [json.loads(line)["index"] for line in lines] == list(range(12))
+    assert [json.loads(line)["index"] for line in lines] == list(range(10))
 
 
 def test_the_pareto_set_is_non_dominated_among_every_logged_evaluation(uninterrupted):
@@ -138,7 +138,7 @@ def test_a_state_folder_of_another_search_is_refused(uninterrupted):
 
 @pytest.mark.parametrize(("options", "words"), [
     ({"evaluations": 0}, "evaluations = 0 must be an integer in [1, 100000]"),
-    ({"population": 50}, "population = 50 exceeds evaluations = 12"),
+    ({"population": 50}, "population = 50 exceeds evaluations = 10"),
     ({"algorithm": "moead"}, "algorithm 'moead' must be one of nsga2, nsga3"),
 ])
 def test_bad_search_options_are_refused_before_any_evaluation(tmp_path, options, words):
