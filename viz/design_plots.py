@@ -55,6 +55,6 @@ def plot_design_front(evaluations, front, references, objectives, *, knee=None, 
     for ax in axes[len(pairs):]:
         ax.set_visible(False)
     axes[0].legend(fontsize=7)
-    fig.suptitle(f"design search: {len(evaluations)} evaluations, {len(front)} Pareto designs; squares: the paper's A-D",
-                 fontsize=10)
+    fig.suptitle(f"design search: {len(evaluations)} evaluations, {len(front)} Pareto designs\n"
+                 "squares: the paper's A-D (shipped parameters)", fontsize=9)
     return fig
