@@ -131,6 +131,16 @@ def test_nsga3_runs_and_processes_give_the_serial_numbers(uninterrupted, tmp_pat
     assert len(three.evaluations) == 8 and three.settings["algorithm"] == "nsga3"
 
 
+def test_dask_gives_the_serial_numbers(uninterrupted, tmp_path):
+    """A 2-worker Dask LocalCluster evaluates the first generation as the serial run did (the
+    first generation depends on the seed only, not on the number of evaluations)."""
+    from cmrobot.executors import Executor
+
+    dask = run_search(SPACE, PATTERN, state_dir=tmp_path / "d", executor=Executor("dask", workers=2),
+                      **{**OPTIONS, "evaluations": 4})
+    assert _key(dask.evaluations) == _key(uninterrupted.evaluations[:4])
+
+
 def test_a_state_folder_of_another_search_is_refused(uninterrupted):
     with pytest.raises(InputError, match="holds another search.*seed"):
         run_search(SPACE, PATTERN, state_dir=uninterrupted.settings["state_dir"], **{**OPTIONS, "seed": 8})
