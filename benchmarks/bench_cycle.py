@@ -61,7 +61,7 @@ def main(argv=None) -> int:
         lo, hi = robot.workspace.host_lower_rad, robot.workspace.host_upper_rad
         probe = point_to_point(robot, 0.5 * (lo + hi) * [0, 1, 1, 0], 0.5 * (lo + hi) * [0, 1, 1, 0] + [0.1, 0.05, 0.05, 0.0],
                                host=True)
-        system = move_loads(robot, probe).system
+        system = move_loads(robot, probe).system_at(-1)
         eig_s, _ = _timed(lambda: [fem.modal_analysis(system, cycle.settings["n_modes"]) for _ in range(20)])  # noqa: B023
         eig_s /= 20
         # the legs with a flexible response of their own (the lift and the approach are computed once)

@@ -54,7 +54,7 @@ def main(argv=None) -> int:
         peak = float(np.abs(reference.torque_nm).max())
         flexible_response(robot, move, residual_s=1.5)  # warm: the beam model is built once per robot
         flex_s, flex = _best(lambda: flexible_response(robot, move, residual_s=1.5), max(1, args.repeat // 2))  # noqa: B023
-        system = move_loads(robot, move).system
+        system = move_loads(robot, move).system_at(-1)
         start_naive = time.perf_counter()
         for _ in range(20):
             fem.modal_analysis(system, 30)

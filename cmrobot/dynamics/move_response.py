@@ -1,166 +1,73 @@
-"""The flexible response of a configuration to a move (kineto-elastodynamics).
+"""The flexible response of a structure to a rigid motion (kineto-elastodynamics): the one engine.
 
-A rigid move theta(t) (sampled on a uniform time grid) drives every node of the beam model
-through its rigid motion; the d'Alembert loads of that motion, ``f(t) = -M a_rigid(t)``,
-excite the beam model's modes. This module integrates that response through the move and
-continues it analytically after the move ends, and reports what a palletizing engineer
-waits for: A13's elastic deflection during and after the move, the peak residual amplitude
-and the settling time to a tolerance (default +/- 0.1 mm).
+A rigid motion sampled on a uniform time grid loads a beam model with gravity and the
+d'Alembert forces of the motion. This module integrates the elastic response through the
+motion on the modes of the instantaneous structure and continues it analytically after the
+motion ends. What loads the structure is the caller's (:func:`cmrobot.motion.flexible_response`
+computes the exact loads of a robot's bodies; :func:`frame_move_response` those of a fixed
+model under a given acceleration field): the engine asks, stage by stage, for the modal
+loads on the modes of that stage.
 
-How it is computed (see :func:`move_response`):
-
-* **Rigid accelerations.** The loops are closed at every sample (vectorised continuation,
-  :func:`cmrobot.rigid.closure.close_sequence`); the world placement of every rigid body
-  of the beam model follows from one vectorised forward-kinematics pass
-  (:meth:`cmrobot.rigid.batch.BatchFramePositions.placements`). A node's rigid
-  translational acceleration is the second time derivative of its world position, its
-  rotational acceleration the angular acceleration of the body carrying it
-  (``alpha = vee(skew(R'' R^T))``); both by a fourth-order finite difference along the
-  sampled path (central inside, one-sided fourth order at the two ends). The path must
-  be smooth at the sampling rate (a jerk-limited move's kinks in acceleration cost
-  O(dt x jerk jump) near the kink).
-* **Gravity.** The static sag under gravity is not vibration. The deflection reported is
-  measured from the quasi-static equilibrium under gravity at the instantaneous pose:
-  writing ``u = u_static(pose) + w``, gravity is balanced by ``K u_static`` and ``w`` obeys
-  ``M w'' + C w' + K w = -M a_rigid - M u_static''``. The last term (the inertia of the
-  slowly changing sag, of order (move frequency)^2 x sag, ~0.04 m/s^2 for 1 mm of sag
-  changing over 1 s, against rigid accelerations of m/s^2) is neglected. So a pose held
-  still gives exactly zero, with or without gravity.
-* **Modes along the path.** The beam model is re-assembled (:class:`fem.FrameAssembler`)
-  and its lowest ``n_modes`` modes recomputed every ``modes_every`` samples and at the last
-  sample (the free decay is on the final pose's modes): shift-invert Lanczos at the first
-  pose, then two steps of subspace iteration with Rayleigh-Ritz from the previous pose's
-  ``n_modes + 8`` vectors. Within a stretch the modes ride rigidly with the bodies that
-  carry them (co-rotational: loads turned back to the stretch's first pose, outputs turned
-  forward, so a pure base yaw needs no update at all). At a change of basis the modal
-  state is carried over by projection, ``eta' = Phi'^T M' (Delta R Phi eta)``, for its
-  dynamic part; the quasi-static part (``p / omega^2`` and its rate) is re-based on the
-  new modes. (Projecting the whole state steps the quasi-static equilibrium at every
-  change of basis; changing every 100 ms, that rang A's 10.4 Hz mode to 14 x the
-  converged residual.)
+* **Stages.** The modes of the structure are computed at a few poses along the path
+  (:class:`Stage`: from sample ``start`` on, the modes of the structure at sample
+  ``pose``): shift-invert Lanczos at the first, then :data:`RITZ_STEPS` steps of subspace
+  iteration with Rayleigh-Ritz from the previous pose's ``n_modes + GUARD_MODES`` vectors.
+  The last stage is the final pose (the free decay after the motion is on its modes).
+* **Co-rotation.** Within a stage the modes ride rigidly with the bodies that carry them:
+  the caller turns the loads back to the stage's pose (``R(pose) R(t)^T``, body by body) and
+  the output is turned forward (``R(t) R(pose)^T`` of the output node's body), so a pure
+  base yaw needs no new modes at all.
+* **Change of basis.** The modal state is carried over by projection,
+  ``eta' = Phi'^T M' (Delta R Phi eta)``, for its dynamic part; the quasi-static part
+  (``p / omega^2`` and its rate) is re-based on the new modes (projecting the whole state
+  steps the quasi-static equilibrium at every change of basis, a spurious excitation).
 * **Exact per step.** The load is linear between samples; each mode's step is the damped
-  oscillator's exact discrete propagator (:func:`fem.modal_integration.modal_step_matrices`),
+  oscillator's exact discrete propagator (:func:`cmrobot.fem.modal_integration.modal_step_matrices`),
   run as a second-order IIR filter per mode.
-* **After the move.** The free decay from the modal state at the end is analytic
-  (``exp((-sigma + i omega_d) t)`` per mode): sampled for the record, and its analytic
-  envelope (the modulus of the complex modal sum, an upper bound of |u| at every instant)
-  is what the settling time is measured on (:func:`cmrobot.fem.settling_time`, the one rule).
+* **Static part.** The caller may name a static part of the load (gravity): the structure
+  starts in equilibrium under it and the output is measured from the quasi-static response
+  to it at each instant (``eta - p_static / omega^2``), so a pose held still gives zero.
+* **After the motion.** The free decay from the modal state at the end (the motion ends at
+  rest) is analytic (``exp((-sigma + i omega_d) t)`` per mode): sampled for the record, and
+  its analytic envelope (the modulus of the complex modal sum, an upper bound of |u| at
+  every instant) is what the settling time is measured on: :func:`cmrobot.fem.settling_time`,
+  the one rule, on an envelope record that runs at least ``fem.MIN_PERIODS_AFTER`` dominant
+  periods past the settling instant.
 
 Linear KED: small elastic deflections superposed on the rigid motion; centrifugal
-stiffening, Coriolis coupling of the elastic velocities and the centripetal part of the
-lumped bodies' offsets are not modelled.
+stiffening and the Coriolis coupling of the elastic velocities are not modelled.
 """
 
 from __future__ import annotations
 
-import threading
-import weakref
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 
 from cmrobot import fem
-from cmrobot.dynamics.vibration import DEFAULT_DAMPING, _beam_engine, beam_model_at
 from cmrobot.errors import InputError, translate_fem_errors
 from cmrobot.fem._threads import blas_threads
 from cmrobot.fem.modal_integration import modal_step_matrices
-from cmrobot.rigid.batch import BatchFramePositions
-from cmrobot.rigid.closure import close_sequence
-from cmrobot.rigid.robot import Robot
 
 __all__ = [
-    "DEFAULT_MODES_EVERY",
-    "DEFAULT_N_MODES",
     "DEFAULT_TOLERANCE_M",
-    "MOVE_METHODS",
+    "GUARD_MODES",
+    "MAX_RECORD_S",
     "FrameMoveResponse",
-    "MoveResponse",
+    "Stage",
     "frame_move_response",
-    "move_accelerations",
-    "move_response",
-    "node_rigid_accelerations",
-    "second_derivative",
+    "respond",
+    "stage",
 ]
 
-#: Settling tolerance on A13's elastic deflection [m] (+/- 0.1 mm).
+#: Settling tolerance on the output's elastic deflection [m] (+/- 0.1 mm).
 DEFAULT_TOLERANCE_M = 1e-4
-#: Modes superposed (the lowest).
-DEFAULT_N_MODES = 16
-#: Samples between two recomputations of the modes along the path (100 ms at 1 kHz; the
-#: frequencies change by ~2 % over the whole workspace; on a 1 s move of A and D the residual
-#: is within 2 % of the one with modes every 5 samples, see the tests).
-DEFAULT_MODES_EVERY = 100
-#: Time integration of each mode: exact propagator (default) or Newmark's average acceleration.
-MOVE_METHODS = ("modal", "modal-newmark")
-#: Longest automatic record after the move [s].
+#: Longest automatic record after the motion [s].
 MAX_RECORD_S = 30.0
-#: A settled response must be followed by at least this many dominant periods of record.
-SETTLE_PERIODS = 2.0
 #: Uniform sampling: largest relative deviation of a time step from the mean step.
 UNIFORM_RTOL = 1e-6
-
-
-# -- kinematics -----------------------------------------------------------------------------
-def second_derivative(values: np.ndarray, dt_s: float) -> np.ndarray:
-    """Fourth-order finite-difference second derivative along axis 0 of samples ``values``
-    spaced ``dt_s`` [s] apart: central (5 points) inside, one-sided (6 points) at the two
-    first and last samples. Needs at least 6 samples."""
-    f = np.asarray(values, float)
-    if f.shape[0] < 6:
-        raise InputError(f"a move needs at least 6 samples for its accelerations, got {f.shape[0]}")
-    out = np.empty_like(f)
-    out[2:-2] = -f[:-4] + 16.0 * f[1:-3] - 30.0 * f[2:-2] + 16.0 * f[3:-1] - f[4:]
-    end0 = np.array([45.0, -154.0, 214.0, -156.0, 61.0, -10.0])
-    end1 = np.array([10.0, -15.0, -4.0, 14.0, -6.0, 1.0])
-    out[0] = np.tensordot(end0, f[:6], axes=1)
-    out[1] = np.tensordot(end1, f[:6], axes=1)
-    out[-1] = np.tensordot(end0, f[-6:][::-1], axes=1)
-    out[-2] = np.tensordot(end1, f[-6:][::-1], axes=1)
-    return out / (12.0 * dt_s * dt_s)
-
-
-def node_rigid_accelerations(body_rotations: np.ndarray, body_origins_m: np.ndarray, node_bodies: np.ndarray,
-                             node_local_m: np.ndarray, dt_s: float) -> np.ndarray:
-    """Rigid acceleration of every node DOF along a sampled path, full-DOF layout.
-
-    A node fixed at ``node_local_m`` in the frame of body ``node_bodies`` is at
-    ``x = R r + o``, so ``x'' = R'' r + o''``; its rotational acceleration is the body's
-    ``alpha = vee(skew(R'' R^T))``. ``R''`` and ``o''`` by :func:`second_derivative`.
-
-    Args:
-        body_rotations: World rotation of each body at each sample, (n_t, n_bodies, 3, 3).
-        body_origins_m: World origin of each body [m], (n_t, n_bodies, 3).
-        node_bodies: Body carrying each node, (n_nodes,).
-        node_local_m: Node positions in their body's frame [m], (n_nodes, 3).
-        dt_s: Sample spacing [s].
-
-    Returns:
-        (n_t, 6 n_nodes): translational [m/s^2] and angular [rad/s^2] accelerations.
-    """
-    used, inverse = np.unique(node_bodies, return_inverse=True)
-    rot = body_rotations[:, used]
-    rdd = second_derivative(rot, dt_s)
-    odd = second_derivative(body_origins_m[:, used], dt_s)
-    w = np.matmul(rdd, np.swapaxes(rot, -1, -2))  # R'' R^T; its skew part is [alpha]x
-    alpha = 0.5 * np.stack([w[..., 2, 1] - w[..., 1, 2], w[..., 0, 2] - w[..., 2, 0], w[..., 1, 0] - w[..., 0, 1]], axis=-1)
-    lin = np.matmul(rdd[:, inverse], node_local_m[:, :, None])[..., 0] + odd[:, inverse]
-    return np.concatenate([lin, alpha[:, inverse]], axis=-1).reshape(rot.shape[0], 6 * len(node_bodies))
-
-
-# -- the modal integration ---------------------------------------------------------------------
-@dataclass(frozen=True, eq=False)
-class _Stage:
-    """The modes used from sample ``start`` on (mass-normalised, full-DOF layout)."""
-
-    start: int
-    omega2: np.ndarray  # (m,)
-    modes_full: np.ndarray  # (6N, m)
-    mass_full: object  # sparse (6N, 6N)
-    modes_reduced: np.ndarray  # (n_red, m + guard): the Ritz vectors handed to the next pose
-
-
 #: Extra Ritz vectors carried from pose to pose beyond the modes used (they keep the highest
 #: used modes accurate: 5e-6 on omega^2 of the 16th mode over 6 deg of every joint, see the tests).
 GUARD_MODES = 8
@@ -168,11 +75,25 @@ GUARD_MODES = 8
 RITZ_STEPS = 2
 
 
-def _stage(start: int, system: fem.AssembledSystem, n_modes: int, previous: _Stage | None = None) -> _Stage:
-    """The lowest ``n_modes`` modes of ``system``: by shift-invert Lanczos (the first pose) or,
-    given the Ritz vectors of a nearby pose, by :data:`RITZ_STEPS` steps of subspace
-    iteration with Rayleigh-Ritz on ``[Y, (K^-1 M) Y, (K^-1 M)^2 Y]`` (``Y``: the previous
-    pose's ``n_modes + GUARD_MODES`` vectors)."""
+@dataclass(frozen=True, eq=False)
+class Stage:
+    """The modes used from sample ``start`` on: those of the structure at sample ``pose``
+    (mass-normalised, full-DOF layout, the structure's axes at that pose)."""
+
+    start: int
+    pose: int
+    omega2: np.ndarray  # (m,) [rad^2/s^2]
+    modes_full: np.ndarray  # (6N, m)
+    mass_full: object  # sparse (6N, 6N) [kg, kg m, kg m^2]
+    modes_reduced: np.ndarray  # (n_red, m + guard): the Ritz vectors handed to the next pose
+    system: object = None  # the assembled structure at ``pose``
+
+
+def stage(start: int, pose: int, system: fem.AssembledSystem, n_modes: int, previous: Stage | None = None) -> Stage:
+    """The lowest ``n_modes`` modes of ``system`` (the structure at sample ``pose``), used from
+    sample ``start`` on: by shift-invert Lanczos or, given the stage of a nearby pose, by
+    :data:`RITZ_STEPS` steps of subspace iteration with Rayleigh-Ritz on
+    ``[Y, (K^-1 M) Y, (K^-1 M)^2 Y]`` (``Y``: the previous pose's ``n_modes + GUARD_MODES`` vectors)."""
     n = min(n_modes + GUARD_MODES, system.n_dof - 2)
     if previous is None or previous.modes_reduced.shape[0] != system.n_dof:
         modal = fem.modal_analysis(system, n, method="sparse", sigma_rad2_s2=0.0)
@@ -187,7 +108,8 @@ def _stage(start: int, system: fem.AssembledSystem, n_modes: int, previous: _Sta
         lam, vec = sla.eigh(0.5 * (k_r + k_r.T), 0.5 * (m_r + m_r.T), subset_by_index=[0, n - 1])
         P = basis @ vec
     used = min(n_modes, n)
-    return _Stage(start, np.clip(lam[:used], 0.0, None), np.asarray(system.expand(P[:, :used])), system.mass_full, P)
+    return Stage(int(start), int(pose), np.clip(lam[:used], 0.0, None), np.asarray(system.expand(P[:, :used])), system.mass_full, P,
+                 system)
 
 
 def _turn(vectors: np.ndarray, rotations: np.ndarray, inverse: bool = False) -> np.ndarray:
@@ -198,59 +120,53 @@ def _turn(vectors: np.ndarray, rotations: np.ndarray, inverse: bool = False) -> 
     return np.matmul(v, rotations if inverse else np.swapaxes(rotations, -1, -2)).reshape(shape)
 
 
-def _integrate(stages: Sequence[_Stage], accel_full: np.ndarray, out_rows: np.ndarray, dt_s: float,
-               damping: fem.RayleighDamping, kind: str,
-               node_rotations: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, _Stage]:
-    """Elastic response at ``out_rows`` (full DOFs) to ``-M a_rigid`` from rest, stage by
-    stage; returns the output history (n_t, n_out), the final modal state (q, q') and the
-    last stage (the caller puts one at the last sample, so that the free decay after the
-    move is on the modes of the final pose).
+#: ``loads(stage, first, stop) -> (total, static)``: the modal loads (n, m) on samples
+#: ``first..stop`` (inclusive) projected on ``stage``'s modes, turned to its pose; ``static``
+#: the part whose quasi-static response is not vibration (gravity; zeros if none).
+ModalLoads = Callable[[Stage, int, int], tuple[np.ndarray, np.ndarray]]
 
-    Co-rotational: with ``node_rotations`` (world rotation of each node's body at each
-    sample, (n_t, N, 3, 3)), a stage's modes ride rigidly with the bodies from the stage's
-    pose on. Loads are turned back to the stage's pose before projection, outputs turned
-    forward to the sample's, and at a change of basis the elastic field is turned to the new
-    pose and projected there, ``eta' = Phi'^T M' (Delta R Phi eta)``. (Projecting world-axis
-    fields on modes of a pose the bodies have turned away from would inject spurious
-    vibration of the order of the turn angle times the deflection.)
-    """
-    n_t = accel_full.shape[0]
+
+def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: np.ndarray, dt_s: float,
+               damping: fem.RayleighDamping, node_rotations: np.ndarray | None):
+    """Output history (n_t, n_out) and the final dynamic modal state (q - p_static / omega^2, q')
+    on the last stage's modes (module docstring). ``node_rotations``: the world rotation of
+    each node's body at each sample, (n_t, N, 3, 3), or None for a structure that does not
+    turn; ``out_rows``: the three translations of one node (with rotations) or any DOFs."""
     out = np.empty((n_t, out_rows.size))
     q = v = None
-    turn = prev_turn = None
-    prev_loads = None
+    prev_total = None
+    node = int(out_rows[0]) // 6
     for k, st in enumerate(stages):
         stop = stages[k + 1].start if k + 1 < len(stages) else n_t - 1
         first = max(st.start - 1, 0)  # one sample before the stage: the load's rate at the change of basis
-        accel = accel_full[first : stop + 1]
-        if node_rotations is not None:  # Delta R(t) = R(t) R(start)^T, node by node
-            turn = np.matmul(node_rotations[first : stop + 1], np.swapaxes(node_rotations[st.start], -1, -2))
-            accel = _turn(accel, turn, inverse=True)
-            turn = turn[st.start - first :]
-        loads = -accel @ (st.mass_full @ st.modes_full)  # modal loads (M symmetric)
-        if q is None:
-            q, v = np.zeros(st.omega2.size), np.zeros(st.omega2.size)
+        total, static = loads(st, first, stop)
+        inv = np.divide(1.0, st.omega2, out=np.zeros_like(st.omega2), where=st.omega2 > 0)
+        if q is None:  # in equilibrium under the first sample's static load
+            q, v = static[0] * inv, np.zeros(st.omega2.size)
         else:
             # carry the state over, eta' = Phi'^T M' (Delta R Phi eta), for its dynamic part only: the
             # quasi-static part (p / omega^2, rate p' / omega^2) belongs to the basis and is re-based on
             # the new one, so that the change of basis does not step the equilibrium (a spurious excitation)
             prev = stages[k - 1]
-            shapes = prev.modes_full if prev_turn is None else _turn(prev.modes_full.T, prev_turn[-1]).T
+            shapes = prev.modes_full
+            if node_rotations is not None:  # the previous modes, ridden from their pose to this stage's pose
+                turn = np.matmul(node_rotations[st.pose], np.swapaxes(node_rotations[prev.pose], -1, -2))
+                shapes = _turn(shapes.T, turn).T
             proj = st.modes_full.T @ (st.mass_full @ shapes)
-            q_qs, v_qs = _quasi_static(prev_loads[-2:], prev.omega2, dt_s)
-            q_new, v_new = _quasi_static(loads[:2], st.omega2, dt_s)
+            q_qs, v_qs = _quasi_static(prev_total[-2:], prev.omega2, dt_s)
+            q_new, v_new = _quasi_static(total[:2], st.omega2, dt_s)
             q, v = proj @ (q - q_qs) + q_new, proj @ (v - v_qs) + v_new
-        loads = loads[st.start - first :]
-        E, G0, G1 = modal_step_matrices(st.omega2, damping.alpha_per_s + damping.beta_s * st.omega2, dt_s,
-                                        "exact" if kind == "modal" else "newmark")
-        hist, q, v = _propagate(E, G0, G1, q, v, loads)
-        local = hist @ st.modes_full[out_rows].T
-        if turn is not None:  # out_rows: the three translations of one node
-            node = int(out_rows[0]) // 6
-            local = np.einsum("tij,tj->ti", turn[:, node], local)
+        total, static = total[st.start - first :], static[st.start - first :]
+        E, G0, G1 = modal_step_matrices(st.omega2, damping.alpha_per_s + damping.beta_s * st.omega2, dt_s, "exact")
+        hist, q, v = _propagate(E, G0, G1, q, v, total)
+        local = (hist - static * inv) @ st.modes_full[out_rows].T
+        if node_rotations is not None:  # turned forward, R(t) R(pose)^T of the output node's body
+            turn = np.matmul(node_rotations[st.start : stop + 1, node], node_rotations[st.pose, node].T)
+            local = np.einsum("tij,tj->ti", turn, local)
         out[st.start : stop + 1] = local
-        prev_turn, prev_loads = turn, loads
-    return out, q, v, stages[-1]
+        prev_total = total
+        q_end_static = static[-1] * inv
+    return out, q - q_end_static, v
 
 
 def _quasi_static(loads: np.ndarray, omega2: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -293,7 +209,7 @@ def _propagate(E: np.ndarray, G0: np.ndarray, G1: np.ndarray, q: np.ndarray, v: 
     return hist, q_end, v_end
 
 
-def _free_decay(stage: _Stage, q0: np.ndarray, v0: np.ndarray, out_rows: np.ndarray, damping: fem.RayleighDamping):
+def _free_decay(stage: Stage, q0: np.ndarray, v0: np.ndarray, out_rows: np.ndarray, damping: fem.RayleighDamping):
     """Complex output amplitudes ``Z`` (n_out, m) and exponents ``s`` (m,) with the free decay
     ``u(t) = Re(Z @ exp(s t))`` (underdamped modes; an overdamped mode is split into its two
     real exponentials, appended as extra columns)."""
@@ -332,22 +248,24 @@ def _record_length(Z: np.ndarray, s: np.ndarray, tolerance_m: float, period_s: f
 
 @dataclass(frozen=True)
 class FrameMoveResponse:
-    """Elastic response of chosen DOFs of a frame to a rigid motion (see :func:`frame_move_response`).
+    """Elastic response of chosen DOFs of a structure to a rigid motion (see :func:`respond`).
 
     Attributes:
-        t_s: Record times [s]: the move's samples, then the free decay after it.
-        displacement_m: Elastic displacement of the output DOFs [m or rad], (n_record, n_out).
-        move_end_s: End of the move [s].
-        residual_envelope_m: Envelope of the output vector's magnitude after the move, on
+        t_s: Record times [s]: the motion's samples, then the free decay after it.
+        displacement_m: Elastic displacement of the output DOFs [m or rad], (n_record, n_out)
+            (with node rotations: world axes, turned with the output node's body).
+        move_end_s: End of the motion [s].
+        residual_envelope_m: Envelope of the output vector's magnitude after the motion, on
             ``t_s[t_s >= move_end_s]`` [m].
-        peak_residual_m: Largest residual amplitude after the move (the envelope's maximum) [m].
+        peak_residual_m: Largest residual amplitude after the motion (the envelope's maximum) [m].
         peak_residual_axes_m: Largest residual amplitude of each output DOF [m].
-        peak_move_m: Largest |u| during the move [m].
-        settling: :class:`cmrobot.fem.Settling` of the residual (the one settling rule, on the envelope), on the time after the move's end.
+        peak_move_m: Largest |u| during the motion [m].
+        settling: :class:`cmrobot.fem.Settling` of the residual (the one settling rule, on the
+            envelope), on the time after the motion's end.
         dominant_frequency_hz: Damped frequency of the mode with the largest residual [Hz].
         frequencies_hz: Natural frequencies at the final pose [Hz].
-        n_modes: Modes superposed; n_mode_updates: times the modes were computed.
-        damping, tolerance_m, modes_every, method, record_after_s: The settings.
+        n_modes: Modes superposed; stage_poses: the samples whose modes were used.
+        damping, tolerance_m, record_after_s: The settings.
     """
 
     t_s: np.ndarray
@@ -361,18 +279,17 @@ class FrameMoveResponse:
     dominant_frequency_hz: float
     frequencies_hz: np.ndarray
     n_modes: int
-    n_mode_updates: int
+    stage_poses: tuple
     damping: fem.RayleighDamping
     tolerance_m: float
-    modes_every: int
-    method: str
     record_after_s: float
 
 
-def _check_time(t_s, n_rows: int | None = None) -> tuple[np.ndarray, float]:
+def check_time(t_s, n_rows: int | None = None) -> tuple[np.ndarray, float]:
+    """The sample times as an array and their uniform step [s] (InputError otherwise)."""
     t = np.asarray(t_s, float).reshape(-1)
-    if t.size < 6 or not np.all(np.isfinite(t)):
-        raise InputError(f"t_s must be at least 6 finite sample times [s], got {t.size}")
+    if t.size < 3 or not np.all(np.isfinite(t)):
+        raise InputError(f"t_s must be at least 3 finite sample times [s], got {t.size}")
     d = np.diff(t)
     dt = float(d.mean())
     if not dt > 0 or np.abs(d - dt).max() > UNIFORM_RTOL * dt:
@@ -383,241 +300,78 @@ def _check_time(t_s, n_rows: int | None = None) -> tuple[np.ndarray, float]:
     return t, dt
 
 
-def _check_options(damping, tolerance_m, n_modes, modes_every, method, record_after_s) -> fem.RayleighDamping:
+def check_options(damping, tolerance_m, n_modes, record_after_s) -> fem.RayleighDamping:
+    """InputError for a bad damping, tolerance, number of modes or record length."""
     if not isinstance(damping, fem.RayleighDamping):
         raise InputError(f"damping = {damping!r} must be a fem.RayleighDamping")
     if not (np.isfinite(tolerance_m) and tolerance_m > 0):
-        raise InputError(f"tolerance_m = {tolerance_m!r} m must be finite and > 0 (default {DEFAULT_TOLERANCE_M} m)")
-    for name, value, low in (("n_modes", n_modes, 1), ("modes_every", modes_every, 1)):
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < low:
-            raise InputError(f"{name} = {value!r} must be an integer >= {low}")
-    if method not in MOVE_METHODS:
-        raise InputError(f"method {method!r} must be one of {', '.join(MOVE_METHODS)}")
+        raise InputError(f"tolerance_m = {tolerance_m!r} m must be finite and > 0 (default {DEFAULT_TOLERANCE_M} m = 0.1 mm)")
+    if not isinstance(n_modes, (int, np.integer)) or isinstance(n_modes, bool) or not 1 <= n_modes <= 200:
+        raise InputError(f"n_modes = {n_modes!r} must be an integer in [1, 200]")
     if record_after_s is not None and not (np.isfinite(record_after_s) and 0 < record_after_s <= MAX_RECORD_S):
         raise InputError(f"record_after_s = {record_after_s!r} s must be in (0, {MAX_RECORD_S:g}] s (None: automatic)")
     return damping
 
 
-def _respond(stages: list[_Stage], t: np.ndarray, dt: float, accel: np.ndarray, out_rows: np.ndarray, *, damping, tolerance_m,
-             modes_every, method, record_after_s, node_rotations: np.ndarray | None = None) -> FrameMoveResponse:
-    move, q, v, last = _integrate(stages, accel, out_rows, dt, damping, method, node_rotations)
+def respond(stages: Sequence[Stage], loads: ModalLoads, t: np.ndarray, dt: float, out_rows: np.ndarray, *,
+            damping: fem.RayleighDamping, tolerance_m: float, record_after_s: float | None,
+            min_record_after_s: float = 0.0, node_rotations: np.ndarray | None = None) -> FrameMoveResponse:
+    """The response through the motion and after it (module docstring); the last stage must
+    be the final pose's (``stages[-1].pose == t.size - 1``) for the free decay. The record
+    after the motion: ``record_after_s``, or (None) long enough for the settling rule and at
+    least ``min_record_after_s`` [s]."""
+    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, node_rotations)
+    last = stages[-1]
     Z, s = _free_decay(last, q, v, out_rows, damping)
     contrib = np.linalg.norm(Z, axis=0)
     k = int(np.argmax(contrib)) if contrib.size else 0
     f_dom = float(abs(s[k].imag) / (2 * np.pi)) if contrib.size else float("nan")
     period = 1.0 / f_dom if f_dom > 0 else float("nan")
-    after = _record_length(Z, s, tolerance_m, period) if record_after_s is None else float(record_after_s)
+    after = max(_record_length(Z, s, tolerance_m, period), min_record_after_s) if record_after_s is None else float(record_after_s)
     n_after = int(np.ceil(after / dt - 1e-9))
     tau = dt * np.arange(n_after + 1)
     phasor = Z @ np.exp(np.outer(s, tau))  # (n_out, n_after + 1)
     free = phasor.real.T
     envelope = np.sqrt((np.abs(phasor) ** 2).sum(axis=0))
+    if not np.isfinite(period) and envelope.max() > tolerance_m:
+        period = 1.0 / max(float(np.sqrt(last.omega2.max())) / (2 * np.pi), 1e-9)  # overdamped only: its slowest scale
     settling = fem.settling_time(tau, envelope, tolerance_m=tolerance_m, period_s=period)  # the one rule
     t_rec = np.concatenate([t, t[-1] + tau[1:]])
     disp = np.concatenate([move, free[1:]])
     freqs = np.sqrt(last.omega2) / (2 * np.pi)
     return FrameMoveResponse(t_rec, disp, float(t[-1]), envelope, float(envelope.max()), np.abs(phasor).max(axis=1),
                              float(np.linalg.norm(move, axis=1).max()), settling, f_dom, freqs, int(last.omega2.size),
-                             len(stages), damping, float(tolerance_m), int(modes_every), method, float(after))
+                             tuple(int(st.pose) for st in stages), damping, float(tolerance_m), float(after))
 
 
 @translate_fem_errors
 def frame_move_response(system: fem.AssembledSystem, t_s, rigid_accel_full, *, outputs: Sequence[tuple[int, str]],
-                        damping: fem.RayleighDamping = DEFAULT_DAMPING, tolerance_m: float = DEFAULT_TOLERANCE_M,
-                        n_modes: int = DEFAULT_N_MODES, method: str = "modal", record_after_s: float | None = None) -> FrameMoveResponse:
-    """KED of any fem model whose matrices do not change along the motion (e.g. a link in
-    the frame of its hub): the elastic response of ``outputs`` to ``f = -M a_rigid(t)``,
-    from rest, and its free decay after the motion (as :func:`move_response`).
+                        damping: fem.RayleighDamping, tolerance_m: float = DEFAULT_TOLERANCE_M,
+                        n_modes: int = 16, record_after_s: float | None = None) -> FrameMoveResponse:
+    """KED of a fem model whose matrices do not change along the motion (e.g. a link in the
+    frame of its hub): the elastic response of ``outputs`` to ``f = -M a_rigid(t)``, from
+    rest, and its free decay after the motion, by :func:`respond` on one stage.
 
     Args:
         system: The assembled model (its axes: those ``rigid_accel_full`` is expressed in).
         t_s: Uniform sample times [s].
         rigid_accel_full: Rigid acceleration of every full DOF at each sample, (n_t, 6 n_nodes)
-            [m/s^2, rad/s^2] (e.g. :func:`node_rigid_accelerations`).
+            [m/s^2, rad/s^2].
         outputs: ``(node, dof)`` pairs, e.g. ``[(tip, "uy")]``.
+        damping: Rayleigh damping; tolerance_m: settling tolerance [m]; n_modes: modes kept;
+            record_after_s: record after the motion [s] (None: automatic).
     """
     accel = np.asarray(rigid_accel_full, float)
-    t, dt = _check_time(t_s, accel.shape[0])
-    damping = _check_options(damping, tolerance_m, n_modes, 1, method, record_after_s)
+    t, dt = check_time(t_s, accel.shape[0])
+    damping = check_options(damping, tolerance_m, n_modes, record_after_s)
     if accel.ndim != 2 or accel.shape[1] != system.n_full_dof or not np.all(np.isfinite(accel)):
         raise InputError(f"rigid_accel_full must be finite, shape (n_t, {system.n_full_dof}); got {accel.shape}")
     rows = np.array([system.dof_index(n, d) for n, d in outputs], dtype=int)
     with blas_threads(1):
-        stages = [_stage(0, system, n_modes)]
-        return _respond(stages, t, dt, accel, rows, damping=damping, tolerance_m=tolerance_m, modes_every=t.size,
-                        method=method, record_after_s=record_after_s)
+        only = stage(0, t.size - 1, system, n_modes)
+        modal = -(accel @ (only.mass_full @ only.modes_full))  # (n_t, m)
 
+        def loads(st, first, stop):
+            return modal[first : stop + 1], np.zeros_like(modal[first : stop + 1])
 
-# -- the robot ------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class MoveResponse:
-    """A13's flexible response to a move of a configuration.
-
-    Attributes:
-        config: Configuration name.
-        host_theta_start_deg, host_theta_end_deg: First and last pose, host angles [deg].
-        t_s: Record times [s]: the move's samples, then the free decay after it.
-        x_m, y_m, z_m: A13's elastic deflection along world x, y, z [m], measured from the
-            quasi-static equilibrium under gravity at the instantaneous pose.
-        move_end_s: End of the move [s].
-        residual_envelope_m: Envelope of |u| after the move, at ``t_s >= move_end_s`` [m].
-        peak_residual_m: Peak residual amplitude after the move [m] (the envelope's maximum).
-        peak_residual_xyz_m: Peak residual amplitude along x, y, z [m].
-        peak_move_m: Largest |u| during the move [m].
-        settling: :class:`cmrobot.fem.Settling` after the move (its time counted from the move's end).
-        dominant_frequency_hz: Damped frequency of the mode carrying most of the residual [Hz].
-        frequencies_hz: Natural frequencies at the final pose [Hz].
-        n_modes, modes_every, n_mode_updates: Modes superposed, samples between mode
-            recomputations, and how many times they were computed.
-        damping, tolerance_m, method, record_after_s, host: The settings.
-        params: The robot's parameters the beam model was built from.
-    """
-
-    config: str
-    host_theta_start_deg: list
-    host_theta_end_deg: list
-    t_s: np.ndarray
-    x_m: np.ndarray
-    y_m: np.ndarray
-    z_m: np.ndarray
-    move_end_s: float
-    residual_envelope_m: np.ndarray
-    peak_residual_m: float
-    peak_residual_xyz_m: np.ndarray
-    peak_move_m: float
-    settling: fem.Settling
-    dominant_frequency_hz: float
-    frequencies_hz: np.ndarray
-    n_modes: int
-    modes_every: int
-    n_mode_updates: int
-    damping: fem.RayleighDamping
-    tolerance_m: float
-    method: str
-    record_after_s: float
-    host: bool
-    params: dict = field(default_factory=dict, repr=False)
-
-    @property
-    def settle_s(self) -> float:
-        """Wait after the move's end until A13 stays within the tolerance [s] (NaN: not settled within the record)."""
-        return self.settling.settling_time_s
-
-    def residual_dict(self) -> dict:
-        """JSON-ready residual summary (SI): ``peak_m``, ``settle_s`` (None if not settled), ``tolerance_m``, ..."""
-        s = self.settling
-        return {"peak_m": self.peak_residual_m, "settle_s": s.settling_time_s if s.settled else None, "tolerance_m": self.tolerance_m,
-                "settled": s.settled, "record_s": s.record_end_s - s.record_start_s, "residual_end_m": s.residual_amplitude_m,
-                "dominant_frequency_hz": self.dominant_frequency_hz, "peak_xyz_m": self.peak_residual_xyz_m.tolist()}
-
-
-def _body_rotations_and_positions(robot: Robot, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    batch = BatchFramePositions(robot.model, [])
-    if not batch.supported:
-        raise InputError(f"configuration {robot.config}: move_response needs an all-revolute model")
-    return batch.placements(qs)
-
-
-#: Per robot, a closure solver (and its lock) for moves, continuing from the last move.
-_SOLVERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_SOLVERS_LOCK = threading.Lock()
-
-
-def move_accelerations(robot: Robot, t_s, theta_rad, *, host: bool = True, factors: Mapping[str, float] | None = None,
-                       elements: Mapping[str, int] | None = None, locked: bool = False):
-    """The beam model of ``robot``, the closed configurations along the move and every
-    node's rigid acceleration (see the module docstring).
-
-    Returns:
-        ``(beam, assembler, qs, accel)``: the robot's cached beam model and its
-        :class:`fem.FrameAssembler`, closed configurations (n_t, nq) and rigid accelerations
-        (n_t, 6 n_nodes) [m/s^2, rad/s^2] in the beam model's full-DOF layout, world axes.
-    """
-    return _move_kinematics(robot, t_s, theta_rad, host=host, factors=factors, elements=elements, locked=locked)[:4]
-
-
-def _move_kinematics(robot: Robot, t_s, theta_rad, *, host: bool, factors, elements, locked: bool):
-    """:func:`move_accelerations` and the bodies' world rotations (n_t, njoints, 3, 3)."""
-    theta = np.asarray(theta_rad, float)
-    t, dt = _check_time(t_s, theta.shape[0] if theta.ndim == 2 else None)
-    if theta.ndim != 2 or theta.shape[1] != robot.workspace.size:
-        raise InputError(f"theta_rad must be (n_t, {robot.workspace.size}) angles [rad], got shape {theta.shape}")
-    inside = robot.workspace.contains(theta, host=host)
-    if not np.all(inside):
-        k = int(np.argmin(inside))
-        robot.workspace.check(theta[k], host=host)  # raises, naming the angle and its range
-    motor = robot.workspace.from_host(theta) if host else theta
-    key = (locked, tuple(sorted((factors or {}).items())), tuple(sorted((elements or {}).items())), "timoshenko")
-    base, assembler = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, factors=factors, elements=elements, locked=locked))
-    with _SOLVERS_LOCK:  # a closure solver of its own: the caller's robot.solver is left alone
-        entry = _SOLVERS.get(robot)
-        if entry is None:
-            entry = _SOLVERS[robot] = (robot.copy().solver, threading.Lock())
-    solver, lock = entry
-    with lock:
-        qs, _ = close_sequence(solver, motor)
-    rotation, origin = _body_rotations_and_positions(robot, qs)  # (n_t, nj, 3, 3), (n_t, nj, 3)
-    return base, assembler, qs, node_rigid_accelerations(rotation, origin, base.node_bodies, base.node_local_m, dt), rotation
-
-
-@translate_fem_errors
-def move_response(
-    robot: Robot,
-    t_s,
-    theta_rad,
-    *,
-    host: bool = True,
-    damping: fem.RayleighDamping = DEFAULT_DAMPING,
-    tolerance_m: float = DEFAULT_TOLERANCE_M,
-    n_modes: int = DEFAULT_N_MODES,
-    modes_every: int = DEFAULT_MODES_EVERY,
-    method: str = "modal",
-    record_after_s: float | None = None,
-    factors: Mapping[str, float] | None = None,
-    elements: Mapping[str, int] | None = None,
-    locked: bool = False,
-) -> MoveResponse:
-    """A13's flexible response to the rigid move ``theta_rad(t_s)`` (see the module docstring).
-
-    Args:
-        robot: A CM configuration (``cmrobot.load``).
-        t_s: Sample times, uniform [s] (e.g. 1 kHz).
-        theta_rad: Angles at each sample, (n_t, 4) [rad]: host angles with ``host=True``
-            (default), else the configuration's motor angles. The move starts and ends at rest
-            for the residual to mean what it says (the free decay starts at the last sample).
-        damping: Rayleigh damping (default :data:`cmrobot.dynamics.vibration.DEFAULT_DAMPING`).
-        tolerance_m: Settling tolerance on |u| of A13 [m] (default 0.1 mm).
-        n_modes: Lowest modes superposed (>= 1; 16 by default).
-        modes_every: Samples between two recomputations of the modes (1: at every sample).
-        method: ``"modal"`` (exact propagator for a piecewise-linear load) or ``"modal-newmark"``.
-        record_after_s: Record after the move [s]; None: long enough for the settling rule
-            (at most :data:`MAX_RECORD_S`).
-        factors, elements, locked: Beam model options as in
-            :func:`cmrobot.dynamics.vibration.natural_frequencies`.
-
-    Raises:
-        InputError: bad samples or options; WorkspaceError: a sample outside the workspace;
-        ClosureError: the loops do not close along the move.
-    """
-    theta = np.asarray(theta_rad, float)
-    if theta.ndim != 2 or theta.shape[1] != robot.workspace.size:
-        raise InputError(f"theta_rad must be (n_t, {robot.workspace.size}) angles [rad], got shape {theta.shape}")
-    t, dt = _check_time(t_s, theta.shape[0])
-    damping = _check_options(damping, tolerance_m, n_modes, modes_every, method, record_after_s)
-    base, assembler, qs, accel, rotation = _move_kinematics(robot, t, theta, host=host, factors=factors, elements=elements,
-                                                            locked=locked)
-    motor = robot.workspace.from_host(theta) if host else theta
-    data = robot.model.createData()
-    stages: list[_Stage] = []
-    rows = 6 * base.end_node + np.arange(3)
-    with blas_threads(1):  # small dense products: threads only contend
-        for i in [*range(0, t.size - 1, modes_every), t.size - 1]:  # the last: the final pose, for the free decay
-            stages.append(_stage(i, assembler.assemble(base.geometry_at(qs[i], data)), n_modes, stages[-1] if stages else None))
-        r = _respond(stages, t, dt, accel, rows, damping=damping, tolerance_m=tolerance_m, modes_every=modes_every,
-                     method=method, record_after_s=record_after_s, node_rotations=rotation[:, base.node_bodies])
-    host_deg = np.degrees(robot.workspace.to_host(motor[[0, -1]]))
-    d = r.displacement_m
-    return MoveResponse(robot.config, host_deg[0].tolist(), host_deg[1].tolist(), r.t_s, d[:, 0].copy(), d[:, 1].copy(), d[:, 2].copy(),
-                        r.move_end_s, r.residual_envelope_m, r.peak_residual_m, r.peak_residual_axes_m, r.peak_move_m, r.settling,
-                        r.dominant_frequency_hz, r.frequencies_hz, r.n_modes, int(modes_every), r.n_mode_updates, damping,
-                        float(tolerance_m), method, r.record_after_s, bool(host), dict(robot.params))
+        return respond([only], loads, t, dt, rows, damping=damping, tolerance_m=tolerance_m, record_after_s=record_after_s)

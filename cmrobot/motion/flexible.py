@@ -1,52 +1,70 @@
-"""The flexible response of the arm to a move (kineto-elastodynamics, frozen structure).
+"""The flexible response of the arm to a move (kineto-elastodynamics on the modes along the path).
 
 The rigid motion (closed loops, :class:`~cmrobot.motion.batch_dynamics.BatchLoopDynamics`)
 gives every body's acceleration field. Each beam node rides on a rigid body: its rigid
 translational acceleration is ``a_b + alpha_b x r + omega_b x (omega_b x r)`` and its
-angular acceleration ``alpha_b``. The elastic deflection ``u`` is that of the beam model
-at the end pose of the move (the structure the gripper releases on; the frequencies change
-by about 2 % over the workspace), loaded by gravity and the d'Alembert forces of the rigid
-motion, both turned into the structure's frame body by body (``R_b(end) R_b(t)^T``):
+angular acceleration ``alpha_b``. The elastic deflection ``u`` of the beam model obeys
 
-    M u_ddot + C u_dot + K u = M (g_field(t) - a_field(t))
+    M u_ddot + C u_dot + K u = f_gravity(t) + f_dAlembert(t)
 
-(the members' consistent mass matrix applied to the nodal fields; each lumped body -- motor,
-gripper, payload -- with its exact force and moment about its node, from its own body's
-motion, so a gripper turning on the end member and the centripetal part of an offset are in). The structure starts in static equilibrium under the
-first sample's gravity; the reported deflection is ``u`` minus the static gravity sag of
-the same instant (so it is zero at rest before the move and decays to zero after it).
+with the members' consistent mass matrix applied to the nodal fields and each lumped body
+(motor, gripper, payload) loaded exactly: its force ``m (g - a_com)`` and moment
+``d x F - (I alpha + omega x I omega)`` about its node from its own body's motion (the
+centripetal part of an offset COM and a gripper turning on the end member included).
 
-Modal superposition on the lowest ``n_modes`` mass-normalised modes, each step integrated
-exactly for a piecewise-linear load (:func:`cmrobot.fem.modal_integration.modal_step_matrices`);
-after the move the modal state decays freely in closed form. The settling time is when an
-upper envelope of the residual, ``sum_k |S phi_k| A_k exp(-zeta_k omega_k t)`` with ``A_k``
-the amplitude of mode k at the end of the move, falls below the tolerance (an envelope,
-not the last sample). :func:`newmark_reference` integrates the full beam model with Newmark
-on the same loads (the check of the tests).
+The one engine, :func:`cmrobot.dynamics.move_response.respond`, integrates it on the modes of
+the instantaneous structure: the beam model is assembled at a few poses along the path
+(:func:`stage_poses`: wherever a used mode's frequency has moved by more than
+:data:`FREQUENCY_TOLERANCE` since the last set of modes, found by bisection, and at the end
+pose, whose modes carry the free decay), the modes ride rigidly with their bodies in
+between (co-rotational: the loads of every body turned back to the stage's pose,
+``R_b(pose) R_b(t)^T``) and each step is integrated exactly for a piecewise-linear load.
+The structure starts in static equilibrium under the first sample's gravity; the reported
+deflection is ``u`` minus the quasi-static gravity sag of the same instant (zero at rest
+before the move, decaying to zero after it), in world axes (turned with A13's body).
+
+The settling time is :func:`cmrobot.fem.settling_time` (the one rule) on the analytic
+envelope of the free decay after the move (the modulus of the complex modal sum, an upper
+bound of |u| at every instant), on a record that runs on past the settling instant
+(``fem.MIN_PERIODS_AFTER`` dominant periods). :func:`newmark_reference` integrates the full
+beam model, frozen at the end pose, with Newmark on the same loads (the check of the tests).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from cmrobot import fem
+from cmrobot.dynamics import move_response as engine
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, _beam_engine, beam_model_at
 from cmrobot.errors import InputError, translate_fem_errors
-from cmrobot.fem.modal_integration import _modal_histories, modal_step_matrices
+from cmrobot.fem._threads import blas_threads
 from cmrobot.fem.newmark import newmark_full
 from cmrobot.motion.inverse_dynamics import _engine
 from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 
-__all__ = ["DEFAULT_TOLERANCE_M", "BodyLoads", "FlexibleResponse", "MoveLoads", "flexible_response", "move_loads", "newmark_reference"]
+__all__ = ["DEFAULT_N_MODES", "DEFAULT_TOLERANCE_M", "FREQUENCY_TOLERANCE", "BodyMotion", "FlexibleResponse", "LumpedLoad",
+           "MoveLoads", "flexible_response", "move_loads", "newmark_reference", "stage_poses"]
 
 #: Default settling tolerance of A13 [m] (+-0.1 mm).
-DEFAULT_TOLERANCE_M = 1e-4
+DEFAULT_TOLERANCE_M = engine.DEFAULT_TOLERANCE_M
 #: Longest residual record [s].
-MAX_RESIDUAL_S = 30.0
+MAX_RESIDUAL_S = engine.MAX_RECORD_S
+#: Modes superposed by default (the lowest; see the convergence test in tests/motion/test_flexible.py).
+DEFAULT_N_MODES = 30
+#: New modes along the path once a used mode's frequency has moved by more than this fraction
+#: since the current ones (see :func:`stage_poses`, and the test bounding the residual's error
+#: against modes refreshed every 10 ms).
+FREQUENCY_TOLERANCE = 0.1
+#: The modes whose frequency change counts: those carrying at least this part of A13's static
+#: flexibility (sum over modes of |phi_k(A13)|^2 / omega_k^2) at either end of a stretch.
+FLEXIBILITY_SHARE = 0.05
 
 
 @dataclass(frozen=True)
@@ -56,16 +74,17 @@ class FlexibleResponse:
     Attributes:
         config: Configuration name.
         t_s: Times [s] from the start of the move, (n,) (the move's samples, then the residual).
-        deflection_m: A13's deflection from its static gravity sag, structure axes at the end
-            pose (world axes there) [m], (n, 3).
+        deflection_m: A13's deflection from its quasi-static gravity sag, world axes (turned
+            with A13's body; after the move: the end pose's) [m], (n, 3).
         move_end_s: Time the move ends [s].
         peak_during_m: Largest |deflection| during the move [m].
-        peak_residual_m: Largest |deflection| from the move's last sample on [m] (sampled).
-        settle_s: Time after the move's end until the envelope stays within the tolerance [s].
+        peak_residual_m: Largest |deflection| from the move's last sample on [m] (the envelope's maximum).
+        settle_s: Time after the move's end until the envelope stays within the tolerance [s]
+            (``fem.settling_time`` on the envelope; NaN: not settled within 30 s).
         tolerance_m: The settling tolerance [m].
-        frequencies_hz: Natural frequencies of the modes used [Hz].
-        settings: n_modes, damping, locked, rates.
-        loads: The (structure, full load fields) for checks (not for users).
+        frequencies_hz: Natural frequencies of the modes used at the end pose [Hz].
+        settings: n_modes, damping, locked, frequency_tolerance, stage poses, dt_s.
+        loads: The :class:`MoveLoads` (structure along the path, load fields) for checks (not for users).
     """
 
     config: str
@@ -79,22 +98,25 @@ class FlexibleResponse:
     frequencies_hz: np.ndarray
     settings: dict = field(default_factory=dict)
     loads: object = field(default=None, repr=False)
+    settling: fem.Settling | None = field(default=None, repr=False)
 
     def residual_dict(self) -> dict:
-        """JSON-ready residual summary (SI units)."""
-        return {"peak_m": self.peak_residual_m, "settle_s": self.settle_s, "tolerance_m": self.tolerance_m,
-                "peak_during_move_m": self.peak_during_m, "envelope": "sum of modal amplitude bounds",
-                "modes": int(self.frequencies_hz.size), "first_frequency_hz": float(self.frequencies_hz[0])}
+        """JSON-ready residual summary (SI units; ``settle_s`` None if not settled within the record)."""
+        settled = bool(np.isfinite(self.settle_s))
+        return {"peak_m": self.peak_residual_m, "settle_s": self.settle_s if settled else None, "tolerance_m": self.tolerance_m,
+                "peak_during_move_m": self.peak_during_m, "envelope": "modulus of the complex modal sum (fem.settling_time on it)",
+                "modes": int(self.frequencies_hz.size), "first_frequency_hz": float(self.frequencies_hz[0]),
+                "mode_sets": len(self.settings.get("stage_poses", ()))}
 
 
 @dataclass(frozen=True)
-class BodyLoads:
+class BodyMotion:
     """The rigid motion of one body carrying beam nodes, in its own frame at each sample.
 
     Attributes:
+        body: The body (joint index; 0: the ground).
         nodes: Beam nodes on the body, (k,).
         local_m: Their positions in the body's frame [m], (k, 3).
-        turn_end: The body's rotation at the end pose (body -> structure axes), (3, 3).
         accel: Origin acceleration in body axes [m/s^2], (n, 3).
         field: ``[alpha]x + [omega]x [omega]x`` in body axes [1/s^2], (n, 3, 3): a node at
             ``l`` accelerates by ``accel + field l``.
@@ -102,9 +124,9 @@ class BodyLoads:
         gravity: Gravity in body axes [m/s^2], (n, 3).
     """
 
+    body: int
     nodes: np.ndarray
     local_m: np.ndarray
-    turn_end: np.ndarray
     accel: np.ndarray
     field: np.ndarray
     alpha: np.ndarray
@@ -112,70 +134,128 @@ class BodyLoads:
 
 
 @dataclass(frozen=True)
-class MoveLoads:
-    """The structure at the end pose and the rigid motion of the bodies carrying it.
+class LumpedLoad:
+    """A lumped body's exact load on its node, in the axes of the node's body (its carrier).
 
     Attributes:
-        system: Assembled beam model at the end pose.
-        end_node: A13's node.
-        bodies: One :class:`BodyLoads` per body carrying nodes.
-        t_s: Sample times [s].
-        mass_elements: The full mass matrix without the lumped bodies (the members' own).
-        lumped: ``(node, load, gravity)`` of every lumped body: its exact d'Alembert +
-            gravity force and moment about its node, and gravity alone, structure axes,
-            each (n, 6).
+        node: Its beam node; carrier: the body carrying the node.
+        load: d'Alembert + gravity force [N] and moment about the node [N m], (n, 6).
+        gravity: Gravity alone, (n, 6).
+        mass_kg: Its mass; lever_m: COM - node, world axes [m], (n, 3); inertia_kgm2: about
+            its COM, world axes, (n, 3, 3) (its 6 x 6 block of the mass matrix at a pose).
     """
 
-    system: object
-    end_node: int
-    bodies: tuple
+    node: int
+    carrier: int
+    load: np.ndarray
+    gravity: np.ndarray
+    mass_kg: float
+    lever_m: np.ndarray
+    inertia_kgm2: np.ndarray
+
+    def block(self, i: int) -> np.ndarray:
+        """Its 6 x 6 block of the full mass matrix at sample ``i`` (``fem.NodalMass.block``)."""
+        d, m = self.lever_m[i], self.mass_kg
+        dx = np.array([[0, -d[2], d[1]], [d[2], 0, -d[0]], [-d[1], d[0], 0]])
+        return np.block([[m * np.eye(3), -m * dx], [m * dx, self.inertia_kgm2[i] - m * dx @ dx]])
+
+
+@dataclass(frozen=True, eq=False)
+class MoveLoads:
+    """The structure along the move and the rigid motion loading it.
+
+    Attributes:
+        beam, assembler: The robot's beam model and its assembler (built once per robot).
+        qs: Closed configurations (n, nq); t_s: sample times [s].
+        rotations: World rotation of every body at every sample, (n, n_bodies, 3, 3).
+        bodies: One :class:`BodyMotion` per body carrying nodes; lumped: one :class:`LumpedLoad`
+            per lumped body; end_node: A13's node.
+    """
+
+    beam: object
+    assembler: object
+    data: object
+    qs: np.ndarray
     t_s: np.ndarray
-    mass_elements: object = None
-    lumped: tuple = ()
+    rotations: np.ndarray
+    bodies: tuple
+    lumped: tuple
+    end_node: int
+    _systems: dict = field(default_factory=dict, repr=False)
 
-    def fields(self) -> tuple[np.ndarray, np.ndarray]:
-        """Full-DOF acceleration and gravity fields in structure axes, each (n_full, n)."""
-        n_t, n_full = self.t_s.size, self.system.n_full_dof
-        accel = np.zeros((n_t, n_full // 6, 6))
-        grav = np.zeros_like(accel)
-        for b in self.bodies:
-            local = b.accel[:, None, :] + np.einsum("nij,kj->nki", b.field, b.local_m)
-            accel[:, b.nodes, :3] = local @ b.turn_end.T
-            accel[:, b.nodes, 3:] = (b.alpha @ b.turn_end.T)[:, None, :]
-            grav[:, b.nodes, :3] = (b.gravity @ b.turn_end.T)[:, None, :]
-        return accel.reshape(n_t, -1).T, grav.reshape(n_t, -1).T
+    @property
+    def node_rotations(self) -> np.ndarray:
+        """World rotation of each node's body at each sample, (n, N, 3, 3)."""
+        return self.rotations[:, self.beam.node_bodies]
 
-    def loads_full(self) -> tuple[np.ndarray, np.ndarray]:
-        """Gravity + d'Alembert loads and gravity alone on every full DOF [N, N m], each
-        (n_full, n): the members' consistent mass on the nodal fields, the lumped bodies exact."""
-        accel, grav = self.fields()
-        mass = self.mass_elements
-        gravity = np.asarray(mass @ grav)
-        load = gravity - np.asarray(mass @ accel)
-        for node, body_load, body_gravity in self.lumped:
-            load[6 * node : 6 * node + 6] += body_load.T
-            gravity[6 * node : 6 * node + 6] += body_gravity.T
-        return load, gravity
+    def system_at(self, i: int):
+        """The assembled beam model at sample ``i`` (kept for the call)."""
+        i = int(i) % self.t_s.size
+        if i not in self._systems:
+            self._systems[i] = self.assembler.assemble(self.beam.geometry_at(self.qs[i], self.data))
+        return self._systems[i]
 
-    def modal_loads(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``W`` applied to :meth:`loads_full`, each (m, n), for ``W`` (m, n_full) -- without
-        forming the full fields: each body's nodal field is linear in its accel, field and alpha."""
-        WM = np.asarray((self.mass_elements.T @ W.T).T)  # (m, n_full)
+    def members_mass(self, system, pose: int):
+        """The members' mass matrix at sample ``pose``: the full one less the lumped bodies' blocks."""
+        if not self.lumped:
+            return system.mass_full
+        idx = [6 * b.node + np.arange(6) for b in self.lumped]
+        rows = np.concatenate([np.repeat(i, 6) for i in idx])
+        cols = np.concatenate([np.tile(i, 6) for i in idx])
+        vals = np.concatenate([b.block(pose).ravel() for b in self.lumped])
+        n = system.n_full_dof
+        return (system.mass_full - sp.csr_matrix((vals, (rows, cols)), shape=(n, n))).tocsr()
+
+    def modal(self, stage: engine.Stage, first: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
+        """Modal loads (total, gravity), each (stop - first + 1, m), on samples first..stop,
+        on ``stage``'s modes, every body's load turned to the stage's pose -- without forming
+        the full fields: each body's nodal field is linear in its accel, field and alpha."""
+        sl = slice(first, stop + 1)
+        W = stage.modes_full.T  # (m, n_full)
+        WM = np.asarray((self.members_mass(stage.system, stage.pose) @ stage.modes_full).T)  # (m, n_full), M symmetric
         m = W.shape[0]
-        load = np.zeros((m, self.t_s.size))
+        n = stop + 1 - first
+        load = np.zeros((m, n))
         gravity = np.zeros_like(load)
-        for node, body_load, body_gravity in self.lumped:
-            load += W[:, 6 * node : 6 * node + 6] @ body_load.T
-            gravity += W[:, 6 * node : 6 * node + 6] @ body_gravity.T
+        for b in self.lumped:
+            turn = self.rotations[stage.pose, b.carrier]
+            w = W[:, 6 * b.node : 6 * b.node + 6]
+            wt = np.hstack([w[:, :3] @ turn, w[:, 3:] @ turn])  # W R(pose) on force and moment
+            load += wt @ b.load[sl].T
+            gravity += wt @ b.gravity[sl].T
         for b in self.bodies:
+            turn = self.rotations[stage.pose, b.body]
             trans = np.stack([WM[:, 6 * k : 6 * k + 3] for k in b.nodes])  # (k, m, 3)
             rot = np.stack([WM[:, 6 * k + 3 : 6 * k + 6] for k in b.nodes])
-            u_a = np.einsum("kmi,ij->mj", trans, b.turn_end)
-            q = np.einsum("kmi,ij,kl->mjl", trans, b.turn_end, b.local_m).reshape(m, 9)
-            u_alpha = np.einsum("kmi,ij->mj", rot, b.turn_end)
-            g = u_a @ b.gravity.T
+            u_a = np.einsum("kmi,ij->mj", trans, turn)
+            q = np.einsum("kmi,ij,kl->mjl", trans, turn, b.local_m).reshape(m, 9)
+            u_alpha = np.einsum("kmi,ij->mj", rot, turn)
+            g = u_a @ b.gravity[sl].T
             gravity += g
-            load += g - (u_a @ b.accel.T + q @ b.field.reshape(-1, 9).T + u_alpha @ b.alpha.T)
+            load += g - (u_a @ b.accel[sl].T + q @ b.field[sl].reshape(-1, 9).T + u_alpha @ b.alpha[sl].T)
+        return load.T, gravity.T
+
+    def loads_full(self, pose: int = -1) -> tuple[np.ndarray, np.ndarray]:
+        """Gravity + d'Alembert loads and gravity alone on every full DOF [N, N m], each
+        (n_full, n), turned to the structure's axes at sample ``pose``: the members'
+        consistent mass (at that pose) on the full nodal fields, the lumped bodies exact."""
+        n_t = self.t_s.size
+        system = self.system_at(pose)
+        accel = np.zeros((n_t, system.n_full_dof // 6, 6))
+        grav = np.zeros_like(accel)
+        for b in self.bodies:
+            turn = self.rotations[pose, b.body]
+            local = b.accel[:, None, :] + np.einsum("nij,kj->nki", b.field, b.local_m)
+            accel[:, b.nodes, :3] = local @ turn.T
+            accel[:, b.nodes, 3:] = (b.alpha @ turn.T)[:, None, :]
+            grav[:, b.nodes, :3] = (b.gravity @ turn.T)[:, None, :]
+        mass = self.members_mass(system, pose % n_t)
+        gravity = np.asarray(mass @ grav.reshape(n_t, -1).T)
+        load = gravity - np.asarray(mass @ accel.reshape(n_t, -1).T)
+        for b in self.lumped:
+            turn = np.kron(np.eye(2), self.rotations[pose, b.carrier])
+            load[6 * b.node : 6 * b.node + 6] += turn @ b.load.T
+            gravity[6 * b.node : 6 * b.node + 6] += turn @ b.gravity.T
         return load, gravity
 
 
@@ -186,222 +266,202 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return out
 
 
+def _to_body(r_t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.einsum("nji,nj->ni", r_t, v)  # R^T v
+
+
 @translate_fem_errors
 def move_loads(robot: Robot, trajectory: Trajectory, *, locked: bool = False) -> MoveLoads:
-    """The beam model at the move's end pose and the rigid motion loading it (module docstring)."""
+    """The beam model along the move and the rigid motion loading it (module docstring)."""
     twin, batch, start = _engine(robot, trajectory.theta_rad[0])
     qs, _ = close_sequence(twin.solver, trajectory.theta_rad, start=start)
     rot, pos, omega, alpha, acc = batch.body_motion(qs, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2)
-    # the beam model built and checked once per robot (shared with natural_frequencies),
-    # turned to the end pose with the bodies that carry it
+    # the beam model built and checked once per robot (shared with natural_frequencies)
     key = (locked, (), (), "timoshenko")
     beam, assembler = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, locked=locked))
-    system = assembler.assemble(beam.geometry_at(qs[-1], twin.model.createData()))
     n_t = trajectory.n_samples
+    n_bodies = int(max(max(rot), beam.node_bodies.max(), beam.mass_bodies.max())) + 1
+    rotations = np.broadcast_to(np.eye(3), (n_t, n_bodies, 3, 3)).copy()
+    for body, r in rot.items():
+        rotations[:, body] = r
+    g = np.broadcast_to(batch.gravity, (n_t, 3))
     bodies = []
     for body in np.unique(beam.node_bodies):
         nodes = np.flatnonzero(beam.node_bodies == body)
         if body == 0:
             zero = np.zeros((n_t, 3))
-            bodies.append(BodyLoads(nodes, beam.node_local_m[nodes], np.eye(3), zero, np.zeros((n_t, 3, 3)), zero,
-                                    np.broadcast_to(batch.gravity, (n_t, 3))))
+            bodies.append(BodyMotion(0, nodes, beam.node_local_m[nodes], zero, np.zeros((n_t, 3, 3)), zero, g))
             continue
-        r_t = rot[body]
-
-        def to_body(v, r_t=r_t):
-            return np.einsum("nji,nj->ni", r_t, v)  # R^T v
-
-        w, al = to_body(omega[body]), to_body(alpha[body])
+        r_t = rotations[:, body]
+        w, al = _to_body(r_t, omega[body]), _to_body(r_t, alpha[body])
         sw = _skew(w)
-        bodies.append(BodyLoads(nodes, beam.node_local_m[nodes], r_t[-1].copy(), to_body(acc[body]), _skew(al) + sw @ sw, al,
-                                to_body(np.broadcast_to(batch.gravity, (n_t, 3)))))
-    mass_elements, lumped = _lumped_loads(beam, system, rot, pos, omega, alpha, acc, batch.gravity)
-    return MoveLoads(system, beam.end_node, tuple(bodies), trajectory.t_s, mass_elements, lumped)
+        bodies.append(BodyMotion(int(body), nodes, beam.node_local_m[nodes], _to_body(r_t, acc[body]), _skew(al) + sw @ sw, al,
+                                 _to_body(r_t, g)))
+    lumped = tuple(_lumped_load(beam, i, rotations, pos, omega, alpha, acc, batch.gravity) for i in range(len(beam.frame.masses)))
+    return MoveLoads(beam, assembler, twin.model.createData(), qs, trajectory.t_s, rotations, tuple(bodies), lumped, beam.end_node)
 
 
-def _lumped_loads(beam, system, rot, pos, omega, alpha, acc, g):
-    """The members' mass matrix (the full one less the lumped bodies' 6 x 6 blocks at the end
-    pose) and every lumped body's exact load on its node, in the node body's structure axes:
-    force ``m (g - a_com)`` with ``a_com`` from the lumped body's own motion (a gripper turning
-    on the end member included) and moment ``d x F - (I alpha + omega x I omega)`` about the node."""
-    import scipy.sparse as sp
-
-    rows, cols, vals, lumped = [], [], [], []
-    for i, item in enumerate(beam.frame.masses):
-        node, body, m = item.node, int(beam.mass_bodies[i]), float(item.mass_kg)
-        carrier = int(beam.node_bodies[node])
-        r_b, r_n = rot[body], rot[carrier]
-        com = pos[body] + np.einsum("nij,j->ni", r_b, beam.mass_local_com_m[i])
-        where = pos[carrier] + np.einsum("nij,j->ni", r_n, beam.node_local_m[node])
-        lever = com - pos[body]
-        w, al = omega[body], alpha[body]
-        a_com = acc[body] + np.cross(al, lever) + np.cross(w, np.cross(w, lever))
-        inertia = np.einsum("nij,jk,nlk->nil", r_b, beam.mass_local_inertia_kgm2[i], r_b)
-        d = com - where
-        force_g = np.broadcast_to(m * g, d.shape)
-        force = force_g - m * a_com
-        euler = np.einsum("nij,nj->ni", inertia, al) + np.cross(w, np.einsum("nij,nj->ni", inertia, w))
-        turn = np.einsum("ij,nkj->nik", r_n[-1], r_n)  # the node body's R(end) R(t)^T
-        load = np.concatenate([np.einsum("nij,nj->ni", turn, force), np.einsum("nij,nj->ni", turn, np.cross(d, force) - euler)], axis=1)
-        gravity = np.concatenate([np.einsum("nij,nj->ni", turn, force_g), np.einsum("nij,nj->ni", turn, np.cross(d, force_g))], axis=1)
-        lumped.append((node, load, gravity))
-        # its 6 x 6 block at the end pose (fem.NodalMass.block), taken out of the full mass matrix
-        dx = np.array([[0, -d[-1, 2], d[-1, 1]], [d[-1, 2], 0, -d[-1, 0]], [-d[-1, 1], d[-1, 0], 0]])
-        block = np.block([[m * np.eye(3), -m * dx], [m * dx, inertia[-1] - m * dx @ dx]])
-        idx = 6 * node + np.arange(6)
-        rows.append(np.repeat(idx, 6))
-        cols.append(np.tile(idx, 6))
-        vals.append(block.ravel())
-    n = system.n_full_dof
-    if not rows:
-        return system.mass_full, tuple(lumped)
-    blocks = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
-    return (system.mass_full - blocks).tocsr(), tuple(lumped)
+def _lumped_load(beam, i: int, rotations, pos, omega, alpha, acc, g) -> LumpedLoad:
+    """Lumped body ``i``'s exact load on its node, in its carrier's axes: force ``m (g - a_com)``
+    with ``a_com`` from the lumped body's own motion (a gripper turning on the end member
+    included) and moment ``d x F - (I alpha + omega x I omega)`` about the node."""
+    item = beam.frame.masses[i]
+    node, body, m = item.node, int(beam.mass_bodies[i]), float(item.mass_kg)
+    carrier = int(beam.node_bodies[node])
+    r_b, r_n = rotations[:, body], rotations[:, carrier]
+    zero = np.zeros((r_b.shape[0], 3))
+    p_b, p_n = pos.get(body, zero), pos.get(carrier, zero)
+    com = p_b + np.einsum("nij,j->ni", r_b, beam.mass_local_com_m[i])
+    where = p_n + np.einsum("nij,j->ni", r_n, beam.node_local_m[node])
+    lever = com - p_b
+    w, al = omega.get(body, zero), alpha.get(body, zero)
+    a_com = acc.get(body, zero) + np.cross(al, lever) + np.cross(w, np.cross(w, lever))
+    inertia = np.einsum("nij,jk,nlk->nil", r_b, beam.mass_local_inertia_kgm2[i], r_b)
+    d = com - where
+    force_g = np.broadcast_to(m * g, d.shape)
+    force = force_g - m * a_com
+    euler = np.einsum("nij,nj->ni", inertia, al) + np.cross(w, np.einsum("nij,nj->ni", inertia, w))
+    load = np.concatenate([_to_body(r_n, force), _to_body(r_n, np.cross(d, force) - euler)], axis=1)
+    gravity = np.concatenate([_to_body(r_n, force_g), _to_body(r_n, np.cross(d, force_g))], axis=1)
+    return LumpedLoad(node, carrier, load, gravity, m, d, inertia)
 
 
-def _output(system, node: int) -> np.ndarray:
-    return system.output_matrix([(node, "ux"), (node, "uy"), (node, "uz")])
+def stage_poses(loads: MoveLoads, n_modes: int, frequency_tolerance: float) -> list[engine.Stage]:
+    """The sets of modes along the path: at the first and the last sample, and wherever a
+    used mode's frequency has moved by more than ``frequency_tolerance`` (relative) from the
+    set before, by bisection of the samples (a set at sample i is used until the next; each
+    new set by a Ritz update from its neighbour). Each set is used on the samples nearer its
+    pose than its neighbours' (the last, the end pose's, also for the free decay)."""
+    last = loads.t_s.size - 1
+    first = engine.stage(0, 0, loads.system_at(0), n_modes)
+    end = engine.stage(last, last, loads.system_at(last), n_modes, first)
+    found = {0: first}
+
+    rows = 6 * loads.end_node + np.arange(3)
+
+    def share(st: engine.Stage) -> np.ndarray:  # each mode's part of A13's static flexibility
+        flex = (st.modes_full[rows] ** 2).sum(axis=0) / np.maximum(st.omega2, 1e-300)
+        return flex / flex.sum()
+
+    def refine(i: int, j: int, si: engine.Stage, sj: engine.Stage) -> None:
+        counted = np.maximum(share(si), share(sj)) >= FLEXIBILITY_SHARE
+        change = np.abs(np.sqrt(sj.omega2 / np.maximum(si.omega2, 1e-300)) - 1.0)[counted].max()
+        if change <= frequency_tolerance or j - i < 2:
+            return
+        k = (i + j) // 2
+        sk = engine.stage(k, k, loads.system_at(k), n_modes, si)
+        found[k] = sk
+        refine(i, k, si, sk)
+        refine(k, j, sk, sj)
+
+    refine(0, last, first, end)
+    found[last] = end
+    poses = sorted(found)
+    # each set of modes used on the samples nearest its pose (half-way to its neighbours): the
+    # structure's change is then second order in the stretch, not first
+    starts = [0] + [(a + b + 1) // 2 for a, b in zip(poses[:-1], poses[1:])]
+    return [dataclasses.replace(found[p], start=s) for p, s in zip(poses, starts)]
 
 
 @translate_fem_errors
-def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = 30, damping: fem.RayleighDamping = DEFAULT_DAMPING,
-                      tolerance_m: float = DEFAULT_TOLERANCE_M, residual_s: float | None = None, locked: bool = False) -> FlexibleResponse:
+def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DEFAULT_N_MODES,
+                      damping: fem.RayleighDamping = DEFAULT_DAMPING, tolerance_m: float = DEFAULT_TOLERANCE_M,
+                      residual_s: float | None = None, locked: bool = False,
+                      frequency_tolerance: float = FREQUENCY_TOLERANCE) -> FlexibleResponse:
     """A13's elastic response to ``trajectory`` (see the module docstring).
 
     Args:
         robot: The robot (with its payload: it is in the beam model too).
-        trajectory: The move, uniformly sampled (its last step may be shorter).
-        n_modes: Modes kept (1-200).
+        trajectory: The move, uniformly sampled (its last step may be shorter), from rest to rest.
+        n_modes: Modes kept (1-200; default 30).
         damping: Rayleigh damping (default 2 % at 5 and 60 Hz).
         tolerance_m: Settling tolerance of A13 [m] (> 0; default 0.1 mm).
-        residual_s: Residual record after the move [s] (default: until settled + 0.5 s, at
-            most 30 s), sampled at the move's rate.
+        residual_s: Residual record after the move [s] (default: long enough for the settling
+            rule, at most 30 s), sampled at the move's rate. The settling time is measured on
+            the automatic record whatever its length.
         locked: Actuated joints rigid (default: the reducers' torsional stiffness).
+        frequency_tolerance: New modes along the path once a frequency has moved by more
+            than this fraction (default 10 %; 0: at every bisection point down to every sample).
 
     Raises:
         InputError: a bad number of modes, tolerance or residual length, or a trajectory
             that is not uniformly sampled.
     """
+    trajectory = _uniform(trajectory)
     if not (isinstance(n_modes, (int, np.integer)) and 1 <= n_modes <= 200):
         raise InputError(f"n_modes = {n_modes!r} must be an integer in [1, 200]")
     if not (np.isfinite(tolerance_m) and tolerance_m > 0):
         raise InputError(f"tolerance_m = {tolerance_m!r} m must be finite and > 0 (default 1e-4 m = 0.1 mm)")
+    if residual_s is not None and not (np.isfinite(residual_s) and 0 <= residual_s <= MAX_RESIDUAL_S):
+        raise InputError(f"residual_s = {residual_s!r} s must be in [0, {MAX_RESIDUAL_S:g}] s")
+    if not (np.isfinite(frequency_tolerance) and 0 <= frequency_tolerance < 1):
+        raise InputError(f"frequency_tolerance = {frequency_tolerance!r} must be a fraction in [0, 1) (default 0.1)")
+    loads = move_loads(robot, trajectory, locked=locked)
+    with blas_threads(1):  # small dense products: threads only contend
+        stages = stage_poses(loads, int(n_modes), float(frequency_tolerance))
+        return _response(robot.config, loads, stages, damping=damping, tolerance_m=float(tolerance_m), residual_s=residual_s,
+                         settings={"n_modes": int(n_modes), "locked": locked, "frequency_tolerance": float(frequency_tolerance)})
+
+
+def _uniform(trajectory: Trajectory) -> Trajectory:
+    """The move on a uniform grid: a shorter last step (at rest) taken as a full one."""
     t = trajectory.t_s
     if t.size < 3:
         raise InputError(f"the move has {t.size} samples; the flexible response needs at least 3")
-    dt = float(t[1] - t[0])
-    steps = np.diff(t)
-    if not np.allclose(steps[:-1], dt, rtol=1e-9, atol=0):
-        raise InputError("the flexible response needs a uniformly sampled move (its last step may be shorter)")
-    loads = move_loads(robot, trajectory, locked=locked)
-    system = loads.system
-    modal = fem.modal_analysis(system, int(n_modes))
-    phi = np.asarray(modal.modes_reduced)
-    k = np.clip(np.asarray(modal.eigenvalues_rad2_s2), 0.0, None)
-    c = damping.alpha_per_s + damping.beta_s * k
-    W = np.asarray((system.transform @ phi).T)  # (m, n_full): the modal projection of a full load
-    p, pg = loads.modal_loads(W)
-    out = _output(system, loads.end_node) @ phi  # (3, m)
-    x = np.stack([pg[:, 0] / k, np.zeros(k.size)], axis=1)  # static under the first gravity
-    eta, eta_dot = _integrate(k, c, t, p, x)
-    d = eta - (pg / k[:, None]).T  # dynamic part: minus the static gravity sag of each instant
-    during = d @ out.T
-    # free decay after the move, in closed form
-    sigma = 0.5 * c
-    wd = np.sqrt(np.maximum(k - sigma**2, 1e-300))
-    d0, v0 = d[-1], eta_dot[-1]
-    amplitude = np.sqrt(d0**2 + ((v0 + sigma * d0) / wd) ** 2)
-    weight = np.linalg.norm(out, axis=0) * amplitude
-
-    def envelope(tau):
-        return np.exp(-np.outer(np.atleast_1d(tau), sigma)) @ weight
-
-    settle = _settle_time(envelope, float(tolerance_m), float(sigma.min()))
-    if residual_s is None:
-        residual_s = min(MAX_RESIDUAL_S, settle + 0.5)
-    if not (np.isfinite(residual_s) and 0 <= residual_s <= MAX_RESIDUAL_S):
-        raise InputError(f"residual_s = {residual_s!r} s must be in [0, {MAX_RESIDUAL_S:g}] s")
-    tau = np.arange(1, int(np.floor(residual_s / dt)) + 1) * dt
-    decay = np.exp(-np.outer(tau, sigma))
-    modal_after = decay * (d0 * np.cos(np.outer(tau, wd)) + (v0 + sigma * d0) / wd * np.sin(np.outer(tau, wd)))
-    after = modal_after @ out.T
-    times = np.concatenate([t, t[-1] + tau])
-    deflection = np.concatenate([during, after])
-    norm_during = np.linalg.norm(during, axis=1)
-    norm_after = np.linalg.norm(after, axis=1) if after.size else np.zeros(1)
-    return FlexibleResponse(
-        robot.config, times, deflection, float(t[-1]), float(norm_during.max()), float(max(norm_after.max(), np.linalg.norm(during[-1]))),
-        settle, float(tolerance_m), np.sqrt(k) / (2 * np.pi),
-        {"n_modes": int(n_modes), "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s}, "locked": locked,
-         "structure": "beam model at the end pose of the move", "dt_s": dt},
-        loads,
-    )
-
-
-def _integrate(k: np.ndarray, c: np.ndarray, t: np.ndarray, p: np.ndarray, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Modal displacements and velocities (n, m) for the loads ``p`` (m, n), piecewise linear
-    between the samples, integrated exactly: the uniform steps as one IIR filter per mode
-    (:mod:`cmrobot.fem.modal_integration`), a shorter last step by its own step matrices."""
     steps = np.diff(t)
     dt = float(steps[0])
-    uniform = t.size if np.isclose(steps[-1], dt, rtol=1e-9, atol=0) else t.size - 1
-    E, G0, G1 = modal_step_matrices(k, c, dt, "exact")
-    eta = np.empty((t.size, k.size))
-    eta_dot = np.empty_like(eta)
-    for i in range(k.size):
-        eta[:uniform, i] = _modal_histories(E, G0, G1, x0, p[i, :uniform], 0, i)
-        eta_dot[:uniform, i] = _modal_histories(E, G0, G1, x0, p[i, :uniform], 1, i)
-    if uniform < t.size:
-        E, G0, G1 = modal_step_matrices(k, c, float(steps[-1]), "exact")
-        x = np.stack([eta[-2], eta_dot[-2]], axis=1)
-        x = np.einsum("mij,mj->mi", E, x) + G0 * p[:, -2, None] + G1 * p[:, -1, None]
-        eta[-1], eta_dot[-1] = x[:, 0], x[:, 1]
-    return eta, eta_dot
+    if not np.allclose(steps[:-1], dt, rtol=1e-9, atol=0):
+        raise InputError("the flexible response needs a uniformly sampled move (its last step may be shorter)")
+    if np.isclose(steps[-1], dt, rtol=1e-9, atol=0):
+        return trajectory
+    return Trajectory(trajectory.config, t[0] + dt * np.arange(t.size), trajectory.theta_rad, trajectory.theta_dot_rad_s,
+                      trajectory.theta_ddot_rad_s2)
 
 
-def _settle_time(envelope, tolerance_m: float, slowest_decay_per_s: float) -> float:
-    """Smallest tau >= 0 with envelope(tau) <= tolerance (the envelope decreases)."""
-    if envelope(0.0)[0] <= tolerance_m:
-        return 0.0
-    hi = 1.0
-    while envelope(hi)[0] > tolerance_m:
-        hi *= 2.0
-        if hi > 1e4:
-            raise InputError(f"the residual does not settle to {tolerance_m:g} m (slowest decay {slowest_decay_per_s:g} 1/s)")
-    lo = 0.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if envelope(mid)[0] > tolerance_m else (lo, mid)
-    return hi
+def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance_m: float, residual_s, settings: dict) -> FlexibleResponse:
+    """:func:`cmrobot.dynamics.move_response.respond` on ``stages`` and the record cut to ``residual_s``."""
+    t = loads.t_s
+    dt = float(t[1] - t[0])
+    rows = 6 * loads.end_node + np.arange(3)
+    r = engine.respond(stages, loads.modal, t, dt, rows, damping=damping, tolerance_m=tolerance_m, record_after_s=None,
+                       min_record_after_s=0.0 if residual_s is None else float(residual_s), node_rotations=loads.node_rotations)
+    keep = r.t_s <= t[-1] + (r.record_after_s if residual_s is None else residual_s) + 1e-9
+    times, deflection = r.t_s[keep], r.displacement_m[keep]
+    settle = r.settling.settling_time_s if r.settling.settled else float("nan")
+    return FlexibleResponse(
+        config, times, deflection, float(t[-1]), r.peak_move_m, r.peak_residual_m, settle, tolerance_m, r.frequencies_hz,
+        {**settings, "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s}, "dt_s": dt,
+         "structure": "modes along the path", "stage_poses": r.stage_poses},
+        loads, r.settling)
 
 
 def newmark_reference(response: FlexibleResponse, damping: fem.RayleighDamping = DEFAULT_DAMPING, substeps: int = 8) -> np.ndarray:
     """A13's deflection (n, 3) [m] at ``response.t_s`` by Newmark (average acceleration) on
-    the full beam model with the same loads (linearly interpolated on a uniform grid of
-    ``substeps`` steps per sample; constant after the move), minus the exact static
-    gravity sag."""
+    the full beam model frozen at the end pose with the same loads (turned to that pose,
+    linearly interpolated on a uniform grid of ``substeps`` steps per sample, constant after
+    the move), minus the exact static gravity sag, turned forward with A13's body as the
+    engine's output is."""
     loads = response.loads
-    system = loads.system
+    system = loads.system_at(-1)
     t = response.t_s
-    load_full, gravity_full = loads.loads_full()
-    load = np.empty((load_full.shape[0], t.size))
+    load_full, gravity_full = loads.loads_full(-1)
     n_move = loads.t_s.size
-    load[:, :n_move] = load_full
-    load[:, n_move:] = load_full[:, -1:]
+    load = np.concatenate([load_full, np.repeat(load_full[:, -1:], t.size - n_move, axis=1)], axis=1)
     h = float(t[1] - t[0]) / substeps
     fine_t = np.arange(int(np.ceil((t[-1] - t[0]) / h - 1e-9)) + 1) * h + t[0]
     fine = _interp_rows(t, load, fine_t)
     F = system.transform.T.toarray()  # reduced load = T^T f_full
-    S = _output(system, loads.end_node)
+    S = system.output_matrix([(loads.end_node, "ux"), (loads.end_node, "uy"), (loads.end_node, "uz")])
     factor = system.stiffness_factor
     q0 = factor.solve(F @ gravity_full[:, 0])
     y, _ = newmark_full(system, damping, F, fine, q0, np.zeros_like(q0), h, 0.5, 0.25, S, False, "auto")
     y = np.stack([np.interp(t, fine_t, y[:, i]) for i in range(3)], axis=1)
-    gravity = np.empty_like(load)
-    gravity[:, :n_move] = gravity_full
-    gravity[:, n_move:] = gravity_full[:, -1:]
-    sag = (S @ factor.solve(F @ gravity)).T
-    return y - sag
+    gravity = np.concatenate([gravity_full, np.repeat(gravity_full[:, -1:], t.size - n_move, axis=1)], axis=1)
+    u = y - (S @ factor.solve(F @ gravity)).T
+    node_rot = loads.node_rotations[:, loads.end_node]
+    turn = np.matmul(node_rot, node_rot[-1].T)  # R(t) R(end)^T, held after the move
+    turn = np.concatenate([turn, np.repeat(turn[-1:], t.size - n_move, axis=0)])
+    return np.einsum("tij,tj->ti", turn, u)
 
 
 def _interp_rows(t: np.ndarray, values: np.ndarray, fine_t: np.ndarray) -> np.ndarray:

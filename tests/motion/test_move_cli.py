@@ -40,7 +40,10 @@ def test_move_json_holds_the_sampled_move_and_its_torques(capsys):
     t_flex, deflection = np.asarray(doc["deflection_t_s"]), np.asarray(doc["a13_deflection_m"])
     assert deflection.shape == (t_flex.size, 3) and t_flex[-1] > doc["duration_s"]
     after = np.linalg.norm(deflection[t_flex > doc["duration_s"]], axis=1)
-    np.testing.assert_allclose(after.max(), residual["peak_m"], rtol=1e-12)
+    # the peak residual is the envelope's maximum (the modulus of the complex modal sum): never
+    # below the sampled ring, and within 10 % of it for a ring carried by the two lowest modes
+    assert after.max() <= residual["peak_m"] * (1 + 1e-12)
+    np.testing.assert_allclose(after.max(), residual["peak_m"], rtol=0.1)
     # settled: every sample later than settle_s after the move is within the tolerance
     assert np.all(after[t_flex[t_flex > doc["duration_s"]] > doc["duration_s"] + residual["settle_s"]] <= 1e-4)
 
