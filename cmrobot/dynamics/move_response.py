@@ -127,11 +127,12 @@ ModalLoads = Callable[[Stage, int, int], tuple[np.ndarray, np.ndarray]]
 
 
 def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: np.ndarray, dt_s: float,
-               damping: fem.RayleighDamping, node_rotations: np.ndarray | None):
+               damping: fem.RayleighDamping, rotations: tuple[np.ndarray, np.ndarray] | None):
     """Output history (n_t, n_out) and the final dynamic modal state (q - p_static / omega^2, q')
-    on the last stage's modes (module docstring). ``node_rotations``: the world rotation of
-    each node's body at each sample, (n_t, N, 3, 3), or None for a structure that does not
-    turn; ``out_rows``: the three translations of one node (with rotations) or any DOFs."""
+    on the last stage's modes (module docstring). ``rotations``: the world rotation of every
+    body at each sample (n_t, n_bodies, 3, 3) and the body carrying each node (N,), or None
+    for a structure that does not turn; ``out_rows``: the three translations of one node
+    (with rotations) or any DOFs."""
     out = np.empty((n_t, out_rows.size))
     q = v = None
     prev_total = None
@@ -149,8 +150,9 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
             # the new one, so that the change of basis does not step the equilibrium (a spurious excitation)
             prev = stages[k - 1]
             shapes = prev.modes_full
-            if node_rotations is not None:  # the previous modes, ridden from their pose to this stage's pose
-                turn = np.matmul(node_rotations[st.pose], np.swapaxes(node_rotations[prev.pose], -1, -2))
+            if rotations is not None:  # the previous modes, ridden from their pose to this stage's pose
+                body_rot, node_bodies = rotations
+                turn = np.matmul(body_rot[st.pose], np.swapaxes(body_rot[prev.pose], -1, -2))[node_bodies]
                 shapes = _turn(shapes.T, turn).T
             proj = st.modes_full.T @ (st.mass_full @ shapes)
             q_qs, v_qs = _quasi_static(prev_total[-2:], prev.omega2, dt_s)
@@ -160,9 +162,10 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
         E, G0, G1 = modal_step_matrices(st.omega2, damping.alpha_per_s + damping.beta_s * st.omega2, dt_s, "exact")
         hist, q, v = _propagate(E, G0, G1, q, v, total)
         local = (hist - static * inv) @ st.modes_full[out_rows].T
-        if node_rotations is not None:  # turned forward, R(t) R(pose)^T of the output node's body
-            turn = np.matmul(node_rotations[st.start : stop + 1, node], node_rotations[st.pose, node].T)
-            local = np.einsum("tij,tj->ti", turn, local)
+        if rotations is not None:  # turned forward, R(t) R(pose)^T of the output node's body
+            body_rot, node_bodies = rotations
+            r = body_rot[:, node_bodies[node]]
+            local = np.matmul(r[st.start : stop + 1], r[st.pose].T @ local[:, :, None])[:, :, 0]
         out[st.start : stop + 1] = local
         prev_total = total
         q_end_static = static[-1] * inv
@@ -315,12 +318,13 @@ def check_options(damping, tolerance_m, n_modes, record_after_s) -> fem.Rayleigh
 
 def respond(stages: Sequence[Stage], loads: ModalLoads, t: np.ndarray, dt: float, out_rows: np.ndarray, *,
             damping: fem.RayleighDamping, tolerance_m: float, record_after_s: float | None,
-            min_record_after_s: float = 0.0, node_rotations: np.ndarray | None = None) -> FrameMoveResponse:
+            min_record_after_s: float = 0.0, rotations: tuple[np.ndarray, np.ndarray] | None = None) -> FrameMoveResponse:
     """The response through the motion and after it (module docstring); the last stage must
     be the final pose's (``stages[-1].pose == t.size - 1``) for the free decay. The record
     after the motion: ``record_after_s``, or (None) long enough for the settling rule and at
-    least ``min_record_after_s`` [s]."""
-    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, node_rotations)
+    least ``min_record_after_s`` [s]. ``rotations``: (world rotation of every body at each
+    sample (n_t, n_bodies, 3, 3), body of each node (N,)) for a structure whose parts turn."""
+    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, rotations)
     last = stages[-1]
     Z, s = _free_decay(last, q, v, out_rows, damping)
     contrib = np.linalg.norm(Z, axis=0)

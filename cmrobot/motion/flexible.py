@@ -57,14 +57,14 @@ DEFAULT_TOLERANCE_M = engine.DEFAULT_TOLERANCE_M
 #: Longest residual record [s].
 MAX_RESIDUAL_S = engine.MAX_RECORD_S
 #: Modes superposed by default (the lowest; see the convergence test in tests/motion/test_flexible.py).
-DEFAULT_N_MODES = 30
+DEFAULT_N_MODES = 16
 #: New modes along the path once a used mode's frequency has moved by more than this fraction
-#: since the current ones (see :func:`stage_poses`, and the test bounding the residual's error
-#: against modes refreshed every 10 ms).
-FREQUENCY_TOLERANCE = 0.1
+#: since the current ones (see :func:`stage_poses`; the test bounding the error against modes
+#: refreshed every 10 ms: peak during the move and peak residual within 0.5 % of the peak).
+FREQUENCY_TOLERANCE = 0.02
 #: The modes whose frequency change counts: those carrying at least this part of A13's static
 #: flexibility (sum over modes of |phi_k(A13)|^2 / omega_k^2) at either end of a stretch.
-FLEXIBILITY_SHARE = 0.05
+FLEXIBILITY_SHARE = 0.01
 
 
 @dataclass(frozen=True)
@@ -184,9 +184,9 @@ class MoveLoads:
     _systems: dict = field(default_factory=dict, repr=False)
 
     @property
-    def node_rotations(self) -> np.ndarray:
-        """World rotation of each node's body at each sample, (n, N, 3, 3)."""
-        return self.rotations[:, self.beam.node_bodies]
+    def end_rotations(self) -> np.ndarray:
+        """World rotation of A13's body at each sample, (n, 3, 3)."""
+        return self.rotations[:, self.beam.node_bodies[self.end_node]]
 
     def system_at(self, i: int):
         """The assembled beam model at sample ``i`` (kept for the call)."""
@@ -212,7 +212,11 @@ class MoveLoads:
         the full fields: each body's nodal field is linear in its accel, field and alpha."""
         sl = slice(first, stop + 1)
         W = stage.modes_full.T  # (m, n_full)
-        WM = np.asarray((self.members_mass(stage.system, stage.pose) @ stage.modes_full).T)  # (m, n_full), M symmetric
+        MW = np.asarray(stage.mass_full @ stage.modes_full)  # the full mass on the modes, less the lumped blocks:
+        for b in self.lumped:  # the members' mass (M symmetric: WM = (M W^T)^T)
+            idx = slice(6 * b.node, 6 * b.node + 6)
+            MW[idx] -= b.block(stage.pose) @ stage.modes_full[idx]
+        WM = MW.T  # (m, n_full)
         m = W.shape[0]
         n = stop + 1 - first
         load = np.zeros((m, n))
@@ -267,7 +271,7 @@ def _skew(v: np.ndarray) -> np.ndarray:
 
 
 def _to_body(r_t: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.einsum("nji,nj->ni", r_t, v)  # R^T v
+    return np.matmul(v[:, None, :], r_t)[:, 0]  # R^T v, as v^T R
 
 
 @translate_fem_errors
@@ -373,7 +377,7 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
     Args:
         robot: The robot (with its payload: it is in the beam model too).
         trajectory: The move, uniformly sampled (its last step may be shorter), from rest to rest.
-        n_modes: Modes kept (1-200; default 30).
+        n_modes: Modes kept (1-200; default 16).
         damping: Rayleigh damping (default 2 % at 5 and 60 Hz).
         tolerance_m: Settling tolerance of A13 [m] (> 0; default 0.1 mm).
         residual_s: Residual record after the move [s] (default: long enough for the settling
@@ -381,7 +385,7 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
             the automatic record whatever its length.
         locked: Actuated joints rigid (default: the reducers' torsional stiffness).
         frequency_tolerance: New modes along the path once a frequency has moved by more
-            than this fraction (default 10 %; 0: at every bisection point down to every sample).
+            than this fraction (default 2 %; 0: at every bisection point down to every sample).
 
     Raises:
         InputError: a bad number of modes, tolerance or residual length, or a trajectory
@@ -395,7 +399,7 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
     if residual_s is not None and not (np.isfinite(residual_s) and 0 <= residual_s <= MAX_RESIDUAL_S):
         raise InputError(f"residual_s = {residual_s!r} s must be in [0, {MAX_RESIDUAL_S:g}] s")
     if not (np.isfinite(frequency_tolerance) and 0 <= frequency_tolerance < 1):
-        raise InputError(f"frequency_tolerance = {frequency_tolerance!r} must be a fraction in [0, 1) (default 0.1)")
+        raise InputError(f"frequency_tolerance = {frequency_tolerance!r} must be a fraction in [0, 1) (default 0.02)")
     loads = move_loads(robot, trajectory, locked=locked)
     with blas_threads(1):  # small dense products: threads only contend
         stages = stage_poses(loads, int(n_modes), float(frequency_tolerance))
@@ -424,7 +428,8 @@ def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance
     dt = float(t[1] - t[0])
     rows = 6 * loads.end_node + np.arange(3)
     r = engine.respond(stages, loads.modal, t, dt, rows, damping=damping, tolerance_m=tolerance_m, record_after_s=None,
-                       min_record_after_s=0.0 if residual_s is None else float(residual_s), node_rotations=loads.node_rotations)
+                       min_record_after_s=0.0 if residual_s is None else float(residual_s),
+                       rotations=(loads.rotations, loads.beam.node_bodies))
     keep = r.t_s <= t[-1] + (r.record_after_s if residual_s is None else residual_s) + 1e-9
     times, deflection = r.t_s[keep], r.displacement_m[keep]
     settle = r.settling.settling_time_s if r.settling.settled else float("nan")
@@ -458,7 +463,7 @@ def newmark_reference(response: FlexibleResponse, damping: fem.RayleighDamping =
     y = np.stack([np.interp(t, fine_t, y[:, i]) for i in range(3)], axis=1)
     gravity = np.concatenate([gravity_full, np.repeat(gravity_full[:, -1:], t.size - n_move, axis=1)], axis=1)
     u = y - (S @ factor.solve(F @ gravity)).T
-    node_rot = loads.node_rotations[:, loads.end_node]
+    node_rot = loads.end_rotations
     turn = np.matmul(node_rot, node_rot[-1].T)  # R(t) R(end)^T, held after the move
     turn = np.concatenate([turn, np.repeat(turn[-1:], t.size - n_move, axis=0)])
     return np.einsum("tij,tj->ti", turn, u)

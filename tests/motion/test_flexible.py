@@ -7,6 +7,7 @@ number of modes; rest stays rest; the settling rule; the loads' resultant; bad i
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import numpy as np
@@ -85,7 +86,7 @@ def _end_pose_by_hand(response, n_modes: int = 30) -> np.ndarray:
     d = np.array(eta) - (pg / k[:, None]).T
     out = system.output_matrix([(loads.end_node, "ux"), (loads.end_node, "uy"), (loads.end_node, "uz")])
     u = d @ (out @ modal.modes_reduced).T
-    rot = loads.node_rotations[:, loads.end_node]
+    rot = loads.end_rotations
     return np.einsum("tij,tj->ti", np.matmul(rot, rot[-1].T), u)
 
 
@@ -129,28 +130,46 @@ def test_a_base_yaw_along_the_path_is_the_end_pose_response():
     a = np.radians([0, 10, 40, 0])
     move = _quintic(robot, a, a + np.radians([90, 0, 0, 0]))
     along = flexible_response(robot, move, residual_s=1.0, frequency_tolerance=1e-6)
-    frozen = _frozen(robot, move)
+    frozen = _frozen(robot, move, n_modes=flex.DEFAULT_N_MODES)
     assert len(along.settings["stage_poses"]) == 2  # the frequencies do not move: first and last pose only
     peak = np.abs(frozen.deflection_m).max()
     assert peak > 1e-4
     np.testing.assert_allclose(along.deflection_m, frozen.deflection_m, rtol=0, atol=1e-6 * peak)
 
 
+def _every(robot, trajectory, every: int, n_modes: int = flex.DEFAULT_N_MODES):
+    """The engine with a set of modes every ``every`` samples (and at the end), each used on
+    the samples nearest its pose: the full-refresh path as ``every`` goes to 1."""
+    loads = flex.move_loads(robot, trajectory)
+    last = loads.t_s.size - 1
+    poses = sorted({*range(0, last, every), last})
+    with blas_threads(1):
+        sets = [engine.stage(0, 0, loads.system_at(0), n_modes)]
+        for p in poses[1:]:
+            sets.append(engine.stage(p, p, loads.system_at(p), n_modes, sets[-1]))
+        starts = [0] + [(a + b + 1) // 2 for a, b in zip(poses[:-1], poses[1:])]
+        sets = [dataclasses.replace(st, start=s) for st, s in zip(sets, starts)]
+        return flex._response(robot.config, loads, sets, damping=DEFAULT_DAMPING, tolerance_m=1e-4, residual_s=1.0, settings={})
+
+
 @pytest.mark.parametrize("config", ["A", "D"])
-def test_the_default_refresh_of_the_modes_is_within_2_percent_of_a_fine_one(config):
-    """The default (new modes where a frequency carrying >= 5 % of A13's flexibility moved by
-    10 %) against a refresh 20 times finer in the tolerance (0.5 %, ~60 sets of modes on this
-    move): the peak during the move within 0.5 % and the peak residual within 2 %. The
-    residual is ~10 % of the motion's peak, a difference of two large terms: the frequency
-    error of a set used half-way to its neighbours is second order (<= (10 %)^2 / 4 of the
-    phase), which is what these bounds allow (measured 0.1 % and 0.5 % for D)."""
+def test_the_default_refresh_of_the_modes_against_a_refresh_every_10_ms(config):
+    """The default (new modes where a frequency carrying >= 1 % of A13's flexibility moved by
+    2 %: 35-47 sets on this move, whose gripper turns the box and moves the third mode from
+    31 to 16 Hz) against a set every 10 samples (the full-refresh path as far as it has
+    converged: every 25 and every 10 differ by 0.04 % of the peak in the residual): the peak
+    during the move and the peak residual within 0.5 % of the peak during the move. Both
+    are integrals over the move; a set used half-way to its neighbours errs by second order
+    in the frequencies' change ((2 %)^2 / 4 = 1e-4 per set, over the modes' share of A13's
+    compliance), and the modes counted carry >= 99 % of that compliance; 0.5 % leaves room
+    for the 1 % uncounted share (measured 0.03-0.22 % for A-D)."""
     robot = _offset_robot(config)
     move = _quintic(robot, START, END)
     default = flexible_response(robot, move, residual_s=1.0)
-    fine = flexible_response(robot, move, residual_s=1.0, frequency_tolerance=0.005)
-    assert len(fine.settings["stage_poses"]) > 3 * len(default.settings["stage_poses"])
+    fine = _every(robot, move, 10)
+    assert len(default.settings["stage_poses"]) < len(fine.settings["stage_poses"]) / 1.2
     np.testing.assert_allclose(default.peak_during_m, fine.peak_during_m, rtol=0.005)
-    np.testing.assert_allclose(default.peak_residual_m, fine.peak_residual_m, rtol=0.02)
+    np.testing.assert_allclose(default.peak_residual_m, fine.peak_residual_m, rtol=0, atol=0.005 * fine.peak_during_m)
 
 
 def test_ritz_update_matches_a_fresh_eigensolution():
@@ -175,15 +194,16 @@ def test_ritz_update_matches_a_fresh_eigensolution():
 
 
 def test_the_default_number_of_modes_is_converged():
-    """The default 30 modes against 60 on the end pose's structure: the deflection within 0.5 %
-    of the peak (the modes above ~150 Hz are driven quasi-statically by a move whose spectrum
-    lies below ~10 Hz; what they leave out is their static share of A13's deflection)."""
+    """The default 16 modes against 60 on the end pose's structure: the deflection within 0.1 %
+    of the peak. A move's spectrum lies below ~10 Hz, so the modes above the 16th (~150 Hz and
+    up) respond quasi-statically and what leaving them out costs is their static share of
+    A13's deflection, ~1e-4 (measured 1.2e-4 for D with the offset 20 kg box, 6e-6 for A)."""
     robot = _offset_robot("D")
     move = _quintic(robot, START, END)
     many = _frozen(robot, move, n_modes=60)
     default = _frozen(robot, move, n_modes=flex.DEFAULT_N_MODES)
     peak = np.abs(many.deflection_m).max()
-    np.testing.assert_allclose(default.deflection_m, many.deflection_m, rtol=0, atol=0.005 * peak)
+    np.testing.assert_allclose(default.deflection_m, many.deflection_m, rtol=0, atol=1e-3 * peak)
 
 
 def test_rest_stays_rest():
