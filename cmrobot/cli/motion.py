@@ -119,7 +119,7 @@ def add_commands(sub, conventions: str) -> None:
                    help="print one JSON document: t_s, theta_rad, theta_dot_rad_s, theta_ddot_rad_s2, torque_nm (n x 4), "
                         "payload_kg, motors (peak/RMS vs ratings), residual (peak_m, settle_s, tolerance_m), ...")
     p.add_argument("--tolerance-m", type=float, default=1e-4, help="settling tolerance of A13 [m] (default 1e-4 = 0.1 mm)")
-    p.add_argument("--modes", type=int, default=30, help="modes of the flexible response (default 30)")
+    p.add_argument("--modes", type=int, default=16, help="modes of the flexible response (default 16)")
     p.add_argument("--locked", action="store_true", help="actuated joints rigid in the beam model (default: reducer stiffness)")
     p.add_argument("--rigid-only", action="store_true", help="skip the flexible response (no residual block)")
     add_damping_arguments(p)

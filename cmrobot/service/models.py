@@ -271,7 +271,7 @@ class MoveRequest(_PayloadOptions):
     synchronization: Literal["phase", "time"] = Field("phase", description="phase: a straight line in motor angles; time: "
                                                       "every motor its own profile, all finishing together")
     tolerance_m: Finite = Field(1e-4, gt=0.0, le=1.0, description="settling tolerance of A13 [m] (1e-4 = 0.1 mm)")
-    n_modes: int = Field(30, ge=1, le=50, description="modes of the flexible response")
+    n_modes: int = Field(16, ge=1, le=50, description="modes of the flexible response (16: converged to 1e-4 of the peak)")
     locked: StrictBool = Field(False, description="actuated joints rigid in the beam model (default: reducer stiffness)")
     rigid_only: StrictBool = Field(False, description="skip the flexible response (no residual block)")
     alpha_per_s: Finite | None = Field(None, ge=0.0, le=1e4, description="Rayleigh alpha [1/s] (default: 2 % at 5 and 60 Hz)")
