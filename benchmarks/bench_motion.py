@@ -7,8 +7,9 @@ the default method (``auto``: the straight path's Chebyshev interpolation), by t
 numpy dynamics on every sample (``batch``) and by Pinocchio per sample (``pinocchio``, the
 reference and the naive path), best of ``--repeat`` runs, and the largest difference to the
 reference relative to the peak torque; then the flexible response of A13 to the same move
-(issue 15's bar: <= 100 ms; 30 modes, the move plus 1.5 s of residual at 1 kHz) against the
-naive path of an eigen-solution at every sample (timed on 20 samples and scaled).
+(issue 15's bar: <= 100 ms; ``flexible_response``'s defaults: 16 modes along the path, the
+move plus 1.5 s of residual at 1 kHz) against the naive path of an eigen-solution at every
+sample (timed on 20 samples and scaled; ``bench_move_response.py`` has the detail).
 Run alone: ``python benchmarks/bench_motion.py``.
 """
 
