@@ -179,13 +179,29 @@ def _quasi_static(loads: np.ndarray, omega2: np.ndarray, dt_s: float) -> tuple[n
     return loads[-1] * inv, (loads[-1] - loads[0]) / dt_s * inv
 
 
+#: Stretches shorter than this many samples are stepped with all modes at once (numpy per
+#: step); longer ones run one compiled IIR filter per mode (its call overhead pays off).
+SHORT_STRETCH = 64
+
+
 def _propagate(E: np.ndarray, G0: np.ndarray, G1: np.ndarray, q: np.ndarray, v: np.ndarray, loads: np.ndarray):
     """Run ``x_{n+1} = E x_n + G0 p_n + G1 p_{n+1}`` (x = (q, q'), per mode) over the modal
-    loads ``loads`` (n, m) from ``(q, v)``: as a second-order IIR filter per mode (compiled
-    loop). Returns the history of q (n, m) and the final (q, q')."""
+    loads ``loads`` (n, m) from ``(q, v)``: a short stretch step by step for all modes at
+    once, a long one as a second-order IIR filter per mode (compiled loop); the same
+    recurrence either way. Returns the history of q (n, m) and the final (q, q')."""
+    n, m = loads.shape
+    if n < SHORT_STRETCH:
+        hist = np.empty((n, m))
+        qk, vk = np.array(q, float), np.array(v, float)
+        hist[0] = qk
+        a, b, c, d = E[:, 0, 0], E[:, 0, 1], E[:, 1, 0], E[:, 1, 1]
+        for k in range(n - 1):
+            p0, p1 = loads[k], loads[k + 1]
+            qk, vk = (a * qk + b * vk + G0[:, 0] * p0 + G1[:, 0] * p1, c * qk + d * vk + G0[:, 1] * p0 + G1[:, 1] * p1)
+            hist[k + 1] = qk
+        return hist, qk, vk
     import scipy.signal as ss  # here, not at import: scipy.signal costs ~0.7 s to import
 
-    n, m = loads.shape
     hist = np.empty((n, m))
     q_end, v_end = np.empty(m), np.empty(m)
     for i in range(m):

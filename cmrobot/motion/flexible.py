@@ -157,7 +157,10 @@ class LumpedLoad:
         """Its 6 x 6 block of the full mass matrix at sample ``i`` (``fem.NodalMass.block``)."""
         d, m = self.lever_m[i], self.mass_kg
         dx = np.array([[0, -d[2], d[1]], [d[2], 0, -d[0]], [-d[1], d[0], 0]])
-        return np.block([[m * np.eye(3), -m * dx], [m * dx, self.inertia_kgm2[i] - m * dx @ dx]])
+        out = np.empty((6, 6))
+        out[:3, :3], out[:3, 3:], out[3:, :3] = m * np.eye(3), -m * dx, m * dx
+        out[3:, 3:] = self.inertia_kgm2[i] - m * dx @ dx
+        return out
 
 
 @dataclass(frozen=True, eq=False)

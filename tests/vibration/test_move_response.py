@@ -192,3 +192,19 @@ def test_flexible_link_against_exudyn():
     crossings = tt[k] - ww[k] * (tt[k + 1] - tt[k]) / (ww[k + 1] - ww[k])  # zero crossings, interpolated
     f_exu = 0.5 * (crossings.size - 1) / (crossings[-1] - crossings[0])  # half a period between crossings
     np.testing.assert_allclose(ked.dominant_frequency_hz, f_exu, rtol=0.01)
+
+
+def test_short_and_long_stretches_step_the_same_recurrence(monkeypatch):
+    """A stretch shorter than SHORT_STRETCH is stepped with all modes at once, a longer one by
+    an IIR filter per mode: the same exact propagator, so the same history and final state
+    to round-off (1e-12 of the response) on random loads of 6 modes from 1 to 80 Hz."""
+    rng = np.random.default_rng(3)
+    omega2 = (2 * np.pi * np.linspace(1.0, 80.0, 6)) ** 2
+    E, G0, G1 = fem.modal_integration.modal_step_matrices(omega2, 0.5 + 1e-4 * omega2, 1e-3, "exact")
+    q0, v0 = rng.normal(size=6) * 1e-3, rng.normal(size=6) * 1e-2
+    loads = rng.normal(size=(3 * mr.SHORT_STRETCH, 6))
+    filtered = mr._propagate(E, G0, G1, q0, v0, loads)
+    monkeypatch.setattr(mr, "SHORT_STRETCH", loads.shape[0] + 1)  # the same stretch, stepped
+    stepped = mr._propagate(E, G0, G1, q0, v0, loads)
+    for got, want in zip(stepped, filtered):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())
