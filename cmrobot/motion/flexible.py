@@ -168,11 +168,13 @@ class MoveLoads:
     """The structure along the move and the rigid motion loading it.
 
     Attributes:
-        beam, assembler: The robot's beam model and its assembler (built once per robot).
+        beam, assembler: The robot's beam model and its assembler (built once per robot);
+            data: Pinocchio data for placing the beam model at a pose.
         qs: Closed configurations (n, nq); t_s: sample times [s].
         rotations: World rotation of every body at every sample, (n, n_bodies, 3, 3).
         bodies: One :class:`BodyMotion` per body carrying nodes; lumped: one :class:`LumpedLoad`
-            per lumped body; end_node: A13's node.
+            per lumped body; end_node: A13's node. The structures assembled at sample poses
+            are kept for the call (:meth:`system_at`).
     """
 
     beam: object
