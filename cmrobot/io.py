@@ -9,6 +9,9 @@
 * :class:`OutputDir` is a multi-file output (``--out DIR``): every file is written into a
   temporary folder beside ``DIR`` and moved into place only when all of them succeeded;
   a failed run leaves ``DIR`` as it was (and creates no empty folder).
+* :func:`load_yaml` reads the project's YAML files (parameters, patterns, design spaces)
+  with YAML 1.2's numbers: ``3e-05`` is a float, as every other reader of numbers takes it
+  (PyYAML's YAML 1.1 resolver alone reads it as the string ``"3e-05"``).
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import csv
 import io
 import json
 import os
+import re
 import shutil
 import stat
 import tempfile
@@ -24,10 +28,13 @@ from collections.abc import Iterable, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
+import yaml
+
 from cmrobot.errors import InputError
 
 __all__ = [
     "OutputDir",
+    "load_yaml",
     "atomic_path",
     "check_output_dir",
     "check_output_file",
@@ -234,3 +241,20 @@ class OutputDir:
                 if target.is_symlink() or (target.exists() and not target.is_file()):
                     raise InputError(f"{str(target)!r} exists and is not a regular file; it was not replaced")
                 os.replace(item, target)
+
+
+class _Yaml12Loader(yaml.SafeLoader):
+    """PyYAML's safe loader that also reads YAML 1.2's exponent floats (``1e-5``, ``3E+02``, ``1.0e5``)."""
+
+
+_Yaml12Loader.add_implicit_resolver(  # the exponent forms YAML 1.1 lacks: 3e-05, 2E3, 1.0e5 (no dot or no sign)
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9][0-9_]*)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def load_yaml(stream):
+    """The data of a YAML document (a str or an open text file), numbers read as YAML 1.2
+    reads them; raises ``yaml.YAMLError`` as :func:`yaml.safe_load` does."""
+    return yaml.load(stream, Loader=_Yaml12Loader)  # noqa: S506 - a SafeLoader subclass

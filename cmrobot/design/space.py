@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.errors import InputError, ParameterError
+from cmrobot.io import load_yaml
 
 __all__ = ["CONFIGURATION_VARIABLE", "EVALUATION_DEFAULTS", "DesignSpace", "FreeParameter", "load_space", "space_from_dict"]
 
@@ -308,7 +309,7 @@ def load_space(path) -> DesignSpace:
     source = str(Path(path))
     try:
         with open(path, encoding="utf-8") as handle:
-            data = yaml.safe_load(handle)
+            data = load_yaml(handle)
     except OSError as exc:
         raise InputError(f"cannot read the design space {source!r}: {exc.strerror}") from exc
     except yaml.YAMLError as exc:

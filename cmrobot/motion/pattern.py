@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.errors import InputError, KinematicsError, WorkspaceError
+from cmrobot.io import load_yaml
 from cmrobot.rigid.payload import plate_underside_m
 
 __all__ = ["SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "load_pattern", "pattern_from_dict", "solve_pattern"]
@@ -227,7 +228,7 @@ def load_pattern(path) -> PalletPattern:
     source = str(Path(path))
     try:
         with open(path, encoding="utf-8") as handle:
-            data = yaml.safe_load(handle)
+            data = load_yaml(handle)
     except OSError as exc:
         raise InputError(f"cannot read the pallet pattern {source!r}: {exc.strerror}") from exc
     except yaml.YAMLError as exc:

@@ -17,6 +17,7 @@ from importlib import resources
 import yaml
 
 from cmrobot.errors import ParameterError
+from cmrobot.io import load_yaml
 
 __all__ = ["DRIVE_SOURCE", "PARAMETERS", "ParameterSpec", "default_params", "format_params_yaml", "load_params_file", "resolve_params"]
 
@@ -165,7 +166,7 @@ def load_params_file(path) -> dict[str, float | None]:
     """
     try:
         with open(path, encoding="utf-8") as handle:
-            data = yaml.safe_load(handle)
+            data = load_yaml(handle)
     except OSError as exc:
         raise ParameterError(f"cannot read parameter file {str(path)!r}: {exc.strerror or exc}; "
                              "give an existing YAML file of name: value lines") from exc
