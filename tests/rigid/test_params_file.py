@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 
-
 from cmrobot.cli.main import main
 from cmrobot.rigid.cache import params_digest
 from cmrobot.rigid.params import default_params, format_params_yaml, load_params_file
