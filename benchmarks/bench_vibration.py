@@ -30,7 +30,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     robot = cmrobot.load("D")
     pose = robot.solve(np.radians([0.0, 10.0, 40.0, 0.0]), host=True)
-    beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"],
+    beam = build_beam_model(robot, pose, reducer_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"],
                             torsional_inertia="torsion_constant")
     n = int(round(args.t_end_s / args.dt_s))
     pulse = fem.HalfSinePulse(-50.0, 0.01)  # starts at zero: OpenSees' Newmark starts from zero acceleration

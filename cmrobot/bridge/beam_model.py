@@ -256,7 +256,7 @@ def build_beam_model(
     elements: Mapping[str, int] | None = None,
     factors: Mapping[str, float] | None = None,
     formulation: str = "timoshenko",
-    joint_stiffness_nm_per_rad: float | None = None,
+    reducer_stiffness_nm_per_rad: float | None = None,
     torsional_inertia: str = "polar",
     section_method: str = "warping",
 ) -> BeamModel:
@@ -269,7 +269,7 @@ def build_beam_model(
         elements: Elements per member (link name -> count), overriding the declared counts.
         factors: Section scale factors ``fA, fIy, fIz, fJ`` (paper's fitting factors; 1 = none).
         formulation: ``"timoshenko"`` (default), ``"paper"`` or ``"euler-bernoulli"``.
-        joint_stiffness_nm_per_rad: None: actuated joints locked; else a torsional spring.
+        reducer_stiffness_nm_per_rad: None: actuated joints locked; else a torsional spring.
         torsional_inertia: ``"polar"`` (rho Ip, default) or ``"torsion_constant"`` (rho J,
             OpenSees' convention -- for peer comparisons).
         section_method: ``"warping"`` (default): A, I, J and both shear areas of every
@@ -296,14 +296,14 @@ def build_beam_model(
         b, beam, counts, f, modelled, {name: inertia.mass for name, _, inertia in inertias}, material, poisson,
         formulation=formulation, torsional_inertia=torsional_inertia, section_method=section_method,
     )
-    _add_pins(b, modelled, clamp_body, joint_stiffness_nm_per_rad)
+    _add_pins(b, modelled, clamp_body, reducer_stiffness_nm_per_rad)
     _add_loop_cuts(b)
     point_nodes = _add_lumped_bodies(b, beam, inertias, modelled)
     _check_every_mass_modelled(robot.config, inertias, modelled, member_elements, set(point_nodes))
     _clamp(b, beam, clamp_fid, clamp_body)
     end = _add_point_nodes(b, beam, point_nodes)
     options = {"elements": {k: counts[k] for k in member_elements}, "formulation": formulation,
-               "joint_stiffness_nm_per_rad": joint_stiffness_nm_per_rad, "section_method": section_method,
+               "reducer_stiffness_nm_per_rad": reducer_stiffness_nm_per_rad, "section_method": section_method,
                "torsional_inertia": torsional_inertia}
     return _beam_model(b, pose, point_nodes, end, member_elements, f, options)
 
@@ -369,8 +369,8 @@ def _member_section(robot: Robot, m: MemberSpec, length_m: float, link_mass_kg: 
     return section.scaled(fA=f["fA"], fIy=f["fIy"], fIz=f["fIz"], fJ=f["fJ"])
 
 
-def _add_pins(b: _Builder, modelled: set, clamp_body: int, joint_stiffness_nm_per_rad: float | None) -> None:
-    """A hinge at every joint after the clamp, actuated ones locked or held by ``joint_stiffness_nm_per_rad`` [N m/rad]."""
+def _add_pins(b: _Builder, modelled: set, clamp_body: int, reducer_stiffness_nm_per_rad: float | None) -> None:
+    """A hinge at every joint after the clamp, actuated ones locked or held by ``reducer_stiffness_nm_per_rad`` [N m/rad]."""
     model, actuated = b.model, set(b.robot.actuated_joints)
     for j in sorted(modelled - {clamp_body}):
         name, parent = model.names[j], model.parents[j]
@@ -384,7 +384,7 @@ def _add_pins(b: _Builder, modelled: set, clamp_body: int, joint_stiffness_nm_pe
         c = b.node_at(j, np.zeros(3), what)
         hold = {}
         if name in actuated:
-            hold = {"locked": True} if joint_stiffness_nm_per_rad is None else {"stiffness_nm_per_rad": joint_stiffness_nm_per_rad}
+            hold = {"locked": True} if reducer_stiffness_nm_per_rad is None else {"stiffness_nm_per_rad": reducer_stiffness_nm_per_rad}
         b.hinge(a, c, j, _joint_axis(model, j), name, **hold)
 
 

@@ -222,7 +222,7 @@ def beam_model_at(robot: Robot, pose: Pose, *, factors=None, elements=None, lock
         if not (np.isfinite(stiffness) and stiffness > 0):
             raise InputError(f"reducer_stiffness_nm_per_rad = {reducer_stiffness_nm_per_rad!r} N m/rad must be finite and > 0")
     return build_beam_model(robot, pose, elements=elements, factors=factors, formulation=formulation,
-                            joint_stiffness_nm_per_rad=stiffness)
+                            reducer_stiffness_nm_per_rad=stiffness)
 
 
 #: Per robot, the beam model built once at the workspace centre and its assembler, keyed
@@ -529,7 +529,7 @@ def simulate_vibration(
     freqs = np.asarray(modal.frequencies_hz[:10]) if modal is not None else np.asarray(fem.modal_analysis(system, 10).frequencies_hz)
     x, y, z = (result.displacement[:, k].copy() for k in range(3))
     return VibrationResult(robot.config, np.degrees(pose.host_theta_rad).tolist(), result.t_s, x, y, z, metrics, freqs, excitation,
-                           damping, dict(beam.factors), beam.n_elements, method, beam.options["joint_stiffness_nm_per_rad"],
+                           damping, dict(beam.factors), beam.n_elements, method, beam.options["reducer_stiffness_nm_per_rad"],
                            float(dt_s), float(t_end), float(threshold_ratio), formulation, dict(robot.params),
                            settle_tolerance_m=tolerance, requested_t_end_s=float(t_end_s), extend_record=bool(extend_record),
                            max_record_s=longest if extend_record else None)

@@ -72,7 +72,7 @@ def test_compliance_is_an_independent_static_solve(small_maps):
         reference = robot.solve(maps._reference_host(robot, dmap.grid), host=True)
         for i, j in ((0, 0), (2, 1)):
             pose = robot.solve(dmap.grid.host_theta_rad[i, j], host=True, guess=reference)
-            beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
+            beam = build_beam_model(robot, pose, reducer_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
             system = beam.frame.assemble()
             for axis, k in (("y", 1), ("z", 2)):
                 u = system.solve_static(system.force_vector(beam.end_node, "u" + axis, 1.0))
@@ -182,7 +182,7 @@ def test_a_mechanism_pose_is_named_marked_and_the_map_goes_on(monkeypatch):
     ratio = np.zeros(grid.shape)
     for i, j in np.ndindex(grid.shape):
         beam = build_beam_model(robot, robot.solve(grid.host_theta_rad[i, j], host=True),
-                                joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
+                                reducer_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
         system = beam.frame.assemble()
         lowest = fem.modal_analysis(system, 1, method="dense").eigenvalues_rad2_s2[0]
         ratio[i, j] = lowest / (system.stiffness.diagonal().sum() / system.mass.diagonal().sum())

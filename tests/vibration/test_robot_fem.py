@@ -72,7 +72,7 @@ def test_first_frequency_at_the_workspace_corners_obeys_the_rayleigh_bound(robot
 
 def test_free_actuated_joints_make_a_mechanism(posed):
     robot, pose = posed["B"]
-    beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=0.0)
+    beam = build_beam_model(robot, pose, reducer_stiffness_nm_per_rad=0.0)
     with pytest.raises(fem.MechanismError, match="node|hinge"):
         beam.frame.assemble()
 
@@ -100,7 +100,7 @@ def test_opensees_agrees_on_the_robot_model(posed):
     from cmrobot.fem.opensees import opensees_frequencies_hz, opensees_newmark
 
     robot, pose = posed["D"]
-    beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"], torsional_inertia="torsion_constant")
+    beam = build_beam_model(robot, pose, reducer_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"], torsional_inertia="torsion_constant")
     system = beam.frame.assemble()
     np.testing.assert_allclose(fem.modal_analysis(system, 10).frequencies_hz, opensees_frequencies_hz(beam.frame, 10), rtol=1e-8)
     dt, n = 1e-4, 3000
@@ -141,7 +141,7 @@ def test_excitation_shapes_and_methods_agree(posed):
     np.testing.assert_allclose(newmark.z_m, exact.z_m, atol=2e-2 * np.abs(exact.z_m).max())
     release = simulate_vibration(robot, pose, excitation=Excitation("release", -50.0), t_end_s=0.3, **fixed)
     # the release starts at the static deflection under -50 N: K u0 = F
-    beam = build_beam_model(robot, pose, joint_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
+    beam = build_beam_model(robot, pose, reducer_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
     system = beam.frame.assemble()
     u0 = system.solve_static(system.force_vector(beam.end_node, "uz", -50.0))
     np.testing.assert_allclose(release.z_m[0], u0[6 * beam.end_node + 2], rtol=1e-10)
