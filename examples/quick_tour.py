@@ -18,7 +18,7 @@ def tour(config: str = "D", host_deg=(0.0, 10.0, 40.0, 0.0)) -> dict:
     pose = robot.solve(np.radians(host_deg), host=True)  # closes every loop to 1e-10 m
     end = cmrobot.forward_kinematics(robot, pose.theta_rad)
     inertia = composite_inertia(robot, pose)  # about the world axes through the origin (eq. 6)
-    modes = natural_frequencies(robot, pose, 6)
+    modes = natural_frequencies(robot, pose, n_modes=6)
     response = simulate_vibration(robot, pose, t_end_s=1.0)  # -50 N, 10 ms at A13
     return {
         "motor_angles_deg": np.degrees(pose.theta_rad),

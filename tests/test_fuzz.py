@@ -161,7 +161,7 @@ def test_api_analyses(point, grid, n_modes, dt, t_end):
     pose = robot.solve(np.radians([0, 10, 40, 0]), host=True)
     for call in (lambda: composite_inertia(robot, pose, about_point_m=point).Jx_kgm2,
                  lambda: inertia_map(robot, grid, progress=False).Jz_kgm2,
-                 lambda: natural_frequencies(robot, pose, n_modes).frequencies_hz,
+                 lambda: natural_frequencies(robot, pose, n_modes=n_modes).frequencies_hz,
                  lambda: simulate_vibration(robot, pose, dt_s=dt, t_end_s=min(t_end, 0.2) if t_end == t_end else t_end,
                                             max_record_s=0.4).z_m):  # a short cap: bad input is the point, not settling
         try:

@@ -16,7 +16,7 @@ nodes. Every Meshcat server started here listens on 127.0.0.1 only
 
 Typical use::
 
-    modes = natural_frequencies(robot, pose, 6)
+    modes = natural_frequencies(robot, pose, n_modes=6)
     vis = viz.beam_view.show_beam_mode(modes, 0, robot=robot)   # live; server stays up
     viz.close_visualizer(vis)
     viz.beam_view.export_beam_mode_html(modes, "mode1_D.html", 0, robot=robot)

@@ -38,7 +38,7 @@ __all__ = ["add_commands"]
 
 def _cmd_modes(args) -> int:
     robot, pose = solve_pose(args)
-    modes = natural_frequencies(robot, pose, args.n, locked=args.locked)
+    modes = natural_frequencies(robot, pose, n_modes=args.n, locked=args.locked)
     doc = modes_document(robot, pose, modes, locked=args.locked, angles="deg")
     doc["payload"] = None if robot.payload is None else robot.payload.to_dict(robot.params)
     if args.static:

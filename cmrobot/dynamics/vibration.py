@@ -254,7 +254,7 @@ def _beam_engine(robot: Robot, key: tuple, build) -> tuple[BeamModel, fem.FrameA
 
 
 @translate_fem_errors
-def natural_frequencies(robot: Robot, pose: Pose, n_modes: int = 10, *, factors: Mapping[str, float] | None = None,
+def natural_frequencies(robot: Robot, pose: Pose, *, n_modes: int = 10, factors: Mapping[str, float] | None = None,
                         elements: Mapping[str, int] | None = None, locked: bool = False, formulation: str = "timoshenko") -> ModesResult:
     """Lowest ``n_modes`` natural frequencies [Hz] of the beam model at ``pose``.
 

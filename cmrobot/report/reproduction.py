@@ -177,7 +177,7 @@ def reproduce(*, grid: int = 101, executor: Executor | None = None, progress: bo
     for config, robot in robots.items():
         pose = robot.solve(host, host=True)
         vibration[config] = simulate_vibration(robot, pose, excitation=excitation, damping=DEFAULT_DAMPING, t_end_s=VIBRATION_WINDOW_S)
-        first[config] = natural_frequencies(robot, pose, 6).first_in_plane_hz()
+        first[config] = natural_frequencies(robot, pose, n_modes=6).first_in_plane_hz()
     calibration = _calibration(targets, robots, host)
     rows = tuple(_row(t, maps, comparison, vibration, first) for t in targets.targets)
     claims = tuple(_claim(c, maps, vibration, robots) for c in targets.claims)

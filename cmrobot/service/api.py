@@ -92,7 +92,7 @@ def _inertia(robots: RobotCache, body: InertiaRequest) -> dict:
 def _modes(robots: RobotCache, body: ModesRequest) -> dict:
     with robots.robot(body.config, body.params, **body.robot_options()) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
-        modes = natural_frequencies(robot, pose, body.n_modes, locked=body.locked)
+        modes = natural_frequencies(robot, pose, n_modes=body.n_modes, locked=body.locked)
         return {**documents.modes_document(robot, pose, modes, locked=body.locked), "payload": documents.payload_document(robot)}
 
 
@@ -197,7 +197,7 @@ def _scene(robots: RobotCache, body: SceneRequest) -> dict:
 def _mode_scene(robots: RobotCache, body: ModeSceneRequest) -> dict:
     with robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
-        modes = natural_frequencies(robot, pose, body.mode, locked=body.locked)
+        modes = natural_frequencies(robot, pose, n_modes=body.mode, locked=body.locked)
         commands = scene.mode_commands(modes, body.mode - 1, robot, scale_m=body.scale_m, frames=body.frames)
         return {"config": robot.config, **documents.pose_angles(pose), "mode": body.mode,
                 "frequency_hz": float(modes.frequencies_hz[body.mode - 1]), "commands": commands}

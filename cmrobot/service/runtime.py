@@ -77,7 +77,7 @@ class Runtime:
                     return
                 with self.robots.robot(config, {}) as robot:
                     middle = 0.5 * (robot.workspace.host_lower_rad + robot.workspace.host_upper_rad)
-                    natural_frequencies(robot, solve_fresh(robot, middle, host=True), 1)
+                    natural_frequencies(robot, solve_fresh(robot, middle, host=True), n_modes=1)
         except Exception:
             _LOG.exception("warm-up failed")
 

@@ -122,7 +122,7 @@ def test_the_first_in_plane_frequency_falls_with_the_payload():
     ours = []
     for m in (None, 3.2, 9.5, 19.1):
         robot = _robot("D", None if m is None else Payload(m, offset_m=(0.0, 0.0, 0.0)))
-        ours.append(natural_frequencies(robot, robot.solve(HOST, host=True), 6).first_in_plane_hz())
+        ours.append(natural_frequencies(robot, robot.solve(HOST, host=True), n_modes=6).first_in_plane_hz())
     np.testing.assert_allclose(ours, independent, rtol=0.02)
     assert np.all(np.diff(ours) < -0.1)  # each heavier box lowers it by far more than the solver's round-off
 

@@ -119,7 +119,7 @@ def test_modes_equal_the_in_process_api(client, reference):
     robot = reference("C")
     body = {"config": "C", "theta_rad": np.radians(HOST_DEG).tolist(), "host": True, "n_modes": 6, "locked": True}
     doc = post(client, "/v1/modes", body)
-    modes = natural_frequencies(robot, robot.solve(body["theta_rad"], host=True), 6, locked=True)
+    modes = natural_frequencies(robot, robot.solve(body["theta_rad"], host=True), n_modes=6, locked=True)
     assert doc["frequencies_hz"] == modes.frequencies_hz.tolist()
     assert doc["first_in_plane_hz"] == modes.first_in_plane_hz()
     assert doc["first_lateral_hz"] == modes.first_lateral_hz()  # one rule: the dynamics layer's
@@ -260,7 +260,7 @@ def test_mode_scene_animates_the_modes_frequency(client, reference):
     body = {"config": "D", "theta_rad": np.radians(HOST_DEG).tolist(), "host": True, "mode": 2, "frames": 8}
     doc = post(client, "/v1/scene/mode", body)
     robot = reference("D")
-    modes = natural_frequencies(robot, robot.solve(body["theta_rad"], host=True), 2)
+    modes = natural_frequencies(robot, robot.solve(body["theta_rad"], host=True), n_modes=2)
     assert doc["frequency_hz"] == modes.frequencies_hz[1]
     animation = [c for c in doc["commands"] if c["type"] == "set_animation"]
     assert len(animation) == 1

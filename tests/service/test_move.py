@@ -129,7 +129,7 @@ def test_inertia_and_modes_with_a_payload_equal_the_in_process_api_bit_for_bit(s
     np.testing.assert_allclose(loaded["mass_kg"] - empty["mass_kg"], 9.5, rtol=1e-12)  # the box's mass, to round-off
     status, modes = post(served, "/v1/modes", {**body, "n_modes": 4})
     assert status == 200, modes
-    assert modes["frequencies_hz"] == natural_frequencies(robot, pose, 4).frequencies_hz.tolist()
+    assert modes["frequencies_hz"] == natural_frequencies(robot, pose, n_modes=4).frequencies_hz.tolist()
     status, empty_modes = post(served, "/v1/modes", {**POSE, "n_modes": 4})
     assert empty_modes["first_in_plane_hz"] > modes["first_in_plane_hz"]  # the box lowers the frequency
 

@@ -111,10 +111,10 @@ def _robot_empty(config: str):
 def test_a_heavier_moving_motor_lowers_the_first_in_plane_frequency(config):
     host = np.radians([0, 10, 40, 0])
     base = cmrobot.load(config)
-    f0 = natural_frequencies(base, base.solve(host, host=True), 6).first_in_plane_hz()
+    f0 = natural_frequencies(base, base.solve(host, host=True), n_modes=6).first_in_plane_hz()
     for motor in ("motor2", "motor3", "motor4"):  # motor 1 sits on the fixed base
         heavy = cmrobot.load(config, **{f"{motor}_mass_kg": base.params[f"{motor}_mass_kg"] + 10.0})
-        f1 = natural_frequencies(heavy, heavy.solve(host, host=True), 6).first_in_plane_hz()
+        f1 = natural_frequencies(heavy, heavy.solve(host, host=True), n_modes=6).first_in_plane_hz()
         # 10 kg more on a 60-80 kg arm moves the frequency by far more than the
         # eigen-solver's 1e-9 relative: a strict decrease is required
         assert f1 < f0 * (1 - 1e-6), f"{config}: +10 kg on {motor}: {f0:.6f} -> {f1:.6f} Hz"

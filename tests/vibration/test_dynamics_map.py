@@ -57,7 +57,7 @@ def test_map_agrees_with_simulate_vibration(small_maps, config):
         assert z.settled
         if abs(dmap.period_s[i, j] - z.dominant_period_s) > 1e-4 * z.dominant_period_s:
             # two modes share the response: the map's period is still one of the model's modes
-            periods = 1.0 / natural_frequencies(robot, pose, 12).frequencies_hz
+            periods = 1.0 / natural_frequencies(robot, pose, n_modes=12).frequencies_hz
             assert np.min(np.abs(periods - dmap.period_s[i, j])) <= 2e-3 * dmap.period_s[i, j], (config, i, j)
         np.testing.assert_allclose(dmap.attenuation_s[i, j], z.attenuation_time_s, atol=2e-4)
 
@@ -92,7 +92,7 @@ def test_frequencies_are_identified_by_the_direction_a13_moves():
     assert lateral_first.any() and (~lateral_first).any()
     normal = np.array([1.0, 0.0, 0.0])  # theta1 = 0
     for i, j in (tuple(np.argwhere(lateral_first)[0]), tuple(np.argwhere(~lateral_first)[0])):
-        modes = natural_frequencies(robot, robot.solve(dmap.grid.host_theta_rad[i, j], host=True), 10)
+        modes = natural_frequencies(robot, robot.solve(dmap.grid.host_theta_rad[i, j], host=True), n_modes=10)
         for value, lateral in ((dmap.lateral_hz[i, j], True), (dmap.in_plane_hz[i, j], False)):
             k = int(np.argmin(np.abs(modes.frequencies_hz - value)))
             np.testing.assert_allclose(modes.frequencies_hz[k], value, rtol=1e-9)

@@ -56,7 +56,7 @@ def test_first_frequency_at_the_workspace_corners_obeys_the_rayleigh_bound(robot
     for robot in robots.values():
         for host in np.radians([[0, -7.49, 18.03, 0], [0, 37.4, 70, 0], [40, -7.49, 70, 30], [-90, 37.4, 18.03, -60]]):
             pose = robot.solve(host, host=True)
-            modes = natural_frequencies(robot, pose, 3)
+            modes = natural_frequencies(robot, pose, n_modes=3)
             system = modes.beam.frame.assemble()
             K, M = system.stiffness, system.mass
             bound = np.inf
@@ -90,7 +90,7 @@ def test_frame_export_rebuilds_the_same_model(posed, tmp_path):
     # natural_frequencies turns one model (built at the workspace centre) to the pose: its node
     # coordinates differ from a model built there by round-off (1e-16 m), which the eigenvalues
     # of this stiff, light frame amplify ~1e4 times
-    np.testing.assert_allclose(natural_frequencies(robot, pose, 8).frequencies_hz, built_here, rtol=1e-10)
+    np.testing.assert_allclose(natural_frequencies(robot, pose, n_modes=8).frequencies_hz, built_here, rtol=1e-10)
     element = doc["elements"][0]
     assert {"E_pa", "G_pa", "rho_kgm3", "area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_area_y_m2", "shear_area_z_m2", "ref_vector_z"} <= set(element)
 
@@ -116,7 +116,7 @@ def test_opensees_agrees_on_the_robot_model(posed):
 def test_paper_qualitative_results(posed):
     """D's first in-plane frequency is above A's (the paper's companion study: 135.94 %),
     Y amplitude < Z amplitude, and the Z amplitude falls from A to D."""
-    modes = {c: natural_frequencies(r, p, 6) for c, (r, p) in posed.items()}
+    modes = {c: natural_frequencies(r, p, n_modes=6) for c, (r, p) in posed.items()}
     f1 = {c: m.first_in_plane_hz() for c, m in modes.items()}
     assert f1["B"] > f1["A"] and f1["C"] > f1["A"] and f1["D"] > f1["A"]
     results = {c: simulate_vibration(r, p, t_end_s=1.0, extend_record=False) for c, (r, p) in posed.items()}
@@ -200,7 +200,7 @@ def test_modes_cli_json(capsys):
     assert main(["modes", "--config", "D", "--theta", "0,10,40,0", "--host", "--n", "6", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     robot = cmrobot.load("D")
-    expected = natural_frequencies(robot, robot.solve(HOST, host=True), 6).frequencies_hz
+    expected = natural_frequencies(robot, robot.solve(HOST, host=True), n_modes=6).frequencies_hz
     np.testing.assert_allclose(doc["frequencies_hz"], expected, rtol=1e-12)
     assert doc["n_elements"] >= 50
 

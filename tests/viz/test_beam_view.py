@@ -29,7 +29,7 @@ N_MODES = 4
 @pytest.fixture(scope="module")
 def robot_modes(robot_pose):
     robot, pose = robot_pose("D")
-    return robot, natural_frequencies(robot, pose, N_MODES)
+    return robot, natural_frequencies(robot, pose, n_modes=N_MODES)
 
 
 # -- helpers --------------------------------------------------------------------------------
