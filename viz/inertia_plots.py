@@ -167,9 +167,15 @@ def plot_comparison(comparison: dict, axes=None, *, paper: bool = True, targets=
     colors = {config: cycle[k % len(cycle)] for k, config in enumerate(configs)}
     groups = np.arange(len(_STATS))
 
-    # top row: the statistics [kg m^2]
+    _statistics_row(axes[:2], comparison, configs, colors, groups, ranges)
+    _change_row(axes[2:], comparison, configs, baseline, colors, groups, changes)
+    return fig
+
+
+def _statistics_row(axes, comparison: dict, configs: list, colors: dict, groups, ranges: dict) -> None:
+    """The top row of :func:`plot_comparison`: the statistics [kg m^2] and the paper's range ends."""
     width = 0.8 / len(configs)
-    for ax, quantity in zip(axes[:2], ("Jx", "Jz")):
+    for ax, quantity in zip(axes, ("Jx", "Jz")):
         for k, config in enumerate(configs):
             row = comparison["configs"][config]
             xs = groups + (k - (len(configs) - 1) / 2) * width
@@ -186,10 +192,12 @@ def plot_comparison(comparison: dict, axes=None, *, paper: bool = True, targets=
         ax.set_axisbelow(True)
         _legend_and_title(ax, f"{quantity} over the workspace" + (" (paper: Figures 8-11's range ends)" if ranges else ""), len(configs))
 
-    # bottom row: the change relative to the baseline [%]
+
+def _change_row(axes, comparison: dict, configs: list, baseline: str, colors: dict, groups, changes: dict) -> None:
+    """The bottom row of :func:`plot_comparison`: the change relative to the baseline [%] and the paper's Table 5."""
     others = [c for c in configs if c != baseline]
     width = 0.8 / max(len(others), 1)
-    for ax, quantity in zip(axes[2:], ("Jx", "Jz")):
+    for ax, quantity in zip(axes, ("Jx", "Jz")):
         extent = [0.0]
         for k, config in enumerate(others):
             row = comparison["configs"][config]
@@ -219,4 +227,3 @@ def plot_comparison(comparison: dict, axes=None, *, paper: bool = True, targets=
         ax.grid(True, axis="y", alpha=0.3)
         ax.set_axisbelow(True)
         _legend_and_title(ax, f"{quantity}: change relative to {baseline}" + (" (paper: Table 5, D against A)" if changes else ""), len(others))
-    return fig
