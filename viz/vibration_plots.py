@@ -131,12 +131,37 @@ def plot_responses(results, axes=None, *, title: bool = True, directions: tuple[
         lines have ``gid`` ``"envelope:<label>"``, the settling marks ``"settled:<label>"``.
     """
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch
 
     items = _labelled(results)
     directions = tuple(directions)
     if not directions or not set(directions) <= {"x", "y", "z"}:
         raise InputError(f"directions {directions!r} must be a non-empty choice of 'x', 'y', 'z'")
+    fig, detail, whole = _response_axes(axes, directions, envelope)
+    cycle = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
+    colors = {label: CONFIG_COLORS.get(label, cycle[k % len(cycle)]) for k, (label, _) in enumerate(items)}
+    ends = sorted({round(t, 12) for t in (_load_end_s(r) for _, r in items) if np.isfinite(t)})
+    exc = getattr(items[0][1], "excitation", None)
+    t0 = min(float(np.asarray(r.t_s, float)[0]) for _, r in items)
+    t_end = _detail_end_s(items, ends[-1] if ends else float("nan")) if detail_s is None else float(detail_s)
+    if not np.isfinite(t_end) or t_end <= t0:
+        raise InputError(f"detail_s = {detail_s!r} [s] must be a finite time after the record's start ({t0:g} s)")
+    for ax, axis in zip(detail, directions):
+        _draw_detail(ax, axis, items, colors, ends, exc, t0, t_end, title)
+    _time_labels(detail)
+    if whole:
+        _draw_envelopes(whole, items, directions, colors, ends, t0, t_end, title)
+    if title and exc is not None:
+        what = f"{exc.kind} {exc.force_n:g} N along {exc.direction}"
+        if exc.kind in ("rectangular", "half-sine"):
+            what += f", {exc.duration_s * 1e3:g} ms"
+        fig.suptitle(f"Response of A13 to a {what}", fontsize=11)
+    return fig
+
+
+def _response_axes(axes, directions: tuple[str, ...], envelope: bool):
+    """``(fig, detail axes, envelope axes)`` of :func:`plot_responses`: a new figure, or the axes given (checked)."""
+    import matplotlib.pyplot as plt
+
     n = len(directions)
     if axes is None:
         fig = plt.figure(figsize=(12, 3.4 * n), constrained_layout=True)
@@ -147,54 +172,41 @@ def plot_responses(results, axes=None, *, title: bool = True, directions: tuple[
         if envelope:
             whole = [fig.add_subplot(grid[0, 1])]
             whole += [fig.add_subplot(grid[k, 1], sharex=whole[0]) for k in range(1, n)]
-    else:
-        axes = list(np.ravel(np.asarray(axes, dtype=object)))
-        if len(axes) not in (n, 2 * n):
-            raise InputError(f"plot_responses needs {n} axes ({', '.join(d.upper() for d in directions)}) "
-                             f"or {2 * n} (with the whole-record envelopes), got {len(axes)}")
-        detail, whole = axes[:n], axes[n:]
-        fig = detail[0].figure
-    cycle = plt.rcParams["axes.prop_cycle"].by_key().get("color", ["C0"])
-    colors = {label: CONFIG_COLORS.get(label, cycle[k % len(cycle)]) for k, (label, _) in enumerate(items)}
-    ends = sorted({round(t, 12) for t in (_load_end_s(r) for _, r in items) if np.isfinite(t)})
-    exc = getattr(items[0][1], "excitation", None)
-    t0 = min(float(np.asarray(r.t_s, float)[0]) for _, r in items)
-    t_end = _detail_end_s(items, ends[-1] if ends else float("nan")) if detail_s is None else float(detail_s)
-    if not np.isfinite(t_end) or t_end <= t0:
-        raise InputError(f"detail_s = {detail_s!r} [s] must be a finite time after the record's start ({t0:g} s)")
-    for ax, axis in zip(detail, directions):
-        for label, result in items:
-            values = np.asarray(getattr(result, f"{axis}_m"), float) * _MM
-            ax.plot(np.asarray(result.t_s, float), values, color=colors[label], linewidth=1.3, label=label)
-        if ends:
-            ax.axvspan(t0, ends[-1], color=_LOAD_COLOR, alpha=0.55, lw=0, zorder=0.5, gid="load")
-        for k, t_load in enumerate(ends):
-            ax.axvline(t_load, color="0.25", linestyle="--", linewidth=1.1, label=LOAD_END_LABEL if k == 0 else "_nolegend_")
-        if ends:
-            ax.annotate(_load_text(exc), xy=(ends[-1], 0.97), xycoords=("data", "axes fraction"), xytext=(4, 0),
-                        textcoords="offset points", ha="left", va="top", fontsize=9, color="0.2")
-        ax.axhline(0.0, color="0.7", linewidth=0.6, zorder=0)
-        ax.set_xlim(t0, t_end)
-        ax.set_ylabel(f"{axis.upper()} displacement [mm]")
-        ax.grid(True, alpha=0.3)
-        handles, labels = ax.get_legend_handles_labels()
-        if ends:  # the legend's load entry shows the shaded span and its end line
-            handles = [(Patch(color=_LOAD_COLOR, alpha=0.55), h) if lab == LOAD_END_LABEL else h for h, lab in zip(handles, labels)]
-        # in a row above the traces (head-room made for it), where it hides none of them
-        low, high = ax.get_ylim()
-        ax.set_ylim(low, high + 0.3 * (high - low))
-        ax.legend(handles, labels, fontsize=9, loc="upper center", ncol=len(labels), frameon=False, columnspacing=1.2)
-        if title:
-            ax.set_title(f"{axis.upper()} displacement of the end point A13: the first {t_end - t0:.2g} s", fontsize=10)
-    _time_labels(detail)
-    if whole:
-        _draw_envelopes(whole, items, directions, colors, ends, t0, t_end, title)
-    if title and exc is not None:
-        what = f"{exc.kind} {exc.force_n:g} N along {exc.direction}"
-        if exc.kind in ("rectangular", "half-sine"):
-            what += f", {exc.duration_s * 1e3:g} ms"
-        fig.suptitle(f"Response of A13 to a {what}", fontsize=11)
-    return fig
+        return fig, detail, whole
+    axes = list(np.ravel(np.asarray(axes, dtype=object)))
+    if len(axes) not in (n, 2 * n):
+        raise InputError(f"plot_responses needs {n} axes ({', '.join(d.upper() for d in directions)}) "
+                         f"or {2 * n} (with the whole-record envelopes), got {len(axes)}")
+    return axes[0].figure, axes[:n], axes[n:]
+
+
+def _draw_detail(ax, axis: str, items, colors: dict, ends: list, exc, t0: float, t_end: float, title: bool) -> None:
+    """One detail panel of :func:`plot_responses`: the responses along ``axis`` [mm], the load span and its end, the legend."""
+    from matplotlib.patches import Patch
+
+    for label, result in items:
+        values = np.asarray(getattr(result, f"{axis}_m"), float) * _MM
+        ax.plot(np.asarray(result.t_s, float), values, color=colors[label], linewidth=1.3, label=label)
+    if ends:
+        ax.axvspan(t0, ends[-1], color=_LOAD_COLOR, alpha=0.55, lw=0, zorder=0.5, gid="load")
+    for k, t_load in enumerate(ends):
+        ax.axvline(t_load, color="0.25", linestyle="--", linewidth=1.1, label=LOAD_END_LABEL if k == 0 else "_nolegend_")
+    if ends:
+        ax.annotate(_load_text(exc), xy=(ends[-1], 0.97), xycoords=("data", "axes fraction"), xytext=(4, 0),
+                    textcoords="offset points", ha="left", va="top", fontsize=9, color="0.2")
+    ax.axhline(0.0, color="0.7", linewidth=0.6, zorder=0)
+    ax.set_xlim(t0, t_end)
+    ax.set_ylabel(f"{axis.upper()} displacement [mm]")
+    ax.grid(True, alpha=0.3)
+    handles, labels = ax.get_legend_handles_labels()
+    if ends:  # the legend's load entry shows the shaded span and its end line
+        handles = [(Patch(color=_LOAD_COLOR, alpha=0.55), h) if lab == LOAD_END_LABEL else h for h, lab in zip(handles, labels)]
+    # in a row above the traces (head-room made for it), where it hides none of them
+    low, high = ax.get_ylim()
+    ax.set_ylim(low, high + 0.3 * (high - low))
+    ax.legend(handles, labels, fontsize=9, loc="upper center", ncol=len(labels), frameon=False, columnspacing=1.2)
+    if title:
+        ax.set_title(f"{axis.upper()} displacement of the end point A13: the first {t_end - t0:.2g} s", fontsize=10)
 
 
 def _draw_envelopes(axes, items, directions, colors, ends, t0: float, t_detail_end: float, title: bool) -> None:
