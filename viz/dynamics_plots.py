@@ -13,7 +13,7 @@ from cmrobot.errors import InputError
 from .colorbars import add_colorbar, nice_levels
 from .inertia_plots import _axes_labels
 
-__all__ = ["QUANTITY_LABELS", "plot_dynamics_comparison", "plot_dynamics_map", "plot_dynamics_overview"]
+__all__ = ["QUANTITY_LABELS", "plot_dynamics_by_payload", "plot_dynamics_comparison", "plot_dynamics_map", "plot_dynamics_overview"]
 
 #: Axis / colour-bar label of each mapped quantity (units included).
 QUANTITY_LABELS = {
@@ -146,4 +146,38 @@ def plot_dynamics_comparison(comparison: dict, fig=None):
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, title="configuration", loc="outside right center", fontsize=_TEXT_PT + 1, title_fontsize=_TEXT_PT + 1)
     fig.suptitle(f"Mean, max and min over the workspace; change relative to {comparison['baseline']} annotated", fontsize=12)
+    return fig
+
+
+def plot_dynamics_by_payload(by_payload: dict, quantities=("in_plane_hz", "lateral_hz", "max_z_mm"), fig=None):
+    """One panel per quantity against the payload mass [kg]: per configuration the mean over
+    the workspace (line and markers) and its min-max range (band).
+
+    Args:
+        by_payload: ``{mass_kg: {config: DynamicsMap}}`` (the same configurations at every mass).
+        quantities: Keys of :data:`QUANTITY_LABELS`.
+        fig: A matplotlib figure to draw in (a new one when omitted).
+    """
+    import matplotlib.pyplot as plt
+
+    masses = sorted(by_payload)
+    if not masses:
+        raise InputError("no maps to plot")
+    unknown = [q for q in quantities if q not in QUANTITY_LABELS]
+    if unknown:
+        raise InputError(f"unknown quantities {unknown}; choose among {', '.join(QUANTITY_LABELS)}")
+    configs = list(by_payload[masses[0]])
+    if fig is None:
+        fig = plt.figure(figsize=(5 * len(quantities), 4.2), constrained_layout=True)
+    axes = fig.subplots(1, len(quantities), squeeze=False)[0]
+    for ax, quantity in zip(axes, quantities):
+        for config in configs:
+            stats = [by_payload[m][config].stats(quantity) for m in masses]
+            line, = ax.plot(masses, [s.mean for s in stats], "o-", label=config)
+            ax.fill_between(masses, [s.min for s in stats], [s.max for s in stats], color=line.get_color(), alpha=0.15)
+        ax.set_xlabel("payload [kg]")
+        ax.set_ylabel(QUANTITY_LABELS[quantity])
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(title="mean (band: min-max)", fontsize=8)
+    fig.suptitle("Dynamics over the workspace against the payload on the gripper", fontsize=10)
     return fig

@@ -136,6 +136,44 @@ def add_payload_arguments(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--allow-overload", action="store_true", help="accept a payload above rated_payload_kg")
 
 
+def add_payload_axis_arguments(parser: argparse.ArgumentParser, *, layout: str) -> None:
+    """--payload-kg M1,M2,..., --payload-box-m, --payload-offset-m, --allow-overload: a
+    payload axis (one mass: as add_payload_arguments; ``layout`` says where several go)."""
+    group = parser.add_argument_group("payload (a box fixed to the gripper at A13; default: empty gripper)")
+    group.add_argument("--payload-kg", dest="payload_kg_list", metavar="M or M1,M2,...",
+                       help="payload mass [kg] on the gripper, or a payload axis of several, e.g. 0,10,20 (0 = empty gripper; "
+                            f"at most rated_payload_kg unless --allow-overload): {layout}")
+    group.add_argument("--payload-box-m", metavar="LX,LY,LZ", help="box sides [m] of the payload (default: a point mass)")
+    group.add_argument("--payload-offset-m", metavar="X,Y,Z", help="payload centre of mass from A13 [m] (default: under the plate)")
+    group.add_argument("--allow-overload", action="store_true", help="accept payloads above rated_payload_kg")
+
+
+def payload_masses_from_args(args) -> list[float]:
+    """The payload masses [kg] of ``--payload-kg M1,M2,...`` (0: empty gripper), at least one."""
+    text = getattr(args, "payload_kg_list", None)
+    if text is None:
+        return [0.0]
+    try:
+        masses = [float(v) for v in str(text).split(",")]
+    except ValueError as exc:
+        raise InputError(f"--payload-kg {text!r} must be comma-separated masses in kg, e.g. 0,10,20") from exc
+    if not masses or any(not np.isfinite(m) or m < 0 for m in masses) or len(set(masses)) != len(masses):
+        raise InputError(f"--payload-kg {text!r} must be distinct finite masses >= 0 kg (0: empty gripper)")
+    return masses
+
+
+def payload_of_mass(args, mass: float):
+    """The :class:`~cmrobot.rigid.payload.Payload` of ``mass`` kg with ``--payload-box-m`` and
+    ``--payload-offset-m`` (None for 0 kg: the empty gripper)."""
+    from cmrobot.rigid.payload import Payload
+
+    if mass == 0:
+        return None
+    box, offset = getattr(args, "payload_box_m", None), getattr(args, "payload_offset_m", None)
+    return Payload(mass, box_m=None if box is None else parse_xyz_m(box, "--payload-box-m"),
+                   offset_m=None if offset is None else parse_xyz_m(offset, "--payload-offset-m"))
+
+
 def parse_xyz_m(text: str, option: str) -> tuple[float, float, float]:
     """``"0.4,0.3,0.2"`` -> three numbers [m]; InputError names ``option`` and the text."""
     try:

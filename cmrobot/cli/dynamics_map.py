@@ -15,16 +15,17 @@ from cmrobot.cli.common import (
     add_executor_arguments,
     add_force_arguments,
     add_model_arguments,
-    add_payload_arguments,
+    add_payload_axis_arguments,
     add_settling_arguments,
     angle_argument,
     check_grid,
     executor_from_args,
     force_from_args,
     integer_argument,
-    load_robot,
+    model_overrides,
     parse_config_list,
-    payload_from_args,
+    payload_masses_from_args,
+    payload_of_mass,
     settling_from_args,
 )
 from cmrobot.dynamics.maps import (
@@ -37,9 +38,12 @@ from cmrobot.dynamics.maps import (
     dynamics_map,
     estimate_dynamics_map,
 )
+from cmrobot.dynamics.payload_maps import dynamics_maps_by_payload
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation
 from cmrobot.errors import translate_fem_errors
 from cmrobot.io import OutputDir, write_csv, write_json, write_text
+from cmrobot.rigid.loader import load
+from cmrobot.rigid.payload import check_rated
 
 __all__ = ["add_commands", "write_dynamics_csv"]
 
@@ -66,7 +70,10 @@ of the larger peak), Rayleigh damping 2 % at 5 and 60 Hz unless --alpha/--beta. 
 where the beam model is a mechanism are reported, NaN and flagged (mechanism = 1).
 Outputs in --out: dynamics_<C>.csv (one row per node), dynamics_<C>.png, overview.png
 (2 x configurations), comparison.md and comparison.png (mean/max/min per configuration,
-change relative to A), summary.json.
+change relative to A), summary.json. With a payload axis (--payload-kg 0,10,20) one map per
+configuration and payload in the same run and folder: dynamics_<C>_<M>kg.csv/.png,
+overview_<M>kg.png, comparison_<M>kg.png, payload.png (every configuration's mean and
+range against the payload), one comparison.md and one summary.json (by_payload_kg).
 """
 
 
@@ -82,9 +89,8 @@ def _settings(args) -> tuple[Excitation, fem.RayleighDamping]:
     return excitation, translate_fem_errors(fem.RayleighDamping)(args.alpha or 0.0, args.beta or 0.0)
 
 
-def _summary(args, maps: dict, comparison: dict, excitation, damping) -> dict:
+def _summary(args, maps: dict, comparison: dict, excitation, damping, payload) -> dict:
     first = next(iter(maps.values()))
-    payload = payload_from_args(args)
     return {
         "grid": {"kind": "host", "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
                  "note": "host grid: the same end-effector poses in every configuration"},
@@ -104,66 +110,126 @@ def _summary(args, maps: dict, comparison: dict, excitation, damping) -> dict:
     }
 
 
+def _map_options(args) -> dict:
+    """The keyword options of every map of the run."""
+    excitation, damping = _settings(args)
+    settling = settling_from_args(args)
+    return {"progress": False if args.quiet else None, "theta1_rad": np.radians(args.theta1), "theta4_rad": np.radians(args.theta4),
+            "excitation": excitation, "damping": damping, "n_modes": args.n_modes, "truncation_target": args.truncation_target,
+            "threshold_ratio": settling["threshold_ratio"], "settle_tolerance_m": settling["settle_tolerance_m"],
+            "locked": args.locked, "max_estimated_s": args.max_hours * 3600.0}
+
+
+def _check_run(args, robots: dict, payloads: list, executor) -> None:
+    """Every payload's rating and the whole run's estimated cost, before any map."""
+    for robot in robots.values():
+        for box in payloads:
+            check_rated(box, robot.params, allow_overload=bool(args.allow_overload))
+    theta1, theta4 = np.radians(args.theta1), np.radians(args.theta4)
+    total = len(payloads) * sum(estimate_dynamics_map(r, args.grid, n_modes=args.n_modes, locked=args.locked, theta1_rad=theta1,
+                                                      theta4_rad=theta4)[0] for r in robots.values())
+    masses = "" if len(payloads) == 1 else f" at {len(payloads)} payloads"
+    check_cost(f"dynamics maps of {', '.join(robots)}{masses} on {args.grid} x {args.grid} nodes with {args.n_modes} modes", total,
+               0.0, args.max_hours * 3600.0, workers=executor.parallelism)
+
+
+def _warned(compute):
+    """``compute()``, its warnings printed as one line each on stderr."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = compute()
+    for w in caught:
+        print(f"cmrobot dynamics-map: warning: {w.message}", file=sys.stderr)
+    return result
+
+
+def _compute(args, robots: dict, masses: list, payloads: list, session) -> dict:
+    """``{mass_kg: {config: DynamicsMap}}``: one map per configuration and payload (on one session)."""
+    options = _map_options(args)
+    if len(masses) == 1:  # the robots carry the one payload already
+        return {masses[0]: {c: _warned(lambda r=r: dynamics_map(r, args.grid, executor=session, **options)) for c, r in robots.items()}}
+    by_payload = {m: {} for m in masses}
+    for config, robot in robots.items():
+        sweep = _warned(lambda robot=robot: dynamics_maps_by_payload(robot, payloads, args.grid, executor=session,
+                                                                     allow_overload=bool(args.allow_overload), **options))
+        for mass, dmap in zip(sweep.payload_kg, sweep.maps):
+            by_payload[mass][config] = dmap
+    return by_payload
+
+
+def _write_map(out, dmap, suffix: str, mass: float) -> None:
+    import matplotlib.pyplot as plt
+
+    from cmrobot.viz import plot_dynamics_map, save_figure
+
+    write_dynamics_csv(out / f"dynamics_{dmap.config}{suffix}.csv", dmap)
+    fig = plot_dynamics_map(dmap)
+    save_figure(fig, out / f"dynamics_{dmap.config}{suffix}.png")
+    plt.close(fig)
+    f, z = dmap.stats("in_plane_hz"), dmap.stats("max_z_mm")
+    print(f"configuration {dmap.config}{f', payload {mass:g} kg' if suffix else ''}: first in-plane mode {f.min:.2f}-{f.max:.2f} Hz, "
+          f"max |Z| {z.min:.4f}-{z.max:.4f} mm, peaks' truncation bound <= {100 * dmap.truncation_ratio()['larger_peak']:.2g} % "
+          f"of the larger peak, {int(dmap.mechanism.sum())} mechanism poses", file=sys.stderr)
+
+
+def _write_set(args, out, maps: dict, suffix: str, mass: float, payload) -> tuple[dict, str]:
+    """One payload's maps, figures and comparison; ``(summary, comparison table)``."""
+    import matplotlib.pyplot as plt
+
+    from cmrobot.viz import plot_dynamics_comparison, plot_dynamics_overview, save_figure
+
+    for dmap in maps.values():
+        _write_map(out, dmap, suffix, mass)
+    first = next(iter(maps.values()))
+    baseline = "A" if "A" in maps else next(iter(maps))
+    comparison = compare_dynamics_maps(maps, baseline=baseline)
+    table = dynamics_comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}"
+                                         + (f", payload {mass:g} kg" if suffix else ""))
+    if len(maps) > 1:
+        fig = plot_dynamics_overview(maps)
+        save_figure(fig, out / f"overview{suffix}.png")
+        plt.close(fig)
+    fig = plot_dynamics_comparison(comparison)
+    save_figure(fig, out / f"comparison{suffix}.png")
+    plt.close(fig)
+    return _summary(args, maps, comparison, first.excitation, first.damping, payload), table
+
+
 def _cmd_dynamics_map(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from cmrobot.viz import plot_dynamics_comparison, plot_dynamics_map, plot_dynamics_overview, save_figure
+    from cmrobot.viz import plot_dynamics_by_payload, save_figure
 
     check_grid(args.grid)
-    excitation, damping = _settings(args)
-    settling = settling_from_args(args)
+    _map_options(args)  # bad options refused before any model is loaded
     executor = executor_from_args(args)
-    configs = parse_config_list(args.config)
-    robots = {config: load_robot(args, config) for config in configs}
-    theta1, theta4 = np.radians(args.theta1), np.radians(args.theta4)
-    total = sum(estimate_dynamics_map(r, args.grid, n_modes=args.n_modes, locked=args.locked, theta1_rad=theta1, theta4_rad=theta4)[0]
-                for r in robots.values())
-    check_cost(f"dynamics maps of {', '.join(configs)} on {args.grid} x {args.grid} nodes with {args.n_modes} modes", total,
-               0.0, args.max_hours * 3600.0, workers=executor.parallelism)
-    with OutputDir(args.out, what="--out") as staging, executor.session() as session:  # one pool / cluster for every configuration
+    masses = payload_masses_from_args(args)
+    payloads = [payload_of_mass(args, m) for m in masses]
+    single = payloads[0] if len(masses) == 1 else None  # one payload: carried by the robots, as before the axis
+    robots = {config: load(config, payload=single, allow_overload=bool(args.allow_overload), **model_overrides(args))
+              for config in parse_config_list(args.config)}
+    _check_run(args, robots, payloads, executor)
+    with OutputDir(args.out, what="--out") as staging, executor.session() as session:  # one pool / cluster for every map
         out = staging.path
-        maps = {}
-        for config, robot in robots.items():
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always")
-                dmap = dynamics_map(robot, args.grid, executor=session, progress=False if args.quiet else None,
-                                    theta1_rad=theta1, theta4_rad=theta4, excitation=excitation, damping=damping,
-                                    n_modes=args.n_modes, truncation_target=args.truncation_target,
-                                    threshold_ratio=settling["threshold_ratio"],
-                                    settle_tolerance_m=settling["settle_tolerance_m"], locked=args.locked,
-                                    max_estimated_s=args.max_hours * 3600.0)
-            for w in caught:
-                print(f"cmrobot dynamics-map: warning: {w.message}", file=sys.stderr)
-            maps[config] = dmap
-            write_dynamics_csv(out / f"dynamics_{config}.csv", dmap)
-            fig = plot_dynamics_map(dmap)
-            save_figure(fig, out / f"dynamics_{config}.png")
+        by_payload = _compute(args, robots, masses, payloads, session)
+        if len(masses) == 1:
+            summary, table = _write_set(args, out, by_payload[masses[0]], "", masses[0], single)
+        else:
+            sets = {m: _write_set(args, out, by_payload[m], f"_{m:g}kg", m, box) for m, box in zip(masses, payloads)}
+            summary = {"payload_kg": masses, "units": {"payload": "kg"},
+                       "note": "one map per configuration and payload (files *_<M>kg.*); a point mass (or --payload-box-m) "
+                               "fixed to the gripper; 0 kg: the empty gripper",
+                       "by_payload_kg": {f"{m:g}": s for m, (s, _) in sets.items()}}
+            table = "\n".join(f"### Payload {m:g} kg\n\n{t}" for m, (_, t) in sets.items())
+            fig = plot_dynamics_by_payload(by_payload)
+            save_figure(fig, out / "payload.png")
             plt.close(fig)
-            f, z = dmap.stats("in_plane_hz"), dmap.stats("max_z_mm")
-            print(f"configuration {config}: first in-plane mode {f.min:.2f}-{f.max:.2f} Hz, max |Z| {z.min:.4f}-{z.max:.4f} mm, "
-                  f"peaks' truncation bound <= {100 * dmap.truncation_ratio()['larger_peak']:.2g} % of the larger peak, "
-                  f"{int(dmap.mechanism.sum())} mechanism poses",
-                  file=sys.stderr)
-        baseline = "A" if "A" in maps else next(iter(maps))
-        comparison = compare_dynamics_maps(maps, baseline=baseline)
-        summary = _summary(args, maps, comparison, excitation, damping)
         write_json(out / "summary.json", summary)
-        table = dynamics_comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}")
         write_text(out / "comparison.md", table)
-        if len(maps) > 1:
-            fig = plot_dynamics_overview(maps)
-            save_figure(fig, out / "overview.png")
-            plt.close(fig)
-        fig = plot_dynamics_comparison(comparison)
-        save_figure(fig, out / "comparison.png")
-        plt.close(fig)
-    if args.json:
-        print(json.dumps(summary, indent=2))
-    else:
-        print(table)
+    print(json.dumps(summary, indent=2) if args.json else table)
     print(staging.summary(), file=sys.stderr)
     return 0
 
@@ -192,6 +258,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--json", action="store_true", help="print summary.json instead of the comparison table")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
-    add_payload_arguments(p)
+    add_payload_axis_arguments(p, layout="several in one run: files dynamics_<C>_<M>kg.csv/.png, comparison_<M>kg.png, "
+                                         "payload.png (against the payload) and one summary.json")
     add_executor_arguments(p)
     p.set_defaults(handler=_cmd_dynamics_map)

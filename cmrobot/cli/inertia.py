@@ -13,12 +13,15 @@ from cmrobot.cli.common import (
     add_executor_arguments,
     add_model_arguments,
     add_payload_arguments,
+    add_payload_axis_arguments,
     add_pose_arguments,
     angle_argument,
     check_grid,
     executor_from_args,
     integer_argument,
     parse_config_list,
+    payload_masses_from_args,
+    payload_of_mass,
     solve_pose,
 )
 from cmrobot.documents import inertia_document
@@ -142,7 +145,7 @@ def _configuration_maps(args, executor, out: Path) -> None:
 
     matplotlib.use("Agg")
     point = _point(args.about_point)
-    payloads = _payload_axis(args)
+    payloads = payload_masses_from_args(args)
     summaries = {}
     for mass in payloads:
         where = out if len(payloads) == 1 else out / f"payload_{mass:g}kg"
@@ -157,35 +160,15 @@ def _configuration_maps(args, executor, out: Path) -> None:
         })
 
 
-def _payload_axis(args) -> list[float]:
-    """The payload masses [kg] of ``--payload-kg M1,M2,...`` (0: empty gripper), at least one."""
-    text = getattr(args, "payload_kg_list", None)
-    if text is None:
-        return [0.0]
-    try:
-        masses = [float(v) for v in str(text).split(",")]
-    except ValueError as exc:
-        raise InputError(f"--payload-kg {text!r} must be comma-separated masses in kg, e.g. 0,10,20") from exc
-    if not masses or any(not np.isfinite(m) or m < 0 for m in masses) or len(set(masses)) != len(masses):
-        raise InputError(f"--payload-kg {text!r} must be distinct finite masses >= 0 kg (0: empty gripper)")
-    return masses
-
-
 def _map_set(args, out: Path, executor, point, mass: float) -> dict:
     """The maps, figures and comparison of every configuration with a payload of ``mass`` kg."""
     import matplotlib.pyplot as plt
 
-    from cmrobot.cli.common import model_overrides, parse_xyz_m
+    from cmrobot.cli.common import model_overrides
     from cmrobot.rigid.loader import load
-    from cmrobot.rigid.payload import Payload
     from cmrobot.viz import plot_comparison, plot_inertia_map, plot_inertia_overview, save_figure
 
-    payload = None
-    if mass > 0:
-        box = getattr(args, "payload_box_m", None)
-        offset = getattr(args, "payload_offset_m", None)
-        payload = Payload(mass, box_m=None if box is None else parse_xyz_m(box, "--payload-box-m"),
-                          offset_m=None if offset is None else parse_xyz_m(offset, "--payload-offset-m"))
+    payload = payload_of_mass(args, mass)
     configs = parse_config_list(args.config)
     maps = {}
     with executor.session() as session:  # one pool / cluster for every configuration, started first
@@ -293,12 +276,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--joints", help="the two joints of --urdf to sweep over their limits")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
-    p.add_argument("--payload-kg", dest="payload_kg_list", metavar="M1,M2,...",
-                   help="payload axis: one set of maps per mass [kg] on the gripper (0 = empty; default: empty only), "
-                        "e.g. 0,10,20: folders payload_<M>kg/ and payload_summary.json")
-    p.add_argument("--payload-box-m", metavar="LX,LY,LZ", help="box sides [m] of the payload (default: a point mass)")
-    p.add_argument("--payload-offset-m", metavar="X,Y,Z", help="payload centre of mass from A13 [m] (default: under the plate)")
-    p.add_argument("--allow-overload", action="store_true", help="accept payloads above rated_payload_kg")
+    add_payload_axis_arguments(p, layout="several: one set of maps per mass in folders payload_<M>kg/ and payload_summary.json")
     add_executor_arguments(p)
     p.set_defaults(handler=_cmd_inertia_map)
 

@@ -23,6 +23,10 @@ from cmrobot.dynamics.measure import (
     load_marker_csv,
     measure_track,
 )
+from cmrobot.dynamics.payload_maps import (
+    PayloadDynamicsMaps,
+    dynamics_maps_by_payload,
+)
 from cmrobot.dynamics.reference import (
     Reference,
     load_reference_csv,
@@ -54,6 +58,7 @@ __all__ = [
     "MeasuredResponse",
     "MetricTarget",
     "ModesResult",
+    "PayloadDynamicsMaps",
     "Reference",
     "SeriesTarget",
     "VibrationResult",
@@ -65,6 +70,7 @@ __all__ = [
     "compare_dynamics_maps",
     "dynamics_comparison_markdown",
     "dynamics_map",
+    "dynamics_maps_by_payload",
     "load_reference_csv",
     "measure_track",
     "natural_frequencies",
