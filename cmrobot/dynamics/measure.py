@@ -276,10 +276,37 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
     if detrend not in DETRENDS:
         raise InputError(f"detrend {detrend!r} must be one of {', '.join(DETRENDS)}")
     t, dt = track.t_s, track.dt_s
+    n_rest = _rest_samples(t, dt, rest_s)
+    world, rest_px = _world_displacement(track, mapping, m_per_px, n_rest, rest_s)
+    raw, applied = _detrended(t, world, n_rest, rest_s, detrend)
+    filtered, cutoff = _filtered(t, dt, raw, lowpass_hz)
+    if start_s is None:
+        start, start_axis = residual_start_s(t, filtered["y"], filtered["z"])
+    else:
+        if not (np.isfinite(start_s) and 0 <= start_s < t[-1] - 4 * dt):
+            raise InputError(f"start_s = {start_s!r} s must lie in the record [0, {t[-1] - 4 * dt:g}] s")
+        start, start_axis = float(start_s), "given"
+    metrics = {axis: fem.residual_vibration(t, filtered[axis], start_s=start, threshold_ratio=threshold_ratio, threshold_m=threshold_m)
+               for axis in ("y", "z")}
+    noise = tuple(float(np.sqrt(np.mean(filtered[a][:n_rest] ** 2))) for a in ("y", "z"))
+    warnings = _measure_warnings(t, metrics, noise)
+    return MeasuredResponse(t, filtered["y"], filtered["z"], raw["y"], raw["z"], float(start), start_axis, metrics,
+                            float(m_per_px), ",".join(f"{a}={'-' if s < 0 else ''}{i}" for a, (s, i) in sorted(mapping.items())),
+                            rest_px, float(rest_s), applied, None if cutoff is None else float(cutoff), noise,
+                            track.source, tuple(warnings))
+
+
+def _rest_samples(t: np.ndarray, dt: float, rest_s: float) -> int:
+    """Samples of the rest window ``rest_s`` [s] (at least 3, less than half the record)."""
     n_rest = int(round(rest_s / dt)) if np.isfinite(rest_s) and rest_s > 0 else 0
     if n_rest < 3 or 2 * n_rest >= t.size:
         raise InputError(f"rest_s = {rest_s!r} s holds {n_rest} samples of {dt:g} s; give a rest window of at least 3 samples "
                          f"and less than half the record ({t[-1]:g} s)")
+    return n_rest
+
+
+def _world_displacement(track: MarkerTrack, mapping: dict, m_per_px: float, n_rest: int, rest_s: float) -> tuple[dict, tuple]:
+    """``({"y", "z"}: position [m], rest position [px])`` of the track, checked to move and to start at rest."""
     pixels = {"x": np.asarray(track.x_px, float), "y": np.asarray(track.y_px, float)}
     rest_px = (float(pixels["x"][:n_rest].mean()), float(pixels["y"][:n_rest].mean()))
     world = {axis: sign * m_per_px * pixels[image] for axis, (sign, image) in mapping.items()}
@@ -290,6 +317,13 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
         if _rms_deviation(x[:n_rest]) > REST_FRACTION * swing:
             raise InputError(f"the first {rest_s:g} s of the track are not at rest ({axis} moves by more than "
                              f"{REST_FRACTION:.0%} of the swing): give a shorter rest_s, before the excitation")
+    return world, rest_px
+
+
+def _detrended(t: np.ndarray, world: dict, n_rest: int, rest_s: float, detrend: str) -> tuple[dict, str]:
+    """``(displacement [m] per axis, the detrend applied)``: the rest offset removed, and the
+    line through both rest windows when the record ends at rest (step 4)."""
+    swing = max(float(np.ptp(world["y"])), float(np.ptp(world["z"])))
     ends_at_rest = all(_rms_deviation(x[-n_rest:]) <= 2 * _rms_deviation(x[:n_rest]) + END_REST_FRACTION * swing
                        for x in world.values())
     if detrend == "linear" and not ends_at_rest:
@@ -305,6 +339,11 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
             raw[axis] = x - (lead + slope * (t - lead_t))
         else:
             raw[axis] = x - lead
+    return raw, applied
+
+
+def _filtered(t: np.ndarray, dt: float, raw: dict, lowpass_hz) -> tuple[dict, float | None]:
+    """``(low-passed displacement per axis, the cutoff [Hz] or None)`` (``"auto"``: from the dominant frequency)."""
     cutoff = lowpass_hz
     if isinstance(cutoff, str):
         if cutoff != "auto":
@@ -313,18 +352,12 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
         f_dom = fem.residual_vibration(t, raw[dominant]).dominant_frequency_hz
         cutoff = min(AUTO_CUTOFF_FACTOR * f_dom, 0.8 * 0.5 / dt)
     if cutoff is None:
-        filtered = dict(raw)
-    else:
-        filtered = {axis: lowpass(x, dt_s=dt, cutoff_hz=float(cutoff), order=4) for axis, x in raw.items()}
-    if start_s is None:
-        start, start_axis = residual_start_s(t, filtered["y"], filtered["z"])
-    else:
-        if not (np.isfinite(start_s) and 0 <= start_s < t[-1] - 4 * dt):
-            raise InputError(f"start_s = {start_s!r} s must lie in the record [0, {t[-1] - 4 * dt:g}] s")
-        start, start_axis = float(start_s), "given"
-    metrics = {axis: fem.residual_vibration(t, filtered[axis], start_s=start, threshold_ratio=threshold_ratio, threshold_m=threshold_m)
-               for axis in ("y", "z")}
-    noise = tuple(float(np.sqrt(np.mean(filtered[a][:n_rest] ** 2))) for a in ("y", "z"))
+        return dict(raw), None
+    return {axis: lowpass(x, dt_s=dt, cutoff_hz=float(cutoff), order=4) for axis, x in raw.items()}, cutoff
+
+
+def _measure_warnings(t: np.ndarray, metrics: dict, noise: tuple) -> list[str]:
+    """A noise-limited threshold, a record that ends before the vibration settled."""
     warnings = []
     for axis, noise_m in zip(("y", "z"), noise):
         m = metrics[axis]
@@ -335,7 +368,4 @@ def measure_track(track: MarkerTrack, *, m_per_px: float, axes: str = "y=x,z=-y"
             warnings.append(f"{axis}: not settled within the record (it ends at {t[-1]:g} s with a residual of "
                             f"{m.residual_amplitude_m * 1e3:.3g} mm against a threshold of {m.threshold_m * 1e3:.3g} mm, "
                             f"or less than {m.min_periods_after:g} periods after the last excursion): record longer")
-    return MeasuredResponse(t, filtered["y"], filtered["z"], raw["y"], raw["z"], float(start), start_axis, metrics,
-                            float(m_per_px), ",".join(f"{a}={'-' if s < 0 else ''}{i}" for a, (s, i) in sorted(mapping.items())),
-                            rest_px, float(rest_s), applied, None if cutoff is None else float(cutoff), noise,
-                            track.source, tuple(warnings))
+    return warnings
