@@ -4,19 +4,18 @@ streamed to disk.
 
 :func:`run_sweep` yields ``(index, result)`` for every block, in block order, whatever
 executor ran it (:class:`cmrobot.executors.Executor` or an open
-:class:`~cmrobot.executors.Session`): the numbers depend on the blocks only. The blocks run
-in batches (``Session.map``: the executor's own scheduling, retries and errors): of the
-executor's parallelism when a progress callback, a cancellation or a store is given, else of
-:data:`WINDOW_PER_WORKER` x the parallelism (the workers kept busy). A batch's results are
-yielded before the next batch runs, so a caller folding them into its arrays holds one batch
-of results at a time, never the whole sweep's. Between two batches the engine
+:class:`~cmrobot.executors.Session`): the numbers depend on the blocks only. With no
+progress callback, cancellation or store it is one ``Session.map`` over the blocks (the
+executor's own scheduling, retries and errors). With any of them the blocks run in batches
+of the executor's parallelism, and between two batches the engine
 
 * reports the fraction of blocks done (``on_progress``),
 * stops if ``cancelled()`` is true (:class:`~cmrobot.errors.SweepCancelled`), and
 * has written each finished block's result to its :class:`BlockStore` (a directory, one
   file per block, each written atomically) before the caller sees it: a sweep that stops
   -- cancelled, killed, a block that fails -- is resumed with the same store and computes
-  only the blocks that are missing there.
+  only the blocks that are missing there, and a caller that folds the results into its own
+  arrays as they come holds one batch of results at a time, not the whole sweep.
 
 A block that fails is named by its position in the whole sweep (``block 5 of 7``), as
 :meth:`Executor.map` names it.
@@ -41,8 +40,6 @@ __all__ = ["BlockStore", "run_sweep"]
 
 #: Name of the file that says which sweep a store holds.
 MANIFEST = "sweep.json"
-#: Blocks per worker in a batch when nothing is reported or asked between batches.
-WINDOW_PER_WORKER = 4
 
 
 class BlockStore:
@@ -135,8 +132,7 @@ def run_sweep(function: Callable[[Any], Any], blocks: Sequence[Any], *, executor
             is started for the sweep and stopped after it.
         desc: Label of the progress bar and of the errors.
         progress: Show a progress bar of the blocks (None: only on a terminal).
-        on_progress: Called with the fraction of blocks done (0-1] after each batch
-            (of the executor's parallelism).
+        on_progress: Called with the fraction of blocks done (0-1] after each batch.
         cancelled: Asked before each batch; True stops the sweep with SweepCancelled.
         store: Where finished blocks' results are written, and read back instead of
             computed (resume).
@@ -155,9 +151,10 @@ def run_sweep(function: Callable[[Any], Any], blocks: Sequence[Any], *, executor
     stored = store.open(n) if store is not None else set()
     with ExitStack() as stack:  # an Executor is started for the sweep; anything else is an open session
         session = stack.enter_context(executor.session()) if isinstance(executor, Executor) else executor
-        size = max(1, int(getattr(session, "parallelism", 1)))
         if on_progress is None and cancelled is None and store is None:
-            size *= WINDOW_PER_WORKER
+            yield from enumerate(session.map(function, blocks, desc=desc, progress=progress))
+            return
+        size = max(1, int(getattr(session, "parallelism", 1)))
         bar = stack.enter_context(progress_bar(total=n, desc=desc, unit="block", enabled=progress))
         done, index = 0, 0
         while index < n:

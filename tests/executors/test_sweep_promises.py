@@ -2,7 +2,8 @@
 LocalCluster (two worker processes) give the same maps bit for bit, with and without the
 engine's batches (progress, store); a map resumed from its store computes only the blocks
 missing there (counted); and the results are streamed: a batch is yielded before the next
-one is computed, so a caller holds one batch of results, not the whole sweep's.
+one is computed (with progress, cancellation or a store), so a caller holds one batch of
+results, not the whole sweep's.
 
 Bit for bit (``assert_array_equal``): every block runs the same code on the same plain data
 whatever the worker, and a dynamics-map pose is closed from the reference pose, not from its
@@ -18,7 +19,7 @@ from cmrobot.dynamics import maps as dynamics_maps
 from cmrobot.dynamics.maps import QUANTITIES, TRUNCATION, dynamics_map
 from cmrobot.errors import SweepCancelled
 from cmrobot.inertia.maps import inertia_map
-from cmrobot.sweep import WINDOW_PER_WORKER, BlockStore, run_sweep
+from cmrobot.sweep import BlockStore, run_sweep
 
 DYNAMICS_ARRAYS = (*QUANTITIES, *TRUNCATION, "mechanism")
 CALLS: list[int] = []
@@ -30,16 +31,13 @@ def _square(block: int) -> int:
 
 
 def test_results_are_streamed_a_batch_at_a_time():
-    """Serially (parallelism 1) a batch is WINDOW_PER_WORKER blocks, or one block when the
-    progress is reported: when the first result arrives only its batch has been computed
-    (the engine that mapped every block before yielding the first had computed all 20)."""
-    CALLS.clear()
-    sweep = run_sweep(_square, range(20))
-    assert next(sweep) == (0, 0) and CALLS == list(range(WINDOW_PER_WORKER))
-    assert list(sweep) == [(k, k * k) for k in range(1, 20)]
+    """With progress reported (or a cancellation or a store) the blocks run in batches of
+    the executor's parallelism (serially: one block): when the first result arrives only its
+    batch has been computed, and a caller folding results as they come holds one batch."""
     CALLS.clear()
     reported = run_sweep(_square, range(20), on_progress=lambda fraction: None)
     assert next(reported) == (0, 0) and CALLS == [0]
+    assert list(reported) == [(k, k * k) for k in range(1, 20)]
 
 
 def test_maps_are_the_same_on_every_executor(process_session, local_cluster_session, tmp_path):
