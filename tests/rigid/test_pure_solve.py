@@ -137,3 +137,21 @@ def test_a_guess_of_another_model_is_refused():
     pose = cmrobot.load("A").solve([0.0, 0.2, 0.7, 0.0])
     with pytest.raises(cmrobot.InputError, match="another model"):
         cmrobot.load("D").solve([0.0, 0.2, 0.7, 0.0], guess=pose.state)
+
+
+def test_threads_sharing_a_robot_whose_solves_fail_answer_as_a_serial_loop_does():
+    """8 threads, 400 poses of the broken-rod robot over its whole workspace: the upper ones
+    cannot close (ClosureError) and fail in between the others on every thread; every
+    answer, failure or pose, is the serial loop's, bit for bit."""
+    robot = _broken_rod_robot()
+    ws = robot.workspace
+    rng = np.random.default_rng(20261223)
+    hosts = ws.host_lower_rad + (ws.host_upper_rad - ws.host_lower_rad) * rng.random((N_POSES, 4))
+    requests = [{"theta_rad": host, "host": True, "guess": None} for host in hosts]
+    serial = [_answer(robot, r) for r in requests]
+    failed = sum(a == "ClosureError" for a in serial)
+    assert 0 < failed < N_POSES  # failures and poses mixed
+    with concurrent.futures.ThreadPoolExecutor(max_workers=N_THREADS) as pool:
+        threaded = list(pool.map(lambda r: _answer(robot, r), requests))
+    for a, b in zip(serial, threaded):
+        _assert_same(a, b)
