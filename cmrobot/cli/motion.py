@@ -138,8 +138,8 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--tolerance-m", type=float, default=1e-4, help="A13 must be within this before the release [m] (default 1e-4)")
     p.add_argument("--rate-hz", type=float, default=500.0, help="sampling rate of the legs [Hz] (default 500)")
     p.add_argument("--modes", type=int, default=20, help="modes of the flexible responses (default 20)")
-    p.add_argument("--residual-legs", choices=("all", "lower"), default="all",
-                   help="flexible response after every leg (default) or only after the lower leg (faster)")
+    p.add_argument("--residual-legs", choices=("all", "lower"), default="lower",
+                   help="flexible response only after the lower leg, what the release waits for (default), or after every leg")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
     add_executor_arguments(p)

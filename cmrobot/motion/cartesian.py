@@ -26,7 +26,7 @@ from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.kinematics import forward_kinematics, inverse_kinematics
 from cmrobot.rigid.robot import Robot
 
-__all__ = ["cartesian_segment"]
+__all__ = ["cartesian_segment", "follow", "line_waypoints"]
 
 
 class _ClosedLoopInverseDynamics:
@@ -40,43 +40,111 @@ class _ClosedLoopInverseDynamics:
         # every pose continues from the segment's first one: a torque depends on theta only,
         # not on the order in which toppra asks
         self.start = self.robot.solver.solve(np.asarray(theta_start_rad, float))
+        self._pose: tuple[bytes, np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _closure(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, G, P at ``theta``; toppra asks three times per gridpoint at the same angles
+        (the torque's constant, linear and quadratic parts), so the last pose is kept."""
+        key = theta.tobytes()
+        if self._pose is None or self._pose[0] != key:
+            q = self.robot.solver.solve(theta, self.start).q
+            self._pose = (key, q, *self.loops.tangent(q))
+        return self._pose[1], self._pose[2], self._pose[3]
 
     def __call__(self, theta, theta_dot, theta_ddot) -> np.ndarray:
-        q = self.robot.solver.solve(np.asarray(theta, float), self.start).q
-        G, P = self.loops.tangent(q)
+        q, G, P = self._closure(np.array(theta, float))
         v = G @ theta_dot
         a = G @ theta_ddot + self.loops.drift(q, v, P)
         return G.T @ pin.rnea(self.robot.model, self.data, q, v, a) + self.rotor * np.asarray(theta_ddot)
 
 
-def _follow(robot: Robot, host: np.ndarray, target: np.ndarray, yaw: float, tol_m: float = 1e-9) -> np.ndarray:
-    """Host angles [rad] putting A13 at ``target`` with gripper yaw ``yaw``, by Newton from the
-    neighbouring waypoint's ``host`` (central-difference Jacobian of the closed-loop forward
-    kinematics; continuation keeps the branch where the position Jacobian is poorly
-    conditioned, which a global least-squares search does not)."""
-    def residual(h):
-        end = forward_kinematics(robot, h, host=True)
-        return np.append(end.position_m - target, np.angle(np.exp(1j * (end.yaw_rad - yaw))))
+def _residual(robot: Robot, host: np.ndarray, target: np.ndarray, yaw: float) -> np.ndarray:
+    """A13's position error [m] (3) and yaw error [rad] at host angles ``host``."""
+    end = forward_kinematics(robot, host, host=True)
+    return np.append(end.position_m - target, np.angle(np.exp(1j * (end.yaw_rad - yaw))))
 
+
+def _jacobian(robot: Robot, host: np.ndarray, target: np.ndarray, yaw: float) -> np.ndarray:
+    """Central-difference Jacobian of :func:`_residual` (step 1e-6 rad), (4, 4)."""
+    jac = np.empty((4, 4))
+    for i in range(4):
+        step = np.zeros(4)
+        step[i] = 1e-6
+        jac[:, i] = (_residual(robot, host + step, target, yaw) - _residual(robot, host - step, target, yaw)) / 2e-6
+    return jac
+
+
+def _converged(r: np.ndarray, tol_m: float) -> bool:
+    return bool(np.abs(r[:3]).max() <= tol_m and abs(r[3]) <= 1e-9)
+
+
+def follow(robot: Robot, host, target, yaw: float, *, tol_m: float = 1e-9, jacobian: np.ndarray | None = None
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Host angles [rad] putting A13 at ``target`` [m] with gripper yaw ``yaw`` [rad], by a
+    quasi-Newton iteration from the neighbouring pose ``host`` (continuation keeps the branch
+    where the position Jacobian is poorly conditioned, which a global least-squares search
+    does not), and the Jacobian estimate at the answer (pass it to the next neighbour).
+
+    The iteration is Broyden's: it starts from ``jacobian`` (the neighbour's) or a
+    central-difference one, updates it by rank one each step, and takes a fresh
+    central-difference Jacobian whenever a step fails to halve the error. It stops only when
+    A13 is within ``tol_m`` of the target and the yaw within 1e-9 rad: the answer meets the
+    same tolerance as with a fresh Jacobian at every step (what changes is the work).
+
+    Raises:
+        KinematicsError: no convergence within 40 steps (the target out of reach from ``host``).
+    """
     h = np.array(host, float)
+    target = np.asarray(target, float)
+    jac = _jacobian(robot, h, target, yaw) if jacobian is None else np.array(jacobian, float)
+    r = _residual(robot, h, target, yaw)
     for _ in range(40):
-        r = residual(h)
-        if np.abs(r[:3]).max() <= tol_m and abs(r[3]) <= 1e-9:
-            return h
-        jac = np.empty((4, 4))
-        for i in range(4):
-            step = np.zeros(4)
-            step[i] = 1e-6
-            jac[:, i] = (residual(h + step) - residual(h - step)) / 2e-6
-        step = np.linalg.solve(jac, r)
-        h = h - step * min(1.0, 0.05 / max(float(np.abs(step).max()), 1e-300))  # at most 0.05 rad a step
+        if _converged(r, tol_m):
+            return h, jac
+        step = -np.linalg.solve(jac, r)
+        step *= min(1.0, 0.05 / max(float(np.abs(step).max()), 1e-300))  # at most 0.05 rad a step
+        h_new = h + step
+        r_new = _residual(robot, h_new, target, yaw)
+        if np.abs(r_new).max() > 0.5 * np.abs(r).max():  # a poor step: a fresh Jacobian
+            jac = _jacobian(robot, h, target, yaw)
+            step = -np.linalg.solve(jac, r)
+            step *= min(1.0, 0.05 / max(float(np.abs(step).max()), 1e-300))
+            h_new = h + step
+            r_new = _residual(robot, h_new, target, yaw)
+        else:
+            jac = jac + np.outer(r_new - r - jac @ step, step) / float(step @ step)  # Broyden's rank-one update
+        h, r = h_new, r_new
     raise KinematicsError(f"A13 cannot follow the segment to {np.round(target, 6).tolist()} m (yaw {yaw:.6f} rad) from the "
-                          f"neighbouring pose: gap {np.abs(residual(h)[:3]).max():.3e} m; shorten the segment or keep it "
+                          f"neighbouring pose: gap {np.abs(r[:3]).max():.3e} m; shorten the segment or keep it "
                           "inside the workspace")
 
 
+def line_waypoints(robot: Robot, start_m, end_m, *, yaw_rad: float, host_guess_rad, waypoints: int) -> np.ndarray:
+    """Motor angles [rad] (waypoints, 4) of A13 at ``waypoints`` evenly spaced points of the
+    line ``start_m`` -> ``end_m`` [m] at yaw ``yaw_rad`` [rad], each from the previous one.
+
+    The start is solved from ``host_guess_rad`` by :func:`follow` when the guess is already
+    within 1 mm of it (the poses a pallet cycle hands over are exact), otherwise by the global
+    least-squares inverse kinematics from the guess.
+    """
+    start, end = np.asarray(start_m, float), np.asarray(end_m, float)
+    host, jac = None, None
+    if host_guess_rad is not None:
+        guess = np.asarray(host_guess_rad, float)
+        if np.abs(_residual(robot, guess, start, float(yaw_rad))[:3]).max() <= 1e-3:
+            host = guess
+    if host is None:
+        host = inverse_kinematics(robot, start, yaw_rad, host_guess_rad=host_guess_rad).host_theta_rad
+    thetas = []
+    for s in np.linspace(0.0, 1.0, waypoints):
+        host, jac = follow(robot, host, start + s * (end - start), float(yaw_rad), jacobian=jac)
+        thetas.append(robot.workspace.check(host, host=True))
+    return np.array(thetas)
+
+
 def cartesian_segment(robot: Robot, start_m, end_m, *, yaw_rad: float = 0.0, host_guess_rad=None, waypoints: int = 21,
-                      gridpoints: int = 100, rate_hz: float = 1000.0, limits: DriveLimits | None = None) -> Trajectory:
+                      gridpoints: int = 100, rate_hz: float = 1000.0, limits: DriveLimits | None = None,
+                      waypoints_rad=None) -> Trajectory:
     """A13 on the straight line from ``start_m`` to ``end_m`` [m], rest to rest, time-optimal.
 
     Args:
@@ -88,6 +156,10 @@ def cartesian_segment(robot: Robot, start_m, end_m, *, yaw_rad: float = 0.0, hos
         gridpoints: toppra's grid on the path (>= 10).
         rate_hz: Sampling rate of the result [Hz].
         limits: Drives (default: ``drive_limits(robot.params)``).
+        waypoints_rad: The motor angles at the waypoints [rad], (waypoints, 4), already solved
+            by :func:`line_waypoints` for this line (the kinematics do not depend on the
+            payload: a pallet cycle's retreat reuses its lower leg's, reversed); default:
+            solved here.
 
     Raises:
         KinematicsError: a point of the line is out of reach; InputError: bad settings, or
@@ -105,13 +177,13 @@ def cartesian_segment(robot: Robot, start_m, end_m, *, yaw_rad: float = 0.0, hos
     if not (math.isfinite(rate_hz) and 1.0 <= rate_hz <= 1e5):
         raise InputError(f"rate_hz = {rate_hz!r} must be in [1, 100000] Hz")
     limits = drive_limits(robot.params) if limits is None else limits
+    if waypoints_rad is None:
+        thetas = line_waypoints(robot, start, end, yaw_rad=yaw_rad, host_guess_rad=host_guess_rad, waypoints=waypoints)
+    else:
+        thetas = np.asarray(waypoints_rad, float)
+        if thetas.shape != (waypoints, 4) or not np.isfinite(thetas).all():
+            raise InputError(f"waypoints_rad must be ({waypoints}, 4) finite motor angles [rad], got shape {thetas.shape}")
     s_way = np.linspace(0.0, 1.0, waypoints)
-    host = inverse_kinematics(robot, start, yaw_rad, host_guess_rad=host_guess_rad).host_theta_rad
-    thetas = []
-    for s in s_way:
-        host = _follow(robot, host, start + s * (end - start), float(yaw_rad))
-        thetas.append(robot.workspace.check(host, host=True))
-    thetas = np.array(thetas)
     path = ta.SplineInterpolator(s_way, thetas, bc_type="not-a-knot")
     v = limits.joint_max_speed_rad_s
     a = limits.max_accel_rad_s2

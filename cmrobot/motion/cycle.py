@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cmrobot.errors import InputError, SweepCancelled
-from cmrobot.motion.cartesian import cartesian_segment
+from cmrobot.motion.cartesian import cartesian_segment, line_waypoints
 from cmrobot.motion.flexible import DEFAULT_TOLERANCE_M, flexible_response
 from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques
 from cmrobot.motion.limits import drive_limits, rating_summary
@@ -150,12 +150,26 @@ class _Legs:
         self.limits = drive_limits(loaded.params)
         self.rate_hz, self.tolerance_m, self.n_modes = rate_hz, tolerance_m, n_modes
         self.residual_legs, self.waypoints, self.gridpoints = residual_legs, waypoints, gridpoints
+        self.lines: dict[tuple, np.ndarray] = {}  # (start, end, yaw) -> motor angles at the line's waypoints
+
+    def _waypoints(self, robot, start, end, start_host, yaw) -> np.ndarray:
+        """The line's waypoints; a line already solved the other way round (the retreat after
+        the lower leg, the approach after the lift) is its waypoints reversed: the kinematics
+        do not depend on the payload and the waypoints are symmetric in the path coordinate."""
+        key = (tuple(np.asarray(start, float).tolist()), tuple(np.asarray(end, float).tolist()), float(yaw))
+        back = (key[1], key[0], key[2])
+        if back in self.lines:
+            return self.lines[back][::-1].copy()
+        thetas = line_waypoints(robot, start, end, yaw_rad=yaw, host_guess_rad=start_host, waypoints=self.waypoints)
+        self.lines[key] = thetas
+        return thetas
 
     def plan(self, leg: str, planner: str, loaded: bool, start, end, start_host, end_host, yaw):
         robot = self.robots[loaded]
         if planner == "cartesian":
-            traj = cartesian_segment(robot, start, end, yaw_rad=yaw, host_guess_rad=start_host, waypoints=self.waypoints,
-                                     gridpoints=self.gridpoints, rate_hz=self.rate_hz, limits=self.limits)
+            traj = cartesian_segment(robot, start, end, yaw_rad=yaw, waypoints=self.waypoints, gridpoints=self.gridpoints,
+                                     rate_hz=self.rate_hz, limits=self.limits,
+                                     waypoints_rad=self._waypoints(robot, start, end, start_host, yaw))
         else:
             traj = point_to_point(robot, start_host, end_host, host=True, rate_hz=self.rate_hz, limits=self.limits)
         torques = closed_loop_torques(robot, traj)
@@ -167,7 +181,7 @@ class _Legs:
 
 def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None, allow_overload: bool = False,
                  tolerance_m: float = DEFAULT_TOLERANCE_M, rate_hz: float = 500.0, n_modes: int = 20,
-                 residual_legs: str = "all", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None,
+                 residual_legs: str = "lower", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None,
                  on_progress=None, cancelled=None) -> CycleResult:
     """The pallet cycle of ``pattern`` for ``robot``'s configuration (see the module docstring).
 
@@ -180,8 +194,11 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         tolerance_m: Settling tolerance of A13 before the release [m] (default 0.1 mm).
         rate_hz: Sampling rate of the legs [Hz] (default 500).
         n_modes: Modes of the flexible responses (default 20).
-        residual_legs: ``"all"`` (default): a flexible response after every leg; ``"lower"``:
-            only after the lower leg (the settle wait; the other legs' residuals are NaN).
+        residual_legs: ``"lower"`` (default): a flexible response only after the lower leg,
+            the one the release waits for (the settle wait, and the report's residual after
+            each place; the other legs' residuals are NaN: after them the gripper does not
+            wait for the arm to settle, the next leg starts at once); ``"all"``: after every
+            leg too (each leg's peak residual in the per-move table; about twice the work).
         waypoints, gridpoints: IK points and toppra grid of the straight legs.
         progress: A progress bar over the boxes (None: on a terminal).
         on_progress: Called with the number of boxes done (1..n_boxes) after each box.

@@ -255,12 +255,23 @@ class PlacePose:
 
 
 def _reach(robot, target: np.ndarray, yaw: float, guess, what: str) -> np.ndarray:
-    """Host angles [rad] of A13 at ``target`` [m] with ``yaw`` [rad], or WorkspaceError naming
-    ``what`` and the joint limit the nearest pose of the workspace sits on."""
+    """Host angles [rad] of A13 at ``target`` [m] with ``yaw`` [rad] (within 1e-10 m), or
+    WorkspaceError naming ``what`` and the joint limit the nearest pose of the workspace sits
+    on. From ``guess`` (the neighbouring box) by continuation first: the same branch, and a
+    few forward kinematics instead of a global least-squares search."""
     from scipy.optimize import least_squares
 
+    from cmrobot.motion.cartesian import follow
     from cmrobot.rigid.kinematics import forward_kinematics, inverse_kinematics
 
+    if guess is not None:  # continuation from the neighbouring box (its branch), the global search if it fails
+        try:
+            host, _ = follow(robot, guess, target, yaw, tol_m=1e-10)
+        except KinematicsError:
+            pass
+        else:
+            if robot.workspace.contains(host, host=True):
+                return host
     try:
         return inverse_kinematics(robot, target, yaw, host_guess_rad=guess, tol_m=1e-10).host_theta_rad
     except KinematicsError as exc:
