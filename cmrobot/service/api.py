@@ -39,6 +39,7 @@ from cmrobot.service.models import (
     MapRequest,
     ModeSceneRequest,
     ModesRequest,
+    MoveSceneRequest,
     MoveRequest,
     PoseRequest,
     SceneRequest,
@@ -56,7 +57,9 @@ from cmrobot.service.responses import (
     ModeSceneDocument,
     ModesDocument,
     MoveDocument,
+    MoveSceneDocument,
     ParameterDocument,
+    PatternDocument,
     PoseDocument,
     SceneDocument,
     VibrationDocument,
@@ -192,6 +195,26 @@ def _scene(robots: RobotCache, body: SceneRequest) -> dict:
     with robots.robot(body.config, body.params) as robot:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         return {"config": robot.config, **documents.pose_angles(pose), "commands": scene.pose_commands(robot, pose, objects=body.objects)}
+
+
+def _move_scene(robots: RobotCache, body: MoveSceneRequest) -> dict:
+    with robots.robot(body.config, body.params) as robot:
+        poses = []
+        for k, theta in enumerate(body.theta_rad):
+            try:
+                poses.append(solve_fresh(robot, theta, host=False))  # as /v1/scene draws each pose
+            except WorkspaceError as exc:
+                raise WorkspaceError(f"theta_rad[{k}]: {exc}") from None
+        commands = scene.move_commands(robot, poses, body.t_s, fps=body.fps)
+        return {"config": robot.config, "duration_s": body.t_s[-1] - body.t_s[0], "commands": commands}
+
+
+def _patterns() -> dict:
+    import yaml
+
+    from cmrobot.motion.pattern import SHIPPED_PATTERNS
+
+    return {name: yaml.safe_load(path.read_text(encoding="utf-8")) for name, path in SHIPPED_PATTERNS.items()}
 
 
 def _mode_scene(robots: RobotCache, body: ModeSceneRequest) -> dict:
@@ -338,6 +361,16 @@ def api_router() -> APIRouter:
                  summary="Meshcat commands drawing the robot at a pose (the page's viewer)")
     async def scene_(body: SceneRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.compute(_scene, robots, body))
+
+    @router.post("/scene/move", response_model=MoveSceneDocument, responses=computing,
+                 summary="Meshcat commands playing a move (the poses of a /v1/move answer) as a Meshcat animation")
+    async def move_scene(body: MoveSceneRequest, rt: RuntimeDep, robots: RobotsDep):
+        return JSONDocument(await rt.compute(_move_scene, robots, body))
+
+    @router.get("/patterns", response_model=dict[str, PatternDocument], responses=error_responses(),
+                summary="The shipped pallet patterns by name: each file's content, the pattern of POST /v1/cycle")
+    async def patterns(rt: RuntimeDep):
+        return JSONDocument(await rt.compute(_patterns))
 
     @router.post("/scene/mode", response_model=ModeSceneDocument, responses=computing,
                  summary="Meshcat commands animating a mode shape of the beam model at a pose")

@@ -34,6 +34,7 @@ __all__ = [
     "MAX_STEPS",
     "MapRequest",
     "ModeSceneRequest",
+    "MoveSceneRequest",
     "ModesRequest",
     "MoveRequest",
     "PayloadBody",
@@ -291,6 +292,29 @@ class ModeSceneRequest(PoseRequest):
     locked: StrictBool = Field(False, description="actuated joints rigid")
     scale_m: Finite = Field(0.15, gt=0.0, le=1.0, description="largest nodal translation drawn [m]")
     frames: int = Field(40, ge=2, le=200, description="animation frames per period")
+
+
+#: Most poses of a move animation (keys of meshcat's animation: a few kB each).
+MAX_MOVE_KEYS = 200
+
+
+class MoveSceneRequest(_ModelBody):
+    """Meshcat commands that play a move (a /v1/move answer's samples) in the viewer."""
+
+    t_s: Annotated[list[Finite], Field(min_length=2, max_length=MAX_MOVE_KEYS)] = Field(
+        description=f"times of the poses [s], increasing (at most MAX_MOVE_KEYS = {MAX_MOVE_KEYS})")
+    theta_rad: Annotated[list[Annotated[list[Finite], Field(min_length=4, max_length=4)]],
+                         Field(min_length=2, max_length=MAX_MOVE_KEYS)] = Field(
+        description="theta1..theta4 [rad] of the configuration's motors at each time (rows of /v1/move's theta_rad)")
+    fps: Finite = Field(60.0, ge=1.0, le=240.0, description="animation frames per second of move time [1/s]")
+
+    @model_validator(mode="after")
+    def _paired(self) -> MoveSceneRequest:
+        if len(self.t_s) != len(self.theta_rad):
+            raise ValueError(f"t_s has {len(self.t_s)} times but theta_rad {len(self.theta_rad)} poses: give one pose per time")
+        if any(b <= a for a, b in zip(self.t_s, self.t_s[1:])):
+            raise ValueError("t_s must increase strictly (the times of the move's samples in order)")
+        return self
 
 
 class MapRequest(_ModelBody):

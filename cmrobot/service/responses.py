@@ -22,6 +22,8 @@ from cmrobot.dynamics.maps import DynamicsMap
 from cmrobot.service.models import CycleRequest, MapRequest
 
 __all__ = [
+    "MoveSceneDocument",
+    "PatternDocument",
     "ConfigurationDocument",
     "CycleResult",
     "DynamicsMapResult",
@@ -332,6 +334,22 @@ class ModeSceneDocument(SceneDocument):
 
     mode: int = Field(description="mode number (1 = lowest)")
     frequency_hz: float = Field(description="its natural frequency [Hz]")
+
+
+class MoveSceneDocument(_Answer):
+    """Meshcat commands that play a move: one ``set_animation`` (keys on every drawn body)."""
+
+    config: Literal["A", "B", "C", "D"] = Field(description="configuration")
+    duration_s: float = Field(description="time from the first pose to the last [s] (the animation plays in real time)")
+    commands: list[MeshcatCommand]
+
+
+class PatternDocument(_Answer):
+    """A shipped pallet pattern: its YAML file's content (the ``pattern`` of POST /v1/cycle)."""
+
+    model_config = ConfigDict(extra="allow")
+
+    name: str = Field(description="the pattern's label")
 
 
 # -- moves -------------------------------------------------------------------------------------

@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["mode_commands", "pose_commands", "record"]
+__all__ = ["mode_commands", "move_commands", "pose_commands", "record"]
 
 #: msgpack extension code of meshcat's typed arrays -> numpy dtype (little-endian).
 _EXT_DTYPES = {0x12: "<u1", 0x15: "<i4", 0x16: "<u4", 0x17: "<f4"}
@@ -82,3 +82,43 @@ def mode_commands(modes, mode_index: int, robot, *, scale_m: float, frames: int)
     from cmrobot.viz.beam_view import show_beam_mode
 
     return record(lambda vis: show_beam_mode(modes, mode_index, vis=vis, robot=robot, scale_m=scale_m, frames=frames))
+
+
+def move_commands(robot, poses, t_s, *, fps: float) -> list[dict]:
+    """One Meshcat ``set_animation`` command that plays ``robot`` through ``poses`` at the
+    times ``t_s`` [s] (meshcat's ``Animation``: one key per pose at frame ``t * fps`` on every
+    drawn body, played once in real time and held at the last pose).
+
+    The bodies must already be drawn (:func:`pose_commands` with ``objects``); the keys are
+    the very transforms :func:`pose_commands` sends for a pose, so a frame of the animation is
+    the robot the page draws for that pose.
+    """
+    from meshcat.animation import Animation
+
+    times = np.asarray(t_s, float)
+    keys = [{c["path"]: c["matrix"] for c in pose_commands(robot, pose, objects=False)} for pose in poses]
+
+    def draw(vis) -> None:
+        anim = Animation(default_framerate=fps)
+        root = "/" + "/".join(vis.path.entries) + "/"
+        for t, transforms in zip(times, keys):
+            with anim.at_frame(vis, float((t - times[0]) * fps)) as frame:
+                for path, matrix in transforms.items():
+                    _key(frame[path.removeprefix(root)], np.asarray(matrix, float).reshape(4, 4).T)  # lowered column by column
+        vis.set_animation(anim, play=True, repetitions=1)
+
+    return record(draw)
+
+
+def _key(frame, matrix: np.ndarray) -> None:
+    """An animation key of a node: position, rotation and scale of ``matrix`` (4 x 4; meshcat's
+    own ``set_transform`` of a frame drops the scale, which the URDF's meshes may carry)."""
+    from meshcat import transformations as tf
+
+    scale = np.linalg.norm(matrix[:3, :3], axis=0)
+    rotation = np.eye(4)
+    rotation[:3, :3] = matrix[:3, :3] / scale
+    w, x, y, z = tf.quaternion_from_matrix(rotation)
+    frame.set_property("position", "vector3", [float(v) for v in matrix[:3, 3]])
+    frame.set_property("quaternion", "quaternion", [float(x), float(y), float(z), float(w)])
+    frame.set_property("scale", "vector3", [float(v) for v in scale])

@@ -1,7 +1,8 @@
 """The interactive page in headless Chromium (Playwright, the system /usr/bin/chromium)
 against a real ``cmrobot serve``: moving a slider changes the readouts (to the in-process
 API's values) and the drawn pose (checked from the screenshot's pixels); sliders stop at
-the workspace's edge; a mode animates."""
+the workspace's edge; a mode animates; a move plays as a Meshcat animation beside its
+plots; a pallet-cycle job runs, reports its progress, can be cancelled and shows its result."""
 
 from __future__ import annotations
 
@@ -169,8 +170,15 @@ def test_the_move_panel_plays_a_move_beside_its_torque_and_residual_plots(page, 
     page.fill("#move-kg", "10")
     page.click("#move-run")
     page.wait_for_function("document.body.dataset.move === 'playing'", timeout=TIMEOUT_MS)
+    time.sleep(0.4)  # well inside the ~1 s move
+    during = pixels(page)
     page.wait_for_function("document.body.dataset.move === 'done' && document.body.dataset.state === 'idle'", timeout=TIMEOUT_MS)
-    assert int(page.evaluate("document.body.dataset.moveFrame")) >= 20  # the frames were stepped through
+    # one Meshcat animation (set_animation): a clip per drawn body, loaded into the viewer's own
+    # animator, keyed at >= 20 poses of the move (60 asked; fewer only for a move of fewer samples)
+    tracks = int(page.evaluate("document.body.dataset.moveTracks"))
+    assert tracks >= 20 and int(page.evaluate("document.body.dataset.moveActions")) == tracks
+    assert int(page.evaluate("document.body.dataset.moveKeys")) >= 20
+    assert np.any(np.abs(during - before) > 0.1, axis=-1).mean() > 0.002  # moving while the animation plays
     torque_points = int(page.eval_on_selector("#torque-plot", "c => c.dataset.points"))
     residual_points = int(page.eval_on_selector("#residual-plot", "c => c.dataset.points"))
     assert torque_points >= 4 * 100 and residual_points > torque_points / 4  # 200 Hz over the move, then the residual record
@@ -188,3 +196,46 @@ def test_the_move_panel_plays_a_move_beside_its_torque_and_residual_plots(page, 
     robot = reference(page.eval_on_selector("#config", "s => s.value"))
     np.testing.assert_allclose(np.degrees(robot.workspace.to_host(slider_theta(page))), [45, 25, 55, 20], atol=0.011)  # 0.01 deg grid
     page.screenshot(path=str(tmp_path / "move_panel.png"))
+
+
+def test_the_cycle_panel_runs_a_cycle_job_and_charts_cycles_per_hour(page, served):
+    """Two boxes of the shipped pallet for A and D: the job's progress reaches 1, the table
+    shows each configuration's cycles per hour as the job's own result says (read back from
+    the API), and the bar chart has a bar pair per configuration."""
+    import json
+    import urllib.request
+
+    page.fill("#cycle-size", "1,2,1")
+    page.fill("#cycle-configs", "A,D")
+    page.fill("#cycle-kg", "12")
+    page.click("#cycle-run")
+    page.wait_for_function("document.body.dataset.cycle === 'done'", timeout=TIMEOUT_MS)
+    assert float(page.evaluate("document.body.dataset.cycleProgress")) == 1.0
+    assert int(page.eval_on_selector("#cycle-plot", "c => c.dataset.bars")) == 2
+    with urllib.request.urlopen(served.url + "/v1/jobs") as response:
+        job = next(j for j in json.load(response) if j["kind"] == "cycle" and j["request"]["payload_kg"] == 12.0)
+    with urllib.request.urlopen(served.url + f"/v1/jobs/{job['id']}") as response:
+        result = json.load(response)["result"]
+    for config in ("A", "D"):
+        shown = float(page.inner_text(f"#cycle-table tr[data-config='{config}'] td.cph"))
+        assert shown == pytest.approx(result["configs"][config]["cycles_per_hour"], abs=0.5)  # printed to 0 decimals
+    from matplotlib.image import imread
+
+    img = np.asarray(imread(io.BytesIO(page.locator("#cycle-plot").screenshot()), format="png")[..., :3], float)
+    blue = (img[..., 2] - img[..., 0] > 0.3)  # the with-waits bars (#1f77b4)
+    assert blue.mean() > 0.01
+
+
+def test_the_cycle_panel_cancels_a_running_job(page):
+    """A 12-box cycle of all four configurations, cancelled once it has begun: the job ends
+    cancelled (between two boxes) before its progress reaches 1, and the panel is ready again."""
+    page.fill("#cycle-size", "2,3,2")
+    page.fill("#cycle-configs", "A,B,C,D")
+    page.click("#cycle-run")
+    page.wait_for_function("document.body.dataset.cycle === 'running' && Number(document.body.dataset.cycleProgress) > 0",
+                           timeout=TIMEOUT_MS)
+    page.click("#cycle-cancel")
+    page.wait_for_function("document.body.dataset.cycle === 'cancelled'", timeout=TIMEOUT_MS)
+    assert float(page.evaluate("document.body.dataset.cycleProgress")) < 1.0
+    assert "cancelled" in page.inner_text("#cycle-state")
+    assert not page.is_disabled("#cycle-run") and page.is_disabled("#cycle-cancel")

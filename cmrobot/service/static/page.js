@@ -247,7 +247,7 @@
 
   // -- a move: POST /v1/move, its torque and residual plots, played in the viewer ------------
   const PLOT_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
-  const MOVE_FRAMES = 40;  // scenes fetched along the move (stepped at the move's own pace)
+  const MOVE_FRAMES = 60;  // poses of the move made keys of the animation (the viewer interpolates between them)
 
   // a small line plot on a canvas: series = [{x: [...], y: [...], colour}], hlines = [y, ...] dashed
   function plot(canvas, series, {title, hlines = []}) {
@@ -297,21 +297,24 @@
     return values.map(toRad);
   }
 
+  // the move's poses as keys of a Meshcat animation (meshcat's Animation, set_animation), played
+  // once in real time by the viewer's own animator; then the animator is cleared, so that the
+  // drawn robot answers the sliders again
   async function playMove(doc) {
     const n = doc.t_s.length;
     const picks = [...new Set(Array.from({length: MOVE_FRAMES}, (_, k) => Math.round((k * (n - 1)) / (MOVE_FRAMES - 1))))];
-    const scenes = await Promise.all(picks.map((k) => api("/v1/scene", {config: doc.config, theta_rad: doc.theta_rad[k], objects: false})));
-    const t0 = performance.now();
-    let shown = 0;
-    await new Promise((resolve) => {
-      function frame(now) {
-        const t = (now - t0) / 1000;
-        while (shown < picks.length && doc.t_s[picks[shown]] <= t) { apply(scenes[shown].commands, true); shown += 1; }
-        document.body.dataset.moveFrame = String(shown);
-        if (shown < picks.length) requestAnimationFrame(frame); else resolve();
-      }
-      requestAnimationFrame(frame);
+    const anim = await api("/v1/scene/move", {
+      config: doc.config, t_s: picks.map((k) => doc.t_s[k]), theta_rad: picks.map((k) => doc.theta_rad[k]),
     });
+    viewer.animator.clear();
+    apply(anim.commands, true);
+    const tracks = anim.commands.filter((c) => c.type === "set_animation").reduce((sum, c) => sum + c.animations.length, 0);
+    document.body.dataset.moveTracks = String(tracks);
+    document.body.dataset.moveKeys = String(picks.length);
+    document.body.dataset.moveActions = String(viewer.animator.actions.length);  // the clips the viewer's animator plays
+    document.body.dataset.move = "playing";
+    await new Promise((resolve) => setTimeout(resolve, 1000 * anim.duration_s + 100));
+    viewer.animator.clear();
   }
 
   async function runMove() {
@@ -333,7 +336,6 @@
       const r = doc.residual;
       $("move-summary").textContent = `${doc.duration_s.toFixed(3)} s; peak torques [N m] ${peaks}` +
         (r ? `; residual ${(1e3 * r.peak_m).toFixed(3)} mm, settles in ${r.settle_s === null ? "-" : r.settle_s.toFixed(2)} s` : "");
-      document.body.dataset.move = "playing";
       await playMove(doc);
       const box = state.configs[state.config];  // the box first: the old slice's ranges would clip the end pose
       doc.to_theta_rad.forEach((v, i) => {
@@ -353,6 +355,94 @@
     }
   }
 
+  // -- a pallet cycle: POST /v1/cycle, polled, cancellable; cycles per hour as a bar chart --
+  const CYCLE_POLL_MS = 300;
+  const cycle = {patterns: {}, job: null};
+
+  function barChart(canvas, rows) {  // rows = [{label, with, without}]: cycles/h with and without the waits
+    const ctx = canvas.getContext("2d");
+    const w = canvas.width, h = canvas.height, left = 40, bottom = 18, top = 16;
+    ctx.clearRect(0, 0, w, h);
+    const top1 = Math.max(...rows.map((r) => r.without), 1);
+    const slot = (w - left - 8) / rows.length, bar = slot * 0.35;
+    ctx.font = "10px sans-serif"; ctx.fillStyle = "#333";
+    ctx.fillText("boxes per hour: with the settle waits (blue), without (grey)", left, 11);
+    ctx.fillText(top1.toFixed(0), 2, top + 8); ctx.fillText("0", 2, h - bottom);
+    rows.forEach((r, k) => {
+      const x = left + k * slot + 0.1 * slot;
+      const height = (v) => (v / top1) * (h - top - bottom);
+      ctx.fillStyle = "#1f77b4"; ctx.fillRect(x, h - bottom - height(r.with), bar, height(r.with));
+      ctx.fillStyle = "#aaaaaa"; ctx.fillRect(x + bar, h - bottom - height(r.without), bar, height(r.without));
+      ctx.fillStyle = "#333"; ctx.fillText(r.label, x + bar / 2, h - 4);
+    });
+    canvas.dataset.bars = String(rows.length);
+  }
+
+  function showCycle(result) {
+    const rows = Object.entries(result.configs).map(([name, c]) => ({
+      label: name, with: c.cycles_per_hour, without: c.cycles_per_hour_without_waits, c,
+    }));
+    barChart($("cycle-plot"), rows);
+    $("cycle-table").innerHTML = "<tr><th>config</th><th>boxes/h</th><th>no waits</th><th>mean wait [s]</th><th>ratings</th></tr>" +
+      rows.map((r) => `<tr data-config="${r.label}"><td>${r.label}</td><td class="cph">${r.with.toFixed(0)}</td>` +
+        `<td>${r.without.toFixed(0)}</td><td>${r.c.mean_wait_s.toFixed(3)}</td><td>${r.c.within_ratings ? "within" : "NO"}</td></tr>`).join("");
+  }
+
+  function cyclePattern() {
+    const size = $("cycle-size").value.split(",").map((v) => Number(v.trim()));
+    if (size.length !== 3 || size.some((v) => !Number.isInteger(v) || v < 1)) {
+      throw new Error(`rows x columns x layers "${$("cycle-size").value}" must be three whole numbers >= 1, e.g. 1,2,1`);
+    }
+    const base = cycle.patterns[$("cycle-pattern").value];
+    return {...base, rows: size[0], columns: size[1], layers: size[2]};
+  }
+
+  async function runCycle() {
+    const run = $("cycle-run"), cancel = $("cycle-cancel");
+    try {
+      const configs = $("cycle-configs").value.split(",").map((v) => v.trim().toUpperCase()).filter(Boolean);
+      const kg = Number($("cycle-kg").value);
+      const submitted = await api("/v1/cycle", {config: configs, pattern: cyclePattern(), payload_kg: kg > 0 ? kg : null});
+      cycle.job = submitted.id;
+      document.body.dataset.cycleProgress = "0";
+      $("cycle-progress").value = 0;
+      run.disabled = true; cancel.disabled = false;
+      document.body.dataset.cycle = "running";
+      $("cycle-state").textContent = `job ${submitted.id}: queued`;
+      for (;;) {
+        const job = await api(`/v1/jobs/${submitted.id}`);
+        $("cycle-progress").value = job.progress;
+        $("cycle-state").textContent = `job ${job.id}: ${job.state}, ${(100 * job.progress).toFixed(0)} %`;
+        document.body.dataset.cycleProgress = String(job.progress);
+        if (job.state === "done") { showCycle(job.result); document.body.dataset.cycle = "done"; break; }
+        if (["cancelled", "failed"].includes(job.state)) {
+          document.body.dataset.cycle = job.state;
+          if (job.message) $("cycle-state").textContent += `: ${job.message}`;
+          break;
+        }
+        await new Promise((resolve) => setTimeout(resolve, CYCLE_POLL_MS));
+      }
+    } catch (error) {
+      document.body.dataset.cycle = "failed";
+      $("cycle-state").textContent = error.message;
+    } finally {
+      cycle.job = null;
+      run.disabled = false; cancel.disabled = true;
+    }
+  }
+
+  async function cancelCycle() {
+    if (cycle.job === null) return;
+    try { await api(`/v1/jobs/${cycle.job}/cancel`, {}); } catch (error) { $("cycle-state").textContent = error.message; }
+  }
+
+  async function startCycles() {
+    cycle.patterns = await api("/v1/patterns");
+    $("cycle-pattern").innerHTML = Object.entries(cycle.patterns).map(([key, p]) => `<option value="${key}">${p.name}</option>`).join("");
+    $("cycle-run").addEventListener("click", runCycle);
+    $("cycle-cancel").addEventListener("click", cancelCycle);
+  }
+
   async function start() {
     try {
       for (const config of await api("/v1/configurations")) state.configs[config.name] = config;
@@ -363,6 +453,7 @@
       $("animate").addEventListener("click", animate);
       $("stop").addEventListener("click", stopAnimation);
       $("move-run").addEventListener("click", runMove);
+      await startCycles();
       await selectConfig("D");
     } catch (error) {
       status(error.message, true);
