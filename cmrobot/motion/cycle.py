@@ -24,6 +24,9 @@ once. Motor loads are over the whole cycle, dwells and waits included (holding t
 
 from __future__ import annotations
 
+import inspect
+import math
+import numbers
 import time
 from dataclasses import dataclass, field
 
@@ -39,7 +42,7 @@ from cmrobot.motion.pattern import PalletPattern, solve_pattern
 from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.payload import Payload
 
-__all__ = ["LEGS", "CycleBlock", "CycleResult", "MoveResult", "check_cycle_input", "pallet_cycle", "pallet_cycles"]
+__all__ = ["LEGS", "CycleBlock", "CycleResult", "MoveResult", "check_cycle_input", "check_cycle_settings", "pallet_cycle", "pallet_cycles"]
 
 #: The legs of one box in order: (name, planner, loaded).
 LEGS = (("lift", "cartesian", True), ("travel", "ptp", True), ("lower", "cartesian", True),
@@ -179,6 +182,38 @@ class _Legs:
         return traj, torques, flex
 
 
+#: Accepted settings of a cycle: settling tolerance [m], sampling rate [Hz], modes, IK waypoints
+#: and toppra gridpoints of the straight legs (each leg's size is bounded by them up front).
+TOLERANCE_RANGE_M = (1e-9, 1.0)
+RATE_RANGE_HZ = (10.0, 10_000.0)
+MODES_RANGE = (1, 200)
+WAYPOINTS_RANGE = (3, 1000)
+GRIDPOINTS_RANGE = (10, 10_000)
+#: The settings :func:`check_cycle_settings` checks (keyword options of :func:`pallet_cycle`).
+SETTINGS = ("tolerance_m", "rate_hz", "n_modes", "residual_legs", "waypoints", "gridpoints")
+
+
+def check_cycle_settings(*, tolerance_m, rate_hz, n_modes, residual_legs, waypoints, gridpoints) -> None:
+    """InputError naming the first bad setting of a cycle, its value and the allowed range
+    (before any robot is built or any box solved)."""
+    def number(name: str, value, bounds: tuple, unit: str) -> None:
+        ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+        if not (ok and bounds[0] <= value <= bounds[1]):
+            raise InputError(f"{name} = {value!r} must be a finite number in [{bounds[0]:g}, {bounds[1]:g}] {unit}".rstrip())
+
+    def integer(name: str, value, bounds: tuple) -> None:
+        if not (isinstance(value, numbers.Integral) and not isinstance(value, bool) and bounds[0] <= value <= bounds[1]):
+            raise InputError(f"{name} = {value!r} must be an integer in [{bounds[0]}, {bounds[1]}]")
+
+    number("tolerance_m", tolerance_m, TOLERANCE_RANGE_M, "m")
+    number("rate_hz", rate_hz, RATE_RANGE_HZ, "Hz")
+    integer("n_modes", n_modes, MODES_RANGE)
+    integer("waypoints", waypoints, WAYPOINTS_RANGE)
+    integer("gridpoints", gridpoints, GRIDPOINTS_RANGE)
+    if residual_legs not in RESIDUAL_LEGS:
+        raise InputError(f"residual_legs {residual_legs!r} must be one of {', '.join(RESIDUAL_LEGS)}")
+
+
 def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None, allow_overload: bool = False,
                  tolerance_m: float = DEFAULT_TOLERANCE_M, rate_hz: float = 500.0, n_modes: int = 20,
                  residual_legs: str = "lower", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None,
@@ -213,8 +248,8 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
     from cmrobot.rigid.cache import robot_for
     from cmrobot.rigid.payload import check_rated
 
-    if residual_legs not in RESIDUAL_LEGS:
-        raise InputError(f"residual_legs {residual_legs!r} must be one of {', '.join(RESIDUAL_LEGS)}")
+    check_cycle_settings(tolerance_m=tolerance_m, rate_hz=rate_hz, n_modes=n_modes, residual_legs=residual_legs,
+                         waypoints=waypoints, gridpoints=gridpoints)
     started = time.perf_counter()
     mass = pattern.box_mass_kg if payload_kg is None else payload_kg
     box = Payload(mass, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
@@ -341,6 +376,8 @@ def pallet_cycles(configs, pattern: PalletPattern, *, executor=None, progress: b
     boxes before its first leg).
     """
     configs = list(configs)
+    defaults = inspect.signature(pallet_cycle).parameters
+    check_cycle_settings(**{key: options.get(key, defaults[key].default) for key in SETTINGS})
     check_cycle_input(configs, pattern, params=options.get("params"), payload_kg=options.get("payload_kg"),
                       allow_overload=bool(options.get("allow_overload", False)), workspace=executor is not None)
     if executor is None:

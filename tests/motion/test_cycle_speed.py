@@ -16,6 +16,14 @@ from cmrobot.rigid.kinematics import forward_kinematics
 from cmrobot.rigid.payload import Payload
 
 
+def _boxes(*, columns: int):
+    """The shipped pallet cut down to one row, ``columns`` columns and one layer."""
+    import yaml
+
+    data = yaml.safe_load(SHIPPED_PATTERNS["pallet_4x3x4"].read_text())
+    return pattern_from_dict({**data, "rows": 1, "columns": columns, "layers": 1})
+
+
 @pytest.fixture(scope="module")
 def lowering():
     """Configuration D with a 20 kg box, above the last box of the shipped pallet and at it."""
@@ -85,10 +93,7 @@ def test_a_cycle_on_two_processes_gives_the_serial_numbers():
     from cmrobot.executors import Executor
     from cmrobot.motion.cycle import pallet_cycle, pallet_cycles
 
-    data = {**load_pattern(SHIPPED_PATTERNS["pallet_4x3x4"]).to_dict(), "rows": 1, "columns": 2, "layers": 1}
-    for key in ("n_boxes", "source"):
-        data.pop(key)
-    pattern = pattern_from_dict(data)
+    pattern = _boxes(columns=2)
     options = {"rate_hz": 250.0, "n_modes": 10, "progress": False}
     pooled = pallet_cycles(["A", "D"], pattern, executor=Executor("processes", workers=2), **options)
     for config in ("A", "D"):
@@ -96,3 +101,51 @@ def test_a_cycle_on_two_processes_gives_the_serial_numbers():
         np.testing.assert_allclose([m.duration_s for m in pooled[config].moves], [m.duration_s for m in serial.moves], atol=1e-9)
         np.testing.assert_allclose(pooled[config].wait_s, serial.wait_s, atol=1e-9)
     assert pooled["A"].cycle_time_s != pytest.approx(pooled["D"].cycle_time_s, rel=1e-3)  # two different robots
+
+
+@pytest.mark.parametrize(("option", "value", "words"), [
+    ("tolerance_m", float("nan"), ["tolerance_m = nan", "[1e-09, 1] m"]),
+    ("tolerance_m", -1e-4, ["tolerance_m = -0.0001", "[1e-09, 1] m"]),
+    ("rate_hz", 0.0, ["rate_hz = 0.0", "[10, 10000] Hz"]),
+    ("n_modes", 0, ["n_modes = 0", "integer in [1, 200]"]),
+    ("gridpoints", 2.5, ["gridpoints = 2.5", "integer in [10, 10000]"]),
+    ("residual_legs", "some", ["'some'", "all, lower"]),
+])
+def test_bad_cycle_settings_are_refused_before_any_work(option, value, words, monkeypatch):
+    """Refused by name, value and range before a robot is built (robot_for is never called)."""
+    from cmrobot.errors import InputError
+    from cmrobot.motion import cycle
+
+    def never(*args, **kwargs):
+        raise AssertionError("a robot was built before the settings were checked")
+
+    monkeypatch.setattr("cmrobot.rigid.cache.robot_for", never)
+    pattern = load_pattern(SHIPPED_PATTERNS["pallet_4x3x4"])
+    for run in (lambda: cycle.pallet_cycle("D", pattern, progress=False, **{option: value}),
+                lambda: cycle.pallet_cycles(["A", "D"], pattern, progress=False, **{option: value})):
+        with pytest.raises(InputError) as info:
+            run()
+        for word in words:
+            assert word in str(info.value), (word, str(info.value))
+
+
+def test_the_cycle_command_refuses_a_nan_tolerance_in_one_line_and_writes_nothing(tmp_path, capsys):
+    from cmrobot.cli.main import main
+
+    out = tmp_path / "never"
+    assert main(["cycle", "--config", "D", "--pattern", "pallet_4x3x4", "--tolerance-m", "nan", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "tolerance_m = nan" in err and len(err.splitlines()) == 1 and "Traceback" not in err
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_an_overload_is_computed_when_allowed():
+    """25 kg on a 20 kg rating: refused, and with allow_overload a cycle whose box is 25 kg."""
+    from cmrobot.errors import InputError
+    from cmrobot.motion.cycle import pallet_cycle
+
+    pattern = _boxes(columns=1)
+    with pytest.raises(InputError, match="rated"):
+        pallet_cycle("D", pattern, payload_kg=25.0, rate_hz=250.0, progress=False)
+    heavy = pallet_cycle("D", pattern, payload_kg=25.0, allow_overload=True, rate_hz=250.0, n_modes=10, progress=False)
+    assert heavy.payload_kg == 25.0 and heavy.settings["payload"]["mass_kg"] == 25.0
