@@ -149,3 +149,26 @@ def test_an_overload_is_computed_when_allowed():
         pallet_cycle("D", pattern, payload_kg=25.0, rate_hz=250.0, progress=False)
     heavy = pallet_cycle("D", pattern, payload_kg=25.0, allow_overload=True, rate_hz=250.0, n_modes=10, progress=False)
     assert heavy.payload_kg == 25.0 and heavy.settings["payload"]["mass_kg"] == 25.0
+
+
+def test_the_cycles_toppra_grid_costs_under_one_percent_of_the_time_optimal_leg(lowering):
+    """The cycle's straight legs use 30 toppra gridpoints (cartesian_segment's default is 100):
+    the lower leg of the shipped pallet's last box takes at most 1 % longer than on a 400-point
+    grid (toppra's grid discretisation is conservative: a finer grid is never slower, and the
+    durations converge from above; measured +0.4 % for D). 1 % is the bar: a cycle time's
+    share of the grid, well under the settle waits' spread between configurations."""
+    import inspect
+
+    from cmrobot.motion.cycle import pallet_cycle
+
+    robot, place = lowering
+    gridpoints = inspect.signature(pallet_cycle).parameters["gridpoints"].default
+    thetas = line_waypoints(robot, place.above_m, place.place_m, yaw_rad=place.yaw_rad, host_guess_rad=place.above_host_rad,
+                            waypoints=7)
+
+    def duration(points: int) -> float:
+        return cartesian_segment(robot, place.above_m, place.place_m, yaw_rad=place.yaw_rad, waypoints=7, gridpoints=points,
+                                 rate_hz=500.0, waypoints_rad=thetas).duration_s
+
+    coarse, fine = duration(gridpoints), duration(400)
+    assert fine <= coarse * (1 + 1e-9) and coarse <= 1.01 * fine
