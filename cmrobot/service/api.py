@@ -209,12 +209,12 @@ def _move_scene(robots: RobotCache, body: MoveSceneRequest) -> dict:
         return {"config": robot.config, "duration_s": body.t_s[-1] - body.t_s[0], "commands": commands}
 
 
-def _patterns() -> dict:
+def _patterns() -> list[dict]:
     import yaml
 
     from cmrobot.motion.pattern import SHIPPED_PATTERNS
 
-    return {name: yaml.safe_load(path.read_text(encoding="utf-8")) for name, path in SHIPPED_PATTERNS.items()}
+    return [{"key": name, "pattern": yaml.safe_load(path.read_text(encoding="utf-8"))} for name, path in SHIPPED_PATTERNS.items()]
 
 
 def _mode_scene(robots: RobotCache, body: ModeSceneRequest) -> dict:
@@ -367,8 +367,8 @@ def api_router() -> APIRouter:
     async def move_scene(body: MoveSceneRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.compute(_move_scene, robots, body))
 
-    @router.get("/patterns", response_model=dict[str, PatternDocument], responses=error_responses(),
-                summary="The shipped pallet patterns by name: each file's content, the pattern of POST /v1/cycle")
+    @router.get("/patterns", response_model=list[PatternDocument], responses=error_responses(),
+                summary="The shipped pallet patterns: each one's name and file content (the pattern of POST /v1/cycle)")
     async def patterns(rt: RuntimeDep):
         return JSONDocument(await rt.compute(_patterns))
 

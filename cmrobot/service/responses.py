@@ -345,11 +345,10 @@ class MoveSceneDocument(_Answer):
 
 
 class PatternDocument(_Answer):
-    """A shipped pallet pattern: its YAML file's content (the ``pattern`` of POST /v1/cycle)."""
+    """A shipped pallet pattern."""
 
-    model_config = ConfigDict(extra="allow")
-
-    name: str = Field(description="the pattern's label")
+    key: str = Field(description="its name (cmrobot cycle --pattern KEY)")
+    pattern: dict[str, Any] = Field(description="the YAML file's content: the pattern of POST /v1/cycle (docs/cycles.md)")
 
 
 # -- moves -------------------------------------------------------------------------------------

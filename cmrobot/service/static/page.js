@@ -437,8 +437,8 @@
   }
 
   async function startCycles() {
-    cycle.patterns = await api("/v1/patterns");
-    $("cycle-pattern").innerHTML = Object.entries(cycle.patterns).map(([key, p]) => `<option value="${key}">${p.name}</option>`).join("");
+    for (const shipped of await api("/v1/patterns")) cycle.patterns[shipped.key] = shipped.pattern;
+    $("cycle-pattern").innerHTML = Object.entries(cycle.patterns).map(([key, p]) => `<option value="${key}">${p.name || key}</option>`).join("");
     $("cycle-run").addEventListener("click", runCycle);
     $("cycle-cancel").addEventListener("click", cancelCycle);
   }
