@@ -24,13 +24,16 @@ once. Motor loads are over the whole cycle, dwells and waits included (holding t
 
 from __future__ import annotations
 
+import inspect
+import math
+import numbers
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from cmrobot.errors import InputError, SweepCancelled
-from cmrobot.motion.cartesian import cartesian_segment
+from cmrobot.motion.cartesian import cartesian_segment, line_waypoints
 from cmrobot.motion.flexible import DEFAULT_TOLERANCE_M, flexible_response
 from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques
 from cmrobot.motion.limits import drive_limits, rating_summary
@@ -40,7 +43,7 @@ from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.payload import Payload
 from cmrobot.sweep import run_sweep
 
-__all__ = ["LEGS", "CycleBlock", "CycleResult", "MoveResult", "check_cycle_input", "pallet_cycle", "pallet_cycles"]
+__all__ = ["LEGS", "CycleBlock", "CycleResult", "MoveResult", "check_cycle_input", "check_cycle_settings", "pallet_cycle", "pallet_cycles"]
 
 #: The legs of one box in order: (name, planner, loaded).
 LEGS = (("lift", "cartesian", True), ("travel", "ptp", True), ("lower", "cartesian", True),
@@ -151,12 +154,26 @@ class _Legs:
         self.limits = drive_limits(loaded.params)
         self.rate_hz, self.tolerance_m, self.n_modes = rate_hz, tolerance_m, n_modes
         self.residual_legs, self.waypoints, self.gridpoints = residual_legs, waypoints, gridpoints
+        self.lines: dict[tuple, np.ndarray] = {}  # (start, end, yaw) -> motor angles at the line's waypoints
+
+    def _waypoints(self, robot, start, end, start_host, yaw) -> np.ndarray:
+        """The line's waypoints; a line already solved the other way round (the retreat after
+        the lower leg, the approach after the lift) is its waypoints reversed: the kinematics
+        do not depend on the payload and the waypoints are symmetric in the path coordinate."""
+        key = (tuple(np.asarray(start, float).tolist()), tuple(np.asarray(end, float).tolist()), float(yaw))
+        back = (key[1], key[0], key[2])
+        if back in self.lines:
+            return self.lines[back][::-1].copy()
+        thetas = line_waypoints(robot, start, end, yaw_rad=yaw, host_guess_rad=start_host, waypoints=self.waypoints)
+        self.lines[key] = thetas
+        return thetas
 
     def plan(self, leg: str, planner: str, loaded: bool, start, end, start_host, end_host, yaw):
         robot = self.robots[loaded]
         if planner == "cartesian":
-            traj = cartesian_segment(robot, start, end, yaw_rad=yaw, host_guess_rad=start_host, waypoints=self.waypoints,
-                                     gridpoints=self.gridpoints, rate_hz=self.rate_hz, limits=self.limits)
+            traj = cartesian_segment(robot, start, end, yaw_rad=yaw, waypoints=self.waypoints, gridpoints=self.gridpoints,
+                                     rate_hz=self.rate_hz, limits=self.limits,
+                                     waypoints_rad=self._waypoints(robot, start, end, start_host, yaw))
         else:
             traj = point_to_point(robot, start_host, end_host, host=True, rate_hz=self.rate_hz, limits=self.limits)
         torques = closed_loop_torques(robot, traj)
@@ -166,9 +183,41 @@ class _Legs:
         return traj, torques, flex
 
 
+#: Accepted settings of a cycle: settling tolerance [m], sampling rate [Hz], modes, IK waypoints
+#: and toppra gridpoints of the straight legs (each leg's size is bounded by them up front).
+TOLERANCE_RANGE_M = (1e-9, 1.0)
+RATE_RANGE_HZ = (10.0, 10_000.0)
+MODES_RANGE = (1, 200)
+WAYPOINTS_RANGE = (3, 1000)
+GRIDPOINTS_RANGE = (10, 10_000)
+#: The settings :func:`check_cycle_settings` checks (keyword options of :func:`pallet_cycle`).
+SETTINGS = ("tolerance_m", "rate_hz", "n_modes", "residual_legs", "waypoints", "gridpoints")
+
+
+def check_cycle_settings(*, tolerance_m, rate_hz, n_modes, residual_legs, waypoints, gridpoints) -> None:
+    """InputError naming the first bad setting of a cycle, its value and the allowed range
+    (before any robot is built or any box solved)."""
+    def number(name: str, value, bounds: tuple, unit: str) -> None:
+        ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+        if not (ok and bounds[0] <= value <= bounds[1]):
+            raise InputError(f"{name} = {value!r} must be a finite number in [{bounds[0]:g}, {bounds[1]:g}] {unit}".rstrip())
+
+    def integer(name: str, value, bounds: tuple) -> None:
+        if not (isinstance(value, numbers.Integral) and not isinstance(value, bool) and bounds[0] <= value <= bounds[1]):
+            raise InputError(f"{name} = {value!r} must be an integer in [{bounds[0]}, {bounds[1]}]")
+
+    number("tolerance_m", tolerance_m, TOLERANCE_RANGE_M, "m")
+    number("rate_hz", rate_hz, RATE_RANGE_HZ, "Hz")
+    integer("n_modes", n_modes, MODES_RANGE)
+    integer("waypoints", waypoints, WAYPOINTS_RANGE)
+    integer("gridpoints", gridpoints, GRIDPOINTS_RANGE)
+    if residual_legs not in RESIDUAL_LEGS:
+        raise InputError(f"residual_legs {residual_legs!r} must be one of {', '.join(RESIDUAL_LEGS)}")
+
+
 def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None, allow_overload: bool = False,
                  tolerance_m: float = DEFAULT_TOLERANCE_M, rate_hz: float = 500.0, n_modes: int = 20,
-                 residual_legs: str = "all", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None,
+                 residual_legs: str = "lower", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None,
                  on_progress=None, cancelled=None) -> CycleResult:
     """The pallet cycle of ``pattern`` for ``robot``'s configuration (see the module docstring).
 
@@ -181,8 +230,11 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         tolerance_m: Settling tolerance of A13 before the release [m] (default 0.1 mm).
         rate_hz: Sampling rate of the legs [Hz] (default 500).
         n_modes: Modes of the flexible responses (default 20).
-        residual_legs: ``"all"`` (default): a flexible response after every leg; ``"lower"``:
-            only after the lower leg (the settle wait; the other legs' residuals are NaN).
+        residual_legs: ``"lower"`` (default): a flexible response only after the lower leg,
+            the one the release waits for (the settle wait, and the report's residual after
+            each place; the other legs' residuals are NaN: after them the gripper does not
+            wait for the arm to settle, the next leg starts at once); ``"all"``: after every
+            leg too (each leg's peak residual in the per-move table; about twice the work).
         waypoints, gridpoints: IK points and toppra grid of the straight legs.
         progress: A progress bar over the boxes (None: on a terminal).
         on_progress: Called with the number of boxes done (1..n_boxes) after each box.
@@ -197,8 +249,8 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
     from cmrobot.rigid.cache import robot_for
     from cmrobot.rigid.payload import check_rated
 
-    if residual_legs not in RESIDUAL_LEGS:
-        raise InputError(f"residual_legs {residual_legs!r} must be one of {', '.join(RESIDUAL_LEGS)}")
+    check_cycle_settings(tolerance_m=tolerance_m, rate_hz=rate_hz, n_modes=n_modes, residual_legs=residual_legs,
+                         waypoints=waypoints, gridpoints=gridpoints)
     started = time.perf_counter()
     mass = pattern.box_mass_kg if payload_kg is None else payload_kg
     box = Payload(mass, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
@@ -326,6 +378,8 @@ def pallet_cycles(configs, pattern: PalletPattern, *, executor=None, progress: b
     boxes before its first leg).
     """
     configs = list(configs)
+    defaults = inspect.signature(pallet_cycle).parameters
+    check_cycle_settings(**{key: options.get(key, defaults[key].default) for key in SETTINGS})
     check_cycle_input(configs, pattern, params=options.get("params"), payload_kg=options.get("payload_kg"),
                       allow_overload=bool(options.get("allow_overload", False)), workspace=executor is not None)
     if executor is None:
