@@ -99,7 +99,7 @@ def shaping_markdown(comparisons: dict, checks: dict, pattern) -> str:
              f"Evaluated: the lower leg (loaded, before the release) of boxes {s['boxes_evaluated']} and the approach leg "
              f"(empty, to the pick); {s['rate_hz']:g} Hz, {s['n_modes']} modes, tolerance +-{1e3 * s['tolerance_m']:g} mm. "
              f"Shapers cancel the {' and '.join(m.replace('_', '-') for m in s['modes'])} mode(s); every leg of a box is "
-             "shaped, so each pays its delay. Settling by fem.settling_time's rule on A13's |deflection| after the leg.", ""]
+             "shaped, so each pays its delay. Peak residual and settling are the flexible response's (fem.settling_time's rule on the envelope of A13's deflection after the leg).", ""]
     for c, comp in comparisons.items():
         lines += [f"## Configuration {c}", "",
                   "| strategy | loaded peak residual [mm] | loaded settling mean / max [s] | empty peak [mm] | empty settling [s] | "

@@ -68,8 +68,6 @@ STRATEGIES = {
 BOX_SELECTIONS = ("extremes", "corners", "all")
 #: EI tolerance of the scheduled EI [-].
 EI_TOLERANCE = 0.05
-#: Periods of the first mode the record must run past the settling instant (fem.settling_time's rule).
-SETTLE_PERIODS = 2.0
 
 
 @dataclass(frozen=True)
@@ -157,18 +155,13 @@ def _selected(places, boxes: str):
     return [p for p in places if tuple(int(v) for v in p.index) in corners]
 
 
-def _settle(response, tolerance_m: float, first_hz: float) -> tuple[float, float]:
-    """(peak residual [m], settling time [s]) of A13 after the move, by fem.settling_time."""
-    from cmrobot import fem
-
-    after = response.t_s >= response.move_end_s - 1e-12
-    t = response.t_s[after] - response.move_end_s
-    x = np.linalg.norm(response.deflection_m[after], axis=1)
-    settling = fem.settling_time(t, x, tolerance_m=tolerance_m, period_s=1.0 / first_hz, min_periods_after=SETTLE_PERIODS)
-    if not settling.settled:
-        raise ShapingError(f"the residual after the move has not settled within its {t[-1]:.3g} s record "
-                           f"({settling.residual_amplitude_m:.3g} m left); raise residual_s")
-    return float(x.max()), float(settling.settling_time_s)
+def _settle(response) -> tuple[float, float]:
+    """(peak residual [m], settling time [s]) of A13 after the move: the flexible response's own
+    (``fem.settling_time`` on its envelope, over a record that runs on past it: one rule)."""
+    if not np.isfinite(response.settle_s):
+        raise ShapingError(f"the residual after the move has not settled to +-{response.tolerance_m:.3g} m within "
+                           f"{response.t_s[-1] - response.move_end_s:.3g} s; raise the tolerance or shorten the move")
+    return float(response.peak_residual_m), float(response.settle_s)
 
 
 IDENTITY = impulse_sequence([0.0], [1.0])
@@ -247,10 +240,8 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
         for strategy in strategies:
             shaper = shaper_for(strategy, end_host, payload)
             shaped = shape_move(traj, shaper, robot=robot, limits=limits)
-            # the default record runs 0.5 s past the envelope's settling (an upper bound of the true one):
-            # more than SETTLE_PERIODS periods of every mode above 4 Hz (else _settle says so)
             response = flexible_response(robot, shaped.trajectory, n_modes=n_modes, tolerance_m=tolerance_m)
-            peak, settle = _settle(response, tolerance_m, first)
+            peak, settle = _settle(response)
             out.append(LegResult(box, leg, strategy, payload, shaped.delay_s, peak, settle, first, shaper_record(shaper)))
         return out
 

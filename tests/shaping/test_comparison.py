@@ -50,9 +50,11 @@ def test_unshaped_strategy_is_the_cycle_of_cmrobot_motion(comparison, pattern):
     cycle = pallet_cycle("A", pattern, payload_kg=20.0, residual_legs="lower", rate_hz=250.0, n_modes=12, progress=False)
     lower = [r for r in comparison.legs if r.strategy == "unshaped" and r.leg == "lower"]
     assert [r.box for r in lower] == [m.box for m in cycle.moves if m.leg == "lower"]
-    # the same legs: box time without the wait is the cycle's
+    # the same legs: box time without the wait is the cycle's. The cycle finds its waypoints by
+    # continuation (Broyden) and the comparison by its own IK, both to 1e-9 m on legs of ~0.1 m:
+    # their time-optimal durations agree to that relative precision, 1e-8
     without = comparison.box_time_s["unshaped"] - np.mean([r.settle_s for r in lower])
-    assert without == pytest.approx(float((cycle.box_time_s - cycle.wait_s).mean()), rel=1e-12)
+    assert without == pytest.approx(float((cycle.box_time_s - cycle.wait_s).mean()), rel=1e-8)
     # the same residual: peak after the lower leg (uniform grid vs the planner's last step: ~1 %)
     peaks = [m.peak_residual_m for m in cycle.moves if m.leg == "lower"]
     np.testing.assert_allclose([r.peak_residual_m for r in lower], peaks, rtol=0.03)
