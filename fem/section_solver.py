@@ -6,7 +6,18 @@ directions, while the warping solution gives 0.56 A in the plane of its height a
 0.28 A across it. This module meshes the section with ``sectionproperties`` (an optional
 dependency of :mod:`fem`, a required one of cmrobot) and returns a :class:`Section` with
 A, Iy, Iz, Ip, the Saint-Venant J and both shear areas from the warping function.
-Results are cached per section (the mesh analysis takes ~0.3 s).
+Results are cached per section in the process and on disk (the mesh analysis and the
+import of ``sectionproperties`` take ~0.3 s per section and ~1 s once; a new process
+reads the disk cache in ~1 ms): one JSON file per section in :func:`section_cache_dir`
+(``$CMROBOT_CACHE_DIR/sections``, else the user cache directory, ``$XDG_CACHE_HOME`` or
+``~/.cache``, ``/cmrobot/sections``), named by the SHA-256 of everything the solution
+depends on -- the dimensions and ν (exact, as ``float.hex``), the mesh density, the
+installed ``sectionproperties`` version and :data:`SOLVER_VERSION` (this module's
+algorithm). The file repeats that key; an entry that cannot be read, does not repeat its
+key or holds invalid properties is solved again and replaced. Files are written
+atomically (a temporary file in the same directory, then renamed), so two processes
+solving the same section at once leave one valid entry. ``CMROBOT_CACHE_DIR=off``
+disables the disk cache; a cache directory that cannot be written only costs the speed.
 
 Accuracy: areas and second moments are integrated exactly on the polygon; J and the
 shear areas carry the discretisation error of the mesh, below 0.1 % with the default
@@ -20,15 +31,30 @@ Axes: local y is the width (``width_y_m``), local z the height (``height_z_m``),
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
+import math
+import os
+import sys
+import tempfile
+from importlib import metadata
+from pathlib import Path
 
 from ._validate import finite, integer, positive
 from .errors import FEMError, FEMInputError
 from .sections import Section
 
-__all__ = ["DEFAULT_ELEMENTS_PER_AREA", "warping_rectangle"]
+__all__ = ["CACHE_ENV", "DEFAULT_ELEMENTS_PER_AREA", "SOLVER_VERSION", "section_cache_dir", "warping_rectangle"]
 
 #: Mesh density: the largest triangle is the section area divided by this.
 DEFAULT_ELEMENTS_PER_AREA = 400
+#: Version of this module's algorithm (meshing and the properties read): part of every
+#: disk-cache key, raised whenever :func:`_compute` would give other numbers.
+SOLVER_VERSION = 1
+#: Environment variable naming the cache root (``off``: no disk cache).
+CACHE_ENV = "CMROBOT_CACHE_DIR"
+#: The :class:`Section` fields a cache entry stores (SI).
+_FIELDS = ("area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_area_y_m2", "shear_area_z_m2")
 
 
 def warping_rectangle(
@@ -73,8 +99,94 @@ def warping_rectangle(
     return _solve(b, h, t, nu, n_area)
 
 
+def section_cache_dir() -> Path | None:
+    """The directory of the section disk cache, or None when ``$CMROBOT_CACHE_DIR`` is ``off``.
+
+    ``$CMROBOT_CACHE_DIR/sections`` if set, else the platform's user cache directory
+    (``$XDG_CACHE_HOME`` or ``~/.cache`` on Linux, ``~/Library/Caches`` on macOS,
+    ``%LOCALAPPDATA%`` on Windows) ``/cmrobot/sections``.
+    """
+    root = os.environ.get(CACHE_ENV)
+    if root is not None and root.strip().lower() in ("off", "0", "none", "false"):
+        return None
+    if root:
+        return Path(root).expanduser() / "sections"
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
+    elif sys.platform == "darwin":
+        base = Path.home() / "Library" / "Caches"
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "cmrobot" / "sections"
+
+
+def _cache_key(b: float, h: float, t: float, nu: float, elements_per_area: int) -> dict | None:
+    """What a solution depends on (exact), or None without ``sectionproperties`` (nothing to cache)."""
+    try:
+        version = metadata.version("sectionproperties")
+    except metadata.PackageNotFoundError:
+        return None
+    return {"solver": "warping_rectangle", "solver_version": SOLVER_VERSION, "sectionproperties": version,
+            "width_y_m": float(b).hex(), "height_z_m": float(h).hex(), "wall_m": float(t).hex(),
+            "poissons_ratio": float(nu).hex(), "elements_per_area": int(elements_per_area)}
+
+
+def _cache_path(key: dict) -> Path | None:
+    folder = section_cache_dir()
+    if folder is None:
+        return None
+    digest = hashlib.sha256(json.dumps(key, sort_keys=True).encode("utf-8")).hexdigest()
+    return folder / f"{digest}.json"
+
+
+def _read_entry(path: Path, key: dict) -> Section | None:
+    """The cached section at ``path`` if it is whole, repeats ``key`` and holds valid properties."""
+    try:
+        entry = json.loads(path.read_text(encoding="utf-8"))
+        if entry.get("key") != key:
+            return None
+        values = {name: float.fromhex(entry["section"][name]) for name in _FIELDS}
+        if not all(math.isfinite(v) and v > 0.0 for v in values.values()):
+            return None
+        return Section(**values, name=str(entry["section"]["name"]))
+    except (OSError, ValueError, TypeError, KeyError, AttributeError, FEMInputError):
+        return None  # missing, truncated, corrupt or stale: solved again
+
+
+def _write_entry(path: Path, key: dict, section: Section) -> None:
+    """Store ``section`` under ``key`` atomically (a failure to write only loses the speed)."""
+    entry = {"key": key, "section": {**{name: float(getattr(section, name)).hex() for name in _FIELDS}, "name": section.name}}
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, temporary = tempfile.mkstemp(prefix=".tmp-", suffix=".json", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as handle:
+                json.dump(entry, handle, sort_keys=True)
+            os.replace(temporary, path)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
+    except OSError:
+        pass
+
+
 @functools.lru_cache(maxsize=256)
 def _solve(b: float, h: float, t: float, nu: float, elements_per_area: int) -> Section:
+    """The section from the disk cache, else solved (and stored there)."""
+    key = _cache_key(b, h, t, nu, elements_per_area)
+    path = None if key is None else _cache_path(key)
+    if path is not None:
+        cached = _read_entry(path, key)
+        if cached is not None:
+            return cached
+    section = _compute(b, h, t, nu, elements_per_area)
+    if path is not None:
+        _write_entry(path, key, section)
+    return section
+
+
+def _compute(b: float, h: float, t: float, nu: float, elements_per_area: int) -> Section:
+    """The warping-function analysis of one section (``sectionproperties``)."""
     try:
         # the defining modules: the packages' __init__ re-export these names implicitly
         from sectionproperties.analysis.section import Section as SPSection

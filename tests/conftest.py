@@ -39,6 +39,12 @@ def robots():
     return {c: _robot(c) for c in CONFIGURATIONS}
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _private_cache_dir(tmp_path_factory):
+    """The tests' own disk cache (section solutions, fem.section_solver): never the user's."""
+    os.environ["CMROBOT_CACHE_DIR"] = str(tmp_path_factory.mktemp("cmrobot-cache"))
+
+
 # -- listening sockets from /proc -----------------------------------------------------------
 TCP_LISTEN = "0A"  # state column of /proc/net/tcp{,6}
 
