@@ -18,7 +18,8 @@ Modules: :mod:`fem.errors`, :mod:`fem.material`, :mod:`fem.sections`,
 :mod:`fem.newmark`), :mod:`fem.metrics`, :mod:`fem.serialize`,
 :mod:`fem.geometry` and :mod:`fem.reassembly` (the same frame assembled again
 at another geometry), :mod:`fem.pulse` (the exact modal response to a
-rectangular pulse, its metrics and a mode-truncation bound).
+rectangular pulse, its metrics and a mode-truncation bound), :mod:`fem.subspace`
+(warm-started subspace iteration with a bound on every eigenvalue's error).
 
 Typical use::
 

@@ -5,8 +5,10 @@ Modes are mass-normalised (``Φᵀ M Φ = I``).  ``method="dense"`` uses
 matrices (all or the lowest ``n_modes`` modes; see :func:`_dense_modes` for
 why the pencil is inverted), ``method="sparse"`` uses shift-invert
 ``scipy.sparse.linalg.eigsh`` about ``sigma`` (rad²/s², default slightly
-negative so that rigid-body modes are found and K − σM is regular);
-``"auto"`` picks dense up to :data:`DENSE_LIMIT` DOFs or when more than a
+negative so that rigid-body modes are found and K − σM is regular),
+``method="subspace"`` inverse subspace iteration with K's cached factorisation, warm-started
+from ``guess`` (the modes of a nearby system) and stopped on a bound of every eigenvalue's
+error (:mod:`fem.subspace`; K must be regular); ``"auto"`` picks dense up to :data:`DENSE_LIMIT` DOFs or when more than a
 quarter of the modes are requested.  Tiny negative eigenvalues of
 rigid-body modes (round-off) are reported as-is in ``eigenvalues_rad2_s2``
 and clipped to 0 in ``omega_rad_s`` / ``frequencies_hz``.
@@ -17,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -25,6 +28,7 @@ from ._threads import blas_threads
 from ._types import FloatArray, SparseMatrix, sparse_dot
 from ._validate import choice, finite, relative_tolerance
 from .errors import FEMError, FEMInputError
+from .subspace import DEFAULT_RTOL, START_VECTOR_SEED, subspace_modes
 from .system import AssembledSystem
 
 __all__ = ["DENSE_LIMIT", "START_VECTOR_SEED", "ModalResult", "modal_analysis"]
@@ -47,7 +51,9 @@ class ModalResult:
         modes_full: (6 n_nodes × n_modes) shapes in full DOFs (m and rad per
             unit modal coordinate, i.e. per √kg·m).
         system: The analysed system.
-        method: ``"dense"`` or ``"sparse"``.
+        method: ``"dense"``, ``"sparse"`` or ``"subspace"``.
+        error_bounds: Bound of each eigenvalue's relative error (``"subspace"``; None otherwise).
+        iterations: Subspace iteration steps taken (``"subspace"``; 0 otherwise).
     """
 
     eigenvalues_rad2_s2: FloatArray
@@ -57,6 +63,8 @@ class ModalResult:
     modes_full: FloatArray = field(repr=False)
     system: AssembledSystem = field(repr=False)
     method: str = "dense"
+    error_bounds: FloatArray | None = field(default=None, repr=False)
+    iterations: int = 0
 
     @property
     def n_modes(self) -> int:
@@ -154,11 +162,6 @@ def _dense_modes(K: FloatArray, M: FloatArray, n_modes: int | None) -> tuple[Flo
     return lam, P
 
 
-#: Seed of the sparse solver's start vector (a fixed vector: the same system gives the same
-#: modes, bit for bit, in any process and after any earlier call).
-START_VECTOR_SEED = 20240607
-
-
 def _mass_factor(M: sp.csc_matrix[np.float64]) -> SparseMatrix:
     """A sparse factor L of the mass matrix, ``M = L Lᵀ`` (SuperLU without pivoting in
     symmetric mode on a fill-reducing ordering, ``P M Pᵀ = L₀ D L₀ᵀ``, ``L = Pᵀ L₀ D^½``).
@@ -221,17 +224,22 @@ def modal_analysis(
     *,
     method: str = "auto",
     sigma_rad2_s2: float | None = None,
+    guess: npt.ArrayLike | None = None,
+    rtol: float = DEFAULT_RTOL,
 ) -> ModalResult:
     """Natural frequencies (Hz) and mass-normalised modes.
 
     Args:
         system: Assembled system.
         n_modes: Number of lowest modes; ``None`` = all (dense only).
-        method: ``"auto"``, ``"dense"`` or ``"sparse"``.
+        method: ``"auto"``, ``"dense"``, ``"sparse"`` or ``"subspace"``.
         sigma_rad2_s2: Shift for the sparse solver (rad²/s²); default
             ``-1e-6 × mean(diag K)/mean(diag M)`` (rigid-body modes allowed). With 0 the
             system's cached factorisation of K (:attr:`AssembledSystem.stiffness_factor`)
             is used, which then also serves static solves; K must be regular.
+        guess: ``"subspace"`` only: approximate modes (reduced DOFs, (n_dof, k)) to start
+            from, e.g. the ``modes_reduced`` of a nearby system; default none (pseudo-random).
+        rtol: ``"subspace"`` only: bound on every eigenvalue's relative error (default 1e-12).
 
     Raises:
         FEMInputError: On a bad ``system``, ``n_modes``, ``method`` or ``sigma_rad2_s2``,
@@ -244,20 +252,27 @@ def modal_analysis(
     n = system.n_dof
     if n == 0:
         raise FEMInputError("the system has no free DOFs; nothing to analyse.")
-    method = choice(method, "method", ("auto", "dense", "sparse"))
+    method = choice(method, "method", ("auto", "dense", "sparse", "subspace"))
+    if method != "subspace" and guess is not None:
+        raise FEMInputError(f"guess is used by method='subspace' only (method={method!r}).")
     if n_modes is not None:
         if not isinstance(n_modes, (int, np.integer)) or isinstance(n_modes, (bool, np.bool_)) or not 1 <= n_modes <= n:
             raise FEMInputError(f"n_modes must be an integer in 1..{n} (number of free DOFs), got {n_modes!r}.")
         n_modes = int(n_modes)
     if method == "auto":
         method = "dense" if (n <= DENSE_LIMIT or n_modes is None or n_modes > n // 4) else "sparse"
-    if method == "sparse" and (n_modes is None or n_modes >= n - 1):
+    if method in ("sparse", "subspace") and (n_modes is None or n_modes >= n - 1):
         raise FEMInputError(
-            f"method='sparse' needs n_modes < {n - 1} (got {n_modes!r}); use method='dense' for all modes."
+            f"method={method!r} needs n_modes < {n - 1} (got {n_modes!r}); use method='dense' for all modes."
         )
+    bounds, iterations = None, 0
     with blas_threads(1 if n <= SINGLE_THREAD_LIMIT else 1 << 16):
         if method == "dense":
             lam, P = _dense_modes(system.stiffness_dense, system.mass_dense, n_modes)
+        elif method == "subspace":
+            assert n_modes is not None  # checked above
+            lam, P, bounds, iterations = subspace_modes(system.stiffness, system.mass, n_modes, factor=system.stiffness_factor,
+                                                       guess=guess, rtol=rtol)
         else:
             assert n_modes is not None  # checked above: the sparse method needs n_modes
             sigma = None if sigma_rad2_s2 is None else finite(sigma_rad2_s2, "sigma_rad2_s2", "rad²/s²")
@@ -284,4 +299,6 @@ def modal_analysis(
         modes_full=full,
         system=system,
         method=method,
+        error_bounds=bounds,
+        iterations=iterations,
     )

@@ -1,0 +1,195 @@
+"""Lowest modes of ``K φ = λ M φ`` by inverse subspace iteration, warm-started from a guess.
+
+A sweep over nearby geometries (the poses of a workspace map) asks for the lowest modes of
+many systems whose modes barely differ. Started from the previous system's modes, inverse
+subspace iteration with Rayleigh–Ritz (Bathe's subspace iteration) converges in a few
+steps, each one multi-right-hand-side solve with the system's cached factorisation of K
+(:attr:`AssembledSystem.stiffness_factor`, which the static solves share), two sparse
+products and an eigen-solution of the small projected pencil -- instead of a cold Lanczos
+(ARPACK) run per system.
+
+The block holds ``p = max(2 n, n + 8)`` vectors (at most the DOFs): the guess's columns,
+then columns of a fixed pseudo-random matrix (:data:`START_VECTOR_SEED`), so the same
+system and guess give the same modes, bit for bit, in any process. Each step:
+``Z = K⁻¹ M X``; the projected pencil on span(Z) is solved inverted, ``(ZᵀMZ) w =
+μ (ZᵀKZ) w`` (``ZᵀKZ = Zᵀ M X``, no product with K) with ``μ = 1/λ`` (as :func:`fem.modal._dense_modes`, so that the low modes
+carry a relative error of a few ε rather than ε λ_max/λ_i); ``X = Q W``.
+
+Stopping rule (a bound, not a change between steps). For the inverted pencil ``M x = μ K x``
+with ``xᵀ K x = 1`` and Rayleigh quotient μ, the residual ``s = M x − μ K x`` measured in the
+``K⁻¹`` norm, ``η = ‖s‖_{K⁻¹}``, is the residual of the symmetric standard problem
+``K^-½ M K^-½ z = μ z`` at ``z = K^½ x`` (‖z‖ = 1), so
+
+* some eigenvalue lies within η of μ (Krylov–Weinstein), and
+* within η²/δ (Kato–Temple), δ being the distance from μ to the rest of the spectrum.
+
+``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve.
+δ is bounded below from the block's own Ritz values: for mode i, the distance to every other
+Ritz value of the wanted modes and one guard mode (index n), each less its own
+Krylov–Weinstein radius (which holds the true eigenvalue it approximates). The relative
+eigenvalue error bound of mode i is therefore ``min(η_i, η_i²/δ_i) / μ_i`` (the relative
+error of λ_i = 1/μ_i is the same to first order), and the iteration stops when it is below
+``rtol`` for every wanted mode. The bound assumes what every iterative eigen-solver does,
+that the block has not missed an eigenvalue among the lowest n + 1 (a warm start from the
+modes of a nearby system and the pseudo-random columns make a missed mode as unlikely as it
+is for ARPACK's start vector); the natural frequency's relative error is half the bound.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ._types import FloatArray, SparseMatrix, sparse_dot
+from .errors import FEMError, FEMInputError
+
+__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RTOL", "START_VECTOR_SEED", "block_size", "subspace_modes"]
+
+#: Default bound on the relative eigenvalue error (λ = ω²) of every returned mode: 1e-12 leaves
+#: the frequencies within 5e-13 of the exact ones, four orders below the 1e-8 the maps promise
+#: against the shift-invert Lanczos solution, while a warm start still needs only a few steps.
+DEFAULT_RTOL = 1e-12
+#: Steps before the solver gives up (a cold start from random columns takes tens).
+DEFAULT_MAX_ITERATIONS = 300
+#: Seed of the pseudo-random columns that fill the block beyond the guess.
+START_VECTOR_SEED = 20240607
+
+
+def block_size(n_modes: int, n_dof: int) -> int:
+    """Vectors iterated for ``n_modes`` wanted modes: ``max(2 n, n + 8)``, at most ``n_dof``."""
+    return int(min(n_dof, max(2 * n_modes, n_modes + 8)))
+
+
+@functools.lru_cache(maxsize=32)
+def _random_columns(n_dof: int, p: int) -> FloatArray:
+    """The fixed pseudo-random block (read-only; cached per shape)."""
+    X = np.random.default_rng(START_VECTOR_SEED).standard_normal((n_dof, p))
+    X.flags.writeable = False
+    return X
+
+
+def _start_block(n_dof: int, p: int, guess: npt.ArrayLike | None) -> FloatArray:
+    """The guess's columns (at most p), then fixed pseudo-random columns up to p."""
+    X = _random_columns(n_dof, p).copy()
+    if guess is not None:
+        G = np.asarray(guess, dtype=float)
+        if G.ndim == 1:
+            G = G[:, None]
+        if G.ndim != 2 or G.shape[0] != n_dof or not np.all(np.isfinite(G)):
+            raise FEMInputError(f"guess must be finite modes of shape ({n_dof}, k) (reduced DOFs), got shape {G.shape}.")
+        k = min(p, G.shape[1])
+        X[:, :k] = G[:, :k]
+    return X
+
+
+def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
+    """Relative eigenvalue error bounds ``min(η, η²/δ)/μ`` of the first n Ritz values
+    (descending μ), δ from the Ritz values 0..n (n: the guard) less their radii η."""
+    m = min(n + 1, mu.size)
+    distance = np.abs(mu[:n, None] - mu[None, :m]) - eta[None, :m]
+    distance[np.arange(n), np.arange(n)] = np.inf  # not itself
+    delta = distance.min(axis=1) if m > 1 else np.full(n, np.inf)
+    with np.errstate(divide="ignore"):
+        temple = np.where(delta > 0, eta[:n] ** 2 / np.where(delta > 0, delta, 1.0), np.inf)
+    bounds: FloatArray = np.minimum(eta[:n], temple) / mu[:n]
+    return bounds
+
+
+def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending."""
+    try:
+        L = np.linalg.cholesky(0.5 * (Kr + Kr.T))
+    except np.linalg.LinAlgError:
+        raise FEMError("subspace iteration: the projected stiffness is not positive definite; K must be positive definite "
+                       "(not a mechanism).") from None
+    A = sla.solve_triangular(L, sla.solve_triangular(L, Mr, lower=True, check_finite=False).T, lower=True, check_finite=False)
+    mu, V = np.linalg.eigh(0.5 * (A + A.T))
+    W = sla.solve_triangular(L, V, lower=True, trans="T", check_finite=False)
+    return mu[::-1], W[:, ::-1]
+
+
+def subspace_modes(
+    stiffness: SparseMatrix,
+    mass: SparseMatrix,
+    n_modes: int,
+    *,
+    factor: spla.SuperLU | None = None,
+    guess: npt.ArrayLike | None = None,
+    rtol: float = DEFAULT_RTOL,
+    max_iterations: int = DEFAULT_MAX_ITERATIONS,
+) -> tuple[FloatArray, FloatArray, FloatArray, int]:
+    """The lowest ``n_modes`` eigenpairs of the pencil (K, M), K and M symmetric positive definite.
+
+    Args:
+        stiffness, mass: K and M (sparse, n_dof x n_dof; e.g. an AssembledSystem's reduced ones).
+        factor: A factorisation of K with ``solve`` (e.g. :attr:`AssembledSystem.stiffness_factor`);
+            default: SuperLU of K, made here.
+        n_modes: Modes wanted (1 .. n_dof − 2).
+        guess: Approximate modes in reduced DOFs, (n_dof, k), e.g. a nearby system's
+            ``ModalResult.modes_reduced``; any scaling.
+        rtol: Bound on every returned eigenvalue's relative error (module docstring), in
+            [1e-15, 1e-2].
+        max_iterations: Steps before giving up (1 .. 10000).
+
+    Returns:
+        ``(eigenvalues_rad2_s2, modes, error_bounds, iterations)``: ascending λ (rad²/s²),
+        mass-normalised modes (n_dof, n_modes), the relative eigenvalue error bound of each
+        mode and the steps taken.
+
+    Raises:
+        FEMInputError: a bad ``n_modes``, ``guess``, ``rtol`` or ``max_iterations``.
+        FEMError: K singular, the projected pencil not definite, or no convergence.
+    """
+    n_dof = int(stiffness.shape[0])
+    if not isinstance(n_modes, (int, np.integer)) or isinstance(n_modes, (bool, np.bool_)) or not 1 <= n_modes <= n_dof - 2:
+        raise FEMInputError(f"n_modes must be an integer in 1..{n_dof - 2} for the subspace solver, got {n_modes!r}.")
+    if not (isinstance(rtol, (int, float)) and not isinstance(rtol, bool) and 1e-15 <= rtol <= 1e-2):
+        raise FEMInputError(f"rtol = {rtol!r} must be a number in [1e-15, 1e-2] (relative eigenvalue error).")
+    if not (isinstance(max_iterations, (int, np.integer)) and not isinstance(max_iterations, bool) and 1 <= max_iterations <= 10000):
+        raise FEMInputError(f"max_iterations = {max_iterations!r} must be an integer in 1..10000.")
+    n = int(n_modes)
+    p = block_size(n, n_dof)
+    K, M = sp.csr_matrix(stiffness), sp.csr_matrix(mass)
+    if factor is None:
+        try:
+            factor = spla.splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        except RuntimeError as exc:
+            raise FEMError(f"subspace iteration: K is singular ({exc}); it must be positive definite.") from None
+    lu = factor
+    X = _start_block(n_dof, p, guess)
+    X = np.linalg.qr(X)[0]  # an orthonormal start: the guess's and the random columns independent
+    MXprev = sparse_dot(M, X)
+    Z = lu.solve(np.asfortranarray(MXprev))
+    bounds = np.full(n, np.inf)
+    iteration = 0
+    while iteration < int(max_iterations):
+        iteration += 1
+        # Rayleigh-Ritz on span(Z): K Z = M X, so Zᵀ K Z = Zᵀ (M X) needs no product with K;
+        # columns scaled to unit K-norm (after the first step they are close to K-orthogonal)
+        MZ = sparse_dot(M, Z)
+        scale = 1.0 / np.sqrt(np.abs(np.einsum("ij,ij->j", Z, MXprev)))
+        Z, MZ = Z * scale, MZ * scale
+        Kr, Mr = Z.T @ (MXprev * scale), Z.T @ MZ
+        mu, W = _ritz(Kr, Mr)
+        if not mu[n] > 0.0:
+            raise FEMError("subspace iteration: non-positive Ritz values; K must be positive definite (not a mechanism).")
+        X, MX = Z @ W, MZ @ W  # Xᵀ K X = I, Xᵀ M X = diag(μ)
+        KX = sparse_dot(K, X)
+        Z = lu.solve(np.asfortranarray(MX))  # the next step's K⁻¹ M X, and K⁻¹ s of the residuals
+        MXprev = MX
+        eta2 = np.einsum("ij,ij->j", MX - KX * mu, Z - X * mu)
+        eta = np.sqrt(np.clip(eta2, 0.0, None))
+        bounds = _error_bounds(mu, eta, n)
+        if np.all(bounds <= rtol):
+            break
+    if not np.all(bounds <= rtol):
+        raise FEMError(f"subspace iteration did not converge in {max_iterations} steps: the largest relative eigenvalue error "
+                       f"bound is {float(np.max(bounds)):.3g} > rtol = {rtol:g}; give more steps or a better guess.")
+    lam = 1.0 / mu[:n]
+    modes = X[:, :n] / np.sqrt(mu[:n])  # xᵀ M x = μ: unit modal mass
+    return lam, modes, bounds, iteration

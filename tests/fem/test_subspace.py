@@ -1,0 +1,120 @@
+"""fem.subspace: warm-started subspace iteration against analytic eigenvalues and
+scipy.linalg.eigh, its error bound checked to hold, warm starts, clusters and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from cmrobot import fem
+from cmrobot.fem.subspace import DEFAULT_RTOL, subspace_modes
+
+EPS = np.finfo(float).eps
+
+
+def chain(n: int, k_n_per_m: float = 1.0e4, m_kg: float = 2.0) -> tuple[sp.csr_matrix, sp.csr_matrix, np.ndarray]:
+    """A fixed-free chain of n equal masses and springs, and its exact ω² [rad²/s²]:
+    ω_j = 2 sqrt(k/m) sin((2j − 1) π / (2 (2n + 1))), j = 1..n."""
+    main = np.full(n, 2.0 * k_n_per_m)
+    main[-1] = k_n_per_m
+    K = sp.diags([main, np.full(n - 1, -k_n_per_m), np.full(n - 1, -k_n_per_m)], [0, -1, 1], format="csr")
+    M = sp.identity(n, format="csr") * m_kg
+    j = np.arange(1, n + 1)
+    omega = 2.0 * np.sqrt(k_n_per_m / m_kg) * np.sin((2 * j - 1) * np.pi / (2 * (2 * n + 1)))
+    return K, M, omega**2
+
+
+def random_pencil(n: int, seed: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """A sparse SPD pencil: K a banded diagonally dominant matrix, M a positive diagonal plus a small band."""
+    rng = np.random.default_rng(seed)
+    B = sp.random(n, n, density=0.05, random_state=rng, format="csr")
+    K = B @ B.T + sp.diags(rng.uniform(0.5, 2.0, n))
+    C = sp.random(n, n, density=0.02, random_state=rng, format="csr") * 0.1
+    M = C @ C.T + sp.diags(rng.uniform(1.0, 3.0, n))
+    return sp.csr_matrix(K), sp.csr_matrix(M)
+
+
+def reference(K, M, n: int) -> np.ndarray:
+    """Lowest n eigenvalues from the dense inverted pencil (M, K) (a few ε relative for the low modes)."""
+    mu = sla.eigh(M.toarray(), K.toarray(), eigvals_only=True)
+    return np.sort(1.0 / mu)[:n]
+
+
+def test_chain_matches_the_analytic_frequencies():
+    K, M, exact = chain(80)
+    lam, modes, bounds, iterations = subspace_modes(K, M, 6)
+    # the chain's ω² come in a closed form; the computed ones carry the round-off of the
+    # pencil (condition λ_max/λ_1 ~ 1e4 here, so ~1e4 ε) plus the iteration's bound
+    assert np.all(np.abs(lam / exact[:6] - 1.0) <= bounds + 1e4 * EPS)
+    assert np.all(bounds <= DEFAULT_RTOL) and iterations > 1
+    assert np.allclose(modes.T @ (M @ modes), np.eye(6), atol=1e-10)  # unit modal mass
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_random_pencils_agree_with_eigh_within_the_bound(seed):
+    K, M = random_pencil(150, seed)
+    n = 8
+    lam, modes, bounds, _ = subspace_modes(K, M, n)
+    ref = reference(K, M, n)
+    # the bound is on the distance to the exact eigenvalue of these matrices; eigh's own
+    # error on the inverted pencil is a few hundred ε for these conditionings
+    assert np.all(np.abs(lam / ref - 1.0) <= bounds + 500 * EPS)
+    # the residual of every returned pair is small in the sense of the bound (independent check)
+    r = K @ modes - (M @ modes) * lam
+    assert np.linalg.norm(r, axis=0).max() <= 1e-5 * np.linalg.norm(K @ modes, axis=0).max()
+
+
+def test_warm_start_from_a_nearby_pencil_takes_fewer_steps_and_gives_the_cold_answer():
+    K, M = random_pencil(200, 11)
+    rng = np.random.default_rng(3)
+    D = sp.diags(1.0 + 1e-3 * rng.standard_normal(K.shape[0]))
+    K2 = sp.csr_matrix(D @ K @ D)  # a nearby system (the next pose of a sweep)
+    _, near_modes, _, _ = subspace_modes(K, M, 10)
+    cold = subspace_modes(K2, M, 10)
+    warm = subspace_modes(K2, M, 10, guess=near_modes)
+    assert warm[3] < cold[3]
+    ref = reference(K2, M, 10)
+    for lam, _, bounds, _ in (cold, warm):
+        assert np.all(np.abs(lam / ref - 1.0) <= bounds + 500 * EPS)
+
+
+def test_double_eigenvalues_converge_on_the_residual_bound():
+    K1, M1, exact = chain(40)
+    K, M = sp.block_diag([K1, K1], format="csr"), sp.block_diag([M1, M1], format="csr")  # every ω² twice
+    lam, _, bounds, _ = subspace_modes(K, M, 6)
+    assert np.all(np.abs(lam / np.repeat(exact[:3], 2) - 1.0) <= bounds + 1e4 * EPS)
+
+
+def test_same_inputs_give_the_same_bits():
+    K, M = random_pencil(120, 4)
+    a, b = subspace_modes(K, M, 5), subspace_modes(K, M, 5)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_modal_analysis_subspace_matches_sparse_on_a_frame(make_frame):
+    frame, _ = make_frame()
+    system = frame.assemble()
+    sparse = fem.modal_analysis(system, 6, method="sparse", sigma_rad2_s2=0.0)
+    sub = fem.modal_analysis(system, 6, method="subspace")
+    assert sub.method == "subspace" and sub.iterations > 0
+    dense = fem.modal_analysis(system, method="dense").eigenvalues_rad2_s2[:6]
+    assert np.all(np.abs(sub.eigenvalues_rad2_s2 / dense - 1.0) <= sub.error_bounds + 1e-12)  # dense's own ~1e3 ε
+    # mode shapes: the same up to sign (deterministic sign rule) where the modes are well separated
+    overlap = np.abs(np.einsum("ij,ij->j", sub.modes_reduced, system.mass @ sparse.modes_reduced))
+    assert np.allclose(overlap, 1.0, atol=1e-5)
+
+
+def test_bad_input_names_the_value():
+    K, M, _ = chain(20)
+    with pytest.raises(fem.FEMInputError, match="n_modes"):
+        subspace_modes(K, M, 19)
+    with pytest.raises(fem.FEMInputError, match="guess"):
+        subspace_modes(K, M, 3, guess=np.ones((7, 2)))
+    with pytest.raises(fem.FEMInputError, match="rtol"):
+        subspace_modes(K, M, 3, rtol=0.5)
+    with pytest.raises(fem.FEMError, match="did not converge"):
+        subspace_modes(K, M, 3, max_iterations=1)
+    with pytest.raises(fem.FEMError, match="singular|positive definite"):
+        subspace_modes(sp.csr_matrix((20, 20)), M, 3)
