@@ -23,9 +23,13 @@ model of the closed pose gives
 Speed: per configuration the beam model is built once at a reference pose and every
 entity kept in its rigid body's frame (:meth:`BeamModel.geometry_at`); each pose only
 re-places it and re-assembles it (:class:`cmrobot.fem.FrameAssembler`: cached element
-matrices, fixed patterns), factorises K once (static compliance and the shift-invert
-eigen-solver share it), computes the lowest modes (ARPACK from a fixed start vector) and
-evaluates the closed-form response. Nothing is time-stepped.
+matrices, fixed patterns), factorises K once (static compliance and the eigen-solver share
+it), computes the lowest modes by subspace iteration warm-started from the previous node's
+modes along the grid row (:mod:`fem.subspace`, cold -- a fixed pseudo-random start -- at
+each row's first node, so the numbers do not depend on the blocks; every eigenvalue within
+:data:`EIGEN_RTOL` of the exact one) and evaluates the closed-form response. Nothing is
+time-stepped. The section solutions behind the beam model come from the disk cache of
+:mod:`fem.section_solver` after the first run.
 
 Mechanism check: the full check (:meth:`fem.AssembledSystem.check`: symmetry, K >= 0,
 M > 0) runs once per configuration at the reference pose. The mass matrix stays positive
@@ -79,6 +83,11 @@ __all__ = [
     "estimate_dynamics_map",
 ]
 
+#: Bound on the relative error of every eigenvalue (ω²) the map's eigen-solver returns
+#: (:mod:`fem.subspace`): the frequencies are within 5e-13 of the exact ones, so within the
+#: 1e-8 the maps promise of the shift-invert Lanczos solution they replaced (whose own error,
+#: measured against the dense inverted pencil, is ~3e-11 on these models).
+EIGEN_RTOL = 1e-12
 #: Modes superposed first; more are added at a pose whose truncation bound exceeds the target.
 DEFAULT_N_MODES = 16
 #: Default truncation target: both peaks' bounds below this share of the larger peak.
@@ -267,9 +276,16 @@ def _factorised(worker: _Worker, q: np.ndarray) -> fem.AssembledSystem:
     return system
 
 
-def _lowest_modes(system: fem.AssembledSystem, n_modes: int) -> fem.ModalResult:
-    """The lowest ``n_modes`` modes of one pose (shift-invert about 0 on K's factor)."""
-    return fem.modal_analysis(system, n_modes, method="sparse", sigma_rad2_s2=0.0)
+def _lowest_modes(system: fem.AssembledSystem, n_modes: int, guess: np.ndarray | None) -> fem.ModalResult:
+    """The lowest ``n_modes`` modes of one pose: subspace iteration on K's factor, warm-started
+    from ``guess`` (the previous pose's modes; :mod:`fem.subspace`), every eigenvalue within
+    :data:`EIGEN_RTOL` of the exact one; a failed warm start is started again cold."""
+    try:
+        return fem.modal_analysis(system, n_modes, method="subspace", guess=guess, rtol=EIGEN_RTOL)
+    except fem.FEMError:
+        if guess is None:
+            raise
+        return fem.modal_analysis(system, n_modes, method="subspace", rtol=EIGEN_RTOL)
 
 
 def _check_not_mechanism(system: fem.AssembledSystem, modal: fem.ModalResult) -> None:
@@ -305,13 +321,14 @@ def _pulse_peaks(system: fem.AssembledSystem, modal: fem.ModalResult, outputs: l
         if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
             return modal, metrics, peaks
         more = min(modal.n_modes + (modal.n_modes + 1) // 2, most)
-        modal = _lowest_modes(system, more)
+        modal = _lowest_modes(system, more, modal.modes_reduced)
 
 
-def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> dict:
-    """Every quantity of one closed configuration ``q``."""
+def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, guess: np.ndarray | None = None) -> dict:
+    """Every quantity of one closed configuration ``q`` (``guess``: modes to start the eigen-solver from;
+    the result's ``"modes"`` are the next pose's)."""
     system = _factorised(worker, q)
-    modal = _lowest_modes(system, options["n_modes"])
+    modal = _lowest_modes(system, options["n_modes"], guess)
     _check_not_mechanism(system, modal)
     end = worker.beam.end_node
     outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
@@ -323,7 +340,7 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict) -> d
         "compliance_y_mm_per_n": 1e3 * flexibility[1, 1], "compliance_z_mm_per_n": 1e3 * flexibility[2, 2],
         "max_y_mm": 1e3 * peaks[1][0], "max_z_mm": 1e3 * peaks[2][0], "period_s": metrics.period_s,
         "attenuation_s": metrics.attenuation_time_s, "truncation_y_mm": 1e3 * peaks[1][1], "truncation_z_mm": 1e3 * peaks[2][1],
-        "modes_used": modal.n_modes,
+        "modes_used": modal.n_modes, "modes": modal.modes_reduced,
     }
 
 
@@ -338,12 +355,17 @@ def _map_block(block: dict) -> dict:
     mechanism = np.zeros(len(thetas), bool)
     notes, worst = [], 0.0
     options = block["options"]
+    row_start = np.asarray(block.get("row_start", np.ones(len(thetas), bool)), bool)
+    guess = None
     for i, theta in enumerate(thetas):
         # every pose closed from the reference pose: the same bits whatever the blocks
         closed = solver.solve_near(theta, reference)
         worst = max(worst, closed.residual_m)
+        if row_start[i]:  # the eigen-solver's warm starts run along a grid row, cold at its first node
+            guess = None
         try:
-            result = _pose(worker, closed.q, float(theta[0]), options)
+            result = _pose(worker, closed.q, float(theta[0]), options, guess)
+            guess = result["modes"]
         except _Mechanism as exc:
             mechanism[i] = True
             notes.append((i, str(exc)))
@@ -376,7 +398,8 @@ def _blocks(grid: WorkspaceGrid, rows_per_block: int, common: dict) -> tuple[lis
         if cols.size == 0:
             continue
         rows = np.concatenate([np.full(c.size, i) for i, c in row_cols])
-        blocks.append({**common, "theta_rad": grid.theta_rad[rows, cols].copy()})
+        row_start = np.concatenate([np.arange(c.size) == 0 for _, c in row_cols])
+        blocks.append({**common, "theta_rad": grid.theta_rad[rows, cols].copy(), "row_start": row_start})
         where.append((rows, cols))
     return blocks, where
 

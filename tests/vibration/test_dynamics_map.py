@@ -237,3 +237,31 @@ def test_absolute_settle_tolerance_is_the_simulations():
     assert dmap.attenuation_s[1, 1] != relative.attenuation_s[1, 1]  # 0.1 mm is not 5 % of this peak
     with pytest.raises(cmrobot.InputError, match="settle_tolerance_m"):
         dynamics_map(robot, 2, settle_tolerance_m=-1.0)
+
+
+def test_frequencies_are_the_shift_invert_lanczos_ones_within_1e_8():
+    """Every node of a 7 x 7 map of D: the warm-started subspace solver's frequencies against
+    shift-invert ARPACK (the map's solver before) on the same assembled system, within 1e-8
+    relative -- the subspace solver's bound is 5e-13 and ARPACK's own error ~3e-11 (against the
+    dense inverted pencil), so 1e-8 leaves room only for a wrong mode, which it would catch;
+    and the subspace solver's bound itself is met against the dense inverted pencil."""
+    robot = cmrobot.load("D")
+    dmap = dynamics_map(robot, 7, rows_per_block=2)
+    grid = dmap.grid
+    reference_host = maps._reference_host(robot, grid)
+    worker = maps._local_worker(robot, reference_host, False)
+    reference = robot.solver.solve(robot.workspace.from_host(reference_host))
+    end, checked = worker.beam.end_node, 0
+    for i, j in zip(*np.nonzero(grid.inside)):
+        theta = grid.theta_rad[i, j]
+        system = maps._factorised(worker, robot.solver.solve_near(theta, reference).q)
+        lanczos = fem.modal_analysis(system, maps.DEFAULT_N_MODES, method="sparse", sigma_rad2_s2=0.0)
+        expected = maps._frequencies(lanczos, end, float(theta[0]))
+        np.testing.assert_allclose([dmap.lateral_hz[i, j], dmap.in_plane_hz[i, j]], [expected["lateral"], expected["in_plane"]],
+                                   rtol=1e-8, atol=0)
+        checked += 1
+    assert checked == int(grid.inside.sum()) > 20
+    cold = fem.modal_analysis(system, maps.DEFAULT_N_MODES, method="subspace", rtol=maps.EIGEN_RTOL)
+    dense = fem.modal_analysis(system, method="dense").eigenvalues_rad2_s2[: maps.DEFAULT_N_MODES]
+    # the dense inverted pencil's own error on this model is ~3e-11 (its conditioning): added to the bound
+    assert np.all(np.abs(cold.eigenvalues_rad2_s2 / dense - 1.0) <= cold.error_bounds + 1e-10)
