@@ -23,6 +23,7 @@ __all__ = [
     "configuration_document",
     "cycle_document",
     "frame_document",
+    "inertia_batch_document",
     "inertia_document",
     "limits_document",
     "modes_document",
@@ -77,6 +78,22 @@ def pose_document(robot, pose, *, angles: AngleUnit = "rad") -> dict:
         "points": {k: v.tolist() for k, v in robot.frame_positions(pose).items()},
         "motors": {k: v.tolist() for k, v in robot.motor_positions(pose).items()},
         "closure_residual_m": pose.residual_m,
+    }
+
+
+def inertia_batch_document(batch, *, include_tensor: bool = False) -> dict:
+    """The answer of a batch of poses (:class:`cmrobot.inertia.batch.InertiaBatch`): Jx, Jy, Jz
+    [kg m^2] and the centre of mass [m] per pose (NaN where ``errors`` names the pose), the
+    tensors with ``include_tensor``, the mass [kg] and the largest closure gap [m]."""
+    tensor = batch.inertia_tensor_kgm2
+    return {
+        "config": batch.config, "n_poses": int(len(batch.theta_rad)), "theta_rad": batch.theta_rad.tolist(),
+        "host_theta_rad": batch.host_theta_rad.tolist(), "about_point_m": batch.about_point_m.tolist(),
+        "include_fixed": batch.include_fixed, "Jx_kgm2": tensor[:, 0, 0].tolist(), "Jy_kgm2": tensor[:, 1, 1].tolist(),
+        "Jz_kgm2": tensor[:, 2, 2].tolist(), "com_m": batch.com_m.tolist(),
+        "inertia_tensor_kgm2": tensor.tolist() if include_tensor else None, "mass_kg": batch.mass_kg,
+        "closure_residual_m": batch.closure_residual_m,
+        "errors": [{"index": index, "message": message} for index, message in batch.errors],
     }
 
 

@@ -22,6 +22,7 @@ from starlette.responses import Response
 from cmrobot import __version__, documents
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
 from cmrobot.errors import InputError, WorkspaceError, translate_fem_errors
+from cmrobot.inertia.batch import inertia_batch
 from cmrobot.inertia.composite import composite_inertia
 from cmrobot.rigid.build import CONFIGURATIONS
 from cmrobot.service import scene
@@ -30,10 +31,12 @@ from cmrobot.service.errors import error_response
 from cmrobot.service.jobs import JobStore
 from cmrobot.service.jsonout import encode_json
 from cmrobot.service.models import (
+    MAX_BATCH_POSES,
     MAX_MOVE_SAMPLES,
     MAX_RECORD_SAMPLES,
     CycleRequest,
     FrameRequest,
+    InertiaBatchRequest,
     InertiaRequest,
     LimitsRequest,
     MapRequest,
@@ -49,6 +52,7 @@ from cmrobot.service.responses import (
     ErrorDocument,
     FrameDocument,
     Health,
+    InertiaBatchDocument,
     InertiaDocument,
     JobDocument,
     JobSubmitted,
@@ -87,6 +91,19 @@ def _inertia(robots: RobotCache, body: InertiaRequest) -> dict:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         result = composite_inertia(robot, pose, about_point_m=body.about_point_m, include_fixed=body.include_fixed)
         return {**documents.inertia_document(result, pose), "payload": documents.payload_document(robot)}
+
+
+def _inertia_batch(robots: RobotCache, body: InertiaBatchRequest) -> dict:
+    with robots.robot(body.config, body.params, **body.robot_options()) as robot:
+        batch = inertia_batch(robot, body.theta_rad, host=body.host, about_point_m=body.about_point_m,
+                              include_fixed=body.include_fixed)
+        return {**documents.inertia_batch_document(batch, include_tensor=body.include_tensor),
+                "payload": documents.payload_document(robot)}
+
+
+def _too_many_poses(count: int) -> Response:
+    return error_response(413, "TooManyPoses", f"{count} poses in one batch; at most {MAX_BATCH_POSES} are accepted: "
+                                               "split the poses over several requests")
 
 
 def _modes(robots: RobotCache, body: ModesRequest) -> dict:
@@ -312,6 +329,14 @@ def api_router() -> APIRouter:
                  summary="Jx, Jy, Jz, inertia tensor [kg m^2], mass, centre of mass at a pose (cmrobot inertia --json)")
     async def inertia(body: InertiaRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.quick(_inertia, robots, body))
+
+    @router.post("/inertia/batch", name="inertia_batch", response_model=InertiaBatchDocument, responses=computing,
+                 summary=f"Jx, Jy, Jz [kg m^2] and centre of mass [m] at up to {MAX_BATCH_POSES} poses in one answer "
+                         "(bad poses named in errors, their values null; more poses: 413)")
+    async def inertia_batch_(body: InertiaBatchRequest, rt: RuntimeDep, robots: RobotsDep):
+        if len(body.theta_rad) > MAX_BATCH_POSES:
+            return _too_many_poses(len(body.theta_rad))
+        return JSONDocument(await rt.compute(_inertia_batch, robots, body))
 
     @router.post("/modes", response_model=ModesDocument, responses=computing,
                  summary="Natural frequencies [Hz] of the beam model at a pose (cmrobot modes --json)")

@@ -21,9 +21,11 @@ from cmrobot.rigid.payload import MAX_PAYLOAD_KG, MAX_PAYLOAD_SIZE_M, Payload
 
 __all__ = [
     "FrameRequest",
+    "InertiaBatchRequest",
     "InertiaRequest",
     "CycleRequest",
     "LimitsRequest",
+    "MAX_BATCH_POSES",
     "MAX_CYCLE_BOXES",
     "MAX_CYCLE_RATE_HZ",
     "MAX_DYNAMICS_GRID",
@@ -70,6 +72,9 @@ MAX_MOVE_RATE_HZ = 10_000.0
 MAX_CYCLE_BOXES = 48
 #: Highest sampling rate of a cycle job's legs [Hz] (the whole pallet is sampled at it).
 MAX_CYCLE_RATE_HZ = 2000.0
+#: Most poses of one batch request (POST /v1/inertia/batch; more: 413): ~0.2 s of work and
+#: ~0.9 MB of body at full precision (the server's default body limit is 2 MiB).
+MAX_BATCH_POSES = 10_000
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Config = Literal["A", "B", "C", "D"]
@@ -183,6 +188,19 @@ class InertiaRequest(PoseRequest, _PayloadOptions):
     about_point_m: Annotated[list[Finite], Field(min_length=3, max_length=3)] = Field(
         default_factory=lambda: [0.0, 0.0, 0.0], description="x, y, z [m] of the point the axes pass through (eq. 5; origin = eq. 6)")
     include_fixed: StrictBool = Field(True, description="count the bodies fixed to the universe (pedestal, motor 1), as the paper does")
+
+
+class InertiaBatchRequest(_PayloadOptions):
+    """Composite inertia at many poses of one robot (the same as POST /v1/inertia at each, in one answer)."""
+
+    theta_rad: list[Annotated[list[Finite], Field(min_length=4, max_length=4)]] = Field(
+        min_length=1, description=f"the poses, theta1..theta4 [rad] each (motor angles, or host angles with host=true); "
+                                  f"at most {MAX_BATCH_POSES} (more: 413)")
+    host: StrictBool = Field(False, description="theta_rad are host (configuration A) angles")
+    about_point_m: Annotated[list[Finite], Field(min_length=3, max_length=3)] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], description="x, y, z [m] of the point the axes pass through (eq. 5; origin = eq. 6)")
+    include_fixed: StrictBool = Field(True, description="count the bodies fixed to the universe (pedestal, motor 1), as the paper does")
+    include_tensor: StrictBool = Field(False, description="also return every pose's 3 x 3 inertia tensor")
 
 
 class ModesRequest(PoseRequest, _PayloadOptions):

@@ -28,6 +28,7 @@ __all__ = [
     "ErrorDocument",
     "FrameDocument",
     "Health",
+    "InertiaBatchDocument",
     "InertiaDocument",
     "InertiaMapResult",
     "JobDocument",
@@ -38,6 +39,7 @@ __all__ = [
     "MoveDocument",
     "ParameterDocument",
     "PoseDocument",
+    "PoseError",
     "SceneDocument",
     "VibrationDocument",
 ]
@@ -128,6 +130,34 @@ class InertiaDocument(_PoseAngles):
     mass_kg: float = Field(description="mass counted [kg]")
     com_m: Vector3 = Field(description="centre of mass [m]")
     closure_residual_m: float = Field(description="largest loop-closure gap at the pose [m]")
+    payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
+
+
+class PoseError(_Answer):
+    """A pose of a batch that was not answered."""
+
+    index: int = Field(description="its index in the request's theta_rad (from 0)")
+    message: str = Field(description="why (outside the workspace: the bounds; loops that do not close)")
+
+
+class InertiaBatchDocument(_Answer):
+    """Composite inertia at many poses (POST /v1/inertia at each; null at the poses in errors)."""
+
+    config: Literal["A", "B", "C", "D"] = Field(description="configuration")
+    n_poses: int = Field(description="poses asked")
+    theta_rad: list[Vector4] = Field(description="every pose's motor angles theta1..theta4 [rad]")
+    host_theta_rad: list[Vector4] = Field(description="the same poses in host (configuration A) angles [rad]")
+    about_point_m: Vector3 = Field(description="point the axes pass through [m]")
+    include_fixed: bool = Field(description="bodies fixed to the universe counted")
+    Jx_kgm2: list[float | None] = Field(description="moment of inertia about the x axis at each pose [kg m^2]")
+    Jy_kgm2: list[float | None] = Field(description="moment of inertia about the y axis at each pose [kg m^2]")
+    Jz_kgm2: list[float | None] = Field(description="moment of inertia about the z axis at each pose [kg m^2]")
+    com_m: list[list[float | None]] = Field(description="centre of mass at each pose [m]")
+    inertia_tensor_kgm2: list[list[list[float | None]]] | None = Field(
+        description="every pose's inertia tensor about the point [kg m^2] (include_tensor); null otherwise")
+    mass_kg: float | None = Field(description="mass counted [kg] (the same at every pose); null: no pose answered")
+    closure_residual_m: float = Field(description="largest loop-closure gap of the batch [m]")
+    errors: list[PoseError] = Field(description="the poses not answered (their values are null)")
     payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
 
 

@@ -39,7 +39,7 @@ class ServiceSettings:
     """
 
     time_limit_s: float = 30.0
-    max_body_bytes: int = 256 * 1024
+    max_body_bytes: int = 2 * 1024 * 1024
     compute_threads: int = 4
     robot_cache_size: int = 8
     max_active_jobs: int = 4

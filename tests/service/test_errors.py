@@ -103,9 +103,9 @@ def test_malformed_json_and_non_objects(client):
 
 
 def test_oversized_bodies_get_413_with_or_without_content_length(client):
-    big = b'{"config": "D", "pad": "' + b"x" * (300 * 1024) + b'"}'
+    big = b'{"config": "D", "pad": "' + b"x" * (2100 * 1024) + b'"}'
     doc = error(client.post("/v1/pose", content=big, headers={"content-type": "application/json"}), 413)
-    assert "262144 bytes" in doc["message"]
+    assert "2097152 bytes" in doc["message"]
 
     def chunks():  # no Content-Length: counted while it streams in
         for k in range(0, len(big), 16 * 1024):

@@ -25,6 +25,7 @@ POSE = {"config": "D", "theta_rad": [0.0, math.radians(10.0), math.radians(40.0)
 #: Every route with a body it can be sent (small work each).
 BODIES = {
     "/v1/limits": POSE, "/v1/pose": POSE, "/v1/inertia": POSE, "/v1/modes": {**POSE, "n_modes": 4},
+    "/v1/inertia/batch": {**{k: v for k, v in POSE.items() if k != "theta_rad"}, "theta_rad": [POSE["theta_rad"]] * 3},
     "/v1/vibration": {**POSE, "t_end_s": 0.2, "dt_s": 1e-3}, "/v1/frame": POSE, "/v1/scene": POSE,
     "/v1/scene/mode": {**POSE, "frames": 2}, "/v1/maps": {"config": "A", "points_per_axis": 3},
     "/v1/move": {"config": "D", "from_theta_rad": [0.0, 0.0, 0.5, 0.0], "to_theta_rad": [0.3, 0.2, 0.6, 0.1], "host": True,
@@ -150,7 +151,7 @@ def test_every_error_a_route_gives_is_documented_with_the_error_document(served,
     status, text = send_json(served, "POST", "/v1/pose", {**POSE, "theta_rad": [0.0, 3.0, 3.0, 0.0]})  # the project's refusal
     assert status == 422 and json.loads(text)["error"]["type"] == "WorkspaceError"
     assert_documented(openapi, "/v1/pose", "POST", status, text)
-    big = b'{"pad": "' + b"x" * (300 * 1024) + b'"}'
+    big = b'{"pad": "' + b"x" * (2100 * 1024) + b'"}'  # over the default 2 MiB
     for path, method, _ in operations(openapi):
         concrete = path.replace("{job_id}", UNKNOWN_JOB)
         status, text = request(served, method.upper(), concrete, big, {"content-type": "application/json"})
