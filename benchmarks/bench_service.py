@@ -6,7 +6,9 @@ a request sent as soon as the previous answer arrived) that send ``--requests`` 
 each to ``POST /v1/inertia`` at random workspace poses (seeded; host angles uniform in the
 workspace, configurations A-D at random). Every answer must be 200 with finite Jx, Jz;
 a sample is compared with the in-process API (bit for bit). Then ``POST /v1/modes`` is
-timed from one client.
+timed from one client, and ``POST /v1/inertia/batch`` with ``--batch`` poses per request
+(one client, requests one after the other; target >= 50 000 poses/s in one 10 000-pose
+request, against the single-pose requests/s above as the baseline).
 
 Prints throughput [requests/s], p50 / p99 latency [ms], errors and, as the baseline
 measured in the same run, the in-process cost of the same work
@@ -123,6 +125,30 @@ async def load(port: int, bodies: list[list[dict]], path: str = "/v1/inertia") -
     return latencies, errors, answers
 
 
+def batch_body(rng, count: int, limits) -> dict:
+    """One /v1/inertia/batch request of configuration D at ``count`` random host poses."""
+    lower, upper = limits
+    return {"config": "D", "host": True, "theta_rad": (lower + (upper - lower) * rng.random((count, 4))).tolist()}
+
+
+async def batch_requests(port: int, body: dict, count: int) -> list[float]:
+    """Wall times [s] of ``count`` batch requests, one after the other (sent, answered, parsed and checked)."""
+    conn = Connection(port)
+    await conn.open()
+    data, out = json.dumps(body).encode(), []
+    try:
+        for _ in range(count):
+            start = time.perf_counter()
+            status, reply = await conn.post("/v1/inertia/batch", data)
+            doc = json.loads(reply)
+            out.append(time.perf_counter() - start)
+            if status != 200 or doc["errors"] or not np.all(np.isfinite(np.array(doc["Jx_kgm2"], float))):
+                raise RuntimeError(f"batch answer {status}: {reply[:300]!r}")
+    finally:
+        conn.close()
+    return out
+
+
 async def sequential(port: int, path: str, bodies: list[dict]) -> list[float]:
     conn = Connection(port)
     await conn.open()
@@ -156,6 +182,7 @@ def main(argv=None) -> int:
     parser.add_argument("--clients", type=int, default=20)
     parser.add_argument("--requests", type=int, default=500, help="requests per client")
     parser.add_argument("--modes", type=int, default=40, help="/v1/modes requests (one client)")
+    parser.add_argument("--batch", type=int, default=10_000, help="poses of each /v1/inertia/batch request (default 10 000)")
     parser.add_argument("--seed", type=int, default=9)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
@@ -180,6 +207,8 @@ def main(argv=None) -> int:
         warm = [[body] for body in random_bodies(rng, 4 * args.workers, limits)]
         asyncio.run(load(port, warm, path="/v1/modes"))  # one connection each: every worker warms up
         modes_s = asyncio.run(sequential(port, "/v1/modes", modes_bodies))
+        batch = batch_body(rng, args.batch, limits)
+        batch_s = asyncio.run(batch_requests(port, batch, 2 * args.workers + 3))[2 * args.workers:]  # the first warm every worker
     finally:
         proc.terminate()
         try:
@@ -216,6 +245,9 @@ def main(argv=None) -> int:
         "modes_p50_ms": float(np.percentile(1e3 * np.array(modes_s), 50)),
         "modes_p99_ms": float(np.percentile(1e3 * np.array(modes_s), 99)),
         "modes_in_process_ms": 1e3 * modes_baseline_s,
+        "batch_poses": args.batch,
+        "batch_median_s": float(np.median(batch_s)),
+        "batch_poses_per_s": args.batch / float(np.median(batch_s)),
         "cpus": os.cpu_count(),
     }
     if args.json:
@@ -232,6 +264,9 @@ def main(argv=None) -> int:
         print(f"  {result['compared_bit_for_bit']} answers compared with the in-process API: {result['mismatches']} differ")
         print(f"/v1/modes (one client): p50 {result['modes_p50_ms']:.1f} ms, p99 {result['modes_p99_ms']:.1f} ms; "
               f"in-process natural_frequencies {result['modes_in_process_ms']:.1f} ms")
+        print(f"/v1/inertia/batch ({result['batch_poses']} poses per request, one client): median {result['batch_median_s']:.3f} s, "
+              f"{result['batch_poses_per_s']:.0f} poses/s (baseline, single /v1/inertia above: "
+              f"{result['throughput_per_s']:.0f} requests/s; target >= 50 000 poses/s)")
         for e in errors[:5]:
             print("  error:", e)
     return 0 if not errors and not mismatches else 1
