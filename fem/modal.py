@@ -54,6 +54,8 @@ class ModalResult:
         method: ``"dense"``, ``"sparse"`` or ``"subspace"``.
         error_bounds: Bound of each eigenvalue's relative error (``"subspace"``; None otherwise).
         iterations: Subspace iteration steps taken (``"subspace"``; 0 otherwise).
+        ritz_block: All Ritz vectors of the subspace iteration (reduced DOFs; ``"subspace"``;
+            None otherwise): the ``guess`` to warm-start a nearby system from.
     """
 
     eigenvalues_rad2_s2: FloatArray
@@ -65,6 +67,7 @@ class ModalResult:
     method: str = "dense"
     error_bounds: FloatArray | None = field(default=None, repr=False)
     iterations: int = 0
+    ritz_block: FloatArray | None = field(default=None, repr=False)
 
     @property
     def n_modes(self) -> int:
@@ -265,13 +268,13 @@ def modal_analysis(
         raise FEMInputError(
             f"method={method!r} needs n_modes < {n - 1} (got {n_modes!r}); use method='dense' for all modes."
         )
-    bounds, iterations = None, 0
+    bounds, iterations, block = None, 0, None
     with blas_threads(1 if n <= SINGLE_THREAD_LIMIT else 1 << 16):
         if method == "dense":
             lam, P = _dense_modes(system.stiffness_dense, system.mass_dense, n_modes)
         elif method == "subspace":
             assert n_modes is not None  # checked above
-            lam, P, bounds, iterations = subspace_modes(system.stiffness, system.mass, n_modes, factor=system.stiffness_factor,
+            lam, P, bounds, iterations, block = subspace_modes(system.stiffness, system.mass, n_modes, factor=system.stiffness_factor,
                                                        guess=guess, rtol=rtol)
         else:
             assert n_modes is not None  # checked above: the sparse method needs n_modes
@@ -301,4 +304,5 @@ def modal_analysis(
         method=method,
         error_bounds=bounds,
         iterations=iterations,
+        ritz_block=block,
     )

@@ -122,7 +122,7 @@ def subspace_modes(
     guess: npt.ArrayLike | None = None,
     rtol: float = DEFAULT_RTOL,
     max_iterations: int = DEFAULT_MAX_ITERATIONS,
-) -> tuple[FloatArray, FloatArray, FloatArray, int]:
+) -> tuple[FloatArray, FloatArray, FloatArray, int, FloatArray]:
     """The lowest ``n_modes`` eigenpairs of the pencil (K, M), K and M symmetric positive definite.
 
     Args:
@@ -137,9 +137,11 @@ def subspace_modes(
         max_iterations: Steps before giving up (1 .. 10000).
 
     Returns:
-        ``(eigenvalues_rad2_s2, modes, error_bounds, iterations)``: ascending λ (rad²/s²),
-        mass-normalised modes (n_dof, n_modes), the relative eigenvalue error bound of each
-        mode and the steps taken.
+        ``(eigenvalues_rad2_s2, modes, error_bounds, iterations, block)``: ascending λ
+        (rad²/s²), mass-normalised modes (n_dof, n_modes), the relative eigenvalue error bound
+        of each mode, the steps taken and the whole block of Ritz vectors (n_dof,
+        :func:`block_size`), the best ``guess`` for a nearby system (its guard vectors
+        converged too).
 
     Raises:
         FEMInputError: a bad ``n_modes``, ``guess``, ``rtol`` or ``max_iterations``.
@@ -192,4 +194,6 @@ def subspace_modes(
                        f"bound is {float(np.max(bounds)):.3g} > rtol = {rtol:g}; give more steps or a better guess.")
     lam = 1.0 / mu[:n]
     modes = X[:, :n] / np.sqrt(mu[:n])  # xᵀ M x = μ: unit modal mass
-    return lam, modes, bounds, iteration
+    block = X
+    block.flags.writeable = False
+    return lam, modes, bounds, iteration, block

@@ -84,10 +84,10 @@ __all__ = [
 ]
 
 #: Bound on the relative error of every eigenvalue (ω²) the map's eigen-solver returns
-#: (:mod:`fem.subspace`): the frequencies are within 5e-13 of the exact ones, so within the
-#: 1e-8 the maps promise of the shift-invert Lanczos solution they replaced (whose own error,
-#: measured against the dense inverted pencil, is ~3e-11 on these models).
-EIGEN_RTOL = 1e-12
+#: (:mod:`fem.subspace`): the frequencies (half of it) are within 5e-11 of the exact ones,
+#: so within 1e-8 of the shift-invert Lanczos solution the maps used before (whose own
+#: error, measured against the dense inverted pencil, is ~3e-11 on these models): 100 x margin.
+EIGEN_RTOL = 1e-10
 #: Modes superposed first; more are added at a pose whose truncation bound exceeds the target.
 DEFAULT_N_MODES = 16
 #: Default truncation target: both peaks' bounds below this share of the larger peak.
@@ -278,7 +278,7 @@ def _factorised(worker: _Worker, q: np.ndarray) -> fem.AssembledSystem:
 
 def _lowest_modes(system: fem.AssembledSystem, n_modes: int, guess: np.ndarray | None) -> fem.ModalResult:
     """The lowest ``n_modes`` modes of one pose: subspace iteration on K's factor, warm-started
-    from ``guess`` (the previous pose's modes; :mod:`fem.subspace`), every eigenvalue within
+    from ``guess`` (the previous pose's Ritz block; :mod:`fem.subspace`), every eigenvalue within
     :data:`EIGEN_RTOL` of the exact one; a failed warm start is started again cold."""
     try:
         return fem.modal_analysis(system, n_modes, method="subspace", guess=guess, rtol=EIGEN_RTOL)
@@ -321,12 +321,12 @@ def _pulse_peaks(system: fem.AssembledSystem, modal: fem.ModalResult, outputs: l
         if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
             return modal, metrics, peaks
         more = min(modal.n_modes + (modal.n_modes + 1) // 2, most)
-        modal = _lowest_modes(system, more, modal.modes_reduced)
+        modal = _lowest_modes(system, more, modal.ritz_block)
 
 
 def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, guess: np.ndarray | None = None) -> dict:
-    """Every quantity of one closed configuration ``q`` (``guess``: modes to start the eigen-solver from;
-    the result's ``"modes"`` are the next pose's)."""
+    """Every quantity of one closed configuration ``q`` (``guess``: vectors to start the eigen-solver from;
+    the result's ``"modes"`` -- the Ritz block -- are the next pose's)."""
     system = _factorised(worker, q)
     modal = _lowest_modes(system, options["n_modes"], guess)
     _check_not_mechanism(system, modal)
@@ -340,7 +340,7 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, gues
         "compliance_y_mm_per_n": 1e3 * flexibility[1, 1], "compliance_z_mm_per_n": 1e3 * flexibility[2, 2],
         "max_y_mm": 1e3 * peaks[1][0], "max_z_mm": 1e3 * peaks[2][0], "period_s": metrics.period_s,
         "attenuation_s": metrics.attenuation_time_s, "truncation_y_mm": 1e3 * peaks[1][1], "truncation_z_mm": 1e3 * peaks[2][1],
-        "modes_used": modal.n_modes, "modes": modal.modes_reduced,
+        "modes_used": modal.n_modes, "modes": modal.ritz_block,
     }
 
 

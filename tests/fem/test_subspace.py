@@ -44,7 +44,7 @@ def reference(K, M, n: int) -> np.ndarray:
 
 def test_chain_matches_the_analytic_frequencies():
     K, M, exact = chain(80)
-    lam, modes, bounds, iterations = subspace_modes(K, M, 6)
+    lam, modes, bounds, iterations, _ = subspace_modes(K, M, 6)
     # the chain's ω² come in a closed form; the computed ones carry the round-off of the
     # pencil (condition λ_max/λ_1 ~ 1e4 here, so ~1e4 ε) plus the iteration's bound
     assert np.all(np.abs(lam / exact[:6] - 1.0) <= bounds + 1e4 * EPS)
@@ -56,7 +56,7 @@ def test_chain_matches_the_analytic_frequencies():
 def test_random_pencils_agree_with_eigh_within_the_bound(seed):
     K, M = random_pencil(150, seed)
     n = 8
-    lam, modes, bounds, _ = subspace_modes(K, M, n)
+    lam, modes, bounds, _, _ = subspace_modes(K, M, n)
     ref = reference(K, M, n)
     # the bound is on the distance to the exact eigenvalue of these matrices; eigh's own
     # error on the inverted pencil is a few hundred ε for these conditionings
@@ -71,19 +71,20 @@ def test_warm_start_from_a_nearby_pencil_takes_fewer_steps_and_gives_the_cold_an
     rng = np.random.default_rng(3)
     D = sp.diags(1.0 + 1e-3 * rng.standard_normal(K.shape[0]))
     K2 = sp.csr_matrix(D @ K @ D)  # a nearby system (the next pose of a sweep)
-    _, near_modes, _, _ = subspace_modes(K, M, 10)
+    _, near_modes, _, _, near_block = subspace_modes(K, M, 10)
     cold = subspace_modes(K2, M, 10)
     warm = subspace_modes(K2, M, 10, guess=near_modes)
-    assert warm[3] < cold[3]
+    warmer = subspace_modes(K2, M, 10, guess=near_block)  # the whole Ritz block: its guard vectors too
+    assert warmer[3] <= warm[3] < cold[3]
     ref = reference(K2, M, 10)
-    for lam, _, bounds, _ in (cold, warm):
+    for lam, _, bounds, _, _ in (cold, warm, warmer):
         assert np.all(np.abs(lam / ref - 1.0) <= bounds + 500 * EPS)
 
 
 def test_double_eigenvalues_converge_on_the_residual_bound():
     K1, M1, exact = chain(40)
     K, M = sp.block_diag([K1, K1], format="csr"), sp.block_diag([M1, M1], format="csr")  # every ω² twice
-    lam, _, bounds, _ = subspace_modes(K, M, 6)
+    lam, _, bounds, _, _ = subspace_modes(K, M, 6)
     assert np.all(np.abs(lam / np.repeat(exact[:3], 2) - 1.0) <= bounds + 1e4 * EPS)
 
 
