@@ -83,12 +83,12 @@ def pose_document(robot, pose, *, angles: AngleUnit = "rad") -> dict:
 
 def inertia_batch_document(batch, *, include_tensor: bool = False) -> dict:
     """The answer of a batch of poses (:class:`cmrobot.inertia.batch.InertiaBatch`): Jx, Jy, Jz
-    [kg m^2] and the centre of mass [m] per pose (NaN where ``errors`` names the pose), the
-    tensors with ``include_tensor``, the mass [kg] and the largest closure gap [m]."""
+    [kg m^2] and the centre of mass [m] per pose in the order asked (NaN where ``errors``
+    names the pose; the angles are not repeated), the tensors with ``include_tensor``, the
+    mass [kg] and the largest closure gap [m]."""
     tensor = batch.inertia_tensor_kgm2
     return {
-        "config": batch.config, "n_poses": int(len(batch.theta_rad)), "theta_rad": batch.theta_rad.tolist(),
-        "host_theta_rad": batch.host_theta_rad.tolist(), "about_point_m": batch.about_point_m.tolist(),
+        "config": batch.config, "n_poses": int(len(batch.theta_rad)), "about_point_m": batch.about_point_m.tolist(),
         "include_fixed": batch.include_fixed, "Jx_kgm2": tensor[:, 0, 0].tolist(), "Jy_kgm2": tensor[:, 1, 1].tolist(),
         "Jz_kgm2": tensor[:, 2, 2].tolist(), "com_m": batch.com_m.tolist(),
         "inertia_tensor_kgm2": tensor.tolist() if include_tensor else None, "mass_kg": batch.mass_kg,

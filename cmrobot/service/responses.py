@@ -144,9 +144,7 @@ class InertiaBatchDocument(_Answer):
     """Composite inertia at many poses (POST /v1/inertia at each; null at the poses in errors)."""
 
     config: Literal["A", "B", "C", "D"] = Field(description="configuration")
-    n_poses: int = Field(description="poses asked")
-    theta_rad: list[Vector4] = Field(description="every pose's motor angles theta1..theta4 [rad]")
-    host_theta_rad: list[Vector4] = Field(description="the same poses in host (configuration A) angles [rad]")
+    n_poses: int = Field(description="poses asked, answered in their order (the angles are not repeated: POST /v1/pose has them)")
     about_point_m: Vector3 = Field(description="point the axes pass through [m]")
     include_fixed: bool = Field(description="bodies fixed to the universe counted")
     Jx_kgm2: list[float | None] = Field(description="moment of inertia about the x axis at each pose [kg m^2]")
