@@ -120,7 +120,7 @@ def section_cache_dir() -> Path | None:
     return base / "cmrobot" / "sections"
 
 
-def _cache_key(b: float, h: float, t: float, nu: float, elements_per_area: int) -> dict | None:
+def _cache_key(b: float, h: float, t: float, nu: float, elements_per_area: int) -> dict[str, object] | None:
     """What a solution depends on (exact), or None without ``sectionproperties`` (nothing to cache)."""
     try:
         version = metadata.version("sectionproperties")
@@ -131,7 +131,7 @@ def _cache_key(b: float, h: float, t: float, nu: float, elements_per_area: int) 
             "poissons_ratio": float(nu).hex(), "elements_per_area": int(elements_per_area)}
 
 
-def _cache_path(key: dict) -> Path | None:
+def _cache_path(key: dict[str, object]) -> Path | None:
     folder = section_cache_dir()
     if folder is None:
         return None
@@ -139,7 +139,7 @@ def _cache_path(key: dict) -> Path | None:
     return folder / f"{digest}.json"
 
 
-def _read_entry(path: Path, key: dict) -> Section | None:
+def _read_entry(path: Path, key: dict[str, object]) -> Section | None:
     """The cached section at ``path`` if it is whole, repeats ``key`` and holds valid properties."""
     try:
         entry = json.loads(path.read_text(encoding="utf-8"))
@@ -153,7 +153,7 @@ def _read_entry(path: Path, key: dict) -> Section | None:
         return None  # missing, truncated, corrupt or stale: solved again
 
 
-def _write_entry(path: Path, key: dict, section: Section) -> None:
+def _write_entry(path: Path, key: dict[str, object], section: Section) -> None:
     """Store ``section`` under ``key`` atomically (a failure to write only loses the speed)."""
     entry = {"key": key, "section": {**{name: float(getattr(section, name)).hex() for name in _FIELDS}, "name": section.name}}
     try:
@@ -175,12 +175,12 @@ def _solve(b: float, h: float, t: float, nu: float, elements_per_area: int) -> S
     """The section from the disk cache, else solved (and stored there)."""
     key = _cache_key(b, h, t, nu, elements_per_area)
     path = None if key is None else _cache_path(key)
-    if path is not None:
+    if key is not None and path is not None:
         cached = _read_entry(path, key)
         if cached is not None:
             return cached
     section = _compute(b, h, t, nu, elements_per_area)
-    if path is not None:
+    if key is not None and path is not None:
         _write_entry(path, key, section)
     return section
 

@@ -75,7 +75,7 @@ def _random_columns(n_dof: int, p: int) -> FloatArray:
 
 def _start_block(n_dof: int, p: int, guess: npt.ArrayLike | None) -> FloatArray:
     """The guess's columns (at most p), then fixed pseudo-random columns up to p."""
-    X = _random_columns(n_dof, p).copy()
+    X: FloatArray = _random_columns(n_dof, p).copy()
     if guess is not None:
         G = np.asarray(guess, dtype=float)
         if G.ndim == 1:

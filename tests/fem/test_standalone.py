@@ -54,8 +54,9 @@ import pytest
 sys.exit(pytest.main(sys.argv[sys.argv.index("--") + 1:]))
 '''
 
-#: Test files that compare with an optional peer library; they skip when it is missing.
-PEER_TESTS = {"tests/fem/test_section_solver.py", "tests/fem/test_opensees_peer.py"}
+#: Test files that need an optional library (a peer code, or sectionproperties for the
+#: warping sections and their disk cache); they skip when it is missing.
+PEER_TESTS = {"tests/fem/test_section_solver.py", "tests/fem/test_section_cache.py", "tests/fem/test_opensees_peer.py"}
 
 
 def test_fem_tests_pass_with_numpy_and_scipy_only(tmp_path):
@@ -74,6 +75,6 @@ def test_fem_tests_pass_with_numpy_and_scipy_only(tmp_path):
     skipped = [case for case in cases if case.find("skipped") is not None]
     # a module skipped at collection is reported with an empty class name and the module as name
     skipped_files = {(case.get("classname") or case.get("name", "")).replace(".", "/") + ".py" for case in skipped}
-    assert skipped_files == PEER_TESTS, sorted(skipped_files)  # both peers refused, nothing else skipped
+    assert skipped_files == PEER_TESTS, sorted(skipped_files)  # the optional libraries refused, nothing else skipped
     ran = len(cases) - len(skipped)
     assert ran >= 200, f"only {ran} FEM tests ran without the optional libraries"
