@@ -142,12 +142,13 @@ def _inertia_about(robot: Robot, qs: np.ndarray, point: np.ndarray, include_fixe
         if include_fixed:
             spatial += fixed_inertia(robot).matrix()
         return float(spatial[0, 0, 0]), _com(spatial), _tensor_about(spatial, point)
-    rotation, origin = kinematics.placements(qs)  # (k, njoints, 3, 3), (k, njoints, 3)
-    bodies = range(0 if include_fixed else 1, model.njoints)
+    rotation, origin = kinematics.placements(qs)  # (k, njoints, 3, 3), (k, njoints, 3); 0: the universe
+    bodies = range(model.njoints)
     masses = np.array([model.inertias[j].mass for j in bodies])
     levers = np.array([model.inertias[j].lever for j in bodies])
     local = np.array([model.inertias[j].inertia for j in bodies])
-    rotation, origin = rotation[:, list(bodies)], origin[:, list(bodies)]
+    if not include_fixed:  # the universe's bodies count nothing (no copy of the placements without them)
+        masses[0], local[0] = 0.0, 0.0
     x = origin + np.einsum("kbij,bj->kbi", rotation, levers, optimize=True)  # every body's centre of mass, world [m]
     half = np.einsum("kbij,bjl->kbil", rotation, local, optimize=True)
     turned = np.einsum("kbil,kbml->kim", half, rotation, optimize=True)  # sum over bodies of R I_c R^T
