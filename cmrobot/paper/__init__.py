@@ -16,7 +16,6 @@ from importlib import resources
 import yaml
 
 from cmrobot.errors import InputError, ModelError
-from cmrobot.io import load_yaml
 
 __all__ = ["COMPARISONS", "Band", "Citation", "Claim", "Inconsistency", "Limit", "PaperTargets", "Target", "load_targets"]
 
@@ -237,7 +236,7 @@ def load_targets() -> PaperTargets:
     """
     text = (resources.files("cmrobot.paper") / "targets.yaml").read_text(encoding="utf-8")
     try:
-        data = load_yaml(text)
+        data = yaml.safe_load(text)  # our own file, no exponent floats (cmrobot.io.load_yaml is a sibling layer)
     except yaml.YAMLError as exc:
         raise ModelError(f"cmrobot/paper/targets.yaml is not valid YAML: {exc}") from exc
     return _parse(data)
