@@ -162,8 +162,9 @@ def test_the_reproduction_summary_is_the_report():
 
 # -- the front page and the links ------------------------------------------------------------
 
-#: The front page's limit: ~150 lines, with 10 lines of slack for a merged edit.
-FRONT_PAGE_LINES = 160
+#: The front page's limit: ~170 lines (the speed figures are on it, as the team asks), with
+#: 10 lines of slack for a merged edit.
+FRONT_PAGE_LINES = 180
 #: The docs pages the front page sends a reader to (issue 13: guide, CLI, service,
 #: verification, speed, layout; and the results behind the Quick start's table).
 LINKED_PAGES = ("guide", "cli", "service", "results", "verification", "speed", "layout", "motion", "mechanism")
