@@ -431,6 +431,7 @@ class MoveResidual(_Answer):
     envelope: str = Field(description="how the settling envelope is bounded")
     modes: int = Field(description="modes of the response")
     first_frequency_hz: float = Field(description="lowest natural frequency of the end pose's beam model [Hz]")
+    mode_sets: int = Field(description="poses along the path whose modes the response was computed on (cmrobot.motion.flexible.stage_poses)")
 
 
 class MoveDocument(_Answer):
