@@ -335,12 +335,18 @@ def _unknown_job(job_id: str) -> Response:
     return error_response(404, "UnknownJob", f"no job {job_id[:40]!r} on this server (ids: GET /v1/jobs)")
 
 
-# -- the routes ------------------------------------------------------------------------------
+# -- the routes (one function per family, registered in this order: the OpenAPI document's) --
 def api_router() -> APIRouter:
     """The ``/v1`` routes."""
     # operation ids are the routes' names (a generated client's functions: pose, inertia, ...)
     router = APIRouter(prefix="/v1", default_response_class=JSONDocument, generate_unique_id_function=lambda route: route.name)
-    computing = error_responses(*WITH_BODY)
+    for add_routes in (_add_server_routes, _add_rigid_routes, _add_dynamics_routes, _add_viewer_routes, _add_job_routes):
+        add_routes(router)
+    return router
+
+
+def _add_server_routes(router: APIRouter) -> None:
+    """What the server knows without a pose: health, configurations, parameters."""
 
     @router.get("/health", response_model=Health, responses=error_responses(),
                 summary="Health check: status 'ok', the package version, uptime [s], map jobs running and queued")
@@ -359,6 +365,11 @@ def api_router() -> APIRouter:
                 summary="Model parameters: name, default value, unit, bounds, description")
     async def parameters(rt: RuntimeDep):
         return JSONDocument(await rt.compute(documents.parameters_document))
+
+
+def _add_rigid_routes(router: APIRouter) -> None:
+    """The rigid robot at a pose: slider limits, the closed pose, its inertia (one pose or a batch)."""
+    computing = error_responses(*WITH_BODY)
 
     @router.post("/limits", response_model=LimitsDocument, responses=computing,
                  summary="Range of each motor angle [rad] with the others held (slider limits in the sheared B-D workspace)")
@@ -383,6 +394,11 @@ def api_router() -> APIRouter:
             return _too_many_poses(len(body.theta_rad))
         return JSONDocument(await rt.compute(_inertia_batch, robots, body))
 
+
+def _add_dynamics_routes(router: APIRouter) -> None:
+    """The beam model at a pose: modes, residual vibration, the model itself, a move's response."""
+    computing = error_responses(*WITH_BODY)
+
     @router.post("/modes", response_model=ModesDocument, responses=computing,
                  summary="Natural frequencies [Hz] of the beam model at a pose (cmrobot modes --json)")
     async def modes(body: ModesRequest, rt: RuntimeDep, robots: RobotsDep):
@@ -404,6 +420,11 @@ def api_router() -> APIRouter:
     async def move(body: MoveRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.compute(_move, robots, body))
 
+
+def _add_viewer_routes(router: APIRouter) -> None:
+    """What the page draws: Meshcat scenes of a pose, a move and a mode, and the shipped pallet patterns."""
+    computing = error_responses(*WITH_BODY)
+
     @router.post("/scene", name="scene", response_model=SceneDocument, responses=computing,
                  summary="Meshcat commands drawing the robot at a pose (the page's viewer)")
     async def scene_(body: SceneRequest, rt: RuntimeDep, robots: RobotsDep):
@@ -423,6 +444,10 @@ def api_router() -> APIRouter:
                  summary="Meshcat commands animating a mode shape of the beam model at a pose")
     async def mode_scene(body: ModeSceneRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.compute(_mode_scene, robots, body))
+
+
+def _add_job_routes(router: APIRouter) -> None:
+    """Long work as jobs: maps and pallet cycles started, listed, read, cancelled and removed."""
 
     @router.post("/maps", status_code=202, response_model=JobSubmitted, responses=error_responses(*WITH_BODY, 429),
                  summary="Start an inertia or dynamics map over the workspace as a job; returns its id")
@@ -466,5 +491,3 @@ def api_router() -> APIRouter:
         if not await rt.compute(jobs.delete, job_id):
             return _unknown_job(job_id)
         return Response(status_code=204)
-
-    return router
