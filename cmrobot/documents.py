@@ -26,6 +26,7 @@ __all__ = [
     "inertia_batch_document",
     "inertia_document",
     "limits_document",
+    "modes_batch_document",
     "modes_document",
     "move_document",
     "payload_document",
@@ -112,6 +113,20 @@ def modes_document(robot, pose, modes, *, locked: bool, angles: AngleUnit = "rad
     :meth:`cmrobot.dynamics.vibration.ModesResult.first_lateral_hz`: told apart by the
     direction A13 moves, among the modes that move it)."""
     return {**modes.to_dict(), **pose_angles(pose, angles=angles), "joints": _joints(robot, locked)}
+
+
+def modes_batch_document(robot, batch) -> dict:
+    """The answer of a batch of poses (:class:`cmrobot.dynamics.modes_batch.ModesBatch`): per pose
+    in the order asked the lowest frequencies and the first in-plane and lateral ones [Hz]
+    (the rule of :func:`modes_document`; NaN where ``errors`` names the pose; the angles are not
+    repeated), the beam elements, the joints and the largest closure gap [m]."""
+    return {
+        "config": batch.config, "n_poses": int(len(batch.theta_rad)), "n_modes": batch.n_modes,
+        "frequencies_hz": batch.frequencies_hz.tolist(), "first_in_plane_hz": batch.first_in_plane_hz.tolist(),
+        "first_lateral_hz": batch.first_lateral_hz.tolist(), "n_elements": batch.n_elements or None,
+        "joints": _joints(robot, batch.locked), "closure_residual_m": batch.closure_residual_m,
+        "errors": [{"index": index, "message": message} for index, message in batch.errors],
+    }
 
 
 def vibration_document(robot, pose, result, *, locked: bool, include_response: bool, angles: AngleUnit = "rad") -> dict:

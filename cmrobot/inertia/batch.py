@@ -24,7 +24,7 @@ from cmrobot.rigid.batch import BatchFramePositions
 from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 
-__all__ = ["MAX_BATCH_POSES", "InertiaBatch", "inertia_batch"]
+__all__ = ["MAX_BATCH_POSES", "InertiaBatch", "batch_angles", "inertia_batch"]
 
 #: Most poses of one batch (about 0.1 s of work, 10 MB of answer at most).
 MAX_BATCH_POSES = 100_000
@@ -59,15 +59,19 @@ class InertiaBatch:
     include_fixed: bool
 
 
-def _angles(robot: Robot, theta_rad, host: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``(motor, host)`` angles [rad] of the batch, (k, n) each."""
+def batch_angles(robot: Robot, theta_rad, *, host: bool, max_poses: int = MAX_BATCH_POSES) -> tuple[np.ndarray, np.ndarray]:
+    """``(motor, host)`` angles [rad] of a batch of 1..``max_poses`` poses, (k, n) each.
+
+    Raises:
+        InputError: a batch of the wrong shape or size, or non-finite angles.
+    """
     n = len(robot.actuated_joints)
     try:
         theta = np.asarray(theta_rad, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InputError(f"theta_rad must be a list of poses of {n} numbers [rad] each") from exc
-    if theta.ndim != 2 or theta.shape[1] != n or not 1 <= theta.shape[0] <= MAX_BATCH_POSES:
-        raise InputError(f"theta_rad has shape {theta.shape}; give 1..{MAX_BATCH_POSES} poses of {n} angles [rad] each")
+    if theta.ndim != 2 or theta.shape[1] != n or not 1 <= theta.shape[0] <= max_poses:
+        raise InputError(f"theta_rad has shape {theta.shape}; give 1..{max_poses} poses of {n} angles [rad] each")
     if not np.all(np.isfinite(theta)):
         raise InputError("theta_rad must be finite numbers [rad]")
     ws = robot.workspace
@@ -108,7 +112,7 @@ def inertia_batch(robot: Robot, theta_rad, *, host: bool = False, about_point_m=
         InputError: a batch of the wrong shape or size, non-finite angles or a bad point.
     """
     point = parse_point(about_point_m)
-    theta, host_theta = _angles(robot, theta_rad, host)
+    theta, host_theta = batch_angles(robot, theta_rad, host=host)
     inside = np.asarray(robot.workspace.contains(theta), bool).reshape(-1)
     errors = []
     for i in np.flatnonzero(~inside):

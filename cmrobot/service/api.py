@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import time
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Request
@@ -20,6 +21,7 @@ from fastapi.responses import JSONResponse
 from starlette.responses import Response
 
 from cmrobot import __version__, documents
+from cmrobot.dynamics.modes_batch import modes_batch
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, natural_frequencies, simulate_vibration
 from cmrobot.errors import InputError, WorkspaceError, translate_fem_errors
 from cmrobot.inertia.batch import inertia_batch
@@ -32,6 +34,7 @@ from cmrobot.service.jobs import JobStore
 from cmrobot.service.jsonout import encode_json
 from cmrobot.service.models import (
     MAX_BATCH_POSES,
+    MAX_MODES_BATCH_POSES,
     MAX_MOVE_SAMPLES,
     MAX_RECORD_SAMPLES,
     CycleRequest,
@@ -40,6 +43,7 @@ from cmrobot.service.models import (
     InertiaRequest,
     LimitsRequest,
     MapRequest,
+    ModesBatchRequest,
     ModeSceneRequest,
     ModesRequest,
     MoveRequest,
@@ -58,6 +62,7 @@ from cmrobot.service.responses import (
     JobDocument,
     JobSubmitted,
     LimitsDocument,
+    ModesBatchDocument,
     ModeSceneDocument,
     ModesDocument,
     MoveDocument,
@@ -104,8 +109,8 @@ def _inertia_batch(robots: RobotCache, body: InertiaBatchRequest) -> dict:
                 "payload": documents.payload_document(robot)}
 
 
-def _too_many_poses(count: int) -> Response:
-    return error_response(413, "TooManyPoses", f"{count} poses in one batch; at most {MAX_BATCH_POSES} are accepted: "
+def _too_many_poses(count: int, most: int) -> Response:
+    return error_response(413, "TooManyPoses", f"{count} poses in one batch; at most {most} are accepted: "
                                                "split the poses over several requests")
 
 
@@ -114,6 +119,15 @@ def _modes(robots: RobotCache, body: ModesRequest) -> dict:
         pose = solve_fresh(robot, body.theta_rad, host=body.host)
         modes = natural_frequencies(robot, pose, n_modes=body.n_modes, locked=body.locked)
         return {**documents.modes_document(robot, pose, modes, locked=body.locked), "payload": documents.payload_document(robot)}
+
+
+def _modes_batch(robots: RobotCache, body: ModesBatchRequest, deadline_s: float) -> dict:
+    """The modes at every pose of the batch; past ``deadline_s`` (time.monotonic(), the request's
+    time limit: its answer is a 503 already) the batch stops at its next block of poses."""
+    with robots.robot(body.config, body.params, **body.robot_options()) as robot:
+        batch = modes_batch(robot, body.theta_rad, host=body.host, n_modes=body.n_modes, locked=body.locked,
+                            cancelled=lambda: time.monotonic() > deadline_s, progress=False)
+        return {**documents.modes_batch_document(robot, batch), "payload": documents.payload_document(robot)}
 
 
 def _excitation(body: VibrationRequest) -> Excitation:
@@ -309,7 +323,8 @@ ERROR_DESCRIPTIONS = {
     400: "the body could not be read (not UTF-8 text)",
     404: "no job of that id on this server",
     405: "the path asked with a method it does not have (the Allow header lists those it has)",
-    413: "the request body is larger than this server's limit (max_body_bytes)",
+    413: "the request body is larger than this server's limit (max_body_bytes), or a batch of more poses than the "
+         "route accepts (MAX_BATCH_POSES, MAX_MODES_BATCH_POSES)",
     422: "the body failed validation (one entry per problem in errors), or the project refused it: "
          "a pose outside the workspace, loops that cannot close, parameters that make no robot, a payload above "
          "rated_payload_kg (without allow_overload), a move of more samples than the server's limit, a pallet pattern "
@@ -391,7 +406,7 @@ def _add_rigid_routes(router: APIRouter) -> None:
                          "(bad poses named in errors, their values null; more poses: 413)")
     async def inertia_batch_(body: InertiaBatchRequest, rt: RuntimeDep, robots: RobotsDep):
         if len(body.theta_rad) > MAX_BATCH_POSES:
-            return _too_many_poses(len(body.theta_rad))
+            return _too_many_poses(len(body.theta_rad), MAX_BATCH_POSES)
         return JSONDocument(await rt.compute(_inertia_batch, robots, body))
 
 
@@ -403,6 +418,16 @@ def _add_dynamics_routes(router: APIRouter) -> None:
                  summary="Natural frequencies [Hz] of the beam model at a pose (cmrobot modes --json)")
     async def modes(body: ModesRequest, rt: RuntimeDep, robots: RobotsDep):
         return JSONDocument(await rt.compute(_modes, robots, body))
+
+    @router.post("/modes/batch", name="modes_batch", response_model=ModesBatchDocument, responses=computing,
+                 summary=f"Natural frequencies [Hz] (the lowest n_modes, the first in-plane and lateral) at up to "
+                         f"{MAX_MODES_BATCH_POSES} poses in one answer (bad poses named in errors, their values null; "
+                         "more poses: 413)")
+    async def modes_batch_(body: ModesBatchRequest, rt: RuntimeDep, robots: RobotsDep):
+        if len(body.theta_rad) > MAX_MODES_BATCH_POSES:
+            return _too_many_poses(len(body.theta_rad), MAX_MODES_BATCH_POSES)
+        deadline_s = time.monotonic() + rt.settings.time_limit_s
+        return JSONDocument(await rt.compute(_modes_batch, robots, body, deadline_s))
 
     @router.post("/vibration", response_model=VibrationDocument, responses=computing,
                  summary="Residual vibration of A13 after a force pulse at A13 (cmrobot vibration metrics)")

@@ -26,6 +26,7 @@ __all__ = [
     "CycleRequest",
     "LimitsRequest",
     "MAX_BATCH_POSES",
+    "MAX_MODES_BATCH_POSES",
     "MAX_CYCLE_BOXES",
     "MAX_CYCLE_RATE_HZ",
     "MAX_DYNAMICS_GRID",
@@ -37,6 +38,7 @@ __all__ = [
     "MapRequest",
     "ModeSceneRequest",
     "MoveSceneRequest",
+    "ModesBatchRequest",
     "ModesRequest",
     "MoveRequest",
     "PayloadBody",
@@ -76,6 +78,11 @@ MAX_CYCLE_RATE_HZ = 2000.0
 #: Most poses of one batch request (POST /v1/inertia/batch; more: 413): ~0.2 s of work and
 #: ~0.9 MB of body at full precision (the server's default body limit is 2 MiB).
 MAX_BATCH_POSES = 10_000
+#: Most poses of one batch of modes (POST /v1/modes/batch; more: 413): each pose costs
+#: 10-20 ms on one core (its closure, the stiffness factorised, up to 50 modes), so 500 take
+#: 5-10 s, a third or less of the default 30 s per-request time limit, leaving the rest for
+#: a loaded server (beyond the limit: 503, and the batch stops at its next block of poses).
+MAX_MODES_BATCH_POSES = 500
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Config = Literal["A", "B", "C", "D"]
@@ -208,6 +215,17 @@ class ModesRequest(PoseRequest, _PayloadOptions):
     """Natural frequencies of the beam model at a pose."""
 
     n_modes: int = Field(10, ge=1, le=50, description="number of modes")
+    locked: StrictBool = Field(False, description="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
+
+
+class ModesBatchRequest(_PayloadOptions):
+    """Natural frequencies at many poses of one robot (the same as POST /v1/modes at each, in one answer)."""
+
+    theta_rad: list[Annotated[list[Finite], Field(min_length=4, max_length=4)]] = Field(
+        min_length=1, description=f"the poses, theta1..theta4 [rad] each (motor angles, or host angles with host=true); "
+                                  f"at most {MAX_MODES_BATCH_POSES} (more: 413)")
+    host: StrictBool = Field(False, description="theta_rad are host (configuration A) angles")
+    n_modes: int = Field(10, ge=1, le=50, description="number of modes at each pose")
     locked: StrictBool = Field(False, description="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
 
 

@@ -37,6 +37,7 @@ __all__ = [
     "JobSubmitted",
     "LimitsDocument",
     "ModeSceneDocument",
+    "ModesBatchDocument",
     "ModesDocument",
     "MoveDocument",
     "ParameterDocument",
@@ -172,6 +173,24 @@ class ModesDocument(_PoseAngles):
     first_lateral_hz: float | None = Field(description="lowest frequency moving A13 across the arm plane [Hz]; null: none")
     n_elements: int = Field(description="beam elements of the model")
     joints: str = Field(description="how the actuated joints are modelled")
+    payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
+
+
+class ModesBatchDocument(_Answer):
+    """Natural frequencies at many poses (POST /v1/modes at each; null at the poses in errors)."""
+
+    config: Literal["A", "B", "C", "D"] = Field(description="configuration")
+    n_poses: int = Field(description="poses asked, answered in their order (the angles are not repeated: POST /v1/pose has them)")
+    n_modes: int = Field(description="modes asked at each pose")
+    frequencies_hz: list[list[float | None]] = Field(description="the lowest n_modes natural frequencies at each pose, ascending [Hz]")
+    first_in_plane_hz: list[float | None] = Field(
+        description="lowest frequency moving A13 in the arm plane at each pose [Hz]; null: none, or the pose is in errors")
+    first_lateral_hz: list[float | None] = Field(
+        description="lowest frequency moving A13 across the arm plane at each pose [Hz]; null: none, or the pose is in errors")
+    n_elements: int | None = Field(description="beam elements of the model (the same at every pose); null: no pose answered")
+    joints: str = Field(description="how the actuated joints are modelled")
+    closure_residual_m: float = Field(description="largest loop-closure gap of the poses answered [m]")
+    errors: list[PoseError] = Field(description="the poses not answered (their values are null)")
     payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
 
 

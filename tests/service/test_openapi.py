@@ -26,6 +26,7 @@ POSE = {"config": "D", "theta_rad": [0.0, math.radians(10.0), math.radians(40.0)
 BODIES = {
     "/v1/limits": POSE, "/v1/pose": POSE, "/v1/inertia": POSE, "/v1/modes": {**POSE, "n_modes": 4},
     "/v1/inertia/batch": {**{k: v for k, v in POSE.items() if k != "theta_rad"}, "theta_rad": [POSE["theta_rad"]] * 3},
+    "/v1/modes/batch": {**{k: v for k, v in POSE.items() if k != "theta_rad"}, "theta_rad": [POSE["theta_rad"]] * 2, "n_modes": 3},
     "/v1/vibration": {**POSE, "t_end_s": 0.2, "dt_s": 1e-3}, "/v1/frame": POSE, "/v1/scene": POSE,
     "/v1/scene/mode": {**POSE, "frames": 2}, "/v1/maps": {"config": "A", "points_per_axis": 3},
     "/v1/move": {"config": "D", "from_theta_rad": [0.0, 0.0, 0.5, 0.0], "to_theta_rad": [0.3, 0.2, 0.6, 0.1], "host": True,
