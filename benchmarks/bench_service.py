@@ -8,7 +8,11 @@ workspace, configurations A-D at random). Every answer must be 200 with finite J
 a sample is compared with the in-process API (bit for bit). Then ``POST /v1/modes`` is
 timed from one client, and ``POST /v1/inertia/batch`` with ``--batch`` poses per request
 (one client, requests one after the other; target >= 50 000 poses/s in one 10 000-pose
-request, against the single-pose requests/s above as the baseline).
+request, against the single-pose requests/s above as the baseline). Last, natural frequencies
+at many poses: ``--modes-batch`` poses of configuration D in one ``POST /v1/modes/batch``
+(median of three requests) against the first ``--modes`` of the same poses sent one by one
+to ``POST /v1/modes`` (one client, the same n_modes), as poses/s each and their ratio; the
+single answers must equal the batch's bit for bit.
 
 Prints throughput [requests/s], p50 / p99 latency [ms], errors and, as the baseline
 measured in the same run, the in-process cost of the same work
@@ -149,6 +153,41 @@ async def batch_requests(port: int, body: dict, count: int) -> list[float]:
     return out
 
 
+async def modes_batch_against_single(port: int, rng, count: int, singles: int, limits) -> dict:
+    """Poses/s of ``count`` poses of D in one POST /v1/modes/batch (median of 3) and of the first
+    ``singles`` of them sent one by one to POST /v1/modes; the answers compared bit for bit."""
+    lower, upper = limits
+    theta = (lower + (upper - lower) * rng.random((count, 4))).tolist()
+    batch = {"config": "D", "host": True, "n_modes": 10, "theta_rad": theta}
+    conn = Connection(port)
+    await conn.open()
+    try:
+        single_s, single_docs = [], []
+        for pose in theta[:singles]:
+            start = time.perf_counter()
+            status, reply = await conn.post("/v1/modes", json.dumps({**batch, "theta_rad": pose}).encode())
+            single_s.append(time.perf_counter() - start)
+            if status != 200:
+                raise RuntimeError(f"/v1/modes: {status} {reply[:300]!r}")
+            single_docs.append(json.loads(reply))
+        batch_s, data = [], json.dumps(batch).encode()
+        for _ in range(3):
+            start = time.perf_counter()
+            status, reply = await conn.post("/v1/modes/batch", data)
+            doc = json.loads(reply)
+            batch_s.append(time.perf_counter() - start)
+            if status != 200 or doc["errors"]:
+                raise RuntimeError(f"/v1/modes/batch: {status} {reply[:300]!r}")
+    finally:
+        conn.close()
+    differ = sum(one["frequencies_hz"] != doc["frequencies_hz"][k] for k, one in enumerate(single_docs))
+    single_per_s, batch_per_s = len(single_s) / sum(single_s), count / float(np.median(batch_s))
+    return {"modes_batch_poses": count, "modes_batch_median_s": float(np.median(batch_s)),
+            "modes_batch_poses_per_s": batch_per_s, "modes_single_poses_per_s": single_per_s,
+            "modes_batch_ratio": batch_per_s / single_per_s, "modes_batch_compared": len(single_docs),
+            "modes_batch_mismatches": int(differ)}
+
+
 async def sequential(port: int, path: str, bodies: list[dict]) -> list[float]:
     conn = Connection(port)
     await conn.open()
@@ -183,6 +222,8 @@ def main(argv=None) -> int:
     parser.add_argument("--requests", type=int, default=500, help="requests per client")
     parser.add_argument("--modes", type=int, default=40, help="/v1/modes requests (one client)")
     parser.add_argument("--batch", type=int, default=10_000, help="poses of each /v1/inertia/batch request (default 10 000)")
+    parser.add_argument("--modes-batch", type=int, default=200,
+                        help="poses of each /v1/modes/batch request (default 200; at most the server's 500)")
     parser.add_argument("--seed", type=int, default=9)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
@@ -209,6 +250,7 @@ def main(argv=None) -> int:
         modes_s = asyncio.run(sequential(port, "/v1/modes", modes_bodies))
         batch = batch_body(rng, args.batch, limits)
         batch_s = asyncio.run(batch_requests(port, batch, 2 * args.workers + 3))[2 * args.workers:]  # the first warm every worker
+        modes_batch = asyncio.run(modes_batch_against_single(port, rng, args.modes_batch, args.modes, limits))
     finally:
         proc.terminate()
         try:
@@ -248,6 +290,7 @@ def main(argv=None) -> int:
         "batch_poses": args.batch,
         "batch_median_s": float(np.median(batch_s)),
         "batch_poses_per_s": args.batch / float(np.median(batch_s)),
+        **modes_batch,
         "cpus": os.cpu_count(),
     }
     if args.json:
@@ -267,9 +310,13 @@ def main(argv=None) -> int:
         print(f"/v1/inertia/batch ({result['batch_poses']} poses per request, one client): median {result['batch_median_s']:.3f} s, "
               f"{result['batch_poses_per_s']:.0f} poses/s (baseline, single /v1/inertia above: "
               f"{result['throughput_per_s']:.0f} requests/s; target >= 50 000 poses/s)")
+        print(f"/v1/modes/batch ({result['modes_batch_poses']} poses of D per request, one client): median "
+              f"{result['modes_batch_median_s']:.2f} s, {result['modes_batch_poses_per_s']:.1f} poses/s; baseline the first "
+              f"{result['modes_batch_compared']} of them one by one to /v1/modes: {result['modes_single_poses_per_s']:.1f} poses/s; "
+              f"ratio {result['modes_batch_ratio']:.2f}; {result['modes_batch_mismatches']} single answers differ from the batch's")
         for e in errors[:5]:
             print("  error:", e)
-    return 0 if not errors and not mismatches else 1
+    return 0 if not errors and not mismatches and not result["modes_batch_mismatches"] else 1
 
 
 if __name__ == "__main__":
