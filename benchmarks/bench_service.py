@@ -223,7 +223,7 @@ def main(argv=None) -> int:
     parser.add_argument("--modes", type=int, default=40, help="/v1/modes requests (one client)")
     parser.add_argument("--batch", type=int, default=10_000, help="poses of each /v1/inertia/batch request (default 10 000)")
     parser.add_argument("--modes-batch", type=int, default=200,
-                        help="poses of each /v1/modes/batch request (default 200; at most the server's 500)")
+                        help="poses of each /v1/modes/batch request (default 200; at most the server's MAX_MODES_BATCH_POSES, 250)")
     parser.add_argument("--seed", type=int, default=9)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)

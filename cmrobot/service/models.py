@@ -79,10 +79,11 @@ MAX_CYCLE_RATE_HZ = 2000.0
 #: ~0.9 MB of body at full precision (the server's default body limit is 2 MiB).
 MAX_BATCH_POSES = 10_000
 #: Most poses of one batch of modes (POST /v1/modes/batch; more: 413): each pose costs
-#: 10-20 ms on one core (its closure, the stiffness factorised, up to 50 modes), so 500 take
-#: 5-10 s, a third or less of the default 30 s per-request time limit, leaving the rest for
-#: a loaded server (beyond the limit: 503, and the batch stops at its next block of poses).
-MAX_MODES_BATCH_POSES = 500
+#: 10-20 ms on an idle core (its closure, the stiffness factorised, the eigen-solution), and
+#: 50-70 ms measured on this 2-core machine at load average ~6 (n_modes 10-50), so 250 poses
+#: take 3-5 s idle and at most ~17 s so loaded: within the default 30 s per-request time limit
+#: (beyond it: 503, and the batch stops at its next block of poses).
+MAX_MODES_BATCH_POSES = 250
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Config = Literal["A", "B", "C", "D"]

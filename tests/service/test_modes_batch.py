@@ -6,12 +6,17 @@ many poses get 413 with the error document, and the answer's schema is in the Op
 from __future__ import annotations
 
 import json
+import time
 import urllib.error
 import urllib.request
 
 import numpy as np
+import pytest
 
-from cmrobot.service.models import MAX_MODES_BATCH_POSES
+from cmrobot.errors import SweepCancelled
+from cmrobot.service.api import _modes_batch
+from cmrobot.service.models import MAX_MODES_BATCH_POSES, ModesBatchRequest
+from cmrobot.service.robots import RobotCache
 
 TIMEOUT_S = 120
 
@@ -117,3 +122,11 @@ def test_the_answer_schema_is_in_openapi(served):
         assert operation["responses"][code]["content"]["application/json"]["schema"]["$ref"].endswith("/ErrorDocument")
     fields = spec["components"]["schemas"]["ModesBatchDocument"]["properties"]
     assert {"frequencies_hz", "first_in_plane_hz", "first_lateral_hz", "errors", "n_modes", "payload"} <= set(fields)
+
+
+def test_a_batch_past_the_request_time_limit_stops_at_its_next_block():
+    """The route's computation is cancelled once the request's deadline has passed (its answer
+    is the time limit's 503 already), instead of running to its end on the computing thread."""
+    body = ModesBatchRequest(config="A", theta_rad=[[0.0, 0.2, 0.5, 0.0]] * 20, n_modes=2)
+    with pytest.raises(SweepCancelled, match="after 0 of 3 blocks"):
+        _modes_batch(RobotCache(1), body, time.monotonic() - 1.0)
