@@ -449,7 +449,6 @@ class MoveResidual(_Answer):
     peak_during_move_m: float = Field(description="peak |elastic deflection| during the move [m]")
     envelope: str = Field(description="how the settling envelope is bounded")
     modes: int = Field(description="modes of the response")
-    mode_sets: int = Field(description="poses along the path whose modes the response used (the structure follows the move)")
     first_frequency_hz: float = Field(description="lowest natural frequency of the end pose's beam model [Hz]")
     mode_sets: int = Field(description="poses along the path whose modes the response was computed on (cmrobot.motion.flexible.stage_poses)")
 
