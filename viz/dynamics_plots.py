@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cmrobot.dynamics.maps import shown_name
 from cmrobot.errors import InputError
 
 from .colorbars import add_colorbar, nice_levels
@@ -15,14 +16,15 @@ from .inertia_plots import _axes_labels
 
 __all__ = ["QUANTITY_LABELS", "plot_dynamics_by_payload", "plot_dynamics_comparison", "plot_dynamics_map", "plot_dynamics_overview"]
 
-#: Axis / colour-bar label of each mapped quantity (units included).
+#: Axis / colour-bar label of each mapped quantity (keys: the map's SI arrays; the figures
+#: show the lengths in mm, :func:`cmrobot.dynamics.maps.shown_name`).
 QUANTITY_LABELS = {
     "lateral_hz": "first lateral mode [Hz]",
     "in_plane_hz": "first in-plane mode [Hz]",
-    "compliance_y_mm_per_n": "compliance Y [mm/N]",
-    "compliance_z_mm_per_n": "compliance Z [mm/N]",
-    "max_y_mm": "max |Y| after the pulse [mm]",
-    "max_z_mm": "max |Z| after the pulse [mm]",
+    "compliance_y_m_per_n": "compliance Y [mm/N]",
+    "compliance_z_m_per_n": "compliance Z [mm/N]",
+    "max_y_m": "max |Y| after the pulse [mm]",
+    "max_z_m": "max |Z| after the pulse [mm]",
     "period_s": "period [s]",
     "attenuation_s": "attenuation time [s]",
 }
@@ -31,7 +33,7 @@ QUANTITY_LABELS = {
 def _panel(ax, dmap, quantity: str, levels=None):
     """Filled contours of one quantity (NaN masked), mechanism poses marked with crosses."""
     x, y, xlabel, ylabel = _axes_labels(dmap)
-    values = np.ma.masked_invalid(getattr(dmap, quantity).T)
+    values = np.ma.masked_invalid(shown_name(quantity)[2] * getattr(dmap, quantity).T)  # as labelled: lengths in mm
     if values.count() < 2 or np.ma.ptp(values) == 0:
         filled = ax.pcolormesh(x, y, values, shading="nearest", cmap="viridis")
     else:
@@ -68,7 +70,7 @@ def plot_dynamics_map(dmap, fig=None):
     return fig
 
 
-def plot_dynamics_overview(maps: dict, quantities=("in_plane_hz", "max_z_mm"), fig=None):
+def plot_dynamics_overview(maps: dict, quantities=("in_plane_hz", "max_z_m"), fig=None):
     """Rows: ``quantities`` (default the first in-plane frequency and max |Z|); columns:
     the configurations; each panel has its own colour scale and colour bar (on round
     values), so that every configuration's variation over the workspace shows: A's in-plane
@@ -117,7 +119,8 @@ def plot_dynamics_comparison(comparison: dict, fig=None):
     stats = ("mean", "max", "min")
     width = 0.8 / len(configs)
     for ax, quantity in zip(axes.ravel(), QUANTITY_LABELS):
-        heights = [comparison["configs"][c][quantity][s] for c in configs if comparison["configs"][c].get(quantity) is not None
+        key = shown_name(quantity)[0]  # the comparison document's key (lengths in mm)
+        heights = [comparison["configs"][c][key][s] for c in configs if comparison["configs"][c].get(key) is not None
                    for s in stats]
         positive = [h for h in heights if np.isfinite(h) and h > 0]
         log = bool(positive) and len(positive) == len(heights) and max(positive) / min(positive) > LOG_SPREAD
@@ -125,13 +128,13 @@ def plot_dynamics_comparison(comparison: dict, fig=None):
             ax.set_yscale("log")
         for k, config in enumerate(configs):
             row = comparison["configs"][config]
-            if row.get(quantity) is None:
+            if row.get(key) is None:
                 continue
             xs = np.arange(len(stats)) + (k - (len(configs) - 1) / 2) * width
-            bars = ax.bar(xs, [row[quantity][s] for s in stats], width, label=config)
+            bars = ax.bar(xs, [row[key][s] for s in stats], width, label=config)
             if config != comparison["baseline"]:
                 for bar, s in zip(bars, stats):
-                    ax.annotate(f"{row['change_percent'][quantity][s]:+.1f}%", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
+                    ax.annotate(f"{row['change_percent'][key][s]:+.1f}%", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
                                 xytext=(0, 2), textcoords="offset points", ha="center", va="bottom", fontsize=_TEXT_PT, rotation=90)
         ax.set_xticks(np.arange(len(stats)), stats)
         ax.tick_params(labelsize=_TEXT_PT)
@@ -149,7 +152,7 @@ def plot_dynamics_comparison(comparison: dict, fig=None):
     return fig
 
 
-def plot_dynamics_by_payload(by_payload: dict, quantities=("in_plane_hz", "lateral_hz", "max_z_mm"), fig=None):
+def plot_dynamics_by_payload(by_payload: dict, quantities=("in_plane_hz", "lateral_hz", "max_z_m"), fig=None):
     """One panel per quantity against the payload mass [kg]: per configuration the mean over
     the workspace (line and markers) and its min-max range (band).
 
@@ -172,7 +175,7 @@ def plot_dynamics_by_payload(by_payload: dict, quantities=("in_plane_hz", "later
     axes = fig.subplots(1, len(quantities), squeeze=False)[0]
     for ax, quantity in zip(axes, quantities):
         for config in configs:
-            stats = [by_payload[m][config].stats(quantity) for m in masses]
+            stats = [by_payload[m][config].shown_stats(quantity) for m in masses]  # as labelled: lengths in mm
             line, = ax.plot(masses, [s.mean for s in stats], "o-", label=config)
             ax.fill_between(masses, [s.min for s in stats], [s.max for s in stats], color=line.get_color(), alpha=0.15)
         ax.set_xlabel("payload [kg]")

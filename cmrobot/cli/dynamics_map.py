@@ -37,6 +37,7 @@ from cmrobot.dynamics.maps import (
     dynamics_comparison_markdown,
     dynamics_map,
     estimate_dynamics_map,
+    shown_name,
 )
 from cmrobot.dynamics.payload_maps import dynamics_maps_by_payload
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation
@@ -98,8 +99,8 @@ def _summary(args, maps: dict, comparison: dict, excitation, damping, payload) -
         "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s},
         "n_modes": first.n_modes, "truncation_target": first.truncation_target, "threshold_ratio": first.threshold_ratio,
         "settle_tolerance_m": first.settle_tolerance_m,
-        "units": {**first.units, "change_percent": "100 (value - baseline) / baseline"},
-        "maps": {config: {"settings": m.settings, "stats": {name: m.stats(name).to_dict() for name in (*QUANTITIES,)},
+        "units": {**first.shown_units(), "change_percent": "100 (value - baseline) / baseline"},
+        "maps": {config: {"settings": m.settings, "stats": {shown_name(name)[0]: m.shown_stats(name).to_dict() for name in QUANTITIES},
                           "truncation_ratio_max": m.truncation_ratio(), "modes_used_max": int(np.nanmax(m.modes_used)) if np.isfinite(m.modes_used).any() else None,
                           "mechanism_poses": int(m.mechanism.sum()),
                           "mechanism_notes": [{"host_theta_deg": list(p), "message": msg} for p, msg in m.mechanism_notes],
@@ -166,7 +167,7 @@ def _write_map(out, dmap, suffix: str, mass: float) -> None:
     fig = plot_dynamics_map(dmap)
     save_figure(fig, out / f"dynamics_{dmap.config}{suffix}.png")
     plt.close(fig)
-    f, z = dmap.stats("in_plane_hz"), dmap.stats("max_z_mm")
+    f, z = dmap.stats("in_plane_hz"), dmap.shown_stats("max_z_m")
     print(f"configuration {dmap.config}{f', payload {mass:g} kg' if suffix else ''}: first in-plane mode {f.min:.2f}-{f.max:.2f} Hz, "
           f"max |Z| {z.min:.4f}-{z.max:.4f} mm, peaks' truncation bound <= {100 * dmap.truncation_ratio()['larger_peak']:.2g} % "
           f"of the larger peak, {int(dmap.mechanism.sum())} mechanism poses", file=sys.stderr)

@@ -7,17 +7,17 @@ model of the closed pose gives
 * the first **lateral** and the first **in-plane** natural frequency [Hz], told apart by
   the direction A13 moves in the mode (:func:`~cmrobot.dynamics.vibration.first_mode_by_direction`),
   not by their order;
-* the static **compliance** of A13 along world Y and Z [mm/N] (``K^-1`` at A13);
+* the static **compliance** of A13 along world Y and Z [m/N] (``K^-1`` at A13);
 * the **residual vibration** of the standard excitation (a rectangular pulse at A13, by
   default -50 N for 10 ms along Z, Rayleigh damping :data:`DEFAULT_DAMPING`): max |Y| and
-  max |Z| [mm] after the pulse, the dominant period [s] and the attenuation time [s] of
+  max |Z| [m] after the pulse, the dominant period [s] and the attenuation time [s] of
   the excitation direction, from the exact modal solution of the pulse on the lowest
   ``n_modes`` modes (:func:`cmrobot.fem.rectangular_pulse_response`: each mode's state at
   the end of the pulse, then its free decay, evaluated analytically -- the attenuation
   time is measured on the analytic response over as long a window as it needs, ended
   where the envelope falls below the threshold: :func:`cmrobot.fem.settling_time`'s rule
   on an unbounded record, so it always settles), with a rigorous bound on the peaks'
-  truncation error (``truncation_y_mm``, ``truncation_z_mm``). The threshold is
+  truncation error (``truncation_y_m``, ``truncation_z_m``). The threshold is
   ``threshold_ratio`` x the peak, or an absolute ``settle_tolerance_m``.
 
 Speed: per configuration the beam model is built once at a reference pose and every
@@ -74,6 +74,7 @@ from cmrobot.sweep import BlockStore, run_sweep
 __all__ = [
     "DEFAULT_N_MODES",
     "MECHANISM_RTOL",
+    "IN_MM",
     "QUANTITIES",
     "DynamicsMap",
     "compare_dynamics_maps",
@@ -81,6 +82,7 @@ __all__ = [
     "dynamics_comparison_markdown",
     "dynamics_map",
     "estimate_dynamics_map",
+    "shown_name",
 ]
 
 #: Bound on the relative error of every eigenvalue (ω²) the map's eigen-solver returns
@@ -99,15 +101,25 @@ MECHANISM_RTOL = 1e-10
 QUANTITIES = {
     "lateral_hz": "Hz",
     "in_plane_hz": "Hz",
-    "compliance_y_mm_per_n": "mm/N",
-    "compliance_z_mm_per_n": "mm/N",
-    "max_y_mm": "mm",
-    "max_z_mm": "mm",
+    "compliance_y_m_per_n": "m/N",
+    "compliance_z_m_per_n": "m/N",
+    "max_y_m": "m",
+    "max_z_m": "m",
     "period_s": "s",
     "attenuation_s": "s",
 }
-#: Bounds of the peaks' mode-truncation error [mm], and the modes it took to meet the target.
-TRUNCATION = ("truncation_y_mm", "truncation_z_mm", "modes_used")
+#: Bounds of the peaks' mode-truncation error [m], and the modes it took to meet the target.
+TRUNCATION = ("truncation_y_m", "truncation_z_m", "modes_used")
+#: The arrays the documents (CSV, JSON, figures, service answers) show in mm: their
+#: document key, unit and the factor from the map's SI value (every other array is shown as it is).
+IN_MM = {
+    "compliance_y_m_per_n": ("compliance_y_mm_per_n", "mm/N", 1e3),
+    "compliance_z_m_per_n": ("compliance_z_mm_per_n", "mm/N", 1e3),
+    "max_y_m": ("max_y_mm", "mm", 1e3),
+    "max_z_m": ("max_z_mm", "mm", 1e3),
+    "truncation_y_m": ("truncation_y_mm", "mm", 1e3),
+    "truncation_z_m": ("truncation_z_mm", "mm", 1e3),
+}
 #: What one pose costs, roughly (serial, this 2-core machine): seconds per DOF and mode.
 SECONDS_PER_DOF_MODE = 1.2e-6
 #: Largest estimated wall time accepted before starting [s] (2 h).
@@ -116,6 +128,16 @@ MAX_ESTIMATED_S = 2 * 3600.0
 BLOCK_NODES = 256
 #: Blocks per worker of a parallel executor: the last blocks of a sweep keep every worker busy.
 BLOCKS_PER_WORKER = 4
+
+
+def shown_name(name: str) -> tuple[str, str, float]:
+    """``(key, unit, factor)``: how the documents show the map's array ``name`` (a key of
+    :data:`QUANTITIES` or :data:`TRUNCATION`): lengths in mm (:data:`IN_MM`), the rest as it is."""
+    if name in IN_MM:
+        return IN_MM[name]
+    if name not in QUANTITIES and name not in TRUNCATION:
+        raise InputError(f"quantity {name!r} must be one of {', '.join([*QUANTITIES, *TRUNCATION])}")
+    return name, QUANTITIES.get(name, "1"), 1.0
 
 
 @dataclass(frozen=True)
@@ -128,14 +150,14 @@ class DynamicsMap:
         params: Parameters of the model (SI, deg).
         grid: The grid (host angles: the same poses in every configuration).
         lateral_hz, in_plane_hz: First lateral / in-plane natural frequency [Hz], grid.shape.
-        compliance_y_mm_per_n, compliance_z_mm_per_n: Static compliance of A13 along world Y, Z [mm/N].
-        max_y_mm, max_z_mm: Largest |Y|, |Z| displacement of A13 after the pulse [mm].
+        compliance_y_m_per_n, compliance_z_m_per_n: Static compliance of A13 along world Y, Z [m/N].
+        max_y_m, max_z_m: Largest |Y|, |Z| displacement of A13 after the pulse [m].
         period_s: Dominant damped period of the response along the excitation axis [s].
         attenuation_s: Time after the pulse from which that response stays within
             ``threshold_ratio`` x its peak (or ``settle_tolerance_m``) for ever [s]
             (:func:`cmrobot.fem.settling_time`'s rule on an unbounded record).
-        truncation_y_mm, truncation_z_mm: The all-mode peaks lie within these of max_y_mm,
-            max_z_mm [mm] (mode truncation and search, a rigorous bound).
+        truncation_y_m, truncation_z_m: The all-mode peaks lie within these of max_y_m,
+            max_z_m [m] (mode truncation and search, a rigorous bound).
         modes_used: Modes superposed at each pose (``n_modes``, 1.5 x as many while the bounds
             exceed ``truncation_target`` x the larger peak, up to ``4 n_modes``).
         mechanism: True where the beam model is a mechanism (values NaN).
@@ -156,14 +178,14 @@ class DynamicsMap:
     grid: WorkspaceGrid
     lateral_hz: np.ndarray
     in_plane_hz: np.ndarray
-    compliance_y_mm_per_n: np.ndarray
-    compliance_z_mm_per_n: np.ndarray
-    max_y_mm: np.ndarray
-    max_z_mm: np.ndarray
+    compliance_y_m_per_n: np.ndarray
+    compliance_z_m_per_n: np.ndarray
+    max_y_m: np.ndarray
+    max_z_m: np.ndarray
     period_s: np.ndarray
     attenuation_s: np.ndarray
-    truncation_y_mm: np.ndarray
-    truncation_z_mm: np.ndarray
+    truncation_y_m: np.ndarray
+    truncation_z_m: np.ndarray
     modes_used: np.ndarray
     mechanism: np.ndarray
     mechanism_notes: tuple
@@ -174,7 +196,7 @@ class DynamicsMap:
     threshold_ratio: float
     settings: dict
     max_residual_m: float
-    units: dict = field(default_factory=lambda: {**QUANTITIES, "truncation_y_mm": "mm", "truncation_z_mm": "mm", "modes_used": "1",
+    units: dict = field(default_factory=lambda: {**QUANTITIES, "truncation_y_m": "m", "truncation_z_m": "m", "modes_used": "1",
                                                  "angles": "deg"})
     settle_tolerance_m: float | None = None
 
@@ -189,24 +211,40 @@ class DynamicsMap:
         """Largest truncation bound over the map relative to its own peak (``"y"``, ``"z"``)
         and to the larger of the pose's two peaks (``"larger_peak"``)."""
         out = {}
-        larger = np.fmax(self.max_y_mm, self.max_z_mm)
+        larger = np.fmax(self.max_y_m, self.max_z_m)
         for axis in ("y", "z"):
-            peak, bound = getattr(self, f"max_{axis}_mm"), getattr(self, f"truncation_{axis}_mm")
+            peak, bound = getattr(self, f"max_{axis}_m"), getattr(self, f"truncation_{axis}_m")
             ok = np.isfinite(peak) & (peak > 0)
             out[axis] = float(np.max(bound[ok] / peak[ok])) if ok.any() else float("nan")
-        both = np.fmax(self.truncation_y_mm, self.truncation_z_mm)
+        both = np.fmax(self.truncation_y_m, self.truncation_z_m)
         ok = np.isfinite(larger) & (larger > 0)
         out["larger_peak"] = float(np.max(both[ok] / larger[ok])) if ok.any() else float("nan")
         return out
 
+    def shown(self) -> dict[str, np.ndarray]:
+        """Every quantity and truncation array as the documents show it (:func:`shown_name`:
+        lengths in mm under ``_mm`` keys), in the order of :data:`QUANTITIES`, :data:`TRUNCATION`."""
+        return {shown_name(name)[0]: shown_name(name)[2] * getattr(self, name) for name in (*QUANTITIES, *TRUNCATION)}
+
+    def shown_units(self) -> dict[str, str]:
+        """The unit of each key of :meth:`shown` (and of the angles)."""
+        return {**{shown_name(name)[0]: shown_name(name)[1] for name in (*QUANTITIES, *TRUNCATION)}, "angles": "deg"}
+
+    def shown_stats(self, name: str) -> MapStats:
+        """:class:`~cmrobot.inertia.maps.MapStats` of one quantity as the documents show it
+        (``name``: a key of :data:`QUANTITIES`; the statistics carry the shown key and unit)."""
+        self.stats(name)  # checks the name
+        key, _, factor = shown_name(name)
+        return map_stats(self.grid, factor * getattr(self, name), key)
+
     def csv_header(self) -> tuple[str, ...]:
-        """Columns of :meth:`csv_rows`."""
-        return ("theta2_deg", "theta3_host_deg", "theta3_deg", *QUANTITIES, *TRUNCATION, "mechanism")
+        """Columns of :meth:`csv_rows` (lengths in mm: the keys of :meth:`shown`)."""
+        return ("theta2_deg", "theta3_host_deg", "theta3_deg", *(shown_name(n)[0] for n in (*QUANTITIES, *TRUNCATION)), "mechanism")
 
     def csv_rows(self):
         """One row per inside node (see :meth:`csv_header`); mechanism 1/0."""
         host, theta = np.degrees(self.grid.host_theta_rad), np.degrees(self.grid.theta_rad)
-        arrays = [getattr(self, name) for name in (*QUANTITIES, *TRUNCATION)]
+        arrays = list(self.shown().values())
         for i, j in zip(*np.nonzero(self.grid.inside)):
             yield (host[i, j, 1], host[i, j, 2], theta[i, j, 2], *(a[i, j] for a in arrays), int(self.mechanism[i, j]))
 
@@ -337,9 +375,9 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, gues
     modal, metrics, peaks = _pulse_peaks(system, modal, outputs, options)
     return {
         "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
-        "compliance_y_mm_per_n": 1e3 * flexibility[1, 1], "compliance_z_mm_per_n": 1e3 * flexibility[2, 2],
-        "max_y_mm": 1e3 * peaks[1][0], "max_z_mm": 1e3 * peaks[2][0], "period_s": metrics.period_s,
-        "attenuation_s": metrics.attenuation_time_s, "truncation_y_mm": 1e3 * peaks[1][1], "truncation_z_mm": 1e3 * peaks[2][1],
+        "compliance_y_m_per_n": flexibility[1, 1], "compliance_z_m_per_n": flexibility[2, 2],
+        "max_y_m": peaks[1][0], "max_z_m": peaks[2][0], "period_s": metrics.period_s,
+        "attenuation_s": metrics.attenuation_time_s, "truncation_y_m": peaks[1][1], "truncation_z_m": peaks[2][1],
         "modes_used": modal.n_modes, "modes": modal.ritz_block,
     }
 
@@ -381,7 +419,7 @@ def _identity(common: dict, grid: WorkspaceGrid, rows_per_block: int, urdf_diges
     the reference pose, the options, the grid's angles and mask and the blocks."""
     digest = hashlib.sha256()
     head = {**common, "reference_host_rad": np.asarray(common["reference_host_rad"], float).tolist(), "sweep": "dynamics map",
-            "urdf_sha256": urdf_digest, "rows_per_block": rows_per_block, "grid_kind": grid.kind, "shape": list(grid.shape)}
+            "urdf_sha256": urdf_digest, "units": "SI", "rows_per_block": rows_per_block, "grid_kind": grid.kind, "shape": list(grid.shape)}
     digest.update(json.dumps(head, sort_keys=True, default=repr).encode("utf-8"))
     for array in (grid.theta_rad, grid.inside):
         digest.update(np.ascontiguousarray(array).tobytes())
@@ -654,7 +692,8 @@ STATISTICS = ("mean", "max", "min")
 
 
 def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> dict:
-    """Mean, max and min of every quantity per configuration and the % change against ``baseline``.
+    """Mean, max and min of every quantity per configuration and the % change against ``baseline``,
+    as the documents show them (:func:`shown_name`: lengths in mm under ``_mm`` keys).
 
     Returns:
         ``{"baseline", "quantities": {name: unit}, "configs": {C: {name: stats, ...,
@@ -662,18 +701,19 @@ def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> 
     """
     if baseline not in maps:
         raise InputError(f"baseline {baseline!r} is not among the maps {sorted(maps)}")
-    base = {name: maps[baseline].stats(name) for name in QUANTITIES}
-    out = {"baseline": baseline, "quantities": dict(QUANTITIES), "configs": {}}
+    base = {name: maps[baseline].shown_stats(name) for name in QUANTITIES}
+    out = {"baseline": baseline, "quantities": {shown_name(name)[0]: shown_name(name)[1] for name in QUANTITIES}, "configs": {}}
     for config, m in maps.items():
         row, change = {}, {}
         for name in QUANTITIES:
+            key = shown_name(name)[0]
             try:
-                stats = m.stats(name)
+                stats = m.shown_stats(name)
             except CMRobotError:
-                row[name], change[name] = None, {k: None for k in STATISTICS}
+                row[key], change[key] = None, {k: None for k in STATISTICS}
                 continue
-            row[name] = stats.to_dict()
-            change[name] = {k: 100.0 * (getattr(stats, k) - getattr(base[name], k)) / getattr(base[name], k) for k in STATISTICS}
+            row[key] = stats.to_dict()
+            change[key] = {k: 100.0 * (getattr(stats, k) - getattr(base[name], k)) / getattr(base[name], k) for k in STATISTICS}
         out["configs"][config] = {**row, "change_percent": change}
     return out
 

@@ -10,6 +10,8 @@ whatever the executor.
 
 from __future__ import annotations
 
+from cmrobot.dynamics.maps import QUANTITIES as DYNAMICS_QUANTITIES
+from cmrobot.dynamics.maps import TRUNCATION as DYNAMICS_TRUNCATION
 from cmrobot.dynamics.maps import dynamics_map
 from cmrobot.errors import SweepCancelled
 from cmrobot.executors import Executor
@@ -60,7 +62,9 @@ def _dynamics_job(request: dict, executor: Executor, progress, cancelled) -> dic
     robot = _robot(request["config"], request["params"])
     grid = _grid(robot, request)
     result = dynamics_map(robot, grid, executor=executor, progress=False, on_progress=progress, cancelled=cancelled)
-    fields = {k: v for k, v in plain(result).items() if k != "grid"}
+    arrays = (*DYNAMICS_QUANTITIES, *DYNAMICS_TRUNCATION)
+    fields = {k: v for k, v in plain(result).items() if k != "grid" and k not in arrays}
+    fields.update(plain(result.shown()), units=result.shown_units())  # lengths in mm, under their _mm keys
     return {"config": robot.config, "kind": "dynamics", "params": request["params"], "grid": _grid_document(grid, request), **fields}
 
 

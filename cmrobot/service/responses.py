@@ -11,14 +11,13 @@ angles in rad; ``null`` where a number is undefined (NaN) or unbounded.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
 from cmrobot.dynamics.maps import QUANTITIES as DYNAMICS_QUANTITIES
 from cmrobot.dynamics.maps import TRUNCATION as DYNAMICS_TRUNCATION
-from cmrobot.dynamics.maps import DynamicsMap
+from cmrobot.dynamics.maps import shown_name as dynamics_shown_name
 from cmrobot.service.models import CycleRequest, MapRequest
 
 __all__ = [
@@ -578,9 +577,8 @@ class _DynamicsMapBase(_Answer):
 
 
 def _dynamics_units() -> dict[str, str]:
-    """Unit of each quantity of a dynamics map, as the map gives them."""
-    units = next(f for f in dataclasses.fields(DynamicsMap) if f.name == "units").default_factory()
-    return {name: units.get(name, "?") for name in (*DYNAMICS_QUANTITIES, *DYNAMICS_TRUNCATION)}
+    """Unit of each quantity of a dynamics map, as the answer shows them (lengths in mm, ``_mm`` keys)."""
+    return {key: unit for key, unit, _ in map(dynamics_shown_name, (*DYNAMICS_QUANTITIES, *DYNAMICS_TRUNCATION))}
 
 
 #: The dynamics map's quantities, one grid of values each (named by the dynamics layer).

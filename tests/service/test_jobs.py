@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import cmrobot
-from cmrobot.dynamics.maps import dynamics_map
+from cmrobot.dynamics.maps import dynamics_map, shown_name
 from cmrobot.errors import InputError
 from cmrobot.inertia import inertia_map
 from cmrobot.service.jobs import JobCancelled, JobRunner, JobStore
@@ -95,8 +95,10 @@ def test_a_dynamics_map_job_runs_in_the_engines_blocks_with_progress_stops_when_
     assert seen == pytest.approx([1 / 3, 2 / 3, 1.0])
     assert result["settings"]["rows_per_block"] == 2
     whole = dynamics_map(cmrobot.load("C"), 5, rows_per_block=5, progress=False)  # one block: the same bits
-    for name in (*dynamics_maps.QUANTITIES, *dynamics_maps.TRUNCATION, "mechanism"):
-        np.testing.assert_array_equal(np.array(result[name], dtype=float), getattr(whole, name).astype(float), err_msg=name)
+    for name in (*dynamics_maps.QUANTITIES, *dynamics_maps.TRUNCATION):
+        key, _, factor = dynamics_maps.shown_name(name)  # lengths in mm under _mm keys: 1e3 x the map's metres
+        np.testing.assert_array_equal(np.array(result[key], dtype=float), factor * getattr(whole, name), err_msg=name)
+    np.testing.assert_array_equal(result["mechanism"], whole.mechanism)
     assert result["max_residual_m"] == whole.max_residual_m
     asked = _CancelledAfterFirst()
     with pytest.raises(JobCancelled):
@@ -165,9 +167,11 @@ def test_a_dynamics_map_job_is_the_in_process_map(client):
     doc = wait_done(client, response.json()["id"])
     assert doc["state"] == "done", doc
     expected = dynamics_map(cmrobot.load("D"), 3, progress=False)
-    for name in ("lateral_hz", "in_plane_hz", "compliance_z_mm_per_n", "max_y_mm", "max_z_mm", "period_s", "attenuation_s"):
-        shown = np.array(doc["result"][name], dtype=float)  # null (outside the workspace) -> nan
-        np.testing.assert_array_equal(shown, getattr(expected, name), err_msg=name)  # the same code: the same bits
+    for name in ("lateral_hz", "in_plane_hz", "compliance_z_m_per_n", "max_y_m", "max_z_m", "period_s", "attenuation_s"):
+        key, unit, factor = shown_name(name)  # lengths in mm under _mm keys: 1e3 x the map's metres
+        assert doc["result"]["units"][key] == unit
+        shown = np.array(doc["result"][key], dtype=float)  # null (outside the workspace) -> nan
+        np.testing.assert_array_equal(shown, factor * getattr(expected, name), err_msg=name)  # the same code: the same bits
 
 
 def _dead_pid() -> int:

@@ -49,8 +49,8 @@ def test_map_agrees_with_simulate_vibration(small_maps, config):
         pose = robot.solve(dmap.grid.host_theta_rad[i, j], host=True)
         reference = simulate_vibration(robot, pose, t_end_s=6.0)
         for axis in ("y", "z"):
-            ours, theirs = getattr(dmap, f"max_{axis}_mm")[i, j], reference.metrics[axis].max_amplitude_m * 1e3
-            bound = getattr(dmap, f"truncation_{axis}_mm")[i, j]
+            ours, theirs = getattr(dmap, f"max_{axis}_m")[i, j], reference.metrics[axis].max_amplitude_m
+            bound = getattr(dmap, f"truncation_{axis}_m")[i, j]
             assert abs(ours - theirs) <= bound + 1e-4 * theirs, (config, i, j, axis, ours, theirs, bound)
             np.testing.assert_allclose(ours, theirs, rtol=5e-3)
         z = reference.metrics["z"]
@@ -76,7 +76,40 @@ def test_compliance_is_an_independent_static_solve(small_maps):
             system = beam.frame.assemble()
             for axis, k in (("y", 1), ("z", 2)):
                 u = system.solve_static(system.force_vector(beam.end_node, "u" + axis, 1.0))
-                np.testing.assert_allclose(getattr(dmap, f"compliance_{axis}_mm_per_n")[i, j], 1e3 * u[6 * beam.end_node + k], rtol=1e-10)
+                np.testing.assert_allclose(getattr(dmap, f"compliance_{axis}_m_per_n")[i, j], u[6 * beam.end_node + k], rtol=1e-10)
+
+
+def test_the_map_is_in_metres_and_its_documents_in_mm(small_maps):
+    """The map's lengths are SI: at a node its peaks equal the pulse response [m] of the beam
+    model built from scratch at that pose (40 modes, sparse eigen-solver): the two all-mode
+    peaks each lie within their own truncation bound, plus 1e-6 relative for the geometry
+    (the pose closed along another path moves the model by ~1e4 x round-off) -- a peak in mm
+    would miss by 1e3. The documents (CSV, shown arrays, shown statistics) are exactly 1e3 x
+    the map's lengths under their ``_mm`` keys, and the other arrays as they are."""
+    robot, dmap = small_maps["A"]
+    reference = robot.solve(maps._reference_host(robot, dmap.grid), host=True)
+    pose = robot.solve(dmap.grid.host_theta_rad[1, 1], host=True, guess=reference)
+    beam = build_beam_model(robot, pose, reducer_stiffness_nm_per_rad=robot.params["reducer_stiffness_nm_per_rad"])
+    modal = fem.modal_analysis(beam.frame.assemble(), 40, method="sparse", sigma_rad2_s2=0.0)
+    e = dmap.excitation
+    response = fem.rectangular_pulse_response(modal, load=(beam.end_node, "u" + e.direction), amplitude_n=e.force_n,
+                                              duration_s=e.duration_s, damping=dmap.damping,
+                                              outputs=[(beam.end_node, "uy"), (beam.end_node, "uz")])
+    for k, axis in enumerate("yz"):
+        theirs, _, their_bound = response.peak(k)
+        ours, our_bound = getattr(dmap, f"max_{axis}_m")[1, 1], getattr(dmap, f"truncation_{axis}_m")[1, 1]
+        assert 1e-6 < theirs < 1e-2  # a peak of a 50 N pulse on a palletizing arm, in metres
+        assert abs(ours - theirs) <= our_bound + their_bound + 1e-6 * theirs, (axis, ours, theirs, our_bound, their_bound)
+    shown = dmap.shown()
+    for name in (*QUANTITIES, *maps.TRUNCATION):
+        key, unit, factor = maps.shown_name(name)
+        assert (key, unit, factor) == ((name.replace("_m", "_mm", 1), dmap.units[name].replace("m", "mm", 1), 1e3)
+                                       if name in maps.IN_MM else (name, dmap.units[name], 1.0))
+        np.testing.assert_array_equal(shown[key], factor * getattr(dmap, name))
+    assert dmap.shown_stats("max_z_m").max == 1e3 * dmap.stats("max_z_m").max
+    header, row = dmap.csv_header(), next(iter(dmap.csv_rows()))
+    i, j = next(zip(*np.nonzero(dmap.grid.inside)))
+    assert row[header.index("max_z_mm")] == 1e3 * dmap.max_z_m[i, j] and row[header.index("lateral_hz")] == dmap.lateral_hz[i, j]
 
 
 def test_frequencies_are_identified_by_the_direction_a13_moves():
@@ -162,15 +195,15 @@ def test_the_truncation_bound_holds_when_modes_are_added():
     few, many = dynamics_map(robot, 3, n_modes=6, truncation_target=1e6), dynamics_map(robot, 3, n_modes=40)
     assert (few.modes_used == 6).all()
     for axis in ("y", "z"):
-        peak_few, peak_many = getattr(few, f"max_{axis}_mm"), getattr(many, f"max_{axis}_mm")
-        bound_few, bound_many = getattr(few, f"truncation_{axis}_mm"), getattr(many, f"truncation_{axis}_mm")
+        peak_few, peak_many = getattr(few, f"max_{axis}_m"), getattr(many, f"max_{axis}_m")
+        bound_few, bound_many = getattr(few, f"truncation_{axis}_m"), getattr(many, f"truncation_{axis}_m")
         assert (np.abs(peak_few - peak_many) <= bound_few + bound_many).all()
         assert (bound_many <= bound_few).all()
     adaptive = dynamics_map(robot, 3, n_modes=6)
-    larger = np.maximum(adaptive.max_y_mm, adaptive.max_z_mm)
+    larger = np.maximum(adaptive.max_y_m, adaptive.max_z_m)
     assert (adaptive.modes_used > 6).any() and (adaptive.modes_used <= 24).all()
-    assert (np.maximum(adaptive.truncation_y_mm, adaptive.truncation_z_mm) <= 1e-3 * larger).all()
-    np.testing.assert_allclose(adaptive.truncation_ratio()["larger_peak"], (np.maximum(adaptive.truncation_y_mm, adaptive.truncation_z_mm) / larger).max(), rtol=1e-12)
+    assert (np.maximum(adaptive.truncation_y_m, adaptive.truncation_z_m) <= 1e-3 * larger).all()
+    np.testing.assert_allclose(adaptive.truncation_ratio()["larger_peak"], (np.maximum(adaptive.truncation_y_m, adaptive.truncation_z_m) / larger).max(), rtol=1e-12)
 
 
 def test_a_mechanism_pose_is_named_marked_and_the_map_goes_on(monkeypatch):
@@ -193,7 +226,7 @@ def test_a_mechanism_pose_is_named_marked_and_the_map_goes_on(monkeypatch):
     with pytest.warns(MechanismWarning, match="mechanism at 4 of 9 poses"):
         dmap = dynamics_map(robot, grid)
     np.testing.assert_array_equal(dmap.mechanism, ratio < threshold)
-    assert np.isnan(dmap.max_z_mm[dmap.mechanism]).all() and np.isfinite(dmap.max_z_mm[~dmap.mechanism]).all()
+    assert np.isnan(dmap.max_z_m[dmap.mechanism]).all() and np.isfinite(dmap.max_z_m[~dmap.mechanism]).all()
     assert len(dmap.mechanism_notes) == 4 and all("eigenvalue" in note or "mechanism" in note for _, note in dmap.mechanism_notes)
 
 

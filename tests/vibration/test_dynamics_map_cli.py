@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cmrobot.cli.main import main
-from cmrobot.dynamics.maps import QUANTITIES
+from cmrobot.dynamics.maps import QUANTITIES, shown_name
 
 
 def _csv(path):
@@ -36,7 +36,7 @@ def test_outputs_recompute_from_the_csvs(run):
     for config, table in tables.items():
         assert len(table["theta2_deg"]) == 9 and (table["mechanism"] == 0).all()
         stats = summary["maps"][config]["stats"]
-        for name in QUANTITIES:
+        for name in map(lambda quantity: shown_name(quantity)[0], QUANTITIES):  # the documents' keys (lengths in mm)
             values = table[name]
             # the CSV holds 17 significant digits: the statistics agree to round-off
             np.testing.assert_allclose([stats[name]["mean"], stats[name]["max"], stats[name]["min"]],

@@ -43,7 +43,7 @@ def test_a_payload_is_mass_only(sweep):
     min-max principle no eigenvalue rises: both first frequencies fall, node by node, as the
     mass grows (strictly: the gripper moves in those modes)."""
     empty, middle, full = sweep.maps
-    for name in ("compliance_y_mm_per_n", "compliance_z_mm_per_n"):
+    for name in ("compliance_y_m_per_n", "compliance_z_m_per_n"):
         for loaded in (middle, full):
             np.testing.assert_allclose(getattr(loaded, name), getattr(empty, name), rtol=1e-12, err_msg=name)
     for name in ("lateral_hz", "in_plane_hz"):

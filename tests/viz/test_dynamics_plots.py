@@ -43,7 +43,9 @@ def test_map_figure_has_every_quantity_with_its_unit(two_maps):
         assert any(label in t for t in titles), label
     panel = next(ax for ax in fig.axes if "max |Z|" in ax.get_title())
     levels = _levels(panel)  # the filled contours span the map's values
-    assert levels.min() <= np.nanmin(dmap.max_z_mm) and levels.max() >= np.nanmax(dmap.max_z_mm)
+    shown_mm = 1e3 * dmap.max_z_m  # the figure shows the map's metres in mm, as labelled
+    assert levels.min() <= np.nanmin(shown_mm) and levels.max() >= np.nanmax(shown_mm)
+    assert levels.max() - levels.min() < 2.0 * (np.nanmax(shown_mm) - np.nanmin(shown_mm))  # in mm, not m
 
 
 def test_overview_has_one_scale_per_panel(two_maps):
@@ -51,12 +53,12 @@ def test_overview_has_one_scale_per_panel(two_maps):
     10.3 Hz: on a scale shared with D's 17 Hz it was one flat colour), each has its colour
     bar, and the title says the scales differ."""
     fig = viz.plot_dynamics_overview(two_maps)
-    for quantity, label in (("in_plane_hz", "first in-plane mode [Hz]"), ("max_z_mm", "max |Z| after the pulse [mm]")):
+    for quantity, label, factor in (("in_plane_hz", "first in-plane mode [Hz]", 1.0), ("max_z_m", "max |Z| after the pulse [mm]", 1e3)):
         axes = [ax for ax in fig.axes if ax.get_title().endswith(label)]
         assert [ax.get_title().split(":")[0] for ax in axes] == ["A", "D"]
         for ax, config in zip(axes, "AD"):
             levels = _levels(ax)
-            values = getattr(two_maps[config], quantity)
+            values = factor * getattr(two_maps[config], quantity)  # as labelled
             lo, hi = np.nanmin(values), np.nanmax(values)
             assert levels[0] <= lo and levels[-1] >= hi  # covers the map
             assert levels[-1] - levels[0] < 2.0 * (hi - lo)  # and no more than its own range (round ends)
