@@ -43,7 +43,7 @@ def main(argv=None) -> int:
             seconds = time.perf_counter() - start
             poses = int(dmap.grid.inside.sum())
             rows[config] = {"poses": poses, "seconds": seconds, "ms_per_pose": 1e3 * seconds / poses, "n_dof": dmap.settings["n_dof"],
-                            "truncation_ratio_max": dmap.truncation_ratio()}
+                            "truncation_ratio_max": dmap.truncation_ratio().to_dict()}
     robot = robots["D"]
     grid = robot.workspace.grid(args.grid)
     rng = np.random.default_rng(args.seed)

@@ -101,7 +101,7 @@ def _summary(args, maps: dict, comparison: dict, excitation, damping, payload) -
         "settle_tolerance_m": first.settle_tolerance_m,
         "units": {**first.shown_units(), "change_percent": "100 (value - baseline) / baseline"},
         "maps": {config: {"settings": m.settings, "stats": {shown_name(name)[0]: m.shown_stats(name).to_dict() for name in QUANTITIES},
-                          "truncation_ratio_max": m.truncation_ratio(), "modes_used_max": int(np.nanmax(m.modes_used)) if np.isfinite(m.modes_used).any() else None,
+                          "truncation_ratio_max": m.truncation_ratio().to_dict(), "modes_used_max": int(np.nanmax(m.modes_used)) if np.isfinite(m.modes_used).any() else None,
                           "mechanism_poses": int(m.mechanism.sum()),
                           "mechanism_notes": [{"host_theta_deg": list(p), "message": msg} for p, msg in m.mechanism_notes],
                           "max_closure_gap_m": m.max_residual_m}
@@ -169,7 +169,7 @@ def _write_map(out, dmap, suffix: str, mass: float) -> None:
     plt.close(fig)
     f, z = dmap.stats("in_plane_hz"), dmap.shown_stats("max_z_m")
     print(f"configuration {dmap.config}{f', payload {mass:g} kg' if suffix else ''}: first in-plane mode {f.min:.2f}-{f.max:.2f} Hz, "
-          f"max |Z| {z.min:.4f}-{z.max:.4f} mm, peaks' truncation bound <= {100 * dmap.truncation_ratio()['larger_peak']:.2g} % "
+          f"max |Z| {z.min:.4f}-{z.max:.4f} mm, peaks' truncation bound <= {100 * dmap.truncation_ratio().larger_peak:.2g} % "
           f"of the larger peak, {int(dmap.mechanism.sum())} mechanism poses", file=sys.stderr)
 
 

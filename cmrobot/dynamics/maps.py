@@ -141,6 +141,29 @@ def shown_name(name: str) -> tuple[str, str, float]:
 
 
 @dataclass(frozen=True)
+class TruncationRatio:
+    """The largest mode-truncation bound of a map's peaks, relative (NaN: no peak > 0).
+
+    Attributes:
+        y, z: Over the map, the largest bound of the peak along Y / Z over that peak [1].
+        larger_peak: The largest of the pose's two bounds over the larger of its two peaks [1]
+            (what ``truncation_target`` bounds, unless the modes ran out).
+        truncation_target: The map's target of that share.
+        n_modes: The modes the map superposed first.
+    """
+
+    y: float
+    z: float
+    larger_peak: float
+    truncation_target: float
+    n_modes: int
+
+    def to_dict(self) -> dict:
+        """JSON-ready ``{"y", "z", "larger_peak"}`` (the map's document carries its target)."""
+        return {"y": self.y, "z": self.z, "larger_peak": self.larger_peak}
+
+
+@dataclass(frozen=True)
 class DynamicsMap:
     """Dynamics of one configuration over a grid of the workspace (NaN outside it and at
     mechanism poses).
@@ -207,9 +230,9 @@ class DynamicsMap:
             raise InputError(f"quantity {name!r} must be one of {', '.join([*QUANTITIES, *TRUNCATION])}")
         return map_stats(self.grid, getattr(self, name), name)
 
-    def truncation_ratio(self) -> dict:
-        """Largest truncation bound over the map relative to its own peak (``"y"``, ``"z"``)
-        and to the larger of the pose's two peaks (``"larger_peak"``)."""
+    def truncation_ratio(self) -> TruncationRatio:
+        """Largest truncation bound over the map relative to its own peak and to the larger
+        of the pose's two peaks (:class:`TruncationRatio`)."""
         out = {}
         larger = np.fmax(self.max_y_m, self.max_z_m)
         for axis in ("y", "z"):
@@ -219,7 +242,7 @@ class DynamicsMap:
         both = np.fmax(self.truncation_y_m, self.truncation_z_m)
         ok = np.isfinite(larger) & (larger > 0)
         out["larger_peak"] = float(np.max(both[ok] / larger[ok])) if ok.any() else float("nan")
-        return out
+        return TruncationRatio(**out, truncation_target=self.truncation_target, n_modes=self.n_modes)
 
     def shown(self) -> dict[str, np.ndarray]:
         """Every quantity and truncation array as the documents show it (:func:`shown_name`:

@@ -203,7 +203,13 @@ def test_the_truncation_bound_holds_when_modes_are_added():
     larger = np.maximum(adaptive.max_y_m, adaptive.max_z_m)
     assert (adaptive.modes_used > 6).any() and (adaptive.modes_used <= 24).all()
     assert (np.maximum(adaptive.truncation_y_m, adaptive.truncation_z_m) <= 1e-3 * larger).all()
-    np.testing.assert_allclose(adaptive.truncation_ratio()["larger_peak"], (np.maximum(adaptive.truncation_y_m, adaptive.truncation_z_m) / larger).max(), rtol=1e-12)
+    ratio = adaptive.truncation_ratio()
+    np.testing.assert_allclose(ratio.larger_peak, (np.maximum(adaptive.truncation_y_m, adaptive.truncation_z_m) / larger).max(), rtol=1e-12)
+    for axis in ("y", "z"):
+        peak, bound = getattr(adaptive, f"max_{axis}_m"), getattr(adaptive, f"truncation_{axis}_m")
+        np.testing.assert_allclose(getattr(ratio, axis), (bound / peak).max(), rtol=1e-12)
+    assert (ratio.truncation_target, ratio.n_modes) == (1e-3, 6) and ratio.larger_peak <= ratio.truncation_target
+    assert ratio.to_dict() == {"y": ratio.y, "z": ratio.z, "larger_peak": ratio.larger_peak}
 
 
 def test_a_mechanism_pose_is_named_marked_and_the_map_goes_on(monkeypatch):
