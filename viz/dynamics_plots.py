@@ -101,10 +101,11 @@ LOG_SPREAD = 20.0
 _TEXT_PT = 9.0  # every label and annotation of the comparison figure [pt] at the saved size
 
 
-def plot_dynamics_comparison(comparison: dict, fig=None):
+def plot_dynamics_comparison(comparison, fig=None):
     """Bar charts (2 x 4) of the mean, max and min of every quantity per configuration
-    (:func:`cmrobot.dynamics.maps.compare_dynamics_maps`), each bar of a configuration other
-    than the baseline annotated with its change [%]; the legend sits outside the bars.
+    (a :class:`cmrobot.dynamics.maps.DynamicsComparison`, shown as its document: lengths in
+    mm), each bar of a configuration other than the baseline annotated with its change [%];
+    the legend sits outside the bars.
 
     Every text is at least 9 pt at the saved size. A panel whose bars span more than
     :data:`LOG_SPREAD` (e.g. the compliance along Y, near zero at some poses) has a
@@ -112,6 +113,7 @@ def plot_dynamics_comparison(comparison: dict, fig=None):
     """
     import matplotlib.pyplot as plt
 
+    comparison = comparison.to_dict()
     if fig is None:
         fig = plt.figure(figsize=(18, 8.5), constrained_layout=True)
     axes = fig.subplots(2, 4)

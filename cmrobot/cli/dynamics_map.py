@@ -90,7 +90,7 @@ def _settings(args) -> tuple[Excitation, fem.RayleighDamping]:
     return excitation, translate_fem_errors(fem.RayleighDamping)(args.alpha or 0.0, args.beta or 0.0)
 
 
-def _summary(args, maps: dict, comparison: dict, excitation, damping, payload) -> dict:
+def _summary(args, maps: dict, comparison, excitation, damping, payload) -> dict:
     first = next(iter(maps.values()))
     return {
         "grid": {"kind": "host", "points_per_axis": args.grid, "theta1_deg": args.theta1, "theta4_deg": args.theta4,
@@ -107,7 +107,7 @@ def _summary(args, maps: dict, comparison: dict, excitation, damping, payload) -
                           "max_closure_gap_m": m.max_residual_m}
                  for config, m in maps.items()},
         "payload": None if payload is None else payload.to_dict(first.params),
-        "comparison": comparison,
+        "comparison": comparison.to_dict(),
     }
 
 

@@ -12,6 +12,7 @@ from cmrobot.dynamics.identifiability import (
 )
 from cmrobot.dynamics.maps import (
     DEFAULT_N_MODES,
+    DynamicsComparison,
     DynamicsMap,
     compare_dynamics_maps,
     dynamics_comparison_markdown,
@@ -51,6 +52,7 @@ __all__ = [
     "DEFAULT_DAMPING",
     "Calibration",
     "DEFAULT_N_MODES",
+    "DynamicsComparison",
     "DynamicsMap",
     "Excitation",
     "Identifiability",

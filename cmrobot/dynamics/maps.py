@@ -51,6 +51,7 @@ therefore the same, bit for bit, whatever the executor or the blocks.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -76,7 +77,9 @@ __all__ = [
     "MECHANISM_RTOL",
     "IN_MM",
     "QUANTITIES",
+    "DynamicsComparison",
     "DynamicsMap",
+    "TruncationRatio",
     "compare_dynamics_maps",
     "check_cost",
     "dynamics_comparison_markdown",
@@ -714,31 +717,76 @@ def _settings(robot: Robot, worker: _Worker, locked: bool, reference: np.ndarray
 STATISTICS = ("mean", "max", "min")
 
 
-def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> dict:
-    """Mean, max and min of every quantity per configuration and the % change against ``baseline``,
-    as the documents show them (:func:`shown_name`: lengths in mm under ``_mm`` keys).
+@dataclass(frozen=True)
+class DynamicsComparison:
+    """Mean, max and min of every quantity per configuration and the % change against the
+    baseline (the paper's Table 5 for the dynamics; :func:`compare_dynamics_maps`).
 
-    Returns:
-        ``{"baseline", "quantities": {name: unit}, "configs": {C: {name: stats, ...,
-        "change_percent": {name: {"mean", "max", "min"}}}}}``; change = 100 (v - v_base) / v_base.
+    Attributes:
+        baseline: The configuration the changes are relative to.
+        stats: ``{config: {quantity: MapStats or None}}`` in SI (keys of :data:`QUANTITIES`;
+            None: the map has no value of it).
+        change_percent: ``{config: {quantity: {"mean", "max", "min"}}}``: 100 (v - v_base) / v_base
+            (None where the map has no value).
+        units: Unit of each quantity (SI).
+    """
+
+    baseline: str
+    stats: dict
+    change_percent: dict
+    units: dict = field(default_factory=lambda: dict(QUANTITIES))
+
+    @property
+    def configs(self) -> tuple[str, ...]:
+        """The configurations compared, in the maps' order."""
+        return tuple(self.stats)
+
+    def to_dict(self) -> dict:
+        """The comparison document, as the documents show it (:func:`shown_name`: lengths in mm
+        under ``_mm`` keys): ``{"baseline", "quantities": {key: unit}, "configs": {C: {key: stats,
+        ..., "change_percent": {key: {"mean", "max", "min"}}}}}``."""
+        configs = {}
+        for config, row in self.stats.items():
+            shown, change = {}, {}
+            for name, stats in row.items():
+                key, _, factor = shown_name(name)
+                shown[key] = None if stats is None else _scaled_stats(stats, key, factor).to_dict()
+                change[key] = dict(self.change_percent[config][name])
+            configs[config] = {**shown, "change_percent": change}
+        return {"baseline": self.baseline, "quantities": {shown_name(name)[0]: shown_name(name)[1] for name in self.units},
+                "configs": configs}
+
+
+def _scaled_stats(stats: MapStats, quantity: str, factor: float) -> MapStats:
+    """``stats`` of ``factor`` x the values, named ``quantity`` (the extremes' poses as they are)."""
+    if factor == 1.0:
+        return dataclasses.replace(stats, quantity=quantity)
+    return dataclasses.replace(stats, quantity=quantity, mean=factor * stats.mean, max=factor * stats.max,
+                               min=factor * stats.min, range=factor * stats.range)
+
+
+def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> DynamicsComparison:
+    """Mean, max and min of every quantity per configuration and the % change against ``baseline``
+    (:class:`DynamicsComparison`, SI; its ``to_dict()`` is the document, lengths in mm).
+
+    Raises:
+        InputError: ``baseline`` is not among the maps.
     """
     if baseline not in maps:
         raise InputError(f"baseline {baseline!r} is not among the maps {sorted(maps)}")
-    base = {name: maps[baseline].shown_stats(name) for name in QUANTITIES}
-    out = {"baseline": baseline, "quantities": {shown_name(name)[0]: shown_name(name)[1] for name in QUANTITIES}, "configs": {}}
+    base = {name: maps[baseline].stats(name) for name in QUANTITIES}
+    stats, change = {}, {}
     for config, m in maps.items():
-        row, change = {}, {}
+        stats[config], change[config] = {}, {}
         for name in QUANTITIES:
-            key = shown_name(name)[0]
             try:
-                stats = m.shown_stats(name)
+                stats[config][name] = m.stats(name)
             except CMRobotError:
-                row[key], change[key] = None, {k: None for k in STATISTICS}
+                stats[config][name], change[config][name] = None, {k: None for k in STATISTICS}
                 continue
-            row[key] = stats.to_dict()
-            change[key] = {k: 100.0 * (getattr(stats, k) - getattr(base[name], k)) / getattr(base[name], k) for k in STATISTICS}
-        out["configs"][config] = {**row, "change_percent": change}
-    return out
+            change[config][name] = {k: 100.0 * (getattr(stats[config][name], k) - getattr(base[name], k)) / getattr(base[name], k)
+                                    for k in STATISTICS}
+    return DynamicsComparison(baseline, stats, change)
 
 
 LABELS = {
@@ -753,9 +801,11 @@ LABELS = {
 }
 
 
-def dynamics_comparison_markdown(comparison: dict, grid_note: str = "") -> str:
+def dynamics_comparison_markdown(comparison: DynamicsComparison, grid_note: str = "") -> str:
     """Markdown table in the spirit of the paper's Table 5: one row per quantity and
-    statistic, one column per configuration, the change relative to the baseline in brackets."""
+    statistic, one column per configuration, the change relative to the baseline in brackets
+    (as the documents show them: lengths in mm)."""
+    comparison = comparison.to_dict()
     base = comparison["baseline"]
     configs = list(comparison["configs"])
     lines = [

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -74,10 +76,11 @@ def test_comparison_bars_are_the_statistics(two_maps):
     fig = viz.plot_dynamics_comparison(comparison)
     panel = next(ax for ax in fig.axes if ax.get_ylabel().startswith("max |Z|"))
     heights = sorted(round(p.get_height(), 12) for p in panel.patches)
-    expected = sorted(round(comparison["configs"][c]["max_z_mm"][s], 12) for c in "AD" for s in ("mean", "max", "min"))
+    # the bars are the map's statistics in mm, as labelled (the comparison is SI)
+    expected = sorted(round(1e3 * getattr(two_maps[c].stats("max_z_m"), s), 12) for c in "AD" for s in ("mean", "max", "min"))
     assert heights == expected
     texts = [t.get_text() for t in panel.texts]
-    assert f"{comparison['configs']['D']['change_percent']['max_z_mm']['mean']:+.1f}%" in texts
+    assert f"{comparison.change_percent['D']['max_z_m']['mean']:+.1f}%" in texts
     assert len(fig.legends) == 1 and [t.get_text() for t in fig.legends[0].get_texts()] == ["A", "D"]
 
 
@@ -86,9 +89,9 @@ def test_comparison_text_is_readable_and_small_bars_show(two_maps):
     LOG_SPREAD (here: a made-up compliance whose minimum is 1000 x below its maximum) is on a
     logarithmic axis, so that its smallest bar is taller than a sliver."""
     comparison = compare_dynamics_maps(two_maps)
-    row = comparison["configs"]["D"]["compliance_y_mm_per_n"]
-    row["min"] = row["max"] / 1000.0
-    fig = viz.plot_dynamics_comparison(comparison)
+    row = comparison.stats["D"]["compliance_y_m_per_n"]
+    made_up = {**comparison.stats, "D": {**comparison.stats["D"], "compliance_y_m_per_n": dataclasses.replace(row, min=row.max / 1000.0)}}
+    fig = viz.plot_dynamics_comparison(dataclasses.replace(comparison, stats=made_up))
     fig.canvas.draw()
     for ax in fig.axes:
         texts = [ax.xaxis.label, ax.yaxis.label, *ax.texts, *ax.get_xticklabels(), *ax.get_yticklabels()]
