@@ -7,17 +7,17 @@ model of the closed pose gives
 * the first **lateral** and the first **in-plane** natural frequency [Hz], told apart by
   the direction A13 moves in the mode (:func:`~cmrobot.dynamics.vibration.first_mode_by_direction`),
   not by their order;
-* the static **compliance** of A13 along world Y and Z [mm/N] (``K^-1`` at A13);
+* the static **compliance** of A13 along world Y and Z [m/N] (``K^-1`` at A13);
 * the **residual vibration** of the standard excitation (a rectangular pulse at A13, by
   default -50 N for 10 ms along Z, Rayleigh damping :data:`DEFAULT_DAMPING`): max |Y| and
-  max |Z| [mm] after the pulse, the dominant period [s] and the attenuation time [s] of
+  max |Z| [m] after the pulse, the dominant period [s] and the attenuation time [s] of
   the excitation direction, from the exact modal solution of the pulse on the lowest
   ``n_modes`` modes (:func:`cmrobot.fem.rectangular_pulse_response`: each mode's state at
   the end of the pulse, then its free decay, evaluated analytically -- the attenuation
   time is measured on the analytic response over as long a window as it needs, ended
   where the envelope falls below the threshold: :func:`cmrobot.fem.settling_time`'s rule
   on an unbounded record, so it always settles), with a rigorous bound on the peaks'
-  truncation error (``truncation_y_mm``, ``truncation_z_mm``). The threshold is
+  truncation error (``truncation_y_m``, ``truncation_z_m``). The threshold is
   ``threshold_ratio`` x the peak, or an absolute ``settle_tolerance_m``.
 
 Speed: per configuration the beam model is built once at a reference pose and every
@@ -51,6 +51,7 @@ therefore the same, bit for bit, whatever the executor or the blocks.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -74,13 +75,17 @@ from cmrobot.sweep import BlockStore, run_sweep
 __all__ = [
     "DEFAULT_N_MODES",
     "MECHANISM_RTOL",
+    "IN_MM",
     "QUANTITIES",
+    "DynamicsComparison",
     "DynamicsMap",
+    "TruncationRatio",
     "compare_dynamics_maps",
     "check_cost",
     "dynamics_comparison_markdown",
     "dynamics_map",
     "estimate_dynamics_map",
+    "shown_name",
 ]
 
 #: Bound on the relative error of every eigenvalue (ω²) the map's eigen-solver returns
@@ -99,15 +104,25 @@ MECHANISM_RTOL = 1e-10
 QUANTITIES = {
     "lateral_hz": "Hz",
     "in_plane_hz": "Hz",
-    "compliance_y_mm_per_n": "mm/N",
-    "compliance_z_mm_per_n": "mm/N",
-    "max_y_mm": "mm",
-    "max_z_mm": "mm",
+    "compliance_y_m_per_n": "m/N",
+    "compliance_z_m_per_n": "m/N",
+    "max_y_m": "m",
+    "max_z_m": "m",
     "period_s": "s",
     "attenuation_s": "s",
 }
-#: Bounds of the peaks' mode-truncation error [mm], and the modes it took to meet the target.
-TRUNCATION = ("truncation_y_mm", "truncation_z_mm", "modes_used")
+#: Bounds of the peaks' mode-truncation error [m], and the modes it took to meet the target.
+TRUNCATION = ("truncation_y_m", "truncation_z_m", "modes_used")
+#: The arrays the documents (CSV, JSON, figures, service answers) show in mm: their
+#: document key, unit and the factor from the map's SI value (every other array is shown as it is).
+IN_MM = {
+    "compliance_y_m_per_n": ("compliance_y_mm_per_n", "mm/N", 1e3),
+    "compliance_z_m_per_n": ("compliance_z_mm_per_n", "mm/N", 1e3),
+    "max_y_m": ("max_y_mm", "mm", 1e3),
+    "max_z_m": ("max_z_mm", "mm", 1e3),
+    "truncation_y_m": ("truncation_y_mm", "mm", 1e3),
+    "truncation_z_m": ("truncation_z_mm", "mm", 1e3),
+}
 #: What one pose costs, roughly (serial, this 2-core machine): seconds per DOF and mode.
 SECONDS_PER_DOF_MODE = 1.2e-6
 #: Largest estimated wall time accepted before starting [s] (2 h).
@@ -116,6 +131,39 @@ MAX_ESTIMATED_S = 2 * 3600.0
 BLOCK_NODES = 256
 #: Blocks per worker of a parallel executor: the last blocks of a sweep keep every worker busy.
 BLOCKS_PER_WORKER = 4
+
+
+def shown_name(name: str) -> tuple[str, str, float]:
+    """``(key, unit, factor)``: how the documents show the map's array ``name`` (a key of
+    :data:`QUANTITIES` or :data:`TRUNCATION`): lengths in mm (:data:`IN_MM`), the rest as it is."""
+    if name in IN_MM:
+        return IN_MM[name]
+    if name not in QUANTITIES and name not in TRUNCATION:
+        raise InputError(f"quantity {name!r} must be one of {', '.join([*QUANTITIES, *TRUNCATION])}")
+    return name, QUANTITIES.get(name, "1"), 1.0
+
+
+@dataclass(frozen=True)
+class TruncationRatio:
+    """The largest mode-truncation bound of a map's peaks, relative (NaN: no peak > 0).
+
+    Attributes:
+        y, z: Over the map, the largest bound of the peak along Y / Z over that peak [1].
+        larger_peak: The largest of the pose's two bounds over the larger of its two peaks [1]
+            (what ``truncation_target`` bounds, unless the modes ran out).
+        truncation_target: The map's target of that share.
+        n_modes: The modes the map superposed first.
+    """
+
+    y: float
+    z: float
+    larger_peak: float
+    truncation_target: float
+    n_modes: int
+
+    def to_dict(self) -> dict:
+        """JSON-ready ``{"y", "z", "larger_peak"}`` (the map's document carries its target)."""
+        return {"y": self.y, "z": self.z, "larger_peak": self.larger_peak}
 
 
 @dataclass(frozen=True)
@@ -128,14 +176,14 @@ class DynamicsMap:
         params: Parameters of the model (SI, deg).
         grid: The grid (host angles: the same poses in every configuration).
         lateral_hz, in_plane_hz: First lateral / in-plane natural frequency [Hz], grid.shape.
-        compliance_y_mm_per_n, compliance_z_mm_per_n: Static compliance of A13 along world Y, Z [mm/N].
-        max_y_mm, max_z_mm: Largest |Y|, |Z| displacement of A13 after the pulse [mm].
+        compliance_y_m_per_n, compliance_z_m_per_n: Static compliance of A13 along world Y, Z [m/N].
+        max_y_m, max_z_m: Largest |Y|, |Z| displacement of A13 after the pulse [m].
         period_s: Dominant damped period of the response along the excitation axis [s].
         attenuation_s: Time after the pulse from which that response stays within
             ``threshold_ratio`` x its peak (or ``settle_tolerance_m``) for ever [s]
             (:func:`cmrobot.fem.settling_time`'s rule on an unbounded record).
-        truncation_y_mm, truncation_z_mm: The all-mode peaks lie within these of max_y_mm,
-            max_z_mm [mm] (mode truncation and search, a rigorous bound).
+        truncation_y_m, truncation_z_m: The all-mode peaks lie within these of max_y_m,
+            max_z_m [m] (mode truncation and search, a rigorous bound).
         modes_used: Modes superposed at each pose (``n_modes``, 1.5 x as many while the bounds
             exceed ``truncation_target`` x the larger peak, up to ``4 n_modes``).
         mechanism: True where the beam model is a mechanism (values NaN).
@@ -156,14 +204,14 @@ class DynamicsMap:
     grid: WorkspaceGrid
     lateral_hz: np.ndarray
     in_plane_hz: np.ndarray
-    compliance_y_mm_per_n: np.ndarray
-    compliance_z_mm_per_n: np.ndarray
-    max_y_mm: np.ndarray
-    max_z_mm: np.ndarray
+    compliance_y_m_per_n: np.ndarray
+    compliance_z_m_per_n: np.ndarray
+    max_y_m: np.ndarray
+    max_z_m: np.ndarray
     period_s: np.ndarray
     attenuation_s: np.ndarray
-    truncation_y_mm: np.ndarray
-    truncation_z_mm: np.ndarray
+    truncation_y_m: np.ndarray
+    truncation_z_m: np.ndarray
     modes_used: np.ndarray
     mechanism: np.ndarray
     mechanism_notes: tuple
@@ -174,7 +222,7 @@ class DynamicsMap:
     threshold_ratio: float
     settings: dict
     max_residual_m: float
-    units: dict = field(default_factory=lambda: {**QUANTITIES, "truncation_y_mm": "mm", "truncation_z_mm": "mm", "modes_used": "1",
+    units: dict = field(default_factory=lambda: {**QUANTITIES, "truncation_y_m": "m", "truncation_z_m": "m", "modes_used": "1",
                                                  "angles": "deg"})
     settle_tolerance_m: float | None = None
 
@@ -185,28 +233,44 @@ class DynamicsMap:
             raise InputError(f"quantity {name!r} must be one of {', '.join([*QUANTITIES, *TRUNCATION])}")
         return map_stats(self.grid, getattr(self, name), name)
 
-    def truncation_ratio(self) -> dict:
-        """Largest truncation bound over the map relative to its own peak (``"y"``, ``"z"``)
-        and to the larger of the pose's two peaks (``"larger_peak"``)."""
+    def truncation_ratio(self) -> TruncationRatio:
+        """Largest truncation bound over the map relative to its own peak and to the larger
+        of the pose's two peaks (:class:`TruncationRatio`)."""
         out = {}
-        larger = np.fmax(self.max_y_mm, self.max_z_mm)
+        larger = np.fmax(self.max_y_m, self.max_z_m)
         for axis in ("y", "z"):
-            peak, bound = getattr(self, f"max_{axis}_mm"), getattr(self, f"truncation_{axis}_mm")
+            peak, bound = getattr(self, f"max_{axis}_m"), getattr(self, f"truncation_{axis}_m")
             ok = np.isfinite(peak) & (peak > 0)
             out[axis] = float(np.max(bound[ok] / peak[ok])) if ok.any() else float("nan")
-        both = np.fmax(self.truncation_y_mm, self.truncation_z_mm)
+        both = np.fmax(self.truncation_y_m, self.truncation_z_m)
         ok = np.isfinite(larger) & (larger > 0)
         out["larger_peak"] = float(np.max(both[ok] / larger[ok])) if ok.any() else float("nan")
-        return out
+        return TruncationRatio(**out, truncation_target=self.truncation_target, n_modes=self.n_modes)
+
+    def shown(self) -> dict[str, np.ndarray]:
+        """Every quantity and truncation array as the documents show it (:func:`shown_name`:
+        lengths in mm under ``_mm`` keys), in the order of :data:`QUANTITIES`, :data:`TRUNCATION`."""
+        return {shown_name(name)[0]: shown_name(name)[2] * getattr(self, name) for name in (*QUANTITIES, *TRUNCATION)}
+
+    def shown_units(self) -> dict[str, str]:
+        """The unit of each key of :meth:`shown` (and of the angles)."""
+        return {**{shown_name(name)[0]: shown_name(name)[1] for name in (*QUANTITIES, *TRUNCATION)}, "angles": "deg"}
+
+    def shown_stats(self, name: str) -> MapStats:
+        """:class:`~cmrobot.inertia.maps.MapStats` of one quantity as the documents show it
+        (``name``: a key of :data:`QUANTITIES`; the statistics carry the shown key and unit)."""
+        self.stats(name)  # checks the name
+        key, _, factor = shown_name(name)
+        return map_stats(self.grid, factor * getattr(self, name), key)
 
     def csv_header(self) -> tuple[str, ...]:
-        """Columns of :meth:`csv_rows`."""
-        return ("theta2_deg", "theta3_host_deg", "theta3_deg", *QUANTITIES, *TRUNCATION, "mechanism")
+        """Columns of :meth:`csv_rows` (lengths in mm: the keys of :meth:`shown`)."""
+        return ("theta2_deg", "theta3_host_deg", "theta3_deg", *(shown_name(n)[0] for n in (*QUANTITIES, *TRUNCATION)), "mechanism")
 
     def csv_rows(self):
         """One row per inside node (see :meth:`csv_header`); mechanism 1/0."""
         host, theta = np.degrees(self.grid.host_theta_rad), np.degrees(self.grid.theta_rad)
-        arrays = [getattr(self, name) for name in (*QUANTITIES, *TRUNCATION)]
+        arrays = list(self.shown().values())
         for i, j in zip(*np.nonzero(self.grid.inside)):
             yield (host[i, j, 1], host[i, j, 2], theta[i, j, 2], *(a[i, j] for a in arrays), int(self.mechanism[i, j]))
 
@@ -337,9 +401,9 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, gues
     modal, metrics, peaks = _pulse_peaks(system, modal, outputs, options)
     return {
         "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
-        "compliance_y_mm_per_n": 1e3 * flexibility[1, 1], "compliance_z_mm_per_n": 1e3 * flexibility[2, 2],
-        "max_y_mm": 1e3 * peaks[1][0], "max_z_mm": 1e3 * peaks[2][0], "period_s": metrics.period_s,
-        "attenuation_s": metrics.attenuation_time_s, "truncation_y_mm": 1e3 * peaks[1][1], "truncation_z_mm": 1e3 * peaks[2][1],
+        "compliance_y_m_per_n": flexibility[1, 1], "compliance_z_m_per_n": flexibility[2, 2],
+        "max_y_m": peaks[1][0], "max_z_m": peaks[2][0], "period_s": metrics.period_s,
+        "attenuation_s": metrics.attenuation_time_s, "truncation_y_m": peaks[1][1], "truncation_z_m": peaks[2][1],
         "modes_used": modal.n_modes, "modes": modal.ritz_block,
     }
 
@@ -381,7 +445,7 @@ def _identity(common: dict, grid: WorkspaceGrid, rows_per_block: int, urdf_diges
     the reference pose, the options, the grid's angles and mask and the blocks."""
     digest = hashlib.sha256()
     head = {**common, "reference_host_rad": np.asarray(common["reference_host_rad"], float).tolist(), "sweep": "dynamics map",
-            "urdf_sha256": urdf_digest, "rows_per_block": rows_per_block, "grid_kind": grid.kind, "shape": list(grid.shape)}
+            "urdf_sha256": urdf_digest, "units": "SI", "rows_per_block": rows_per_block, "grid_kind": grid.kind, "shape": list(grid.shape)}
     digest.update(json.dumps(head, sort_keys=True, default=repr).encode("utf-8"))
     for array in (grid.theta_rad, grid.inside):
         digest.update(np.ascontiguousarray(array).tobytes())
@@ -653,29 +717,76 @@ def _settings(robot: Robot, worker: _Worker, locked: bool, reference: np.ndarray
 STATISTICS = ("mean", "max", "min")
 
 
-def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> dict:
-    """Mean, max and min of every quantity per configuration and the % change against ``baseline``.
+@dataclass(frozen=True)
+class DynamicsComparison:
+    """Mean, max and min of every quantity per configuration and the % change against the
+    baseline (the paper's Table 5 for the dynamics; :func:`compare_dynamics_maps`).
 
-    Returns:
-        ``{"baseline", "quantities": {name: unit}, "configs": {C: {name: stats, ...,
-        "change_percent": {name: {"mean", "max", "min"}}}}}``; change = 100 (v - v_base) / v_base.
+    Attributes:
+        baseline: The configuration the changes are relative to.
+        stats: ``{config: {quantity: MapStats or None}}`` in SI (keys of :data:`QUANTITIES`;
+            None: the map has no value of it).
+        change_percent: ``{config: {quantity: {"mean", "max", "min"}}}``: 100 (v - v_base) / v_base
+            (None where the map has no value).
+        units: Unit of each quantity (SI).
+    """
+
+    baseline: str
+    stats: dict
+    change_percent: dict
+    units: dict = field(default_factory=lambda: dict(QUANTITIES))
+
+    @property
+    def configs(self) -> tuple[str, ...]:
+        """The configurations compared, in the maps' order."""
+        return tuple(self.stats)
+
+    def to_dict(self) -> dict:
+        """The comparison document, as the documents show it (:func:`shown_name`: lengths in mm
+        under ``_mm`` keys): ``{"baseline", "quantities": {key: unit}, "configs": {C: {key: stats,
+        ..., "change_percent": {key: {"mean", "max", "min"}}}}}``."""
+        configs = {}
+        for config, row in self.stats.items():
+            shown, change = {}, {}
+            for name, stats in row.items():
+                key, _, factor = shown_name(name)
+                shown[key] = None if stats is None else _scaled_stats(stats, key, factor).to_dict()
+                change[key] = dict(self.change_percent[config][name])
+            configs[config] = {**shown, "change_percent": change}
+        return {"baseline": self.baseline, "quantities": {shown_name(name)[0]: shown_name(name)[1] for name in self.units},
+                "configs": configs}
+
+
+def _scaled_stats(stats: MapStats, quantity: str, factor: float) -> MapStats:
+    """``stats`` of ``factor`` x the values, named ``quantity`` (the extremes' poses as they are)."""
+    if factor == 1.0:
+        return dataclasses.replace(stats, quantity=quantity)
+    return dataclasses.replace(stats, quantity=quantity, mean=factor * stats.mean, max=factor * stats.max,
+                               min=factor * stats.min, range=factor * stats.range)
+
+
+def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> DynamicsComparison:
+    """Mean, max and min of every quantity per configuration and the % change against ``baseline``
+    (:class:`DynamicsComparison`, SI; its ``to_dict()`` is the document, lengths in mm).
+
+    Raises:
+        InputError: ``baseline`` is not among the maps.
     """
     if baseline not in maps:
         raise InputError(f"baseline {baseline!r} is not among the maps {sorted(maps)}")
     base = {name: maps[baseline].stats(name) for name in QUANTITIES}
-    out = {"baseline": baseline, "quantities": dict(QUANTITIES), "configs": {}}
+    stats, change = {}, {}
     for config, m in maps.items():
-        row, change = {}, {}
+        stats[config], change[config] = {}, {}
         for name in QUANTITIES:
             try:
-                stats = m.stats(name)
+                stats[config][name] = m.stats(name)
             except CMRobotError:
-                row[name], change[name] = None, {k: None for k in STATISTICS}
+                stats[config][name], change[config][name] = None, {k: None for k in STATISTICS}
                 continue
-            row[name] = stats.to_dict()
-            change[name] = {k: 100.0 * (getattr(stats, k) - getattr(base[name], k)) / getattr(base[name], k) for k in STATISTICS}
-        out["configs"][config] = {**row, "change_percent": change}
-    return out
+            change[config][name] = {k: 100.0 * (getattr(stats[config][name], k) - getattr(base[name], k)) / getattr(base[name], k)
+                                    for k in STATISTICS}
+    return DynamicsComparison(baseline, stats, change)
 
 
 LABELS = {
@@ -690,9 +801,11 @@ LABELS = {
 }
 
 
-def dynamics_comparison_markdown(comparison: dict, grid_note: str = "") -> str:
+def dynamics_comparison_markdown(comparison: DynamicsComparison, grid_note: str = "") -> str:
     """Markdown table in the spirit of the paper's Table 5: one row per quantity and
-    statistic, one column per configuration, the change relative to the baseline in brackets."""
+    statistic, one column per configuration, the change relative to the baseline in brackets
+    (as the documents show them: lengths in mm)."""
+    comparison = comparison.to_dict()
     base = comparison["baseline"]
     configs = list(comparison["configs"])
     lines = [

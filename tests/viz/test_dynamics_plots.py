@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -43,7 +45,9 @@ def test_map_figure_has_every_quantity_with_its_unit(two_maps):
         assert any(label in t for t in titles), label
     panel = next(ax for ax in fig.axes if "max |Z|" in ax.get_title())
     levels = _levels(panel)  # the filled contours span the map's values
-    assert levels.min() <= np.nanmin(dmap.max_z_mm) and levels.max() >= np.nanmax(dmap.max_z_mm)
+    shown_mm = 1e3 * dmap.max_z_m  # the figure shows the map's metres in mm, as labelled
+    assert levels.min() <= np.nanmin(shown_mm) and levels.max() >= np.nanmax(shown_mm)
+    assert levels.max() - levels.min() < 2.0 * (np.nanmax(shown_mm) - np.nanmin(shown_mm))  # in mm, not m
 
 
 def test_overview_has_one_scale_per_panel(two_maps):
@@ -51,12 +55,12 @@ def test_overview_has_one_scale_per_panel(two_maps):
     10.3 Hz: on a scale shared with D's 17 Hz it was one flat colour), each has its colour
     bar, and the title says the scales differ."""
     fig = viz.plot_dynamics_overview(two_maps)
-    for quantity, label in (("in_plane_hz", "first in-plane mode [Hz]"), ("max_z_mm", "max |Z| after the pulse [mm]")):
+    for quantity, label, factor in (("in_plane_hz", "first in-plane mode [Hz]", 1.0), ("max_z_m", "max |Z| after the pulse [mm]", 1e3)):
         axes = [ax for ax in fig.axes if ax.get_title().endswith(label)]
         assert [ax.get_title().split(":")[0] for ax in axes] == ["A", "D"]
         for ax, config in zip(axes, "AD"):
             levels = _levels(ax)
-            values = getattr(two_maps[config], quantity)
+            values = factor * getattr(two_maps[config], quantity)  # as labelled
             lo, hi = np.nanmin(values), np.nanmax(values)
             assert levels[0] <= lo and levels[-1] >= hi  # covers the map
             assert levels[-1] - levels[0] < 2.0 * (hi - lo)  # and no more than its own range (round ends)
@@ -72,10 +76,11 @@ def test_comparison_bars_are_the_statistics(two_maps):
     fig = viz.plot_dynamics_comparison(comparison)
     panel = next(ax for ax in fig.axes if ax.get_ylabel().startswith("max |Z|"))
     heights = sorted(round(p.get_height(), 12) for p in panel.patches)
-    expected = sorted(round(comparison["configs"][c]["max_z_mm"][s], 12) for c in "AD" for s in ("mean", "max", "min"))
+    # the bars are the map's statistics in mm, as labelled (the comparison is SI)
+    expected = sorted(round(1e3 * getattr(two_maps[c].stats("max_z_m"), s), 12) for c in "AD" for s in ("mean", "max", "min"))
     assert heights == expected
     texts = [t.get_text() for t in panel.texts]
-    assert f"{comparison['configs']['D']['change_percent']['max_z_mm']['mean']:+.1f}%" in texts
+    assert f"{comparison.change_percent['D']['max_z_m']['mean']:+.1f}%" in texts
     assert len(fig.legends) == 1 and [t.get_text() for t in fig.legends[0].get_texts()] == ["A", "D"]
 
 
@@ -84,9 +89,9 @@ def test_comparison_text_is_readable_and_small_bars_show(two_maps):
     LOG_SPREAD (here: a made-up compliance whose minimum is 1000 x below its maximum) is on a
     logarithmic axis, so that its smallest bar is taller than a sliver."""
     comparison = compare_dynamics_maps(two_maps)
-    row = comparison["configs"]["D"]["compliance_y_mm_per_n"]
-    row["min"] = row["max"] / 1000.0
-    fig = viz.plot_dynamics_comparison(comparison)
+    row = comparison.stats["D"]["compliance_y_m_per_n"]
+    made_up = {**comparison.stats, "D": {**comparison.stats["D"], "compliance_y_m_per_n": dataclasses.replace(row, min=row.max / 1000.0)}}
+    fig = viz.plot_dynamics_comparison(dataclasses.replace(comparison, stats=made_up))
     fig.canvas.draw()
     for ax in fig.axes:
         texts = [ax.xaxis.label, ax.yaxis.label, *ax.texts, *ax.get_xticklabels(), *ax.get_yticklabels()]
