@@ -33,7 +33,19 @@ def _payloads(text: str) -> list[float]:
         raise InputError(f"--payload-kg {text!r} must be masses in kg separated by commas, e.g. 0,20") from exc
     if not values or any(not math.isfinite(v) or v < 0 for v in values):
         raise InputError(f"--payload-kg {text!r} must be one or more finite masses >= 0 [kg], e.g. 0,20")
+    if len(set(values)) != len(values):
+        raise InputError(f"--payload-kg {text!r} names a mass twice; give each payload once [kg], e.g. 0,20")
     return values
+
+
+def _shape_modes(text: str) -> tuple[str, ...]:
+    from cmrobot.shaping.schedule import MODES
+
+    modes = tuple(m.strip().replace("-", "_") for m in str(text).split(","))
+    if not all(m in MODES for m in modes) or len(set(modes)) != len(modes):
+        raise InputError(f"--shape-modes {text!r} must name one or both of {', '.join(MODES)}, each once, "
+                         "e.g. in_plane or in_plane,lateral")
+    return modes
 
 
 def _cmd_shaping(args) -> int:
@@ -53,7 +65,7 @@ def _cmd_shaping(args) -> int:
     configs = parse_config_list(args.config)
     overrides = model_overrides(args)
     payloads = _payloads(args.payload_kg)
-    modes = tuple(m.strip().replace("-", "_") for m in args.shape_modes.split(","))
+    modes = _shape_modes(args.shape_modes)
     comparisons = compare_shapers(configs, pattern, params=overrides, payloads_kg=payloads, tolerance_m=args.tolerance_m,
                                   rate_hz=args.rate_hz, n_modes=args.modes, boxes=args.boxes, grid=args.grid, modes=modes,
                                   allow_overload=args.allow_overload, progress=False if args.quiet else None)

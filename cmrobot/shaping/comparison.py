@@ -167,6 +167,30 @@ def _settle(response) -> tuple[float, float]:
 IDENTITY = impulse_sequence([0.0], [1.0])
 
 
+def _check_modes(modes) -> None:
+    """ShapingError unless ``modes`` names one or both of :data:`~cmrobot.shaping.schedule.MODES`, each once
+    (a mode named twice would convolve its shaper with itself: a longer shaper than asked)."""
+    from cmrobot.shaping.schedule import MODES
+
+    modes = list(modes) if isinstance(modes, (list, tuple)) else [modes]
+    if not modes or any(m not in MODES for m in modes) or len(set(modes)) != len(modes):
+        raise ShapingError(f"modes {modes!r} must name one or both of {', '.join(MODES)}, each once "
+                           "(e.g. in_plane, or in_plane,lateral for a multi-mode shaper)")
+
+
+def _payload_axis(payloads_kg) -> np.ndarray:
+    """The mode maps' payloads [kg], sorted; ShapingError on an empty, non-finite, negative or repeated one."""
+    try:
+        payloads = np.asarray(payloads_kg, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ShapingError(f"payloads_kg = {payloads_kg!r} must be masses in kg, e.g. (0, 20)") from exc
+    if payloads.size == 0 or not np.isfinite(payloads).all() or (payloads < 0).any():
+        raise ShapingError(f"payloads_kg = {payloads.tolist()} must be one or more finite masses >= 0 kg, e.g. (0, 20)")
+    if np.unique(payloads).size != payloads.size:
+        raise ShapingError(f"payloads_kg = {payloads.tolist()} names a payload twice; give each mass once, e.g. (0, 20)")
+    return np.sort(payloads)
+
+
 def compare_config(config: str, pattern, *, params: dict | None = None, payloads_kg=(0.0, 20.0), tolerance_m: float = 1e-4,
                    rate_hz: float = 500.0, n_modes: int = 20, boxes: str = "extremes", grid: int = 9,
                    modes=("in_plane",), strategies=tuple(STRATEGIES), allow_overload: bool = False) -> ConfigComparison:
@@ -185,7 +209,7 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
         strategies: Keys of :data:`STRATEGIES` to evaluate (``"unshaped"`` is always included).
     """
     from cmrobot.motion.cartesian import cartesian_segment
-    from cmrobot.motion.cycle import check_cycle_input
+    from cmrobot.motion.cycle import check_cycle_input, check_cycle_settings
     from cmrobot.motion.flexible import flexible_response
     from cmrobot.motion.limits import drive_limits
     from cmrobot.motion.moves import point_to_point
@@ -198,7 +222,10 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
     if unknown:
         raise ShapingError(f"strategies {unknown} are not among {', '.join(STRATEGIES)}")
     strategies = ["unshaped", *[s for s in STRATEGIES if s in strategies and s != "unshaped"]]
-    payloads = np.unique(np.asarray(payloads_kg, dtype=float))
+    check_cycle_settings(tolerance_m=tolerance_m, rate_hz=rate_hz, n_modes=n_modes, residual_legs="lower",
+                         waypoints=7, gridpoints=30)
+    _check_modes(modes)
+    payloads = _payload_axis(payloads_kg)
     mass = float(payloads.max())
     check_cycle_input([config], pattern, params=params, payload_kg=mass if mass > 0 else None, allow_overload=allow_overload,
                       workspace=False)
