@@ -242,7 +242,7 @@ def _grid_min_frequency_hz(robot, n: int) -> float:
     for i, j in grid.serpentine():
         pose = robot.solve(grid.host_theta_rad[i, j], host=True, guess=guess)
         guess = pose
-        lowest = min(lowest, float(natural_frequencies(robot, pose, 1).frequencies_hz[0]))
+        lowest = min(lowest, float(natural_frequencies(robot, pose, n_modes=1).frequencies_hz[0]))
     return lowest
 
 

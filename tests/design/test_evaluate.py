@@ -65,7 +65,7 @@ def test_the_grid_frequency_bounds_the_finer_grids_minimum():
     # independent: the corners solved cold, one by one, with the loaded robot
     robot = robot_for("D", {}, payload=Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist()), name="pallet box"))
     ws = robot.workspace
-    corners = [min(natural_frequencies(robot, robot.solve([0.0, t2, t3, 0.0], host=True), 1).frequencies_hz[0] for t3 in
+    corners = [min(natural_frequencies(robot, robot.solve([0.0, t2, t3, 0.0], host=True), n_modes=1).frequencies_hz[0] for t3 in
                (ws.host_lower_rad[2], ws.host_upper_rad[2])) for t2 in (ws.host_lower_rad[1], ws.host_upper_rad[1])]
     # the warm-started grid and the cold solves close the loops to 1e-10 m: frequencies to 1e-8
     np.testing.assert_allclose(values[2], min(corners), rtol=1e-8)
