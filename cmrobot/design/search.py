@@ -105,7 +105,10 @@ def _manifest(space, pattern, evaluations, algorithm, population, seed) -> dict:
 def _open_state(directory: Path, manifest: dict) -> None:
     path = directory / MANIFEST
     if path.exists():
-        held = json.loads(path.read_text(encoding="utf-8"))
+        try:
+            held = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise _damaged(path, exc) from exc
         if held != manifest:
             changed = sorted(k for k in manifest if held.get(k) != manifest[k])
             raise InputError(f"the state folder {str(directory)!r} holds another search (it differs in {', '.join(changed)}); "
@@ -128,11 +131,33 @@ def _read_log(path: Path) -> tuple[list[Evaluation], list[int]]:
         with open(path, "r+b") as handle:
             handle.truncate(end)
     evaluations, ends, offset = [], [], 0
-    for line in data[:end].splitlines(keepends=True):
+    for number, line in enumerate(data[:end].splitlines(keepends=True), start=1):
         offset += len(line)
-        evaluations.append(Evaluation.from_dict(json.loads(line)))
+        try:
+            evaluations.append(Evaluation.from_dict(json.loads(line)))
+        except (UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise _damaged(path, f"line {number}: {type(exc).__name__}: {exc}") from exc
         ends.append(offset)
     return evaluations, ends
+
+
+def _damaged(path: Path, detail) -> InputError:
+    """The error of a state file that cannot be read back (edited, or written by something else)."""
+    return InputError(f"the state file {str(path)!r} is damaged ({detail}); it cannot be resumed: give a new --state "
+                      f"folder, or remove {str(path.parent)!r} to start the search again")
+
+
+def _load_checkpoint(path: Path, logged: int) -> dict:
+    """The checkpoint's state; InputError when it cannot be read or claims more evaluations than the log holds."""
+    try:
+        state = pickle.loads(path.read_bytes())
+        done = state["evaluated"]
+        state["algorithm"], state["generation"]
+    except Exception as exc:  # an unpickling error may be of any type
+        raise _damaged(path, f"{type(exc).__name__}: {exc}") from exc
+    if not isinstance(done, int) or not 0 <= done <= logged:
+        raise _damaged(path, f"it counts {done!r} evaluations told, but the log holds {logged}")
+    return state
 
 
 def _append_log(path: Path, batch: list[Evaluation]) -> None:
@@ -199,7 +224,7 @@ def run_search(space, pattern, *, evaluations: int, state_dir, algorithm: str = 
     logged, ends = _read_log(log_path)
     problem = _problem(space)
     if checkpoint_path.exists():
-        state = pickle.loads(checkpoint_path.read_bytes())
+        state = _load_checkpoint(checkpoint_path, len(logged))
         algo, generation, done = state["algorithm"], state["generation"], state["evaluated"]
     else:
         algo = _algorithm(algorithm, population, len(space.objectives))
