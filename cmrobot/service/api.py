@@ -200,6 +200,12 @@ def _shaped(robot, trajectory, body: MoveRequest, damping, limits):
 
     spec = body.shaper
     zetas = spec.damping_ratios if spec.damping_ratios is not None else modal_damping_ratio(damping, spec.frequencies_hz)
+    if spec.damping_ratios is None and max(zetas) >= 1.0:
+        over = [f for f, z in zip(spec.frequencies_hz, zetas) if z >= 1.0]
+        raise InputError(f"shaper.frequencies_hz {over} Hz: the request's Rayleigh damping (alpha {damping.alpha_per_s:g} 1/s, "
+                         f"beta {damping.beta_s:g} s) makes those modes over-damped (damping ratio {max(zetas):.3g} >= 1), "
+                         "and input shapers are for underdamped modes; give the modes' own frequencies (the robot's first "
+                         "modes are a few Hz to tens of Hz) or shaper.damping_ratios")
     if len(list(zetas)) not in (1, len(spec.frequencies_hz)):
         raise InputError(f"shaper.damping_ratios has {len(list(zetas))} values for {len(spec.frequencies_hz)} frequencies; "
                          "give one for all or one per frequency")

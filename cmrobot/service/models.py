@@ -275,6 +275,14 @@ class ShaperBody(BaseModel):
     tolerable_vibration: Finite = Field(0.05, gt=0.0, lt=1.0, description="EI family: residual allowed at the humps [-]")
     stretch: StrictBool = Field(False, description="slow the move down when the shaped move exceeds a drive limit (else 422)")
 
+    @field_validator("frequencies_hz")
+    @classmethod
+    def _distinct(cls, frequencies_hz: list[float]) -> list[float]:
+        if len(set(frequencies_hz)) != len(frequencies_hz):
+            raise ValueError(f"frequencies_hz {frequencies_hz} names a mode twice (its shaper would be convolved with "
+                             "itself); give each mode's frequency once, or a more robust kind (zvd, ei2)")
+        return frequencies_hz
+
 
 class MoveRequest(_PayloadOptions):
     """A time-optimal jerk-limited rest-to-rest move (Ruckig), its closed-loop motor torques
