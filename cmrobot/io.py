@@ -35,6 +35,7 @@ from cmrobot.errors import InputError
 __all__ = [
     "OutputDir",
     "load_yaml",
+    "yaml_problem",
     "atomic_path",
     "check_output_dir",
     "check_output_file",
@@ -258,3 +259,10 @@ def load_yaml(stream):
     """The data of a YAML document (a str or an open text file), numbers read as YAML 1.2
     reads them; raises ``yaml.YAMLError`` as :func:`yaml.safe_load` does."""
     return yaml.load(stream, Loader=_Yaml12Loader)  # noqa: S506 - a SafeLoader subclass
+
+
+def yaml_problem(exc) -> str:
+    """A YAML parse error (``yaml.YAMLError``) in one line: what was expected and where (line, column)."""
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    mark = getattr(exc, "problem_mark", None)
+    return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else problem

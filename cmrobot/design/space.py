@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.errors import InputError, ParameterError
-from cmrobot.io import load_yaml
+from cmrobot.io import load_yaml, yaml_problem
 
 __all__ = ["CONFIGURATION_VARIABLE", "EVALUATION_DEFAULTS", "DesignSpace", "FreeParameter", "load_space", "space_from_dict"]
 
@@ -313,5 +313,5 @@ def load_space(path) -> DesignSpace:
     except OSError as exc:
         raise InputError(f"cannot read the design space {source!r}: {exc.strerror}") from exc
     except yaml.YAMLError as exc:
-        raise InputError(f"the design space {source!r} is not valid YAML: {exc}") from exc
+        raise InputError(f"the design space {source!r} is not valid YAML ({yaml_problem(exc)}); fix the file's syntax") from exc
     return space_from_dict(data, source=source)

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.errors import InputError, KinematicsError, WorkspaceError
-from cmrobot.io import load_yaml
+from cmrobot.io import load_yaml, yaml_problem
 from cmrobot.rigid.payload import plate_underside_m
 
 __all__ = ["SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "load_pattern", "pattern_from_dict", "solve_pattern"]
@@ -232,7 +232,7 @@ def load_pattern(path) -> PalletPattern:
     except OSError as exc:
         raise InputError(f"cannot read the pallet pattern {source!r}: {exc.strerror}") from exc
     except yaml.YAMLError as exc:
-        raise InputError(f"the pallet pattern {source!r} is not valid YAML: {exc}") from exc
+        raise InputError(f"the pallet pattern {source!r} is not valid YAML ({yaml_problem(exc)}); fix the file's syntax") from exc
     return pattern_from_dict(data, source=source)
 
 

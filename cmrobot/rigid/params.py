@@ -17,7 +17,7 @@ from importlib import resources
 import yaml
 
 from cmrobot.errors import ParameterError
-from cmrobot.io import load_yaml
+from cmrobot.io import load_yaml, yaml_problem
 
 __all__ = ["DRIVE_SOURCE", "PARAMETERS", "ParameterSpec", "default_params", "format_params_yaml", "load_params_file", "resolve_params"]
 
@@ -174,7 +174,7 @@ def load_params_file(path) -> dict[str, float | None]:
         raise ParameterError(f"parameter file {str(path)!r} is not UTF-8 text ({exc.reason}); "
                              "give a YAML file of name: value lines") from exc
     except yaml.YAMLError as exc:
-        raise ParameterError(f"parameter file {str(path)!r} is not valid YAML ({_yaml_problem(exc)}); "
+        raise ParameterError(f"parameter file {str(path)!r} is not valid YAML ({yaml_problem(exc)}); "
                              "write one name: value per line, e.g. motor4_mass_kg: 3.5") from exc
     if data is None:
         raise ParameterError(f"parameter file {str(path)!r} is empty; write one name: value per line, "
@@ -184,13 +184,6 @@ def load_params_file(path) -> dict[str, float | None]:
                              f"got a {type(data).__name__}; e.g. motor4_mass_kg: 3.5")
     _check_names(data, f"parameter file {str(path)!r}")
     return data
-
-
-def _yaml_problem(exc) -> str:
-    """A YAML parse error in one line: what was expected and where (line, column)."""
-    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-    mark = getattr(exc, "problem_mark", None)
-    return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else problem
 
 
 def default_params() -> dict[str, float | None]:

@@ -61,3 +61,17 @@ def test_a_damaged_state_file_is_refused_in_one_line(finished, tmp_path, capsys,
     assert f"the state file {str(state / damaged)!r} is damaged" in err and words in err
     assert "give a new --state folder" in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("which", ["--space", "--pattern"])
+def test_a_file_that_is_not_yaml_is_one_line(tmp_path, capsys, which):
+    """The parser's message ran over four lines (the CLI prints one)."""
+    broken = tmp_path / "broken.yaml"
+    broken.write_text("config: D\nfree: {a: [1\n")
+    files = {"--space": str(HERE / "cheap_space.yaml"), "--pattern": str(HERE / "two_box_pattern.yaml"), which: str(broken)}
+    status = main(["design", "--space", files["--space"], "--pattern", files["--pattern"], "--evaluations", "4",
+                   "--population", "4", "--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err
+    assert status == 2 and len(err.strip().splitlines()) == 1
+    assert f"{str(broken)!r} is not valid YAML (expected ',' or ']', but got '<stream end>' at line 3, column 1)" in err
+    assert not (tmp_path / "out").exists() and not (tmp_path / "out.state").exists()
