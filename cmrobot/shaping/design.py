@@ -32,6 +32,10 @@ __all__ = ["DESIGNS", "design_shaper", "modal_damping_ratio", "residual_at", "ro
 
 #: Designs by name (lower case, as the CLI and the service take them).
 DESIGNS = {"zv": zv, "zvd": zvd, "zvdd": zvdd, "ei": ei, "ei2": two_hump_ei, "ei3": three_hump_ei}
+#: Most modes of one :func:`design_shaper` (the convolution's impulses multiply: 5**3 for EI3).
+MAX_MODES = 3
+#: Most impulses of an S-curve shaper (one period over the sampling step; 1e5 = 200 s at 500 Hz).
+MAX_SCURVE_IMPULSES = 100_000
 #: Worst-case V of a robust design above this is refused (no shaper of that length helps).
 ROBUST_GIVE_UP = 0.999
 
@@ -56,9 +60,14 @@ def design_shaper(kind: str, frequencies_hz, damping_ratios, *, tolerable_vibrat
     if design is None:
         raise ShapingError(f"shaper kind {kind!r} is not one of {', '.join(DESIGNS)}")
     f = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))
-    z = np.broadcast_to(np.atleast_1d(np.asarray(damping_ratios, dtype=float)), f.shape)
-    if f.size == 0 or f.ndim != 1:
-        raise ShapingError(f"design_shaper: frequencies_hz must be one or more numbers [Hz], got shape {f.shape}")
+    if f.size == 0 or f.ndim != 1 or f.size > MAX_MODES:
+        raise ShapingError(f"design_shaper: frequencies_hz must be 1 to {MAX_MODES} numbers [Hz] (one per mode), got shape "
+                           f"{f.shape}")
+    z = np.atleast_1d(np.asarray(damping_ratios, dtype=float))
+    if z.ndim != 1 or z.size not in (1, f.size):
+        raise ShapingError(f"design_shaper: damping_ratios has {z.size} values for {f.size} frequencies; give one for all "
+                           "or one per frequency")
+    z = np.broadcast_to(z, f.shape)
     extra = {"tolerable_vibration": tolerable_vibration} if design in (ei, two_hump_ei, three_hump_ei) else {}
     return multi_mode(*(design(float(fi), damping_ratio=float(zi), **extra) for fi, zi in zip(f, z)))
 
@@ -70,6 +79,10 @@ def scurve_shaper(frequency_hz: float, *, dt_s: float) -> Shaper:
     f = check_frequency_hz(frequency_hz, what="scurve_shaper: frequency_hz")
     if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and 0 < dt_s < 0.5 / f):
         raise ShapingError(f"scurve_shaper: dt_s = {dt_s!r} s must be > 0 and below half the period ({0.5 / f:.6g} s)")
+    if 1.0 / (f * dt_s) > MAX_SCURVE_IMPULSES:
+        raise ShapingError(f"scurve_shaper: frequency_hz = {f:g} Hz at dt_s = {dt_s:g} s needs {1.0 / (f * dt_s):.3g} impulses "
+                           f"(one period over the step), above {MAX_SCURVE_IMPULSES}; give the mode's frequency (> "
+                           f"{1.0 / (MAX_SCURVE_IMPULSES * dt_s):.3g} Hz at this step)")
     n = max(2, int(round(1.0 / (f * dt_s))))
     times = dt_s * np.arange(n)
     return Shaper(times, np.full(n, 1.0 / n), (ShaperDesign("SCURVE", 1.0 / (n * dt_s), 0.0),))

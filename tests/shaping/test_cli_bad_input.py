@@ -4,12 +4,14 @@ refused before any mode map or leg is computed."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from cmrobot.cli.main import main
-from cmrobot.errors import InputError
+from cmrobot.errors import InputError, ShapingError
 from cmrobot.motion.pattern import load_pattern
 from cmrobot.shaping.comparison import compare_config
+from cmrobot.shaping.design import design_shaper, scurve_shaper
 
 
 @pytest.mark.parametrize(("option", "value", "named"), [
@@ -50,3 +52,23 @@ def test_compare_config_refuses_up_front(options, match):
     pattern = load_pattern("pallet_4x3x4")
     with pytest.raises(InputError, match=match):  # ShapingError is an InputError
         compare_config("A", pattern, grid=2, **options)
+
+
+@pytest.mark.parametrize(("call", "match"), [
+    # a broadcasting ValueError traceback before
+    (lambda: design_shaper("zv", [5.0], []), r"damping_ratios has 0 values for 1 frequencies"),
+    (lambda: design_shaper("zv", [5.0, 6.0], [0.02, 0.02, 0.02]), r"damping_ratios has 3 values for 2 frequencies"),
+    # 4**40 impulses convolved before (a hang): bounded up front
+    (lambda: design_shaper("zvdd", list(np.linspace(1.0, 50.0, 40)), 0.02), r"1 to 3 numbers \[Hz\].*\(40,\)"),
+    # a 3.6 TiB allocation before (MemoryError): one period of 1e-9 Hz over a 2 ms step
+    (lambda: scurve_shaper(1e-9, dt_s=0.002), r"frequency_hz = 1e-09 Hz at dt_s = 0.002 s needs 5e\+11 impulses"),
+])
+def test_shaper_designs_are_bounded_and_checked(call, match):
+    with pytest.raises(ShapingError, match=match):
+        call()
+
+
+def test_the_bounds_leave_the_designs_in_use():
+    """Three modes (the service's most) and the S-curve of a 0.5 Hz mode at 500 Hz still design."""
+    assert len(design_shaper("ei3", [3.0, 7.0, 11.0], 0.02).amplitudes) > 0
+    assert len(scurve_shaper(0.5, dt_s=0.002).amplitudes) == 1000
