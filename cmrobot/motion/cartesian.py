@@ -21,8 +21,10 @@ import pinocchio as pin
 
 from cmrobot.errors import InputError, KinematicsError
 from cmrobot.motion.closed_loop import LoopKinematics
+from cmrobot.motion.inverse_dynamics import _engine
 from cmrobot.motion.limits import DriveLimits, drive_limits
 from cmrobot.motion.trajectory import Trajectory
+from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.kinematics import forward_kinematics, inverse_kinematics
 from cmrobot.rigid.robot import Robot
 
@@ -30,7 +32,9 @@ __all__ = ["cartesian_segment", "follow", "line_waypoints"]
 
 
 class _ClosedLoopInverseDynamics:
-    """``inv_dyn(theta, theta_dot, theta_ddot)`` for toppra: joint torques with the rotors."""
+    """``inv_dyn(theta, theta_dot, theta_ddot)`` for toppra: joint torques with the rotors, one
+    pose at a time with Pinocchio (the reference the batched constraint of
+    :func:`_batched_torque_constraint`, which the segments use, is tested against)."""
 
     def __init__(self, robot: Robot, limits: DriveLimits, theta_start_rad: np.ndarray) -> None:
         self.robot = robot.copy()
@@ -56,6 +60,44 @@ class _ClosedLoopInverseDynamics:
         v = G @ theta_dot
         a = G @ theta_ddot + self.loops.drift(q, v, P)
         return G.T @ pin.rnea(self.robot.model, self.data, q, v, a) + self.rotor * np.asarray(theta_ddot)
+
+
+def _batched_torque_constraint(robot: Robot, limits: DriveLimits, theta_start_rad: np.ndarray):
+    """toppra's joint-torque constraint with its coefficients of all gridpoints in one batch.
+
+    toppra's ``JointTorqueConstraint`` asks ``inv_dyn`` three times per gridpoint (``c``
+    at rest, ``a + c`` with the path tangent as acceleration, ``b + c`` with the tangent as
+    velocity and the curvature as acceleration); this subclass computes the same three
+    arrays for every gridpoint at once: the loops closed along the grid by one continuation
+    sweep from the segment's first pose (:func:`~cmrobot.rigid.closure.close_sequence`) and
+    the closed-loop torques by :class:`~cmrobot.motion.batch_dynamics.BatchLoopDynamics`,
+    plus the rotors' reflected inertia on the acceleration. The per-gridpoint evaluator
+    :class:`_ClosedLoopInverseDynamics` is the reference it is tested against.
+    """
+    from toppra.constraint import DiscretizationType, JointTorqueConstraint
+
+    twin, batch, start = _engine(robot, np.asarray(theta_start_rad, float))
+    rotor = limits.rotor_inertia_kgm2 * limits.reducer_ratio**2
+    tau = limits.joint_peak_torque_nm
+
+    class BatchedTorqueConstraint(JointTorqueConstraint):
+        def compute_constraint_params(self, path, gridpoints):
+            p, ps, pss = path.eval(gridpoints), path.evald(gridpoints), path.evaldd(gridpoints)
+            qs, _ = close_sequence(twin.solver, p, start=start)
+            zero = np.zeros_like(p)
+            torque, _ = batch.torques(np.concatenate([qs, qs, qs]), np.concatenate([zero, zero, ps]),
+                                      np.concatenate([zero, ps, pss]))
+            n = len(p)
+            c = torque[:n]
+            a = torque[n : 2 * n] + rotor * ps - c
+            b = torque[2 * n :] + rotor * pss - c
+            dof = p.shape[1]
+            F = np.vstack([np.eye(dof), -np.eye(dof)])
+            g = np.concatenate([self.tau_lim[:, 1], -self.tau_lim[:, 0]])
+            return a, b, c, F, g, None, None
+
+    return BatchedTorqueConstraint(None, np.column_stack([-tau, tau]), np.zeros(4),
+                                   discretization_scheme=DiscretizationType.Collocation)
 
 
 def _residual(robot: Robot, host: np.ndarray, target: np.ndarray, yaw: float) -> np.ndarray:
@@ -191,7 +233,7 @@ def cartesian_segment(robot: Robot, start_m, end_m, *, yaw_rad: float = 0.0, hos
     constraints = [
         constraint.JointVelocityConstraint(np.column_stack([-v, v])),
         constraint.JointAccelerationConstraint(np.column_stack([-a, a])),
-        constraint.JointTorqueConstraint(_ClosedLoopInverseDynamics(robot, limits, thetas[0]), np.column_stack([-tau, tau]), np.zeros(4)),
+        _batched_torque_constraint(robot, limits, thetas[0]),
     ]
     planner = algo.TOPPRA(constraints, path, gridpoints=np.linspace(0.0, 1.0, gridpoints + 1), parametrizer="ParametrizeConstAccel")
     timed = planner.compute_trajectory(0.0, 0.0)

@@ -172,3 +172,44 @@ def test_the_cycles_toppra_grid_costs_under_one_percent_of_the_time_optimal_leg(
 
     coarse, fine = duration(gridpoints), duration(400)
     assert fine <= coarse * (1 + 1e-9) and coarse <= 1.01 * fine
+
+
+def test_the_batched_torque_constraint_is_toppras_per_gridpoint_one(lowering):
+    """The straight legs' torque constraint evaluates every gridpoint in one batch; toppra's
+    own JointTorqueConstraint calling the per-gridpoint Pinocchio evaluator three times per
+    gridpoint gives the same coefficients a, b, c (to 1e-8 of the largest torque: the batched
+    dynamics match Pinocchio's RNEA to 1e-9 relative, and the poses closed by one continuation
+    sweep instead of per gridpoint Newton differ by the 1e-10 m closure tolerance), and the
+    same timed leg."""
+    import toppra as ta
+    import toppra.constraint as constraint
+
+    from cmrobot.motion.cartesian import _batched_torque_constraint
+
+    robot, place = lowering
+    limits = drive_limits(robot.params)
+    thetas = line_waypoints(robot, place.above_m, place.place_m, yaw_rad=place.yaw_rad, host_guess_rad=place.above_host_rad,
+                            waypoints=7)
+    path = ta.SplineInterpolator(np.linspace(0, 1, 7), thetas, bc_type="not-a-knot")
+    grid = np.linspace(0.0, 1.0, 31)
+    tau = limits.joint_peak_torque_nm
+    reference = constraint.JointTorqueConstraint(_ClosedLoopInverseDynamics(robot, limits, thetas[0]),
+                                                 np.column_stack([-tau, tau]), np.zeros(4))
+    batched = _batched_torque_constraint(robot, limits, thetas[0])
+    want, got = reference.compute_constraint_params(path, grid), batched.compute_constraint_params(path, grid)
+    scale = float(np.abs(want[2]).max())
+    assert scale > 1.0  # the gravity torques of a 20 kg box are tens of N m: a real comparison
+    for w, g in zip(want[:3], got[:3]):
+        np.testing.assert_allclose(g, w, rtol=0, atol=1e-8 * scale)
+    np.testing.assert_array_equal(got[3], want[3])
+    np.testing.assert_array_equal(got[4], want[4])
+    # the leg timed by toppra with either constraint (the rest of the problem the same)
+    import toppra.algorithm as algo
+
+    def duration(torque) -> float:
+        v, a = limits.joint_max_speed_rad_s, limits.max_accel_rad_s2
+        cons = [constraint.JointVelocityConstraint(np.column_stack([-v, v])),
+                constraint.JointAccelerationConstraint(np.column_stack([-a, a])), torque]
+        return float(algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0).duration)
+
+    assert duration(batched) == pytest.approx(duration(reference), rel=1e-8)
