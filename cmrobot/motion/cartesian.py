@@ -25,7 +25,7 @@ from cmrobot.motion.inverse_dynamics import _engine
 from cmrobot.motion.limits import DriveLimits, drive_limits
 from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.closure import close_sequence
-from cmrobot.rigid.kinematics import forward_kinematics, inverse_kinematics
+from cmrobot.rigid.kinematics import inverse_kinematics
 from cmrobot.rigid.robot import Robot
 
 __all__ = ["cartesian_segment", "follow", "line_waypoints"]
@@ -100,19 +100,29 @@ def _batched_torque_constraint(robot: Robot, limits: DriveLimits, theta_start_ra
                                    discretization_scheme=DiscretizationType.Collocation)
 
 
-def _residual(robot: Robot, host: np.ndarray, target: np.ndarray, yaw: float) -> np.ndarray:
-    """A13's position error [m] (3) and yaw error [rad] at host angles ``host``."""
-    end = forward_kinematics(robot, host, host=True)
-    return np.append(end.position_m - target, np.angle(np.exp(1j * (end.yaw_rad - yaw))))
+def _end_point(robot: Robot, host: np.ndarray, guess) -> tuple[np.ndarray, float, object]:
+    """A13's position [m], the gripper yaw [rad] and the closed pose at host angles ``host``,
+    the loops closed by continuation from the neighbouring pose ``guess`` (None: a cold start;
+    either way the same pose to the closure's Newton tolerance, 1e-12 m)."""
+    pose = robot.solve(host, host=True, guess=guess)
+    position, yaw = robot.end_effector(pose)
+    return position, yaw, pose
 
 
-def _jacobian(robot: Robot, host: np.ndarray, target: np.ndarray, yaw: float) -> np.ndarray:
-    """Central-difference Jacobian of :func:`_residual` (step 1e-6 rad), (4, 4)."""
+def _residual(robot: Robot, host: np.ndarray, target: np.ndarray, yaw: float, guess=None) -> tuple[np.ndarray, object]:
+    """A13's position error [m] (3) and yaw error [rad] at host angles ``host``, and the pose."""
+    position, end_yaw, pose = _end_point(robot, host, guess)
+    return np.append(position - target, np.angle(np.exp(1j * (end_yaw - yaw)))), pose
+
+
+def _jacobian(robot: Robot, host: np.ndarray, target: np.ndarray, yaw: float, guess=None) -> np.ndarray:
+    """Central-difference Jacobian of :func:`_residual` (step 1e-6 rad), (4, 4), the
+    perturbed poses closed from ``guess`` (the pose at ``host``)."""
     jac = np.empty((4, 4))
     for i in range(4):
         step = np.zeros(4)
         step[i] = 1e-6
-        jac[:, i] = (_residual(robot, host + step, target, yaw) - _residual(robot, host - step, target, yaw)) / 2e-6
+        jac[:, i] = (_residual(robot, host + step, target, yaw, guess)[0] - _residual(robot, host - step, target, yaw, guess)[0]) / 2e-6
     return jac
 
 
@@ -131,31 +141,34 @@ def follow(robot: Robot, host, target, yaw: float, *, tol_m: float = 1e-9, jacob
     central-difference one, updates it by rank one each step, and takes a fresh
     central-difference Jacobian whenever a step fails to halve the error. It stops only when
     A13 is within ``tol_m`` of the target and the yaw within 1e-9 rad: the answer meets the
-    same tolerance as with a fresh Jacobian at every step (what changes is the work).
+    same tolerance as with a fresh Jacobian at every step (what changes is the work). Each
+    forward kinematics closes the loops by continuation from the iterate's pose (a cold
+    start only for ``host`` itself): the same poses to the closure tolerance, a few times
+    less work.
 
     Raises:
         KinematicsError: no convergence within 40 steps (the target out of reach from ``host``).
     """
     h = np.array(host, float)
     target = np.asarray(target, float)
-    jac = _jacobian(robot, h, target, yaw) if jacobian is None else np.array(jacobian, float)
-    r = _residual(robot, h, target, yaw)
+    r, pose = _residual(robot, h, target, yaw)
+    jac = _jacobian(robot, h, target, yaw, pose) if jacobian is None else np.array(jacobian, float)
     for _ in range(40):
         if _converged(r, tol_m):
             return h, jac
         step = -np.linalg.solve(jac, r)
         step *= min(1.0, 0.05 / max(float(np.abs(step).max()), 1e-300))  # at most 0.05 rad a step
         h_new = h + step
-        r_new = _residual(robot, h_new, target, yaw)
+        r_new, pose_new = _residual(robot, h_new, target, yaw, pose)
         if np.abs(r_new).max() > 0.5 * np.abs(r).max():  # a poor step: a fresh Jacobian
-            jac = _jacobian(robot, h, target, yaw)
+            jac = _jacobian(robot, h, target, yaw, pose)
             step = -np.linalg.solve(jac, r)
             step *= min(1.0, 0.05 / max(float(np.abs(step).max()), 1e-300))
             h_new = h + step
-            r_new = _residual(robot, h_new, target, yaw)
+            r_new, pose_new = _residual(robot, h_new, target, yaw, pose)
         else:
             jac = jac + np.outer(r_new - r - jac @ step, step) / float(step @ step)  # Broyden's rank-one update
-        h, r = h_new, r_new
+        h, r, pose = h_new, r_new, pose_new
     raise KinematicsError(f"A13 cannot follow the segment to {np.round(target, 6).tolist()} m (yaw {yaw:.6f} rad) from the "
                           f"neighbouring pose: gap {np.abs(r[:3]).max():.3e} m; shorten the segment or keep it "
                           "inside the workspace")
@@ -173,7 +186,7 @@ def line_waypoints(robot: Robot, start_m, end_m, *, yaw_rad: float, host_guess_r
     host, jac = None, None
     if host_guess_rad is not None:
         guess = np.asarray(host_guess_rad, float)
-        if np.abs(_residual(robot, guess, start, float(yaw_rad))[:3]).max() <= 1e-3:
+        if np.abs(_residual(robot, guess, start, float(yaw_rad))[0][:3]).max() <= 1e-3:
             host = guess
     if host is None:
         host = inverse_kinematics(robot, start, yaw_rad, host_guess_rad=host_guess_rad).host_theta_rad

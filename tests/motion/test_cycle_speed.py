@@ -213,3 +213,21 @@ def test_the_batched_torque_constraint_is_toppras_per_gridpoint_one(lowering):
         return float(algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0).duration)
 
     assert duration(batched) == pytest.approx(duration(reference), rel=1e-8)
+
+
+def test_forward_kinematics_by_continuation_is_the_cold_start_one(lowering):
+    """follow() closes each forward kinematics from the iterate's pose instead of the cold
+    start: A13's position agrees with the cold-start forward kinematics to 1e-11 m (both
+    Newton solves stop at 1e-2 of the 1e-10 m closure tolerance; a 10x margin for the lever
+    from the closure gap to A13) and the yaw to 1e-10 rad (a 1e-12 m gap across a link of a
+    few cm turns it by some 1e-11 rad; 1e-10 is 10x under the 1e-9 rad follow() stops at),
+    over a 0.05 rad step (the largest follow() takes)."""
+    from cmrobot.motion.cartesian import _end_point
+
+    robot, place = lowering
+    near = robot.solve(place.above_host_rad, host=True)
+    for step in (np.array([0.05, -0.05, 0.05, 0.05]), np.array([1e-6, 0, 0, 0])):
+        position, yaw, _ = _end_point(robot, place.above_host_rad + step, near)
+        cold = forward_kinematics(robot, place.above_host_rad + step, host=True)
+        np.testing.assert_allclose(position, cold.position_m, rtol=0, atol=1e-11)
+        assert abs(yaw - cold.yaw_rad) <= 1e-10
