@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cmrobot.errors import InputError, SweepCancelled
+from cmrobot.errors import CMRobotError, InputError, KinematicsError, ParameterError, SweepCancelled, WorkspaceError
 from cmrobot.motion.cartesian import cartesian_segment, line_waypoints
 from cmrobot.motion.flexible import DEFAULT_TOLERANCE_M, flexible_response
 from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques
@@ -363,8 +363,20 @@ class CycleBlock:
         return f"{self.config}: pallet cycle of {self.pattern.n_boxes} boxes ({self.pattern.name})"
 
 
-def _run_block(block: CycleBlock) -> CycleResult:
-    return pallet_cycle(block.config, block.pattern, **{**block.options, "progress": False})
+@dataclass(frozen=True)
+class _Refused:
+    """A block's input refused in its worker (a box out of reach, a bad parameter): the
+    project's own error, handed back as a result so that the executor does not run the same
+    input again (its retries are for lost workers) and the caller raises it as it is."""
+
+    error: CMRobotError
+
+
+def _run_block(block: CycleBlock) -> CycleResult | _Refused:
+    try:
+        return pallet_cycle(block.config, block.pattern, **{**block.options, "progress": False})
+    except (InputError, WorkspaceError, KinematicsError, ParameterError) as exc:
+        return _Refused(exc)
 
 
 def pallet_cycles(configs, pattern: PalletPattern, *, executor=None, progress: bool | None = None, **options) -> dict:
@@ -373,37 +385,51 @@ def pallet_cycles(configs, pattern: PalletPattern, *, executor=None, progress: b
     open session, through the sweep engine :func:`cmrobot.sweep.run_sweep`; default:
     serial in this process, with a progress bar over the boxes).
 
-    The payload rating is checked for every configuration before any cycle is computed;
-    with an executor every box of every configuration too (serially, each cycle checks its
-    boxes before its first leg).
+    The settings and the payload rating are checked for every configuration before any
+    cycle is computed (no robot built); each cycle then checks all its boxes against the
+    workspace before its first leg -- in its worker on an executor, so that the checks run
+    in parallel too: a configuration's refusal (the first in ``configs`` order) is raised
+    once the pool has finished, and no result is returned.
     """
     configs = list(configs)
     defaults = inspect.signature(pallet_cycle).parameters
     check_cycle_settings(**{key: options.get(key, defaults[key].default) for key in SETTINGS})
     check_cycle_input(configs, pattern, params=options.get("params"), payload_kg=options.get("payload_kg"),
-                      allow_overload=bool(options.get("allow_overload", False)), workspace=executor is not None)
+                      allow_overload=bool(options.get("allow_overload", False)), workspace=False)
     if executor is None:
         return {c: pallet_cycle(c, pattern, progress=progress, **options) for c in configs}
     blocks = [CycleBlock(c, pattern, dict(options)) for c in configs]
-    results = run_sweep(_run_block, blocks, executor=executor, desc="pallet cycles", progress=progress)
-    return {configs[index]: result for index, result in results}
+    results = dict(run_sweep(_run_block, blocks, executor=executor, desc="pallet cycles", progress=progress))
+    for index in range(len(configs)):
+        if isinstance(results[index], _Refused):
+            raise results[index].error
+    return {configs[index]: results[index] for index in range(len(configs))}
 
 
 def check_cycle_input(configs, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None,
                       allow_overload: bool = False, workspace: bool = True) -> None:
     """Refuse bad input of pallet cycles before any work: the box above the rated payload
     (unless ``allow_overload``) for every configuration, and with ``workspace`` every box
-    (and the pick) out of reach.
+    (and the pick) out of reach (``workspace=False`` builds no robot: the configuration
+    names, the parameters and the rating only).
 
     Raises:
         InputError: the payload above ``rated_payload_kg``, or parameters that make no robot.
         WorkspaceError: a pose out of the workspace (naming the box and the joint limit).
     """
+    from cmrobot.rigid.build import check_config
     from cmrobot.rigid.loader import load
+    from cmrobot.rigid.params import resolve_params
+    from cmrobot.rigid.payload import check_rated
 
     mass = payload_kg or pattern.box_mass_kg
+    box = Payload(mass, box_m=tuple(pattern.box_m.tolist()))
+    if not workspace:
+        resolved = resolve_params(params or {})
+        for config in configs:
+            check_config(config)
+        check_rated(box, resolved, allow_overload=allow_overload)
+        return
     for config in configs:
-        robot = load(config, payload=Payload(mass, box_m=tuple(pattern.box_m.tolist())), allow_overload=allow_overload,
-                     **(params or {}))
-        if workspace:
-            solve_pattern(robot, pattern)
+        robot = load(config, payload=box, allow_overload=allow_overload, **(params or {}))
+        solve_pattern(robot, pattern)

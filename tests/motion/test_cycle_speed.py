@@ -231,3 +231,26 @@ def test_forward_kinematics_by_continuation_is_the_cold_start_one(lowering):
         cold = forward_kinematics(robot, place.above_host_rad + step, host=True)
         np.testing.assert_allclose(position, cold.position_m, rtol=0, atol=1e-11)
         assert abs(yaw - cold.yaw_rad) <= 1e-10
+
+
+def test_a_box_out_of_reach_on_a_pool_is_the_workers_own_workspace_error(monkeypatch):
+    """With an executor the workspace checks run in the workers (in parallel, not serially
+    in the parent first: the parent's solve_pattern is never called), and a box out of reach
+    comes back as the WorkspaceError naming the box (not a SweepError after the executor's
+    retries, which are for lost workers); no cycle is returned."""
+    import yaml
+
+    from cmrobot.errors import WorkspaceError
+    from cmrobot.executors import Executor
+    from cmrobot.motion.cycle import pallet_cycles
+
+    data = yaml.safe_load(SHIPPED_PATTERNS["pallet_4x3x4"].read_text())
+    origin = data["pallet_origin_m"]
+    data = {**data, "rows": 1, "columns": 1, "layers": 1, "pallet_origin_m": [origin[0], origin[1], origin[2] - 0.5]}
+    def never(*args, **kwargs):
+        raise AssertionError("the parent solved the pattern")
+
+    monkeypatch.setattr("cmrobot.motion.cycle.solve_pattern", never)
+    with pytest.raises(WorkspaceError, match=r"box \(row 0, column 0, layer 0\)"):
+        pallet_cycles(["A", "D"], pattern_from_dict(data), executor=Executor("processes", workers=2),
+                      rate_hz=250.0, n_modes=10, progress=False)
