@@ -172,3 +172,85 @@ def test_the_cycles_toppra_grid_costs_under_one_percent_of_the_time_optimal_leg(
 
     coarse, fine = duration(gridpoints), duration(400)
     assert fine <= coarse * (1 + 1e-9) and coarse <= 1.01 * fine
+
+
+def test_the_batched_torque_constraint_is_toppras_per_gridpoint_one(lowering):
+    """The straight legs' torque constraint evaluates every gridpoint in one batch; toppra's
+    own JointTorqueConstraint calling the per-gridpoint Pinocchio evaluator three times per
+    gridpoint gives the same coefficients a, b, c (to 1e-8 of the largest torque: the batched
+    dynamics match Pinocchio's RNEA to 1e-9 relative, and the poses closed by one continuation
+    sweep instead of per gridpoint Newton differ by the 1e-10 m closure tolerance), and the
+    same timed leg."""
+    import toppra as ta
+    import toppra.constraint as constraint
+
+    from cmrobot.motion.cartesian import _batched_torque_constraint
+
+    robot, place = lowering
+    limits = drive_limits(robot.params)
+    thetas = line_waypoints(robot, place.above_m, place.place_m, yaw_rad=place.yaw_rad, host_guess_rad=place.above_host_rad,
+                            waypoints=7)
+    path = ta.SplineInterpolator(np.linspace(0, 1, 7), thetas, bc_type="not-a-knot")
+    grid = np.linspace(0.0, 1.0, 31)
+    tau = limits.joint_peak_torque_nm
+    reference = constraint.JointTorqueConstraint(_ClosedLoopInverseDynamics(robot, limits, thetas[0]),
+                                                 np.column_stack([-tau, tau]), np.zeros(4))
+    batched = _batched_torque_constraint(robot, limits, thetas[0])
+    want, got = reference.compute_constraint_params(path, grid), batched.compute_constraint_params(path, grid)
+    scale = float(np.abs(want[2]).max())
+    assert scale > 1.0  # the gravity torques of a 20 kg box are tens of N m: a real comparison
+    for w, g in zip(want[:3], got[:3]):
+        np.testing.assert_allclose(g, w, rtol=0, atol=1e-8 * scale)
+    np.testing.assert_array_equal(got[3], want[3])
+    np.testing.assert_array_equal(got[4], want[4])
+    # the leg timed by toppra with either constraint (the rest of the problem the same)
+    import toppra.algorithm as algo
+
+    def duration(torque) -> float:
+        v, a = limits.joint_max_speed_rad_s, limits.max_accel_rad_s2
+        cons = [constraint.JointVelocityConstraint(np.column_stack([-v, v])),
+                constraint.JointAccelerationConstraint(np.column_stack([-a, a])), torque]
+        return float(algo.TOPPRA(cons, path, gridpoints=grid, parametrizer="ParametrizeConstAccel").compute_trajectory(0, 0).duration)
+
+    assert duration(batched) == pytest.approx(duration(reference), rel=1e-8)
+
+
+def test_forward_kinematics_by_continuation_is_the_cold_start_one(lowering):
+    """follow() closes each forward kinematics from the iterate's pose instead of the cold
+    start: A13's position agrees with the cold-start forward kinematics to 1e-11 m (both
+    Newton solves stop at 1e-2 of the 1e-10 m closure tolerance; a 10x margin for the lever
+    from the closure gap to A13) and the yaw to 1e-10 rad (a 1e-12 m gap across a link of a
+    few cm turns it by some 1e-11 rad; 1e-10 is 10x under the 1e-9 rad follow() stops at),
+    over a 0.05 rad step (the largest follow() takes)."""
+    from cmrobot.motion.cartesian import _end_point
+
+    robot, place = lowering
+    near = robot.solve(place.above_host_rad, host=True)
+    for step in (np.array([0.05, -0.05, 0.05, 0.05]), np.array([1e-6, 0, 0, 0])):
+        position, yaw, _ = _end_point(robot, place.above_host_rad + step, near)
+        cold = forward_kinematics(robot, place.above_host_rad + step, host=True)
+        np.testing.assert_allclose(position, cold.position_m, rtol=0, atol=1e-11)
+        assert abs(yaw - cold.yaw_rad) <= 1e-10
+
+
+def test_a_box_out_of_reach_on_a_pool_is_the_workers_own_workspace_error(monkeypatch):
+    """With an executor the workspace checks run in the workers (in parallel, not serially
+    in the parent first: the parent's solve_pattern is never called), and a box out of reach
+    comes back as the WorkspaceError naming the box (not a SweepError after the executor's
+    retries, which are for lost workers); no cycle is returned."""
+    import yaml
+
+    from cmrobot.errors import WorkspaceError
+    from cmrobot.executors import Executor
+    from cmrobot.motion.cycle import pallet_cycles
+
+    data = yaml.safe_load(SHIPPED_PATTERNS["pallet_4x3x4"].read_text())
+    origin = data["pallet_origin_m"]
+    data = {**data, "rows": 1, "columns": 1, "layers": 1, "pallet_origin_m": [origin[0], origin[1], origin[2] - 0.5]}
+    def never(*args, **kwargs):
+        raise AssertionError("the parent solved the pattern")
+
+    monkeypatch.setattr("cmrobot.motion.cycle.solve_pattern", never)
+    with pytest.raises(WorkspaceError, match=r"box \(row 0, column 0, layer 0\)"):
+        pallet_cycles(["A", "D"], pattern_from_dict(data), executor=Executor("processes", workers=2),
+                      rate_hz=250.0, n_modes=10, progress=False)
