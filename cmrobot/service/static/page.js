@@ -278,15 +278,76 @@
     canvas.dataset.points = String(points);
   }
 
-  function plotMove(doc) {
+  // unshaped: the same move without the shaper (its residual drawn grey under the shaped one's)
+  function plotMove(doc, unshaped) {
     const torques = [0, 1, 2, 3].map((j) => ({x: doc.t_s, y: doc.torque_nm.map((row) => row[j]), colour: PLOT_COLOURS[j]}));
     plot($("torque-plot"), torques, {title: "joint torques M1-M4 [N m] (blue, red, green, purple)"});
     if (doc.residual) {
-      const size = doc.a13_deflection_m.map((d) => 1e3 * Math.hypot(d[0], d[1], d[2]));
+      const size = (d) => d.a13_deflection_m.map((v) => 1e3 * Math.hypot(v[0], v[1], v[2]));
       const tol = 1e3 * doc.residual.tolerance_m;
-      plot($("residual-plot"), [{x: doc.deflection_t_s, y: size, colour: "#cc1ad9"}],
-        {title: "A13 elastic deflection |d| [mm], tolerance dashed", hlines: [tol]});
+      const series = [{x: doc.deflection_t_s, y: size(doc), colour: "#cc1ad9"}];
+      if (unshaped && unshaped.residual) series.unshift({x: unshaped.deflection_t_s, y: size(unshaped), colour: "#aaaaaa"});
+      plot($("residual-plot"), series, {
+        title: `A13 elastic deflection |d| [mm], tolerance dashed${unshaped ? "; unshaped grey" : ""}`, hlines: [tol],
+      });
     }
+  }
+
+  // -- the input shaper of a move: its request block and the comparison with the unshaped move --
+  const SHAPER_NAMES = {zv: "ZV", zvd: "ZVD", ei: "EI"};
+
+  // the number typed, or "auto" (null); no range check here: the service names what is allowed
+  function typedNumber(id, what, example) {
+    const text = $(id).value.trim();
+    if (text === "" || text.toLowerCase() === "auto") return null;
+    const value = Number(text);
+    if (!Number.isFinite(value)) throw new Error(`the ${what} "${text}" must be a number${example}`);
+    return value;
+  }
+
+  // the shaper block of POST /v1/move, or null; auto frequency: the end pose's first in-plane mode
+  async function shaperBody(to, payload) {
+    const kind = $("move-shaper").value;
+    if (kind === "none") return null;
+    let hz = typedNumber("move-shaper-hz", "shaper frequency [Hz]", " or auto");
+    if (hz === null) {
+      const modes = await api("/v1/modes", {config: state.config, theta_rad: to, payload, n_modes: 6});
+      if (modes.first_in_plane_hz === null) throw new Error("the end pose has no in-plane mode among its first 6: type the shaper frequency [Hz]");
+      hz = modes.first_in_plane_hz;
+    }
+    const zeta = typedNumber("move-shaper-zeta", "shaper damping ratio", " or empty (the Rayleigh damping)");
+    return {kind, frequencies_hz: [hz], ...(zeta === null ? {} : {damping_ratios: [zeta]})};
+  }
+
+  // the limits re-check of the shaped move: its highest use of a drive limit (NaN: not checked)
+  function highestUse(peaks) {
+    const checks = [["shaft_speed_rad_s", "max_speed_rad_s", "speed"], ["joint_accel_rad_s2", "max_accel_rad_s2", "acceleration"],
+      ["joint_jerk_rad_s3", "max_jerk_rad_s3", "jerk"], ["shaft_torque_nm", "peak_torque_nm", "torque"]];
+    let best = {share: -1, text: "-"};
+    for (const [motor, row] of Object.entries(peaks)) {
+      for (const [value, limit, what] of checks) {
+        const share = row[value] / row[limit];
+        if (Number.isFinite(share) && share > best.share) best = {share, text: `${motor} ${what} at ${(100 * share).toFixed(0)} % of its limit`};
+      }
+    }
+    return best.text;
+  }
+
+  function showShaping(shaped, unshaped) {
+    const s = shaped.shaping;
+    const designs = s.shaper.designs.map((d) => `${d.kind} at ${d.frequency_hz.toFixed(2)} Hz, ζ = ${d.damping_ratio.toFixed(4)}`).join(" * ");
+    $("move-shaping").innerHTML = `${designs}: delay <span id="move-delay">${s.delay_s.toFixed(4)}</span> s` +
+      (s.stretch > 1 ? `, slowed ×${s.stretch.toFixed(3)}` : "") + `; limits re-checked on the shaped move: within (${highestUse(s.peaks)})`;
+    const peak = (d) => (d.residual ? (1e3 * d.residual.peak_m).toFixed(4) : "-");
+    const settle = (d) => (!d.residual ? "-" : d.residual.settle_s === null ? "not within the record" : d.residual.settle_s.toFixed(3));
+    const row = (name, cls, f) => `<tr><th>${name}</th><td class="${cls} unshaped">${f(unshaped)}</td><td class="${cls} shaped">${f(shaped)}</td></tr>`;
+    $("move-compare").innerHTML = `<tr><th></th><th>unshaped</th><th>${SHAPER_NAMES[$("move-shaper").value]}</th></tr>` +
+      row("move [s]", "duration", (d) => d.duration_s.toFixed(3)) + row("residual peak [mm]", "peak", peak) +
+      row("settles after the move in [s]", "settle", settle);
+  }
+
+  function clearShaping() {
+    for (const id of ["move-error", "move-shaping", "move-compare"]) $(id).innerHTML = "";
   }
 
   function targetHostRad() {
@@ -327,11 +388,15 @@
       const hostMap = state.configs[state.config].host_map;
       const to = hostMap.map((row) => row.reduce((sum, c, j) => sum + c * targetHostRad()[j], 0));
       const kg = Number($("move-kg").value);
-      const doc = await api("/v1/move", {
-        config: state.config, from_theta_rad: sliderTheta(), to_theta_rad: to, rate_hz: 200,
-        payload: kg > 0 ? {mass_kg: kg} : null,
-      });
-      plotMove(doc);
+      const payload = kg > 0 ? {mass_kg: kg} : null;
+      clearShaping();
+      const request = {config: state.config, from_theta_rad: sliderTheta(), to_theta_rad: to, rate_hz: 200, payload};
+      const shaper = await shaperBody(to, payload);
+      const [doc, unshaped] = await Promise.all([
+        api("/v1/move", shaper === null ? request : {...request, shaper}), shaper === null ? null : api("/v1/move", request),
+      ]);
+      plotMove(doc, unshaped);
+      if (shaper !== null) showShaping(doc, unshaped);
       const peaks = Object.entries(doc.motors).map(([name, m]) => `${name} ${m.joint_peak_torque_nm.toFixed(0)}`).join(", ");
       const r = doc.residual;
       $("move-summary").textContent = `${doc.duration_s.toFixed(3)} s; peak torques [N m] ${peaks}` +
@@ -348,6 +413,7 @@
       update();
     } catch (error) {
       document.body.dataset.move = "failed";
+      $("move-error").textContent = error.message;
       status(error.message, true);
     } finally {
       button.disabled = false;
