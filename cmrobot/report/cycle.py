@@ -3,13 +3,12 @@ all rendered from the same :class:`~cmrobot.motion.cycle.CycleResult` objects.""
 
 from __future__ import annotations
 
-import base64
-import html
 import io
 import json
 import math
 
 from cmrobot.documents import cycle_document
+from cmrobot.report.markdown_page import markdown_page
 
 __all__ = ["CYCLE_FIGURES", "cycle_document", "cycle_figures_png", "cycle_html", "cycle_json", "cycle_markdown", "moves_csv_rows", "MOVES_CSV_HEADER"]
 
@@ -115,44 +114,10 @@ def _captions(cycles: dict) -> dict[str, str]:
     return caps
 
 
-def _md_table_html(lines: list[str]) -> str:
-    esc = html.escape
-    rows = [ln.strip("|").split("|") for ln in lines if not ln.startswith("|---")]
-    out = "<table><tr>" + "".join(f"<th>{esc(c.strip())}</th>" for c in rows[0]) + "</tr>"
-    out += "".join("<tr>" + "".join(f"<td>{esc(c.strip().strip('*'))}</td>" for c in r) + "</tr>" for r in rows[1:])
-    return out + "</table>"
-
-
 def cycle_html(cycles: dict, figures: dict[str, bytes]) -> str:
     """``report.html``: the markdown's content, self-contained (figures embedded as base64 PNG)."""
-    esc = html.escape
-    parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>cmrobot pallet cycle</title>",
-             "<style>body{font-family:sans-serif;max-width:1300px;margin:auto;padding:1em}table{border-collapse:collapse;"
-             "font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px}th{background:#eee}img{max-width:100%}</style></head><body>"]
-    block: list[str] = []
-    for line in cycle_markdown(cycles).splitlines():
-        if line.startswith("|"):
-            block.append(line)
-            continue
-        if block:
-            parts.append(_md_table_html(block))
-            block = []
-        if line.startswith("# "):
-            parts.append(f"<h1>{esc(line[2:])}</h1>")
-        elif line.startswith("## "):
-            parts.append(f"<h2>{esc(line[3:])}</h2>")
-        elif line.startswith("!["):
-            continue
-        elif line:
-            parts.append(f"<p>{esc(line.replace('**', ''))}</p>")
-    if block:
-        parts.append(_md_table_html(block))
-    for name, caption in _captions(cycles).items():
-        data = base64.b64encode(figures[name]).decode("ascii")
-        parts.append(f"<figure><img alt='{esc(caption)}' src='data:image/png;base64,{data}'><figcaption>{esc(caption)}"
-                     "</figcaption></figure>")
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+    return markdown_page("cmrobot pallet cycle", cycle_markdown(cycles),
+                         [(caption, figures[name]) for name, caption in _captions(cycles).items()])
 
 
 def cycle_json(cycles: dict) -> str:

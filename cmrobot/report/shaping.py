@@ -4,15 +4,13 @@ their :class:`~cmrobot.shaping.comparison.ScheduleCheck`."""
 
 from __future__ import annotations
 
-import base64
-import html
 import io
 import json
 import math
 
 import numpy as np
 
-from cmrobot.report.cycle import _md_table_html
+from cmrobot.report.markdown_page import markdown_page
 from cmrobot.shaping.comparison import STRATEGIES, workspace_residual
 
 __all__ = ["LEGS_CSV_HEADER", "SHAPING_FIGURES", "legs_csv_rows", "shaping_document", "shaping_figures_png", "shaping_html",
@@ -134,35 +132,8 @@ def shaping_markdown(comparisons: dict, checks: dict, pattern) -> str:
 
 def shaping_html(comparisons: dict, checks: dict, pattern, figures: dict[str, bytes]) -> str:
     """``report.html``: the markdown's content, self-contained (figures embedded as base64 PNG)."""
-    esc = html.escape
-    parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>cmrobot input shaping</title>",
-             "<style>body{font-family:sans-serif;max-width:1300px;margin:auto;padding:1em}table{border-collapse:collapse;"
-             "font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px}th{background:#eee}img{max-width:100%}</style></head><body>"]
-    block: list[str] = []
-    for line in shaping_markdown(comparisons, checks, pattern).splitlines():
-        if line.startswith("|"):
-            block.append(line)
-            continue
-        if block:
-            parts.append(_md_table_html(block))
-            block = []
-        if line.startswith("# "):
-            parts.append(f"<h1>{esc(line[2:])}</h1>")
-        elif line.startswith("## "):
-            parts.append(f"<h2>{esc(line[3:])}</h2>")
-        elif line.startswith("!["):
-            continue
-        elif line:
-            parts.append(f"<p>{esc(line.replace('**', ''))}</p>")
-    if block:
-        parts.append(_md_table_html(block))
-    for name, caption in SHAPING_FIGURES.items():
-        if name in figures:
-            data = base64.b64encode(figures[name]).decode("ascii")
-            parts.append(f"<figure><img alt='{esc(name)}' src='data:image/png;base64,{data}'><figcaption>{esc(caption)}"
-                         "</figcaption></figure>")
-    parts.append("</body></html>")
-    return "\n".join(parts) + "\n"
+    return markdown_page("cmrobot input shaping", shaping_markdown(comparisons, checks, pattern),
+                         [(caption, figures[name]) for name, caption in SHAPING_FIGURES.items() if name in figures])
 
 
 def shaping_json(comparisons: dict, checks: dict, pattern) -> str:
