@@ -309,6 +309,9 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
             if "ratings" in constraints:
                 violations["ratings"] = max(cycle["extreme_peak_torque_share"], cycle["extreme_rms_torque_share"],
                                             cycle["speed_share"]) - 1.0
+        undefined = sorted(n for n in objectives if not math.isfinite(values[n]))
+        if undefined:  # a NaN objective would sit on the Pareto front (nothing dominates it) and mislead the knee
+            raise CMRobotError(f"objective(s) {undefined} are not finite for this design")
     except (CMRobotError, _OutOfReach, ArithmeticError, ValueError, RuntimeError) as exc:  # a bad design, not a bug
         violations = {k: (1.0 if not math.isfinite(v) else float(v)) for k, v in violations.items()}  # not computed: 1
         violations[VALID] = 1.0

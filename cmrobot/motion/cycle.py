@@ -34,7 +34,7 @@ import numpy as np
 
 from cmrobot.errors import CMRobotError, InputError, KinematicsError, ParameterError, SweepCancelled, WorkspaceError
 from cmrobot.motion.cartesian import cartesian_segment, line_waypoints
-from cmrobot.motion.flexible import DEFAULT_TOLERANCE_M, flexible_response
+from cmrobot.motion.flexible import DEFAULT_TOLERANCE_M, MAX_RESIDUAL_S, flexible_response
 from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques
 from cmrobot.motion.limits import drive_limits, rating_summary
 from cmrobot.motion.moves import point_to_point
@@ -298,6 +298,10 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
             lower = legs.plan("lower", "cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
             record(place.index, "lower", "cartesian", True, lower)
             wait = lower[2].settle_s if lower[2] is not None else 0.0
+            if not math.isfinite(wait):  # a NaN wait would drop the release from the clock: refuse, say why
+                raise CMRobotError(f"pallet cycle {loaded.config}: box {tuple(int(i) for i in place.index)} has not settled to "
+                                   f"+-{lower[2].tolerance_m:.3g} m within {MAX_RESIDUAL_S:g} s after its lower leg; "
+                                   "raise the tolerance (--tolerance-m) or lighten the box")
             if lower[2] is not None:
                 flex = lower[2]
                 after = flex.t_s >= flex.move_end_s - 1e-12

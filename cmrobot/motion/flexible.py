@@ -394,7 +394,7 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
 
     Raises:
         InputError: a bad number of modes, tolerance or residual length, or a trajectory
-            that is not uniformly sampled.
+            that is not uniformly sampled or not from rest to rest.
     """
     trajectory = _uniform(trajectory)
     if not (isinstance(n_modes, (int, np.integer)) and 1 <= n_modes <= 200):
@@ -421,6 +421,10 @@ def _uniform(trajectory: Trajectory) -> Trajectory:
     dt = float(steps[0])
     if not np.allclose(steps[:-1], dt, rtol=1e-9, atol=0):
         raise InputError("the flexible response needs a uniformly sampled move (its last step may be shorter)")
+    why = trajectory.not_at_rest()
+    if why is not None:  # the free decay after the move and the static start assume rest
+        raise InputError(f"the flexible response is of a rest-to-rest move: {why}; plan it with "
+                         "cmrobot.motion.point_to_point or cartesian_segment")
     if np.isclose(steps[-1], dt, rtol=1e-9, atol=0):
         return trajectory
     return Trajectory(trajectory.config, t[0] + dt * np.arange(t.size), trajectory.theta_rad, trajectory.theta_dot_rad_s,

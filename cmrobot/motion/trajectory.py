@@ -8,7 +8,11 @@ import numpy as np
 
 from cmrobot.errors import InputError
 
-__all__ = ["Trajectory"]
+__all__ = ["REST_RTOL", "Trajectory"]
+
+#: A move is at rest where its speeds (and at its end its accelerations) are below this share
+#: of their peaks (a toppra move may start with a jump of acceleration).
+REST_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -52,3 +56,14 @@ class Trajectory:
     def duration_s(self) -> float:
         """Time from the first to the last sample [s]."""
         return float(self.t_s[-1] - self.t_s[0])
+
+    def not_at_rest(self) -> str | None:
+        """Why the move is not rest-to-rest (speed at either end, or acceleration at its end,
+        above :data:`REST_RTOL` of its peak), or None when it is."""
+        checks = ((self.theta_dot_rad_s, 0, "start", "speed"), (self.theta_dot_rad_s, -1, "end", "speed"),
+                  (self.theta_ddot_rad_s2, -1, "end", "acceleration"))
+        for rates, row, where, what in checks:
+            value, scale = float(np.abs(rates[row]).max()), float(np.abs(rates).max())
+            if value > REST_RTOL * scale:
+                return f"the move is not at rest at its {where} (joint {what} {value:.3g}, peak {scale:.3g})"
+        return None

@@ -40,9 +40,6 @@ __all__ = ["ShapedMove", "limit_violations", "shape_move", "shaper_record", "uni
 
 #: Relative slack of the limit checks: a limit met exactly by the planner stays met despite round-off.
 LIMIT_RTOL = 1e-6
-#: A move is at rest where its speeds (and at its end its accelerations) are below this share
-#: of their peaks (a toppra move may start with a jump of acceleration).
-REST_RTOL = 1e-9
 #: Largest time-stretch factor tried with ``stretch=True``.
 MAX_STRETCH = 4.0
 #: Stretch iterations (each raises the factor by the worst violated ratio's root).
@@ -90,14 +87,9 @@ def uniform_move(trajectory: Trajectory) -> tuple[np.ndarray, np.ndarray, np.nda
         raise ShapingError("shape_move: the move must be uniformly sampled (its last step may be shorter); "
                            "plan it with cmrobot.motion.point_to_point or cartesian_segment")
     arrays = [trajectory.theta_rad, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2]
-    # at rest: no speed at either end, no acceleration at the end (a toppra move may start with a jump of it)
-    checks = ((trajectory.theta_dot_rad_s, 0, "start", "speed"), (trajectory.theta_dot_rad_s, -1, "end", "speed"),
-              (trajectory.theta_ddot_rad_s2, -1, "end", "acceleration"))
-    for rates, row, where, what in checks:
-        value, scale = np.abs(rates[row]).max(), np.abs(rates).max()
-        if value > REST_RTOL * scale:
-            raise ShapingError(f"shape_move: the move is not at rest at its {where} (joint {what} {value:.3g}, peak "
-                               f"{scale:.3g}); only rest-to-rest moves can be shaped")
+    why = trajectory.not_at_rest()
+    if why is not None:
+        raise ShapingError(f"shape_move: {why}; only rest-to-rest moves can be shaped")
     if steps[-1] < dt * (1.0 - 1e-9):
         t = t[0] + dt * np.arange(t.size)
     return (t, *arrays)

@@ -108,6 +108,18 @@ def test_an_invalid_design_is_a_penalised_evaluation(params, why):
         assert e.violations["reach"] == 1.0 and e.violations["payload"] == 1.0
 
 
+def test_a_design_with_a_nan_objective_is_penalised_not_feasible(monkeypatch):
+    """A NaN objective (e.g. a moving mass the model cannot give) used to be a feasible
+    evaluation: nothing dominates NaN, so it sat on the front and steered the knee."""
+    from cmrobot.design import evaluate
+
+    monkeypatch.setattr(evaluate, "_moving_mass_kg", lambda robot: float("nan"))
+    e = evaluate_design("D", {}, load_pattern("pallet_4x3x4"), objectives=("moving_mass_kg", "grid_min_first_frequency_hz"),
+                        constraints=("payload",), evaluation=EVALUATION)
+    assert not e.feasible and "['moving_mass_kg'] are not finite" in e.error
+    np.testing.assert_array_equal(e.minimised(("moving_mass_kg", "grid_min_first_frequency_hz")), [PENALTY, PENALTY])
+
+
 def test_every_objective_states_its_unit_and_sense():
     for name, o in OBJECTIVES.items():
         assert o.sense in (-1, 1) and o.doc

@@ -13,7 +13,7 @@ import yaml
 
 import cmrobot
 from cmrobot.cli.main import main
-from cmrobot.errors import InputError, WorkspaceError
+from cmrobot.errors import CMRobotError, InputError, WorkspaceError
 from cmrobot.motion import cartesian_segment, flexible_response
 from cmrobot.motion.cycle import pallet_cycle
 from cmrobot.motion.pattern import SHIPPED_PATTERNS, load_pattern, pattern_from_dict, solve_pattern
@@ -171,6 +171,23 @@ def test_a_box_out_of_reach_names_the_box_and_the_joint_limit():
 def test_overload_is_refused_unless_allowed():
     with pytest.raises(InputError, match="rated"):
         pallet_cycle("D", pattern_from_dict(_small(columns=1)), payload_kg=35.0, progress=False)
+
+
+def test_a_box_that_never_settles_is_an_error_not_a_nan_cycle(monkeypatch):
+    """A wait that is NaN (the flexible response's "not settled within its 30 s record")
+    dropped the release from the clock and made cycles/h NaN without a word. The flexible
+    response is replaced by one that has not settled (at the tolerances a user can give, a
+    real one settles: ln(7 mm / 1 nm) = 16 decay constants of 0.8 s fit in 30 s)."""
+    import dataclasses
+
+    import cmrobot.motion.cycle as cycle
+
+    def unsettled(*args, **kwargs):
+        return dataclasses.replace(flexible_response(*args, **kwargs), settle_s=float("nan"))
+
+    monkeypatch.setattr(cycle, "flexible_response", unsettled)
+    with pytest.raises(CMRobotError, match=r"box \(0, 0, 0\) has not settled to \+-0.0001 m within 30 s"):
+        pallet_cycle("A", pattern_from_dict(_small(columns=1)), payload_kg=20.0, rate_hz=250.0, progress=False)
 
 
 def test_cycle_command_writes_the_report_folder(tmp_path, capsys):

@@ -248,6 +248,18 @@ def test_bad_flexible_input_names_the_value(kwargs, named):
     assert named in str(info.value)
 
 
+def test_a_move_that_does_not_end_at_rest_is_refused():
+    """The free decay after the move and the static start assume rest: half a quintic (still
+    moving at its last sample) used to get a settling time."""
+    robot = _robot("D")
+    whole = _quintic(robot, START, END)
+    half = whole.n_samples // 2
+    cut = Trajectory(whole.config, whole.t_s[:half], whole.theta_rad[:half], whole.theta_dot_rad_s[:half],
+                     whole.theta_ddot_rad_s2[:half])
+    with pytest.raises(InputError, match="not at rest at its end .joint speed"):
+        flexible_response(robot, cut)
+
+
 @pytest.mark.parametrize("config", ["A", "D"])
 def test_the_nodal_loads_add_up_to_the_mechanism_momentum_rate(config):
     """At the last sample (where the structure's axes are the world's) the loads on all nodes
