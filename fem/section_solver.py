@@ -44,7 +44,7 @@ from ._validate import finite, integer, positive
 from .errors import FEMError, FEMInputError
 from .sections import Section
 
-__all__ = ["CACHE_ENV", "DEFAULT_ELEMENTS_PER_AREA", "SOLVER_VERSION", "section_cache_dir", "warping_rectangle"]
+__all__ = ["CACHE_ENV", "DEFAULT_ELEMENTS_PER_AREA", "SOLVER_VERSION", "cache_root", "section_cache_dir", "warping_rectangle"]
 
 #: Mesh density: the largest triangle is the section area divided by this.
 DEFAULT_ELEMENTS_PER_AREA = 400
@@ -99,25 +99,29 @@ def warping_rectangle(
     return _solve(b, h, t, nu, n_area)
 
 
-def section_cache_dir() -> Path | None:
-    """The directory of the section disk cache, or None when ``$CMROBOT_CACHE_DIR`` is ``off``.
-
-    ``$CMROBOT_CACHE_DIR/sections`` if set, else the platform's user cache directory
-    (``$XDG_CACHE_HOME`` or ``~/.cache`` on Linux, ``~/Library/Caches`` on macOS,
-    ``%LOCALAPPDATA%`` on Windows) ``/cmrobot/sections``.
-    """
+def cache_root() -> Path | None:
+    """The user cache directory of cmrobot's disk caches, or None when ``$CMROBOT_CACHE_DIR``
+    is ``off`` (or 0, none, false): ``$CMROBOT_CACHE_DIR`` if set, else the platform's user
+    cache directory (``$XDG_CACHE_HOME`` or ``~/.cache`` on Linux, ``~/Library/Caches`` on
+    macOS, ``%LOCALAPPDATA%`` on Windows) ``/cmrobot``."""
     root = os.environ.get(CACHE_ENV)
     if root is not None and root.strip().lower() in ("off", "0", "none", "false"):
         return None
     if root:
-        return Path(root).expanduser() / "sections"
+        return Path(root).expanduser()
     if sys.platform == "win32":
         base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
     elif sys.platform == "darwin":
         base = Path.home() / "Library" / "Caches"
     else:
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "cmrobot" / "sections"
+    return base / "cmrobot"
+
+
+def section_cache_dir() -> Path | None:
+    """The directory of the section disk cache, :func:`cache_root` ``/sections`` (None: off)."""
+    root = cache_root()
+    return None if root is None else root / "sections"
 
 
 def _cache_key(b: float, h: float, t: float, nu: float, elements_per_area: int) -> dict[str, object] | None:

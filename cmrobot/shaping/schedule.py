@@ -3,11 +3,14 @@ computed once from the dynamics maps, cached on disk, and looked up along the mo
 
 :func:`mode_map` runs :func:`cmrobot.dynamics.maps.dynamics_map` once per payload (host
 angle grid, the same poses in every configuration) and stacks the two frequencies into a
-:class:`ModeMap`. The map is stored in the user's cache folder (``$CMROBOT_CACHE_DIR``,
-else ``$XDG_CACHE_HOME/cmrobot``, else ``~/.cache/cmrobot``), one ``.npz`` per key: the
-SHA-256 of the configuration, the parameter set's digest, the URDF's digest, the grid, the
-fixed angles, the payloads and their box, the modes, the damping and the library version;
-written atomically (:func:`cmrobot.io.atomic_path`), so a run that dies leaves no half file.
+:class:`ModeMap`. The map is stored in the user's cache folder
+(:func:`cmrobot.fem.section_solver.cache_root` ``/mode_maps``: ``$CMROBOT_CACHE_DIR``, else the
+platform's user cache folder; ``off`` disables it), one ``.npz`` per key: the SHA-256 of the
+configuration, the digest of the whole resolved parameter set (stiffnesses too: the URDF
+does not carry them), the URDF's digest, the grid, the fixed angles, the payloads and their
+box, the modes, the damping, the library version and :data:`MODE_MAP_VERSION`; written
+atomically (:func:`cmrobot.io.atomic_path`), so a run that dies leaves no half file, and a
+damaged file is computed again.
 
 Interpolation: ``1 / f^2`` is interpolated, not f -- bilinearly over the host angles and
 linearly in the payload mass. For a mode whose modal mass grows with the payload and whose
@@ -17,7 +20,7 @@ mass, so two payloads bracket every payload between them.
 Scheduling (:func:`scheduled_shaper`): switched per segment, not blended. The residual a
 rest-to-rest leg leaves is set by the modes at the pose where it stops and with the payload
 it carries: every impulse of the shaper acts on the same leg, and the frequencies vary by
-about 2 % along a leg of the pallet cycle but by 11-38 % when the box is gripped or
+about 2 % along a leg of the pallet cycle but by 30-40 % when the 20 kg box is gripped or
 released, which happens between legs. So each leg gets the shaper designed from the map at
 its end pose and its payload (``ModeMap.lookup`` over a leg's samples gives the spread a
 blend would follow: within ZV's tolerance).
@@ -28,7 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,6 +45,9 @@ __all__ = ["CACHE_ENV", "ModeMap", "cache_dir", "mode_map", "scheduled_shaper"]
 
 #: Environment variable naming the cache folder.
 CACHE_ENV = "CMROBOT_CACHE_DIR"
+#: Version of what a cached mode map holds: raise it when the beam model, the dynamics map or
+#: the damping model changes the frequencies (the package version alone does not move with them).
+MODE_MAP_VERSION = 2
 #: Modes the map holds, by name.
 MODES = ("in_plane", "lateral")
 #: Grid points per axis accepted.
@@ -147,18 +153,20 @@ def _bilinear(x: np.ndarray, y: np.ndarray, values: np.ndarray, xq: np.ndarray, 
             + u * v * values[i + 1, j + 1])
 
 
-def cache_dir() -> Path:
-    """The cache folder (module docstring), created if missing."""
-    root = os.environ.get(CACHE_ENV)
-    if not root:
-        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        root = os.path.join(base, "cmrobot")
-    path = Path(root) / "mode_maps"
+def cache_dir() -> Path | None:
+    """The cache folder (module docstring), created if missing; None when the disk caches are
+    off (``$CMROBOT_CACHE_DIR=off``, :func:`cmrobot.fem.section_solver.cache_root`)."""
+    from cmrobot.fem.section_solver import cache_root
+
+    root = cache_root()
+    if root is None:
+        return None
+    path = root / "mode_maps"
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ShapingError(f"cannot create the cache folder {str(path)!r}: {exc.strerror}; set {CACHE_ENV} to a "
-                           "writable folder") from exc
+                           "writable folder (or to off)") from exc
     return path
 
 
@@ -195,19 +203,20 @@ def mode_map(config: str, *, params: dict | None = None, payloads_kg=(0.0,), box
         raise ShapingError(f"mode map grid = {grid!r} must be an integer in [{GRID_RANGE[0]}, {GRID_RANGE[1]}] points per axis")
     payloads = _payloads(payloads_kg)
     empty = robot_for(config, params or {})
-    settings = {"config": empty.config, "params_digest": params_digest(params), "urdf_sha256": urdf_sha256(empty),
+    settings = {"config": empty.config, "params_digest": params_digest(empty.params), "urdf_sha256": urdf_sha256(empty),
                 "grid": int(grid), "theta1_rad": float(theta1_rad), "theta4_rad": float(theta4_rad),
                 "payloads_kg": payloads.tolist(), "box_m": [float(v) for v in box_m], "n_modes": int(n_modes),
-                "damping": [DEFAULT_DAMPING.alpha_per_s, DEFAULT_DAMPING.beta_s], "version": cmrobot.__version__,
+                "damping": [DEFAULT_DAMPING.alpha_per_s, DEFAULT_DAMPING.beta_s], "version": cmrobot.__version__, "map_version": MODE_MAP_VERSION,
                 "kind": "first in-plane and lateral frequencies (cmrobot.dynamics.maps.dynamics_map per payload)"}
     key = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
-    path = cache_dir() / f"{empty.config}-{key[:24]}.npz" if use_cache else None
+    folder = cache_dir() if use_cache else None
+    path = folder / f"{empty.config}-{key[:24]}.npz" if folder is not None else None
     if path is not None and path.exists():
         try:
             cached = ModeMap.from_npz(path)
             if cached.key == key:
                 return cached
-        except (OSError, ValueError, KeyError):
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
             pass  # a damaged cache file is recomputed and replaced
     in_plane, lateral = [], []
     grid_used = None

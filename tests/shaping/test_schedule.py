@@ -106,3 +106,41 @@ def test_bad_lookups(cached_map, monkeypatch, tmp_path):
         mode_map("A", payloads_kg=[-1.0])
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "c"))
     assert cache_dir() == tmp_path / "c" / "mode_maps"
+
+
+def test_the_cache_key_holds_what_changes_the_frequencies(cached_map, monkeypatch):
+    """A stiffness the URDF does not carry is in the key (the parameter set's resolved digest):
+    the overrides' digest alone would serve the shipped set's frequencies for another one."""
+    import cmrobot.dynamics.maps as maps
+
+    mmap, folder = cached_map
+    monkeypatch.setenv(CACHE_ENV, str(folder))
+    monkeypatch.setattr(maps, "dynamics_map", lambda *a, **k: pytest.fail("recomputed"))
+    from cmrobot.rigid.cache import robot_for
+
+    stiffness = float(robot_for("A", {}).params["reducer_stiffness_nm_per_rad"])
+    # the same set spelled out: the same key (read back); a stiffer reducer: another key
+    assert mode_map("A", params={"reducer_stiffness_nm_per_rad": stiffness}, payloads_kg=[0.0, 20.0], box_m=BOX_M,
+                    grid=3).key == mmap.key
+    with pytest.raises(pytest.fail.Exception):
+        mode_map("A", params={"reducer_stiffness_nm_per_rad": 2 * stiffness}, payloads_kg=[0.0, 20.0], box_m=BOX_M, grid=3)
+
+
+def test_a_damaged_cache_file_is_computed_again(cached_map, tmp_path, monkeypatch):
+    mmap, folder = cached_map
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    (tmp_path / "mode_maps").mkdir()
+    [original] = (folder / "mode_maps").glob("A-*.npz")
+    damaged = tmp_path / "mode_maps" / original.name
+    damaged.write_bytes(original.read_bytes()[: original.stat().st_size // 2])  # a torn zip (BadZipFile)
+    again = mode_map("A", payloads_kg=[0.0, 20.0], box_m=BOX_M, grid=3)
+    np.testing.assert_array_equal(again.in_plane_hz, mmap.in_plane_hz)
+    assert damaged.read_bytes() == original.read_bytes()  # replaced by a whole one
+
+
+def test_cache_off_writes_nothing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv(CACHE_ENV, "off")
+    assert cache_dir() is None
+    mode_map("A", payloads_kg=[0.0], box_m=BOX_M, grid=2)
+    assert list(tmp_path.iterdir()) == []  # no ./off/mode_maps
