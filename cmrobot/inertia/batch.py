@@ -98,7 +98,7 @@ def _close(robot: Robot, thetas: np.ndarray) -> tuple[np.ndarray, float, list]:
 
 
 def inertia_batch(robot: Robot, theta_rad, *, host: bool = False, about_point_m=(0.0, 0.0, 0.0),
-                  include_fixed: bool = False) -> InertiaBatch:
+                  include_fixed: bool = True) -> InertiaBatch:
     """Composite inertia of ``robot`` at every pose of ``theta_rad`` (module docstring).
 
     Args:
@@ -106,7 +106,8 @@ def inertia_batch(robot: Robot, theta_rad, *, host: bool = False, about_point_m=
         theta_rad: Poses, (k, 4) motor angles [rad] (host angles with ``host=True``), 1..:data:`MAX_BATCH_POSES`.
         host: The angles are host (configuration A) angles.
         about_point_m: Point the axes pass through [m].
-        include_fixed: Count the bodies fixed to the universe.
+        include_fixed: Count the bodies fixed to the universe (default True, as
+            :func:`~cmrobot.inertia.composite.composite_inertia` and the service do).
 
     Raises:
         InputError: a batch of the wrong shape or size, non-finite angles or a bad point.

@@ -365,10 +365,12 @@ class ScheduleCheck:
         return float(self.residual.max())
 
 
-def schedule_check(coarse: ModeMap, *, kind: str = "zv", params: dict | None = None, box_m=(0.3, 0.3, 0.3)) -> ScheduleCheck:
+def schedule_check(coarse: ModeMap, *, kind: str = "zv", params: dict | None = None, box_m=None) -> ScheduleCheck:
     """Check the scheduled ``kind`` shaper of ``coarse`` (first in-plane mode) on the grid of
-    ``2 n - 1`` points per axis (its mode map computed once and cached like the coarse one)."""
+    ``2 n - 1`` points per axis (its mode map computed once and cached like the coarse one;
+    ``box_m`` [m] default: the coarse map's payload box, so both maps carry the same payload)."""
     n = int(coarse.settings["grid"])
+    box_m = tuple(coarse.settings["box_m"]) if box_m is None else box_m
     fine = mode_map(coarse.config, params=params, payloads_kg=coarse.payloads_kg, box_m=box_m, grid=2 * n - 1,
                     theta1_rad=coarse.settings["theta1_rad"], theta4_rad=coarse.settings["theta4_rad"],
                     n_modes=coarse.settings["n_modes"])
