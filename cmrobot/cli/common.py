@@ -152,6 +152,7 @@ def payload_masses_from_args(args) -> list[float]:
     """The payload masses [kg] of ``--payload-kg M1,M2,...`` (0: empty gripper), at least one."""
     text = getattr(args, "payload_kg_list", None)
     if text is None:
+        _refuse_box_without_payload(args)
         return [0.0]
     try:
         masses = [float(v) for v in str(text).split(",")]
@@ -159,7 +160,16 @@ def payload_masses_from_args(args) -> list[float]:
         raise InputError(f"--payload-kg {text!r} must be comma-separated masses in kg, e.g. 0,10,20") from exc
     if not masses or any(not np.isfinite(m) or m < 0 for m in masses) or len(set(masses)) != len(masses):
         raise InputError(f"--payload-kg {text!r} must be distinct finite masses >= 0 kg (0: empty gripper)")
+    if not any(masses):  # only the empty gripper: a box or offset would be silently ignored
+        _refuse_box_without_payload(args)
     return masses
+
+
+def _refuse_box_without_payload(args) -> None:
+    """InputError when ``--payload-box-m`` / ``--payload-offset-m`` are given without a payload
+    mass (the one message of every command with payload options)."""
+    if getattr(args, "payload_box_m", None) is not None or getattr(args, "payload_offset_m", None) is not None:
+        raise InputError("--payload-box-m / --payload-offset-m need --payload-kg (the box's mass in kg)")
 
 
 def payload_of_mass(args, mass: float):
@@ -192,8 +202,7 @@ def payload_from_args(args):
     mass = getattr(args, "payload_kg", None)
     box, offset = getattr(args, "payload_box_m", None), getattr(args, "payload_offset_m", None)
     if mass is None:
-        if box is not None or offset is not None:
-            raise InputError("--payload-box-m / --payload-offset-m need --payload-kg (the box's mass in kg)")
+        _refuse_box_without_payload(args)
         return None
     return Payload(mass, box_m=None if box is None else parse_xyz_m(box, "--payload-box-m"),
                    offset_m=None if offset is None else parse_xyz_m(offset, "--payload-offset-m"))

@@ -41,7 +41,7 @@ from cmrobot.dynamics.maps import (
 )
 from cmrobot.dynamics.payload_maps import dynamics_maps_by_payload
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation
-from cmrobot.errors import translate_fem_errors
+from cmrobot.errors import InputError, translate_fem_errors
 from cmrobot.io import OutputDir, write_csv, write_json, write_text
 from cmrobot.rigid.loader import load
 from cmrobot.rigid.payload import check_rated
@@ -113,6 +113,8 @@ def _summary(args, maps: dict, comparison, excitation, damping, payload) -> dict
 
 def _map_options(args) -> dict:
     """The keyword options of every map of the run."""
+    if not args.max_hours > 0:  # NaN fails too; inf: no limit
+        raise InputError(f"--max-hours {args.max_hours!r} must be a number > 0 [h] (the longest estimated run allowed), e.g. 2")
     excitation, damping = _settings(args)
     settling = settling_from_args(args)
     return {"progress": False if args.quiet else None, "theta1_rad": np.radians(args.theta1), "theta4_rad": np.radians(args.theta4),

@@ -51,6 +51,10 @@ def test_inertia_map_cli_has_a_payload_axis(tmp_path, capsys):
     assert "rated_payload_kg = 20 kg" in capsys.readouterr().err and not bad.exists()  # nothing half-written
     assert main(["inertia-map", "--config", "D", "--grid", "5", "--payload-kg", "0,-1", "--out", str(bad), "--quiet"]) == 2
     assert "distinct finite masses >= 0 kg" in capsys.readouterr().err
+    for argv in (["--payload-kg", "0", "--payload-box-m", "0.3,0.2,0.2"], ["--payload-box-m", "0.3,0.2,0.2"]):
+        assert main(["inertia-map", "--config", "D", "--grid", "5", *argv, "--out", str(bad), "--quiet"]) == 2
+        err = capsys.readouterr().err  # the message of `cmrobot move`: a box without a mass is refused, not ignored
+        assert "--payload-box-m / --payload-offset-m need --payload-kg" in err and not bad.exists()
 
 
 def test_dynamics_map_cli_takes_a_payload(tmp_path, capsys):

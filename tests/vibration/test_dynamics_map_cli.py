@@ -71,6 +71,11 @@ def test_help_explains_units_and_conventions(capsys):
     (["--threshold", "1.5"], "threshold"),
     (["--alpha", "0", "--beta", "0"], "alpha > 0 or beta > 0"),
     (["--config", "E"], "E"),
+    (["--max-hours", "nan"], "--max-hours nan must be a number > 0 [h]"),
+    (["--max-hours", "0"], "--max-hours 0.0 must be a number > 0 [h]"),
+    (["--payload-kg", "0", "--payload-box-m", "0.3,0.2,0.2"], "--payload-box-m / --payload-offset-m need --payload-kg"),
+    (["--payload-box-m", "0.3,0.2,0.2"], "--payload-box-m / --payload-offset-m need --payload-kg"),
+    (["--payload-kg", "0", "--payload-offset-m", "0,0,-0.1"], "--payload-box-m / --payload-offset-m need --payload-kg"),
 ])
 def test_bad_input_is_refused_and_nothing_is_written(tmp_path, capsys, argv, message):
     out = tmp_path / "never"
