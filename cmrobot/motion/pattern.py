@@ -38,7 +38,8 @@ from cmrobot.errors import InputError, KinematicsError, WorkspaceError
 from cmrobot.io import load_yaml, yaml_problem
 from cmrobot.rigid.payload import plate_underside_m
 
-__all__ = ["SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "load_pattern", "pattern_from_dict", "solve_pattern"]
+__all__ = ["MAX_PATTERN_BOXES", "SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "load_pattern", "pattern_from_dict",
+           "solve_pattern"]
 
 #: The patterns shipped with cmrobot: name -> file (``load_pattern("pallet_4x3x4")``).
 SHIPPED_PATTERNS = {path.stem: path for path in sorted((Path(__file__).parent / "patterns").glob("*.yaml"))}
@@ -51,6 +52,10 @@ OPTIONAL_KEYS = {"name": "pallet", "pick_yaw_deg": 0.0, "yaw_deg": 0.0}
 POSITION_RANGE_M = (-10.0, 10.0)
 BOX_RANGE_M = (0.0, 2.0)
 COUNT_RANGE = (1, 100)
+#: Most boxes of one pattern (rows x columns x layers; a 10 x 10 x 10 pallet): each box costs
+#: two inverse kinematics and four planned legs per configuration (about 0.2 s at 500 Hz), so
+#: 1000 boxes are already minutes of work; the service's limit is lower (MAX_CYCLE_BOXES).
+MAX_PATTERN_BOXES = 1000
 APPROACH_RANGE_M = (0.0, 2.0)
 DWELL_RANGE_S = (0.0, 60.0)
 YAW_RANGE_DEG = (-180.0, 180.0)
@@ -179,6 +184,10 @@ def pattern_from_dict(data, *, source: str = "") -> PalletPattern:
     full = {**OPTIONAL_KEYS, **data}
     rows, columns, layers = (_count(full, k, source) for k in ("rows", "columns", "layers"))
     n = rows * columns * layers
+    if n > MAX_PATTERN_BOXES:  # before any robot is built or any box solved
+        raise InputError(f"pattern rows x columns x layers = {rows} x {columns} x {layers} = {n} boxes{_where(source)} exceeds "
+                         f"the limit of MAX_PATTERN_BOXES = {MAX_PATTERN_BOXES} boxes per pattern; use fewer rows, columns "
+                         "or layers (split the pallet into several patterns)")
     yaw = full["yaw_deg"]
     yaw_text = f"one number or {n} numbers (one per box) in [{YAW_RANGE_DEG[0]:g}, {YAW_RANGE_DEG[1]:g}] deg"
     if isinstance(yaw, (list, tuple)):

@@ -139,6 +139,9 @@ def test_the_example_pallet_stays_within_the_motor_ratings_or_the_report_says_so
     ({"grip_dwell_s": "1 s"}, ["'grip_dwell_s'", "'1 s'", "[0, 60] s"]),
     ({"yaw_deg": [0.0, 1.0, 2.0]}, ["'yaw_deg'", "2 numbers"]),
     ({"colour": "red"}, ["unknown", "'colour'"]),
+    ({"rows": 100, "columns": 100, "layers": 100}, ["100 x 100 x 100 = 1000000 boxes", "MAX_PATTERN_BOXES = 1000",
+                                                    "fewer rows, columns or layers"]),
+    ({"rows": 11, "columns": 10, "layers": 10}, ["11 x 10 x 10 = 1100 boxes"]),
 ])
 def test_bad_patterns_name_the_key_the_value_the_range_and_the_file(tmp_path, change, words):
     data = _small()
@@ -153,6 +156,22 @@ def test_bad_patterns_name_the_key_the_value_the_range_and_the_file(tmp_path, ch
         load_pattern(path)
     for word in [*words, str(path)]:
         assert word in str(info.value), (word, str(info.value))
+
+
+@pytest.mark.parametrize("command", [["cycle", "--config", "D"], ["shaping", "--config", "D"],
+                                     ["design", "--space", "d_sections_reducers", "--evaluations", "20"]])
+def test_a_pattern_of_too_many_boxes_is_refused_in_well_under_a_second(tmp_path, capsys, command):
+    import time
+
+    big = tmp_path / "big.yaml"
+    big.write_text(yaml.safe_dump(_small(rows=100, columns=100, layers=100)))
+    out = tmp_path / "never"
+    start = time.perf_counter()
+    assert main([*command, "--pattern", str(big), "--out", str(out), "--quiet"]) == 2
+    elapsed_s = time.perf_counter() - start
+    err = capsys.readouterr().err
+    assert "1000000 boxes" in err and "MAX_PATTERN_BOXES" in err and err.count("\n") == 1, err
+    assert elapsed_s < 1.0 and not out.exists()  # refused by the loader, before any robot is built (~1 s each)
 
 
 def test_a_box_out_of_reach_names_the_box_and_the_joint_limit():
@@ -248,3 +267,4 @@ def test_progress_is_reported_per_box_and_a_cancellation_stops_between_boxes():
                          on_progress=done.append, cancelled=lambda: False)
     assert done == [1, 2]
     assert cycle.box_time_s.tolist() == _small_cycle("D").box_time_s.tolist()  # the hooks change no number
+
