@@ -38,8 +38,8 @@ from cmrobot.errors import InputError, KinematicsError, WorkspaceError
 from cmrobot.io import load_yaml, yaml_problem
 from cmrobot.rigid.payload import plate_underside_m
 
-__all__ = ["MAX_PATTERN_BOXES", "SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "load_pattern", "pattern_from_dict",
-           "solve_pattern"]
+__all__ = ["MAX_PATTERN_BOXES", "SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "ReachEnvelope", "load_pattern", "pattern_from_dict",
+           "reach_envelope", "solve_pattern"]
 
 #: The patterns shipped with cmrobot: name -> file (``load_pattern("pallet_4x3x4")``).
 SHIPPED_PATTERNS = {path.stem: path for path in sorted((Path(__file__).parent / "patterns").glob("*.yaml"))}
@@ -264,6 +264,58 @@ class PlacePose:
     above_host_rad: np.ndarray
 
 
+@dataclass(frozen=True)
+class ReachEnvelope:
+    """Outer bounds of where A13 can be: its distance from the base yaw axis [m] and its
+    height [m] over the workspace's host-angle box (theta1 turns the arm plane about the axis
+    and theta4 the gripper about A13: neither moves A13 off these). Sampled on an
+    ``n_nodes`` x ``n_nodes`` grid of (host theta2, host theta3) and widened by ``margin_m``:
+    twice the largest change between neighbouring nodes (a point inside a cell is within half
+    a cell of a node along each axis), so every reachable point is inside; a point outside
+    is out of reach and is refused without the inverse-kinematics search (seconds).
+
+    Attributes:
+        radius_m: (min, max) distance from the base axis [m], widened.
+        height_m: (min, max) height [m], widened.
+        margin_m: The widening [m].
+        n_nodes: Grid nodes per axis.
+    """
+
+    radius_m: tuple[float, float]
+    height_m: tuple[float, float]
+    margin_m: float
+    n_nodes: int
+
+    def outside(self, target_m: np.ndarray) -> str | None:
+        """Why ``target_m`` [m] is out of reach (text), or None when it may be reachable."""
+        radius, height = float(np.hypot(target_m[0], target_m[1])), float(target_m[2])
+        if not self.radius_m[0] <= radius <= self.radius_m[1]:
+            return (f"its distance from the base axis {radius:.4g} m is outside the arm's reach "
+                    f"[{self.radius_m[0]:.4g}, {self.radius_m[1]:.4g}] m")
+        if not self.height_m[0] <= height <= self.height_m[1]:
+            return f"its height {height:.4g} m is outside the arm's reach [{self.height_m[0]:.4g}, {self.height_m[1]:.4g}] m"
+        return None
+
+
+def reach_envelope(robot, *, n_nodes: int = 11) -> ReachEnvelope:
+    """The :class:`ReachEnvelope` of ``robot`` (n_nodes^2 forward kinematics: 0.08 s for D, 0.01 s for A-C; the widening about 0.14 m)."""
+    from cmrobot.rigid.kinematics import forward_kinematics
+
+    ws = robot.workspace
+    lower, upper = ws.host_lower_rad, ws.host_upper_rad
+    host = 0.5 * (lower + upper)
+    radius, height = np.empty((n_nodes, n_nodes)), np.empty((n_nodes, n_nodes))
+    for i, theta2 in enumerate(np.linspace(lower[1], upper[1], n_nodes)):
+        for j, theta3 in enumerate(np.linspace(lower[2], upper[2], n_nodes)):
+            host[1], host[2] = theta2, theta3
+            end = forward_kinematics(robot, host, host=True).position_m
+            radius[i, j], height[i, j] = np.hypot(end[0], end[1]), end[2]
+    step = max(float(np.abs(np.diff(v, axis=a)).max()) for v in (radius, height) for a in (0, 1))
+    margin = 2.0 * step  # a cell centre is within both axes' half-cell changes (<= step) of a node; twice that
+    return ReachEnvelope(radius_m=(max(0.0, float(radius.min()) - margin), float(radius.max()) + margin),
+                         height_m=(float(height.min()) - margin, float(height.max()) + margin), margin_m=margin, n_nodes=n_nodes)
+
+
 def _reach(robot, target: np.ndarray, yaw: float, guess, what: str) -> np.ndarray:
     """Host angles [rad] of A13 at ``target`` [m] with ``yaw`` [rad] (within 1e-10 m), or
     WorkspaceError naming ``what`` and the joint limit the nearest pose of the workspace sits
@@ -313,6 +365,22 @@ def _reach(robot, target: np.ndarray, yaw: float, guess, what: str) -> np.ndarra
                              "common workspace of the configurations") from exc
 
 
+def _check_envelope(robot, pattern: PalletPattern, up: np.ndarray) -> None:
+    """WorkspaceError for the first pose outside the robot's :class:`ReachEnvelope` (fast:
+    no inverse kinematics)."""
+    envelope = reach_envelope(robot)
+    poses = [("the pick point", pattern.pick_m), ("the point above the pick", pattern.pick_m + up)]
+    for index, target in zip(pattern.indices(), pattern.place_a13_m(robot.params)):
+        what = f"box (row {index[0]}, column {index[1]}, layer {index[2]})"
+        poses += [(what, target), (f"the point above {what}", target + up)]
+    for what, target in poses:
+        why = envelope.outside(target)
+        if why is not None:
+            raise WorkspaceError(f"configuration {robot.config}: {what} at {np.round(target, 6).tolist()} m is outside the "
+                                 f"workspace: {why}. Move the pallet or the pick point inside the common workspace of the "
+                                 "configurations")
+
+
 def solve_pattern(robot, pattern: PalletPattern) -> tuple[np.ndarray, np.ndarray, list[PlacePose]]:
     """Host angles of the pick, above the pick, and of every box's place and above-place pose.
 
@@ -326,6 +394,7 @@ def solve_pattern(robot, pattern: PalletPattern) -> tuple[np.ndarray, np.ndarray
             the pick and the joint limit it violates.
     """
     up = np.array([0.0, 0.0, pattern.approach_height_m])
+    _check_envelope(robot, pattern, up)
     pick = _reach(robot, pattern.pick_m, pattern.pick_yaw_rad, None, "the pick point")
     above_pick = _reach(robot, pattern.pick_m + up, pattern.pick_yaw_rad, pick, "the point above the pick")
     places = []

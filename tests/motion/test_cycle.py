@@ -268,3 +268,32 @@ def test_progress_is_reported_per_box_and_a_cancellation_stops_between_boxes():
     assert done == [1, 2]
     assert cycle.box_time_s.tolist() == _small_cycle("D").box_time_s.tolist()  # the hooks change no number
 
+
+@pytest.mark.parametrize("config", ["A", "D"])
+def test_every_reachable_point_is_inside_the_reach_envelope(config):
+    # random host angles over the whole workspace box (theta1, theta4 too): A13 never outside
+    # the sampled-and-widened envelope, and the widening is small against the arm's reach
+    from cmrobot.motion.pattern import reach_envelope
+
+    robot = cmrobot.load(config)
+    envelope = reach_envelope(robot)
+    lower, upper = robot.workspace.host_lower_rad, robot.workspace.host_upper_rad
+    rng = np.random.default_rng(7)
+    for host in lower + rng.random((200, 4)) * (upper - lower):
+        end = forward_kinematics(robot, host, host=True).position_m
+        assert envelope.outside(end) is None, (host, end)
+    assert envelope.margin_m < 0.15 * envelope.radius_m[1]  # 11 nodes over ~50 deg: about 0.14 m of 1.44 m
+
+
+def test_a_pick_far_out_of_reach_is_refused_fast_naming_the_reach():
+    import time
+
+    data = _example_dict()
+    data["pick_m"] = [0.0, 8.0, 1.0]
+    robot = cmrobot.load("D")
+    start = time.perf_counter()
+    with pytest.raises(WorkspaceError) as info:
+        solve_pattern(robot, pattern_from_dict(data))
+    elapsed_s = time.perf_counter() - start
+    assert "the pick point" in str(info.value) and "distance from the base axis 8 m" in str(info.value)
+    assert elapsed_s < 2.0  # the envelope (~0.1 s for D), not the inverse-kinematics search (~2.5 s for D before)

@@ -119,3 +119,14 @@ def test_bad_patterns_and_too_much_work_are_refused_naming_the_key_or_the_limit(
     assert error["type"] == "InputError" and "rated" in error["message"], error
     error = refused(served, {**CYCLE, "pattern": {**TWO_BOXES, "pallet_origin_m": [2.5, -0.1, 0.978]}})
     assert error["type"] == "WorkspaceError" and "box (row 0, column 0, layer 0)" in error["message"], error
+
+
+def test_a_pick_far_out_of_reach_is_refused_in_under_two_seconds(served):
+    # the reach envelope refuses it before the inverse-kinematics search (~24 s for A-D before)
+    body = {**CYCLE, "config": "all", "pattern": {**TWO_BOXES, "pick_m": [0.0, 8.0, 1.0]}}
+    error = refused(served, body)  # the first answer also builds the robots A-C on the server
+    assert error["type"] == "WorkspaceError" and "the pick point" in error["message"], error
+    assert "distance from the base axis 8 m" in error["message"], error
+    start = time.perf_counter()
+    refused(served, body)
+    assert time.perf_counter() - start < 2.0
