@@ -139,6 +139,9 @@ def test_the_example_pallet_stays_within_the_motor_ratings_or_the_report_says_so
     ({"grip_dwell_s": "1 s"}, ["'grip_dwell_s'", "'1 s'", "[0, 60] s"]),
     ({"yaw_deg": [0.0, 1.0, 2.0]}, ["'yaw_deg'", "2 numbers"]),
     ({"colour": "red"}, ["unknown", "'colour'"]),
+    ({"rows": 100, "columns": 100, "layers": 100}, ["100 x 100 x 100 = 1000000 boxes", "MAX_PATTERN_BOXES = 1000",
+                                                    "fewer rows, columns or layers"]),
+    ({"rows": 11, "columns": 10, "layers": 10}, ["11 x 10 x 10 = 1100 boxes"]),
 ])
 def test_bad_patterns_name_the_key_the_value_the_range_and_the_file(tmp_path, change, words):
     data = _small()
@@ -153,6 +156,22 @@ def test_bad_patterns_name_the_key_the_value_the_range_and_the_file(tmp_path, ch
         load_pattern(path)
     for word in [*words, str(path)]:
         assert word in str(info.value), (word, str(info.value))
+
+
+@pytest.mark.parametrize("command", [["cycle", "--config", "D"], ["shaping", "--config", "D"],
+                                     ["design", "--space", "d_sections_reducers", "--evaluations", "20"]])
+def test_a_pattern_of_too_many_boxes_is_refused_in_well_under_a_second(tmp_path, capsys, command):
+    import time
+
+    big = tmp_path / "big.yaml"
+    big.write_text(yaml.safe_dump(_small(rows=100, columns=100, layers=100)))
+    out = tmp_path / "never"
+    start = time.perf_counter()
+    assert main([*command, "--pattern", str(big), "--out", str(out), "--quiet"]) == 2
+    elapsed_s = time.perf_counter() - start
+    err = capsys.readouterr().err
+    assert "1000000 boxes" in err and "MAX_PATTERN_BOXES" in err and err.count("\n") == 1, err
+    assert elapsed_s < 1.0 and not out.exists()  # refused by the loader, before any robot is built (~1 s each)
 
 
 def test_a_box_out_of_reach_names_the_box_and_the_joint_limit():
@@ -265,3 +284,33 @@ def test_progress_is_reported_per_box_and_a_cancellation_stops_between_boxes():
                          on_progress=done.append, cancelled=lambda: False)
     assert done == [1, 2]
     assert cycle.box_time_s.tolist() == _small_cycle("D").box_time_s.tolist()  # the hooks change no number
+
+
+@pytest.mark.parametrize("config", ["A", "D"])
+def test_every_reachable_point_is_inside_the_reach_envelope(config):
+    # random host angles over the whole workspace box (theta1, theta4 too): A13 never outside
+    # the sampled-and-widened envelope, and the widening is small against the arm's reach
+    from cmrobot.motion.pattern import reach_envelope
+
+    robot = cmrobot.load(config)
+    envelope = reach_envelope(robot)
+    lower, upper = robot.workspace.host_lower_rad, robot.workspace.host_upper_rad
+    rng = np.random.default_rng(7)
+    for host in lower + rng.random((200, 4)) * (upper - lower):
+        end = forward_kinematics(robot, host, host=True).position_m
+        assert envelope.outside(end) is None, (host, end)
+    assert envelope.margin_m < 0.15 * envelope.radius_m[1]  # 11 nodes over ~50 deg: about 0.14 m of 1.44 m
+
+
+def test_a_pick_far_out_of_reach_is_refused_fast_naming_the_reach():
+    import time
+
+    data = _example_dict()
+    data["pick_m"] = [0.0, 8.0, 1.0]
+    robot = cmrobot.load("D")
+    start = time.perf_counter()
+    with pytest.raises(WorkspaceError) as info:
+        solve_pattern(robot, pattern_from_dict(data))
+    elapsed_s = time.perf_counter() - start
+    assert "the pick point" in str(info.value) and "distance from the base axis 8 m" in str(info.value)
+    assert elapsed_s < 2.0  # the envelope (~0.1 s for D), not the inverse-kinematics search (~2.5 s for D before)
