@@ -14,7 +14,7 @@ A space file (SI units as each parameter's name says: ``_m`` metres, ``_kg`` kil
       big_arm_h_m: [0.05, 0.12]               # in the parameter's unit, or a mapping
       reducer_stiffness_nm_per_rad:           # {lower, upper, unit} whose unit must be
         {lower: 1.0e5, upper: 1.0e7, unit: N m/rad}   # the parameter's own
-    objectives: [corner_cycles_per_hour, moving_mass_kg]    # at least two (OBJECTIVES)
+    objectives: [extreme_cycles_per_hour, moving_mass_kg]   # at least two (OBJECTIVES)
     constraints: [reach, ratings, payload]    # optional, default all three (CONSTRAINTS)
     evaluation:                               # the cheap evaluation's settings (optional)
       frequency_grid: 3                       # points per axis of the (theta2, thetaA3) grid

@@ -354,7 +354,7 @@ def respond(stages: Sequence[Stage], loads: ModalLoads, t: np.ndarray, dt: float
     free = phasor.real.T
     envelope = np.sqrt((np.abs(phasor) ** 2).sum(axis=0))
     if not np.isfinite(period) and envelope.max() > tolerance_m:
-        period = 1.0 / max(float(np.sqrt(last.omega2.max())) / (2 * np.pi), 1e-9)  # overdamped only: its slowest scale
+        period = 1.0 / max(float((-s.real).min()), 1e-9)  # overdamped only: its slowest decay time [s]
     settling = fem.settling_time(tau, envelope, tolerance_m=tolerance_m, period_s=period)  # the one rule
     t_rec = np.concatenate([t, t[-1] + tau[1:]])
     disp = np.concatenate([move, free[1:]])

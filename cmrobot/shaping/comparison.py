@@ -22,9 +22,9 @@ flexible response is computed on the two legs above):
                         one shaper for a controller that cannot schedule
 ======================= ==================================================================
 
-For each: the peak residual at A13 after the leg, its settling time by the one rule
-(:func:`cmrobot.fem.settling_time` on A13's |deflection| after the leg, tolerance
-``tolerance_m``, margin of its periods of the first mode), and cycles per hour with the
+For each: the peak residual at A13 after the leg and its settling time, the flexible
+response's own (:func:`cmrobot.fem.settling_time`, the one rule, on the envelope of A13's
+deflection after the leg, tolerance ``tolerance_m``), and cycles per hour with the
 settle waits: box time = the cycle's legs (lift, travel, lower, retreat, return, approach,
 planned as the cycle plans them, for the evaluated boxes) + grip and release dwells + the
 delay of every leg's shaper + the settle wait after the lower leg.
