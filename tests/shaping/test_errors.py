@@ -98,12 +98,14 @@ def test_shaping_imports_only_numpy_scipy_and_the_errors():
                     f"{path.name} imports {name}"
 
 
-def test_importing_shaping_loads_no_robot_layer():
-    """``import cmrobot.shaping`` stays light: the robot-aware names are imported on first use."""
+def test_importing_shaping_loads_no_robot_layer(tmp_path):
+    """``import cmrobot.shaping`` stays light: the robot-aware names are imported on first use.
+    Run outside the checkout: ``python -c`` puts the working folder first on sys.path, and the
+    checkout's cmrobot/ is not the installed package (fem/ and viz/ are mapped into it)."""
     import subprocess
     import sys
 
     code = ("import sys, cmrobot.shaping as s; assert 'pinocchio' not in sys.modules and 'cmrobot.motion' not in sys.modules; "
             "s.shape_move; assert 'cmrobot.motion' in sys.modules")
-    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120, cwd=tmp_path)
 
