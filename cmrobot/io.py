@@ -35,6 +35,7 @@ from cmrobot.errors import InputError
 __all__ = [
     "OutputDir",
     "load_yaml",
+    "read_yaml_file",
     "yaml_problem",
     "atomic_path",
     "check_output_dir",
@@ -266,3 +267,25 @@ def yaml_problem(exc) -> str:
     problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
     mark = getattr(exc, "problem_mark", None)
     return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else problem
+
+
+def read_yaml_file(path, *, what: str, error: type[Exception] = InputError, hint: str = "fix the file's syntax"):
+    """The data of the YAML file ``path`` (:func:`load_yaml`).
+
+    Args:
+        path: The file.
+        what: What the file is, as the messages name it (e.g. ``"the pallet pattern"``).
+        error: The caller's project error, raised for a file that cannot be read, is not
+            UTF-8 text or is not YAML (the message names ``what``, the file and the problem).
+        hint: How to fix a file that is not UTF-8 YAML, ending those messages.
+    """
+    source = str(path)
+    try:
+        with open(path, encoding="utf-8") as handle:
+            return load_yaml(handle)
+    except OSError as exc:
+        raise error(f"cannot read {what} {source!r}: {exc.strerror or exc}; give an existing YAML file") from exc
+    except UnicodeDecodeError as exc:
+        raise error(f"{what} {source!r} is not UTF-8 text ({exc.reason}); {hint}") from exc
+    except yaml.YAMLError as exc:
+        raise error(f"{what} {source!r} is not valid YAML ({yaml_problem(exc)}); {hint}") from exc

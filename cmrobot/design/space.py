@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.errors import InputError, ParameterError
-from cmrobot.io import load_yaml, yaml_problem
+from cmrobot.io import read_yaml_file
 
 __all__ = ["CONFIGURATION_VARIABLE", "EVALUATION_DEFAULTS", "DesignSpace", "FreeParameter", "load_space", "space_from_dict"]
 
@@ -300,18 +300,10 @@ def load_space(path) -> DesignSpace:
     Raises:
         InputError: the file cannot be read or parsed, or the space is bad.
     """
-    import yaml
-
     from cmrobot.design import SHIPPED_SPACES
 
     if not Path(path).exists() and str(path) in SHIPPED_SPACES:
         path = SHIPPED_SPACES[str(path)]
     source = str(Path(path))
-    try:
-        with open(path, encoding="utf-8") as handle:
-            data = load_yaml(handle)
-    except OSError as exc:
-        raise InputError(f"cannot read the design space {source!r}: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise InputError(f"the design space {source!r} is not valid YAML ({yaml_problem(exc)}); fix the file's syntax") from exc
+    data = read_yaml_file(path, what="the design space", error=InputError)
     return space_from_dict(data, source=source)

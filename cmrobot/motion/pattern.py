@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot.errors import InputError, KinematicsError, WorkspaceError
-from cmrobot.io import load_yaml, yaml_problem
+from cmrobot.io import read_yaml_file
 from cmrobot.rigid.payload import plate_underside_m
 
 __all__ = ["MAX_PATTERN_BOXES", "SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "ReachEnvelope", "load_pattern", "pattern_from_dict",
@@ -230,18 +230,10 @@ def load_pattern(path) -> PalletPattern:
         InputError: the file cannot be read or parsed, or a key is missing or bad (the
             message names the key, its value, the allowed range and the file).
     """
-    import yaml
-
     if not Path(path).exists() and str(path) in SHIPPED_PATTERNS:
         path = SHIPPED_PATTERNS[str(path)]
     source = str(Path(path))
-    try:
-        with open(path, encoding="utf-8") as handle:
-            data = load_yaml(handle)
-    except OSError as exc:
-        raise InputError(f"cannot read the pallet pattern {source!r}: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise InputError(f"the pallet pattern {source!r} is not valid YAML ({yaml_problem(exc)}); fix the file's syntax") from exc
+    data = read_yaml_file(path, what="the pallet pattern", error=InputError)
     return pattern_from_dict(data, source=source)
 
 

@@ -14,10 +14,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 
-import yaml
-
 from cmrobot.errors import ParameterError
-from cmrobot.io import load_yaml, yaml_problem
+from cmrobot.io import read_yaml_file
 
 __all__ = ["DRIVE_SOURCE", "PARAMETERS", "ParameterSpec", "default_params", "format_params_yaml", "load_params_file", "resolve_params"]
 
@@ -164,18 +162,8 @@ def load_params_file(path) -> dict[str, float | None]:
     Raises:
         ParameterError: if the file cannot be read or is not a mapping of known names.
     """
-    try:
-        with open(path, encoding="utf-8") as handle:
-            data = load_yaml(handle)
-    except OSError as exc:
-        raise ParameterError(f"cannot read parameter file {str(path)!r}: {exc.strerror or exc}; "
-                             "give an existing YAML file of name: value lines") from exc
-    except UnicodeDecodeError as exc:
-        raise ParameterError(f"parameter file {str(path)!r} is not UTF-8 text ({exc.reason}); "
-                             "give a YAML file of name: value lines") from exc
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"parameter file {str(path)!r} is not valid YAML ({yaml_problem(exc)}); "
-                             "write one name: value per line, e.g. motor4_mass_kg: 3.5") from exc
+    data = read_yaml_file(path, what="parameter file", error=ParameterError,
+                          hint="write one name: value per line, e.g. motor4_mass_kg: 3.5")
     if data is None:
         raise ParameterError(f"parameter file {str(path)!r} is empty; write one name: value per line, "
                              "e.g. motor4_mass_kg: 3.5 (names: cmrobot params)")
