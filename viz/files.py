@@ -1,14 +1,17 @@
 """Figures written atomically (through :func:`cmrobot.io.atomic_path`): a figure file
-appears complete or not at all, and an existing one is left as it was on error."""
+appears complete or not at all, and an existing one is left as it was on error; and
+figures turned into PNG bytes for the reports (:func:`png_bytes`)."""
 
 from __future__ import annotations
 
+import io
+from collections.abc import Mapping
 from pathlib import Path
 
 from cmrobot.errors import InputError
 from cmrobot.io import atomic_path
 
-__all__ = ["save_figure"]
+__all__ = ["png_bytes", "save_figure"]
 
 
 def save_figure(fig, path, dpi: float = 150, **savefig_kwargs) -> Path:
@@ -41,3 +44,17 @@ def save_figure(fig, path, dpi: float = 150, **savefig_kwargs) -> Path:
         with open(tmp, "wb") as handle:
             fig.savefig(handle, format=fmt, dpi=dpi, **savefig_kwargs)
     return path
+
+
+def png_bytes(figures: Mapping, *, dpi: float) -> dict[str, bytes]:
+    """``{name: PNG bytes}`` of ``{name: matplotlib figure}`` at ``dpi`` [dots per inch]; each
+    figure is closed once drawn (a report's figures do not pile up in pyplot's registry)."""
+    import matplotlib.pyplot as plt
+
+    out = {}
+    for name, fig in figures.items():
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format="png", dpi=dpi)
+        plt.close(fig)
+        out[name] = buffer.getvalue()
+    return out

@@ -3,7 +3,6 @@ all rendered from the same :class:`~cmrobot.motion.cycle.CycleResult` objects.""
 
 from __future__ import annotations
 
-import io
 import json
 import math
 
@@ -31,20 +30,13 @@ def cycle_figures_png(cycles: dict) -> dict[str, bytes]:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    from cmrobot.viz import plot_cycle_profiles, plot_cycle_rates, plot_place_residuals
+    from cmrobot.viz import plot_cycle_profiles, plot_cycle_rates, plot_place_residuals, png_bytes
 
     figures = {"cycles_per_hour.png": plot_cycle_rates(cycles), "place_residuals.png": plot_place_residuals(cycles)}
     for config, cycle in cycles.items():
         figures[_profile_name(config)] = plot_cycle_profiles(cycle)
-    out = {}
-    for name, fig in figures.items():
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=100)
-        plt.close(fig)
-        out[name] = buffer.getvalue()
-    return out
+    return png_bytes(figures, dpi=100)
 
 
 def _mm(x: float) -> str:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import json
 import math
 
@@ -41,13 +40,13 @@ def figures_png(rep: Reproduction) -> dict[str, bytes]:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
     from cmrobot.viz import (
         plot_comparison,
         plot_inertia_map,
         plot_inertia_overview,
         plot_responses,
+        png_bytes,
     )
 
     figures = {"inertia_overview.png": plot_inertia_overview(rep.maps)}
@@ -55,13 +54,7 @@ def figures_png(rep: Reproduction) -> dict[str, bytes]:
         figures[f"inertia_{config}.png"] = plot_inertia_map(imap)
     figures["table5.png"] = plot_comparison(rep.comparison)
     figures["residual_vibration.png"] = plot_responses(rep.vibration)
-    out = {}
-    for name, fig in figures.items():
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=110)
-        plt.close(fig)
-        out[name] = buffer.getvalue()
-    return out
+    return png_bytes(figures, dpi=110)
 
 
 def _number(value: float, unit: str) -> str:

@@ -4,7 +4,6 @@ their :class:`~cmrobot.shaping.comparison.ScheduleCheck`."""
 
 from __future__ import annotations
 
-import io
 import json
 import math
 
@@ -34,20 +33,13 @@ def shaping_figures_png(comparisons: dict) -> dict[str, bytes]:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    from cmrobot.viz import plot_fixed_residual_map, plot_shaper_sensitivity_hz, plot_shaping_rates
+    from cmrobot.viz import plot_fixed_residual_map, plot_shaper_sensitivity_hz, plot_shaping_rates, png_bytes
 
     figures = {"sensitivity.png": plot_shaper_sensitivity_hz(comparisons),
                "fixed_residual_map.png": plot_fixed_residual_map(comparisons),
                "cycles_per_hour.png": plot_shaping_rates(comparisons)}
-    out = {}
-    for name, fig in figures.items():
-        buffer = io.BytesIO()
-        fig.savefig(buffer, format="png", dpi=100)
-        plt.close(fig)
-        out[name] = buffer.getvalue()
-    return out
+    return png_bytes(figures, dpi=100)
 
 
 def _check_dict(check) -> dict:

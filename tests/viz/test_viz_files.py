@@ -72,3 +72,20 @@ def test_save_figure_missing_folder(tmp_path):
     with pytest.raises(cmrobot.InputError, match="does not exist"):
         viz.save_figure(_figure(), tmp_path / "missing" / "fig.png")
     assert _entries(tmp_path) == []
+
+
+def test_png_bytes_draws_and_closes_each_figure():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cmrobot.viz import png_bytes
+
+    figs = {"a.png": plt.figure(figsize=(2, 1)), "b.png": plt.figure(figsize=(1, 1))}
+    before = len(plt.get_fignums())
+    out = png_bytes(figs, dpi=50)
+    assert list(out) == ["a.png", "b.png"] and all(v.startswith(b"\x89PNG\r\n\x1a\n") for v in out.values())
+    assert len(plt.get_fignums()) == before - 2  # closed once drawn
+    # the size in pixels is the figure's inches x dpi (a PNG's IHDR holds width and height)
+    assert int.from_bytes(out["a.png"][16:20], "big") == 100 and int.from_bytes(out["a.png"][20:24], "big") == 50
