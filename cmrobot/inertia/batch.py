@@ -1,10 +1,12 @@
 """Composite inertia at many poses in one call (the batch service endpoint's computation).
 
 The poses are closed as one sweep from the solver's cold start
-(:func:`cmrobot.rigid.closure.close_sequence`: the tangent predictor, verified in one
-vectorised pass, Newton only where it is not closed), then every body's inertia is turned
-to the world with the batched kinematics (:class:`cmrobot.rigid.batch.BatchFramePositions`)
-and moved to ``about_point_m`` by the parallel-axis theorem, all poses in one numpy pass. The tensors equal
+(:func:`cmrobot.rigid.closure.close_sequence_placed`: the tangent predictor, verified in one
+vectorised pass of the batched kinematics, Newton only where it is not closed), then every
+body's inertia is turned to the world with the placements of that same pass (those of the
+configurations whose closure was verified; :class:`cmrobot.rigid.batch.BatchFramePositions`
+again only for poses Newton closed) and moved to ``about_point_m`` by the parallel-axis
+theorem, all poses in one numpy pass. The tensors equal
 the single-pose :func:`cmrobot.inertia.composite.composite_inertia` of the same angles to
 round-off (tested to 1e-12 relative). A pose outside the workspace (or one whose loops do
 not close) is reported in ``errors`` by its index, NaN in the arrays; the others are answered.
@@ -21,7 +23,7 @@ from cmrobot.errors import ClosureError, InputError, WorkspaceError
 from cmrobot.inertia.composite import fixed_inertia, parse_point
 from cmrobot.inertia.maps import _tensor_about
 from cmrobot.rigid.batch import BatchFramePositions
-from cmrobot.rigid.closure import close_sequence
+from cmrobot.rigid.closure import PlacedSweep, close_sequence_placed
 from cmrobot.rigid.robot import Robot
 
 __all__ = ["MAX_BATCH_POSES", "InertiaBatch", "batch_angles", "inertia_batch"]
@@ -78,12 +80,12 @@ def batch_angles(robot: Robot, theta_rad, *, host: bool, max_poses: int = MAX_BA
     return (ws.from_host(theta), theta) if host else (theta, ws.to_host(theta))
 
 
-def _close(robot: Robot, thetas: np.ndarray) -> tuple[np.ndarray, float, list]:
-    """Closed configurations of the poses (as one sweep; pose by pose if the sweep fails),
-    the largest gap [m] and the ``(index, message)`` of the poses that do not close."""
+def _close(robot: Robot, thetas: np.ndarray) -> tuple[PlacedSweep, list]:
+    """The poses closed as one sweep (with the placements of the verified configurations;
+    pose by pose, without placements, if the sweep fails) and the ``(index, message)`` of the
+    poses that do not close (NaN configurations)."""
     try:
-        qs, worst = close_sequence(robot.solver, thetas)
-        return qs, worst, []
+        return close_sequence_placed(robot.solver, thetas), []
     except ClosureError:
         pass
     qs, worst, failed = np.full((len(thetas), robot.model.nq), np.nan), 0.0, []
@@ -94,7 +96,7 @@ def _close(robot: Robot, thetas: np.ndarray) -> tuple[np.ndarray, float, list]:
             failed.append((i, str(exc)))
             continue
         qs[i], worst = result.q, max(worst, result.residual_m)
-    return qs, worst, failed
+    return PlacedSweep(qs, worst, None, None), failed
 
 
 def inertia_batch(robot: Robot, theta_rad, *, host: bool = False, about_point_m=(0.0, 0.0, 0.0),
@@ -125,43 +127,49 @@ def inertia_batch(robot: Robot, theta_rad, *, host: bool = False, about_point_m=
     tensor, com = np.full((len(theta), 3, 3), np.nan), np.full((len(theta), 3), np.nan)
     mass, worst = float("nan"), 0.0
     if index.size:
-        qs, worst, failed = _close(robot, theta[index])
+        sweep, failed = _close(robot, theta[index])
         errors += [(int(index[i]), message) for i, message in failed]
-        ok = np.all(np.isfinite(qs), axis=1)
+        worst = sweep.worst_gap_m
+        ok = np.all(np.isfinite(sweep.q), axis=1)
         where = index[ok]
         if where.size:
-            mass, com[where], tensor[where] = _inertia_about(robot, qs[ok], point, include_fixed)
+            placements = None if sweep.rotation is None else (sweep.rotation, sweep.origin)  # every pose closed
+            mass, com[where], tensor[where] = _inertia_about(robot, sweep.q[ok], point, include_fixed, placements)
     errors.sort()
     return InertiaBatch(robot.config, theta, host_theta, tensor, com, mass, worst, tuple(errors), point, bool(include_fixed))
 
 
-def _inertia_about(robot: Robot, qs: np.ndarray, point: np.ndarray, include_fixed: bool) -> tuple[float, np.ndarray, np.ndarray]:
+def _inertia_about(robot: Robot, qs: np.ndarray, point: np.ndarray, include_fixed: bool,
+                   placements: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[float, np.ndarray, np.ndarray]:
     """``(mass [kg], com [m] (k, 3), tensor about point [kg m^2] (k, 3, 3))`` of configurations ``qs``:
-    every body's inertia turned to the world (:class:`~cmrobot.rigid.batch.BatchFramePositions`,
-    one numpy pass over the poses) and moved to the point (parallel axes), summed; Pinocchio's
-    CRBA pose by pose where the model is not all revolute joints."""
+    every body's inertia turned to the world (``placements``, the world rotation and origin of every
+    joint's body at ``qs``, or :class:`~cmrobot.rigid.batch.BatchFramePositions`, one numpy pass over
+    the poses) and moved to the point (parallel axes), summed; Pinocchio's CRBA pose by pose where
+    the model is not all revolute joints."""
     model = robot.model
-    kinematics = BatchFramePositions(model, [])
-    if not kinematics.supported:
+    kinematics = BatchFramePositions(model, []) if placements is None else None
+    if kinematics is not None and not kinematics.supported:
         spatial = _spatial_inertias(robot, qs)
         if include_fixed:
             spatial += fixed_inertia(robot).matrix()
         return float(spatial[0, 0, 0]), _com(spatial), _tensor_about(spatial, point)
-    rotation, origin = kinematics.placements(qs)  # (k, njoints, 3, 3), (k, njoints, 3); 0: the universe
+    rotation, origin = kinematics.joint_placements(qs) if placements is None else placements  # (njoints, k, 3, 3), (njoints, k, 3); 0: the universe
     bodies = range(model.njoints)
     masses = np.array([model.inertias[j].mass for j in bodies])
     levers = np.array([model.inertias[j].lever for j in bodies])
     local = np.array([model.inertias[j].inertia for j in bodies])
     if not include_fixed:  # the universe's bodies count nothing (no copy of the placements without them)
         masses[0], local[0] = 0.0, 0.0
-    x = origin + np.einsum("kbij,bj->kbi", rotation, levers, optimize=True)  # every body's centre of mass, world [m]
-    half = np.einsum("kbij,bjl->kbil", rotation, local, optimize=True)
-    turned = np.einsum("kbil,kbml->kim", half, rotation, optimize=True)  # sum over bodies of R I_c R^T
-    d = x - point
+    n = rotation.shape[1]
+    x = origin + np.einsum("bkij,bj->bki", rotation, levers, optimize=True)  # every body's centre of mass, world [m]
+    turned = np.zeros((n, 3, 3))  # sum over bodies of R I_c R^T, body by body (one BLAS product and one stacked 3 x 3 each)
+    for body in bodies:
+        turned += (rotation[body].reshape(-1, 3) @ local[body]).reshape(n, 3, 3) @ np.swapaxes(rotation[body], 1, 2)
+    d = np.swapaxes(x - point, 0, 1)  # (k, bodies, 3)
     dd = (np.swapaxes(d, 1, 2) * masses) @ d  # sum of m d d^T
     tensor = turned + np.eye(3) * np.trace(dd, axis1=1, axis2=2)[:, None, None] - dd
     mass = float(masses.sum())
-    return mass, (masses @ x) / mass, tensor
+    return mass, (masses @ np.swapaxes(x, 0, 1)) / mass, tensor
 
 
 def _com(spatial: np.ndarray) -> np.ndarray:

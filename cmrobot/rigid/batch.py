@@ -64,37 +64,46 @@ class BatchFramePositions:
 
     def placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World rotation and origin of every joint's body, shapes (N, njoints, 3, 3) and
-        (N, njoints, 3) [m] (index 0: the universe), for configurations ``q`` (N, nq)."""
-        rot, pos = self._placements(np.atleast_2d(q))
-        joints = range(self.model.njoints)
-        return np.stack([rot[j] for j in joints], axis=1), np.stack([pos[j] for j in joints], axis=1)
+        (N, njoints, 3) [m] (index 0: the universe), for configurations ``q`` (N, nq)
+        (views of :meth:`joint_placements`' arrays)."""
+        rotation, origin = self.joint_placements(q)
+        return np.swapaxes(rotation, 0, 1), np.swapaxes(origin, 0, 1)
+
+    def joint_placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`placements` joint-major: rotation (njoints, N, 3, 3) and origin (njoints, N, 3) [m],
+        one contiguous block of poses per joint."""
+        return self._placements(np.atleast_2d(q))
 
     def positions(self, q: np.ndarray) -> np.ndarray:
         """Frame positions [m], shape (N, len(frames), 3), for configurations ``q`` (N, nq)."""
-        q = np.atleast_2d(q)
-        n = q.shape[0]
-        rot, pos = self._placements(q)
+        return self.placed_positions(q)[0]
+
+    def placed_positions(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(positions, rotation, origin)``: :meth:`positions` and :meth:`joint_placements` of ``q``
+        from one pass of the kinematics."""
+        rotation, origin = self._placements(np.atleast_2d(q))
+        n = rotation.shape[1]
         out = np.empty((n, len(self.frames), 3))
         for k, (joint, local) in enumerate(self._frame_data):
-            out[:, k] = pos[joint] + (rot[joint].reshape(-1, 3) @ local).reshape(n, 3)
-        return out
+            out[:, k] = origin[joint] + (rotation[joint].reshape(-1, 3) @ local).reshape(n, 3)
+        return out, rotation, origin
 
-    def _placements(self, q: np.ndarray) -> tuple[dict, dict]:
+    def _placements(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = q.shape[0]
-        rot = {0: np.tile(np.eye(3), (n, 1, 1))}
-        pos = {0: np.zeros((n, 3))}
+        rot = np.empty((self.model.njoints, n, 3, 3))
+        pos = np.empty((self.model.njoints, n, 3))
+        rot[0], pos[0] = np.eye(3), 0.0
         for j, parent, iq, place_r, place_p, aligned, k, k2 in self._joints:
             c, s = np.cos(q[:, iq])[:, None], np.sin(q[:, iq])[:, None]
-            parent_r = rot[parent]
-            m = (parent_r.reshape(-1, 3) @ place_r).reshape(n, 3, 3)  # parent rotation x joint placement
+            parent_r = rot[parent].reshape(-1, 3)
+            m = (parent_r @ place_r).reshape(n, 3, 3)  # parent rotation x joint placement
             if aligned is not None:  # rotation about a coordinate axis: mix two columns
                 a, b, d = aligned, (aligned + 1) % 3, (aligned + 2) % 3
-                r = np.empty_like(m)
+                r = rot[j]
                 r[:, :, a] = m[:, :, a]
                 r[:, :, b] = c * m[:, :, b] + s * m[:, :, d]
                 r[:, :, d] = c * m[:, :, d] - s * m[:, :, b]
             else:  # Rodrigues: R = I + sin q K + (1 - cos q) K^2
-                r = m + s[:, :, None] * (m @ k) + (1 - c)[:, :, None] * (m @ k2)
-            rot[j] = r
-            pos[j] = pos[parent] + (parent_r.reshape(-1, 3) @ place_p).reshape(n, 3)
+                rot[j] = m + s[:, :, None] * (m @ k) + (1 - c)[:, :, None] * (m @ k2)
+            pos[j] = pos[parent] + (parent_r @ place_p).reshape(n, 3)
         return rot, pos

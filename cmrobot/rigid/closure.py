@@ -34,7 +34,7 @@ import pinocchio as pin
 from cmrobot.errors import ClosureError, InputError, ModelError
 from cmrobot.rigid.spec import ClosureSpec
 
-__all__ = ["ClosureResult", "ClosureSolver", "ClosureState", "close_sequence"]
+__all__ = ["ClosureResult", "ClosureSolver", "ClosureState", "PlacedSweep", "close_sequence", "close_sequence_placed"]
 
 
 class ClosureState(NamedTuple):
@@ -248,15 +248,40 @@ class ClosureSolver:
     def gaps(self, qs: np.ndarray) -> np.ndarray | None:
         """Largest closure gap [m] of each configuration in ``qs`` (k, nq), vectorised
         (:class:`~cmrobot.rigid.batch.BatchFramePositions`); None if the model is not all-revolute."""
+        kinematics = self._kinematics()
+        if kinematics is None:
+            return None
+        return self._gaps_of(qs, kinematics.positions(qs) if self._frame_ids else None)
+
+    def placed_gaps(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``(gaps [m] (k,), rotation (njoints, k, 3, 3), origin (njoints, k, 3) [m])``: :meth:`gaps`
+        and the world placement of every joint's body at ``qs`` (joint-major), from one pass of the
+        batched kinematics (the placements the gaps were measured with); None if the model is not
+        all-revolute."""
+        kinematics = self._kinematics()
+        if kinematics is None:
+            return None
+        points, rotation, origin = kinematics.placed_positions(qs)
+        return self._gaps_of(qs, points if self._frame_ids else None), rotation, origin
+
+    def placements(self, qs: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """World rotation (njoints, k, 3, 3) and origin (njoints, k, 3) [m] of every joint's body at
+        ``qs`` (:meth:`~cmrobot.rigid.batch.BatchFramePositions.joint_placements`); None if not all-revolute."""
+        kinematics = self._kinematics()
+        return None if kinematics is None else kinematics.joint_placements(qs)
+
+    def _kinematics(self):
+        """The batched kinematics of the closure frames, or None if the model is not all-revolute."""
         if self._batch is None:
             from cmrobot.rigid.batch import BatchFramePositions
 
             self._batch = BatchFramePositions(self.model, self._frame_ids)
-        if not self._batch.supported:
-            return None
+        return self._batch if self._batch.supported else None
+
+    def _gaps_of(self, qs: np.ndarray, points: np.ndarray | None) -> np.ndarray:
+        """Largest gap [m] of each configuration from the closure frames' world positions (k, frames, 3)."""
         worst = np.zeros(len(qs))
-        if self._frame_ids:
-            points = self._batch.positions(qs)
+        if points is not None:
             worst = np.sqrt(((points[:, 0::2] - points[:, 1::2]) ** 2).sum(axis=2)).max(axis=1)
         for idx, coef, offset in self._couplings:
             worst = np.maximum(worst, np.abs(qs[:, idx] @ coef - offset))
@@ -475,6 +500,23 @@ class ClosureSolver:
         )
 
 
+class PlacedSweep(NamedTuple):
+    """A sweep closed by :func:`close_sequence_placed`.
+
+    Attributes:
+        q: The closed configurations (k, nq).
+        worst_gap_m: The largest closure gap [m].
+        rotation: World rotation of every joint's body, joint-major (njoints, k, 3, 3) (index 0:
+            the universe), None if the model is not all-revolute.
+        origin: World origin of every joint's body (njoints, k, 3) [m], None likewise.
+    """
+
+    q: np.ndarray
+    worst_gap_m: float
+    rotation: np.ndarray | None
+    origin: np.ndarray | None
+
+
 def close_sequence(solver: ClosureSolver, thetas: np.ndarray, *, start: ClosureState | ClosureResult | None = None) -> tuple[np.ndarray, float]:
     """Close the loops at a sequence of neighbouring motor angles (a sweep), each pose
     continuing from the one before it.
@@ -496,15 +538,54 @@ def close_sequence(solver: ClosureSolver, thetas: np.ndarray, *, start: ClosureS
     Raises:
         ClosureError: a configuration could not be closed.
     """
+    qs, worst, _ = _sweep(solver, thetas, start, placed=False)
+    return qs, worst
+
+
+def close_sequence_placed(solver: ClosureSolver, thetas: np.ndarray, *,
+                          start: ClosureState | ClosureResult | None = None) -> PlacedSweep:
+    """:func:`close_sequence` (the same configurations, bit for bit) and the world placement of
+    every joint's body at each closed configuration: for the poses the predictor closed, the
+    placements its closure was verified with (:meth:`ClosureSolver.placed_gaps`, no second pass
+    of the kinematics); for the poses Newton closed, the batched kinematics of their configurations.
+
+    Raises:
+        ClosureError: a configuration could not be closed.
+    """
+    qs, worst, runs = _sweep(solver, thetas, start, placed=True)
+    if runs is None:
+        return PlacedSweep(qs, worst, None, None)
+    if len(runs) == 1 and runs[0][0] == 0 and runs[0][1].shape[1] == len(qs):
+        return PlacedSweep(qs, worst, runs[0][1], runs[0][2])  # the common case: one verified pass, no copy
+    covered = np.zeros(len(qs), bool)
+    for first, rotation, _ in runs:
+        covered[first : first + rotation.shape[1]] = True
+    solved = np.flatnonzero(~covered)
+    if solved.size:
+        runs.append((solved, *solver.placements(qs[solved])))
+    rotation = np.empty((solver.model.njoints, len(qs), 3, 3))
+    origin = np.empty((solver.model.njoints, len(qs), 3))
+    for rows, rot, pos in runs:
+        where = rows if isinstance(rows, np.ndarray) else slice(rows, rows + rot.shape[1])
+        rotation[:, where], origin[:, where] = rot, pos
+    return PlacedSweep(qs, worst, rotation, origin)
+
+
+def _sweep(solver: ClosureSolver, thetas: np.ndarray, start, *, placed: bool) -> tuple[np.ndarray, float, list | None]:
+    """The loop of :func:`close_sequence`; with ``placed``, also the verified runs as
+    ``[(first row, rotation, origin), ...]`` (None if the model has no batched kinematics)."""
     n = len(thetas)
     qs = np.empty((n, solver.model.nq))
     state = start.state if isinstance(start, ClosureResult) else start
     worst, done, window = 0.0, 0, 1
+    runs: list | None = [] if placed else None
     while done < n:
         if solver.predict(thetas[done], state) is None:
             state = solver.solve(thetas[done], state).state  # no predictor yet: close this one by Newton
         predicted = solver.predict_many(thetas[done:], state)
-        gaps = solver.gaps(predicted) if predicted is not None else None
+        gaps, rotation, origin = _verify(solver, predicted, placed)
+        if placed and gaps is None:
+            runs = None
         # every prediction starts from the same closed configuration: no drift to guard
         # against, so they are accepted at the closure tolerance itself
         closed = np.zeros(n - done, bool) if gaps is None else gaps <= solver.tol_m
@@ -513,6 +594,9 @@ def close_sequence(solver: ClosureSolver, thetas: np.ndarray, *, start: ClosureS
             qs[done : done + run] = predicted[:run]
             state = solver.accepted(state, predicted[run - 1].copy(), thetas[done + run - 1])
             worst = max(worst, float(gaps[:run].max()))
+            if runs is not None:  # a part is copied, so that it does not hold the whole pass's arrays
+                whole = run == len(predicted)
+                runs.append((done, rotation if whole else rotation[:, :run].copy(), origin if whole else origin[:, :run].copy()))
             done += run
         window = 1 if run >= 64 else min(2 * window, 4096)
         for _ in range(min(window, n - done)):
@@ -521,4 +605,14 @@ def close_sequence(solver: ClosureSolver, thetas: np.ndarray, *, start: ClosureS
             qs[done] = result.q
             worst = max(worst, result.residual_m)
             done += 1
-    return qs, worst
+    return qs, worst, runs
+
+
+def _verify(solver: ClosureSolver, predicted: np.ndarray | None, placed: bool) -> tuple:
+    """``(gaps, rotation, origin)`` of the predicted configurations (Nones where not available)."""
+    if predicted is None:
+        return None, None, None
+    if not placed:
+        return solver.gaps(predicted), None, None
+    found = solver.placed_gaps(predicted)
+    return (None, None, None) if found is None else found
