@@ -49,8 +49,16 @@ def _cmd_serve(args) -> int:
     if not is_loopback(args.host):
         print(f"cmrobot serve: warning: --host {args.host} is not a loopback address: the API and the page are reachable "
               "from other machines, without authentication or encryption", file=sys.stderr)
-    previous = os.environ.get(ENV_SETTINGS)
-    with tempfile.TemporaryDirectory(prefix="cmrobot-serve-") as private:
+    from threadpoolctl import threadpool_limits
+
+    from cmrobot.executors import ONE_THREAD_ENV
+
+    previous = {name: os.environ.get(name) for name in (ENV_SETTINGS, *ONE_THREAD_ENV)}
+    # one BLAS / OpenMP thread per worker process, as the executors' workers have: the parallelism
+    # is the worker processes and their computing threads (two BLAS threads each on top of them
+    # oversubscribe the cores: the 10 000-pose /v1/inertia/batch took twice as long under load)
+    os.environ.update(ONE_THREAD_ENV)  # read by the worker processes uvicorn starts
+    with tempfile.TemporaryDirectory(prefix="cmrobot-serve-") as private, threadpool_limits(limits=1):
         settings = ServiceSettings(time_limit_s=args.time_limit_s, max_active_jobs=args.max_jobs,
                                    jobs_db=str(Path(private) / "jobs.sqlite"), warm_up=True)
         os.environ[ENV_SETTINGS] = settings.to_env()  # read by every worker's create_app()
@@ -61,10 +69,11 @@ def _cmd_serve(args) -> int:
             uvicorn.run("cmrobot.service.app:create_app", factory=True, host=args.host, port=args.port,
                         workers=args.workers, log_level="info", access_log=False)
         finally:  # main() may be called in-process again: leave the environment as it was
-            if previous is None:
-                os.environ.pop(ENV_SETTINGS, None)
-            else:
-                os.environ[ENV_SETTINGS] = previous
+            for name, value in previous.items():
+                if value is None:
+                    os.environ.pop(name, None)
+                else:
+                    os.environ[name] = value
     return 0
 
 
