@@ -33,11 +33,11 @@ def parameter_sets(count: int, seed: int = 3) -> list[dict]:
     return [cmrobot.resolve_params({n: float(rng.uniform(lo, hi)) for n, (lo, hi) in FIT_BOUNDS.items()}) for _ in range(count)]
 
 
-def evaluation(params: dict) -> dict:
+def evaluation(params: dict):
     return compare_maps({c: inertia_map(cmrobot.load(c, **params), 21) for c in cmrobot.CONFIGURATIONS})
 
 
-def evaluation_through_xacro(params: dict, folder: Path) -> dict:
+def evaluation_through_xacro(params: dict, folder: Path):
     """The baseline: each configuration's URDF compiled by Xacro for these numbers."""
     path = folder / "params.yaml"
     path.write_text(yaml.safe_dump(params), encoding="utf-8")
@@ -66,7 +66,7 @@ def main(argv=None) -> int:
         start = time.perf_counter()
         baseline = [evaluation_through_xacro(p, Path(tmp)) for p in sets]
         baseline_s = (time.perf_counter() - start) / len(sets)
-    worst = max(abs(a["configs"][c][q][k] - b["configs"][c][q][k])
+    worst = max(abs(a.value(c, q, k) - b.value(c, q, k))
                 for a, b in zip(ours, baseline) for c in cmrobot.CONFIGURATIONS for q in ("Jx", "Jz") for k in ("mean", "max", "min"))
     out = {"evaluation_s": ours_s, "evaluation_through_xacro_s": baseline_s, "speed_up": baseline_s / ours_s,
            "largest_difference_kgm2": worst}

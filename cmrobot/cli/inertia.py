@@ -198,7 +198,7 @@ def _map_set(args, out: Path, executor, point, mass: float) -> dict:
         "include_fixed": not args.exclude_fixed,
         "payload": None if payload is None else payload.to_dict(next(iter(maps.values())).params),
         "units": {"J": "kg m^2", "angles": "deg", "change_percent": "100 (value - baseline) / baseline"},
-        **comparison,
+        **comparison.to_dict(),
     }
     write_json(out / "summary.json", summary)
     write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
@@ -206,7 +206,7 @@ def _map_set(args, out: Path, executor, point, mass: float) -> dict:
         fig = plot_inertia_overview(maps)
         save_figure(fig, out / "overview.png")
         plt.close(fig)
-    fig = plot_comparison(comparison)
+    fig = plot_comparison(comparison.to_dict())
     save_figure(fig, out / "comparison.png")
     plt.close(fig)
     print(comparison_markdown(comparison))

@@ -4,6 +4,7 @@ comparison, maps of any URDF over two joints, and the fit to the paper's figures
 from cmrobot.inertia.composite import InertiaResult, composite_inertia
 from cmrobot.inertia.generic_map import JointGridMap, joint_grid_map
 from cmrobot.inertia.maps import (
+    InertiaComparison,
     InertiaMap,
     MapStats,
     compare_maps,
@@ -12,6 +13,7 @@ from cmrobot.inertia.maps import (
 )
 
 __all__ = [
+    "InertiaComparison",
     "InertiaMap",
     "InertiaResult",
     "JointGridMap",

@@ -34,7 +34,7 @@ from scipy.stats import qmc
 from cmrobot.errors import CMRobotError, InputError
 from cmrobot.executors import Executor
 from cmrobot.inertia.broyden_lm import broyden_lm, dead_zone_residual
-from cmrobot.inertia.maps import compare_maps, inertia_map
+from cmrobot.inertia.maps import InertiaComparison, compare_maps, inertia_map
 from cmrobot.paper import Target, load_targets
 from cmrobot.progress import progress_bar
 from cmrobot.rigid.build import CONFIGURATIONS
@@ -162,8 +162,9 @@ def fit_targets() -> tuple[tuple[Target, ...], tuple[Target, ...]]:
     return fitted, tuple(t for t in targets if t not in fitted)
 
 
-def evaluate(params: Mapping[str, float], grid: int = 21) -> dict:
-    """Maps of A-D with ``params`` and their Table-5 comparison (``compare_maps`` layout)."""
+def evaluate(params: Mapping[str, float], grid: int = 21) -> InertiaComparison:
+    """Maps of A-D with ``params`` on a ``grid`` x ``grid`` host grid and their Table-5 comparison
+    (:func:`~cmrobot.inertia.maps.compare_maps`: it carries the grid and every map's parameters)."""
     return compare_maps(_maps(params, grid), baseline="A")
 
 
@@ -184,17 +185,16 @@ def jz_excess_c_over_b(maps: Mapping) -> np.ndarray:
     return (c.Jz_kgm2 - b.Jz_kgm2)[inside]
 
 
-def measure(comparison: dict, target: Target) -> float:
+def measure(comparison: InertiaComparison, target: Target) -> float:
     """The model's value of an ``inertia_range`` [kg m^2] or ``inertia_change`` [%] target."""
-    row = comparison["configs"][target.config]
     if target.group == "inertia_change":
-        if comparison["baseline"] != target.baseline:
-            raise InputError(f"target {target.name!r} is relative to {target.baseline}, the comparison to {comparison['baseline']}")
-        return float(row["change_percent"][target.quantity][target.statistic])
-    return float(row[target.quantity][target.statistic])
+        if comparison.baseline != target.baseline:
+            raise InputError(f"target {target.name!r} is relative to {target.baseline}, the comparison to {comparison.baseline}")
+        return comparison.change(target.config, target.quantity, target.statistic)
+    return comparison.value(target.config, target.quantity, target.statistic)
 
 
-def residuals(comparison: dict, targets: Sequence[Target]) -> np.ndarray:
+def residuals(comparison: InertiaComparison, targets: Sequence[Target]) -> np.ndarray:
     """The fit's residual of each target measured on a ``compare_maps`` comparison: its
     error divided by its band's half-width, zero inside :data:`DEAD_ZONE` of the band."""
     return dead_zone_residual([t.scaled_error(measure(comparison, t)) for t in targets], DEAD_ZONE)
@@ -225,7 +225,7 @@ class FitReport:
         params: Fitted free parameters (SI units, deg).
         bounds: Their bounds.
         settings: The :class:`FitSettings` used.
-        comparison: ``compare_maps`` of the fitted model on ``settings.report_grid``.
+        comparison: :class:`~cmrobot.inertia.maps.InertiaComparison` of the fitted model on ``settings.report_grid``.
         cost: 0.5 sum of squared band-scaled residuals at the optimum (fit grid).
         start_cost: The same at the best Sobol point.
         evaluations: Model evaluations used; failed: how many raised (penalised).
@@ -239,7 +239,7 @@ class FitReport:
     params: dict
     bounds: dict
     settings: FitSettings
-    comparison: dict
+    comparison: InertiaComparison
     cost: float
     start_cost: float
     evaluations: int

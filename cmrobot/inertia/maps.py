@@ -22,7 +22,7 @@ from cmrobot.rigid.robot import Robot
 from cmrobot.rigid.workspace import WorkspaceGrid
 from cmrobot.sweep import BlockStore, run_sweep
 
-__all__ = ["BLOCK_NODES", "InertiaMap", "MapBlock", "MapStats", "compare_maps", "inertia_map", "map_stats", "solve_map_block"]
+__all__ = ["BLOCK_NODES", "InertiaComparison", "InertiaMap", "MapBlock", "MapStats", "compare_maps", "inertia_map", "map_stats", "solve_map_block"]
 
 #: Grid nodes per block at most (whole rows; at least one row): the unit of work of an
 #: executor, solved in one vectorised closure check, bounding the work memory.
@@ -321,30 +321,101 @@ def _tensor_about(spatial: np.ndarray, point: np.ndarray) -> np.ndarray:
 PERCENT_KEYS = ("mean", "max", "min")
 
 
-def compare_maps(maps: dict[str, InertiaMap], baseline: str = "A") -> dict:
-    """The paper's Table 5: mean/max/min of Jx, Jz per configuration and % change vs ``baseline``.
+@dataclass(frozen=True)
+class InertiaComparison:
+    """The paper's Table 5: mean, max and min of Jx and Jz per configuration and the % change
+    against the baseline (:func:`compare_maps`), with the settings of the maps compared.
 
-    Returns:
-        ``{"baseline", "configs": {C: {"Jx": stats, "Jz": stats, "change_percent":
-        {"Jx": {"mean", "max", "min"}, "Jz": {...}}}}}``; change = 100 (v - v_base) / v_base.
+    Attributes:
+        baseline: The configuration the changes are relative to.
+        stats: ``{config: {"Jx": MapStats, "Jz": MapStats}}`` [kg m^2], in the maps' order.
+        change_percent: ``{config: {"Jx": {"mean", "max", "min"}, "Jz": {...}}}``:
+            100 (v - v_base) / v_base [%].
+        grid_kind: The maps' grid kind (``"host"``: the same end-effector poses in every
+            configuration; ``"motor"``: each configuration's motor-angle box).
+        grid_shape: Nodes of the maps' grid (n2, n3).
+        about_point_m: Point the axes pass through [m].
+        include_fixed: Whether the bodies fixed to the universe count.
+        params: ``{config: parameters}`` of each map's model (SI, deg).
+    """
+
+    baseline: str
+    stats: dict
+    change_percent: dict
+    grid_kind: str
+    grid_shape: tuple[int, int]
+    about_point_m: tuple[float, float, float]
+    include_fixed: bool
+    params: dict = field(repr=False)
+
+    @property
+    def configs(self) -> tuple[str, ...]:
+        """The configurations compared, in the maps' order."""
+        return tuple(self.stats)
+
+    def value(self, config: str, quantity: str, statistic: str) -> float:
+        """``statistic`` (``"mean"``, ``"max"``, ``"min"``) of ``quantity`` (``"Jx"``, ``"Jz"``) of ``config`` [kg m^2]."""
+        return float(getattr(self._stats(config, quantity), self._statistic(statistic)))
+
+    def change(self, config: str, quantity: str, statistic: str) -> float:
+        """% change of ``statistic`` of ``quantity`` of ``config`` against the baseline's [%]."""
+        self._stats(config, quantity)
+        return float(self.change_percent[config][quantity][self._statistic(statistic)])
+
+    def to_dict(self) -> dict:
+        """The comparison document: ``{"baseline", "configs": {C: {"Jx": stats, "Jz": stats,
+        "change_percent": {"Jx": {"mean", "max", "min"}, "Jz": {...}}}}}`` (stats as
+        :meth:`MapStats.to_dict`; the settings are the caller's document's, e.g. summary.json's)."""
+        return {"baseline": self.baseline,
+                "configs": {c: {**{q: s.to_dict() for q, s in row.items()},
+                                "change_percent": {q: dict(v) for q, v in self.change_percent[c].items()}}
+                            for c, row in self.stats.items()}}
+
+    def _stats(self, config: str, quantity: str) -> MapStats:
+        if config not in self.stats:
+            raise InputError(f"configuration {config!r} is not in the comparison; it has {', '.join(self.stats)}")
+        if quantity not in self.stats[config]:
+            raise InputError(f"quantity {quantity!r} must be 'Jx' or 'Jz'")
+        return self.stats[config][quantity]
+
+    @staticmethod
+    def _statistic(statistic: str) -> str:
+        if statistic not in PERCENT_KEYS:
+            raise InputError(f"statistic {statistic!r} must be one of {', '.join(PERCENT_KEYS)}")
+        return statistic
+
+
+def compare_maps(maps: dict[str, InertiaMap], baseline: str = "A") -> InertiaComparison:
+    """The paper's Table 5: mean/max/min of Jx, Jz per configuration and % change vs ``baseline``
+    (change = 100 (v - v_base) / v_base), as an :class:`InertiaComparison` (``to_dict()``: the document).
+
+    Raises:
+        InputError: ``baseline`` is not among the maps, or the maps were not made with the same
+            grid (kind and nodes), point and bodies counted (their statistics would not compare).
     """
     if baseline not in maps:
         raise InputError(f"baseline {baseline!r} is not among the maps {sorted(maps)}")
-    base = {q: maps[baseline].stats(q) for q in ("Jx", "Jz")}
-    out = {"baseline": baseline, "configs": {}}
+    ref = maps[baseline]
+    settings = (ref.grid.kind, ref.grid.shape, tuple(float(v) for v in ref.about_point_m), bool(ref.include_fixed))
     for config, m in maps.items():
-        stats = {q: m.stats(q) for q in ("Jx", "Jz")}
-        change = {
-            q: {k: 100.0 * (getattr(stats[q], k) - getattr(base[q], k)) / getattr(base[q], k) for k in PERCENT_KEYS}
+        theirs = (m.grid.kind, m.grid.shape, tuple(float(v) for v in m.about_point_m), bool(m.include_fixed))
+        if theirs != settings:
+            raise InputError(f"the map of {config} was made with (grid kind, nodes, about_point_m, include_fixed) = {theirs}, "
+                             f"the baseline {baseline}'s with {settings}: compare maps made with the same settings")
+    base = {q: ref.stats(q) for q in ("Jx", "Jz")}
+    stats, change = {}, {}
+    for config, m in maps.items():
+        stats[config] = {q: m.stats(q) for q in ("Jx", "Jz")}
+        change[config] = {
+            q: {k: 100.0 * (getattr(stats[config][q], k) - getattr(base[q], k)) / getattr(base[q], k) for k in PERCENT_KEYS}
             for q in ("Jx", "Jz")
         }
-        out["configs"][config] = {"Jx": stats["Jx"].to_dict(), "Jz": stats["Jz"].to_dict(), "change_percent": change}
-    return out
+    return InertiaComparison(baseline, stats, change, *settings, params={c: dict(m.params) for c, m in maps.items()})
 
 
-def comparison_markdown(comparison: dict, grid_note: str = "") -> str:
+def comparison_markdown(comparison: InertiaComparison, grid_note: str = "") -> str:
     """Markdown table in the layout of the paper's Table 5."""
-    base = comparison["baseline"]
+    base = comparison.baseline
     lines = [
         f"Moment of inertia over the same end-effector workspace (host-angle grid{grid_note}); "
         f"kg m^2; change relative to configuration {base}.",
@@ -352,12 +423,11 @@ def comparison_markdown(comparison: dict, grid_note: str = "") -> str:
         "| config | Jx mean | Jx max | Jx min | Jz mean | Jz max | Jz min |",
         "|---|---|---|---|---|---|---|",
     ]
-    for config, row in comparison["configs"].items():
+    for config in comparison.configs:
         cells = []
         for q in ("Jx", "Jz"):
             for k in PERCENT_KEYS:
-                value = row[q][k]
-                pct = row["change_percent"][q][k]
+                value, pct = comparison.value(config, q, k), comparison.change(config, q, k)
                 cells.append(f"{value:.2f}" if config == base else f"{value:.2f} ({pct:+.2f} %)")
         lines.append(f"| {config} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -52,7 +52,7 @@ def figures_png(rep: Reproduction) -> dict[str, bytes]:
     figures = {"inertia_overview.png": plot_inertia_overview(rep.maps)}
     for config, imap in rep.maps.items():
         figures[f"inertia_{config}.png"] = plot_inertia_map(imap)
-    figures["table5.png"] = plot_comparison(rep.comparison)
+    figures["table5.png"] = plot_comparison(rep.comparison.to_dict())
     figures["residual_vibration.png"] = plot_responses(rep.vibration)
     return png_bytes(figures, dpi=110)
 

@@ -27,7 +27,7 @@ from cmrobot.dynamics.vibration import (
 )
 from cmrobot.errors import InputError
 from cmrobot.executors import Executor
-from cmrobot.inertia.maps import InertiaMap, compare_maps, inertia_map
+from cmrobot.inertia.maps import InertiaComparison, InertiaMap, compare_maps, inertia_map
 from cmrobot.paper import PaperTargets, Target, load_targets
 from cmrobot.rigid.build import CONFIGURATIONS
 from cmrobot.rigid.loader import load
@@ -141,7 +141,7 @@ class Reproduction:
     inconsistencies: tuple[tuple[str, str, str], ...]
     limits: tuple[tuple[str, str, str], ...]
     maps: dict = field(repr=False)
-    comparison: dict = field(repr=False)
+    comparison: InertiaComparison = field(repr=False)
     vibration: dict = field(repr=False)
     calibration: CalibrationRow | None = None
     first_in_plane_hz: dict = field(default_factory=dict)
@@ -220,11 +220,11 @@ def _calibration(targets: PaperTargets, robots: dict, host: np.ndarray) -> Calib
                           tuple(result.identifiability.undetermined), applied)
 
 
-def _model_value(target: Target, maps: dict, comparison: dict, vibration: dict, first: dict) -> tuple[float, str]:
+def _model_value(target: Target, maps: dict, comparison: InertiaComparison, vibration: dict, first: dict) -> tuple[float, str]:
     if target.group == "inertia_range":
         return getattr(maps[target.config].stats(target.quantity), target.statistic), "over the host grid, fixed base included"
     if target.group == "inertia_change":
-        value = comparison["configs"][target.config]["change_percent"][target.quantity][target.statistic]
+        value = comparison.change(target.config, target.quantity, target.statistic)
         return value, f"100 ({target.config} - {target.baseline}) / {target.baseline} of the {target.statistic}"
     if target.group == "residual_vibration":
         axis = {"max_abs_y": "y", "max_abs_z": "z"}[target.quantity]

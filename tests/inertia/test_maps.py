@@ -43,8 +43,8 @@ def test_stats_and_comparison(robots):
         np.testing.assert_allclose(s.mean, np.nanmean(m.Jz_kgm2), rtol=1e-14)
         np.testing.assert_allclose(s.range, np.nanmax(m.Jz_kgm2) - np.nanmin(m.Jz_kgm2), rtol=1e-14)
         base = maps["A"].stats("Jx").max
-        np.testing.assert_allclose(comparison["configs"][config]["change_percent"]["Jx"]["max"], 100 * (m.stats("Jx").max - base) / base, rtol=1e-12)
-    assert comparison["configs"]["A"]["change_percent"]["Jz"]["mean"] == 0.0
+        np.testing.assert_allclose(comparison.change(config, "Jx", "max"), 100 * (m.stats("Jx").max - base) / base, rtol=1e-12)
+    assert comparison.change("A", "Jz", "mean") == 0.0
     with pytest.raises(cmrobot.InputError, match="baseline"):
         compare_maps(maps, baseline="Z")
 
