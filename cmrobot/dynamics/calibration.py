@@ -382,6 +382,40 @@ def _run(model: CalibrationModel, probe, seconds, bounds, sobol, seed, max_miss,
     limits = _check_bounds(names, start, bounds)
     stages = _series_stages(model.series) if model.series is not None else (None,)
     final = stages[-1]
+    reserved = _check_budget(model, n, sobol, seconds)
+    # identifiability first, at the start, over the whole window
+    check = _check_identifiable(model, start, final, max_relative_std)
+    lo = np.array([np.log(limits[k][0] / start[k]) for k in names])
+    hi = np.array([np.log(limits[k][1] / start[k]) for k in names])
+    cap_evaluations, cap_time = model.max_evaluations, model.max_time_s
+    steps = _fit_steps(model, stages)
+    x, converged, status = _fit(model, steps, np.zeros(n), lo, hi, sobol, seed, reserved, seconds)
+    values = model.values(x)
+    residuals, response = model.residuals(values, final)
+    identifiability = analyse_sensitivity(model.sensitivity(values, final), names, model.residual_labels(final),
+                                          max_relative_std=max_relative_std)
+    achieved = model.metric_values(response) if model.targets else {}
+    misses = {t.name: float((achieved[t.name] - t.value_si) / t.uncertainty_si) for t in model.targets}
+    fitted_series, series_rms = _fitted_series(model, response, residuals, final)
+    warnings = _warnings(model, values, limits, response)
+    settings = {"dt_s": model.dt_s(values), "pulse_steps": model.pulse_steps, "metric_window_s": model.metric_window_s if model.targets else None,
+                "excitation": model.excitation.to_dict(), "locked": model.locked, "method": "modal-exact",
+                "max_evaluations": cap_evaluations, "max_time_s": cap_time, "seconds_per_simulation": seconds,
+                "sobol": sobol, "seed": seed, "max_miss": max_miss, "max_relative_std": max_relative_std,
+                "start_identifiability": check.to_dict()}
+    return Calibration(model.robot.config, np.degrees(model.pose.theta_rad).tolist(), np.degrees(model.pose.host_theta_rad).tolist(),
+                       names, values, dict(start), limits, model.targets, model.series, achieved, misses, series_rms,
+                       identifiability, converged, status or "converged", model.evaluations, time.perf_counter() - clock,
+                       tuple(label for label, _, _ in steps), response, fitted_series, settings, tuple(warnings))
+
+
+def _check_budget(model: CalibrationModel, n: int, sobol: int, seconds: float) -> int:
+    """The simulations kept for the end (the sensitivity at the optimum and the final
+    evaluation), after checking that the budgets hold the whole calibration.
+
+    Raises:
+        InputError: ``max_evaluations`` or ``max_time_s`` too small.
+    """
     reserved = 2 * n + 1  # the sensitivity at the optimum and the final evaluation
     needed = 1 + 2 * n + (n + 1) + reserved + sobol
     if needed > model.max_evaluations:
@@ -391,21 +425,28 @@ def _run(model: CalibrationModel, probe, seconds, bounds, sobol, seed, max_miss,
     if needed * seconds > model.max_time_s:
         raise InputError(f"max_time_s = {model.max_time_s:g} s is too short: {needed} simulations of ~{seconds:.3g} s each "
                          f"need ~{needed * seconds:.3g} s; raise it or shorten the window")
-    # identifiability first, at the start, over the whole window
+    return reserved
+
+
+def _check_identifiable(model: CalibrationModel, start, final, max_relative_std):
+    """The sensitivity analysis at the start over the whole window.
+
+    Raises:
+        IdentifiabilityError: a free parameter has no effect or cannot be told apart.
+    """
+    names = model.free
     check = analyse_sensitivity(model.sensitivity(start, final), names, model.residual_labels(final), max_relative_std=max_relative_std)
     singular = [name for name, sd in zip(names, check.relative_std) if not np.isfinite(sd)]
     if check.no_effect or singular:
         bad = tuple(dict.fromkeys(check.no_effect + tuple(singular)))
         raise IdentifiabilityError(f"the targets cannot determine {', '.join(bad)}: " + "; ".join(check.explain())
                                    + ". Free fewer parameters or add targets", bad, check)
-    lo = np.array([np.log(limits[k][0] / start[k]) for k in names])
-    hi = np.array([np.log(limits[k][1] / start[k]) for k in names])
-    x = np.zeros(n)
-    fit_cap = model.max_evaluations - reserved
-    cap_evaluations, cap_time = model.max_evaluations, model.max_time_s
-    model.max_evaluations = fit_cap
-    model.max_time_s = cap_time - reserved * seconds * 1.5
-    converged, status = False, ""
+    return check
+
+
+def _fit_steps(model: CalibrationModel, stages) -> list:
+    """The fit's stages ``[(label, residual function of x, tolerance)]``: the series' features
+    first (if a series), then each window, the last to the tight tolerance."""
     steps = []  # (label, residual function of x, tolerance)
     if model.series is not None:
         steps.append(("features", lambda z: model.feature_residuals(model.values(z)), _LOOSE))
@@ -413,6 +454,18 @@ def _run(model: CalibrationModel, probe, seconds, bounds, sobol, seed, max_miss,
         label = "metrics" if window is None else f"series to {window:.4g} s"
         steps.append((label, lambda z, window=window: model.residuals(model.values(z), window)[0], _LOOSE))
     steps[-1] = steps[-1][:2] + (_TIGHT,)
+    return steps
+
+
+def _fit(model: CalibrationModel, steps, x, lo, hi, sobol, seed, reserved, seconds) -> tuple:
+    """``(x, converged, status)``: the Sobol start (if any), then least squares stage by stage
+    within the budget less the ``reserved`` simulations (the model's caps restored after)."""
+    n = len(x)
+    fit_cap = model.max_evaluations - reserved
+    cap_evaluations, cap_time = model.max_evaluations, model.max_time_s
+    model.max_evaluations = fit_cap
+    model.max_time_s = cap_time - reserved * seconds * 1.5
+    converged, status = False, ""
     try:
         if sobol:
             first = steps[0][1]
@@ -446,28 +499,18 @@ def _run(model: CalibrationModel, probe, seconds, bounds, sobol, seed, max_miss,
             status = fit.message if converged else f"least_squares stopped: {fit.message}"
     finally:
         model.max_evaluations, model.max_time_s = cap_evaluations, float("inf")
-    values = model.values(x)
-    residuals, response = model.residuals(values, final)
-    identifiability = analyse_sensitivity(model.sensitivity(values, final), names, model.residual_labels(final),
-                                          max_relative_std=max_relative_std)
-    achieved = model.metric_values(response) if model.targets else {}
-    misses = {t.name: float((achieved[t.name] - t.value_si) / t.uncertainty_si) for t in model.targets}
-    fitted_series, series_rms = None, {}
-    if model.series is not None:
-        fitted_series = model.series_at_reference(response, final)
-        m = len(model.targets)
-        half = (residuals.size - m) // 2
-        series_rms = {"y": float(np.sqrt(np.mean(residuals[m:m + half] ** 2))), "z": float(np.sqrt(np.mean(residuals[m + half:] ** 2)))}
-    warnings = _warnings(model, values, limits, response)
-    settings = {"dt_s": model.dt_s(values), "pulse_steps": model.pulse_steps, "metric_window_s": model.metric_window_s if model.targets else None,
-                "excitation": model.excitation.to_dict(), "locked": model.locked, "method": "modal-exact",
-                "max_evaluations": cap_evaluations, "max_time_s": cap_time, "seconds_per_simulation": seconds,
-                "sobol": sobol, "seed": seed, "max_miss": max_miss, "max_relative_std": max_relative_std,
-                "start_identifiability": check.to_dict()}
-    return Calibration(model.robot.config, np.degrees(model.pose.theta_rad).tolist(), np.degrees(model.pose.host_theta_rad).tolist(),
-                       names, values, dict(start), limits, model.targets, model.series, achieved, misses, series_rms,
-                       identifiability, converged, status or "converged", model.evaluations, time.perf_counter() - clock,
-                       tuple(label for label, _, _ in steps), response, fitted_series, settings, tuple(warnings))
+    return x, converged, status
+
+
+def _fitted_series(model: CalibrationModel, response, residuals, final) -> tuple:
+    """``(fitted series at the reference's samples, {"y", "z": rms of the series residuals})``
+    (None, {}) without a series."""
+    if model.series is None:
+        return None, {}
+    fitted_series = model.series_at_reference(response, final)
+    m = len(model.targets)
+    half = (residuals.size - m) // 2
+    return fitted_series, {"y": float(np.sqrt(np.mean(residuals[m:m + half] ** 2))), "z": float(np.sqrt(np.mean(residuals[m + half:] ** 2)))}
 
 
 def _warnings(model: CalibrationModel, values, limits, response) -> list[str]:
