@@ -63,6 +63,31 @@ def assemble_frame(
     mechanism_rtol = relative_tolerance(mechanism_rtol, "mechanism_rtol")
     if not frame.nodes:
         raise FEMInputError("the frame has no nodes; add nodes and elements before assembling.")
+    K_full, M_full = _full_matrices(frame)
+    T, labels, hinge_cols, springs = constraint_transformation(frame)
+    K, M = _reduced_matrices(K_full, M_full, T, springs)
+    system = AssembledSystem(
+        n_nodes=len(frame.nodes),
+        node_names=tuple(n.name for n in frame.nodes),
+        node_xyz_m=readonly(np.array([n.xyz_m for n in frame.nodes])),
+        stiffness_full=K_full,
+        mass_full=M_full,
+        transform=T,
+        stiffness=K,
+        mass=M,
+        dof_labels=tuple(labels),
+        hinge_dofs={h: c for h, c in hinge_cols.items()},
+        hinge_labels={h.index: (h.label(), h.master, h.slave, tuple(h.axis)) for h in frame.hinges},
+        char_length_m=frame.characteristic_length_m,
+    )
+    if check:
+        with blas_threads(1 if system.n_dof <= DENSE_CHECK_LIMIT else 1 << 16):
+            system.check(allow_free_modes=allow_free_modes, mechanism_rtol=mechanism_rtol)
+    return system
+
+
+def _full_matrices(frame: Frame) -> tuple[SparseMatrix, SparseMatrix]:
+    """The unconstrained K and M (6 DOF per node, CSR) of the frame's elements and point masses."""
     n_full = 6 * len(frame.nodes)
     rows: list[IntArray] = []
     cols: list[IntArray] = []
@@ -93,7 +118,12 @@ def assemble_frame(
     else:
         K_full = sp.csr_matrix((n_full, n_full))
         M_full = sp.csr_matrix((n_full, n_full))
-    T, labels, hinge_cols, springs = constraint_transformation(frame)
+    return K_full, M_full
+
+
+def _reduced_matrices(K_full: SparseMatrix, M_full: SparseMatrix, T: SparseMatrix,
+                      springs: list[tuple[int, float]]) -> tuple[SparseMatrix, SparseMatrix]:
+    """``K = Tᵀ K_full T + diag(springs)`` and ``M = Tᵀ M_full T``, symmetrised (CSR)."""
     K = (T.T @ K_full @ T).tocsr()
     if springs:
         idx = np.array([c for c, _ in springs], dtype=np.intp)
@@ -102,24 +132,7 @@ def assemble_frame(
     M = (T.T @ M_full @ T).tocsr()
     K = (0.5 * (K + K.T)).tocsr()
     M = (0.5 * (M + M.T)).tocsr()
-    system = AssembledSystem(
-        n_nodes=len(frame.nodes),
-        node_names=tuple(n.name for n in frame.nodes),
-        node_xyz_m=readonly(np.array([n.xyz_m for n in frame.nodes])),
-        stiffness_full=K_full,
-        mass_full=M_full,
-        transform=T,
-        stiffness=K,
-        mass=M,
-        dof_labels=tuple(labels),
-        hinge_dofs={h: c for h, c in hinge_cols.items()},
-        hinge_labels={h.index: (h.label(), h.master, h.slave, tuple(h.axis)) for h in frame.hinges},
-        char_length_m=frame.characteristic_length_m,
-    )
-    if check:
-        with blas_threads(1 if system.n_dof <= DENSE_CHECK_LIMIT else 1 << 16):
-            system.check(allow_free_modes=allow_free_modes, mechanism_rtol=mechanism_rtol)
-    return system
+    return K, M
 
 
 def constraint_transformation(frame: Frame) -> tuple[SparseMatrix, list[str], dict[int, int], list[tuple[int, float]]]:
