@@ -31,7 +31,7 @@ from cmrobot.service import scene
 from cmrobot.service.cycles import check_cycle, run_cycle
 from cmrobot.service.errors import error_response
 from cmrobot.service.jobs import JobStore
-from cmrobot.service.jsonout import encode_json
+from cmrobot.service.jsonout import JSONRoute, encode_json
 from cmrobot.service.models import (
     MAX_BATCH_POSES,
     MAX_MODES_BATCH_POSES,
@@ -360,7 +360,8 @@ def _unknown_job(job_id: str) -> Response:
 def api_router() -> APIRouter:
     """The ``/v1`` routes."""
     # operation ids are the routes' names (a generated client's functions: pose, inertia, ...)
-    router = APIRouter(prefix="/v1", default_response_class=JSONDocument, generate_unique_id_function=lambda route: route.name)
+    router = APIRouter(prefix="/v1", default_response_class=JSONDocument, route_class=JSONRoute,
+                       generate_unique_id_function=lambda route: route.name)
     for add_routes in (_add_server_routes, _add_rigid_routes, _add_dynamics_routes, _add_viewer_routes, _add_job_routes):
         add_routes(router)
     return router

@@ -8,8 +8,9 @@ import dataclasses
 import json
 
 import numpy as np
+import pytest
 
-from cmrobot.service.jsonout import encode_json, plain
+from cmrobot.service.jsonout import decode_json, encode_json, plain
 
 
 def test_floats_read_back_to_the_same_bits():
@@ -31,3 +32,20 @@ def test_the_standard_librarys_document():
     expected = json.loads(json.dumps(plain(content), allow_nan=False))
     assert json.loads(encode_json(content)) == expected
     assert json.loads(encode_json(content))["a"] == [1.5, None, None]
+
+
+def test_request_bodies_read_as_the_standard_library_reads_them():
+    rng = np.random.default_rng(5)
+    values = rng.standard_normal((2000, 4)) * 10.0 ** rng.integers(-300, 300, (2000, 4))
+    body = json.dumps({"theta_rad": values.tolist(), "long": "1." + "3" * 40, "x": 1.2345678901234567890123e-7,
+                       "big": 10**30, "s": "Å∂"}).encode()
+    got = decode_json(body)
+    assert got == json.loads(body)
+    assert np.array(got["theta_rad"]).tobytes() == values.tobytes()
+    assert decode_json(b'{"a": "\\ud800"}') == {"a": "\ud800"}  # a lone surrogate: the standard library's reading
+    for bad in (b"{", b'{"a": 1,}', b"[1 2]"):
+        with pytest.raises(json.JSONDecodeError) as info:
+            decode_json(bad)
+        with pytest.raises(json.JSONDecodeError) as expected:
+            json.loads(bad)
+        assert str(info.value) == str(expected.value)
