@@ -39,6 +39,7 @@ import time
 import urllib.request
 
 import numpy as np
+import pydantic_core
 
 import cmrobot
 from cmrobot.dynamics import natural_frequencies
@@ -135,22 +136,26 @@ def batch_body(rng, count: int, limits) -> dict:
     return {"config": "D", "host": True, "theta_rad": (lower + (upper - lower) * rng.random((count, 4))).tolist()}
 
 
-async def batch_requests(port: int, body: dict, count: int) -> list[float]:
-    """Wall times [s] of ``count`` batch requests, one after the other (sent, answered, parsed and checked)."""
+async def batch_requests(port: int, body: dict, count: int) -> tuple[list[float], list[float]]:
+    """Wall times [s] of ``count`` batch requests, one after the other: (sent, answered, parsed
+    and checked; sent and answered). The client parses the 1.2 MB answers with pydantic-core
+    (the server's own parser), not the standard library's json: 3-4x less CPU taken from the
+    server on the same cores."""
     conn = Connection(port)
     await conn.open()
-    data, out = json.dumps(body).encode(), []
+    data, out, answered = json.dumps(body).encode(), [], []
     try:
         for _ in range(count):
             start = time.perf_counter()
             status, reply = await conn.post("/v1/inertia/batch", data)
-            doc = json.loads(reply)
+            answered.append(time.perf_counter() - start)
+            doc = pydantic_core.from_json(reply)
             out.append(time.perf_counter() - start)
             if status != 200 or doc["errors"] or not np.all(np.isfinite(np.array(doc["Jx_kgm2"], float))):
                 raise RuntimeError(f"batch answer {status}: {reply[:300]!r}")
     finally:
         conn.close()
-    return out
+    return out, answered
 
 
 async def modes_batch_against_single(port: int, rng, count: int, singles: int, limits) -> dict:
@@ -249,7 +254,8 @@ def main(argv=None) -> int:
         asyncio.run(load(port, warm, path="/v1/modes"))  # one connection each: every worker warms up
         modes_s = asyncio.run(sequential(port, "/v1/modes", modes_bodies))
         batch = batch_body(rng, args.batch, limits)
-        batch_s = asyncio.run(batch_requests(port, batch, 2 * args.workers + 3))[2 * args.workers:]  # the first warm every worker
+        batch_s, batch_answered_s = (times[2 * args.workers:] for times in  # the first warm every worker
+                                     asyncio.run(batch_requests(port, batch, 2 * args.workers + 3)))
         modes_batch = asyncio.run(modes_batch_against_single(port, rng, args.modes_batch, args.modes, limits))
     finally:
         proc.terminate()
@@ -290,6 +296,7 @@ def main(argv=None) -> int:
         "batch_poses": args.batch,
         "batch_median_s": float(np.median(batch_s)),
         "batch_poses_per_s": args.batch / float(np.median(batch_s)),
+        "batch_answered_median_s": float(np.median(batch_answered_s)),
         **modes_batch,
         "cpus": os.cpu_count(),
     }
@@ -308,7 +315,8 @@ def main(argv=None) -> int:
         print(f"/v1/modes (one client): p50 {result['modes_p50_ms']:.1f} ms, p99 {result['modes_p99_ms']:.1f} ms; "
               f"in-process natural_frequencies {result['modes_in_process_ms']:.1f} ms")
         print(f"/v1/inertia/batch ({result['batch_poses']} poses per request, one client): median {result['batch_median_s']:.3f} s, "
-              f"{result['batch_poses_per_s']:.0f} poses/s (baseline, single /v1/inertia above: "
+              f"{result['batch_poses_per_s']:.0f} poses/s (answered, before the client parses: median "
+              f"{result['batch_answered_median_s']:.3f} s; baseline, single /v1/inertia above: "
               f"{result['throughput_per_s']:.0f} requests/s; target >= 50 000 poses/s)")
         print(f"/v1/modes/batch ({result['modes_batch_poses']} poses of D per request, one client): median "
               f"{result['modes_batch_median_s']:.2f} s, {result['modes_batch_poses_per_s']:.1f} poses/s; baseline the first "
