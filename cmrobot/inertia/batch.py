@@ -160,16 +160,37 @@ def _inertia_about(robot: Robot, qs: np.ndarray, point: np.ndarray, include_fixe
     local = np.array([model.inertias[j].inertia for j in bodies])
     if not include_fixed:  # the universe's bodies count nothing (no copy of the placements without them)
         masses[0], local[0] = 0.0, 0.0
-    n = rotation.shape[1]
     x = origin + np.einsum("bkij,bj->bki", rotation, levers, optimize=True)  # every body's centre of mass, world [m]
-    turned = np.zeros((n, 3, 3))  # sum over bodies of R I_c R^T, body by body (one BLAS product and one stacked 3 x 3 each)
-    for body in bodies:
-        turned += (rotation[body].reshape(-1, 3) @ local[body]).reshape(n, 3, 3) @ np.swapaxes(rotation[body], 1, 2)
+    turned = _turned_inertias(rotation, local)
     d = np.swapaxes(x - point, 0, 1)  # (k, bodies, 3)
     dd = (np.swapaxes(d, 1, 2) * masses) @ d  # sum of m d d^T
     tensor = turned + np.eye(3) * np.trace(dd, axis1=1, axis2=2)[:, None, None] - dd
     mass = float(masses.sum())
     return mass, (masses @ np.swapaxes(x, 0, 1)) / mass, tensor
+
+
+def _turned_inertias(rotation: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """``sum over bodies of R_b I_b R_b^T`` [kg m^2] (k, 3, 3) of the bodies' inertias about their
+    centres of mass ``local`` (bodies, 3, 3), turned by their world rotations (bodies, k, 3, 3).
+
+    With each I_b = sum_a lambda_ba v_ba v_ba^T (its principal axes, any sign of lambda), the sum
+    is sum_(b,a) lambda_ba u u^T with u = R_b v_ba: one BLAS product per body for the u, laid
+    out one contiguous row of poses per (component, body, axis), then six weighted sums over
+    the 3 x bodies axes (the tensor is symmetric; einsum's own loop, which a second BLAS thread
+    does not slow down) -- no stacked 3 x 3 products. Equal to the
+    direct R I R^T to round-off (1e-16 relative: the principal axes hold I to it)."""
+    n_bodies, n = rotation.shape[:2]
+    weight, principal = np.linalg.eigh(local)  # (bodies, 3), (bodies, 3, 3): I = V diag(weight) V^T
+    u = np.empty((3, n_bodies, 3, n))  # u[i, b, a, k]: component i of R_b v_ba at pose k
+    for body in range(n_bodies):
+        u[:, body] = np.moveaxis((rotation[body].reshape(-1, 3) @ principal[body]).reshape(n, 3, 3), 0, -1)
+    u = u.reshape(3, 3 * n_bodies, n)
+    weight = weight.reshape(-1)
+    turned = np.empty((n, 3, 3))
+    for i in range(3):
+        for m in range(i, 3):
+            turned[:, i, m] = turned[:, m, i] = np.einsum("k,kn,kn->n", weight, u[i], u[m])  # numpy's loop, not BLAS
+    return turned
 
 
 def _com(spatial: np.ndarray) -> np.ndarray:

@@ -27,3 +27,26 @@ def test_non_ideal_loop_every_pose_is_the_single_pose_answer():
         np.testing.assert_allclose(batch.inertia_tensor_kgm2[k], single.inertia_tensor_kgm2, rtol=0, atol=1e-9 * scale)
         np.testing.assert_allclose(batch.com_m[k], single.com_m, rtol=0, atol=1e-10)
     assert batch.closure_residual_m <= robot.solver.tol_m
+
+
+def test_the_vectorised_sum_over_bodies_is_pinocchios_crba_to_round_off():
+    """At the same closed configurations the batch's R I R^T + parallel-axis sum (principal axes,
+    the placements of the closure pass) equals Pinocchio's composite rigid-body inertia, pose by
+    pose (the fallback of a model that is not all revolute): 1e-13 relative allows ~500 ulp on a
+    sum over 18 bodies; measured ~3e-16."""
+    from cmrobot.inertia.batch import _com, _inertia_about, _spatial_inertias
+    from cmrobot.inertia.composite import fixed_inertia
+    from cmrobot.inertia.maps import _tensor_about
+    from cmrobot.rigid.closure import close_sequence_placed
+
+    robot = cmrobot.load("D")
+    ws = robot.workspace
+    hosts = ws.host_lower_rad + (ws.host_upper_rad - ws.host_lower_rad) * np.random.default_rng(6).random((200, 4))
+    sweep = close_sequence_placed(robot.solver, ws.from_host(hosts))
+    point = np.array([0.1, -0.2, 0.3])
+    mass, com, tensor = _inertia_about(robot, sweep.q, point, True, (sweep.rotation, sweep.origin))
+    spatial = _spatial_inertias(robot, sweep.q) + fixed_inertia(robot).matrix()
+    expected = _tensor_about(spatial, point)
+    np.testing.assert_allclose(tensor, expected, rtol=0, atol=1e-13 * np.abs(expected).max())
+    np.testing.assert_allclose(com, _com(spatial), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(mass, spatial[0, 0, 0], rtol=1e-14)
