@@ -28,7 +28,7 @@ from cmrobot.rigid.robot import Robot
 
 __all__ = ["MAX_BATCH_POSES", "InertiaBatch", "batch_angles", "inertia_batch"]
 
-#: Most poses of one batch (about 0.1 s of work, 10 MB of answer at most).
+#: Most poses of one batch (about 0.6 s of CPU, 10 MB of answer at most).
 MAX_BATCH_POSES = 100_000
 
 

@@ -75,7 +75,7 @@ MAX_MOVE_RATE_HZ = 10_000.0
 MAX_CYCLE_BOXES = 48
 #: Highest sampling rate of a cycle job's legs [Hz] (the whole pallet is sampled at it).
 MAX_CYCLE_RATE_HZ = 2000.0
-#: Most poses of one batch request (POST /v1/inertia/batch; more: 413): ~0.2 s of work and
+#: Most poses of one batch request (POST /v1/inertia/batch; more: 413): ~0.07 s of CPU and
 #: ~0.9 MB of body at full precision (the server's default body limit is 2 MiB).
 MAX_BATCH_POSES = 10_000
 #: Most poses of one batch of modes (POST /v1/modes/batch; more: 413): each pose costs
