@@ -133,7 +133,8 @@ def inertia_batch(robot: Robot, theta_rad, *, host: bool = False, about_point_m=
         ok = np.all(np.isfinite(sweep.q), axis=1)
         where = index[ok]
         if where.size:
-            placements = None if sweep.rotation is None else (sweep.rotation, sweep.origin)  # every pose closed
+            closed_all = sweep.rotation is not None and bool(ok.all())  # the sweep's placements: one per pose
+            placements = (sweep.rotation, sweep.origin) if closed_all else None
             mass, com[where], tensor[where] = _inertia_about(robot, sweep.q[ok], point, include_fixed, placements)
     errors.sort()
     return InertiaBatch(robot.config, theta, host_theta, tensor, com, mass, worst, tuple(errors), point, bool(include_fixed))
@@ -177,8 +178,8 @@ def _turned_inertias(rotation: np.ndarray, local: np.ndarray) -> np.ndarray:
     is sum_(b,a) lambda_ba u u^T with u = R_b v_ba: one BLAS product per body for the u, laid
     out one contiguous row of poses per (component, body, axis), then six weighted sums over
     the 3 x bodies axes (the tensor is symmetric; einsum's own loop, which a second BLAS thread
-    does not slow down) -- no stacked 3 x 3 products. Equal to the
-    direct R I R^T to round-off (1e-16 relative: the principal axes hold I to it)."""
+    does not slow down) -- no stacked 3 x 3 products. Equal to the direct R I R^T to round-off
+    (1e-16 relative: the principal axes hold I to it)."""
     n_bodies, n = rotation.shape[:2]
     weight, principal = np.linalg.eigh(local)  # (bodies, 3), (bodies, 3, 3): I = V diag(weight) V^T
     u = np.empty((3, n_bodies, 3, n))  # u[i, b, a, k]: component i of R_b v_ba at pose k
