@@ -154,7 +154,8 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--rate-hz", type=float, default=500.0, help="sampling rate of the legs [Hz] (default 500)")
     p.add_argument("--modes", type=int, default=20, help="modes of the flexible responses (default 20)")
     p.add_argument("--residual-legs", choices=("all", "lower"), default="lower",
-                   help="flexible response only after the lower leg, what the release waits for (default), or after every leg")
+                   help="flexible responses of the loaded legs only (lift, travel, lower, chained: what the release waits for; "
+                        "default), or of every leg")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
     add_executor_arguments(p)

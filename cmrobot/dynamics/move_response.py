@@ -24,6 +24,12 @@ loads on the modes of that stage.
 * **Exact per step.** The load is linear between samples; each mode's step is the damped
   oscillator's exact discrete propagator (:func:`cmrobot.fem.modal_integration.modal_step_matrices`),
   run as a second-order IIR filter per mode.
+* **Carried vibration.** A motion may start from the vibration an earlier one left at the
+  same pose (:class:`ModalState`, e.g. the traverse's ringing at the start of the lower leg
+  of a pallet cycle): its dynamic modal state is projected on the first stage's modes
+  (``eta' = Phi'^T M' Phi eta``; the same structure, so the same modes up to their basis) and
+  added to the equilibrium start; :meth:`ModalState.decayed` carries it analytically
+  through a dwell in between. Every response hands on its own :class:`ModalState`.
 * **Static part.** The caller may name a static part of the load (gravity): the structure
   starts in equilibrium under it and the output is measured from the quasi-static response
   to it at each instant (``eta - p_static / omega^2``), so a pose held still gives zero.
@@ -56,6 +62,7 @@ __all__ = [
     "GUARD_MODES",
     "MAX_RECORD_S",
     "FrameMoveResponse",
+    "ModalState",
     "Stage",
     "frame_move_response",
     "respond",
@@ -112,6 +119,52 @@ def stage(start: int, pose: int, system: fem.AssembledSystem, n_modes: int, prev
                  system)
 
 
+@dataclass(frozen=True, eq=False)
+class ModalState:
+    """The vibration a motion leaves at its last sample: the dynamic modal state on
+    ``stage``'s modes (the final pose's), what the next motion from that pose starts from.
+
+    Attributes:
+        stage: The modes (the structure at the motion's final pose).
+        displacement: ``eta - p_static / omega^2`` per mode [m sqrt(kg)] (mass-normalised modes), (m,).
+        velocity: ``eta'`` per mode [m sqrt(kg) / s], (m,).
+        damping: The Rayleigh damping it decays with.
+    """
+
+    stage: Stage
+    displacement: np.ndarray
+    velocity: np.ndarray
+    damping: fem.RayleighDamping
+
+    def decayed(self, dwell_s: float) -> ModalState:
+        """The state after ``dwell_s`` [s] of free decay at the pose (exact per mode)."""
+        if not (np.isfinite(dwell_s) and dwell_s >= 0):
+            raise InputError(f"dwell_s = {dwell_s!r} s must be finite and >= 0")
+        if dwell_s == 0:
+            return self
+        lam = self.stage.omega2
+        E, _, _ = modal_step_matrices(lam, self.damping.alpha_per_s + self.damping.beta_s * lam, float(dwell_s), "exact")
+        x = np.einsum("mij,mj->mi", E, np.stack([self.displacement, self.velocity], axis=1))
+        return ModalState(self.stage, x[:, 0], x[:, 1], self.damping)
+
+    def on(self, stage: Stage) -> tuple[np.ndarray, np.ndarray]:
+        """The state projected on ``stage``'s modes, ``Phi'^T M' Phi eta`` (displacement, velocity);
+        InputError if ``stage`` is not at the same pose (its nodes elsewhere)."""
+        a, b = self.stage.system, stage.system
+        if a is not None and b is not None:
+            gap = float(np.abs(np.asarray(a.node_xyz_m) - np.asarray(b.node_xyz_m)).max()) if a.n_nodes == b.n_nodes else np.inf
+            if not gap <= POSE_TOLERANCE_M:
+                raise InputError(f"the carried vibration is of another pose (nodes up to {gap:.3g} m apart, allowed "
+                                 f"{POSE_TOLERANCE_M:g} m): start the motion where the previous one ended")
+        proj = stage.modes_full.T @ (stage.mass_full @ self.stage.modes_full)
+        return proj @ self.displacement, proj @ self.velocity
+
+
+#: A carried state's pose and the next motion's first pose: nodes at most this far apart [m]
+#: (the same pose closed twice: round-off of the closure, ~1e-12 m).
+POSE_TOLERANCE_M = 1e-7
+
+
 def _turn(vectors: np.ndarray, rotations: np.ndarray, inverse: bool = False) -> np.ndarray:
     """Turn full-DOF vectors (..., 6N) node by node with rotations (..., N, 3, 3) (or their transposes)."""
     shape = vectors.shape
@@ -127,9 +180,9 @@ ModalLoads = Callable[[Stage, int, int], tuple[np.ndarray, np.ndarray]]
 
 
 def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: np.ndarray, dt_s: float,
-               damping: fem.RayleighDamping, rotations: tuple[np.ndarray, np.ndarray] | None):
+               damping: fem.RayleighDamping, rotations: tuple[np.ndarray, np.ndarray] | None, initial: ModalState | None = None):
     """Output history (n_t, n_out) and the final dynamic modal state (q - p_static / omega^2, q')
-    on the last stage's modes (module docstring). ``rotations``: the world rotation of every
+    on the last stage's modes (module docstring), from equilibrium plus ``initial``'s vibration. ``rotations``: the world rotation of every
     body at each sample (n_t, n_bodies, 3, 3) and the body carrying each node (N,), or None
     for a structure that does not turn; ``out_rows``: the three translations of one node
     (with rotations) or any DOFs."""
@@ -142,8 +195,11 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
         first = max(st.start - 1, 0)  # one sample before the stage: the load's rate at the change of basis
         total, static = loads(st, first, stop)
         inv = np.divide(1.0, st.omega2, out=np.zeros_like(st.omega2), where=st.omega2 > 0)
-        if q is None:  # in equilibrium under the first sample's static load
+        if q is None:  # in equilibrium under the first sample's static load, plus the vibration carried in
             q, v = static[0] * inv, np.zeros(st.omega2.size)
+            if initial is not None:
+                dq, dv = initial.on(st)
+                q, v = q + dq, v + dv
         else:
             # carry the state over, eta' = Phi'^T M' (Delta R Phi eta), for its dynamic part only: the
             # quasi-static part (p / omega^2, rate p' / omega^2) belongs to the basis and is re-based on
@@ -302,6 +358,7 @@ class FrameMoveResponse:
     damping: fem.RayleighDamping
     tolerance_m: float
     record_after_s: float
+    final_state: ModalState | None = None
 
 
 def check_time(t_s, n_rows: int | None = None) -> tuple[np.ndarray, float]:
@@ -334,13 +391,15 @@ def check_options(damping, tolerance_m, n_modes, record_after_s) -> fem.Rayleigh
 
 def respond(stages: Sequence[Stage], loads: ModalLoads, t: np.ndarray, dt: float, out_rows: np.ndarray, *,
             damping: fem.RayleighDamping, tolerance_m: float, record_after_s: float | None,
-            min_record_after_s: float = 0.0, rotations: tuple[np.ndarray, np.ndarray] | None = None) -> FrameMoveResponse:
+            min_record_after_s: float = 0.0, rotations: tuple[np.ndarray, np.ndarray] | None = None,
+            initial: ModalState | None = None) -> FrameMoveResponse:
     """The response through the motion and after it (module docstring); the last stage must
     be the final pose's (``stages[-1].pose == t.size - 1``) for the free decay. The record
     after the motion: ``record_after_s``, or (None) long enough for the settling rule and at
     least ``min_record_after_s`` [s]. ``rotations``: (world rotation of every body at each
-    sample (n_t, n_bodies, 3, 3), body of each node (N,)) for a structure whose parts turn."""
-    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, rotations)
+    sample (n_t, n_bodies, 3, 3), body of each node (N,)) for a structure whose parts turn;
+    ``initial``: the vibration of an earlier motion that ended at the first pose (None: at rest)."""
+    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, rotations, initial)
     last = stages[-1]
     Z, s = _free_decay(last, q, v, out_rows, damping)
     contrib = np.linalg.norm(Z, axis=0)
@@ -361,7 +420,8 @@ def respond(stages: Sequence[Stage], loads: ModalLoads, t: np.ndarray, dt: float
     freqs = np.sqrt(last.omega2) / (2 * np.pi)
     return FrameMoveResponse(t_rec, disp, float(t[-1]), envelope, float(envelope.max()), np.abs(phasor).max(axis=1),
                              float(np.linalg.norm(move, axis=1).max()), settling, f_dom, freqs, int(last.omega2.size),
-                             tuple(int(st.pose) for st in stages), damping, float(tolerance_m), float(after))
+                             tuple(int(st.pose) for st in stages), damping, float(tolerance_m), float(after),
+                             ModalState(last, q, v, damping))
 
 
 @translate_fem_errors

@@ -16,7 +16,13 @@ approach above the pick -> pick              straight line (toppra)    empty
 
 with the grip dwell at the pick before the lift, and at the place a *settle wait* (the
 flexible response's settling time of A13 to the tolerance after the lower leg: the gripper
-releases only then) followed by the release dwell. The time of one box is the sum of its
+releases only then) followed by the release dwell. The lift, the travel and the lower leg
+follow each other without a pause, so their flexible responses are chained: each leg starts
+with the vibration the leg before left (``flexible_response(..., initial=)``), and the settle
+wait is that of the traverse's ringing carried through the lower leg, not of the lower leg
+alone. The lift starts from rest (the box just gripped); after the release the empty arm's
+legs start from rest too (the arm is within the tolerance then, and the structure loses the
+box). The time of one box is the sum of its
 six legs, its two dwells and its wait; cycles per hour = 3600 / (mean time per box), with
 and without the waits. The lift and the approach are the same for every box and computed
 once. Motor loads are over the whole cycle, dwells and waits included (holding torques).
@@ -168,7 +174,8 @@ class _Legs:
         self.lines[key] = thetas
         return thetas
 
-    def plan(self, leg: str, planner: str, loaded: bool, start, end, start_host, end_host, yaw):
+    def plan(self, planner: str, loaded: bool, start, end, start_host, end_host, yaw) -> tuple[Trajectory, MotorTorques]:
+        """The leg's trajectory and its motor torques."""
         robot = self.robots[loaded]
         if planner == "cartesian":
             traj = cartesian_segment(robot, start, end, yaw_rad=yaw, waypoints=self.waypoints, gridpoints=self.gridpoints,
@@ -176,11 +183,14 @@ class _Legs:
                                      waypoints_rad=self._waypoints(robot, start, end, start_host, yaw))
         else:
             traj = point_to_point(robot, start_host, end_host, host=True, rate_hz=self.rate_hz, limits=self.limits)
-        torques = closed_loop_torques(robot, traj)
-        flex = None
-        if (self.residual_legs == "all" or leg == "lower") and traj.n_samples >= 3:
-            flex = flexible_response(robot, traj, n_modes=self.n_modes, tolerance_m=self.tolerance_m)
-        return traj, torques, flex
+        return traj, closed_loop_torques(robot, traj)
+
+    def respond(self, loaded: bool, traj: Trajectory, initial=None):
+        """The leg's flexible response, from the vibration ``initial`` the leg before left at
+        its start pose (None: from rest); None for a leg too short to have one."""
+        if traj.n_samples < 3:
+            return None
+        return flexible_response(self.robots[loaded], traj, n_modes=self.n_modes, tolerance_m=self.tolerance_m, initial=initial)
 
 
 #: Accepted settings of a cycle: settling tolerance [m], sampling rate [Hz], modes, IK waypoints
@@ -230,11 +240,12 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         tolerance_m: Settling tolerance of A13 before the release [m] (default 0.1 mm).
         rate_hz: Sampling rate of the legs [Hz] (default 500).
         n_modes: Modes of the flexible responses (default 20).
-        residual_legs: ``"lower"`` (default): a flexible response only after the lower leg,
-            the one the release waits for (the settle wait, and the report's residual after
-            each place; the other legs' residuals are NaN: after them the gripper does not
-            wait for the arm to settle, the next leg starts at once); ``"all"``: after every
-            leg too (each leg's peak residual in the per-move table; about twice the work).
+        residual_legs: ``"lower"`` (default): flexible responses of the loaded legs (lift,
+            travel, lower: chained, what the release after the lower leg waits for; the
+            settle wait, and the report's residual after each place); the empty legs'
+            residuals are NaN (after them the gripper does not wait for the arm to settle);
+            ``"all"``: of the empty legs too (retreat, return, approach, chained; each leg's
+            peak residual in the per-move table).
         waypoints, gridpoints: IK points and toppra grid of the straight legs.
         progress: A progress bar over the boxes (None: on a terminal).
         on_progress: Called with the number of boxes done (1..n_boxes) after each box.
@@ -264,8 +275,9 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
                  waypoints=waypoints, gridpoints=gridpoints)
     up = np.array([0.0, 0.0, pattern.approach_height_m])
     pick_m, yaw0 = pattern.pick_m, pattern.pick_yaw_rad
-    lift = legs.plan("lift", "cartesian", True, pick_m, pick_m + up, pick, above_pick, yaw0)
-    approach = legs.plan("approach", "cartesian", False, pick_m + up, pick_m, above_pick, pick, yaw0)
+    lift = legs.plan("cartesian", True, pick_m, pick_m + up, pick, above_pick, yaw0)
+    lift_flex = legs.respond(True, lift[0])  # from rest: the box just gripped (the same for every box)
+    approach = legs.plan("cartesian", False, pick_m + up, pick_m, above_pick, pick, yaw0)
     moves, waits, box_times, residuals = [], [], [], []
     pieces: list[tuple[Trajectory, np.ndarray]] = []
     clock = 0.0
@@ -275,15 +287,19 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
             pieces.append((Trajectory(traj.config, np.array([0.0, duration]), np.repeat(traj.theta_rad[-1:], 2, 0),
                                       np.zeros((2, 4)), np.zeros((2, 4))), np.repeat(torque[-1:], 2, 0)))
 
-    def record(index, name, planner, is_loaded, plan) -> None:
+    def record(index, name, planner, is_loaded, plan, flex) -> None:
         nonlocal clock
-        traj, torques, flex = plan
+        traj, torques = plan
         peak = flex.peak_residual_m if flex is not None else float("nan")
         settle = flex.settle_s if flex is not None else float("nan")
         moves.append(MoveResult(index, name, planner, is_loaded, clock, traj.duration_s, peak, settle))
         pieces.append((traj, torques.torque_nm))
         clock += traj.duration_s
 
+    def carried(flex):  # the vibration a leg hands to the next one (None: none computed, from rest)
+        return flex.final_state if flex is not None else None
+
+    every = residual_legs == "all"
     with progress_bar(total=len(places), desc=f"pallet cycle {loaded.config}", unit="box", enabled=progress) as bar:
         for done, place in enumerate(places):
             if cancelled is not None and cancelled():
@@ -292,29 +308,35 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
             begin = clock
             hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
             clock += pattern.grip_dwell_s
-            record(place.index, "lift", "cartesian", True, lift)
-            record(place.index, "travel", "ptp", True,
-                   legs.plan("travel", "ptp", True, None, None, above_pick, place.above_host_rad, None))
-            lower = legs.plan("lower", "cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
-            record(place.index, "lower", "cartesian", True, lower)
-            wait = lower[2].settle_s if lower[2] is not None else 0.0
+            # lift, travel and lower follow each other without a dwell: each starts with the ringing the
+            # one before left (the settle wait is that of the chained response after the lower leg)
+            record(place.index, "lift", "cartesian", True, lift, lift_flex)
+            travel = legs.plan("ptp", True, None, None, above_pick, place.above_host_rad, None)
+            travel_flex = legs.respond(True, travel[0], carried(lift_flex))
+            record(place.index, "travel", "ptp", True, travel, travel_flex)
+            lower = legs.plan("cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
+            flex = legs.respond(True, lower[0], carried(travel_flex))
+            record(place.index, "lower", "cartesian", True, lower, flex)
+            wait = flex.settle_s if flex is not None else 0.0
             if not math.isfinite(wait):  # a NaN wait would drop the release from the clock: refuse, say why
                 raise CMRobotError(f"pallet cycle {loaded.config}: box {tuple(int(i) for i in place.index)} has not settled to "
-                                   f"+-{lower[2].tolerance_m:.3g} m within {MAX_RESIDUAL_S:g} s after its lower leg; "
+                                   f"+-{flex.tolerance_m:.3g} m within {MAX_RESIDUAL_S:g} s after its lower leg; "
                                    "raise the tolerance (--tolerance-m) or lighten the box")
-            if lower[2] is not None:
-                flex = lower[2]
+            if flex is not None:
                 after = flex.t_s >= flex.move_end_s - 1e-12
                 residuals.append((flex.t_s[after] - flex.move_end_s, np.linalg.norm(flex.deflection_m[after], axis=1)))
             hold(wait + pattern.release_dwell_s, lower[0], lower[1].torque_nm)
             clock += wait + pattern.release_dwell_s
             waits.append(wait)
-            record(place.index, "retreat", "cartesian", False,
-                   legs.plan("retreat", "cartesian", False, place.place_m, place.above_m, place.place_host_rad, None,
-                             place.yaw_rad))
-            record(place.index, "return", "ptp", False,
-                   legs.plan("return", "ptp", False, None, None, place.above_host_rad, above_pick, None))
-            record(place.index, "approach", "cartesian", False, approach)
+            # the box released: the empty arm's legs from rest (within the tolerance at the release), chained after it
+            retreat = legs.plan("cartesian", False, place.place_m, place.above_m, place.place_host_rad, None, place.yaw_rad)
+            flex = legs.respond(False, retreat[0]) if every else None
+            record(place.index, "retreat", "cartesian", False, retreat, flex)
+            back = legs.plan("ptp", False, None, None, place.above_host_rad, above_pick, None)
+            flex = legs.respond(False, back[0], carried(flex)) if every else None
+            record(place.index, "return", "ptp", False, back, flex)
+            flex = legs.respond(False, approach[0], carried(flex)) if every else None
+            record(place.index, "approach", "cartesian", False, approach, flex)
             box_times.append(clock - begin)
             bar.update(1)
             if on_progress is not None:

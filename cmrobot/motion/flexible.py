@@ -19,7 +19,10 @@ the instantaneous structure: the beam model is assembled at a few poses along th
 pose, whose modes carry the free decay), the modes ride rigidly with their bodies in
 between (co-rotational: the loads of every body turned back to the stage's pose,
 ``R_b(pose) R_b(t)^T``) and each step is integrated exactly for a piecewise-linear load.
-The structure starts in static equilibrium under the first sample's gravity; the reported
+The structure starts in static equilibrium under the first sample's gravity, plus the
+vibration an earlier move left at the same pose if one is given (``initial``: the previous
+move's :attr:`FlexibleResponse.final_state`; a pallet cycle's lower leg starts with the
+traverse's ringing); the reported
 deflection is ``u`` minus the quasi-static gravity sag of the same instant (zero at rest
 before the move, decaying to zero after it), in world axes (turned with A13's body).
 
@@ -85,6 +88,9 @@ class FlexibleResponse:
         frequencies_hz: Natural frequencies of the modes used at the end pose [Hz].
         settings: n_modes, damping, locked, frequency_tolerance, stage poses, dt_s.
         loads: The :class:`MoveLoads` (structure along the path, load fields) for checks (not for users).
+        settling: The settling rule's record of the residual (``fem.Settling``).
+        final_state: The vibration at the move's last sample (``move_response.ModalState``):
+            the ``initial`` of a move that follows at once from the end pose.
     """
 
     config: str
@@ -99,6 +105,7 @@ class FlexibleResponse:
     settings: dict = field(default_factory=dict)
     loads: object = field(default=None, repr=False)
     settling: fem.Settling | None = field(default=None, repr=False)
+    final_state: engine.ModalState | None = field(default=None, repr=False)
 
     def residual_dict(self) -> dict:
         """JSON-ready residual summary (SI units; ``settle_s`` None if not settled within the record)."""
@@ -376,7 +383,7 @@ def stage_poses(loads: MoveLoads, n_modes: int, frequency_tolerance: float) -> l
 def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DEFAULT_N_MODES,
                       damping: fem.RayleighDamping = DEFAULT_DAMPING, tolerance_m: float = DEFAULT_TOLERANCE_M,
                       residual_s: float | None = None, locked: bool = False,
-                      frequency_tolerance: float = FREQUENCY_TOLERANCE) -> FlexibleResponse:
+                      frequency_tolerance: float = FREQUENCY_TOLERANCE, initial: engine.ModalState | None = None) -> FlexibleResponse:
     """A13's elastic response to ``trajectory`` (see the module docstring).
 
     Args:
@@ -391,10 +398,13 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
         locked: Actuated joints rigid (default: the reducers' torsional stiffness).
         frequency_tolerance: New modes along the path once a frequency has moved by more
             than this fraction (default 2 %; 0: at every bisection point down to every sample).
+        initial: The vibration the previous move left at this move's start pose (its
+            :attr:`FlexibleResponse.final_state`, ``.decayed(dwell_s)`` through a dwell in
+            between); None (default): the move starts at rest.
 
     Raises:
-        InputError: a bad number of modes, tolerance or residual length, or a trajectory
-            that is not uniformly sampled or not from rest to rest.
+        InputError: a bad number of modes, tolerance or residual length, a trajectory
+            that is not uniformly sampled or not from rest to rest, or ``initial`` of another pose.
     """
     trajectory = _uniform(trajectory)
     if not (isinstance(n_modes, (int, np.integer)) and 1 <= n_modes <= 200):
@@ -405,11 +415,14 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
         raise InputError(f"residual_s = {residual_s!r} s must be in [0, {MAX_RESIDUAL_S:g}] s")
     if not (np.isfinite(frequency_tolerance) and 0 <= frequency_tolerance < 1):
         raise InputError(f"frequency_tolerance = {frequency_tolerance!r} must be a fraction in [0, 1) (default 0.02)")
+    if initial is not None and not isinstance(initial, engine.ModalState):
+        raise InputError(f"initial = {initial!r} must be a previous response's final_state (or None: from rest)")
     loads = move_loads(robot, trajectory, locked=locked)
     with blas_threads(1):  # small dense products: threads only contend
         stages = stage_poses(loads, int(n_modes), float(frequency_tolerance))
         return _response(robot.config, loads, stages, damping=damping, tolerance_m=float(tolerance_m), residual_s=residual_s,
-                         settings={"n_modes": int(n_modes), "locked": locked, "frequency_tolerance": float(frequency_tolerance)})
+                         settings={"n_modes": int(n_modes), "locked": locked, "frequency_tolerance": float(frequency_tolerance),
+                                   "from_rest": initial is None}, initial=initial)
 
 
 def _uniform(trajectory: Trajectory) -> Trajectory:
@@ -431,14 +444,15 @@ def _uniform(trajectory: Trajectory) -> Trajectory:
                       trajectory.theta_ddot_rad_s2)
 
 
-def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance_m: float, residual_s, settings: dict) -> FlexibleResponse:
+def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance_m: float, residual_s, settings: dict,
+              initial: engine.ModalState | None = None) -> FlexibleResponse:
     """:func:`cmrobot.dynamics.move_response.respond` on ``stages`` and the record cut to ``residual_s``."""
     t = loads.t_s
     dt = float(t[1] - t[0])
     rows = 6 * loads.end_node + np.arange(3)
     r = engine.respond(stages, loads.modal, t, dt, rows, damping=damping, tolerance_m=tolerance_m, record_after_s=None,
                        min_record_after_s=0.0 if residual_s is None else float(residual_s),
-                       rotations=(loads.rotations, loads.beam.node_bodies))
+                       rotations=(loads.rotations, loads.beam.node_bodies), initial=initial)
     keep = r.t_s <= t[-1] + (r.record_after_s if residual_s is None else residual_s) + 1e-9
     times, deflection = r.t_s[keep], r.displacement_m[keep]
     settle = r.settling.settling_time_s if r.settling.settled else float("nan")
@@ -446,7 +460,7 @@ def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance
         config, times, deflection, float(t[-1]), r.peak_move_m, r.peak_residual_m, settle, tolerance_m, r.frequencies_hz,
         {**settings, "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s}, "dt_s": dt,
          "structure": "modes along the path", "stage_poses": r.stage_poses},
-        loads, r.settling)
+        loads, r.settling, r.final_state)
 
 
 def newmark_reference(response: FlexibleResponse, damping: fem.RayleighDamping = DEFAULT_DAMPING, substeps: int = 8) -> np.ndarray:

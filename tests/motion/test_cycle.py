@@ -14,7 +14,7 @@ import yaml
 import cmrobot
 from cmrobot.cli.main import main
 from cmrobot.errors import CMRobotError, InputError, WorkspaceError
-from cmrobot.motion import cartesian_segment, flexible_response
+from cmrobot.motion import cartesian_segment, flexible_response, point_to_point
 from cmrobot.motion.cycle import pallet_cycle
 from cmrobot.motion.pattern import SHIPPED_PATTERNS, load_pattern, pattern_from_dict, solve_pattern
 from cmrobot.rigid.kinematics import forward_kinematics
@@ -89,19 +89,30 @@ def test_cycle_times_add_up():
             np.testing.assert_allclose(b.start_s, a.start_s + a.duration_s, rtol=1e-12)
 
 
-def test_settle_wait_is_the_lower_legs_settling_time():
-    """The wait before each release is the settling time of a flexible response computed
-    here, on its own, for the same lower leg (the box as the payload)."""
+def test_settle_wait_is_the_chained_lower_legs_settling_time():
+    """The wait before each release is the settling time of the lower leg's flexible response
+    computed here on its own, started from the vibration the travel left (itself started from
+    the lift's, the lift from rest): the legs follow each other without a pause. The lower
+    leg alone from rest (what the cycle waited for before) gives another wait."""
     cycle = _small_cycle()
     pattern = cycle.pattern
     robot = cmrobot.load("D", payload=Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist())))
-    _, _, places = solve_pattern(robot, pattern)
+    pick, above_pick, places = solve_pattern(robot, pattern)
     place = places[1]
+    up = np.array([0.0, 0.0, pattern.approach_height_m])
+    line = {"waypoints": 7, "gridpoints": 30, "rate_hz": 250.0}
+    lift = cartesian_segment(robot, pattern.pick_m, pattern.pick_m + up, yaw_rad=pattern.pick_yaw_rad, host_guess_rad=pick, **line)
+    travel = point_to_point(robot, above_pick, place.above_host_rad, host=True, rate_hz=250.0)
     lower = cartesian_segment(robot, place.above_m, place.place_m, yaw_rad=place.yaw_rad, host_guess_rad=place.above_host_rad,
-                              waypoints=7, gridpoints=30, rate_hz=250.0)
-    flex = flexible_response(robot, lower, n_modes=20)
+                              **line)
+    state = None
+    for leg in (lift, travel):
+        state = flexible_response(robot, leg, n_modes=20, initial=state).final_state
+    flex = flexible_response(robot, lower, n_modes=20, initial=state)
+    alone = flexible_response(robot, lower, n_modes=20)
     # the same computation in another process state: equal to round-off (1e-9 s)
     np.testing.assert_allclose(cycle.wait_s[1], flex.settle_s, atol=1e-9)
+    assert abs(alone.settle_s - flex.settle_s) > 1e-3  # the travel's ringing changes the wait
     lowers = [m for m in cycle.moves if m.leg == "lower"]
     np.testing.assert_allclose(cycle.wait_s, [m.settle_s for m in lowers], rtol=0, atol=0)
     # A13 ends the lower leg on the place point (IK to 1e-10 m; continuation to 1e-9 m)
