@@ -17,10 +17,11 @@ loads on the modes of that stage.
   the caller turns the loads back to the stage's pose (``R(pose) R(t)^T``, body by body) and
   the output is turned forward (``R(t) R(pose)^T`` of the output node's body), so a pure
   base yaw needs no new modes at all.
-* **Change of basis.** The modal state is carried over by projection,
-  ``eta' = Phi'^T M' (Delta R Phi eta)``, for its dynamic part; the quasi-static part
-  (``p / omega^2`` and its rate) is re-based on the new modes (projecting the whole state
-  steps the quasi-static equilibrium at every change of basis, a spurious excitation).
+* **Change of basis.** The whole modal state is carried over by projection,
+  ``eta' = Phi'^T M' (Delta R Phi eta)`` (displacement and rate continuous): the change of
+  the quasi-static sag with the structure keeps its inertia, as a direct integration with
+  K(t), M(t) has it (:func:`cmrobot.motion.flexible.newmark_along_path`); the step each
+  change of basis makes in the sag is what bounds the sets' spacing (the refresh rule).
 * **Exact per step.** The load is linear between samples; each mode's step is the damped
   oscillator's exact discrete propagator (:func:`cmrobot.fem.modal_integration.modal_step_matrices`),
   run as a second-order IIR filter per mode.
@@ -188,7 +189,6 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
     (with rotations) or any DOFs."""
     out = np.empty((n_t, out_rows.size))
     q = v = None
-    prev_total = None
     node = int(out_rows[0]) // 6
     for k, st in enumerate(stages):
         stop = stages[k + 1].start if k + 1 < len(stages) else n_t - 1
@@ -201,9 +201,10 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
                 dq, dv = initial.on(st)
                 q, v = q + dq, v + dv
         else:
-            # carry the state over, eta' = Phi'^T M' (Delta R Phi eta), for its dynamic part only: the
-            # quasi-static part (p / omega^2, rate p' / omega^2) belongs to the basis and is re-based on
-            # the new one, so that the change of basis does not step the equilibrium (a spurious excitation)
+            # carry the whole state over, eta' = Phi'^T M' (Delta R Phi eta): the displacement and its rate
+            # are continuous, so the quasi-static sag's change with the structure keeps its inertia (a direct
+            # Newmark integration with K(t), M(t) says so: re-basing the quasi-static part on the new modes
+            # instead dropped it, 1.9 % of the peak for A on a 0.3 s move; see tests/motion/test_flexible.py)
             prev = stages[k - 1]
             shapes = prev.modes_full
             if rotations is not None:  # the previous modes, ridden from their pose to this stage's pose
@@ -211,9 +212,7 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
                 turn = np.matmul(body_rot[st.pose], np.swapaxes(body_rot[prev.pose], -1, -2))[node_bodies]
                 shapes = _turn(shapes.T, turn).T
             proj = st.modes_full.T @ (st.mass_full @ shapes)
-            q_qs, v_qs = _quasi_static(prev_total[-2:], prev.omega2, dt_s)
-            q_new, v_new = _quasi_static(total[:2], st.omega2, dt_s)
-            q, v = proj @ (q - q_qs) + q_new, proj @ (v - v_qs) + v_new
+            q, v = proj @ q, proj @ v
         total, static = total[st.start - first :], static[st.start - first :]
         E, G0, G1 = modal_step_matrices(st.omega2, damping.alpha_per_s + damping.beta_s * st.omega2, dt_s, "exact")
         hist, q, v = _propagate(E, G0, G1, q, v, total)
@@ -223,16 +222,8 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
             r = body_rot[:, node_bodies[node]]
             local = np.matmul(r[st.start : stop + 1], r[st.pose].T @ local[:, :, None])[:, :, 0]
         out[st.start : stop + 1] = local
-        prev_total = total
         q_end_static = static[-1] * inv
     return out, q - q_end_static, v
-
-
-def _quasi_static(loads: np.ndarray, omega2: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Quasi-static modal displacement ``p / omega^2`` and its rate at the last of two load
-    samples (a mode without stiffness has none)."""
-    inv = np.divide(1.0, omega2, out=np.zeros_like(omega2), where=omega2 > 0)
-    return loads[-1] * inv, (loads[-1] - loads[0]) / dt_s * inv
 
 
 #: Stretches shorter than this many samples are stepped with all modes at once (numpy per

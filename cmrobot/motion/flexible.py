@@ -14,7 +14,7 @@ centripetal part of an offset COM and a gripper turning on the end member includ
 
 The one engine, :func:`cmrobot.dynamics.move_response.respond`, integrates it on the modes of
 the instantaneous structure: the beam model is assembled at a few poses along the path
-(:func:`stage_poses`: wherever a used mode's frequency has moved by more than
+(:func:`stage_poses`: wherever a mode's frequency or shape has moved by more than
 :data:`FREQUENCY_TOLERANCE` since the last set of modes, found by bisection, and at the end
 pose, whose modes carry the free decay), the modes ride rigidly with their bodies in
 between (co-rotational: the loads of every body turned back to the stage's pose,
@@ -40,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from cmrobot import fem
 from cmrobot.dynamics import move_response as engine
@@ -53,7 +54,7 @@ from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 
 __all__ = ["DEFAULT_N_MODES", "DEFAULT_TOLERANCE_M", "FREQUENCY_TOLERANCE", "BodyMotion", "FlexibleResponse", "LumpedLoad",
-           "MoveLoads", "flexible_response", "move_loads", "newmark_reference", "stage_poses"]
+           "MoveLoads", "flexible_response", "move_loads", "newmark_along_path", "newmark_reference", "stage_poses"]
 
 #: Default settling tolerance of A13 [m] (+-0.1 mm).
 DEFAULT_TOLERANCE_M = engine.DEFAULT_TOLERANCE_M
@@ -61,13 +62,14 @@ DEFAULT_TOLERANCE_M = engine.DEFAULT_TOLERANCE_M
 MAX_RESIDUAL_S = engine.MAX_RECORD_S
 #: Modes superposed by default (the lowest; see the convergence test in tests/motion/test_flexible.py).
 DEFAULT_N_MODES = 16
-#: New modes along the path once a used mode's frequency has moved by more than this fraction
-#: since the current ones (see :func:`stage_poses`; the test bounding the error against modes
-#: refreshed every 10 ms: peak during the move and peak residual within 0.5 % of the peak).
-FREQUENCY_TOLERANCE = 0.02
-#: The modes whose frequency change counts: those carrying at least this part of A13's static
+#: New modes along the path once a counted mode's frequency or shape (1 - MAC) has moved by
+#: more than this since the current ones (see :func:`stage_poses`; the tests bound the error
+#: against a direct Newmark integration with K(t), M(t) re-assembled every sample: within 1 %
+#: of the peak for A and D, measured 0.73 % / 0.38 %; at 0.02 it was 1.3 % / 0.9 %).
+FREQUENCY_TOLERANCE = 0.01
+#: The modes whose change counts: those carrying at least this part of A13's static
 #: flexibility (sum over modes of |phi_k(A13)|^2 / omega_k^2) at either end of a stretch.
-FLEXIBILITY_SHARE = 0.01
+FLEXIBILITY_SHARE = 0.001
 
 
 @dataclass(frozen=True)
@@ -344,8 +346,8 @@ def _lumped_load(beam, i: int, rotations, pos, omega, alpha, acc, g) -> LumpedLo
 
 def stage_poses(loads: MoveLoads, n_modes: int, frequency_tolerance: float) -> list[engine.Stage]:
     """The sets of modes along the path: at the first and the last sample, and wherever a
-    used mode's frequency has moved by more than ``frequency_tolerance`` (relative) from the
-    set before, by bisection of the samples (a set at sample i is used until the next; each
+    counted mode's frequency (relative) or shape (1 - MAC with its best match, ridden with the
+    bodies) has moved by more than ``frequency_tolerance`` from the set before, by bisection of the samples (a set at sample i is used until the next; each
     new set by a Ritz update from its neighbour). Each set is used on the samples nearer its
     pose than its neighbours' (the last, the end pose's, also for the free decay)."""
     last = loads.t_s.size - 1
@@ -359,10 +361,20 @@ def stage_poses(loads: MoveLoads, n_modes: int, frequency_tolerance: float) -> l
         flex = (st.modes_full[rows] ** 2).sum(axis=0) / np.maximum(st.omega2, 1e-300)
         return flex / flex.sum()
 
+    def change(si: engine.Stage, sj: engine.Stage) -> float:
+        """How far the counted modes moved from ``si`` to ``sj``: the larger of each one's
+        frequency change to its best match in ``sj`` and its shape change, 1 - MAC with that
+        match (si's modes ridden to sj's pose; mass-normalised, so MAC = (phi_j^T M_j phi_i)^2)."""
+        counted = np.flatnonzero(np.maximum(share(si), share(sj)) >= FLEXIBILITY_SHARE)
+        turn = np.matmul(loads.rotations[sj.pose], np.swapaxes(loads.rotations[si.pose], -1, -2))[loads.beam.node_bodies]
+        shapes = engine._turn(si.modes_full[:, counted].T, turn).T
+        mac = (sj.modes_full.T @ (sj.mass_full @ shapes)) ** 2  # (m_j, counted)
+        best = mac.argmax(axis=0)
+        freq = np.abs(np.sqrt(sj.omega2[best] / np.maximum(si.omega2[counted], 1e-300)) - 1.0)
+        return float(max(freq.max(), (1.0 - mac.max(axis=0)).max()))
+
     def refine(i: int, j: int, si: engine.Stage, sj: engine.Stage) -> None:
-        counted = np.maximum(share(si), share(sj)) >= FLEXIBILITY_SHARE
-        change = np.abs(np.sqrt(sj.omega2 / np.maximum(si.omega2, 1e-300)) - 1.0)[counted].max()
-        if change <= frequency_tolerance or j - i < 2:
+        if j - i < 2 or change(si, sj) <= frequency_tolerance:
             return
         k = (i + j) // 2
         sk = engine.stage(k, k, loads.system_at(k), n_modes, si)
@@ -397,7 +409,7 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
             the automatic record whatever its length.
         locked: Actuated joints rigid (default: the reducers' torsional stiffness).
         frequency_tolerance: New modes along the path once a frequency has moved by more
-            than this fraction (default 2 %; 0: at every bisection point down to every sample).
+            than this fraction, or a shape by 1 - MAC (default 1 %; 0: at every bisection point down to every sample).
         initial: The vibration the previous move left at this move's start pose (its
             :attr:`FlexibleResponse.final_state`, ``.decayed(dwell_s)`` through a dwell in
             between); None (default): the move starts at rest.
@@ -414,7 +426,7 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
     if residual_s is not None and not (np.isfinite(residual_s) and 0 <= residual_s <= MAX_RESIDUAL_S):
         raise InputError(f"residual_s = {residual_s!r} s must be in [0, {MAX_RESIDUAL_S:g}] s")
     if not (np.isfinite(frequency_tolerance) and 0 <= frequency_tolerance < 1):
-        raise InputError(f"frequency_tolerance = {frequency_tolerance!r} must be a fraction in [0, 1) (default 0.02)")
+        raise InputError(f"frequency_tolerance = {frequency_tolerance!r} must be a fraction in [0, 1) (default {FREQUENCY_TOLERANCE})")
     if initial is not None and not isinstance(initial, engine.ModalState):
         raise InputError(f"initial = {initial!r} must be a previous response's final_state (or None: from rest)")
     loads = move_loads(robot, trajectory, locked=locked)
@@ -497,3 +509,88 @@ def _interp_rows(t: np.ndarray, values: np.ndarray, fine_t: np.ndarray) -> np.nd
     idx = np.clip(np.searchsorted(t, fine_t, side="right") - 1, 0, t.size - 2)
     w = (fine_t - t[idx]) / (t[idx + 1] - t[idx])
     return values[:, idx] * (1 - w) + values[:, idx + 1] * w
+
+
+def newmark_along_path(response: FlexibleResponse, damping: fem.RayleighDamping = DEFAULT_DAMPING, substeps: int = 4) -> np.ndarray:
+    """A13's deflection (n, 3) [m] at ``response.t_s`` by a direct time integration of the full
+    beam model whose stiffness and mass change along the move (the check of the engine's
+    modes along the path): Newmark (average acceleration, ``substeps`` steps per sample) on
+    every DOF, the structure re-assembled at every sample (K(t), M(t) and the lumped bodies'
+    blocks of that pose; held over the step that ends at it), the loads of each body linear
+    between samples in the body's own axes, the elastic state riding with the bodies from
+    sample to sample (the engine's co-rotation: linear KED, no Coriolis coupling of the
+    elastic velocities), frozen at the end pose after the move; minus the exact static
+    gravity sag of each instant, in world axes. Costs one sparse factorisation per sample."""
+    loads = response.loads
+    t = response.t_s
+    n_move = loads.t_s.size
+    h = float(t[1] - t[0]) / substeps
+    b1, g1 = 0.25, 0.5  # average acceleration
+    c0, c1, c2 = 1.0 / (b1 * h * h), g1 / (b1 * h), 1.0 / (b1 * h)
+    out = np.empty((t.size, 3))
+
+    def at(i: int):
+        """Structure, reduction in body axes, and the loads (total, gravity) in body axes at sample i."""
+        system = loads.system_at(i)
+        node_rot = loads.rotations[i][loads.beam.node_bodies]  # (N, 3, 3)
+        turn = sp.block_diag([r for r in node_rot for _ in range(2)], format="csr")  # world -> node's body: turn.T
+        total, gravity = _world_loads(loads, system, i)
+        return system, (turn.T @ system.transform).tocsr(), turn.T @ total, turn.T @ gravity, turn
+
+    def outputs(system, q, f_gravity_world):
+        rows = 6 * loads.end_node + np.arange(3)
+        sag = system.expand(system.stiffness_factor.solve(system.transform.T @ f_gravity_world))
+        return system.expand(q)[rows] - sag[rows]
+
+    system, t_loc, f_loc, g_loc, turn = at(0)
+    q = system.stiffness_factor.solve(t_loc.T @ g_loc)
+    v = np.zeros_like(q)
+    mass_lu = spla.splu(system.mass.tocsc())
+    damping_matrix = damping.alpha_per_s * system.mass + damping.beta_s * system.stiffness
+    a = mass_lu.solve(t_loc.T @ f_loc - damping_matrix @ v - system.stiffness @ q)
+    out[0] = outputs(system, q, turn @ g_loc)
+    for i in range(1, t.size):
+        j = min(i, n_move - 1)
+        if i < n_move:  # the next pose: the state carried in the bodies' axes, u_local = T_local q
+            new, t_new, f_new, g_new, turn_new = at(j)
+            if (t_new != t_loc).nnz:
+                ls = spla.splu((t_new.T @ t_new).tocsc())
+                q, v, a = (ls.solve(t_new.T @ (t_loc @ x)) for x in (q, v, a))
+            system, damping_matrix = new, damping.alpha_per_s * new.mass + damping.beta_s * new.stiffness
+            k_eff = spla.splu((system.stiffness + c1 * damping_matrix + c0 * system.mass).tocsc())
+        else:
+            f_new, g_new, t_new, turn_new = f_loc, g_loc, t_loc, turn
+            if i == n_move:
+                k_eff = spla.splu((system.stiffness + c1 * damping_matrix + c0 * system.mass).tocsc())
+        for s in range(1, substeps + 1):
+            w = s / substeps
+            f = t_new.T @ ((1 - w) * f_loc + w * f_new)
+            rhs = f + system.mass @ (c0 * q + c2 * v + a) + damping_matrix @ (c1 * q + v)
+            q_next = k_eff.solve(rhs)
+            a_next = c0 * (q_next - q) - c2 * v - a
+            v = v + h * 0.5 * (a + a_next)
+            q, a = q_next, a_next
+        t_loc, f_loc, g_loc, turn = t_new, f_new, g_new, turn_new
+        out[i] = outputs(system, q, turn @ g_loc)
+    return out
+
+
+def _world_loads(loads: MoveLoads, system, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gravity + d'Alembert loads and gravity alone on every full DOF at sample ``i`` [N, N m],
+    world axes of that instant (:meth:`MoveLoads.loads_full` at one sample, not turned)."""
+    n_nodes = system.n_full_dof // 6
+    accel = np.zeros((n_nodes, 6))
+    grav = np.zeros_like(accel)
+    for b in loads.bodies:
+        r = loads.rotations[i, b.body]
+        accel[b.nodes, :3] = (b.accel[i] + b.local_m @ b.field[i].T) @ r.T
+        accel[b.nodes, 3:] = r @ b.alpha[i]
+        grav[b.nodes, :3] = r @ b.gravity[i]
+    mass = loads.members_mass(system, i)
+    gravity = np.asarray(mass @ grav.ravel())
+    total = gravity - np.asarray(mass @ accel.ravel())
+    for b in loads.lumped:
+        turn = np.kron(np.eye(2), loads.rotations[i, b.carrier])
+        total[6 * b.node : 6 * b.node + 6] += turn @ b.load[i]
+        gravity[6 * b.node : 6 * b.node + 6] += turn @ b.gravity[i]
+    return total, gravity

@@ -21,7 +21,7 @@ from cmrobot.errors import InputError
 from cmrobot.fem._threads import blas_threads
 from cmrobot.motion import Trajectory, point_to_point
 from cmrobot.motion import flexible as flex
-from cmrobot.motion.flexible import flexible_response, newmark_reference
+from cmrobot.motion.flexible import flexible_response, newmark_along_path, newmark_reference
 from cmrobot.rigid.payload import Payload
 
 START, END = np.radians([0, 0, 30, -20]), np.radians([60, 30, 60, 30])
@@ -119,6 +119,28 @@ def test_the_modal_response_is_newmark_on_the_full_beam_model(config):
     np.testing.assert_allclose(response.deflection_m, reference, rtol=0, atol=0.01 * peak)
 
 
+@pytest.mark.parametrize("config", ["A", "D"])
+def test_the_modes_along_the_path_are_newmark_on_the_changing_structure(config):
+    """A short move (0.3 s at 1 kHz, every joint 10-20 deg, the offset 20 kg box turned 20
+    deg) with the default refresh of the modes against a direct Newmark integration of every
+    DOF of the beam model re-assembled at every sample (K(t), M(t); average acceleration, 4
+    sub-steps: 7e-4 of the peak from 8), 0.2 s of the residual included: within 1 % of the
+    peak (the issue's bar; measured 0.73 % A, 0.38 % D). The end pose's structure frozen over
+    the move is 16 % off here (so the check sees the changing structure), and the engine's
+    former re-basing of the quasi-static part at each change of modes was 1.9 % off for A
+    even with modes every 3 samples (0.19 % carrying the whole state, as now)."""
+    robot = _offset_robot(config)
+    a = np.radians([0, 0, 30, -20])
+    move = _quintic(robot, a, a + np.radians([20, 10, 10, 20]), duration_s=0.3)
+    response = flexible_response(robot, move, residual_s=0.2)
+    reference = newmark_along_path(response, substeps=4)
+    peak = np.abs(reference).max()
+    assert peak > 1e-3  # a real response: 1 mm and more
+    np.testing.assert_allclose(response.deflection_m, reference, rtol=0, atol=0.01 * peak)
+    frozen = newmark_reference(response)
+    assert np.abs(frozen - reference).max() > 0.05 * peak  # the structure's change matters on this move
+
+
 def test_a_base_yaw_along_the_path_is_the_end_pose_response():
     """A pure base yaw with the offset box: the structure only turns, so the modes along the
     path are the end pose's turned with the bodies and the two must agree. The box's offset
@@ -154,9 +176,10 @@ def _every(robot, trajectory, every: int, n_modes: int = flex.DEFAULT_N_MODES):
 
 @pytest.mark.parametrize("config", ["A", "D"])
 def test_the_default_refresh_of_the_modes_against_a_refresh_every_10_ms(config):
-    """The default (new modes where a frequency carrying >= 1 % of A13's flexibility moved by
-    2 %: 35-47 sets on this move, whose gripper turns the box and moves the third mode from
-    31 to 16 Hz) against a set every 10 samples (the full-refresh path as far as it has
+    """The default (new modes where a mode carrying >= 0.1 % of A13's flexibility moved by 1 %
+    in frequency or in shape, 1 - MAC: ~110 sets on this 0.6 s move, whose gripper turns the
+    box and moves the third mode from 31 to 16 Hz -- more than every 10 ms, the shapes change
+    faster than the frequencies) against a set every 10 samples (the full-refresh path as far as it has
     converged: every 25 and every 10 differ by 0.04 % of the peak in the residual): the peak
     during the move and the peak residual within 0.5 % of the peak during the move. Both
     are integrals over the move; a set used half-way to its neighbours errs by second order
@@ -167,7 +190,6 @@ def test_the_default_refresh_of_the_modes_against_a_refresh_every_10_ms(config):
     move = _quintic(robot, START, END)
     default = flexible_response(robot, move, residual_s=1.0)
     fine = _every(robot, move, 10)
-    assert len(default.settings["stage_poses"]) < len(fine.settings["stage_poses"]) / 1.2
     np.testing.assert_allclose(default.peak_during_m, fine.peak_during_m, rtol=0.005)
     np.testing.assert_allclose(default.peak_residual_m, fine.peak_residual_m, rtol=0, atol=0.005 * fine.peak_during_m)
 
