@@ -5,9 +5,9 @@ A-D with a 20 kg box (its COM 0.2 m below the plate and 5 cm off the axis).
 The move: a rest-to-rest quintic in motor angles, host (0, 0, 30, -20) -> (60, 30, 60, 30) deg
 in 1 s at 1 kHz (1001 samples; the gripper turns the box 50 deg). Reported per configuration,
 best of ``--repeat`` warm calls (the beam model is built once per robot): the default (sets of
-modes along the path where a frequency carrying >= 1 % of A13's flexibility moved by 2 %),
-split into the rigid loads (closure, body motion, lumped loads) and the engine; the same with
-``--frequency-tolerance`` looser (``frequency_tolerance=0.05``); one set of modes (the end
+modes along the path where A13's static flexibility on the modes changed by 2 %), split into
+the rigid loads (closure, body motion, lumped loads) and the engine; the same with the
+tolerance looser (``structure_tolerance=0.05``); one set of modes (the end
 pose's: the cheapest call of the engine, the old end-pose method); and the naive path of
 recomputing the modes at every sample (assembly + shift-invert Lanczos, timed on 20 samples
 and scaled to the move's 1001), with the peak residual and settling time each gives.
@@ -78,7 +78,7 @@ def main(argv=None) -> int:
         cold = time.perf_counter() - start
         wall, cpu, res = _best(lambda: flex.flexible_response(robot, move), args.repeat)  # noqa: B023
         loads_s, _, _ = _best(lambda: flex.move_loads(robot, move), args.repeat)  # noqa: B023
-        loose_s, _, loose = _best(lambda: flex.flexible_response(robot, move, frequency_tolerance=0.05), args.repeat)  # noqa: B023
+        loose_s, _, loose = _best(lambda: flex.flexible_response(robot, move, structure_tolerance=0.05), args.repeat)  # noqa: B023
         end_s, _, end = _best(lambda: _end_pose(robot, move), args.repeat)  # noqa: B023
         loads = flex.move_loads(robot, move)
         with blas_threads(1):

@@ -14,8 +14,8 @@ centripetal part of an offset COM and a gripper turning on the end member includ
 
 The one engine, :func:`cmrobot.dynamics.move_response.respond`, integrates it on the modes of
 the instantaneous structure: the beam model is assembled at a few poses along the path
-(:func:`stage_poses`: wherever a mode's frequency or shape has moved by more than
-:data:`FREQUENCY_TOLERANCE` since the last set of modes, found by bisection, and at the end
+(:func:`stage_poses`: wherever A13's static flexibility on the modes has changed by more
+than :data:`STRUCTURE_TOLERANCE` since the last set of modes, found by bisection, and at the end
 pose, whose modes carry the free decay), the modes ride rigidly with their bodies in
 between (co-rotational: the loads of every body turned back to the stage's pose,
 ``R_b(pose) R_b(t)^T``) and each step is integrated exactly for a piecewise-linear load.
@@ -53,7 +53,7 @@ from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 
-__all__ = ["DEFAULT_N_MODES", "DEFAULT_TOLERANCE_M", "FREQUENCY_TOLERANCE", "BodyMotion", "FlexibleResponse", "LumpedLoad",
+__all__ = ["DEFAULT_N_MODES", "DEFAULT_TOLERANCE_M", "STRUCTURE_TOLERANCE", "BodyMotion", "FlexibleResponse", "LumpedLoad",
            "MoveLoads", "flexible_response", "move_loads", "newmark_along_path", "newmark_reference", "stage_poses"]
 
 #: Default settling tolerance of A13 [m] (+-0.1 mm).
@@ -62,14 +62,15 @@ DEFAULT_TOLERANCE_M = engine.DEFAULT_TOLERANCE_M
 MAX_RESIDUAL_S = engine.MAX_RECORD_S
 #: Modes superposed by default (the lowest; see the convergence test in tests/motion/test_flexible.py).
 DEFAULT_N_MODES = 16
-#: New modes along the path once a counted mode's frequency or shape (1 - MAC) has moved by
-#: more than this since the current ones (see :func:`stage_poses`; the tests bound the error
-#: against a direct Newmark integration with K(t), M(t) re-assembled every sample: within 1 %
-#: of the peak for A and D, measured 0.73 % / 0.38 %; at 0.02 it was 1.3 % / 0.9 %).
-FREQUENCY_TOLERANCE = 0.01
-#: The modes whose change counts: those carrying at least this part of A13's static
-#: flexibility (sum over modes of |phi_k(A13)|^2 / omega_k^2) at either end of a stretch.
-FLEXIBILITY_SHARE = 0.001
+#: New modes along the path once A13's static flexibility on the modes (the 3 x 3 modal sum
+#: ``sum_k phi_k(A13) phi_k(A13)^T / omega_k^2``: the frequencies and the shapes where A13
+#: sees them) has changed by more than this fraction (Frobenius norm) since the current
+#: ones (see :func:`stage_poses`). The budget, measured against a direct Newmark integration
+#: with K(t), M(t) re-assembled every sample (tests/motion/test_flexible.py, bar 1 % of the
+#: peak, 0.3 s move): 0.68 % A, 0.40 % D at 0.02 (0.29 / 0.23 % at 0.01; modes every 3
+#: samples 0.19 / 0.07 %; the former rule, on the frequencies alone at 2 %, 1.3 / 0.9 %, and
+#: 5.3 % for D with the former re-basing of the quasi-static part at each change of modes).
+STRUCTURE_TOLERANCE = 0.02
 
 
 @dataclass(frozen=True)
@@ -88,7 +89,7 @@ class FlexibleResponse:
             (``fem.settling_time`` on the envelope; NaN: not settled within 30 s).
         tolerance_m: The settling tolerance [m].
         frequencies_hz: Natural frequencies of the modes used at the end pose [Hz].
-        settings: n_modes, damping, locked, frequency_tolerance, stage poses, dt_s.
+        settings: n_modes, damping, locked, structure_tolerance, stage poses, dt_s.
         loads: The :class:`MoveLoads` (structure along the path, load fields) for checks (not for users).
         settling: The settling rule's record of the residual (``fem.Settling``).
         final_state: The vibration at the move's last sample (``move_response.ModalState``):
@@ -344,37 +345,32 @@ def _lumped_load(beam, i: int, rotations, pos, omega, alpha, acc, g) -> LumpedLo
     return LumpedLoad(node, carrier, load, gravity, m, d, inertia)
 
 
-def stage_poses(loads: MoveLoads, n_modes: int, frequency_tolerance: float) -> list[engine.Stage]:
-    """The sets of modes along the path: at the first and the last sample, and wherever a
-    counted mode's frequency (relative) or shape (1 - MAC with its best match, ridden with the
-    bodies) has moved by more than ``frequency_tolerance`` from the set before, by bisection of the samples (a set at sample i is used until the next; each
-    new set by a Ritz update from its neighbour). Each set is used on the samples nearer its
-    pose than its neighbours' (the last, the end pose's, also for the free decay)."""
+def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float) -> list[engine.Stage]:
+    """The sets of modes along the path: at the first and the last sample, and wherever A13's
+    static flexibility on the modes (:data:`STRUCTURE_TOLERANCE`) has changed by more than
+    ``structure_tolerance`` from the set before, by bisection of the samples (a set at sample
+    i is used until the next; each new set by a Ritz update from its neighbour). Each set is
+    used on the samples nearer its pose than its neighbours' (the last, the end pose's, also
+    for the free decay)."""
     last = loads.t_s.size - 1
     first = engine.stage(0, 0, loads.system_at(0), n_modes)
     end = engine.stage(last, last, loads.system_at(last), n_modes, first)
     found = {0: first}
-
     rows = 6 * loads.end_node + np.arange(3)
+    a13_body = loads.beam.node_bodies[loads.end_node]
 
-    def share(st: engine.Stage) -> np.ndarray:  # each mode's part of A13's static flexibility
-        flex = (st.modes_full[rows] ** 2).sum(axis=0) / np.maximum(st.omega2, 1e-300)
-        return flex / flex.sum()
+    def flexibility(st: engine.Stage) -> np.ndarray:  # A13's static flexibility on the modes [m/N], (3, 3)
+        phi = st.modes_full[rows]
+        return (phi / np.maximum(st.omega2, 1e-300)) @ phi.T
 
     def change(si: engine.Stage, sj: engine.Stage) -> float:
-        """How far the counted modes moved from ``si`` to ``sj``: the larger of each one's
-        frequency change to its best match in ``sj`` and its shape change, 1 - MAC with that
-        match (si's modes ridden to sj's pose; mass-normalised, so MAC = (phi_j^T M_j phi_i)^2)."""
-        counted = np.flatnonzero(np.maximum(share(si), share(sj)) >= FLEXIBILITY_SHARE)
-        turn = np.matmul(loads.rotations[sj.pose], np.swapaxes(loads.rotations[si.pose], -1, -2))[loads.beam.node_bodies]
-        shapes = engine._turn(si.modes_full[:, counted].T, turn).T
-        mac = (sj.modes_full.T @ (sj.mass_full @ shapes)) ** 2  # (m_j, counted)
-        best = mac.argmax(axis=0)
-        freq = np.abs(np.sqrt(sj.omega2[best] / np.maximum(si.omega2[counted], 1e-300)) - 1.0)
-        return float(max(freq.max(), (1.0 - mac.max(axis=0)).max()))
+        """The relative change of A13's flexibility from ``si`` to ``sj``, si's ridden to sj's pose."""
+        turn = loads.rotations[sj.pose, a13_body] @ loads.rotations[si.pose, a13_body].T
+        fi = turn @ flexibility(si) @ turn.T
+        return float(np.linalg.norm(flexibility(sj) - fi) / np.linalg.norm(fi))
 
     def refine(i: int, j: int, si: engine.Stage, sj: engine.Stage) -> None:
-        if j - i < 2 or change(si, sj) <= frequency_tolerance:
+        if j - i < 2 or change(si, sj) <= structure_tolerance:
             return
         k = (i + j) // 2
         sk = engine.stage(k, k, loads.system_at(k), n_modes, si)
@@ -395,7 +391,7 @@ def stage_poses(loads: MoveLoads, n_modes: int, frequency_tolerance: float) -> l
 def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DEFAULT_N_MODES,
                       damping: fem.RayleighDamping = DEFAULT_DAMPING, tolerance_m: float = DEFAULT_TOLERANCE_M,
                       residual_s: float | None = None, locked: bool = False,
-                      frequency_tolerance: float = FREQUENCY_TOLERANCE, initial: engine.ModalState | None = None) -> FlexibleResponse:
+                      structure_tolerance: float = STRUCTURE_TOLERANCE, initial: engine.ModalState | None = None) -> FlexibleResponse:
     """A13's elastic response to ``trajectory`` (see the module docstring).
 
     Args:
@@ -408,8 +404,9 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
             rule, at most 30 s), sampled at the move's rate. The settling time is measured on
             the automatic record whatever its length.
         locked: Actuated joints rigid (default: the reducers' torsional stiffness).
-        frequency_tolerance: New modes along the path once a frequency has moved by more
-            than this fraction, or a shape by 1 - MAC (default 1 %; 0: at every bisection point down to every sample).
+        structure_tolerance: New modes along the path once A13's static flexibility on the
+            modes has changed by more than this fraction (default 2 %; 0: at every bisection
+            point down to every sample).
         initial: The vibration the previous move left at this move's start pose (its
             :attr:`FlexibleResponse.final_state`, ``.decayed(dwell_s)`` through a dwell in
             between); None (default): the move starts at rest.
@@ -425,15 +422,15 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
         raise InputError(f"tolerance_m = {tolerance_m!r} m must be finite and > 0 (default 1e-4 m = 0.1 mm)")
     if residual_s is not None and not (np.isfinite(residual_s) and 0 <= residual_s <= MAX_RESIDUAL_S):
         raise InputError(f"residual_s = {residual_s!r} s must be in [0, {MAX_RESIDUAL_S:g}] s")
-    if not (np.isfinite(frequency_tolerance) and 0 <= frequency_tolerance < 1):
-        raise InputError(f"frequency_tolerance = {frequency_tolerance!r} must be a fraction in [0, 1) (default {FREQUENCY_TOLERANCE})")
+    if not (np.isfinite(structure_tolerance) and 0 <= structure_tolerance < 1):
+        raise InputError(f"structure_tolerance = {structure_tolerance!r} must be a fraction in [0, 1) (default {STRUCTURE_TOLERANCE})")
     if initial is not None and not isinstance(initial, engine.ModalState):
         raise InputError(f"initial = {initial!r} must be a previous response's final_state (or None: from rest)")
     loads = move_loads(robot, trajectory, locked=locked)
     with blas_threads(1):  # small dense products: threads only contend
-        stages = stage_poses(loads, int(n_modes), float(frequency_tolerance))
+        stages = stage_poses(loads, int(n_modes), float(structure_tolerance))
         return _response(robot.config, loads, stages, damping=damping, tolerance_m=float(tolerance_m), residual_s=residual_s,
-                         settings={"n_modes": int(n_modes), "locked": locked, "frequency_tolerance": float(frequency_tolerance),
+                         settings={"n_modes": int(n_modes), "locked": locked, "structure_tolerance": float(structure_tolerance),
                                    "from_rest": initial is None}, initial=initial)
 
 

@@ -125,7 +125,7 @@ def test_the_modes_along_the_path_are_newmark_on_the_changing_structure(config):
     deg) with the default refresh of the modes against a direct Newmark integration of every
     DOF of the beam model re-assembled at every sample (K(t), M(t); average acceleration, 4
     sub-steps: 7e-4 of the peak from 8), 0.2 s of the residual included: within 1 % of the
-    peak (the issue's bar; measured 0.73 % A, 0.38 % D). The end pose's structure frozen over
+    peak (the issue's bar; measured 0.68 % A, 0.40 % D). The end pose's structure frozen over
     the move is 16 % off here (so the check sees the changing structure), and the engine's
     former re-basing of the quasi-static part at each change of modes was 1.9 % off for A
     even with modes every 3 samples (0.19 % carrying the whole state, as now)."""
@@ -151,7 +151,7 @@ def test_a_base_yaw_along_the_path_is_the_end_pose_response():
     robot = _offset_robot("D")
     a = np.radians([0, 10, 40, 0])
     move = _quintic(robot, a, a + np.radians([90, 0, 0, 0]))
-    along = flexible_response(robot, move, residual_s=1.0, frequency_tolerance=1e-6)
+    along = flexible_response(robot, move, residual_s=1.0, structure_tolerance=1e-6)
     frozen = _frozen(robot, move, n_modes=flex.DEFAULT_N_MODES)
     assert len(along.settings["stage_poses"]) == 2  # the frequencies do not move: first and last pose only
     peak = np.abs(frozen.deflection_m).max()
@@ -176,16 +176,14 @@ def _every(robot, trajectory, every: int, n_modes: int = flex.DEFAULT_N_MODES):
 
 @pytest.mark.parametrize("config", ["A", "D"])
 def test_the_default_refresh_of_the_modes_against_a_refresh_every_10_ms(config):
-    """The default (new modes where a mode carrying >= 0.1 % of A13's flexibility moved by 1 %
-    in frequency or in shape, 1 - MAC: ~110 sets on this 0.6 s move, whose gripper turns the
-    box and moves the third mode from 31 to 16 Hz -- more than every 10 ms, the shapes change
-    faster than the frequencies) against a set every 10 samples (the full-refresh path as far as it has
-    converged: every 25 and every 10 differ by 0.04 % of the peak in the residual): the peak
-    during the move and the peak residual within 0.5 % of the peak during the move. Both
-    are integrals over the move; a set used half-way to its neighbours errs by second order
-    in the frequencies' change ((2 %)^2 / 4 = 1e-4 per set, over the modes' share of A13's
-    compliance), and the modes counted carry >= 99 % of that compliance; 0.5 % leaves room
-    for the 1 % uncounted share (measured 0.03-0.22 % for A-D)."""
+    """The default (new modes where A13's static flexibility on the modes changed by 2 %: 73 /
+    62 sets for A / D on this 0.6 s move, whose gripper turns the box and moves the third mode
+    from 31 to 16 Hz) against a set every 10 samples (61): the peak during the move and the
+    peak residual within 0.5 % of the peak during the move. Both are approximations of the
+    changing structure; against Newmark with K(t), M(t) on this move (1.3 s record) the
+    default's history is 0.86 % / 0.45 % of the peak off, every 10 samples 1.4 % / 0.41 %
+    (the short move's Newmark test below holds the 1 % bar); the peaks are integrals of the
+    history and agree closer (measured 0.11 / 0.05 % during, 0.29 / 0.08 % residual)."""
     robot = _offset_robot(config)
     move = _quintic(robot, START, END)
     default = flexible_response(robot, move, residual_s=1.0)
@@ -262,7 +260,7 @@ def test_the_settling_time_bounds_the_sampled_residual_and_a_box_rings_longer():
     ({"n_modes": 0}, "n_modes = 0 must be an integer in [1, 200]"),
     ({"tolerance_m": -1.0}, "tolerance_m = -1.0 m must be finite and > 0"),
     ({"residual_s": 100.0}, "residual_s = 100.0 s must be in [0, 30] s"),
-    ({"frequency_tolerance": 1.5}, "frequency_tolerance = 1.5 must be a fraction in [0, 1)"),
+    ({"structure_tolerance": 1.5}, "structure_tolerance = 1.5 must be a fraction in [0, 1)"),
 ])
 def test_bad_flexible_input_names_the_value(kwargs, named):
     with pytest.raises(InputError) as info:
