@@ -257,12 +257,44 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         InputError: a payload above the rating without ``allow_overload``, bad settings.
     """
     from cmrobot.progress import progress_bar
-    from cmrobot.rigid.cache import robot_for
-    from cmrobot.rigid.payload import check_rated
 
     check_cycle_settings(tolerance_m=tolerance_m, rate_hz=rate_hz, n_modes=n_modes, residual_legs=residual_legs,
                          waypoints=waypoints, gridpoints=gridpoints)
     started = time.perf_counter()
+    box, empty, loaded = _cycle_robots(config, pattern, params=params, payload_kg=payload_kg, allow_overload=allow_overload)
+    pick, above_pick, places = solve_pattern(loaded, pattern)  # every box checked before any work
+    legs = _Legs(loaded, empty, rate_hz=rate_hz, tolerance_m=tolerance_m, n_modes=n_modes, residual_legs=residual_legs,
+                 waypoints=waypoints, gridpoints=gridpoints)
+    pick_legs = _pick_legs(legs, pattern, pick, above_pick)
+    timeline = _Timeline()
+    waits, box_times, residuals = [], [], []
+    with progress_bar(total=len(places), desc=f"pallet cycle {loaded.config}", unit="box", enabled=progress) as bar:
+        for done, place in enumerate(places):
+            if cancelled is not None and cancelled():
+                raise SweepCancelled(f"pallet cycle {loaded.config} cancelled after {done} of {len(places)} boxes",
+                                     blocks_done=done, blocks_total=len(places))
+            begin = timeline.clock
+            wait, residual = _place_box(legs, timeline, pattern, place, above_pick, pick_legs, every=residual_legs == "all")
+            waits.append(wait)
+            if residual is not None:
+                residuals.append(residual)
+            box_times.append(timeline.clock - begin)
+            bar.update(1)
+            if on_progress is not None:
+                on_progress(done + 1)
+    settings = {"rate_hz": rate_hz, "n_modes": n_modes, "residual_legs": residual_legs, "waypoints": waypoints,
+                "gridpoints": gridpoints, "legs": [list(leg) for leg in LEGS], "payload": box.to_dict(loaded.params),
+                "elapsed_s": time.perf_counter() - started,
+                "holds": "grip dwell, settle wait and release dwell held at the pose with the move's end torque"}
+    return _cycle_result(loaded.config, pattern, box.mass_kg, tolerance_m, timeline, waits, box_times, residuals, legs.limits,
+                         settings)
+
+
+def _cycle_robots(config: str, pattern: PalletPattern, *, params, payload_kg, allow_overload) -> tuple[Payload, object, object]:
+    """The box (the pattern's, or ``payload_kg``), the empty and the loaded robot, the box checked against the rating."""
+    from cmrobot.rigid.cache import robot_for
+    from cmrobot.rigid.payload import check_rated
+
     mass = pattern.box_mass_kg if payload_kg is None else payload_kg
     box = Payload(mass, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
     # robots from the process cache, keyed by (configuration, parameters, payload): their beam models and
@@ -270,87 +302,109 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
     empty = robot_for(config, params or {})
     check_rated(box, empty.params, allow_overload=allow_overload)
     loaded = robot_for(config, params or {}, payload=box)  # solves keep no state: results depend on the inputs only
-    pick, above_pick, places = solve_pattern(loaded, pattern)  # every box checked before any work
-    legs = _Legs(loaded, empty, rate_hz=rate_hz, tolerance_m=tolerance_m, n_modes=n_modes, residual_legs=residual_legs,
-                 waypoints=waypoints, gridpoints=gridpoints)
+    return box, empty, loaded
+
+
+@dataclass(frozen=True)
+class _PickLegs:
+    """The legs at the pick, the same for every box: the lift (its flexible response from rest:
+    the box just gripped) and the approach."""
+
+    lift: tuple
+    lift_flex: object
+    approach: tuple
+
+
+def _pick_legs(legs: _Legs, pattern: PalletPattern, pick, above_pick) -> _PickLegs:
     up = np.array([0.0, 0.0, pattern.approach_height_m])
     pick_m, yaw0 = pattern.pick_m, pattern.pick_yaw_rad
     lift = legs.plan("cartesian", True, pick_m, pick_m + up, pick, above_pick, yaw0)
-    lift_flex = legs.respond(True, lift[0])  # from rest: the box just gripped (the same for every box)
     approach = legs.plan("cartesian", False, pick_m + up, pick_m, above_pick, pick, yaw0)
-    moves, waits, box_times, residuals = [], [], [], []
-    pieces: list[tuple[Trajectory, np.ndarray]] = []
-    clock = 0.0
+    return _PickLegs(lift, legs.respond(True, lift[0]), approach)
 
-    def hold(duration: float, traj: Trajectory, torque: np.ndarray) -> None:
+
+class _Timeline:
+    """The cycle's clock [s], its legs in time order (:class:`MoveResult`) and its sampled
+    pieces (legs and held poses) with their torques."""
+
+    def __init__(self) -> None:
+        self.clock = 0.0
+        self.moves: list[MoveResult] = []
+        self.pieces: list[tuple[Trajectory, np.ndarray]] = []
+
+    def hold(self, duration: float, traj: Trajectory, torque: np.ndarray) -> None:
+        """``traj``'s end pose held for ``duration`` [s] with its end torque."""
         if duration > 0:
-            pieces.append((Trajectory(traj.config, np.array([0.0, duration]), np.repeat(traj.theta_rad[-1:], 2, 0),
-                                      np.zeros((2, 4)), np.zeros((2, 4))), np.repeat(torque[-1:], 2, 0)))
+            self.pieces.append((Trajectory(traj.config, np.array([0.0, duration]), np.repeat(traj.theta_rad[-1:], 2, 0),
+                                           np.zeros((2, 4)), np.zeros((2, 4))), np.repeat(torque[-1:], 2, 0)))
+        self.clock += duration
 
-    def record(index, name, planner, is_loaded, plan, flex) -> None:
-        nonlocal clock
+    def record(self, index, name: str, planner: str, is_loaded: bool, plan, flex) -> None:
+        """A leg (trajectory, torques) and its flexible response (None: not computed)."""
         traj, torques = plan
         peak = flex.peak_residual_m if flex is not None else float("nan")
         settle = flex.settle_s if flex is not None else float("nan")
-        moves.append(MoveResult(index, name, planner, is_loaded, clock, traj.duration_s, peak, settle))
-        pieces.append((traj, torques.torque_nm))
-        clock += traj.duration_s
+        self.moves.append(MoveResult(index, name, planner, is_loaded, self.clock, traj.duration_s, peak, settle))
+        self.pieces.append((traj, torques.torque_nm))
+        self.clock += traj.duration_s
 
-    def carried(flex):  # the vibration a leg hands to the next one (None: none computed, from rest)
-        return flex.final_state if flex is not None else None
 
-    every = residual_legs == "all"
-    with progress_bar(total=len(places), desc=f"pallet cycle {loaded.config}", unit="box", enabled=progress) as bar:
-        for done, place in enumerate(places):
-            if cancelled is not None and cancelled():
-                raise SweepCancelled(f"pallet cycle {loaded.config} cancelled after {done} of {len(places)} boxes",
-                                     blocks_done=done, blocks_total=len(places))
-            begin = clock
-            hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
-            clock += pattern.grip_dwell_s
-            # lift, travel and lower follow each other without a dwell: each starts with the ringing the
-            # one before left (the settle wait is that of the chained response after the lower leg)
-            record(place.index, "lift", "cartesian", True, lift, lift_flex)
-            travel = legs.plan("ptp", True, None, None, above_pick, place.above_host_rad, None)
-            travel_flex = legs.respond(True, travel[0], carried(lift_flex))
-            record(place.index, "travel", "ptp", True, travel, travel_flex)
-            lower = legs.plan("cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
-            flex = legs.respond(True, lower[0], carried(travel_flex))
-            record(place.index, "lower", "cartesian", True, lower, flex)
-            wait = flex.settle_s if flex is not None else 0.0
-            if not math.isfinite(wait):  # a NaN wait would drop the release from the clock: refuse, say why
-                raise CMRobotError(f"pallet cycle {loaded.config}: box {tuple(int(i) for i in place.index)} has not settled to "
-                                   f"+-{flex.tolerance_m:.3g} m within {MAX_RESIDUAL_S:g} s after its lower leg; "
-                                   "raise the tolerance (--tolerance-m) or lighten the box")
-            if flex is not None:
-                after = flex.t_s >= flex.move_end_s - 1e-12
-                residuals.append((flex.t_s[after] - flex.move_end_s, np.linalg.norm(flex.deflection_m[after], axis=1)))
-            hold(wait + pattern.release_dwell_s, lower[0], lower[1].torque_nm)
-            clock += wait + pattern.release_dwell_s
-            waits.append(wait)
-            # the box released: the empty arm's legs from rest (within the tolerance at the release), chained after it
-            retreat = legs.plan("cartesian", False, place.place_m, place.above_m, place.place_host_rad, None, place.yaw_rad)
-            flex = legs.respond(False, retreat[0]) if every else None
-            record(place.index, "retreat", "cartesian", False, retreat, flex)
-            back = legs.plan("ptp", False, None, None, place.above_host_rad, above_pick, None)
-            flex = legs.respond(False, back[0], carried(flex)) if every else None
-            record(place.index, "return", "ptp", False, back, flex)
-            flex = legs.respond(False, approach[0], carried(flex)) if every else None
-            record(place.index, "approach", "cartesian", False, approach, flex)
-            box_times.append(clock - begin)
-            bar.update(1)
-            if on_progress is not None:
-                on_progress(done + 1)
-    t, theta, theta_dot, theta_ddot, torque = _join(pieces)
-    whole = Trajectory(loaded.config, t, theta, theta_dot, theta_ddot, {"planner": "pallet cycle"})
-    motors = rating_summary(MotorTorques(loaded.config, whole, torque, method="cycle"), legs.limits)
-    settings = {"rate_hz": rate_hz, "n_modes": n_modes, "residual_legs": residual_legs, "waypoints": waypoints,
-                "gridpoints": gridpoints, "legs": [list(leg) for leg in LEGS], "payload": box.to_dict(loaded.params),
-                "elapsed_s": time.perf_counter() - started,
-                "holds": "grip dwell, settle wait and release dwell held at the pose with the move's end torque"}
-    return CycleResult(loaded.config, pattern, float(mass), float(tolerance_m), tuple(moves), np.array(waits),
+def _carried(flex):
+    """The vibration a leg hands to the next one (None: none computed, from rest)."""
+    return flex.final_state if flex is not None else None
+
+
+def _place_box(legs: _Legs, timeline: _Timeline, pattern: PalletPattern, place, above_pick, pick_legs: _PickLegs, *,
+               every: bool) -> tuple[float, tuple | None]:
+    """One box's legs, dwells and settle wait on ``timeline``: its settle wait [s] and A13's
+    residual after its lower leg (t after the leg [s], |d| [m]; None: not computed)."""
+    approach = pick_legs.approach
+    timeline.hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
+    # lift, travel and lower follow each other without a dwell: each starts with the ringing the
+    # one before left (the settle wait is that of the chained response after the lower leg)
+    timeline.record(place.index, "lift", "cartesian", True, pick_legs.lift, pick_legs.lift_flex)
+    travel = legs.plan("ptp", True, None, None, above_pick, place.above_host_rad, None)
+    travel_flex = legs.respond(True, travel[0], _carried(pick_legs.lift_flex))
+    timeline.record(place.index, "travel", "ptp", True, travel, travel_flex)
+    lower = legs.plan("cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
+    flex = legs.respond(True, lower[0], _carried(travel_flex))
+    timeline.record(place.index, "lower", "cartesian", True, lower, flex)
+    wait = _settle_wait(legs.robots[True].config, place, flex)
+    residual = None
+    if flex is not None:
+        after = flex.t_s >= flex.move_end_s - 1e-12
+        residual = (flex.t_s[after] - flex.move_end_s, np.linalg.norm(flex.deflection_m[after], axis=1))
+    timeline.hold(wait + pattern.release_dwell_s, lower[0], lower[1].torque_nm)
+    # the box released: the empty arm's legs from rest (within the tolerance at the release), chained after it
+    retreat = legs.plan("cartesian", False, place.place_m, place.above_m, place.place_host_rad, None, place.yaw_rad)
+    flex = legs.respond(False, retreat[0]) if every else None
+    timeline.record(place.index, "retreat", "cartesian", False, retreat, flex)
+    back = legs.plan("ptp", False, None, None, place.above_host_rad, above_pick, None)
+    flex = legs.respond(False, back[0], _carried(flex)) if every else None
+    timeline.record(place.index, "return", "ptp", False, back, flex)
+    flex = legs.respond(False, approach[0], _carried(flex)) if every else None
+    timeline.record(place.index, "approach", "cartesian", False, approach, flex)
+    return wait, residual
+
+
+def _settle_wait(config: str, place, flex) -> float:
+    """The wait before the release [s]: the lower leg's settling time (0 without a response)."""
+    wait = flex.settle_s if flex is not None else 0.0
+    if not math.isfinite(wait):  # a NaN wait would drop the release from the clock: refuse, say why
+        raise CMRobotError(f"pallet cycle {config}: box {tuple(int(i) for i in place.index)} has not settled to "
+                           f"+-{flex.tolerance_m:.3g} m within {MAX_RESIDUAL_S:g} s after its lower leg; "
+                           "raise the tolerance (--tolerance-m) or lighten the box")
+    return wait
+
+
+def _cycle_result(config: str, pattern: PalletPattern, mass_kg: float, tolerance_m: float, timeline: _Timeline, waits,
+                  box_times, residuals, limits, settings: dict) -> CycleResult:
+    """The :class:`CycleResult` of the timeline: the whole cycle sampled and the motor loads over it."""
+    t, theta, theta_dot, theta_ddot, torque = _join(timeline.pieces)
+    whole = Trajectory(config, t, theta, theta_dot, theta_ddot, {"planner": "pallet cycle"})
+    motors = rating_summary(MotorTorques(config, whole, torque, method="cycle"), limits)
+    return CycleResult(config, pattern, float(mass_kg), float(tolerance_m), tuple(timeline.moves), np.array(waits),
                        np.array(box_times), motors, t, theta, torque, tuple(residuals), settings)
-
 
 
 def _join(pieces) -> tuple[np.ndarray, ...]:
