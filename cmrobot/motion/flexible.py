@@ -345,15 +345,18 @@ def _lumped_load(beam, i: int, rotations, pos, omega, alpha, acc, g) -> LumpedLo
     return LumpedLoad(node, carrier, load, gravity, m, d, inertia)
 
 
-def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float) -> list[engine.Stage]:
+def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float, *, start: engine.Stage | None = None) -> list[engine.Stage]:
     """The sets of modes along the path: at the first and the last sample, and wherever A13's
     static flexibility on the modes (:data:`STRUCTURE_TOLERANCE`) has changed by more than
     ``structure_tolerance`` from the set before, by bisection of the samples (a set at sample
     i is used until the next; each new set by a Ritz update from its neighbour). Each set is
     used on the samples nearer its pose than its neighbours' (the last, the end pose's, also
-    for the free decay)."""
+    for the free decay). ``start``: the modes of the first pose if known (the previous move's
+    end pose, the same structure: no eigen-solution; ignored if of another pose or size)."""
     last = loads.t_s.size - 1
-    first = engine.stage(0, 0, loads.system_at(0), n_modes)
+    first = _reused(start, loads.system_at(0), n_modes)
+    if first is None:
+        first = engine.stage(0, 0, loads.system_at(0), n_modes)
     end = engine.stage(last, last, loads.system_at(last), n_modes, first)
     found = {0: first}
     rows = 6 * loads.end_node + np.arange(3)
@@ -385,6 +388,21 @@ def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float) -> l
     # structure's change is then second order in the stretch, not first
     starts = [0] + [(a + b + 1) // 2 for a, b in zip(poses[:-1], poses[1:])]
     return [dataclasses.replace(found[p], start=s) for p, s in zip(poses, starts)]
+
+
+def _reused(previous: engine.Stage | None, system, n_modes: int) -> engine.Stage | None:
+    """``previous`` as the first stage of a move whose first structure is ``system``: the same
+    pose (nodes within ``engine.POSE_TOLERANCE_M``), size and number of modes, else None."""
+    if previous is None or previous.system is None or previous.omega2.size != min(n_modes, system.n_dof - 2):
+        return None
+    other = previous.system
+    if other.n_nodes != system.n_nodes or other.n_dof != system.n_dof:
+        return None
+    if np.abs(np.asarray(other.node_xyz_m) - np.asarray(system.node_xyz_m)).max() > engine.POSE_TOLERANCE_M:
+        return None
+    if abs(other.mass_full.sum() - system.mass_full.sum()) > 1e-12 * abs(system.mass_full.sum()):  # another payload
+        return None
+    return dataclasses.replace(previous, start=0, pose=0)
 
 
 @translate_fem_errors
@@ -428,7 +446,7 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
         raise InputError(f"initial = {initial!r} must be a previous response's final_state (or None: from rest)")
     loads = move_loads(robot, trajectory, locked=locked)
     with blas_threads(1):  # small dense products: threads only contend
-        stages = stage_poses(loads, int(n_modes), float(structure_tolerance))
+        stages = stage_poses(loads, int(n_modes), float(structure_tolerance), start=None if initial is None else initial.stage)
         return _response(robot.config, loads, stages, damping=damping, tolerance_m=float(tolerance_m), residual_s=residual_s,
                          settings={"n_modes": int(n_modes), "locked": locked, "structure_tolerance": float(structure_tolerance),
                                    "from_rest": initial is None}, initial=initial)
