@@ -98,8 +98,9 @@ def test_the_chained_legs_are_one_continuous_simulation(config):
 def test_a_carried_vibration_decays_through_a_dwell_as_a_held_pose_does():
     """The traverse's vibration carried through a 0.3 s dwell analytically (ModalState.decayed)
     against the same dwell simulated as a held pose (300 still samples) from it: the same
-    exact propagator over one step or 300; what differs is the eigen-solver's round-off in
-    the two projections of the carried state (measured 1.2e-9 of the peak): 1e-7."""
+    exact propagator over one step or 300; what differs is each run's change of modes half-way
+    to its last sample, the same pose's modes by a Ritz update (the highest modes' shapes to
+    ~1e-7; measured 1.3e-7 of the peak): 1e-6."""
     robot = _robot("D")
     travel, _ = _legs("D")
     first = flex.flexible_response(robot, travel, residual_s=0.5)
@@ -110,7 +111,7 @@ def test_a_carried_vibration_decays_through_a_dwell_as_a_held_pose_does():
     then = flex.flexible_response(robot, still, residual_s=0.5, initial=first.final_state.decayed(0.3))
     peak = np.abs(held.deflection_m).max()
     assert peak > 1e-4
-    np.testing.assert_allclose(then.deflection_m[:200], held.deflection_m[300:500], rtol=0, atol=1e-7 * peak)
+    np.testing.assert_allclose(then.deflection_m[:200], held.deflection_m[300:500], rtol=0, atol=1e-6 * peak)
 
 
 def test_a_vibration_carried_to_another_pose_is_refused():
