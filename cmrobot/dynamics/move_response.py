@@ -17,11 +17,12 @@ loads on the modes of that stage.
   the caller turns the loads back to the stage's pose (``R(pose) R(t)^T``, body by body) and
   the output is turned forward (``R(t) R(pose)^T`` of the output node's body), so a pure
   base yaw needs no new modes at all.
-* **Change of basis.** The whole modal state is carried over by projection,
-  ``eta' = Phi'^T M' (Delta R Phi eta)`` (displacement and rate continuous): the change of
-  the quasi-static sag with the structure keeps its inertia, as a direct integration with
-  K(t), M(t) has it (:func:`cmrobot.motion.flexible.newmark_along_path`); the step each
-  change of basis makes in the sag is what bounds the sets' spacing (the refresh rule).
+* **Change of basis.** The modal state is carried over by projection,
+  ``eta' = Phi'^T M' (Delta R Phi eta)``, all of it but the static part's quasi-static
+  response (the gravity sag ``p_static / omega^2``), which is re-based on the new modes: the
+  response to the motion's loads keeps its inertia through the change of the structure, as
+  a direct integration with K(t), M(t) has it (:func:`cmrobot.motion.flexible.newmark_along_path`),
+  and the sag is not stepped (a spurious excitation).
 * **Exact per step.** The load is linear between samples; each mode's step is the damped
   oscillator's exact discrete propagator (:func:`cmrobot.fem.modal_integration.modal_step_matrices`),
   run as a second-order IIR filter per mode.
@@ -188,7 +189,7 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
     for a structure that does not turn; ``out_rows``: the three translations of one node
     (with rotations) or any DOFs."""
     out = np.empty((n_t, out_rows.size))
-    q = v = None
+    q = v = q_end_static = None
     node = int(out_rows[0]) // 6
     for k, st in enumerate(stages):
         stop = stages[k + 1].start if k + 1 < len(stages) else n_t - 1
@@ -201,10 +202,12 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
                 dq, dv = initial.on(st)
                 q, v = q + dq, v + dv
         else:
-            # carry the whole state over, eta' = Phi'^T M' (Delta R Phi eta): the displacement and its rate
-            # are continuous, so the quasi-static sag's change with the structure keeps its inertia (a direct
-            # Newmark integration with K(t), M(t) says so: re-basing the quasi-static part on the new modes
-            # instead dropped it, 1.9 % of the peak for A on a 0.3 s move; see tests/motion/test_flexible.py)
+            # carry the state over, eta' = Phi'^T M' (Delta R Phi eta), all of it but the static (gravity) sag,
+            # which is re-based on the new modes: the response to the motion's loads, its quasi-static part
+            # included, keeps its inertia through the change of the structure (a direct Newmark integration
+            # with K(t), M(t) says so: re-basing that part too dropped 1.9 % of the peak for A on a 0.3 s move),
+            # while the sag, large beside a small move's response, is not stepped at each change (projecting
+            # it too excites the modes spuriously: a single-mode shaped move's residual 1.4 % off its closed form)
             prev = stages[k - 1]
             shapes = prev.modes_full
             if rotations is not None:  # the previous modes, ridden from their pose to this stage's pose
@@ -212,7 +215,7 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
                 turn = np.matmul(body_rot[st.pose], np.swapaxes(body_rot[prev.pose], -1, -2))[node_bodies]
                 shapes = _turn(shapes.T, turn).T
             proj = st.modes_full.T @ (st.mass_full @ shapes)
-            q, v = proj @ q, proj @ v
+            q, v = proj @ (q - q_end_static) + static[st.start - first] * inv, proj @ v
         total, static = total[st.start - first :], static[st.start - first :]
         E, G0, G1 = modal_step_matrices(st.omega2, damping.alpha_per_s + damping.beta_s * st.omega2, dt_s, "exact")
         hist, q, v = _propagate(E, G0, G1, q, v, total)

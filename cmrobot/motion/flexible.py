@@ -67,9 +67,9 @@ DEFAULT_N_MODES = 16
 #: sees them) has changed by more than this fraction (Frobenius norm) since the current
 #: ones (see :func:`stage_poses`). The budget, measured against a direct Newmark integration
 #: with K(t), M(t) re-assembled every sample (tests/motion/test_flexible.py, bar 1 % of the
-#: peak, 0.3 s move): 0.68 % A, 0.40 % D at 0.02 (0.29 / 0.23 % at 0.01; modes every 3
-#: samples 0.19 / 0.07 %; the former rule, on the frequencies alone at 2 %, 1.3 / 0.9 %, and
-#: 5.3 % for D with the former re-basing of the quasi-static part at each change of modes).
+#: peak, 0.3 s move): 0.58 % A, 0.45 % D at 0.02 (modes every 3 samples 0.27 / 0.07 %; the
+#: former rule, on the frequencies alone at 2 % with the whole quasi-static part re-based at
+#: each change of modes, 5.3 % for D; on a 0.6 s move 0.63 % / 0.42 % for A / D, 73 / 62 sets).
 STRUCTURE_TOLERANCE = 0.02
 
 

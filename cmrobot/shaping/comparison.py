@@ -4,7 +4,9 @@ legs the cycle waits for, loaded and empty.
 Legs evaluated (the cycle's own planners and settings, :func:`cmrobot.motion.cycle.pallet_cycle`):
 
 * **loaded**: the *lower* leg of each evaluated box (the gripper releases only once A13 has
-  settled: the settle wait), carrying the heaviest payload asked;
+  settled: the settle wait), carrying the heaviest payload asked, started with the vibration
+  the same strategy's lift and travel left (the legs follow each other without a pause, as
+  in the cycle);
 * **empty**: the *approach* leg (above the pick -> pick, empty; the same for every box), where
   the next grip happens.
 
@@ -261,13 +263,17 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
         kind = strategy.split("_", 1)[1]
         return scheduled_shaper(mmap, end_host, payload, kind=kind, modes=modes, tolerable_vibration=EI_TOLERANCE)
 
-    def evaluate(traj, robot, payload, end_host, box, leg):
+    def respond(traj, robot, strategy, end_host, payload, initial=None):
+        shaper = shaper_for(strategy, end_host, payload)
+        shaped = shape_move(traj, shaper, robot=robot, limits=limits)
+        return shaper, shaped, flexible_response(robot, shaped.trajectory, n_modes=n_modes, tolerance_m=tolerance_m, initial=initial)
+
+    def evaluate(traj, robot, payload, end_host, box, leg, initial=None):
         first = float(mmap.lookup(end_host, payload, "in_plane")[0])
         out = []
         for strategy in strategies:
-            shaper = shaper_for(strategy, end_host, payload)
-            shaped = shape_move(traj, shaper, robot=robot, limits=limits)
-            response = flexible_response(robot, shaped.trajectory, n_modes=n_modes, tolerance_m=tolerance_m)
+            shaper, shaped, response = respond(traj, robot, strategy, end_host, payload,
+                                               None if initial is None else initial[strategy])
             peak, settle = _settle(response)
             out.append(LegResult(box, leg, strategy, payload, shaped.delay_s, peak, settle, first, shaper_record(shaper)))
         return out
@@ -278,6 +284,9 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
     approach = cartesian_segment(empty, pattern.pick_m + up, pattern.pick_m, yaw_rad=pattern.pick_yaw_rad,
                                  host_guess_rad=above_pick, **plan)
     legs = evaluate(approach, empty, 0.0, pick, None, "approach")
+    # the lift, the travel and the lower leg follow each other without a pause (as in the cycle): each
+    # strategy's lower leg starts with the vibration its own shaped travel left, that one with its lift's
+    lifted = {s: respond(lift, loaded, s, above_pick, mass)[2].final_state for s in strategies}
     box_times = {s: [] for s in strategies}
     delays = {s: [] for s in strategies}
     for place in chosen:
@@ -287,7 +296,8 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
         retreat = cartesian_segment(empty, place.place_m, place.above_m, yaw_rad=place.yaw_rad,
                                     host_guess_rad=place.place_host_rad, **plan)
         back = point_to_point(empty, place.above_host_rad, above_pick, host=True, rate_hz=rate_hz, limits=limits)
-        results = evaluate(lower, loaded, mass, place.place_host_rad, tuple(int(v) for v in place.index), "lower")
+        carried = {s: respond(travel, loaded, s, place.above_host_rad, mass, lifted[s])[2].final_state for s in strategies}
+        results = evaluate(lower, loaded, mass, place.place_host_rad, tuple(int(v) for v in place.index), "lower", carried)
         legs += results
         moves = sum(t.duration_s for t in (lift, travel, lower, retreat, back, approach))
         ends = ((above_pick, mass), (place.above_host_rad, mass), (place.place_host_rad, mass),

@@ -77,8 +77,9 @@ def test_scheduled_shaper_meets_the_bars_on_a(comparison):
     unshaped, scheduled = comparison.summary("unshaped"), comparison.summary("scheduled_zv")
     assert unshaped["loaded_mean_settle_s"] - scheduled["loaded_mean_settle_s"] >= 1.0  # the bar
     assert scheduled["loaded_peak_residual_m"] <= 0.05 * unshaped["loaded_peak_residual_m"]
-    # the fixed shaper, tuned empty, is off under the box: it leaves far more than scheduled
-    assert comparison.summary("fixed_zv")["loaded_peak_residual_m"] > 10 * scheduled["loaded_peak_residual_m"]
+    # the fixed shaper, tuned empty, is off under the box: it misses the bar the scheduled one meets
+    # (its closed form at A's 20 kg mode, 0.69 x its design frequency: V ~ 0.47 on one leg)
+    assert comparison.summary("fixed_zv")["loaded_peak_residual_m"] > 0.05 * unshaped["loaded_peak_residual_m"]
 
 
 def test_schedule_check_on_the_finer_grid(comparison, pattern, monkeypatch, tmp_path):
