@@ -10,11 +10,13 @@ Measured in one run:
   Executor("processes", workers=2))``, ``cmrobot cycle --executor processes``), each worker
   building its own robots (cold);
 * ``warm``: each cycle again in this process (robots cached);
-* ``all legs``: a flexible response after every leg (``residual_legs="all"``) instead of
-  only after the lower legs (the default: what the settle waits need);
-* ``naive``: an eigen-solution of the beam model at every sample of every lower leg (the
-  issue's baseline: modes recomputed at every sample) instead of one per leg: timed on 20
-  eigen-solutions and scaled to the cycle's lower-leg samples, added to the warm time.
+* ``all legs``: a flexible response of every leg (``residual_legs="all"``) instead of
+  only of the loaded legs (the default: lift, travel and lower, chained, what the settle
+  waits need);
+* ``naive``: an eigen-solution of the beam model at every sample of every loaded leg (the
+  issue's baseline: modes recomputed at every sample) instead of the sets along the path:
+  timed on 20 eigen-solutions and scaled to the cycle's loaded-leg samples (the lift counted
+  once: it is the same for every box), added to the warm time.
 
 Prints the machine's load average beside the numbers (the machine is shared: the figures
 are upper bounds). Run alone: ``python benchmarks/bench_cycle.py``.
@@ -78,11 +80,11 @@ def main(argv=None) -> int:
         warm_s, warm_cpu, _ = _timed(lambda: pallet_cycle(config, pattern, **options))  # noqa: B023
         all_s, all_cpu, _ = _timed(lambda: pallet_cycle(config, pattern, residual_legs="all", **options))  # noqa: B023
         eig_s = _eigen_solution_s(config, args.payload_kg, pattern, cycle.settings["n_modes"])
-        lower = [m for m in cycle.moves if m.leg == "lower"]
-        samples = int(round(sum(m.duration_s for m in lower) * cycle.settings["rate_hz"])) + len(lower)
+        loaded = [m for m in cycle.moves if m.leg in ("travel", "lower")] + [m for m in cycle.moves if m.leg == "lift"][:1]
+        samples = int(round(sum(m.duration_s for m in loaded) * cycle.settings["rate_hz"])) + len(loaded)
         rows[config] = {"cold_s": cold_s, "cold_cpu_s": cold_cpu, "warm_s": warm_s, "warm_cpu_s": warm_cpu,
                         "all_legs_s": all_s, "all_legs_cpu_s": all_cpu, "eigen_solution_s": eig_s,
-                        "lower_leg_samples": samples, "naive_s_estimated": warm_s + (samples - len(lower)) * eig_s,
+                        "loaded_leg_samples": samples, "naive_s_estimated": warm_s + (samples - len(loaded)) * eig_s,
                         "cycles_per_hour": cycle.cycles_per_hour,
                         "cycles_per_hour_without_waits": cycle.cycles_per_hour_without_waits,
                         "within_ratings": cycle.within_ratings,

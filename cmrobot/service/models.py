@@ -423,8 +423,8 @@ class CycleRequest(_ModelBody):
     rate_hz: Finite = Field(500.0, ge=10.0, le=MAX_CYCLE_RATE_HZ, description=f"sampling rate of the legs [Hz], at most "
                             f"{MAX_CYCLE_RATE_HZ:g}")
     n_modes: int = Field(20, ge=1, le=50, description="modes of the flexible responses")
-    residual_legs: Literal["all", "lower"] = Field("lower", description="flexible response only after the lower leg (what the "
-                                                   "settle waits need; default), or after every leg")
+    residual_legs: Literal["all", "lower"] = Field("lower", description="flexible responses of the loaded legs only (lift, "
+                                                   "travel, lower, chained: what the settle waits need; default), or of every leg")
 
     @field_validator("pattern")
     @classmethod
