@@ -20,9 +20,12 @@ releases only then) followed by the release dwell. The lift, the travel and the 
 follow each other without a pause, so their flexible responses are chained: each leg starts
 with the vibration the leg before left (``flexible_response(..., initial=)``), and the settle
 wait is that of the traverse's ringing carried through the lower leg, not of the lower leg
-alone. The lift starts from rest (the box just gripped); after the release the empty arm's
-legs start from rest too (the arm is within the tolerance then, and the structure loses the
-box). The time of one box is the sum of its
+alone. By default (``residual_legs="lower"``) the lift starts from rest (the box just
+gripped) and the empty legs get no response; with ``residual_legs="all"`` the chain is
+complete: the ringing at the release carried through the settle wait and the release dwell
+into the empty legs (retreat, return, approach), and the approach's through the grip dwell
+into the next box's lift (``ModalState.decayed``; at the grip and the release the state is
+projected on the modes of the arm with / without the box: displacement and velocity kept). The time of one box is the sum of its
 six legs, its two dwells and its wait; cycles per hour = 3600 / (mean time per box), with
 and without the waits. The lift and the approach are the same for every box and computed
 once. Motor loads are over the whole cycle, dwells and waits included (holding torques).
@@ -240,12 +243,12 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         tolerance_m: Settling tolerance of A13 before the release [m] (default 0.1 mm).
         rate_hz: Sampling rate of the legs [Hz] (default 500).
         n_modes: Modes of the flexible responses (default 20).
-        residual_legs: ``"lower"`` (default): flexible responses of the loaded legs (lift,
-            travel, lower: chained, what the release after the lower leg waits for; the
-            settle wait, and the report's residual after each place); the empty legs'
-            residuals are NaN (after them the gripper does not wait for the arm to settle);
-            ``"all"``: of the empty legs too (retreat, return, approach, chained; each leg's
-            peak residual in the per-move table).
+        residual_legs: ``"lower"`` (default): flexible responses of the loaded legs (lift
+            from rest, travel, lower: chained, what the release after the lower leg waits
+            for; the settle wait, and the report's residual after each place); the empty
+            legs' residuals are NaN; ``"all"``: every leg, chained through the dwells and
+            from box to box (the approach's ringing at the next grip included; each leg's
+            peak residual in the per-move table; about twice the work).
         waypoints, gridpoints: IK points and toppra grid of the straight legs.
         progress: A progress bar over the boxes (None: on a terminal).
         on_progress: Called with the number of boxes done (1..n_boxes) after each box.
@@ -268,13 +271,15 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
     pick_legs = _pick_legs(legs, pattern, pick, above_pick)
     timeline = _Timeline()
     waits, box_times, residuals = [], [], []
+    incoming = None  # the vibration the previous box's approach left (residual_legs="all")
     with progress_bar(total=len(places), desc=f"pallet cycle {loaded.config}", unit="box", enabled=progress) as bar:
         for done, place in enumerate(places):
             if cancelled is not None and cancelled():
                 raise SweepCancelled(f"pallet cycle {loaded.config} cancelled after {done} of {len(places)} boxes",
                                      blocks_done=done, blocks_total=len(places))
             begin = timeline.clock
-            wait, residual = _place_box(legs, timeline, pattern, place, above_pick, pick_legs, every=residual_legs == "all")
+            wait, residual, incoming = _place_box(legs, timeline, pattern, place, above_pick, pick_legs,
+                                                  every=residual_legs == "all", incoming=incoming)
             waits.append(wait)
             if residual is not None:
                 residuals.append(residual)
@@ -355,16 +360,21 @@ def _carried(flex):
 
 
 def _place_box(legs: _Legs, timeline: _Timeline, pattern: PalletPattern, place, above_pick, pick_legs: _PickLegs, *,
-               every: bool) -> tuple[float, tuple | None]:
-    """One box's legs, dwells and settle wait on ``timeline``: its settle wait [s] and A13's
-    residual after its lower leg (t after the leg [s], |d| [m]; None: not computed)."""
+               every: bool, incoming=None) -> tuple[float, tuple | None, object]:
+    """One box's legs, dwells and settle wait on ``timeline``: its settle wait [s], A13's
+    residual after its lower leg (t after the leg [s], |d| [m]; None: not computed) and the
+    vibration its approach leaves (``every``: the complete chain; else None). ``incoming``:
+    the vibration the previous box's approach left (``every``; None: from rest)."""
     approach = pick_legs.approach
     timeline.hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
+    lift_flex = pick_legs.lift_flex
+    if every and incoming is not None:  # the empty arm's ringing through the grip dwell, then the box gripped
+        lift_flex = legs.respond(True, pick_legs.lift[0], incoming.decayed(pattern.grip_dwell_s))
     # lift, travel and lower follow each other without a dwell: each starts with the ringing the
     # one before left (the settle wait is that of the chained response after the lower leg)
-    timeline.record(place.index, "lift", "cartesian", True, pick_legs.lift, pick_legs.lift_flex)
+    timeline.record(place.index, "lift", "cartesian", True, pick_legs.lift, lift_flex)
     travel = legs.plan("ptp", True, None, None, above_pick, place.above_host_rad, None)
-    travel_flex = legs.respond(True, travel[0], _carried(pick_legs.lift_flex))
+    travel_flex = legs.respond(True, travel[0], _carried(lift_flex))
     timeline.record(place.index, "travel", "ptp", True, travel, travel_flex)
     lower = legs.plan("cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
     flex = legs.respond(True, lower[0], _carried(travel_flex))
@@ -375,16 +385,20 @@ def _place_box(legs: _Legs, timeline: _Timeline, pattern: PalletPattern, place, 
         after = flex.t_s >= flex.move_end_s - 1e-12
         residual = (flex.t_s[after] - flex.move_end_s, np.linalg.norm(flex.deflection_m[after], axis=1))
     timeline.hold(wait + pattern.release_dwell_s, lower[0], lower[1].torque_nm)
-    # the box released: the empty arm's legs from rest (within the tolerance at the release), chained after it
+    # the box released (within the tolerance): with ``every`` its ringing through the wait and the
+    # release dwell carried into the empty arm's legs, chained up to the next grip
+    released = None
+    if every and flex is not None:
+        released = flex.final_state.decayed(wait + pattern.release_dwell_s)
     retreat = legs.plan("cartesian", False, place.place_m, place.above_m, place.place_host_rad, None, place.yaw_rad)
-    flex = legs.respond(False, retreat[0]) if every else None
+    flex = legs.respond(False, retreat[0], released) if every else None
     timeline.record(place.index, "retreat", "cartesian", False, retreat, flex)
     back = legs.plan("ptp", False, None, None, place.above_host_rad, above_pick, None)
     flex = legs.respond(False, back[0], _carried(flex)) if every else None
     timeline.record(place.index, "return", "ptp", False, back, flex)
     flex = legs.respond(False, approach[0], _carried(flex)) if every else None
     timeline.record(place.index, "approach", "cartesian", False, approach, flex)
-    return wait, residual
+    return wait, residual, _carried(flex)
 
 
 def _settle_wait(config: str, place, flex) -> float:

@@ -124,6 +124,50 @@ def test_settle_wait_is_the_chained_lower_legs_settling_time():
     assert np.all(d[t > cycle.wait_s[1]] <= cycle.tolerance_m)
 
 
+def test_every_leg_chained_carries_the_ringing_through_the_dwells_and_into_the_next_box():
+    """residual_legs="all": every leg's response starts from the vibration the leg before left,
+    decayed analytically through the dwell in between (the settle wait and the release dwell
+    after the lower leg; the grip dwell before the next lift, where the box is gripped: the
+    state projected on the loaded arm's modes). The second box's wait against that chain
+    written out leg by leg here: the same computation but for the retreat's waypoints (the
+    cycle takes the lower leg's reversed, here they are solved afresh: IK to 1e-9 m), measured
+    1.9e-7 s: 1e-6 s."""
+    pattern = pattern_from_dict(_small())
+    cycle = pallet_cycle("D", pattern, residual_legs="all", rate_hz=250.0, progress=False)
+    loaded = cmrobot.load("D", payload=Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist())))
+    empty = cmrobot.load("D")
+    pick, above_pick, places = solve_pattern(loaded, pattern)
+    up = np.array([0.0, 0.0, pattern.approach_height_m])
+    line = {"waypoints": 7, "gridpoints": 30, "rate_hz": 250.0}
+    lift = cartesian_segment(loaded, pattern.pick_m, pattern.pick_m + up, yaw_rad=pattern.pick_yaw_rad, host_guess_rad=pick, **line)
+    approach = cartesian_segment(empty, pattern.pick_m + up, pattern.pick_m, yaw_rad=pattern.pick_yaw_rad,
+                                 host_guess_rad=above_pick, **line)
+
+    def chain(legs, state):
+        for robot, leg in legs:
+            response = flexible_response(robot, leg, n_modes=20, initial=state)
+            state = response.final_state
+        return response
+
+    first, second = places
+    travel = point_to_point(loaded, above_pick, first.above_host_rad, host=True, rate_hz=250.0)
+    lower = cartesian_segment(loaded, first.above_m, first.place_m, yaw_rad=first.yaw_rad, host_guess_rad=first.above_host_rad,
+                              **line)
+    placed = chain([(loaded, lift), (loaded, travel), (loaded, lower)], None)
+    np.testing.assert_allclose(cycle.wait_s[0], placed.settle_s, atol=1e-9)
+    retreat = cartesian_segment(empty, first.place_m, first.above_m, yaw_rad=first.yaw_rad, host_guess_rad=first.place_host_rad,
+                                **line)
+    back = point_to_point(empty, first.above_host_rad, above_pick, host=True, rate_hz=250.0)
+    released = placed.final_state.decayed(placed.settle_s + pattern.release_dwell_s)
+    returned = chain([(empty, retreat), (empty, back), (empty, approach)], released)
+    travel = point_to_point(loaded, above_pick, second.above_host_rad, host=True, rate_hz=250.0)
+    lower = cartesian_segment(loaded, second.above_m, second.place_m, yaw_rad=second.yaw_rad,
+                              host_guess_rad=second.above_host_rad, **line)
+    placed = chain([(loaded, lift), (loaded, travel), (loaded, lower)], returned.final_state.decayed(pattern.grip_dwell_s))
+    np.testing.assert_allclose(cycle.wait_s[1], placed.settle_s, rtol=0, atol=1e-6)
+    assert np.all(np.isfinite([m.peak_residual_m for m in cycle.moves]))  # every leg has its response
+
+
 def test_the_example_pallet_stays_within_the_motor_ratings_or_the_report_says_so():
     from cmrobot.report.cycle import cycle_markdown
 
