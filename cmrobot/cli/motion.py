@@ -155,7 +155,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--modes", type=int, default=20, help="modes of the flexible responses (default 20)")
     p.add_argument("--residual-legs", choices=("all", "lower"), default="lower",
                    help="flexible responses of the loaded legs only (lift, travel, lower, chained: what the release waits for; "
-                        "default), or of every leg")
+                        "default), or of every leg, chained through the dwells and from box to box")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
     add_executor_arguments(p)

@@ -424,7 +424,8 @@ class CycleRequest(_ModelBody):
                             f"{MAX_CYCLE_RATE_HZ:g}")
     n_modes: int = Field(20, ge=1, le=50, description="modes of the flexible responses")
     residual_legs: Literal["all", "lower"] = Field("lower", description="flexible responses of the loaded legs only (lift, "
-                                                   "travel, lower, chained: what the settle waits need; default), or of every leg")
+                                                   "travel, lower, chained: what the settle waits need; default), or of every leg, "
+                                                   "chained through the dwells and from box to box")
 
     @field_validator("pattern")
     @classmethod
