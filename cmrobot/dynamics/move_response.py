@@ -18,12 +18,20 @@ loads on the modes of that stage.
   the output is turned forward (``R(t) R(pose)^T`` of the output node's body), so a pure
   base yaw needs no new modes at all.
 * **Change of basis.** The modal state is carried over by projection,
-  ``eta' = Phi'^T M' (Delta R Phi eta)``, for its dynamic part; the quasi-static part
-  (``p / omega^2`` and its rate) is re-based on the new modes (projecting the whole state
-  steps the quasi-static equilibrium at every change of basis, a spurious excitation).
+  ``eta' = Phi'^T M' (Delta R Phi eta)``, all of it but the static part's quasi-static
+  response (the gravity sag ``p_static / omega^2``), which is re-based on the new modes: the
+  response to the motion's loads keeps its inertia through the change of the structure, as
+  a direct integration with K(t), M(t) has it (:func:`cmrobot.motion.flexible.newmark_along_path`),
+  and the sag is not stepped (a spurious excitation).
 * **Exact per step.** The load is linear between samples; each mode's step is the damped
   oscillator's exact discrete propagator (:func:`cmrobot.fem.modal_integration.modal_step_matrices`),
   run as a second-order IIR filter per mode.
+* **Carried vibration.** A motion may start from the vibration an earlier one left at the
+  same pose (:class:`ModalState`, e.g. the traverse's ringing at the start of the lower leg
+  of a pallet cycle): its dynamic modal state is projected on the first stage's modes
+  (``eta' = Phi'^T M' Phi eta``; the same structure, so the same modes up to their basis) and
+  added to the equilibrium start; :meth:`ModalState.decayed` carries it analytically
+  through a dwell in between. Every response hands on its own :class:`ModalState`.
 * **Static part.** The caller may name a static part of the load (gravity): the structure
   starts in equilibrium under it and the output is measured from the quasi-static response
   to it at each instant (``eta - p_static / omega^2``), so a pose held still gives zero.
@@ -56,6 +64,7 @@ __all__ = [
     "GUARD_MODES",
     "MAX_RECORD_S",
     "FrameMoveResponse",
+    "ModalState",
     "Stage",
     "frame_move_response",
     "respond",
@@ -112,6 +121,52 @@ def stage(start: int, pose: int, system: fem.AssembledSystem, n_modes: int, prev
                  system)
 
 
+@dataclass(frozen=True, eq=False)
+class ModalState:
+    """The vibration a motion leaves at its last sample: the dynamic modal state on
+    ``stage``'s modes (the final pose's), what the next motion from that pose starts from.
+
+    Attributes:
+        stage: The modes (the structure at the motion's final pose).
+        displacement: ``eta - p_static / omega^2`` per mode [m sqrt(kg)] (mass-normalised modes), (m,).
+        velocity: ``eta'`` per mode [m sqrt(kg) / s], (m,).
+        damping: The Rayleigh damping it decays with.
+    """
+
+    stage: Stage
+    displacement: np.ndarray
+    velocity: np.ndarray
+    damping: fem.RayleighDamping
+
+    def decayed(self, dwell_s: float) -> ModalState:
+        """The state after ``dwell_s`` [s] of free decay at the pose (exact per mode)."""
+        if not (np.isfinite(dwell_s) and dwell_s >= 0):
+            raise InputError(f"dwell_s = {dwell_s!r} s must be finite and >= 0")
+        if dwell_s == 0:
+            return self
+        lam = self.stage.omega2
+        E, _, _ = modal_step_matrices(lam, self.damping.alpha_per_s + self.damping.beta_s * lam, float(dwell_s), "exact")
+        x = np.einsum("mij,mj->mi", E, np.stack([self.displacement, self.velocity], axis=1))
+        return ModalState(self.stage, x[:, 0], x[:, 1], self.damping)
+
+    def on(self, stage: Stage) -> tuple[np.ndarray, np.ndarray]:
+        """The state projected on ``stage``'s modes, ``Phi'^T M' Phi eta`` (displacement, velocity);
+        InputError if ``stage`` is not at the same pose (its nodes elsewhere)."""
+        a, b = self.stage.system, stage.system
+        if a is not None and b is not None:
+            gap = float(np.abs(np.asarray(a.node_xyz_m) - np.asarray(b.node_xyz_m)).max()) if a.n_nodes == b.n_nodes else np.inf
+            if not gap <= POSE_TOLERANCE_M:
+                raise InputError(f"the carried vibration is of another pose (nodes up to {gap:.3g} m apart, allowed "
+                                 f"{POSE_TOLERANCE_M:g} m): start the motion where the previous one ended")
+        proj = stage.modes_full.T @ (stage.mass_full @ self.stage.modes_full)
+        return proj @ self.displacement, proj @ self.velocity
+
+
+#: A carried state's pose and the next motion's first pose: nodes at most this far apart [m]
+#: (the same pose closed twice: round-off of the closure, ~1e-12 m).
+POSE_TOLERANCE_M = 1e-7
+
+
 def _turn(vectors: np.ndarray, rotations: np.ndarray, inverse: bool = False) -> np.ndarray:
     """Turn full-DOF vectors (..., 6N) node by node with rotations (..., N, 3, 3) (or their transposes)."""
     shape = vectors.shape
@@ -127,27 +182,32 @@ ModalLoads = Callable[[Stage, int, int], tuple[np.ndarray, np.ndarray]]
 
 
 def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: np.ndarray, dt_s: float,
-               damping: fem.RayleighDamping, rotations: tuple[np.ndarray, np.ndarray] | None):
+               damping: fem.RayleighDamping, rotations: tuple[np.ndarray, np.ndarray] | None, initial: ModalState | None = None):
     """Output history (n_t, n_out) and the final dynamic modal state (q - p_static / omega^2, q')
-    on the last stage's modes (module docstring). ``rotations``: the world rotation of every
+    on the last stage's modes (module docstring), from equilibrium plus ``initial``'s vibration. ``rotations``: the world rotation of every
     body at each sample (n_t, n_bodies, 3, 3) and the body carrying each node (N,), or None
     for a structure that does not turn; ``out_rows``: the three translations of one node
     (with rotations) or any DOFs."""
     out = np.empty((n_t, out_rows.size))
-    q = v = None
-    prev_total = None
+    q = v = q_end_static = None
     node = int(out_rows[0]) // 6
     for k, st in enumerate(stages):
         stop = stages[k + 1].start if k + 1 < len(stages) else n_t - 1
         first = max(st.start - 1, 0)  # one sample before the stage: the load's rate at the change of basis
         total, static = loads(st, first, stop)
         inv = np.divide(1.0, st.omega2, out=np.zeros_like(st.omega2), where=st.omega2 > 0)
-        if q is None:  # in equilibrium under the first sample's static load
+        if q is None:  # in equilibrium under the first sample's static load, plus the vibration carried in
             q, v = static[0] * inv, np.zeros(st.omega2.size)
+            if initial is not None:
+                dq, dv = initial.on(st)
+                q, v = q + dq, v + dv
         else:
-            # carry the state over, eta' = Phi'^T M' (Delta R Phi eta), for its dynamic part only: the
-            # quasi-static part (p / omega^2, rate p' / omega^2) belongs to the basis and is re-based on
-            # the new one, so that the change of basis does not step the equilibrium (a spurious excitation)
+            # carry the state over, eta' = Phi'^T M' (Delta R Phi eta), all of it but the static (gravity) sag,
+            # which is re-based on the new modes: the response to the motion's loads, its quasi-static part
+            # included, keeps its inertia through the change of the structure (a direct Newmark integration
+            # with K(t), M(t) says so: re-basing that part too dropped 1.9 % of the peak for A on a 0.3 s move),
+            # while the sag, large beside a small move's response, is not stepped at each change (projecting
+            # it too excites the modes spuriously: a single-mode shaped move's residual 1.4 % off its closed form)
             prev = stages[k - 1]
             shapes = prev.modes_full
             if rotations is not None:  # the previous modes, ridden from their pose to this stage's pose
@@ -155,9 +215,7 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
                 turn = np.matmul(body_rot[st.pose], np.swapaxes(body_rot[prev.pose], -1, -2))[node_bodies]
                 shapes = _turn(shapes.T, turn).T
             proj = st.modes_full.T @ (st.mass_full @ shapes)
-            q_qs, v_qs = _quasi_static(prev_total[-2:], prev.omega2, dt_s)
-            q_new, v_new = _quasi_static(total[:2], st.omega2, dt_s)
-            q, v = proj @ (q - q_qs) + q_new, proj @ (v - v_qs) + v_new
+            q, v = proj @ (q - q_end_static) + static[st.start - first] * inv, proj @ v
         total, static = total[st.start - first :], static[st.start - first :]
         E, G0, G1 = modal_step_matrices(st.omega2, damping.alpha_per_s + damping.beta_s * st.omega2, dt_s, "exact")
         hist, q, v = _propagate(E, G0, G1, q, v, total)
@@ -167,16 +225,8 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
             r = body_rot[:, node_bodies[node]]
             local = np.matmul(r[st.start : stop + 1], r[st.pose].T @ local[:, :, None])[:, :, 0]
         out[st.start : stop + 1] = local
-        prev_total = total
         q_end_static = static[-1] * inv
     return out, q - q_end_static, v
-
-
-def _quasi_static(loads: np.ndarray, omega2: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """Quasi-static modal displacement ``p / omega^2`` and its rate at the last of two load
-    samples (a mode without stiffness has none)."""
-    inv = np.divide(1.0, omega2, out=np.zeros_like(omega2), where=omega2 > 0)
-    return loads[-1] * inv, (loads[-1] - loads[0]) / dt_s * inv
 
 
 #: Stretches shorter than this many samples are stepped with all modes at once (numpy per
@@ -302,6 +352,7 @@ class FrameMoveResponse:
     damping: fem.RayleighDamping
     tolerance_m: float
     record_after_s: float
+    final_state: ModalState | None = None
 
 
 def check_time(t_s, n_rows: int | None = None) -> tuple[np.ndarray, float]:
@@ -334,13 +385,15 @@ def check_options(damping, tolerance_m, n_modes, record_after_s) -> fem.Rayleigh
 
 def respond(stages: Sequence[Stage], loads: ModalLoads, t: np.ndarray, dt: float, out_rows: np.ndarray, *,
             damping: fem.RayleighDamping, tolerance_m: float, record_after_s: float | None,
-            min_record_after_s: float = 0.0, rotations: tuple[np.ndarray, np.ndarray] | None = None) -> FrameMoveResponse:
+            min_record_after_s: float = 0.0, rotations: tuple[np.ndarray, np.ndarray] | None = None,
+            initial: ModalState | None = None) -> FrameMoveResponse:
     """The response through the motion and after it (module docstring); the last stage must
     be the final pose's (``stages[-1].pose == t.size - 1``) for the free decay. The record
     after the motion: ``record_after_s``, or (None) long enough for the settling rule and at
     least ``min_record_after_s`` [s]. ``rotations``: (world rotation of every body at each
-    sample (n_t, n_bodies, 3, 3), body of each node (N,)) for a structure whose parts turn."""
-    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, rotations)
+    sample (n_t, n_bodies, 3, 3), body of each node (N,)) for a structure whose parts turn;
+    ``initial``: the vibration of an earlier motion that ended at the first pose (None: at rest)."""
+    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, rotations, initial)
     last = stages[-1]
     Z, s = _free_decay(last, q, v, out_rows, damping)
     contrib = np.linalg.norm(Z, axis=0)
@@ -361,7 +414,8 @@ def respond(stages: Sequence[Stage], loads: ModalLoads, t: np.ndarray, dt: float
     freqs = np.sqrt(last.omega2) / (2 * np.pi)
     return FrameMoveResponse(t_rec, disp, float(t[-1]), envelope, float(envelope.max()), np.abs(phasor).max(axis=1),
                              float(np.linalg.norm(move, axis=1).max()), settling, f_dom, freqs, int(last.omega2.size),
-                             tuple(int(st.pose) for st in stages), damping, float(tolerance_m), float(after))
+                             tuple(int(st.pose) for st in stages), damping, float(tolerance_m), float(after),
+                             ModalState(last, q, v, damping))
 
 
 @translate_fem_errors

@@ -16,7 +16,16 @@ approach above the pick -> pick              straight line (toppra)    empty
 
 with the grip dwell at the pick before the lift, and at the place a *settle wait* (the
 flexible response's settling time of A13 to the tolerance after the lower leg: the gripper
-releases only then) followed by the release dwell. The time of one box is the sum of its
+releases only then) followed by the release dwell. The lift, the travel and the lower leg
+follow each other without a pause, so their flexible responses are chained: each leg starts
+with the vibration the leg before left (``flexible_response(..., initial=)``), and the settle
+wait is that of the traverse's ringing carried through the lower leg, not of the lower leg
+alone. By default (``residual_legs="lower"``) the lift starts from rest (the box just
+gripped) and the empty legs get no response; with ``residual_legs="all"`` the chain is
+complete: the ringing at the release carried through the settle wait and the release dwell
+into the empty legs (retreat, return, approach), and the approach's through the grip dwell
+into the next box's lift (``ModalState.decayed``; at the grip and the release the state is
+projected on the modes of the arm with / without the box: displacement and velocity kept). The time of one box is the sum of its
 six legs, its two dwells and its wait; cycles per hour = 3600 / (mean time per box), with
 and without the waits. The lift and the approach are the same for every box and computed
 once. Motor loads are over the whole cycle, dwells and waits included (holding torques).
@@ -168,7 +177,8 @@ class _Legs:
         self.lines[key] = thetas
         return thetas
 
-    def plan(self, leg: str, planner: str, loaded: bool, start, end, start_host, end_host, yaw):
+    def plan(self, planner: str, loaded: bool, start, end, start_host, end_host, yaw) -> tuple[Trajectory, MotorTorques]:
+        """The leg's trajectory and its motor torques."""
         robot = self.robots[loaded]
         if planner == "cartesian":
             traj = cartesian_segment(robot, start, end, yaw_rad=yaw, waypoints=self.waypoints, gridpoints=self.gridpoints,
@@ -176,11 +186,14 @@ class _Legs:
                                      waypoints_rad=self._waypoints(robot, start, end, start_host, yaw))
         else:
             traj = point_to_point(robot, start_host, end_host, host=True, rate_hz=self.rate_hz, limits=self.limits)
-        torques = closed_loop_torques(robot, traj)
-        flex = None
-        if (self.residual_legs == "all" or leg == "lower") and traj.n_samples >= 3:
-            flex = flexible_response(robot, traj, n_modes=self.n_modes, tolerance_m=self.tolerance_m)
-        return traj, torques, flex
+        return traj, closed_loop_torques(robot, traj)
+
+    def respond(self, loaded: bool, traj: Trajectory, initial=None):
+        """The leg's flexible response, from the vibration ``initial`` the leg before left at
+        its start pose (None: from rest); None for a leg too short to have one."""
+        if traj.n_samples < 3:
+            return None
+        return flexible_response(self.robots[loaded], traj, n_modes=self.n_modes, tolerance_m=self.tolerance_m, initial=initial)
 
 
 #: Accepted settings of a cycle: settling tolerance [m], sampling rate [Hz], modes, IK waypoints
@@ -230,11 +243,12 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         tolerance_m: Settling tolerance of A13 before the release [m] (default 0.1 mm).
         rate_hz: Sampling rate of the legs [Hz] (default 500).
         n_modes: Modes of the flexible responses (default 20).
-        residual_legs: ``"lower"`` (default): a flexible response only after the lower leg,
-            the one the release waits for (the settle wait, and the report's residual after
-            each place; the other legs' residuals are NaN: after them the gripper does not
-            wait for the arm to settle, the next leg starts at once); ``"all"``: after every
-            leg too (each leg's peak residual in the per-move table; about twice the work).
+        residual_legs: ``"lower"`` (default): flexible responses of the loaded legs (lift
+            from rest, travel, lower: chained, what the release after the lower leg waits
+            for; the settle wait, and the report's residual after each place); the empty
+            legs' residuals are NaN; ``"all"``: every leg, chained through the dwells and
+            from box to box (the approach's ringing at the next grip included; each leg's
+            peak residual in the per-move table; about twice the work).
         waypoints, gridpoints: IK points and toppra grid of the straight legs.
         progress: A progress bar over the boxes (None: on a terminal).
         on_progress: Called with the number of boxes done (1..n_boxes) after each box.
@@ -246,12 +260,46 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         InputError: a payload above the rating without ``allow_overload``, bad settings.
     """
     from cmrobot.progress import progress_bar
-    from cmrobot.rigid.cache import robot_for
-    from cmrobot.rigid.payload import check_rated
 
     check_cycle_settings(tolerance_m=tolerance_m, rate_hz=rate_hz, n_modes=n_modes, residual_legs=residual_legs,
                          waypoints=waypoints, gridpoints=gridpoints)
     started = time.perf_counter()
+    box, empty, loaded = _cycle_robots(config, pattern, params=params, payload_kg=payload_kg, allow_overload=allow_overload)
+    pick, above_pick, places = solve_pattern(loaded, pattern)  # every box checked before any work
+    legs = _Legs(loaded, empty, rate_hz=rate_hz, tolerance_m=tolerance_m, n_modes=n_modes, residual_legs=residual_legs,
+                 waypoints=waypoints, gridpoints=gridpoints)
+    pick_legs = _pick_legs(legs, pattern, pick, above_pick)
+    timeline = _Timeline()
+    waits, box_times, residuals = [], [], []
+    incoming = None  # the vibration the previous box's approach left (residual_legs="all")
+    with progress_bar(total=len(places), desc=f"pallet cycle {loaded.config}", unit="box", enabled=progress) as bar:
+        for done, place in enumerate(places):
+            if cancelled is not None and cancelled():
+                raise SweepCancelled(f"pallet cycle {loaded.config} cancelled after {done} of {len(places)} boxes",
+                                     blocks_done=done, blocks_total=len(places))
+            begin = timeline.clock
+            wait, residual, incoming = _place_box(legs, timeline, pattern, place, above_pick, pick_legs,
+                                                  every=residual_legs == "all", incoming=incoming)
+            waits.append(wait)
+            if residual is not None:
+                residuals.append(residual)
+            box_times.append(timeline.clock - begin)
+            bar.update(1)
+            if on_progress is not None:
+                on_progress(done + 1)
+    settings = {"rate_hz": rate_hz, "n_modes": n_modes, "residual_legs": residual_legs, "waypoints": waypoints,
+                "gridpoints": gridpoints, "legs": [list(leg) for leg in LEGS], "payload": box.to_dict(loaded.params),
+                "elapsed_s": time.perf_counter() - started,
+                "holds": "grip dwell, settle wait and release dwell held at the pose with the move's end torque"}
+    return _cycle_result(loaded.config, pattern, box.mass_kg, tolerance_m, timeline, waits, box_times, residuals, legs.limits,
+                         settings)
+
+
+def _cycle_robots(config: str, pattern: PalletPattern, *, params, payload_kg, allow_overload) -> tuple[Payload, object, object]:
+    """The box (the pattern's, or ``payload_kg``), the empty and the loaded robot, the box checked against the rating."""
+    from cmrobot.rigid.cache import robot_for
+    from cmrobot.rigid.payload import check_rated
+
     mass = pattern.box_mass_kg if payload_kg is None else payload_kg
     box = Payload(mass, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
     # robots from the process cache, keyed by (configuration, parameters, payload): their beam models and
@@ -259,76 +307,118 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
     empty = robot_for(config, params or {})
     check_rated(box, empty.params, allow_overload=allow_overload)
     loaded = robot_for(config, params or {}, payload=box)  # solves keep no state: results depend on the inputs only
-    pick, above_pick, places = solve_pattern(loaded, pattern)  # every box checked before any work
-    legs = _Legs(loaded, empty, rate_hz=rate_hz, tolerance_m=tolerance_m, n_modes=n_modes, residual_legs=residual_legs,
-                 waypoints=waypoints, gridpoints=gridpoints)
+    return box, empty, loaded
+
+
+@dataclass(frozen=True)
+class _PickLegs:
+    """The legs at the pick, the same for every box: the lift (its flexible response from rest:
+    the box just gripped) and the approach."""
+
+    lift: tuple
+    lift_flex: object
+    approach: tuple
+
+
+def _pick_legs(legs: _Legs, pattern: PalletPattern, pick, above_pick) -> _PickLegs:
     up = np.array([0.0, 0.0, pattern.approach_height_m])
     pick_m, yaw0 = pattern.pick_m, pattern.pick_yaw_rad
-    lift = legs.plan("lift", "cartesian", True, pick_m, pick_m + up, pick, above_pick, yaw0)
-    approach = legs.plan("approach", "cartesian", False, pick_m + up, pick_m, above_pick, pick, yaw0)
-    moves, waits, box_times, residuals = [], [], [], []
-    pieces: list[tuple[Trajectory, np.ndarray]] = []
-    clock = 0.0
+    lift = legs.plan("cartesian", True, pick_m, pick_m + up, pick, above_pick, yaw0)
+    approach = legs.plan("cartesian", False, pick_m + up, pick_m, above_pick, pick, yaw0)
+    return _PickLegs(lift, legs.respond(True, lift[0]), approach)
 
-    def hold(duration: float, traj: Trajectory, torque: np.ndarray) -> None:
+
+class _Timeline:
+    """The cycle's clock [s], its legs in time order (:class:`MoveResult`) and its sampled
+    pieces (legs and held poses) with their torques."""
+
+    def __init__(self) -> None:
+        self.clock = 0.0
+        self.moves: list[MoveResult] = []
+        self.pieces: list[tuple[Trajectory, np.ndarray]] = []
+
+    def hold(self, duration: float, traj: Trajectory, torque: np.ndarray) -> None:
+        """``traj``'s end pose held for ``duration`` [s] with its end torque."""
         if duration > 0:
-            pieces.append((Trajectory(traj.config, np.array([0.0, duration]), np.repeat(traj.theta_rad[-1:], 2, 0),
-                                      np.zeros((2, 4)), np.zeros((2, 4))), np.repeat(torque[-1:], 2, 0)))
+            self.pieces.append((Trajectory(traj.config, np.array([0.0, duration]), np.repeat(traj.theta_rad[-1:], 2, 0),
+                                           np.zeros((2, 4)), np.zeros((2, 4))), np.repeat(torque[-1:], 2, 0)))
+        self.clock += duration
 
-    def record(index, name, planner, is_loaded, plan) -> None:
-        nonlocal clock
-        traj, torques, flex = plan
+    def record(self, index, name: str, planner: str, is_loaded: bool, plan, flex) -> None:
+        """A leg (trajectory, torques) and its flexible response (None: not computed)."""
+        traj, torques = plan
         peak = flex.peak_residual_m if flex is not None else float("nan")
         settle = flex.settle_s if flex is not None else float("nan")
-        moves.append(MoveResult(index, name, planner, is_loaded, clock, traj.duration_s, peak, settle))
-        pieces.append((traj, torques.torque_nm))
-        clock += traj.duration_s
+        self.moves.append(MoveResult(index, name, planner, is_loaded, self.clock, traj.duration_s, peak, settle))
+        self.pieces.append((traj, torques.torque_nm))
+        self.clock += traj.duration_s
 
-    with progress_bar(total=len(places), desc=f"pallet cycle {loaded.config}", unit="box", enabled=progress) as bar:
-        for done, place in enumerate(places):
-            if cancelled is not None and cancelled():
-                raise SweepCancelled(f"pallet cycle {loaded.config} cancelled after {done} of {len(places)} boxes",
-                                     blocks_done=done, blocks_total=len(places))
-            begin = clock
-            hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
-            clock += pattern.grip_dwell_s
-            record(place.index, "lift", "cartesian", True, lift)
-            record(place.index, "travel", "ptp", True,
-                   legs.plan("travel", "ptp", True, None, None, above_pick, place.above_host_rad, None))
-            lower = legs.plan("lower", "cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
-            record(place.index, "lower", "cartesian", True, lower)
-            wait = lower[2].settle_s if lower[2] is not None else 0.0
-            if not math.isfinite(wait):  # a NaN wait would drop the release from the clock: refuse, say why
-                raise CMRobotError(f"pallet cycle {loaded.config}: box {tuple(int(i) for i in place.index)} has not settled to "
-                                   f"+-{lower[2].tolerance_m:.3g} m within {MAX_RESIDUAL_S:g} s after its lower leg; "
-                                   "raise the tolerance (--tolerance-m) or lighten the box")
-            if lower[2] is not None:
-                flex = lower[2]
-                after = flex.t_s >= flex.move_end_s - 1e-12
-                residuals.append((flex.t_s[after] - flex.move_end_s, np.linalg.norm(flex.deflection_m[after], axis=1)))
-            hold(wait + pattern.release_dwell_s, lower[0], lower[1].torque_nm)
-            clock += wait + pattern.release_dwell_s
-            waits.append(wait)
-            record(place.index, "retreat", "cartesian", False,
-                   legs.plan("retreat", "cartesian", False, place.place_m, place.above_m, place.place_host_rad, None,
-                             place.yaw_rad))
-            record(place.index, "return", "ptp", False,
-                   legs.plan("return", "ptp", False, None, None, place.above_host_rad, above_pick, None))
-            record(place.index, "approach", "cartesian", False, approach)
-            box_times.append(clock - begin)
-            bar.update(1)
-            if on_progress is not None:
-                on_progress(done + 1)
-    t, theta, theta_dot, theta_ddot, torque = _join(pieces)
-    whole = Trajectory(loaded.config, t, theta, theta_dot, theta_ddot, {"planner": "pallet cycle"})
-    motors = rating_summary(MotorTorques(loaded.config, whole, torque, method="cycle"), legs.limits)
-    settings = {"rate_hz": rate_hz, "n_modes": n_modes, "residual_legs": residual_legs, "waypoints": waypoints,
-                "gridpoints": gridpoints, "legs": [list(leg) for leg in LEGS], "payload": box.to_dict(loaded.params),
-                "elapsed_s": time.perf_counter() - started,
-                "holds": "grip dwell, settle wait and release dwell held at the pose with the move's end torque"}
-    return CycleResult(loaded.config, pattern, float(mass), float(tolerance_m), tuple(moves), np.array(waits),
+
+def _carried(flex):
+    """The vibration a leg hands to the next one (None: none computed, from rest)."""
+    return flex.final_state if flex is not None else None
+
+
+def _place_box(legs: _Legs, timeline: _Timeline, pattern: PalletPattern, place, above_pick, pick_legs: _PickLegs, *,
+               every: bool, incoming=None) -> tuple[float, tuple | None, object]:
+    """One box's legs, dwells and settle wait on ``timeline``: its settle wait [s], A13's
+    residual after its lower leg (t after the leg [s], |d| [m]; None: not computed) and the
+    vibration its approach leaves (``every``: the complete chain; else None). ``incoming``:
+    the vibration the previous box's approach left (``every``; None: from rest)."""
+    approach = pick_legs.approach
+    timeline.hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
+    lift_flex = pick_legs.lift_flex
+    if every and incoming is not None:  # the empty arm's ringing through the grip dwell, then the box gripped
+        lift_flex = legs.respond(True, pick_legs.lift[0], incoming.decayed(pattern.grip_dwell_s))
+    # lift, travel and lower follow each other without a dwell: each starts with the ringing the
+    # one before left (the settle wait is that of the chained response after the lower leg)
+    timeline.record(place.index, "lift", "cartesian", True, pick_legs.lift, lift_flex)
+    travel = legs.plan("ptp", True, None, None, above_pick, place.above_host_rad, None)
+    travel_flex = legs.respond(True, travel[0], _carried(lift_flex))
+    timeline.record(place.index, "travel", "ptp", True, travel, travel_flex)
+    lower = legs.plan("cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)
+    flex = legs.respond(True, lower[0], _carried(travel_flex))
+    timeline.record(place.index, "lower", "cartesian", True, lower, flex)
+    wait = _settle_wait(legs.robots[True].config, place, flex)
+    residual = None
+    if flex is not None:
+        after = flex.t_s >= flex.move_end_s - 1e-12
+        residual = (flex.t_s[after] - flex.move_end_s, np.linalg.norm(flex.deflection_m[after], axis=1))
+    timeline.hold(wait + pattern.release_dwell_s, lower[0], lower[1].torque_nm)
+    # the box released (within the tolerance): with ``every`` its ringing through the wait and the
+    # release dwell carried into the empty arm's legs, chained up to the next grip
+    released = None
+    if every and flex is not None:
+        released = flex.final_state.decayed(wait + pattern.release_dwell_s)
+    retreat = legs.plan("cartesian", False, place.place_m, place.above_m, place.place_host_rad, None, place.yaw_rad)
+    flex = legs.respond(False, retreat[0], released) if every else None
+    timeline.record(place.index, "retreat", "cartesian", False, retreat, flex)
+    back = legs.plan("ptp", False, None, None, place.above_host_rad, above_pick, None)
+    flex = legs.respond(False, back[0], _carried(flex)) if every else None
+    timeline.record(place.index, "return", "ptp", False, back, flex)
+    flex = legs.respond(False, approach[0], _carried(flex)) if every else None
+    timeline.record(place.index, "approach", "cartesian", False, approach, flex)
+    return wait, residual, _carried(flex)
+
+
+def _settle_wait(config: str, place, flex) -> float:
+    """The wait before the release [s]: the lower leg's settling time (0 without a response)."""
+    wait = flex.settle_s if flex is not None else 0.0
+    if not math.isfinite(wait):  # a NaN wait would drop the release from the clock: refuse, say why
+        raise CMRobotError(f"pallet cycle {config}: box {tuple(int(i) for i in place.index)} has not settled to "
+                           f"+-{flex.tolerance_m:.3g} m within {MAX_RESIDUAL_S:g} s after its lower leg; "
+                           "raise the tolerance (--tolerance-m) or lighten the box")
+    return wait
+
+
+def _cycle_result(config: str, pattern: PalletPattern, mass_kg: float, tolerance_m: float, timeline: _Timeline, waits,
+                  box_times, residuals, limits, settings: dict) -> CycleResult:
+    """The :class:`CycleResult` of the timeline: the whole cycle sampled and the motor loads over it."""
+    t, theta, theta_dot, theta_ddot, torque = _join(timeline.pieces)
+    whole = Trajectory(config, t, theta, theta_dot, theta_ddot, {"planner": "pallet cycle"})
+    motors = rating_summary(MotorTorques(config, whole, torque, method="cycle"), limits)
+    return CycleResult(config, pattern, float(mass_kg), float(tolerance_m), tuple(timeline.moves), np.array(waits),
                        np.array(box_times), motors, t, theta, torque, tuple(residuals), settings)
-
 
 
 def _join(pieces) -> tuple[np.ndarray, ...]:

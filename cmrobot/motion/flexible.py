@@ -14,12 +14,15 @@ centripetal part of an offset COM and a gripper turning on the end member includ
 
 The one engine, :func:`cmrobot.dynamics.move_response.respond`, integrates it on the modes of
 the instantaneous structure: the beam model is assembled at a few poses along the path
-(:func:`stage_poses`: wherever a used mode's frequency has moved by more than
-:data:`FREQUENCY_TOLERANCE` since the last set of modes, found by bisection, and at the end
+(:func:`stage_poses`: wherever A13's static flexibility on the modes has changed by more
+than :data:`STRUCTURE_TOLERANCE` since the last set of modes, found by bisection, and at the end
 pose, whose modes carry the free decay), the modes ride rigidly with their bodies in
 between (co-rotational: the loads of every body turned back to the stage's pose,
 ``R_b(pose) R_b(t)^T``) and each step is integrated exactly for a piecewise-linear load.
-The structure starts in static equilibrium under the first sample's gravity; the reported
+The structure starts in static equilibrium under the first sample's gravity, plus the
+vibration an earlier move left at the same pose if one is given (``initial``: the previous
+move's :attr:`FlexibleResponse.final_state`; a pallet cycle's lower leg starts with the
+traverse's ringing); the reported
 deflection is ``u`` minus the quasi-static gravity sag of the same instant (zero at rest
 before the move, decaying to zero after it), in world axes (turned with A13's body).
 
@@ -37,6 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from cmrobot import fem
 from cmrobot.dynamics import move_response as engine
@@ -49,8 +53,8 @@ from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 
-__all__ = ["DEFAULT_N_MODES", "DEFAULT_TOLERANCE_M", "FREQUENCY_TOLERANCE", "BodyMotion", "FlexibleResponse", "LumpedLoad",
-           "MoveLoads", "flexible_response", "move_loads", "newmark_reference", "stage_poses"]
+__all__ = ["DEFAULT_N_MODES", "DEFAULT_TOLERANCE_M", "STRUCTURE_TOLERANCE", "BodyMotion", "FlexibleResponse", "LumpedLoad",
+           "MoveLoads", "flexible_response", "move_loads", "newmark_along_path", "newmark_reference", "stage_poses"]
 
 #: Default settling tolerance of A13 [m] (+-0.1 mm).
 DEFAULT_TOLERANCE_M = engine.DEFAULT_TOLERANCE_M
@@ -58,13 +62,15 @@ DEFAULT_TOLERANCE_M = engine.DEFAULT_TOLERANCE_M
 MAX_RESIDUAL_S = engine.MAX_RECORD_S
 #: Modes superposed by default (the lowest; see the convergence test in tests/motion/test_flexible.py).
 DEFAULT_N_MODES = 16
-#: New modes along the path once a used mode's frequency has moved by more than this fraction
-#: since the current ones (see :func:`stage_poses`; the test bounding the error against modes
-#: refreshed every 10 ms: peak during the move and peak residual within 0.5 % of the peak).
-FREQUENCY_TOLERANCE = 0.02
-#: The modes whose frequency change counts: those carrying at least this part of A13's static
-#: flexibility (sum over modes of |phi_k(A13)|^2 / omega_k^2) at either end of a stretch.
-FLEXIBILITY_SHARE = 0.01
+#: New modes along the path once A13's static flexibility on the modes (the 3 x 3 modal sum
+#: ``sum_k phi_k(A13) phi_k(A13)^T / omega_k^2``: the frequencies and the shapes where A13
+#: sees them) has changed by more than this fraction (Frobenius norm) since the current
+#: ones (see :func:`stage_poses`). The budget, measured against a direct Newmark integration
+#: with K(t), M(t) re-assembled every sample (tests/motion/test_flexible.py, bar 1 % of the
+#: peak, 0.3 s move): 0.58 % A, 0.45 % D at 0.02 (modes every 3 samples 0.27 / 0.07 %; the
+#: former rule, on the frequencies alone at 2 % with the whole quasi-static part re-based at
+#: each change of modes, 5.3 % for D; on a 0.6 s move 0.63 % / 0.42 % for A / D, 73 / 62 sets).
+STRUCTURE_TOLERANCE = 0.02
 
 
 @dataclass(frozen=True)
@@ -83,8 +89,11 @@ class FlexibleResponse:
             (``fem.settling_time`` on the envelope; NaN: not settled within 30 s).
         tolerance_m: The settling tolerance [m].
         frequencies_hz: Natural frequencies of the modes used at the end pose [Hz].
-        settings: n_modes, damping, locked, frequency_tolerance, stage poses, dt_s.
+        settings: n_modes, damping, locked, structure_tolerance, stage poses, dt_s.
         loads: The :class:`MoveLoads` (structure along the path, load fields) for checks (not for users).
+        settling: The settling rule's record of the residual (``fem.Settling``).
+        final_state: The vibration at the move's last sample (``move_response.ModalState``):
+            the ``initial`` of a move that follows at once from the end pose.
     """
 
     config: str
@@ -99,6 +108,7 @@ class FlexibleResponse:
     settings: dict = field(default_factory=dict)
     loads: object = field(default=None, repr=False)
     settling: fem.Settling | None = field(default=None, repr=False)
+    final_state: engine.ModalState | None = field(default=None, repr=False)
 
     def residual_dict(self) -> dict:
         """JSON-ready residual summary (SI units; ``settle_s`` None if not settled within the record)."""
@@ -335,27 +345,35 @@ def _lumped_load(beam, i: int, rotations, pos, omega, alpha, acc, g) -> LumpedLo
     return LumpedLoad(node, carrier, load, gravity, m, d, inertia)
 
 
-def stage_poses(loads: MoveLoads, n_modes: int, frequency_tolerance: float) -> list[engine.Stage]:
-    """The sets of modes along the path: at the first and the last sample, and wherever a
-    used mode's frequency has moved by more than ``frequency_tolerance`` (relative) from the
-    set before, by bisection of the samples (a set at sample i is used until the next; each
-    new set by a Ritz update from its neighbour). Each set is used on the samples nearer its
-    pose than its neighbours' (the last, the end pose's, also for the free decay)."""
+def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float, *, start: engine.Stage | None = None) -> list[engine.Stage]:
+    """The sets of modes along the path: at the first and the last sample, and wherever A13's
+    static flexibility on the modes (:data:`STRUCTURE_TOLERANCE`) has changed by more than
+    ``structure_tolerance`` from the set before, by bisection of the samples (a set at sample
+    i is used until the next; each new set by a Ritz update from its neighbour). Each set is
+    used on the samples nearer its pose than its neighbours' (the last, the end pose's, also
+    for the free decay). ``start``: the modes of the first pose if known (the previous move's
+    end pose, the same structure: no eigen-solution; ignored if of another pose or size)."""
     last = loads.t_s.size - 1
-    first = engine.stage(0, 0, loads.system_at(0), n_modes)
+    first = _reused(start, loads.system_at(0), n_modes)
+    if first is None:
+        first = engine.stage(0, 0, loads.system_at(0), n_modes)
     end = engine.stage(last, last, loads.system_at(last), n_modes, first)
     found = {0: first}
-
     rows = 6 * loads.end_node + np.arange(3)
+    a13_body = loads.beam.node_bodies[loads.end_node]
 
-    def share(st: engine.Stage) -> np.ndarray:  # each mode's part of A13's static flexibility
-        flex = (st.modes_full[rows] ** 2).sum(axis=0) / np.maximum(st.omega2, 1e-300)
-        return flex / flex.sum()
+    def flexibility(st: engine.Stage) -> np.ndarray:  # A13's static flexibility on the modes [m/N], (3, 3)
+        phi = st.modes_full[rows]
+        return (phi / np.maximum(st.omega2, 1e-300)) @ phi.T
+
+    def change(si: engine.Stage, sj: engine.Stage) -> float:
+        """The relative change of A13's flexibility from ``si`` to ``sj``, si's ridden to sj's pose."""
+        turn = loads.rotations[sj.pose, a13_body] @ loads.rotations[si.pose, a13_body].T
+        fi = turn @ flexibility(si) @ turn.T
+        return float(np.linalg.norm(flexibility(sj) - fi) / np.linalg.norm(fi))
 
     def refine(i: int, j: int, si: engine.Stage, sj: engine.Stage) -> None:
-        counted = np.maximum(share(si), share(sj)) >= FLEXIBILITY_SHARE
-        change = np.abs(np.sqrt(sj.omega2 / np.maximum(si.omega2, 1e-300)) - 1.0)[counted].max()
-        if change <= frequency_tolerance or j - i < 2:
+        if j - i < 2 or change(si, sj) <= structure_tolerance:
             return
         k = (i + j) // 2
         sk = engine.stage(k, k, loads.system_at(k), n_modes, si)
@@ -372,11 +390,26 @@ def stage_poses(loads: MoveLoads, n_modes: int, frequency_tolerance: float) -> l
     return [dataclasses.replace(found[p], start=s) for p, s in zip(poses, starts)]
 
 
+def _reused(previous: engine.Stage | None, system, n_modes: int) -> engine.Stage | None:
+    """``previous`` as the first stage of a move whose first structure is ``system``: the same
+    pose (nodes within ``engine.POSE_TOLERANCE_M``), size and number of modes, else None."""
+    if previous is None or previous.system is None or previous.omega2.size != min(n_modes, system.n_dof - 2):
+        return None
+    other = previous.system
+    if other.n_nodes != system.n_nodes or other.n_dof != system.n_dof:
+        return None
+    if np.abs(np.asarray(other.node_xyz_m) - np.asarray(system.node_xyz_m)).max() > engine.POSE_TOLERANCE_M:
+        return None
+    if abs(other.mass_full.sum() - system.mass_full.sum()) > 1e-12 * abs(system.mass_full.sum()):  # another payload
+        return None
+    return dataclasses.replace(previous, start=0, pose=0)
+
+
 @translate_fem_errors
 def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DEFAULT_N_MODES,
                       damping: fem.RayleighDamping = DEFAULT_DAMPING, tolerance_m: float = DEFAULT_TOLERANCE_M,
                       residual_s: float | None = None, locked: bool = False,
-                      frequency_tolerance: float = FREQUENCY_TOLERANCE) -> FlexibleResponse:
+                      structure_tolerance: float = STRUCTURE_TOLERANCE, initial: engine.ModalState | None = None) -> FlexibleResponse:
     """A13's elastic response to ``trajectory`` (see the module docstring).
 
     Args:
@@ -389,12 +422,16 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
             rule, at most 30 s), sampled at the move's rate. The settling time is measured on
             the automatic record whatever its length.
         locked: Actuated joints rigid (default: the reducers' torsional stiffness).
-        frequency_tolerance: New modes along the path once a frequency has moved by more
-            than this fraction (default 2 %; 0: at every bisection point down to every sample).
+        structure_tolerance: New modes along the path once A13's static flexibility on the
+            modes has changed by more than this fraction (default 2 %; 0: at every bisection
+            point down to every sample).
+        initial: The vibration the previous move left at this move's start pose (its
+            :attr:`FlexibleResponse.final_state`, ``.decayed(dwell_s)`` through a dwell in
+            between); None (default): the move starts at rest.
 
     Raises:
-        InputError: a bad number of modes, tolerance or residual length, or a trajectory
-            that is not uniformly sampled or not from rest to rest.
+        InputError: a bad number of modes, tolerance or residual length, a trajectory
+            that is not uniformly sampled or not from rest to rest, or ``initial`` of another pose.
     """
     trajectory = _uniform(trajectory)
     if not (isinstance(n_modes, (int, np.integer)) and 1 <= n_modes <= 200):
@@ -403,13 +440,16 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
         raise InputError(f"tolerance_m = {tolerance_m!r} m must be finite and > 0 (default 1e-4 m = 0.1 mm)")
     if residual_s is not None and not (np.isfinite(residual_s) and 0 <= residual_s <= MAX_RESIDUAL_S):
         raise InputError(f"residual_s = {residual_s!r} s must be in [0, {MAX_RESIDUAL_S:g}] s")
-    if not (np.isfinite(frequency_tolerance) and 0 <= frequency_tolerance < 1):
-        raise InputError(f"frequency_tolerance = {frequency_tolerance!r} must be a fraction in [0, 1) (default 0.02)")
+    if not (np.isfinite(structure_tolerance) and 0 <= structure_tolerance < 1):
+        raise InputError(f"structure_tolerance = {structure_tolerance!r} must be a fraction in [0, 1) (default {STRUCTURE_TOLERANCE})")
+    if initial is not None and not isinstance(initial, engine.ModalState):
+        raise InputError(f"initial = {initial!r} must be a previous response's final_state (or None: from rest)")
     loads = move_loads(robot, trajectory, locked=locked)
     with blas_threads(1):  # small dense products: threads only contend
-        stages = stage_poses(loads, int(n_modes), float(frequency_tolerance))
+        stages = stage_poses(loads, int(n_modes), float(structure_tolerance), start=None if initial is None else initial.stage)
         return _response(robot.config, loads, stages, damping=damping, tolerance_m=float(tolerance_m), residual_s=residual_s,
-                         settings={"n_modes": int(n_modes), "locked": locked, "frequency_tolerance": float(frequency_tolerance)})
+                         settings={"n_modes": int(n_modes), "locked": locked, "structure_tolerance": float(structure_tolerance),
+                                   "from_rest": initial is None}, initial=initial)
 
 
 def _uniform(trajectory: Trajectory) -> Trajectory:
@@ -431,14 +471,15 @@ def _uniform(trajectory: Trajectory) -> Trajectory:
                       trajectory.theta_ddot_rad_s2)
 
 
-def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance_m: float, residual_s, settings: dict) -> FlexibleResponse:
+def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance_m: float, residual_s, settings: dict,
+              initial: engine.ModalState | None = None) -> FlexibleResponse:
     """:func:`cmrobot.dynamics.move_response.respond` on ``stages`` and the record cut to ``residual_s``."""
     t = loads.t_s
     dt = float(t[1] - t[0])
     rows = 6 * loads.end_node + np.arange(3)
     r = engine.respond(stages, loads.modal, t, dt, rows, damping=damping, tolerance_m=tolerance_m, record_after_s=None,
                        min_record_after_s=0.0 if residual_s is None else float(residual_s),
-                       rotations=(loads.rotations, loads.beam.node_bodies))
+                       rotations=(loads.rotations, loads.beam.node_bodies), initial=initial)
     keep = r.t_s <= t[-1] + (r.record_after_s if residual_s is None else residual_s) + 1e-9
     times, deflection = r.t_s[keep], r.displacement_m[keep]
     settle = r.settling.settling_time_s if r.settling.settled else float("nan")
@@ -446,7 +487,7 @@ def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance
         config, times, deflection, float(t[-1]), r.peak_move_m, r.peak_residual_m, settle, tolerance_m, r.frequencies_hz,
         {**settings, "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s}, "dt_s": dt,
          "structure": "modes along the path", "stage_poses": r.stage_poses},
-        loads, r.settling)
+        loads, r.settling, r.final_state)
 
 
 def newmark_reference(response: FlexibleResponse, damping: fem.RayleighDamping = DEFAULT_DAMPING, substeps: int = 8) -> np.ndarray:
@@ -483,3 +524,88 @@ def _interp_rows(t: np.ndarray, values: np.ndarray, fine_t: np.ndarray) -> np.nd
     idx = np.clip(np.searchsorted(t, fine_t, side="right") - 1, 0, t.size - 2)
     w = (fine_t - t[idx]) / (t[idx + 1] - t[idx])
     return values[:, idx] * (1 - w) + values[:, idx + 1] * w
+
+
+def newmark_along_path(response: FlexibleResponse, damping: fem.RayleighDamping = DEFAULT_DAMPING, substeps: int = 4) -> np.ndarray:
+    """A13's deflection (n, 3) [m] at ``response.t_s`` by a direct time integration of the full
+    beam model whose stiffness and mass change along the move (the check of the engine's
+    modes along the path): Newmark (average acceleration, ``substeps`` steps per sample) on
+    every DOF, the structure re-assembled at every sample (K(t), M(t) and the lumped bodies'
+    blocks of that pose; held over the step that ends at it), the loads of each body linear
+    between samples in the body's own axes, the elastic state riding with the bodies from
+    sample to sample (the engine's co-rotation: linear KED, no Coriolis coupling of the
+    elastic velocities), frozen at the end pose after the move; minus the exact static
+    gravity sag of each instant, in world axes. Costs one sparse factorisation per sample."""
+    loads = response.loads
+    t = response.t_s
+    n_move = loads.t_s.size
+    h = float(t[1] - t[0]) / substeps
+    b1, g1 = 0.25, 0.5  # average acceleration
+    c0, c1, c2 = 1.0 / (b1 * h * h), g1 / (b1 * h), 1.0 / (b1 * h)
+    out = np.empty((t.size, 3))
+
+    def at(i: int):
+        """Structure, reduction in body axes, and the loads (total, gravity) in body axes at sample i."""
+        system = loads.system_at(i)
+        node_rot = loads.rotations[i][loads.beam.node_bodies]  # (N, 3, 3)
+        turn = sp.block_diag([r for r in node_rot for _ in range(2)], format="csr")  # world -> node's body: turn.T
+        total, gravity = _world_loads(loads, system, i)
+        return system, (turn.T @ system.transform).tocsr(), turn.T @ total, turn.T @ gravity, turn
+
+    def outputs(system, q, f_gravity_world):
+        rows = 6 * loads.end_node + np.arange(3)
+        sag = system.expand(system.stiffness_factor.solve(system.transform.T @ f_gravity_world))
+        return system.expand(q)[rows] - sag[rows]
+
+    system, t_loc, f_loc, g_loc, turn = at(0)
+    q = system.stiffness_factor.solve(t_loc.T @ g_loc)
+    v = np.zeros_like(q)
+    mass_lu = spla.splu(system.mass.tocsc())
+    damping_matrix = damping.alpha_per_s * system.mass + damping.beta_s * system.stiffness
+    a = mass_lu.solve(t_loc.T @ f_loc - damping_matrix @ v - system.stiffness @ q)
+    out[0] = outputs(system, q, turn @ g_loc)
+    for i in range(1, t.size):
+        j = min(i, n_move - 1)
+        if i < n_move:  # the next pose: the state carried in the bodies' axes, u_local = T_local q
+            new, t_new, f_new, g_new, turn_new = at(j)
+            if (t_new != t_loc).nnz:
+                ls = spla.splu((t_new.T @ t_new).tocsc())
+                q, v, a = (ls.solve(t_new.T @ (t_loc @ x)) for x in (q, v, a))
+            system, damping_matrix = new, damping.alpha_per_s * new.mass + damping.beta_s * new.stiffness
+            k_eff = spla.splu((system.stiffness + c1 * damping_matrix + c0 * system.mass).tocsc())
+        else:
+            f_new, g_new, t_new, turn_new = f_loc, g_loc, t_loc, turn
+            if i == n_move:
+                k_eff = spla.splu((system.stiffness + c1 * damping_matrix + c0 * system.mass).tocsc())
+        for s in range(1, substeps + 1):
+            w = s / substeps
+            f = t_new.T @ ((1 - w) * f_loc + w * f_new)
+            rhs = f + system.mass @ (c0 * q + c2 * v + a) + damping_matrix @ (c1 * q + v)
+            q_next = k_eff.solve(rhs)
+            a_next = c0 * (q_next - q) - c2 * v - a
+            v = v + h * 0.5 * (a + a_next)
+            q, a = q_next, a_next
+        t_loc, f_loc, g_loc, turn = t_new, f_new, g_new, turn_new
+        out[i] = outputs(system, q, turn @ g_loc)
+    return out
+
+
+def _world_loads(loads: MoveLoads, system, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gravity + d'Alembert loads and gravity alone on every full DOF at sample ``i`` [N, N m],
+    world axes of that instant (:meth:`MoveLoads.loads_full` at one sample, not turned)."""
+    n_nodes = system.n_full_dof // 6
+    accel = np.zeros((n_nodes, 6))
+    grav = np.zeros_like(accel)
+    for b in loads.bodies:
+        r = loads.rotations[i, b.body]
+        accel[b.nodes, :3] = (b.accel[i] + b.local_m @ b.field[i].T) @ r.T
+        accel[b.nodes, 3:] = r @ b.alpha[i]
+        grav[b.nodes, :3] = r @ b.gravity[i]
+    mass = loads.members_mass(system, i)
+    gravity = np.asarray(mass @ grav.ravel())
+    total = gravity - np.asarray(mass @ accel.ravel())
+    for b in loads.lumped:
+        turn = np.kron(np.eye(2), loads.rotations[i, b.carrier])
+        total[6 * b.node : 6 * b.node + 6] += turn @ b.load[i]
+        gravity[6 * b.node : 6 * b.node + 6] += turn @ b.gravity[i]
+    return total, gravity

@@ -14,7 +14,7 @@ import yaml
 import cmrobot
 from cmrobot.cli.main import main
 from cmrobot.errors import CMRobotError, InputError, WorkspaceError
-from cmrobot.motion import cartesian_segment, flexible_response
+from cmrobot.motion import cartesian_segment, flexible_response, point_to_point
 from cmrobot.motion.cycle import pallet_cycle
 from cmrobot.motion.pattern import SHIPPED_PATTERNS, load_pattern, pattern_from_dict, solve_pattern
 from cmrobot.rigid.kinematics import forward_kinematics
@@ -89,19 +89,30 @@ def test_cycle_times_add_up():
             np.testing.assert_allclose(b.start_s, a.start_s + a.duration_s, rtol=1e-12)
 
 
-def test_settle_wait_is_the_lower_legs_settling_time():
-    """The wait before each release is the settling time of a flexible response computed
-    here, on its own, for the same lower leg (the box as the payload)."""
+def test_settle_wait_is_the_chained_lower_legs_settling_time():
+    """The wait before each release is the settling time of the lower leg's flexible response
+    computed here on its own, started from the vibration the travel left (itself started from
+    the lift's, the lift from rest): the legs follow each other without a pause. The lower
+    leg alone from rest (what the cycle waited for before) gives another wait."""
     cycle = _small_cycle()
     pattern = cycle.pattern
     robot = cmrobot.load("D", payload=Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist())))
-    _, _, places = solve_pattern(robot, pattern)
+    pick, above_pick, places = solve_pattern(robot, pattern)
     place = places[1]
+    up = np.array([0.0, 0.0, pattern.approach_height_m])
+    line = {"waypoints": 7, "gridpoints": 30, "rate_hz": 250.0}
+    lift = cartesian_segment(robot, pattern.pick_m, pattern.pick_m + up, yaw_rad=pattern.pick_yaw_rad, host_guess_rad=pick, **line)
+    travel = point_to_point(robot, above_pick, place.above_host_rad, host=True, rate_hz=250.0)
     lower = cartesian_segment(robot, place.above_m, place.place_m, yaw_rad=place.yaw_rad, host_guess_rad=place.above_host_rad,
-                              waypoints=7, gridpoints=30, rate_hz=250.0)
-    flex = flexible_response(robot, lower, n_modes=20)
+                              **line)
+    state = None
+    for leg in (lift, travel):
+        state = flexible_response(robot, leg, n_modes=20, initial=state).final_state
+    flex = flexible_response(robot, lower, n_modes=20, initial=state)
+    alone = flexible_response(robot, lower, n_modes=20)
     # the same computation in another process state: equal to round-off (1e-9 s)
     np.testing.assert_allclose(cycle.wait_s[1], flex.settle_s, atol=1e-9)
+    assert abs(alone.settle_s - flex.settle_s) > 1e-3  # the travel's ringing changes the wait
     lowers = [m for m in cycle.moves if m.leg == "lower"]
     np.testing.assert_allclose(cycle.wait_s, [m.settle_s for m in lowers], rtol=0, atol=0)
     # A13 ends the lower leg on the place point (IK to 1e-10 m; continuation to 1e-9 m)
@@ -111,6 +122,50 @@ def test_settle_wait_is_the_lower_legs_settling_time():
     # after the wait A13 stays within the tolerance (the wait is read on an upper envelope)
     assert t[0] == 0.0 and d.shape == t.shape and t[-1] > cycle.wait_s[1]
     assert np.all(d[t > cycle.wait_s[1]] <= cycle.tolerance_m)
+
+
+def test_every_leg_chained_carries_the_ringing_through_the_dwells_and_into_the_next_box():
+    """residual_legs="all": every leg's response starts from the vibration the leg before left,
+    decayed analytically through the dwell in between (the settle wait and the release dwell
+    after the lower leg; the grip dwell before the next lift, where the box is gripped: the
+    state projected on the loaded arm's modes). The second box's wait against that chain
+    written out leg by leg here: the same computation but for the retreat's waypoints (the
+    cycle takes the lower leg's reversed, here they are solved afresh: IK to 1e-9 m), measured
+    1.9e-7 s: 1e-6 s."""
+    pattern = pattern_from_dict(_small())
+    cycle = pallet_cycle("D", pattern, residual_legs="all", rate_hz=250.0, progress=False)
+    loaded = cmrobot.load("D", payload=Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist())))
+    empty = cmrobot.load("D")
+    pick, above_pick, places = solve_pattern(loaded, pattern)
+    up = np.array([0.0, 0.0, pattern.approach_height_m])
+    line = {"waypoints": 7, "gridpoints": 30, "rate_hz": 250.0}
+    lift = cartesian_segment(loaded, pattern.pick_m, pattern.pick_m + up, yaw_rad=pattern.pick_yaw_rad, host_guess_rad=pick, **line)
+    approach = cartesian_segment(empty, pattern.pick_m + up, pattern.pick_m, yaw_rad=pattern.pick_yaw_rad,
+                                 host_guess_rad=above_pick, **line)
+
+    def chain(legs, state):
+        for robot, leg in legs:
+            response = flexible_response(robot, leg, n_modes=20, initial=state)
+            state = response.final_state
+        return response
+
+    first, second = places
+    travel = point_to_point(loaded, above_pick, first.above_host_rad, host=True, rate_hz=250.0)
+    lower = cartesian_segment(loaded, first.above_m, first.place_m, yaw_rad=first.yaw_rad, host_guess_rad=first.above_host_rad,
+                              **line)
+    placed = chain([(loaded, lift), (loaded, travel), (loaded, lower)], None)
+    np.testing.assert_allclose(cycle.wait_s[0], placed.settle_s, atol=1e-9)
+    retreat = cartesian_segment(empty, first.place_m, first.above_m, yaw_rad=first.yaw_rad, host_guess_rad=first.place_host_rad,
+                                **line)
+    back = point_to_point(empty, first.above_host_rad, above_pick, host=True, rate_hz=250.0)
+    released = placed.final_state.decayed(placed.settle_s + pattern.release_dwell_s)
+    returned = chain([(empty, retreat), (empty, back), (empty, approach)], released)
+    travel = point_to_point(loaded, above_pick, second.above_host_rad, host=True, rate_hz=250.0)
+    lower = cartesian_segment(loaded, second.above_m, second.place_m, yaw_rad=second.yaw_rad,
+                              host_guess_rad=second.above_host_rad, **line)
+    placed = chain([(loaded, lift), (loaded, travel), (loaded, lower)], returned.final_state.decayed(pattern.grip_dwell_s))
+    np.testing.assert_allclose(cycle.wait_s[1], placed.settle_s, rtol=0, atol=1e-6)
+    assert np.all(np.isfinite([m.peak_residual_m for m in cycle.moves]))  # every leg has its response
 
 
 def test_the_example_pallet_stays_within_the_motor_ratings_or_the_report_says_so():

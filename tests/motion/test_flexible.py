@@ -21,7 +21,7 @@ from cmrobot.errors import InputError
 from cmrobot.fem._threads import blas_threads
 from cmrobot.motion import Trajectory, point_to_point
 from cmrobot.motion import flexible as flex
-from cmrobot.motion.flexible import flexible_response, newmark_reference
+from cmrobot.motion.flexible import flexible_response, newmark_along_path, newmark_reference
 from cmrobot.rigid.payload import Payload
 
 START, END = np.radians([0, 0, 30, -20]), np.radians([60, 30, 60, 30])
@@ -119,6 +119,28 @@ def test_the_modal_response_is_newmark_on_the_full_beam_model(config):
     np.testing.assert_allclose(response.deflection_m, reference, rtol=0, atol=0.01 * peak)
 
 
+@pytest.mark.parametrize("config", ["A", "D"])
+def test_the_modes_along_the_path_are_newmark_on_the_changing_structure(config):
+    """A short move (0.3 s at 1 kHz, every joint 10-20 deg, the offset 20 kg box turned 20
+    deg) with the default refresh of the modes against a direct Newmark integration of every
+    DOF of the beam model re-assembled at every sample (K(t), M(t); average acceleration, 4
+    sub-steps: 7e-4 of the peak from 8), 0.2 s of the residual included: within 1 % of the
+    peak (the issue's bar; measured 0.58 % A, 0.45 % D). The end pose's structure frozen over
+    the move is 16 % off here (so the check sees the changing structure), and the engine's
+    former re-basing of the quasi-static part at each change of modes was 1.9 % off for A
+    even with modes every 3 samples (0.27 % carrying the motion's quasi-static part, as now)."""
+    robot = _offset_robot(config)
+    a = np.radians([0, 0, 30, -20])
+    move = _quintic(robot, a, a + np.radians([20, 10, 10, 20]), duration_s=0.3)
+    response = flexible_response(robot, move, residual_s=0.2)
+    reference = newmark_along_path(response, substeps=4)
+    peak = np.abs(reference).max()
+    assert peak > 1e-3  # a real response: 1 mm and more
+    np.testing.assert_allclose(response.deflection_m, reference, rtol=0, atol=0.01 * peak)
+    frozen = newmark_reference(response)
+    assert np.abs(frozen - reference).max() > 0.05 * peak  # the structure's change matters on this move
+
+
 def test_a_base_yaw_along_the_path_is_the_end_pose_response():
     """A pure base yaw with the offset box: the structure only turns, so the modes along the
     path are the end pose's turned with the bodies and the two must agree. The box's offset
@@ -129,7 +151,7 @@ def test_a_base_yaw_along_the_path_is_the_end_pose_response():
     robot = _offset_robot("D")
     a = np.radians([0, 10, 40, 0])
     move = _quintic(robot, a, a + np.radians([90, 0, 0, 0]))
-    along = flexible_response(robot, move, residual_s=1.0, frequency_tolerance=1e-6)
+    along = flexible_response(robot, move, residual_s=1.0, structure_tolerance=1e-6)
     frozen = _frozen(robot, move, n_modes=flex.DEFAULT_N_MODES)
     assert len(along.settings["stage_poses"]) == 2  # the frequencies do not move: first and last pose only
     peak = np.abs(frozen.deflection_m).max()
@@ -154,20 +176,18 @@ def _every(robot, trajectory, every: int, n_modes: int = flex.DEFAULT_N_MODES):
 
 @pytest.mark.parametrize("config", ["A", "D"])
 def test_the_default_refresh_of_the_modes_against_a_refresh_every_10_ms(config):
-    """The default (new modes where a frequency carrying >= 1 % of A13's flexibility moved by
-    2 %: 35-47 sets on this move, whose gripper turns the box and moves the third mode from
-    31 to 16 Hz) against a set every 10 samples (the full-refresh path as far as it has
-    converged: every 25 and every 10 differ by 0.04 % of the peak in the residual): the peak
-    during the move and the peak residual within 0.5 % of the peak during the move. Both
-    are integrals over the move; a set used half-way to its neighbours errs by second order
-    in the frequencies' change ((2 %)^2 / 4 = 1e-4 per set, over the modes' share of A13's
-    compliance), and the modes counted carry >= 99 % of that compliance; 0.5 % leaves room
-    for the 1 % uncounted share (measured 0.03-0.22 % for A-D)."""
+    """The default (new modes where A13's static flexibility on the modes changed by 2 %: 73 /
+    62 sets for A / D on this 0.6 s move, whose gripper turns the box and moves the third mode
+    from 31 to 16 Hz) against a set every 10 samples (61): the peak during the move and the
+    peak residual within 0.5 % of the peak during the move. Both are approximations of the
+    changing structure; against Newmark with K(t), M(t) on this move (1.3 s record) the
+    default's history is 0.63 % / 0.42 % of the peak off, every 10 samples 0.64 % / 0.41 %
+    (the short move's Newmark test holds the 1 % bar); the peaks are integrals of the history
+    and agree closer (measured 0.13 / 0.03 % during, 0.13 / 0.02 % residual)."""
     robot = _offset_robot(config)
     move = _quintic(robot, START, END)
     default = flexible_response(robot, move, residual_s=1.0)
     fine = _every(robot, move, 10)
-    assert len(default.settings["stage_poses"]) < len(fine.settings["stage_poses"]) / 1.2
     np.testing.assert_allclose(default.peak_during_m, fine.peak_during_m, rtol=0.005)
     np.testing.assert_allclose(default.peak_residual_m, fine.peak_residual_m, rtol=0, atol=0.005 * fine.peak_during_m)
 
@@ -240,7 +260,7 @@ def test_the_settling_time_bounds_the_sampled_residual_and_a_box_rings_longer():
     ({"n_modes": 0}, "n_modes = 0 must be an integer in [1, 200]"),
     ({"tolerance_m": -1.0}, "tolerance_m = -1.0 m must be finite and > 0"),
     ({"residual_s": 100.0}, "residual_s = 100.0 s must be in [0, 30] s"),
-    ({"frequency_tolerance": 1.5}, "frequency_tolerance = 1.5 must be a fraction in [0, 1)"),
+    ({"structure_tolerance": 1.5}, "structure_tolerance = 1.5 must be a fraction in [0, 1)"),
 ])
 def test_bad_flexible_input_names_the_value(kwargs, named):
     with pytest.raises(InputError) as info:
