@@ -61,8 +61,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cmrobot.errors import CMRobotError
+from cmrobot.fem import errors as fem_errors
 
-__all__ = ["CONSTRAINTS", "OBJECTIVES", "PENALTY", "DesignPoint", "Evaluation", "Objective", "evaluate_design",
+__all__ = ["CONSTRAINTS", "DESIGN_FAILURES", "OBJECTIVES", "PENALTY", "DesignPoint", "Evaluation", "Objective", "evaluate_design",
            "evaluate_point", "extreme_boxes"]
 
 #: The minimised objective value of a penalised evaluation.
@@ -312,7 +313,7 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
         undefined = sorted(n for n in objectives if not math.isfinite(values[n]))
         if undefined:  # a NaN objective would sit on the Pareto front (nothing dominates it) and mislead the knee
             raise CMRobotError(f"objective(s) {undefined} are not finite for this design")
-    except (CMRobotError, _OutOfReach, ArithmeticError, ValueError, RuntimeError) as exc:  # a bad design, not a bug
+    except DESIGN_FAILURES as exc:  # a bad design, not a bug: anything else surfaces
         violations = {k: (1.0 if not math.isfinite(v) else float(v)) for k, v in violations.items()}  # not computed: 1
         violations[VALID] = 1.0
         return Evaluation(index, config, dict(params), {n: float("nan") for n in objectives}, violations,
@@ -324,6 +325,15 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
 
 class _OutOfReach(Exception):
     """Part of the pattern is out of the workspace (a penalised evaluation)."""
+
+
+#: What makes a design a penalised evaluation: the project's own errors (a parameter set that
+#: makes no robot, a closure that fails, a frame that is a mechanism, a pose out of the
+#: workspace or unreachable, a box that never settles...), the FEM layer's mechanism (raised
+#: below the project's translation) and the pattern out of reach. Anything else -- a
+#: ``ValueError`` of numpy, a ``RuntimeError`` of Pinocchio, a ``TypeError`` -- is a bug and
+#: propagates (the executor reports it as a failed block).
+DESIGN_FAILURES = (CMRobotError, fem_errors.MechanismError, _OutOfReach)
 
 
 def evaluate_point(point: DesignPoint) -> Evaluation:

@@ -5,8 +5,9 @@ checkpointed -- so an interrupted search resumes where it stopped and nothing co
 
 The *state folder* of a search holds
 
-* ``search.json``: what the search is (the space, the pattern, algorithm, population, seed,
-  evaluations); a folder of another search is refused;
+* ``search.json``: what the search is (the cmrobot version, the space, the pattern, algorithm,
+  population, seed, evaluations); a folder of another search, or one written by another
+  cmrobot version (whose evaluations may differ), is refused;
 * ``evaluations.jsonl``: one JSON line per evaluation (index, configuration, parameters,
   objectives, constraint violations, error), appended one generation at a time in a single
   write and flushed to disk before the algorithm sees the generation;
@@ -98,7 +99,9 @@ def _check(space, evaluations, algorithm, population, seed) -> None:
 
 
 def _manifest(space, pattern, evaluations, algorithm, population, seed) -> dict:
-    return {"space": space.to_dict(with_source=False), "pattern": {k: v for k, v in pattern.to_dict().items() if k != "source"},
+    from cmrobot import __version__
+
+    return {"cmrobot_version": __version__, "space": space.to_dict(with_source=False), "pattern": {k: v for k, v in pattern.to_dict().items() if k != "source"},
             "evaluations": evaluations, "algorithm": algorithm, "population": population, "seed": seed}
 
 
@@ -109,6 +112,11 @@ def _open_state(directory: Path, manifest: dict) -> None:
             held = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise _damaged(path, exc) from exc
+        if held.get("cmrobot_version") != manifest["cmrobot_version"]:
+            written = held.get("cmrobot_version", "an unrecorded version")
+            raise InputError(f"the state folder {str(directory)!r} was written by cmrobot {written}, "
+                             f"this is cmrobot {manifest['cmrobot_version']}: its logged evaluations may not be what this version "
+                             "computes, so it is not resumed; give a new --state folder (or resume it with the version that wrote it)")
         if held != manifest:
             changed = sorted(k for k in manifest if held.get(k) != manifest[k])
             raise InputError(f"the state folder {str(directory)!r} holds another search (it differs in {', '.join(changed)}); "

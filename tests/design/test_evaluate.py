@@ -124,3 +124,36 @@ def test_every_objective_states_its_unit_and_sense():
     for name, o in OBJECTIVES.items():
         assert o.sense in (-1, 1) and o.doc
         assert name.endswith({"1/h": "_per_hour", "1": "_share", "kg": "_kg", "Hz": "_hz", "m": "_m"}[o.unit])
+
+
+@pytest.mark.parametrize("failure", ["closure", "mechanism", "fem mechanism"])
+def test_the_named_failures_are_penalised_evaluations(monkeypatch, failure):
+    from cmrobot.design import evaluate
+    from cmrobot.errors import ClosureError, MechanismError
+    from cmrobot.fem import errors as fem_errors
+
+    error = {"closure": ClosureError("the loops did not close", 1e-3, (0.0, 0.1, 0.2, 0.0)), "mechanism": MechanismError("a mechanism"),
+             "fem mechanism": fem_errors.MechanismError("a mechanism")}[failure]
+
+    def fail(robot):
+        raise error
+
+    monkeypatch.setattr(evaluate, "_moving_mass_kg", fail)
+    e = evaluate_design("D", {}, load_pattern("pallet_4x3x4"), objectives=("moving_mass_kg", "grid_min_first_frequency_hz"),
+                        constraints=("payload",), evaluation=EVALUATION)
+    assert not e.feasible and e.violations["valid"] == 1.0 and type(error).__name__ in e.error
+
+
+@pytest.mark.parametrize("bug", [ValueError("a bug"), RuntimeError("a bug"), ZeroDivisionError("a bug"), TypeError("a bug")])
+def test_anything_else_is_a_bug_and_surfaces(monkeypatch, bug):
+    """A numpy ValueError or a Pinocchio RuntimeError is not a bad design: penalising it would
+    hide a bug behind a quiet gap in the front."""
+    from cmrobot.design import evaluate
+
+    def fail(robot):
+        raise bug
+
+    monkeypatch.setattr(evaluate, "_moving_mass_kg", fail)
+    with pytest.raises(type(bug), match="a bug"):
+        evaluate_design("D", {}, load_pattern("pallet_4x3x4"), objectives=("moving_mass_kg", "grid_min_first_frequency_hz"),
+                        constraints=("payload",), evaluation=EVALUATION)

@@ -155,3 +155,20 @@ def test_bad_search_options_are_refused_before_any_evaluation(tmp_path, options,
     with pytest.raises(InputError) as info:
         run_search(SPACE, PATTERN, state_dir=tmp_path / "s", **{**OPTIONS, **options})
     assert words in str(info.value) and not (tmp_path / "s").exists()
+
+
+def test_a_state_folder_of_another_cmrobot_version_is_refused(uninterrupted, tmp_path):
+    """The log holds what another version computed: resuming would mix two models' numbers."""
+    import shutil
+
+    state = tmp_path / "state"
+    shutil.copytree(uninterrupted.settings["state_dir"], state)
+    manifest = json.loads((state / "search.json").read_text())
+    assert manifest["cmrobot_version"]
+    (state / "search.json").write_text(json.dumps({**manifest, "cmrobot_version": "0.0.1"}))
+    with pytest.raises(InputError, match="written by cmrobot 0.0.1, this is cmrobot .*not resumed"):
+        run_search(SPACE, PATTERN, state_dir=state, **OPTIONS)
+    del manifest["cmrobot_version"]  # a folder of a version that did not record it
+    (state / "search.json").write_text(json.dumps(manifest))
+    with pytest.raises(InputError, match="written by cmrobot an unrecorded version"):
+        run_search(SPACE, PATTERN, state_dir=state, **OPTIONS)
