@@ -11,7 +11,8 @@ __all__ = ["plot_design_front"]
 
 def plot_design_front(evaluations, front, references, objectives, *, knee=None, fig=None):
     """The front in every pair of objectives: all feasible evaluations (grey), the Pareto set
-    (blue), the knee (star) and the reference designs (the paper's A-D, labelled).
+    (blue; one colour per configuration when the search varied it), the knee (star) and the
+    reference designs (the paper's A-D, labelled).
 
     Args:
         evaluations: Every logged :class:`~cmrobot.design.evaluate.Evaluation`.
@@ -35,13 +36,18 @@ def plot_design_front(evaluations, front, references, objectives, *, knee=None, 
         fig = plt.figure(figsize=(4.2 * columns, 3.6 * rows), constrained_layout=True)
     axes = fig.subplots(rows, columns, squeeze=False).ravel()
     feasible = [e for e in evaluations if e.feasible]
+    configs = sorted({e.config for e in evaluations})
 
     def values(items, name):
         return np.array([e.objectives[name] for e in items], dtype=float)
 
     for ax, (a, b) in zip(axes, pairs):
         ax.scatter(values(feasible, a), values(feasible, b), s=6, color="0.75", label="feasible evaluations")
-        ax.scatter(values(front, a), values(front, b), s=14, color="tab:blue", label="Pareto set")
+        if len(configs) == 1:
+            ax.scatter(values(front, a), values(front, b), s=14, color="tab:blue", label="Pareto set")
+        for k, config in enumerate(configs if len(configs) > 1 else ()):
+            mine = [e for e in front if e.config == config]
+            ax.scatter(values(mine, a), values(mine, b), s=14, color=f"C{k}", label=f"Pareto set, configuration {config}")
         if knee is not None:
             ax.scatter([knee.objectives[a]], [knee.objectives[b]], marker="*", s=160, color="tab:red", label="knee", zorder=3)
         for label, ref in references.items():

@@ -49,7 +49,7 @@ def _cmd_design(args) -> int:
     _write(args.out, study, state, knee_params_yaml, pareto_csv)
     knee = study.knee
     summary = {"out": str(args.out), "state": str(state), "evaluations": len(search.evaluations),
-               "feasible": sum(e.feasible for e in search.evaluations), "pareto": len(study.front),
+               "feasible": sum(e.feasible for e in search.evaluations), "pareto": len(study.front), "by_config": study.by_config(),
                "knee": None if knee is None else {"index": knee.index, "config": knee.config, "objectives": knee.objectives}}
     if args.json:
         print(json.dumps(summary))
@@ -113,7 +113,8 @@ def add_commands(sub, conventions: str) -> None:
                                       "motor torque, moving mass, first frequency, residual vibration",
                        description=DESIGN_DESCRIPTION, epilog=conventions, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--space", required=True, help="design space YAML file, or the name of a shipped one (d_sections_reducers: "
-                                                  "6 parameters of D; bounds in each parameter's unit)")
+                                                  "6 parameters of D; abcd_sections_reducers: the configuration A-D and 5 "
+                                                  "parameters; bounds in each parameter's unit)")
     p.add_argument("--pattern", required=True, help="pallet pattern YAML file, or the name of a shipped one (pallet_4x3x4)")
     p.add_argument("--evaluations", type=int, required=True, help="designs to evaluate in all (each a few seconds on this machine)")
     p.add_argument("--out", type=Path, default=Path("design"), help="output folder (default ./design)")

@@ -72,18 +72,39 @@ def _problem(space):
                    xl=space.lower, xu=space.upper)
 
 
-def _algorithm(name: str, population: int, n_obj: int):
+def _configuration_repair(n_configs: int):
+    """pymoo's repair that makes the configuration variable (the last of a design vector, when
+    the space has several configurations) an index 0..n-1: every design pymoo proposes -- the
+    initial sampling, crossover and mutation children -- holds a whole index, so two vectors
+    that decode to the same design are the same vector (pymoo's duplicate elimination sees
+    them) and the log's ``X`` is the design evaluated."""
+    from pymoo.core.repair import NoRepair, Repair
+
+    if n_configs <= 1:
+        return NoRepair()
+
+    class ConfigurationIndex(Repair):
+        def _do(self, problem, X, **kwargs):
+            X = np.array(X, dtype=float, copy=True)
+            X[:, -1] = np.clip(np.floor(X[:, -1]), 0, n_configs - 1)
+            return X
+
+    return ConfigurationIndex()
+
+
+def _algorithm(name: str, population: int, n_obj: int, n_configs: int = 1):
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.algorithms.moo.nsga3 import NSGA3
     from pymoo.util.ref_dirs import get_reference_directions
 
+    repair = _configuration_repair(n_configs)
     if name == "nsga2":
-        return NSGA2(pop_size=population)
+        return NSGA2(pop_size=population, repair=repair)
     partitions = 1
     while math.comb(partitions + 1 + n_obj - 1, n_obj - 1) <= population:
         partitions += 1
     ref_dirs = get_reference_directions("das-dennis", n_obj, n_partitions=partitions)
-    return NSGA3(ref_dirs=ref_dirs, pop_size=population)
+    return NSGA3(ref_dirs=ref_dirs, pop_size=population, repair=repair)
 
 
 def _check(space, evaluations, algorithm, population, seed) -> None:
@@ -235,7 +256,7 @@ def run_search(space, pattern, *, evaluations: int, state_dir, algorithm: str = 
         state = _load_checkpoint(checkpoint_path, len(logged))
         algo, generation, done = state["algorithm"], state["generation"], state["evaluated"]
     else:
-        algo = _algorithm(algorithm, population, len(space.objectives))
+        algo = _algorithm(algorithm, population, len(space.objectives), len(space.configs))
         algo.setup(problem, seed=seed, termination=("n_evals", evaluations))
         generation, done = 0, 0
     history = logged[:done]

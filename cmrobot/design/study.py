@@ -30,6 +30,15 @@ class Study:
     knee: object
     references: dict = field(default_factory=dict)
 
+    def by_config(self) -> dict:
+        """``{config: {"evaluations", "feasible", "pareto"}}``: how many designs of each
+        configuration the search evaluated, found feasible and kept on the front (the
+        configurations of the space, in its order)."""
+        evaluations = self.search.evaluations
+        return {c: {"evaluations": sum(e.config == c for e in evaluations),
+                    "feasible": sum(e.config == c and e.feasible for e in evaluations),
+                    "pareto": sum(e.config == c for e in self.front)} for c in self.search.space.configs}
+
     def document(self) -> dict:
         """JSON-ready: the space, the pattern, the settings, what each objective and constraint
         measures, the Pareto set, the knee and the references (SI units)."""
@@ -40,6 +49,7 @@ class Study:
                 "constraints": {n: CONSTRAINTS[n] for n in space.constraints},
                 "n_evaluations": len(self.search.evaluations),
                 "n_feasible": sum(e.feasible for e in self.search.evaluations),
+                "by_config": self.by_config(),
                 "pareto": [e.to_dict() for e in self.front], "knee": None if self.knee is None else self.knee.to_dict(),
                 "references": {c: e.to_dict() for c, e in self.references.items()}}
 
