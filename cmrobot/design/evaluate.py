@@ -20,6 +20,12 @@ name                            unit  what it measures
 ``extreme_cycles_per_hour``     1/h   3600 / mean box time of the two extreme boxes, settle
                                       waits included (the cycle report's cycles per hour,
                                       estimated from two boxes)
+``extreme_shaped_cycles_per_``  1/h   the same two boxes with the scheduled input shaper
+``hour``                              (:func:`cmrobot.shaping.comparison.compare_config`,
+                                      strategy ``scheduled_<shaper>``: every leg shaped by
+                                      the shaper designed from the design's own mode map at
+                                      the leg's end pose and payload; its delays and the
+                                      shaped lower legs' settle waits in the box time)
 ``extreme_peak_torque_share``   1     largest shaft peak torque / peak rating of the four
                                       motors over the two extreme boxes' cycles
 ``extreme_rms_torque_share``    1     largest shaft RMS torque / rated torque of the four
@@ -90,6 +96,8 @@ class Objective:
 #: Every objective, by name.
 OBJECTIVES = {o.name: o for o in (
     Objective("extreme_cycles_per_hour", +1, "1/h", "3600 / mean box time of the pattern's two extreme boxes (settle waits included)"),
+    Objective("extreme_shaped_cycles_per_hour", +1, "1/h",
+              "3600 / mean box time of the two extreme boxes with the scheduled shaper (its delays and the shaped settle waits)"),
     Objective("extreme_peak_torque_share", -1, "1", "largest shaft peak torque / peak rating of the motors over the extreme boxes"),
     Objective("extreme_rms_torque_share", -1, "1", "largest shaft RMS torque / rated torque of the motors over the extreme boxes"),
     Objective("moving_mass_kg", -1, "kg", "mass of every moving body (all but the fixed pedestal), payload excluded"),
@@ -271,6 +279,18 @@ def _cycle_measures(config: str, params: dict, pattern, evaluation: dict) -> dic
             "speed_share": float(max(speeds)), "mass_kg": float(cycle.payload_kg)}
 
 
+def _shaped_cycles_per_hour(config: str, params: dict, pattern, mass_kg: float, evaluation: dict) -> float:
+    """Boxes per hour of the extreme boxes with the scheduled shaper ``evaluation["shaper"]``
+    (mode map of ``shaper_grid`` x ``shaper_grid`` host poses, empty and with the box)."""
+    from cmrobot.shaping.comparison import compare_config
+
+    strategy = f"scheduled_{evaluation['shaper']}"
+    comparison = compare_config(config, pattern, params=params, payloads_kg=(0.0, mass_kg), tolerance_m=evaluation["tolerance_m"],
+                                rate_hz=evaluation["rate_hz"], n_modes=evaluation["n_modes"], boxes="extremes",
+                                grid=evaluation["shaper_grid"], strategies=(strategy,), allow_overload=True)
+    return comparison.cycles_per_hour(strategy)
+
+
 def evaluate_design(config: str, params: dict, pattern, *, objectives, constraints, evaluation: dict, index: int = 0) -> Evaluation:
     """The cheap evaluation of one design (module docstring); never raises for a bad design.
 
@@ -310,6 +330,8 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
             if "ratings" in constraints:
                 violations["ratings"] = max(cycle["extreme_peak_torque_share"], cycle["extreme_rms_torque_share"],
                                             cycle["speed_share"]) - 1.0
+        if "extreme_shaped_cycles_per_hour" in objectives:
+            values["extreme_shaped_cycles_per_hour"] = _shaped_cycles_per_hour(config, params, pattern, mass, evaluation)
         undefined = sorted(n for n in objectives if not math.isfinite(values[n]))
         if undefined:  # a NaN objective would sit on the Pareto front (nothing dominates it) and mislead the knee
             raise CMRobotError(f"objective(s) {undefined} are not finite for this design")

@@ -157,3 +157,28 @@ def test_anything_else_is_a_bug_and_surfaces(monkeypatch, bug):
     with pytest.raises(type(bug), match="a bug"):
         evaluate_design("D", {}, load_pattern("pallet_4x3x4"), objectives=("moving_mass_kg", "grid_min_first_frequency_hz"),
                         constraints=("payload",), evaluation=EVALUATION)
+
+
+def test_the_shaped_cycle_s_unshaped_baseline_is_the_extreme_boxes_cycle():
+    """``extreme_shaped_cycles_per_hour`` comes from the shaping comparison's legs (its own
+    planner of the pick-and-place legs); unshaped, that planner's box times are the one-box
+    ``pallet_cycle``'s -- two code paths, the same boxes -- so the shaped figure differs from
+    ``extreme_cycles_per_hour`` by the shaper alone (its delays and the shaped settle waits)."""
+    from cmrobot.shaping.comparison import compare_config
+
+    pattern = _four_boxes()
+    settings = {**EVALUATION, "shaper": "zv", "shaper_grid": 3}
+    e = evaluate_design("D", {}, pattern, objectives=("extreme_cycles_per_hour", "extreme_shaped_cycles_per_hour"),
+                        constraints=(), evaluation=settings)
+    assert not e.error
+    comparison = compare_config("D", pattern, payloads_kg=(0.0, pattern.box_mass_kg), boxes="extremes", grid=3,
+                                strategies=("scheduled_zv",), allow_overload=True)
+    # the two planners close the loops to 1e-10 m from different warm starts: 1e-8 relative
+    np.testing.assert_allclose(comparison.cycles_per_hour("unshaped"), e.objectives["extreme_cycles_per_hour"], rtol=1e-8)
+    # the shaped box: the unshaped one, minus its settle waits, plus the shaper's delays and the shaped waits
+    loaded = {s: [r for r in comparison.legs if r.strategy == s and r.leg == "lower"] for s in ("unshaped", "scheduled_zv")}
+    mean_settle = {s: np.mean([r.settle_s for r in legs]) for s, legs in loaded.items()}
+    shaped_box_s = (3600.0 / e.objectives["extreme_cycles_per_hour"] - mean_settle["unshaped"]
+                    + comparison.delay_per_box_s["scheduled_zv"] + mean_settle["scheduled_zv"])
+    np.testing.assert_allclose(e.objectives["extreme_shaped_cycles_per_hour"], 3600.0 / shaped_box_s, rtol=1e-8)
+    assert comparison.delay_per_box_s["scheduled_zv"] > 0  # the shaper costs time on every leg

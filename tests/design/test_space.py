@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import re
 from pathlib import Path
 
 import numpy as np
@@ -88,3 +89,12 @@ def test_the_help_explains_the_units(capsys):
     out = capsys.readouterr().out
     for word in ("_m metres", "_kg kilograms", "_deg degrees", "N m/rad", "[Hz]", "--evaluations", "--algorithm"):
         assert word in out
+
+
+@pytest.mark.parametrize(("evaluation", "words"), [
+    ({"shaper": "zvdd"}, "evaluation setting 'shaper' = 'zvdd'"),
+    ({"shaper_grid": 1}, "evaluation setting 'shaper_grid' = 1 must be an integer in [2, 41]"),
+])
+def test_bad_shaper_settings_are_refused(evaluation, words):
+    with pytest.raises(InputError, match=re.escape(words)):
+        space_from_dict(_with(evaluation=evaluation))
