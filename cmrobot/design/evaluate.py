@@ -60,8 +60,10 @@ objectives are :data:`PENALTY` (in the minimised form), its ``valid`` violation 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,7 +72,7 @@ from cmrobot.errors import CMRobotError
 from cmrobot.fem import errors as fem_errors
 
 __all__ = ["CONSTRAINTS", "DESIGN_FAILURES", "OBJECTIVES", "PENALTY", "DesignPoint", "Evaluation", "Objective", "evaluate_design",
-           "evaluate_point", "extreme_boxes"]
+           "evaluate_point", "extreme_boxes", "kinematic_digest"]
 
 #: The minimised objective value of a penalised evaluation.
 PENALTY = 1.0e9
@@ -217,16 +219,63 @@ def _one_box(pattern, k: int):
                                rows=1, columns=1, layers=1, yaw_rad=pattern.yaw_rad[k : k + 1], source="")
 
 
-def _reach_violation(robot, pattern) -> float:
-    """Fraction of the pick and the corner boxes' place / above-place poses out of reach."""
-    from cmrobot.errors import KinematicsError, WorkspaceError
-    from cmrobot.rigid.kinematics import inverse_kinematics
+def kinematic_digest(robot) -> str:
+    """SHA-256 of everything the inverse kinematics of ``robot`` depends on: the
+    configuration, every joint's type, parent and placement, every frame's parent and
+    placement, the loop closures and their solver's tolerance, and the host-angle box of the
+    workspace (exact bytes). Masses, inertias, sections and stiffnesses are not in it: two
+    designs that differ only in those reach the same targets with the same angles."""
+    model = robot.model
+    digest = hashlib.sha256()
 
+    def add(*items):
+        for item in items:
+            digest.update(np.ascontiguousarray(item, dtype=float).tobytes() if isinstance(item, np.ndarray) else repr(item).encode())
+
+    add(robot.config, model.nq, robot.solver.tol_m, robot.solver.max_iter, repr(robot.closures))
+    for j in range(model.njoints):
+        placement = model.jointPlacements[j]
+        add(model.names[j], model.joints[j].shortname(), int(model.parents[j]), placement.translation, placement.rotation)
+    for frame in model.frames:
+        add(frame.name, int(frame.parentJoint), frame.placement.translation, frame.placement.rotation)
+    add(model.lowerPositionLimit, model.upperPositionLimit, robot.workspace.host_lower_rad, robot.workspace.host_upper_rad,
+        robot.workspace.host_map)
+    return digest.hexdigest()
+
+
+#: Reach fractions already solved in this process, by (kinematic digest, targets): a design
+#: space that changes no length or angle of the linkage (sections, walls, masses, reducers)
+#: asks the same inverse kinematics of every design, so it is solved once per linkage
+#: (bounded: the oldest entry goes first).
+_REACH: OrderedDict = OrderedDict()
+#: Linkages :data:`_REACH` holds at most.
+REACH_CACHE_SIZE = 256
+
+
+def _reach_violation(robot, pattern) -> float:
+    """Fraction of the pick and the corner boxes' place / above-place poses out of reach
+    (from :data:`_REACH` when this linkage met these targets before)."""
     up = np.array([0.0, 0.0, pattern.approach_height_m])
     places = pattern.place_a13_m(robot.params)
     targets = [(pattern.pick_m, pattern.pick_yaw_rad), (pattern.pick_m + up, pattern.pick_yaw_rad)]
     for k in _corner_boxes(pattern):
         targets += [(places[k], float(pattern.yaw_rad[k])), (places[k] + up, float(pattern.yaw_rad[k]))]
+    key = (kinematic_digest(robot), np.array([[*t, yaw] for t, yaw in targets]).tobytes())
+    if key in _REACH:
+        _REACH.move_to_end(key)
+        return _REACH[key]
+    fraction = _solve_reach(robot, targets)
+    _REACH[key] = fraction
+    while len(_REACH) > REACH_CACHE_SIZE:
+        _REACH.popitem(last=False)
+    return fraction
+
+
+def _solve_reach(robot, targets) -> float:
+    """Fraction of ``targets`` [(position [m], yaw [rad])] the inverse kinematics cannot reach."""
+    from cmrobot.errors import KinematicsError, WorkspaceError
+    from cmrobot.rigid.kinematics import inverse_kinematics
+
     missed, guess = 0, None
     for target, yaw in targets:
         try:

@@ -182,3 +182,31 @@ def test_the_shaped_cycle_s_unshaped_baseline_is_the_extreme_boxes_cycle():
                     + comparison.delay_per_box_s["scheduled_zv"] + mean_settle["scheduled_zv"])
     np.testing.assert_allclose(e.objectives["extreme_shaped_cycles_per_hour"], 3600.0 / shaped_box_s, rtol=1e-8)
     assert comparison.delay_per_box_s["scheduled_zv"] > 0  # the shaper costs time on every leg
+
+
+def test_the_reach_check_is_solved_once_per_linkage(monkeypatch):
+    """Designs that change sections, walls or reducers share their linkage: the reach check's
+    inverse kinematics is taken from the first, and is what solving it again gives; a design
+    with another link length is solved afresh."""
+    from cmrobot.design import evaluate
+    from cmrobot.rigid.cache import robot_for
+    from cmrobot.rigid.payload import Payload
+
+    pattern = load_pattern("pallet_4x3x4")
+    box = Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
+    shipped = robot_for("D", {}, payload=box)
+    thicker = robot_for("D", {"big_arm_h_m": 0.15, "forearm_wall_m": 0.009, "reducer_stiffness_nm_per_rad": 5e5}, payload=box)
+    longer = robot_for("D", {"forearm_length_m": 0.9}, payload=box)
+    assert evaluate.kinematic_digest(shipped) == evaluate.kinematic_digest(thicker)
+    assert evaluate.kinematic_digest(shipped) != evaluate.kinematic_digest(longer)
+    assert evaluate.kinematic_digest(shipped) != evaluate.kinematic_digest(robot_for("C", {}, payload=box))
+    monkeypatch.setattr(evaluate, "_REACH", evaluate.OrderedDict())
+    solved = []
+    real = evaluate._solve_reach
+    monkeypatch.setattr(evaluate, "_solve_reach", lambda robot, targets: solved.append(robot) or real(robot, targets))
+    first = evaluate._reach_violation(shipped, pattern)
+    cached = evaluate._reach_violation(thicker, pattern)
+    assert solved == [shipped] and cached == first == 0.0
+    assert evaluate._reach_violation(longer, pattern) > 0 and solved == [shipped, longer]
+    monkeypatch.setattr(evaluate, "_REACH", evaluate.OrderedDict())  # afresh: the same fraction as the cached one
+    assert evaluate._reach_violation(thicker, pattern) == cached and solved[-1] is thicker
