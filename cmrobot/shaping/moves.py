@@ -154,6 +154,15 @@ def _stretched(t_s, theta, theta_dot, theta_ddot, factor: float):
     return t_s[0] + dt * np.arange(n), th, thd, thdd
 
 
+def _stretch_needed(bad, reference: dict) -> float:
+    """The slow-down that brings every violation of ``bad`` (:func:`limit_violations` with
+    ``reference``) to the bound it was judged by -- the limit, or the unshaped move's peak
+    where that was already over it -- each quantity scaling as ``factor ** -exponent``."""
+    keys = {what: key for key, _, what, _, _ in _CHECKS}
+    return max((value / max(limit, reference[motor][keys[what]])) ** (1.0 / exponent)
+               for motor, what, value, limit, _, exponent in bad)
+
+
 def shape_move(trajectory: Trajectory, shaper: Shaper, *, robot=None, limits: DriveLimits | None = None,
                stretch: bool = False, max_delay_s: float | None = None) -> ShapedMove:
     """``trajectory`` convolved with ``shaper`` and checked against the drive limits (module docstring).
@@ -211,9 +220,7 @@ def shape_move(trajectory: Trajectory, shaper: Shaper, *, robot=None, limits: Dr
             raise ShapingError(f"shape_move: the move shaped by {shaper.kind} exceeds motor {motor}'s {what}: "
                                f"{value:.6g} {unit} > limit {limit:.6g} {unit}; use stretch=True (slows the move down), "
                                "a shaper with non-negative impulses, or plan the move with lower limits")
-        worst = max(value / limit for _, _, value, limit, _, _ in bad)
-        exponent = min(e for _, _, value, limit, _, e in bad if value / limit == worst)
-        factor *= max(worst ** (1.0 / exponent), 1.0 + 1e-3)
+        factor *= max(_stretch_needed(bad, unshaped_peaks), 1.0 + 1e-3)
         if factor > MAX_STRETCH:
             break
     raise ShapingError(f"shape_move: no time-stretch up to {MAX_STRETCH:g} x brings the move shaped by {shaper.kind} "

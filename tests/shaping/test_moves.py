@@ -188,3 +188,30 @@ def test_bad_shaped_moves(robots):
     moving = Trajectory("A", move.t_s[:50], move.theta_rad[:50], move.theta_dot_rad_s[:50], move.theta_ddot_rad_s2[:50])
     with pytest.raises(ShapingError, match="not at rest at its end"):
         shape_move(moving, zv(4.0), robot=robot)
+
+
+def test_the_stretch_aims_at_the_bound_a_violation_is_judged_by(robots):
+    """A limit the unshaped move already exceeded binds only at the unshaped move's peak (it
+    may not get worse): the stretch must aim at that bound. Aiming at the nominal limit (the
+    old value / limit) slowed such a move by twice what it needed here."""
+    import dataclasses
+
+    robot = robots["A"]
+    move = _ptp(robot)
+    nominal = drive_limits(robot.params)
+    loose = dataclasses.replace(nominal, max_speed_rad_s=nominal.max_speed_rad_s * 1e6, max_accel_rad_s2=np.full(4, 1e12),
+                                max_jerk_rad_s3=np.full(4, 1e15), peak_torque_nm=np.full(4, 1e9))
+    shaper = impulse_sequence([0.0, 0.3], [1.5, -0.5])  # a negative impulse: peaks above the unshaped ones
+    unshaped = np.abs(move.theta_dot_rad_s).max(axis=0) * nominal.reducer_ratio
+    shaped = np.array([row["shaft_speed_rad_s"] for row in shape_move(move, shaper, limits=loose).peaks.values()])
+    moving = unshaped > 1e-9 * unshaped.max()
+    needed = float(np.max(shaped[moving] / unshaped[moving]))
+    assert needed > 1.05
+    # the drives' speed limit at half the unshaped move's peaks: the unshaped move already exceeds it twice over
+    tight = dataclasses.replace(loose, max_speed_rad_s=np.where(moving, 0.5 * unshaped, nominal.max_speed_rad_s))
+    stretched = shape_move(move, shaper, limits=tight, stretch=True)
+    # speed scales exactly as 1 / stretch; the Hermite resampling of the stretched move moves
+    # the peak by < 1e-3 (one more step of 1e-3 at most): the stretch is what is needed, to 0.5 %
+    assert needed <= stretched.stretch * (1 + 1e-6) and stretched.stretch <= needed * 1.005
+    for i, row in enumerate(stretched.peaks.values()):
+        assert row["shaft_speed_rad_s"] <= max(tight.max_speed_rad_s[i], unshaped[i]) * (1 + 1e-6)
