@@ -15,9 +15,10 @@ DESIGN_DESCRIPTION = """\
 Search a design space (YAML: the free parameters of the model with their bounds in the
 parameter's own unit -- _m metres, _kg kilograms, _deg degrees, _nm_per_rad N m/rad, ratios
 without unit --, the configuration or a list of them, the objectives, the constraints; see
-the shipped d_sections_reducers in cmrobot/design/spaces/) on a pallet pattern with pymoo's
-NSGA-II (or NSGA-III). Every design is judged by a cheap evaluation: the cycle of the
-pattern's two extreme boxes (first and last, settle waits included), the lowest first natural
+the shipped d_sections_reducers and abcd_sections_reducers, the configuration A-D a variable,
+in cmrobot/design/spaces/) on a pallet pattern with pymoo's NSGA-II (or NSGA-III). Every design is judged by a cheap evaluation: the cycle of the
+pattern's two extreme boxes (first and last, settle waits included; optionally with the
+scheduled input shaper: extreme_shaped_cycles_per_hour), the lowest first natural
 frequency over a coarse workspace grid [Hz], the moving mass [kg], motor torque shares of the
 ratings [1], A13's peak residual [m]; see docs/design.md for what each objective measures.
 
