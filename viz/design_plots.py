@@ -47,6 +47,8 @@ def plot_design_front(evaluations, front, references, objectives, *, knee=None, 
             ax.scatter(values(front, a), values(front, b), s=14, color="tab:blue", label="Pareto set")
         for k, config in enumerate(configs if len(configs) > 1 else ()):
             mine = [e for e in front if e.config == config]
+            if not mine:  # no design of this configuration on the front: no legend entry for it
+                continue
             ax.scatter(values(mine, a), values(mine, b), s=14, color=f"C{k}", label=f"Pareto set, configuration {config}")
         if knee is not None:
             ax.scatter([knee.objectives[a]], [knee.objectives[b]], marker="*", s=160, color="tab:red", label="knee", zorder=3)
