@@ -55,6 +55,13 @@ An invalid design -- parameters that make no robot, a closure that fails, a beam
 is a mechanism, a box out of reach -- is a *penalised* evaluation, never an exception: its
 objectives are :data:`PENALTY` (in the minimised form), its ``valid`` violation is 1 (and
 ``reach`` its fraction out of reach when that is what failed), and its error is recorded.
+What counts as an invalid design is :data:`DESIGN_FAILURES` (the project's own errors and
+the FEM layer's mechanism); any other exception is a bug and propagates.
+
+The reach check's inverse kinematics depend on the linkage only (lengths, angles, closures,
+the workspace box), not on sections, masses or reducers: it is solved once per linkage in a
+process (:func:`kinematic_digest`) and reused by every design sharing it -- exactly, since the
+same inputs give the same solves.
 """
 
 from __future__ import annotations
