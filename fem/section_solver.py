@@ -24,12 +24,20 @@ shear areas carry the discretisation error of the mesh, below 0.1 % with the def
 ``elements_per_area`` of 400 (halving the element size changes them by < 0.1 %; the
 tests check the convergence and the exact solid-rectangle limits).
 
+Mesh density of a computation: :func:`section_mesh` sets the ``elements_per_area`` that
+:func:`warping_rectangle` uses when not given one, for the code inside its ``with`` block (a
+context variable: other threads and tasks keep theirs), e.g. a search that trades the last
+0.1 % of J for speed; :func:`current_section_mesh` is what a cache of things built from
+sections must key on.
+
 Axes: local y is the width (``width_y_m``), local z the height (``height_z_m``), as in
 :func:`fem.sections.rectangle`; ``sectionproperties``' x is our y and its y our z.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import functools
 import hashlib
 import json
@@ -44,7 +52,8 @@ from ._validate import finite, integer, positive
 from .errors import FEMError, FEMInputError
 from .sections import Section
 
-__all__ = ["CACHE_ENV", "DEFAULT_ELEMENTS_PER_AREA", "SOLVER_VERSION", "cache_root", "section_cache_dir", "warping_rectangle"]
+__all__ = ["CACHE_ENV", "DEFAULT_ELEMENTS_PER_AREA", "SOLVER_VERSION", "cache_root", "current_section_mesh", "section_cache_dir",
+           "section_mesh", "warping_rectangle"]
 
 #: Mesh density: the largest triangle is the section area divided by this.
 DEFAULT_ELEMENTS_PER_AREA = 400
@@ -54,6 +63,8 @@ SOLVER_VERSION = 1
 #: Environment variable naming the cache root (``off``: no disk cache).
 CACHE_ENV = "CMROBOT_CACHE_DIR"
 #: The :class:`Section` fields a cache entry stores (SI).
+_MESH: contextvars.ContextVar[int] = contextvars.ContextVar("cmrobot_section_elements_per_area",
+                                                            default=DEFAULT_ELEMENTS_PER_AREA)
 _FIELDS = ("area_m2", "iy_m4", "iz_m4", "j_m4", "ip_m4", "shear_area_y_m2", "shear_area_z_m2")
 
 
@@ -63,7 +74,7 @@ def warping_rectangle(
     wall_m: float = 0.0,
     *,
     poissons_ratio: float = 0.0,
-    elements_per_area: int = DEFAULT_ELEMENTS_PER_AREA,
+    elements_per_area: int | None = None,
 ) -> Section:
     """Solid rectangle (``wall_m = 0``) or box of uniform wall, from the warping analysis.
 
@@ -75,7 +86,9 @@ def warping_rectangle(
             depend on it (Pilkey's energy definition; ν = 0 gives k = 6/5 for a rectangle,
             ν = 0.33 gives 1.20 along the long side and 1.24 across it); a thin box's
             barely (1e-5).
-        elements_per_area: Mesh density (largest triangle = area / this), 10..20000.
+        elements_per_area: Mesh density (largest triangle = area / this), 10..20000; None:
+            :func:`current_section_mesh` (:data:`DEFAULT_ELEMENTS_PER_AREA` unless inside
+            :func:`section_mesh`).
 
     Returns:
         A :class:`Section` whose ``name`` says it came from the warping analysis.
@@ -95,8 +108,26 @@ def warping_rectangle(
     nu = finite(poissons_ratio, "poissons_ratio", "dimensionless")
     if not 0.0 <= nu < 0.5:
         raise FEMInputError(f"poissons_ratio = {poissons_ratio!r} must be in [0, 0.5)")
-    n_area = integer(elements_per_area, "elements_per_area", minimum=10, maximum=20000)
+    n_area = integer(current_section_mesh() if elements_per_area is None else elements_per_area, "elements_per_area",
+                     minimum=10, maximum=20000)
     return _solve(b, h, t, nu, n_area)
+
+
+def current_section_mesh() -> int:
+    """The ``elements_per_area`` :func:`warping_rectangle` uses by default here and now."""
+    return _MESH.get()
+
+
+@contextlib.contextmanager
+def section_mesh(elements_per_area: int):
+    """Inside the block, :func:`warping_rectangle` meshes with ``elements_per_area``
+    (10..20000) unless given one; restored on leaving (also on an exception)."""
+    n_area = integer(elements_per_area, "elements_per_area", minimum=10, maximum=20000)
+    token = _MESH.set(n_area)
+    try:
+        yield n_area
+    finally:
+        _MESH.reset(token)
 
 
 def cache_root() -> Path | None:

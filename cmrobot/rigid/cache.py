@@ -68,8 +68,12 @@ def robot_key(config: str, params: Mapping[str, float] | None = None, tol_m: flo
               payload=None) -> tuple:
     """The cache key of ``load(config, tol_m=tol_m, payload=payload, **params)``: (configuration,
     :func:`params_digest`, tol_m [m], payload (a frozen, hashable
-    :class:`~cmrobot.rigid.payload.Payload`, or None))."""
-    return str(config), params_digest(params), float(tol_m), payload
+    :class:`~cmrobot.rigid.payload.Payload`, or None), the section mesh in force
+    (:func:`cmrobot.fem.section_solver.current_section_mesh`: a robot's beam model, built on
+    first use and kept with it, is of the mesh it was asked under))."""
+    from cmrobot.fem.section_solver import current_section_mesh
+
+    return str(config), params_digest(params), float(tol_m), payload, current_section_mesh()
 
 
 class _Entry:

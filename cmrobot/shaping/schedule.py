@@ -196,6 +196,7 @@ def mode_map(config: str, *, params: dict | None = None, payloads_kg=(0.0,), box
     import cmrobot
     from cmrobot.dynamics.maps import dynamics_map
     from cmrobot.dynamics.vibration import DEFAULT_DAMPING
+    from cmrobot.fem.section_solver import current_section_mesh
     from cmrobot.rigid.cache import params_digest, robot_for, urdf_sha256
     from cmrobot.rigid.payload import Payload
 
@@ -207,6 +208,7 @@ def mode_map(config: str, *, params: dict | None = None, payloads_kg=(0.0,), box
                 "grid": int(grid), "theta1_rad": float(theta1_rad), "theta4_rad": float(theta4_rad),
                 "payloads_kg": payloads.tolist(), "box_m": [float(v) for v in box_m], "n_modes": int(n_modes),
                 "damping": [DEFAULT_DAMPING.alpha_per_s, DEFAULT_DAMPING.beta_s], "version": cmrobot.__version__, "map_version": MODE_MAP_VERSION,
+                "section_elements_per_area": current_section_mesh(),
                 "kind": "first in-plane and lateral frequencies (cmrobot.dynamics.maps.dynamics_map per payload)"}
     key = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
     folder = cache_dir() if use_cache else None

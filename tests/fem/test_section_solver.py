@@ -71,3 +71,21 @@ def test_poissons_ratio_moves_solid_but_not_thin_shear_areas():
 def test_bad_section_input(kwargs):
     with pytest.raises(fem.FEMInputError):
         warping_rectangle(0.1, 0.1, **kwargs)
+
+
+def test_section_mesh_sets_the_default_mesh_inside_its_block_only():
+    from cmrobot.fem import section_solver as ss
+
+    assert ss.current_section_mesh() == ss.DEFAULT_ELEMENTS_PER_AREA
+    with ss.section_mesh(100) as n:
+        assert n == 100 and ss.current_section_mesh() == 100
+        inside = ss.warping_rectangle(0.02, 0.05, 0.0015)
+        assert inside == ss.warping_rectangle(0.02, 0.05, 0.0015, elements_per_area=100)
+        assert inside.j_m4 != ss.warping_rectangle(0.02, 0.05, 0.0015, elements_per_area=400).j_m4  # another mesh
+    assert ss.current_section_mesh() == ss.DEFAULT_ELEMENTS_PER_AREA
+    assert ss.warping_rectangle(0.02, 0.05, 0.0015) == ss.warping_rectangle(0.02, 0.05, 0.0015, elements_per_area=400)
+    with pytest.raises(ValueError, match="elements_per_area"), ss.section_mesh(5):
+        pass
+    with pytest.raises(RuntimeError), ss.section_mesh(50):  # left on an exception too
+        raise RuntimeError
+    assert ss.current_section_mesh() == ss.DEFAULT_ELEMENTS_PER_AREA

@@ -145,3 +145,15 @@ def test_the_process_cache_is_what_robot_for_uses():
     assert ROBOTS.loaded("D", {"motor4_mass_kg": 3.75})
     assert ROBOTS.get("D", {"motor4_mass_kg": 3.75}) is robot
     np.testing.assert_array_equal(robot.solve([0.0, 0.2, 0.7, 0.0]).q, cmrobot.load("D", motor4_mass_kg=3.75).solve([0.0, 0.2, 0.7, 0.0]).q)
+
+
+def test_a_robot_asked_under_another_section_mesh_is_another_robot():
+    """Its beam model is built on first use and kept with it: a robot of the default mesh must
+    not be handed out inside a coarser ``section_mesh`` block (nor the other way round)."""
+    from cmrobot.fem.section_solver import section_mesh
+
+    fine = robot_for("D", {"big_arm_h_m": 0.1})
+    with section_mesh(100):
+        coarse = robot_for("D", {"big_arm_h_m": 0.1})
+        assert coarse is not fine and robot_for("D", {"big_arm_h_m": 0.1}) is coarse
+    assert robot_for("D", {"big_arm_h_m": 0.1}) is fine

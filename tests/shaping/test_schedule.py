@@ -50,6 +50,12 @@ def test_map_is_read_back_from_the_cache(cached_map, monkeypatch):
     # another payload set is another key (here: it would need the maps)
     with pytest.raises(pytest.fail.Exception):
         mode_map("A", payloads_kg=[0.0, 10.0], box_m=BOX_M, grid=3)
+    # and so is another section mesh (the frequencies come from the sections' warping analysis)
+    from cmrobot.fem.section_solver import section_mesh
+
+    with pytest.raises(pytest.fail.Exception), section_mesh(100):
+        mode_map("A", payloads_kg=[20.0, 0.0], box_m=BOX_M, grid=3)
+    assert mmap.settings["section_elements_per_area"] == 400
     assert not list((folder / "mode_maps").glob(".*"))  # no temporary file left behind
 
 
