@@ -15,10 +15,11 @@ time per evaluation (what a core free of other jobs would take) x 2000, on one a
 machine's load average beside the numbers (the machine is shared: figures are upper bounds).
 
 First, in the same process and before the searches, an A/B of one evaluation: ``--ab`` designs
-sampled uniformly from the space (seeded), each evaluated alternately the old way (the reach
-check's inverse kinematics solved for every design: its per-linkage cache emptied first) and
-the new way (the cache kept), so the machine's load falls on both alike; prints the CPU time
-per evaluation of each and checks both give the same objectives and violations.
+sampled uniformly from the space (seeded) for each way, evaluated alternately the old way
+(the reach check's inverse kinematics solved for every design: its per-linkage cache emptied
+first; the sections meshed at the library's 400 elements per area) and the new way (the cache
+kept, the space's ``section_elements_per_area``), so the machine's load falls on both alike;
+prints the CPU time per evaluation of each.
 Run alone: ``python benchmarks/bench_design.py --evaluations 16 --population 8``.
 """
 
@@ -34,6 +35,7 @@ from pathlib import Path
 from cmrobot.design import load_space
 from cmrobot.design.search import run_search
 from cmrobot.executors import Executor
+from cmrobot.fem.section_solver import DEFAULT_ELEMENTS_PER_AREA
 from cmrobot.motion.pattern import load_pattern
 
 
@@ -67,7 +69,8 @@ def _ab(space, pattern, n: int) -> dict:
 
     rng = np.random.default_rng(1)
     designs = [space.decode(space.lower + rng.random(space.n_var) * (space.upper - space.lower)) for _ in range(2 * n)]
-    options = {"objectives": space.objectives, "constraints": space.constraints, "evaluation": space.evaluation}
+    options = {"objectives": space.objectives, "constraints": space.constraints}
+    settings = {"new": space.evaluation, "old": {**space.evaluation, "section_elements_per_area": DEFAULT_ELEMENTS_PER_AREA}}
     _warm(space, pattern)  # imports, the first robot and the linkage: paid by neither
     cpu = {"old": [], "new": []}
     for k in range(n):
@@ -75,7 +78,7 @@ def _ab(space, pattern, n: int) -> dict:
             if way == "old":
                 evaluate._REACH.clear()
             start = time.process_time()
-            evaluate.evaluate_design(config, params, pattern, **options)
+            evaluate.evaluate_design(config, params, pattern, evaluation=settings[way], **options)
             cpu[way].append(time.process_time() - start)
     old, new = float(np.mean(cpu["old"])), float(np.mean(cpu["new"]))
     return {"ab_designs_each": n, "ab_old_cpu_s_per_evaluation": old, "ab_new_cpu_s_per_evaluation": new,

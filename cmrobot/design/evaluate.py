@@ -357,11 +357,28 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
         objectives, constraints: Names (:data:`OBJECTIVES`, :data:`CONSTRAINTS`).
         evaluation: The space's evaluation settings.
         index: The design's number in the search.
+
+    Everything runs with the sections meshed at ``evaluation["section_elements_per_area"]``
+    (:func:`cmrobot.fem.section_solver.section_mesh`; the library's default when absent): the
+    robots, beam models and mode maps of another mesh are other cache entries.
     """
+    from cmrobot.fem.section_solver import DEFAULT_ELEMENTS_PER_AREA, section_mesh
+
+    started = time.perf_counter()
+    with section_mesh(evaluation.get("section_elements_per_area", DEFAULT_ELEMENTS_PER_AREA)):
+        values, violations, error = _measure(config, params, pattern, objectives, constraints, evaluation)
+    if error is not None:
+        return Evaluation(index, config, dict(params), {n: float("nan") for n in objectives}, violations, error,
+                          time.perf_counter() - started)
+    return Evaluation(index, config, dict(params), {n: values[n] for n in objectives}, violations, "",
+                      time.perf_counter() - started)
+
+
+def _measure(config: str, params: dict, pattern, objectives, constraints, evaluation: dict) -> tuple[dict, dict, str | None]:
+    """``(objective values, violations, error)`` of one design (error None: evaluated)."""
     from cmrobot.rigid.cache import robot_for
     from cmrobot.rigid.payload import Payload
 
-    started = time.perf_counter()
     violations = {name: float("nan") for name in constraints}
     values: dict = {}
     try:
@@ -394,11 +411,9 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
     except DESIGN_FAILURES as exc:  # a bad design, not a bug: anything else surfaces
         violations = {k: (1.0 if not math.isfinite(v) else float(v)) for k, v in violations.items()}  # not computed: 1
         violations[VALID] = 1.0
-        return Evaluation(index, config, dict(params), {n: float("nan") for n in objectives}, violations,
-                          f"{type(exc).__name__}: {exc}", time.perf_counter() - started)
+        return values, violations, f"{type(exc).__name__}: {exc}"
     violations[VALID] = 0.0
-    return Evaluation(index, config, dict(params), {n: values[n] for n in objectives}, violations, "",
-                      time.perf_counter() - started)
+    return values, violations, None
 
 
 class _OutOfReach(Exception):

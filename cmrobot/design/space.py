@@ -25,6 +25,10 @@ A space file (SI units as each parameter's name says: ``_m`` metres, ``_kg`` kil
       shaper: zv                              # scheduled shaper of extreme_shaped_cycles_per_hour:
                                               # zv, zvd or ei
       shaper_grid: 5                          # its mode map's points per axis (host angles)
+      section_elements_per_area: 400          # mesh of the sections' warping analysis (largest
+                                              # triangle = area / this; the library's 400 by
+                                              # default; 100: 3 x faster sections, objectives
+                                              # within 1.3e-4, see docs/design.md)
 
 Everything is refused with an :class:`~cmrobot.errors.InputError` naming the key, the value
 and what is allowed: an unknown parameter, a bound outside the parameter's physical range
@@ -56,12 +60,13 @@ CONFIGURATION_VARIABLE = "config"
 KEYS = ("name", "config", "fixed", "free", "objectives", "constraints", "evaluation")
 #: The cheap evaluation's settings and their defaults (see :mod:`cmrobot.design.evaluate`).
 EVALUATION_DEFAULTS = {"frequency_grid": 3, "tolerance_m": 1.0e-4, "rate_hz": 500.0, "n_modes": 20, "payload_kg": None,
-                       "shaper": "zv", "shaper_grid": 5}
+                       "shaper": "zv", "shaper_grid": 5, "section_elements_per_area": 400}
 #: The shapers of the ``extreme_shaped_cycles_per_hour`` objective (scheduled from the mode map).
 SHAPERS = ("zv", "zvd", "ei")
 #: Allowed ranges of the evaluation settings.
 _EVALUATION_RANGES = {"frequency_grid": (2, 21), "tolerance_m": (1e-7, 1e-1), "rate_hz": (50.0, 5000.0), "n_modes": (1, 200),
-                      "payload_kg": (0.0, 1000.0), "shaper_grid": (2, 41)}
+                      "payload_kg": (0.0, 1000.0), "shaper_grid": (2, 41),
+                      "section_elements_per_area": (10, 20000)}
 
 
 @dataclass(frozen=True)
@@ -245,7 +250,7 @@ def _evaluation(value, source: str) -> dict:
         v = out[key]
         if v is None and key == "payload_kg":
             continue
-        integer = key in ("frequency_grid", "n_modes", "shaper_grid")
+        integer = key in ("frequency_grid", "n_modes", "shaper_grid", "section_elements_per_area")
         if not _number(v) or (integer and not isinstance(v, int)) or not low <= v <= high or (key == "payload_kg" and v <= 0):
             raise InputError(f"evaluation setting {key!r} = {v!r}{_where(source)} must be {'an integer' if integer else 'a number'} "
                              f"in [{low:g}, {high:g}]" + (" (> 0), or null for the pattern's box mass" if key == "payload_kg" else ""))

@@ -210,3 +210,34 @@ def test_the_reach_check_is_solved_once_per_linkage(monkeypatch):
     assert evaluate._reach_violation(longer, pattern) > 0 and solved == [shipped, longer]
     monkeypatch.setattr(evaluate, "_REACH", evaluate.OrderedDict())  # afresh: the same fraction as the cached one
     assert evaluate._reach_violation(thicker, pattern) == cached and solved[-1] is thicker
+
+
+def test_a_coarser_section_mesh_costs_the_objectives_little_and_leaks_into_nothing():
+    """``section_elements_per_area: 100`` (a third of the section time) against the library's
+    400, on the shipped D and the corners of the shipped space. Areas and second moments are
+    exact polygon integrals on any mesh, so masses, rigid torques and bending stiffness do not
+    move; J and the shear areas move by < 5e-3 (tests/fem), and they carry a share of the first
+    modes' strain energy: a frequency moves by less than half that, 2.5e-3. A settle wait moves
+    by whole 2 ms samples (rate 500 Hz): one sample is 6e-4 of a ~3.3 s box, 1e-3 with margin."""
+    from cmrobot.design import load_space
+
+    space = load_space("d_sections_reducers")
+    pattern = load_pattern("pallet_4x3x4")
+    options = {"objectives": space.objectives, "constraints": space.constraints}
+    fine_settings = {**space.evaluation, "section_elements_per_area": 400}
+    coarse_settings = {**space.evaluation, "section_elements_per_area": 100}
+    from cmrobot.rigid.cache import ROBOTS
+
+    for _, params in [space.decode(space.lower), space.decode(space.upper), ("D", {})]:
+        coarse = evaluate_design("D", params, pattern, evaluation=coarse_settings, **options)  # first: its robots cached
+        fine = evaluate_design("D", params, pattern, evaluation=fine_settings, **options)
+        assert not fine.error and not coarse.error
+        assert coarse.objectives["moving_mass_kg"] == fine.objectives["moving_mass_kg"]
+        assert coarse.objectives["extreme_peak_torque_share"] == fine.objectives["extreme_peak_torque_share"]
+        np.testing.assert_allclose(coarse.objectives["grid_min_first_frequency_hz"], fine.objectives["grid_min_first_frequency_hz"],
+                                   rtol=2.5e-3)
+        np.testing.assert_allclose(coarse.objectives["extreme_cycles_per_hour"], fine.objectives["extreme_cycles_per_hour"], rtol=1e-3)
+        # the coarse robots and beam models stayed with their mesh: the fine evaluation after them is a fresh one's
+        ROBOTS.clear()
+        assert evaluate_design("D", params, pattern, evaluation=fine_settings, **options).objectives == fine.objectives
+        assert coarse.objectives != fine.objectives  # (so the line above could tell them apart)

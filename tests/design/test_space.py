@@ -94,7 +94,9 @@ def test_the_help_explains_the_units(capsys):
 @pytest.mark.parametrize(("evaluation", "words"), [
     ({"shaper": "zvdd"}, "evaluation setting 'shaper' = 'zvdd'"),
     ({"shaper_grid": 1}, "evaluation setting 'shaper_grid' = 1 must be an integer in [2, 41]"),
+    ({"section_elements_per_area": 5}, "evaluation setting 'section_elements_per_area' = 5 must be an integer in [10, 20000]"),
+    ({"section_elements_per_area": 100.5}, "evaluation setting 'section_elements_per_area' = 100.5 must be an integer"),
 ])
-def test_bad_shaper_settings_are_refused(evaluation, words):
+def test_bad_shaper_and_mesh_settings_are_refused(evaluation, words):
     with pytest.raises(InputError, match=re.escape(words)):
         space_from_dict(_with(evaluation=evaluation))

@@ -19,3 +19,5 @@ evaluation:
   tolerance_m: 1.0e-4      # A13 settled to 0.1 mm before the release [m]
   rate_hz: 500             # sampling rate of the legs [Hz]
   n_modes: 20              # modes of the flexible responses
+  section_elements_per_area: 100  # the sections' warping mesh: 3 x faster than the library's 400,
+                                  # objectives within 1.3e-4 of it (docs/design.md)
