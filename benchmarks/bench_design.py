@@ -20,6 +20,8 @@ sampled uniformly from the space (seeded) for each way, evaluated alternately th
 first; the sections meshed at the library's 400 elements per area) and the new way (the cache
 kept, the space's ``section_elements_per_area``), so the machine's load falls on both alike;
 prints the CPU time per evaluation of each.
+Last, the serial / Dask A/B on the same kind of work under the same load: ``--executor-ab``
+rounds, each a batch of ``--population`` new designs on either executor, alternating.
 Run alone: ``python benchmarks/bench_design.py --evaluations 16 --population 8``.
 """
 
@@ -85,10 +87,35 @@ def _ab(space, pattern, n: int) -> dict:
             "ab_speedup": old / new, "ab_old_cpu_s": cpu["old"], "ab_new_cpu_s": cpu["new"]}
 
 
+def _executor_ab(space, pattern, session, rounds: int, size: int) -> dict:
+    """Wall time [s] of batches of ``size`` new designs on the serial executor and on the Dask
+    ``session``, alternately (serial first in even rounds, Dask first in odd ones), so both
+    meet the machine's other jobs alike; the ratio is of the summed times."""
+    import numpy as np
+
+    from cmrobot.design.evaluate import DesignPoint, evaluate_point
+
+    rng = np.random.default_rng(2)
+    serial = Executor("serial")
+    times = {"serial": [], "dask": []}
+    with serial.session() as here:
+        for k in range(rounds):
+            for way in (("serial", "dask") if k % 2 == 0 else ("dask", "serial")):
+                points = [DesignPoint(i, *space.decode(space.lower + rng.random(space.n_var) * (space.upper - space.lower)),
+                                      pattern, space.objectives, space.constraints, space.evaluation) for i in range(size)]
+                start = time.perf_counter()
+                (here if way == "serial" else session).map(evaluate_point, points, progress=False)
+                times[way].append(time.perf_counter() - start)
+    return {"executor_ab_rounds": rounds, "executor_ab_batch": size, "executor_ab_serial_s": times["serial"],
+            "executor_ab_dask_s": times["dask"], "executor_ab_speedup": sum(times["serial"]) / sum(times["dask"])}
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--evaluations", type=int, default=16, help="designs per run (default 16; 0: the A/B only)")
     parser.add_argument("--population", type=int, default=8, help="designs per generation (default 8)")
+    parser.add_argument("--executor-ab", type=int, default=2, help="rounds of the serial / Dask A/B on batches of "
+                        "--population new designs, alternating (default 2; 0: none)")
     parser.add_argument("--ab", type=int, default=8, help="designs of the old/new A/B of one evaluation (default 8; 0: none)")
     args = parser.parse_args(argv)
     space, pattern = load_space("d_sections_reducers"), load_pattern("pallet_4x3x4")
@@ -104,6 +131,7 @@ def main(argv=None) -> dict:
         with Executor("dask", workers=2).session() as session:  # the cluster's start is not the search's
             warm_s = session.client.run(_warm, space, pattern)  # each worker once, as the serial process was by the A/B
             dask_s, _, dask = _run(space, pattern, session, args.evaluations, args.population, Path(tmp) / "dask")
+            executor_ab = _executor_ab(space, pattern, session, args.executor_ab, args.population) if args.executor_ab else {}
     same = [e.to_dict() | {"elapsed_s": 0} for e in serial.evaluations] == [e.to_dict() | {"elapsed_s": 0} for e in dask.evaluations]
     n = len(serial.evaluations)
     out = {"evaluations": n, "population": args.population, "serial_s": serial_s, "dask_2_workers_s": dask_s,
@@ -114,7 +142,7 @@ def main(argv=None) -> dict:
            "extrapolated_2000_serial_min": 2000 * serial_s / n / 60, "extrapolated_2000_dask_min": 2000 * dask_s / n / 60,
            "feasible": sum(e.feasible for e in serial.evaluations), "same_evaluations_on_both": same,
            "warm_up_s": {"serial": serial_warm_s, "dask_workers": sorted(warm_s.values())},
-           **ab, "load_average_before": load_before, "load_average_after": os.getloadavg()}
+           **executor_ab, **ab, "load_average_before": load_before, "load_average_after": os.getloadavg()}
     print(json.dumps(out, indent=1))
     return out
 
