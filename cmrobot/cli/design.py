@@ -15,9 +15,10 @@ DESIGN_DESCRIPTION = """\
 Search a design space (YAML: the free parameters of the model with their bounds in the
 parameter's own unit -- _m metres, _kg kilograms, _deg degrees, _nm_per_rad N m/rad, ratios
 without unit --, the configuration or a list of them, the objectives, the constraints; see
-the shipped d_sections_reducers in cmrobot/design/spaces/) on a pallet pattern with pymoo's
-NSGA-II (or NSGA-III). Every design is judged by a cheap evaluation: the cycle of the
-pattern's two extreme boxes (first and last, settle waits included), the lowest first natural
+the shipped d_sections_reducers and abcd_sections_reducers, the configuration A-D a variable,
+in cmrobot/design/spaces/) on a pallet pattern with pymoo's NSGA-II (or NSGA-III). Every design is judged by a cheap evaluation: the cycle of the
+pattern's two extreme boxes (first and last, settle waits included; optionally with the
+scheduled input shaper: extreme_shaped_cycles_per_hour), the lowest first natural
 frequency over a coarse workspace grid [Hz], the moving mass [kg], motor torque shares of the
 ratings [1], A13's peak residual [m]; see docs/design.md for what each objective measures.
 
@@ -49,7 +50,7 @@ def _cmd_design(args) -> int:
     _write(args.out, study, state, knee_params_yaml, pareto_csv)
     knee = study.knee
     summary = {"out": str(args.out), "state": str(state), "evaluations": len(search.evaluations),
-               "feasible": sum(e.feasible for e in search.evaluations), "pareto": len(study.front),
+               "feasible": sum(e.feasible for e in search.evaluations), "pareto": len(study.front), "by_config": study.by_config(),
                "knee": None if knee is None else {"index": knee.index, "config": knee.config, "objectives": knee.objectives}}
     if args.json:
         print(json.dumps(summary))
@@ -113,7 +114,8 @@ def add_commands(sub, conventions: str) -> None:
                                       "motor torque, moving mass, first frequency, residual vibration",
                        description=DESIGN_DESCRIPTION, epilog=conventions, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--space", required=True, help="design space YAML file, or the name of a shipped one (d_sections_reducers: "
-                                                  "6 parameters of D; bounds in each parameter's unit)")
+                                                  "6 parameters of D; abcd_sections_reducers: the configuration A-D and 5 "
+                                                  "parameters; bounds in each parameter's unit)")
     p.add_argument("--pattern", required=True, help="pallet pattern YAML file, or the name of a shipped one (pallet_4x3x4)")
     p.add_argument("--evaluations", type=int, required=True, help="designs to evaluate in all (each a few seconds on this machine)")
     p.add_argument("--out", type=Path, default=Path("design"), help="output folder (default ./design)")

@@ -20,6 +20,12 @@ name                            unit  what it measures
 ``extreme_cycles_per_hour``     1/h   3600 / mean box time of the two extreme boxes, settle
                                       waits included (the cycle report's cycles per hour,
                                       estimated from two boxes)
+``extreme_shaped_cycles_per_``  1/h   the same two boxes with the scheduled input shaper
+``hour``                              (:func:`cmrobot.shaping.comparison.compare_config`,
+                                      strategy ``scheduled_<shaper>``: every leg shaped by
+                                      the shaper designed from the design's own mode map at
+                                      the leg's end pose and payload; its delays and the
+                                      shaped lower legs' settle waits in the box time)
 ``extreme_peak_torque_share``   1     largest shaft peak torque / peak rating of the four
                                       motors over the two extreme boxes' cycles
 ``extreme_rms_torque_share``    1     largest shaft RMS torque / rated torque of the four
@@ -49,21 +55,31 @@ An invalid design -- parameters that make no robot, a closure that fails, a beam
 is a mechanism, a box out of reach -- is a *penalised* evaluation, never an exception: its
 objectives are :data:`PENALTY` (in the minimised form), its ``valid`` violation is 1 (and
 ``reach`` its fraction out of reach when that is what failed), and its error is recorded.
+What counts as an invalid design is :data:`DESIGN_FAILURES` (the project's own errors and
+the FEM layer's mechanism); any other exception is a bug and propagates.
+
+The reach check's inverse kinematics depend on the linkage only (lengths, angles, closures,
+the workspace box), not on sections, masses or reducers: it is solved once per linkage in a
+process (:func:`kinematic_digest`) and reused by every design sharing it -- exactly, since the
+same inputs give the same solves.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from cmrobot.errors import CMRobotError
+from cmrobot.fem import errors as fem_errors
 
-__all__ = ["CONSTRAINTS", "OBJECTIVES", "PENALTY", "DesignPoint", "Evaluation", "Objective", "evaluate_design",
-           "evaluate_point", "extreme_boxes"]
+__all__ = ["CONSTRAINTS", "DESIGN_FAILURES", "OBJECTIVES", "PENALTY", "DesignPoint", "Evaluation", "Objective", "evaluate_design",
+           "evaluate_point", "extreme_boxes", "kinematic_digest"]
 
 #: The minimised objective value of a penalised evaluation.
 PENALTY = 1.0e9
@@ -89,6 +105,8 @@ class Objective:
 #: Every objective, by name.
 OBJECTIVES = {o.name: o for o in (
     Objective("extreme_cycles_per_hour", +1, "1/h", "3600 / mean box time of the pattern's two extreme boxes (settle waits included)"),
+    Objective("extreme_shaped_cycles_per_hour", +1, "1/h",
+              "3600 / mean box time of the two extreme boxes with the scheduled shaper (its delays and the shaped settle waits)"),
     Objective("extreme_peak_torque_share", -1, "1", "largest shaft peak torque / peak rating of the motors over the extreme boxes"),
     Objective("extreme_rms_torque_share", -1, "1", "largest shaft RMS torque / rated torque of the motors over the extreme boxes"),
     Objective("moving_mass_kg", -1, "kg", "mass of every moving body (all but the fixed pedestal), payload excluded"),
@@ -208,16 +226,63 @@ def _one_box(pattern, k: int):
                                rows=1, columns=1, layers=1, yaw_rad=pattern.yaw_rad[k : k + 1], source="")
 
 
-def _reach_violation(robot, pattern) -> float:
-    """Fraction of the pick and the corner boxes' place / above-place poses out of reach."""
-    from cmrobot.errors import KinematicsError, WorkspaceError
-    from cmrobot.rigid.kinematics import inverse_kinematics
+def kinematic_digest(robot) -> str:
+    """SHA-256 of everything the inverse kinematics of ``robot`` depends on: the
+    configuration, every joint's type, parent and placement, every frame's parent and
+    placement, the loop closures and their solver's tolerance, and the host-angle box of the
+    workspace (exact bytes). Masses, inertias, sections and stiffnesses are not in it: two
+    designs that differ only in those reach the same targets with the same angles."""
+    model = robot.model
+    digest = hashlib.sha256()
 
+    def add(*items):
+        for item in items:
+            digest.update(np.ascontiguousarray(item, dtype=float).tobytes() if isinstance(item, np.ndarray) else repr(item).encode())
+
+    add(robot.config, model.nq, robot.solver.tol_m, robot.solver.max_iter, repr(robot.closures))
+    for j in range(model.njoints):
+        placement = model.jointPlacements[j]
+        add(model.names[j], model.joints[j].shortname(), int(model.parents[j]), placement.translation, placement.rotation)
+    for frame in model.frames:
+        add(frame.name, int(frame.parentJoint), frame.placement.translation, frame.placement.rotation)
+    add(model.lowerPositionLimit, model.upperPositionLimit, robot.workspace.host_lower_rad, robot.workspace.host_upper_rad,
+        robot.workspace.host_map)
+    return digest.hexdigest()
+
+
+#: Reach fractions already solved in this process, by (kinematic digest, targets): a design
+#: space that changes no length or angle of the linkage (sections, walls, masses, reducers)
+#: asks the same inverse kinematics of every design, so it is solved once per linkage
+#: (bounded: the oldest entry goes first).
+_REACH: OrderedDict = OrderedDict()
+#: Linkages :data:`_REACH` holds at most.
+REACH_CACHE_SIZE = 256
+
+
+def _reach_violation(robot, pattern) -> float:
+    """Fraction of the pick and the corner boxes' place / above-place poses out of reach
+    (from :data:`_REACH` when this linkage met these targets before)."""
     up = np.array([0.0, 0.0, pattern.approach_height_m])
     places = pattern.place_a13_m(robot.params)
     targets = [(pattern.pick_m, pattern.pick_yaw_rad), (pattern.pick_m + up, pattern.pick_yaw_rad)]
     for k in _corner_boxes(pattern):
         targets += [(places[k], float(pattern.yaw_rad[k])), (places[k] + up, float(pattern.yaw_rad[k]))]
+    key = (kinematic_digest(robot), np.array([[*t, yaw] for t, yaw in targets]).tobytes())
+    if key in _REACH:
+        _REACH.move_to_end(key)
+        return _REACH[key]
+    fraction = _solve_reach(robot, targets)
+    _REACH[key] = fraction
+    while len(_REACH) > REACH_CACHE_SIZE:
+        _REACH.popitem(last=False)
+    return fraction
+
+
+def _solve_reach(robot, targets) -> float:
+    """Fraction of ``targets`` [(position [m], yaw [rad])] the inverse kinematics cannot reach."""
+    from cmrobot.errors import KinematicsError, WorkspaceError
+    from cmrobot.rigid.kinematics import inverse_kinematics
+
     missed, guess = 0, None
     for target, yaw in targets:
         try:
@@ -270,6 +335,18 @@ def _cycle_measures(config: str, params: dict, pattern, evaluation: dict) -> dic
             "speed_share": float(max(speeds)), "mass_kg": float(cycle.payload_kg)}
 
 
+def _shaped_cycles_per_hour(config: str, params: dict, pattern, mass_kg: float, evaluation: dict) -> float:
+    """Boxes per hour of the extreme boxes with the scheduled shaper ``evaluation["shaper"]``
+    (mode map of ``shaper_grid`` x ``shaper_grid`` host poses, empty and with the box)."""
+    from cmrobot.shaping.comparison import compare_config
+
+    strategy = f"scheduled_{evaluation['shaper']}"
+    comparison = compare_config(config, pattern, params=params, payloads_kg=(0.0, mass_kg), tolerance_m=evaluation["tolerance_m"],
+                                rate_hz=evaluation["rate_hz"], n_modes=evaluation["n_modes"], boxes="extremes",
+                                grid=evaluation["shaper_grid"], strategies=(strategy,), allow_overload=True)
+    return comparison.cycles_per_hour(strategy)
+
+
 def evaluate_design(config: str, params: dict, pattern, *, objectives, constraints, evaluation: dict, index: int = 0) -> Evaluation:
     """The cheap evaluation of one design (module docstring); never raises for a bad design.
 
@@ -280,11 +357,28 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
         objectives, constraints: Names (:data:`OBJECTIVES`, :data:`CONSTRAINTS`).
         evaluation: The space's evaluation settings.
         index: The design's number in the search.
+
+    Everything runs with the sections meshed at ``evaluation["section_elements_per_area"]``
+    (:func:`cmrobot.fem.section_solver.section_mesh`; the library's default when absent): the
+    robots, beam models and mode maps of another mesh are other cache entries.
     """
+    from cmrobot.fem.section_solver import DEFAULT_ELEMENTS_PER_AREA, section_mesh
+
+    started = time.perf_counter()
+    with section_mesh(evaluation.get("section_elements_per_area", DEFAULT_ELEMENTS_PER_AREA)):
+        values, violations, error = _measure(config, params, pattern, objectives, constraints, evaluation)
+    if error is not None:
+        return Evaluation(index, config, dict(params), {n: float("nan") for n in objectives}, violations, error,
+                          time.perf_counter() - started)
+    return Evaluation(index, config, dict(params), {n: values[n] for n in objectives}, violations, "",
+                      time.perf_counter() - started)
+
+
+def _measure(config: str, params: dict, pattern, objectives, constraints, evaluation: dict) -> tuple[dict, dict, str | None]:
+    """``(objective values, violations, error)`` of one design (error None: evaluated)."""
     from cmrobot.rigid.cache import robot_for
     from cmrobot.rigid.payload import Payload
 
-    started = time.perf_counter()
     violations = {name: float("nan") for name in constraints}
     values: dict = {}
     try:
@@ -309,21 +403,30 @@ def evaluate_design(config: str, params: dict, pattern, *, objectives, constrain
             if "ratings" in constraints:
                 violations["ratings"] = max(cycle["extreme_peak_torque_share"], cycle["extreme_rms_torque_share"],
                                             cycle["speed_share"]) - 1.0
+        if "extreme_shaped_cycles_per_hour" in objectives:
+            values["extreme_shaped_cycles_per_hour"] = _shaped_cycles_per_hour(config, params, pattern, mass, evaluation)
         undefined = sorted(n for n in objectives if not math.isfinite(values[n]))
         if undefined:  # a NaN objective would sit on the Pareto front (nothing dominates it) and mislead the knee
             raise CMRobotError(f"objective(s) {undefined} are not finite for this design")
-    except (CMRobotError, _OutOfReach, ArithmeticError, ValueError, RuntimeError) as exc:  # a bad design, not a bug
+    except DESIGN_FAILURES as exc:  # a bad design, not a bug: anything else surfaces
         violations = {k: (1.0 if not math.isfinite(v) else float(v)) for k, v in violations.items()}  # not computed: 1
         violations[VALID] = 1.0
-        return Evaluation(index, config, dict(params), {n: float("nan") for n in objectives}, violations,
-                          f"{type(exc).__name__}: {exc}", time.perf_counter() - started)
+        return values, violations, f"{type(exc).__name__}: {exc}"
     violations[VALID] = 0.0
-    return Evaluation(index, config, dict(params), {n: values[n] for n in objectives}, violations, "",
-                      time.perf_counter() - started)
+    return values, violations, None
 
 
 class _OutOfReach(Exception):
     """Part of the pattern is out of the workspace (a penalised evaluation)."""
+
+
+#: What makes a design a penalised evaluation: the project's own errors (a parameter set that
+#: makes no robot, a closure that fails, a frame that is a mechanism, a pose out of the
+#: workspace or unreachable, a box that never settles...), the FEM layer's mechanism (raised
+#: below the project's translation) and the pattern out of reach. Anything else -- a
+#: ``ValueError`` of numpy, a ``RuntimeError`` of Pinocchio, a ``TypeError`` -- is a bug and
+#: propagates (the executor reports it as a failed block).
+DESIGN_FAILURES = (CMRobotError, fem_errors.MechanismError, _OutOfReach)
 
 
 def evaluate_point(point: DesignPoint) -> Evaluation:

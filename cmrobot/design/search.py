@@ -5,8 +5,9 @@ checkpointed -- so an interrupted search resumes where it stopped and nothing co
 
 The *state folder* of a search holds
 
-* ``search.json``: what the search is (the space, the pattern, algorithm, population, seed,
-  evaluations); a folder of another search is refused;
+* ``search.json``: what the search is (the cmrobot version, the space, the pattern, algorithm,
+  population, seed, evaluations); a folder of another search, or one written by another
+  cmrobot version (whose evaluations may differ), is refused;
 * ``evaluations.jsonl``: one JSON line per evaluation (index, configuration, parameters,
   objectives, constraint violations, error), appended one generation at a time in a single
   write and flushed to disk before the algorithm sees the generation;
@@ -71,18 +72,39 @@ def _problem(space):
                    xl=space.lower, xu=space.upper)
 
 
-def _algorithm(name: str, population: int, n_obj: int):
+def _configuration_repair(n_configs: int):
+    """pymoo's repair that makes the configuration variable (the last of a design vector, when
+    the space has several configurations) an index 0..n-1: every design pymoo proposes -- the
+    initial sampling, crossover and mutation children -- holds a whole index, so two vectors
+    that decode to the same design are the same vector (pymoo's duplicate elimination sees
+    them) and the log's ``X`` is the design evaluated."""
+    from pymoo.core.repair import NoRepair, Repair
+
+    if n_configs <= 1:
+        return NoRepair()
+
+    class ConfigurationIndex(Repair):
+        def _do(self, problem, X, **kwargs):
+            X = np.array(X, dtype=float, copy=True)
+            X[:, -1] = np.clip(np.floor(X[:, -1]), 0, n_configs - 1)
+            return X
+
+    return ConfigurationIndex()
+
+
+def _algorithm(name: str, population: int, n_obj: int, n_configs: int = 1):
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.algorithms.moo.nsga3 import NSGA3
     from pymoo.util.ref_dirs import get_reference_directions
 
+    repair = _configuration_repair(n_configs)
     if name == "nsga2":
-        return NSGA2(pop_size=population)
+        return NSGA2(pop_size=population, repair=repair)
     partitions = 1
     while math.comb(partitions + 1 + n_obj - 1, n_obj - 1) <= population:
         partitions += 1
     ref_dirs = get_reference_directions("das-dennis", n_obj, n_partitions=partitions)
-    return NSGA3(ref_dirs=ref_dirs, pop_size=population)
+    return NSGA3(ref_dirs=ref_dirs, pop_size=population, repair=repair)
 
 
 def _check(space, evaluations, algorithm, population, seed) -> None:
@@ -98,7 +120,9 @@ def _check(space, evaluations, algorithm, population, seed) -> None:
 
 
 def _manifest(space, pattern, evaluations, algorithm, population, seed) -> dict:
-    return {"space": space.to_dict(with_source=False), "pattern": {k: v for k, v in pattern.to_dict().items() if k != "source"},
+    from cmrobot import __version__
+
+    return {"cmrobot_version": __version__, "space": space.to_dict(with_source=False), "pattern": {k: v for k, v in pattern.to_dict().items() if k != "source"},
             "evaluations": evaluations, "algorithm": algorithm, "population": population, "seed": seed}
 
 
@@ -109,6 +133,11 @@ def _open_state(directory: Path, manifest: dict) -> None:
             held = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise _damaged(path, exc) from exc
+        if held.get("cmrobot_version") != manifest["cmrobot_version"]:
+            written = held.get("cmrobot_version", "an unrecorded version")
+            raise InputError(f"the state folder {str(directory)!r} was written by cmrobot {written}, "
+                             f"this is cmrobot {manifest['cmrobot_version']}: its logged evaluations may not be what this version "
+                             "computes, so it is not resumed; give a new --state folder (or resume it with the version that wrote it)")
         if held != manifest:
             changed = sorted(k for k in manifest if held.get(k) != manifest[k])
             raise InputError(f"the state folder {str(directory)!r} holds another search (it differs in {', '.join(changed)}); "
@@ -227,7 +256,7 @@ def run_search(space, pattern, *, evaluations: int, state_dir, algorithm: str = 
         state = _load_checkpoint(checkpoint_path, len(logged))
         algo, generation, done = state["algorithm"], state["generation"], state["evaluated"]
     else:
-        algo = _algorithm(algorithm, population, len(space.objectives))
+        algo = _algorithm(algorithm, population, len(space.objectives), len(space.configs))
         algo.setup(problem, seed=seed, termination=("n_evals", evaluations))
         generation, done = 0, 0
     history = logged[:done]

@@ -124,3 +124,120 @@ def test_every_objective_states_its_unit_and_sense():
     for name, o in OBJECTIVES.items():
         assert o.sense in (-1, 1) and o.doc
         assert name.endswith({"1/h": "_per_hour", "1": "_share", "kg": "_kg", "Hz": "_hz", "m": "_m"}[o.unit])
+
+
+@pytest.mark.parametrize("failure", ["closure", "mechanism", "fem mechanism"])
+def test_the_named_failures_are_penalised_evaluations(monkeypatch, failure):
+    from cmrobot.design import evaluate
+    from cmrobot.errors import ClosureError, MechanismError
+    from cmrobot.fem import errors as fem_errors
+
+    error = {"closure": ClosureError("the loops did not close", 1e-3, (0.0, 0.1, 0.2, 0.0)), "mechanism": MechanismError("a mechanism"),
+             "fem mechanism": fem_errors.MechanismError("a mechanism")}[failure]
+
+    def fail(robot):
+        raise error
+
+    monkeypatch.setattr(evaluate, "_moving_mass_kg", fail)
+    e = evaluate_design("D", {}, load_pattern("pallet_4x3x4"), objectives=("moving_mass_kg", "grid_min_first_frequency_hz"),
+                        constraints=("payload",), evaluation=EVALUATION)
+    assert not e.feasible and e.violations["valid"] == 1.0 and type(error).__name__ in e.error
+
+
+@pytest.mark.parametrize("bug", [ValueError("a bug"), RuntimeError("a bug"), ZeroDivisionError("a bug"), TypeError("a bug")])
+def test_anything_else_is_a_bug_and_surfaces(monkeypatch, bug):
+    """A numpy ValueError or a Pinocchio RuntimeError is not a bad design: penalising it would
+    hide a bug behind a quiet gap in the front."""
+    from cmrobot.design import evaluate
+
+    def fail(robot):
+        raise bug
+
+    monkeypatch.setattr(evaluate, "_moving_mass_kg", fail)
+    with pytest.raises(type(bug), match="a bug"):
+        evaluate_design("D", {}, load_pattern("pallet_4x3x4"), objectives=("moving_mass_kg", "grid_min_first_frequency_hz"),
+                        constraints=("payload",), evaluation=EVALUATION)
+
+
+def test_the_shaped_cycle_s_unshaped_baseline_is_the_extreme_boxes_cycle():
+    """``extreme_shaped_cycles_per_hour`` comes from the shaping comparison's legs (its own
+    planner of the pick-and-place legs); unshaped, that planner's box times are the one-box
+    ``pallet_cycle``'s -- two code paths, the same boxes -- so the shaped figure differs from
+    ``extreme_cycles_per_hour`` by the shaper alone (its delays and the shaped settle waits)."""
+    from cmrobot.shaping.comparison import compare_config
+
+    pattern = _four_boxes()
+    settings = {**EVALUATION, "shaper": "zv", "shaper_grid": 3}
+    e = evaluate_design("D", {}, pattern, objectives=("extreme_cycles_per_hour", "extreme_shaped_cycles_per_hour"),
+                        constraints=(), evaluation=settings)
+    assert not e.error
+    comparison = compare_config("D", pattern, payloads_kg=(0.0, pattern.box_mass_kg), boxes="extremes", grid=3,
+                                strategies=("scheduled_zv",), allow_overload=True)
+    # the two planners close the loops to 1e-10 m from different warm starts: 1e-8 relative
+    np.testing.assert_allclose(comparison.cycles_per_hour("unshaped"), e.objectives["extreme_cycles_per_hour"], rtol=1e-8)
+    # the shaped box: the unshaped one, minus its settle waits, plus the shaper's delays and the shaped waits
+    loaded = {s: [r for r in comparison.legs if r.strategy == s and r.leg == "lower"] for s in ("unshaped", "scheduled_zv")}
+    mean_settle = {s: np.mean([r.settle_s for r in legs]) for s, legs in loaded.items()}
+    shaped_box_s = (3600.0 / e.objectives["extreme_cycles_per_hour"] - mean_settle["unshaped"]
+                    + comparison.delay_per_box_s["scheduled_zv"] + mean_settle["scheduled_zv"])
+    np.testing.assert_allclose(e.objectives["extreme_shaped_cycles_per_hour"], 3600.0 / shaped_box_s, rtol=1e-8)
+    assert comparison.delay_per_box_s["scheduled_zv"] > 0  # the shaper costs time on every leg
+
+
+def test_the_reach_check_is_solved_once_per_linkage(monkeypatch):
+    """Designs that change sections, walls or reducers share their linkage: the reach check's
+    inverse kinematics is taken from the first, and is what solving it again gives; a design
+    with another link length is solved afresh."""
+    from cmrobot.design import evaluate
+    from cmrobot.rigid.cache import robot_for
+    from cmrobot.rigid.payload import Payload
+
+    pattern = load_pattern("pallet_4x3x4")
+    box = Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist()), name="pallet box")
+    shipped = robot_for("D", {}, payload=box)
+    thicker = robot_for("D", {"big_arm_h_m": 0.15, "forearm_wall_m": 0.009, "reducer_stiffness_nm_per_rad": 5e5}, payload=box)
+    longer = robot_for("D", {"forearm_length_m": 0.9}, payload=box)
+    assert evaluate.kinematic_digest(shipped) == evaluate.kinematic_digest(thicker)
+    assert evaluate.kinematic_digest(shipped) != evaluate.kinematic_digest(longer)
+    assert evaluate.kinematic_digest(shipped) != evaluate.kinematic_digest(robot_for("C", {}, payload=box))
+    monkeypatch.setattr(evaluate, "_REACH", evaluate.OrderedDict())
+    solved = []
+    real = evaluate._solve_reach
+    monkeypatch.setattr(evaluate, "_solve_reach", lambda robot, targets: solved.append(robot) or real(robot, targets))
+    first = evaluate._reach_violation(shipped, pattern)
+    cached = evaluate._reach_violation(thicker, pattern)
+    assert solved == [shipped] and cached == first == 0.0
+    assert evaluate._reach_violation(longer, pattern) > 0 and solved == [shipped, longer]
+    monkeypatch.setattr(evaluate, "_REACH", evaluate.OrderedDict())  # afresh: the same fraction as the cached one
+    assert evaluate._reach_violation(thicker, pattern) == cached and solved[-1] is thicker
+
+
+def test_a_coarser_section_mesh_costs_the_objectives_little_and_leaks_into_nothing():
+    """``section_elements_per_area: 100`` (a third of the section time) against the library's
+    400, on the shipped D and the corners of the shipped space. Areas and second moments are
+    exact polygon integrals on any mesh, so masses, rigid torques and bending stiffness do not
+    move; J and the shear areas move by < 5e-3 (tests/fem), and they carry a share of the first
+    modes' strain energy: a frequency moves by less than half that, 2.5e-3. A settle wait moves
+    by whole 2 ms samples (rate 500 Hz): one sample is 6e-4 of a ~3.3 s box, 1e-3 with margin."""
+    from cmrobot.design import load_space
+
+    space = load_space("d_sections_reducers")
+    pattern = load_pattern("pallet_4x3x4")
+    options = {"objectives": space.objectives, "constraints": space.constraints}
+    fine_settings = {**space.evaluation, "section_elements_per_area": 400}
+    coarse_settings = {**space.evaluation, "section_elements_per_area": 100}
+    from cmrobot.rigid.cache import ROBOTS
+
+    for _, params in [space.decode(space.lower), space.decode(space.upper), ("D", {})]:
+        coarse = evaluate_design("D", params, pattern, evaluation=coarse_settings, **options)  # first: its robots cached
+        fine = evaluate_design("D", params, pattern, evaluation=fine_settings, **options)
+        assert not fine.error and not coarse.error
+        assert coarse.objectives["moving_mass_kg"] == fine.objectives["moving_mass_kg"]
+        assert coarse.objectives["extreme_peak_torque_share"] == fine.objectives["extreme_peak_torque_share"]
+        np.testing.assert_allclose(coarse.objectives["grid_min_first_frequency_hz"], fine.objectives["grid_min_first_frequency_hz"],
+                                   rtol=2.5e-3)
+        np.testing.assert_allclose(coarse.objectives["extreme_cycles_per_hour"], fine.objectives["extreme_cycles_per_hour"], rtol=1e-3)
+        # the coarse robots and beam models stayed with their mesh: the fine evaluation after them is a fresh one's
+        ROBOTS.clear()
+        assert evaluate_design("D", params, pattern, evaluation=fine_settings, **options).objectives == fine.objectives
+        assert coarse.objectives != fine.objectives  # (so the line above could tell them apart)
