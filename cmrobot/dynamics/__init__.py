@@ -1,82 +1,59 @@
 """Modes, residual vibration, their maps over the workspace, measured responses and the
-calibration of the beam model."""
+calibration of the beam model.
 
-from cmrobot.dynamics.calibration import (
-    Calibration,
-    calibrate,
-    identifiability_at,
-)
-from cmrobot.dynamics.identifiability import (
-    Identifiability,
-    analyse_sensitivity,
-)
-from cmrobot.dynamics.maps import (
-    DEFAULT_N_MODES,
-    DynamicsComparison,
-    DynamicsMap,
-    compare_dynamics_maps,
-    dynamics_comparison_markdown,
-    dynamics_map,
-)
-from cmrobot.dynamics.measure import (
-    MarkerTrack,
-    MeasuredResponse,
-    load_marker_csv,
-    measure_track,
-)
-from cmrobot.dynamics.payload_maps import (
-    PayloadDynamicsMaps,
-    dynamics_maps_by_payload,
-)
-from cmrobot.dynamics.reference import (
-    Reference,
-    load_reference_csv,
-    write_reference_csv,
-)
-from cmrobot.dynamics.targets import (
-    MetricTarget,
-    SeriesTarget,
-    parse_metric_target,
-)
-from cmrobot.dynamics.vibration import (
-    DEFAULT_DAMPING,
-    Excitation,
-    ModesResult,
-    VibrationResult,
-    beam_model_at,
-    natural_frequencies,
-    simulate_vibration,
-)
+The names below are imported on first use (``import cmrobot.dynamics`` loads none of the
+submodules: the calibration's scipy.optimize / scipy.stats stay out of a command that maps
+the dynamics).
+"""
 
-__all__ = [
-    "DEFAULT_DAMPING",
-    "Calibration",
-    "DEFAULT_N_MODES",
-    "DynamicsComparison",
-    "DynamicsMap",
-    "Excitation",
-    "Identifiability",
-    "MarkerTrack",
-    "MeasuredResponse",
-    "MetricTarget",
-    "ModesResult",
-    "PayloadDynamicsMaps",
-    "Reference",
-    "SeriesTarget",
-    "VibrationResult",
-    "analyse_sensitivity",
-    "beam_model_at",
-    "calibrate",
-    "identifiability_at",
-    "load_marker_csv",
-    "compare_dynamics_maps",
-    "dynamics_comparison_markdown",
-    "dynamics_map",
-    "dynamics_maps_by_payload",
-    "load_reference_csv",
-    "measure_track",
-    "natural_frequencies",
-    "parse_metric_target",
-    "simulate_vibration",
-    "write_reference_csv",
-]
+from __future__ import annotations
+
+import importlib
+
+#: Public name -> module that defines it.
+_LAZY = {
+    "DEFAULT_DAMPING": "cmrobot.dynamics.vibration",
+    "Calibration": "cmrobot.dynamics.calibration",
+    "DEFAULT_N_MODES": "cmrobot.dynamics.maps",
+    "DynamicsComparison": "cmrobot.dynamics.maps",
+    "DynamicsMap": "cmrobot.dynamics.maps",
+    "Excitation": "cmrobot.dynamics.vibration",
+    "Identifiability": "cmrobot.dynamics.identifiability",
+    "MarkerTrack": "cmrobot.dynamics.measure",
+    "MeasuredResponse": "cmrobot.dynamics.measure",
+    "MetricTarget": "cmrobot.dynamics.targets",
+    "ModesResult": "cmrobot.dynamics.vibration",
+    "PayloadDynamicsMaps": "cmrobot.dynamics.payload_maps",
+    "Reference": "cmrobot.dynamics.reference",
+    "SeriesTarget": "cmrobot.dynamics.targets",
+    "VibrationResult": "cmrobot.dynamics.vibration",
+    "analyse_sensitivity": "cmrobot.dynamics.identifiability",
+    "beam_model_at": "cmrobot.dynamics.vibration",
+    "calibrate": "cmrobot.dynamics.calibration",
+    "identifiability_at": "cmrobot.dynamics.calibration",
+    "load_marker_csv": "cmrobot.dynamics.measure",
+    "compare_dynamics_maps": "cmrobot.dynamics.maps",
+    "dynamics_comparison_markdown": "cmrobot.dynamics.maps",
+    "dynamics_map": "cmrobot.dynamics.maps",
+    "dynamics_maps_by_payload": "cmrobot.dynamics.payload_maps",
+    "load_reference_csv": "cmrobot.dynamics.reference",
+    "measure_track": "cmrobot.dynamics.measure",
+    "natural_frequencies": "cmrobot.dynamics.vibration",
+    "parse_metric_target": "cmrobot.dynamics.targets",
+    "simulate_vibration": "cmrobot.dynamics.vibration",
+    "write_reference_csv": "cmrobot.dynamics.reference",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'cmrobot.dynamics' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

@@ -41,8 +41,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.stats import qmc
 
 from cmrobot import fem
 from cmrobot.dynamics.calibration_model import PARAMETERS, BudgetExhausted, CalibrationModel, default_values
@@ -413,6 +411,9 @@ def _run(model: CalibrationModel, probe, seconds, bounds, sobol, seed, max_miss,
         label = "metrics" if window is None else f"series to {window:.4g} s"
         steps.append((label, lambda z, window=window: model.residuals(model.values(z), window)[0], _LOOSE))
     steps[-1] = steps[-1][:2] + (_TIGHT,)
+    from scipy.optimize import least_squares  # here, not at import: scipy.optimize and scipy.stats cost ~0.5 s and ~1 s
+    from scipy.stats import qmc
+
     try:
         if sobol:
             first = steps[0][1]

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.signal import butter, find_peaks, sosfiltfilt
 
 from cmrobot.errors import InputError
 
@@ -63,12 +62,16 @@ def lowpass(x, *, dt_s: float, cutoff_hz: float, order: int = 4) -> np.ndarray:
         raise InputError(f"a low-pass at {cutoff_hz:g} Hz needs at least {need} samples "
                          f"({_CUTOFF_PERIODS} periods of the cutoff, {need * dt_s:g} s); the record has {x.size} "
                          f"({x.size * dt_s:g} s): raise the cutoff or record longer")
+    from scipy.signal import butter, sosfiltfilt  # here, not at import: scipy.signal costs ~0.4-0.7 s to import
+
     sos = butter(int(order), cutoff_hz / nyquist_hz, output="sos")
     return sosfiltfilt(sos, x)
 
 
 def _first_major(x: np.ndarray, amax: float) -> int | None:
     """Index of the first local maximum of ``x`` of height and prominence >= MAJOR_FRACTION amax."""
+    from scipy.signal import find_peaks
+
     level = MAJOR_FRACTION * amax
     peaks, _ = find_peaks(x, height=level, prominence=level)
     return int(peaks[0]) if peaks.size else None

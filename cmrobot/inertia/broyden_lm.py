@@ -16,7 +16,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import lsq_linear
 
 __all__ = ["LMResult", "broyden_lm", "dead_zone_residual"]
 
@@ -71,6 +70,8 @@ def broyden_lm(
         step: Forward-difference step in the unit box (backward at the upper bound).
         refresh_every: Broyden updates before the Jacobian is taken afresh.
     """
+    from scipy.optimize import lsq_linear  # here, not at import: scipy.optimize costs ~0.2-0.5 s to import
+
     u, e = np.array(u0, dtype=float), np.array(e0, dtype=float)
     n = u.size
     count = {"evaluations": 0, "jacobians": 0}

@@ -29,7 +29,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.stats import qmc
 
 from cmrobot.errors import CMRobotError, InputError
 from cmrobot.executors import Executor
@@ -379,6 +378,8 @@ def fit_inertia(
     for derived in DERIVED_SIDES:
         base_params[derived] = None
     fitted, left_out = fit_targets()
+    from scipy.stats import qmc  # here, not at import: scipy.stats costs ~1 s to import
+
     started = time.perf_counter()
     with progress_bar(total=settings.budget, desc="fit-inertia", unit="model", enabled=progress) as bar:
         run = _Evaluator(names, lo, hi, base_params, fitted, settings, executor, bar)

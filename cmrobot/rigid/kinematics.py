@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from cmrobot.errors import CMRobotError, KinematicsError
 from cmrobot.rigid.robot import Pose, Robot
@@ -63,6 +62,8 @@ def inverse_kinematics(
             return np.full(4, 1e3)
         dyaw = np.arctan2(np.sin(end.yaw_rad - yaw_rad), np.cos(end.yaw_rad - yaw_rad))
         return np.concatenate([end.position_m - target, [0.1 * dyaw]])
+
+    from scipy.optimize import least_squares  # here, not at import: scipy.optimize costs ~0.5 s to import
 
     best = None
     starts = [] if host_guess_rad is None else [np.clip(np.asarray(host_guess_rad, float), lower, upper)]
