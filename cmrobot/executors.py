@@ -15,6 +15,14 @@ when it fails (say what it covers, e.g. ``"D: grid rows 40-79 of 101, theta2 10.
 it (nothing is returned, so a caller writing through :class:`cmrobot.io.OutputDir`
 commits nothing).
 
+``auto`` (the command line's default for the dynamics maps) runs the blocks in this process
+*and* in worker processes started in the background at the first sweep: this process
+begins with the first block at once, and each worker takes blocks as soon as it is up
+(imports done, about a second or two), so the start-up of the workers is hidden behind the
+work instead of waited for; a sweep that ends before any worker is up ran here alone, and
+its unused workers are stopped (not waited for) when the session ends. ``workers`` counts
+this process: on 2 CPUs, one worker process beside it.
+
 ``processes`` starts worker processes with *spawn*, not fork: a fork of a parent that
 holds OpenBLAS / OpenMP thread pools (numpy, Pinocchio), a tqdm monitor thread or a Dask
 client can deadlock in the child; spawned workers start clean and import cmrobot
@@ -32,7 +40,9 @@ import os
 import pickle
 import reprlib
 import signal
+import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -45,7 +55,7 @@ from cmrobot.progress import progress_bar
 __all__ = ["CONNECT_TIMEOUT_S", "EXECUTORS", "WORKERS_TIMEOUT_S", "Executor", "Session", "describe_block"]
 
 #: The executor kinds.
-EXECUTORS = ("serial", "processes", "dask")
+EXECUTORS = ("serial", "auto", "processes", "dask")
 
 #: How long to try to reach a Dask scheduler before giving up [s].
 CONNECT_TIMEOUT_S = 5.0
@@ -78,10 +88,12 @@ class Executor:
     """How to run the blocks of a sweep.
 
     Attributes:
-        kind: ``"serial"`` (this process), ``"processes"`` (a local process pool) or
+        kind: ``"serial"`` (this process), ``"auto"`` (this process and worker processes
+            that join as soon as they are up), ``"processes"`` (a local process pool) or
             ``"dask"`` (Dask distributed).
-        workers: Worker processes for ``processes`` and a local Dask cluster (default:
-            the number of CPUs).
+        workers: Worker processes for ``processes`` and a local Dask cluster; for
+            ``auto``, this process and its worker processes together (default: the
+            number of CPUs).
         scheduler: Dask scheduler address ``tcp://HOST:PORT``; None: a ``LocalCluster``
             is started on 127.0.0.1 for the run.
         retries: How many times a failed block is run again before the sweep fails.
@@ -153,6 +165,8 @@ class Executor:
             session: Session = _SerialSession(self.retries)
         elif self.kind == "processes":
             session = _ProcessSession(self.workers or _cpu_count(), self.retries)
+        elif self.kind == "auto":
+            session = _AutoSession(self.workers or _cpu_count(), self.retries)
         else:
             session = _DaskSession(self.workers or _cpu_count(), self.scheduler, self.retries)
         try:
@@ -332,6 +346,191 @@ def _cancelling(running: dict):
     finally:
         for future in running:
             future.cancel()
+
+
+def _worker_pid() -> int:
+    """A worker process's pid: the auto session's sign that the worker is up."""
+    return os.getpid()
+
+
+def _picklable(function) -> bool:
+    try:
+        pickle.dumps(function)
+    except Exception:
+        return False
+    return True
+
+
+class _Shared:
+    """The blocks of one sweep of an auto session, shared by this process's loop and the feeder thread."""
+
+    def __init__(self, n: int) -> None:
+        self.cv = threading.Condition()
+        self.pending: deque[int] = deque(range(n))
+        self.attempts = [0] * n
+        self.results: list = [None] * n
+        self.done = 0
+        self.error: BaseException | None = None
+        self.stop = False
+
+
+class _AutoSession(Session):
+    """This process runs blocks, and so does every worker process once it is up (module docstring).
+
+    The worker processes are started at the first sweep of two or more blocks (``workers``
+    - 1 of them, at most one fewer than the blocks); a feeder thread hands each worker that
+    is up one block at a time, while this process takes the next block itself. A function
+    that cannot be sent to a worker runs here alone.
+    """
+
+    kind = "auto"
+
+    def __init__(self, workers: int, retries: int) -> None:
+        super().__init__(retries)
+        self.workers = workers
+        self._pool = None
+        self._hellos: set = set()
+        self._ready: set[int] = set()  # pids of the worker processes that are up
+
+    @property
+    def parallelism(self) -> int:
+        return self.workers
+
+    def _start_pool(self, spawn: int):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self._pool = ProcessPoolExecutor(max_workers=spawn, mp_context=multiprocessing.get_context("spawn"),
+                                         initializer=_init_worker_process)
+        self._hellos = {self._pool.submit(_worker_pid) for _ in range(spawn)}  # one process started per submit
+        self._ready = set()
+        return self._pool
+
+    def close(self) -> None:
+        pool, self._pool = self._pool, None
+        if pool is None:
+            return
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:  # a worker still starting, or running a block no one waits for: not waited for
+            process.terminate()
+        for process in processes:
+            process.join(timeout=10.0)
+
+    def map(self, function, blocks, *, desc="", progress=None) -> list:
+        from threadpoolctl import threadpool_limits
+
+        blocks = list(blocks)
+        n = len(blocks)
+        spawn = min(self.workers - 1, n - 1)
+        if spawn < 1 or not _picklable(function):
+            return _SerialSession(self.retries).map(function, blocks, desc=desc, progress=progress)
+        shared = _Shared(n)
+        pool = self._pool or self._start_pool(spawn)
+        feeder = threading.Thread(target=self._feed, args=(pool, function, blocks, desc, shared), daemon=True,
+                                  name="cmrobot-auto-feeder")
+        # one BLAS / OpenMP thread here too while the workers run: the parallelism is the processes
+        with progress_bar(total=n, desc=desc, unit="block", enabled=progress) as bar, threadpool_limits(limits=1):
+            feeder.start()
+            try:
+                self._run_here(function, blocks, desc, shared, bar)
+            finally:
+                with shared.cv:
+                    shared.stop = True
+                    shared.cv.notify_all()
+                feeder.join()
+        return shared.results
+
+    def _run_here(self, function, blocks, desc: str, shared: _Shared, bar) -> None:
+        """Take the next block until every block is done (here or in a worker)."""
+        n, shown = len(blocks), 0
+        while True:
+            with shared.cv:
+                while not shared.pending and shared.done < n and shared.error is None:
+                    shared.cv.wait(0.1)
+                    bar.update(shared.done - shown)
+                    shown = shared.done
+                if shared.error is not None:
+                    raise shared.error
+                if shared.done == n:
+                    bar.update(n - shown)
+                    return
+                index = shared.pending.popleft()
+                shared.attempts[index] += 1
+            try:
+                result = function(blocks[index])
+            except Exception as exc:
+                with shared.cv:
+                    if shared.attempts[index] > self.retries:
+                        raise _failure(desc, index, n, blocks[index], shared.attempts[index], exc) from exc
+                    shared.pending.appendleft(index)
+                continue
+            with shared.cv:
+                shared.results[index] = result
+                shared.done += 1
+                shared.cv.notify_all()
+            bar.update(shared.done - shown)
+            shown = shared.done
+
+    def _feed(self, pool, function, blocks, desc: str, shared: _Shared) -> None:
+        """The feeder thread: one block at a time to each worker that is up, results and retries back."""
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        running: dict = {}
+        try:
+            while True:
+                with shared.cv:
+                    if shared.stop or shared.error is not None:
+                        return
+                    while shared.pending and len(running) < len(self._ready):
+                        index = shared.pending.popleft()
+                        shared.attempts[index] += 1
+                        running[pool.submit(function, blocks[index])] = index
+                waiting = set(running) | self._hellos
+                if not waiting:
+                    with shared.cv:
+                        shared.cv.wait(0.1)
+                    continue
+                done, _ = wait(waiting, timeout=0.1, return_when=FIRST_COMPLETED)
+                for future in done:
+                    if future in self._hellos:
+                        self._hellos.discard(future)
+                        if future.exception() is None:
+                            self._ready.add(future.result())
+                        continue
+                    index = running.pop(future)
+                    try:
+                        result = future.result()
+                    except BrokenProcessPool:  # a worker died: the blocks it had go back, this process carries on
+                        self._give_back(shared, [index, *running.values()], desc, blocks)
+                        running.clear()
+                        self._pool, self._hellos, self._ready = None, set(), set()
+                        pool.shutdown(wait=False, cancel_futures=True)
+                        return
+                    except Exception as exc:
+                        self._give_back(shared, [index], desc, blocks, exc)
+                        continue
+                    with shared.cv:
+                        shared.results[index] = result
+                        shared.done += 1
+                        shared.cv.notify_all()
+        finally:
+            for future in running:
+                future.cancel()
+
+    def _give_back(self, shared: _Shared, indices: list, desc: str, blocks, exc: BaseException | None = None) -> None:
+        """Blocks a worker failed (or lost) back to the front of the queue, or the sweep's error after the last attempt."""
+        with shared.cv:
+            for index in sorted(indices, reverse=True):
+                if shared.attempts[index] > self.retries:
+                    cause = exc or WorkerLost("a worker process died while the block was queued or running (killed, or out of memory)")
+                    error = _failure(desc, index, len(blocks), blocks[index], shared.attempts[index], cause)
+                    error.__cause__ = cause
+                    shared.error = shared.error or error
+                else:
+                    shared.pending.appendleft(index)
+            shared.cv.notify_all()
 
 
 class _DaskSession(Session):

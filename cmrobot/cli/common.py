@@ -236,25 +236,32 @@ def pose_report(robot, pose) -> dict:
     return pose_document(robot, pose, angles="deg")
 
 
-def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
-    """--executor, --workers, --scheduler: where the blocks of a sweep run."""
+def add_executor_arguments(parser: argparse.ArgumentParser, *, default: str = "serial") -> None:
+    """--executor, --workers, --scheduler: where the blocks of a sweep run (``default``: the
+    executor when none is named)."""
     from cmrobot.executors import EXECUTORS
 
     group = parser.add_argument_group("where the work runs (the numbers are the same on every executor)")
     group.add_argument("--executor", choices=EXECUTORS,
-                       help="serial (this process, the default), processes (a local process pool) or dask "
-                            "(Dask distributed: the cluster at --scheduler, else a LocalCluster on 127.0.0.1)")
-    group.add_argument("--workers", type=int, help="worker processes of a process pool or a LocalCluster (default: the CPUs)")
+                       help=f"serial (this process), auto (this process, and worker processes started in the background "
+                            f"that take blocks as soon as they are up: --workers - 1 of them, at most one fewer than the "
+                            f"blocks; a run that ends before they are up runs here alone), processes (a local process "
+                            f"pool) or dask (Dask distributed: the cluster at --scheduler, else a LocalCluster on "
+                            f"127.0.0.1); default {default}")
+    group.add_argument("--workers", type=int, help="worker processes of a process pool or a LocalCluster; for auto this "
+                                                   "process and its workers together (default: the CPUs)")
     group.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                        help="address of a running Dask scheduler (`dask scheduler` prints it); implies --executor dask")
+    parser.set_defaults(default_executor=default)
 
 
 def executor_from_args(args):
-    """The :class:`~cmrobot.executors.Executor` named by ``--executor``/``--workers``/``--scheduler``."""
+    """The :class:`~cmrobot.executors.Executor` named by ``--executor``/``--workers``/``--scheduler``
+    (none named: the command's default, :func:`add_executor_arguments`)."""
     from cmrobot.executors import Executor
 
     scheduler = getattr(args, "scheduler", None)
-    kind = getattr(args, "executor", None) or ("dask" if scheduler else "serial")
+    kind = getattr(args, "executor", None) or ("dask" if scheduler else getattr(args, "default_executor", "serial"))
     return Executor(kind, workers=getattr(args, "workers", None), scheduler=scheduler)
 
 

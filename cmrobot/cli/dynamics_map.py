@@ -263,5 +263,5 @@ def add_commands(sub, conventions: str) -> None:
     add_model_arguments(p)
     add_payload_axis_arguments(p, layout="several in one run: files dynamics_<C>_<M>kg.csv/.png, comparison_<M>kg.png, "
                                          "payload.png (against the payload) and one summary.json")
-    add_executor_arguments(p)
+    add_executor_arguments(p, default="auto")
     p.set_defaults(handler=_cmd_dynamics_map)

@@ -84,3 +84,14 @@ def test_bad_input_is_refused_and_nothing_is_written(tmp_path, capsys, argv, mes
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
     assert not out.exists()
+
+
+def test_the_default_executor_is_auto_and_the_summary_says_so(run, capsys):
+    """As typed, the command runs on this process and its background workers (``auto``);
+    ``--help`` says what that does."""
+    summary = json.loads((run / "summary.json").read_text())
+    assert {summary["maps"][c]["settings"]["executor"] for c in "AD"} == {"auto"}
+    with pytest.raises(SystemExit):
+        main(["dynamics-map", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "default auto" in text and "as soon as they are up" in text

@@ -84,3 +84,30 @@ class Slowed:
     def map(self, function, blocks, *, desc="", progress=None):
         slowed = functools.partial(record_then, function, self.marker_dir, self.delay_s)
         return self.session.map(slowed, blocks, desc=desc, progress=progress)
+
+
+def pid_and_square(delay_s, x):
+    """``(pid, x * x)`` after sleeping ``delay_s``: which process ran block ``x``."""
+    time.sleep(delay_s)
+    return os.getpid(), x * x
+
+
+def die_in_a_worker(parent_pid, marker_dir, x):
+    """``x * x``; the first attempt at ``x`` that runs in a worker process (not ``parent_pid``)
+    kills that process, as the out-of-memory killer would."""
+    _mark(marker_dir, str(x))
+    time.sleep(0.05)
+    if os.getpid() != parent_pid:
+        try:
+            (Path(marker_dir) / f".died-{x}").open("x").close()
+        except FileExistsError:
+            return x * x
+        os.kill(os.getpid(), 9)
+    return x * x
+
+
+def pid_and_map_block(block):
+    """``(pid, cmrobot.dynamics.maps._map_block(block))``: which process ran a dynamics-map block."""
+    from cmrobot.dynamics.maps import _map_block
+
+    return os.getpid(), _map_block(block)
