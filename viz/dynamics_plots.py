@@ -11,7 +11,7 @@ import numpy as np
 from cmrobot.dynamics.maps import shown_name
 from cmrobot.errors import InputError
 
-from .colorbars import add_colorbar, nice_levels
+from .colorbars import PANEL_MARGINS_IN, add_colorbar, colorbar_panels, nice_levels
 from .inertia_plots import _axes_labels
 
 __all__ = ["QUANTITY_LABELS", "plot_dynamics_by_payload", "plot_dynamics_comparison", "plot_dynamics_map", "plot_dynamics_overview"]
@@ -59,15 +59,25 @@ def plot_dynamics_map(dmap, fig=None):
     import matplotlib.pyplot as plt
 
     if fig is None:
-        fig = plt.figure(figsize=(18, 7.5), constrained_layout=True)
-    axes = fig.subplots(2, 4)
-    for ax, quantity in zip(axes.ravel(), QUANTITY_LABELS):
+        fig = plt.figure(figsize=(18, 7.5))
+    axes, bars = colorbar_panels(fig, 2, 4)
+    for ax, bar, quantity in zip(axes.ravel(), bars.ravel(), QUANTITY_LABELS):
         filled = _panel(ax, dmap, quantity)
-        add_colorbar(fig, filled, ax, QUANTITY_LABELS[quantity])
+        add_colorbar(fig, filled, ax, QUANTITY_LABELS[quantity], cax=bar)
     e = dmap.excitation
-    fig.suptitle(f"Configuration {dmap.config} over the workspace (host angles: the same poses in every configuration); "
-                 f"{e.force_n:g} N for {e.duration_s * 1e3:g} ms along {e.direction.upper()} at A13, {dmap.n_modes} modes", fontsize=10)
+    _suptitle(fig, f"Configuration {dmap.config} over the workspace (host angles: the same poses in every configuration); "
+                   f"{e.force_n:g} N for {e.duration_s * 1e3:g} ms along {e.direction.upper()} at A13, {dmap.n_modes} modes")
     return fig
+
+
+def _suptitle(fig, text: str, margin_in: float = PANEL_MARGINS_IN["suptitle"]) -> None:
+    """The figure's title, centred in the top margin [in] of :func:`colorbar_panels`."""
+    height_in = fig.get_size_inches()[1]
+    fig.suptitle(text, fontsize=10, y=1.0 - 0.5 * margin_in / height_in, va="center")
+
+
+#: Top margin of the overview [in]: its title takes two lines when the figure is narrow.
+_OVERVIEW_TITLE_IN = 0.5
 
 
 def plot_dynamics_overview(maps: dict, quantities=("in_plane_hz", "max_z_m"), fig=None):
@@ -85,14 +95,15 @@ def plot_dynamics_overview(maps: dict, quantities=("in_plane_hz", "max_z_m"), fi
     if unknown:
         raise InputError(f"unknown quantities {unknown}; choose among {', '.join(QUANTITY_LABELS)}")
     if fig is None:
-        fig = plt.figure(figsize=(4 * len(configs), 3.75 * len(quantities)), constrained_layout=True)
-    axes = fig.subplots(len(quantities), len(configs), squeeze=False)
+        fig = plt.figure(figsize=(4 * len(configs), 3.75 * len(quantities)))
+    axes, bars = colorbar_panels(fig, len(quantities), len(configs), suptitle_in=_OVERVIEW_TITLE_IN)
     for row, quantity in enumerate(quantities):
         for col, config in enumerate(configs):
             filled = _panel(axes[row, col], maps[config], quantity)
-            add_colorbar(fig, filled, axes[row, col], QUANTITY_LABELS[quantity])
-    fig.suptitle(f"Configurations {', '.join(configs)} over the same end-effector workspace (host-angle grid); "
-                 "each panel has its own colour scale: read the values on its colour bar", fontsize=10)
+            add_colorbar(fig, filled, axes[row, col], QUANTITY_LABELS[quantity], cax=bars[row, col])
+    _suptitle(fig, f"Configurations {', '.join(configs)} over the same end-effector workspace (host-angle grid);"
+                   + (" " if len(configs) > 2 else "\n") + "each panel has its own colour scale: read the values on its colour bar",
+              _OVERVIEW_TITLE_IN)
     return fig
 
 
@@ -115,8 +126,8 @@ def plot_dynamics_comparison(comparison, fig=None):
 
     comparison = comparison.to_dict()
     if fig is None:
-        fig = plt.figure(figsize=(18, 8.5), constrained_layout=True)
-    axes = fig.subplots(2, 4)
+        fig = plt.figure(figsize=(18, 8.5))
+    axes = fig.subplots(2, 4, gridspec_kw=_bar_grid(fig, 2, 4))
     configs = list(comparison["configs"])
     stats = ("mean", "max", "min")
     width = 0.8 / len(configs)
@@ -149,9 +160,28 @@ def plot_dynamics_comparison(comparison, fig=None):
         elif positive:
             ax.set_ylim(0.0, 1.4 * max(positive))
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, title="configuration", loc="outside right center", fontsize=_TEXT_PT + 1, title_fontsize=_TEXT_PT + 1)
-    fig.suptitle(f"Mean, max and min over the workspace; change relative to {comparison['baseline']} annotated", fontsize=12)
+    fig.legend(handles, labels, title="configuration", loc="center right", fontsize=_TEXT_PT + 1, title_fontsize=_TEXT_PT + 1)
+    fig.suptitle(f"Mean, max and min over the workspace; change relative to {comparison['baseline']} annotated", fontsize=12,
+                 y=1.0 - 0.5 * _BAR_MARGINS_IN["suptitle"] / fig.get_size_inches()[1], va="center")
     return fig
+
+
+#: Fixed margins of the comparison figure [in] (instead of the constrained layout, which
+#: measured every label twice: half of the figure's time): left of each panel (its value
+#: label and tick labels), below it (the statistics' names), above it (its title), the
+#: figure's title, and the legend's column at the right.
+_BAR_MARGINS_IN = {"left": 0.85, "bottom": 0.4, "top": 0.3, "suptitle": 0.45, "legend": 1.3}
+
+
+def _bar_grid(fig, rows: int, cols: int) -> dict:
+    """``gridspec_kw`` of ``rows x cols`` panels on :data:`_BAR_MARGINS_IN`."""
+    m = _BAR_MARGINS_IN
+    width_in, height_in = fig.get_size_inches()
+    panel_w = (width_in - m["legend"] - cols * m["left"]) / cols
+    panel_h = (height_in - m["suptitle"] - rows * (m["top"] + m["bottom"])) / rows
+    return {"left": m["left"] / width_in, "right": 1.0 - m["legend"] / width_in, "bottom": m["bottom"] / height_in,
+            "top": 1.0 - (m["suptitle"] + m["top"]) / height_in, "wspace": m["left"] / panel_w,
+            "hspace": (m["top"] + m["bottom"]) / panel_h}
 
 
 def plot_dynamics_by_payload(by_payload: dict, quantities=("in_plane_hz", "lateral_hz", "max_z_m"), fig=None):

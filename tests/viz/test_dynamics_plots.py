@@ -106,3 +106,26 @@ def test_comparison_text_is_readable_and_small_bars_show(two_maps):
     assert height_px > 0.05 * panel.bbox.height  # visible (on a linear axis: 0.1 % of it, a sliver)
     linear = next(ax for ax in fig.axes if ax.get_ylabel().startswith("first in-plane"))
     assert linear.get_yscale() == "linear"
+
+
+@pytest.mark.parametrize("figure", ["map", "overview", "comparison"])
+def test_figures_are_laid_out_once_and_nothing_overlaps_or_leaves_the_canvas(two_maps, figure):
+    """The map figures are laid out on fixed margins when made (no layout engine measuring
+    every label again at each save: half of a 41 x 41 map figure's time); with the labels
+    drawn, every panel and colour bar (ticks, labels and title included), the legend and the
+    figure's title lie inside the canvas and none overlaps another."""
+    make = {"map": lambda: viz.plot_dynamics_map(two_maps["D"]), "overview": lambda: viz.plot_dynamics_overview(two_maps),
+            "comparison": lambda: viz.plot_dynamics_comparison(compare_dynamics_maps(two_maps))}[figure]
+    fig = make()
+    assert fig.get_layout_engine() is None
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = [ax.get_tightbbox(renderer) for ax in fig.axes] + [fig._suptitle.get_window_extent(renderer)]
+    boxes += [legend.get_window_extent(renderer) for legend in fig.legends]
+    canvas = fig.bbox
+    for k, box in enumerate(boxes):
+        assert canvas.x0 - 0.5 <= box.x0 and box.x1 <= canvas.x1 + 0.5 and canvas.y0 - 0.5 <= box.y0 and box.y1 <= canvas.y1 + 0.5, (k, box)
+        for other in boxes[k + 1:]:
+            overlap_w = min(box.x1, other.x1) - max(box.x0, other.x0)
+            overlap_h = min(box.y1, other.y1) - max(box.y0, other.y0)
+            assert overlap_w <= 0.5 or overlap_h <= 0.5, (box, other)  # half a pixel: rounding of touching edges
