@@ -219,6 +219,11 @@ class Session:
         """How many blocks these workers run at once."""
         return 1
 
+    def start(self) -> None:
+        """Start the workers now rather than at the first sweep (``auto``: while the caller
+        loads its models, so that they are up sooner); the other kinds start theirs when
+        the session opens or when it first needs them."""
+
     def close(self) -> None:
         """Stop the workers (the ``with`` block of :meth:`Executor.session` does it)."""
 
@@ -405,6 +410,10 @@ class _AutoSession(Session):
         self._hellos = {self._pool.submit(_worker_pid) for _ in range(spawn)}  # one process started per submit
         self._ready = set()
         return self._pool
+
+    def start(self) -> None:
+        if self._pool is None and self.workers > 1:
+            self._start_pool(self.workers - 1)
 
     def close(self) -> None:
         pool, self._pool = self._pool, None

@@ -199,42 +199,49 @@ def _write_set(args, out, maps: dict, suffix: str, mass: float, payload) -> tupl
 
 
 def _cmd_dynamics_map(args) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from cmrobot.viz import plot_dynamics_by_payload, save_figure
-
     check_grid(args.grid)
     _map_options(args)  # bad options refused before any model is loaded
     executor = executor_from_args(args)
     masses = payload_masses_from_args(args)
     payloads = [payload_of_mass(args, m) for m in masses]
     single = payloads[0] if len(masses) == 1 else None  # one payload: carried by the robots, as before the axis
-    robots = {config: load(config, payload=single, allow_overload=bool(args.allow_overload), **model_overrides(args))
-              for config in parse_config_list(args.config)}
-    _check_run(args, robots, payloads, executor)
-    with OutputDir(args.out, what="--out") as staging, executor.session() as session:  # one pool / cluster for every map
-        out = staging.path
-        by_payload = _compute(args, robots, masses, payloads, session)
-        if len(masses) == 1:
-            summary, table = _write_set(args, out, by_payload[masses[0]], "", masses[0], single)
-        else:
-            sets = {m: _write_set(args, out, by_payload[m], f"_{m:g}kg", m, box) for m, box in zip(masses, payloads)}
-            summary = {"payload_kg": masses, "units": {"payload": "kg"},
-                       "note": "one map per configuration and payload (files *_<M>kg.*); a point mass (or --payload-box-m) "
-                               "fixed to the gripper; 0 kg: the empty gripper",
-                       "by_payload_kg": {f"{m:g}": s for m, (s, _) in sets.items()}}
-            table = "\n".join(f"### Payload {m:g} kg\n\n{t}" for m, (_, t) in sets.items())
-            fig = plot_dynamics_by_payload(by_payload)
-            save_figure(fig, out / "payload.png")
-            plt.close(fig)
-        write_json(out / "summary.json", summary)
-        write_text(out / "comparison.md", table)
+    configs = parse_config_list(args.config)
+    with executor.session() as session:  # one pool / cluster for every map
+        session.start()  # the workers start while the models (and matplotlib) load
+        import matplotlib
+
+        matplotlib.use("Agg")
+        robots = {config: load(config, payload=single, allow_overload=bool(args.allow_overload), **model_overrides(args))
+                  for config in configs}
+        _check_run(args, robots, payloads, session)
+        with OutputDir(args.out, what="--out") as staging:
+            summary, table = _write_all(args, staging.path, _compute(args, robots, masses, payloads, session), masses, payloads)
     print(json.dumps(summary, indent=2) if args.json else table)
     print(staging.summary(), file=sys.stderr)
     return 0
+
+
+def _write_all(args, out, by_payload: dict, masses: list, payloads: list) -> tuple[dict, str]:
+    """Every payload's files in ``out``; ``(summary, comparison table)``."""
+    if len(masses) == 1:
+        summary, table = _write_set(args, out, by_payload[masses[0]], "", masses[0], payloads[0])
+    else:
+        import matplotlib.pyplot as plt
+
+        from cmrobot.viz import plot_dynamics_by_payload, save_figure
+
+        sets = {m: _write_set(args, out, by_payload[m], f"_{m:g}kg", m, box) for m, box in zip(masses, payloads)}
+        summary = {"payload_kg": masses, "units": {"payload": "kg"},
+                   "note": "one map per configuration and payload (files *_<M>kg.*); a point mass (or --payload-box-m) "
+                           "fixed to the gripper; 0 kg: the empty gripper",
+                   "by_payload_kg": {f"{m:g}": s for m, (s, _) in sets.items()}}
+        table = "\n".join(f"### Payload {m:g} kg\n\n{t}" for m, (_, t) in sets.items())
+        fig = plot_dynamics_by_payload(by_payload)
+        save_figure(fig, out / "payload.png")
+        plt.close(fig)
+    write_json(out / "summary.json", summary)
+    write_text(out / "comparison.md", table)
+    return summary, table
 
 
 def add_commands(sub, conventions: str) -> None:

@@ -129,8 +129,10 @@ SECONDS_PER_DOF_MODE = 1.2e-6
 MAX_ESTIMATED_S = 2 * 3600.0
 #: Grid nodes per block of work (whole grid rows).
 BLOCK_NODES = 256
-#: Blocks per worker of a parallel executor: the last blocks of a sweep keep every worker busy.
-BLOCKS_PER_WORKER = 4
+#: Blocks per worker of a parallel executor: the last blocks of a sweep keep every worker busy
+#: (a 41 x 41 map on 2 workers: blocks of 2 rows, ~0.8 s each; a block costs ~1 ms more than
+#: its poses, and the warm starts run along each row whatever the blocks).
+BLOCKS_PER_WORKER = 16
 
 
 def shown_name(name: str) -> tuple[str, str, float]:

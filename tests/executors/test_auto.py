@@ -122,3 +122,16 @@ def test_dynamics_maps_on_auto_are_the_serial_numbers():
         assert auto[config].settings["executor"] == "auto"
         for name in (*QUANTITIES, *maps.TRUNCATION):
             np.testing.assert_array_equal(getattr(auto[config], name), getattr(serial[config], name), err_msg=name)
+
+
+def test_start_brings_the_worker_up_before_the_first_sweep(blocks_module):
+    """``session.start()`` (the command line calls it before loading its models) starts the
+    worker at once; the first sweep then shares its blocks with it from its first block."""
+    with Executor("auto", workers=2).session() as session:
+        session.start()
+        deadline = time.monotonic() + 60.0
+        while not all(hello.done() for hello in session._hellos):  # the worker says it is up
+            assert time.monotonic() < deadline, "the started worker never came up"
+            time.sleep(0.05)
+        out = session.map(partial(blocks_module.pid_and_square, 0.1), range(6), progress=False)
+        assert len({pid for pid, _ in out}) == 2
