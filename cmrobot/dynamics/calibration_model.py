@@ -20,7 +20,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from cmrobot import fem
 from cmrobot.dynamics.signals import residual_start_s
@@ -204,6 +203,8 @@ class CalibrationModel:
         reference = self.series.reference
         keep = reference.t_s <= window_s + 1e-9 * reference.dt_s
         t_ref = reference.t_s[keep]
+        from scipy.interpolate import CubicSpline  # here, not at import: scipy.interpolate costs ~0.4 s to import
+
         y_spline, z_spline = CubicSpline(result.t_s, result.y_m), CubicSpline(result.t_s, result.z_m)
         shift = 0.0
         if reference.clock == "residual":

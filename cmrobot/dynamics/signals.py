@@ -17,7 +17,6 @@ after the end of the load, by about a quarter period when d is short.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from cmrobot.errors import InputError
 
@@ -105,6 +104,8 @@ def residual_start_s(t_s, y_m, z_m) -> tuple[float, str]:
                          "record longer after the excitation")
     k = min(found)
     lo, hi = max(k - 3, 0), min(k + 4, x.size)
+    from scipy.interpolate import CubicSpline  # here, not at import: scipy.interpolate costs ~0.4 s to import
+
     spline = CubicSpline(t[lo:hi], x[lo:hi])
     roots = [r for r in spline.derivative().roots(extrapolate=False) if t[k - 1] <= r <= t[k + 1]]
     if not roots:
