@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .colorbars import add_colorbar, nice_levels
+from .colorbars import PANEL_MARGINS_IN, add_colorbar, colorbar_panels, nice_levels
 
 __all__ = ["plot_comparison", "plot_inertia_map", "plot_inertia_overview"]
 
@@ -44,15 +44,18 @@ def plot_inertia_map(imap, axes=None):
     """
     import matplotlib.pyplot as plt
 
-    if axes is None:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), constrained_layout=True)
+    bars = [None, None]
+    if axes is None:  # fixed margins: laid out once, not measured again at each save (colorbars.colorbar_panels)
+        fig = plt.figure(figsize=(11, 4.5))
+        axes, bars = (a[0] for a in colorbar_panels(fig, 1, 2))
     fig = axes[0].figure
-    for ax, quantity in zip(axes, ("Jx", "Jz")):
+    for ax, bar, quantity in zip(axes, bars, ("Jx", "Jz")):
         filled = _panel(ax, imap, quantity)
-        add_colorbar(fig, filled, ax, _LABEL[quantity])
+        add_colorbar(fig, filled, ax, _LABEL[quantity], cax=bar)
     kind = "host angles (same end-effector poses in every configuration)" if imap.grid.kind == "host" else "motor angles (outside A's workspace masked)"
     fig.suptitle(f"Moment of inertia of configuration {imap.config} over the workspace, {kind}; "
-                 f"fixed base {'included' if imap.include_fixed else 'excluded'}", fontsize=9)
+                 f"fixed base {'included' if imap.include_fixed else 'excluded'}", fontsize=9,
+                 y=1.0 - 0.5 * PANEL_MARGINS_IN["suptitle"] / fig.get_size_inches()[1], va="center")
     return fig
 
 
