@@ -154,7 +154,8 @@ def plot_responses(results, axes=None, *, title: bool = True, directions: tuple[
         what = f"{exc.kind} {exc.force_n:g} N along {exc.direction}"
         if exc.kind in ("rectangular", "half-sine"):
             what += f", {exc.duration_s * 1e3:g} ms"
-        fig.suptitle(f"Response of A13 to a {what}", fontsize=11)
+        y = 1.0 - 0.5 * _RESPONSE_MARGINS_IN["suptitle"] / fig.get_size_inches()[1] if fig.get_layout_engine() is None else None
+        fig.suptitle(f"Response of A13 to a {what}", fontsize=11, **({} if y is None else {"y": y, "va": "center"}))
     return fig
 
 
@@ -163,9 +164,10 @@ def _response_axes(axes, directions: tuple[str, ...], envelope: bool):
     import matplotlib.pyplot as plt
 
     n = len(directions)
-    if axes is None:
-        fig = plt.figure(figsize=(12, 3.4 * n), constrained_layout=True)
-        grid = fig.add_gridspec(n, 2 if envelope else 1, width_ratios=[1.7, 1.0] if envelope else [1.0])
+    if axes is None:  # fixed margins: laid out once, not measured again at each save
+        fig = plt.figure(figsize=(12, 3.4 * n))
+        grid = fig.add_gridspec(n, 2 if envelope else 1, width_ratios=[1.7, 1.0] if envelope else [1.0],
+                                **_response_margins(fig, n, 2 if envelope else 1))
         detail = [fig.add_subplot(grid[0, 0])]
         detail += [fig.add_subplot(grid[k, 0], sharex=detail[0]) for k in range(1, n)]
         whole = []
@@ -178,6 +180,23 @@ def _response_axes(axes, directions: tuple[str, ...], envelope: bool):
         raise InputError(f"plot_responses needs {n} axes ({', '.join(d.upper() for d in directions)}) "
                          f"or {2 * n} (with the whole-record envelopes), got {len(axes)}")
     return axes[0].figure, axes[:n], axes[n:]
+
+
+#: Margins of :func:`plot_responses`' own figure [in]: left of a panel (its tick labels and
+#: label), below a row (time tick labels; the last row also the time label), above a row
+#: (its panels' titles), the figure's title, and the right edge.
+_RESPONSE_MARGINS_IN = {"left": 0.8, "bottom": 0.32, "last_bottom": 0.55, "top": 0.32, "suptitle": 0.4, "right": 0.15}
+
+
+def _response_margins(fig, rows: int, cols: int) -> dict:
+    """``add_gridspec`` margins of ``rows x cols`` response panels on :data:`_RESPONSE_MARGINS_IN`."""
+    m = _RESPONSE_MARGINS_IN
+    width_in, height_in = fig.get_size_inches()
+    panel_w = (width_in - m["right"] - cols * m["left"]) / cols
+    panel_h = (height_in - m["suptitle"] - m["last_bottom"] - rows * m["top"] - (rows - 1) * m["bottom"]) / rows
+    return {"left": m["left"] / width_in, "right": 1.0 - m["right"] / width_in, "bottom": m["last_bottom"] / height_in,
+            "top": 1.0 - (m["suptitle"] + m["top"]) / height_in, "wspace": m["left"] / panel_w,
+            "hspace": (m["top"] + m["bottom"]) / panel_h}
 
 
 def _draw_detail(ax, axis: str, items, colors: dict, ends: list, exc, t0: float, t_end: float, title: bool) -> None:
