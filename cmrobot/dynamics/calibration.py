@@ -41,8 +41,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.stats import qmc
 
 from cmrobot import fem
 from cmrobot.dynamics.calibration_model import PARAMETERS, BudgetExhausted, CalibrationModel, default_values
@@ -460,6 +458,9 @@ def _fit_steps(model: CalibrationModel, stages) -> list:
 def _fit(model: CalibrationModel, steps, x, lo, hi, sobol, seed, reserved, seconds) -> tuple:
     """``(x, converged, status)``: the Sobol start (if any), then least squares stage by stage
     within the budget less the ``reserved`` simulations (the model's caps restored after)."""
+    from scipy.optimize import least_squares  # here, not at import: scipy.optimize and scipy.stats cost ~0.5 s and ~1 s
+    from scipy.stats import qmc
+
     n = len(x)
     fit_cap = model.max_evaluations - reserved
     cap_evaluations, cap_time = model.max_evaluations, model.max_time_s
