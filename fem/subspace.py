@@ -8,9 +8,13 @@ steps, each one multi-right-hand-side solve with the system's cached factorisati
 products and an eigen-solution of the small projected pencil -- instead of a cold Lanczos
 (ARPACK) run per system.
 
-The block holds ``p = max(2 n, n + 8)`` vectors (at most the DOFs): the guess's columns,
+The block holds ``p = max(⌈5 n / 2⌉, n + 8)`` vectors (at most the DOFs): the guess's columns,
 then columns of a fixed pseudo-random matrix (:data:`START_VECTOR_SEED`), so the same
-system and guess give the same modes, bit for bit, in any process. Each step:
+system and guess give the same modes, bit for bit, in any process. A step's cost is mostly
+fixed (Python calls and one multi-right-hand-side solve), while each step divides the error of
+mode n by about ``(λ_n / λ_{p+1})²``: for the beam models of the maps (333 DOFs, 16 modes) a
+warm start takes 5.1 steps with 2 n vectors and 3.2 with 5 n / 2 (3.1 with 3 n, whose steps
+cost more), measured. Each step:
 ``Z = K⁻¹ M X``; the projected pencil on span(Z) is solved inverted, ``(ZᵀMZ) w =
 μ (ZᵀKZ) w`` (``ZᵀKZ = Zᵀ M X``, no product with K) with ``μ = 1/λ`` (as :func:`fem.modal._dense_modes`, so that the low modes
 carry a relative error of a few ε rather than ε λ_max/λ_i); ``X = Q W``.
@@ -61,8 +65,8 @@ START_VECTOR_SEED = 20240607
 
 
 def block_size(n_modes: int, n_dof: int) -> int:
-    """Vectors iterated for ``n_modes`` wanted modes: ``max(2 n, n + 8)``, at most ``n_dof``."""
-    return int(min(n_dof, max(2 * n_modes, n_modes + 8)))
+    """Vectors iterated for ``n_modes`` wanted modes: ``max(⌈5 n / 2⌉, n + 8)``, at most ``n_dof``."""
+    return int(min(n_dof, max(-(-5 * n_modes // 2), n_modes + 8)))
 
 
 @functools.lru_cache(maxsize=32)
@@ -74,17 +78,22 @@ def _random_columns(n_dof: int, p: int) -> FloatArray:
 
 
 def _start_block(n_dof: int, p: int, guess: npt.ArrayLike | None) -> FloatArray:
-    """The guess's columns (at most p), then fixed pseudo-random columns up to p."""
+    """An orthonormal basis of the guess's columns (at most p) and fixed pseudo-random
+    columns up to p; a guess of p columns or more as it is (its first p columns: a Ritz
+    block of a nearby system is independent already, and K-orthogonal, which the first
+    step's Rayleigh–Ritz wants more than Euclidean orthogonality)."""
+    if guess is None:
+        return np.linalg.qr(_random_columns(n_dof, p))[0]
+    G = np.asarray(guess, dtype=float)
+    if G.ndim == 1:
+        G = G[:, None]
+    if G.ndim != 2 or G.shape[0] != n_dof or not np.all(np.isfinite(G)):
+        raise FEMInputError(f"guess must be finite modes of shape ({n_dof}, k) (reduced DOFs), got shape {G.shape}.")
+    if G.shape[1] >= p:
+        return np.array(G[:, :p], order="F")
     X: FloatArray = _random_columns(n_dof, p).copy()
-    if guess is not None:
-        G = np.asarray(guess, dtype=float)
-        if G.ndim == 1:
-            G = G[:, None]
-        if G.ndim != 2 or G.shape[0] != n_dof or not np.all(np.isfinite(G)):
-            raise FEMInputError(f"guess must be finite modes of shape ({n_dof}, k) (reduced DOFs), got shape {G.shape}.")
-        k = min(p, G.shape[1])
-        X[:, :k] = G[:, :k]
-    return X
+    X[:, : G.shape[1]] = G
+    return np.linalg.qr(X)[0]  # the guess's and the random columns independent
 
 
 def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
@@ -101,15 +110,13 @@ def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
 
 
 def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending."""
+    """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending
+    (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution)."""
     try:
-        L = np.linalg.cholesky(0.5 * (Kr + Kr.T))
+        mu, W = sla.eigh(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), check_finite=False)
     except np.linalg.LinAlgError:
         raise FEMError("subspace iteration: the projected stiffness is not positive definite; K must be positive definite "
                        "(not a mechanism).") from None
-    A = sla.solve_triangular(L, sla.solve_triangular(L, Mr, lower=True, check_finite=False).T, lower=True, check_finite=False)
-    mu, V = np.linalg.eigh(0.5 * (A + A.T))
-    W = sla.solve_triangular(L, V, lower=True, trans="T", check_finite=False)
     return mu[::-1], W[:, ::-1]
 
 
@@ -164,7 +171,6 @@ def subspace_modes(
             raise FEMError(f"subspace iteration: K is singular ({exc}); it must be positive definite.") from None
     lu = factor
     X = _start_block(n_dof, p, guess)
-    X = np.linalg.qr(X)[0]  # an orthonormal start: the guess's and the random columns independent
     MXprev = sparse_dot(M, X)
     Z = lu.solve(np.asfortranarray(MXprev))
     bounds = np.full(n, np.inf)
