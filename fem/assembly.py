@@ -167,9 +167,10 @@ class ConstraintPattern:
     def labels(self, frame: Frame, axes: FloatArray) -> list[str]:
         """A label per reduced DOF (hinge DOFs name their axis)."""
         labels = list(self._node_labels)
+        shown = np.round(axes, 6).tolist()  # every axis rounded at once (a frame is re-labelled at every pose of a sweep)
         for h in frame.hinges:
             if h.index in self.hinge_cols:
-                labels[self.hinge_cols[h.index]] = f"{h.label()} phi about {np.round(axes[h.index], 6).tolist()}"
+                labels[self.hinge_cols[h.index]] = f"{h.label()} phi about {shown[h.index]}"
         return labels
 
     @classmethod

@@ -226,9 +226,25 @@ class PulseResponse:
         tau = _times(tau_s, "tau_s", "the end of the pulse")
         return self._residual(tau, integer(order, "residual order", maximum=3))
 
+    @cached_property
+    def _damped_rad_s(self) -> FloatArray | None:
+        """``√d`` of every mode when every mode oscillates (the usual case), else None."""
+        d = self.d_rad2_s2
+        return np.sqrt(d) if bool((d > 0.0).all()) else None
+
+    def _basis_at(self, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:func:`_basis` of these modes at the 1-D times ``tau`` (the oscillating case without its tests)."""
+        w = self._damped_rad_s
+        if w is None:
+            return _basis(self.sigma_per_s, self.d_rad2_s2, tau)
+        t = tau[None, :]
+        decay = np.exp(-self.sigma_per_s[:, None] * t)
+        wt = w[:, None] * t
+        return decay * np.cos(wt), decay * np.sin(wt) / w[:, None]
+
     def _residual(self, tau_s: npt.ArrayLike, order: int) -> FloatArray:
         a, b = self._coefficients[order]
-        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.atleast_1d(np.asarray(tau_s, float)))
+        c, s = self._basis_at(np.atleast_1d(np.asarray(tau_s, float)))
         x: FloatArray = (a @ c + b @ s).T
         return x
 
@@ -298,8 +314,19 @@ class PulseResponse:
 
     @staticmethod
     def _decay(terms: list[tuple[float, float]], t: FloatArray) -> FloatArray:
-        factor: FloatArray = np.minimum(1.0, np.max([p * np.exp(-r * t) for p, r in terms], axis=0))
+        return PulseResponse._decay_of(np.array(terms).T[:, :, None], t)
+
+    @staticmethod
+    def _decay_of(terms: FloatArray, t: FloatArray) -> FloatArray:
+        """``D(t)`` of terms ``(prefactors, rates)``, each (n_terms, 1): every term at every time in one product."""
+        prefactor, rate = terms
+        factor: FloatArray = np.minimum(1.0, (prefactor * np.exp(-rate * t[None, :])).max(axis=0))
         return factor
+
+    @cached_property
+    def _position_decay(self) -> FloatArray:
+        """D_x's terms as :meth:`_decay_of` takes them (the truncation bound is asked at many times)."""
+        return np.array(self._decay_terms[0]).T[:, :, None]
 
     @cached_property
     def _truncation_scale(self) -> FloatArray:
@@ -319,7 +346,7 @@ class PulseResponse:
 
     def _truncation_bound(self, tau_s: npt.ArrayLike) -> FloatArray:
         t = np.atleast_1d(np.asarray(tau_s, float))
-        return self._decay(self._decay_terms[0], t)[:, None] * self._truncation_scale[None, :]
+        return self._decay_of(self._position_decay, t)[:, None] * self._truncation_scale[None, :]
 
     # -- metrics --------------------------------------------------------------------------
     def _step_s(self, k: int, tau: float = 0.0) -> float:
@@ -339,9 +366,14 @@ class PulseResponse:
 
     def _values(self, k: int, tau: float, orders: int = 3) -> FloatArray:
         """x_k and its first ``orders - 1`` time derivatives at one time ``tau`` after the pulse."""
-        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
         a, b = self._stacked
-        return a[k, :orders] @ c[:, 0] + b[k, :orders] @ s[:, 0]
+        w = self._damped_rad_s
+        if w is None:
+            c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
+            return a[k, :orders] @ c[:, 0] + b[k, :orders] @ s[:, 0]
+        decay = np.exp(-self.sigma_per_s * tau)  # _basis at one time, without its arrays of one column
+        wt = w * tau
+        return a[k, :orders] @ (decay * np.cos(wt)) + b[k, :orders] @ (decay * np.sin(wt) / w)
 
     def _root(self, k: int, order: int, lo: float, hi: float, level: float = 0.0) -> float:
         """The root in [lo, hi] (a bracket) of the order-th derivative of x_k (order >= 1) or
@@ -437,7 +469,7 @@ class PulseResponse:
 
     def _chunk(self, k: int, tau: FloatArray) -> FloatArray:
         a, b = self._coefficients[0]
-        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, tau)
+        c, s = self._basis_at(tau)
         x: FloatArray = a[k] @ c + b[k] @ s
         return x
 
