@@ -64,6 +64,8 @@ __all__ = ["PulseMetrics", "PulseResponse", "rectangular_pulse_response"]
 
 #: Samples per evaluated chunk of the residual vibration.
 CHUNK = 256
+#: A chunk's basis functions come from their values at every FINE-th sample and at the FINE offsets between.
+FINE = 16
 #: Sampling: this many samples per period of the fastest mode that matters.
 SAMPLES_PER_PERIOD = 16
 #: A mode "matters" for the sampling step when its envelope is above this share of the total.
@@ -441,7 +443,7 @@ class PulseResponse:
         while True:
             h = self._step_s(k, start)  # the fast modes die out: later chunks are sampled coarser
             tau = start + h * np.arange(CHUNK + 1, dtype=np.float64)
-            x = np.abs(self._chunk(k, tau))
+            x = np.abs(self._chunk(k, tau, (start, h)))
             pair = np.maximum(x[:-1], x[1:])
             interpolated = pair + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
             starts.append(tau[:-1])
@@ -467,9 +469,31 @@ class PulseResponse:
         worst = max(worst, float(others.max()) if others.size else 0.0)
         return peak, where, max(float(self._truncation_bound(where)[0, k]), worst - peak, 0.0)
 
-    def _chunk(self, k: int, tau: FloatArray) -> FloatArray:
+    def _uniform_basis(self, start: float, step: float, count: int) -> tuple[FloatArray, FloatArray]:
+        """:meth:`_basis_at` at the times ``start + step j``, j < count, from the modes' values at the
+        coarse times ``start + FINE step q`` and the fine offsets ``step r`` (j = FINE q + r):
+        ``e^{-σ(T+τ)} = e^{-σT} e^{-στ}`` and the angle-addition formulas, so that 2 √count rather
+        than count exponentials, cosines and sines are evaluated per mode (as accurate as the direct
+        evaluation, whose phase ω t is itself rounded: they differ by ~1e-13 of e^{-σ start} at a
+        phase of ~1e4 rad)."""
+        w = self._damped_rad_s
+        coarse = -(-count // FINE)
+        if w is None or coarse < 2:
+            return self._basis_at(start + step * np.arange(count, dtype=np.float64))
+        fine_t = step * np.arange(FINE, dtype=np.float64)
+        coarse_t = start + (FINE * step) * np.arange(coarse, dtype=np.float64)
+        sigma, omega = self.sigma_per_s[:, None], w[:, None]
+        decay = np.exp(-sigma * coarse_t)[:, :, None] * np.exp(-sigma * fine_t)[:, None, :]
+        cos_c, sin_c = np.cos(omega * coarse_t)[:, :, None], np.sin(omega * coarse_t)[:, :, None]
+        cos_f, sin_f = np.cos(omega * fine_t)[:, None, :], np.sin(omega * fine_t)[:, None, :]
+        c = (decay * (cos_c * cos_f - sin_c * sin_f)).reshape(w.size, -1)[:, :count]
+        s = (decay * (sin_c * cos_f + cos_c * sin_f)).reshape(w.size, -1)[:, :count] / omega
+        return c, s
+
+    def _chunk(self, k: int, tau: FloatArray, uniform: tuple[float, float] | None = None) -> FloatArray:
+        """x_k at the times ``tau`` (``uniform``: ``(start, step)`` when ``tau = start + step j``)."""
         a, b = self._coefficients[0]
-        c, s = self._basis_at(tau)
+        c, s = self._basis_at(tau) if uniform is None else self._uniform_basis(*uniform, tau.size)
         x: FloatArray = a[k] @ c + b[k] @ s
         return x
 
@@ -545,8 +569,9 @@ class PulseResponse:
         end = hi
         h = self._step_s(k, end)
         while end > 0.0:  # backwards from the envelope time, a chunk at a time
+            first = end - h * CHUNK
             tau = np.maximum(end - h * np.arange(CHUNK, -1, -1), 0.0)
-            x = np.abs(self._chunk(k, tau))
+            x = np.abs(self._chunk(k, tau, (first, h) if first >= 0.0 else None))
             bounds = np.maximum(x[:-1], x[1:]) + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
             for i in np.flatnonzero(bounds >= threshold)[::-1]:
                 lo_i, hi_i = float(tau[i]), float(tau[i + 1])
