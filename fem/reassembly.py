@@ -117,6 +117,7 @@ class FrameAssembler:
         n_full = 6 * frame.n_nodes
         self._elements = frame.elements
         self._lengths = np.array([e.length_m for e in self._elements])
+        self._ends = np.array([(e.node_i, e.node_j) for e in self._elements], dtype=np.int64).reshape(-1, 2)
         local = [e.local_matrices() for e in self._elements]
         self._local_k = np.array([k for k, _ in local]).reshape(-1, 12, 12)
         self._local_m = np.array([m for _, m in local]).reshape(-1, 12, 12)
@@ -138,14 +139,25 @@ class FrameAssembler:
         self._m_reduction = _Reduction(mr, mc, c.rows, c.cols, c.n_dof, np.zeros(0, dtype=np.int64))
         self._node_names = tuple(n.name for n in frame.nodes)
 
-    def assemble(self, geometry: FrameGeometry) -> AssembledSystem:
-        """The assembled, reduced system of the frame in ``geometry`` (no checks run).
+    def assemble(self, geometry: FrameGeometry, *, checked: bool = True) -> AssembledSystem:
+        """The assembled, reduced system of the frame in ``geometry`` (no checks of the system run).
+
+        Args:
+            geometry: Where the frame's parts are.
+            checked: Validate ``geometry`` first (:func:`fem.geometry.check_geometry`); False only
+                for a geometry of float arrays made by rigid motions of a valid one (e.g. a
+                mechanism's parts placed by its kinematics at every pose of a sweep), which
+                keeps every property that check tests.
 
         Raises:
-            FEMInputError: If ``geometry`` does not fit the frame (:func:`fem.geometry.check_geometry`).
+            FEMInputError: If ``geometry`` does not fit the frame (``checked``).
         """
         frame = self.frame
-        g, lengths = check_geometry(frame, geometry)
+        if checked:
+            g, lengths = check_geometry(frame, geometry)
+        else:
+            g = geometry
+            lengths = np.linalg.norm(g.node_xyz_m[self._ends[:, 1]] - g.node_xyz_m[self._ends[:, 0]], axis=1)
         local_k, local_m = self._local_k, self._local_m
         changed = np.flatnonzero(np.abs(lengths - self._lengths) > LENGTH_RTOL * self._lengths)
         if changed.size:

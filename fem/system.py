@@ -115,7 +115,12 @@ class AssembledSystem:
     def output_matrix(self, dofs: Sequence[tuple[int, str | int]]) -> FloatArray:
         """Dense (n_out × n_red) matrix S with ``u[dofs] = S q``."""
         rows = [self.dof_index(n, d) for n, d in dofs]
-        S: FloatArray = self.transform[rows, :].toarray()
+        # each row's entries read directly: scipy's fancy indexing costs ~0.1 ms, more than a pose's static solve
+        T = self.transform if self.transform.format == "csr" else self.transform.tocsr()
+        S: FloatArray = np.zeros((len(rows), self.n_dof))
+        for i, r in enumerate(rows):
+            span = slice(T.indptr[r], T.indptr[r + 1])
+            np.add.at(S[i], T.indices[span], T.data[span])
         return S
 
     def force_vector(self, node: int, dof: str | int, value: float) -> FloatArray:

@@ -332,7 +332,8 @@ def _mechanism_message(system: fem.AssembledSystem) -> str:
 def _factorised(worker: _Worker, q: np.ndarray) -> fem.AssembledSystem:
     """The beam model assembled at the closed configuration ``q`` with K factorised once
     (statics, modes and the mechanism check share the factor); _Mechanism if K is singular."""
-    system = worker.assembler.assemble(worker.beam.geometry_at(q, worker.robot.data))
+    # the geometry is the reference pose's (checked once) moved rigidly by the kinematics: not checked again
+    system = worker.assembler.assemble(worker.beam.geometry_at(q, worker.robot.data), checked=False)
     try:
         system.stiffness_factor  # noqa: B018 - factorise once: statics, modes and the check share it
     except fem.FEMError:

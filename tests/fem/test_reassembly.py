@@ -10,6 +10,8 @@ relative to the largest entry.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -73,6 +75,22 @@ def test_another_pose_gives_the_system_built_from_scratch_there(angle_rad, yaw_r
     _assert_same(_mechanism(0.3).with_geometry(there.geometry()).assemble(check=False), there.assemble(check=False))
     # and the frequencies follow (the pose changes them: the motor's lever arm turns)
     np.testing.assert_allclose(fem.modal_analysis(ours, 6).frequencies_hz, fem.modal_analysis(there.assemble(), 6).frequencies_hz, rtol=1e-10)
+
+
+@pytest.mark.parametrize("angle_rad, yaw_rad", [(-0.7, 0.0), (2.9, -2.0)])
+def test_an_unchecked_rigidly_moved_geometry_gives_the_checked_bits(angle_rad, yaw_rad):
+    """``checked=False`` (a sweep's geometries, moved rigidly from a checked one) skips only the
+    validation: the same matrices, bit for bit, and the output matrix read from T's rows is T's rows."""
+    assembler = FrameAssembler(_mechanism(0.3))
+    geometry = _mechanism(angle_rad, yaw_rad).geometry()
+    checked, unchecked = assembler.assemble(geometry), assembler.assemble(geometry, checked=False)
+    for name in ("stiffness", "mass", "stiffness_full", "mass_full", "transform"):
+        assert np.array_equal(getattr(unchecked, name).toarray(), getattr(checked, name).toarray()), name
+    dofs = [(n, d) for n in range(checked.n_nodes) for d in ("ux", "uz", "ry")]
+    rows = [checked.dof_index(n, d) for n, d in dofs]
+    assert np.array_equal(checked.output_matrix(dofs), checked.transform.toarray()[rows])
+    in_csc = dataclasses.replace(checked, transform=checked.transform.tocsc())  # any sparse format of T
+    assert np.array_equal(in_csc.output_matrix(dofs), checked.transform.toarray()[rows])
 
 
 def test_a_changed_length_gets_new_local_matrices():
