@@ -305,6 +305,8 @@ class AssembledSystem:
                 elements or masses at that node overflow float64).
         """
         for A, what in ((self.stiffness, "stiffness"), (self.mass, "mass")):
+            if np.isfinite(A.data).all():  # the usual case, without converting to find the row
+                continue
             coo = A.tocoo()
             bad = np.flatnonzero(~np.isfinite(coo.data))
             if bad.size:
