@@ -6,7 +6,8 @@ modes, compliance, the exact pulse response and its metrics at every node), targ
 of D's poses -- ``natural_frequencies`` + ``simulate_vibration`` (defaults: every mode,
 2 s at 0.1 ms) per pose -- against the map's time per pose, target >= 30 x. The models are
 loaded and their section solutions computed before the clock starts (both paths reuse them).
-Run: ``python benchmarks/bench_dynamics_map.py [--grid 41] [--sample 8] [--executor serial]``.
+Run: ``python benchmarks/bench_dynamics_map.py [--grid 41] [--sample 8] [--executor serial] [--configs D]``
+(``--configs D``: D's map alone, the warm kernel of issue 14 -- target <= 2 s on 2 cores).
 """
 
 from __future__ import annotations
@@ -30,9 +31,11 @@ def main(argv=None) -> int:
     parser.add_argument("--executor", choices=EXECUTORS, default="serial")
     parser.add_argument("--workers", type=int)
     parser.add_argument("--seed", type=int, default=7, help="seed of the sampled poses")
+    parser.add_argument("--configs", default="".join(cmrobot.CONFIGURATIONS),
+                        help="configurations mapped, e.g. D for the kernel alone (default all; D is always among them)")
     args = parser.parse_args(argv)
     executor = Executor(args.executor, workers=args.workers)
-    robots = {c: cmrobot.load(c) for c in cmrobot.CONFIGURATIONS}
+    robots = {c: cmrobot.load(c) for c in cmrobot.CONFIGURATIONS if c in args.configs.upper() or c == "D"}
     rows = {}
     with executor.session() as session:  # the workers stay up for every map, as in `cmrobot dynamics-map`
         for robot in robots.values():  # warm: section solutions, worker state (every worker)
@@ -61,7 +64,8 @@ def main(argv=None) -> int:
     for config, r in rows.items():
         t = r["truncation_ratio_max"]
         print(f"     {config}  {r['poses']:5d}  {r['n_dof']:5d}  {r['seconds']:8.2f}  {r['ms_per_pose']:13.2f}  {100 * t['y']:.2g} %, {100 * t['z']:.2g} %")
-    print(f"D: {rows['D']['seconds']:.1f} s (target <= 20 s); A-D: {total:.1f} s (target <= 60 s); naive path {naive_ms:.0f} ms per pose, "
+    print(f"D: {rows['D']['seconds']:.1f} s (target <= 20 s; the warm kernel, issue 14: <= 2 s on 2 cores); "
+          f"{next(iter(rows))}-{list(rows)[-1]}: {total:.1f} s (target for A-D <= 60 s); naive path {naive_ms:.0f} ms per pose, "
           f"{speedup:.0f} x slower than the map (target >= 30 x)")
     print(json.dumps({"grid": args.grid, "executor": executor.kind, "maps": rows, "total_s": total, "naive_ms_per_pose": naive_ms,
                       "speedup_per_pose": speedup}))

@@ -92,6 +92,7 @@ from .pulse import PulseMetrics, PulseResponse, rectangular_pulse_response
 from .reassembly import FrameAssembler
 from .sections import Section, circle, hollow_rectangle, rectangle, tube
 from .serialize import frame_from_dict, frame_to_dict
+from .subspace import extrapolated_guess
 from .transient import METHODS, TransientResult, simulate
 
 __all__ = [
@@ -133,6 +134,7 @@ __all__ = [
     "block_rotation",
     "circle",
     "element_matrices",
+    "extrapolated_guess",
     "frame_from_dict",
     "frame_to_dict",
     "hollow_rectangle",

@@ -52,7 +52,7 @@ import scipy.sparse.linalg as spla
 from ._types import FloatArray, SparseMatrix, sparse_dot
 from .errors import FEMError, FEMInputError
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RTOL", "START_VECTOR_SEED", "block_size", "subspace_modes"]
+__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RTOL", "START_VECTOR_SEED", "block_size", "extrapolated_guess", "subspace_modes"]
 
 #: Default bound on the relative eigenvalue error (λ = ω²) of every returned mode: 1e-12 leaves
 #: the frequencies within 5e-13 of the exact ones, four orders below the 1e-8 the maps promise
@@ -67,6 +67,23 @@ START_VECTOR_SEED = 20240607
 def block_size(n_modes: int, n_dof: int) -> int:
     """Vectors iterated for ``n_modes`` wanted modes: ``max(⌈5 n / 2⌉, n + 8)``, at most ``n_dof``."""
     return int(min(n_dof, max(-(-5 * n_modes // 2), n_modes + 8)))
+
+
+def extrapolated_guess(block: FloatArray, previous: FloatArray | None) -> FloatArray:
+    """The guess for the next system of a path at about equal steps from the Ritz blocks of the
+    last two, ``2 X_k − X_{k−1}`` column by column (each column of ``previous`` signed to agree
+    with its counterpart: a Ritz vector's sign is arbitrary), an error of second order in the
+    step where ``X_k`` alone leaves one of first order (on the maps' grid rows: 2.4 steps
+    instead of 3.2). ``block`` itself when there is no ``previous`` block of its shape (the
+    path's first system, or a block of other size). A column that does not follow (modes that
+    cross) only slows the iteration: the stopping bound does not depend on the guess."""
+    X = np.asarray(block, dtype=float)
+    if previous is None or np.shape(previous) != X.shape:
+        return X
+    P = np.asarray(previous, dtype=float)
+    sign = np.where(np.einsum("ij,ij->j", X, P) < 0.0, -1.0, 1.0)
+    guess: FloatArray = 2.0 * X - P * sign
+    return guess
 
 
 @functools.lru_cache(maxsize=32)

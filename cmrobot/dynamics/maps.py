@@ -24,9 +24,10 @@ Speed: per configuration the beam model is built once at a reference pose and ev
 entity kept in its rigid body's frame (:meth:`BeamModel.geometry_at`); each pose only
 re-places it and re-assembles it (:class:`cmrobot.fem.FrameAssembler`: cached element
 matrices, fixed patterns), factorises K once (static compliance and the eigen-solver share
-it), computes the lowest modes by subspace iteration warm-started from the previous node's
-modes along the grid row (:mod:`fem.subspace`, cold -- a fixed pseudo-random start -- at
-each row's first node, so the numbers do not depend on the blocks; every eigenvalue within
+it), computes the lowest modes by subspace iteration warm-started along the grid row from the
+Ritz blocks of the row's last two nodes, extrapolated (:func:`fem.extrapolated_guess`;
+from the last node's alone at the row's second node; cold -- a fixed pseudo-random start --
+at each row's first node, so the numbers do not depend on the blocks; every eigenvalue within
 :data:`EIGEN_RTOL` of the exact one) and evaluates the closed-form response. Nothing is
 time-stepped. The section solutions behind the beam model come from the disk cache of
 :mod:`fem.section_solver` after the first run.
@@ -421,19 +422,21 @@ def _map_block(block: dict) -> dict:
     notes, worst = [], 0.0
     options = block["options"]
     row_start = np.asarray(block.get("row_start", np.ones(len(thetas), bool)), bool)
-    guess = None
+    last = before = None  # the Ritz blocks of the row's last two poses
     for i, theta in enumerate(thetas):
         # every pose closed from the reference pose: the same bits whatever the blocks
         closed = solver.solve_near(theta, reference)
         worst = max(worst, closed.residual_m)
         if row_start[i]:  # the eigen-solver's warm starts run along a grid row, cold at its first node
-            guess = None
+            last = before = None
+        guess = None if last is None else fem.extrapolated_guess(last, before)
         try:
             result = _pose(worker, closed.q, float(theta[0]), options, guess)
-            guess = result["modes"]
+            last, before = result["modes"], last
         except _Mechanism as exc:
             mechanism[i] = True
             notes.append((i, str(exc)))
+            before = None  # the next pose starts from the last pose's block alone (two steps away)
             continue
         for name in names:
             values[name][i] = result[name]

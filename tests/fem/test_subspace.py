@@ -119,3 +119,32 @@ def test_bad_input_names_the_value():
         subspace_modes(K, M, 3, max_iterations=1)
     with pytest.raises(fem.FEMError, match="singular|positive definite"):
         subspace_modes(sp.csr_matrix((20, 20)), M, 3)
+
+
+def test_an_extrapolated_guess_along_a_path_takes_fewer_steps_and_gives_the_same_modes():
+    """Pencils K(t) = D(t) K D(t) at equal steps of t (a sweep's path): the guess 2 X_k - X_(k-1)
+    from the last two Ritz blocks starts closer than X_k alone (an error of second order in the
+    step), whatever the signs of the previous block's columns; the modes are the same within the bounds."""
+    K, M = random_pencil(200, 5)
+    rng = np.random.default_rng(8)
+    drift = 1e-3 * rng.standard_normal(K.shape[0])
+
+    def at(t: float) -> sp.csr_matrix:
+        D = sp.diags(1.0 + t * drift)
+        return sp.csr_matrix(D @ K @ D)
+
+    n = 10
+    *_, before = subspace_modes(at(0.0), M, n)
+    *_, last = subspace_modes(at(1.0), M, n, guess=before)
+    plain = subspace_modes(at(2.0), M, n, guess=last)
+    guess = fem.extrapolated_guess(last, before)
+    flipped = before * np.where(np.arange(before.shape[1]) % 2 == 0, -1.0, 1.0)  # Ritz vectors' signs are arbitrary
+    assert np.array_equal(fem.extrapolated_guess(last, flipped), guess)
+    extrapolated = subspace_modes(at(2.0), M, n, guess=guess)
+    assert extrapolated[3] < plain[3]
+    ref = reference(at(2.0), M, n)
+    for lam, _, bounds, _, _ in (plain, extrapolated):
+        assert np.all(np.abs(lam / ref - 1.0) <= bounds + 500 * EPS)
+    # no previous block, or one of another shape (more modes were asked at the last system): the last block alone
+    assert np.array_equal(fem.extrapolated_guess(last, None), last)
+    assert np.array_equal(fem.extrapolated_guess(last, before[:, :-1]), last)
