@@ -195,14 +195,15 @@ def subspace_modes(
     while iteration < int(max_iterations):
         iteration += 1
         # Rayleigh-Ritz on span(Z): K Z = M X, so Zᵀ K Z = Zᵀ (M X) needs no product with K;
-        # columns scaled to unit K-norm (after the first step they are close to K-orthogonal)
+        # columns scaled to unit K-norm (after the first step they are close to K-orthogonal),
+        # on the projected matrices: D (Zᵀ K Z) D with D = diag(Zᵀ K Z)^-½, and W's rows by D
         MZ = sparse_dot(M, Z)
-        scale = 1.0 / np.sqrt(np.abs(np.einsum("ij,ij->j", Z, MXprev)))
-        Z, MZ = Z * scale, MZ * scale
-        Kr, Mr = Z.T @ (MXprev * scale), Z.T @ MZ
-        mu, W = _ritz(Kr, Mr)
+        Kr, Mr = Z.T @ MXprev, Z.T @ MZ
+        scale = 1.0 / np.sqrt(np.abs(np.diagonal(Kr)))
+        mu, W = _ritz(Kr * np.outer(scale, scale), Mr * np.outer(scale, scale))
         if not mu[n] > 0.0:
             raise FEMError("subspace iteration: non-positive Ritz values; K must be positive definite (not a mechanism).")
+        W = W * scale[:, None]
         X, MX = Z @ W, MZ @ W  # Xᵀ K X = I, Xᵀ M X = diag(μ)
         KX = sparse_dot(K, X)
         Z = lu.solve(np.asfortranarray(MX))  # the next step's K⁻¹ M X, and K⁻¹ s of the residuals

@@ -90,10 +90,12 @@ __all__ = [
 ]
 
 #: Bound on the relative error of every eigenvalue (ω²) the map's eigen-solver returns
-#: (:mod:`fem.subspace`): the frequencies (half of it) are within 5e-11 of the exact ones,
+#: (:mod:`fem.subspace`): the frequencies (half of it) are within 5e-10 of the exact ones,
 #: so within 1e-8 of the shift-invert Lanczos solution the maps used before (whose own
-#: error, measured against the dense inverted pencil, is ~3e-11 on these models): 100 x margin.
-EIGEN_RTOL = 1e-10
+#: error, measured against the dense inverted pencil, is ~3e-11 on these models): 20 x margin.
+#: 1e-10 (100 x) cost a subspace step more at one pose in three (2.44 steps a pose against 2.15
+#: on five rows of D's 41 x 41 grid), ~0.3 ms of ~7 ms a pose.
+EIGEN_RTOL = 1e-9
 #: Modes superposed first; more are added at a pose whose truncation bound exceeds the target.
 DEFAULT_N_MODES = 16
 #: Default truncation target: both peaks' bounds below this share of the larger peak.

@@ -226,7 +226,7 @@ def test_a_mechanism_pose_is_named_marked_and_the_map_goes_on(monkeypatch):
         lowest = fem.modal_analysis(system, 1, method="dense").eigenvalues_rad2_s2[0]
         ratio[i, j] = lowest / (system.stiffness.diagonal().sum() / system.mass.diagonal().sum())
     ordered = np.sort(ratio.ravel())
-    assert ordered[4] > ordered[3] * (1 + 1e-6)  # distinct far beyond the solvers' 1e-10
+    assert ordered[4] > ordered[3] * (1 + 1e-6)  # distinct far beyond the eigen-solvers' bound (1e-9)
     threshold = 0.5 * (ordered[3] + ordered[4])
     monkeypatch.setattr(maps, "MECHANISM_RTOL", threshold)
     with pytest.warns(MechanismWarning, match="mechanism at 4 of 9 poses"):
@@ -281,8 +281,9 @@ def test_absolute_settle_tolerance_is_the_simulations():
 def test_frequencies_are_the_shift_invert_lanczos_ones_within_1e_8():
     """Every node of a 7 x 7 map of D: the warm-started subspace solver's frequencies against
     shift-invert ARPACK (the map's solver before) on the same assembled system, within 1e-8
-    relative -- the subspace solver's bound is 5e-13 and ARPACK's own error ~3e-11 (against the
-    dense inverted pencil), so 1e-8 leaves room only for a wrong mode, which it would catch;
+    relative -- the subspace solver's bound on the frequencies is EIGEN_RTOL / 2 = 5e-10 and ARPACK's
+    own error ~3e-11 (against the dense inverted pencil), so 1e-8 leaves room only for a wrong mode,
+    which it would catch;
     and the subspace solver's bound itself is met against the dense inverted pencil."""
     robot = cmrobot.load("D")
     dmap = dynamics_map(robot, 7, rows_per_block=2)
