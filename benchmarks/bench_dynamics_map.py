@@ -65,7 +65,7 @@ def main(argv=None) -> int:
         t = r["truncation_ratio_max"]
         print(f"     {config}  {r['poses']:5d}  {r['n_dof']:5d}  {r['seconds']:8.2f}  {r['ms_per_pose']:13.2f}  {100 * t['y']:.2g} %, {100 * t['z']:.2g} %")
     print(f"D: {rows['D']['seconds']:.1f} s (target <= 20 s; the warm kernel, issue 14: <= 2 s on 2 cores); "
-          f"{next(iter(rows))}-{list(rows)[-1]}: {total:.1f} s (target for A-D <= 60 s); naive path {naive_ms:.0f} ms per pose, "
+          f"{'-'.join(sorted({next(iter(rows)), list(rows)[-1]}))}: {total:.1f} s (target for A-D <= 60 s); naive path {naive_ms:.0f} ms per pose, "
           f"{speedup:.0f} x slower than the map (target >= 30 x)")
     print(json.dumps({"grid": args.grid, "executor": executor.kind, "maps": rows, "total_s": total, "naive_ms_per_pose": naive_ms,
                       "speedup_per_pose": speedup}))
