@@ -157,8 +157,9 @@ def test_same_poses_in_every_configuration_and_mask_outside(small_maps):
 
 
 def test_blocks_and_workers_do_not_change_the_numbers():
-    """The same numbers (1e-12) whether the grid runs as one block or row by row, and whether
-    the worker is the caller's robot or one rebuilt from plain data (as a worker process does)."""
+    """The same numbers, bit for bit, whether the grid runs as one block or row by row (the
+    eigen-solver's warm starts run along whole rows), and whether the worker is the caller's
+    robot or one rebuilt from plain data (as a worker process does)."""
     robot = cmrobot.load("C")
     whole = dynamics_map(robot, 4, rows_per_block=4)
     rows = dynamics_map(robot, 4, rows_per_block=1)
@@ -166,7 +167,7 @@ def test_blocks_and_workers_do_not_change_the_numbers():
     fresh = dynamics_map(cmrobot.load("C"), 4, rows_per_block=2)
     for other in (rows, fresh):
         for name in (*QUANTITIES, *maps.TRUNCATION):
-            np.testing.assert_allclose(getattr(other, name), getattr(whole, name), rtol=1e-12, atol=0, err_msg=name)
+            np.testing.assert_array_equal(getattr(other, name), getattr(whole, name), err_msg=name)
 
 
 def test_processes_give_the_serial_numbers():
