@@ -328,7 +328,8 @@ class PulseResponse:
     @cached_property
     def _position_decay(self) -> FloatArray:
         """D_x's terms as :meth:`_decay_of` takes them (the truncation bound is asked at many times)."""
-        return np.array(self._decay_terms[0]).T[:, :, None]
+        terms: FloatArray = np.array(self._decay_terms[0], dtype=np.float64).T[:, :, None]
+        return terms
 
     @cached_property
     def _truncation_scale(self) -> FloatArray:
@@ -375,7 +376,8 @@ class PulseResponse:
             return a[k, :orders] @ c[:, 0] + b[k, :orders] @ s[:, 0]
         decay = np.exp(-self.sigma_per_s * tau)  # _basis at one time, without its arrays of one column
         wt = w * tau
-        return a[k, :orders] @ (decay * np.cos(wt)) + b[k, :orders] @ (decay * np.sin(wt) / w)
+        values: FloatArray = a[k, :orders] @ (decay * np.cos(wt)) + b[k, :orders] @ (decay * np.sin(wt) / w)
+        return values
 
     def _root(self, k: int, order: int, lo: float, hi: float, level: float = 0.0) -> float:
         """The root in [lo, hi] (a bracket) of the order-th derivative of x_k (order >= 1) or
