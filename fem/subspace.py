@@ -97,8 +97,9 @@ def _random_columns(n_dof: int, p: int) -> FloatArray:
 def _start_block(n_dof: int, p: int, guess: npt.ArrayLike | None) -> FloatArray:
     """An orthonormal basis of the guess's columns (at most p) and fixed pseudo-random
     columns up to p; a guess of p columns or more as it is (its first p columns: a Ritz
-    block of a nearby system is independent already, and K-orthogonal, which the first
-    step's Rayleigh–Ritz wants more than Euclidean orthogonality)."""
+    block of a nearby system, or one extrapolated from two, is independent already and close
+    to K-orthogonal, which the first step's Rayleigh–Ritz wants more than Euclidean
+    orthogonality; :func:`subspace_modes` orthonormalises it after all if its columns turn out dependent)."""
     if guess is None:
         return np.linalg.qr(_random_columns(n_dof, p))[0]
     G = np.asarray(guess, dtype=float)
@@ -188,6 +189,7 @@ def subspace_modes(
             raise FEMError(f"subspace iteration: K is singular ({exc}); it must be positive definite.") from None
     lu = factor
     X = _start_block(n_dof, p, guess)
+    as_given = guess is not None and np.shape(guess)[-1] >= p  # a full guess is not orthonormalised
     MXprev = sparse_dot(M, X)
     Z = lu.solve(np.asfortranarray(MXprev))
     bounds = np.full(n, np.inf)
@@ -200,7 +202,17 @@ def subspace_modes(
         MZ = sparse_dot(M, Z)
         Kr, Mr = Z.T @ MXprev, Z.T @ MZ
         scale = 1.0 / np.sqrt(np.abs(np.diagonal(Kr)))
-        mu, W = _ritz(Kr * np.outer(scale, scale), Mr * np.outer(scale, scale))
+        try:
+            mu, W = _ritz(Kr * np.outer(scale, scale), Mr * np.outer(scale, scale))
+        except FEMError:
+            if not as_given:
+                raise
+            # the full guess's columns were dependent: start again from an orthonormal basis of them
+            as_given, iteration = False, 0
+            X = np.linalg.qr(X)[0]
+            MXprev = sparse_dot(M, X)
+            Z = lu.solve(np.asfortranarray(MXprev))
+            continue
         if not mu[n] > 0.0:
             raise FEMError("subspace iteration: non-positive Ritz values; K must be positive definite (not a mechanism).")
         W = W * scale[:, None]

@@ -148,3 +148,15 @@ def test_an_extrapolated_guess_along_a_path_takes_fewer_steps_and_gives_the_same
     # no previous block, or one of another shape (more modes were asked at the last system): the last block alone
     assert np.array_equal(fem.extrapolated_guess(last, None), last)
     assert np.array_equal(fem.extrapolated_guess(last, before[:, :-1]), last)
+
+
+def test_a_full_guess_with_dependent_columns_is_orthonormalised_and_converges():
+    """A guess of a whole block is used as it is (a nearby system's Ritz block is independent);
+    one whose columns are dependent is orthonormalised after all and gives the cold answer."""
+    K, M = random_pencil(150, 2)
+    n = 6
+    p = fem.subspace.block_size(n, K.shape[0])
+    _, modes, _, _, _ = subspace_modes(K, M, n)
+    dependent = np.hstack([modes] * (-(-p // n)))[:, :p]  # every mode repeated: rank n < p
+    lam, _, bounds, _, _ = subspace_modes(K, M, n, guess=dependent)
+    assert np.all(np.abs(lam / reference(K, M, n) - 1.0) <= bounds + 500 * EPS)
