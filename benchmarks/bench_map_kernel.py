@@ -6,9 +6,9 @@ process: D's map on the same grid, baseline then this code, ``--rounds`` times, 
 robot, beam model and workers built before the clock starts (the warm kernel of issue 14:
 target <= 2 s for the 41 x 41 map on 2 cores). The machine's load falls on both alike, which
 makes the ratio the figure to read on a shared machine. Reported per pose: the wall time
-(best round) and, serially, this process's CPU time (best round: the kernel's own cost, less
-sensitive to other jobs than the wall time); and the largest relative difference of each of
-the map's arrays from the baseline's.
+(best round) and the CPU time of this process and its pool's workers (best round: the
+kernel's own cost, less sensitive to other jobs than the wall time); and the largest
+relative difference of each of the map's arrays from the baseline's.
 
 Run: ``python benchmarks/bench_map_kernel.py [--baseline main] [--grid 41] [--rounds 2]
 [--executor processes --workers 2]``.
@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import psutil
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The top-level folders that make the installed package (pyproject's package-dir).
@@ -54,6 +55,14 @@ def baseline_package(revision: str, folder: Path) -> None:
         path.write_text(imports.sub(lambda m: f"{m.group(1)} {NAME}" if m.group(1) else f"{NAME}.", text), encoding="utf-8")
 
 
+def cpu_s() -> float:
+    """CPU seconds used so far by this process and its live children (a pool's workers; psutil
+    comes with dask[distributed])."""
+    me = psutil.Process()
+    times = [me.cpu_times(), *(child.cpu_times() for child in me.children(recursive=True))]
+    return sum(t.user + t.system for t in times)
+
+
 def run(packages: dict, grid: int, rounds: int, kind: str, workers: int | None) -> dict:
     """Best wall and CPU seconds of D's map per package over ``rounds`` alternating runs, and the maps."""
     loaded = {}
@@ -71,10 +80,10 @@ def run(packages: dict, grid: int, rounds: int, kind: str, workers: int | None) 
         results = {}
         for _ in range(rounds):
             for label, (robot, dynamics_map, _) in loaded.items():
-                start_cpu, start = time.process_time(), time.perf_counter()
+                start_cpu, start = cpu_s(), time.perf_counter()
                 results[label] = dynamics_map(robot, grid, executor=sessions[label], progress=False)
                 wall[label].append(time.perf_counter() - start)
-                cpu[label].append(time.process_time() - start_cpu)
+                cpu[label].append(cpu_s() - start_cpu)
     finally:
         for _, _, session in loaded.values():
             session.__exit__(None, None, None)
@@ -104,10 +113,9 @@ def main(argv=None) -> int:
     print(f"D's {args.grid} x {args.grid} dynamics map ({poses} poses), executor {args.executor}, baseline {args.baseline}, "
           f"best of {args.rounds} alternating runs")
     for label in ("baseline", "this"):
-        cpu = f", CPU {1e3 * out['cpu'][label] / poses:.2f} ms a pose" if args.executor == "serial" else ""
+        cpu = f", CPU {1e3 * out['cpu'][label] / poses:.2f} ms a pose (this process and its workers)"
         print(f"  {label:8s}: {out['wall'][label]:7.2f} s, {1e3 * out['wall'][label] / poses:6.2f} ms a pose{cpu}")
-    print(f"  baseline / this: wall {out['wall']['baseline'] / out['wall']['this']:.2f} x"
-          + (f", CPU {out['cpu']['baseline'] / out['cpu']['this']:.2f} x" if args.executor == "serial" else ""))
+    print(f"  baseline / this: wall {out['wall']['baseline'] / out['wall']['this']:.2f} x, CPU {out['cpu']['baseline'] / out['cpu']['this']:.2f} x")
     print("  largest relative difference from the baseline: " + ", ".join(f"{k} {v:.1e}" for k, v in difference.items()))
     print(json.dumps({"grid": args.grid, "poses": poses, "executor": args.executor, "baseline": args.baseline, **out,
                       "relative_difference": difference}))
