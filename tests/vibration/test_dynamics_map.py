@@ -306,3 +306,28 @@ def test_frequencies_are_the_shift_invert_lanczos_ones_within_1e_8():
     dense = fem.modal_analysis(system, method="dense").eigenvalues_rad2_s2[: maps.DEFAULT_N_MODES]
     # the dense inverted pencil's own error on this model is ~3e-11 (its conditioning): added to the bound
     assert np.all(np.abs(cold.eigenvalues_rad2_s2 / dense - 1.0) <= cold.error_bounds + 1e-10)
+
+
+def test_warm_starts_along_a_row_take_few_subspace_steps(monkeypatch):
+    """The kernel's cost is its subspace steps: along a row of the 41 x 41 grid each pose starts
+    from the last two poses' Ritz blocks extrapolated, with 5n/2 vectors, so a warm pose takes
+    2-3 steps (5.1 with the previous pose's block of 2n vectors alone, at EIGEN_RTOL 1e-10, before);
+    the row's first pose starts cold, and only it."""
+    steps = []
+    analysis = fem.modal_analysis
+
+    def counted(*args, **kwargs):
+        result = analysis(*args, **kwargs)
+        steps.append((kwargs.get("guess") is not None, result.iterations))
+        return result
+
+    monkeypatch.setattr(maps.fem, "modal_analysis", counted)
+    robot = cmrobot.load("D")
+    grid = robot.workspace.grid(41, kind="host")
+    common = maps._common(robot, False, maps._reference_host(robot, grid), maps._map_options(
+        Excitation(), maps.DEFAULT_DAMPING, maps.DEFAULT_N_MODES, maps.DEFAULT_TRUNCATION_TARGET, 0.05, None))
+    blocks, _ = maps._blocks(grid, 1, common)
+    result = maps._map_block(blocks[len(blocks) // 2])  # the middle row
+    warm = [n for started, n in steps if started]
+    assert not result["mechanism"].any() and len(steps) - len(warm) == 1  # one cold start (no failed warm start)
+    assert len(warm) >= 30 and np.mean(warm) <= 3.0 and max(warm) <= 4
