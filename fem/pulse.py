@@ -64,6 +64,8 @@ __all__ = ["PulseMetrics", "PulseResponse", "rectangular_pulse_response"]
 
 #: Samples per evaluated chunk of the residual vibration.
 CHUNK = 256
+#: A chunk's basis functions come from their values at every FINE-th sample and at the FINE offsets between.
+FINE = 16
 #: Sampling: this many samples per period of the fastest mode that matters.
 SAMPLES_PER_PERIOD = 16
 #: A mode "matters" for the sampling step when its envelope is above this share of the total.
@@ -226,9 +228,25 @@ class PulseResponse:
         tau = _times(tau_s, "tau_s", "the end of the pulse")
         return self._residual(tau, integer(order, "residual order", maximum=3))
 
+    @cached_property
+    def _damped_rad_s(self) -> FloatArray | None:
+        """``√d`` of every mode when every mode oscillates (the usual case), else None."""
+        d = self.d_rad2_s2
+        return np.sqrt(d) if bool((d > 0.0).all()) else None
+
+    def _basis_at(self, tau: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:func:`_basis` of these modes at the 1-D times ``tau`` (the oscillating case without its tests)."""
+        w = self._damped_rad_s
+        if w is None:
+            return _basis(self.sigma_per_s, self.d_rad2_s2, tau)
+        t = tau[None, :]
+        decay = np.exp(-self.sigma_per_s[:, None] * t)
+        wt = w[:, None] * t
+        return decay * np.cos(wt), decay * np.sin(wt) / w[:, None]
+
     def _residual(self, tau_s: npt.ArrayLike, order: int) -> FloatArray:
         a, b = self._coefficients[order]
-        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.atleast_1d(np.asarray(tau_s, float)))
+        c, s = self._basis_at(np.atleast_1d(np.asarray(tau_s, float)))
         x: FloatArray = (a @ c + b @ s).T
         return x
 
@@ -298,8 +316,20 @@ class PulseResponse:
 
     @staticmethod
     def _decay(terms: list[tuple[float, float]], t: FloatArray) -> FloatArray:
-        factor: FloatArray = np.minimum(1.0, np.max([p * np.exp(-r * t) for p, r in terms], axis=0))
+        return PulseResponse._decay_of(np.array(terms).T[:, :, None], t)
+
+    @staticmethod
+    def _decay_of(terms: FloatArray, t: FloatArray) -> FloatArray:
+        """``D(t)`` of terms ``(prefactors, rates)``, each (n_terms, 1): every term at every time in one product."""
+        prefactor, rate = terms
+        factor: FloatArray = np.minimum(1.0, (prefactor * np.exp(-rate * t[None, :])).max(axis=0))
         return factor
+
+    @cached_property
+    def _position_decay(self) -> FloatArray:
+        """D_x's terms as :meth:`_decay_of` takes them (the truncation bound is asked at many times)."""
+        terms: FloatArray = np.array(self._decay_terms[0], dtype=np.float64).T[:, :, None]
+        return terms
 
     @cached_property
     def _truncation_scale(self) -> FloatArray:
@@ -319,7 +349,7 @@ class PulseResponse:
 
     def _truncation_bound(self, tau_s: npt.ArrayLike) -> FloatArray:
         t = np.atleast_1d(np.asarray(tau_s, float))
-        return self._decay(self._decay_terms[0], t)[:, None] * self._truncation_scale[None, :]
+        return self._decay_of(self._position_decay, t)[:, None] * self._truncation_scale[None, :]
 
     # -- metrics --------------------------------------------------------------------------
     def _step_s(self, k: int, tau: float = 0.0) -> float:
@@ -339,9 +369,15 @@ class PulseResponse:
 
     def _values(self, k: int, tau: float, orders: int = 3) -> FloatArray:
         """x_k and its first ``orders - 1`` time derivatives at one time ``tau`` after the pulse."""
-        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
         a, b = self._stacked
-        return a[k, :orders] @ c[:, 0] + b[k, :orders] @ s[:, 0]
+        w = self._damped_rad_s
+        if w is None:
+            c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
+            return a[k, :orders] @ c[:, 0] + b[k, :orders] @ s[:, 0]
+        decay = np.exp(-self.sigma_per_s * tau)  # _basis at one time, without its arrays of one column
+        wt = w * tau
+        values: FloatArray = a[k, :orders] @ (decay * np.cos(wt)) + b[k, :orders] @ (decay * np.sin(wt) / w)
+        return values
 
     def _root(self, k: int, order: int, lo: float, hi: float, level: float = 0.0) -> float:
         """The root in [lo, hi] (a bracket) of the order-th derivative of x_k (order >= 1) or
@@ -409,7 +445,7 @@ class PulseResponse:
         while True:
             h = self._step_s(k, start)  # the fast modes die out: later chunks are sampled coarser
             tau = start + h * np.arange(CHUNK + 1, dtype=np.float64)
-            x = np.abs(self._chunk(k, tau))
+            x = np.abs(self._chunk(k, tau, (start, h)))
             pair = np.maximum(x[:-1], x[1:])
             interpolated = pair + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
             starts.append(tau[:-1])
@@ -435,9 +471,31 @@ class PulseResponse:
         worst = max(worst, float(others.max()) if others.size else 0.0)
         return peak, where, max(float(self._truncation_bound(where)[0, k]), worst - peak, 0.0)
 
-    def _chunk(self, k: int, tau: FloatArray) -> FloatArray:
+    def _uniform_basis(self, start: float, step: float, count: int) -> tuple[FloatArray, FloatArray]:
+        """:meth:`_basis_at` at the times ``start + step j``, j < count, from the modes' values at the
+        coarse times ``start + FINE step q`` and the fine offsets ``step r`` (j = FINE q + r):
+        ``e^{-σ(T+τ)} = e^{-σT} e^{-στ}`` and the angle-addition formulas, so that 2 √count rather
+        than count exponentials, cosines and sines are evaluated per mode (as accurate as the direct
+        evaluation, whose phase ω t is itself rounded: they differ by ~1e-13 of e^{-σ start} at a
+        phase of ~1e4 rad)."""
+        w = self._damped_rad_s
+        coarse = -(-count // FINE)
+        if w is None or coarse < 2:
+            return self._basis_at(start + step * np.arange(count, dtype=np.float64))
+        fine_t = step * np.arange(FINE, dtype=np.float64)
+        coarse_t = start + (FINE * step) * np.arange(coarse, dtype=np.float64)
+        sigma, omega = self.sigma_per_s[:, None], w[:, None]
+        decay = np.exp(-sigma * coarse_t)[:, :, None] * np.exp(-sigma * fine_t)[:, None, :]
+        cos_c, sin_c = np.cos(omega * coarse_t)[:, :, None], np.sin(omega * coarse_t)[:, :, None]
+        cos_f, sin_f = np.cos(omega * fine_t)[:, None, :], np.sin(omega * fine_t)[:, None, :]
+        c = (decay * (cos_c * cos_f - sin_c * sin_f)).reshape(w.size, -1)[:, :count]
+        s = (decay * (sin_c * cos_f + cos_c * sin_f)).reshape(w.size, -1)[:, :count] / omega
+        return c, s
+
+    def _chunk(self, k: int, tau: FloatArray, uniform: tuple[float, float] | None = None) -> FloatArray:
+        """x_k at the times ``tau`` (``uniform``: ``(start, step)`` when ``tau = start + step j``)."""
         a, b = self._coefficients[0]
-        c, s = _basis(self.sigma_per_s, self.d_rad2_s2, tau)
+        c, s = self._basis_at(tau) if uniform is None else self._uniform_basis(*uniform, tau.size)
         x: FloatArray = a[k] @ c + b[k] @ s
         return x
 
@@ -513,8 +571,9 @@ class PulseResponse:
         end = hi
         h = self._step_s(k, end)
         while end > 0.0:  # backwards from the envelope time, a chunk at a time
+            first = end - h * CHUNK
             tau = np.maximum(end - h * np.arange(CHUNK, -1, -1), 0.0)
-            x = np.abs(self._chunk(k, tau))
+            x = np.abs(self._chunk(k, tau, (first, h) if first >= 0.0 else None))
             bounds = np.maximum(x[:-1], x[1:]) + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
             for i in np.flatnonzero(bounds >= threshold)[::-1]:
                 lo_i, hi_i = float(tau[i]), float(tau[i + 1])

@@ -8,9 +8,13 @@ steps, each one multi-right-hand-side solve with the system's cached factorisati
 products and an eigen-solution of the small projected pencil -- instead of a cold Lanczos
 (ARPACK) run per system.
 
-The block holds ``p = max(2 n, n + 8)`` vectors (at most the DOFs): the guess's columns,
+The block holds ``p = max(⌈5 n / 2⌉, n + 8)`` vectors (at most the DOFs): the guess's columns,
 then columns of a fixed pseudo-random matrix (:data:`START_VECTOR_SEED`), so the same
-system and guess give the same modes, bit for bit, in any process. Each step:
+system and guess give the same modes, bit for bit, in any process. A step's cost is mostly
+fixed (Python calls and one multi-right-hand-side solve), while each step divides the error of
+mode n by about ``(λ_n / λ_{p+1})²``: for the beam models of the maps (333 DOFs, 16 modes) a
+warm start takes 5.1 steps with 2 n vectors and 3.2 with 5 n / 2 (3.1 with 3 n, whose steps
+cost more), measured. Each step:
 ``Z = K⁻¹ M X``; the projected pencil on span(Z) is solved inverted, ``(ZᵀMZ) w =
 μ (ZᵀKZ) w`` (``ZᵀKZ = Zᵀ M X``, no product with K) with ``μ = 1/λ`` (as :func:`fem.modal._dense_modes`, so that the low modes
 carry a relative error of a few ε rather than ε λ_max/λ_i); ``X = Q W``.
@@ -48,7 +52,7 @@ import scipy.sparse.linalg as spla
 from ._types import FloatArray, SparseMatrix, sparse_dot
 from .errors import FEMError, FEMInputError
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RTOL", "START_VECTOR_SEED", "block_size", "subspace_modes"]
+__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RTOL", "START_VECTOR_SEED", "block_size", "extrapolated_guess", "subspace_modes"]
 
 #: Default bound on the relative eigenvalue error (λ = ω²) of every returned mode: 1e-12 leaves
 #: the frequencies within 5e-13 of the exact ones, four orders below the 1e-8 the maps promise
@@ -61,8 +65,25 @@ START_VECTOR_SEED = 20240607
 
 
 def block_size(n_modes: int, n_dof: int) -> int:
-    """Vectors iterated for ``n_modes`` wanted modes: ``max(2 n, n + 8)``, at most ``n_dof``."""
-    return int(min(n_dof, max(2 * n_modes, n_modes + 8)))
+    """Vectors iterated for ``n_modes`` wanted modes: ``max(⌈5 n / 2⌉, n + 8)``, at most ``n_dof``."""
+    return int(min(n_dof, max(-(-5 * n_modes // 2), n_modes + 8)))
+
+
+def extrapolated_guess(block: FloatArray, previous: FloatArray | None) -> FloatArray:
+    """The guess for the next system of a path at about equal steps from the Ritz blocks of the
+    last two, ``2 X_k − X_{k−1}`` column by column (each column of ``previous`` signed to agree
+    with its counterpart: a Ritz vector's sign is arbitrary), an error of second order in the
+    step where ``X_k`` alone leaves one of first order (on the maps' grid rows: 2.4 steps
+    instead of 3.2). ``block`` itself when there is no ``previous`` block of its shape (the
+    path's first system, or a block of other size). A column that does not follow (modes that
+    cross) only slows the iteration: the stopping bound does not depend on the guess."""
+    X = np.asarray(block, dtype=float)
+    if previous is None or np.shape(previous) != X.shape:
+        return X
+    P = np.asarray(previous, dtype=float)
+    sign = np.where(np.einsum("ij,ij->j", X, P) < 0.0, -1.0, 1.0)
+    guess: FloatArray = 2.0 * X - P * sign
+    return guess
 
 
 @functools.lru_cache(maxsize=32)
@@ -74,17 +95,23 @@ def _random_columns(n_dof: int, p: int) -> FloatArray:
 
 
 def _start_block(n_dof: int, p: int, guess: npt.ArrayLike | None) -> FloatArray:
-    """The guess's columns (at most p), then fixed pseudo-random columns up to p."""
+    """An orthonormal basis of the guess's columns (at most p) and fixed pseudo-random
+    columns up to p; a guess of p columns or more as it is (its first p columns: a Ritz
+    block of a nearby system, or one extrapolated from two, is independent already and close
+    to K-orthogonal, which the first step's Rayleigh–Ritz wants more than Euclidean
+    orthogonality; :func:`subspace_modes` orthonormalises it after all if its columns turn out dependent)."""
+    if guess is None:
+        return np.linalg.qr(_random_columns(n_dof, p))[0]
+    G = np.asarray(guess, dtype=float)
+    if G.ndim == 1:
+        G = G[:, None]
+    if G.ndim != 2 or G.shape[0] != n_dof or not np.all(np.isfinite(G)):
+        raise FEMInputError(f"guess must be finite modes of shape ({n_dof}, k) (reduced DOFs), got shape {G.shape}.")
+    if G.shape[1] >= p:
+        return np.array(G[:, :p], order="F")
     X: FloatArray = _random_columns(n_dof, p).copy()
-    if guess is not None:
-        G = np.asarray(guess, dtype=float)
-        if G.ndim == 1:
-            G = G[:, None]
-        if G.ndim != 2 or G.shape[0] != n_dof or not np.all(np.isfinite(G)):
-            raise FEMInputError(f"guess must be finite modes of shape ({n_dof}, k) (reduced DOFs), got shape {G.shape}.")
-        k = min(p, G.shape[1])
-        X[:, :k] = G[:, :k]
-    return X
+    X[:, : G.shape[1]] = G
+    return np.linalg.qr(X)[0]  # the guess's and the random columns independent
 
 
 def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
@@ -101,15 +128,13 @@ def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
 
 
 def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending."""
+    """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending
+    (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution)."""
     try:
-        L = np.linalg.cholesky(0.5 * (Kr + Kr.T))
+        mu, W = sla.eigh(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), check_finite=False)
     except np.linalg.LinAlgError:
         raise FEMError("subspace iteration: the projected stiffness is not positive definite; K must be positive definite "
                        "(not a mechanism).") from None
-    A = sla.solve_triangular(L, sla.solve_triangular(L, Mr, lower=True, check_finite=False).T, lower=True, check_finite=False)
-    mu, V = np.linalg.eigh(0.5 * (A + A.T))
-    W = sla.solve_triangular(L, V, lower=True, trans="T", check_finite=False)
     return mu[::-1], W[:, ::-1]
 
 
@@ -164,7 +189,7 @@ def subspace_modes(
             raise FEMError(f"subspace iteration: K is singular ({exc}); it must be positive definite.") from None
     lu = factor
     X = _start_block(n_dof, p, guess)
-    X = np.linalg.qr(X)[0]  # an orthonormal start: the guess's and the random columns independent
+    as_given = guess is not None and np.shape(guess)[-1] >= p  # a full guess is not orthonormalised
     MXprev = sparse_dot(M, X)
     Z = lu.solve(np.asfortranarray(MXprev))
     bounds = np.full(n, np.inf)
@@ -172,14 +197,25 @@ def subspace_modes(
     while iteration < int(max_iterations):
         iteration += 1
         # Rayleigh-Ritz on span(Z): K Z = M X, so Zᵀ K Z = Zᵀ (M X) needs no product with K;
-        # columns scaled to unit K-norm (after the first step they are close to K-orthogonal)
+        # columns scaled to unit K-norm (after the first step they are close to K-orthogonal),
+        # on the projected matrices: D (Zᵀ K Z) D with D = diag(Zᵀ K Z)^-½, and W's rows by D
         MZ = sparse_dot(M, Z)
-        scale = 1.0 / np.sqrt(np.abs(np.einsum("ij,ij->j", Z, MXprev)))
-        Z, MZ = Z * scale, MZ * scale
-        Kr, Mr = Z.T @ (MXprev * scale), Z.T @ MZ
-        mu, W = _ritz(Kr, Mr)
+        Kr, Mr = Z.T @ MXprev, Z.T @ MZ
+        scale = 1.0 / np.sqrt(np.abs(np.diagonal(Kr)))
+        try:
+            mu, W = _ritz(Kr * np.outer(scale, scale), Mr * np.outer(scale, scale))
+        except FEMError:
+            if not as_given:
+                raise
+            # the full guess's columns were dependent: start again from an orthonormal basis of them
+            as_given, iteration = False, 0
+            X = np.linalg.qr(X)[0]
+            MXprev = sparse_dot(M, X)
+            Z = lu.solve(np.asfortranarray(MXprev))
+            continue
         if not mu[n] > 0.0:
             raise FEMError("subspace iteration: non-positive Ritz values; K must be positive definite (not a mechanism).")
+        W = W * scale[:, None]
         X, MX = Z @ W, MZ @ W  # Xᵀ K X = I, Xᵀ M X = diag(μ)
         KX = sparse_dot(K, X)
         Z = lu.solve(np.asfortranarray(MX))  # the next step's K⁻¹ M X, and K⁻¹ s of the residuals

@@ -157,8 +157,9 @@ def test_same_poses_in_every_configuration_and_mask_outside(small_maps):
 
 
 def test_blocks_and_workers_do_not_change_the_numbers():
-    """The same numbers (1e-12) whether the grid runs as one block or row by row, and whether
-    the worker is the caller's robot or one rebuilt from plain data (as a worker process does)."""
+    """The same numbers, bit for bit, whether the grid runs as one block or row by row (the
+    eigen-solver's warm starts run along whole rows), and whether the worker is the caller's
+    robot or one rebuilt from plain data (as a worker process does)."""
     robot = cmrobot.load("C")
     whole = dynamics_map(robot, 4, rows_per_block=4)
     rows = dynamics_map(robot, 4, rows_per_block=1)
@@ -166,7 +167,7 @@ def test_blocks_and_workers_do_not_change_the_numbers():
     fresh = dynamics_map(cmrobot.load("C"), 4, rows_per_block=2)
     for other in (rows, fresh):
         for name in (*QUANTITIES, *maps.TRUNCATION):
-            np.testing.assert_allclose(getattr(other, name), getattr(whole, name), rtol=1e-12, atol=0, err_msg=name)
+            np.testing.assert_array_equal(getattr(other, name), getattr(whole, name), err_msg=name)
 
 
 def test_processes_give_the_serial_numbers():
@@ -226,7 +227,7 @@ def test_a_mechanism_pose_is_named_marked_and_the_map_goes_on(monkeypatch):
         lowest = fem.modal_analysis(system, 1, method="dense").eigenvalues_rad2_s2[0]
         ratio[i, j] = lowest / (system.stiffness.diagonal().sum() / system.mass.diagonal().sum())
     ordered = np.sort(ratio.ravel())
-    assert ordered[4] > ordered[3] * (1 + 1e-6)  # distinct far beyond the solvers' 1e-10
+    assert ordered[4] > ordered[3] * (1 + 1e-6)  # distinct far beyond the eigen-solvers' bound (1e-9)
     threshold = 0.5 * (ordered[3] + ordered[4])
     monkeypatch.setattr(maps, "MECHANISM_RTOL", threshold)
     with pytest.warns(MechanismWarning, match="mechanism at 4 of 9 poses"):
@@ -281,8 +282,9 @@ def test_absolute_settle_tolerance_is_the_simulations():
 def test_frequencies_are_the_shift_invert_lanczos_ones_within_1e_8():
     """Every node of a 7 x 7 map of D: the warm-started subspace solver's frequencies against
     shift-invert ARPACK (the map's solver before) on the same assembled system, within 1e-8
-    relative -- the subspace solver's bound is 5e-13 and ARPACK's own error ~3e-11 (against the
-    dense inverted pencil), so 1e-8 leaves room only for a wrong mode, which it would catch;
+    relative -- the subspace solver's bound on the frequencies is EIGEN_RTOL / 2 = 5e-10 and ARPACK's
+    own error ~3e-11 (against the dense inverted pencil), so 1e-8 leaves room only for a wrong mode,
+    which it would catch;
     and the subspace solver's bound itself is met against the dense inverted pencil."""
     robot = cmrobot.load("D")
     dmap = dynamics_map(robot, 7, rows_per_block=2)
@@ -304,3 +306,28 @@ def test_frequencies_are_the_shift_invert_lanczos_ones_within_1e_8():
     dense = fem.modal_analysis(system, method="dense").eigenvalues_rad2_s2[: maps.DEFAULT_N_MODES]
     # the dense inverted pencil's own error on this model is ~3e-11 (its conditioning): added to the bound
     assert np.all(np.abs(cold.eigenvalues_rad2_s2 / dense - 1.0) <= cold.error_bounds + 1e-10)
+
+
+def test_warm_starts_along_a_row_take_few_subspace_steps(monkeypatch):
+    """The kernel's cost is its subspace steps: along a row of the 41 x 41 grid each pose starts
+    from the last two poses' Ritz blocks extrapolated, with 5n/2 vectors, so a warm pose takes
+    2-3 steps (5.1 with the previous pose's block of 2n vectors alone, at EIGEN_RTOL 1e-10, before);
+    the row's first pose starts cold, and only it."""
+    steps = []
+    analysis = fem.modal_analysis
+
+    def counted(*args, **kwargs):
+        result = analysis(*args, **kwargs)
+        steps.append((kwargs.get("guess") is not None, result.iterations))
+        return result
+
+    monkeypatch.setattr(maps.fem, "modal_analysis", counted)
+    robot = cmrobot.load("D")
+    grid = robot.workspace.grid(41, kind="host")
+    common = maps._common(robot, False, maps._reference_host(robot, grid), maps._map_options(
+        Excitation(), maps.DEFAULT_DAMPING, maps.DEFAULT_N_MODES, maps.DEFAULT_TRUNCATION_TARGET, 0.05, None))
+    blocks, _ = maps._blocks(grid, 1, common)
+    result = maps._map_block(blocks[len(blocks) // 2])  # the middle row
+    warm = [n for started, n in steps if started]
+    assert not result["mechanism"].any() and len(steps) - len(warm) == 1  # one cold start (no failed warm start)
+    assert len(warm) >= 30 and np.mean(warm) <= 3.0 and max(warm) <= 4
