@@ -95,7 +95,7 @@ def _knee_report(folder: Path, config: str, pattern, params: dict, evaluation: d
 
     cycles = pallet_cycles([config], pattern, params=params, payload_kg=evaluation["payload_kg"], allow_overload=True,
                            tolerance_m=evaluation["tolerance_m"], rate_hz=evaluation["rate_hz"], n_modes=evaluation["n_modes"],
-                           residual_legs="lower", progress=False)
+                           progress=False)  # the complete chain (the default), as `cmrobot cycle`
     figures = cycle_figures_png(cycles)
     (folder / "figures").mkdir(parents=True)
     for name, data in figures.items():

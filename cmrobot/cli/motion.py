@@ -153,9 +153,10 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--tolerance-m", type=float, default=1e-4, help="A13 must be within this before the release [m] (default 1e-4)")
     p.add_argument("--rate-hz", type=float, default=500.0, help="sampling rate of the legs [Hz] (default 500)")
     p.add_argument("--modes", type=int, default=20, help="modes of the flexible responses (default 20)")
-    p.add_argument("--residual-legs", choices=("all", "lower"), default="lower",
-                   help="flexible responses of the loaded legs only (lift, travel, lower, chained: what the release waits for; "
-                        "default), or of every leg, chained through the dwells and from box to box")
+    p.add_argument("--residual-legs", choices=("all", "lower"), default="all",
+                   help="'all' (default): flexible responses of every leg, chained through the dwells and from box to box "
+                        "(the approach's ringing carried into the next lift); 'lower': of the loaded legs only (lift from rest, "
+                        "travel, lower, chained; about half the work, the approach's ringing dropped)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
     add_executor_arguments(p)

@@ -17,18 +17,20 @@ approach above the pick -> pick              straight line (toppra)    empty
 with the grip dwell at the pick before the lift, and at the place a *settle wait* (the
 flexible response's settling time of A13 to the tolerance after the lower leg: the gripper
 releases only then) followed by the release dwell. The lift, the travel and the lower leg
-follow each other without a pause, so their flexible responses are chained: each leg starts
-with the vibration the leg before left (``flexible_response(..., initial=)``), and the settle
-wait is that of the traverse's ringing carried through the lower leg, not of the lower leg
-alone. By default (``residual_legs="lower"``) the lift starts from rest (the box just
-gripped) and the empty legs get no response; with ``residual_legs="all"`` the chain is
-complete: the ringing at the release carried through the settle wait and the release dwell
-into the empty legs (retreat, return, approach), and the approach's through the grip dwell
-into the next box's lift (``ModalState.decayed``; at the grip and the release the state is
-projected on the modes of the arm with / without the box: displacement and velocity kept). The time of one box is the sum of its
-six legs, its two dwells and its wait; cycles per hour = 3600 / (mean time per box), with
-and without the waits. The lift and the approach are the same for every box and computed
-once. Motor loads are over the whole cycle, dwells and waits included (holding torques).
+follow each other without a pause, so their flexible responses are chained: each leg
+starts with the vibration the leg before left (``flexible_response(..., initial=)``), and
+the settle wait is that of the traverse's ringing carried through the lower leg, not of
+the lower leg alone. By default (``residual_legs="all"``) the chain is complete: the
+ringing at the release carried through the settle wait and the release dwell into the
+empty legs (retreat, return, approach), and the approach's through the grip dwell into the
+next box's lift (``ModalState.decayed``; at the grip and the release the state is
+projected on the modes of the arm with / without the box: displacement and velocity kept);
+with ``residual_legs="lower"`` the lift starts from rest and the empty legs get no
+response (about half the work; the approach's ringing, which the grip dwell does not let
+die out, is dropped). The time of one box is the sum of its six legs, its two dwells and
+its wait; cycles per hour = 3600 / (mean time per box), with and without the waits. The
+lift and the approach are planned once (the same for every box). Motor loads are over the
+whole cycle, dwells and waits included (holding torques).
 """
 
 from __future__ import annotations
@@ -230,7 +232,7 @@ def check_cycle_settings(*, tolerance_m, rate_hz, n_modes, residual_legs, waypoi
 
 def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = None, payload_kg: float | None = None, allow_overload: bool = False,
                  tolerance_m: float = DEFAULT_TOLERANCE_M, rate_hz: float = 500.0, n_modes: int = 20,
-                 residual_legs: str = "lower", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None,
+                 residual_legs: str = "all", waypoints: int = 7, gridpoints: int = 30, progress: bool | None = None,
                  on_progress=None, cancelled=None) -> CycleResult:
     """The pallet cycle of ``pattern`` for ``robot``'s configuration (see the module docstring).
 
@@ -243,12 +245,13 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
         tolerance_m: Settling tolerance of A13 before the release [m] (default 0.1 mm).
         rate_hz: Sampling rate of the legs [Hz] (default 500).
         n_modes: Modes of the flexible responses (default 20).
-        residual_legs: ``"lower"`` (default): flexible responses of the loaded legs (lift
-            from rest, travel, lower: chained, what the release after the lower leg waits
-            for; the settle wait, and the report's residual after each place); the empty
-            legs' residuals are NaN; ``"all"``: every leg, chained through the dwells and
-            from box to box (the approach's ringing at the next grip included; each leg's
-            peak residual in the per-move table; about twice the work).
+        residual_legs: ``"all"`` (default): every leg, chained through the dwells and
+            from box to box (the approach's ringing at the next grip included: it does not
+            die out in the grip dwell, and leaving it out moves D's cycles per hour by
+            4.5 %); each leg's peak residual in the per-move table; ``"lower"``: only the
+            loaded legs (lift from rest, travel, lower: chained; the settle wait, and the
+            report's residual after each place), the empty legs' residuals NaN: about half
+            the work, the approach's ringing dropped.
         waypoints, gridpoints: IK points and toppra grid of the straight legs.
         progress: A progress bar over the boxes (None: on a terminal).
         on_progress: Called with the number of boxes done (1..n_boxes) after each box.

@@ -423,9 +423,9 @@ class CycleRequest(_ModelBody):
     rate_hz: Finite = Field(500.0, ge=10.0, le=MAX_CYCLE_RATE_HZ, description=f"sampling rate of the legs [Hz], at most "
                             f"{MAX_CYCLE_RATE_HZ:g}")
     n_modes: int = Field(20, ge=1, le=50, description="modes of the flexible responses")
-    residual_legs: Literal["all", "lower"] = Field("lower", description="flexible responses of the loaded legs only (lift, "
-                                                   "travel, lower, chained: what the settle waits need; default), or of every leg, "
-                                                   "chained through the dwells and from box to box")
+    residual_legs: Literal["all", "lower"] = Field("all", description="'all' (default): flexible responses of every leg, "
+                                                   "chained through the dwells and from box to box; 'lower': of the loaded legs only "
+                                                   "(lift from rest, travel, lower, chained; the approach's ringing dropped)")
 
     @field_validator("pattern")
     @classmethod

@@ -94,14 +94,14 @@ def test_every_pareto_row_of_the_csv_reproduces_its_objectives(run):
 
 
 def test_the_knee_file_works_with_params_of_cmrobot_cycle(run, tmp_path):
-    """``cmrobot cycle --params knee_params.yaml`` gives the knee report's numbers: the file is
-    the design the search held in memory."""
+    """``cmrobot cycle --params knee_params.yaml`` (its defaults: the complete chain) gives the
+    knee report's numbers: the file is the design the search held in memory."""
     from cmrobot.cli import main
 
     _, out, _ = run
     config = json.loads((out / "pareto.json").read_text())["knee"]["config"]
     assert main(["cycle", "--config", config, "--params", str(out / "knee_params.yaml"), "--pattern", str(PATTERN),
-                 "--residual-legs", "lower", "--out", str(tmp_path / "cycle"), "--quiet"]) == 0
+                 "--out", str(tmp_path / "cycle"), "--quiet"]) == 0
     mine = json.loads((tmp_path / "cycle" / "report.json").read_text())["configs"][config]
     knee = json.loads((out / "knee" / "report.json").read_text())["configs"][config]
     assert mine["cycles_per_hour"] == knee["cycles_per_hour"] and mine["motors"] == knee["motors"]

@@ -125,7 +125,7 @@ def test_settle_wait_is_the_chained_lower_legs_settling_time():
 
 
 def test_every_leg_chained_carries_the_ringing_through_the_dwells_and_into_the_next_box():
-    """residual_legs="all": every leg's response starts from the vibration the leg before left,
+    """The default (residual_legs="all"): every leg's response starts from the vibration the leg before left,
     decayed analytically through the dwell in between (the settle wait and the release dwell
     after the lower leg; the grip dwell before the next lift, where the box is gripped: the
     state projected on the loaded arm's modes). The second box's wait against that chain
@@ -133,7 +133,8 @@ def test_every_leg_chained_carries_the_ringing_through_the_dwells_and_into_the_n
     cycle takes the lower leg's reversed, here they are solved afresh: IK to 1e-9 m), measured
     1.9e-7 s: 1e-6 s."""
     pattern = pattern_from_dict(_small())
-    cycle = pallet_cycle("D", pattern, residual_legs="all", rate_hz=250.0, progress=False)
+    cycle = pallet_cycle("D", pattern, rate_hz=250.0, progress=False)  # the default is the complete chain
+    assert cycle.settings["residual_legs"] == "all"
     loaded = cmrobot.load("D", payload=Payload(pattern.box_mass_kg, box_m=tuple(pattern.box_m.tolist())))
     empty = cmrobot.load("D")
     pick, above_pick, places = solve_pattern(loaded, pattern)
