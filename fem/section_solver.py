@@ -45,6 +45,7 @@ import math
 import os
 import sys
 import tempfile
+from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
 
@@ -119,7 +120,7 @@ def current_section_mesh() -> int:
 
 
 @contextlib.contextmanager
-def section_mesh(elements_per_area: int):
+def section_mesh(elements_per_area: int) -> Iterator[int]:
     """Inside the block, :func:`warping_rectangle` meshes with ``elements_per_area``
     (10..20000) unless given one; restored on leaving (also on an exception)."""
     n_area = integer(elements_per_area, "elements_per_area", minimum=10, maximum=20000)
