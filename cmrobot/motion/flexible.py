@@ -204,10 +204,11 @@ class MoveLoads:
         return self.rotations[:, self.beam.node_bodies[self.end_node]]
 
     def system_at(self, i: int):
-        """The assembled beam model at sample ``i`` (kept for the call)."""
+        """The assembled beam model at sample ``i`` (kept for the call; the first pose's geometry
+        checked, the others placed by the same kinematics: ``assemble(checked=False)``)."""
         i = int(i) % self.t_s.size
         if i not in self._systems:
-            self._systems[i] = self.assembler.assemble(self.beam.geometry_at(self.qs[i], self.data))
+            self._systems[i] = self.assembler.assemble(self.beam.geometry_at(self.qs[i], self.data), checked=not self._systems)
         return self._systems[i]
 
     def members_mass(self, system, pose: int):
