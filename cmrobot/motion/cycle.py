@@ -29,7 +29,9 @@ with ``residual_legs="lower"`` the lift starts from rest and the empty legs get 
 response (about half the work; the approach's ringing, which the grip dwell does not let
 die out, is dropped). The time of one box is the sum of its six legs, its two dwells and
 its wait; cycles per hour = 3600 / (mean time per box), with and without the waits. The
-lift and the approach are planned once (the same for every box). Motor loads are over the
+lift and the approach are planned once (the same for every box), and their loads and sets of
+modes found once (``flexible_response(reuse=)``: each box integrates them from its own
+vibration). Motor loads are over the
 whole cycle, dwells and waits included (holding torques).
 """
 
@@ -166,6 +168,7 @@ class _Legs:
         self.rate_hz, self.tolerance_m, self.n_modes = rate_hz, tolerance_m, n_modes
         self.residual_legs, self.waypoints, self.gridpoints = residual_legs, waypoints, gridpoints
         self.lines: dict[tuple, np.ndarray] = {}  # (start, end, yaw) -> motor angles at the line's waypoints
+        self.recurring: dict[str, object] = {}  # leg -> its first flexible response (the leg recurs, box after box)
 
     def _waypoints(self, robot, start, end, start_host, yaw) -> np.ndarray:
         """The line's waypoints; a line already solved the other way round (the retreat after
@@ -190,12 +193,19 @@ class _Legs:
             traj = point_to_point(robot, start_host, end_host, host=True, rate_hz=self.rate_hz, limits=self.limits)
         return traj, closed_loop_torques(robot, traj)
 
-    def respond(self, loaded: bool, traj: Trajectory, initial=None):
+    def respond(self, loaded: bool, traj: Trajectory, initial=None, *, recurring: str | None = None):
         """The leg's flexible response, from the vibration ``initial`` the leg before left at
-        its start pose (None: from rest); None for a leg too short to have one."""
+        its start pose (None: from rest); None for a leg too short to have one. ``recurring``:
+        the name of a leg planned once and flown for every box (the lift, the approach): the
+        loads and sets of modes of its first response are reused (``flexible_response(reuse=)``)."""
         if traj.n_samples < 3:
             return None
-        return flexible_response(self.robots[loaded], traj, n_modes=self.n_modes, tolerance_m=self.tolerance_m, initial=initial)
+        first = self.recurring.get(recurring) if recurring is not None else None
+        flex = flexible_response(self.robots[loaded], traj, n_modes=self.n_modes, tolerance_m=self.tolerance_m, initial=initial,
+                                 reuse=first)
+        if recurring is not None and first is None:
+            self.recurring[recurring] = flex
+        return flex
 
 
 #: Accepted settings of a cycle: settling tolerance [m], sampling rate [Hz], modes, IK waypoints
@@ -328,7 +338,7 @@ def _pick_legs(legs: _Legs, pattern: PalletPattern, pick, above_pick) -> _PickLe
     pick_m, yaw0 = pattern.pick_m, pattern.pick_yaw_rad
     lift = legs.plan("cartesian", True, pick_m, pick_m + up, pick, above_pick, yaw0)
     approach = legs.plan("cartesian", False, pick_m + up, pick_m, above_pick, pick, yaw0)
-    return _PickLegs(lift, legs.respond(True, lift[0]), approach)
+    return _PickLegs(lift, legs.respond(True, lift[0], recurring="lift"), approach)
 
 
 class _Timeline:
@@ -372,7 +382,7 @@ def _place_box(legs: _Legs, timeline: _Timeline, pattern: PalletPattern, place, 
     timeline.hold(pattern.grip_dwell_s, approach[0], approach[1].torque_nm)
     lift_flex = pick_legs.lift_flex
     if every and incoming is not None:  # the empty arm's ringing through the grip dwell, then the box gripped
-        lift_flex = legs.respond(True, pick_legs.lift[0], incoming.decayed(pattern.grip_dwell_s))
+        lift_flex = legs.respond(True, pick_legs.lift[0], incoming.decayed(pattern.grip_dwell_s), recurring="lift")
     # lift, travel and lower follow each other without a dwell: each starts with the ringing the
     # one before left (the settle wait is that of the chained response after the lower leg)
     timeline.record(place.index, "lift", "cartesian", True, pick_legs.lift, lift_flex)
@@ -399,7 +409,7 @@ def _place_box(legs: _Legs, timeline: _Timeline, pattern: PalletPattern, place, 
     back = legs.plan("ptp", False, None, None, place.above_host_rad, above_pick, None)
     flex = legs.respond(False, back[0], _carried(flex)) if every else None
     timeline.record(place.index, "return", "ptp", False, back, flex)
-    flex = legs.respond(False, approach[0], _carried(flex)) if every else None
+    flex = legs.respond(False, approach[0], _carried(flex), recurring="approach") if every else None
     timeline.record(place.index, "approach", "cartesian", False, approach, flex)
     return wait, residual, _carried(flex)
 

@@ -94,6 +94,7 @@ class FlexibleResponse:
         settling: The settling rule's record of the residual (``fem.Settling``).
         final_state: The vibration at the move's last sample (``move_response.ModalState``):
             the ``initial`` of a move that follows at once from the end pose.
+        stages: The sets of modes along the path (``move_response.Stage``), for ``reuse``.
     """
 
     config: str
@@ -109,6 +110,7 @@ class FlexibleResponse:
     loads: object = field(default=None, repr=False)
     settling: fem.Settling | None = field(default=None, repr=False)
     final_state: engine.ModalState | None = field(default=None, repr=False)
+    stages: tuple = field(default=(), repr=False)
 
     def residual_dict(self) -> dict:
         """JSON-ready residual summary (SI units; ``settle_s`` None if not settled within the record)."""
@@ -185,6 +187,7 @@ class MoveLoads:
         bodies: One :class:`BodyMotion` per body carrying nodes; lumped: one :class:`LumpedLoad`
             per lumped body; end_node: A13's node. The structures assembled at sample poses
             are kept for the call (:meth:`system_at`).
+        trajectory: The move (uniformly sampled) these loads are of.
     """
 
     beam: object
@@ -196,7 +199,9 @@ class MoveLoads:
     bodies: tuple
     lumped: tuple
     end_node: int
+    trajectory: Trajectory | None = field(default=None, repr=False)
     _systems: dict = field(default_factory=dict, repr=False)
+    _modal: dict = field(default_factory=dict, repr=False)
 
     @property
     def end_rotations(self) -> np.ndarray:
@@ -225,7 +230,11 @@ class MoveLoads:
     def modal(self, stage: engine.Stage, first: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
         """Modal loads (total, gravity), each (stop - first + 1, m), on samples first..stop,
         on ``stage``'s modes, every body's load turned to the stage's pose -- without forming
-        the full fields: each body's nodal field is linear in its accel, field and alpha."""
+        the full fields: each body's nodal field is linear in its accel, field and alpha. Kept
+        per stage and samples (read-only) for a response that reuses these loads and stages."""
+        key = (stage, first, stop)  # a Stage hashes by identity
+        if key in self._modal:
+            return self._modal[key]
         sl = slice(first, stop + 1)
         W = stage.modes_full.T  # (m, n_full)
         MW = np.asarray(stage.mass_full @ stage.modes_full)  # the full mass on the modes, less the lumped blocks:
@@ -253,7 +262,11 @@ class MoveLoads:
             g = u_a @ b.gravity[sl].T
             gravity += g
             load += g - (u_a @ b.accel[sl].T + q @ b.field[sl].reshape(-1, 9).T + u_alpha @ b.alpha[sl].T)
-        return load.T, gravity.T
+        out = (load.T, gravity.T)
+        for a in out:
+            a.flags.writeable = False
+        self._modal[key] = out
+        return out
 
     def loads_full(self, pose: int = -1) -> tuple[np.ndarray, np.ndarray]:
         """Gravity + d'Alembert loads and gravity alone on every full DOF [N, N m], each
@@ -318,7 +331,8 @@ def move_loads(robot: Robot, trajectory: Trajectory, *, locked: bool = False) ->
         bodies.append(BodyMotion(int(body), nodes, beam.node_local_m[nodes], _to_body(r_t, acc[body]), _skew(al) + sw @ sw, al,
                                  _to_body(r_t, g)))
     lumped = tuple(_lumped_load(beam, i, rotations, pos, omega, alpha, acc, batch.gravity) for i in range(len(beam.frame.masses)))
-    return MoveLoads(beam, assembler, twin.model.createData(), qs, trajectory.t_s, rotations, tuple(bodies), lumped, beam.end_node)
+    return MoveLoads(beam, assembler, twin.model.createData(), qs, trajectory.t_s, rotations, tuple(bodies), lumped, beam.end_node,
+                     trajectory)
 
 
 def _lumped_load(beam, i: int, rotations, pos, omega, alpha, acc, g) -> LumpedLoad:
@@ -410,7 +424,8 @@ def _reused(previous: engine.Stage | None, system, n_modes: int) -> engine.Stage
 def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DEFAULT_N_MODES,
                       damping: fem.RayleighDamping = DEFAULT_DAMPING, tolerance_m: float = DEFAULT_TOLERANCE_M,
                       residual_s: float | None = None, locked: bool = False,
-                      structure_tolerance: float = STRUCTURE_TOLERANCE, initial: engine.ModalState | None = None) -> FlexibleResponse:
+                      structure_tolerance: float = STRUCTURE_TOLERANCE, initial: engine.ModalState | None = None,
+                      reuse: FlexibleResponse | None = None) -> FlexibleResponse:
     """A13's elastic response to ``trajectory`` (see the module docstring).
 
     Args:
@@ -429,10 +444,17 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
         initial: The vibration the previous move left at this move's start pose (its
             :attr:`FlexibleResponse.final_state`, ``.decayed(dwell_s)`` through a dwell in
             between); None (default): the move starts at rest.
+        reuse: A response of this robot to the same move with the same ``n_modes``,
+            ``locked`` and ``structure_tolerance`` (e.g. the first of a leg that recurs from
+            other vibrations: a pallet cycle's lift and approach, every box): its loads and
+            sets of modes are taken as they are, only the integration from ``initial`` runs.
+            The same equations; the sets of modes are those found the first time (the same
+            subspaces, their Ritz bases from another start: results to ~1e-8, see the tests).
 
     Raises:
         InputError: a bad number of modes, tolerance or residual length, a trajectory
-            that is not uniformly sampled or not from rest to rest, or ``initial`` of another pose.
+            that is not uniformly sampled or not from rest to rest, ``initial`` of another
+            pose, or ``reuse`` of another robot, move or settings.
     """
     trajectory = _uniform(trajectory)
     if not (isinstance(n_modes, (int, np.integer)) and 1 <= n_modes <= 200):
@@ -445,12 +467,38 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
         raise InputError(f"structure_tolerance = {structure_tolerance!r} must be a fraction in [0, 1) (default {STRUCTURE_TOLERANCE})")
     if initial is not None and not isinstance(initial, engine.ModalState):
         raise InputError(f"initial = {initial!r} must be a previous response's final_state (or None: from rest)")
-    loads = move_loads(robot, trajectory, locked=locked)
-    with blas_threads(1):  # small dense products: threads only contend
-        stages = stage_poses(loads, int(n_modes), float(structure_tolerance), start=None if initial is None else initial.stage)
+    settings = {"n_modes": int(n_modes), "locked": locked, "structure_tolerance": float(structure_tolerance)}
+    if reuse is not None:
+        _check_reuse(reuse, robot, trajectory, settings)
+        loads, stages = reuse.loads, list(reuse.stages)
+    else:
+        loads = move_loads(robot, trajectory, locked=locked)
+        with blas_threads(1):  # small dense products: threads only contend
+            stages = stage_poses(loads, int(n_modes), float(structure_tolerance), start=None if initial is None else initial.stage)
+    with blas_threads(1):
         return _response(robot.config, loads, stages, damping=damping, tolerance_m=float(tolerance_m), residual_s=residual_s,
-                         settings={"n_modes": int(n_modes), "locked": locked, "structure_tolerance": float(structure_tolerance),
-                                   "from_rest": initial is None}, initial=initial)
+                         settings={**settings, "from_rest": initial is None}, initial=initial)
+
+
+def _check_reuse(reuse, robot: Robot, trajectory: Trajectory, settings: dict) -> None:
+    """InputError unless ``reuse`` is a response of ``robot`` (its beam model) to ``trajectory``
+    (the same samples exactly) with these ``settings``."""
+    if not isinstance(reuse, FlexibleResponse) or reuse.loads is None or not reuse.stages:
+        raise InputError(f"reuse = {reuse!r} must be a FlexibleResponse of flexible_response (or None: computed afresh)")
+    loads, key = reuse.loads, (settings["locked"], (), (), "timoshenko")
+    beam, _ = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, locked=settings["locked"]))
+    why = None
+    if loads.beam is not beam:
+        why = "another robot (or payload)"
+    elif loads.trajectory is None or not all(np.array_equal(getattr(loads.trajectory, a), getattr(trajectory, a))
+                                             for a in ("t_s", "theta_rad", "theta_dot_rad_s", "theta_ddot_rad_s2")):
+        why = "another move"
+    else:
+        other = {k: reuse.settings.get(k) for k in settings}
+        if other != settings:
+            why = f"other settings ({other} against {settings})"
+    if why is not None:
+        raise InputError(f"reuse: the response given is of {why}; pass reuse=None to compute this move afresh")
 
 
 def _uniform(trajectory: Trajectory) -> Trajectory:
@@ -488,7 +536,7 @@ def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance
         config, times, deflection, float(t[-1]), r.peak_move_m, r.peak_residual_m, settle, tolerance_m, r.frequencies_hz,
         {**settings, "damping": {"alpha_per_s": damping.alpha_per_s, "beta_s": damping.beta_s}, "dt_s": dt,
          "structure": "modes along the path", "stage_poses": r.stage_poses},
-        loads, r.settling, r.final_state)
+        loads, r.settling, r.final_state, tuple(stages))
 
 
 def newmark_reference(response: FlexibleResponse, damping: fem.RayleighDamping = DEFAULT_DAMPING, substeps: int = 8) -> np.ndarray:

@@ -122,3 +122,45 @@ def test_a_vibration_carried_to_another_pose_is_refused():
         flex.flexible_response(robot, travel, residual_s=0.1, initial=first.final_state)
     with pytest.raises(InputError, match="final_state"):
         flex.flexible_response(robot, lower, residual_s=0.1, initial="rest")
+
+
+def test_a_recurring_leg_reuses_its_loads_and_modes_from_another_vibration():
+    """A leg flown again from another vibration (a pallet cycle's lift and approach, every box)
+    with ``reuse=`` its first response (from rest): the loads and sets of modes taken as they
+    are, only the integration from the new start. Against the leg computed afresh from that
+    vibration: the same equations on the same subspaces, but the afresh run's modes come from
+    the traverse's end modes (its first set reused, the others Ritz updates from it) and the
+    reused ones from a Lanczos start -- the Ritz bases' difference, ~1e-10 on the lowest
+    omega^2 and ~5e-6 on the highest used (see test_flexible's Ritz test); measured 1.5e-9 of
+    the peak (settling times 8e-11 s apart): 1e-6. Reused from a structure it cannot take the first modes of (the payload
+    changed at the start: a fresh Lanczos both ways), the result is the afresh one exactly."""
+    robot = _robot("D")
+    travel, lower = _legs("D")
+    state = flex.flexible_response(robot, travel, residual_s=0.1).final_state
+    first = flex.flexible_response(robot, lower)
+    afresh = flex.flexible_response(robot, lower, initial=state)
+    again = flex.flexible_response(robot, lower, initial=state, reuse=first)
+    assert again.settings["stage_poses"] == first.settings["stage_poses"] and again.loads is first.loads
+    peak = np.abs(afresh.deflection_m).max()
+    assert peak > 1e-4 and abs(afresh.settle_s - first.settle_s) > 0.1  # the vibration carried in matters
+    n = min(afresh.t_s.size, again.t_s.size)
+    np.testing.assert_allclose(again.deflection_m[:n], afresh.deflection_m[:n], rtol=0, atol=1e-6 * peak)
+    np.testing.assert_allclose(again.settle_s, afresh.settle_s, rtol=0, atol=1e-6)  # the envelope's crossing, interpolated
+    empty = cmrobot.load("D")  # the empty arm's vibration at the leg's start: its first modes by Lanczos either way
+    empty_state = flex.flexible_response(empty, travel, residual_s=0.1).final_state
+    exact = [flex.flexible_response(robot, lower, initial=empty_state, reuse=r) for r in (None, first)]
+    np.testing.assert_array_equal(exact[1].deflection_m, exact[0].deflection_m)
+
+
+def test_reuse_of_another_move_or_robot_is_refused():
+    robot = _robot("D")
+    travel, lower = _legs("D")
+    first = flex.flexible_response(robot, lower, residual_s=0.1)
+    with pytest.raises(InputError, match="another move"):
+        flex.flexible_response(robot, travel, residual_s=0.1, reuse=first)
+    with pytest.raises(InputError, match="another robot"):
+        flex.flexible_response(cmrobot.load("D"), lower, residual_s=0.1, reuse=first)
+    with pytest.raises(InputError, match="other settings"):
+        flex.flexible_response(robot, lower, residual_s=0.1, n_modes=12, reuse=first)
+    with pytest.raises(InputError, match="must be a FlexibleResponse"):
+        flex.flexible_response(robot, lower, residual_s=0.1, reuse="first")
