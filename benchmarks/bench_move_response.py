@@ -12,14 +12,25 @@ pose's: the cheapest call of the engine, the old end-pose method); and the naive
 recomputing the modes at every sample (assembly + shift-invert Lanczos, timed on 20 samples
 and scaled to the move's 1001), with the peak residual and settling time each gives.
 
-Run alone: ``python benchmarks/bench_move_response.py [--configs A,D] [--repeat 3] [--json]``.
+With ``--baseline REV`` the default call of the package at git revision ``REV`` (copied as
+``bench_map_kernel.baseline_package`` does) is timed too, alternately with this code's in
+the same process (the load falls on both alike: the ratio is the figure to read), with the
+largest differences of the peak residual and the settling time between the two.
+Prints the load average (``os.getloadavg()``) before and after.
+
+Run alone: ``python benchmarks/bench_move_response.py [--configs A,D] [--repeat 3] [--baseline main] [--json]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
+import os
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -63,12 +74,54 @@ def _end_pose(robot, move):
                               residual_s=None, settings={})
 
 
+def _alternating(calls: dict, repeat: int) -> dict:
+    """Best wall and CPU seconds [s] of each call over ``repeat`` rounds, the calls alternating
+    within each round, and each call's last result."""
+    wall, cpu, out = {k: float("inf") for k in calls}, {k: float("inf") for k in calls}, {}
+    for _ in range(repeat):
+        for label, fn in calls.items():
+            w, c, out[label] = _best(fn, 1)
+            wall[label], cpu[label] = min(wall[label], w), min(cpu[label], c)
+    return {"wall": wall, "cpu": cpu, "results": out}
+
+
+def _against_baseline(config: str, move_of, baseline: str, repeat: int) -> dict:
+    """This code's default call against the baseline package's (module ``baseline``), alternately."""
+    old_cmrobot = importlib.import_module(baseline)
+    old_flex = importlib.import_module(f"{baseline}.motion.flexible")
+    old_payload = importlib.import_module(f"{baseline}.rigid.payload").Payload
+    old_trajectory = importlib.import_module(f"{baseline}.motion").Trajectory
+    robot, old_robot = cmrobot.load(config, payload=BOX), old_cmrobot.load(config, payload=old_payload(
+        BOX.mass_kg, box_m=BOX.box_m, offset_m=BOX.offset_m))
+    move = move_of(robot)
+    old_move = old_trajectory(config, move.t_s, move.theta_rad, move.theta_dot_rad_s, move.theta_ddot_rad_s2)
+    calls = {"baseline": lambda: old_flex.flexible_response(old_robot, old_move), "this": lambda: flex.flexible_response(robot, move)}
+    for fn in calls.values():
+        fn()  # warm: beam models, engines
+    out = _alternating(calls, repeat)
+    old, new = out.pop("results")["baseline"], flex.flexible_response(robot, move)
+    return {**out, "sets": {"baseline": len(old.settings["stage_poses"]), "this": len(new.settings["stage_poses"])},
+            "peak_residual_rel_diff": abs(new.peak_residual_m / old.peak_residual_m - 1.0),
+            "settle_diff_s": abs(new.settle_s - old.settle_s)}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--configs", default="A,B,C,D")
     parser.add_argument("--repeat", type=int, default=3, help="warm calls per timing, the best is reported (default 3)")
+    parser.add_argument("--baseline", help="git revision whose default call is timed alternately with this code's")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    load_before = os.getloadavg()
+    versus = {}
+    if args.baseline:
+        from bench_map_kernel import NAME, baseline_package  # the one helper that copies an old package
+
+        with tempfile.TemporaryDirectory(prefix="bench-move-response-") as folder:
+            baseline_package(args.baseline, Path(folder))
+            sys.path.insert(0, folder)
+            for config in args.configs.split(","):
+                versus[config] = _against_baseline(config, quintic, NAME, args.repeat)
     rows = []
     for config in args.configs.split(","):
         robot = cmrobot.load(config, payload=BOX)
@@ -92,11 +145,20 @@ def main(argv=None) -> int:
                      "peak_residual_m": res.peak_residual_m, "settle_s": res.settle_s,
                      "loose_s": loose_s, "loose_mode_sets": len(loose.settings["stage_poses"]), "loose_peak_residual_m": loose.peak_residual_m,
                      "end_pose_s": end_s, "end_pose_peak_residual_m": end.peak_residual_m, "end_pose_settle_s": end.settle_s,
-                     "naive_modes_every_sample_s": naive, "naive_over_default": naive / wall})
+                     "naive_modes_every_sample_s": naive, "naive_over_default": naive / wall, "baseline": versus.get(config)})
+    load_after = os.getloadavg()
     if args.json:
-        print(json.dumps(rows, indent=2))
+        print(json.dumps({"rows": rows, "load_average_before": load_before, "load_average_after": load_after}, indent=2))
         return 0
-    print("flexible response of a 1 s move at 1 kHz, 20 kg offset box (best of runs, measured under load: upper bounds; bar <= 100 ms)")
+    print("flexible response of a 1 s move at 1 kHz, 20 kg offset box (best of runs, measured under load: upper bounds; bar <= 100 ms); "
+          f"load average {load_before[0]:.1f} -> {load_after[0]:.1f} on {os.cpu_count()} CPUs")
+    if versus:
+        print(f"default call, baseline {args.baseline} against this code, alternately (best of {args.repeat}): wall [ms] (CPU [ms]), sets")
+        for config, v in versus.items():
+            print(f"{config:>6}  baseline {1e3 * v['wall']['baseline']:6.0f} ({1e3 * v['cpu']['baseline']:5.0f}) {v['sets']['baseline']:3d}"
+                  f"   this {1e3 * v['wall']['this']:6.0f} ({1e3 * v['cpu']['this']:5.0f}) {v['sets']['this']:3d}"
+                  f"   CPU ratio {v['cpu']['baseline'] / v['cpu']['this']:.2f} x, wall {v['wall']['baseline'] / v['wall']['this']:.2f} x"
+                  f"   peak residual {v['peak_residual_rel_diff']:.1e} relative, settle {v['settle_diff_s']:.1e} s apart")
     print("config  sets  default [ms] (CPU)  loads [ms]  tol 5 % [ms] (sets)  end pose [ms]  naive [s] (x)   "
           "residual [mm]: default / tol 5 % / end pose   settle [s]: default / end pose")
     for r in rows:
