@@ -309,9 +309,7 @@ def move_loads(robot: Robot, trajectory: Trajectory, *, locked: bool = False) ->
     twin, batch, start = _engine(robot, trajectory.theta_rad[0])
     qs, _ = close_sequence(twin.solver, trajectory.theta_rad, start=start)
     rot, pos, omega, alpha, acc = batch.body_motion(qs, trajectory.theta_dot_rad_s, trajectory.theta_ddot_rad_s2)
-    # the beam model built and checked once per robot (shared with natural_frequencies)
-    key = (locked, (), (), "timoshenko")
-    beam, assembler = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, locked=locked))
+    beam, assembler = _beam(robot, locked)
     n_t = trajectory.n_samples
     n_bodies = int(max(max(rot), beam.node_bodies.max(), beam.mass_bodies.max())) + 1
     rotations = np.broadcast_to(np.eye(3), (n_t, n_bodies, 3, 3)).copy()
@@ -333,6 +331,11 @@ def move_loads(robot: Robot, trajectory: Trajectory, *, locked: bool = False) ->
     lumped = tuple(_lumped_load(beam, i, rotations, pos, omega, alpha, acc, batch.gravity) for i in range(len(beam.frame.masses)))
     return MoveLoads(beam, assembler, twin.model.createData(), qs, trajectory.t_s, rotations, tuple(bodies), lumped, beam.end_node,
                      trajectory)
+
+
+def _beam(robot: Robot, locked: bool):
+    """The robot's beam model and its assembler, built and checked once per robot (shared with natural_frequencies)."""
+    return _beam_engine(robot, (locked, (), (), "timoshenko"), lambda r, p: beam_model_at(r, p, locked=locked))
 
 
 def _lumped_load(beam, i: int, rotations, pos, omega, alpha, acc, g) -> LumpedLoad:
@@ -449,7 +452,7 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
             other vibrations: a pallet cycle's lift and approach, every box): its loads and
             sets of modes are taken as they are, only the integration from ``initial`` runs.
             The same equations; the sets of modes are those found the first time (the same
-            subspaces, their Ritz bases from another start: results to ~1e-8, see the tests).
+            subspaces, their Ritz bases from another start: ~1e-9 of the peak, see the tests).
 
     Raises:
         InputError: a bad number of modes, tolerance or residual length, a trajectory
@@ -485,10 +488,9 @@ def _check_reuse(reuse, robot: Robot, trajectory: Trajectory, settings: dict) ->
     (the same samples exactly) with these ``settings``."""
     if not isinstance(reuse, FlexibleResponse) or reuse.loads is None or not reuse.stages:
         raise InputError(f"reuse = {reuse!r} must be a FlexibleResponse of flexible_response (or None: computed afresh)")
-    loads, key = reuse.loads, (settings["locked"], (), (), "timoshenko")
-    beam, _ = _beam_engine(robot, key, lambda r, p: beam_model_at(r, p, locked=settings["locked"]))
+    loads = reuse.loads
     why = None
-    if loads.beam is not beam:
+    if loads.beam is not _beam(robot, settings["locked"])[0]:
         why = "another robot (or payload)"
     elif loads.trajectory is None or not all(np.array_equal(getattr(loads.trajectory, a), getattr(trajectory, a))
                                              for a in ("t_s", "theta_rad", "theta_dot_rad_s", "theta_ddot_rad_s2")):
