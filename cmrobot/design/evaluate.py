@@ -60,14 +60,13 @@ the FEM layer's mechanism); any other exception is a bug and propagates.
 
 The reach check's inverse kinematics depend on the linkage only (lengths, angles, closures,
 the workspace box), not on sections, masses or reducers: it is solved once per linkage in a
-process (:func:`kinematic_digest`) and reused by every design sharing it -- exactly, since the
+process (:func:`cmrobot.rigid.kinematics.kinematic_digest`) and reused by every design sharing it -- exactly, since the
 same inputs give the same solves.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 import time
 from collections import OrderedDict
@@ -79,7 +78,7 @@ from cmrobot.errors import CMRobotError
 from cmrobot.fem import errors as fem_errors
 
 __all__ = ["CONSTRAINTS", "DESIGN_FAILURES", "OBJECTIVES", "PENALTY", "DesignPoint", "Evaluation", "Objective", "evaluate_design",
-           "evaluate_point", "extreme_boxes", "kinematic_digest"]
+           "evaluate_point", "extreme_boxes"]
 
 #: The minimised objective value of a penalised evaluation.
 PENALTY = 1.0e9
@@ -226,30 +225,6 @@ def _one_box(pattern, k: int):
                                rows=1, columns=1, layers=1, yaw_rad=pattern.yaw_rad[k : k + 1], source="")
 
 
-def kinematic_digest(robot) -> str:
-    """SHA-256 of everything the inverse kinematics of ``robot`` depends on: the
-    configuration, every joint's type, parent and placement, every frame's parent and
-    placement, the loop closures and their solver's tolerance, and the host-angle box of the
-    workspace (exact bytes). Masses, inertias, sections and stiffnesses are not in it: two
-    designs that differ only in those reach the same targets with the same angles."""
-    model = robot.model
-    digest = hashlib.sha256()
-
-    def add(*items):
-        for item in items:
-            digest.update(np.ascontiguousarray(item, dtype=float).tobytes() if isinstance(item, np.ndarray) else repr(item).encode())
-
-    add(robot.config, model.nq, robot.solver.tol_m, robot.solver.max_iter, repr(robot.closures))
-    for j in range(model.njoints):
-        placement = model.jointPlacements[j]
-        add(model.names[j], model.joints[j].shortname(), int(model.parents[j]), placement.translation, placement.rotation)
-    for frame in model.frames:
-        add(frame.name, int(frame.parentJoint), frame.placement.translation, frame.placement.rotation)
-    add(model.lowerPositionLimit, model.upperPositionLimit, robot.workspace.host_lower_rad, robot.workspace.host_upper_rad,
-        robot.workspace.host_map)
-    return digest.hexdigest()
-
-
 #: Reach fractions already solved in this process, by (kinematic digest, targets): a design
 #: space that changes no length or angle of the linkage (sections, walls, masses, reducers)
 #: asks the same inverse kinematics of every design, so it is solved once per linkage
@@ -267,6 +242,8 @@ def _reach_violation(robot, pattern) -> float:
     targets = [(pattern.pick_m, pattern.pick_yaw_rad), (pattern.pick_m + up, pattern.pick_yaw_rad)]
     for k in _corner_boxes(pattern):
         targets += [(places[k], float(pattern.yaw_rad[k])), (places[k] + up, float(pattern.yaw_rad[k]))]
+    from cmrobot.rigid.kinematics import kinematic_digest
+
     key = (kinematic_digest(robot), np.array([[*t, yaw] for t, yaw in targets]).tobytes())
     if key in _REACH:
         _REACH.move_to_end(key)

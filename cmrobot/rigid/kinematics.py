@@ -1,7 +1,9 @@
-"""Forward kinematics of the end point and numerical inverse kinematics."""
+"""Forward kinematics of the end point, numerical inverse kinematics, and the digest of what
+the inverse kinematics depend on (the key of per-linkage caches)."""
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,7 +11,7 @@ import numpy as np
 from cmrobot.errors import CMRobotError, KinematicsError
 from cmrobot.rigid.robot import Pose, Robot
 
-__all__ = ["EndPoint", "forward_kinematics", "inverse_kinematics"]
+__all__ = ["EndPoint", "forward_kinematics", "inverse_kinematics", "kinematic_digest"]
 
 
 @dataclass(frozen=True)
@@ -86,3 +88,27 @@ def inverse_kinematics(
             f"({distance:.4g} m away, yaw error {abs(best.fun[3]) * 10:.3g} rad) within the workspace limits"
         )
     return robot.solve(best.x, host=True)
+
+
+def kinematic_digest(robot) -> str:
+    """SHA-256 of everything the inverse kinematics of ``robot`` depends on: the
+    configuration, every joint's type, parent and placement, every frame's parent and
+    placement, the loop closures and their solver's tolerance, and the host-angle box of the
+    workspace (exact bytes). Masses, inertias, sections and stiffnesses are not in it: two
+    designs that differ only in those reach the same targets with the same angles."""
+    model = robot.model
+    digest = hashlib.sha256()
+
+    def add(*items):
+        for item in items:
+            digest.update(np.ascontiguousarray(item, dtype=float).tobytes() if isinstance(item, np.ndarray) else repr(item).encode())
+
+    add(robot.config, model.nq, robot.solver.tol_m, robot.solver.max_iter, repr(robot.closures))
+    for j in range(model.njoints):
+        placement = model.jointPlacements[j]
+        add(model.names[j], model.joints[j].shortname(), int(model.parents[j]), placement.translation, placement.rotation)
+    for frame in model.frames:
+        add(frame.name, int(frame.parentJoint), frame.placement.translation, frame.placement.rotation)
+    add(model.lowerPositionLimit, model.upperPositionLimit, robot.workspace.host_lower_rad, robot.workspace.host_upper_rad,
+        robot.workspace.host_map)
+    return digest.hexdigest()

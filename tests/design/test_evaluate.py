@@ -190,6 +190,7 @@ def test_the_reach_check_is_solved_once_per_linkage(monkeypatch):
     with another link length is solved afresh."""
     from cmrobot.design import evaluate
     from cmrobot.rigid.cache import robot_for
+    from cmrobot.rigid.kinematics import kinematic_digest
     from cmrobot.rigid.payload import Payload
 
     pattern = load_pattern("pallet_4x3x4")
@@ -197,9 +198,9 @@ def test_the_reach_check_is_solved_once_per_linkage(monkeypatch):
     shipped = robot_for("D", {}, payload=box)
     thicker = robot_for("D", {"big_arm_h_m": 0.15, "forearm_wall_m": 0.009, "reducer_stiffness_nm_per_rad": 5e5}, payload=box)
     longer = robot_for("D", {"forearm_length_m": 0.9}, payload=box)
-    assert evaluate.kinematic_digest(shipped) == evaluate.kinematic_digest(thicker)
-    assert evaluate.kinematic_digest(shipped) != evaluate.kinematic_digest(longer)
-    assert evaluate.kinematic_digest(shipped) != evaluate.kinematic_digest(robot_for("C", {}, payload=box))
+    assert kinematic_digest(shipped) == kinematic_digest(thicker)
+    assert kinematic_digest(shipped) != kinematic_digest(longer)
+    assert kinematic_digest(shipped) != kinematic_digest(robot_for("C", {}, payload=box))
     monkeypatch.setattr(evaluate, "_REACH", evaluate.OrderedDict())
     solved = []
     real = evaluate._solve_reach
