@@ -49,7 +49,7 @@ from cmrobot.motion.flexible import DEFAULT_TOLERANCE_M, MAX_RESIDUAL_S, flexibl
 from cmrobot.motion.inverse_dynamics import MotorTorques, closed_loop_torques
 from cmrobot.motion.limits import drive_limits, rating_summary
 from cmrobot.motion.moves import point_to_point
-from cmrobot.motion.pattern import PalletPattern, solve_pattern
+from cmrobot.motion.pattern import PalletPattern, solve_pattern, solve_pattern_once
 from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.payload import Payload
 from cmrobot.sweep import run_sweep
@@ -268,7 +268,7 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
                          waypoints=waypoints, gridpoints=gridpoints)
     started = time.perf_counter()
     box, empty, loaded = _cycle_robots(config, pattern, params=params, payload_kg=payload_kg, allow_overload=allow_overload)
-    pick, above_pick, places = solve_pattern(loaded, pattern)  # every box checked before any work
+    pick, above_pick, places = solve_pattern_once(loaded, pattern)  # every box checked before any work (once per linkage)
     legs = _Legs(loaded, empty, rate_hz=rate_hz, tolerance_m=tolerance_m, n_modes=n_modes, residual_legs=residual_legs,
                  waypoints=waypoints, gridpoints=gridpoints)
     pick_legs = _pick_legs(legs, pattern, pick, above_pick)

@@ -28,6 +28,8 @@ offset below A13. At the pick A13 is at ``pick_m`` itself.
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,7 +41,7 @@ from cmrobot.io import read_yaml_file
 from cmrobot.rigid.payload import plate_underside_m
 
 __all__ = ["MAX_PATTERN_BOXES", "SHIPPED_PATTERNS", "PalletPattern", "PlacePose", "ReachEnvelope", "load_pattern", "pattern_from_dict",
-           "reach_envelope", "solve_pattern"]
+           "reach_envelope", "solve_pattern", "solve_pattern_once"]
 
 #: The patterns shipped with cmrobot: name -> file (``load_pattern("pallet_4x3x4")``).
 SHIPPED_PATTERNS = {path.stem: path for path in sorted((Path(__file__).parent / "patterns").glob("*.yaml"))}
@@ -398,3 +400,48 @@ def solve_pattern(robot, pattern: PalletPattern) -> tuple[np.ndarray, np.ndarray
         guess = place
         places.append(PlacePose(index, target, target + up, float(yaw), place, above))
     return pick, above_pick, places
+
+
+#: Pattern solves already done in this process, by (kinematic digest of the robot, the poses
+#: asked for): robots that share a linkage -- designs that change sections, walls, masses or
+#: reducers, the loaded and the empty arm -- reach the same poses with the same angles, so
+#: the pattern is solved once per linkage (bounded: the oldest entry goes first).
+_SOLVED: OrderedDict = OrderedDict()
+#: Entries :data:`_SOLVED` holds at most.
+SOLVED_CACHE_SIZE = 64
+_SOLVED_LOCK = threading.Lock()
+
+
+def solve_pattern_once(robot, pattern: PalletPattern) -> tuple[np.ndarray, np.ndarray, list[PlacePose]]:
+    """:func:`solve_pattern`, from the process's cache when a robot of the same linkage
+    (:func:`cmrobot.rigid.kinematics.kinematic_digest`: joints, frames, closures, workspace
+    box) met the same poses before (pick, approach height, every box's place and yaw, exact
+    bytes) -- the same numbers as solving afresh, since the solve depends on nothing else.
+    A pattern out of reach raises every time (failures are not cached). The arrays returned
+    are read-only (shared by every caller)."""
+    from cmrobot.rigid.kinematics import kinematic_digest
+
+    poses = np.concatenate([pattern.pick_m, [pattern.pick_yaw_rad, pattern.approach_height_m],
+                            pattern.place_a13_m(robot.params).ravel(), pattern.yaw_rad]).astype(float)
+    key = (kinematic_digest(robot), poses.tobytes(), tuple(pattern.indices()))
+    with _SOLVED_LOCK:
+        if key in _SOLVED:
+            _SOLVED.move_to_end(key)
+            pick, above_pick, places = _SOLVED[key]
+            return pick, above_pick, list(places)
+    pick, above_pick, places = solve_pattern(robot, pattern)
+    solved = (_read_only(pick), _read_only(above_pick),
+              tuple(PlacePose(p.index, _read_only(p.place_m), _read_only(p.above_m), p.yaw_rad, _read_only(p.place_host_rad),
+                              _read_only(p.above_host_rad)) for p in places))
+    with _SOLVED_LOCK:
+        _SOLVED[key] = solved
+        while len(_SOLVED) > SOLVED_CACHE_SIZE:
+            _SOLVED.popitem(last=False)
+    return solved[0], solved[1], list(solved[2])
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``array``."""
+    out = np.array(array, dtype=float)
+    out.flags.writeable = False
+    return out

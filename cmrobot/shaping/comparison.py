@@ -215,7 +215,7 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
     from cmrobot.motion.flexible import flexible_response
     from cmrobot.motion.limits import drive_limits
     from cmrobot.motion.moves import point_to_point
-    from cmrobot.motion.pattern import solve_pattern
+    from cmrobot.motion.pattern import solve_pattern_once
     from cmrobot.rigid.cache import robot_for
     from cmrobot.rigid.payload import Payload
 
@@ -236,7 +236,7 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
     empty = robot_for(config, params or {})
     loaded = robot_for(config, params or {}, payload=Payload(mass, box_m=box_m, name="pallet box")) if mass > 0 else empty
     limits = drive_limits(loaded.params)
-    pick, above_pick, places = solve_pattern(loaded, pattern)
+    pick, above_pick, places = solve_pattern_once(loaded, pattern)
     chosen = _selected(places, boxes)
     dt = 1.0 / rate_hz
 

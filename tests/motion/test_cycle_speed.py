@@ -251,6 +251,7 @@ def test_a_box_out_of_reach_on_a_pool_is_the_workers_own_workspace_error(monkeyp
         raise AssertionError("the parent solved the pattern")
 
     monkeypatch.setattr("cmrobot.motion.cycle.solve_pattern", never)
+    monkeypatch.setattr("cmrobot.motion.pattern.solve_pattern", never)  # what pallet_cycle's solve_pattern_once calls
     with pytest.raises(WorkspaceError, match=r"box \(row 0, column 0, layer 0\)"):
         pallet_cycles(["A", "D"], pattern_from_dict(data), executor=Executor("processes", workers=2),
                       rate_hz=250.0, n_modes=10, progress=False)
