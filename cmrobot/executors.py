@@ -52,7 +52,7 @@ from urllib.parse import urlsplit
 from cmrobot.errors import CMRobotError, InputError, SweepError, no_workers_error
 from cmrobot.progress import progress_bar
 
-__all__ = ["CONNECT_TIMEOUT_S", "EXECUTORS", "WORKERS_TIMEOUT_S", "Executor", "Session", "describe_block"]
+__all__ = ["CONNECT_TIMEOUT_S", "EXECUTORS", "LOCAL_DASK_CONFIG", "WORKERS_TIMEOUT_S", "Executor", "Session", "describe_block"]
 
 #: The executor kinds.
 EXECUTORS = ("serial", "auto", "processes", "dask")
@@ -68,6 +68,16 @@ POLL_S = 0.01
 
 #: Environment of a worker process: one BLAS / OpenMP thread each.
 ONE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+#: Dask settings of a local cluster's workers. No statistical profiler (it samples the running
+#: block's stack every 10 ms under the GIL: nothing here reads it). glibc's own malloc trim
+#: threshold rather than the nanny's 64 KiB ``MALLOC_TRIM_THRESHOLD_``: a fixed threshold
+#: also fixes glibc's mmap threshold, so every numpy temporary above 128 KiB is mapped and
+#: unmapped afresh and page-faults -- a design evaluation in a process with that setting
+#: took 7x the page faults and 3x the system time (18 000 against 2 600 per evaluation,
+#: 0.046 s against 0.012 s). ``None`` unsets a variable of ``pre-spawn-environ``.
+LOCAL_DASK_CONFIG = {"distributed.worker.profile.enabled": False,
+                     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 
 
 def describe_block(block: Any) -> str:
@@ -552,6 +562,7 @@ class _DaskSession(Session):
         return max(1, sum(int(w.get("nthreads", 1)) for w in workers.values()))
 
     def __init__(self, workers: int, scheduler: str | None, retries: int) -> None:
+        import dask
         from distributed import Client, LocalCluster
         from distributed import TimeoutError as DaskTimeout
 
@@ -569,8 +580,9 @@ class _DaskSession(Session):
                 ) from exc
         else:
             try:
-                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                            dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+                with dask.config.set(LOCAL_DASK_CONFIG):  # read by the nannies as they start (and restart) their workers
+                    self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
             except Exception as exc:
                 raise CMRobotError(f"could not start a local Dask cluster of {workers} workers on 127.0.0.1: {exc}") from exc
             try:

@@ -111,3 +111,19 @@ def test_an_executor_knows_how_many_blocks_it_will_run_at_once():
     assert Executor("processes", workers=3).parallelism == 3
     assert Executor("processes").parallelism == len(os.sched_getaffinity(0))
     assert Executor("dask", scheduler="tcp://127.0.0.1:8786").parallelism == 1
+
+
+def _worker_settings() -> tuple:
+    import dask
+
+    return (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
+            dask.config.get("distributed.worker.profile.enabled"))
+
+
+def test_a_local_clusters_workers_run_without_the_profiler_and_the_malloc_trim_threshold(local_cluster_session):
+    """The two Dask defaults that cost a numpy-heavy block CPU are off in a local cluster's
+    workers (the nanny's 64 KiB MALLOC_TRIM_THRESHOLD_: page faults on every large temporary;
+    the statistical profiler), and the one-BLAS-thread limit is still on."""
+    settings = local_cluster_session.client.run(_worker_settings)
+    assert len(settings) == 2
+    assert set(settings.values()) == {(None, "1", False)}
