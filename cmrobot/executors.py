@@ -75,9 +75,15 @@ ONE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_
 #: also fixes glibc's mmap threshold, so every numpy temporary above 128 KiB is mapped and
 #: unmapped afresh and page-faults -- a design evaluation in a process with that setting
 #: took 7x the page faults and 3x the system time (18 000 against 2 600 per evaluation,
-#: 0.046 s against 0.012 s). ``None`` unsets a variable of ``pre-spawn-environ``.
+#: 0.046 s against 0.012 s). ``None`` unsets a variable of ``pre-spawn-environ``. And slower
+#: housekeeping -- the event-loop tick monitor every 1 s (not 20 ms), the system monitor
+#: every 5 s (not 0.5 s), the workers' memory monitor every 1 s (not 0.1 s): an idle 2-worker
+#: cluster cost 3.4 % of a core in this process (its scheduler) and 3.1 % in the workers,
+#: 0.7 % and 0.5 % with these (blocks of a second or more never notice the later look).
 LOCAL_DASK_CONFIG = {"distributed.worker.profile.enabled": False,
-                     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+                     "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+                     "distributed.admin.tick.interval": "1s", "distributed.admin.system-monitor.interval": "5s",
+                     "distributed.worker.memory.monitor-interval": "1s"}
 
 
 def describe_block(block: Any) -> str:
@@ -579,17 +585,17 @@ class _DaskSession(Session):
                     f"or leave out --scheduler to run a local cluster"
                 ) from exc
         else:
-            try:
-                with dask.config.set(LOCAL_DASK_CONFIG):  # read by the nannies as they start (and restart) their workers
+            with dask.config.set(LOCAL_DASK_CONFIG):  # read by the scheduler, the client and the nannies as they start
+                try:
                     self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                                 dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
-            except Exception as exc:
-                raise CMRobotError(f"could not start a local Dask cluster of {workers} workers on 127.0.0.1: {exc}") from exc
-            try:
-                self.client = Client(self.cluster, set_as_default=False)
-            except Exception:
-                self.cluster.close()
-                raise
+                except Exception as exc:
+                    raise CMRobotError(f"could not start a local Dask cluster of {workers} workers on 127.0.0.1: {exc}") from exc
+                try:
+                    self.client = Client(self.cluster, set_as_default=False)
+                except Exception:
+                    self.cluster.close()
+                    raise
             self.address = self.cluster.scheduler_address
         try:
             self.client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)

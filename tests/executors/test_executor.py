@@ -117,13 +117,15 @@ def _worker_settings() -> tuple:
     import dask
 
     return (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
-            dask.config.get("distributed.worker.profile.enabled"))
+            dask.config.get("distributed.worker.profile.enabled"), dask.config.get("distributed.admin.tick.interval"),
+            dask.config.get("distributed.worker.memory.monitor-interval"))
 
 
-def test_a_local_clusters_workers_run_without_the_profiler_and_the_malloc_trim_threshold(local_cluster_session):
-    """The two Dask defaults that cost a numpy-heavy block CPU are off in a local cluster's
-    workers (the nanny's 64 KiB MALLOC_TRIM_THRESHOLD_: page faults on every large temporary;
-    the statistical profiler), and the one-BLAS-thread limit is still on."""
+def test_a_local_clusters_workers_run_without_the_profiler_the_malloc_trim_threshold_and_busy_housekeeping(local_cluster_session):
+    """The Dask defaults that cost a numpy-heavy block CPU are off in a local cluster's workers
+    (the nanny's 64 KiB MALLOC_TRIM_THRESHOLD_: page faults on every large temporary; the
+    statistical profiler; housekeeping every 20 / 100 ms), and the one-BLAS-thread limit is
+    still on."""
     settings = local_cluster_session.client.run(_worker_settings)
     assert len(settings) == 2
-    assert set(settings.values()) == {(None, "1", False)}
+    assert set(settings.values()) == {(None, "1", False, "1s", "1s")}
