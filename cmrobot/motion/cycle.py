@@ -38,7 +38,9 @@ from __future__ import annotations
 import inspect
 import math
 import numbers
+import threading
 import time
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -271,7 +273,7 @@ def pallet_cycle(config: str, pattern: PalletPattern, *, params: dict | None = N
     pick, above_pick, places = solve_pattern_once(loaded, pattern)  # every box checked before any work (once per linkage)
     legs = _Legs(loaded, empty, rate_hz=rate_hz, tolerance_m=tolerance_m, n_modes=n_modes, residual_legs=residual_legs,
                  waypoints=waypoints, gridpoints=gridpoints)
-    pick_legs = _pick_legs(legs, pattern, pick, above_pick)
+    pick_legs = _pick_legs_once(legs, pattern, pick, above_pick)
     timeline = _Timeline()
     waits, box_times, residuals = [], [], []
     incoming = None  # the vibration the previous box's approach left (residual_legs="all")
@@ -329,6 +331,35 @@ def _pick_legs(legs: _Legs, pattern: PalletPattern, pick, above_pick) -> _PickLe
     lift = legs.plan("cartesian", True, pick_m, pick_m + up, pick, above_pick, yaw0)
     approach = legs.plan("cartesian", False, pick_m + up, pick_m, above_pick, pick, yaw0)
     return _PickLegs(lift, legs.respond(True, lift[0]), approach)
+
+
+#: The pick legs of the last cycles, by (robots, pick, settings): the two extreme boxes of a
+#: design evaluation are two one-box cycles of the same robots and pick (bounded; each entry
+#: holds its robots, so their ids stay theirs).
+_PICK_LEGS: OrderedDict = OrderedDict()
+PICK_LEGS_CACHE_SIZE = 4
+_PICK_LEGS_LOCK = threading.Lock()
+
+
+def _pick_legs_once(legs: _Legs, pattern: PalletPattern, pick, above_pick) -> _PickLegs:
+    """:func:`_pick_legs`, from :data:`_PICK_LEGS` when a cycle of the same robots (the same
+    objects, from the robot cache), pick poses and leg settings planned them: the same
+    numbers, which depend on nothing else."""
+    loaded, empty = legs.robots[True], legs.robots[False]
+    key = (id(loaded), id(empty), np.asarray(pattern.pick_m, float).tobytes(), float(pattern.pick_yaw_rad),
+           float(pattern.approach_height_m), np.asarray(pick, float).tobytes(), np.asarray(above_pick, float).tobytes(),
+           legs.rate_hz, legs.tolerance_m, legs.n_modes, legs.waypoints, legs.gridpoints)
+    with _PICK_LEGS_LOCK:
+        entry = _PICK_LEGS.get(key)
+        if entry is not None and entry[0] is loaded and entry[1] is empty:
+            _PICK_LEGS.move_to_end(key)
+            return entry[2]
+    planned = _pick_legs(legs, pattern, pick, above_pick)
+    with _PICK_LEGS_LOCK:
+        _PICK_LEGS[key] = (loaded, empty, planned)
+        while len(_PICK_LEGS) > PICK_LEGS_CACHE_SIZE:
+            _PICK_LEGS.popitem(last=False)
+    return planned
 
 
 class _Timeline:
