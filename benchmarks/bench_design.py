@@ -2,56 +2,56 @@
 on the shipped 48-box pattern (issue 17's bars: 2000 evaluations in <= 10 min on this 2-core
 machine, and >= 1.8x faster on a 2-worker Dask cluster than serial).
 
-Both runs start warm: this process and each Dask worker first evaluate the space's centre
-design once (imports, the first robot and the linkage's reach check: what a worker pays
-once, printed as ``warm_up_s``), so the ratio compares evaluations, not process starts.
+Every figure is a CPU time (``time.process_time``; the Dask workers' own, read on each
+worker before and after) beside the wall time, with the machine's load average before and
+after: the machine is shared, so wall times are upper bounds and the CPU times and same-run
+ratios are the honest figures. The section disk cache is off for the whole run
+(``CMROBOT_CACHE_DIR=off``, the workers inherit it): a design evaluated on both executors
+is computed on both, never read back from the other's files.
 
-Runs the same search (same seed, ``--evaluations`` designs, ``--population`` per generation)
-twice -- serial in this process, then on a 2-worker Dask ``LocalCluster`` -- checks that both
-logged the same evaluations, and prints the wall times, the cost per evaluation, the speed-up
-and the 2000-evaluation time extrapolated from each (cost per evaluation x 2000; the first
-generation, which pays each process's imports and first robot, is counted), and the serial run's CPU
-time per evaluation (what a core free of other jobs would take) x 2000, on one and on two cores. Prints the
-machine's load average beside the numbers (the machine is shared: figures are upper bounds).
+1. ``--ab`` (old / new, one evaluation): ``--ab`` designs sampled uniformly from the space
+   (seeded) for each way, evaluated alternately (the order swapped from pair to pair, so the
+   machine's load falls on both alike) the old way -- the code before the per-linkage pattern
+   solve and the shared pick legs: ``pallet_cycle`` solving the pattern and planning the pick
+   legs for each of the two extreme boxes -- and the new way. Every design is new to the
+   process (its robots, beam model and sections built), as in a search.
+2. The same search (seed 0, ``--evaluations`` designs, ``--population`` per generation)
+   serial in this process and on a 2-worker Dask ``LocalCluster``, both warm (this process
+   and each worker first evaluate the space's centre design once: printed as ``warm_up_s``);
+   checks that both logged the same evaluations. A generation is a barrier: its last design
+   leaves a worker idle, about half an evaluation per generation (why ``--population`` is 24).
+3. ``--executor-ab`` rounds: a batch of ``--population`` new designs evaluated on both
+   executors -- the same designs -- serial first in even rounds, Dask first in odd ones.
 
-First, in the same process and before the searches, an A/B of one evaluation: ``--ab`` designs
-sampled uniformly from the space (seeded) for each way, evaluated alternately the old way
-(the reach check's inverse kinematics solved for every design: its per-linkage cache emptied
-first; the sections meshed at the library's 400 elements per area) and the new way (the cache
-kept, the space's ``section_elements_per_area``), so the machine's load falls on both alike;
-prints the CPU time per evaluation of each.
-Last, the serial / Dask A/B on the same kind of work under the same load: ``--executor-ab``
-rounds, each a batch of ``--population`` new designs on either executor, alternating.
-Run alone: ``python benchmarks/bench_design.py --evaluations 16 --population 8``.
+Prints the CPU time per evaluation serial and in the workers, the speed-ups (wall, summed
+over the rounds, and the median round), and 2000 evaluations extrapolated from the serial CPU
+time per evaluation on one and on two free cores. Run alone:
+``python benchmarks/bench_design.py --evaluations 48 --population 24 --ab 8 --executor-ab 4``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import json
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
 
-from cmrobot.design import load_space
-from cmrobot.design.search import run_search
-from cmrobot.executors import Executor
-from cmrobot.fem.section_solver import DEFAULT_ELEMENTS_PER_AREA
-from cmrobot.motion.pattern import load_pattern
+os.environ["CMROBOT_CACHE_DIR"] = "off"  # before any section is solved or any worker started
 
-
-def _run(space, pattern, executor, evaluations: int, population: int, folder: Path) -> tuple[float, float, object]:
-    """Wall time [s], this process's CPU time [s] and the result of one search."""
-    start, cpu = time.perf_counter(), time.process_time()
-    result = run_search(space, pattern, evaluations=evaluations, population=population, seed=0, state_dir=folder,
-                        executor=executor, progress=False)
-    return time.perf_counter() - start, time.process_time() - cpu, result
+from cmrobot.design import load_space  # noqa: E402
+from cmrobot.design.search import run_search  # noqa: E402
+from cmrobot.executors import Executor  # noqa: E402
+from cmrobot.motion.pattern import load_pattern  # noqa: E402
 
 
 def _warm(space, pattern) -> float:
-    """Evaluate the space's centre design once (imports, the first robot, the linkage's reach):
-    what a worker pays once before its first design. Returns the wall time [s]."""
+    """Evaluate the space's centre design once (imports, the first robot, the linkage's reach
+    and pattern solve): what a worker pays once before its first design. Wall time [s]."""
     from cmrobot.design import evaluate
 
     start = time.perf_counter()
@@ -61,88 +61,131 @@ def _warm(space, pattern) -> float:
     return time.perf_counter() - start
 
 
+def _designs(space, rng, n: int) -> list:
+    """``n`` designs (config, params) sampled uniformly from the space."""
+    return [space.decode(space.lower + rng.random(space.n_var) * (space.upper - space.lower)) for _ in range(n)]
+
+
+@contextlib.contextmanager
+def _old_code():
+    """The pallet cycle as it was: the pattern solved and the pick legs planned in every call."""
+    from cmrobot.motion import cycle
+
+    saved = cycle.solve_pattern_once, cycle._pick_legs_once
+    cycle.solve_pattern_once, cycle._pick_legs_once = cycle.solve_pattern, cycle._pick_legs
+    try:
+        yield
+    finally:
+        cycle.solve_pattern_once, cycle._pick_legs_once = saved
+
+
 def _ab(space, pattern, n: int) -> dict:
-    """CPU time per evaluation [s], old (no reach cache) and new, on ``n`` new designs each,
-    alternately (design 2k one way, 2k+1 the other, the order swapped from pair to pair): every
-    design is new to the process, as in a search (its robot, beam model and sections built)."""
+    """CPU time per evaluation [s], old and new, on ``n`` new designs each, alternately."""
     import numpy as np
 
     from cmrobot.design import evaluate
 
-    rng = np.random.default_rng(1)
-    designs = [space.decode(space.lower + rng.random(space.n_var) * (space.upper - space.lower)) for _ in range(2 * n)]
-    options = {"objectives": space.objectives, "constraints": space.constraints}
-    settings = {"new": space.evaluation, "old": {**space.evaluation, "section_elements_per_area": DEFAULT_ELEMENTS_PER_AREA}}
-    _warm(space, pattern)  # imports, the first robot and the linkage: paid by neither
-    cpu = {"old": [], "new": []}
+    designs = _designs(space, np.random.default_rng(1), 2 * n)
+    options = {"objectives": space.objectives, "constraints": space.constraints, "evaluation": space.evaluation}
+    cpu: dict = {"old": [], "new": []}
     for k in range(n):
         for way, (config, params) in zip(("old", "new") if k % 2 == 0 else ("new", "old"), designs[2 * k : 2 * k + 2]):
-            if way == "old":
-                evaluate._REACH.clear()
-            start = time.process_time()
-            evaluate.evaluate_design(config, params, pattern, evaluation=settings[way], **options)
-            cpu[way].append(time.process_time() - start)
+            with _old_code() if way == "old" else contextlib.nullcontext():
+                start = time.process_time()
+                evaluate.evaluate_design(config, params, pattern, **options)
+                cpu[way].append(time.process_time() - start)
     old, new = float(np.mean(cpu["old"])), float(np.mean(cpu["new"]))
     return {"ab_designs_each": n, "ab_old_cpu_s_per_evaluation": old, "ab_new_cpu_s_per_evaluation": new,
-            "ab_speedup": old / new, "ab_old_cpu_s": cpu["old"], "ab_new_cpu_s": cpu["new"]}
+            "ab_speedup": old / new, "ab_old_median_cpu_s": float(np.median(cpu["old"])),
+            "ab_new_median_cpu_s": float(np.median(cpu["new"])), "ab_old_cpu_s": cpu["old"], "ab_new_cpu_s": cpu["new"]}
 
 
-def _executor_ab(space, pattern, session, rounds: int, size: int) -> dict:
-    """Wall time [s] of batches of ``size`` new designs on the serial executor and on the Dask
-    ``session``, alternately (serial first in even rounds, Dask first in odd ones), so both
-    meet the machine's other jobs alike; the ratio is of the summed times."""
+def _workers_cpu_s(session) -> float:
+    """The Dask workers' CPU time so far [s], summed."""
+    return sum(session.client.run(time.process_time).values())
+
+
+def _timed(run, session=None) -> tuple[float, float, float, object]:
+    """Wall [s], this process's CPU [s], the workers' CPU [s] (0 without ``session``) and the result of ``run()``."""
+    workers = _workers_cpu_s(session) if session is not None else 0.0
+    start, cpu = time.perf_counter(), time.process_time()
+    result = run()
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    return wall, cpu, (_workers_cpu_s(session) - workers) if session is not None else 0.0, result
+
+
+def _search(space, pattern, executor, evaluations: int, population: int, folder: Path):
+    return run_search(space, pattern, evaluations=evaluations, population=population, seed=0, state_dir=folder,
+                      executor=executor, progress=False)
+
+
+def _executor_ab(space, pattern, here, session, rounds: int, size: int) -> dict:
+    """Rounds of one batch of ``size`` new designs on both executors (the same designs),
+    serial first in even rounds, Dask first in odd ones: wall and CPU per evaluation."""
     import numpy as np
 
     from cmrobot.design.evaluate import DesignPoint, evaluate_point
 
     rng = np.random.default_rng(2)
-    serial = Executor("serial")
-    times = {"serial": [], "dask": []}
-    with serial.session() as here:
-        for k in range(rounds):
-            for way in (("serial", "dask") if k % 2 == 0 else ("dask", "serial")):
-                points = [DesignPoint(i, *space.decode(space.lower + rng.random(space.n_var) * (space.upper - space.lower)),
-                                      pattern, space.objectives, space.constraints, space.evaluation) for i in range(size)]
-                start = time.perf_counter()
-                (here if way == "serial" else session).map(evaluate_point, points, progress=False)
-                times[way].append(time.perf_counter() - start)
-    return {"executor_ab_rounds": rounds, "executor_ab_batch": size, "executor_ab_serial_s": times["serial"],
-            "executor_ab_dask_s": times["dask"], "executor_ab_speedup": sum(times["serial"]) / sum(times["dask"])}
+    out: dict = {"serial_s": [], "dask_s": [], "serial_cpu_s": [], "dask_workers_cpu_s": [], "dask_client_cpu_s": []}
+    for k in range(rounds):
+        points = [DesignPoint(i, config, params, pattern, space.objectives, space.constraints, space.evaluation)
+                  for i, (config, params) in enumerate(_designs(space, rng, size))]
+        results = {}
+        for way in ("serial", "dask") if k % 2 == 0 else ("dask", "serial"):
+            where = here if way == "serial" else session
+            wall, cpu, workers, results[way] = _timed(functools.partial(where.map, evaluate_point, points, progress=False),
+                                                      None if way == "serial" else session)
+            out[f"{way}_s"].append(wall)
+            if way == "serial":
+                out["serial_cpu_s"].append(cpu)
+            else:
+                out["dask_workers_cpu_s"].append(workers)
+                out["dask_client_cpu_s"].append(cpu)
+        assert [e.to_dict() | {"elapsed_s": 0} for e in results["serial"]] == [e.to_dict() | {"elapsed_s": 0} for e in results["dask"]]
+    n = rounds * size
+    ratios = [s / d for s, d in zip(out["serial_s"], out["dask_s"])]
+    return {"executor_ab_rounds": rounds, "executor_ab_batch": size, "executor_ab_serial_s": out["serial_s"],
+            "executor_ab_dask_s": out["dask_s"], "executor_ab_speedup": sum(out["serial_s"]) / sum(out["dask_s"]),
+            "executor_ab_median_round_speedup": statistics.median(ratios),
+            "executor_ab_serial_cpu_s_per_evaluation": sum(out["serial_cpu_s"]) / n,
+            "executor_ab_dask_workers_cpu_s_per_evaluation": sum(out["dask_workers_cpu_s"]) / n,
+            "executor_ab_dask_client_cpu_s_per_evaluation": sum(out["dask_client_cpu_s"]) / n}
 
 
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--evaluations", type=int, default=16, help="designs per run (default 16; 0: the A/B only)")
-    parser.add_argument("--population", type=int, default=8, help="designs per generation (default 8)")
-    parser.add_argument("--executor-ab", type=int, default=2, help="rounds of the serial / Dask A/B on batches of "
-                        "--population new designs, alternating (default 2; 0: none)")
-    parser.add_argument("--ab", type=int, default=8, help="designs of the old/new A/B of one evaluation (default 8; 0: none)")
+    parser.add_argument("--evaluations", type=int, default=48, help="designs per search (default 48; 0: the A/B only)")
+    parser.add_argument("--population", type=int, default=24, help="designs per generation and per A/B batch (default 24)")
+    parser.add_argument("--executor-ab", type=int, default=4, help="rounds of the serial / Dask A/B (default 4; 0: none)")
+    parser.add_argument("--ab", type=int, default=8, help="designs each way of the old/new A/B (default 8; 0: none)")
     args = parser.parse_args(argv)
     space, pattern = load_space("d_sections_reducers"), load_pattern("pallet_4x3x4")
-    load_before = os.getloadavg()
-    ab = _ab(space, pattern, args.ab) if args.ab else {}
-    if args.evaluations == 0:
-        out = {**ab, "load_average_before": load_before, "load_average_after": os.getloadavg()}
-        print(json.dumps(out, indent=1))
-        return out
-    serial_warm_s = _warm(space, pattern)
-    with tempfile.TemporaryDirectory() as tmp:
-        serial_s, serial_cpu_s, serial = _run(space, pattern, Executor("serial"), args.evaluations, args.population, Path(tmp) / "serial")
-        with Executor("dask", workers=2).session() as session:  # the cluster's start is not the search's
-            warm_s = session.client.run(_warm, space, pattern)  # each worker once, as the serial process was by the A/B
-            dask_s, _, dask = _run(space, pattern, session, args.evaluations, args.population, Path(tmp) / "dask")
-            executor_ab = _executor_ab(space, pattern, session, args.executor_ab, args.population) if args.executor_ab else {}
-    same = [e.to_dict() | {"elapsed_s": 0} for e in serial.evaluations] == [e.to_dict() | {"elapsed_s": 0} for e in dask.evaluations]
-    n = len(serial.evaluations)
-    out = {"evaluations": n, "population": args.population, "serial_s": serial_s, "dask_2_workers_s": dask_s,
-           "speedup": serial_s / dask_s, "serial_s_per_evaluation": serial_s / n, "dask_s_per_evaluation": dask_s / n,
-           "serial_cpu_s_per_evaluation": serial_cpu_s / n,
-           "extrapolated_2000_one_free_core_min": 2000 * serial_cpu_s / n / 60,
-           "extrapolated_2000_two_free_cores_min": 2000 * serial_cpu_s / n / 60 / 2,
-           "extrapolated_2000_serial_min": 2000 * serial_s / n / 60, "extrapolated_2000_dask_min": 2000 * dask_s / n / 60,
-           "feasible": sum(e.feasible for e in serial.evaluations), "same_evaluations_on_both": same,
-           "warm_up_s": {"serial": serial_warm_s, "dask_workers": sorted(warm_s.values())},
-           **executor_ab, **ab, "load_average_before": load_before, "load_average_after": os.getloadavg()}
+    out: dict = {"load_average_before": os.getloadavg()}
+    out["warm_up_s"] = {"serial": _warm(space, pattern)}  # imports, the first robot and the linkage: paid by neither way
+    if args.ab:
+        out.update(_ab(space, pattern, args.ab))
+    if args.evaluations or args.executor_ab:
+        with tempfile.TemporaryDirectory() as tmp, Executor("serial").session() as here, \
+                Executor("dask", workers=2).session() as session:  # the cluster's start is not the search's
+            out["warm_up_s"]["dask_workers"] = sorted(session.client.run(_warm, space, pattern).values())
+            if args.evaluations:
+                serial = _timed(lambda: _search(space, pattern, here, args.evaluations, args.population, Path(tmp) / "s"))
+                dask = _timed(lambda: _search(space, pattern, session, args.evaluations, args.population, Path(tmp) / "d"),
+                              session)
+                n = len(serial[3].evaluations)
+                same = ([e.to_dict() | {"elapsed_s": 0} for e in serial[3].evaluations]
+                        == [e.to_dict() | {"elapsed_s": 0} for e in dask[3].evaluations])
+                cpu = serial[1] / n
+                out.update({"evaluations": n, "population": args.population, "serial_s": serial[0], "dask_2_workers_s": dask[0],
+                            "search_speedup": serial[0] / dask[0], "serial_cpu_s_per_evaluation": cpu,
+                            "dask_workers_cpu_s_per_evaluation": dask[2] / n, "dask_client_cpu_s_per_evaluation": dask[1] / n,
+                            "extrapolated_2000_one_free_core_min": 2000 * cpu / 60,
+                            "extrapolated_2000_two_free_cores_min": 2000 * cpu / 60 / 2,
+                            "feasible": sum(e.feasible for e in serial[3].evaluations), "same_evaluations_on_both": same})
+            if args.executor_ab:
+                out.update(_executor_ab(space, pattern, here, session, args.executor_ab, args.population))
+    out["load_average_after"] = os.getloadavg()
     print(json.dumps(out, indent=1))
     return out
 
