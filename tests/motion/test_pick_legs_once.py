@@ -75,3 +75,17 @@ def test_another_robot_or_other_settings_plan_their_own_pick_legs(planned):
     pallet_cycle("D", last, params={"forearm_wall_m": 0.009}, **SETTINGS)
     pallet_cycle("D", last, **{**SETTINGS, "n_modes": 12})
     assert planned == [250.0, 200.0, 250.0, 250.0]
+
+
+def test_a_complete_chain_does_not_depend_on_a_cycle_run_before(planned):
+    """With residual_legs="all" every box's lift after the first starts from the approach's
+    ringing and reuses the sets of modes of the lift's first response: that first response
+    must be the same (the lift from rest) whether the pick legs were planned afresh or taken
+    from an earlier cycle, so the result does not depend on what ran before (to the bit)."""
+    two_boxes = pattern_from_dict({**yaml.safe_load(SHIPPED_PATTERNS["pallet_4x3x4"].read_text()), "rows": 1, "columns": 2,
+                                   "layers": 1})
+    settings = {**SETTINGS, "residual_legs": "all"}
+    fresh = pallet_cycle("D", two_boxes, **settings)
+    again = pallet_cycle("D", two_boxes, **settings)  # the pick legs from the cache
+    assert len(planned) == 1
+    _same(again, fresh)
