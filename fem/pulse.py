@@ -357,10 +357,16 @@ class PulseResponse:
         mode whose envelope share at ``tau`` is above SIGNIFICANT."""
         weights, rates = self._envelope_terms[0]
         share = weights[k] * np.exp(-rates * tau)
-        fast = np.sqrt(np.abs(self.d_rad2_s2)) + self.sigma_per_s
+        fast = self._fastest_rates
         significant = share >= SIGNIFICANT * share.sum()
         rate = float(fast[significant].max()) if significant.any() else float(fast.max())
         return 2.0 * math.pi / (SAMPLES_PER_PERIOD * rate)
+
+    @cached_property
+    def _fastest_rates(self) -> FloatArray:
+        """``√|d| + σ`` of every mode [1/s]: how fast each mode's basis functions change (the sampling step's)."""
+        rates: FloatArray = np.sqrt(np.abs(self.d_rad2_s2)) + self.sigma_per_s
+        return rates
 
     @cached_property
     def _stacked(self) -> tuple[FloatArray, FloatArray]:
@@ -440,7 +446,7 @@ class PulseResponse:
         starts: list[FloatArray] = []
         steps: list[FloatArray] = []
         refine: list[FloatArray] = []
-        upper: list[FloatArray] = []
+        truncated: list[FloatArray] = []
         start, best = 0.0, 0.0
         while True:
             h = self._step_s(k, start)  # the fast modes die out: later chunks are sampled coarser
@@ -451,7 +457,7 @@ class PulseResponse:
             starts.append(tau[:-1])
             steps.append(np.full(CHUNK, h))
             refine.append(interpolated)
-            upper.append(interpolated + self._truncation_bound(tau[:-1])[:, k])
+            truncated.append(self._truncation_bound(tau[:-1])[:, k])  # at each interval's start
             best = max(best, float(x.max()))
             end = float(tau[-1])
             if self._envelope_1(k, 0, end) + float(self._truncation_bound(end)[0, k]) <= best:
@@ -460,14 +466,14 @@ class PulseResponse:
                 raise FEMInputError(f"the response still exceeds its peak after {MAX_WINDOW_S:g} s; the damping is too light to bound it.")
             start = end
         lows, widths = np.concatenate(starts), np.concatenate(steps)
-        refined, bounded = np.concatenate(refine), np.concatenate(upper)
+        refined, truncation = np.concatenate(refine), np.concatenate(truncated)
         peak, where, worst = 0.0, 0.0, 0.0
         for i in np.flatnonzero(refined >= best):  # intervals that may hold the maximum
             high, value, at = self._sup(k, float(lows[i]), float(lows[i] + widths[i]))
             if value > peak:
                 peak, where = value, at
-            worst = max(worst, high + float(self._truncation_bound(lows[i])[0, k]))
-        others = bounded[refined < best]  # intervals below the best sample: bounded, not refined
+            worst = max(worst, high + float(truncation[i]))
+        others = (refined + truncation)[refined < best]  # intervals below the best sample: bounded, not refined
         worst = max(worst, float(others.max()) if others.size else 0.0)
         return peak, where, max(float(self._truncation_bound(where)[0, k]), worst - peak, 0.0)
 

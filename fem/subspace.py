@@ -4,8 +4,8 @@ A sweep over nearby geometries (the poses of a workspace map) asks for the lowes
 many systems whose modes barely differ. Started from the previous system's modes, inverse
 subspace iteration with Rayleigh–Ritz (Bathe's subspace iteration) converges in a few
 steps, each one multi-right-hand-side solve with the system's cached factorisation of K
-(:attr:`AssembledSystem.stiffness_factor`, which the static solves share), two sparse
-products and an eigen-solution of the small projected pencil -- instead of a cold Lanczos
+(:attr:`AssembledSystem.stiffness_factor`, which the static solves share), one sparse
+product with M and an eigen-solution of the small projected pencil -- instead of a cold Lanczos
 (ARPACK) run per system.
 
 The block holds ``p = max(⌈5 n / 2⌉, n + 8)`` vectors (at most the DOFs): the guess's columns,
@@ -27,7 +27,8 @@ with ``xᵀ K x = 1`` and Rayleigh quotient μ, the residual ``s = M x − μ K 
 * some eigenvalue lies within η of μ (Krylov–Weinstein), and
 * within η²/δ (Kato–Temple), δ being the distance from μ to the rest of the spectrum.
 
-``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve.
+``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve,
+and ``K x = K Z w = (M X_prev) w`` no product with K.
 δ is bounded below from the block's own Ritz values: for mode i, the distance to every other
 Ritz value of the wanted modes and one guard mode (index n), each less its own
 Krylov–Weinstein radius (which holds the true eigenvalue it approximates). The relative
@@ -217,7 +218,7 @@ def subspace_modes(
             raise FEMError("subspace iteration: non-positive Ritz values; K must be positive definite (not a mechanism).")
         W = W * scale[:, None]
         X, MX = Z @ W, MZ @ W  # Xᵀ K X = I, Xᵀ M X = diag(μ)
-        KX = sparse_dot(K, X)
+        KX = MXprev @ W  # K X = K Z W = (M X_prev) W: no product with K (Z solved K Z = M X_prev)
         Z = lu.solve(np.asfortranarray(MX))  # the next step's K⁻¹ M X, and K⁻¹ s of the residuals
         MXprev = MX
         eta2 = np.einsum("ij,ij->j", MX - KX * mu, Z - X * mu)
