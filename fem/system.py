@@ -114,7 +114,10 @@ class AssembledSystem:
 
     def output_matrix(self, dofs: Sequence[tuple[int, str | int]]) -> FloatArray:
         """Dense (n_out × n_red) matrix S with ``u[dofs] = S q``."""
-        rows = [self.dof_index(n, d) for n, d in dofs]
+        return self._output_rows([self.dof_index(n, d) for n, d in dofs])
+
+    def _output_rows(self, rows: Sequence[int]) -> FloatArray:
+        """S of the full DOF indices ``rows``."""
         # each row's entries read directly: scipy's fancy indexing costs ~0.1 ms, more than a pose's static solve
         T = self.transform if self.transform.format == "csr" else self.transform.tocsr()
         S: FloatArray = np.zeros((len(rows), self.n_dof))
@@ -183,14 +186,26 @@ class AssembledSystem:
         """Static flexibility matrix G between node DOFs: ``G[a, b]`` is the displacement of
         DOF a under a unit load at DOF b (m/N, rad/N, m/(N·m), rad/(N·m)); ``G = S K⁻¹ Sᵀ``.
 
+        The matrix of a set of DOFs is computed once per system (one solve; the map's pose asks
+        for its compliance and its pulse response for the same DOFs' residual flexibility).
+
         Raises:
             FEMInputError: On an unknown node or DOF.
             FEMError: If K is singular.
         """
-        S = self.output_matrix(dofs)
-        G = S @ self.stiffness_factor.solve(np.ascontiguousarray(S.T))
-        symmetric: FloatArray = 0.5 * (G + G.T)
+        rows = tuple(self.dof_index(n, d) for n, d in dofs)
+        known = self._flexibilities.get(rows)
+        if known is None:
+            S = self._output_rows(rows)
+            G = S @ self.stiffness_factor.solve(np.ascontiguousarray(S.T))
+            known = self._flexibilities[rows] = 0.5 * (G + G.T)
+        symmetric: FloatArray = known.copy()
         return symmetric
+
+    @cached_property
+    def _flexibilities(self) -> dict[tuple[int, ...], FloatArray]:
+        """The flexibility matrices computed so far, by full DOF indices."""
+        return {}
 
     # ------------------------------------------------------------------ checks
     def _smallest_scaled(self, A: SparseMatrix, k: int) -> tuple[FloatArray, FloatArray, float, FloatArray]:

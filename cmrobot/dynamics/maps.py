@@ -402,7 +402,7 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, gues
     _check_not_mechanism(system, modal)
     end = worker.beam.end_node
     outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
-    flexibility = system.flexibility(outputs)
+    flexibility = system.flexibility([*outputs, (end, "u" + options["direction"])])  # the pulse response's (one solve)
     frequency = _frequencies(modal, end, theta1_rad)
     modal, metrics, peaks = _pulse_peaks(system, modal, outputs, options)
     return {

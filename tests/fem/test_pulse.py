@@ -3,6 +3,7 @@ solver on a frame, and the mode-truncation bound against the all-mode solution."
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -195,6 +196,43 @@ def test_static_flexibility_is_the_cantilever_formula():
     expected_y = L**3 / (3 * material.E_pa * section.iz_m4) + L / (material.G_pa * section.shear_area_y_m2)
     np.testing.assert_allclose(np.diag(G), [expected_z, expected_y], rtol=1e-12)
     np.testing.assert_allclose(G[0, 1], 0.0, atol=1e-12 * expected_z)
+
+
+
+class _CountingFactor:
+    """A factorisation that counts its solves (wraps the system's own)."""
+
+    def __init__(self, factor):
+        self.factor, self.solves = factor, 0
+
+    def solve(self, b):
+        self.solves += 1
+        return self.factor.solve(b)
+
+
+def test_flexibility_of_the_same_dofs_is_solved_once(frame_system):
+    """A dynamics-map pose asks for its compliance and its pulse response for the same DOFs'
+    residual flexibility: one static solve serves both, and the matrices handed out are copies
+    (changing one changes nothing else); other DOFs are solved for."""
+    system, tip = frame_system
+    system = dataclasses.replace(system)  # a fresh system: nothing cached yet
+    counting = _CountingFactor(system.stiffness_factor)
+    system.__dict__["stiffness_factor"] = counting
+    dofs = [(tip, "ux"), (tip, "uy"), (tip, "uz"), (tip, "uz")]
+    first = system.flexibility(dofs)
+    modal = fem.modal_analysis(system, 4)
+    response = fem.rectangular_pulse_response(modal, load=(tip, "uz"), amplitude_n=1.0, duration_s=0.01,
+                                              damping=fem.RayleighDamping(1.0, 1e-5), outputs=dofs[:3])
+    assert counting.solves == 1
+    first[0, 0] = -1.0
+    again = system.flexibility(dofs)
+    assert again[0, 0] > 0.0 and counting.solves == 1
+    # the residual flexibility: the static one (same solve) less the modes' part, exactly
+    np.testing.assert_array_equal(response.residual_flexibility,
+                                  np.diag(again) - (np.asarray(modal.modes_full)[[6 * tip, 6 * tip + 1, 6 * tip + 2, 6 * tip + 2]] ** 2
+                                                    / modal.eigenvalues_rad2_s2).sum(axis=1))
+    system.flexibility([(tip, "rx")])
+    assert counting.solves == 2
 
 
 def test_bad_pulse_input():
