@@ -23,6 +23,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ._threads import blas_threads
 from ._types import FloatArray, SparseMatrix, sparse_dot
 from ._validate import boolean, finite, finite_array, relative_tolerance
 from .entities import DOF_NAMES, dof_code
@@ -215,7 +216,8 @@ class AssembledSystem:
         s = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))  # zero diagonals (unconnected DOFs) left unscaled
         As = sp.diags(s) @ A @ sp.diags(s)
         if n <= DENSE_CHECK_LIMIT:
-            w, V = sla.eigh(As.toarray())
+            with blas_threads(1):  # hundreds of DOFs: threads gain nothing, and spin on a loaded machine
+                w, V = sla.eigh(As.toarray())
             return w[: min(k, n)], V[:, : min(k, n)], float(w[-1]), s
         w_max = float(spla.eigsh(As, k=1, which="LA", return_eigenvectors=False)[0])
         w, V = spla.eigsh(As.tocsc(), k=min(k, n - 1), sigma=-1e-6 * w_max, which="LM")

@@ -67,6 +67,7 @@ from cmrobot import fem
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation, beam_model_at, first_mode_by_direction
 from cmrobot.errors import CMRobotError, InputError, MechanismWarning, translate_fem_errors
 from cmrobot.executors import Executor, Session
+from cmrobot.fem._threads import blas_threads
 from cmrobot.inertia.maps import MapStats, map_stats
 from cmrobot.rigid.cache import ROBOTS, robot_for, urdf_sha256
 from cmrobot.rigid.robot import Robot
@@ -415,7 +416,13 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, gues
 
 
 def _map_block(block: dict) -> dict:
-    """One block of grid nodes (module-level, picklable): plain data in, arrays out."""
+    """One block of grid nodes (module-level, picklable): plain data in, arrays out; one BLAS
+    thread (every product and solve of a pose is small: threads gain nothing, and spin on a loaded machine)."""
+    with blas_threads(1):
+        return _map_poses(block)
+
+
+def _map_poses(block: dict) -> dict:
     worker = _worker(block)
     thetas = np.asarray(block["theta_rad"], float)
     solver = worker.robot.solver

@@ -331,3 +331,39 @@ def test_warm_starts_along_a_row_take_few_subspace_steps(monkeypatch):
     warm = [n for started, n in steps if started]
     assert not result["mechanism"].any() and len(steps) - len(warm) == 1  # one cold start (no failed warm start)
     assert len(warm) >= 30 and np.mean(warm) <= 3.0 and max(warm) <= 4
+
+
+def _openblas_threads() -> list[int]:
+    """The thread count of every OpenBLAS library loaded in this process."""
+    from cmrobot.fem._threads import _controls
+
+    return [get() for get, _ in _controls()]
+
+
+def test_the_map_and_its_check_run_on_one_blas_thread(monkeypatch):
+    """Every product, solve and eigen-solution of a pose is small (333 DOFs, 40 x 40 pencils):
+    BLAS threads gain nothing there and, on a loaded machine, spun (the reference pose's dense
+    check took 3.5 s, profiled at load ~4.5, against 0.1 s of CPU on one thread). So a map's blocks and the system check
+    run on one OpenBLAS thread, even in a process that allows more, which is left as it was."""
+    from threadpoolctl import threadpool_limits
+
+    seen = {"pose": [], "check": []}
+    pose, eigh = maps._pose, fem.system.sla.eigh
+
+    def recorded_pose(*args, **kwargs):
+        seen["pose"].append(max(_openblas_threads()))
+        return pose(*args, **kwargs)
+
+    def recorded_eigh(*args, **kwargs):
+        seen["check"].append(max(_openblas_threads()))
+        return eigh(*args, **kwargs)
+
+    monkeypatch.setattr(maps, "_pose", recorded_pose)
+    monkeypatch.setattr(fem.system.sla, "eigh", recorded_eigh)
+    robot = cmrobot.load("D", link_young_pa=7.0e10)  # a robot of its own: its worker (and check) built here
+    with threadpool_limits(limits=2, user_api="blas"):
+        before = _openblas_threads()
+        dynamics_map(robot, 2, progress=False)
+        assert _openblas_threads() == before
+    assert seen["pose"] and seen["check"]
+    assert set(seen["pose"]) == {1} and set(seen["check"]) == {1}
