@@ -128,6 +128,11 @@ def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
     return bounds
 
 
+def _csr(A: SparseMatrix) -> SparseMatrix:
+    """``A`` as a CSR matrix: itself when it is one (a new scipy matrix object costs a format check)."""
+    return A if isinstance(A, sp.csr_matrix) else sp.csr_matrix(A)
+
+
 def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending
     (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution)."""
@@ -182,10 +187,11 @@ def subspace_modes(
         raise FEMInputError(f"max_iterations = {max_iterations!r} must be an integer in 1..10000.")
     n = int(n_modes)
     p = block_size(n, n_dof)
-    K, M = sp.csr_matrix(stiffness), sp.csr_matrix(mass)
+    M = _csr(mass)  # K only through its factor: K X = (M X_prev) W
     if factor is None:
         try:
-            factor = spla.splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+            factor = spla.splu(sp.csc_matrix(stiffness), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                               options={"SymmetricMode": True})
         except RuntimeError as exc:
             raise FEMError(f"subspace iteration: K is singular ({exc}); it must be positive definite.") from None
     lu = factor
