@@ -17,9 +17,11 @@ With ``--repeat N`` the three runs are repeated N times, alternating old and new
 that the machine's load falls on both alike; the least of each is reported (the least
 disturbed run), with the load average before each run.
 
-Beside it, the warm kernel of the dynamics map (the 41 x 41 map in a process whose robot,
-beam model and worker are already built) for the baseline (serial) and this code (serial,
-and on an ``auto`` session whose worker is up), each in a subprocess. Targets (issue 14):
+Beside each command's wait, its work in a warm process (``warm``: the same call a second
+time in a process whose robot, beam model and section solutions are built; :data:`WARM`),
+and for the dynamics map the warm kernel (the 41 x 41 map in a process whose robot, beam
+model and worker are already built) for the baseline (serial) and this code (serial, and on
+an ``auto`` session whose worker is up), each in a subprocess. Targets (issue 14):
 the dynamics map <= 10 s the first time, <= 5 s the second, the warm kernel <= 2 s.
 Measured on a shared machine: figures are upper bounds.
 
@@ -43,6 +45,41 @@ COMMANDS = {
     "inertia-map": ["inertia-map", "--config", "D", "--quiet", "--out", "{out}"],
     "modes": ["modes", "--config", "D"],
     "vibration": ["vibration", "--config", "D"],
+}
+
+#: Each command's work in a running process whose robot (and beam model, section solutions)
+#: are built: the same call a second time, timed (CPU and wall of this process); what a user of
+#: the library or the service waits for once the process is warm.
+WARM = {
+    "inertia-map": """
+import time, cmrobot
+from cmrobot.inertia.maps import inertia_map
+robot = cmrobot.load("D")
+inertia_map(robot, 101, progress=False)
+start, cpu = time.perf_counter(), time.process_time()
+inertia_map(robot, 101, progress=False)
+print(time.perf_counter() - start, time.process_time() - cpu)
+""",
+    "modes": """
+import time, numpy as np, cmrobot
+from cmrobot.dynamics.vibration import natural_frequencies
+robot = cmrobot.load("D")
+pose = robot.solve(np.radians([0.0, 10.0, 40.0, 0.0]))
+natural_frequencies(robot, pose, n_modes=10)
+start, cpu = time.perf_counter(), time.process_time()
+natural_frequencies(robot, pose, n_modes=10)
+print(time.perf_counter() - start, time.process_time() - cpu)
+""",
+    "vibration": """
+import time, numpy as np, cmrobot
+from cmrobot.dynamics.vibration import simulate_vibration
+robot = cmrobot.load("D")
+pose = robot.solve(np.radians([0.0, 10.0, 40.0, 0.0]))
+simulate_vibration(robot, pose)
+start, cpu = time.perf_counter(), time.process_time()
+simulate_vibration(robot, pose)
+print(time.perf_counter() - start, time.process_time() - cpu)
+""",
 }
 
 KERNEL = """
@@ -96,6 +133,16 @@ def kernel(python: str, grid: int, cache: str, executor: str = "serial") -> tupl
     return float(seconds), int(poses)
 
 
+def warm(python: str, name: str, cache: str) -> tuple[float, float]:
+    """``(wall, CPU)`` [s] of command ``name``'s work done a second time in a warm process (:data:`WARM`)."""
+    env = {**os.environ, "CMROBOT_CACHE_DIR": cache}
+    done = subprocess.run([python, "-c", WARM[name]], env=env, capture_output=True, text=True, cwd=tempfile.gettempdir())
+    if done.returncode != 0:
+        raise RuntimeError(f"warm {name} on {python} failed: {done.stderr[-1500:]}")
+    seconds, cpu = done.stdout.split()[-2:]
+    return float(seconds), float(cpu)
+
+
 def _least(runs: list[dict]) -> dict:
     """The least disturbed of repeated runs (least wall time), with every run's figures beside it."""
     best = min(runs, key=lambda r: r["wall_s"])
@@ -126,8 +173,11 @@ def main(argv=None) -> int:
                 runs["first"].append(run(sys.executable, argv_, cache, work))
                 runs["second"].append(run(sys.executable, argv_, cache, work))
             rows[name] = {what: _least(r) for what, r in runs.items()}
+            if name in WARM and not args.no_kernel:  # beside the user's wait: the same work in a warm process
+                wall_s, cpu_s = warm(sys.executable, name, str(work / f"cache-{name}-0"))
+                rows[name]["warm"] = {"wall_s": wall_s, "cpu_s": cpu_s, "load": os.getloadavg()[0]}
             print(f"{name:13s} " + "   ".join(f"{what} {rows[name][what]['wall_s']:6.2f} s (CPU {rows[name][what]['cpu_s']:5.2f} s, "
-                                               f"load {rows[name][what]['load']:.1f})" for what in runs), file=sys.stderr, flush=True)
+                                               f"load {rows[name][what]['load']:.1f})" for what in rows[name]), file=sys.stderr, flush=True)
         if not args.no_kernel:
             warm_cache = str(work / "cache-dynamics-map-0")
             old_s, poses = kernel(baseline_python, args.grid, baseline_cache or warm_cache)
