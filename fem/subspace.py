@@ -4,8 +4,8 @@ A sweep over nearby geometries (the poses of a workspace map) asks for the lowes
 many systems whose modes barely differ. Started from the previous system's modes, inverse
 subspace iteration with Rayleigh–Ritz (Bathe's subspace iteration) converges in a few
 steps, each one multi-right-hand-side solve with the system's cached factorisation of K
-(:attr:`AssembledSystem.stiffness_factor`, which the static solves share), two sparse
-products and an eigen-solution of the small projected pencil -- instead of a cold Lanczos
+(:attr:`AssembledSystem.stiffness_factor`, which the static solves share), one sparse
+product with M and an eigen-solution of the small projected pencil -- instead of a cold Lanczos
 (ARPACK) run per system.
 
 The block holds ``p = max(⌈5 n / 2⌉, n + 8)`` vectors (at most the DOFs): the guess's columns,
@@ -27,7 +27,8 @@ with ``xᵀ K x = 1`` and Rayleigh quotient μ, the residual ``s = M x − μ K 
 * some eigenvalue lies within η of μ (Krylov–Weinstein), and
 * within η²/δ (Kato–Temple), δ being the distance from μ to the rest of the spectrum.
 
-``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve.
+``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve,
+and ``K x = K Z w = (M X_prev) w`` no product with K.
 δ is bounded below from the block's own Ritz values: for mode i, the distance to every other
 Ritz value of the wanted modes and one guard mode (index n), each less its own
 Krylov–Weinstein radius (which holds the true eigenvalue it approximates). The relative
@@ -127,6 +128,11 @@ def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
     return bounds
 
 
+def _csr(A: SparseMatrix) -> SparseMatrix:
+    """``A`` as a CSR matrix: itself when it is one (a new scipy matrix object costs a format check)."""
+    return A if isinstance(A, sp.csr_matrix) else sp.csr_matrix(A)
+
+
 def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending
     (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution)."""
@@ -181,10 +187,11 @@ def subspace_modes(
         raise FEMInputError(f"max_iterations = {max_iterations!r} must be an integer in 1..10000.")
     n = int(n_modes)
     p = block_size(n, n_dof)
-    K, M = sp.csr_matrix(stiffness), sp.csr_matrix(mass)
+    M = _csr(mass)  # K only through its factor: K X = (M X_prev) W
     if factor is None:
         try:
-            factor = spla.splu(K.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+            factor = spla.splu(sp.csc_matrix(stiffness), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                               options={"SymmetricMode": True})
         except RuntimeError as exc:
             raise FEMError(f"subspace iteration: K is singular ({exc}); it must be positive definite.") from None
     lu = factor
@@ -217,7 +224,7 @@ def subspace_modes(
             raise FEMError("subspace iteration: non-positive Ritz values; K must be positive definite (not a mechanism).")
         W = W * scale[:, None]
         X, MX = Z @ W, MZ @ W  # Xᵀ K X = I, Xᵀ M X = diag(μ)
-        KX = sparse_dot(K, X)
+        KX = MXprev @ W  # K X = K Z W = (M X_prev) W: no product with K (Z solved K Z = M X_prev)
         Z = lu.solve(np.asfortranarray(MX))  # the next step's K⁻¹ M X, and K⁻¹ s of the residuals
         MXprev = MX
         eta2 = np.einsum("ij,ij->j", MX - KX * mu, Z - X * mu)

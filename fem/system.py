@@ -23,6 +23,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ._threads import blas_threads
 from ._types import FloatArray, SparseMatrix, sparse_dot
 from ._validate import boolean, finite, finite_array, relative_tolerance
 from .entities import DOF_NAMES, dof_code
@@ -114,7 +115,10 @@ class AssembledSystem:
 
     def output_matrix(self, dofs: Sequence[tuple[int, str | int]]) -> FloatArray:
         """Dense (n_out × n_red) matrix S with ``u[dofs] = S q``."""
-        rows = [self.dof_index(n, d) for n, d in dofs]
+        return self._output_rows([self.dof_index(n, d) for n, d in dofs])
+
+    def _output_rows(self, rows: Sequence[int]) -> FloatArray:
+        """S of the full DOF indices ``rows``."""
         # each row's entries read directly: scipy's fancy indexing costs ~0.1 ms, more than a pose's static solve
         T = self.transform if self.transform.format == "csr" else self.transform.tocsr()
         S: FloatArray = np.zeros((len(rows), self.n_dof))
@@ -183,14 +187,26 @@ class AssembledSystem:
         """Static flexibility matrix G between node DOFs: ``G[a, b]`` is the displacement of
         DOF a under a unit load at DOF b (m/N, rad/N, m/(N·m), rad/(N·m)); ``G = S K⁻¹ Sᵀ``.
 
+        The matrix of a set of DOFs is computed once per system (one solve; the map's pose asks
+        for its compliance and its pulse response for the same DOFs' residual flexibility).
+
         Raises:
             FEMInputError: On an unknown node or DOF.
             FEMError: If K is singular.
         """
-        S = self.output_matrix(dofs)
-        G = S @ self.stiffness_factor.solve(np.ascontiguousarray(S.T))
-        symmetric: FloatArray = 0.5 * (G + G.T)
+        rows = tuple(self.dof_index(n, d) for n, d in dofs)
+        known = self._flexibilities.get(rows)
+        if known is None:
+            S = self._output_rows(rows)
+            G = S @ self.stiffness_factor.solve(np.ascontiguousarray(S.T))
+            known = self._flexibilities[rows] = 0.5 * (G + G.T)
+        symmetric: FloatArray = known.copy()
         return symmetric
+
+    @cached_property
+    def _flexibilities(self) -> dict[tuple[int, ...], FloatArray]:
+        """The flexibility matrices computed so far, by full DOF indices."""
+        return {}
 
     # ------------------------------------------------------------------ checks
     def _smallest_scaled(self, A: SparseMatrix, k: int) -> tuple[FloatArray, FloatArray, float, FloatArray]:
@@ -200,7 +216,8 @@ class AssembledSystem:
         s = 1.0 / np.sqrt(np.where(d > 0.0, d, 1.0))  # zero diagonals (unconnected DOFs) left unscaled
         As = sp.diags(s) @ A @ sp.diags(s)
         if n <= DENSE_CHECK_LIMIT:
-            w, V = sla.eigh(As.toarray())
+            with blas_threads(1):  # hundreds of DOFs: threads gain nothing, and spin on a loaded machine
+                w, V = sla.eigh(As.toarray())
             return w[: min(k, n)], V[:, : min(k, n)], float(w[-1]), s
         w_max = float(spla.eigsh(As, k=1, which="LA", return_eigenvectors=False)[0])
         w, V = spla.eigsh(As.tocsc(), k=min(k, n - 1), sigma=-1e-6 * w_max, which="LM")
