@@ -18,7 +18,7 @@ import functools
 import numpy as np
 
 import cmrobot
-from cmrobot.design.evaluate import _one_box, kinematic_digest
+from cmrobot.design.evaluate import _one_box
 from cmrobot.dynamics.vibration import mode_kinds, natural_frequencies
 from cmrobot.motion.cartesian import cartesian_segment
 from cmrobot.motion.flexible import flexible_response, newmark_along_path
@@ -132,8 +132,8 @@ def test_the_legs_acceleration_spectrum_predicts_the_growth():
 def test_the_caches_tell_the_reducer_stiffnesses_apart():
     """A response through the process caches (robot cache, beam engine per robot, inverse
     dynamics engine per robot), asked after the other stiffness's, is that of a robot built
-    outside every cache, to the bit; the reach check's kinematic digest is the same for both
-    (the inverse kinematics do not depend on the reducer) and the robot cache's key is not."""
+    outside every cache, to the bit, and the robot cache's keys differ. (That the reach check's
+    kinematic digest leaves the reducer out, as it must, is tests/design/test_evaluate.py's.)"""
     from cmrobot.rigid.cache import robot_key
 
     pattern = _pattern()
@@ -144,5 +144,4 @@ def test_the_caches_tell_the_reducer_stiffnesses_apart():
         np.testing.assert_array_equal(cached.deflection_m, fresh.deflection_m)
         np.testing.assert_array_equal(cached.frequencies_hz, fresh.frequencies_hz)
     shipped, stiffer = _responses(SHIPPED)[0], _responses(STIFFER)[0]
-    assert kinematic_digest(shipped) == kinematic_digest(stiffer)
     assert robot_key("D", shipped.params) != robot_key("D", stiffer.params)
