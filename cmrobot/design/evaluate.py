@@ -36,7 +36,14 @@ name                            unit  what it measures
                                       over an n x n grid of the workspace (theta2 x host
                                       thetaA3 at theta1 = theta4 = 0; n = the space's
                                       ``frequency_grid``, corners included): an upper bound
-                                      of the minimum over the whole workspace
+                                      of the minimum over the whole workspace; the lowest
+                                      mode of any kind (in-plane or lateral)
+``grid_min_in_plane_``          Hz    the same minimum over the in-plane modes only (A13
+``frequency_hz``                      moving in the arm plane: the modes the reducers
+                                      carry; :func:`cmrobot.dynamics.vibration.mode_kinds`)
+``grid_min_lateral_``           Hz    the same over the lateral modes (A13 moving along
+``frequency_hz``                      the plane's normal: no reducer strain energy, the
+                                      base yaw being the clamp)
 ``extreme_peak_residual_m``     m     largest peak |deflection| of A13 after the lower leg
                                       of the two extreme boxes: a lower bound of the
                                       maximum over every box
@@ -111,6 +118,8 @@ OBJECTIVES = {o.name: o for o in (
     Objective("extreme_rms_torque_share", -1, "1", "largest shaft RMS torque / rated torque of the motors over the extreme boxes"),
     Objective("moving_mass_kg", -1, "kg", "mass of every moving body (all but the fixed pedestal), payload excluded"),
     Objective("grid_min_first_frequency_hz", +1, "Hz", "lowest first natural frequency of the loaded arm over the n x n workspace grid"),
+    Objective("grid_min_in_plane_frequency_hz", +1, "Hz", "lowest in-plane natural frequency of the loaded arm over the n x n grid"),
+    Objective("grid_min_lateral_frequency_hz", +1, "Hz", "lowest lateral natural frequency of the loaded arm over the n x n grid"),
     Objective("extreme_peak_residual_m", -1, "m", "largest peak |deflection| of A13 after the lower leg of the extreme boxes"),
 )}
 #: Every constraint: name -> what its violation is (<= 0 satisfied).
@@ -298,16 +307,41 @@ def _moving_mass_kg(robot) -> float:
     return float(sum(model.inertias[i].mass for i in range(1, model.njoints)))
 
 
-def _grid_min_frequency_hz(robot, n: int) -> float:
-    """Lowest first natural frequency [Hz] over the n x n host grid (theta1 = theta4 = 0)."""
-    from cmrobot.dynamics.vibration import natural_frequencies
+#: The grid frequency objectives, by the kind of mode each takes the minimum over (None: any).
+_GRID_FREQUENCIES = {"grid_min_first_frequency_hz": None, "grid_min_in_plane_frequency_hz": "in-plane",
+                     "grid_min_lateral_frequency_hz": "lateral"}
+#: Modes analysed per grid pose when a kind is asked for, then more if a kind is missing (the
+#: lowest in-plane and lateral modes were the first two in every case measured: D empty and
+#: loaded, A loaded, 3e4-1e6 N m/rad; docs/design.md).
+KIND_MODES = (6, 20)
 
+
+def _grid_min_frequencies_hz(robot, n: int, names) -> dict:
+    """The grid frequency objectives ``names`` (:data:`_GRID_FREQUENCIES`) [Hz]: the lowest
+    natural frequency of each kind over the n x n host grid (theta1 = theta4 = 0)."""
+    from cmrobot.dynamics.vibration import mode_kinds, natural_frequencies
+
+    kinds = {_GRID_FREQUENCIES[name] for name in names} - {None}
     grid = robot.workspace.grid(n, n, kind="host")
-    lowest, guess = math.inf, None
+    lowest, guess = dict.fromkeys(names, math.inf), None
     for i, j in grid.serpentine():
         pose = robot.solve(grid.host_theta_rad[i, j], host=True, guess=guess)
         guess = pose
-        lowest = min(lowest, float(natural_frequencies(robot, pose, n_modes=1).frequencies_hz[0]))
+        for n_modes in KIND_MODES if kinds else (1,):
+            modes = natural_frequencies(robot, pose, n_modes=n_modes)
+            node = modes.beam.end_node
+            found = mode_kinds(modes.modal.modes_full[6 * node : 6 * node + 3], modes.modal.eigenvalues_rad2_s2,
+                               float(pose.host_theta_rad[0])) if kinds else []
+            if kinds <= set(found):
+                break
+        else:
+            raise CMRobotError(f"configuration {robot.config}: no {sorted(kinds - set(found))} mode among the lowest "
+                                f"{KIND_MODES[-1]} at host angles {np.degrees(pose.host_theta_rad).round(2).tolist()} deg; "
+                                "the grid frequency of that kind is undefined for this design")
+        for name in names:
+            kind = _GRID_FREQUENCIES[name]
+            f = modes.frequencies_hz[0] if kind is None else modes.frequencies_hz[found.index(kind)]
+            lowest[name] = min(lowest[name], float(f))
     return lowest
 
 
@@ -395,8 +429,9 @@ def _measure(config: str, params: dict, pattern, objectives, constraints, evalua
                 raise _OutOfReach(f"{violations['reach']:.3g} of the pick and corner poses out of the workspace")
         if "moving_mass_kg" in objectives:
             values["moving_mass_kg"] = _moving_mass_kg(empty)
-        if "grid_min_first_frequency_hz" in objectives:
-            values["grid_min_first_frequency_hz"] = _grid_min_frequency_hz(loaded, evaluation["frequency_grid"])
+        grid_names = [name for name in _GRID_FREQUENCIES if name in objectives]
+        if grid_names:
+            values.update(_grid_min_frequencies_hz(loaded, evaluation["frequency_grid"], grid_names))
         if "ratings" in constraints or any(n in objectives for n in _CYCLE_OBJECTIVES):
             cycle = _cycle_measures(config, params, pattern, evaluation)
             values.update({n: cycle[n] for n in _CYCLE_OBJECTIVES if n in objectives})

@@ -145,3 +145,30 @@ def test_the_caches_tell_the_reducer_stiffnesses_apart():
         np.testing.assert_array_equal(cached.frequencies_hz, fresh.frequencies_hz)
     shipped, stiffer = _responses(SHIPPED)[0], _responses(STIFFER)[0]
     assert robot_key("D", shipped.params) != robot_key("D", stiffer.params)
+
+
+def test_the_grid_frequency_objectives_by_kind():
+    """``grid_min_in_plane_frequency_hz`` / ``grid_min_lateral_frequency_hz`` say which kind of
+    mode ``grid_min_first_frequency_hz`` is (D, the 10 kg box, 2 x 2 grid): the lateral minimum
+    does not move with the reducer (no reducer strain energy: equal to 1e-8 relative, the
+    eigen-solver's convergence, EIGEN_RTOL 1e-9, with margin), the in-plane one rises with it;
+    the first frequency (its own one-mode analysis) is the lower of the two to the same
+    1e-8: in-plane at 1e5, lateral at 3e5 -- the plateau of docs/design.md."""
+    from cmrobot.design.evaluate import OBJECTIVES, evaluate_design
+    from cmrobot.design.space import EVALUATION_DEFAULTS
+
+    names = ("grid_min_first_frequency_hz", "grid_min_in_plane_frequency_hz", "grid_min_lateral_frequency_hz")
+    assert all(OBJECTIVES[n].unit == "Hz" and OBJECTIVES[n].sense == 1 for n in names)
+    evaluation = {**EVALUATION_DEFAULTS, "frequency_grid": 2}
+    by_kind, first = {}, {}
+    for stiffness in (SHIPPED, STIFFER):
+        params = {"reducer_stiffness_nm_per_rad": stiffness}
+        e = evaluate_design("D", params, _pattern(), objectives=names[1:], constraints=(), evaluation=evaluation)
+        alone = evaluate_design("D", params, _pattern(), objectives=names[:1], constraints=(), evaluation=evaluation)
+        assert not e.error and not alone.error
+        by_kind[stiffness] = e.objectives
+        first[stiffness] = alone.objectives[names[0]]
+    np.testing.assert_allclose(by_kind[STIFFER][names[2]], by_kind[SHIPPED][names[2]], rtol=1e-8)
+    assert by_kind[STIFFER][names[1]] > by_kind[SHIPPED][names[1]] + 2.0  # 12.64 -> 15.56 Hz
+    np.testing.assert_allclose(first[SHIPPED], by_kind[SHIPPED][names[1]], rtol=1e-8)
+    np.testing.assert_allclose(first[STIFFER], by_kind[STIFFER][names[2]], rtol=1e-8)
