@@ -113,19 +113,11 @@ def test_an_executor_knows_how_many_blocks_it_will_run_at_once():
     assert Executor("dask", scheduler="tcp://127.0.0.1:8786").parallelism == 1
 
 
-def _worker_settings() -> tuple:
-    import dask
-
-    return (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
-            dask.config.get("distributed.worker.profile.enabled"), dask.config.get("distributed.admin.tick.interval"),
-            dask.config.get("distributed.worker.memory.monitor-interval"))
-
-
-def test_a_local_clusters_workers_run_without_the_profiler_the_malloc_trim_threshold_and_busy_housekeeping(local_cluster_session):
+def test_a_local_clusters_workers_run_without_the_profiler_the_malloc_trim_threshold_and_busy_housekeeping(local_cluster_session, blocks_module):
     """The Dask defaults that cost a numpy-heavy block CPU are off in a local cluster's workers
     (the nanny's 64 KiB MALLOC_TRIM_THRESHOLD_: page faults on every large temporary; the
     statistical profiler; housekeeping every 20 / 100 ms), and the one-BLAS-thread limit is
     still on."""
-    settings = local_cluster_session.client.run(_worker_settings)
+    settings = local_cluster_session.client.run(blocks_module.worker_settings)  # by name: a worker cannot import test modules
     assert len(settings) == 2
     assert set(settings.values()) == {(None, "1", False, "1s", "1s")}

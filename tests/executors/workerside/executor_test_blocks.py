@@ -111,3 +111,12 @@ def pid_and_map_block(block):
     from cmrobot.dynamics.maps import _map_block
 
     return os.getpid(), _map_block(block)
+
+
+def worker_settings() -> tuple:
+    """The worker's allocator, thread and Dask housekeeping settings (what a local cluster sets)."""
+    import dask
+
+    return (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
+            dask.config.get("distributed.worker.profile.enabled"), dask.config.get("distributed.admin.tick.interval"),
+            dask.config.get("distributed.worker.memory.monitor-interval"))
