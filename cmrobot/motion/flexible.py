@@ -15,8 +15,9 @@ centripetal part of an offset COM and a gripper turning on the end member includ
 The one engine, :func:`cmrobot.dynamics.move_response.respond`, integrates it on the modes of
 the instantaneous structure: the beam model is assembled at a few poses along the path
 (:func:`stage_poses`: wherever A13's static flexibility on the modes has changed by more
-than :data:`STRUCTURE_TOLERANCE` since the last set of modes, found by bisection, and at the end
-pose, whose modes carry the free decay), the modes ride rigidly with their bodies in
+than :data:`STRUCTURE_TOLERANCE` since the last set of modes, or the phase the significant
+modes' ringing gathers on the stale frequencies exceeds :data:`PHASE_TOLERANCE_RAD`, found by
+bisection, and at the end pose, whose modes carry the free decay), the modes ride rigidly with their bodies in
 between (co-rotational: the loads of every body turned back to the stage's pose,
 ``R_b(pose) R_b(t)^T``) and each step is integrated exactly for a piecewise-linear load.
 The structure starts in static equilibrium under the first sample's gravity, plus the
@@ -53,7 +54,7 @@ from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.closure import close_sequence
 from cmrobot.rigid.robot import Robot
 
-__all__ = ["DEFAULT_N_MODES", "DEFAULT_TOLERANCE_M", "STRUCTURE_TOLERANCE", "BodyMotion", "FlexibleResponse", "LumpedLoad",
+__all__ = ["DEFAULT_N_MODES", "DEFAULT_TOLERANCE_M", "PHASE_TOLERANCE_RAD", "STRUCTURE_TOLERANCE", "BodyMotion", "FlexibleResponse", "LumpedLoad",
            "MoveLoads", "flexible_response", "move_loads", "newmark_along_path", "newmark_reference", "stage_poses"]
 
 #: Default settling tolerance of A13 [m] (+-0.1 mm).
@@ -71,6 +72,17 @@ DEFAULT_N_MODES = 16
 #: former rule, on the frequencies alone at 2 % with the whole quasi-static part re-based at
 #: each change of modes, 5.3 % for D; on a 0.6 s move 0.63 % / 0.42 % for A / D, 73 / 62 sets).
 STRUCTURE_TOLERANCE = 0.02
+#: New modes along the path also once the phase the significant modes' ringing would gather
+#: on the stale frequencies exceeds this [rad] (see :func:`stage_poses`): a phase error
+#: delta_phi of a ringing of amplitude A is an error of ~ delta_phi A, at most delta_phi of the
+#: record's peak; 0.005 rad is half the 1 % budget against the direct Newmark integration,
+#: the other half left to the structure's change (0.45-0.58 % of the peak at STRUCTURE_TOLERANCE).
+#: Measured on D's loaded lift -> 1 s travel -> lower (tests/design/test_reducer_stiffness.py):
+#: 0.21 % of the peak on 58 sets of modes, the structure's rule alone 2.57 % on 4.
+PHASE_TOLERANCE_RAD = 0.005
+#: A mode is significant for the phase rule if it carries at least this fraction of A13's
+#: static flexibility on the modes (trace of ``phi_k phi_k^T / omega_k^2`` over the sum's).
+SIGNIFICANT_FLEXIBILITY = 0.01
 
 
 @dataclass(frozen=True)
@@ -366,7 +378,10 @@ def _lumped_load(beam, i: int, rotations, pos, omega, alpha, acc, g) -> LumpedLo
 def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float, *, start: engine.Stage | None = None) -> list[engine.Stage]:
     """The sets of modes along the path: at the first and the last sample, and wherever A13's
     static flexibility on the modes (:data:`STRUCTURE_TOLERANCE`) has changed by more than
-    ``structure_tolerance`` from the set before, by bisection of the samples (a set at sample
+    ``structure_tolerance`` from the set before, or the frequencies of the significant modes
+    have drifted so far that their ringing would gather more than :data:`PHASE_TOLERANCE_RAD`
+    of phase on the stale ones over the stretch (a long leg changes its structure little and
+    its frequencies enough), by bisection of the samples (a set at sample
     i is used until the next; each new set by a Ritz update from its neighbour). Each set is
     used on the samples nearer its pose than its neighbours' (the last, the end pose's, also
     for the free decay). ``start``: the modes of the first pose if known (the previous move's
@@ -390,8 +405,23 @@ def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float, *, s
         fi = turn @ flexibility(si) @ turn.T
         return float(np.linalg.norm(flexibility(sj) - fi) / np.linalg.norm(fi))
 
+    def phase(si: engine.Stage, sj: engine.Stage) -> float:
+        """The phase [rad] the significant modes' ringing gathers on stale frequencies between
+        ``si`` and ``sj``: each set used up to half-way, the frequency drifting linearly in
+        between, so ``integral |delta omega| dt = |omega_j - omega_i| (t_j - t_i) / 4``; each
+        significant mode of either set paired with the nearest frequency of the other (modes
+        that cross in order are not taken for a drift)."""
+        worst = 0.0
+        for a, b in ((si, sj), (sj, si)):
+            phi = a.modes_full[rows]
+            share = np.einsum("ik,ik->k", phi, phi) / np.maximum(a.omega2, 1e-300)
+            w_a, w_b = np.sqrt(a.omega2[share >= SIGNIFICANT_FLEXIBILITY * share.sum()]), np.sqrt(b.omega2)
+            if w_a.size:
+                worst = max(worst, float(np.abs(w_a[:, None] - w_b[None, :]).min(axis=1).max()))
+        return worst * float(loads.t_s[sj.pose] - loads.t_s[si.pose]) / 4.0
+
     def refine(i: int, j: int, si: engine.Stage, sj: engine.Stage) -> None:
-        if j - i < 2 or change(si, sj) <= structure_tolerance:
+        if j - i < 2 or (change(si, sj) <= structure_tolerance and phase(si, sj) <= PHASE_TOLERANCE_RAD):
             return
         k = (i + j) // 2
         sk = engine.stage(k, k, loads.system_at(k), n_modes, si)
@@ -443,7 +473,8 @@ def flexible_response(robot: Robot, trajectory: Trajectory, *, n_modes: int = DE
         locked: Actuated joints rigid (default: the reducers' torsional stiffness).
         structure_tolerance: New modes along the path once A13's static flexibility on the
             modes has changed by more than this fraction (default 2 %; 0: at every bisection
-            point down to every sample).
+            point down to every sample); also wherever the accumulated phase calls for it
+            (:data:`PHASE_TOLERANCE_RAD`, whatever this fraction).
         initial: The vibration the previous move left at this move's start pose (its
             :attr:`FlexibleResponse.final_state`, ``.decayed(dwell_s)`` through a dwell in
             between); None (default): the move starts at rest.

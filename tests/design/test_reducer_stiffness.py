@@ -21,9 +21,11 @@ import cmrobot
 from cmrobot.design.evaluate import _one_box
 from cmrobot.dynamics.vibration import mode_kinds, natural_frequencies
 from cmrobot.motion.cartesian import cartesian_segment
+from cmrobot.motion.cycle import _cycle_robots, _Legs
 from cmrobot.motion.flexible import flexible_response, newmark_along_path
 from cmrobot.motion.limits import drive_limits
 from cmrobot.motion.pattern import load_pattern, solve_pattern
+from cmrobot.motion.trajectory import Trajectory
 from cmrobot.rigid.cache import robot_for
 from cmrobot.rigid.kinematics import forward_kinematics
 from cmrobot.rigid.payload import Payload
@@ -172,3 +174,39 @@ def test_the_grid_frequency_objectives_by_kind():
     assert by_kind[STIFFER][names[1]] > by_kind[SHIPPED][names[1]] + 2.0  # 12.64 -> 15.56 Hz
     np.testing.assert_allclose(first[SHIPPED], by_kind[SHIPPED][names[1]], rtol=1e-8)
     np.testing.assert_allclose(first[STIFFER], by_kind[STIFFER][names[2]], rtol=1e-8)
+
+
+def _loaded_chain():
+    """(robot, the last box's lift -> travel -> lower as one move): D at the shipped reducer,
+    the legs planned as the pallet cycle plans them (500 Hz), joined end to start (each leg's
+    shorter last step, at rest, taken as a full one, as the flexible response takes it)."""
+    pattern = _pattern()
+    _, empty, loaded = _cycle_robots("D", pattern, params=None, payload_kg=None, allow_overload=False)
+    pick, above_pick, places = solve_pattern(loaded, _one_box(pattern, pattern.n_boxes - 1))
+    place = places[0]
+    legs = _Legs(loaded, empty, rate_hz=500.0, tolerance_m=1e-4, n_modes=20, residual_legs="lower", waypoints=7, gridpoints=30)
+    up = np.array([0.0, 0.0, pattern.approach_height_m])
+    parts = [legs.plan("cartesian", True, pattern.pick_m, pattern.pick_m + up, pick, above_pick, pattern.pick_yaw_rad)[0],
+             legs.plan("ptp", True, None, None, above_pick, place.above_host_rad, None)[0],
+             legs.plan("cartesian", True, place.above_m, place.place_m, place.above_host_rad, None, place.yaw_rad)[0]]
+    joined = [np.vstack([getattr(parts[0], a)] + [getattr(p, a)[1:] for p in parts[1:]])
+              for a in ("theta_rad", "theta_dot_rad_s", "theta_ddot_rad_s2")]
+    t = np.arange(joined[0].shape[0]) / 500.0
+    assert t[-1] > 1.2  # the 0.97 s travel between the 0.15 / 0.17 s vertical legs
+    return loaded, Trajectory("D", t, *joined)
+
+
+def test_a_long_leg_carrying_ringing_is_within_the_budget_of_the_newmark_reference():
+    """The loaded chain lift -> 1 s travel -> lower of the last box (docs/verification.md,
+    Motion): the lift's ringing is carried through the travel, whose structure changes only
+    0.5-1.7 % (the structure rule alone: 4 sets of modes) while the frequencies drift (the
+    lateral 15.5 Hz mode 0.2-0.5 %, the 33 Hz one 10 %), and the phase of the ringing with
+    them. The refresh on the accumulated phase (flexible.PHASE_TOLERANCE_RAD) keeps the whole
+    record within the engine's budget against the direct Newmark integration with K(t), M(t)
+    re-assembled at every sample: 1 % of the record's peak (measured 0.21 %, 58 sets; the
+    structure rule alone 2.57 %)."""
+    robot, chain = _loaded_chain()
+    response = flexible_response(robot, chain, n_modes=20, residual_s=RECORD_S)
+    reference = newmark_along_path(response)
+    peak = float(np.abs(reference).max())
+    np.testing.assert_allclose(response.deflection_m, reference, rtol=0, atol=BUDGET * peak)
