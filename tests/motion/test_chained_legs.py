@@ -5,20 +5,18 @@ into one move; and the cycle's settle wait is that of the chained response."""
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 
 import numpy as np
 import pytest
 
 import cmrobot
-from cmrobot.dynamics import move_response as engine
-from cmrobot.dynamics.vibration import DEFAULT_DAMPING
 from cmrobot.errors import InputError
-from cmrobot.fem._threads import blas_threads
 from cmrobot.motion import Trajectory, point_to_point
 from cmrobot.motion import flexible as flex
 from cmrobot.rigid.payload import Payload
+
+from .conftest import response_on_poses
 
 BOX = Payload(20.0, box_m=(0.4, 0.3, 0.25))
 #: A fast traverse that rings (0.3-0.7 mm residual) and a short lower leg right after it.
@@ -50,21 +48,6 @@ def _joined(a: Trajectory, b: Trajectory) -> Trajectory:
     return Trajectory(a.config, dt * np.arange(parts[0].shape[0]), *parts)
 
 
-def _on_grid(robot, trajectory, poses, initial=None, n_modes: int = flex.DEFAULT_N_MODES):
-    """The engine with sets of modes at ``poses`` (each used on the samples nearest it), from
-    ``initial``'s vibration: the stage placement fixed, so that two computations differ only
-    in what is compared."""
-    loads = flex.move_loads(robot, trajectory)
-    with blas_threads(1):
-        sets = [engine.stage(0, 0, loads.system_at(0), n_modes)]
-        for p in poses[1:]:
-            sets.append(engine.stage(p, p, loads.system_at(p), n_modes, sets[-1]))
-        starts = [0] + [(a + b + 1) // 2 for a, b in zip(poses[:-1], poses[1:])]
-        sets = [dataclasses.replace(st, start=s) for st, s in zip(sets, starts)]
-        return flex._response(robot.config, loads, sets, damping=DEFAULT_DAMPING, tolerance_m=1e-4, residual_s=2.0,
-                              settings={}, initial=initial)
-
-
 def _grid(last: int) -> list[int]:
     return sorted({*range(0, last, EVERY), last})
 
@@ -81,10 +64,10 @@ def test_the_chained_legs_are_one_continuous_simulation(config):
     robot = _robot(config)
     travel, lower = _legs(config)
     n0 = travel.n_samples - 1
-    whole = _on_grid(robot, _joined(travel, lower), _grid(n0) + [n0 + p for p in _grid(lower.n_samples - 1)[1:]])
-    first = _on_grid(robot, travel, _grid(n0))
-    chained = _on_grid(robot, lower, _grid(lower.n_samples - 1), initial=first.final_state)
-    rest = _on_grid(robot, lower, _grid(lower.n_samples - 1))
+    whole = response_on_poses(robot, _joined(travel, lower), _grid(n0) + [n0 + p for p in _grid(lower.n_samples - 1)[1:]])
+    first = response_on_poses(robot, travel, _grid(n0))
+    chained = response_on_poses(robot, lower, _grid(lower.n_samples - 1), initial=first.final_state)
+    rest = response_on_poses(robot, lower, _grid(lower.n_samples - 1))
     peak = np.abs(whole.deflection_m).max()
     assert first.peak_residual_m > 3e-4  # the traverse rings: > 0.3 mm
     np.testing.assert_allclose(first.deflection_m[: n0 + 1], whole.deflection_m[: n0 + 1], rtol=0, atol=1e-4 * peak)

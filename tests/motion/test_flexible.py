@@ -7,7 +7,6 @@ number of modes; rest stays rest; the settling rule; the loads' resultant; bad i
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 
 import numpy as np
@@ -23,6 +22,8 @@ from cmrobot.motion import Trajectory, point_to_point
 from cmrobot.motion import flexible as flex
 from cmrobot.motion.flexible import flexible_response, newmark_along_path, newmark_reference
 from cmrobot.rigid.payload import Payload
+
+from .conftest import response_on_poses
 
 START, END = np.radians([0, 0, 30, -20]), np.radians([60, 30, 60, 30])
 #: 20 kg off the gripper's axis: its centripetal part and the gripper's turn load A13.
@@ -162,16 +163,9 @@ def test_a_base_yaw_along_the_path_is_the_end_pose_response():
 def _every(robot, trajectory, every: int, n_modes: int = flex.DEFAULT_N_MODES):
     """The engine with a set of modes every ``every`` samples (and at the end), each used on
     the samples nearest its pose: the full-refresh path as ``every`` goes to 1."""
-    loads = flex.move_loads(robot, trajectory)
-    last = loads.t_s.size - 1
+    last = trajectory.n_samples - 1
     poses = sorted({*range(0, last, every), last})
-    with blas_threads(1):
-        sets = [engine.stage(0, 0, loads.system_at(0), n_modes)]
-        for p in poses[1:]:
-            sets.append(engine.stage(p, p, loads.system_at(p), n_modes, sets[-1]))
-        starts = [0] + [(a + b + 1) // 2 for a, b in zip(poses[:-1], poses[1:])]
-        sets = [dataclasses.replace(st, start=s) for st, s in zip(sets, starts)]
-        return flex._response(robot.config, loads, sets, damping=DEFAULT_DAMPING, tolerance_m=1e-4, residual_s=1.0, settings={})
+    return response_on_poses(robot, trajectory, poses, n_modes=n_modes, residual_s=1.0)
 
 
 @pytest.mark.parametrize("config", ["A", "D"])

@@ -127,3 +127,23 @@ def _server_children() -> list[int]:
 def server_children():
     """``server_children() -> [pid]`` of the live Meshcat servers this process started."""
     return _server_children
+
+
+def _check_layout(fig) -> None:
+    """Fixed margins (no layout engine); drawn, every axes (ticks, labels, titles and legends
+    included) and the figure's title lie inside the canvas, none over another (half a pixel:
+    rounding of touching edges)."""
+    assert fig.get_layout_engine() is None
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = [ax.get_tightbbox(renderer) for ax in fig.axes] + [fig._suptitle.get_window_extent(renderer)]
+    for k, box in enumerate(boxes):
+        assert fig.bbox.x0 - 0.5 <= box.x0 and box.x1 <= fig.bbox.x1 + 0.5 and fig.bbox.y0 - 0.5 <= box.y0 and box.y1 <= fig.bbox.y1 + 0.5
+        for other in boxes[k + 1:]:
+            assert min(box.x1, other.x1) - max(box.x0, other.x0) <= 0.5 or min(box.y1, other.y1) - max(box.y0, other.y0) <= 0.5
+
+
+@pytest.fixture()
+def check_layout():
+    """``check_layout(fig)``: the figure laid out once, nothing over another or off the canvas."""
+    return _check_layout

@@ -116,7 +116,7 @@ def test_a_comparison_of_one_configuration_draws_its_bars_and_no_change():
     assert all(ax.get_legend() is None and not ax.patches for ax in bottom)
 
 
-def test_the_map_figure_is_laid_out_once_and_nothing_overlaps_or_leaves_the_canvas():
+def test_the_map_figure_is_laid_out_once_and_nothing_overlaps_or_leaves_the_canvas(check_layout):
     """Fixed margins (no layout engine measuring every label again at each save); drawn,
     the two panels, their colour bars and the title lie inside the canvas, none over another."""
     import cmrobot
@@ -124,11 +124,4 @@ def test_the_map_figure_is_laid_out_once_and_nothing_overlaps_or_leaves_the_canv
     from cmrobot.viz import plot_inertia_map
 
     fig = plot_inertia_map(inertia_map(cmrobot.load("D"), 5, progress=False))
-    assert fig.get_layout_engine() is None
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    boxes = [ax.get_tightbbox(renderer) for ax in fig.axes] + [fig._suptitle.get_window_extent(renderer)]
-    for k, box in enumerate(boxes):
-        assert fig.bbox.x0 - 0.5 <= box.x0 and box.x1 <= fig.bbox.x1 + 0.5 and fig.bbox.y0 - 0.5 <= box.y0 and box.y1 <= fig.bbox.y1 + 0.5
-        for other in boxes[k + 1:]:  # half a pixel: rounding of touching edges
-            assert min(box.x1, other.x1) - max(box.x0, other.x0) <= 0.5 or min(box.y1, other.y1) - max(box.y0, other.y0) <= 0.5
+    check_layout(fig)

@@ -193,16 +193,9 @@ def test_responses_show_a_readable_window_the_load_and_the_whole_record(results,
 
 
 @pytest.mark.parametrize("directions", [("y", "z"), ("x", "y", "z")])
-def test_the_response_figure_is_laid_out_once_and_nothing_overlaps_or_leaves_the_canvas(results, directions):
+def test_the_response_figure_is_laid_out_once_and_nothing_overlaps_or_leaves_the_canvas(results, directions, check_layout):
     """Fixed margins (no layout engine measuring every label again at each save); drawn,
     every panel (ticks, labels, title and legend included) and the figure's title lie inside
     the canvas, none over another."""
     fig = vp.plot_responses(results, directions=directions)
-    assert fig.get_layout_engine() is None
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    boxes = [ax.get_tightbbox(renderer) for ax in fig.axes] + [fig._suptitle.get_window_extent(renderer)]
-    for k, box in enumerate(boxes):
-        assert fig.bbox.x0 - 0.5 <= box.x0 and box.x1 <= fig.bbox.x1 + 0.5 and fig.bbox.y0 - 0.5 <= box.y0 and box.y1 <= fig.bbox.y1 + 0.5
-        for other in boxes[k + 1:]:  # half a pixel: rounding of touching edges
-            assert min(box.x1, other.x1) - max(box.x0, other.x0) <= 0.5 or min(box.y1, other.y1) - max(box.y0, other.y0) <= 0.5
+    check_layout(fig)
