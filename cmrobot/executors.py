@@ -272,6 +272,11 @@ def _init_worker_process() -> None:
     threadpool_limits(limits=1)  # libraries already loaded (numpy's OpenBLAS, Pinocchio's OpenMP)
 
 
+#: How long :meth:`_AutoSession.close` waits for an idle worker to leave on its own [s] (it
+#: takes milliseconds; a worker still busy after this is stopped).
+IDLE_EXIT_S = 2.0
+
+
 class WorkerLost(Exception):
     """Cause recorded for a block lost with a pool's worker process."""
 
@@ -435,11 +440,21 @@ class _AutoSession(Session):
         pool, self._pool = self._pool, None
         if pool is None:
             return
-        processes = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for process in processes:  # a worker still starting, or running a block no one waits for: not waited for
-            process.terminate()
-        for process in processes:
+        processes = dict(getattr(pool, "_processes", None) or {})  # pid -> process
+        ready = set(self._ready)
+        pool.shutdown(wait=False, cancel_futures=True)  # the pool's sentinels tell idle workers to leave
+        for pid, process in processes.items():
+            if pid not in ready:  # a worker still starting: not waited for
+                process.terminate()
+        # a worker that is up leaves on its sentinel and runs its exit handlers: a terminated one leaks
+        # the semaphores it made (e.g. tqdm's lock of a progress bar) and the resource tracker warns at
+        # exit; one still running a block no one waits for is stopped after IDLE_EXIT_S
+        for pid, process in processes.items():
+            if pid in ready:
+                process.join(timeout=IDLE_EXIT_S)
+                if process.is_alive():
+                    process.terminate()
+        for process in processes.values():
             process.join(timeout=10.0)
 
     def map(self, function, blocks, *, desc="", progress=None) -> list:

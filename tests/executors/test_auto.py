@@ -6,9 +6,12 @@ neither waits for them nor leaves them behind."""
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import time
 from collections import Counter
 from functools import partial
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,6 +26,8 @@ from cmrobot.executors import EXECUTORS, Executor
 #: Longest a tiny sweep's session may take to open, run and close [s]: no waiting for a
 #: worker's start-up (1-3 s on this 2-core machine, longer under load).
 TINY_SESSION_S = 0.8
+#: The worker-side block functions' folder (importable by a fresh interpreter).
+WORKERSIDE = Path(__file__).parent / "workerside"
 
 
 @pytest.fixture(scope="module")
@@ -135,3 +140,28 @@ def test_start_brings_the_worker_up_before_the_first_sweep(blocks_module):
             time.sleep(0.05)
         out = session.map(partial(blocks_module.pid_and_square, 0.1), range(6), progress=False)
         assert len({pid for pid, _ in out}) == 2
+
+
+def test_closing_a_session_lets_its_worker_leave_without_leaking_semaphores(tmp_path):
+    """A worker that made a semaphore (tqdm's lock, by a progress bar in a block) and is then
+    stopped by ``terminate`` never unlinks it: Python's resource tracker warns "leaked semaphore
+    objects" on the user's terminal at exit (seen after ``cmrobot cycle --executor auto``). An
+    idle worker now leaves on the pool's sentinel, running its exit handlers. Run in a fresh
+    interpreter: the warning is printed by its resource tracker as it exits."""
+    script = tmp_path / "sweep.py"
+    script.write_text(
+        "import sys, time\n"
+        f"sys.path.insert(0, {str(WORKERSIDE)!r})\n"
+        "from functools import partial\n"
+        "from executor_test_blocks import pid_under_a_progress_bar\n"
+        "from cmrobot.executors import Executor\n"
+        "if __name__ == '__main__':\n"
+        "    with Executor('auto', workers=2).session() as session:\n"
+        "        deadline = time.monotonic() + 60.0\n"
+        "        while len({pid for pid, _ in session.map(partial(pid_under_a_progress_bar, 0.2), range(6), progress=False)}) < 2:\n"
+        "            assert time.monotonic() < deadline, 'the worker never ran a block'\n"
+        "    print('done')\n")
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "done"
+    assert "leaked" not in run.stderr, run.stderr

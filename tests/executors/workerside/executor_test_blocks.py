@@ -120,3 +120,13 @@ def worker_settings() -> tuple:
     return (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS"),
             dask.config.get("distributed.worker.profile.enabled"), dask.config.get("distributed.admin.tick.interval"),
             dask.config.get("distributed.worker.memory.monitor-interval"))
+
+
+def pid_under_a_progress_bar(delay_s, item):
+    """(pid, item) after ``delay_s`` inside a (quiet) progress bar: tqdm makes a multiprocessing lock,
+    a semaphore, in the process that runs the block."""
+    from cmrobot.progress import progress_bar
+
+    with progress_bar(total=1, desc="block", enabled=False):
+        time.sleep(delay_s)
+    return os.getpid(), item
