@@ -43,6 +43,8 @@ is for ARPACK's start vector); the natural frequency's relative error is half th
 from __future__ import annotations
 
 import functools
+import math
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -53,7 +55,7 @@ import scipy.sparse.linalg as spla
 from ._types import FloatArray, SparseMatrix, sparse_dot
 from .errors import FEMError, FEMInputError
 
-__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RTOL", "START_VECTOR_SEED", "block_size", "extrapolated_guess", "subspace_modes"]
+__all__ = ["DEFAULT_MAX_ITERATIONS", "DEFAULT_RTOL", "EXTRAPOLATION_BLOCKS", "START_VECTOR_SEED", "block_size", "extrapolated_guess", "subspace_modes"]
 
 #: Default bound on the relative eigenvalue error (λ = ω²) of every returned mode: 1e-12 leaves
 #: the frequencies within 5e-13 of the exact ones, four orders below the 1e-8 the maps promise
@@ -63,6 +65,10 @@ DEFAULT_RTOL = 1e-12
 DEFAULT_MAX_ITERATIONS = 300
 #: Seed of the pseudo-random columns that fill the block beyond the guess.
 START_VECTOR_SEED = 20240607
+#: Ritz blocks of a path's last systems :func:`extrapolated_guess` uses at most (a cubic in the step:
+#: 1.8-1.95 steps a pose on three rows of D's 41 x 41 grid against 2.15 from two blocks; five
+#: took 1.73-1.83, six no fewer: higher degrees amplify the unconverged columns' noise).
+EXTRAPOLATION_BLOCKS = 4
 
 
 def block_size(n_modes: int, n_dof: int) -> int:
@@ -70,20 +76,34 @@ def block_size(n_modes: int, n_dof: int) -> int:
     return int(min(n_dof, max(-(-5 * n_modes // 2), n_modes + 8)))
 
 
-def extrapolated_guess(block: FloatArray, previous: FloatArray | None) -> FloatArray:
+def extrapolated_guess(blocks: Sequence[FloatArray]) -> FloatArray:
     """The guess for the next system of a path at about equal steps from the Ritz blocks of the
-    last two, ``2 X_k − X_{k−1}`` column by column (each column of ``previous`` signed to agree
-    with its counterpart: a Ritz vector's sign is arbitrary), an error of second order in the
-    step where ``X_k`` alone leaves one of first order (on the maps' grid rows: 2.4 steps
-    instead of 3.2). ``block`` itself when there is no ``previous`` block of its shape (the
-    path's first system, or a block of other size). A column that does not follow (modes that
-    cross) only slows the iteration: the stopping bound does not depend on the guess."""
-    X = np.asarray(block, dtype=float)
-    if previous is None or np.shape(previous) != X.shape:
+    last ones, ``blocks`` (newest first): the polynomial through the newest
+    :data:`EXTRAPOLATION_BLOCKS` of the same shape, at the next step, column by column
+    (``2 X_k − X_{k−1}`` from two, ``4 X_k − 6 X_{k−1} + 4 X_{k−2} − X_{k−3}`` from four: binomial
+    weights; each older column signed to agree with its counterpart in ``X_k``, a Ritz vector's sign
+    being arbitrary). From ``k`` blocks the error is of order ``k`` in the step, where ``X_k`` alone
+    leaves one of first order (on the maps' grid rows: 3.1 steps a pose from one block, 2.15 from
+    two, 1.8-1.95 from four). The newest block itself when it is the only one of its shape (the
+    path's first system, or more modes asked at the last). A column that does not follow (modes that
+    cross) only slows the iteration: the stopping bound does not depend on the guess.
+
+    Raises:
+        FEMInputError: ``blocks`` is empty.
+    """
+    if len(blocks) == 0:
+        raise FEMInputError("extrapolated_guess needs at least one Ritz block (the newest first).")
+    X = np.asarray(blocks[0], dtype=float)
+    same = [X]
+    for block in blocks[1:EXTRAPOLATION_BLOCKS]:
+        if np.shape(block) != X.shape:
+            break
+        P = np.asarray(block, dtype=float)
+        same.append(P * np.where(np.einsum("ij,ij->j", X, P) < 0.0, -1.0, 1.0))
+    k = len(same)
+    if k == 1:
         return X
-    P = np.asarray(previous, dtype=float)
-    sign = np.where(np.einsum("ij,ij->j", X, P) < 0.0, -1.0, 1.0)
-    guess: FloatArray = 2.0 * X - P * sign
+    guess: FloatArray = sum(((-1) ** j * math.comb(k, j + 1) * P for j, P in enumerate(same)), np.zeros_like(X))
     return guess
 
 

@@ -25,9 +25,9 @@ entity kept in its rigid body's frame (:meth:`BeamModel.geometry_at`); each pose
 re-places it and re-assembles it (:class:`cmrobot.fem.FrameAssembler`: cached element
 matrices, fixed patterns), factorises K once (static compliance and the eigen-solver share
 it), computes the lowest modes by subspace iteration warm-started along the grid row from the
-Ritz blocks of the row's last two nodes, extrapolated (:func:`fem.extrapolated_guess`;
-from the last node's alone at the row's second node; cold -- a fixed pseudo-random start --
-at each row's first node, so the numbers do not depend on the blocks; every eigenvalue within
+Ritz blocks of the row's last four nodes, extrapolated (:func:`fem.extrapolated_guess`: a
+cubic; from fewer at the row's second to fourth node, from the last block alone after a mechanism
+pose; cold -- a fixed pseudo-random start -- at each row's first node, so the numbers do not depend on the blocks; every eigenvalue within
 :data:`EIGEN_RTOL` of the exact one) and evaluates the closed-form response. Nothing is
 time-stepped. The section solutions behind the beam model come from the disk cache of
 :mod:`fem.section_solver` after the first run.
@@ -433,21 +433,23 @@ def _map_poses(block: dict) -> dict:
     notes, worst = [], 0.0
     options = block["options"]
     row_start = np.asarray(block.get("row_start", np.ones(len(thetas), bool)), bool)
-    last = before = None  # the Ritz blocks of the row's last two poses
+    history: list[np.ndarray] = []  # the Ritz blocks of the row's last poses, newest first, one grid step apart
+    stale: list[np.ndarray] = []  # after a mechanism pose: the block before it (two steps away), alone
     for i, theta in enumerate(thetas):
         # every pose closed from the reference pose: the same bits whatever the blocks
         closed = solver.solve_near(theta, reference)
         worst = max(worst, closed.residual_m)
         if row_start[i]:  # the eigen-solver's warm starts run along a grid row, cold at its first node
-            last = before = None
-        guess = None if last is None else fem.extrapolated_guess(last, before)
+            history, stale = [], []
+        start = history or stale
+        guess = fem.extrapolated_guess(start) if start else None
         try:
             result = _pose(worker, closed.q, float(theta[0]), options, guess)
-            last, before = result["modes"], last
+            history = [result["modes"], *history[: fem.subspace.EXTRAPOLATION_BLOCKS - 1]]
         except _Mechanism as exc:
             mechanism[i] = True
             notes.append((i, str(exc)))
-            before = None  # the next pose starts from the last pose's block alone (two steps away)
+            history, stale = [], start[:1]
             continue
         for name in names:
             values[name][i] = result[name]

@@ -124,30 +124,50 @@ def test_bad_input_names_the_value():
 def test_an_extrapolated_guess_along_a_path_takes_fewer_steps_and_gives_the_same_modes():
     """Pencils K(t) = D(t) K D(t) at equal steps of t (a sweep's path): the guess 2 X_k - X_(k-1)
     from the last two Ritz blocks starts closer than X_k alone (an error of second order in the
-    step), whatever the signs of the previous block's columns; the modes are the same within the bounds."""
+    step), the cubic from the last four closer still, whatever the signs of the older blocks'
+    columns; the modes are the same within the bounds."""
     K, M = random_pencil(200, 5)
     rng = np.random.default_rng(8)
     drift = 1e-3 * rng.standard_normal(K.shape[0])
 
     def at(t: float) -> sp.csr_matrix:
-        D = sp.diags(1.0 + t * drift)
+        D = sp.diags(1.0 + t * drift + 0.3 * (t * drift) ** 2)
         return sp.csr_matrix(D @ K @ D)
 
     n = 10
-    *_, before = subspace_modes(at(0.0), M, n)
-    *_, last = subspace_modes(at(1.0), M, n, guess=before)
-    plain = subspace_modes(at(2.0), M, n, guess=last)
-    guess = fem.extrapolated_guess(last, before)
-    flipped = before * np.where(np.arange(before.shape[1]) % 2 == 0, -1.0, 1.0)  # Ritz vectors' signs are arbitrary
-    assert np.array_equal(fem.extrapolated_guess(last, flipped), guess)
-    extrapolated = subspace_modes(at(2.0), M, n, guess=guess)
-    assert extrapolated[3] < plain[3]
-    ref = reference(at(2.0), M, n)
-    for lam, _, bounds, _, _ in (plain, extrapolated):
+    blocks = [subspace_modes(at(0.0), M, n)[4]]
+    for t in (1.0, 2.0, 3.0):
+        blocks.insert(0, subspace_modes(at(t), M, n, guess=blocks[0])[4])  # newest first
+    plain = subspace_modes(at(4.0), M, n, guess=blocks[0])
+    linear = fem.extrapolated_guess(blocks[:2])
+    assert np.array_equal(linear, 2.0 * blocks[0] - blocks[1] * np.sign(np.einsum("ij,ij->j", blocks[0], blocks[1])))
+    cubic = fem.extrapolated_guess(blocks)
+    flipped = [blocks[0], *(b * np.where(np.arange(b.shape[1]) % 2 == k % 2, -1.0, 1.0) for k, b in enumerate(blocks[1:]))]
+    assert np.array_equal(fem.extrapolated_guess(flipped), cubic)  # Ritz vectors' signs are arbitrary
+    from_two, from_four = subspace_modes(at(4.0), M, n, guess=linear), subspace_modes(at(4.0), M, n, guess=cubic)
+    assert from_four[3] < from_two[3] < plain[3]
+    ref = reference(at(4.0), M, n)
+    for lam, _, bounds, _, _ in (plain, from_two, from_four):
         assert np.all(np.abs(lam / ref - 1.0) <= bounds + 500 * EPS)
-    # no previous block, or one of another shape (more modes were asked at the last system): the last block alone
-    assert np.array_equal(fem.extrapolated_guess(last, None), last)
-    assert np.array_equal(fem.extrapolated_guess(last, before[:, :-1]), last)
+    # one block, or older ones of another shape (more modes were asked at the last system): the newest alone
+    assert np.array_equal(fem.extrapolated_guess(blocks[:1]), blocks[0])
+    assert np.array_equal(fem.extrapolated_guess([blocks[0], blocks[1][:, :-1], blocks[2]]), blocks[0])
+    with pytest.raises(fem.FEMInputError, match="at least one"):
+        fem.extrapolated_guess([])
+
+
+def test_the_extrapolated_guess_continues_a_cubic_exactly():
+    """Blocks that follow a cubic in the step (columns that keep their signs) are continued to the
+    next step to round-off: the binomial weights 4, -6, 4, -1 are the cubic through four points."""
+    rng = np.random.default_rng(3)
+    A, B, C, D = (rng.standard_normal((30, 5)) for _ in range(4))
+    A += 10.0  # every block's columns agree in sign with the newest's
+
+    def at(s: float) -> np.ndarray:
+        return A + s * B + s**2 * C + 0.1 * s**3 * D
+
+    blocks = [at(s) for s in (0.3, 0.2, 0.1, 0.0, -0.1)]  # newest first, one step of 0.1 apart; the fifth unused
+    np.testing.assert_allclose(fem.extrapolated_guess(blocks), at(0.4), rtol=0, atol=1e-12)  # ~15 x ε x |A|: the weights' sum of |.|
 
 
 def test_a_full_guess_with_dependent_columns_is_orthonormalised_and_converges():
