@@ -74,6 +74,9 @@ SIGNIFICANT = 1e-4
 MAX_WINDOW_S = 3600.0
 #: Halvings of a sampling interval before its maximum is only bounded, not found.
 MAX_SPLITS = 6
+#: The attenuation search's start is bracketed this many times narrower per evaluation of the
+#: envelope at BRACKET - 1 times (three calls to 1e-6 of it, where bisection took twenty).
+BRACKET = 128
 
 
 @dataclass(frozen=True)
@@ -385,10 +388,13 @@ class PulseResponse:
         values: FloatArray = a[k, :orders] @ (decay * np.cos(wt)) + b[k, :orders] @ (decay * np.sin(wt) / w)
         return values
 
-    def _root(self, k: int, order: int, lo: float, hi: float, level: float = 0.0) -> float:
+    def _root(self, k: int, order: int, lo: float, hi: float, level: float = 0.0, *,
+              ends: tuple[float, float] | None = None) -> float:
         """The root in [lo, hi] (a bracket) of the order-th derivative of x_k (order >= 1) or
         of ``|x_k| - level`` (order 0): Newton steps kept inside the bracket, bisection when
-        they would leave it."""
+        they would leave it; from the secant point of the function's values at the ends,
+        ``ends``, when the caller has them (an error of second order in the bracket's width
+        where the midpoint leaves one of first: a Newton step fewer), else from the midpoint."""
         def g(t: float) -> tuple[float, float]:
             v = self._values(k, t, order + 2)
             if order == 0:
@@ -396,9 +402,12 @@ class PulseResponse:
                 return sign * v[0] - level, sign * v[1]
             return float(v[order]), float(v[order + 1])
 
-        positive_low = g(lo)[0] > 0
+        low = g(lo)[0] if ends is None else ends[0]
+        positive_low = low > 0
         xtol = 1e-12 * (hi - lo)  # a time to 1e-12 of the sampling step: far below any use of it
         t = 0.5 * (lo + hi)
+        if ends is not None and lo < lo - low * (hi - lo) / (ends[1] - low) < hi:
+            t = lo - low * (hi - lo) / (ends[1] - low)
         for _ in range(100):
             value, slope = g(t)
             if value == 0.0:
@@ -429,7 +438,7 @@ class PulseResponse:
         ends = max((abs(float(v_lo[0])), lo), (abs(float(v_hi[0])), hi))
         if abs(v_lo[2]) > (hi - lo) * self._envelope_1(k, 3, lo):
             if v_lo[1] * v_hi[1] < 0:
-                root = self._root(k, 1, lo, hi)
+                root = self._root(k, 1, lo, hi, ends=(float(v_lo[1]), float(v_hi[1])))
                 ends = max(ends, (abs(float(self._values(k, root, 1)[0])), root))
             return ends[0], ends[0], ends[1]
         if depth >= MAX_SPLITS:
@@ -566,12 +575,11 @@ class PulseResponse:
         while self._envelope_1(k, 0, hi) > threshold:
             hi *= 2.0
         lo = 0.0
-        for _ in range(200):  # the envelope decreases: bisection to the time it meets the threshold
-            mid = 0.5 * (lo + hi)
-            if self._envelope_1(k, 0, mid) > threshold:
-                lo = mid
-            else:
-                hi = mid
+        for _ in range(20):  # the envelope decreases: the bracket of the time it meets the threshold, BRACKET x narrower a call
+            times = np.linspace(lo, hi, BRACKET + 1)[1:-1]
+            below = np.flatnonzero(self._envelope(times, 0)[:, k] <= threshold)
+            first = int(below[0]) if below.size else times.size
+            lo, hi = (float(times[first - 1]) if first else lo), (float(times[first]) if below.size else hi)
             if hi - lo <= 1e-6 * hi:  # only a start for the backward search: env(hi) <= threshold holds
                 break
         end = hi
@@ -585,9 +593,10 @@ class PulseResponse:
                 lo_i, hi_i = float(tau[i]), float(tau[i + 1])
                 high, value, at = self._sup(k, lo_i, hi_i)
                 if value >= threshold:  # the last crossing follows the largest value of the interval
-                    if abs(float(self._values(k, hi_i, 1)[0])) >= threshold:
+                    at_end = abs(float(self._values(k, hi_i, 1)[0]))
+                    if at_end >= threshold:
                         return hi_i
-                    return self._root(k, 0, at, hi_i, threshold)
+                    return self._root(k, 0, at, hi_i, threshold, ends=(value - threshold, at_end - threshold))
                 if high >= threshold:  # not resolved after MAX_SPLITS halvings: the interval's end
                     return hi_i
             end = float(tau[0])
