@@ -308,11 +308,41 @@ def test_frequencies_are_the_shift_invert_lanczos_ones_within_1e_8():
     assert np.all(np.abs(cold.eigenvalues_rad2_s2 / dense - 1.0) <= cold.error_bounds + 1e-10)
 
 
+def test_the_pulse_metrics_are_those_of_converged_modes():
+    """Every node of a 7 x 7 map of D: the peaks, period, attenuation time and truncation bounds
+    the map gives (modes warm-started along the rows, each eigenvalue within EIGEN_RTOL = 1e-9)
+    against the same pulse solution on modes converged to 1e-13 (a cold subspace start on the same
+    assembled system). A Ritz vector's error is first order in its residual where its eigenvalue's is
+    second, so the shapes -- and the peaks, linear in them -- may move by up to ~sqrt(1e-9) = 3e-5 in
+    the worst case; measured 1.8e-10 here and 6.8e-8 against the map of the code before the cubic warm
+    start (123 poses of three rows of the 41 x 41 grid): peaks and attenuation within 1e-6. The period
+    is the dominant mode's: a frequency, within 1e-8. The truncation bounds carry the residual
+    flexibility, K^-1 less the 16 modes' part, a difference that amplifies the shapes' error (2.7e-6
+    here, 4.5e-5 against the code before): within 1e-3, a bound compared with 1e-3 of the peak."""
+    robot = cmrobot.load("D")
+    dmap = dynamics_map(robot, 7, rows_per_block=2)
+    grid = dmap.grid
+    reference_host = maps._reference_host(robot, grid)
+    worker = maps._local_worker(robot, reference_host, False)
+    reference = robot.solver.solve(robot.workspace.from_host(reference_host))
+    options = maps._map_options(Excitation(), maps.DEFAULT_DAMPING, maps.DEFAULT_N_MODES, maps.DEFAULT_TRUNCATION_TARGET, 0.05, None)
+    end = worker.beam.end_node
+    outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
+    for i, j in zip(*np.nonzero(grid.inside)):
+        system = maps._factorised(worker, robot.solver.solve_near(grid.theta_rad[i, j], reference).q)
+        converged = fem.modal_analysis(system, maps.DEFAULT_N_MODES, method="subspace", rtol=1e-13)
+        _, metrics, peaks = maps._pulse_peaks(system, converged, outputs, options)
+        for name, expected, rtol in (("max_y_m", peaks[1][0], 1e-6), ("max_z_m", peaks[2][0], 1e-6), ("period_s", metrics.period_s, 1e-8),
+                                     ("attenuation_s", metrics.attenuation_time_s, 1e-6), ("truncation_y_m", peaks[1][1], 1e-3),
+                                     ("truncation_z_m", peaks[2][1], 1e-3)):
+            np.testing.assert_allclose(getattr(dmap, name)[i, j], expected, rtol=rtol, atol=0, err_msg=f"{name} at node {(i, j)}")
+
+
 def test_warm_starts_along_a_row_take_few_subspace_steps(monkeypatch):
     """The kernel's cost is its subspace steps: along a row of the 41 x 41 grid each pose starts
-    from the last two poses' Ritz blocks extrapolated, with 5n/2 vectors, so a warm pose takes
-    2-3 steps (5.1 with the previous pose's block of 2n vectors alone, at EIGEN_RTOL 1e-10, before);
-    the row's first pose starts cold, and only it."""
+    from the last four poses' Ritz blocks extrapolated, with 5n/2 vectors, so a warm pose takes
+    1-3 steps, 1.75 on average over D's 41 x 41 map (2.15 from the last two poses' blocks; 5.1 with the previous pose's block of 2n vectors alone, at EIGEN_RTOL 1e-10, before); the row's
+    first pose starts cold, and only it."""
     steps = []
     analysis = fem.modal_analysis
 
@@ -330,7 +360,7 @@ def test_warm_starts_along_a_row_take_few_subspace_steps(monkeypatch):
     result = maps._map_block(blocks[len(blocks) // 2])  # the middle row
     warm = [n for started, n in steps if started]
     assert not result["mechanism"].any() and len(steps) - len(warm) == 1  # one cold start (no failed warm start)
-    assert len(warm) >= 30 and np.mean(warm) <= 3.0 and max(warm) <= 4
+    assert len(warm) >= 30 and np.mean(warm) <= 2.0 and max(warm) <= 4
 
 
 def _openblas_threads() -> list[int]:
