@@ -74,9 +74,6 @@ SIGNIFICANT = 1e-4
 MAX_WINDOW_S = 3600.0
 #: Halvings of a sampling interval before its maximum is only bounded, not found.
 MAX_SPLITS = 6
-#: The attenuation search's start is bracketed this many times narrower per evaluation of the
-#: envelope at BRACKET - 1 times (three calls to 1e-6 of it, where bisection took twenty).
-BRACKET = 128
 
 
 @dataclass(frozen=True)
@@ -575,11 +572,12 @@ class PulseResponse:
         while self._envelope_1(k, 0, hi) > threshold:
             hi *= 2.0
         lo = 0.0
-        for _ in range(20):  # the envelope decreases: the bracket of the time it meets the threshold, BRACKET x narrower a call
-            times = np.linspace(lo, hi, BRACKET + 1)[1:-1]
-            below = np.flatnonzero(self._envelope(times, 0)[:, k] <= threshold)
-            first = int(below[0]) if below.size else times.size
-            lo, hi = (float(times[first - 1]) if first else lo), (float(times[first]) if below.size else hi)
+        for _ in range(200):  # the envelope decreases: bisection to the time it meets the threshold
+            mid = 0.5 * (lo + hi)
+            if self._envelope_1(k, 0, mid) > threshold:
+                lo = mid
+            else:
+                hi = mid
             if hi - lo <= 1e-6 * hi:  # only a start for the backward search: env(hi) <= threshold holds
                 break
         end = hi

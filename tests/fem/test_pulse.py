@@ -114,12 +114,10 @@ def _counted(monkeypatch, name: str) -> list:
     return calls
 
 
-def test_roots_start_from_the_secant_point_and_the_attenuation_search_from_a_few_envelope_calls(monkeypatch):
+def test_roots_start_from_the_secant_point(monkeypatch):
     """Speed without other numbers: a root of x' bracketed by a sampling interval is found from the
     secant point of x' at its ends in fewer evaluations than from the midpoint (the same root to
-    1e-12 of the interval, the Newton tolerance), and the attenuation search's start -- where the
-    envelope meets the threshold, to 1e-6 -- takes at most 3 vectorised envelope calls (BRACKET = 128
-    times narrower each) besides the doublings, where bisection took ~20 scalar ones (26 calls here)."""
+    1e-12 of the interval, the Newton tolerance)."""
     modal, damping = _oscillator(6.0, 0.0)
     response = fem.rectangular_pulse_response(modal, load=(1, "rx"), amplitude_n=F, duration_s=T, damping=damping, outputs=[(1, "rx")])
     h = response._step_s(0)
@@ -133,13 +131,6 @@ def test_roots_start_from_the_secant_point_and_the_attenuation_search_from_a_few
     secant = response._root(0, 1, lo, hi, ends=(float(x1[i]), float(x1[i + 1])))
     assert len(values) < from_midpoint - 1  # the end's evaluation and at least one Newton step fewer
     assert abs(secant - midpoint) <= 2e-12 * h
-    envelope, scalar = _counted(monkeypatch, "_envelope"), _counted(monkeypatch, "_envelope_1")
-    threshold = 0.05 * response.peak(0)[0]
-    envelope.clear(), scalar.clear()
-    response._attenuation(0, threshold)
-    # order 0: the envelope itself (the backward search asks order 2, its refinements order 3); the scalar
-    # ones: the check at 0, the doublings from 1/σ (3 here: 1.33 s holds the 5 % crossing at ~1 s) and the search's end
-    assert len([a for a in envelope if a[1] == 0]) <= 3 and len([a for a in scalar if a[1] == 0]) <= 6
 
 
 def test_undamped_single_mode_amplitude_is_the_textbook_one():
