@@ -5,10 +5,10 @@ temporary folder as ``cmrobot_baseline`` (its own imports renamed), so that both
 process: D's map on the same grid, baseline then this code, ``--rounds`` times, each with its
 robot, beam model and workers built before the clock starts (the warm kernel of issue 14:
 target <= 2 s for the 41 x 41 map on 2 cores). The machine's load falls on both alike, which
-makes the ratio the figure to read on a shared machine. Reported per pose: the wall time
-(best round) and the CPU time of this process and its pool's workers (best round: the
-kernel's own cost, less sensitive to other jobs than the wall time); and the largest
-relative difference of each of the map's arrays from the baseline's.
+makes the ratio the figure to read on a shared machine. Reported per pose, with the load
+average before and after: the wall time (best round) and the CPU time of this process and its
+pool's workers (best round: the kernel's own cost, less sensitive to other jobs than the wall
+time); and the largest relative difference of each of the map's arrays from the baseline's.
 
 Run: ``python benchmarks/bench_map_kernel.py [--baseline main] [--grid 41] [--rounds 2]
 [--executor processes --workers 2]``.
@@ -20,6 +20,7 @@ import argparse
 import importlib
 import io
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -98,10 +99,12 @@ def main(argv=None) -> int:
     parser.add_argument("--executor", choices=("serial", "processes"), default="serial")
     parser.add_argument("--workers", type=int)
     args = parser.parse_args(argv)
+    load = [os.getloadavg()[0]]
     with tempfile.TemporaryDirectory(prefix="bench-map-kernel-") as folder:
         baseline_package(args.baseline, Path(folder))
         sys.path.insert(0, folder)  # worker processes start with this process's path
         out = run({"baseline": NAME, "this": "cmrobot"}, args.grid, args.rounds, args.executor, args.workers)
+    load.append(os.getloadavg()[0])
     maps = out.pop("maps")
     poses = int(maps["this"].grid.inside.sum())
     quantities = importlib.import_module("cmrobot.dynamics.maps")
@@ -111,13 +114,13 @@ def main(argv=None) -> int:
         ok = np.isfinite(old) & (old != 0)
         difference[name] = float(np.max(np.abs(new[ok] / old[ok] - 1.0))) if ok.any() else 0.0
     print(f"D's {args.grid} x {args.grid} dynamics map ({poses} poses), executor {args.executor}, baseline {args.baseline}, "
-          f"best of {args.rounds} alternating runs")
+          f"best of {args.rounds} alternating runs, load average (1 min) {load[0]:.1f} before, {load[1]:.1f} after")
     for label in ("baseline", "this"):
         cpu = f", CPU {1e3 * out['cpu'][label] / poses:.2f} ms a pose (this process and its workers)"
         print(f"  {label:8s}: {out['wall'][label]:7.2f} s, {1e3 * out['wall'][label] / poses:6.2f} ms a pose{cpu}")
     print(f"  baseline / this: wall {out['wall']['baseline'] / out['wall']['this']:.2f} x, CPU {out['cpu']['baseline'] / out['cpu']['this']:.2f} x")
     print("  largest relative difference from the baseline: " + ", ".join(f"{k} {v:.1e}" for k, v in difference.items()))
-    print(json.dumps({"grid": args.grid, "poses": poses, "executor": args.executor, "baseline": args.baseline, **out,
+    print(json.dumps({"grid": args.grid, "poses": poses, "executor": args.executor, "baseline": args.baseline, "load_average": load, **out,
                       "relative_difference": difference}))
     return 0
 
