@@ -88,7 +88,7 @@ from .orientation import (
     reference_vector_to_roll,
     roll_to_reference_vector,
 )
-from .pulse import PulseMetrics, PulseResponse, rectangular_pulse_response
+from .pulse import PulseMetrics, PulseResponse, pulse_metrics, pulse_peaks, rectangular_pulse_response
 from .reassembly import FrameAssembler
 from .sections import Section, circle, hollow_rectangle, rectangle, tube
 from .serialize import frame_from_dict, frame_to_dict
@@ -142,6 +142,8 @@ __all__ = [
     "local_stiffness",
     "modal_analysis",
     "paper_rotation",
+    "pulse_metrics",
+    "pulse_peaks",
     "rayleigh_ratio",
     "rectangle",
     "rectangular_pulse_response",

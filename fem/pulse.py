@@ -28,6 +28,9 @@ After the pulse (the residual vibration) :meth:`PulseResponse.metrics` finds
   runs any number of periods past it, so the response always settles (tested against
   :func:`~fem.metrics.settling_time` on a long sampled record: the same time to a sample).
 
+The searches run on many responses at once (:func:`pulse_metrics`, :func:`pulse_peaks`: a map's
+grid row; :mod:`fem.pulse_search`), one response's metrics being the searches on it alone.
+
 **Truncation.** With only the lowest ``m`` modes, the contribution of the others is
 bounded (:meth:`PulseResponse.truncation_bound_m`) by
 ``|F| (1 + D_E(T)) D_x(τ) √(r_oo r_ll)`` after the pulse, where ``r_oo``, ``r_ll`` are the
@@ -59,21 +62,9 @@ from .damping import RayleighDamping
 from .entities import node_dof_pair, node_dof_pairs
 from .errors import FEMInputError
 from .modal import ModalResult
+from .pulse_search import Lanes, attenuation_times, peaks
 
-__all__ = ["PulseMetrics", "PulseResponse", "rectangular_pulse_response"]
-
-#: Samples per evaluated chunk of the residual vibration.
-CHUNK = 256
-#: A chunk's basis functions come from their values at every FINE-th sample and at the FINE offsets between.
-FINE = 16
-#: Sampling: this many samples per period of the fastest mode that matters.
-SAMPLES_PER_PERIOD = 16
-#: A mode "matters" for the sampling step when its envelope is above this share of the total.
-SIGNIFICANT = 1e-4
-#: Longest residual window searched [s] before giving up (a nearly undamped response).
-MAX_WINDOW_S = 3600.0
-#: Halvings of a sampling interval before its maximum is only bounded, not found.
-MAX_SPLITS = 6
+__all__ = ["PulseMetrics", "PulseResponse", "pulse_metrics", "pulse_peaks", "rectangular_pulse_response"]
 
 
 @dataclass(frozen=True)
@@ -290,10 +281,6 @@ class PulseResponse:
         bound: FloatArray = (weights @ np.exp(-rates[:, None] * t[None, :])).T
         return bound
 
-    def _envelope_1(self, k: int, order: int, tau: float) -> float:
-        weights, rates = self._envelope_terms[order]
-        return float(weights[k] @ np.exp(-rates * tau))
-
     # -- truncation -----------------------------------------------------------------------
     @cached_property
     def _decay_terms(self) -> tuple[list[tuple[float, float]], list[tuple[float, float]]]:
@@ -352,164 +339,16 @@ class PulseResponse:
         return self._decay_of(self._position_decay, t)[:, None] * self._truncation_scale[None, :]
 
     # -- metrics --------------------------------------------------------------------------
-    def _step_s(self, k: int, tau: float = 0.0) -> float:
-        """Sampling step [s] for output k: SAMPLES_PER_PERIOD per period of the fastest
-        mode whose envelope share at ``tau`` is above SIGNIFICANT."""
-        weights, rates = self._envelope_terms[0]
-        share = weights[k] * np.exp(-rates * tau)
-        fast = self._fastest_rates
-        significant = share >= SIGNIFICANT * share.sum()
-        rate = float(fast[significant].max()) if significant.any() else float(fast.max())
-        return 2.0 * math.pi / (SAMPLES_PER_PERIOD * rate)
-
     @cached_property
     def _fastest_rates(self) -> FloatArray:
         """``√|d| + σ`` of every mode [1/s]: how fast each mode's basis functions change (the sampling step's)."""
         rates: FloatArray = np.sqrt(np.abs(self.d_rad2_s2)) + self.sigma_per_s
         return rates
 
-    @cached_property
-    def _stacked(self) -> tuple[FloatArray, FloatArray]:
-        """Coefficients of every derivative order, per output: (n_out, 4, m) twice."""
-        return (np.stack([a for a, _ in self._coefficients], axis=1), np.stack([b for _, b in self._coefficients], axis=1))
-
-    def _values(self, k: int, tau: float, orders: int = 3) -> FloatArray:
-        """x_k and its first ``orders - 1`` time derivatives at one time ``tau`` after the pulse."""
-        a, b = self._stacked
-        w = self._damped_rad_s
-        if w is None:
-            c, s = _basis(self.sigma_per_s, self.d_rad2_s2, np.array([float(tau)]))
-            return a[k, :orders] @ c[:, 0] + b[k, :orders] @ s[:, 0]
-        decay = np.exp(-self.sigma_per_s * tau)  # _basis at one time, without its arrays of one column
-        wt = w * tau
-        values: FloatArray = a[k, :orders] @ (decay * np.cos(wt)) + b[k, :orders] @ (decay * np.sin(wt) / w)
-        return values
-
-    def _root(self, k: int, order: int, lo: float, hi: float, level: float = 0.0, *,
-              ends: tuple[float, float] | None = None) -> float:
-        """The root in [lo, hi] (a bracket) of the order-th derivative of x_k (order >= 1) or
-        of ``|x_k| - level`` (order 0): Newton steps kept inside the bracket, bisection when
-        they would leave it; from the secant point of the function's values at the ends,
-        ``ends``, when the caller has them (an error of second order in the bracket's width
-        where the midpoint leaves one of first: a Newton step fewer), else from the midpoint."""
-        def g(t: float) -> tuple[float, float]:
-            v = self._values(k, t, order + 2)
-            if order == 0:
-                sign = 1.0 if v[0] >= 0 else -1.0
-                return sign * v[0] - level, sign * v[1]
-            return float(v[order]), float(v[order + 1])
-
-        low = g(lo)[0] if ends is None else ends[0]
-        positive_low = low > 0
-        xtol = 1e-12 * (hi - lo)  # a time to 1e-12 of the sampling step: far below any use of it
-        t = 0.5 * (lo + hi)
-        if ends is not None and lo < lo - low * (hi - lo) / (ends[1] - low) < hi:
-            t = lo - low * (hi - lo) / (ends[1] - low)
-        for _ in range(100):
-            value, slope = g(t)
-            if value == 0.0:
-                return t
-            if (value > 0) == positive_low:
-                lo = t
-            else:
-                hi = t
-            newton = t - value / slope if slope != 0.0 else math.nan
-            if abs(newton - t) <= xtol:  # converged (the step may graze the bracket's end)
-                return t
-            step = newton if lo < newton < hi else 0.5 * (lo + hi)
-            if hi - lo <= xtol:
-                return step
-            t = step
-        return t
-
-    def _sup(self, k: int, lo: float, hi: float, depth: int = 0) -> tuple[float, float, float]:
-        """(upper, attained, where) for the supremum of |x_k| on [lo, hi].
-
-        ``attained = |x_k(where)| <= sup <= upper``, with equality when the second
-        derivative keeps one sign on the interval (its value at ``lo`` exceeds the interval
-        length times the bound on the third derivative): then the first derivative has at
-        most one root there. Otherwise the interval is halved, up to MAX_SPLITS times, and
-        at the end bounded by the interpolation estimate.
-        """
-        v_lo, v_hi = self._values(k, lo), self._values(k, hi, 2)
-        ends = max((abs(float(v_lo[0])), lo), (abs(float(v_hi[0])), hi))
-        if abs(v_lo[2]) > (hi - lo) * self._envelope_1(k, 3, lo):
-            if v_lo[1] * v_hi[1] < 0:
-                root = self._root(k, 1, lo, hi, ends=(float(v_lo[1]), float(v_hi[1])))
-                ends = max(ends, (abs(float(self._values(k, root, 1)[0])), root))
-            return ends[0], ends[0], ends[1]
-        if depth >= MAX_SPLITS:
-            return ends[0] + (hi - lo) ** 2 / 8.0 * self._envelope_1(k, 2, lo), ends[0], ends[1]
-        mid = 0.5 * (lo + hi)
-        left, right = self._sup(k, lo, mid, depth + 1), self._sup(k, mid, hi, depth + 1)
-        best = left if left[1] >= right[1] else right
-        return max(left[0], right[0]), best[1], best[2]
-
     def peak(self, output: int = 0) -> tuple[float, float, float]:
         """``(max |x|, its time after the end of the pulse [s], bound)`` of one output after the
         pulse; the all-mode peak lies within ``bound`` of ``max |x|`` (truncation and search)."""
-        k = self._check_output(output)
-        starts: list[FloatArray] = []
-        steps: list[FloatArray] = []
-        refine: list[FloatArray] = []
-        truncated: list[FloatArray] = []
-        start, best = 0.0, 0.0
-        while True:
-            h = self._step_s(k, start)  # the fast modes die out: later chunks are sampled coarser
-            tau = start + h * np.arange(CHUNK + 1, dtype=np.float64)
-            x = np.abs(self._chunk(k, tau, (start, h)))
-            pair = np.maximum(x[:-1], x[1:])
-            interpolated = pair + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
-            starts.append(tau[:-1])
-            steps.append(np.full(CHUNK, h))
-            refine.append(interpolated)
-            truncated.append(self._truncation_bound(tau[:-1])[:, k])  # at each interval's start
-            best = max(best, float(x.max()))
-            end = float(tau[-1])
-            if self._envelope_1(k, 0, end) + float(self._truncation_bound(end)[0, k]) <= best:
-                break
-            if end > MAX_WINDOW_S:
-                raise FEMInputError(f"the response still exceeds its peak after {MAX_WINDOW_S:g} s; the damping is too light to bound it.")
-            start = end
-        lows, widths = np.concatenate(starts), np.concatenate(steps)
-        refined, truncation = np.concatenate(refine), np.concatenate(truncated)
-        peak, where, worst = 0.0, 0.0, 0.0
-        for i in np.flatnonzero(refined >= best):  # intervals that may hold the maximum
-            high, value, at = self._sup(k, float(lows[i]), float(lows[i] + widths[i]))
-            if value > peak:
-                peak, where = value, at
-            worst = max(worst, high + float(truncation[i]))
-        others = (refined + truncation)[refined < best]  # intervals below the best sample: bounded, not refined
-        worst = max(worst, float(others.max()) if others.size else 0.0)
-        return peak, where, max(float(self._truncation_bound(where)[0, k]), worst - peak, 0.0)
-
-    def _uniform_basis(self, start: float, step: float, count: int) -> tuple[FloatArray, FloatArray]:
-        """:meth:`_basis_at` at the times ``start + step j``, j < count, from the modes' values at the
-        coarse times ``start + FINE step q`` and the fine offsets ``step r`` (j = FINE q + r):
-        ``e^{-σ(T+τ)} = e^{-σT} e^{-στ}`` and the angle-addition formulas, so that 2 √count rather
-        than count exponentials, cosines and sines are evaluated per mode (as accurate as the direct
-        evaluation, whose phase ω t is itself rounded: they differ by ~1e-13 of e^{-σ start} at a
-        phase of ~1e4 rad)."""
-        w = self._damped_rad_s
-        coarse = -(-count // FINE)
-        if w is None or coarse < 2:
-            return self._basis_at(start + step * np.arange(count, dtype=np.float64))
-        fine_t = step * np.arange(FINE, dtype=np.float64)
-        coarse_t = start + (FINE * step) * np.arange(coarse, dtype=np.float64)
-        sigma, omega = self.sigma_per_s[:, None], w[:, None]
-        decay = np.exp(-sigma * coarse_t)[:, :, None] * np.exp(-sigma * fine_t)[:, None, :]
-        cos_c, sin_c = np.cos(omega * coarse_t)[:, :, None], np.sin(omega * coarse_t)[:, :, None]
-        cos_f, sin_f = np.cos(omega * fine_t)[:, None, :], np.sin(omega * fine_t)[:, None, :]
-        c = (decay * (cos_c * cos_f - sin_c * sin_f)).reshape(w.size, -1)[:, :count]
-        s = (decay * (sin_c * cos_f + cos_c * sin_f)).reshape(w.size, -1)[:, :count] / omega
-        return c, s
-
-    def _chunk(self, k: int, tau: FloatArray, uniform: tuple[float, float] | None = None) -> FloatArray:
-        """x_k at the times ``tau`` (``uniform``: ``(start, step)`` when ``tau = start + step j``)."""
-        a, b = self._coefficients[0]
-        c, s = self._basis_at(tau) if uniform is None else self._uniform_basis(*uniform, tau.size)
-        x: FloatArray = a[k] @ c + b[k] @ s
-        return x
+        return pulse_peaks([self], self._check_output(output))[0]
 
     def _check_output(self, output: object) -> int:
         if not isinstance(output, (int, np.integer)) or isinstance(output, bool) or not 0 <= output < len(self.outputs):
@@ -520,7 +359,8 @@ class PulseResponse:
         return int(output)
 
     def metrics(self, output: int = 0, *, threshold_ratio: float = 0.05, threshold_m: float | None = None) -> PulseMetrics:
-        """Residual-vibration metrics of output ``output`` (an index into :attr:`outputs`).
+        """Residual-vibration metrics of output ``output`` (an index into :attr:`outputs`;
+        :func:`pulse_metrics` of this response alone).
 
         Args:
             output: Index into :attr:`outputs`.
@@ -532,23 +372,7 @@ class PulseResponse:
             FEMInputError: On a bad index or threshold, or an undamped mode (its residual
                 vibration never ends).
         """
-        k = self._check_output(output)
-        ratio: float | None = None
-        if threshold_m is not None:
-            absolute = positive(threshold_m, "threshold_m", "m")
-        else:
-            ratio = positive(threshold_ratio, "threshold_ratio", "(fraction of the peak)")
-            if ratio >= 1.0:
-                raise FEMInputError(f"threshold_ratio = {threshold_ratio!r} must be < 1 (a fraction of the peak).")
-        peak, where, bound = self.peak(k)
-        mode, frequency = self._dominant(k)
-        threshold = absolute if ratio is None else ratio * peak
-        return PulseMetrics(
-            output=self.outputs[k], max_amplitude_m=peak, time_of_max_s=self.duration_s + where, peak_bound_m=bound,
-            dominant_mode=mode, dominant_frequency_hz=frequency, period_s=1.0 / frequency if frequency > 0 else math.nan,
-            threshold_ratio=ratio, threshold_m=threshold, attenuation_time_s=self._attenuation(k, threshold),
-            threshold_kind="relative" if ratio is not None else "absolute",
-        )
+        return pulse_metrics([self], output, threshold_ratio=threshold_ratio, threshold_m=threshold_m)[0]
 
     def _dominant(self, k: int) -> tuple[int | None, float]:
         """Mode with the largest ∫ x_i² dτ (oscillating modes) and its damped frequency [Hz]."""
@@ -564,41 +388,83 @@ class PulseResponse:
         i = int(np.argmax(energy))
         return i, float(w[i] / (2.0 * math.pi))
 
-    def _attenuation(self, k: int, threshold: float) -> float:
-        """Last time after the pulse at which |x_k| reaches ``threshold`` (0 if never)."""
-        if threshold <= 0.0 or self._envelope_1(k, 0, 0.0) <= threshold:
-            return 0.0
-        hi = 1.0 / float(self.sigma_per_s.min())
-        while self._envelope_1(k, 0, hi) > threshold:
-            hi *= 2.0
-        lo = 0.0
-        for _ in range(200):  # the envelope decreases: bisection to the time it meets the threshold
-            mid = 0.5 * (lo + hi)
-            if self._envelope_1(k, 0, mid) > threshold:
-                lo = mid
-            else:
-                hi = mid
-            if hi - lo <= 1e-6 * hi:  # only a start for the backward search: env(hi) <= threshold holds
-                break
-        end = hi
-        h = self._step_s(k, end)
-        while end > 0.0:  # backwards from the envelope time, a chunk at a time
-            first = end - h * CHUNK
-            tau = np.maximum(end - h * np.arange(CHUNK, -1, -1), 0.0)
-            x = np.abs(self._chunk(k, tau, (first, h) if first >= 0.0 else None))
-            bounds = np.maximum(x[:-1], x[1:]) + h * h / 8.0 * self._envelope(tau[:-1], 2)[:, k]
-            for i in np.flatnonzero(bounds >= threshold)[::-1]:
-                lo_i, hi_i = float(tau[i]), float(tau[i + 1])
-                high, value, at = self._sup(k, lo_i, hi_i)
-                if value >= threshold:  # the last crossing follows the largest value of the interval
-                    at_end = abs(float(self._values(k, hi_i, 1)[0]))
-                    if at_end >= threshold:
-                        return hi_i
-                    return self._root(k, 0, at, hi_i, threshold, ends=(value - threshold, at_end - threshold))
-                if high >= threshold:  # not resolved after MAX_SPLITS halvings: the interval's end
-                    return hi_i
-            end = float(tau[0])
-        return 0.0
+
+def _lanes(responses: Sequence[PulseResponse], k: int) -> Lanes:
+    """Output ``k`` of each response as a lane of :mod:`fem.pulse_search` (modes padded with copies
+    of the last, with zero coefficients and envelope weights: they add exact zeros)."""
+    m = max(r.n_modes for r in responses)
+    j = max(r._position_decay.shape[1] for r in responses)
+
+    def padded(x: FloatArray, size: int, fill: float | None) -> FloatArray:
+        """``x`` (..., n) padded along its last axis to ``size`` with ``fill`` (None: its last entry)."""
+        missing = size - x.shape[-1]
+        if missing == 0:
+            return x
+        pad = np.repeat(x[..., -1:], missing, axis=-1) if fill is None else np.full((*x.shape[:-1], missing), fill)
+        return np.concatenate([x, pad], axis=-1)
+
+    rows = []
+    for r in responses:
+        coefficients, envelopes = r._coefficients, r._envelope_terms
+        decay = r._position_decay[:, :, 0]
+        rows.append((padded(r.sigma_per_s, m, None), padded(r.d_rad2_s2, m, None),
+                     padded(np.array([a[k] for a, _ in coefficients]), m, 0.0), padded(np.array([b[k] for _, b in coefficients]), m, 0.0),
+                     padded(np.array([w[k] for w, _ in envelopes]), m, 0.0), padded(envelopes[0][1], m, None),
+                     padded(r._fastest_rates, m, None), padded(decay[0], j, 0.0), padded(decay[1], j, 0.0), r._truncation_scale[k]))
+    return Lanes(*(np.array(column) for column in zip(*rows)))
+
+
+def pulse_peaks(responses: Sequence[PulseResponse], output: int = 0) -> list[tuple[float, float, float]]:
+    """:meth:`PulseResponse.peak` of output ``output`` of every response (the searches of all of
+    them at once: :mod:`fem.pulse_search`), ``(max |x|, its time after the pulse [s], bound)`` each.
+
+    Raises:
+        FEMInputError: On a bad index, an undamped mode, or a response too lightly damped to bound.
+    """
+    if len(responses) == 0:
+        return []
+    k = responses[0]._check_output(output)
+    for r in responses[1:]:
+        r._check_output(k)
+    peak, where, bound = peaks(_lanes(responses, k))
+    return [(float(p), float(w), float(b)) for p, w, b in zip(peak, where, bound)]
+
+
+def pulse_metrics(responses: Sequence[PulseResponse], output: int = 0, *, threshold_ratio: float = 0.05,
+                  threshold_m: float | None = None) -> list[PulseMetrics]:
+    """:meth:`PulseResponse.metrics` of output ``output`` of every response: the peak and
+    attenuation searches of all of them at once (:mod:`fem.pulse_search`: the same algorithms,
+    numpy calls over the responses instead of per response -- a map's grid row at a time).
+
+    Raises:
+        FEMInputError: On a bad index or threshold, or an undamped mode (its residual vibration never ends).
+    """
+    ratio: float | None = None
+    if threshold_m is not None:
+        absolute = positive(threshold_m, "threshold_m", "m")
+    else:
+        ratio = positive(threshold_ratio, "threshold_ratio", "(fraction of the peak)")
+        if ratio >= 1.0:
+            raise FEMInputError(f"threshold_ratio = {threshold_ratio!r} must be < 1 (a fraction of the peak).")
+    if len(responses) == 0:
+        return []
+    k = responses[0]._check_output(output)
+    for r in responses[1:]:
+        r._check_output(k)
+    lanes = _lanes(responses, k)
+    peak, where, bound = peaks(lanes)
+    threshold = np.full(lanes.size, absolute) if ratio is None else ratio * peak
+    attenuation = attenuation_times(lanes, threshold)
+    out = []
+    for i, r in enumerate(responses):
+        mode, frequency = r._dominant(k)
+        out.append(PulseMetrics(
+            output=r.outputs[k], max_amplitude_m=float(peak[i]), time_of_max_s=r.duration_s + float(where[i]),
+            peak_bound_m=float(bound[i]), dominant_mode=mode, dominant_frequency_hz=frequency,
+            period_s=1.0 / frequency if frequency > 0 else math.nan, threshold_ratio=ratio, threshold_m=float(threshold[i]),
+            attenuation_time_s=float(attenuation[i]), threshold_kind="relative" if ratio is not None else "absolute",
+        ))
+    return out
 
 
 def rectangular_pulse_response(

@@ -28,8 +28,9 @@ it), computes the lowest modes by subspace iteration warm-started along the grid
 Ritz blocks of the row's last four nodes, extrapolated (:func:`fem.extrapolated_guess`: a
 cubic; from fewer at the row's second to fourth node, from the last block alone after a mechanism
 pose; cold -- a fixed pseudo-random start -- at each row's first node, so the numbers do not depend on the blocks; every eigenvalue within
-:data:`EIGEN_RTOL` of the exact one) and evaluates the closed-form response. Nothing is
-time-stepped. The section solutions behind the beam model come from the disk cache of
+:data:`EIGEN_RTOL` of the exact one) and evaluates the closed-form response -- the peak and
+attenuation searches of a grid row's poses at once (:func:`fem.pulse_metrics`), after the row's
+modes. Nothing is time-stepped. The section solutions behind the beam model come from the disk cache of
 :mod:`fem.section_solver` after the first run.
 
 Mechanism check: the full check (:meth:`fem.AssembledSystem.check`: symmetry, K >= 0,
@@ -372,47 +373,69 @@ def _frequencies(modal: fem.ModalResult, end: int, theta1_rad: float) -> dict:
     return {k: float(modal.frequencies_hz[i]) if i is not None else math.nan for k, i in which.items()}
 
 
-def _pulse_peaks(system: fem.AssembledSystem, modal: fem.ModalResult, outputs: list, options: dict):
-    """``(modal, metrics, peaks)``: the pulse's response on ``modal``, with modes added
-    (1.5 x as many, up to ``max_modes``) until the peaks' truncation bounds are below the
-    target; ``peaks[k] = (peak [m], bound [m])`` of output k (1 = Y, 2 = Z)."""
+def _pulse_peaks(poses: list[tuple[fem.AssembledSystem, fem.ModalResult]], outputs: list, options: dict) -> list[tuple]:
+    """``(modal, metrics, peaks)`` of each pose ``(system, modal)``: the pulse's response on its
+    modes, with modes added (1.5 x as many, up to ``max_modes``) where the peaks' truncation bounds
+    exceed the target; ``peaks[k] = (peak [m], bound [m])`` of output k (1 = Y, 2 = Z). The peak and
+    attenuation searches of all the poses at once (:func:`fem.pulse_metrics`: a grid row's in the
+    numpy calls of one pose), then of those given more modes."""
     end = outputs[0][0]
     axis = "xyz".index(options["direction"])
-    most = min(options["max_modes"], system.n_dof - 2)
-    while True:  # add modes until the truncation bound is below the target (or no more may be added)
-        response = fem.rectangular_pulse_response(modal, load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
-                                                  duration_s=options["duration_s"], damping=options["damping"], outputs=outputs)
-        metrics = response.metrics(axis, threshold_ratio=options["threshold_ratio"], threshold_m=options.get("threshold_m"))
-        peaks = {axis: (metrics.max_amplitude_m, metrics.peak_bound_m)}
-        for k in (1, 2):
-            if k not in peaks:
-                peak, _, bound = response.peak(k)
-                peaks[k] = (peak, bound)
-        scale = max(peaks[1][0], peaks[2][0])
-        if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
-            return modal, metrics, peaks
-        more = min(modal.n_modes + (modal.n_modes + 1) // 2, most)
-        modal = _lowest_modes(system, more, modal.ritz_block)
+    out: list[tuple | None] = [None] * len(poses)
+    todo, current = list(range(len(poses))), list(poses)
+    while todo:  # add modes until the truncation bound is below the target (or no more may be added)
+        responses = [fem.rectangular_pulse_response(current[i][1], load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
+                                                    duration_s=options["duration_s"], damping=options["damping"], outputs=outputs)
+                     for i in todo]
+        metrics = fem.pulse_metrics(responses, axis, threshold_ratio=options["threshold_ratio"], threshold_m=options.get("threshold_m"))
+        others = {k: fem.pulse_peaks(responses, k) for k in (1, 2) if k != axis}
+        again = []
+        for n, i in enumerate(todo):
+            system, modal = current[i]
+            peaks = {axis: (metrics[n].max_amplitude_m, metrics[n].peak_bound_m), **{k: (v[n][0], v[n][2]) for k, v in others.items()}}
+            scale = max(peaks[1][0], peaks[2][0])
+            most = min(options["max_modes"], system.n_dof - 2)
+            if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
+                out[i] = (modal, metrics[n], peaks)
+                continue
+            more = min(modal.n_modes + (modal.n_modes + 1) // 2, most)
+            current[i] = (system, _lowest_modes(system, more, modal.ritz_block))
+            again.append(i)
+        todo = again
+    return out
 
 
 def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, guess: np.ndarray | None = None) -> dict:
-    """Every quantity of one closed configuration ``q`` (``guess``: vectors to start the eigen-solver from;
-    the result's ``"modes"`` -- the Ritz block -- are the next pose's)."""
+    """The modes and statics of one closed configuration ``q`` (``guess``: vectors to start the
+    eigen-solver from; the result's ``"modes"`` -- the Ritz block -- are the next pose's): the
+    frequencies, compliances and what the row's pulse responses need (``"system"``, ``"modal"``)."""
     system = _factorised(worker, q)
     modal = _lowest_modes(system, options["n_modes"], guess)
     _check_not_mechanism(system, modal)
     end = worker.beam.end_node
-    outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
-    flexibility = system.flexibility([*outputs, (end, "u" + options["direction"])])  # the pulse response's (one solve)
+    flexibility = system.flexibility([(end, "ux"), (end, "uy"), (end, "uz"), (end, "u" + options["direction"])])  # the pulse's (one solve)
     frequency = _frequencies(modal, end, theta1_rad)
-    modal, metrics, peaks = _pulse_peaks(system, modal, outputs, options)
     return {
         "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
         "compliance_y_m_per_n": flexibility[1, 1], "compliance_z_m_per_n": flexibility[2, 2],
-        "max_y_m": peaks[1][0], "max_z_m": peaks[2][0], "period_s": metrics.period_s,
-        "attenuation_s": metrics.attenuation_time_s, "truncation_y_m": peaks[1][1], "truncation_z_m": peaks[2][1],
-        "modes_used": modal.n_modes, "modes": modal.ritz_block,
+        "modes": modal.ritz_block, "system": system, "modal": modal,
     }
+
+
+def _pulse_row(worker: _Worker, results: dict, values: dict, options: dict) -> None:
+    """The residual vibration of one grid row's poses (``results``: index -> :func:`_pose`'s dict)
+    searched together, written into ``values``."""
+    if not results:
+        return
+    end = worker.beam.end_node
+    indices = list(results)
+    pulses = _pulse_peaks([(results[i]["system"], results[i]["modal"]) for i in indices], [(end, "ux"), (end, "uy"), (end, "uz")], options)
+    for i, (modal, metrics, peaks) in zip(indices, pulses):
+        row = {"max_y_m": peaks[1][0], "max_z_m": peaks[2][0], "period_s": metrics.period_s, "attenuation_s": metrics.attenuation_time_s,
+               "truncation_y_m": peaks[1][1], "truncation_z_m": peaks[2][1], "modes_used": modal.n_modes,
+               **{name: results[i][name] for name in ("lateral_hz", "in_plane_hz", "compliance_y_m_per_n", "compliance_z_m_per_n")}}
+        for name, value in row.items():
+            values[name][i] = value
 
 
 def _map_block(block: dict) -> dict:
@@ -435,24 +458,24 @@ def _map_poses(block: dict) -> dict:
     row_start = np.asarray(block.get("row_start", np.ones(len(thetas), bool)), bool)
     history: list[np.ndarray] = []  # the Ritz blocks of the row's last poses, newest first, one grid step apart
     stale: list[np.ndarray] = []  # after a mechanism pose: the block before it (two steps away), alone
+    row: dict[int, dict] = {}  # the row's poses so far (their pulse responses are searched together)
     for i, theta in enumerate(thetas):
         # every pose closed from the reference pose: the same bits whatever the blocks
         closed = solver.solve_near(theta, reference)
         worst = max(worst, closed.residual_m)
         if row_start[i]:  # the eigen-solver's warm starts run along a grid row, cold at its first node
-            history, stale = [], []
+            _pulse_row(worker, row, values, options)
+            history, stale, row = [], [], {}
         start = history or stale
         guess = fem.extrapolated_guess(start) if start else None
         try:
-            result = _pose(worker, closed.q, float(theta[0]), options, guess)
-            history = [result["modes"], *history[: fem.subspace.EXTRAPOLATION_BLOCKS - 1]]
+            row[i] = _pose(worker, closed.q, float(theta[0]), options, guess)
+            history = [row[i]["modes"], *history[: fem.subspace.EXTRAPOLATION_BLOCKS - 1]]
         except _Mechanism as exc:
             mechanism[i] = True
             notes.append((i, str(exc)))
             history, stale = [], start[:1]
-            continue
-        for name in names:
-            values[name][i] = result[name]
+    _pulse_row(worker, row, values, options)
     return {"values": values, "mechanism": mechanism, "notes": notes, "max_residual_m": worst}
 
 

@@ -118,19 +118,53 @@ def test_roots_start_from_the_secant_point(monkeypatch):
     """Speed without other numbers: a root of x' bracketed by a sampling interval is found from the
     secant point of x' at its ends in fewer evaluations than from the midpoint (the same root to
     1e-12 of the interval, the Newton tolerance)."""
+    from cmrobot.fem import pulse, pulse_search
+
     modal, damping = _oscillator(6.0, 0.0)
     response = fem.rectangular_pulse_response(modal, load=(1, "rx"), amplitude_n=F, duration_s=T, damping=damping, outputs=[(1, "rx")])
-    h = response._step_s(0)
+    lanes, lane = pulse._lanes([response], 0), np.zeros(1, dtype=np.intp)
+    h = float(pulse_search.step(lanes, lane, np.zeros(1))[0])
     x1 = response.residual(h * np.arange(400), order=1)[:, 0]
     i = int(np.flatnonzero(x1[:-1] * x1[1:] < 0)[0])  # an interval holding a root of x'
-    lo, hi = h * i, h * (i + 1)
-    values = _counted(monkeypatch, "_values")
-    midpoint = response._root(0, 1, lo, hi)
-    from_midpoint = len(values)
-    values.clear()
-    secant = response._root(0, 1, lo, hi, ends=(float(x1[i]), float(x1[i + 1])))
-    assert len(values) < from_midpoint - 1  # the end's evaluation and at least one Newton step fewer
-    assert abs(secant - midpoint) <= 2e-12 * h
+    lo, hi = np.array([h * i]), np.array([h * (i + 1)])
+    calls = []
+    values = pulse_search.values
+    monkeypatch.setattr(pulse_search, "values", lambda *args: calls.append(1) or values(*args))
+    midpoint = pulse_search.roots(lanes, lane, 1, lo, hi, np.array([x1[i]]), np.array([x1[i]]))  # equal ends: no secant point
+    from_midpoint = len(calls)
+    calls.clear()
+    secant = pulse_search.roots(lanes, lane, 1, lo, hi, np.array([x1[i]]), np.array([x1[i + 1]]))
+    assert len(calls) < from_midpoint  # at least one Newton step fewer
+    assert abs(secant[0] - midpoint[0]) <= 2e-12 * h
+    assert abs(response.residual(secant, order=1)[0, 0]) <= 1e-9 * np.abs(x1).max()
+
+
+def test_many_responses_searched_at_once_give_each_ones_metrics():
+    """fem.pulse_metrics over responses of other modes, damping (over-damped modes among them)
+    and thresholds gives each response's metrics searched alone: the lanes' searches are
+    independent (padded modes add exact zeros), to round-off of the lanes' stacked products."""
+    responses = []
+    for alpha, beta in ((6.0, 0.0), (2.0, 1e-4), (40.0, 2e-2), (0.5, 0.0)):
+        modal, damping = _oscillator(alpha, beta)
+        responses.append(fem.rectangular_pulse_response(modal, load=(1, "rx"), amplitude_n=F, duration_s=T, damping=damping,
+                                                        outputs=[(1, "rx")]))
+    f = fem.Frame()
+    base, tip = f.add_node(0.0, 0.0, 0.0), f.add_node(0.0, 0.0, 0.5)
+    f.add_member(base, tip, 4, fem.ALUMINIUM_6061_T6, fem.hollow_rectangle(0.04, 0.06, 0.003), ref_vector=(1.0, 0.0, 0.0))
+    f.add_mass(tip, 2.0, inertia_kgm2=(0.01, 0.01, 0.01))
+    f.fix(base)
+    system = f.assemble()
+    for n_modes in (3, 6):  # lanes of other mode counts: padded
+        responses.append(fem.rectangular_pulse_response(fem.modal_analysis(system, n_modes), load=(tip, "uy"), amplitude_n=-5.0,
+                                                        duration_s=0.01, damping=fem.RayleighDamping(1.0, 1e-5), outputs=[(tip, "uy")]))
+    assert (responses[2].d_rad2_s2 < 0).any()  # an over-damped mode
+    for kwargs in ({"threshold_ratio": 0.05}, {"threshold_m": 1e-6}):
+        together = fem.pulse_metrics(responses, 0, **kwargs)
+        for response, metrics in zip(responses, together):
+            alone = response.metrics(0, **kwargs)
+            for name in ("max_amplitude_m", "time_of_max_s", "peak_bound_m", "period_s", "attenuation_time_s", "threshold_m"):
+                np.testing.assert_allclose(getattr(metrics, name), getattr(alone, name), rtol=1e-12, atol=0, err_msg=name)
+    np.testing.assert_allclose(fem.pulse_peaks(responses, 0), [r.peak(0) for r in responses], rtol=1e-12, atol=0)
 
 
 def test_undamped_single_mode_amplitude_is_the_textbook_one():

@@ -331,7 +331,7 @@ def test_the_pulse_metrics_are_those_of_converged_modes():
     for i, j in zip(*np.nonzero(grid.inside)):
         system = maps._factorised(worker, robot.solver.solve_near(grid.theta_rad[i, j], reference).q)
         converged = fem.modal_analysis(system, maps.DEFAULT_N_MODES, method="subspace", rtol=1e-13)
-        _, metrics, peaks = maps._pulse_peaks(system, converged, outputs, options)
+        (_, metrics, peaks), = maps._pulse_peaks([(system, converged)], outputs, options)
         for name, expected, rtol in (("max_y_m", peaks[1][0], 1e-6), ("max_z_m", peaks[2][0], 1e-6), ("period_s", metrics.period_s, 1e-8),
                                      ("attenuation_s", metrics.attenuation_time_s, 1e-6), ("truncation_y_m", peaks[1][1], 1e-3),
                                      ("truncation_z_m", peaks[2][1], 1e-3)):
