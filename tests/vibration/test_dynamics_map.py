@@ -314,11 +314,12 @@ def test_the_pulse_metrics_are_those_of_converged_modes():
     against the same pulse solution on modes converged to 1e-13 (a cold subspace start on the same
     assembled system). A Ritz vector's error is first order in its residual where its eigenvalue's is
     second, so the shapes -- and the peaks, linear in them -- may move by up to ~sqrt(1e-9) = 3e-5 in
-    the worst case; measured 1.8e-10 here and 6.8e-8 against the map of the code before the cubic warm
-    start (123 poses of three rows of the 41 x 41 grid): peaks and attenuation within 1e-6. The period
-    is the dominant mode's: a frequency, within 1e-8. The truncation bounds carry the residual
+    the worst case; measured 1.8e-10 here, and over the 41 x 41 map the peaks moved by 6.8e-8 and the
+    attenuation times by 1.9e-9 from the code before the cubic warm start: within 1e-6. The period is
+    the dominant mode's: a frequency, within 1e-8. The truncation bounds carry the residual
     flexibility, K^-1 less the 16 modes' part, a difference that amplifies the shapes' error (2.7e-6
-    here, 4.5e-5 against the code before): within 1e-3, a bound compared with 1e-3 of the peak."""
+    here, 3.0e-4 over the 41 x 41 map against the code before): within 1e-3, a bound compared with
+    1e-3 of the peak."""
     robot = cmrobot.load("D")
     dmap = dynamics_map(robot, 7, rows_per_block=2)
     grid = dmap.grid
