@@ -26,12 +26,13 @@ re-places it and re-assembles it (:class:`cmrobot.fem.FrameAssembler`: cached el
 matrices, fixed patterns), factorises K once (static compliance and the eigen-solver share
 it), computes the lowest modes by subspace iteration warm-started along the grid row from the
 Ritz blocks of the row's last four nodes, extrapolated (:func:`fem.extrapolated_guess`: a
-cubic; from fewer at the row's second to fourth node, from the last block alone after a mechanism
-pose; cold -- a fixed pseudo-random start -- at each row's first node, so the numbers do not depend on the blocks; every eigenvalue within
-:data:`EIGEN_RTOL` of the exact one) and evaluates the closed-form response -- the peak and
-attenuation searches of a grid row's poses at once (:func:`fem.pulse_metrics`), after the row's
-modes. Nothing is time-stepped. The section solutions behind the beam model come from the disk cache of
-:mod:`fem.section_solver` after the first run.
+cubic; from fewer at the row's second to fourth node, from the last block alone after a
+mechanism pose; cold -- a fixed pseudo-random start -- at each row's first node, so the numbers
+do not depend on the blocks; every eigenvalue within :data:`EIGEN_RTOL` of the exact one) and
+evaluates the closed-form response -- the peak and attenuation searches of a grid row's poses at
+once (:func:`fem.pulse_metrics`), after the row's modes. Nothing is time-stepped. The section
+solutions behind the beam model come from the disk cache of :mod:`fem.section_solver` after the
+first run.
 
 Mechanism check: the full check (:meth:`fem.AssembledSystem.check`: symmetry, K >= 0,
 M > 0) runs once per configuration at the reference pose. The mass matrix stays positive
@@ -373,33 +374,38 @@ def _frequencies(modal: fem.ModalResult, end: int, theta1_rad: float) -> dict:
     return {k: float(modal.frequencies_hz[i]) if i is not None else math.nan for k, i in which.items()}
 
 
-def _pulse_peaks(poses: list[tuple[fem.AssembledSystem, fem.ModalResult]], outputs: list, options: dict) -> list[tuple]:
-    """``(modal, metrics, peaks)`` of each pose ``(system, modal)``: the pulse's response on its
-    modes, with modes added (1.5 x as many, up to ``max_modes``) where the peaks' truncation bounds
-    exceed the target; ``peaks[k] = (peak [m], bound [m])`` of output k (1 = Y, 2 = Z). The peak and
-    attenuation searches of all the poses at once (:func:`fem.pulse_metrics`: a grid row's in the
-    numpy calls of one pose), then of those given more modes."""
-    end = outputs[0][0]
+def _pulse_response(modal: fem.ModalResult, end: int, options: dict) -> fem.PulseResponse:
+    """The pulse's response on ``modal`` at A13's translations (outputs 0, 1, 2 = X, Y, Z)."""
+    return fem.rectangular_pulse_response(modal, load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
+                                          duration_s=options["duration_s"], damping=options["damping"],
+                                          outputs=[(end, "ux"), (end, "uy"), (end, "uz")])
+
+
+def _pulse_peaks(worker: _Worker, poses: list[dict], options: dict) -> list[tuple[int, fem.PulseMetrics, dict]]:
+    """``(modes used, metrics, peaks)`` of each pose (:func:`_pose`'s dicts: its response on its
+    modes, its Ritz block and configuration), with modes added (1.5 x as many, up to ``max_modes``)
+    where the peaks' truncation bounds exceed the target; ``peaks[k] = (peak [m], bound [m])`` of
+    output k (1 = Y, 2 = Z). The peak and attenuation searches of all the poses at once
+    (:func:`fem.pulse_metrics`), then of those given more modes (their system assembled again:
+    the same bits)."""
     axis = "xyz".index(options["direction"])
-    out: list[tuple | None] = [None] * len(poses)
-    todo, current = list(range(len(poses))), list(poses)
+    most = min(options["max_modes"], worker.n_dof - 2)
+    out: list = [None] * len(poses)
+    responses, blocks = [p["response"] for p in poses], [p["modes"] for p in poses]
+    todo = list(range(len(poses)))
     while todo:  # add modes until the truncation bound is below the target (or no more may be added)
-        responses = [fem.rectangular_pulse_response(current[i][1], load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
-                                                    duration_s=options["duration_s"], damping=options["damping"], outputs=outputs)
-                     for i in todo]
-        metrics = fem.pulse_metrics(responses, axis, threshold_ratio=options["threshold_ratio"], threshold_m=options.get("threshold_m"))
-        others = {k: fem.pulse_peaks(responses, k) for k in (1, 2) if k != axis}
+        searched = [responses[i] for i in todo]
+        metrics = fem.pulse_metrics(searched, axis, threshold_ratio=options["threshold_ratio"], threshold_m=options.get("threshold_m"))
+        others = {k: fem.pulse_peaks(searched, k) for k in (1, 2) if k != axis}
         again = []
         for n, i in enumerate(todo):
-            system, modal = current[i]
             peaks = {axis: (metrics[n].max_amplitude_m, metrics[n].peak_bound_m), **{k: (v[n][0], v[n][2]) for k, v in others.items()}}
-            scale = max(peaks[1][0], peaks[2][0])
-            most = min(options["max_modes"], system.n_dof - 2)
-            if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
-                out[i] = (modal, metrics[n], peaks)
+            used = responses[i].n_modes
+            if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * max(peaks[1][0], peaks[2][0]) or used >= most:
+                out[i] = (used, metrics[n], peaks)
                 continue
-            more = min(modal.n_modes + (modal.n_modes + 1) // 2, most)
-            current[i] = (system, _lowest_modes(system, more, modal.ritz_block))
+            modal = _lowest_modes(_factorised(worker, poses[i]["q"]), min(used + (used + 1) // 2, most), blocks[i])
+            responses[i], blocks[i] = _pulse_response(modal, worker.beam.end_node, options), modal.ritz_block
             again.append(i)
         todo = again
     return out
@@ -408,7 +414,7 @@ def _pulse_peaks(poses: list[tuple[fem.AssembledSystem, fem.ModalResult]], outpu
 def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, guess: np.ndarray | None = None) -> dict:
     """The modes and statics of one closed configuration ``q`` (``guess``: vectors to start the
     eigen-solver from; the result's ``"modes"`` -- the Ritz block -- are the next pose's): the
-    frequencies, compliances and what the row's pulse responses need (``"system"``, ``"modal"``)."""
+    frequencies, compliances and the pulse's response on the modes, searched with the row's."""
     system = _factorised(worker, q)
     modal = _lowest_modes(system, options["n_modes"], guess)
     _check_not_mechanism(system, modal)
@@ -418,22 +424,19 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, gues
     return {
         "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
         "compliance_y_m_per_n": flexibility[1, 1], "compliance_z_m_per_n": flexibility[2, 2],
-        "modes": modal.ritz_block, "system": system, "modal": modal,
+        "modes": modal.ritz_block, "response": _pulse_response(modal, end, options), "q": q,
     }
 
 
-def _pulse_row(worker: _Worker, results: dict, values: dict, options: dict) -> None:
-    """The residual vibration of one grid row's poses (``results``: index -> :func:`_pose`'s dict)
-    searched together, written into ``values``."""
-    if not results:
+def _pulse_row(worker: _Worker, poses: dict[int, dict], values: dict, options: dict) -> None:
+    """The residual vibration of one grid row's poses (``poses``: index -> :func:`_pose`'s dict)
+    searched together; every quantity of the poses written into ``values``."""
+    if not poses:
         return
-    end = worker.beam.end_node
-    indices = list(results)
-    pulses = _pulse_peaks([(results[i]["system"], results[i]["modal"]) for i in indices], [(end, "ux"), (end, "uy"), (end, "uz")], options)
-    for i, (modal, metrics, peaks) in zip(indices, pulses):
+    for i, (used, metrics, peaks) in zip(poses, _pulse_peaks(worker, list(poses.values()), options)):
         row = {"max_y_m": peaks[1][0], "max_z_m": peaks[2][0], "period_s": metrics.period_s, "attenuation_s": metrics.attenuation_time_s,
-               "truncation_y_m": peaks[1][1], "truncation_z_m": peaks[2][1], "modes_used": modal.n_modes,
-               **{name: results[i][name] for name in ("lateral_hz", "in_plane_hz", "compliance_y_m_per_n", "compliance_z_m_per_n")}}
+               "truncation_y_m": peaks[1][1], "truncation_z_m": peaks[2][1], "modes_used": used,
+               **{name: poses[i][name] for name in ("lateral_hz", "in_plane_hz", "compliance_y_m_per_n", "compliance_z_m_per_n")}}
         for name, value in row.items():
             values[name][i] = value
 

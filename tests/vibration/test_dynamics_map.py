@@ -328,11 +328,12 @@ def test_the_pulse_metrics_are_those_of_converged_modes():
     reference = robot.solver.solve(robot.workspace.from_host(reference_host))
     options = maps._map_options(Excitation(), maps.DEFAULT_DAMPING, maps.DEFAULT_N_MODES, maps.DEFAULT_TRUNCATION_TARGET, 0.05, None)
     end = worker.beam.end_node
-    outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
     for i, j in zip(*np.nonzero(grid.inside)):
         system = maps._factorised(worker, robot.solver.solve_near(grid.theta_rad[i, j], reference).q)
         converged = fem.modal_analysis(system, maps.DEFAULT_N_MODES, method="subspace", rtol=1e-13)
-        (_, metrics, peaks), = maps._pulse_peaks([(system, converged)], outputs, options)
+        response = maps._pulse_response(converged, end, options)
+        metrics, = fem.pulse_metrics([response], 2, threshold_ratio=0.05)
+        peaks = {1: fem.pulse_peaks([response], 1)[0][::2], 2: (metrics.max_amplitude_m, metrics.peak_bound_m)}
         for name, expected, rtol in (("max_y_m", peaks[1][0], 1e-6), ("max_z_m", peaks[2][0], 1e-6), ("period_s", metrics.period_s, 1e-8),
                                      ("attenuation_s", metrics.attenuation_time_s, 1e-6), ("truncation_y_m", peaks[1][1], 1e-3),
                                      ("truncation_z_m", peaks[2][1], 1e-3)):
