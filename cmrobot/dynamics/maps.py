@@ -25,12 +25,14 @@ entity kept in its rigid body's frame (:meth:`BeamModel.geometry_at`); each pose
 re-places it and re-assembles it (:class:`cmrobot.fem.FrameAssembler`: cached element
 matrices, fixed patterns), factorises K once (static compliance and the eigen-solver share
 it), computes the lowest modes by subspace iteration warm-started along the grid row from the
-Ritz blocks of the row's last two nodes, extrapolated (:func:`fem.extrapolated_guess`;
-from the last node's alone at the row's second node; cold -- a fixed pseudo-random start --
-at each row's first node, so the numbers do not depend on the blocks; every eigenvalue within
-:data:`EIGEN_RTOL` of the exact one) and evaluates the closed-form response. Nothing is
-time-stepped. The section solutions behind the beam model come from the disk cache of
-:mod:`fem.section_solver` after the first run.
+Ritz blocks of the row's last four nodes, extrapolated (:func:`fem.extrapolated_guess`: a
+cubic; from fewer at the row's second to fourth node, from the last block alone after a
+mechanism pose; cold -- a fixed pseudo-random start -- at each row's first node, so the numbers
+do not depend on the blocks; every eigenvalue within :data:`EIGEN_RTOL` of the exact one) and
+evaluates the closed-form response -- the peak and attenuation searches of a grid row's poses at
+once (:func:`fem.pulse_metrics`), after the row's modes. Nothing is time-stepped. The section
+solutions behind the beam model come from the disk cache of :mod:`fem.section_solver` after the
+first run.
 
 Mechanism check: the full check (:meth:`fem.AssembledSystem.check`: symmetry, K >= 0,
 M > 0) runs once per configuration at the reference pose. The mass matrix stays positive
@@ -372,47 +374,71 @@ def _frequencies(modal: fem.ModalResult, end: int, theta1_rad: float) -> dict:
     return {k: float(modal.frequencies_hz[i]) if i is not None else math.nan for k, i in which.items()}
 
 
-def _pulse_peaks(system: fem.AssembledSystem, modal: fem.ModalResult, outputs: list, options: dict):
-    """``(modal, metrics, peaks)``: the pulse's response on ``modal``, with modes added
-    (1.5 x as many, up to ``max_modes``) until the peaks' truncation bounds are below the
-    target; ``peaks[k] = (peak [m], bound [m])`` of output k (1 = Y, 2 = Z)."""
-    end = outputs[0][0]
+def _pulse_response(modal: fem.ModalResult, end: int, options: dict) -> fem.PulseResponse:
+    """The pulse's response on ``modal`` at A13's translations (outputs 0, 1, 2 = X, Y, Z)."""
+    return fem.rectangular_pulse_response(modal, load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
+                                          duration_s=options["duration_s"], damping=options["damping"],
+                                          outputs=[(end, "ux"), (end, "uy"), (end, "uz")])
+
+
+def _pulse_peaks(worker: _Worker, poses: list[dict], options: dict) -> list[tuple[int, fem.PulseMetrics, dict]]:
+    """``(modes used, metrics, peaks)`` of each pose (:func:`_pose`'s dicts: its response on its
+    modes, its Ritz block and configuration), with modes added (1.5 x as many, up to ``max_modes``)
+    where the peaks' truncation bounds exceed the target; ``peaks[k] = (peak [m], bound [m])`` of
+    output k (1 = Y, 2 = Z). The peak and attenuation searches of all the poses at once
+    (:func:`fem.pulse_metrics`), then of those given more modes (their system assembled again:
+    the same bits)."""
     axis = "xyz".index(options["direction"])
-    most = min(options["max_modes"], system.n_dof - 2)
-    while True:  # add modes until the truncation bound is below the target (or no more may be added)
-        response = fem.rectangular_pulse_response(modal, load=(end, "u" + options["direction"]), amplitude_n=options["force_n"],
-                                                  duration_s=options["duration_s"], damping=options["damping"], outputs=outputs)
-        metrics = response.metrics(axis, threshold_ratio=options["threshold_ratio"], threshold_m=options.get("threshold_m"))
-        peaks = {axis: (metrics.max_amplitude_m, metrics.peak_bound_m)}
-        for k in (1, 2):
-            if k not in peaks:
-                peak, _, bound = response.peak(k)
-                peaks[k] = (peak, bound)
-        scale = max(peaks[1][0], peaks[2][0])
-        if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * scale or modal.n_modes >= most:
-            return modal, metrics, peaks
-        more = min(modal.n_modes + (modal.n_modes + 1) // 2, most)
-        modal = _lowest_modes(system, more, modal.ritz_block)
+    most = min(options["max_modes"], worker.n_dof - 2)
+    out: list = [None] * len(poses)
+    responses, blocks = [p["response"] for p in poses], [p["modes"] for p in poses]
+    todo = list(range(len(poses)))
+    while todo:  # add modes until the truncation bound is below the target (or no more may be added)
+        searched = [responses[i] for i in todo]
+        metrics = fem.pulse_metrics(searched, axis, threshold_ratio=options["threshold_ratio"], threshold_m=options.get("threshold_m"))
+        others = {k: fem.pulse_peaks(searched, k) for k in (1, 2) if k != axis}
+        again = []
+        for n, i in enumerate(todo):
+            peaks = {axis: (metrics[n].max_amplitude_m, metrics[n].peak_bound_m), **{k: (v[n][0], v[n][2]) for k, v in others.items()}}
+            used = responses[i].n_modes
+            if max(peaks[1][1], peaks[2][1]) <= options["truncation_target"] * max(peaks[1][0], peaks[2][0]) or used >= most:
+                out[i] = (used, metrics[n], peaks)
+                continue
+            modal = _lowest_modes(_factorised(worker, poses[i]["q"]), min(used + (used + 1) // 2, most), blocks[i])
+            responses[i], blocks[i] = _pulse_response(modal, worker.beam.end_node, options), modal.ritz_block
+            again.append(i)
+        todo = again
+    return out
 
 
 def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, guess: np.ndarray | None = None) -> dict:
-    """Every quantity of one closed configuration ``q`` (``guess``: vectors to start the eigen-solver from;
-    the result's ``"modes"`` -- the Ritz block -- are the next pose's)."""
+    """The modes and statics of one closed configuration ``q`` (``guess``: vectors to start the
+    eigen-solver from; the result's ``"modes"`` -- the Ritz block -- are the next pose's): the
+    frequencies, compliances and the pulse's response on the modes, searched with the row's."""
     system = _factorised(worker, q)
     modal = _lowest_modes(system, options["n_modes"], guess)
     _check_not_mechanism(system, modal)
     end = worker.beam.end_node
-    outputs = [(end, "ux"), (end, "uy"), (end, "uz")]
-    flexibility = system.flexibility([*outputs, (end, "u" + options["direction"])])  # the pulse response's (one solve)
+    flexibility = system.flexibility([(end, "ux"), (end, "uy"), (end, "uz"), (end, "u" + options["direction"])])  # the pulse's (one solve)
     frequency = _frequencies(modal, end, theta1_rad)
-    modal, metrics, peaks = _pulse_peaks(system, modal, outputs, options)
     return {
         "lateral_hz": frequency["lateral"], "in_plane_hz": frequency["in_plane"],
         "compliance_y_m_per_n": flexibility[1, 1], "compliance_z_m_per_n": flexibility[2, 2],
-        "max_y_m": peaks[1][0], "max_z_m": peaks[2][0], "period_s": metrics.period_s,
-        "attenuation_s": metrics.attenuation_time_s, "truncation_y_m": peaks[1][1], "truncation_z_m": peaks[2][1],
-        "modes_used": modal.n_modes, "modes": modal.ritz_block,
+        "modes": modal.ritz_block, "response": _pulse_response(modal, end, options), "q": q,
     }
+
+
+def _pulse_row(worker: _Worker, poses: dict[int, dict], values: dict, options: dict) -> None:
+    """The residual vibration of one grid row's poses (``poses``: index -> :func:`_pose`'s dict)
+    searched together; every quantity of the poses written into ``values``."""
+    if not poses:
+        return
+    for i, (used, metrics, peaks) in zip(poses, _pulse_peaks(worker, list(poses.values()), options)):
+        row = {"max_y_m": peaks[1][0], "max_z_m": peaks[2][0], "period_s": metrics.period_s, "attenuation_s": metrics.attenuation_time_s,
+               "truncation_y_m": peaks[1][1], "truncation_z_m": peaks[2][1], "modes_used": used,
+               **{name: poses[i][name] for name in ("lateral_hz", "in_plane_hz", "compliance_y_m_per_n", "compliance_z_m_per_n")}}
+        for name, value in row.items():
+            values[name][i] = value
 
 
 def _map_block(block: dict) -> dict:
@@ -433,24 +459,26 @@ def _map_poses(block: dict) -> dict:
     notes, worst = [], 0.0
     options = block["options"]
     row_start = np.asarray(block.get("row_start", np.ones(len(thetas), bool)), bool)
-    last = before = None  # the Ritz blocks of the row's last two poses
+    history: list[np.ndarray] = []  # the Ritz blocks of the row's last poses, newest first, one grid step apart
+    stale: list[np.ndarray] = []  # after a mechanism pose: the block before it (two steps away), alone
+    row: dict[int, dict] = {}  # the row's poses so far (their pulse responses are searched together)
     for i, theta in enumerate(thetas):
         # every pose closed from the reference pose: the same bits whatever the blocks
         closed = solver.solve_near(theta, reference)
         worst = max(worst, closed.residual_m)
         if row_start[i]:  # the eigen-solver's warm starts run along a grid row, cold at its first node
-            last = before = None
-        guess = None if last is None else fem.extrapolated_guess(last, before)
+            _pulse_row(worker, row, values, options)
+            history, stale, row = [], [], {}
+        start = history or stale
+        guess = fem.extrapolated_guess(start) if start else None
         try:
-            result = _pose(worker, closed.q, float(theta[0]), options, guess)
-            last, before = result["modes"], last
+            row[i] = _pose(worker, closed.q, float(theta[0]), options, guess)
+            history = [row[i]["modes"], *history[: fem.subspace.EXTRAPOLATION_BLOCKS - 1]]
         except _Mechanism as exc:
             mechanism[i] = True
             notes.append((i, str(exc)))
-            before = None  # the next pose starts from the last pose's block alone (two steps away)
-            continue
-        for name in names:
-            values[name][i] = result[name]
+            history, stale = [], start[:1]
+    _pulse_row(worker, row, values, options)
     return {"values": values, "mechanism": mechanism, "notes": notes, "max_residual_m": worst}
 
 
