@@ -214,6 +214,7 @@ class MoveLoads:
     trajectory: Trajectory | None = field(default=None, repr=False)
     _systems: dict = field(default_factory=dict, repr=False)
     _modal: dict = field(default_factory=dict, repr=False)
+    _stacked: dict = field(default_factory=dict, repr=False)
 
     @property
     def end_rotations(self) -> np.ndarray:
@@ -242,43 +243,78 @@ class MoveLoads:
     def modal(self, stage: engine.Stage, first: int, stop: int) -> tuple[np.ndarray, np.ndarray]:
         """Modal loads (total, gravity), each (stop - first + 1, m), on samples first..stop,
         on ``stage``'s modes, every body's load turned to the stage's pose -- without forming
-        the full fields: each body's nodal field is linear in its accel, field and alpha. Kept
+        the full fields: each body's nodal field is linear in its accel, field, alpha and
+        gravity, each lumped body's load is given, so the modal loads are one product of the
+        stacked series (:meth:`_series`) with their coefficients on the stage's modes. Kept
         per stage and samples (read-only) for a response that reuses these loads and stages."""
         key = (stage, first, stop)  # a Stage hashes by identity
         if key in self._modal:
             return self._modal[key]
-        sl = slice(first, stop + 1)
-        W = stage.modes_full.T  # (m, n_full)
-        MW = np.asarray(stage.mass_full @ stage.modes_full)  # the full mass on the modes, less the lumped blocks:
-        for b in self.lumped:  # the members' mass (M symmetric: WM = (M W^T)^T)
-            idx = slice(6 * b.node, 6 * b.node + 6)
-            MW[idx] -= b.block(stage.pose) @ stage.modes_full[idx]
-        WM = MW.T  # (m, n_full)
-        m = W.shape[0]
-        n = stop + 1 - first
-        load = np.zeros((m, n))
-        gravity = np.zeros_like(load)
-        for b in self.lumped:
-            turn = self.rotations[stage.pose, b.carrier]
-            w = W[:, 6 * b.node : 6 * b.node + 6]
-            wt = np.hstack([w[:, :3] @ turn, w[:, 3:] @ turn])  # W R(pose) on force and moment
-            load += wt @ b.load[sl].T
-            gravity += wt @ b.gravity[sl].T
-        for b in self.bodies:
-            turn = self.rotations[stage.pose, b.body]
-            trans = np.stack([WM[:, 6 * k : 6 * k + 3] for k in b.nodes])  # (k, m, 3)
-            rot = np.stack([WM[:, 6 * k + 3 : 6 * k + 6] for k in b.nodes])
-            u_a = np.einsum("kmi,ij->mj", trans, turn)
-            q = np.einsum("kmi,ij,kl->mjl", trans, turn, b.local_m).reshape(m, 9)
-            u_alpha = np.einsum("kmi,ij->mj", rot, turn)
-            g = u_a @ b.gravity[sl].T
-            gravity += g
-            load += g - (u_a @ b.accel[sl].T + q @ b.field[sl].reshape(-1, 9).T + u_alpha @ b.alpha[sl].T)
-        out = (load.T, gravity.T)
-        for a in out:
+        series = self._series()
+        m = stage.modes_full.shape[1]
+        out = series[first : stop + 1] @ self._coefficients(stage)  # (n, 2m): total | gravity
+        total, gravity = out[:, :m], out[:, m:]
+        for a in (total, gravity):
             a.flags.writeable = False
-        self._modal[key] = out
-        return out
+        self._modal[key] = (total, gravity)
+        return self._modal[key]
+
+    def _series(self) -> np.ndarray:
+        """Every load's history side by side, (n_t, D): per body its accel (3), field (9),
+        alpha (3) and gravity (3) in body axes, per lumped body its load (6) and gravity (6)."""
+        if "series" not in self._stacked:
+            n_t = self.t_s.size
+            cols = [c for b in self.bodies for c in (b.accel, b.field.reshape(n_t, 9), b.alpha, b.gravity)]
+            cols += [c for b in self.lumped for c in (b.load, b.gravity)]
+            self._stacked["series"] = np.ascontiguousarray(np.concatenate(cols, axis=1))
+        return self._stacked["series"]
+
+    def _coefficients(self, stage: engine.Stage) -> np.ndarray:
+        """The coefficients (D, 2m) of :meth:`_series` in the modal loads on ``stage``'s modes
+        (columns: total | gravity), every body turned to the stage's pose. A body's nodes at
+        ``l_k`` load with the members' mass ``-M (a + F l_k, alpha) + M (g, 0)``; on a mode
+        (rows ``w_k`` of ``M W^T`` at node k, translations and rotations ``w'_k``): ``a`` and
+        ``g`` by ``R^T sum_k w_k``, ``F`` by ``R^T sum_k w_k l_k^T``, ``alpha`` by ``R^T sum_k w'_k``,
+        every body at once (sums over each body's nodes as one product with :meth:`_sums`)."""
+        modes = stage.modes_full
+        m = modes.shape[1]
+        MW = np.asarray(stage.mass_full @ modes)  # the full mass on the modes, less the lumped blocks: the members'
+        for b in self.lumped:  # (M symmetric: W M = (M W^T)^T)
+            idx = slice(6 * b.node, 6 * b.node + 6)
+            MW[idx] -= b.block(stage.pose) @ modes[idx]
+        sums, ids = self._sums()
+        n_b = ids.size
+        nodal = MW.reshape(-1, 2, 3 * m)  # (N, translation | rotation, 3 m)
+        moments = (sums @ nodal[:, 0]).reshape(n_b, 4, 3, m)  # sum_k (1, l_k) w_k per body
+        turn_t = np.swapaxes(self.rotations[stage.pose, ids], -1, -2)[:, None]  # (B, 1, 3, 3): R^T
+        turned = np.matmul(turn_t, moments)  # (B, 4, 3 j, m)
+        spin = np.matmul(turn_t[:, 0], (sums[::4] @ nodal[:, 1]).reshape(n_b, 3, m))  # R^T sum_k w'_k
+        body = np.zeros((n_b, 18, 2 * m))
+        body[:, 0:3, :m] = -turned[:, 0]
+        body[:, 3:12, :m] = -turned[:, 1:].transpose(0, 2, 1, 3).reshape(n_b, 9, m)  # rows j*3 + l
+        body[:, 12:15, :m] = -spin
+        body[:, 15:18, :m] = turned[:, 0]
+        body[:, 15:18, m:] = turned[:, 0]
+        lumped = np.zeros((len(self.lumped), 12, 2 * m))
+        for i, b in enumerate(self.lumped):
+            r_t = self.rotations[stage.pose, b.carrier].T
+            w = modes[6 * b.node : 6 * b.node + 6]
+            wt = np.concatenate([r_t @ w[:3], r_t @ w[3:]])  # (W R(pose))^T on force and moment
+            lumped[i, :6, :m] = wt
+            lumped[i, 6:, m:] = wt
+        return np.concatenate([body.reshape(-1, 2 * m), lumped.reshape(-1, 2 * m)])
+
+    def _sums(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sums over each body's nodes, (4 B, N) (per body: its nodes' 1 and ``l_k`` [m]),
+        and the bodies, (B,)."""
+        if "sums" not in self._stacked:
+            n_nodes = self.beam.node_bodies.size
+            sums = np.zeros((4 * len(self.bodies), n_nodes))
+            for i, b in enumerate(self.bodies):
+                sums[4 * i, b.nodes] = 1.0
+                sums[4 * i + 1 : 4 * i + 4, b.nodes] = b.local_m.T
+            self._stacked["sums"] = (sums, np.array([b.body for b in self.bodies], dtype=int))
+        return self._stacked["sums"]
 
     def loads_full(self, pose: int = -1) -> tuple[np.ndarray, np.ndarray]:
         """Gravity + d'Alembert loads and gravity alone on every full DOF [N, N m], each
