@@ -111,7 +111,9 @@ def stage(start: int, pose: int, system: fem.AssembledSystem, n_modes: int, prev
         blocks = [previous.modes_reduced]
         for _ in range(RITZ_STEPS):
             blocks.append(system.stiffness_factor.solve(np.ascontiguousarray(system.mass @ blocks[-1])))
-        basis, _ = np.linalg.qr(np.hstack(blocks))
+        # Householder QR (the blocks are nearly dependent, cond ~1e21: no Cholesky-QR) by scipy's economic
+        # driver without the finiteness check: 0.51-0.56 against numpy's 0.74 ms on D's 333 x 72 (one thread)
+        basis = sla.qr(np.hstack(blocks), mode="economic", check_finite=False)[0]
         k_r = basis.T @ (system.stiffness @ basis)
         m_r = basis.T @ (system.mass @ basis)
         # all the Ritz pairs by the divide-and-conquer driver, the lowest n kept: on these small
