@@ -51,6 +51,75 @@ def _expm_stack(A: FloatArray) -> FloatArray:
     return E
 
 
+#: Underdamped modes with ``omega_d dt >= CLOSED_FORM_MIN_PHASE`` and ``omega_d >= CLOSED_FORM_MIN_RATIO omega`` take
+#: the closed form (:func:`_underdamped_maps`): its imaginary parts lose ~eps / (omega_d dt) (<= 1e-14 here) and
+#: omega_d = sqrt(omega^2 - sigma^2) ~eps (omega / omega_d)^2 (<= 1e-14); the others the Taylor exponential.
+CLOSED_FORM_MIN_PHASE = 1e-2
+CLOSED_FORM_MIN_RATIO = 0.1
+
+
+def _phi12(z: npt.NDArray[np.complex128]) -> tuple[npt.NDArray[np.complex128], npt.NDArray[np.complex128]]:
+    """``phi1(z) = (e^z - 1) / z`` and ``phi2(z) = (e^z - 1 - z) / z^2`` of complex z: where |z| < 1
+    ``phi2`` by its Taylor series (degree 17, truncation < |z|^18 / 20! < 1e-18) and ``phi1 = 1 + z phi2``,
+    elsewhere ``phi1 = expm1(z) / z`` and ``phi2 = (phi1 - 1) / z`` (no cancellation there)."""
+    small = np.abs(z) < 1.0
+    zs = np.where(small, z, 0.0)
+    series = np.ones_like(z)
+    for j in range(17, 0, -1):  # Horner on sum_j z^j / (j + 2)! = (1 + z/3 (1 + z/4 (...))) / 2
+        series = series * zs / (j + 2) + 1.0
+    zl = np.where(small, 1.0, z)
+    phi1 = np.where(small, 1.0 + 0.5 * zs * series, np.expm1(zl) / zl)
+    return phi1, np.where(small, 0.5 * series, (phi1 - 1.0) / zl)
+
+
+def _underdamped_maps(k: FloatArray, c: FloatArray, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The exact one-step maps of underdamped oscillators in closed form. With ``A = [[0, 1], [-k, -c]]``,
+    eigenvalues ``lambda = -sigma +- i omega_d`` and ``z = lambda dt``, any ``f(A dt)`` is
+    ``(Im f(z) A dt - Im(f(z) conj(z)) I) / (omega_d dt)``: ``E = exp(A dt)``, and for a load linear
+    over the step ``G1 = dt phi2(A dt) b``, ``G0 = dt (phi1 - phi2)(A dt) b`` (``b = (0, 1)``)."""
+    sigma = 0.5 * c
+    wd = np.sqrt(k - sigma**2)
+    z = (-sigma + 1j * wd) * dt
+    ez = np.exp(z)
+    phi1, phi2 = _phi12(z)
+    m = k.size
+    E = np.empty((m, 2, 2))
+    E[:, 0, 0] = ez.real + sigma * ez.imag / wd
+    E[:, 0, 1] = ez.imag / wd
+    E[:, 1, 0] = -k * ez.imag / wd
+    E[:, 1, 1] = ez.real - sigma * ez.imag / wd
+
+    def on_b(f: npt.NDArray[np.complex128]) -> FloatArray:  # dt f(A dt) b
+        out: FloatArray = dt * np.stack([f.imag / wd, f.real - sigma * f.imag / wd], axis=1)
+        return out
+
+    G1 = on_b(phi2)
+    return E, on_b(phi1) - G1, G1
+
+
+def _augmented_maps(k: FloatArray, c: FloatArray, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The exact one-step maps of any oscillators (rigid, overdamped, near-critical or slow ones
+    included) from the exponential of the augmented 4 x 4 system (Van Loan)."""
+    m = k.size
+    # Augmented state (q, q̇, p, ṗ) with ṗ = (p1 - p0)/dt constant (Van Loan).  Balanced by the
+    # similarity S = diag(w, 1, 1/w, 1/w²), w = max(ω, 1/dt), so that ‖S A S⁻¹ dt‖ ~ ω dt + c dt
+    # instead of ω² dt (fewer squarings, round-off ~ε·ω·dt).
+    w = np.maximum(np.sqrt(k), 1.0 / dt)
+    A = np.zeros((m, 4, 4))
+    A[:, 0, 1] = w
+    A[:, 1, 0] = -k / w
+    A[:, 1, 1] = -c
+    A[:, 1, 2] = w
+    A[:, 2, 3] = w
+    Xs = _expm_stack(A * dt)
+    sc = np.stack([w, np.ones(m), 1.0 / w, 1.0 / w**2], axis=1)  # S diagonal
+    X = Xs * sc[:, None, :] / sc[:, :, None]  # exp(A dt) = S⁻¹ exp(S A S⁻¹ dt) S
+    E = X[:, :2, :2].copy()
+    phi1 = X[:, :2, 2]
+    phi2 = X[:, :2, 3]
+    return E, phi1 - phi2 / dt, phi2 / dt
+
+
 def modal_step_matrices(
     omega2_rad2_s2: npt.ArrayLike,
     c_per_s: npt.ArrayLike,
@@ -80,23 +149,16 @@ def modal_step_matrices(
     m = k.size
     dt = float(dt_s)
     if kind == "exact":
-        # Augmented state (q, q̇, p, ṗ) with ṗ = (p1 - p0)/dt constant (Van Loan).  Balanced by the
-        # similarity S = diag(w, 1, 1/w, 1/w²), w = max(ω, 1/dt), so that ‖S A S⁻¹ dt‖ ~ ω dt + c dt
-        # instead of ω² dt (fewer squarings, round-off ~ε·ω·dt).
-        w = np.maximum(np.sqrt(k), 1.0 / dt)
-        A = np.zeros((m, 4, 4))
-        A[:, 0, 1] = w
-        A[:, 1, 0] = -k / w
-        A[:, 1, 1] = -c
-        A[:, 1, 2] = w
-        A[:, 2, 3] = w
-        Xs = _expm_stack(A * dt)
-        sc = np.stack([w, np.ones(m), 1.0 / w, 1.0 / w**2], axis=1)  # S diagonal
-        X = Xs * sc[:, None, :] / sc[:, :, None]  # exp(A dt) = S⁻¹ exp(S A S⁻¹ dt) S
-        E = X[:, :2, :2].copy()
-        phi1 = X[:, :2, 2]
-        phi2 = X[:, :2, 3]
-        return E, phi1 - phi2 / dt, phi2 / dt
+        E = np.empty((m, 2, 2))
+        G0, G1 = np.empty((m, 2)), np.empty((m, 2))
+        wd2 = k - 0.25 * c**2
+        closed = (wd2 >= CLOSED_FORM_MIN_RATIO**2 * k) & (np.sqrt(np.maximum(wd2, 0.0)) * dt >= CLOSED_FORM_MIN_PHASE)
+        if closed.any():
+            E[closed], G0[closed], G1[closed] = _underdamped_maps(k[closed], c[closed], dt)
+        if not closed.all():
+            rest = ~closed
+            E[rest], G0[rest], G1[rest] = _augmented_maps(k[rest], c[rest], dt)
+        return E, G0, G1
     if kind != "newmark":
         raise FEMInputError(f"kind must be 'exact' or 'newmark', got {kind!r}.")
     a0, a1, a2, a3, a4, a5 = newmark_constants(dt, gamma, beta)

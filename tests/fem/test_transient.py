@@ -337,3 +337,42 @@ def test_lfilter_evaluation_equals_direct_recursion():
                 # two orders; 300 steps of round-off with |eig| <= 1 -> 300 x eps x (condition of the
                 # 2x2 step, <= 1e2 for the stiffest mode) = 7e-12; 1e-11 of the largest value
                 assert_allclose(got, ref[:, comp], rtol=0, atol=1e-11 * np.abs(ref[:, comp]).max())
+
+
+def _underdamped_reference(w: float, zeta: float, dt: float):
+    """The exact one-step maps of an underdamped unit oscillator from the real textbook formulas
+    (step and ramp responses, E from cos/sin), in extended precision (x87: eps ~1e-19)."""
+    L = np.longdouble
+    w, zeta, h = L(w), L(zeta), L(dt)
+    k, c = w * w, 2 * zeta * w
+    s = c / 2
+    wd = np.sqrt(k - s * s)
+    e, C, S = np.exp(-s * h), np.cos(wd * h), np.sin(wd * h)
+    E = np.array([[e * (C + s / wd * S), e * S / wd], [-k * e * S / wd, e * (C - s / wd * S)]])
+    ramp = np.array([(1 - c * (1 - E[0, 0]) / (k * h) - E[0, 1] / h) / k, (1 - E[1, 1] + E[1, 0] * c / k) / (k * h)])
+    step = np.array([(1 - E[0, 0]) / k, -E[1, 0] / k])
+    return E.astype(float), (step - ramp).astype(float), ramp.astype(float)
+
+
+def test_closed_form_step_maps_match_extended_precision_and_the_augmented_exponential():
+    from cmrobot.fem import modal_integration as mi
+    w = np.geomspace(3.0, 2e4, 60)  # rad/s
+    for dt in (1e-4, 1e-3, 0.05, 3.0):  # a 10 kHz / 1 kHz step and dwells
+        for zeta in (0.0, 0.02, 0.3, 0.99):
+            k, c = w**2, 2 * zeta * w
+            closed = (np.sqrt(1 - zeta**2) * w * dt >= mi.CLOSED_FORM_MIN_PHASE)
+            got = mi.modal_step_matrices(k, c, dt)
+            taylor = mi._augmented_maps(k, c, dt)
+            # modes not decayed by 30 orders within the step (below that the entries' phase, ~eps (omega / omega_d)^2
+            # omega_d dt, is the only error and the map is nil)
+            for i in np.flatnonzero(closed & (w * dt >= 0.03) & (zeta * w * dt < 69)):
+                # the reference's own cancellation ~eps_x87 / (omega dt)^2 <= 1e-16 from omega dt >= 0.03;
+                # the closed form's ~eps / (omega_d dt) + eps omega dt (the phase): 1e-12 of the largest entry
+                for g, r in zip((got[0][i], got[1][i], got[2][i]), _underdamped_reference(w[i], zeta, dt)):
+                    assert_allclose(g, r, rtol=0, atol=1e-12 * np.abs(r).max() * max(1.0, w[i] * dt / 100) + 1e-300)
+            for i in np.flatnonzero(w * dt <= 20):
+                # against the augmented 4 x 4 exponential (degree-18 Taylor, squarings: ~eps omega dt each,
+                # 5e-13 at omega dt = 19): 2e-12 of the largest entry, the engine's range (omega dt <= 20)
+                for g, r in zip((got[0][i], got[1][i], got[2][i]), (taylor[0][i], taylor[1][i], taylor[2][i])):
+                    assert_allclose(g, r, rtol=0, atol=2e-12 * np.abs(r).max() + 1e-300)
+            assert closed.any()
