@@ -72,9 +72,12 @@ def _cmd_move(args) -> int:
               f"{'yes' if m['within_ratings'] else 'NO'}")
     if flexible is not None:
         r = doc["residual"]
+        band = f"+-{1e3 * r['tolerance_m']:g} mm"
+        settles = (f"settles to {band} {r['settle_s']:.3f} s after the move" if r["settle_s"] is not None else
+                   f"does NOT settle to {band} in the {flexible.t_s[-1] - flexible.move_end_s:.3g} s the record runs after "
+                   "the move (raise --tolerance-m or the damping)")
         print(f"A13: peak deflection {1e3 * r['peak_during_move_m']:.3f} mm during the move, peak residual {1e3 * r['peak_m']:.3f} mm, "
-              f"settles to +-{1e3 * r['tolerance_m']:g} mm {r['settle_s']:.3f} s after the move ({r['modes']} modes, first "
-              f"{r['first_frequency_hz']:.2f} Hz)")
+              f"{settles} ({r['modes']} modes, first {r['first_frequency_hz']:.2f} Hz)")
     return 0
 
 

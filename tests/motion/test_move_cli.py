@@ -52,6 +52,9 @@ def test_move_text_summary_and_bad_input(capsys):
     assert main([*MOVE, "--rate-hz", "200"]) == 0
     out = capsys.readouterr().out
     assert "M2" in out and "settles to +-0.1 mm" in out
+    # undamped, the ring never decays: the summary says so (was a TypeError traceback on settle_s None)
+    assert main([*MOVE, "--rate-hz", "100", "--alpha", "0", "--beta", "0"]) == 0
+    assert "does NOT settle to +-0.1 mm in the 30 s the record runs after the move" in capsys.readouterr().out
     assert main([*MOVE, "--rate-hz", "200", "--rigid-only", "--json"]) == 0
     assert "residual" not in json.loads(capsys.readouterr().out)
     # a move to where the arm already is: one sample at rest, holding torques, no response
