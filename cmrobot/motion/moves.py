@@ -96,10 +96,16 @@ def point_to_point(
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = v_max.tolist(), a_max.tolist(), j_max.tolist()
     inp.synchronization = Synchronization.Phase if synchronization == "phase" else Synchronization.Time
     profile = RuckigTrajectory(N_MOTORS)
-    result = otg.calculate(inp, profile)
+    what = (f"Ruckig could not plan the move from {np.degrees(a).round(6).tolist()} to {np.degrees(b).round(6).tolist()} deg "
+            f"under the joint limits speed {v_max.tolist()} rad/s, acceleration {a_max.tolist()} rad/s^2, jerk "
+            f"{j_max.tolist()} rad/s^3")
+    try:
+        result = otg.calculate(inp, profile)
+    except ValueError as exc:  # a result code the binding's enum lacks, e.g. -101: the duration exceeds Ruckig's range
+        raise InputError(f"{what}: {exc} (the move would last longer than Ruckig can plan, about 7600 s); raise the "
+                         "limits") from exc
     if result not in (Result.Working, Result.Finished):
-        raise InputError(f"Ruckig could not plan the move from {np.degrees(a).round(6).tolist()} to "
-                         f"{np.degrees(b).round(6).tolist()} deg: {result}")
+        raise InputError(f"{what}: {result}")
     duration = float(profile.duration)
     n = max(1, math.ceil(duration * rate - 1e-9))
     t = np.append(np.arange(n) / rate, duration) if duration > 0 else np.zeros(1)

@@ -85,6 +85,9 @@ def test_the_drive_limits_and_ratings_come_from_the_parameter_set(robot_d):
     ({"max_jerk_rad_s3": [1, 1, 1]}, InputError, "4 finite numbers"),
     ({"rate_hz": 0.0}, InputError, "rate_hz = 0.0 must be in [1, 100000] Hz"),
     ({"synchronization": "none"}, InputError, "phase, time"),
+    # limits so small that the move would outlast Ruckig's range (its result code -101, which the
+    # binding cannot name: was a raw ValueError traceback from `cmrobot move --set joint1_max_accel_rad_s2=1e-9`)
+    ({"max_accel_rad_s2": [1e-9, 1, 1, 1]}, InputError, "acceleration [1e-09, 1.0, 1.0, 1.0] rad/s^2"),
 ])
 def test_bad_move_input_names_the_value_and_the_range(robot_d, kwargs, error, named):
     with pytest.raises(error) as info:
