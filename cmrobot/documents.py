@@ -271,8 +271,10 @@ def move_document(robot, trajectory, torques, limits, flexible=None, *, angles: 
             "residual": flexible.residual_dict(),
             "deflection_t_s": flexible.t_s.tolist(),
             "a13_deflection_m": flexible.deflection_m.tolist(),
-            "flexible_model": "beam model at the end pose, loaded by gravity and the rigid motion's d'Alembert forces; "
-                              "A13's deflection from its static sag, world axes of the end pose",
+            "flexible_model": (f"beam model with the payload on the modes along the path ({flexible.residual_dict()['mode_sets']} "
+                               "sets of modes; the free decay after the move on the end pose's), loaded by gravity and the "
+                               "rigid motion's d'Alembert forces; A13's deflection from its quasi-static gravity sag, world "
+                               "axes turned with A13's body (after the move: the end pose's)"),
         }),
     }
 

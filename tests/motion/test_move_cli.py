@@ -36,6 +36,10 @@ def test_move_json_holds_the_sampled_move_and_its_torques(capsys):
     np.testing.assert_allclose(m1["joint_peak_torque_nm"], np.abs(np.asarray(doc["torque_nm"])[:, 0]).max(), rtol=1e-15)
     assert m1["peak_torque_nm"] == 19.1 and m1["within_ratings"] is True
     residual = doc["residual"]
+    # the document says what was computed: modes along the path (it said "beam model at the end
+    # pose", the engine that was replaced), as many sets as the residual block counts
+    assert residual["mode_sets"] > 2 and f"modes along the path ({residual['mode_sets']} sets" in doc["flexible_model"]
+    assert "at the end pose" not in doc["flexible_model"]
     assert residual["tolerance_m"] == 1e-4 and residual["peak_m"] > 0 and residual["settle_s"] >= 0
     t_flex, deflection = np.asarray(doc["deflection_t_s"]), np.asarray(doc["a13_deflection_m"])
     assert deflection.shape == (t_flex.size, 3) and t_flex[-1] > doc["duration_s"]
