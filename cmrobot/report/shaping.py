@@ -104,9 +104,11 @@ def shaping_markdown(comparisons: dict, checks: dict, pattern) -> str:
                   "it leaves " + "; ".join(f"{lo * 100:.1f}-{hi * 100:.1f} % of the unshaped residual at {m:g} kg"
                                            for m, lo, hi in zip(fixed["payloads_kg"], fixed["v_min_per_payload"],
                                                                 fixed["v_max_per_payload"])) + " (the payload change).",
-                  f"Robust minimax ({len(comp.robust['times_s'])} impulses, {comp.robust['duration_s']:.4f} s) over "
-                  f"{comp.robust['frequency_range_hz'][0]:.3f}-{comp.robust['frequency_range_hz'][1]:.3f} Hz (the pattern's "
-                  f"poses x payloads): worst V {100 * comp.robust['worst_v']:.2f} %."]
+                  f"Robust minimax ({len(comp.robust['times_s'])} impulses, {comp.robust['duration_s']:.4f} s) at the "
+                  f"pattern's poses x payloads ({comp.robust['frequency_range_hz'][0]:.3f}-"
+                  f"{comp.robust['frequency_range_hz'][1]:.3f} Hz): worst V {100 * comp.robust['worst_v']:.2f} % at those "
+                  f"points; between them, where it is not designed for (e.g. an intermediate payload), up to "
+                  f"{100 * comp.robust['worst_v_between']:.2f} % (at {comp.robust['worst_v_between_hz']:.2f} Hz)."]
         unshaped, sched = comp.summary("unshaped"), comp.summary("scheduled_zv") if "scheduled_zv" in comp.box_time_s else None
         if sched is not None:
             lines.append(f"Scheduled ZV saves {unshaped['loaded_mean_settle_s'] - sched['loaded_mean_settle_s']:.3f} s of settling "

@@ -313,9 +313,25 @@ def compare_config(config: str, pattern, *, params: dict | None = None, payloads
         empty.config, mass, tuple(legs), {s: float(np.mean(v)) for s, v in box_times.items()},
         {s: float(np.mean(v)) for s, v in delays.items()},
         {**shaper_record(fixed["fixed_zv"]), "centre_host_rad": centre.tolist(), "frequency_hz": f_centre},
-        {**shaper_record(robust), "worst_v": float(residual_at(robust, box_f, mmap.damping_ratio(box_f)).max()),
-         "frequency_range_hz": [float(box_f.min()), float(box_f.max())]},
+        _robust_record(robust, box_f, mmap.damping_ratio),
         mmap, settings)
+
+
+#: Frequencies [Hz] on which the robust shaper's V is checked between its design points.
+ROBUST_CHECK_POINTS = 401
+
+
+def _robust_record(robust: Shaper, box_f: np.ndarray, damping_ratio) -> dict:
+    """The robust shaper's record: its worst V at the design points ``box_f`` [Hz] (the pattern's
+    poses x payloads), and its worst V between them, on :data:`ROBUST_CHECK_POINTS` frequencies
+    spaced geometrically over their range (an intermediate payload's mode lies there, which the
+    minimax does not cover), with the frequency where it is; ``damping_ratio`` maps Hz to zeta."""
+    between = np.geomspace(box_f.min(), box_f.max(), ROBUST_CHECK_POINTS)
+    v_between = residual_at(robust, between, damping_ratio(between))
+    k = int(np.argmax(v_between))
+    return {**shaper_record(robust), "worst_v": float(residual_at(robust, box_f, damping_ratio(box_f)).max()),
+            "frequency_range_hz": [float(box_f.min()), float(box_f.max())],
+            "worst_v_between": float(v_between[k]), "worst_v_between_hz": float(between[k])}
 
 
 def _rounded(duration_s: float, dt_s: float) -> float:

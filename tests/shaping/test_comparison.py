@@ -82,6 +82,25 @@ def test_scheduled_shaper_meets_the_bars_on_a(comparison):
     assert comparison.summary("fixed_zv")["loaded_peak_residual_m"] > 0.05 * unshaped["loaded_peak_residual_m"]
 
 
+def test_the_robust_shaper_reports_its_residual_between_its_design_points_too(comparison):
+    """The minimax covers the pattern's poses x payloads: two clusters of frequencies (empty,
+    20 kg), not the band between them. Its record (and the report) said "over f_min-f_max Hz:
+    worst V 0.18 %" (D) while V reaches ~7 % at 13-14 Hz, where a 10 kg box's mode is; found
+    by recomputing V of the reported impulses. Checked here against V written out
+    (Singer-Seering: |sum A_i exp(-zeta w (t_N - t_i)) exp(i w_d t_i)|) on a grid of its own
+    (1e-9: the same formula; the record's 401 points and these 2001 differ by the grid only,
+    and V is smooth on the 1 / duration scale, 0.5 % of the band at 401 points)."""
+    robust = comparison.robust
+    t, a = np.asarray(robust["times_s"]), np.asarray(robust["amplitudes"])
+    f = np.linspace(*robust["frequency_range_hz"], 2001)
+    w, zeta = 2 * np.pi * f, comparison.mode_map.damping_ratio(f)
+    v = np.abs((a * np.exp(-np.outer(zeta * w, t[-1] - t)) * np.exp(1j * np.outer(w * np.sqrt(1 - zeta**2), t))).sum(axis=1))
+    assert robust["worst_v_between"] == pytest.approx(v.max(), rel=1e-3)
+    assert robust["worst_v_between_hz"] == pytest.approx(f[np.argmax(v)], rel=0.01)
+    assert robust["worst_v_between"] > robust["worst_v"]  # between the clusters it is not minimax
+    assert robust["worst_v_between"] >= v.max() * (1 - 1e-3) and v.max() > 2 * robust["worst_v"]
+
+
 def test_schedule_check_on_the_finer_grid(comparison, pattern, monkeypatch, tmp_path):
     from cmrobot.shaping import residual_vibration, zv
     from cmrobot.shaping.comparison import schedule_check
@@ -117,6 +136,7 @@ def test_cli_writes_the_report(comparison, cache, tmp_path, monkeypatch, capsys)
     html = (out / "report.html").read_text()
     assert "data:image/png;base64," in html and "scheduled ZV" in html
     assert "of the unshaped residual at 20 kg (the payload change)" in (out / "report.md").read_text()
+    assert "between them, where it is not designed for (e.g. an intermediate payload), up to" in (out / "report.md").read_text()
     capsys.readouterr()
     assert main(["shaping", "--config", "A", "--pattern", str(path), "--payload-kg", "0,x", "--out", str(tmp_path / "r2")]) == 2
     err = capsys.readouterr().err
