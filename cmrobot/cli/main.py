@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 
 from cmrobot.cli import calibrate, design, dynamics, dynamics_map, inertia, motion, reproduce, rigid, serve, shaping
@@ -27,9 +28,20 @@ conventions:
 """
 
 
+#: A value that starts with "-" but is a number or a comma-separated list of numbers (a
+#: negative angle, offset or coefficient: ``-90,10,40,0``, ``-0.05,0,-0.2``, ``-1e-3``), which
+#: argparse would otherwise take for an option ("expected one argument").
+_NEGATIVE_VALUES = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(,\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)*$")
+
+
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line on standard error (exit status 2):
-    the option, the bad value, what is allowed, and where the full usage is."""
+    the option, the bad value, what is allowed, and where the full usage is; a value that
+    starts with a minus sign is read as the value it is (:data:`_NEGATIVE_VALUES`)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_VALUES  # argparse's rule accepts only a lone -N or -N.N
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")

@@ -75,5 +75,14 @@ def test_move_text_summary_and_bad_input(capsys):
     assert "--from-theta '0,-9,30,0'" in capsys.readouterr().err
     assert main(["move", "--config", "D", "--from-theta", "0,10", "--to-theta", "0,10,40,0"]) == 2
     assert "--from-theta '0,10' has 2 values" in capsys.readouterr().err
+    # a value that starts with a minus sign is a value, not an option: a negative base yaw, a
+    # negative offset, a negative coefficient (each was "expected one argument")
+    assert main(["move", "--config", "D", "--host", "--from-theta", "-10,0,30,-20", "--to-theta", "10,5,35,0", "--rate-hz", "100",
+                 "--rigid-only", "--payload-kg", "10", "--payload-offset-m", "-0.05,0,-0.2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(doc["from_host_theta_deg"], [-10.0, 0.0, 30.0, -20.0], atol=1e-12)  # deg -> rad -> deg
+    assert doc["payload"]["offset_m"] == [-0.05, 0.0, -0.2]
+    assert main([*MOVE, "--beta", "-1e-3"]) == 2
+    assert "Rayleigh beta_s must be a finite number >= 0 s" in capsys.readouterr().err
     assert main([*MOVE, "--set", "joint2_max_jerk_rad_s3=0", "--json"]) == 2
     assert "joint2_max_jerk_rad_s3" in capsys.readouterr().err
