@@ -36,6 +36,10 @@ def test_move_json_holds_the_sampled_move_and_its_torques(capsys):
     np.testing.assert_allclose(m1["joint_peak_torque_nm"], np.abs(np.asarray(doc["torque_nm"])[:, 0]).max(), rtol=1e-15)
     assert m1["peak_torque_nm"] == 19.1 and m1["within_ratings"] is True
     residual = doc["residual"]
+    # the document says what was computed: modes along the path (it said "beam model at the end
+    # pose", the engine that was replaced), as many sets as the residual block counts
+    assert residual["mode_sets"] > 2 and f"modes along the path ({residual['mode_sets']} sets" in doc["flexible_model"]
+    assert "at the end pose" not in doc["flexible_model"]
     assert residual["tolerance_m"] == 1e-4 and residual["peak_m"] > 0 and residual["settle_s"] >= 0
     t_flex, deflection = np.asarray(doc["deflection_t_s"]), np.asarray(doc["a13_deflection_m"])
     assert deflection.shape == (t_flex.size, 3) and t_flex[-1] > doc["duration_s"]
@@ -52,6 +56,9 @@ def test_move_text_summary_and_bad_input(capsys):
     assert main([*MOVE, "--rate-hz", "200"]) == 0
     out = capsys.readouterr().out
     assert "M2" in out and "settles to +-0.1 mm" in out
+    # undamped, the ring never decays: the summary says so (was a TypeError traceback on settle_s None)
+    assert main([*MOVE, "--rate-hz", "100", "--alpha", "0", "--beta", "0"]) == 0
+    assert "does NOT settle to +-0.1 mm in the 30 s the record runs after the move" in capsys.readouterr().out
     assert main([*MOVE, "--rate-hz", "200", "--rigid-only", "--json"]) == 0
     assert "residual" not in json.loads(capsys.readouterr().out)
     # a move to where the arm already is: one sample at rest, holding torques, no response
@@ -68,5 +75,14 @@ def test_move_text_summary_and_bad_input(capsys):
     assert "--from-theta '0,-9,30,0'" in capsys.readouterr().err
     assert main(["move", "--config", "D", "--from-theta", "0,10", "--to-theta", "0,10,40,0"]) == 2
     assert "--from-theta '0,10' has 2 values" in capsys.readouterr().err
+    # a value that starts with a minus sign is a value, not an option: a negative base yaw, a
+    # negative offset, a negative coefficient (each was "expected one argument")
+    assert main(["move", "--config", "D", "--host", "--from-theta", "-10,0,30,-20", "--to-theta", "10,5,35,0", "--rate-hz", "100",
+                 "--rigid-only", "--payload-kg", "10", "--payload-offset-m", "-0.05,0,-0.2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(doc["from_host_theta_deg"], [-10.0, 0.0, 30.0, -20.0], atol=1e-12)  # deg -> rad -> deg
+    assert doc["payload"]["offset_m"] == [-0.05, 0.0, -0.2]
+    assert main([*MOVE, "--beta", "-1e-3"]) == 2
+    assert "Rayleigh beta_s must be a finite number >= 0 s" in capsys.readouterr().err
     assert main([*MOVE, "--set", "joint2_max_jerk_rad_s3=0", "--json"]) == 2
     assert "joint2_max_jerk_rad_s3" in capsys.readouterr().err
