@@ -159,5 +159,5 @@ def add_commands(sub, conventions: str) -> None:
                         "travel, lower, chained; about half the work, the approach's ringing dropped)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_model_arguments(p)
-    add_executor_arguments(p)
+    add_executor_arguments(p, default="auto")
     p.set_defaults(handler=_cmd_cycle)

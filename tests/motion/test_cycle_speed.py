@@ -86,16 +86,17 @@ def test_toppras_torques_with_the_kept_pose_are_the_fresh_ones(lowering):
     assert not np.allclose(kept(b, 2 * qd, qdd), fresh)  # the pose does matter
 
 
-def test_a_cycle_on_two_processes_gives_the_serial_numbers():
-    """Two configurations as blocks of a 2-process pool: the same leg times and waits as in
-    this process (each worker builds its robots afresh; 1e-9 s covers the closure's
-    continuation round-off)."""
+@pytest.mark.parametrize("kind", ["processes", "auto"])
+def test_a_cycle_on_two_processes_gives_the_serial_numbers(kind):
+    """Two configurations as blocks of a 2-process pool, or of this process and a worker
+    (``auto``, the command's default): the same leg times and waits as in this process (each
+    worker builds its robots afresh; 1e-9 s covers the closure's continuation round-off)."""
     from cmrobot.executors import Executor
     from cmrobot.motion.cycle import pallet_cycle, pallet_cycles
 
     pattern = _boxes(columns=2)
     options = {"rate_hz": 250.0, "n_modes": 10, "progress": False}
-    pooled = pallet_cycles(["A", "D"], pattern, executor=Executor("processes", workers=2), **options)
+    pooled = pallet_cycles(["A", "D"], pattern, executor=Executor(kind, workers=2), **options)
     for config in ("A", "D"):
         serial = pallet_cycle(config, pattern, **options)
         np.testing.assert_allclose([m.duration_s for m in pooled[config].moves], [m.duration_s for m in serial.moves], atol=1e-9)
