@@ -34,13 +34,12 @@ def _cmd_design(args) -> int:
     from cmrobot.design import load_space
     from cmrobot.design.search import run_search
     from cmrobot.design.study import knee_params_yaml, pareto_csv, reference_designs, study_from_search
-    from cmrobot.executors import Executor
     from cmrobot.motion.pattern import load_pattern
 
     space = load_space(args.space)
     pattern = load_pattern(args.pattern)
     state = args.state if args.state is not None else Path(f"{args.out}.state")
-    executor = executor_from_args(args) if (args.executor or args.scheduler) else Executor()
+    executor = executor_from_args(args)
     with executor.session() as session:
         search = run_search(space, pattern, evaluations=args.evaluations, state_dir=state, algorithm=args.algorithm,
                             population=args.population, seed=args.seed, executor=session,
@@ -126,5 +125,5 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed of the algorithm (default 0): the same seed, the same search")
     p.add_argument("--json", action="store_true", help="print a JSON summary (evaluations, feasible, pareto, knee) on stdout")
     p.add_argument("--quiet", action="store_true", help="no progress bar (there is none when stderr is not a terminal)")
-    add_executor_arguments(p)
+    add_executor_arguments(p, default="auto")
     p.set_defaults(handler=_cmd_design)

@@ -127,6 +127,8 @@ def test_nsga3_runs_and_processes_give_the_serial_numbers(uninterrupted, tmp_pat
 
     parallel = run_search(SPACE, PATTERN, state_dir=tmp_path / "p", executor=Executor("processes", workers=2), **OPTIONS)
     assert _key(parallel.evaluations) == _key(uninterrupted.evaluations)
+    auto = run_search(SPACE, PATTERN, state_dir=tmp_path / "a", executor=Executor("auto", workers=2), **OPTIONS)  # the command's default
+    assert _key(auto.evaluations) == _key(uninterrupted.evaluations)
     three = run_search(SPACE, PATTERN, state_dir=tmp_path / "n3", algorithm="nsga3", evaluations=8, population=4, seed=7)
     assert len(three.evaluations) == 8 and three.settings["algorithm"] == "nsga3"
 
