@@ -229,7 +229,7 @@ def _corner_boxes(pattern) -> list[int]:
 def _one_box(pattern, k: int):
     """Box ``k`` of ``pattern`` as a one-box pattern at exactly its place."""
     r, c, l = pattern.indices()[k]
-    origin = pattern.pallet_origin_m + np.array([c, r, l], dtype=float) * pattern.box_m
+    origin = pattern.box_centres_m()[k] - 0.5 * pattern.footprint_m  # its corner: the one grid rule, the pattern's
     return dataclasses.replace(pattern, name=f"{pattern.name}: box (row {r}, column {c}, layer {l})", pallet_origin_m=origin,
                                rows=1, columns=1, layers=1, yaw_rad=pattern.yaw_rad[k : k + 1], source="")
 

@@ -6,7 +6,7 @@ A pattern file (SI units, yaw angles in degrees) holds::
     pick_m: [x, y, z]                   # A13 when it grips a box at the pick station [m]
     pick_yaw_deg: 0                     # gripper yaw about world z at the pick [deg] (optional, 0)
     pallet_origin_m: [x, y, z]          # the pallet's corner on its top surface [m]
-    box_m: [lx, ly, lz]                 # box sides along world x, y, z [m]
+    box_m: [lx, ly, lz]                 # box sides along the gripper's x, y, z as it holds the box [m]
     box_mass_kg: 10                     # box mass [kg] (the payload of the loaded legs)
     rows: 4                             # boxes along world y
     columns: 3                          # boxes along world x
@@ -17,8 +17,14 @@ A pattern file (SI units, yaw angles in degrees) holds::
     yaw_deg: 0                          # gripper yaw at the place [deg]: one number, or one per
                                         # box in place order (optional, 0)
 
-Box (row r, column c, layer l), 0-based, sits with its centre at
-``pallet_origin_m + ((c + 1/2) lx, (r + 1/2) ly, (l + 1/2) lz)``; the boxes are placed layer
+The gripper holds the box with its sides ``box_m`` along the gripper frame's axes (world x, y,
+z at yaw 0: the payload of :mod:`cmrobot.rigid.payload`), so on the pallet a box placed at yaw
+psi stands turned by psi: its footprint ``(fx, fy)`` is the extent of the turned box along
+world x and y (``(ly, lx)`` at +-90 deg), and the grid's pitch is that footprint; every box of
+a pattern must stand with the same footprint (yaws that differ by multiples of 180 deg, or a
+square box), else the boxes of a regular grid would overlap or gape. Box (row r, column c,
+layer l), 0-based, sits with its centre at
+``pallet_origin_m + ((c + 1/2) fx, (r + 1/2) fy, (l + 1/2) lz)``; the boxes are placed layer
 by layer, row by row, column by column. A13 at the place pose is straight above the box's
 top face by the gripper plate's underside (``1.5 gripper_h_m``, where the payload's centre of
 mass is by default: :mod:`cmrobot.rigid.payload`), so the box's centre is at its default
@@ -73,7 +79,7 @@ class PalletPattern:
         pick_m: A13 at the pick [m], (3,).
         pick_yaw_rad: Gripper yaw at the pick [rad].
         pallet_origin_m: The pallet's corner on its top surface [m], (3,).
-        box_m: Box sides along world x, y, z [m], (3,).
+        box_m: Box sides along the gripper frame's x, y, z as it holds the box [m], (3,).
         box_mass_kg: Box mass [kg].
         rows, columns, layers: Boxes along world y, x, z.
         approach_height_m: Lift above the pick and the place [m].
@@ -106,11 +112,17 @@ class PalletPattern:
         """(row, column, layer) of each box, 0-based, in place order (layer, row, column)."""
         return [(r, c, l) for l in range(self.layers) for r in range(self.rows) for c in range(self.columns)]
 
+    @property
+    def footprint_m(self) -> np.ndarray:
+        """The placed boxes' extents along world x, y, z [m], (3,): the box turned by the place
+        yaw (the same for every box of a checked pattern), the grid's pitch."""
+        return _footprint_m(self.box_m, float(self.yaw_rad[0]))
+
     def box_centres_m(self) -> np.ndarray:
         """Centre of every box on the pallet [m], (n_boxes, 3), in place order."""
         idx = np.array(self.indices(), dtype=float)
         steps = np.column_stack([idx[:, 1] + 0.5, idx[:, 0] + 0.5, idx[:, 2] + 0.5])
-        return self.pallet_origin_m + steps * self.box_m
+        return self.pallet_origin_m + steps * self.footprint_m
 
     def place_a13_m(self, params: Mapping[str, float] | None = None) -> np.ndarray:
         """A13 at every place pose [m], (n_boxes, 3): above each box's top face by the gripper
@@ -202,6 +214,8 @@ def pattern_from_dict(data, *, source: str = "") -> PalletPattern:
         raise InputError(f"pattern key 'yaw_deg' = {yaw!r}{_where(source)} must be {yaw_text}")
     if not (np.isfinite(yaw_deg).all() and np.all(np.abs(yaw_deg) <= YAW_RANGE_DEG[1])):
         raise InputError(f"pattern key 'yaw_deg' = {yaw!r}{_where(source)} must be {yaw_text}")
+    box_m = _vector(full, "box_m", *BOX_RANGE_M, source, positive=True)
+    _check_footprints(box_m, np.radians(yaw_deg), rows, columns, source)
     name = full["name"]
     if not isinstance(name, str):
         raise InputError(f"pattern key 'name' = {name!r}{_where(source)} must be a text")
@@ -210,7 +224,7 @@ def pattern_from_dict(data, *, source: str = "") -> PalletPattern:
         pick_m=_vector(full, "pick_m", *POSITION_RANGE_M, source, positive=False),
         pick_yaw_rad=math.radians(_number(full, "pick_yaw_deg", *YAW_RANGE_DEG, source, open_low=False, unit="deg")),
         pallet_origin_m=_vector(full, "pallet_origin_m", *POSITION_RANGE_M, source, positive=False),
-        box_m=_vector(full, "box_m", *BOX_RANGE_M, source, positive=True),
+        box_m=box_m,
         box_mass_kg=_number(full, "box_mass_kg", *MASS_RANGE_KG, source, open_low=True, unit="kg"),
         rows=rows, columns=columns, layers=layers,
         approach_height_m=_number(full, "approach_height_m", *APPROACH_RANGE_M, source, open_low=True, unit="m"),
@@ -219,6 +233,34 @@ def pattern_from_dict(data, *, source: str = "") -> PalletPattern:
         yaw_rad=np.radians(yaw_deg),
         source=source,
     )
+
+
+#: Two placed boxes stand with the same footprint if their extents differ by at most this [m]
+#: (round-off of the turned extents, ~1e-17 m for boxes of metres).
+FOOTPRINT_TOLERANCE_M = 1e-9
+
+
+def _footprint_m(box_m: np.ndarray, yaw_rad: float) -> np.ndarray:
+    """Extents along world x, y, z [m] of a box of sides ``box_m`` (gripper axes) turned by ``yaw_rad`` about z."""
+    c, s = abs(math.cos(yaw_rad)), abs(math.sin(yaw_rad))
+    lx, ly, lz = (float(v) for v in box_m)
+    return np.array([c * lx + s * ly, s * lx + c * ly, lz])
+
+
+def _check_footprints(box_m: np.ndarray, yaw_rad: np.ndarray, rows: int, columns: int, source: str) -> None:
+    """InputError unless every box stands on the pallet with the first one's footprint."""
+    first = _footprint_m(box_m, float(yaw_rad[0]))
+    for k, yaw in enumerate(yaw_rad):
+        here = _footprint_m(box_m, float(yaw))
+        if np.abs(here - first).max() > FOOTPRINT_TOLERANCE_M:
+            layer, rest = divmod(k, rows * columns)
+            row, column = divmod(rest, columns)
+            raise InputError(
+                f"pattern{_where(source)}: box (row {row}, column {column}, layer {layer}) placed at yaw "
+                f"{math.degrees(float(yaw)):g} deg stands {here[0]:g} x {here[1]:g} m on the pallet (world x x y), the first "
+                f"box at {math.degrees(float(yaw_rad[0])):g} deg {first[0]:g} x {first[1]:g} m: a regular grid needs one "
+                f"footprint (box_m {box_m.tolist()} m is the box in the gripper's axes); give yaws that differ by multiples "
+                "of 180 deg, or split the pallet into patterns of one yaw each")
 
 
 def load_pattern(path) -> PalletPattern:

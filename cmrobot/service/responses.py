@@ -618,7 +618,7 @@ class CyclePattern(_Answer):
     pick_m: Vector3 = Field(description="A13 at the pick [m]")
     pick_yaw_deg: float = Field(description="gripper yaw at the pick [deg]")
     pallet_origin_m: Vector3 = Field(description="the pallet's corner on its top surface [m]")
-    box_m: Vector3 = Field(description="box sides along world x, y, z [m]")
+    box_m: Vector3 = Field(description="box sides along the gripper's x, y, z as it holds the box [m] (on the pallet turned by the place yaw)")
     box_mass_kg: float = Field(description="the pattern's box mass [kg] (payload_kg may override it)")
     rows: int
     columns: int

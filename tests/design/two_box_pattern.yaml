@@ -3,7 +3,7 @@ name: two boxes of pallet_4x3x4
 pick_m: [0.0, 1.245, 1.035]
 pick_yaw_deg: 0.0
 pallet_origin_m: [1.236, -0.1, 0.978]
-box_m: [0.006, 0.05, 0.008]
+box_m: [0.05, 0.006, 0.008]
 box_mass_kg: 10.0
 rows: 1
 columns: 1

@@ -43,9 +43,11 @@ def test_example_pattern_has_48_boxes_where_the_yaml_says():
     pattern = load_pattern(EXAMPLE)
     data = _example_dict()
     assert pattern.n_boxes == 48 and pattern.source == str(EXAMPLE)
-    # the last box placed (row 3, column 2, layer 3): centre at origin + (2.5 lx, 3.5 ly, 3.5 lz)
+    # the last box placed (row 3, column 2, layer 3): centre at origin + (2.5 fx, 3.5 fy, 3.5 lz), the
+    # footprint (fx, fy) = (ly, lx) of the box held with sides (lx, ly, lz) and placed at yaw -90 deg
     lx, ly, lz = data["box_m"]
-    expected = np.array(data["pallet_origin_m"]) + [2.5 * lx, 3.5 * ly, 3.5 * lz]
+    assert data["yaw_deg"] == -90.0
+    expected = np.array(data["pallet_origin_m"]) + [2.5 * ly, 3.5 * lx, 3.5 * lz]
     assert pattern.indices()[-1] == (3, 2, 3)
     np.testing.assert_allclose(pattern.box_centres_m()[-1], expected, atol=1e-15)  # sums of three floats
 

@@ -8,7 +8,8 @@ name: pallet 4x3x4 (common workspace of A-D)
 pick_m: [0.0, 1.245, 1.035]        # A13 gripping a box at the pick station [m]
 pick_yaw_deg: 0.0                  # gripper yaw about world z at the pick [deg]
 pallet_origin_m: [1.236, -0.1, 0.978]  # pallet corner on its top surface [m]
-box_m: [0.006, 0.05, 0.008]        # box sides along world x, y, z [m]
+box_m: [0.05, 0.006, 0.008]        # box sides along the gripper's x, y, z as it holds the box [m];
+                                   # placed at yaw -90 deg it stands 0.006 x 0.05 m (world x x y)
 box_mass_kg: 10.0                  # box mass [kg] (--payload-kg overrides it)
 rows: 4                            # along world y
 columns: 3                         # along world x
