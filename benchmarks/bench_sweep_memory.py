@@ -38,12 +38,19 @@ def _status_kb(field: str) -> int:
         return int(re.search(rf"{field}:\s+(\d+)", handle.read()).group(1))
 
 
-def _cheap_pose(worker, q, theta1_rad, options) -> dict:
-    """Constant-time stand-in for the beam model's work at one pose (the closure stays real)."""
-    from cmrobot.dynamics.maps import QUANTITIES, TRUNCATION
+def _cheap_pose(worker, q, theta1_rad, options, guess=None) -> dict:
+    """Constant-time stand-in for the beam model's work at one pose (the closure stays real):
+    the shape of ``maps._pose``'s answer, a 1 x 1 "Ritz block" for the row's warm starts."""
+    import numpy as np
 
-    value = float(q[1])
-    return {name: value for name in (*QUANTITIES, *TRUNCATION)}
+    return {"value": float(q[1]), "modes": np.ones((1, 1))}
+
+
+def _cheap_row(worker, poses, values, options) -> None:
+    """Constant-time stand-in for ``maps._pulse_row``: every quantity of a pose is its value."""
+    for i, pose in poses.items():
+        for name in values:
+            values[name][i] = pose["value"]
 
 
 def _child(case: str, grid: int, trace: bool) -> dict:
@@ -58,7 +65,7 @@ def _child(case: str, grid: int, trace: bool) -> dict:
 
     robot = cmrobot.load("D")
     if case == "dynamics-closure":
-        dynamics_maps._pose = _cheap_pose
+        dynamics_maps._pose, dynamics_maps._pulse_row = _cheap_pose, _cheap_row
     run = (lambda n: inertia_map(robot, n)) if case == "inertia" else (lambda n: dynamics_maps.dynamics_map(robot, n, progress=False))
     run(3)  # warm-up: models, sections, the worker
     out = {"case": case, "grid": grid}
