@@ -15,13 +15,14 @@ when it fails (say what it covers, e.g. ``"D: grid rows 40-79 of 101, theta2 10.
 it (nothing is returned, so a caller writing through :class:`cmrobot.io.OutputDir`
 commits nothing).
 
-``auto`` (the command line's default for the dynamics maps) runs the blocks in this process
-*and* in worker processes started in the background at the first sweep: this process
-begins with the first block at once, and each worker takes blocks as soon as it is up
-(imports done, about a second or two), so the start-up of the workers is hidden behind the
-work instead of waited for; a sweep that ends before any worker is up ran here alone, and
-its unused workers are stopped (not waited for) when the session ends. ``workers`` counts
-this process: on 2 CPUs, one worker process beside it.
+``auto`` (the command line's default for the dynamics maps, the pallet cycles and the design
+search) runs the blocks in this process *and* in worker processes started in the background
+at the first sweep: this process begins with the first block at once, and each worker takes
+blocks as soon as it is up (it says so with its pid on a queue; imports done about a second or
+two later), so the start-up of the workers is hidden behind the work instead of waited for; a
+sweep that ends before any worker is up ran here alone. When the session ends, a worker still
+starting is stopped (not waited for) and one that is up leaves on its own (milliseconds; its
+exit handlers run). ``workers`` counts this process: on 2 CPUs, one worker process beside it.
 
 ``processes`` starts worker processes with *spawn*, not fork: a fork of a parent that
 holds OpenBLAS / OpenMP thread pools (numpy, Pinocchio), a tqdm monitor thread or a Dask
@@ -375,8 +376,16 @@ def _cancelling(running: dict):
 
 
 def _worker_pid() -> int:
-    """A worker process's pid: the auto session's sign that the worker is up."""
+    """A worker process's pid (a task that makes the pool start one more process)."""
     return os.getpid()
+
+
+def _init_auto_worker(up) -> None:
+    """Start of an auto session's worker: :func:`_init_worker_process`, then its pid on ``up``
+    (a queue read by the session): the sign that this very process is up. A hello task's
+    answer is not: one fast process may answer several while the others still start."""
+    _init_worker_process()
+    up.put(os.getpid())
 
 
 def _picklable(function) -> bool:
@@ -416,7 +425,9 @@ class _AutoSession(Session):
         self.workers = workers
         self._pool = None
         self._hellos: set = set()
+        self._up = None  # the queue on which each worker process says it is up (its pid)
         self._ready: set[int] = set()  # pids of the worker processes that are up
+        self._inflight: set = set()  # futures of the blocks handed to the pool
 
     @property
     def parallelism(self) -> int:
@@ -426,11 +437,18 @@ class _AutoSession(Session):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        self._pool = ProcessPoolExecutor(max_workers=spawn, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_init_worker_process)
+        context = multiprocessing.get_context("spawn")
+        self._up = context.SimpleQueue()
+        self._pool = ProcessPoolExecutor(max_workers=spawn, mp_context=context, initializer=_init_auto_worker,
+                                         initargs=(self._up,))
         self._hellos = {self._pool.submit(_worker_pid) for _ in range(spawn)}  # one process started per submit
-        self._ready = set()
+        self._ready, self._inflight = set(), set()
         return self._pool
+
+    def _drain_up(self) -> None:
+        """The pids the workers that came up since the last look have sent (:func:`_init_auto_worker`)."""
+        while self._up is not None and not self._up.empty():
+            self._ready.add(self._up.get())
 
     def start(self) -> None:
         if self._pool is None and self.workers > 1:
@@ -440,22 +458,25 @@ class _AutoSession(Session):
         pool, self._pool = self._pool, None
         if pool is None:
             return
+        self._drain_up()
         processes = dict(getattr(pool, "_processes", None) or {})  # pid -> process
-        ready = set(self._ready)
+        busy = any(not future.done() for future in self._inflight)  # a block no one waits for (a failed sweep)
         pool.shutdown(wait=False, cancel_futures=True)  # the pool's sentinels tell idle workers to leave
+        # a worker that is up leaves on its sentinel and runs its exit handlers: a terminated one leaks the
+        # semaphores it made (e.g. tqdm's lock of a progress bar) and the resource tracker warns at exit. The
+        # pool sends no sentinel while a block still runs, so then, and for a worker still starting, every
+        # worker is stopped at once; one that has not left within IDLE_EXIT_S (all of them together) too
+        deadline = time.monotonic() + IDLE_EXIT_S
         for pid, process in processes.items():
-            if pid not in ready:  # a worker still starting: not waited for
+            if busy or pid not in self._ready:
                 process.terminate()
-        # a worker that is up leaves on its sentinel and runs its exit handlers: a terminated one leaks
-        # the semaphores it made (e.g. tqdm's lock of a progress bar) and the resource tracker warns at
-        # exit; one still running a block no one waits for is stopped after IDLE_EXIT_S
-        for pid, process in processes.items():
-            if pid in ready:
-                process.join(timeout=IDLE_EXIT_S)
-                if process.is_alive():
-                    process.terminate()
+        for process in processes.values():
+            process.join(timeout=max(0.0, deadline - time.monotonic()))
+            if process.is_alive():
+                process.terminate()
         for process in processes.values():
             process.join(timeout=10.0)
+        self._up, self._ready, self._inflight = None, set(), set()
 
     def map(self, function, blocks, *, desc="", progress=None) -> list:
         from threadpoolctl import threadpool_limits
@@ -523,10 +544,13 @@ class _AutoSession(Session):
                 with shared.cv:
                     if shared.stop or shared.error is not None:
                         return
+                    self._drain_up()
                     while shared.pending and len(running) < len(self._ready):
                         index = shared.pending.popleft()
                         shared.attempts[index] += 1
-                        running[pool.submit(function, blocks[index])] = index
+                        future = pool.submit(function, blocks[index])
+                        running[future] = index
+                        self._inflight.add(future)
                 waiting = set(running) | self._hellos
                 if not waiting:
                     with shared.cv:
@@ -534,18 +558,17 @@ class _AutoSession(Session):
                     continue
                 done, _ = wait(waiting, timeout=0.1, return_when=FIRST_COMPLETED)
                 for future in done:
-                    if future in self._hellos:
+                    if future in self._hellos:  # a process started (its pid comes on the up queue)
                         self._hellos.discard(future)
-                        if future.exception() is None:
-                            self._ready.add(future.result())
                         continue
                     index = running.pop(future)
+                    self._inflight.discard(future)
                     try:
                         result = future.result()
                     except BrokenProcessPool:  # a worker died: the blocks it had go back, this process carries on
                         self._give_back(shared, [index, *running.values()], desc, blocks)
                         running.clear()
-                        self._pool, self._hellos, self._ready = None, set(), set()
+                        self._pool, self._hellos, self._ready, self._up = None, set(), set(), None
                         pool.shutdown(wait=False, cancel_futures=True)
                         return
                     except Exception as exc:

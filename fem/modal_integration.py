@@ -53,7 +53,7 @@ def _expm_stack(A: FloatArray) -> FloatArray:
 
 #: Underdamped modes with ``omega_d dt >= CLOSED_FORM_MIN_PHASE`` and ``omega_d >= CLOSED_FORM_MIN_RATIO omega`` take
 #: the closed form (:func:`_underdamped_maps`): its imaginary parts lose ~eps / (omega_d dt) (<= 1e-14 here) and
-#: omega_d = sqrt(omega^2 - sigma^2) ~eps (omega / omega_d)^2 (<= 1e-14); the others the Taylor exponential.
+#: omega_d = sqrt(omega^2 - sigma^2) ~eps (omega / omega_d)^2 (<= 3e-14); the others the Taylor exponential.
 CLOSED_FORM_MIN_PHASE = 1e-2
 CLOSED_FORM_MIN_RATIO = 0.1
 

@@ -102,7 +102,7 @@ def point_to_point(
     try:
         result = otg.calculate(inp, profile)
     except ValueError as exc:  # a result code the binding's enum lacks, e.g. -101: the duration exceeds Ruckig's range
-        raise InputError(f"{what}: {exc} (the move would last longer than Ruckig can plan, about 7600 s); raise the "
+        raise InputError(f"{what}: {exc} (probably a move longer than Ruckig can plan, about 7600 s: -101); raise the "
                          "limits") from exc
     if result not in (Result.Working, Result.Finished):
         raise InputError(f"{what}: {result}")

@@ -165,3 +165,22 @@ def test_closing_a_session_lets_its_worker_leave_without_leaking_semaphores(tmp_
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "done"
     assert "leaked" not in run.stderr, run.stderr
+
+
+def test_every_worker_of_a_larger_session_takes_blocks(blocks_module):
+    """With three workers each worker process is known to be up by its own pid (sent as it
+    starts), not by which process answered a hello task: one fast process used to answer
+    several hellos while the others never counted as up, so they got no blocks (the session
+    ran as this process and one worker) and were stopped as if still starting."""
+    with Executor("auto", workers=4).session() as session:
+        deadline = time.monotonic() + 120.0
+        while True:
+            out = session.map(partial(blocks_module.pid_and_square, 0.3), range(16), progress=False)
+            assert [square for _, square in out] == [x * x for x in range(16)]
+            pids = {pid for pid, _ in out}
+            if len(pids) == 4:
+                break
+            assert time.monotonic() < deadline, f"only {len(pids)} processes took blocks: {pids}"
+        assert session._ready == set(session._pool._processes) == pids - {os.getpid()}  # each worker known by its own pid
+        processes = list(session._pool._processes.values())
+    assert len(processes) == 3 and not any(p.is_alive() for p in processes)

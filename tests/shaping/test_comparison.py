@@ -88,8 +88,8 @@ def test_the_robust_shaper_reports_its_residual_between_its_design_points_too(co
     worst V 0.18 %" (D) while V reaches ~7 % at 13-14 Hz, where a 10 kg box's mode is; found
     by recomputing V of the reported impulses. Checked here against V written out
     (Singer-Seering: |sum A_i exp(-zeta w (t_N - t_i)) exp(i w_d t_i)|) on a grid of its own
-    (1e-9: the same formula; the record's 401 points and these 2001 differ by the grid only,
-    and V is smooth on the 1 / duration scale, 0.5 % of the band at 401 points)."""
+    (the same formula; 1e-3 relative: the record's 401 points and these 2001 differ by the grid
+    only, and V is smooth on the 1 / duration scale, 0.5 % of the band at 401 points)."""
     robust = comparison.robust
     t, a = np.asarray(robust["times_s"]), np.asarray(robust["amplitudes"])
     f = np.linspace(*robust["frequency_range_hz"], 2001)
