@@ -139,6 +139,12 @@ BLOCK_NODES = 256
 #: (a 41 x 41 map on 2 workers: blocks of 2 rows, ~0.8 s each; a block costs ~1 ms more than
 #: its poses, and the warm starts run along each row whatever the blocks).
 BLOCKS_PER_WORKER = 16
+#: A grid row's poses wait for their pulse search together (vectorised over the poses,
+#: :mod:`fem.pulse_search`), at most this many at a time from the row's first node: each waits
+#: as its pulse response (~0.12 MB for D), so that a map's memory does not grow with the length
+#: of its rows (a whole 201-node row held 24 MB; 1001 nodes would hold 120 MB). Counted from the
+#: row's start, so every partition into blocks (whole rows) gives the same batches and bits.
+PULSE_BATCH_POSES = 64
 
 
 def shown_name(name: str) -> tuple[str, str, float]:
@@ -429,8 +435,9 @@ def _pose(worker: _Worker, q: np.ndarray, theta1_rad: float, options: dict, gues
 
 
 def _pulse_row(worker: _Worker, poses: dict[int, dict], values: dict, options: dict) -> None:
-    """The residual vibration of one grid row's poses (``poses``: index -> :func:`_pose`'s dict)
-    searched together; every quantity of the poses written into ``values``."""
+    """The residual vibration of a batch of one grid row's poses (``poses``: index -> :func:`_pose`'s
+    dict, at most :data:`PULSE_BATCH_POSES`) searched together; every quantity of the poses written
+    into ``values``."""
     if not poses:
         return
     for i, (used, metrics, peaks) in zip(poses, _pulse_peaks(worker, list(poses.values()), options)):
@@ -461,7 +468,7 @@ def _map_poses(block: dict) -> dict:
     row_start = np.asarray(block.get("row_start", np.ones(len(thetas), bool)), bool)
     history: list[np.ndarray] = []  # the Ritz blocks of the row's last poses, newest first, one grid step apart
     stale: list[np.ndarray] = []  # after a mechanism pose: the block before it (two steps away), alone
-    row: dict[int, dict] = {}  # the row's poses so far (their pulse responses are searched together)
+    row: dict[int, dict] = {}  # the row's poses waiting for their pulse search (at most PULSE_BATCH_POSES)
     for i, theta in enumerate(thetas):
         # every pose closed from the reference pose: the same bits whatever the blocks
         closed = solver.solve_near(theta, reference)
@@ -471,6 +478,9 @@ def _map_poses(block: dict) -> dict:
             history, stale, row = [], [], {}
         start = history or stale
         guess = fem.extrapolated_guess(start) if start else None
+        if len(row) == PULSE_BATCH_POSES:
+            _pulse_row(worker, row, values, options)
+            row = {}
         try:
             row[i] = _pose(worker, closed.q, float(theta[0]), options, guess)
             history = [row[i]["modes"], *history[: fem.subspace.EXTRAPOLATION_BLOCKS - 1]]

@@ -399,3 +399,24 @@ def test_the_map_and_its_check_run_on_one_blas_thread(monkeypatch):
         assert _openblas_threads() == before
     assert seen["pose"] and seen["check"]
     assert set(seen["pose"]) == {1} and set(seen["check"]) == {1}
+
+
+def test_a_rows_pulse_searches_run_in_batches_of_bounded_size(monkeypatch):
+    """A row's poses wait for their pulse search as their responses (~0.12 MB each for D); in
+    batches of at most maps.PULSE_BATCH_POSES from the row's start, so that a map's memory does not
+    grow with the length of its rows (a 201-node row held 24 MB at once). Batches of 2 on rows
+    of 5 poses against whole rows: the same numbers to the batched search's own 1e-12 (each
+    pose's search converges on its own: tests/fem for the searches together against alone), and
+    the same bits whatever the blocks (the batches are counted from each row's start)."""
+    robot = cmrobot.load("D")
+    whole = dynamics_map(robot, 5, rows_per_block=5)
+    sizes = []
+    real = maps._pulse_row
+    monkeypatch.setattr(maps, "_pulse_row", lambda w, poses, v, o: sizes.append(len(poses)) or real(w, poses, v, o))
+    monkeypatch.setattr(maps, "PULSE_BATCH_POSES", 2)
+    batched = dynamics_map(robot, 5, rows_per_block=5)
+    assert max(sizes) == 2 and sum(sizes) == np.count_nonzero(np.isfinite(whole.in_plane_hz))
+    other_blocks = dynamics_map(robot, 5, rows_per_block=2)
+    for name in (*QUANTITIES, *maps.TRUNCATION):
+        np.testing.assert_allclose(getattr(batched, name), getattr(whole, name), rtol=1e-12, atol=0, err_msg=name)
+        np.testing.assert_array_equal(getattr(other_blocks, name), getattr(batched, name), err_msg=name)
