@@ -273,8 +273,8 @@ def _init_worker_process() -> None:
     threadpool_limits(limits=1)  # libraries already loaded (numpy's OpenBLAS, Pinocchio's OpenMP)
 
 
-#: How long :meth:`_AutoSession.close` waits for an idle worker to leave on its own [s] (it
-#: takes milliseconds; a worker still busy after this is stopped).
+#: How long :meth:`_AutoSession.close` waits for the idle workers, all together, to leave on
+#: their own [s] (it takes milliseconds; one still there after this is stopped).
 IDLE_EXIT_S = 2.0
 
 
