@@ -279,36 +279,44 @@ def test_absolute_settle_tolerance_is_the_simulations():
         dynamics_map(robot, 2, settle_tolerance_m=-1.0)
 
 
-def test_frequencies_are_the_shift_invert_lanczos_ones_within_1e_8():
-    """Every node of a 7 x 7 map of D: the warm-started subspace solver's frequencies against
-    shift-invert ARPACK (the map's solver before) on the same assembled system, within 1e-8
-    relative -- the subspace solver's bound on the frequencies is EIGEN_RTOL / 2 = 5e-10 and ARPACK's
-    own error ~3e-11 (against the dense inverted pencil), so 1e-8 leaves room only for a wrong mode,
-    which it would catch;
-    and the subspace solver's bound itself is met against the dense inverted pencil."""
+@pytest.fixture(scope="module")
+def map_of_d_nodes():
+    """A 7 x 7 map of D, its worker, and every inside node's (i, j, host angles, assembled and
+    factorised system) as the map's kernel builds it (closed from the reference pose)."""
     robot = cmrobot.load("D")
     dmap = dynamics_map(robot, 7, rows_per_block=2)
     grid = dmap.grid
     reference_host = maps._reference_host(robot, grid)
     worker = maps._local_worker(robot, reference_host, False)
     reference = robot.solver.solve(robot.workspace.from_host(reference_host))
+    nodes = [(i, j, grid.theta_rad[i, j], maps._factorised(worker, robot.solver.solve_near(grid.theta_rad[i, j], reference).q))
+             for i, j in zip(*np.nonzero(grid.inside))]
+    return dmap, worker, nodes
+
+
+def test_frequencies_are_the_shift_invert_lanczos_ones_within_1e_8(map_of_d_nodes):
+    """Every node of a 7 x 7 map of D: the warm-started subspace solver's frequencies against
+    shift-invert ARPACK (the map's solver before) on the same assembled system, within 1e-8
+    relative -- the subspace solver's bound on the frequencies is EIGEN_RTOL / 2 = 5e-10 and ARPACK's
+    own error ~3e-11 (against the dense inverted pencil), so 1e-8 leaves room only for a wrong mode,
+    which it would catch;
+    and the subspace solver's bound itself is met against the dense inverted pencil."""
+    dmap, worker, nodes = map_of_d_nodes
     end, checked = worker.beam.end_node, 0
-    for i, j in zip(*np.nonzero(grid.inside)):
-        theta = grid.theta_rad[i, j]
-        system = maps._factorised(worker, robot.solver.solve_near(theta, reference).q)
+    for i, j, theta, system in nodes:
         lanczos = fem.modal_analysis(system, maps.DEFAULT_N_MODES, method="sparse", sigma_rad2_s2=0.0)
         expected = maps._frequencies(lanczos, end, float(theta[0]))
         np.testing.assert_allclose([dmap.lateral_hz[i, j], dmap.in_plane_hz[i, j]], [expected["lateral"], expected["in_plane"]],
                                    rtol=1e-8, atol=0)
         checked += 1
-    assert checked == int(grid.inside.sum()) > 20
+    assert checked == int(dmap.grid.inside.sum()) > 20
     cold = fem.modal_analysis(system, maps.DEFAULT_N_MODES, method="subspace", rtol=maps.EIGEN_RTOL)
     dense = fem.modal_analysis(system, method="dense").eigenvalues_rad2_s2[: maps.DEFAULT_N_MODES]
     # the dense inverted pencil's own error on this model is ~3e-11 (its conditioning): added to the bound
     assert np.all(np.abs(cold.eigenvalues_rad2_s2 / dense - 1.0) <= cold.error_bounds + 1e-10)
 
 
-def test_the_pulse_metrics_are_those_of_converged_modes():
+def test_the_pulse_metrics_are_those_of_converged_modes(map_of_d_nodes):
     """Every node of a 7 x 7 map of D: the peaks, period, attenuation time and truncation bounds
     the map gives (modes warm-started along the rows, each eigenvalue within EIGEN_RTOL = 1e-9)
     against the same pulse solution on modes converged to 1e-13 (a cold subspace start on the same
@@ -320,16 +328,10 @@ def test_the_pulse_metrics_are_those_of_converged_modes():
     flexibility, K^-1 less the 16 modes' part, a difference that amplifies the shapes' error (2.7e-6
     here, 3.0e-4 over the 41 x 41 map against the code before): within 1e-3, a bound compared with
     1e-3 of the peak."""
-    robot = cmrobot.load("D")
-    dmap = dynamics_map(robot, 7, rows_per_block=2)
-    grid = dmap.grid
-    reference_host = maps._reference_host(robot, grid)
-    worker = maps._local_worker(robot, reference_host, False)
-    reference = robot.solver.solve(robot.workspace.from_host(reference_host))
+    dmap, worker, nodes = map_of_d_nodes
     options = maps._map_options(Excitation(), maps.DEFAULT_DAMPING, maps.DEFAULT_N_MODES, maps.DEFAULT_TRUNCATION_TARGET, 0.05, None)
     end = worker.beam.end_node
-    for i, j in zip(*np.nonzero(grid.inside)):
-        system = maps._factorised(worker, robot.solver.solve_near(grid.theta_rad[i, j], reference).q)
+    for i, j, _, system in nodes:
         converged = fem.modal_analysis(system, maps.DEFAULT_N_MODES, method="subspace", rtol=1e-13)
         response = maps._pulse_response(converged, end, options)
         metrics, = fem.pulse_metrics([response], 2, threshold_ratio=0.05)
