@@ -265,12 +265,18 @@ class _SerialSession(Session):
 
 
 def _init_worker_process() -> None:
-    """Start of a pool worker: Ctrl-C is the parent's, one BLAS / OpenMP thread."""
+    """Start of a pool worker: Ctrl-C is the parent's, one BLAS / OpenMP thread, and tqdm's
+    lock a thread lock: by default the first progress bar makes it a multiprocessing lock, a
+    named semaphore that a worker stopped while it runs a block (Ctrl-C, a failed sweep) never
+    unlinks -- Python's resource tracker then warns of "leaked semaphore objects" at exit. A
+    worker's bars are its own (the blocks' are quiet), so a thread lock is all they need."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent cancels the pool on Ctrl-C
     os.environ.update(ONE_THREAD_ENV)  # libraries loaded later read these
     from threadpoolctl import threadpool_limits
+    from tqdm import tqdm
 
     threadpool_limits(limits=1)  # libraries already loaded (numpy's OpenBLAS, Pinocchio's OpenMP)
+    tqdm.set_lock(threading.RLock())
 
 
 #: How long :meth:`_AutoSession.close` waits for the idle workers, all together, to leave on

@@ -184,3 +184,31 @@ def test_every_worker_of_a_larger_session_takes_blocks(blocks_module):
         assert session._ready == set(session._pool._processes) == pids - {os.getpid()}  # each worker known by its own pid
         processes = list(session._pool._processes.values())
     assert len(processes) == 3 and not any(p.is_alive() for p in processes)
+
+
+def test_a_sweep_that_fails_while_a_worker_is_busy_leaks_no_semaphore(tmp_path):
+    """A failed (or interrupted) sweep stops a worker in the middle of its block: it cannot run
+    its exit handlers, so a semaphore it made would leak and Python's resource tracker would warn
+    at exit (seen after Ctrl-C of ``cmrobot design``, whose blocks show quiet progress bars). The
+    workers' tqdm lock is a thread lock, so nothing is left to leak. In a fresh interpreter."""
+    script = tmp_path / "failing.py"
+    script.write_text(
+        "import os, sys, time\n"
+        f"sys.path.insert(0, {str(WORKERSIDE)!r})\n"
+        "from functools import partial\n"
+        "from executor_test_blocks import fail_here_or_sleep_under_a_progress_bar, pid_under_a_progress_bar\n"
+        "from cmrobot.errors import SweepError\n"
+        "from cmrobot.executors import Executor\n"
+        "if __name__ == '__main__':\n"
+        "    with Executor('auto', workers=2, retries=0).session() as session:\n"
+        "        deadline = time.monotonic() + 60.0\n"
+        "        while len({pid for pid, _ in session.map(partial(pid_under_a_progress_bar, 0.2), range(6), progress=False)}) < 2:\n"
+        "            assert time.monotonic() < deadline, 'the worker never ran a block'\n"
+        "        try:\n"
+        "            session.map(partial(fail_here_or_sleep_under_a_progress_bar, os.getpid(), 3.0), range(4), progress=False)\n"
+        "        except SweepError:\n"
+        "            print('failed')\n")
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "failed"
+    assert "leaked" not in run.stderr, run.stderr

@@ -130,3 +130,11 @@ def pid_under_a_progress_bar(delay_s, item):
     with progress_bar(total=1, desc="block", enabled=False):
         time.sleep(delay_s)
     return os.getpid(), item
+
+
+def fail_here_or_sleep_under_a_progress_bar(parent_pid, delay_s, item):
+    """Raise in the process ``parent_pid``; elsewhere (a worker) sleep ``delay_s`` inside a quiet
+    progress bar and return (pid, item): a sweep that fails while a worker is busy."""
+    if os.getpid() == parent_pid:
+        raise ValueError(f"block {item} fails in the parent")
+    return pid_under_a_progress_bar(delay_s, item)
