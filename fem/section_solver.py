@@ -45,7 +45,7 @@ import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterable, Iterator
 from importlib import metadata
 from pathlib import Path
 
@@ -54,7 +54,7 @@ from .errors import FEMError, FEMInputError
 from .sections import Section
 
 __all__ = ["CACHE_ENV", "DEFAULT_ELEMENTS_PER_AREA", "SOLVER_VERSION", "cache_root", "current_section_mesh", "section_cache_dir",
-           "section_mesh", "warping_rectangle"]
+           "section_mesh", "solve_ahead", "warping_rectangle"]
 
 #: Mesh density: the largest triangle is the section area divided by this.
 DEFAULT_ELEMENTS_PER_AREA = 400
@@ -98,6 +98,15 @@ def warping_rectangle(
         FEMInputError: On a non-positive dimension, a wall too thick or a bad mesh density.
         FEMError: If ``sectionproperties`` is not installed.
     """
+    return _solve(*_spec(width_y_m, height_z_m, wall_m, poissons_ratio, elements_per_area))
+
+
+#: A checked section to solve: ``(width_y_m, height_z_m, wall_m, poissons_ratio, elements_per_area)``.
+_Spec = tuple[float, float, float, float, int]
+
+
+def _spec(width_y_m: float, height_z_m: float, wall_m: float, poissons_ratio: float, elements_per_area: int | None) -> _Spec:
+    """``(b, h, t, nu, elements_per_area)`` checked, the mesh defaulted (see :func:`warping_rectangle`)."""
     b = positive(width_y_m, "warping_rectangle width_y_m", "m")
     h = positive(height_z_m, "warping_rectangle height_z_m", "m")
     t = finite(wall_m, "warping_rectangle wall_m", "m")
@@ -111,7 +120,59 @@ def warping_rectangle(
         raise FEMInputError(f"poissons_ratio = {poissons_ratio!r} must be in [0, 0.5)")
     n_area = integer(current_section_mesh() if elements_per_area is None else elements_per_area, "elements_per_area",
                      minimum=10, maximum=20000)
-    return _solve(b, h, t, nu, n_area)
+    return b, h, t, nu, n_area
+
+
+def solve_ahead(
+    sections: Iterable[tuple[float, float, float, float]],
+    *,
+    map_function: Callable[[Callable[[_Spec], Section], list[_Spec]], Iterable[Section]] = map,
+    elements_per_area: int | None = None,
+) -> int:
+    """Solve the warping analyses among ``sections`` that the disk cache lacks, through
+    ``map_function``, and store them there: a later :func:`warping_rectangle` of any of them
+    reads its solution from disk (~1 ms) instead of solving it in turn.
+
+    The point is the parallelism: ``map_function`` may run the solutions in other processes
+    (an executor session's ``map``); their results come back here and are written to this
+    machine's cache by this process, so workers on other machines serve too. The solutions are
+    the ones :func:`warping_rectangle` computes (the same function of the same inputs).
+
+    Args:
+        sections: ``(width_y_m, height_z_m, wall_m, poissons_ratio)`` of each section, as
+            :func:`warping_rectangle` takes them (SI; repeats are solved once).
+        map_function: ``map_function(function, items)`` returns ``function(item)`` for every
+            item, in order; the builtin ``map`` by default (here, one after the other).
+        elements_per_area: Mesh density; None: :func:`current_section_mesh`.
+
+    Returns:
+        How many sections were solved (0 when all were on disk; always 0 without the disk
+        cache, ``CMROBOT_CACHE_DIR=off``, or without ``sectionproperties``: nothing to share,
+        each is solved, or refused, where it is needed).
+
+    Raises:
+        FEMInputError: a section :func:`warping_rectangle` would refuse (before any solution).
+    """
+    specs = list(dict.fromkeys(_spec(*section, elements_per_area) for section in sections))
+    if section_cache_dir() is None:
+        return 0
+    todo = []
+    for spec in specs:
+        key = _cache_key(*spec)
+        if key is None:
+            return 0  # no sectionproperties: warping_rectangle says so where a section is needed
+        path = _cache_path(key)
+        if path is not None and _read_entry(path, key) is None:
+            todo.append((spec, key, path))
+    if todo:
+        for (_, key, path), section in zip(todo, map_function(_compute_spec, [spec for spec, _, _ in todo])):
+            _write_entry(path, key, section)
+    return len(todo)
+
+
+def _compute_spec(spec: _Spec) -> Section:
+    """:func:`_compute` of one checked ``(b, h, t, nu, elements_per_area)`` (for :func:`solve_ahead`'s ``map_function``)."""
+    return _compute(*spec)
 
 
 def current_section_mesh() -> int:

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from cmrobot import fem
+from cmrobot.bridge.sections import solve_sections_ahead
 from cmrobot.cli.common import (
     add_executor_arguments,
     add_force_arguments,
@@ -213,6 +214,7 @@ def _cmd_dynamics_map(args) -> int:
         matplotlib.use("Agg")
         robots = {config: load(config, payload=single, allow_overload=bool(args.allow_overload), **model_overrides(args))
                   for config in configs}
+        solve_sections_ahead(robots.values(), session=session, progress=False if args.quiet else None)  # side by side
         _check_run(args, robots, payloads, session)
         with OutputDir(args.out, what="--out") as staging:
             summary, table = _write_all(args, staging.path, _compute(args, robots, masses, payloads, session), masses, payloads)

@@ -105,3 +105,42 @@ def test_default_directory_follows_xdg(monkeypatch, tmp_path):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setattr(section_solver.sys, "platform", "linux")
     assert section_solver.section_cache_dir() == tmp_path / "cmrobot" / "sections"
+
+
+def test_solving_ahead_stores_each_missing_section_once_and_the_later_call_reads_it(cache):
+    """``solve_ahead`` solves through the given map (here a recording one), once per distinct
+    section and only those the disk lacks; ``warping_rectangle`` then solves nothing and returns
+    the bits of a solution made without it (another, empty cache directory)."""
+    folder, calls = cache
+    other = (0.04, 0.03, 0.0)  # a solid rectangle beside the box
+    mapped = []
+
+    def recording_map(function, items):
+        mapped.append(list(items))
+        return [function(item) for item in items]
+
+    sections = [(*BOX, 0.3), (*other, 0.3), (*BOX, 0.3)]  # a repeat is solved once
+    assert section_solver.solve_ahead(sections, map_function=recording_map, elements_per_area=MESH) == 2
+    assert len(mapped) == 1 and len(mapped[0]) == 2 and len(calls) == 2
+    assert len(list(folder.glob("*.json"))) == 2
+    section_solver._solve.cache_clear()
+    ahead = [section_solver.warping_rectangle(*s[:3], poissons_ratio=s[3], elements_per_area=MESH) for s in sections[:2]]
+    assert len(calls) == 2  # read from disk
+    assert section_solver.solve_ahead(sections, map_function=recording_map, elements_per_area=MESH) == 0  # all there
+    assert len(mapped) == 1  # nothing sent
+    with section_solver.section_mesh(MESH):  # the mesh of the context when none is given
+        assert section_solver.solve_ahead(sections) == 0
+    for s, solved in zip(sections[:2], ahead):
+        section_solver._solve.cache_clear()
+        fresh = section_solver._compute(*s[:3], s[3], MESH)
+        assert dataclasses.astuple(solved) == dataclasses.astuple(fresh)
+
+
+def test_solving_ahead_refuses_a_bad_section_before_any_solution_and_does_nothing_without_the_disk(cache, monkeypatch):
+    folder, calls = cache
+    with pytest.raises(section_solver.FEMInputError, match="wall_m = 0.03 m"):
+        section_solver.solve_ahead([(*BOX, 0.3), (0.05, 0.05, 0.03, 0.3)], elements_per_area=MESH)
+    assert not calls and not list(folder.glob("*.json"))
+    monkeypatch.setenv(section_solver.CACHE_ENV, "off")
+    assert section_solver.solve_ahead([(*BOX, 0.3)], elements_per_area=MESH) == 0
+    assert not calls
