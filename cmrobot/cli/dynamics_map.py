@@ -43,7 +43,7 @@ from cmrobot.dynamics.maps import (
 from cmrobot.dynamics.payload_maps import dynamics_maps_by_payload
 from cmrobot.dynamics.vibration import DEFAULT_DAMPING, Excitation
 from cmrobot.errors import InputError, translate_fem_errors
-from cmrobot.io import OutputDir, write_csv, write_json, write_text
+from cmrobot.io import OutputDir, write_bytes, write_csv, write_json, write_text
 from cmrobot.rigid.loader import load
 from cmrobot.rigid.payload import check_rated
 
@@ -161,41 +161,46 @@ def _compute(args, robots: dict, masses: list, payloads: list, session) -> dict:
     return by_payload
 
 
-def _write_map(out, dmap, suffix: str, mass: float) -> None:
-    import matplotlib.pyplot as plt
+#: The figures' resolution [dots per inch].
+FIGURE_DPI = 150
+#: What each figure kind of :func:`_figure_png` plots (names in :mod:`cmrobot.viz`).
+_PLOTS = {"map": "plot_dynamics_map", "overview": "plot_dynamics_overview", "comparison": "plot_dynamics_comparison",
+          "payload": "plot_dynamics_by_payload"}
 
-    from cmrobot.viz import plot_dynamics_map, save_figure
 
+def _figure_png(job: tuple[str, object]) -> bytes:
+    """The PNG bytes of one figure ``(kind, data)`` of the run, drawn wherever the session runs it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from cmrobot import viz
+
+    kind, data = job
+    return viz.png_bytes({kind: getattr(viz, _PLOTS[kind])(data)}, dpi=FIGURE_DPI)[kind]
+
+
+def _write_map(out, dmap, suffix: str, mass: float, figures: dict) -> None:
+    """The map's CSV; its figure added to ``figures`` (file name -> job of :func:`_figure_png`)."""
     write_dynamics_csv(out / f"dynamics_{dmap.config}{suffix}.csv", dmap)
-    fig = plot_dynamics_map(dmap)
-    save_figure(fig, out / f"dynamics_{dmap.config}{suffix}.png")
-    plt.close(fig)
+    figures[f"dynamics_{dmap.config}{suffix}.png"] = ("map", dmap)
     f, z = dmap.stats("in_plane_hz"), dmap.shown_stats("max_z_m")
     print(f"configuration {dmap.config}{f', payload {mass:g} kg' if suffix else ''}: first in-plane mode {f.min:.2f}-{f.max:.2f} Hz, "
           f"max |Z| {z.min:.4f}-{z.max:.4f} mm, peaks' truncation bound <= {100 * dmap.truncation_ratio().larger_peak:.2g} % "
           f"of the larger peak, {int(dmap.mechanism.sum())} mechanism poses", file=sys.stderr)
 
 
-def _write_set(args, out, maps: dict, suffix: str, mass: float, payload) -> tuple[dict, str]:
-    """One payload's maps, figures and comparison; ``(summary, comparison table)``."""
-    import matplotlib.pyplot as plt
-
-    from cmrobot.viz import plot_dynamics_comparison, plot_dynamics_overview, save_figure
-
+def _write_set(args, out, maps: dict, suffix: str, mass: float, payload, figures: dict) -> tuple[dict, str]:
+    """One payload's maps and comparison (its figures added to ``figures``); ``(summary, comparison table)``."""
     for dmap in maps.values():
-        _write_map(out, dmap, suffix, mass)
+        _write_map(out, dmap, suffix, mass, figures)
     first = next(iter(maps.values()))
     baseline = "A" if "A" in maps else next(iter(maps))
     comparison = compare_dynamics_maps(maps, baseline=baseline)
     table = dynamics_comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}"
                                          + (f", payload {mass:g} kg" if suffix else ""))
     if len(maps) > 1:
-        fig = plot_dynamics_overview(maps)
-        save_figure(fig, out / f"overview{suffix}.png")
-        plt.close(fig)
-    fig = plot_dynamics_comparison(comparison)
-    save_figure(fig, out / f"comparison{suffix}.png")
-    plt.close(fig)
+        figures[f"overview{suffix}.png"] = ("overview", maps)
+    figures[f"comparison{suffix}.png"] = ("comparison", comparison)
     return _summary(args, maps, comparison, first.excitation, first.damping, payload), table
 
 
@@ -217,30 +222,29 @@ def _cmd_dynamics_map(args) -> int:
         solve_sections_ahead(robots.values(), session=session, progress=False if args.quiet else None)  # side by side
         _check_run(args, robots, payloads, session)
         with OutputDir(args.out, what="--out") as staging:
-            summary, table = _write_all(args, staging.path, _compute(args, robots, masses, payloads, session), masses, payloads)
+            summary, table = _write_all(args, staging.path, _compute(args, robots, masses, payloads, session), masses, payloads,
+                                        session)
     print(json.dumps(summary, indent=2) if args.json else table)
     print(staging.summary(), file=sys.stderr)
     return 0
 
 
-def _write_all(args, out, by_payload: dict, masses: list, payloads: list) -> tuple[dict, str]:
-    """Every payload's files in ``out``; ``(summary, comparison table)``."""
+def _write_all(args, out, by_payload: dict, masses: list, payloads: list, session) -> tuple[dict, str]:
+    """Every payload's files in ``out``, the figures drawn side by side on ``session``; ``(summary, comparison table)``."""
+    figures: dict = {}
     if len(masses) == 1:
-        summary, table = _write_set(args, out, by_payload[masses[0]], "", masses[0], payloads[0])
+        summary, table = _write_set(args, out, by_payload[masses[0]], "", masses[0], payloads[0], figures)
     else:
-        import matplotlib.pyplot as plt
-
-        from cmrobot.viz import plot_dynamics_by_payload, save_figure
-
-        sets = {m: _write_set(args, out, by_payload[m], f"_{m:g}kg", m, box) for m, box in zip(masses, payloads)}
+        sets = {m: _write_set(args, out, by_payload[m], f"_{m:g}kg", m, box, figures) for m, box in zip(masses, payloads)}
         summary = {"payload_kg": masses, "units": {"payload": "kg"},
                    "note": "one map per configuration and payload (files *_<M>kg.*); a point mass (or --payload-box-m) "
                            "fixed to the gripper; 0 kg: the empty gripper",
                    "by_payload_kg": {f"{m:g}": s for m, (s, _) in sets.items()}}
         table = "\n".join(f"### Payload {m:g} kg\n\n{t}" for m, (_, t) in sets.items())
-        fig = plot_dynamics_by_payload(by_payload)
-        save_figure(fig, out / "payload.png")
-        plt.close(fig)
+        figures["payload.png"] = ("payload", by_payload)
+    pngs = session.map(_figure_png, list(figures.values()), desc="figures", progress=False if args.quiet else None)
+    for name, png in zip(figures, pngs):
+        write_bytes(out / name, png)
     write_json(out / "summary.json", summary)
     write_text(out / "comparison.md", table)
     return summary, table

@@ -95,3 +95,19 @@ def test_the_default_executor_is_auto_and_the_summary_says_so(run, capsys):
         main(["dynamics-map", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "default auto" in text and "as soon as they are up" in text
+
+
+def test_figures_drawn_in_worker_processes_are_the_bytes_of_those_drawn_here(run, tmp_path):
+    """The figures are drawn on the command's session: with ``processes`` every one in a worker,
+    with ``serial`` all in this process; the files are the same bytes (and so is every other file
+    but the summary, which names its executor)."""
+    serial, workers = tmp_path / "serial", tmp_path / "workers"
+    common = ["dynamics-map", "--config", "A,D", "--grid", "3", "--quiet"]
+    assert main([*common, "--executor", "serial", "--out", str(serial)]) == 0
+    assert main([*common, "--executor", "processes", "--workers", "2", "--out", str(workers)]) == 0
+    names = sorted(p.name for p in serial.iterdir())
+    assert names == sorted(p.name for p in workers.iterdir()) == sorted(p.name for p in run.iterdir())
+    for name in names:
+        if name != "summary.json":
+            assert (serial / name).read_bytes() == (workers / name).read_bytes(), name
+    assert (serial / "overview.png").read_bytes() == (run / "overview.png").read_bytes()  # auto: wherever its session drew them
