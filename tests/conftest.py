@@ -39,6 +39,29 @@ def robots():
     return {c: _robot(c) for c in CONFIGURATIONS}
 
 
+@pytest.fixture
+def auto_worker_first(monkeypatch):
+    """An ``auto`` session's own process takes no block until a worker has finished one: a
+    test that compares ``auto`` with ``serial`` then surely compares a worker's numbers (left
+    alone, this process may run every block before its worker is up)."""
+    from cmrobot.executors import _AutoSession
+
+    run_here = _AutoSession._run_here
+
+    def after_a_worker(self, function, blocks, desc, shared, bar):
+        import time
+
+        deadline = time.monotonic() + 300.0  # a worker up and through one block; never a hang
+        with shared.cv:
+            while shared.done < 1 and shared.error is None:
+                if time.monotonic() > deadline:
+                    pytest.fail("no auto worker finished a block within 300 s")
+                shared.cv.wait(0.1)
+        return run_here(self, function, blocks, desc, shared, bar)
+
+    monkeypatch.setattr(_AutoSession, "_run_here", after_a_worker)
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _private_cache_dir(tmp_path_factory):
     """The tests' own disk cache (section solutions, fem.section_solver): never the user's."""

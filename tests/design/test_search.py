@@ -122,11 +122,12 @@ def test_the_pareto_set_of_a_known_front():
     assert front[knee_index(front, names)].index == 2  # (2, 2): the nearest to the ideal (1, 1) once scaled
 
 
-def test_nsga3_runs_and_processes_give_the_serial_numbers(uninterrupted, tmp_path):
+def test_nsga3_runs_and_processes_give_the_serial_numbers(uninterrupted, tmp_path, auto_worker_first):
     from cmrobot.executors import Executor
 
     parallel = run_search(SPACE, PATTERN, state_dir=tmp_path / "p", executor=Executor("processes", workers=2), **OPTIONS)
     assert _key(parallel.evaluations) == _key(uninterrupted.evaluations)
+    # auto (the command's default), its worker surely evaluating designs (auto_worker_first)
     auto = run_search(SPACE, PATTERN, state_dir=tmp_path / "a", executor=Executor("auto", workers=2), **OPTIONS)  # the command's default
     assert _key(auto.evaluations) == _key(uninterrupted.evaluations)
     three = run_search(SPACE, PATTERN, state_dir=tmp_path / "n3", algorithm="nsga3", evaluations=8, population=4, seed=7)

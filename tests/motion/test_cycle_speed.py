@@ -87,10 +87,13 @@ def test_toppras_torques_with_the_kept_pose_are_the_fresh_ones(lowering):
 
 
 @pytest.mark.parametrize("kind", ["processes", "auto"])
-def test_a_cycle_on_two_processes_gives_the_serial_numbers(kind):
+def test_a_cycle_on_two_processes_gives_the_serial_numbers(kind, request):
     """Two configurations as blocks of a 2-process pool, or of this process and a worker
-    (``auto``, the command's default): the same leg times and waits as in this process (each
-    worker builds its robots afresh; 1e-9 s covers the closure's continuation round-off)."""
+    (``auto``, the command's default; its worker surely runs one): the same leg times and waits
+    as in this process (each worker builds its robots afresh; 1e-9 s covers the closure's
+    continuation round-off)."""
+    if kind == "auto":
+        request.getfixturevalue("auto_worker_first")
     from cmrobot.executors import Executor
     from cmrobot.motion.cycle import pallet_cycle, pallet_cycles
 
