@@ -201,7 +201,7 @@ def _map_set(args, out: Path, executor, point, mass: float) -> dict:
         **comparison.to_dict(),
     }
     write_json(out / "summary.json", summary)
-    write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}, {args.kind} angles"))
+    write_text(out / "comparison.md", comparison_markdown(comparison, grid_note=f", {args.grid} x {args.grid}"))
     if len(maps) > 1:
         fig = plot_inertia_overview(maps)
         save_figure(fig, out / "overview.png")

@@ -413,11 +413,20 @@ def compare_maps(maps: dict[str, InertiaMap], baseline: str = "A") -> InertiaCom
     return InertiaComparison(baseline, stats, change, *settings, params={c: dict(m.params) for c, m in maps.items()})
 
 
+#: What the nodes of a comparison's maps are, by grid kind (the first line of :func:`comparison_markdown`).
+GRID_WORDS = {
+    "host": "over the same end-effector workspace (host-angle grid{note}: the same poses in every configuration)",
+    "motor": ("over each configuration's own motor-angle grid{note}, nodes outside A's workspace left out: the same "
+              "workspace sampled at different poses in A and in B-D, so the changes compare statistics over different nodes"),
+}
+
+
 def comparison_markdown(comparison: InertiaComparison, grid_note: str = "") -> str:
-    """Markdown table in the layout of the paper's Table 5."""
+    """Markdown table in the layout of the paper's Table 5, headed by what its nodes are
+    (:data:`GRID_WORDS` of the maps' grid kind; ``grid_note``, e.g. ``", 101 x 101"``, inside it)."""
     base = comparison.baseline
     lines = [
-        f"Moment of inertia over the same end-effector workspace (host-angle grid{grid_note}); "
+        f"Moment of inertia {GRID_WORDS[comparison.grid_kind].format(note=grid_note)}; "
         f"kg m^2; change relative to configuration {base}.",
         "",
         "| config | Jx mean | Jx max | Jx min | Jz mean | Jz max | Jz min |",

@@ -129,3 +129,25 @@ def test_generic_map_refuses_what_it_would_silently_get_wrong(tmp_path, capsys):
 def test_a_distant_axis_point_is_refused_not_turned_into_inf(point, capsys):
     assert main(["inertia", "--about-point", point]) == 2
     assert "from the origin" in capsys.readouterr().err
+
+
+def _host_poses(table) -> set:
+    return set(zip(np.round(table["theta2_deg"], 9), np.round(table["theta3_host_deg"], 9)))
+
+
+def test_cli_comparison_says_what_its_nodes_are(tmp_path):
+    """comparison.md's first line said "over the same end-effector workspace (host-angle grid, 5 x 5,
+    motor angles)" for --kind motor too, where A's and B's maps hold different poses (read here
+    from their CSVs), so its changes compare statistics over different nodes. Found by reading a
+    motor-grid map's comparison beside its CSVs."""
+    for kind in ("motor", "host"):
+        out = tmp_path / kind
+        assert main(["inertia-map", "--config", "A,B", "--grid", "5", "--kind", kind, "--out", str(out), "--quiet"]) == 0
+        head = (out / "comparison.md").read_text().splitlines()[0]
+        same = _host_poses(read_csv(out / "inertia_A.csv")) == _host_poses(read_csv(out / "inertia_B.csv"))
+        assert same == (kind == "host")
+        if same:
+            assert "the same end-effector workspace (host-angle grid, 5 x 5: the same poses in every configuration)" in head
+        else:
+            assert "host-angle" not in head and "same end-effector" not in head
+            assert "motor-angle grid, 5 x 5" in head and "different poses" in head
