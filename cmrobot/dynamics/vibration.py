@@ -28,6 +28,7 @@ __all__ = [
     "DEFAULT_DAMPING",
     "END_PARTICIPATION",
     "MAX_RECORD_S",
+    "PULSE_IMPULSE_RTOL",
     "Excitation",
     "ModesResult",
     "VibrationResult",
@@ -440,6 +441,53 @@ def _check_record(t_end_s, dt_s, extend_record, max_record_s, settle_tolerance_m
     return longest, tolerance
 
 
+#: Largest relative difference allowed between the impulse the solvers see (the trapezoid of
+#: the load's samples at the time steps: they integrate its piecewise-linear interpolation) and
+#: the load's own impulse. A pulse short against the periods excites an amplitude in
+#: proportion to its impulse, so this is the amplitude error the sampling may add: a
+#: rectangular pulse of whole steps is exact (fem.loads' jump convention), a half-sine of n
+#: steps is (pi/2n) cot(pi/2n) - 1 ~ -pi^2/(12 n^2) low (n >= 30 passes), and a pulse
+#: shorter than one step is seen as amplitude x dt/2 whatever its duration.
+PULSE_IMPULSE_RTOL = 1e-3
+
+
+def _trapezoid(f: np.ndarray, t: np.ndarray) -> float:
+    """Trapezoidal integral of samples ``f`` at times ``t`` (numpy >= 1.24 has no np.trapezoid)."""
+    return float(0.5 * np.sum((f[1:] + f[:-1]) * np.diff(t)))
+
+
+def _exact_impulse(excitation: Excitation) -> tuple[float, float]:
+    """The excitation's impulse [N s] and the integral of its magnitude [N s] (the scale)."""
+    if excitation.kind == "rectangular":
+        impulse = excitation.force_n * excitation.duration_s
+        return impulse, abs(impulse)
+    if excitation.kind == "half-sine":
+        impulse = 2.0 / math.pi * excitation.force_n * excitation.duration_s
+        return impulse, abs(impulse)
+    t, f = np.asarray(excitation.series_t_s, float), np.asarray(excitation.series_f_n, float)
+    return _trapezoid(f, t), _trapezoid(np.abs(f), t)
+
+
+def _check_load_resolved(excitation: Excitation, dt_s: float) -> None:
+    """Refuse a load the time step does not resolve: its sampled impulse off its own by more
+    than :data:`PULSE_IMPULSE_RTOL` (e.g. a pulse shorter than ``dt_s``, seen as
+    amplitude x dt_s / 2 whatever its duration)."""
+    if excitation.kind == "release":
+        return
+    loads, _ = excitation.loads(0)
+    history = loads[0].history
+    t = np.arange(int(math.ceil(history.end_s / dt_s)) + 2, dtype=float) * dt_s
+    seen = _trapezoid(history.sample(t, dt_s), t)
+    impulse, scale = _exact_impulse(excitation)
+    if scale > 0 and abs(seen - impulse) > PULSE_IMPULSE_RTOL * scale:
+        what = (f"a {excitation.kind} pulse of duration_s = {excitation.duration_s:g} s" if excitation.kind != "series"
+                else f"the force series (samples {np.diff(excitation.series_t_s).min():g} s apart at least)")
+        raise InputError(f"{what} at dt_s = {dt_s:g} s: the solver sees the load through its samples at the time steps, "
+                         f"an impulse of {seen:.6g} N s instead of {impulse:.6g} N s (off by {100 * abs(seen - impulse) / scale:.3g} % "
+                         f"of it, more than {100 * PULSE_IMPULSE_RTOL:g} %); use a time step that divides the pulse into whole "
+                         "steps (dt_s = duration_s / n; a half-sine needs n >= 30), or a longer pulse")
+
+
 def _next_record_s(metrics: dict, t_end: float, longest: float) -> float:
     """The next record length: long enough, by each unsettled axis's own decay (its damping
     ratio and period from the record so far), for it to fall to the tolerance and run the
@@ -502,10 +550,13 @@ def simulate_vibration(
 
     Raises:
         InputError: a time step, record length, tolerance or cap that is not a finite
-            number > 0, or a longest record of more than ``fem.transient.MAX_STEPS`` steps.
+            number > 0, a longest record of more than ``fem.transient.MAX_STEPS`` steps, or a
+            load the time step does not resolve (its sampled impulse more than
+            :data:`PULSE_IMPULSE_RTOL` off its own: e.g. a pulse shorter than ``dt_s``).
     """
     longest, tolerance = _check_record(t_end_s, dt_s, extend_record, max_record_s, settle_tolerance_m, threshold_ratio)
     excitation = excitation or Excitation()
+    _check_load_resolved(excitation, float(dt_s))
     damping = DEFAULT_DAMPING if damping is None else damping
     beam = beam_model_at(robot, pose, factors=factors, elements=elements, locked=locked, formulation=formulation,
                          reducer_stiffness_nm_per_rad=reducer_stiffness_nm_per_rad)
