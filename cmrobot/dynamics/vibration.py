@@ -60,7 +60,7 @@ class Excitation:
     Attributes:
         kind: ``"rectangular"``, ``"half-sine"``, ``"release"`` (static deflection under
             ``force_n``, released at t = 0) or ``"series"`` (``series_t_s``, ``series_f_n``).
-        force_n: Force amplitude [N] (the paper: -50 N).
+        force_n: Force amplitude [N], non-zero (the paper: -50 N).
         duration_s: Pulse duration [s] (rectangular, half-sine).
         direction: World axis of the force: ``"x"``, ``"y"`` or ``"z"``.
         series_t_s, series_f_n: Sampled force history [s], [N] for ``"series"``.
@@ -80,6 +80,11 @@ class Excitation:
             raise InputError(f"excitation direction {self.direction!r} must be x, y or z")
         if not np.isfinite(self.force_n):
             raise InputError(f"excitation force_n = {self.force_n!r} N must be finite")
+        if self.kind != "series" and self.force_n == 0:
+            raise InputError(f"excitation force_n = {self.force_n!r} N excites nothing: a residual vibration needs a non-zero "
+                             "force (the paper's: -50 N)")
+        if self.kind == "series" and self.series_f_n and not np.any(np.asarray(self.series_f_n, float)):
+            raise InputError("the excitation's force series is zero at every sample: it excites nothing; give a non-zero force")
         if self.kind in ("rectangular", "half-sine") and not (np.isfinite(self.duration_s) and self.duration_s > 0):
             raise InputError(f"pulse duration_s = {self.duration_s!r} s must be finite and > 0")
 
