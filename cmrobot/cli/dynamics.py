@@ -81,6 +81,12 @@ def _settling_text(metric) -> str:
     return f"not settled within the record (residual {metric.residual_amplitude_m * 1e3:.3g} mm)"
 
 
+def _period_text(metric) -> str:
+    """A metric's dominant period in words: "0.0578 s", or "n/a (no motion)" for an axis that does not move."""
+    period = metric.dominant_period_s
+    return f"{period:.4f} s" if np.isfinite(period) else "n/a (no motion)"
+
+
 def _cmd_vibration(args) -> int:
     import matplotlib
 
@@ -108,7 +114,7 @@ def _cmd_vibration(args) -> int:
             results.append(result)
             m = result.metrics
             print(f"configuration {config}: max |X| {m['x'].max_amplitude_m * 1e3:.4f} mm, max |Y| {m['y'].max_amplitude_m * 1e3:.4f} mm, "
-                  f"max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, Z period {m['z'].dominant_period_s:.4f} s, "
+                  f"max |Z| {m['z'].max_amplitude_m * 1e3:.4f} mm, Z period {_period_text(m['z'])}, "
                   f"Z {_settling_text(m['z'])} ({result.t_end_s:.2f} s record)", file=sys.stderr)
         doc = {
             "pose": {"theta_deg": np.degrees(angles).tolist(), "angles_are": "host" if as_host else "motor"},
