@@ -485,12 +485,18 @@ def _check_load_resolved(excitation: Excitation, dt_s: float) -> None:
     seen = _trapezoid(history.sample(t, dt_s), t)
     impulse, scale = _exact_impulse(excitation)
     if scale > 0 and abs(seen - impulse) > PULSE_IMPULSE_RTOL * scale:
-        what = (f"a {excitation.kind} pulse of duration_s = {excitation.duration_s:g} s" if excitation.kind != "series"
-                else f"the force series (samples {np.diff(excitation.series_t_s).min():g} s apart at least)")
+        if excitation.kind == "series":
+            t_series, f_series = np.asarray(excitation.series_t_s, float), np.asarray(excitation.series_f_n, float)
+            what = (f"the force series ({t_series.size} samples from {t_series[0]:g} to {t_series[-1]:g} s, "
+                    f"{np.diff(t_series).min():g} s apart at least, {f_series[0]:g} N first and {f_series[-1]:g} N last)")
+            fix = ("give its samples on the time steps (dt_s dividing their spacing) and let it start (after t = 0) and "
+                   "end at zero force: outside its times it is zero, and a jump there is seen as a ramp over one step")
+        else:
+            what = f"a {excitation.kind} pulse of duration_s = {excitation.duration_s:g} s"
+            fix = "use a time step that divides the pulse into whole steps (dt_s = duration_s / n; a half-sine needs n >= 30), or a longer pulse"
         raise InputError(f"{what} at dt_s = {dt_s:g} s: the solver sees the load through its samples at the time steps, "
                          f"an impulse of {seen:.6g} N s instead of {impulse:.6g} N s (off by {100 * abs(seen - impulse) / scale:.3g} % "
-                         f"of it, more than {100 * PULSE_IMPULSE_RTOL:g} %); use a time step that divides the pulse into whole "
-                         "steps (dt_s = duration_s / n; a half-sine needs n >= 30), or a longer pulse")
+                         f"of it, more than {100 * PULSE_IMPULSE_RTOL:g} %); {fix}")
 
 
 def _next_record_s(metrics: dict, t_end: float, longest: float) -> float:

@@ -64,3 +64,20 @@ def test_the_command_line_says_so_in_one_line(tmp_path, capsys):
     assert "Traceback" not in err and err.count("\n") == 1
     assert "duration_s = 1e-09 s at dt_s = 0.0001 s" in err
     assert not out.exists()
+
+
+def test_a_force_series_the_steps_do_not_resolve_is_refused_with_its_own_fix(posed):
+    """A series is zero outside its times: one ending on 5 N is seen as a ramp to zero over the
+    next step (+5 N x dt / 2 of impulse: 5 % of its 5e-3 N s); one sampled finer than dt is
+    seen through the steps only. Both were integrated silently; the message says what to change."""
+    robot, pose = posed
+    ends_high = Excitation("series", series_t_s=(0.0, 1e-3), series_f_n=(5.0, 5.0))
+    with pytest.raises(InputError, match=r"an impulse of 0\.00525 N s instead of 0\.005 N s.*end at zero force"):
+        simulate_vibration(robot, pose, excitation=ends_high, dt_s=1e-4, t_end_s=0.05, extend_record=False)
+    t = np.linspace(0.0, 2e-4, 21)  # 1e-5 s apart: finer than the step
+    fine = Excitation("series", series_t_s=tuple(t), series_f_n=tuple(-50.0 * np.sin(np.pi * t / 2e-4)))
+    with pytest.raises(InputError, match=r"1e-05 s apart at least.*samples on the time steps"):
+        simulate_vibration(robot, pose, excitation=fine, dt_s=1e-4, t_end_s=0.05, extend_record=False)
+    ends_at_zero = Excitation("series", series_t_s=(0.0, 1e-3, 1.1e-3), series_f_n=(5.0, 5.0, 0.0))
+    result = simulate_vibration(robot, pose, excitation=ends_at_zero, dt_s=1e-4, t_end_s=0.05, extend_record=False)
+    assert result.metrics["z"].max_amplitude_m > 0
