@@ -159,7 +159,7 @@ def add_commands(sub, conventions: str) -> None:
     p.add_argument("--n", type=int, default=10, help="number of modes (default 10)")
     p.add_argument("--locked", action="store_true", help="actuated joints rigid (default: reducer_stiffness_nm_per_rad)")
     p.add_argument("--json", action="store_true", help="print JSON: frequencies_hz, end_direction, mode_kinds (lateral, in-plane or local), "
-                                                         "first_in_plane_hz, first_lateral_hz, n_elements")
+                                                         "first_in_plane_hz, first_lateral_hz (null: none among the --n modes), n_elements")
     p.add_argument("--static", type=Path, help="write a self-contained HTML page animating a mode shape (Meshcat)")
     p.add_argument("--mode", type=int, default=1, help="mode number to animate with --static (1 = lowest)")
     add_payload_arguments(p)

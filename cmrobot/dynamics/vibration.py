@@ -199,11 +199,13 @@ class ModesResult:
         return float(self.frequencies_hz[kinds.index(kind)]) if kind in kinds else float("nan")
 
     def to_dict(self) -> dict:
-        """JSON-ready dict."""
+        """JSON-ready dict: ``first_in_plane_hz`` / ``first_lateral_hz`` None (JSON null) when
+        none of the modes computed is of that kind (JSON has no NaN)."""
+        first = {key: (None if math.isnan(value) else value)
+                 for key, value in (("first_in_plane_hz", self.first_in_plane_hz()), ("first_lateral_hz", self.first_lateral_hz()))}
         return {"config": self.config, "frequencies_hz": self.frequencies_hz.tolist(),
                 "end_direction": self.end_direction.round(6).tolist(), "mode_kinds": self.kinds(),
-                "first_in_plane_hz": self.first_in_plane_hz(), "first_lateral_hz": self.first_lateral_hz(),
-                "n_elements": self.n_elements}
+                **first, "n_elements": self.n_elements}
 
 
 def _require_beam_model(robot: Robot) -> None:

@@ -168,8 +168,8 @@ class ModesDocument(_PoseAngles):
     end_direction: list[Vector3] = Field(description="unit direction A13 moves in each mode (world frame)")
     mode_kinds: list[Literal["lateral", "in-plane", "local"]] = Field(
         description="what each mode does at A13: lateral (across the arm plane), in-plane, or local (A13 barely moves)")
-    first_in_plane_hz: float | None = Field(description="lowest frequency moving A13 in the arm plane [Hz]; null: none")
-    first_lateral_hz: float | None = Field(description="lowest frequency moving A13 across the arm plane [Hz]; null: none")
+    first_in_plane_hz: float | None = Field(description="lowest frequency moving A13 in the arm plane [Hz]; null: none among the n_modes computed")
+    first_lateral_hz: float | None = Field(description="lowest frequency moving A13 across the arm plane [Hz]; null: none among the n_modes computed")
     n_elements: int = Field(description="beam elements of the model")
     joints: str = Field(description="how the actuated joints are modelled")
     payload: PayloadDocument | None = Field(description=PAYLOAD_FIELD)
@@ -183,9 +183,9 @@ class ModesBatchDocument(_Answer):
     n_modes: int = Field(description="modes asked at each pose")
     frequencies_hz: list[list[float | None]] = Field(description="the lowest n_modes natural frequencies at each pose, ascending [Hz]")
     first_in_plane_hz: list[float | None] = Field(
-        description="lowest frequency moving A13 in the arm plane at each pose [Hz]; null: none, or the pose is in errors")
+        description="lowest frequency moving A13 in the arm plane at each pose [Hz]; null: none among the n_modes computed, or the pose is in errors")
     first_lateral_hz: list[float | None] = Field(
-        description="lowest frequency moving A13 across the arm plane at each pose [Hz]; null: none, or the pose is in errors")
+        description="lowest frequency moving A13 across the arm plane at each pose [Hz]; null: none among the n_modes computed, or the pose is in errors")
     n_elements: int | None = Field(description="beam elements of the model (the same at every pose); null: no pose answered")
     joints: str = Field(description="how the actuated joints are modelled")
     closure_residual_m: float = Field(description="largest loop-closure gap of the poses answered [m]")

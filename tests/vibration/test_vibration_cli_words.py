@@ -26,3 +26,26 @@ def test_an_axis_that_does_not_move_has_no_nan_period(tmp_path, capsys):
     line = next(text for text in err.splitlines() if text.startswith("configuration D:"))
     assert "nan" not in line.lower()
     assert "Z period n/a (no motion)" in line
+
+
+def _strict(text: str):
+    """JSON as the standard defines it: NaN and Infinity are not JSON."""
+    import json
+
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_modes_json_is_json_when_no_mode_is_lateral(capsys):
+    """With --n 1 at the standard pose (its lowest mode in-plane) there is no lateral mode among
+    the modes computed: --json printed the token NaN (not JSON; the service answers null for the
+    same document). Found by parsing the command's output strictly."""
+    assert main(["modes", "--config", "D", "--theta", "0,10,40,0", "--host", "--n", "1", "--json"]) == 0
+    doc = _strict(capsys.readouterr().out)
+    assert doc["mode_kinds"] == ["in-plane"]
+    assert doc["first_lateral_hz"] is None and doc["first_in_plane_hz"] == doc["frequencies_hz"][0]
+    assert main(["modes", "--config", "D", "--theta", "0,10,40,0", "--host", "--n", "4", "--json"]) == 0
+    doc = _strict(capsys.readouterr().out)
+    assert doc["first_lateral_hz"] == doc["frequencies_hz"][doc["mode_kinds"].index("lateral")]
