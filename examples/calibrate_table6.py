@@ -86,11 +86,12 @@ def run(*, candidates=CANDIDATES, compare_configs=("A", "B", "C", "D"), progress
             continue
         if name == "reducer_stiffness_nm_per_rad":
             keyword = {"reducer_stiffness_nm_per_rad": s["value"]}
-        elif name == "pulse_s":
-            keyword = {"excitation": Excitation(duration_s=s["value"])}
+        elif name == "pulse_s":  # a step that divides the pulse, as the calibration's own (the samples see it whole)
+            keyword = {"excitation": Excitation(duration_s=s["value"]), "dt_s": s["value"] / max(1, round(s["value"] / 2e-4))}
         else:
             keyword = {"factors": {name: s["value"]}}
-        out["applied"][name] = {c: _metrics(simulate_vibration(robots[c], poses[c], dt_s=2e-4, t_end_s=8.0, **keyword))
+        keyword = {"dt_s": 2e-4} | keyword
+        out["applied"][name] = {c: _metrics(simulate_vibration(robots[c], poses[c], t_end_s=8.0, **keyword))
                                 for c in compare_configs}
     # 4. the paper's factors on our D; the Y/Z ratio over factors and poses
     out["paper_factors_on_D"] = _metrics(simulate_vibration(robot, pose, dt_s=2e-4, t_end_s=4.0, factors=PAPER_FACTORS))
