@@ -119,6 +119,9 @@ QUANTITIES = {
 }
 #: Bounds of the peaks' mode-truncation error [m], and the modes it took to meet the target.
 TRUNCATION = ("truncation_y_m", "truncation_z_m", "modes_used")
+#: The angles of a map's documents: the host angles of its settings and mechanism notes in deg, its grid's arrays
+#: in rad where their names end in _rad (the service's documents).
+ANGLES_UNIT = "deg (arrays in rad where named _rad)"
 #: The arrays the documents (CSV, JSON, figures, service answers) show in mm: their
 #: document key, unit and the factor from the map's SI value (every other array is shown as it is).
 IN_MM = {
@@ -237,7 +240,7 @@ class DynamicsMap:
     settings: dict
     max_residual_m: float
     units: dict = field(default_factory=lambda: {**QUANTITIES, "truncation_y_m": "m", "truncation_z_m": "m", "modes_used": "1",
-                                                 "angles": "deg"})
+                                                 "angles": ANGLES_UNIT})
     settle_tolerance_m: float | None = None
 
     def stats(self, name: str) -> MapStats:
@@ -268,7 +271,7 @@ class DynamicsMap:
 
     def shown_units(self) -> dict[str, str]:
         """The unit of each key of :meth:`shown` (and of the angles)."""
-        return {**{shown_name(name)[0]: shown_name(name)[1] for name in (*QUANTITIES, *TRUNCATION)}, "angles": "deg"}
+        return {**{shown_name(name)[0]: shown_name(name)[1] for name in (*QUANTITIES, *TRUNCATION)}, "angles": ANGLES_UNIT}
 
     def shown_stats(self, name: str) -> MapStats:
         """:class:`~cmrobot.inertia.maps.MapStats` of one quantity as the documents show it

@@ -94,6 +94,8 @@ def test_a_dynamics_map_job_runs_in_the_engines_blocks_with_progress_stops_when_
     result = run_map(request, seen.append, lambda: False)
     assert seen == pytest.approx([1 / 3, 2 / 3, 1.0])
     assert result["settings"]["rows_per_block"] == 2
+    # the grid's angles are radians under _rad keys (thetaA3 up to 70 deg = 1.22 rad), and the units say so
+    assert max(abs(a) for a in result["grid"]["axis3_rad"]) < 1.3 and "rad where named _rad" in result["units"]["angles"]
     whole = dynamics_map(cmrobot.load("C"), 5, rows_per_block=5, progress=False)  # one block: the same bits
     for name in (*dynamics_maps.QUANTITIES, *dynamics_maps.TRUNCATION):
         key, _, factor = dynamics_maps.shown_name(name)  # lengths in mm under _mm keys: 1e3 x the map's metres
