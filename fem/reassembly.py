@@ -21,6 +21,8 @@ caller's, e.g. :meth:`AssembledSystem.check` once.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -52,22 +54,31 @@ class _Pattern:
         if shape[0] == shape[1]:  # data position of the transposed entry (symmetric patterns)
             rows_of = np.repeat(np.arange(shape[0]), np.diff(self.indptr))
             self.transposed = np.searchsorted(unique, self.indices.astype(np.int64) * shape[1] + rows_of)
+        # built (and format-checked) once; each matrix is a shallow copy given its own arrays
+        self._template = sp.csr_matrix((np.ones(self.nnz), self.indices, self.indptr), shape=shape)
 
     def data(self, values: FloatArray) -> FloatArray:
         # float64 already (float weights); numpy's stubs type bincount as integer counts
         return np.bincount(self.slot, weights=values, minlength=self.nnz).astype(np.float64, copy=False)
 
     def matrix(self, data: FloatArray) -> SparseMatrix:
-        """The matrix with these values (its own index arrays: the pattern stays intact)."""
-        return sp.csr_matrix((data, self.indices.copy(), self.indptr.copy()), shape=self.shape)
+        """The matrix with these values (its own index arrays: the pattern stays intact). A shallow
+        copy of the checked template with new arrays, not a new scipy matrix: scipy's constructor
+        checks the format again (~20 µs, five matrices a pose of a sweep) of a pattern known valid."""
+        out = copy.copy(self._template)
+        out.data, out.indices, out.indptr = data, self.indices.copy(), self.indptr.copy()
+        return out
 
 
 class _Reduction:
     """``Tᵀ A T`` on fixed patterns: every entry (r, c) of A meets the entries of T's rows r
     and c, so the reduced matrix is a weighted sum of A's entries with weights that are
-    products of two entries of T (1 or hinge-axis components)."""
+    products of two entries of T (1 or hinge-axis components).
 
-    def __init__(self, rows: IntArray, cols: IntArray, t_rows: IntArray, t_cols: IntArray, n_dof: int,
+    Only the terms whose weight involves a hinge axis (about a fifth in the robot's frames) are
+    multiplied by their weights; the others' weight is exactly 1 (the same bits as multiplying)."""
+
+    def __init__(self, rows: IntArray, cols: IntArray, t_rows: IntArray, t_cols: IntArray, t_source: IntArray, n_dof: int,
                  extra_diagonal: IntArray) -> None:
         by_row: dict[int, list[int]] = {}
         for k, r in enumerate(t_rows):
@@ -79,19 +90,25 @@ class _Reduction:
                     entry.append(p)
                     left.append(a)
                     right.append(b)
-        self.entry = np.array(entry, dtype=np.int64)
-        self.left = np.array(left, dtype=np.int64)
-        self.right = np.array(right, dtype=np.int64)
-        reduced_rows = np.concatenate([t_cols[self.left], extra_diagonal])
-        reduced_cols = np.concatenate([t_cols[self.right], extra_diagonal])
+        n_values = rows.size
+        entry_a = np.array(entry, dtype=np.int64)
+        left_a = np.array(left, dtype=np.int64)
+        right_a = np.array(right, dtype=np.int64)
+        reduced_rows = np.concatenate([t_cols[left_a], extra_diagonal])
+        reduced_cols = np.concatenate([t_cols[right_a], extra_diagonal])
         self.pattern = _Pattern(reduced_rows, reduced_cols, (n_dof, n_dof))
-        self.n_extra = extra_diagonal.size
+        # every term's position in [A's values, extra values]; the terms weighted by hinge-axis components
+        self.source = np.concatenate([entry_a, n_values + np.arange(extra_diagonal.size)])
+        self.weighted = np.flatnonzero((t_source[left_a] != 0) | (t_source[right_a] != 0))
+        self.left, self.right = left_a[self.weighted], right_a[self.weighted]
 
     def matrix(self, values: FloatArray, t_values: FloatArray, extra: FloatArray) -> SparseMatrix:
-        weights = values[self.entry] * t_values[self.left] * t_values[self.right]
-        data = self.pattern.data(np.concatenate([weights, extra]))
+        terms = np.concatenate([values, extra])[self.source]
+        terms[self.weighted] = terms[self.weighted] * t_values[self.left] * t_values[self.right]
+        data = self.pattern.data(terms)
         out = self.pattern.matrix(0.5 * (data + data[self.pattern.transposed]))
-        out.eliminate_zeros()  # entries of hinge-axis components that are 0 in this geometry
+        if not out.data.all():
+            out.eliminate_zeros()  # entries of hinge-axis components that are 0 in this geometry
         return out
 
 
@@ -135,9 +152,10 @@ class FrameAssembler:
         self._t_pattern = _Pattern(c.rows, c.cols, (n_full, c.n_dof))
         springs = np.array([i for i, _ in c.springs], dtype=np.int64)
         self._spring_values = np.array([k for _, k in c.springs], dtype=float)
-        self._k_reduction = _Reduction(er, ec, c.rows, c.cols, c.n_dof, springs)
-        self._m_reduction = _Reduction(mr, mc, c.rows, c.cols, c.n_dof, np.zeros(0, dtype=np.int64))
+        self._k_reduction = _Reduction(er, ec, c.rows, c.cols, c.source, c.n_dof, springs)
+        self._m_reduction = _Reduction(mr, mc, c.rows, c.cols, c.source, c.n_dof, np.zeros(0, dtype=np.int64))
         self._node_names = tuple(n.name for n in frame.nodes)
+        self._hinges = tuple((h.index, h.label(), h.master, h.slave) for h in frame.hinges)
 
     def assemble(self, geometry: FrameGeometry, *, checked: bool = True) -> AssembledSystem:
         """The assembled, reduced system of the frame in ``geometry`` (no checks of the system run).
@@ -189,6 +207,7 @@ class FrameAssembler:
         K = self._k_reduction.matrix(k_values, t_values, self._spring_values)
         M = self._m_reduction.matrix(m_values, t_values, np.zeros(0))
         xyz = g.node_xyz_m
+        axes = np.asarray(g.hinge_axes, dtype=float).tolist()
         size = max(float(np.linalg.norm(xyz.max(axis=0) - xyz.min(axis=0))), 1e-9)
         return AssembledSystem(
             n_nodes=frame.n_nodes,
@@ -201,7 +220,7 @@ class FrameAssembler:
             mass=M,
             dof_labels=tuple(c.labels(frame, g.hinge_axes)),
             hinge_dofs=dict(c.hinge_cols),
-            hinge_labels={h.index: (h.label(), h.master, h.slave, tuple(g.hinge_axes[h.index])) for h in frame.hinges},
+            hinge_labels={index: (label, master, slave, tuple(axes[index])) for index, label, master, slave in self._hinges},
             char_length_m=size,
         )
 

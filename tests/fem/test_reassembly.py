@@ -138,3 +138,24 @@ def test_many_geometries_in_a_row_each_give_their_own_system():
     for angle_rad, yaw_rad in ((0.0, 0.0), (0.9, 0.3), (0.0, 0.0), (-1.3, 1.0)):
         there = _mechanism(angle_rad, yaw_rad)
         _assert_same(assembler.assemble(there.geometry()), there.assemble(check=False))
+
+
+def test_each_system_has_its_own_valid_csr_matrices():
+    """The matrices are shallow copies of a checked template given their own arrays: each passes
+    scipy's full format check, and spoiling one system's arrays leaves the next system intact;
+    the hinges' labels and axes are the fresh assembly's."""
+    assembler = FrameAssembler(_mechanism(0.0))
+    names = ("stiffness", "mass", "stiffness_full", "mass_full", "transform")
+    first = assembler.assemble(_mechanism(0.4, 0.2).geometry())
+    for name in names:
+        matrix = getattr(first, name)
+        matrix.check_format(full_check=True)
+        assert matrix.has_canonical_format, name
+        matrix.data[:], matrix.indices[:], matrix.indptr[:] = np.nan, 0, 0
+    there = _mechanism(-0.7, 0.5)
+    second, fresh = assembler.assemble(there.geometry()), there.assemble(check=False)
+    _assert_same(second, fresh)
+    assert second.hinge_labels.keys() == fresh.hinge_labels.keys()
+    for index, (label, master, slave, axis) in second.hinge_labels.items():
+        assert (label, master, slave) == fresh.hinge_labels[index][:3]
+        np.testing.assert_allclose(axis, fresh.hinge_labels[index][3], rtol=0, atol=1e-15)  # unit axes turned: round-off
