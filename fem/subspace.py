@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -103,7 +103,9 @@ def extrapolated_guess(blocks: Sequence[FloatArray]) -> FloatArray:
     k = len(same)
     if k == 1:
         return X
-    guess: FloatArray = sum(((-1) ** j * math.comb(k, j + 1) * P for j, P in enumerate(same)), np.zeros_like(X))
+    guess: FloatArray = k * X  # the binomial weights summed in place, newest first (each term as its own product)
+    for j, P in enumerate(same[1:], start=1):
+        guess += (-1) ** j * math.comb(k, j + 1) * P
     return guess
 
 
@@ -142,8 +144,7 @@ def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
     distance = np.abs(mu[:n, None] - mu[None, :m]) - eta[None, :m]
     distance[np.arange(n), np.arange(n)] = np.inf  # not itself
     delta = distance.min(axis=1) if m > 1 else np.full(n, np.inf)
-    with np.errstate(divide="ignore"):
-        temple = np.where(delta > 0, eta[:n] ** 2 / np.where(delta > 0, delta, 1.0), np.inf)
+    temple = np.divide(eta[:n] ** 2, delta, out=np.full(n, np.inf), where=delta > 0)
     bounds: FloatArray = np.minimum(eta[:n], temple) / mu[:n]
     return bounds
 
@@ -153,14 +154,22 @@ def _csr(A: SparseMatrix) -> SparseMatrix:
     return A if isinstance(A, sp.csr_matrix) else sp.csr_matrix(A)
 
 
+@functools.cache
+def _sygvd() -> Callable[..., tuple[FloatArray, FloatArray, int]]:
+    """LAPACK's ``dsygvd`` (looked up once)."""
+    routine: Callable[..., tuple[FloatArray, FloatArray, int]] = sla.get_lapack_funcs(("sygvd",), (np.zeros((1, 1)),))[0]
+    return routine
+
+
 def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending
-    (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution)."""
-    try:
-        mu, W = sla.eigh(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), check_finite=False)
-    except np.linalg.LinAlgError:
+    (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution; called
+    directly, as ``scipy.linalg.eigh(Mr, Kr)`` calls it, without that wrapper's checks of its arguments:
+    ~25 µs of ~190 a call)."""
+    mu, W, info = _sygvd()(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), uplo="L", overwrite_a=1, overwrite_b=1)
+    if info != 0:  # > n: Kr not positive definite; in 1..n: no convergence (both only for a singular or indefinite K)
         raise FEMError("subspace iteration: the projected stiffness is not positive definite; K must be positive definite "
-                       "(not a mechanism).") from None
+                       f"(not a mechanism; LAPACK sygvd info = {info}).")
     return mu[::-1], W[:, ::-1]
 
 
@@ -229,8 +238,9 @@ def subspace_modes(
         MZ = sparse_dot(M, Z)
         Kr, Mr = Z.T @ MXprev, Z.T @ MZ
         scale = 1.0 / np.sqrt(np.abs(np.diagonal(Kr)))
+        scales = np.outer(scale, scale)
         try:
-            mu, W = _ritz(Kr * np.outer(scale, scale), Mr * np.outer(scale, scale))
+            mu, W = _ritz(Kr * scales, Mr * scales)
         except FEMError:
             if not as_given:
                 raise
