@@ -27,7 +27,9 @@ with ``xᵀ K x = 1`` and Rayleigh quotient μ, the residual ``s = M x − μ K 
 * some eigenvalue lies within η of μ (Krylov–Weinstein), and
 * within η²/δ (Kato–Temple), δ being the distance from μ to the rest of the spectrum.
 
-``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve,
+``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve
+(its columns of the wanted and guard vectors are solved first, the others only if the step has not
+converged),
 and ``K x = K Z w = (M X_prev) w`` no product with K.
 δ is bounded below from the block's own Ritz values: for mode i, the distance to every other
 Ritz value of the wanted modes and one guard mode (index n), each less its own
@@ -216,6 +218,7 @@ def subspace_modes(
         raise FEMInputError(f"max_iterations = {max_iterations!r} must be an integer in 1..10000.")
     n = int(n_modes)
     p = block_size(n, n_dof)
+    m = n + 1  # the wanted vectors and the guard (p > n + 1: n <= n_dof - 2)
     M = _csr(mass)  # K only through its factor: K X = (M X_prev) W
     if factor is None:
         try:
@@ -254,14 +257,20 @@ def subspace_modes(
             raise FEMError("subspace iteration: non-positive Ritz values; K must be positive definite (not a mechanism).")
         W = W * scale[:, None]
         X, MX = Z @ W, MZ @ W  # Xᵀ K X = I, Xᵀ M X = diag(μ)
-        KX = MXprev @ W  # K X = K Z W = (M X_prev) W: no product with K (Z solved K Z = M X_prev)
-        Z = lu.solve(np.asfortranarray(MX))  # the next step's K⁻¹ M X, and K⁻¹ s of the residuals
-        MXprev = MX
-        eta2 = np.einsum("ij,ij->j", MX - KX * mu, Z - X * mu)
+        # the bounds need K⁻¹ s of the wanted and the guard vectors only: those columns of the next
+        # step's K⁻¹ M X first, the others only if the step does not converge (~120 of ~250 µs saved
+        # at the step that converges, ~40 µs more at the others: a second call)
+        KX = MXprev @ W[:, :m]  # K X = K Z W = (M X_prev) W: no product with K (Z solved K Z = M X_prev)
+        Zm = lu.solve(np.asfortranarray(MX[:, :m]))
+        eta2 = np.einsum("ij,ij->j", MX[:, :m] - KX * mu[:m], Zm - X[:, :m] * mu[:m])
         eta = np.sqrt(np.clip(eta2, 0.0, None))
         bounds = _error_bounds(mu, eta, n)
         if np.all(bounds <= rtol):
             break
+        Z = np.empty_like(X, order="F")  # the next step's K⁻¹ M X
+        Z[:, :m] = Zm
+        Z[:, m:] = lu.solve(np.asfortranarray(MX[:, m:]))
+        MXprev = MX
     if not np.all(bounds <= rtol):
         raise FEMError(f"subspace iteration did not converge in {max_iterations} steps: the largest relative eigenvalue error "
                        f"bound is {float(np.max(bounds)):.3g} > rtol = {rtol:g}; give more steps or a better guess.")
