@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from cmrobot import fem
-from cmrobot.fem.subspace import DEFAULT_RTOL, subspace_modes
+from cmrobot.fem.subspace import DEFAULT_RTOL, block_size, subspace_modes
 
 EPS = np.finfo(float).eps
 
@@ -180,3 +181,28 @@ def test_a_full_guess_with_dependent_columns_is_orthonormalised_and_converges():
     dependent = np.hstack([modes] * (-(-p // n)))[:, :p]  # every mode repeated: rank n < p
     lam, _, bounds, _, _ = subspace_modes(K, M, n, guess=dependent)
     assert np.all(np.abs(lam / reference(K, M, n) - 1.0) <= bounds + 500 * EPS)
+
+
+class _CountingFactor:
+    """A factor of K that counts the right-hand sides it solves."""
+
+    def __init__(self, K):
+        self.lu = spla.splu(sp.csc_matrix(K))
+        self.columns = 0
+
+    def solve(self, b):
+        self.columns += 1 if b.ndim == 1 else b.shape[1]
+        return self.lu.solve(b)
+
+
+def test_a_step_solves_the_other_columns_only_when_it_has_not_converged():
+    """The bounds need K⁻¹ s of the wanted and guard vectors only: a run of k steps solves the
+    block once to start, then n + 1 columns a step and the other p − n − 1 at the k − 1 steps
+    that did not converge (before: p columns a step); the answer within the bound of the dense one."""
+    K, M = random_pencil(200, 11)
+    n, p = 10, block_size(10, 200)
+    for guess in (None, subspace_modes(K, M, n)[4]):
+        factor = _CountingFactor(K)
+        lam, _, bounds, steps, _ = subspace_modes(K, M, n, factor=factor, guess=guess)
+        assert factor.columns == p + steps * (n + 1) + (steps - 1) * (p - n - 1)
+        np.testing.assert_array_less(np.abs(lam / reference(K, M, n) - 1.0), bounds + 500 * EPS)
