@@ -156,11 +156,8 @@ def _csr(A: SparseMatrix) -> SparseMatrix:
     return A if isinstance(A, sp.csr_matrix) else sp.csr_matrix(A)
 
 
-@functools.cache
-def _sygvd() -> Callable[..., tuple[FloatArray, FloatArray, int]]:
-    """LAPACK's ``dsygvd`` (looked up once)."""
-    routine: Callable[..., tuple[FloatArray, FloatArray, int]] = sla.get_lapack_funcs(("sygvd",), (np.zeros((1, 1)),))[0]
-    return routine
+#: LAPACK's ``dsygvd``, typed as it is called here: ``w, v, info = dsygvd(a, b, ...)``.
+_SYGVD: Callable[..., tuple[FloatArray, FloatArray, int]] = sla.lapack.dsygvd
 
 
 def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -168,7 +165,7 @@ def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
     (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution; called
     directly, as ``scipy.linalg.eigh(Mr, Kr)`` calls it, without that wrapper's checks of its arguments:
     ~25 µs of ~190 a call)."""
-    mu, W, info = _sygvd()(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), uplo="L", overwrite_a=1, overwrite_b=1)
+    mu, W, info = _SYGVD(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), uplo="L", overwrite_a=1, overwrite_b=1)
     if info != 0:  # > n: Kr not positive definite; in 1..n: no convergence (both only for a singular or indefinite K)
         raise FEMError("subspace iteration: the projected stiffness is not positive definite; K must be positive definite "
                        f"(not a mechanism; LAPACK sygvd info = {info}).")
