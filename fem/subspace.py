@@ -27,7 +27,9 @@ with ``xᵀ K x = 1`` and Rayleigh quotient μ, the residual ``s = M x − μ K 
 * some eigenvalue lies within η of μ (Krylov–Weinstein), and
 * within η²/δ (Kato–Temple), δ being the distance from μ to the rest of the spectrum.
 
-``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve,
+``K⁻¹ s = K⁻¹ M x − μ x`` is what the next step computes anyway, so η costs no extra solve
+(its columns of the wanted and guard vectors are solved first, the others only if the step has not
+converged),
 and ``K x = K Z w = (M X_prev) w`` no product with K.
 δ is bounded below from the block's own Ritz values: for mode i, the distance to every other
 Ritz value of the wanted modes and one guard mode (index n), each less its own
@@ -44,7 +46,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -103,7 +105,9 @@ def extrapolated_guess(blocks: Sequence[FloatArray]) -> FloatArray:
     k = len(same)
     if k == 1:
         return X
-    guess: FloatArray = sum(((-1) ** j * math.comb(k, j + 1) * P for j, P in enumerate(same)), np.zeros_like(X))
+    guess: FloatArray = k * X  # the binomial weights summed in place, newest first (each term as its own product)
+    for j, P in enumerate(same[1:], start=1):
+        guess += (-1) ** j * math.comb(k, j + 1) * P
     return guess
 
 
@@ -142,8 +146,7 @@ def _error_bounds(mu: FloatArray, eta: FloatArray, n: int) -> FloatArray:
     distance = np.abs(mu[:n, None] - mu[None, :m]) - eta[None, :m]
     distance[np.arange(n), np.arange(n)] = np.inf  # not itself
     delta = distance.min(axis=1) if m > 1 else np.full(n, np.inf)
-    with np.errstate(divide="ignore"):
-        temple = np.where(delta > 0, eta[:n] ** 2 / np.where(delta > 0, delta, 1.0), np.inf)
+    temple = np.divide(eta[:n] ** 2, delta, out=np.full(n, np.inf), where=delta > 0)
     bounds: FloatArray = np.minimum(eta[:n], temple) / mu[:n]
     return bounds
 
@@ -153,14 +156,19 @@ def _csr(A: SparseMatrix) -> SparseMatrix:
     return A if isinstance(A, sp.csr_matrix) else sp.csr_matrix(A)
 
 
+#: LAPACK's ``dsygvd``, typed as it is called here: ``w, v, info = dsygvd(a, b, ...)``.
+_SYGVD: Callable[..., tuple[FloatArray, FloatArray, int]] = sla.lapack.dsygvd
+
+
 def _ritz(Kr: FloatArray, Mr: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Ritz pairs of the projected inverted pencil ``Mr w = μ Kr w`` (``Wᵀ Kr W = I``), μ descending
-    (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution)."""
-    try:
-        mu, W = sla.eigh(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), check_finite=False)
-    except np.linalg.LinAlgError:
+    (one LAPACK call, ``sygvd``: Cholesky of Kr, the standard problem, back-substitution; called
+    directly, as ``scipy.linalg.eigh(Mr, Kr)`` calls it, without that wrapper's checks of its arguments:
+    ~25 µs of ~190 a call)."""
+    mu, W, info = _SYGVD(0.5 * (Mr + Mr.T), 0.5 * (Kr + Kr.T), uplo="L", overwrite_a=1, overwrite_b=1)
+    if info != 0:  # > n: Kr not positive definite; in 1..n: no convergence (both only for a singular or indefinite K)
         raise FEMError("subspace iteration: the projected stiffness is not positive definite; K must be positive definite "
-                       "(not a mechanism).") from None
+                       f"(not a mechanism; LAPACK sygvd info = {info}).")
     return mu[::-1], W[:, ::-1]
 
 
@@ -207,6 +215,7 @@ def subspace_modes(
         raise FEMInputError(f"max_iterations = {max_iterations!r} must be an integer in 1..10000.")
     n = int(n_modes)
     p = block_size(n, n_dof)
+    m = n + 1  # the wanted vectors and the guard (p > n + 1: n <= n_dof - 2)
     M = _csr(mass)  # K only through its factor: K X = (M X_prev) W
     if factor is None:
         try:
@@ -229,8 +238,9 @@ def subspace_modes(
         MZ = sparse_dot(M, Z)
         Kr, Mr = Z.T @ MXprev, Z.T @ MZ
         scale = 1.0 / np.sqrt(np.abs(np.diagonal(Kr)))
+        scales = np.outer(scale, scale)
         try:
-            mu, W = _ritz(Kr * np.outer(scale, scale), Mr * np.outer(scale, scale))
+            mu, W = _ritz(Kr * scales, Mr * scales)
         except FEMError:
             if not as_given:
                 raise
@@ -244,14 +254,20 @@ def subspace_modes(
             raise FEMError("subspace iteration: non-positive Ritz values; K must be positive definite (not a mechanism).")
         W = W * scale[:, None]
         X, MX = Z @ W, MZ @ W  # Xᵀ K X = I, Xᵀ M X = diag(μ)
-        KX = MXprev @ W  # K X = K Z W = (M X_prev) W: no product with K (Z solved K Z = M X_prev)
-        Z = lu.solve(np.asfortranarray(MX))  # the next step's K⁻¹ M X, and K⁻¹ s of the residuals
-        MXprev = MX
-        eta2 = np.einsum("ij,ij->j", MX - KX * mu, Z - X * mu)
+        # the bounds need K⁻¹ s of the wanted and the guard vectors only: those columns of the next
+        # step's K⁻¹ M X first, the others only if the step does not converge (~120 of ~250 µs saved
+        # at the step that converges, ~40 µs more at the others: a second call)
+        KX = MXprev @ W[:, :m]  # K X = K Z W = (M X_prev) W: no product with K (Z solved K Z = M X_prev)
+        Zm = lu.solve(np.asfortranarray(MX[:, :m]))
+        eta2 = np.einsum("ij,ij->j", MX[:, :m] - KX * mu[:m], Zm - X[:, :m] * mu[:m])
         eta = np.sqrt(np.clip(eta2, 0.0, None))
         bounds = _error_bounds(mu, eta, n)
         if np.all(bounds <= rtol):
             break
+        Z = np.empty_like(X, order="F")  # the next step's K⁻¹ M X
+        Z[:, :m] = Zm
+        Z[:, m:] = lu.solve(np.asfortranarray(MX[:, m:]))
+        MXprev = MX
     if not np.all(bounds <= rtol):
         raise FEMError(f"subspace iteration did not converge in {max_iterations} steps: the largest relative eigenvalue error "
                        f"bound is {float(np.max(bounds)):.3g} > rtol = {rtol:g}; give more steps or a better guess.")
