@@ -284,7 +284,7 @@ class AssembledSystem:
                     raise MechanismError(
                         f"structure is a mechanism: {nz} zero-stiffness mode(s). {label} between "
                         f"{self.node_label(master)} and {self.node_label(slave)} rotates freely about "
-                        f"{list(axis)}; give it a torsional spring (stiffness_nm_per_rad > 0), lock it, "
+                        f"{[round(float(a), 6) for a in axis]}; give it a torsional spring (stiffness_nm_per_rad > 0), lock it, "
                         "or support the parts it connects.",
                         node=slave, dof=None, hinge=h, n_modes=nz,
                     )

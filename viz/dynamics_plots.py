@@ -147,6 +147,8 @@ def plot_dynamics_comparison(comparison, fig=None):
             bars = ax.bar(xs, [row[key][s] for s in stats], width, label=config)
             if config != comparison["baseline"]:
                 for bar, s in zip(bars, stats):
+                    if row["change_percent"][key][s] is None:  # a zero baseline: no relative change
+                        continue
                     ax.annotate(f"{row['change_percent'][key][s]:+.1f}%", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
                                 xytext=(0, 2), textcoords="offset points", ha="center", va="bottom", fontsize=_TEXT_PT, rotation=90)
         ax.set_xticks(np.arange(len(stats)), stats)

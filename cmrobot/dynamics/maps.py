@@ -783,7 +783,7 @@ class DynamicsComparison:
         stats: ``{config: {quantity: MapStats or None}}`` in SI (keys of :data:`QUANTITIES`;
             None: the map has no value of it).
         change_percent: ``{config: {quantity: {"mean", "max", "min"}}}``: 100 (v - v_base) / v_base
-            (None where the map has no value).
+            (None where the map has no value, or the baseline's statistic is 0: no relative change).
         units: Unit of each quantity (SI).
     """
 
@@ -821,6 +821,11 @@ def _scaled_stats(stats: MapStats, quantity: str, factor: float) -> MapStats:
                                min=factor * stats.min, range=factor * stats.range)
 
 
+def _percent_change(value: float, base: float) -> float | None:
+    """``100 (value - base) / base``; None against a zero baseline (no relative change to state)."""
+    return None if base == 0.0 else 100.0 * (value - base) / base
+
+
 def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> DynamicsComparison:
     """Mean, max and min of every quantity per configuration and the % change against ``baseline``
     (:class:`DynamicsComparison`, SI; its ``to_dict()`` is the document, lengths in mm).
@@ -840,8 +845,7 @@ def compare_dynamics_maps(maps: dict[str, DynamicsMap], baseline: str = "A") -> 
             except CMRobotError:
                 stats[config][name], change[config][name] = None, {k: None for k in STATISTICS}
                 continue
-            change[config][name] = {k: 100.0 * (getattr(stats[config][name], k) - getattr(base[name], k)) / getattr(base[name], k)
-                                    for k in STATISTICS}
+            change[config][name] = {k: _percent_change(getattr(stats[config][name], k), getattr(base[name], k)) for k in STATISTICS}
     return DynamicsComparison(baseline, stats, change)
 
 
@@ -879,6 +883,6 @@ def dynamics_comparison_markdown(comparison: DynamicsComparison, grid_note: str 
                     cells.append("n/a")
                     continue
                 value, pct = row[name][stat], row["change_percent"][name][stat]
-                cells.append(f"{value:.4g}" if config == base else f"{value:.4g} ({pct:+.1f} %)")
+                cells.append(f"{value:.4g}" if config == base or pct is None else f"{value:.4g} ({pct:+.1f} %)")
             lines.append(f"| {LABELS[name]} | {stat} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

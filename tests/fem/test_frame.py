@@ -107,6 +107,7 @@ def test_free_hinge_makes_mechanism_naming_the_hinge_node():
         f.assemble()
     assert exc.value.hinge == 0 and exc.value.node == slave and exc.value.n_modes == 1
     assert "node 2" in str(exc.value)  # slave node named
+    assert "about [0.0, 0.0, 1.0];" in str(exc.value)  # the axis as plain numbers (not numpy's np.float64(...) reprs)
 
 
 def test_hinge_releases_exactly_one_rotation_about_its_axis():

@@ -422,3 +422,22 @@ def test_a_rows_pulse_searches_run_in_batches_of_bounded_size(monkeypatch):
     for name in (*QUANTITIES, *maps.TRUNCATION):
         np.testing.assert_allclose(getattr(batched, name), getattr(whole, name), rtol=1e-12, atol=0, err_msg=name)
         np.testing.assert_array_equal(getattr(other_blocks, name), getattr(batched, name), err_msg=name)
+
+
+def test_a_zero_baseline_statistic_has_no_percent_change_and_the_table_still_prints(small_maps):
+    """A quantity that is 0 over the baseline's map (e.g. max |Y| of a purely in-plane response)
+    has no relative change to state: None, shown as such, instead of a ZeroDivisionError."""
+    import dataclasses
+
+    a, d = small_maps["A"][1], small_maps["D"][1]
+    still = dataclasses.replace(a, max_y_m=np.where(np.isfinite(a.max_y_m), 0.0, np.nan))
+    comparison = maps.compare_dynamics_maps({"A": still, "D": d}, baseline="A")
+    assert comparison.change_percent["D"]["max_y_m"] == {"mean": None, "max": None, "min": None}
+    mean = (d.shown_stats("max_z_m").mean - a.shown_stats("max_z_m").mean) / a.shown_stats("max_z_m").mean
+    assert comparison.change_percent["D"]["max_z_m"]["mean"] == pytest.approx(100 * mean, rel=1e-12)  # the others as before
+    assert "max \\|Y\\|" in maps.dynamics_comparison_markdown(comparison, grid_note="")
+    import matplotlib.pyplot as plt
+
+    from cmrobot.viz import plot_dynamics_comparison
+
+    plt.close(plot_dynamics_comparison(comparison))  # the figure too (its bars without a percentage there)
