@@ -107,8 +107,8 @@ def _calibration_lines(rep: Reproduction) -> list[str]:
     lines = [f"The paper's procedure on this model: D's {c.parameter} calibrated to Table 6's experiment (max |Y| {y} mm, "
              f"max |Z| {z} mm, ± {u} mm assumed: the paper gives no uncertainty): {c.parameter} = {c.value:.4g}, D then "
              f"gives {c.achieved_mm[0]:.3f} / {c.achieved_mm[1]:.3f} mm (misses {c.misses[0]:+.2f} / {c.misses[1]:+.2f} "
-             f"uncertainties): {verdict}. One parameter scales both amplitudes nearly alike, so it meets both only if the "
-             f"model's Y/Z ratio at this pose ({c.achieved_mm[0] / c.achieved_mm[1]:.3f}) equals the experiment's "
+             f"uncertainties): {verdict}. One parameter moves both amplitudes together, so it can meet both only where the "
+             f"model's Y/Z ratio at this pose (here {c.achieved_mm[0] / c.achieved_mm[1]:.3f} once fitted) comes near the experiment's "
              f"({y / z:.3f}); the ratio is set mostly by the pose (`examples/calibrate_table6.py` measures it and tries the "
              "other candidates)" + (f"; undetermined: {', '.join(c.undetermined)}" if c.undetermined else "")
              + ". Applied to every configuration:", "",
