@@ -218,8 +218,20 @@ def test_a_coarser_section_mesh_costs_the_objectives_little_and_leaks_into_nothi
     400, on the shipped D and the corners of the shipped space. Areas and second moments are
     exact polygon integrals on any mesh, so masses, rigid torques and bending stiffness do not
     move; J and the shear areas move by < 5e-3 (tests/fem), and they carry a share of the first
-    modes' strain energy: a frequency moves by less than half that, 2.5e-3. A settle wait moves
-    by whole 2 ms samples (rate 500 Hz): one sample is 6e-4 of a ~3.3 s box, 1e-3 with margin."""
+    modes' strain energy: a frequency moves by less than half that, 2.5e-3. The cycles per hour:
+    a settle wait is the last instant the residual's envelope exceeds the tolerance, and D's
+    envelope ripples at the beat of its first and third modes (13.0 / 31.6 Hz: 54 ms; the last
+    box's 12.9 / 34.6 Hz: 46 ms), its peaks 4.5-6 % apart. The mesh moves the envelope by up to
+    ~0.3 % (0.27 % at box 0's peak near the crossing, with either engine's modes): the wait
+    moves continuously by that over the envelope's decay, ~2 ms (1.1-2.1 ms at tolerances
+    0.99-1.01e-4 m, <= 3e-4 of the objective; 1e-3 with margin), and where a ripple peak sits
+    within those 0.3 % of the tolerance it flips across it and the wait jumps by up to one
+    ripple period: 54 ms of the two extreme boxes' 2 x 3.74 s, 7.2e-3 more. Measured with the
+    modes drifting between their sets: the shipped D 3.7e-3 (box 0's wait 0.685 / 0.713 s, its
+    peak at 0.708 s 0.9984 / 1.0011 of the tolerance); with them piecewise constant that peak
+    sat 1.0042 / 1.0069 of it and did not flip (2.7e-4), but at a tolerance 0.5 % looser it
+    flips the same way (4.0e-3); the corners' envelopes fall without a ripple at their
+    crossings (7e-6, 3e-5)."""
     from cmrobot.design import load_space
 
     space = load_space("d_sections_reducers")
@@ -237,7 +249,8 @@ def test_a_coarser_section_mesh_costs_the_objectives_little_and_leaks_into_nothi
         assert coarse.objectives["extreme_peak_torque_share"] == fine.objectives["extreme_peak_torque_share"]
         np.testing.assert_allclose(coarse.objectives["grid_min_first_frequency_hz"], fine.objectives["grid_min_first_frequency_hz"],
                                    rtol=2.5e-3)
-        np.testing.assert_allclose(coarse.objectives["extreme_cycles_per_hour"], fine.objectives["extreme_cycles_per_hour"], rtol=1e-3)
+        np.testing.assert_allclose(coarse.objectives["extreme_cycles_per_hour"], fine.objectives["extreme_cycles_per_hour"],
+                                   rtol=1e-3 + 0.054 / (2 * 3.74))  # the continuous part, plus one ripple of the envelope (docstring)
         # the coarse robots and beam models stayed with their mesh: the fine evaluation after them is a fresh one's
         ROBOTS.clear()
         assert evaluate_design("D", params, pattern, evaluation=fine_settings, **options).objectives == fine.objectives
