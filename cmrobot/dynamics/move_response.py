@@ -17,7 +17,15 @@ loads on the modes of that stage.
   the caller turns the loads back to the stage's pose (``R(pose) R(t)^T``, body by body) and
   the output is turned forward (``R(t) R(pose)^T`` of the output node's body), so a pure
   base yaw needs no new modes at all.
-* **Change of basis.** The modal state is carried over by projection,
+* **Drift.** Between two stages' poses each mode paired with one of the neighbour's (each
+  the other's largest overlap ``|Phi'^T M' Delta R Phi|``, its square >= :data:`PAIR_OVERLAP`)
+  drifts linearly in time toward it: its frequency (each step exact at its mid-step
+  frequency), its modal loads and its output participation; unpaired modes stay as they are.
+  A smoothly changing structure is then followed with an error of second order in the
+  stages' spacing, not first (the frequencies' phase, the loads' and the output's share).
+* **Change of basis.** A paired mode is the same vector on either side of a change of
+  stages (half-way to its partner from both): its coordinate is carried as it is; the
+  others' by projection,
   ``eta' = Phi'^T M' (Delta R Phi eta)``, all of it but the static part's quasi-static
   response (the gravity sag ``p_static / omega^2``), which is re-based on the new modes: the
   response to the motion's loads keeps its inertia through the change of the structure, as
@@ -25,7 +33,7 @@ loads on the modes of that stage.
   and the sag is not stepped (a spurious excitation).
 * **Exact per step.** The load is linear between samples; each mode's step is the damped
   oscillator's exact discrete propagator (:func:`cmrobot.fem.modal_integration.modal_step_matrices`),
-  run as a second-order IIR filter per mode.
+  run as a second-order IIR filter per mode (stepped sample by sample where the frequencies drift).
 * **Carried vibration.** A motion may start from the vibration an earlier one left at the
   same pose (:class:`ModalState`, e.g. the traverse's ringing at the start of the lower leg
   of a pallet cycle): its dynamic modal state is projected on the first stage's modes
@@ -195,42 +203,147 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
     out = np.empty((n_t, out_rows.size))
     q = v = q_end_static = None
     node = int(out_rows[0]) // 6
+    overlaps = [_overlap(stages[k - 1], st, rotations) for k, st in enumerate(stages) if k]
+    pairs = [_pairs(p) for p in overlaps]
     for k, st in enumerate(stages):
         stop = stages[k + 1].start if k + 1 < len(stages) else n_t - 1
         first = max(st.start - 1, 0)  # one sample before the stage: the load's rate at the change of basis
-        total, static = loads(st, first, stop)
-        inv = np.divide(1.0, st.omega2, out=np.zeros_like(st.omega2), where=st.omega2 > 0)
+        omega, total, static, shapes = _drifting(stages, k, pairs, overlaps, loads, first, stop, out_rows, rotations)
+        omega, shapes = omega[st.start - first :], shapes[st.start - first :]
+        lam = omega**2
+        inv = np.divide(1.0, lam, out=np.zeros_like(lam), where=lam > 0)
         if q is None:  # in equilibrium under the first sample's static load, plus the vibration carried in
-            q, v = static[0] * inv, np.zeros(st.omega2.size)
+            q, v = static[st.start - first] * inv[0], np.zeros(st.omega2.size)
             if initial is not None:
                 dq, dv = initial.on(st)
                 q, v = q + dq, v + dv
         else:
-            # carry the state over, eta' = Phi'^T M' (Delta R Phi eta), all of it but the static (gravity) sag,
-            # which is re-based on the new modes: the response to the motion's loads, its quasi-static part
-            # included, keeps its inertia through the change of the structure (a direct Newmark integration
-            # with K(t), M(t) says so: re-basing that part too dropped 1.9 % of the peak for A on a 0.3 s move),
-            # while the sag, large beside a small move's response, is not stepped at each change (projecting
-            # it too excites the modes spuriously: a single-mode shaped move's residual 1.4 % off its closed form)
-            prev = stages[k - 1]
-            shapes = prev.modes_full
-            if rotations is not None:  # the previous modes, ridden from their pose to this stage's pose
-                body_rot, node_bodies = rotations
-                turn = np.matmul(body_rot[st.pose], np.swapaxes(body_rot[prev.pose], -1, -2))[node_bodies]
-                shapes = _turn(shapes.T, turn).T
-            proj = st.modes_full.T @ (st.mass_full @ shapes)
-            q, v = proj @ (q - q_end_static) + static[st.start - first] * inv, proj @ v
+            # carry the state over, all of it but the static (gravity) sag, which is re-based on the new modes:
+            # the response to the motion's loads, its quasi-static part included, keeps its inertia through the
+            # change of the structure (a direct Newmark integration with K(t), M(t) says so: re-basing that part
+            # too dropped 1.9 % of the peak for A on a 0.3 s move), while the sag, large beside a small move's
+            # response, is not stepped at each change (projecting it too excites the modes spuriously: a
+            # single-mode shaped move's residual 1.4 % off its closed form). A paired mode has drifted half-way
+            # to its partner on either side of the change, the same vector: its coordinate is carried as it is
+            # (projected, eta' = Phi'^T M' (Delta R Phi eta), as between fixed sets: 0.82 % of the peak off
+            # against Newmark on D's long loaded leg, carried: 0.34 %); the others are projected
+            proj = _carried(overlaps[k - 1], pairs[k - 1])
+            q, v = proj @ (q - q_end_static) + static[st.start - first] * inv[0], proj @ v
         total, static = total[st.start - first :], static[st.start - first :]
-        E, G0, G1 = modal_step_matrices(st.omega2, damping.alpha_per_s + damping.beta_s * st.omega2, dt_s, "exact")
-        hist, q, v = _propagate(E, G0, G1, q, v, total)
-        local = (hist - static * inv) @ st.modes_full[out_rows].T
+        hist, q, v = _propagate_along(omega, damping, dt_s, q, v, total)
+        local = np.einsum("nm,nom->no", hist - static * inv, shapes)
         if rotations is not None:  # turned forward, R(t) R(pose)^T of the output node's body
             body_rot, node_bodies = rotations
             r = body_rot[:, node_bodies[node]]
             local = np.matmul(r[st.start : stop + 1], r[st.pose].T @ local[:, :, None])[:, :, 0]
         out[st.start : stop + 1] = local
-        q_end_static = static[-1] * inv
+        q_end_static = static[-1] * inv[-1]
     return out, q - q_end_static, v
+
+
+#: Two modes of neighbouring sets are the same mode (drifting from the one to the other
+#: between their poses, :func:`_drifting`) if each is the other's largest overlap
+#: ``|Phi'^T M' Phi|`` and its square is at least this (more than half of the one in the other).
+PAIR_OVERLAP = 0.5
+
+
+def _overlap(prev: Stage, st: Stage, rotations) -> np.ndarray:
+    """``Phi'^T M' (Delta R Phi)`` (m', m): ``prev``'s modes ridden to ``st``'s pose, on ``st``'s."""
+    shapes = prev.modes_full
+    if rotations is not None:  # the previous modes, ridden from their pose to this stage's pose
+        body_rot, node_bodies = rotations
+        turn = np.matmul(body_rot[st.pose], np.swapaxes(body_rot[prev.pose], -1, -2))[node_bodies]
+        shapes = _turn(shapes.T, turn).T
+    return np.asarray(st.modes_full.T @ (st.mass_full @ shapes))
+
+
+def _pairs(overlap: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The paired modes of two neighbouring sets from their overlap (new x old): the old ones,
+    the new ones and the sign of each pair's overlap."""
+    a = np.abs(overlap)
+    new = np.argmax(a, axis=0)  # for each old mode
+    old = np.arange(a.shape[1])
+    keep = (np.argmax(a, axis=1)[new] == old) & (a[new, old] ** 2 >= PAIR_OVERLAP)
+    return old[keep], new[keep], np.sign(overlap[new[keep], old[keep]])
+
+
+def _carried(overlap: np.ndarray, pairs: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """The map of the modal state across a change of sets (new x old): each paired mode's
+    coordinate as it is (with its pair's sign), the unpaired by projection (``overlap``)."""
+    old, new, sign = pairs
+    out = overlap.copy()
+    out[new, :] = 0.0
+    out[:, old] = 0.0
+    out[new, old] = sign
+    return out
+
+
+def _drifting(stages: Sequence[Stage], k: int, pairs: list, overlaps: list, loads: ModalLoads, first: int, stop: int,
+              out_rows: np.ndarray, rotations):
+    """Stage k's modes on samples first..stop as they drift toward the paired modes of the
+    neighbouring set on either side: linearly in time from the stage's pose to the neighbour's,
+    their frequencies [rad/s] (n, m), modal loads (total, static) (n, m) and output rows
+    (n, n_out, m) (the neighbour's ridden to this pose); unpaired modes as they are. A structure
+    changing along the path is then followed to second order in the sets' spacing, not first
+    (the modes' phase, their loads' and the output's participation)."""
+    st = stages[k]
+    w = np.sqrt(st.omega2)
+    total, static = loads(st, first, stop)
+    samples = np.arange(first, stop + 1)
+    base = st.modes_full[out_rows]
+    omega = np.broadcast_to(w, (samples.size, w.size)).copy()
+    shapes = np.broadcast_to(base, (samples.size,) + base.shape).copy()
+    node = int(out_rows[0]) // 6
+    copied = False
+    for side in (-1, 1):
+        j = k + side
+        if not 0 <= j < len(stages) or stages[j].pose == st.pose:
+            continue
+        other = stages[j]
+        old, new, sign = pairs[k] if side == 1 else pairs[k - 1]
+        mine, theirs = (old, new) if side == 1 else (new, old)
+        on = np.flatnonzero((samples - st.pose) / (other.pose - st.pose) > 0)
+        if not (on.size and mine.size):
+            continue
+        frac = ((samples[on] - st.pose) / (other.pose - st.pose))[:, None]
+        if not copied:
+            total, static, copied = total.copy(), static.copy(), True
+        their_total, their_static = loads(other, first, stop)
+        cells = np.ix_(on, mine)
+        total[cells] += frac * (sign * their_total[np.ix_(on, theirs)] - total[cells])
+        static[cells] += frac * (sign * their_static[np.ix_(on, theirs)] - static[cells])
+        omega[cells] += frac * (np.sqrt(other.omega2[theirs]) - w[mine])
+        rows = other.modes_full[out_rows][:, theirs] * sign
+        if rotations is not None:  # ridden from the neighbour's pose to this one with the output node's body
+            body_rot, node_bodies = rotations
+            r = body_rot[:, node_bodies[node]]
+            rows = r[st.pose] @ r[other.pose].T @ rows
+        shapes[on[:, None], :, mine[None, :]] += frac[:, :, None] * (rows - base[:, mine]).T[None]
+    return omega, total, static, shapes
+
+
+def _propagate_along(omega: np.ndarray, damping: fem.RayleighDamping, dt_s: float, q: np.ndarray, v: np.ndarray,
+                     loads: np.ndarray):
+    """:func:`_propagate` with the frequencies ``omega`` (n, m) [rad/s] of each sample: each step by
+    the exact map of its mid-step frequency (its Rayleigh damping with it); constant ones by
+    :func:`_propagate` itself."""
+    n, m = loads.shape
+    if n < 2 or np.all(omega == omega[0]):
+        lam = omega[0] ** 2
+        E, G0, G1 = modal_step_matrices(lam, damping.alpha_per_s + damping.beta_s * lam, dt_s, "exact")
+        return _propagate(E, G0, G1, q, v, loads)
+    lam = (0.5 * (omega[1:] + omega[:-1])).ravel() ** 2
+    E, G0, G1 = modal_step_matrices(lam, damping.alpha_per_s + damping.beta_s * lam, dt_s, "exact")
+    E, G0, G1 = E.reshape(n - 1, m, 2, 2), G0.reshape(n - 1, m, 2), G1.reshape(n - 1, m, 2)
+    hist = np.empty((n, m))
+    qk, vk = np.array(q, float), np.array(v, float)
+    hist[0] = qk
+    for k in range(n - 1):
+        e, g0, g1, p0, p1 = E[k], G0[k], G1[k], loads[k], loads[k + 1]
+        qk, vk = (e[:, 0, 0] * qk + e[:, 0, 1] * vk + g0[:, 0] * p0 + g1[:, 0] * p1,
+                  e[:, 1, 0] * qk + e[:, 1, 1] * vk + g0[:, 1] * p0 + g1[:, 1] * p1)
+        hist[k + 1] = qk
+    return hist, qk, vk
 
 
 #: Stretches shorter than this many samples are stepped with all modes at once (numpy per

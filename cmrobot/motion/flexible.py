@@ -16,10 +16,12 @@ The one engine, :func:`cmrobot.dynamics.move_response.respond`, integrates it on
 the instantaneous structure: the beam model is assembled at a few poses along the path
 (:func:`stage_poses`: wherever A13's static flexibility on the modes has changed by more
 than :data:`STRUCTURE_TOLERANCE` since the last set of modes, or the phase the significant
-modes' ringing gathers on the stale frequencies exceeds :data:`PHASE_TOLERANCE_RAD`, found by
-bisection, and at the end pose, whose modes carry the free decay), the modes ride rigidly with their bodies in
-between (co-rotational: the loads of every body turned back to the stage's pose,
-``R_b(pose) R_b(t)^T``) and each step is integrated exactly for a piecewise-linear load.
+modes' ringing would gather on the frequencies' curvature exceeds :data:`PHASE_TOLERANCE_RAD`,
+found by bisection, and at the end pose, whose modes carry the free decay), the modes ride
+rigidly with their bodies in between (co-rotational: the loads of every body turned back to
+the stage's pose, ``R_b(pose) R_b(t)^T``) and drift linearly toward the paired modes of the
+neighbouring sets (frequencies, modal loads, A13's participation), and each step is
+integrated exactly for a piecewise-linear load.
 The structure starts in static equilibrium under the first sample's gravity, plus the
 vibration an earlier move left at the same pose if one is given (``initial``: the previous
 move's :attr:`FlexibleResponse.final_state`; a pallet cycle's lower leg starts with the
@@ -68,17 +70,21 @@ DEFAULT_N_MODES = 16
 #: sees them) has changed by more than this fraction (Frobenius norm) since the current
 #: ones (see :func:`stage_poses`). The budget, measured against a direct Newmark integration
 #: with K(t), M(t) re-assembled every sample (tests/motion/test_flexible.py, bar 1 % of the
-#: peak, 0.3 s move): 0.58 % A, 0.45 % D at 0.02 (modes every 3 samples 0.27 / 0.07 %; the
-#: former rule, on the frequencies alone at 2 % with the whole quasi-static part re-based at
-#: each change of modes, 5.3 % for D; on a 0.6 s move 0.63 % / 0.42 % for A / D, 73 / 62 sets).
+#: peak, 0.3 s move): 0.17 % A, 0.43 % D at 0.02 with the modes drifting between the sets
+#: (piecewise constant: 0.58 / 0.45 %; modes every 3 samples 0.27 / 0.07 %; the former rule,
+#: on the frequencies alone at 2 % with the whole quasi-static part re-based at each change of
+#: modes, 5.3 % for D; on a 0.6 s move, piecewise constant, 0.63 % / 0.42 % for A / D).
 STRUCTURE_TOLERANCE = 0.02
 #: New modes along the path also once the phase the significant modes' ringing would gather
-#: on the stale frequencies exceeds this [rad] (see :func:`stage_poses`): a phase error
-#: delta_phi of a ringing of amplitude A is an error of ~ delta_phi A, at most delta_phi of the
-#: record's peak; 0.005 rad is half the 1 % budget against the direct Newmark integration,
-#: the other half left to the structure's change (0.45-0.58 % of the peak at STRUCTURE_TOLERANCE).
-#: Measured on D's loaded lift -> 1 s travel -> lower (tests/design/test_reducer_stiffness.py):
-#: 0.21 % of the peak on 58 sets of modes, the structure's rule alone 2.57 % on 4.
+#: on the engine's frequencies (linear between the sets: the phase left is the frequencies'
+#: curvature, second order in the sets' spacing) exceeds this [rad] (see :func:`stage_poses`):
+#: a phase error delta_phi of a ringing of amplitude A is an error of ~ delta_phi A, at most
+#: delta_phi of the record's peak; 0.005 rad is half the 1 % budget against the direct Newmark
+#: integration, the other half left to the structure's change (0.17-0.43 % of the peak at
+#: STRUCTURE_TOLERANCE). Measured on D's loaded lift -> 1 s travel -> lower
+#: (tests/design/test_reducer_stiffness.py): 0.34 % of the peak on 17 sets of modes (the
+#: first-order rule on piecewise-constant modes, |delta omega| dt / 4: 0.21 % on 58; the
+#: structure's rule alone 2.57 % on 4).
 PHASE_TOLERANCE_RAD = 0.005
 #: A mode is significant for the phase rule if it carries at least this fraction of A13's
 #: static flexibility on the modes (trace of ``phi_k phi_k^T / omega_k^2`` over the sum's).
@@ -252,7 +258,9 @@ class MoveLoads:
             return self._modal[key]
         series = self._series()
         m = stage.modes_full.shape[1]
-        out = series[first : stop + 1] @ self._coefficients(stage)  # (n, 2m): total | gravity
+        if ("coefficients", stage) not in self._stacked:  # a stage's are asked for again by its neighbours' stretches
+            self._stacked["coefficients", stage] = self._coefficients(stage)
+        out = series[first : stop + 1] @ self._stacked["coefficients", stage]  # (n, 2m): total | gravity
         total, gravity = out[:, :m], out[:, m:]
         for a in (total, gravity):
             a.flags.writeable = False
@@ -415,10 +423,11 @@ def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float, *, s
     """The sets of modes along the path: at the first and the last sample, and wherever A13's
     static flexibility on the modes (:data:`STRUCTURE_TOLERANCE`) has changed by more than
     ``structure_tolerance`` from the set before, or the frequencies of the significant modes
-    have drifted so far that their ringing would gather more than :data:`PHASE_TOLERANCE_RAD`
-    of phase on the stale ones over the stretch (a long leg changes its structure little and
-    its frequencies enough), by bisection of the samples (a set at sample
-    i is used until the next; each new set by a Ritz update from its neighbour). Each set is
+    curve so much that their ringing would gather more than :data:`PHASE_TOLERANCE_RAD` of
+    phase on the engine's frequencies, linear between the sets, over a stretch (a long leg
+    changes its structure little and its frequencies enough; estimated from the midpoint's set
+    of the interval bisected, or bounded by the drift itself), by bisection of the samples
+    (each new set by a Ritz update from its neighbour). Each set is
     used on the samples nearer its pose than its neighbours' (the last, the end pose's, also
     for the free decay). ``start``: the modes of the first pose if known (the previous move's
     end pose, the same structure: no eigen-solution; ignored if of another pose or size)."""
@@ -441,29 +450,52 @@ def stage_poses(loads: MoveLoads, n_modes: int, structure_tolerance: float, *, s
         fi = turn @ flexibility(si) @ turn.T
         return float(np.linalg.norm(flexibility(sj) - fi) / np.linalg.norm(fi))
 
-    def phase(si: engine.Stage, sj: engine.Stage) -> float:
-        """The phase [rad] the significant modes' ringing gathers on stale frequencies between
-        ``si`` and ``sj``: each set used up to half-way, the frequency drifting linearly in
-        between, so ``integral |delta omega| dt = |omega_j - omega_i| (t_j - t_i) / 4``; each
-        significant mode of either set paired with the nearest frequency of the other (modes
-        that cross in order are not taken for a drift)."""
+    def significant(st: engine.Stage) -> np.ndarray:  # the frequencies [rad/s] of st's significant modes
+        phi = st.modes_full[rows]
+        share = np.einsum("ik,ik->k", phi, phi) / np.maximum(st.omega2, 1e-300)
+        return np.sqrt(st.omega2[share >= SIGNIFICANT_FLEXIBILITY * share.sum()])
+
+    def nearest(w: np.ndarray, st: engine.Stage) -> np.ndarray:  # the frequencies of st nearest to w [rad/s]
+        w_b = np.sqrt(st.omega2)
+        return w_b[np.abs(w[:, None] - w_b[None, :]).argmin(axis=1)]
+
+    def drift(si: engine.Stage, sj: engine.Stage) -> float:
+        """The phase [rad] the significant modes' ringing would gather between ``si`` and ``sj`` on
+        frequencies held constant (each set used up to half-way, the frequency drifting linearly in
+        between: ``integral |delta omega| dt = |omega_j - omega_i| (t_j - t_i) / 4``), each
+        significant mode of either set paired with the nearest frequency of the other (modes that
+        cross in order are not taken for a drift). The engine lets the frequencies drift linearly
+        between the sets: below this bound there is nothing left to bound."""
         worst = 0.0
         for a, b in ((si, sj), (sj, si)):
-            phi = a.modes_full[rows]
-            share = np.einsum("ik,ik->k", phi, phi) / np.maximum(a.omega2, 1e-300)
-            w_a, w_b = np.sqrt(a.omega2[share >= SIGNIFICANT_FLEXIBILITY * share.sum()]), np.sqrt(b.omega2)
+            w_a = significant(a)
             if w_a.size:
-                worst = max(worst, float(np.abs(w_a[:, None] - w_b[None, :]).min(axis=1).max()))
+                worst = max(worst, float(np.abs(w_a - nearest(w_a, b)).max()))
         return worst * float(loads.t_s[sj.pose] - loads.t_s[si.pose]) / 4.0
 
-    def refine(i: int, j: int, si: engine.Stage, sj: engine.Stage) -> None:
-        if j - i < 2 or (change(si, sj) <= structure_tolerance and phase(si, sj) <= PHASE_TOLERANCE_RAD):
+    def bend(si: engine.Stage, sk: engine.Stage, sj: engine.Stage) -> float:
+        """The phase [rad] the significant modes' ringing gathers on each half of ``si``..``sj``
+        on the engine's frequencies, linear between the sets: a frequency curving by ``delta``
+        from the chord at the midpoint ``sk`` (``delta = omega_k - (omega_i + omega_j) / 2``, a
+        parabola) leaves ``delta (t_j - t_i) / 12`` on each half against its piecewise-linear
+        interpolant through the three."""
+        w_k = significant(sk)
+        if not w_k.size:
+            return 0.0
+        delta = float(np.abs(w_k - 0.5 * (nearest(w_k, si) + nearest(w_k, sj))).max())
+        return delta * float(loads.t_s[sj.pose] - loads.t_s[si.pose]) / 12.0
+
+    def refine(i: int, j: int, si: engine.Stage, sj: engine.Stage, curved: float = np.inf) -> None:
+        """Bisect i..j until the structure's change and the phase (``curved``: the bend's estimate
+        from the parent interval, or the drift bound) are within their tolerances."""
+        if j - i < 2 or (change(si, sj) <= structure_tolerance and min(curved, drift(si, sj)) <= PHASE_TOLERANCE_RAD):
             return
         k = (i + j) // 2
         sk = engine.stage(k, k, loads.system_at(k), n_modes, si)
         found[k] = sk
-        refine(i, k, si, sk)
-        refine(k, j, sk, sj)
+        half = bend(si, sk, sj)
+        refine(i, k, si, sk, half)
+        refine(k, j, sk, sj, half)
 
     refine(0, last, first, end)
     found[last] = end

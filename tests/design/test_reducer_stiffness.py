@@ -201,12 +201,17 @@ def test_a_long_leg_carrying_ringing_is_within_the_budget_of_the_newmark_referen
     Motion): the lift's ringing is carried through the travel, whose structure changes only
     0.5-1.7 % (the structure rule alone: 4 sets of modes) while the frequencies drift (the
     lateral 15.5 Hz mode 0.2-0.5 %, the 33 Hz one 10 %), and the phase of the ringing with
-    them. The refresh on the accumulated phase (flexible.PHASE_TOLERANCE_RAD) keeps the whole
-    record within the engine's budget against the direct Newmark integration with K(t), M(t)
-    re-assembled at every sample: 1 % of the record's peak (measured 0.21 %, 58 sets; the
-    structure rule alone 2.57 %)."""
+    them. The engine lets each set's modes drift toward the paired modes of its neighbours
+    (frequencies, loads, output: move_response._drifting) and refreshes them where the phase
+    left on that drift, second order in the sets' spacing (flexible.PHASE_TOLERANCE_RAD),
+    would exceed the tolerance: the whole record within the engine's budget against the
+    direct Newmark integration with K(t), M(t) re-assembled at every sample, 1 % of the
+    record's peak (measured 0.34 % on 17 sets), on at most half the sets the first-order
+    rule needed for it (piecewise-constant modes, refreshed on |delta omega| dt / 4: 0.21 % on
+    58 sets; on these 17 sets 2.16 %; the structure rule alone 2.57 % on 4)."""
     robot, chain = _loaded_chain()
     response = flexible_response(robot, chain, n_modes=20, residual_s=RECORD_S)
+    assert len(response.settings["stage_poses"]) <= 58 // 2
     reference = newmark_along_path(response)
     peak = float(np.abs(reference).max())
     np.testing.assert_allclose(response.deflection_m, reference, rtol=0, atol=BUDGET * peak)
