@@ -22,11 +22,16 @@ is computed on both, never read back from the other's files.
    leaves a worker idle, about half an evaluation per generation (why ``--population`` is 24).
 3. ``--executor-ab`` rounds: a batch of ``--population`` new designs evaluated on both
    executors -- the same designs -- serial first in even rounds, Dask first in odd ones.
+4. ``--baseline REV`` (REV's package / this code, one evaluation): ``--ab`` designs sampled
+   from the space (seeded), each evaluated by the package at git revision ``REV`` (copied as
+   ``bench_map_kernel.baseline_package`` does, its own caches) and by this code, alternately
+   (the order swapped from design to design), each new to its package: CPU per evaluation,
+   the ratio, and the largest relative difference of each objective between the two.
 
 Prints the CPU time per evaluation serial and in the workers, the speed-ups (wall, summed
 over the rounds, and the median round), and 2000 evaluations extrapolated from the serial CPU
 time per evaluation on one and on two free cores. Run alone:
-``python benchmarks/bench_design.py --evaluations 48 --population 24 --ab 8 --executor-ab 4``.
+``python benchmarks/bench_design.py --evaluations 48 --population 24 --ab 8 --executor-ab 4 [--baseline main]``.
 """
 
 from __future__ import annotations
@@ -34,9 +39,11 @@ from __future__ import annotations
 import argparse
 import contextlib
 import functools
+import importlib
 import json
 import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -100,6 +107,43 @@ def _ab(space, pattern, n: int) -> dict:
             "ab_new_median_cpu_s": float(np.median(cpu["new"])), "ab_old_cpu_s": cpu["old"], "ab_new_cpu_s": cpu["new"]}
 
 
+def _against_baseline(space, pattern, n: int, revision: str) -> dict:
+    """CPU time per evaluation [s] of ``revision``'s package and of this code on the same ``n``
+    new designs, alternately, and the largest relative difference of each objective."""
+    import numpy as np
+    from bench_map_kernel import NAME, baseline_package  # the one helper that copies an old package
+
+    from cmrobot.design import evaluate
+
+    with tempfile.TemporaryDirectory(prefix="bench-design-") as folder:
+        baseline_package(revision, Path(folder))
+        sys.path.insert(0, folder)
+        old_evaluate = importlib.import_module(f"{NAME}.design.evaluate")
+        old_space = importlib.import_module(f"{NAME}.design").load_space("d_sections_reducers")
+        old_pattern = importlib.import_module(f"{NAME}.motion.pattern").load_pattern("pallet_4x3x4")
+        centre = space.decode(0.5 * (space.lower + space.upper))
+        old_evaluate.evaluate_design(*centre, old_pattern, objectives=old_space.objectives, constraints=old_space.constraints,
+                                     evaluation=old_space.evaluation)  # warm, as _warm for this code
+        ways = {"baseline": (old_evaluate, old_pattern), "this": (evaluate, pattern)}
+        options = {"objectives": space.objectives, "constraints": space.constraints, "evaluation": space.evaluation}
+        cpu: dict = {"baseline": [], "this": []}
+        diff = dict.fromkeys(space.objectives, 0.0)
+        for k, (config, params) in enumerate(_designs(space, np.random.default_rng(3), n)):
+            values = {}
+            for way in ("baseline", "this") if k % 2 == 0 else ("this", "baseline"):
+                module, its_pattern = ways[way]
+                start = time.process_time()
+                values[way] = module.evaluate_design(config, params, its_pattern, **options).objectives
+                cpu[way].append(time.process_time() - start)
+            for name in space.objectives:
+                a, b = values["baseline"][name], values["this"][name]
+                diff[name] = max(diff[name], abs(b - a) / abs(a) if a else abs(b - a))
+    old, new = float(np.mean(cpu["baseline"])), float(np.mean(cpu["this"]))
+    return {"baseline": revision, "baseline_designs": n, "baseline_cpu_s_per_evaluation": old, "this_cpu_s_per_evaluation": new,
+            "baseline_speedup": old / new, "baseline_cpu_s": cpu["baseline"], "this_cpu_s": cpu["this"],
+            "baseline_objective_max_rel_diff": diff}
+
+
 def _workers_cpu_s(session) -> float:
     """The Dask workers' CPU time so far [s], summed."""
     return sum(session.client.run(time.process_time).values())
@@ -159,12 +203,15 @@ def main(argv=None) -> dict:
     parser.add_argument("--population", type=int, default=24, help="designs per generation and per A/B batch (default 24)")
     parser.add_argument("--executor-ab", type=int, default=4, help="rounds of the serial / Dask A/B (default 4; 0: none)")
     parser.add_argument("--ab", type=int, default=8, help="designs each way of the old/new A/B (default 8; 0: none)")
+    parser.add_argument("--baseline", help="git revision whose evaluation is timed against this code's on --ab designs")
     args = parser.parse_args(argv)
     space, pattern = load_space("d_sections_reducers"), load_pattern("pallet_4x3x4")
     out: dict = {"load_average_before": os.getloadavg()}
     out["warm_up_s"] = {"serial": _warm(space, pattern)}  # imports, the first robot and the linkage: paid by neither way
     if args.ab:
         out.update(_ab(space, pattern, args.ab))
+    if args.baseline and args.ab:
+        out.update(_against_baseline(space, pattern, args.ab, args.baseline))
     if args.evaluations or args.executor_ab:
         with tempfile.TemporaryDirectory() as tmp, Executor("serial").session() as here, \
                 Executor("dask", workers=2).session() as session:  # the cluster's start is not the search's
