@@ -19,7 +19,9 @@ loads on the modes of that stage.
   base yaw needs no new modes at all.
 * **Drift.** Between two stages' poses each mode paired with one of the neighbour's (each
   the other's largest overlap ``|Phi'^T M' Delta R Phi|``, its square >= :data:`PAIR_OVERLAP`)
-  drifts linearly in time toward it: its frequency (each step exact at its mid-step
+  drifts linearly toward it along the path (the chord of the structure's coordinates between
+  the two poses, :func:`_progress`; in time, a move and the same move shaped would see other
+  structures at the same pose): its frequency (each step exact at its mid-step
   frequency), its modal loads and its output participation; unpaired modes stay as they are.
   A smoothly changing structure is then followed with an error of second order in the
   stages' spacing, not first (the frequencies' phase, the loads' and the output's share).
@@ -194,7 +196,8 @@ ModalLoads = Callable[[Stage, int, int], tuple[np.ndarray, np.ndarray]]
 
 
 def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: np.ndarray, dt_s: float,
-               damping: fem.RayleighDamping, rotations: tuple[np.ndarray, np.ndarray] | None, initial: ModalState | None = None):
+               damping: fem.RayleighDamping, rotations: tuple[np.ndarray, np.ndarray] | None, initial: ModalState | None = None,
+               path: np.ndarray | None = None):
     """Output history (n_t, n_out) and the final dynamic modal state (q - p_static / omega^2, q')
     on the last stage's modes (module docstring), from equilibrium plus ``initial``'s vibration. ``rotations``: the world rotation of every
     body at each sample (n_t, n_bodies, 3, 3) and the body carrying each node (N,), or None
@@ -208,7 +211,7 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
     for k, st in enumerate(stages):
         stop = stages[k + 1].start if k + 1 < len(stages) else n_t - 1
         first = max(st.start - 1, 0)  # one sample before the stage: the load's rate at the change of basis
-        omega, total, static, shapes = _drifting(stages, k, pairs, overlaps, loads, first, stop, out_rows, rotations)
+        omega, total, static, shapes = _drifting(stages, k, pairs, overlaps, loads, first, stop, out_rows, rotations, path)
         omega, shapes = omega[st.start - first :], shapes[st.start - first :]
         lam = omega**2
         inv = np.divide(1.0, lam, out=np.zeros_like(lam), where=lam > 0)
@@ -226,7 +229,7 @@ def _integrate(stages: Sequence[Stage], loads: ModalLoads, n_t: int, out_rows: n
             # single-mode shaped move's residual 1.4 % off its closed form). A paired mode has drifted half-way
             # to its partner on either side of the change, the same vector: its coordinate is carried as it is
             # (projected, eta' = Phi'^T M' (Delta R Phi eta), as between fixed sets: 0.82 % of the peak off
-            # against Newmark on D's long loaded leg, carried: 0.34 %); the others are projected
+            # against Newmark on D's long loaded leg, carried: 0.18 %); the others are projected
             proj = _carried(overlaps[k - 1], pairs[k - 1])
             q, v = proj @ (q - q_end_static) + static[st.start - first] * inv[0], proj @ v
         total, static = total[st.start - first :], static[st.start - first :]
@@ -279,9 +282,9 @@ def _carried(overlap: np.ndarray, pairs: tuple[np.ndarray, np.ndarray, np.ndarra
 
 
 def _drifting(stages: Sequence[Stage], k: int, pairs: list, overlaps: list, loads: ModalLoads, first: int, stop: int,
-              out_rows: np.ndarray, rotations):
+              out_rows: np.ndarray, rotations, path: np.ndarray | None = None):
     """Stage k's modes on samples first..stop as they drift toward the paired modes of the
-    neighbouring set on either side: linearly in time from the stage's pose to the neighbour's,
+    neighbouring set on either side: linearly along the path from the stage's pose to the neighbour's,
     their frequencies [rad/s] (n, m), modal loads (total, static) (n, m) and output rows
     (n, n_out, m) (the neighbour's ridden to this pose); unpaired modes as they are. A structure
     changing along the path is then followed to second order in the sets' spacing, not first
@@ -305,7 +308,7 @@ def _drifting(stages: Sequence[Stage], k: int, pairs: list, overlaps: list, load
         on = np.flatnonzero((samples - st.pose) / (other.pose - st.pose) > 0)
         if not (on.size and mine.size):
             continue
-        frac = ((samples[on] - st.pose) / (other.pose - st.pose))[:, None]
+        frac = _progress(samples[on], st.pose, other.pose, path)[:, None]
         if not copied:
             total, static, copied = total.copy(), static.copy(), True
         their_total, their_static = loads(other, first, stop)
@@ -320,6 +323,20 @@ def _drifting(stages: Sequence[Stage], k: int, pairs: list, overlaps: list, load
             rows = r[st.pose] @ r[other.pose].T @ rows
         shapes[on[:, None], :, mine[None, :]] += frac[:, :, None] * (rows - base[:, mine]).T[None]
     return omega, total, static, shapes
+
+
+def _progress(samples: np.ndarray, here: int, there: int, path: np.ndarray | None) -> np.ndarray:
+    """How far each sample is from pose ``here`` toward pose ``there`` (0..1): along the chord of
+    the structure's coordinates ``path`` (n_t, d) between the two poses (the modes are a
+    function of the pose, not of time: drifting in time instead, a move and the same move
+    shaped or slowed would see other structures at the same pose), or in time without
+    ``path`` or where the two poses' coordinates coincide."""
+    if path is not None:
+        chord = path[there] - path[here]
+        norm2 = float(chord @ chord)
+        if norm2 > 0.0:
+            return np.clip((path[samples] - path[here]) @ chord / norm2, 0.0, 1.0)
+    return (samples - here) / (there - here)
 
 
 def _propagate_along(omega: np.ndarray, damping: fem.RayleighDamping, dt_s: float, q: np.ndarray, v: np.ndarray,
@@ -503,14 +520,14 @@ def check_options(damping, tolerance_m, n_modes, record_after_s) -> fem.Rayleigh
 def respond(stages: Sequence[Stage], loads: ModalLoads, t: np.ndarray, dt: float, out_rows: np.ndarray, *,
             damping: fem.RayleighDamping, tolerance_m: float, record_after_s: float | None,
             min_record_after_s: float = 0.0, rotations: tuple[np.ndarray, np.ndarray] | None = None,
-            initial: ModalState | None = None) -> FrameMoveResponse:
+            initial: ModalState | None = None, path: np.ndarray | None = None) -> FrameMoveResponse:
     """The response through the motion and after it (module docstring); the last stage must
     be the final pose's (``stages[-1].pose == t.size - 1``) for the free decay. The record
     after the motion: ``record_after_s``, or (None) long enough for the settling rule and at
     least ``min_record_after_s`` [s]. ``rotations``: (world rotation of every body at each
     sample (n_t, n_bodies, 3, 3), body of each node (N,)) for a structure whose parts turn;
     ``initial``: the vibration of an earlier motion that ended at the first pose (None: at rest)."""
-    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, rotations, initial)
+    move, q, v = _integrate(stages, loads, t.size, out_rows, dt, damping, rotations, initial, path)
     last = stages[-1]
     Z, s = _free_decay(last, q, v, out_rows, damping)
     contrib = np.linalg.norm(Z, axis=0)

@@ -70,7 +70,7 @@ DEFAULT_N_MODES = 16
 #: sees them) has changed by more than this fraction (Frobenius norm) since the current
 #: ones (see :func:`stage_poses`). The budget, measured against a direct Newmark integration
 #: with K(t), M(t) re-assembled every sample (tests/motion/test_flexible.py, bar 1 % of the
-#: peak, 0.3 s move): 0.17 % A, 0.43 % D at 0.02 with the modes drifting between the sets
+#: peak, 0.3 s move): 0.17 % A, 0.42 % D at 0.02 with the modes drifting between the sets
 #: (piecewise constant: 0.58 / 0.45 %; modes every 3 samples 0.27 / 0.07 %; the former rule,
 #: on the frequencies alone at 2 % with the whole quasi-static part re-based at each change of
 #: modes, 5.3 % for D; on a 0.6 s move, piecewise constant, 0.63 % / 0.42 % for A / D).
@@ -80,9 +80,10 @@ STRUCTURE_TOLERANCE = 0.02
 #: curvature, second order in the sets' spacing) exceeds this [rad] (see :func:`stage_poses`):
 #: a phase error delta_phi of a ringing of amplitude A is an error of ~ delta_phi A, at most
 #: delta_phi of the record's peak; 0.005 rad is half the 1 % budget against the direct Newmark
-#: integration, the other half left to the structure's change (0.17-0.43 % of the peak at
+#: integration, the other half left to the structure's change (0.17-0.42 % of the peak at
 #: STRUCTURE_TOLERANCE). Measured on D's loaded lift -> 1 s travel -> lower
-#: (tests/design/test_reducer_stiffness.py): 0.34 % of the peak on 17 sets of modes (the
+#: (tests/design/test_reducer_stiffness.py): 0.18 % of the peak on 17 sets of modes (0.34 % drifting in time
+#: instead of along the path; the
 #: first-order rule on piecewise-constant modes, |delta omega| dt / 4: 0.21 % on 58; the
 #: structure's rule alone 2.57 % on 4).
 PHASE_TOLERANCE_RAD = 0.005
@@ -629,7 +630,7 @@ def _response(config: str, loads: MoveLoads, stages: list, *, damping, tolerance
     rows = 6 * loads.end_node + np.arange(3)
     r = engine.respond(stages, loads.modal, t, dt, rows, damping=damping, tolerance_m=tolerance_m, record_after_s=None,
                        min_record_after_s=0.0 if residual_s is None else float(residual_s),
-                       rotations=(loads.rotations, loads.beam.node_bodies), initial=initial)
+                       rotations=(loads.rotations, loads.beam.node_bodies), initial=initial, path=loads.qs)
     keep = r.t_s <= t[-1] + (r.record_after_s if residual_s is None else residual_s) + 1e-9
     times, deflection = r.t_s[keep], r.displacement_m[keep]
     settle = r.settling.settling_time_s if r.settling.settled else float("nan")

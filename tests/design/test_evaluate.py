@@ -224,14 +224,15 @@ def test_a_coarser_section_mesh_costs_the_objectives_little_and_leaks_into_nothi
     box's 12.9 / 34.6 Hz: 46 ms), its peaks 4.5-6 % apart. The mesh moves the envelope by up to
     ~0.3 % (0.27 % at box 0's peak near the crossing, with either engine's modes): the wait
     moves continuously by that over the envelope's decay, ~2 ms (1.1-2.1 ms at tolerances
-    0.99-1.01e-4 m, <= 3e-4 of the objective; 1e-3 with margin), and where a ripple peak sits
+    0.99-1.01e-4 m, ~3e-4 of the objective; 1e-3 with margin), and where a ripple peak sits
     within those 0.3 % of the tolerance it flips across it and the wait jumps by up to one
-    ripple period: 54 ms of the two extreme boxes' 2 x 3.74 s, 7.2e-3 more. Measured with the
-    modes drifting between their sets: the shipped D 3.7e-3 (box 0's wait 0.685 / 0.713 s, its
-    peak at 0.708 s 0.9984 / 1.0011 of the tolerance); with them piecewise constant that peak
-    sat 1.0042 / 1.0069 of it and did not flip (2.7e-4), but at a tolerance 0.5 % looser it
-    flips the same way (4.0e-3); the corners' envelopes fall without a ripple at their
-    crossings (7e-6, 3e-5)."""
+    ripple period: 54 ms of the two extreme boxes' 2 x 3.74 s, 7.2e-3 more. Measured: with the
+    modes drifting along the path between their sets the shipped D 3.0e-4 (box 0's peak at
+    0.71 s 1.0031 / 1.0058 of the tolerance, coarse / fine: 0.3 % from a flip); with them
+    drifting in time (a first version) it flipped, 3.7e-3 (0.9984 / 1.0011; the waits 0.685 /
+    0.713 s); piecewise constant, 1.0042 / 1.0069 (2.7e-4), and at a tolerance 0.5 % looser
+    that engine flips the same way (4.0e-3); the corners' envelopes fall without a ripple at
+    their crossings (7e-6, 3e-5)."""
     from cmrobot.design import load_space
 
     space = load_space("d_sections_reducers")

@@ -206,7 +206,7 @@ def test_a_long_leg_carrying_ringing_is_within_the_budget_of_the_newmark_referen
     left on that drift, second order in the sets' spacing (flexible.PHASE_TOLERANCE_RAD),
     would exceed the tolerance: the whole record within the engine's budget against the
     direct Newmark integration with K(t), M(t) re-assembled at every sample, 1 % of the
-    record's peak (measured 0.34 % on 17 sets), on at most half the sets the first-order
+    record's peak (measured 0.18 % on 17 sets; 0.34 % drifting in time), on at most half the sets the first-order
     rule needed for it (piecewise-constant modes, refreshed on |delta omega| dt / 4: 0.21 % on
     58 sets; on these 17 sets 2.16 %; the structure rule alone 2.57 % on 4)."""
     robot, chain = _loaded_chain()

@@ -126,7 +126,7 @@ def test_the_modes_along_the_path_are_newmark_on_the_changing_structure(config):
     deg) with the default refresh of the modes against a direct Newmark integration of every
     DOF of the beam model re-assembled at every sample (K(t), M(t); average acceleration, 4
     sub-steps: 7e-4 of the peak from 8), 0.2 s of the residual included: within 1 % of the
-    peak (the issue's bar; measured 0.17 % A, 0.43 % D; with the modes piecewise constant
+    peak (the issue's bar; measured 0.17 % A, 0.42 % D; with the modes piecewise constant
     between the sets, before their drift toward the neighbours', 0.58 % / 0.45 %). The end pose's structure frozen over
     the move is 16 % off here (so the check sees the changing structure), and the engine's
     former re-basing of the quasi-static part at each change of modes was 1.9 % off for A
@@ -179,7 +179,7 @@ def test_the_default_refresh_of_the_modes_against_a_refresh_every_10_ms(config):
     default's history was 0.63 % / 0.42 % of the peak off, every 10 samples 0.64 % / 0.41 %
     (with the modes piecewise constant between the sets; not re-measured)
     (the short move's Newmark test holds the 1 % bar); the peaks are integrals of the history
-    and agree closer (measured 0.007 / 0.002 % during, 0.042 / 0.019 % residual; 0.13 / 0.03 % and
+    and agree closer (measured 0.003 / 0.001 % during, 1e-4 / 5e-4 % residual; 0.13 / 0.03 % and
     0.13 / 0.02 % with the modes piecewise constant between the sets)."""
     robot = _offset_robot(config)
     move = _quintic(robot, START, END)
