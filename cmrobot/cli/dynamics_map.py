@@ -124,11 +124,15 @@ def _map_options(args) -> dict:
             "locked": args.locked, "max_estimated_s": args.max_hours * 3600.0}
 
 
-def _check_run(args, robots: dict, payloads: list, executor) -> None:
-    """Every payload's rating and the whole run's estimated cost, before any map."""
+def _check_ratings(args, robots: dict, payloads: list) -> None:
+    """Every payload against every robot's rated payload, before any work."""
     for robot in robots.values():
         for box in payloads:
             check_rated(box, robot.params, allow_overload=bool(args.allow_overload))
+
+
+def _check_run(args, robots: dict, payloads: list, executor) -> None:
+    """The whole run's estimated cost, before any map."""
     theta1, theta4 = np.radians(args.theta1), np.radians(args.theta4)
     total = len(payloads) * sum(estimate_dynamics_map(r, args.grid, n_modes=args.n_modes, locked=args.locked, theta1_rad=theta1,
                                                       theta4_rad=theta4)[0] for r in robots.values())
@@ -162,7 +166,7 @@ def _compute(args, robots: dict, masses: list, payloads: list, session) -> dict:
 
 
 #: The figures' resolution [dots per inch].
-FIGURE_DPI = 150
+_FIGURE_DPI = 150
 #: What each figure kind of :func:`_figure_png` plots (names in :mod:`cmrobot.viz`).
 _PLOTS = {"map": "plot_dynamics_map", "overview": "plot_dynamics_overview", "comparison": "plot_dynamics_comparison",
           "payload": "plot_dynamics_by_payload"}
@@ -176,7 +180,7 @@ def _figure_png(job: tuple[str, object]) -> bytes:
     from cmrobot import viz
 
     kind, data = job
-    return viz.png_bytes({kind: getattr(viz, _PLOTS[kind])(data)}, dpi=FIGURE_DPI)[kind]
+    return viz.png_bytes({kind: getattr(viz, _PLOTS[kind])(data)}, dpi=_FIGURE_DPI)[kind]
 
 
 def _write_map(out, dmap, suffix: str, mass: float, figures: dict) -> None:
@@ -219,6 +223,7 @@ def _cmd_dynamics_map(args) -> int:
         matplotlib.use("Agg")
         robots = {config: load(config, payload=single, allow_overload=bool(args.allow_overload), **model_overrides(args))
                   for config in configs}
+        _check_ratings(args, robots, payloads)
         solve_sections_ahead(robots.values(), session=session, progress=False if args.quiet else None)  # side by side
         _check_run(args, robots, payloads, session)
         with OutputDir(args.out, what="--out") as staging:

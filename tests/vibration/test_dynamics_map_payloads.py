@@ -92,3 +92,16 @@ def test_the_cli_maps_a_payload_axis_in_one_run(tmp_path, capsys):
     bad = tmp_path / "bad"
     assert main(["dynamics-map", "--config", "A,D", "--grid", str(GRID), "--payload-kg", "0,25", "--quiet", "--out", str(bad)]) == 2
     assert "rated_payload_kg = 20 kg" in capsys.readouterr().err and not bad.exists()
+
+
+def test_a_payload_above_the_rating_is_refused_before_any_section_is_solved(tmp_path, monkeypatch, capsys):
+    """The ratings are checked before the command's first work (the sections solved ahead on
+    its workers): an empty section cache stays empty."""
+    from cmrobot.cli.main import main
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("CMROBOT_CACHE_DIR", str(cache))
+    out = tmp_path / "never"
+    assert main(["dynamics-map", "--config", "D", "--grid", "3", "--payload-kg", "0,25", "--quiet", "--out", str(out)]) == 2
+    assert "rated_payload_kg = 20 kg" in capsys.readouterr().err
+    assert not out.exists() and not list(cache.rglob("*.json"))
