@@ -30,6 +30,24 @@ TINY_SESSION_S = 0.8
 WORKERSIDE = Path(__file__).parent / "workerside"
 
 
+def _gone(process, timeout_s: float = 5.0) -> bool:
+    """The worker process has exited: its exit code is known here, or no process has its pid
+    any more. The second test is needed: when another thread or library reaps the child
+    first, this ``Process`` object never learns its exit code and ``is_alive()`` stays True
+    for a process that is long gone (a flaky failure under load, the full suite in one
+    process). A process still running is not gone after ``timeout_s`` [s]."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if process.exitcode is not None:
+            return True
+        try:
+            os.kill(process.pid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.01)
+    return False
+
+
 @pytest.fixture(scope="module")
 def auto_session(blocks_module):
     """An auto session of this process and one worker process, the worker up."""
@@ -62,7 +80,7 @@ def test_a_sweep_that_ends_before_the_worker_is_up_runs_here_and_does_not_wait(b
     elapsed = time.perf_counter() - start
     assert out == [(os.getpid(), x * x) for x in range(4)]
     assert elapsed < TINY_SESSION_S, elapsed
-    assert processes and not any(p.is_alive() for p in processes)  # stopped, not left behind
+    assert processes and all(_gone(p) for p in processes)  # stopped, not left behind
 
 
 def test_one_block_or_a_function_that_cannot_be_sent_runs_here_without_workers():
@@ -183,7 +201,7 @@ def test_every_worker_of_a_larger_session_takes_blocks(blocks_module):
             assert time.monotonic() < deadline, f"only {len(pids)} processes took blocks: {pids}"
         assert session._ready == set(session._pool._processes) == pids - {os.getpid()}  # each worker known by its own pid
         processes = list(session._pool._processes.values())
-    assert len(processes) == 3 and not any(p.is_alive() for p in processes)
+    assert len(processes) == 3 and all(_gone(p) for p in processes)
 
 
 def test_a_sweep_that_fails_while_a_worker_is_busy_leaks_no_semaphore(tmp_path):
