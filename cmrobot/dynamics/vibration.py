@@ -475,14 +475,19 @@ def _exact_impulse(excitation: Excitation) -> tuple[float, float]:
     return _trapezoid(f, t), _trapezoid(np.abs(f), t)
 
 
-def _check_load_resolved(excitation: Excitation, dt_s: float) -> None:
+def _check_load_resolved(excitation: Excitation, dt_s: float, longest_s: float) -> None:
     """Refuse a load the time step does not resolve: its sampled impulse off its own by more
     than :data:`PULSE_IMPULSE_RTOL` (e.g. a pulse shorter than ``dt_s``, seen as
-    amplitude x dt_s / 2 whatever its duration)."""
+    amplitude x dt_s / 2 whatever its duration); and one that outlasts the longest record
+    ``longest_s`` [s] (no residual after it to measure; its samples are then never taken)."""
     if excitation.kind == "release":
         return
     loads, _ = excitation.loads(0)
     history = loads[0].history
+    if history.end_s >= longest_s:
+        raise InputError(f"the {excitation.kind} load lasts until {history.end_s:g} s, not before the end of the longest record "
+                         f"({longest_s:g} s): there is no residual vibration after it to measure; shorten the load or "
+                         "lengthen the record (t_end_s, max_record_s)")
     t = np.arange(int(math.ceil(history.end_s / dt_s)) + 2, dtype=float) * dt_s
     seen = _trapezoid(history.sample(t, dt_s), t)
     impulse, scale = _exact_impulse(excitation)
@@ -569,7 +574,7 @@ def simulate_vibration(
     """
     longest, tolerance = _check_record(t_end_s, dt_s, extend_record, max_record_s, settle_tolerance_m, threshold_ratio)
     excitation = excitation or Excitation()
-    _check_load_resolved(excitation, float(dt_s))
+    _check_load_resolved(excitation, float(dt_s), longest)
     damping = DEFAULT_DAMPING if damping is None else damping
     beam = beam_model_at(robot, pose, factors=factors, elements=elements, locked=locked, formulation=formulation,
                          reducer_stiffness_nm_per_rad=reducer_stiffness_nm_per_rad)

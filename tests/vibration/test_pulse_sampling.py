@@ -81,3 +81,16 @@ def test_a_force_series_the_steps_do_not_resolve_is_refused_with_its_own_fix(pos
     ends_at_zero = Excitation("series", series_t_s=(0.0, 1e-3, 1.1e-3), series_f_n=(5.0, 5.0, 0.0))
     result = simulate_vibration(robot, pose, excitation=ends_at_zero, dt_s=1e-4, t_end_s=0.05, extend_record=False)
     assert result.metrics["z"].max_amplitude_m > 0
+
+
+def test_a_load_outlasting_the_longest_record_is_refused_at_once(posed):
+    """A force series ending after the longest record leaves no residual to measure; it is
+    refused before its samples are taken (at 1e6 s and dt 1e-4 s they would be 1e10)."""
+    import time
+
+    robot, pose = posed
+    long = Excitation("series", series_t_s=(0.0, 1e-3, 1e6), series_f_n=(0.0, -50.0, 0.0))
+    start = time.perf_counter()
+    with pytest.raises(InputError, match=r"lasts until 1e\+06 s.*longest record \(30 s\)"):
+        simulate_vibration(robot, pose, excitation=long)
+    assert time.perf_counter() - start < 5.0
